@@ -1,0 +1,380 @@
+//! The Manna–Khakhar pseudo-dynamics: disks fall a length δ or roll an arc δ over
+//! their one supporting disk until every disk is stable.
+//!
+//! Move order (`docs/model.md`, "Move order"): the deposition runs in sweeps. A
+//! sweep takes the unstable disks in increasing index, shuffles them with the
+//! documented random stream ([`Rng::shuffle`]) and moves each once. Disks made
+//! unstable during a sweep (a support of theirs moved) join the next sweep, so none
+//! is ever lost. Deposition ends after the first sweep that leaves no disk unstable.
+//!
+//! Support rules (`docs/model.md`, "Supports"):
+//! - a falling disk's first contact (base or disk) becomes its first support; the
+//!   base makes it stable;
+//! - a rolling disk's first contact (disk or wall) becomes its second support if it
+//!   lies on the other side of the centre from the first support (the disk is then
+//!   stable, even when that contact is above its centre: a wedge); otherwise the lower
+//!   of the two becomes the first support (ties to the new contact) and the disk goes
+//!   on rolling;
+//! - a disk whose sole support is a wall, or a disk whose centre is not strictly below
+//!   its own, loses it and falls;
+//! - when a disk is displaced, every disk it supported loses it: a first support is
+//!   replaced by the second (if any) and the disk moves again.
+
+use crate::error::{Error, Result};
+use crate::geometry::{Roll, ZERO_MOVE, fall_to_contact, roll_to_contact};
+use crate::grid::CellGrid;
+use crate::interrupt::Interrupt;
+use crate::math::Point;
+use crate::packing::Packing;
+use crate::rng::Rng;
+use crate::support::Support;
+
+/// Parameters of a deposition.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DepositParams {
+    /// Length of a fall step and arc length of a roll step, in diameters.
+    pub delta: f64,
+    /// Moves one disk may make before the deposition is declared stuck
+    /// ([`Error::Stuck`]); `None` picks a cap far above what the dynamics needs (see
+    /// [`DepositParams::move_cap`]).
+    pub max_moves_per_disk: Option<u64>,
+}
+
+impl DepositParams {
+    /// Parameters with step `delta` and the default move cap.
+    pub fn new(delta: f64) -> Result<DepositParams> {
+        if !delta.is_finite() || delta <= 0.0 {
+            return Err(Error::InvalidParameter(format!(
+                "delta must be a finite number > 0, got {delta}"
+            )));
+        }
+        Ok(DepositParams { delta, max_moves_per_disk: None })
+    }
+
+    /// The cap on moves per disk for a packing whose highest centre is at `top`: 50
+    /// times the steps of a fall from the top plus a full turn of rolling. A disk
+    /// needs about `top / δ` moves to fall and a few hundred more to roll into place.
+    pub fn move_cap(&self, top: f64) -> u64 {
+        self.max_moves_per_disk.unwrap_or_else(|| {
+            let steps = (top / self.delta).ceil() + (2.0 * std::f64::consts::PI / self.delta).ceil();
+            50 * (steps as u64 + 100)
+        })
+    }
+}
+
+/// Counts of what a deposition did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DepositStats {
+    /// Moves attempted (falls, rolls and zero-length contacts).
+    pub moves: u64,
+    /// Fall steps that displaced a disk.
+    pub falls: u64,
+    /// Roll steps that displaced a disk.
+    pub rolls: u64,
+    /// Moves that found a contact at once and displaced nothing.
+    pub zero_moves: u64,
+    /// Sweeps over the unstable disks.
+    pub sweeps: u64,
+    /// Largest number of moves made by one disk.
+    pub max_moves_of_a_disk: u64,
+}
+
+/// How often (in moves) a deposition polls its [`Interrupt`].
+const POLL_EVERY: u64 = 1 << 16;
+
+/// Deposits `packing` in place: moves its unstable disks until all are stable.
+/// Existing supports are kept (a fresh deposit starts from none).
+pub fn deposit(
+    packing: &mut Packing,
+    params: &DepositParams,
+    rng: &mut Rng,
+    interrupt: &dyn Interrupt,
+) -> Result<DepositStats> {
+    let mut state = Deposition::new(packing, params);
+    state.run(rng, interrupt)?;
+    Ok(state.stats)
+}
+
+/// The working state of one deposition.
+struct Deposition<'a> {
+    packing: &'a mut Packing,
+    delta: f64,
+    cap: u64,
+    grid: CellGrid,
+    /// Disks that have disk `i` as a support.
+    dependents: Vec<Vec<u32>>,
+    moves_of: Vec<u64>,
+    woken: Vec<u32>,
+    stats: DepositStats,
+}
+
+impl<'a> Deposition<'a> {
+    fn new(packing: &'a mut Packing, params: &DepositParams) -> Deposition<'a> {
+        let n = packing.len();
+        let top = packing.positions.iter().map(|p| p.y).fold(0.5, f64::max);
+        let grid = CellGrid::new(packing.width, &packing.positions);
+        let mut dependents = vec![Vec::new(); n];
+        for (i, s) in packing.supports.iter().enumerate() {
+            for support in s {
+                if let Support::Disk(j) = support {
+                    dependents[*j as usize].push(i as u32);
+                }
+            }
+        }
+        Deposition {
+            packing,
+            delta: params.delta,
+            cap: params.move_cap(top),
+            grid,
+            dependents,
+            moves_of: vec![0; n],
+            woken: Vec::new(),
+            stats: DepositStats::default(),
+        }
+    }
+
+    fn run(&mut self, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<()> {
+        let n = self.packing.len();
+        let mut sweep: Vec<u32> = (0..n as u32).filter(|&i| !self.packing.is_stable(i as usize)).collect();
+        let mut queued = vec![false; n];
+        while !sweep.is_empty() {
+            self.stats.sweeps += 1;
+            rng.shuffle(&mut sweep);
+            for &i in &sweep {
+                if !self.packing.is_stable(i as usize) {
+                    self.move_disk(i as usize, rng)?;
+                    if self.stats.moves % POLL_EVERY == 0 && interrupt.interrupted() {
+                        return Err(Error::Interrupted);
+                    }
+                }
+            }
+            // The next sweep: this sweep's disks still unstable and the disks woken
+            // meanwhile, each once, in increasing index.
+            let mut next = Vec::with_capacity(sweep.len() + self.woken.len());
+            for i in sweep.iter().copied().chain(self.woken.drain(..)) {
+                if !queued[i as usize] && !self.packing.is_stable(i as usize) {
+                    queued[i as usize] = true;
+                    next.push(i);
+                }
+            }
+            next.sort_unstable();
+            for &i in &next {
+                queued[i as usize] = false;
+            }
+            sweep = next;
+        }
+        self.stats.max_moves_of_a_disk = self.moves_of.iter().copied().max().unwrap_or(0);
+        Ok(())
+    }
+
+    fn move_disk(&mut self, i: usize, rng: &mut Rng) -> Result<()> {
+        self.stats.moves += 1;
+        self.moves_of[i] += 1;
+        if self.moves_of[i] > self.cap {
+            let p = self.packing.positions[i];
+            return Err(Error::Stuck { disk: i, moves: self.moves_of[i], cap: self.cap, x: p.x, y: p.y });
+        }
+        match self.packing.supports[i][0] {
+            Support::None => self.fall(i),
+            Support::Disk(j) => self.roll(i, j as usize, rng),
+            // Not reached: a wall is never left as a sole support (see `lose_support`).
+            _ => {
+                self.set_supports(i, Support::None, Support::None);
+                self.fall(i)
+            }
+        }
+        Ok(())
+    }
+
+    fn fall(&mut self, i: usize) {
+        let p = self.packing.positions[i];
+        let delta = self.delta;
+        let positions = &self.packing.positions;
+        let mut candidates = Vec::new();
+        self.grid.for_each_in(p.x - 1.0, p.x + 1.0, p.y - delta - 1.0, p.y, |k| {
+            if k as usize != i {
+                candidates.push((k, positions[k as usize]));
+            }
+        });
+        match fall_to_contact(p, delta, candidates) {
+            None => {
+                self.stats.falls += 1;
+                self.displace(i, Point::new(p.x, p.y - delta));
+            }
+            Some(hit) => {
+                if hit.travel > ZERO_MOVE {
+                    self.stats.falls += 1;
+                    let y = match hit.obstacle {
+                        Support::Disk(j) => {
+                            let q = self.packing.positions[j as usize];
+                            let dx = p.x - q.x;
+                            q.y + (1.0 - dx * dx).sqrt()
+                        }
+                        _ => 0.5,
+                    };
+                    self.displace(i, Point::new(p.x, y));
+                } else {
+                    self.stats.zero_moves += 1;
+                }
+                self.set_supports(i, hit.obstacle, Support::None);
+            }
+        }
+    }
+
+    fn roll(&mut self, i: usize, j: usize, rng: &mut Rng) {
+        let p = self.packing.positions[i];
+        let pivot = self.packing.positions[j];
+        if pivot.y >= p.y {
+            // At or below the height of its support's centre: it cannot rest on it.
+            self.set_supports(i, Support::None, Support::None);
+            self.fall(i);
+            return;
+        }
+        let dx = p.x - pivot.x;
+        let dir = if dx > 0.0 {
+            -1.0
+        } else if dx < 0.0 {
+            1.0
+        } else if rng.coin() {
+            -1.0
+        } else {
+            1.0
+        };
+        let roll = Roll::new(pivot, p, dir, self.delta);
+        let reach = 1.0 + roll.max_angle;
+        let positions = &self.packing.positions;
+        let mut candidates = Vec::new();
+        self.grid.for_each_in(p.x - reach, p.x + reach, p.y - reach, p.y + reach, |k| {
+            if k as usize != i && k as usize != j {
+                candidates.push((k, positions[k as usize]));
+            }
+        });
+        let width = self.packing.width;
+        match roll_to_contact(&roll, width, candidates) {
+            None if roll.reaches_horizontal() => {
+                self.stats.rolls += 1;
+                self.displace(i, roll.horizontal_position());
+                self.set_supports(i, Support::None, Support::None);
+            }
+            None => {
+                self.stats.rolls += 1;
+                let to = self.clamp_to_box(roll.position(roll.max_angle));
+                self.displace(i, to);
+            }
+            Some(hit) => {
+                if hit.travel > ZERO_MOVE {
+                    self.stats.rolls += 1;
+                    let to = match hit.obstacle {
+                        Support::LeftWall | Support::RightWall => {
+                            let x = if hit.obstacle == Support::LeftWall { 0.5 } else { width - 0.5 };
+                            let c = x - pivot.x;
+                            Point::new(x, pivot.y + (1.0 - c * c).max(0.0).sqrt())
+                        }
+                        _ => self.clamp_to_box(roll.position(hit.travel)),
+                    };
+                    self.displace(i, to);
+                } else {
+                    self.stats.zero_moves += 1;
+                }
+                self.second_contact(i, j, hit.obstacle);
+            }
+        }
+    }
+
+    /// The rolling disk `i` on pivot `j` has touched `contact`.
+    fn second_contact(&mut self, i: usize, j: usize, contact: Support) {
+        let x = self.packing.positions[i].x;
+        let pivot = self.packing.positions[j];
+        let side_of = |s: Support, positions: &[Point]| match s {
+            Support::LeftWall => -1.0,
+            Support::RightWall => 1.0,
+            Support::Disk(k) => positions[k as usize].x - x,
+            _ => 0.0,
+        };
+        let side_pivot = pivot.x - x;
+        let side_contact = side_of(contact, &self.packing.positions);
+        if side_pivot * side_contact < 0.0 {
+            self.set_supports(i, Support::Disk(j as u32), contact);
+            return;
+        }
+        // Both contacts on one side: the lower one carries the disk, which rolls on.
+        match contact {
+            Support::Disk(k) if self.packing.positions[k as usize].y <= pivot.y => {
+                self.set_supports(i, contact, Support::None)
+            }
+            _ => self.set_supports(i, Support::Disk(j as u32), Support::None),
+        }
+    }
+
+    fn clamp_to_box(&self, p: Point) -> Point {
+        Point::new(p.x.clamp(0.5, self.packing.width - 0.5), p.y.max(0.5))
+    }
+
+    /// Moves disk `i` to `to`; the disks it supported lose it.
+    fn displace(&mut self, i: usize, to: Point) {
+        self.packing.positions[i] = to;
+        self.grid.update(i as u32, &to);
+        let dependents = std::mem::take(&mut self.dependents[i]);
+        for &m in &dependents {
+            self.lose_support(m as usize, i as u32);
+        }
+        // `lose_support` may not add to `dependents[i]`: it only removes supports.
+        debug_assert!(self.dependents[i].is_empty());
+        self.dependents[i] = dependents;
+        self.dependents[i].clear();
+    }
+
+    /// Disk `m` loses disk `gone` as a support.
+    fn lose_support(&mut self, m: usize, gone: u32) {
+        let [s1, s2] = self.packing.supports[m];
+        let gone = Support::Disk(gone);
+        let mut first = if s1 == gone { s2 } else { s1 };
+        let second = if s1 == gone || s2 == gone { Support::None } else { s2 };
+        // A sole support must be a disk strictly below the centre; anything else
+        // leaves the disk falling.
+        if second == Support::None {
+            match first {
+                Support::Disk(k) if self.packing.positions[k as usize].y < self.packing.positions[m].y => {}
+                Support::Base => {}
+                _ => first = Support::None,
+            }
+        }
+        // The first support keeps its dependents entry only if it stays a support.
+        let keep = [first, second];
+        for s in [s1, s2] {
+            if let Support::Disk(k) = s {
+                if s != gone && !keep.contains(&s) {
+                    remove_item(&mut self.dependents[k as usize], m as u32);
+                }
+            }
+        }
+        self.packing.supports[m] = keep;
+        self.woken.push(m as u32);
+    }
+
+    fn set_supports(&mut self, i: usize, first: Support, second: Support) {
+        let old = self.packing.supports[i];
+        let new = [first, second];
+        for s in old {
+            if let Support::Disk(k) = s {
+                if !new.contains(&s) {
+                    remove_item(&mut self.dependents[k as usize], i as u32);
+                }
+            }
+        }
+        for s in new {
+            if let Support::Disk(k) = s {
+                if !old.contains(&s) {
+                    self.dependents[k as usize].push(i as u32);
+                }
+            }
+        }
+        self.packing.supports[i] = new;
+    }
+}
+
+fn remove_item(list: &mut Vec<u32>, item: u32) {
+    if let Some(at) = list.iter().position(|&k| k == item) {
+        list.swap_remove(at);
+    }
+}

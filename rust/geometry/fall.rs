@@ -1,0 +1,89 @@
+//! Fall-to-contact: a disk moving straight down.
+
+use super::Hit;
+use crate::math::Point;
+use crate::support::Support;
+
+/// The first contact of a disk at `p` falling straight down by at most `max_travel`,
+/// along the whole path (no tunnelling at any step length), against the base and the
+/// `candidates` (index and centre of each disk that could be in the way; others are
+/// ignored, so a superset is fine).
+///
+/// A disk counts only when its centre is strictly below `p` and less than one
+/// diameter away horizontally: a disk level with `p` is grazed, not hit, which keeps
+/// a disk that has just rolled off its support to the horizontal from landing on it
+/// again. A disk already in contact (or overlapping by round-off) from above is hit
+/// at travel 0.
+pub fn fall_to_contact(
+    p: Point,
+    max_travel: f64,
+    candidates: impl IntoIterator<Item = (u32, Point)>,
+) -> Option<Hit> {
+    let mut best = None;
+    let to_base = (p.y - 0.5).max(0.0);
+    if to_base <= max_travel {
+        best = Hit::earliest(best, Hit { travel: to_base, obstacle: Support::Base });
+    }
+    for (j, q) in candidates {
+        let dx = p.x - q.x;
+        let above = p.y - q.y;
+        if dx.abs() >= 1.0 || above <= 0.0 {
+            continue;
+        }
+        let travel = (above - (1.0 - dx * dx).sqrt()).max(0.0);
+        if travel <= max_travel {
+            best = Hit::earliest(best, Hit { travel, obstacle: Support::Disk(j) });
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lands_on_base() {
+        let hit = fall_to_contact(Point::new(3.0, 2.0), 10.0, []).unwrap();
+        assert_eq!(hit.obstacle, Support::Base);
+        assert_eq!(hit.travel, 1.5);
+        assert!(fall_to_contact(Point::new(3.0, 2.0), 1.0, []).is_none());
+    }
+
+    #[test]
+    fn lands_on_disk_at_exact_contact_height() {
+        let q = Point::new(1.0, 0.5);
+        let p = Point::new(1.6, 5.0);
+        let hit = fall_to_contact(p, 100.0, [(0, q)]).unwrap();
+        assert_eq!(hit.obstacle, Support::Disk(0));
+        assert!((p.y - hit.travel - (0.5 + 0.8)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn no_tunnelling_with_a_huge_step() {
+        let hit = fall_to_contact(Point::new(0.0, 50.0), 1e6, [(4, Point::new(0.3, 10.0))]).unwrap();
+        assert_eq!(hit.obstacle, Support::Disk(4));
+    }
+
+    #[test]
+    fn level_neighbour_is_grazed_not_hit() {
+        let hit = fall_to_contact(Point::new(2.0, 3.0), 0.1, [(1, Point::new(1.0, 3.0))]);
+        assert!(hit.is_none());
+    }
+
+    #[test]
+    fn round_off_overlap_from_above_is_contact_at_zero() {
+        let q = Point::new(0.0, 1.0);
+        let p = Point::new(0.6, 1.0 + 0.8 - 1e-16);
+        let hit = fall_to_contact(p, 0.1, [(2, q)]).unwrap();
+        assert_eq!(hit.travel, 0.0);
+        assert_eq!(hit.obstacle, Support::Disk(2));
+    }
+
+    #[test]
+    fn exact_tie_goes_to_lower_index() {
+        let p = Point::new(0.6, 3.0);
+        let hit = fall_to_contact(p, 10.0, [(5, Point::new(0.0, 0.5)), (3, Point::new(1.2, 0.5))]);
+        assert_eq!(hit.unwrap().obstacle, Support::Disk(3));
+    }
+}

@@ -1,0 +1,54 @@
+//! Contact geometry: where a falling or rolling disk first touches something.
+//!
+//! Everything that decides a contact lives here; deposition, tapping and discharge
+//! call these functions and never re-derive contacts themselves. The pure-Python
+//! reference kernel (`granjam.reference.geometry`) evaluates the same formulas in the
+//! same order, so both kernels take the same decisions bit for bit.
+
+mod fall;
+mod roll;
+mod tolerance;
+
+pub use fall::fall_to_contact;
+pub use roll::{Roll, roll_to_contact};
+pub use tolerance::{CONTACT_TOL, ZERO_MOVE, touching};
+
+use crate::support::Support;
+
+/// The first contact along a move.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Distance travelled before the contact: a length for falls, an angle (equal to
+    /// the arc length of the centre's path, whose radius is 1) for rolls.
+    pub travel: f64,
+    /// What is touched.
+    pub obstacle: Support,
+}
+
+impl Hit {
+    /// Order of equal-travel ties: base, left wall, right wall, then disks by index.
+    /// Exact ties happen only in hand-built, symmetric scenes; this rule makes both
+    /// kernels resolve them the same way.
+    fn rank(&self) -> u64 {
+        match self.obstacle {
+            Support::Base => 0,
+            Support::LeftWall => 1,
+            Support::RightWall => 2,
+            Support::Disk(j) => 3 + j as u64,
+            Support::None => u64::MAX,
+        }
+    }
+
+    /// Keeps the earlier of two hits.
+    pub(crate) fn earliest(best: Option<Hit>, candidate: Hit) -> Option<Hit> {
+        match best {
+            Some(b)
+                if b.travel < candidate.travel
+                    || (b.travel == candidate.travel && b.rank() <= candidate.rank()) =>
+            {
+                Some(b)
+            }
+            _ => Some(candidate),
+        }
+    }
+}

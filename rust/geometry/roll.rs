@@ -1,0 +1,198 @@
+//! Roll-to-contact: a disk rolling without slipping over its one supporting disk.
+//!
+//! The centre of the rolling disk moves on the circle of radius 1 (one diameter)
+//! about the pivot's centre, so an arc length `δ` of the centre's path is an angle
+//! `δ`. The circle is recomputed from the pivot at every step: a disk never rolls on
+//! a circle of the wrong radius, however its position was rounded.
+
+use super::Hit;
+use crate::math::{Point, Vector};
+use crate::support::Support;
+use std::f64::consts::PI;
+
+/// One roll step about a pivot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Roll {
+    /// Centre of the supporting disk.
+    pub pivot: Point,
+    /// Polar angle of the rolling centre about the pivot at the start, in `(0, π)`.
+    pub theta0: f64,
+    /// `-1.0` rolls clockwise (the disk is right of the pivot and moves right and
+    /// down); `+1.0` rolls anticlockwise (left and down).
+    pub dir: f64,
+    /// Largest angle of the step: `δ`, cut at the horizontal through the pivot (the
+    /// disk then loses the pivot and falls; it never rolls underneath it).
+    pub max_angle: f64,
+}
+
+impl Roll {
+    /// A roll step of angle at most `delta` of the disk at `p` about `pivot`, in the
+    /// direction `dir` (see [`Roll::dir`]). `p` must be above the pivot's centre.
+    pub fn new(pivot: Point, p: Point, dir: f64, delta: f64) -> Roll {
+        let rel = p - pivot;
+        let theta0 = rel.y.atan2(rel.x);
+        let to_horizontal = if dir < 0.0 { theta0 } else { PI - theta0 };
+        Roll { pivot, theta0, dir, max_angle: delta.min(to_horizontal).max(0.0) }
+    }
+
+    /// True when the step ends on the horizontal through the pivot.
+    pub fn reaches_horizontal(&self) -> bool {
+        let to_horizontal = if self.dir < 0.0 { self.theta0 } else { PI - self.theta0 };
+        self.max_angle >= to_horizontal
+    }
+
+    /// The centre after rolling by `angle`.
+    pub fn position(&self, angle: f64) -> Point {
+        let theta = self.theta0 + self.dir * angle;
+        self.pivot + Vector::new(theta.cos(), theta.sin())
+    }
+
+    /// The centre on the horizontal through the pivot, exactly.
+    pub fn horizontal_position(&self) -> Point {
+        Point::new(self.pivot.x - self.dir, self.pivot.y)
+    }
+}
+
+/// Wraps an angle into `(-π, π]`.
+fn wrap(a: f64) -> f64 {
+    let mut a = a % (2.0 * PI);
+    if a <= -PI {
+        a += 2.0 * PI;
+    } else if a > PI {
+        a -= 2.0 * PI;
+    }
+    a
+}
+
+/// The first contact of a roll step with a disk among `candidates` or the wall the
+/// disk rolls towards (the box is `width` wide). `candidates` must not contain the
+/// rolling disk or its pivot; a superset of the disks within reach is fine.
+///
+/// For a disk `k` the arc of the rolling circle inside `k` (centre distance below 1)
+/// is `|θ - φ| < α` with `φ` the direction of `k` from the pivot and
+/// `cos α = |k - pivot| / 2`. A disk that already touches `k` (or overlaps it by
+/// round-off) hits it at angle 0 only if the step goes deeper into that arc; a disk
+/// rolling *away* from a neighbour it touches is not stopped by it.
+pub fn roll_to_contact(
+    roll: &Roll,
+    width: f64,
+    candidates: impl IntoIterator<Item = (u32, Point)>,
+) -> Option<Hit> {
+    let mut best = None;
+    // The wall ahead: the rolling centre reaches it where cos θ = c.
+    let (wall, c) = if roll.dir < 0.0 {
+        (Support::RightWall, width - 0.5 - roll.pivot.x)
+    } else {
+        (Support::LeftWall, 0.5 - roll.pivot.x)
+    };
+    let cos0 = roll.theta0.cos();
+    let already_there = if roll.dir < 0.0 { cos0 >= c } else { cos0 <= c };
+    let wall_travel = if already_there {
+        Some(0.0)
+    } else if c.abs() < 1.0 {
+        Some(((c.acos() - roll.theta0) * roll.dir).max(0.0))
+    } else {
+        None // beyond the reach of this circle
+    };
+    if let Some(travel) = wall_travel.filter(|&t| t <= roll.max_angle) {
+        best = Hit::earliest(best, Hit { travel, obstacle: wall });
+    }
+    for (k, q) in candidates {
+        let d = q - roll.pivot;
+        let dist = d.norm();
+        if dist >= 2.0 || dist == 0.0 {
+            continue;
+        }
+        let alpha = (0.5 * dist).acos();
+        let centre = wrap(roll.dir * (d.y.atan2(d.x) - roll.theta0));
+        let travel = if centre.abs() < alpha {
+            if centre > 0.0 {
+                0.0 // touching or overlapping by round-off, and moving in
+            } else {
+                continue; // touching and moving away
+            }
+        } else {
+            centre - alpha
+        };
+        if travel >= 0.0 && travel <= roll.max_angle {
+            best = Hit::earliest(best, Hit { travel, obstacle: Support::Disk(k) });
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn roll_from(pivot: Point, p: Point, delta: f64) -> Roll {
+        let dir = if p.x > pivot.x { -1.0 } else { 1.0 };
+        Roll::new(pivot, p, dir, delta)
+    }
+
+    #[test]
+    fn free_roll_stops_at_horizontal() {
+        let pivot = Point::new(5.0, 0.5);
+        let r = roll_from(pivot, pivot + Vector::new(0.6, 0.8), 10.0);
+        assert!(r.reaches_horizontal());
+        assert!(roll_to_contact(&r, 20.0, []).is_none());
+        assert_eq!(r.horizontal_position(), Point::new(6.0, 0.5));
+    }
+
+    #[test]
+    fn hits_a_neighbour_at_exact_distance() {
+        let pivot = Point::new(5.0, 0.5);
+        let k = Point::new(6.2, 0.5);
+        let r = roll_from(pivot, pivot + Vector::new(0.1, 0.995_f64.sqrt()), 3.0);
+        let hit = roll_to_contact(&r, 20.0, [(1, k)]).unwrap();
+        assert_eq!(hit.obstacle, Support::Disk(1));
+        let at = r.position(hit.travel);
+        assert!(((at - k).norm() - 1.0).abs() < 1e-14);
+        assert!((at.x - 5.6).abs() < 1e-14 && (at.y - 1.3).abs() < 1e-14);
+    }
+
+    #[test]
+    fn touching_and_moving_away_is_not_a_hit() {
+        let pivot = Point::new(5.0, 0.5);
+        // On top of the pivot slightly right, touching a disk on its upper left.
+        let p = pivot + Vector::new(0.2, (1.0f64 - 0.04).sqrt());
+        let k = p + Vector::new(-0.8, 0.6);
+        let r = roll_from(pivot, p, 0.1);
+        assert!(roll_to_contact(&r, 20.0, [(1, k)]).is_none());
+    }
+
+    #[test]
+    fn touching_and_moving_in_is_a_hit_at_zero() {
+        let pivot = Point::new(5.0, 0.5);
+        let p = pivot + Vector::new(0.2, (1.0f64 - 0.04).sqrt());
+        let k = p + Vector::new(0.8, -0.6 + 1e-16);
+        let r = roll_from(pivot, p, 0.1);
+        let hit = roll_to_contact(&r, 20.0, [(1, k)]).unwrap();
+        assert_eq!(hit.travel, 0.0);
+    }
+
+    #[test]
+    fn wall_contact_found_even_at_round_off_distance() {
+        let width = 3.0;
+        let pivot = Point::new(1.6, 0.5);
+        // Already at the right wall to within 1e-17: hit at zero, never past it.
+        let theta = (width - 0.5 - pivot.x).acos();
+        let p = pivot + Vector::new(theta.cos() + 1e-17, theta.sin());
+        let r = roll_from(pivot, p, 0.1);
+        let hit = roll_to_contact(&r, width, []).unwrap();
+        assert_eq!(hit.obstacle, Support::RightWall);
+        assert!(hit.travel < 1e-15);
+    }
+
+    #[test]
+    fn wall_ahead() {
+        let width = 3.0;
+        let pivot = Point::new(1.7, 0.5);
+        let p = pivot + Vector::new(0.3, (1.0f64 - 0.09).sqrt());
+        let r = roll_from(pivot, p, 2.0);
+        let hit = roll_to_contact(&r, width, []).unwrap();
+        assert_eq!(hit.obstacle, Support::RightWall);
+        let at = r.position(hit.travel);
+        assert!((at.x - 2.5).abs() < 1e-14);
+    }
+}

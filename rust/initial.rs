@@ -1,0 +1,52 @@
+//! A loose random placement of disks to deposit from.
+
+use crate::error::{Error, Result};
+use crate::grid::CellGrid;
+use crate::math::Point;
+use crate::packing::check_width;
+use crate::rng::Rng;
+
+/// Largest area fraction accepted: random sequential addition jams near 0.547.
+pub const MAX_INITIAL_PACKING: f64 = 0.5;
+
+/// `n` non-overlapping centres placed by random sequential addition in the box
+/// `[0, width] x [0, height]`, where `height` makes the disks cover the area fraction
+/// `packing` of it: `height = n π / (4 width packing)` (at least one diameter).
+/// Each attempt draws `x` then `y` uniformly over the allowed centres and is
+/// rejected if it overlaps a placed disk.
+pub fn random_initial(n: usize, width: f64, packing: f64, rng: &mut Rng) -> Result<Vec<Point>> {
+    check_width(width)?;
+    if !packing.is_finite() || packing <= 0.0 || packing > MAX_INITIAL_PACKING {
+        return Err(Error::InvalidParameter(format!(
+            "packing must be in (0, {MAX_INITIAL_PACKING}], got {packing}"
+        )));
+    }
+    if n >= u32::MAX as usize {
+        return Err(Error::InvalidParameter(format!("n is too large: {n}")));
+    }
+    let height = (n as f64 * std::f64::consts::PI / (4.0 * width * packing)).max(1.0);
+    let (xs, ys) = (width - 1.0, height - 1.0);
+    let mut grid = CellGrid::empty(width, height, n);
+    let mut placed: Vec<Point> = Vec::with_capacity(n);
+    let max_attempts = 10_000 * (n as u64 + 10);
+    let mut attempts = 0u64;
+    while placed.len() < n {
+        attempts += 1;
+        if attempts > max_attempts {
+            return Err(Error::InvalidParameter(format!(
+                "could not place {n} disks at packing {packing} in width {width} (placed {})",
+                placed.len()
+            )));
+        }
+        let p = Point::new(0.5 + xs * rng.uniform(), 0.5 + ys * rng.uniform());
+        let mut free = true;
+        grid.for_each_in(p.x - 1.0, p.x + 1.0, p.y - 1.0, p.y + 1.0, |k| {
+            free &= (placed[k as usize] - p).norm_squared() > 1.0;
+        });
+        if free {
+            grid.insert(placed.len() as u32, &p);
+            placed.push(p);
+        }
+    }
+    Ok(placed)
+}

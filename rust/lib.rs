@@ -1,0 +1,34 @@
+//! granjam: the Manna–Khakhar pseudo-dynamics of massless, perfectly inelastic,
+//! non-slipping hard disks in a flat-bottomed box (Uñac, Vidales & Pugnaloni).
+//!
+//! Units: the disk diameter is 1. The box has a flat base at `y = 0` and walls at
+//! `x = 0` and `x = width`; a centre is inside the box when `0.5 <= x <= width - 0.5`
+//! and `y >= 0.5`.
+//!
+//! The core is free of Python: the PyO3 bindings live in [`python`] behind the
+//! `python` cargo feature, so `cargo test` and `cargo bench` need no interpreter.
+//! Every rule the model implements is stated in `docs/model.md`.
+#![warn(missing_docs)]
+
+pub mod deposit;
+pub mod error;
+pub mod geometry;
+pub mod grid;
+pub mod initial;
+pub mod interrupt;
+pub mod math;
+pub mod packing;
+pub mod rng;
+pub mod support;
+
+#[cfg(feature = "python")]
+pub mod python;
+
+pub use deposit::{DepositParams, DepositStats, deposit};
+pub use error::{Error, Result};
+pub use initial::random_initial;
+pub use interrupt::{Interrupt, NeverInterrupt};
+pub use math::{Point, Real, Vector};
+pub use packing::Packing;
+pub use rng::Rng;
+pub use support::Support;

@@ -1,0 +1,74 @@
+//! What a disk can rest on.
+
+/// A supporting contact of a disk: another disk, the base, a wall, or nothing.
+///
+/// At the Python boundary a support is one `int64`: a disk index (>= 0) or one of
+/// the negative codes [`Support::NONE_CODE`], [`Support::BASE_CODE`],
+/// [`Support::LEFT_WALL_CODE`], [`Support::RIGHT_WALL_CODE`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Support {
+    /// No support.
+    #[default]
+    None,
+    /// The flat base at `y = 0`.
+    Base,
+    /// The wall at `x = 0`.
+    LeftWall,
+    /// The wall at `x = width`.
+    RightWall,
+    /// The disk with this index.
+    Disk(u32),
+}
+
+impl Support {
+    /// Code of [`Support::None`].
+    pub const NONE_CODE: i64 = -1;
+    /// Code of [`Support::Base`].
+    pub const BASE_CODE: i64 = -2;
+    /// Code of [`Support::LeftWall`].
+    pub const LEFT_WALL_CODE: i64 = -3;
+    /// Code of [`Support::RightWall`].
+    pub const RIGHT_WALL_CODE: i64 = -4;
+
+    /// The integer code used in arrays.
+    pub fn code(self) -> i64 {
+        match self {
+            Support::None => Self::NONE_CODE,
+            Support::Base => Self::BASE_CODE,
+            Support::LeftWall => Self::LEFT_WALL_CODE,
+            Support::RightWall => Self::RIGHT_WALL_CODE,
+            Support::Disk(j) => j as i64,
+        }
+    }
+
+    /// Decodes an array code; `None` for codes that name nothing (a disk index is
+    /// checked against the number of disks by the caller).
+    pub fn from_code(code: i64) -> Option<Support> {
+        match code {
+            Self::NONE_CODE => Some(Support::None),
+            Self::BASE_CODE => Some(Support::Base),
+            Self::LEFT_WALL_CODE => Some(Support::LeftWall),
+            Self::RIGHT_WALL_CODE => Some(Support::RightWall),
+            c if c >= 0 && c <= u32::MAX as i64 => Some(Support::Disk(c as u32)),
+            _ => None,
+        }
+    }
+
+    /// The disk index, if this support is a disk.
+    pub fn disk(self) -> Option<u32> {
+        match self {
+            Support::Disk(j) => Some(j),
+            _ => None,
+        }
+    }
+
+    /// True unless this is [`Support::None`].
+    pub fn is_some(self) -> bool {
+        self != Support::None
+    }
+
+    /// True for the two walls.
+    pub fn is_wall(self) -> bool {
+        matches!(self, Support::LeftWall | Support::RightWall)
+    }
+}

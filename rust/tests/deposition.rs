@@ -1,0 +1,99 @@
+//! Deposition: analytic cases and the invariants of every deposited packing.
+
+use granjam::{DepositParams, Error, NeverInterrupt, Packing, Point, Rng, Support, deposit, random_initial};
+
+fn deposit_from(width: f64, positions: Vec<Point>, delta: f64, seed: u64) -> Packing {
+    let mut packing = Packing::unsupported(width, positions).unwrap();
+    deposit(&mut packing, &DepositParams::new(delta).unwrap(), &mut Rng::new(seed), &NeverInterrupt).unwrap();
+    packing.check_deposited().unwrap();
+    packing
+}
+
+#[test]
+fn single_disk_lands_on_the_base() {
+    let p = deposit_from(5.0, vec![Point::new(2.0, 7.3)], 0.0062, 0);
+    assert_eq!(p.positions[0], Point::new(2.0, 0.5));
+    assert_eq!(p.supports[0], [Support::Base, Support::None]);
+}
+
+#[test]
+fn disk_dropped_off_centre_rolls_off_and_lands_beside() {
+    let p = deposit_from(10.0, vec![Point::new(5.0, 0.5), Point::new(5.3, 4.0)], 0.0062, 0);
+    assert_eq!(p.supports[1], [Support::Base, Support::None]);
+    assert!((p.positions[1].y - 0.5).abs() < 1e-12);
+    assert!(((p.positions[1] - p.positions[0]).norm() - 1.0).abs() < 1e-9);
+    assert!(p.positions[1].x > p.positions[0].x);
+}
+
+#[test]
+fn disk_between_two_base_disks_rests_at_1_3() {
+    for x in [1.6, 1.55, 1.7] {
+        let p = deposit_from(
+            5.0,
+            vec![Point::new(1.0, 0.5), Point::new(2.2, 0.5), Point::new(x, 3.0)],
+            0.0062,
+            3,
+        );
+        assert!((p.positions[2].x - 1.6).abs() < 1e-9, "{x}: {:?}", p.positions[2]);
+        assert!((p.positions[2].y - 1.3).abs() < 1e-9);
+        let mut s = p.supports[2];
+        s.sort_by_key(|s| s.code());
+        assert_eq!(s, [Support::Disk(0), Support::Disk(1)]);
+    }
+}
+
+#[test]
+fn disk_rolling_towards_a_wall_stops_against_it() {
+    let width = 3.0;
+    let p = deposit_from(width, vec![Point::new(1.8, 0.5), Point::new(1.9, 3.0)], 0.0062, 0);
+    assert_eq!(p.supports[1], [Support::Disk(0), Support::RightWall]);
+    assert_eq!(p.positions[1].x, width - 0.5);
+    assert!((p.positions[1].y - (0.5 + (1.0f64 - 0.49).sqrt())).abs() < 1e-12);
+}
+
+#[test]
+fn disk_exactly_above_its_support_falls_off_one_side() {
+    for seed in 0..8 {
+        let p = deposit_from(10.0, vec![Point::new(5.0, 0.5), Point::new(5.0, 3.0)], 0.0062, seed);
+        assert_eq!(p.supports[1], [Support::Base, Support::None]);
+        assert!((p.positions[1].x - 5.0).abs() > 0.999);
+    }
+}
+
+#[test]
+fn move_cap_names_the_stuck_disk() {
+    let mut packing = Packing::unsupported(5.0, vec![Point::new(2.0, 40.0)]).unwrap();
+    let params = DepositParams { delta: 0.01, max_moves_per_disk: Some(100) };
+    let err = deposit(&mut packing, &params, &mut Rng::new(0), &NeverInterrupt).unwrap_err();
+    assert!(matches!(err, Error::Stuck { disk: 0, moves: 101, .. }), "{err}");
+}
+
+#[test]
+fn interrupt_stops_the_deposition() {
+    let positions = random_initial(300, 10.0, 0.3, &mut Rng::new(0)).unwrap();
+    let mut packing = Packing::unsupported(10.0, positions).unwrap();
+    let err = deposit(&mut packing, &DepositParams::new(0.0062).unwrap(), &mut Rng::new(0), &|| true);
+    assert_eq!(err, Err(Error::Interrupted));
+}
+
+#[test]
+fn paper_box_deposits_are_valid_and_far_from_the_cap() {
+    let width = 24.78;
+    for seed in 0..4 {
+        let positions = random_initial(1500, width, 0.35, &mut Rng::new(seed)).unwrap();
+        let top = positions.iter().map(|p| p.y).fold(0.0, f64::max);
+        let mut packing = Packing::unsupported(width, positions).unwrap();
+        let params = DepositParams::new(0.0062).unwrap();
+        let stats = deposit(&mut packing, &params, &mut Rng::new(seed + 100), &NeverInterrupt).unwrap();
+        packing.check_deposited().unwrap();
+        assert!(stats.max_moves_of_a_disk * 10 < params.move_cap(top), "{stats:?}");
+    }
+}
+
+#[test]
+fn same_seed_same_packing() {
+    let positions = random_initial(200, 8.0, 0.3, &mut Rng::new(5)).unwrap();
+    let a = deposit_from(8.0, positions.clone(), 0.01, 9);
+    let b = deposit_from(8.0, positions, 0.01, 9);
+    assert_eq!(a, b);
+}
