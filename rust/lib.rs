@@ -18,6 +18,7 @@ pub mod initial;
 pub mod interrupt;
 pub mod math;
 pub mod packing;
+pub mod packing_fraction;
 pub mod rng;
 pub mod support;
 

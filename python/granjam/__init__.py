@@ -1,0 +1,28 @@
+"""granjam: tapped 2D granular packings and their jamming through an opening.
+
+A Rust core runs the Manna–Khakhar pseudo-dynamics of massless, perfectly inelastic,
+non-slipping hard disks (diameter 1) in a box with a flat base and two walls; this
+package is its Python front end. ``granjam.reference`` is a pure-Python kernel that
+replays the same rules and random stream, written for clarity, used to test the core.
+"""
+
+from . import plots
+from ._core import DepositionStuckError
+from .deposition import DEFAULT_DELTA, deposit, random_initial
+from .measures import bulk_window, packing_fraction
+from .packing import BASE, LEFT_WALL, NONE, RIGHT_WALL, Packing
+
+__all__ = [
+    "BASE",
+    "DEFAULT_DELTA",
+    "DepositionStuckError",
+    "LEFT_WALL",
+    "NONE",
+    "Packing",
+    "bulk_window",
+    "packing_fraction",
+    "RIGHT_WALL",
+    "deposit",
+    "plots",
+    "random_initial",
+]

@@ -1,0 +1,31 @@
+"""Type stubs of the Rust extension ``granjam._core`` (hand-written; keep in sync with rust/python/)."""
+
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+NONE: int
+BASE: int
+LEFT_WALL: int
+RIGHT_WALL: int
+CONTACT_TOL: float
+ZERO_MOVE: float
+
+class DepositionStuckError(RuntimeError): ...
+
+def random_initial(n: int, width: float, seed: int, packing: float) -> npt.NDArray[np.float64]: ...
+def deposit(
+    positions: npt.NDArray[np.float64],
+    width: float,
+    delta: float,
+    seed: int,
+    max_moves_per_disk: int | None = None,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], dict[str, Any]]: ...
+def check_packing(
+    positions: npt.NDArray[np.float64],
+    supports: npt.NDArray[np.int64],
+    width: float,
+    deposited: bool,
+) -> None: ...
+def packing_fraction(positions: npt.NDArray[np.float64], x0: float, x1: float, y0: float, y1: float) -> float: ...

@@ -1,0 +1,51 @@
+"""The ``granjam`` command line."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+
+def _demo(args: argparse.Namespace) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    import granjam
+
+    positions = granjam.random_initial(args.n, args.width, seed=args.seed)
+    start = time.perf_counter()
+    packing, info = granjam.deposit(positions, args.width, delta=args.delta, seed=args.seed, stats=True)
+    elapsed = time.perf_counter() - start
+    packing.check_deposited()
+    window = granjam.bulk_window(packing)
+    phi = granjam.packing_fraction(packing)
+    print(f"deposited {len(packing)} disks in a box {args.width} wide, delta={args.delta}: {elapsed:.3f} s")
+    print(f"moves: {info['moves']:,} ({info['falls']:,} falls, {info['rolls']:,} rolls, {info['sweeps']:,} sweeps)")
+    print(f"packing fraction in the bulk window x=[{window[0]:.2f}, {window[1]:.2f}] y=[{window[2]:.2f}, {window[3]:.2f}]: {phi:.4f}")
+    ax = granjam.plots.plot_packing(packing, window=window)
+    ax.set_title(f"N={len(packing)}, delta={args.delta}, phi={phi:.4f}")
+    ax.figure.savefig(args.out, dpi=150, bbox_inches="tight")
+    plt.close(ax.figure)
+    print(f"picture saved to {args.out}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="granjam", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    demo = sub.add_parser("demo", help="deposit disks from a random placement, print time and packing fraction, save a picture")
+    demo.add_argument("--n", type=int, default=1500)
+    demo.add_argument("--width", type=float, default=24.78)
+    demo.add_argument("--delta", type=float, default=0.0062)
+    demo.add_argument("--seed", type=int, default=0)
+    demo.add_argument("--out", default="packing.png")
+    demo.set_defaults(run=_demo)
+    args = parser.parse_args(argv)
+    return args.run(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,138 @@
+"""The :class:`Packing`: disk centres and supporting contacts in a flat-bottomed box."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _core
+from ._checks import as_positions, as_width
+
+NONE: int = _core.NONE
+"""Support code: no support."""
+BASE: int = _core.BASE
+"""Support code: the flat base at ``y = 0``."""
+LEFT_WALL: int = _core.LEFT_WALL
+"""Support code: the wall at ``x = 0``."""
+RIGHT_WALL: int = _core.RIGHT_WALL
+"""Support code: the wall at ``x = width``."""
+
+__all__ = ["NONE", "BASE", "LEFT_WALL", "RIGHT_WALL", "Packing", "as_positions", "as_width"]
+
+
+def _as_supports(supports: object, n: int) -> np.ndarray:
+    arr = np.asarray(supports)
+    if arr.dtype == object or not np.issubdtype(arr.dtype, np.integer):
+        raise TypeError(f"supports must be an integer array, got dtype {arr.dtype}")
+    if arr.shape != (n, 2):
+        if not (n == 0 and arr.size == 0):
+            raise ValueError(f"supports must have shape ({n}, 2) to match positions, got {arr.shape}")
+        arr = arr.reshape(0, 2)
+    arr = np.array(arr, dtype=np.int64, order="C", copy=True)
+    bad = (arr < RIGHT_WALL) | (arr >= n)
+    if bad.any():
+        i = int(np.flatnonzero(bad.any(axis=1))[0])
+        raise ValueError(
+            f"supports[{i}] = {arr[i].tolist()}: a support is a disk index in [0, {n}) "
+            f"or NONE={NONE}, BASE={BASE}, LEFT_WALL={LEFT_WALL}, RIGHT_WALL={RIGHT_WALL}"
+        )
+    return arr
+
+
+class Packing:
+    """Disks of diameter 1 in a box with a flat base at ``y = 0`` and walls at ``x = 0``
+    and ``x = width``, with each disk's first and second supporting contact.
+
+    Parameters
+    ----------
+    positions : array_like, shape (N, 2)
+        Disk centres ``(x, y)``; each must lie inside the box
+        (``0.5 <= x <= width - 0.5``, ``y >= 0.5``) and no two disks may overlap by more
+        than the contact tolerance (1e-9 diameters).
+    supports : array_like of int, shape (N, 2)
+        First and second supporting contact of each disk: a disk index, or one of
+        :data:`NONE`, :data:`BASE`, :data:`LEFT_WALL`, :data:`RIGHT_WALL`.
+    width : float
+        Width of the box, in diameters (at least 1).
+
+    Raises
+    ------
+    TypeError
+        If an argument has the wrong type or dtype.
+    ValueError
+        If shapes disagree, a value is not finite, a centre is outside the box, two disks
+        overlap, or a support names no disk.
+
+    Notes
+    -----
+    The arrays are stored as read-only copies. A packing need not be deposited; use
+    :meth:`check_deposited` to verify the invariants of a deposit.
+    """
+
+    __slots__ = ("_positions", "_supports", "_width")
+
+    def __init__(self, positions: object, supports: object, width: float) -> None:
+        self._width = as_width(width)
+        self._positions = as_positions(positions)
+        self._supports = _as_supports(supports, len(self._positions))
+        _core.check_packing(self._positions, self._supports, self._width, False)
+        self._positions.setflags(write=False)
+        self._supports.setflags(write=False)
+
+    @classmethod
+    def _trusted(cls, positions: np.ndarray, supports: np.ndarray, width: float) -> "Packing":
+        """A packing from arrays the core produced (no copies, no checks)."""
+        self = object.__new__(cls)
+        positions.setflags(write=False)
+        supports.setflags(write=False)
+        self._positions, self._supports, self._width = positions, supports, float(width)
+        return self
+
+    @property
+    def positions(self) -> np.ndarray:
+        """Disk centres, a read-only (N, 2) float64 array."""
+        return self._positions
+
+    @property
+    def supports(self) -> np.ndarray:
+        """First and second supporting contacts, a read-only (N, 2) int64 array."""
+        return self._supports
+
+    @property
+    def width(self) -> float:
+        """Width of the box, in diameters."""
+        return self._width
+
+    def __len__(self) -> int:
+        return len(self._positions)
+
+    def __repr__(self) -> str:
+        top = float(self._positions[:, 1].max()) if len(self) else 0.0
+        return f"Packing(n={len(self)}, width={self._width}, top={top:.3f})"
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Packing):
+            return NotImplemented
+        return (
+            self._width == other._width
+            and np.array_equal(self._positions, other._positions)
+            and np.array_equal(self._supports, other._supports)
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def check_deposited(self) -> None:
+        """Raise ValueError unless this is a valid deposit.
+
+        A deposit has every disk stable (on the base, or on two supports on opposite
+        sides of its centre, the first a disk strictly below it), every support touching
+        its disk within 1e-9 diameters, every centre inside the box, and no overlaps.
+        """
+        _core.check_packing(self._positions, self._supports, self._width, True)
+
+    def is_deposited(self) -> bool:
+        """True when :meth:`check_deposited` passes."""
+        try:
+            self.check_deposited()
+        except ValueError:
+            return False
+        return True
