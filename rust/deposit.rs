@@ -14,7 +14,7 @@
 //!   lies on the other side of the centre from the first support (the disk is then
 //!   stable, even when that contact is above its centre: a wedge); otherwise the lower
 //!   of the two becomes the first support (ties to the new contact) and the disk goes
-//!   on rolling;
+//!   on rolling; a disk exactly above its pivot that rolls into a wall is held by it;
 //! - a disk whose sole support is a wall, or a disk whose centre is not strictly below
 //!   its own, loses it and falls;
 //! - when a disk is displaced, every disk it supported loses it: a first support is
@@ -291,9 +291,18 @@ impl<'a> Deposition<'a> {
             Support::Disk(k) => positions[k as usize].x - x,
             _ => 0.0,
         };
+        let y = self.packing.positions[i].y;
         let side_pivot = pivot.x - x;
         let side_contact = side_of(contact, &self.packing.positions);
-        if side_pivot * side_contact < 0.0 {
+        // A contact reached just as the disk comes level with its pivot leaves the pivot
+        // beside it, not below: the pair then holds the disk only if the new contact is
+        // below its centre (no disk rests on supports that are all above or level).
+        let held_from_below = pivot.y < y
+            || matches!(contact, Support::Disk(k) if self.packing.positions[k as usize].y < y);
+        // Opposite sides: stable. A disk exactly above its pivot that rolls into a wall
+        // it touches is also held (a column one diameter wide would otherwise never settle).
+        let opposite = side_pivot * side_contact < 0.0 || (side_pivot == 0.0 && contact.is_wall());
+        if opposite && held_from_below {
             self.set_supports(i, Support::Disk(j as u32), contact);
             return;
         }

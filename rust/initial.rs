@@ -34,7 +34,7 @@ pub fn random_initial(n: usize, width: f64, packing: f64, rng: &mut Rng) -> Resu
         attempts += 1;
         if attempts > max_attempts {
             return Err(Error::InvalidParameter(format!(
-                "could not place {n} disks at packing {packing} in width {width} (placed {})",
+                "could not place {n} disks at packing {packing} in width {width} (placed {}); try a lower packing",
                 placed.len()
             )));
         }

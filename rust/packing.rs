@@ -144,9 +144,10 @@ impl Packing {
 
     /// The invariants of a deposited packing: [`Packing::check_geometry`], every disk
     /// stable, every recorded support touching its disk within [`CONTACT_TOL`], the base
-    /// only as a sole support, the first support a disk whose centre is strictly below
-    /// the disk's own (so no disk hangs from supports that are all above it), and two
-    /// supports on opposite sides of the centre.
+    /// only as a sole support, the first support a disk, at least one support a disk
+    /// whose centre is strictly below the disk's own (no disk hangs from supports that
+    /// are all above or level with it), and two supports on opposite sides of the
+    /// centre (or, for a disk exactly above its first support, a wall as the second).
     pub fn check_deposited(&self) -> Result<()> {
         self.check_geometry()?;
         for i in 0..self.len() {
@@ -166,21 +167,23 @@ impl Packing {
             if s1 == Support::Base {
                 continue;
             }
-            match s1 {
-                Support::Disk(j) if self.positions[j as usize].y < p.y => {}
-                _ => {
-                    return Err(invalid(
-                        i,
-                        format!("first support {s1:?} is not a disk below its centre"),
-                    ));
-                }
+            if s1.disk().is_none() {
+                return Err(invalid(i, format!("first support {s1:?} is not a disk")));
+            }
+            let below = |s: Support| s.disk().is_some_and(|j| self.positions[j as usize].y < p.y);
+            if !below(s1) && !below(s2) {
+                return Err(invalid(
+                    i,
+                    format!("rests on supports {s1:?} and {s2:?}, none of them below its centre"),
+                ));
             }
             if s1 == s2 {
                 return Err(invalid(i, "both supports are the same"));
             }
             let (side1, _) = self.support_geometry(i, s1);
             let (side2, _) = self.support_geometry(i, s2);
-            if side1 * side2 >= 0.0 {
+            let above_pivot_against_wall = side1 == 0.0 && s2.is_wall();
+            if side1 * side2 >= 0.0 && !above_pivot_against_wall {
                 return Err(invalid(
                     i,
                     format!("supports {s1:?} and {s2:?} are not on opposite sides of its centre"),

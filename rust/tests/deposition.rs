@@ -97,3 +97,14 @@ fn same_seed_same_packing() {
     let b = deposit_from(8.0, positions, 0.01, 9);
     assert_eq!(a, b);
 }
+
+#[test]
+fn column_one_diameter_wide_stacks() {
+    let positions: Vec<Point> = (0..6).map(|k| Point::new(0.5, 0.5 + 1.5 * k as f64)).collect();
+    let p = deposit_from(1.0, positions, 0.05, 1);
+    let mut ys: Vec<f64> = p.positions.iter().map(|q| q.y).collect();
+    ys.sort_by(f64::total_cmp);
+    for (k, y) in ys.iter().enumerate() {
+        assert!((y - (0.5 + k as f64)).abs() < 1e-9, "{ys:?}");
+    }
+}

@@ -1,0 +1,399 @@
+"""The Manna–Khakhar pseudo-dynamics: disks fall a length δ or roll an arc δ over
+their one supporting disk until every disk is stable.
+
+A mirror of ``rust/deposit.rs``, written to be read. It takes every decision the
+Rust kernel takes, in the same order, and draws the same random numbers at the same
+moments, so from the same input and seed both end in the same configuration. The one
+deliberate difference is the search for obstacles: Rust asks its cell list for the
+disks near a move, this kernel offers every other disk. The geometry functions pick
+the contact of least travel with a fixed tie-break and ignore disks out of reach, so
+a superset of candidates gives the same contact (at O(N) cost per move, which is
+fine for the small systems a specification is checked on).
+
+Move order: the deposition runs in sweeps. A sweep takes the unstable disks in
+increasing index, shuffles them with the documented random stream
+(:meth:`Rng.shuffle`) and moves each once (skipping any that became stable in the
+meantime). Disks made unstable during a sweep (a support of theirs moved) join the
+next sweep, so none is ever lost. Deposition ends after the first sweep that leaves
+no disk unstable.
+
+Support rules:
+
+- a falling disk's first contact (base or disk) becomes its first support; the base
+  makes it stable;
+- a rolling disk's first contact (disk or wall) becomes its second support if it lies
+  on the other side of the centre from the first support (the disk is then stable,
+  even when that contact is above its centre: a wedge); otherwise the lower of the
+  two becomes the first support (ties to the new contact) and the disk goes on
+  rolling; a disk exactly above its pivot that rolls into a wall is held by it;
+- a disk whose sole support is a wall, or a disk whose centre is not strictly below
+  its own, loses it and falls;
+- when a disk is displaced, every disk it supported loses it: a first support is
+  replaced by the second (if any) and the disk moves again.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Dict, Iterator, List, Optional, Tuple, Union
+
+import numpy as np
+
+from .._checks import as_count, as_delta, as_seed
+from .._core import DepositionStuckError
+from ..packing import BASE, LEFT_WALL, NONE, RIGHT_WALL, Packing, as_positions, as_width
+from .geometry import ZERO_MOVE, Point, Roll, fall_to_contact, roll_to_contact
+from .rng import MASK64, Rng
+
+__all__ = ["DEFAULT_DELTA", "DepositionStuckError", "deposit", "move_cap"]
+
+DEFAULT_DELTA = 0.0062
+"""The step of the paper (Uñac, Vidales & Pugnaloni), in diameters."""
+
+
+def move_cap(top: float, delta: float, max_moves_per_disk: Optional[int] = None) -> int:
+    """Moves one disk may make before the deposition is declared stuck.
+
+    Unless given, 50 times the steps of a fall from the highest centre ``top`` plus
+    a full turn of rolling (``DepositParams::move_cap``): a disk needs about
+    ``top / delta`` moves to fall and a few hundred more to roll into place.
+
+    Rust computes ``50 * (steps as u64 + 100)`` in ``u64``: the cast saturates and,
+    in a release build, the arithmetic wraps (it would overflow only for
+    ``delta`` below about 1e-17). This mirror reproduces the release behaviour.
+    """
+    if max_moves_per_disk is not None:
+        return max_moves_per_disk
+    steps = _ceil(top / delta) + _ceil(2.0 * math.pi / delta)  # the f64 sum Rust forms
+    steps_u64 = MASK64 if steps >= 2.0**64 else int(steps)  # `as u64` saturates
+    return (50 * ((steps_u64 + 100) & MASK64)) & MASK64
+
+
+def _ceil(v: float) -> float:
+    """Rust's ``f64::ceil``: a float, and infinity stays infinity."""
+    return float(math.ceil(v)) if math.isfinite(v) else v
+
+
+class _Deposition:
+    """The working state of one deposition (``Deposition`` in Rust).
+
+    Positions are ``(x, y)`` tuples of floats and supports ``[first, second]`` lists
+    of support codes, so that all arithmetic is on Python floats, IEEE-identical to
+    Rust's ``f64``.
+    """
+
+    def __init__(
+        self,
+        positions: List[Point],
+        supports: List[List[int]],
+        width: float,
+        delta: float,
+        max_moves_per_disk: Optional[int],
+    ) -> None:
+        n = len(positions)
+        self.positions = positions
+        self.supports = supports
+        self.width = width
+        self.delta = delta
+        top = max([0.5] + [p[1] for p in positions])
+        self.cap = move_cap(top, delta, max_moves_per_disk)
+        # dependents[i]: the disks that have disk i as a support.
+        self.dependents: List[List[int]] = [[] for _ in range(n)]
+        for i, pair in enumerate(supports):
+            for s in pair:
+                if s >= 0:
+                    self.dependents[s].append(i)
+        self.moves_of = [0] * n
+        self.woken: List[int] = []
+        self.stats = {"moves": 0, "falls": 0, "rolls": 0, "zero_moves": 0, "sweeps": 0, "max_moves_of_a_disk": 0}
+
+    # -- state ---------------------------------------------------------------
+
+    def is_stable(self, i: int) -> bool:
+        """A disk rests on the base, or on two supporting contacts."""
+        s1, s2 = self.supports[i]
+        return s1 == BASE or (s1 != NONE and s2 != NONE)
+
+    def others(self, *excluded: int) -> Iterator[Tuple[int, Point]]:
+        """Every disk but ``excluded``, as candidates for a contact (the brute-force
+        stand-in for the cell list: a superset of the disks within reach)."""
+        for k, q in enumerate(self.positions):
+            if k not in excluded:
+                yield k, q
+
+    # -- the sweeps ----------------------------------------------------------
+
+    def run(self, rng: Rng) -> None:
+        n = len(self.positions)
+        sweep = [i for i in range(n) if not self.is_stable(i)]
+        while sweep:
+            self.stats["sweeps"] += 1
+            rng.shuffle(sweep)
+            for i in sweep:
+                # As in Rust, a disk is moved only if still unstable (a defensive
+                # check: no move of another disk makes a disk stable).
+                if not self.is_stable(i):
+                    self.move_disk(i, rng)
+            # The next sweep: this sweep's disks still unstable and the disks woken
+            # meanwhile, each once, in increasing index.
+            following = {i for i in sweep + self.woken if not self.is_stable(i)}
+            self.woken.clear()
+            sweep = sorted(following)
+        self.stats["max_moves_of_a_disk"] = max(self.moves_of, default=0)
+
+    def move_disk(self, i: int, rng: Rng) -> None:
+        """One move of the unstable disk ``i``: fall if it has no support, roll if it
+        has one disk."""
+        self.stats["moves"] += 1
+        self.moves_of[i] += 1
+        if self.moves_of[i] > self.cap:
+            x, y = self.positions[i]
+            raise DepositionStuckError(
+                f"deposition did not settle: disk {i} made {self.moves_of[i]} moves "
+                f"(cap {self.cap}) and is still unstable at ({x}, {y})"
+            )
+        first = self.supports[i][0]
+        if first == NONE:
+            self.fall(i)
+        elif first >= 0:
+            self.roll(i, first, rng)
+        else:
+            # Not reached: a wall is never left as a sole support (see lose_support).
+            self.set_supports(i, NONE, NONE)
+            self.fall(i)
+
+    # -- falls ---------------------------------------------------------------
+
+    def fall(self, i: int) -> None:
+        """Fall by ``delta``, or less onto the first thing in the way, which becomes
+        the sole support."""
+        px, py = self.positions[i]
+        hit = fall_to_contact((px, py), self.delta, self.others(i))
+        if hit is None:
+            self.stats["falls"] += 1
+            self.displace(i, (px, py - self.delta))
+            return
+        if hit.travel > ZERO_MOVE:
+            self.stats["falls"] += 1
+            if hit.obstacle >= 0:
+                # Put the disk exactly at contact height, not at py - travel.
+                qx, qy = self.positions[hit.obstacle]
+                dx = px - qx
+                y = qy + math.sqrt(1.0 - dx * dx)
+            else:
+                y = 0.5
+            self.displace(i, (px, y))
+        else:
+            self.stats["zero_moves"] += 1
+        self.set_supports(i, hit.obstacle, NONE)
+
+    # -- rolls ---------------------------------------------------------------
+
+    def roll_direction(self, dx: float, rng: Rng) -> float:
+        """Roll away from the pivot: ``-1.0`` (clockwise) when right of it, ``+1.0``
+        when left. Only a disk exactly on top (``dx == 0.0``) tosses a coin, and only
+        then is the random stream consumed."""
+        if dx > 0.0:
+            return -1.0
+        if dx < 0.0:
+            return 1.0
+        return -1.0 if rng.coin() else 1.0
+
+    def roll(self, i: int, j: int, rng: Rng) -> None:
+        """Roll an arc of at most ``delta`` over the supporting disk ``j``."""
+        p = self.positions[i]
+        pivot = self.positions[j]
+        if pivot[1] >= p[1]:
+            # At or below the height of its support's centre: it cannot rest on it.
+            self.set_supports(i, NONE, NONE)
+            self.fall(i)
+            return
+        dx = p[0] - pivot[0]
+        direction = self.roll_direction(dx, rng)
+        roll = Roll.start(pivot, p, direction, self.delta)
+        hit = roll_to_contact(roll, self.width, self.others(i, j))
+        if hit is None:
+            self.stats["rolls"] += 1
+            if roll.reaches_horizontal():
+                # Off the pivot: it loses its support and falls next move.
+                self.displace(i, roll.horizontal_position())
+                self.set_supports(i, NONE, NONE)
+            else:
+                self.displace(i, self.clamp_to_box(roll.position(roll.max_angle)))
+            return
+        if hit.travel > ZERO_MOVE:
+            self.stats["rolls"] += 1
+            if hit.obstacle in (LEFT_WALL, RIGHT_WALL):
+                # Exactly against the wall, at distance 1 from the pivot.
+                x = 0.5 if hit.obstacle == LEFT_WALL else self.width - 0.5
+                c = x - pivot[0]
+                to = (x, pivot[1] + math.sqrt(max(1.0 - c * c, 0.0)))
+            else:
+                to = self.clamp_to_box(roll.position(hit.travel))
+            self.displace(i, to)
+        else:
+            self.stats["zero_moves"] += 1
+        self.second_contact(i, j, hit.obstacle)
+
+    def second_contact(self, i: int, j: int, contact: int) -> None:
+        """The rolling disk ``i`` on pivot ``j`` has touched ``contact``: a second
+        support if on the other side of the centre (or a wall, for a disk exactly
+        above its pivot), else the lower of the two carries the disk on."""
+        x = self.positions[i][0]
+        pivot = self.positions[j]
+        side_pivot = pivot[0] - x
+        side_contact = self.side_of(contact, x)
+        # Opposite sides: stable. A disk exactly above its pivot that rolls into a
+        # wall it touches is also held (a column one diameter wide would otherwise
+        # never settle).
+        if side_pivot * side_contact < 0.0 or (side_pivot == 0.0 and contact in (LEFT_WALL, RIGHT_WALL)):
+            self.set_supports(i, j, contact)
+            return
+        # Both contacts on one side: the lower one carries the disk, which rolls on.
+        if contact >= 0 and self.positions[contact][1] <= pivot[1]:
+            self.set_supports(i, contact, NONE)
+        else:
+            self.set_supports(i, j, NONE)
+
+    def side_of(self, s: int, x: float) -> float:
+        """Signed horizontal offset of a contact from a centre at ``x`` (walls: ±1)."""
+        if s == LEFT_WALL:
+            return -1.0
+        if s == RIGHT_WALL:
+            return 1.0
+        if s >= 0:
+            return self.positions[s][0] - x
+        return 0.0
+
+    def clamp_to_box(self, p: Point) -> Point:
+        """Keep a centre inside the box (against round-off at the walls and base)."""
+        x, y = p
+        lo, hi = 0.5, self.width - 0.5
+        x = lo if x < lo else hi if x > hi else x
+        return (x, max(y, 0.5))
+
+    # -- supports ------------------------------------------------------------
+
+    def displace(self, i: int, to: Point) -> None:
+        """Move disk ``i`` to ``to``; the disks it supported lose it."""
+        self.positions[i] = to
+        dependents, self.dependents[i] = self.dependents[i], []
+        for m in dependents:
+            self.lose_support(m, i)
+        # lose_support only removes supports: nothing was added to dependents[i].
+        assert not self.dependents[i]
+
+    def lose_support(self, m: int, gone: int) -> None:
+        """Disk ``m`` loses disk ``gone`` as a support and is woken."""
+        s1, s2 = self.supports[m]
+        first = s2 if s1 == gone else s1
+        second = NONE if (s1 == gone or s2 == gone) else s2
+        # A sole support must be a disk strictly below the centre, or the base;
+        # anything else leaves the disk falling.
+        if second == NONE:
+            below = first >= 0 and self.positions[first][1] < self.positions[m][1]
+            if not (below or first == BASE):
+                first = NONE
+        # Any other disk support kept its dependents entry only if it stays a support.
+        keep = (first, second)
+        for s in (s1, s2):
+            if s >= 0 and s != gone and s not in keep:
+                _remove_item(self.dependents[s], m)
+        self.supports[m] = [first, second]
+        self.woken.append(m)
+
+    def set_supports(self, i: int, first: int, second: int) -> None:
+        """Set both supports of ``i``, keeping the dependents lists in step."""
+        old = self.supports[i]
+        new = (first, second)
+        for s in old:
+            if s >= 0 and s not in new:
+                _remove_item(self.dependents[s], i)
+        for s in new:
+            if s >= 0 and s not in old:
+                self.dependents[s].append(i)
+        self.supports[i] = [first, second]
+
+
+def _remove_item(items: List[int], item: int) -> None:
+    """Remove one occurrence of ``item`` by swap-remove, as Rust does (the order of a
+    dependents list never affects the result, but mirroring it costs nothing)."""
+    if item in items:
+        at = items.index(item)
+        items[at] = items[-1]
+        items.pop()
+
+
+def deposit(
+    positions: object,
+    width: float,
+    delta: float = DEFAULT_DELTA,
+    seed: int = 0,
+    *,
+    max_moves_per_disk: Optional[int] = None,
+    stats: bool = False,
+) -> Union[Packing, Tuple[Packing, Dict[str, int]]]:
+    """Deposit disks from ``positions`` with the pure-Python reference kernel.
+
+    Same signature, checks and result as :func:`granjam.deposit`.
+
+    Parameters
+    ----------
+    positions : array_like, shape (N, 2)
+        Starting centres; they must lie inside the box and not overlap. All disks
+        start without supports.
+    width : float
+        Width of the box, in diameters (at least 1).
+    delta : float
+        Length of a fall step and arc length of a roll step, in diameters (> 0).
+    seed : int
+        Seed of the random stream (``Rng(seed)``), in ``[0, 2**64)``.
+    max_moves_per_disk : int, optional
+        Moves one disk may make before the deposition is declared stuck; by default a
+        cap far above what the dynamics needs (:func:`move_cap`).
+    stats : bool
+        Also return the counts of what the deposition did, with the keys of the Rust
+        ``DepositStats``: ``moves`` (moves attempted), ``falls`` and ``rolls`` (steps
+        that displaced a disk), ``zero_moves`` (moves that found a contact at once),
+        ``sweeps`` and ``max_moves_of_a_disk``. They equal the Rust kernel's too,
+        which makes them a sharp check that both kernels walk the same path.
+
+    Returns
+    -------
+    Packing or (Packing, dict)
+        The deposited packing: the same as ``granjam.deposit`` with the same
+        arguments (positions to round-off, supports exactly).
+
+    Raises
+    ------
+    TypeError
+        If an argument has the wrong type.
+    ValueError
+        If a value is out of range or the positions are not a valid configuration.
+    DepositionStuckError
+        If a disk exceeds the move cap.
+    """
+    width = as_width(width)
+    array = as_positions(positions)
+    delta = as_delta(delta)
+    seed = as_seed(seed)
+    if max_moves_per_disk is not None:
+        max_moves_per_disk = as_count(max_moves_per_disk, "max_moves_per_disk", minimum=1)
+    n = len(array)
+    # The geometry checks of Packing::unsupported: inside the box, no overlap.
+    Packing(array, np.full((n, 2), NONE, dtype=np.int64), width)
+
+    state = _Deposition(
+        positions=[(x, y) for x, y in array.tolist()],
+        supports=[[NONE, NONE] for _ in range(n)],
+        width=width,
+        delta=delta,
+        max_moves_per_disk=max_moves_per_disk,
+    )
+    state.run(Rng(seed))
+    packing = Packing(
+        np.array(state.positions, dtype=np.float64).reshape(n, 2),
+        np.array(state.supports, dtype=np.int64).reshape(n, 2),
+        width,
+    )
+    return (packing, dict(state.stats)) if stats else packing

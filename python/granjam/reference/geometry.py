@@ -1,0 +1,286 @@
+"""Contact geometry: where a falling or rolling disk first touches something.
+
+A line-by-line mirror of ``rust/geometry/{mod,fall,roll,tolerance}.rs``. The two
+kernels take the same decisions bit for bit only if every formula is evaluated with
+the same IEEE operations in the same order, so this module works on plain Python
+floats with the :mod:`math` functions (the same libm Rust calls) and writes each
+expression exactly as the Rust code does. Do not "simplify" an expression here (say
+``sqrt(1 - dx*dx)`` into ``sqrt((1 - dx)*(1 + dx))``, or a norm into
+:func:`math.hypot`): the result would be as good, but no longer the same.
+
+Points are ``(x, y)`` tuples of floats. An obstacle is a support code (see
+:mod:`granjam.packing`): a disk index ``>= 0``, or ``BASE``, ``LEFT_WALL``,
+``RIGHT_WALL``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Iterable, NamedTuple, Optional, Tuple
+
+from ..packing import BASE, LEFT_WALL, NONE, RIGHT_WALL
+
+__all__ = [
+    "CONTACT_TOL",
+    "ZERO_MOVE",
+    "Point",
+    "Candidates",
+    "Hit",
+    "earliest",
+    "rank",
+    "touching",
+    "norm",
+    "fall_to_contact",
+    "Roll",
+    "wrap",
+    "roll_to_contact",
+]
+
+Point = Tuple[float, float]
+"""A disk centre ``(x, y)``."""
+
+Candidates = Iterable[Tuple[int, Point]]
+"""Index and centre of each disk that may be in the way (a superset is fine)."""
+
+# ---------------------------------------------------------------------------
+# Tolerances (rust/geometry/tolerance.rs)
+# ---------------------------------------------------------------------------
+
+CONTACT_TOL = 1e-9
+"""Two disks touch when their centres are ``1 ± CONTACT_TOL`` apart; a disk touches
+the base or a wall when its centre is within ``CONTACT_TOL`` of 0.5 from it.
+Contacts are placed exactly by construction, so the only errors are round-off of a
+few 1e-16: the tolerance is far above that and far below any physical length."""
+
+ZERO_MOVE = 1e-12
+"""A move shorter than this is a zero-length move: the disk gains the contact but is
+not displaced, so the disks it supports keep it as their support. Without it a
+round-off move of 1e-16 would wake every dependent, and two disks could wake each
+other forever."""
+
+
+def norm(dx: float, dy: float) -> float:
+    """Length of ``(dx, dy)`` as nalgebra computes it: ``sqrt(dx*dx + dy*dy)``.
+
+    (Not :func:`math.hypot`, which rounds differently.)
+    """
+    return math.sqrt(dx * dx + dy * dy)
+
+
+def touching(a: Point, b: Point) -> bool:
+    """True when two disk centres are in contact within :data:`CONTACT_TOL`."""
+    return abs(norm(a[0] - b[0], a[1] - b[1]) - 1.0) <= CONTACT_TOL
+
+
+# ---------------------------------------------------------------------------
+# Hits and their tie-break (rust/geometry/mod.rs)
+# ---------------------------------------------------------------------------
+
+
+class Hit(NamedTuple):
+    """The first contact along a move."""
+
+    travel: float
+    """Distance travelled before the contact: a length for falls, an angle (equal to
+    the arc length of the centre's path, whose radius is 1) for rolls."""
+    obstacle: int
+    """What is touched, as a support code."""
+
+
+def rank(obstacle: int) -> int:
+    """Order of equal-travel ties: base, left wall, right wall, then disks by index.
+
+    Exact ties happen only in hand-built, symmetric scenes; a fixed rule makes both
+    kernels resolve them the same way whatever order the candidates come in, which
+    is what lets this kernel test every disk where Rust tests only its cell-list
+    neighbours.
+    """
+    if obstacle == BASE:
+        return 0
+    if obstacle == LEFT_WALL:
+        return 1
+    if obstacle == RIGHT_WALL:
+        return 2
+    if obstacle >= 0:
+        return 3 + obstacle
+    assert obstacle == NONE, obstacle
+    return 2**64 - 1
+
+
+def earliest(best: Optional[Hit], candidate: Hit) -> Hit:
+    """Keeps the earlier of two hits: less travel, then lower :func:`rank`."""
+    if best is not None and (
+        best.travel < candidate.travel
+        or (best.travel == candidate.travel and rank(best.obstacle) <= rank(candidate.obstacle))
+    ):
+        return best
+    return candidate
+
+
+# ---------------------------------------------------------------------------
+# Fall to contact (rust/geometry/fall.rs)
+# ---------------------------------------------------------------------------
+
+
+def fall_to_contact(p: Point, max_travel: float, candidates: Candidates) -> Optional[Hit]:
+    """The first contact of a disk at ``p`` falling straight down by at most
+    ``max_travel``, along the whole path (no tunnelling at any step length), against
+    the base and the ``candidates``; ``None`` if the path is free.
+
+    A disk counts only when its centre is strictly below ``p`` and less than one
+    diameter away horizontally: a disk level with ``p`` is grazed, not hit, which
+    keeps a disk that has just rolled off its support to the horizontal from landing
+    on it again. A disk already in contact (or overlapping by round-off) from above
+    is hit at travel 0.
+    """
+    px, py = p
+    best: Optional[Hit] = None
+    to_base = max(py - 0.5, 0.0)
+    if to_base <= max_travel:
+        best = earliest(best, Hit(to_base, BASE))
+    for j, (qx, qy) in candidates:
+        dx = px - qx
+        above = py - qy
+        if abs(dx) >= 1.0 or above <= 0.0:
+            continue
+        # Height above q at which the two disks touch: sqrt(1 - dx^2).
+        travel = max(above - math.sqrt(1.0 - dx * dx), 0.0)
+        if travel <= max_travel:
+            best = earliest(best, Hit(travel, j))
+    return best
+
+
+# ---------------------------------------------------------------------------
+# Roll to contact (rust/geometry/roll.rs)
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Roll:
+    """One roll step about a pivot: the centre of the rolling disk moves on the
+    circle of radius 1 (one diameter) about the pivot's centre, so an arc length of
+    the centre's path is an angle.
+
+    Build it with :meth:`Roll.start`; the circle is recomputed from the pivot at
+    every step, so a disk never rolls on a circle of the wrong radius, however its
+    position was rounded.
+    """
+
+    pivot: Point
+    """Centre of the supporting disk."""
+    theta0: float
+    """Polar angle of the rolling centre about the pivot at the start, in ``(0, π)``."""
+    dir: float
+    """``-1.0`` rolls clockwise (the disk is right of the pivot and moves right and
+    down); ``+1.0`` rolls anticlockwise (left and down)."""
+    max_angle: float
+    """Largest angle of the step: ``delta``, cut at the horizontal through the pivot
+    (the disk then loses the pivot and falls; it never rolls underneath it)."""
+
+    @classmethod
+    def start(cls, pivot: Point, p: Point, dir: float, delta: float) -> "Roll":
+        """A roll step of angle at most ``delta`` of the disk at ``p`` about ``pivot``
+        in the direction ``dir`` (``Roll::new`` in Rust). ``p`` must be above the
+        pivot's centre."""
+        rel_x = p[0] - pivot[0]
+        rel_y = p[1] - pivot[1]
+        theta0 = math.atan2(rel_y, rel_x)
+        to_horizontal = theta0 if dir < 0.0 else math.pi - theta0
+        return cls(pivot, theta0, dir, max(min(delta, to_horizontal), 0.0))
+
+    def _to_horizontal(self) -> float:
+        return self.theta0 if self.dir < 0.0 else math.pi - self.theta0
+
+    def reaches_horizontal(self) -> bool:
+        """True when the step ends on the horizontal through the pivot."""
+        return self.max_angle >= self._to_horizontal()
+
+    def position(self, angle: float) -> Point:
+        """The centre after rolling by ``angle``."""
+        theta = self.theta0 + self.dir * angle
+        return (self.pivot[0] + math.cos(theta), self.pivot[1] + math.sin(theta))
+
+    def horizontal_position(self) -> Point:
+        """The centre on the horizontal through the pivot, exactly (not via cos/sin,
+        so the fall that follows sees the pivot exactly level and grazes it)."""
+        return (self.pivot[0] - self.dir, self.pivot[1])
+
+
+def wrap(a: float) -> float:
+    """Wraps an angle into ``(-π, π]``.
+
+    Rust's ``a % b`` on floats is C's ``fmod`` (the sign of ``a``), not Python's
+    ``%`` (the sign of ``b``).
+    """
+    a = math.fmod(a, 2.0 * math.pi)
+    if a <= -math.pi:
+        a += 2.0 * math.pi
+    elif a > math.pi:
+        a -= 2.0 * math.pi
+    return a
+
+
+def _wall_hit(roll: Roll, width: float) -> Optional[Hit]:
+    """Contact with the wall the disk rolls towards, within the step, if any.
+
+    The rolling centre reaches the wall where ``cos θ = c``. A disk already at (or,
+    by round-off, past) the wall hits it at once.
+    """
+    if roll.dir < 0.0:
+        wall, c = RIGHT_WALL, width - 0.5 - roll.pivot[0]
+    else:
+        wall, c = LEFT_WALL, 0.5 - roll.pivot[0]
+    cos0 = math.cos(roll.theta0)
+    already_there = cos0 >= c if roll.dir < 0.0 else cos0 <= c
+    if already_there:
+        travel = 0.0
+    elif abs(c) < 1.0:
+        travel = max((math.acos(c) - roll.theta0) * roll.dir, 0.0)
+    else:
+        return None  # beyond the reach of this circle
+    if travel <= roll.max_angle:
+        return Hit(travel, wall)
+    return None
+
+
+def _disk_travel(roll: Roll, q: Point) -> Optional[float]:
+    """Angle the roll travels before touching the disk centred at ``q``, or ``None``
+    if it does not touch it going this way.
+
+    The arc of the rolling circle inside ``q`` (centre distance below 1) is
+    ``|θ - φ| < α``, with ``φ`` the direction of ``q`` from the pivot and
+    ``cos α = |q - pivot| / 2``. A disk that already touches ``q`` (or overlaps it by
+    round-off) hits it at angle 0 only if the step goes deeper into that arc; a disk
+    rolling *away* from a neighbour it touches is not stopped by it.
+    """
+    dx = q[0] - roll.pivot[0]
+    dy = q[1] - roll.pivot[1]
+    dist = norm(dx, dy)
+    if dist >= 2.0 or dist == 0.0:
+        return None
+    alpha = math.acos(0.5 * dist)
+    centre = wrap(roll.dir * (math.atan2(dy, dx) - roll.theta0))
+    if abs(centre) < alpha:
+        if centre > 0.0:
+            return 0.0  # touching or overlapping by round-off, and moving in
+        return None  # touching and moving away
+    return centre - alpha
+
+
+def roll_to_contact(roll: Roll, width: float, candidates: Candidates) -> Optional[Hit]:
+    """The first contact of a roll step with a disk among ``candidates`` or the wall
+    the disk rolls towards (the box is ``width`` wide); ``None`` if the step is free.
+
+    ``candidates`` must not contain the rolling disk or its pivot; a superset of the
+    disks within reach is fine.
+    """
+    best: Optional[Hit] = None
+    wall = _wall_hit(roll, width)
+    if wall is not None:
+        best = earliest(best, wall)
+    for k, q in candidates:
+        travel = _disk_travel(roll, q)
+        if travel is not None and travel >= 0.0 and travel <= roll.max_angle:
+            best = earliest(best, Hit(travel, k))
+    return best
