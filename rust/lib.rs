@@ -10,7 +10,9 @@
 //! Every rule the model implements is stated in `docs/model.md`.
 #![warn(missing_docs)]
 
+pub mod arches;
 pub mod deposit;
+pub mod ensemble;
 pub mod error;
 pub mod geometry;
 pub mod grid;
@@ -21,6 +23,7 @@ pub mod packing;
 pub mod packing_fraction;
 pub mod rng;
 pub mod support;
+pub mod tap;
 
 #[cfg(feature = "python")]
 pub mod python;
@@ -33,3 +36,5 @@ pub use math::{Point, Real, Vector};
 pub use packing::Packing;
 pub use rng::Rng;
 pub use support::Support;
+pub use tap::{TapParams, TapStats, tap};
+pub use arches::{Arch, find_arches};

@@ -8,23 +8,17 @@ from . import _core
 from ._checks import as_real
 from .packing import Packing
 
-__all__ = ["bulk_window", "packing_fraction"]
+__all__ = ["bulk_window", "free_surface", "packing_fraction"]
 
 DEFAULT_MARGIN = 2.0
 """Diameters left out next to the base, the walls and the free surface."""
 
 
 def free_surface(packing: Packing) -> float:
-    """Height of the free surface: the lowest of the highest centres in one-diameter-wide
-    columns across the box (so the window never reaches into a dip of the surface)."""
-    pos = packing.positions
-    if len(pos) == 0:
-        return 0.0
-    ncols = max(1, int(np.floor(packing.width)))
-    col = np.minimum((pos[:, 0] / packing.width * ncols).astype(np.int64), ncols - 1)
-    tops = np.full(ncols, -np.inf)
-    np.maximum.at(tops, col, pos[:, 1])
-    return float(tops.min()) if np.all(np.isfinite(tops)) else float(pos[:, 1].max())
+    """Height of the free surface: the lowest of the highest centres in ``floor(width)``
+    equal columns across the box (so the window never reaches into a dip of the surface)."""
+    window = _core.bulk_window(packing.positions, packing.width, 0.0)
+    return float("nan") if window is None else window[3]
 
 
 def bulk_window(packing: Packing, margin: float = DEFAULT_MARGIN) -> tuple[float, float, float, float]:
@@ -39,14 +33,10 @@ def bulk_window(packing: Packing, margin: float = DEFAULT_MARGIN) -> tuple[float
     margin = as_real(margin, "margin")
     if margin < 0:
         raise ValueError(f"margin must be >= 0, got {margin}")
-    x0, x1 = margin, packing.width - margin
-    y0, y1 = margin, free_surface(packing) - margin
-    if x1 <= x0 or y1 <= y0:
-        raise ValueError(
-            f"the packing is too small for a bulk window with margin {margin}: "
-            f"window [{x0}, {x1}] x [{y0}, {y1:.3f}]"
-        )
-    return x0, x1, y0, y1
+    window = _core.bulk_window(packing.positions, packing.width, margin)
+    if window is None:
+        raise ValueError(f"the packing ({len(packing)} disks, width {packing.width}) is too small for a bulk window with margin {margin}")
+    return window
 
 
 def packing_fraction(packing: Packing, margin: float = DEFAULT_MARGIN, window: tuple[float, float, float, float] | None = None) -> float:

@@ -5,21 +5,54 @@
 mod convert;
 mod errors;
 
-use numpy::{PyArray2, PyReadonlyArray2};
+use numpy::ndarray::{Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2};
+use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::time::Duration;
 
-use crate::{DepositParams, Packing, Rng, Support, interrupt::Interrupt};
+use crate::ensemble::{ChainParams, run_replicas};
+use crate::{DepositParams, DepositStats, Packing, Rng, Support, TapParams, interrupt::Interrupt};
 use convert::{points_from, points_to_array, supports_from, supports_to_array};
 use errors::{DepositionStuckError, to_py};
 
-/// Polls Python's signal handlers from inside `Python::detach`, so Ctrl-C stops a
-/// long core call with KeyboardInterrupt.
-struct PythonSignals;
-
-impl Interrupt for PythonSignals {
-    fn interrupted(&self) -> bool {
-        Python::attach(|py| py.check_signals().is_err())
+/// Runs `work` with the GIL released on a helper thread while this (the calling, main)
+/// thread polls Python's signal handlers every 50 ms; Ctrl-C raises a flag that `work`
+/// sees through its [`Interrupt`], so it stops and KeyboardInterrupt is raised. A panic
+/// in `work` becomes a RuntimeError instead of crossing the boundary.
+fn detach_interruptible<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce(&dyn Interrupt) -> crate::Result<T> + Send,
+) -> PyResult<T> {
+    let stop = AtomicBool::new(false);
+    let stopped = || stop.load(Ordering::Relaxed);
+    let outcome = py.detach(|| {
+        std::thread::scope(|scope| {
+            let (tx, rx) = mpsc::channel();
+            let worker = scope.spawn(move || {
+                let result = work(&stopped);
+                let _ = tx.send(());
+                result
+            });
+            loop {
+                match rx.recv_timeout(Duration::from_millis(50)) {
+                    Err(mpsc::RecvTimeoutError::Timeout) => {
+                        if Python::attach(|py| py.check_signals().is_err()) {
+                            stop.store(true, Ordering::Relaxed);
+                        }
+                    }
+                    _ => break,
+                }
+            }
+            worker.join()
+        })
+    });
+    match outcome {
+        Ok(result) => result.map_err(to_py),
+        Err(_) => Err(PyRuntimeError::new_err("internal error: the granjam core panicked (please report)")),
     }
 }
 
@@ -33,9 +66,7 @@ fn random_initial<'py>(
     seed: u64,
     packing: f64,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let points = py
-        .detach(|| crate::random_initial(n, width, packing, &mut Rng::new(seed)))
-        .map_err(to_py)?;
+    let points = detach_interruptible(py, |_| crate::random_initial(n, width, packing, &mut Rng::new(seed)))?;
     Ok(points_to_array(py, &points))
 }
 
@@ -54,13 +85,15 @@ fn deposit<'py>(
     let points = points_from(&positions)?;
     let mut params = DepositParams::new(delta).map_err(to_py)?;
     params.max_moves_per_disk = max_moves_per_disk;
-    let (packing, stats) = py
-        .detach(|| {
-            let mut packing = Packing::unsupported(width, points)?;
-            let stats = crate::deposit(&mut packing, &params, &mut Rng::new(seed), &PythonSignals)?;
-            Ok((packing, stats))
-        })
-        .map_err(to_py)?;
+    let (packing, stats) = detach_interruptible(py, |interrupt| {
+        let mut packing = Packing::unsupported(width, points)?;
+        let stats = crate::deposit(&mut packing, &params, &mut Rng::new(seed), interrupt)?;
+        Ok((packing, stats))
+    })?;
+    Ok((points_to_array(py, &packing.positions), supports_to_array(py, &packing.supports), deposit_info(py, &stats)?))
+}
+
+fn deposit_info<'py>(py: Python<'py>, stats: &DepositStats) -> PyResult<Bound<'py, PyDict>> {
     let info = PyDict::new(py);
     info.set_item("moves", stats.moves)?;
     info.set_item("falls", stats.falls)?;
@@ -68,7 +101,130 @@ fn deposit<'py>(
     info.set_item("zero_moves", stats.zero_moves)?;
     info.set_item("sweeps", stats.sweeps)?;
     info.set_item("max_moves_of_a_disk", stats.max_moves_of_a_disk)?;
+    Ok(info)
+}
+
+/// Taps the packing at `positions`: expansion by `amplitude`, `mc_loops` Monte Carlo
+/// loops, deposition; returns positions, supports and counts.
+#[pyfunction]
+#[pyo3(signature = (positions, width, amplitude, mc_loops, delta, scale_from, seed))]
+#[allow(clippy::too_many_arguments)]
+fn tap<'py>(
+    py: Python<'py>,
+    positions: PyReadonlyArray2<'py, f64>,
+    width: f64,
+    amplitude: f64,
+    mc_loops: u32,
+    delta: f64,
+    scale_from: f64,
+    seed: u64,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>, Bound<'py, PyDict>)> {
+    let points = points_from(&positions)?;
+    let params = TapParams { amplitude, mc_loops, scale_from, deposit: DepositParams::new(delta).map_err(to_py)? };
+    let (packing, stats) = detach_interruptible(py, |interrupt| {
+        let mut packing = Packing::unsupported(width, points)?;
+        let stats = crate::tap(&mut packing, &params, &mut Rng::new(seed), interrupt)?;
+        Ok((packing, stats))
+    })?;
+    let info = deposit_info(py, &stats.deposit)?;
+    info.set_item("mc_accepted", stats.mc_accepted)?;
+    info.set_item("mc_rejected", stats.mc_rejected)?;
     Ok((points_to_array(py, &packing.positions), supports_to_array(py, &packing.supports), info))
+}
+
+/// Saved packings and per-tap series of `replicas` tapping chains.
+type EnsembleArrays<'py> = (
+    Bound<'py, PyArray3<f64>>,
+    Bound<'py, PyArray3<i64>>,
+    Bound<'py, PyArray2<i64>>,
+    Bound<'py, PyArray2<f64>>,
+);
+
+/// Runs `replicas` tapping chains in parallel. Returns saved positions (R*S, N, 2),
+/// saved supports (R*S, N, 2), saved (replica, tap) pairs (R*S, 2), and the series
+/// (rows: replica, tap, phi, arches, arch_disks, moves).
+#[pyfunction]
+#[pyo3(signature = (n, width, amplitude, mc_loops, delta, scale_from, equilibration_taps, production_taps, save_every, initial_packing, margin, replicas, seed, threads))]
+#[allow(clippy::too_many_arguments)]
+fn steady_state<'py>(
+    py: Python<'py>,
+    n: usize,
+    width: f64,
+    amplitude: f64,
+    mc_loops: u32,
+    delta: f64,
+    scale_from: f64,
+    equilibration_taps: u32,
+    production_taps: u32,
+    save_every: u32,
+    initial_packing: f64,
+    margin: f64,
+    replicas: usize,
+    seed: u64,
+    threads: usize,
+) -> PyResult<EnsembleArrays<'py>> {
+    let params = ChainParams {
+        n,
+        width,
+        tap: TapParams { amplitude, mc_loops, scale_from, deposit: DepositParams::new(delta).map_err(to_py)? },
+        equilibration_taps,
+        production_taps,
+        save_every,
+        initial_packing,
+        margin,
+    };
+    let chains = detach_interruptible(py, |interrupt| run_replicas(&params, seed, replicas, threads, interrupt))?;
+    let saved: Vec<(usize, u32, &Packing)> =
+        chains.iter().enumerate().flat_map(|(r, c)| c.saved.iter().map(move |(t, p)| (r, *t, p))).collect();
+    let mut pos = Vec::with_capacity(saved.len() * n * 2);
+    let mut sup = Vec::with_capacity(saved.len() * n * 2);
+    let mut ids = Vec::with_capacity(saved.len() * 2);
+    for (r, t, p) in &saved {
+        pos.extend(p.positions.iter().flat_map(|q| [q.x, q.y]));
+        sup.extend(p.supports.iter().flat_map(|s| [s[0].code(), s[1].code()]));
+        ids.extend([*r as i64, *t as i64]);
+    }
+    let mut series = Vec::new();
+    let mut rows = 0;
+    for (r, c) in chains.iter().enumerate() {
+        for rec in &c.series {
+            series.extend([r as f64, rec.tap as f64, rec.phi, rec.arches as f64, rec.arch_disks as f64, rec.moves as f64]);
+            rows += 1;
+        }
+    }
+    let shape = |len: usize, cols: usize| (len, cols);
+    Ok((
+        Array3::from_shape_vec((saved.len(), n, 2), pos).expect("shape").into_pyarray(py),
+        Array3::from_shape_vec((saved.len(), n, 2), sup).expect("shape").into_pyarray(py),
+        Array2::from_shape_vec(shape(saved.len(), 2), ids).expect("shape").into_pyarray(py),
+        Array2::from_shape_vec(shape(rows, 6), series).expect("shape").into_pyarray(py),
+    ))
+}
+
+/// Arches of a packing: flat member indices, offsets (len arches + 1) and spans.
+#[pyfunction]
+fn find_arches<'py>(
+    py: Python<'py>,
+    positions: PyReadonlyArray2<'py, f64>,
+    supports: PyReadonlyArray2<'py, i64>,
+    width: f64,
+) -> PyResult<(Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<f64>>)> {
+    let packing = Packing::new(width, points_from(&positions)?, supports_from(&supports)?).map_err(to_py)?;
+    let arches = crate::find_arches(&packing);
+    let mut members = Vec::new();
+    let mut offsets = vec![0i64];
+    for a in &arches {
+        members.extend(a.members.iter().map(|&m| m as i64));
+        offsets.push(members.len() as i64);
+    }
+    let spans: Vec<f64> = arches.iter().map(|a| a.span).collect();
+    Ok((members.into_pyarray(py), offsets.into_pyarray(py), spans.into_pyarray(py)))
+}
+
+/// The bulk window `(x0, x1, y0, y1)` of a packing, or None.
+#[pyfunction]
+fn bulk_window(positions: PyReadonlyArray2<'_, f64>, width: f64, margin: f64) -> PyResult<Option<(f64, f64, f64, f64)>> {
+    Ok(crate::packing_fraction::bulk_window(&points_from(&positions)?, width, margin))
 }
 
 /// Raises ValueError unless the arrays form a valid packing (with `deposited`, a
@@ -112,5 +268,9 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(deposit, m)?)?;
     m.add_function(wrap_pyfunction!(check_packing, m)?)?;
     m.add_function(wrap_pyfunction!(packing_fraction, m)?)?;
+    m.add_function(wrap_pyfunction!(tap, m)?)?;
+    m.add_function(wrap_pyfunction!(steady_state, m)?)?;
+    m.add_function(wrap_pyfunction!(find_arches, m)?)?;
+    m.add_function(wrap_pyfunction!(bulk_window, m)?)?;
     Ok(())
 }

@@ -22,10 +22,11 @@ Support rules:
 - a falling disk's first contact (base or disk) becomes its first support; the base
   makes it stable;
 - a rolling disk's first contact (disk or wall) becomes its second support if it lies
-  on the other side of the centre from the first support (the disk is then stable,
-  even when that contact is above its centre: a wedge); otherwise the lower of the
-  two becomes the first support (ties to the new contact) and the disk goes on
-  rolling; a disk exactly above its pivot that rolls into a wall is held by it;
+  on the other side of the centre from the first support and one of the two is below
+  the centre (the disk is then stable, even when that contact is above its centre: a
+  wedge); otherwise the lower of the two becomes the first support (ties to the new
+  contact) and the disk goes on rolling; a disk exactly above its pivot that rolls
+  into a wall is held by it;
 - a disk whose sole support is a wall, or a disk whose centre is not strictly below
   its own, loses it and falls;
 - when a disk is displaced, every disk it supported loses it: a first support is
@@ -236,17 +237,27 @@ class _Deposition:
         self.second_contact(i, j, hit.obstacle)
 
     def second_contact(self, i: int, j: int, contact: int) -> None:
-        """The rolling disk ``i`` on pivot ``j`` has touched ``contact``: a second
-        support if on the other side of the centre (or a wall, for a disk exactly
-        above its pivot), else the lower of the two carries the disk on."""
-        x = self.positions[i][0]
+        """The rolling disk ``i`` on pivot ``j`` has touched ``contact``.
+
+        The contact becomes the second support (the disk is stable) if it lies on the
+        other side of the centre from the pivot (or is a wall, for a disk exactly
+        above its pivot) and at least one of the two is below the centre; otherwise
+        the lower of the two carries the disk, which rolls on.
+        """
+        x, y = self.positions[i]
         pivot = self.positions[j]
         side_pivot = pivot[0] - x
         side_contact = self.side_of(contact, x)
+        # A contact reached just as the disk comes level with its pivot leaves the
+        # pivot beside it, not below: the pair then holds the disk only if the new
+        # contact is below its centre (no disk rests on supports all above or level).
+        held_from_below = pivot[1] < y or (contact >= 0 and self.positions[contact][1] < y)
         # Opposite sides: stable. A disk exactly above its pivot that rolls into a
         # wall it touches is also held (a column one diameter wide would otherwise
         # never settle).
-        if side_pivot * side_contact < 0.0 or (side_pivot == 0.0 and contact in (LEFT_WALL, RIGHT_WALL)):
+        is_wall = contact in (LEFT_WALL, RIGHT_WALL)
+        opposite = side_pivot * side_contact < 0.0 or (side_pivot == 0.0 and is_wall)
+        if opposite and held_from_below:
             self.set_supports(i, j, contact)
             return
         # Both contacts on one side: the lower one carries the disk, which rolls on.

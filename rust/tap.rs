@@ -1,0 +1,137 @@
+//! The tap: a vertical expansion by `A`, Monte Carlo disordering, and a new deposition
+//! (`docs/model.md`, "Tap").
+
+use crate::deposit::{DepositParams, DepositStats, deposit};
+use crate::error::{Error, Result};
+use crate::grid::CellGrid;
+use crate::interrupt::Interrupt;
+use crate::math::{Point, Vector};
+use crate::packing::Packing;
+use crate::rng::Rng;
+use crate::support::Support;
+
+/// Parameters of a tap.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TapParams {
+    /// Expansion factor `A > 1`; the tap intensity is `Γ = sqrt(A - 1)`.
+    pub amplitude: f64,
+    /// Monte Carlo loops over all disks after the expansion (the paper: about 20).
+    pub mc_loops: u32,
+    /// Height the expansion is measured from: `y -> scale_from + A (y - scale_from)`.
+    /// The paper multiplies `y` by `A` (`scale_from = 0`); `0.5` keeps the first layer
+    /// on the base.
+    pub scale_from: f64,
+    /// The deposition after the disordering.
+    pub deposit: DepositParams,
+}
+
+impl TapParams {
+    /// A tap of intensity `gamma` (`A = 1 + gamma²`), the paper's defaults otherwise.
+    pub fn from_gamma(gamma: f64, mc_loops: u32, delta: f64) -> Result<TapParams> {
+        if !gamma.is_finite() || gamma <= 0.0 {
+            return Err(Error::InvalidParameter(format!("gamma must be a finite number > 0, got {gamma}")));
+        }
+        Ok(TapParams { amplitude: 1.0 + gamma * gamma, mc_loops, scale_from: 0.0, deposit: DepositParams::new(delta)? })
+    }
+
+    /// Checks the parameters.
+    pub fn check(&self) -> Result<()> {
+        if !self.amplitude.is_finite() || self.amplitude <= 1.0 {
+            return Err(Error::InvalidParameter(format!("amplitude A must be > 1, got {}", self.amplitude)));
+        }
+        if !(0.0..=0.5).contains(&self.scale_from) {
+            return Err(Error::InvalidParameter(format!("scale_from must be in [0, 0.5], got {}", self.scale_from)));
+        }
+        DepositParams::new(self.deposit.delta).map(|_| ())
+    }
+}
+
+/// Counts of what a tap did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TapStats {
+    /// Monte Carlo displacements accepted.
+    pub mc_accepted: u64,
+    /// Monte Carlo displacements rejected for an overlap.
+    pub mc_rejected: u64,
+    /// The deposition.
+    pub deposit: DepositStats,
+}
+
+/// Taps `packing` in place: expand, disorder, clear all supports, deposit.
+///
+/// Disordering: `mc_loops` loops; in each, every disk in increasing index draws a length
+/// `Δr = (A - 1) u1` and a direction `2π u2` (two uniform draws) and moves by it unless
+/// the new centre overlaps another disk (centres closer than 1), a wall or the base.
+pub fn tap(packing: &mut Packing, params: &TapParams, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<TapStats> {
+    params.check()?;
+    let a = params.amplitude;
+    let base = params.scale_from;
+    for p in &mut packing.positions {
+        p.y = base + a * (p.y - base);
+    }
+    let mut stats = TapStats::default();
+    let max_step = a - 1.0;
+    let width = packing.width;
+    let mut grid = CellGrid::new(width, &packing.positions);
+    for _ in 0..params.mc_loops {
+        for i in 0..packing.len() {
+            let r = max_step * rng.uniform();
+            let angle = 2.0 * std::f64::consts::PI * rng.uniform();
+            let p = packing.positions[i];
+            let q = p + Vector::new(r * angle.cos(), r * angle.sin());
+            if accept(&packing.positions, &grid, i, q, width) {
+                packing.positions[i] = q;
+                grid.update(i as u32, &q);
+                stats.mc_accepted += 1;
+            } else {
+                stats.mc_rejected += 1;
+            }
+        }
+        if interrupt.interrupted() {
+            return Err(Error::Interrupted);
+        }
+    }
+    packing.supports.iter_mut().for_each(|s| *s = [Support::None; 2]);
+    stats.deposit = deposit(packing, &params.deposit, rng, interrupt)?;
+    Ok(stats)
+}
+
+fn accept(positions: &[Point], grid: &CellGrid, i: usize, q: Point, width: f64) -> bool {
+    if q.x < 0.5 || q.x > width - 0.5 || q.y < 0.5 {
+        return false;
+    }
+    let mut free = true;
+    grid.for_each_in(q.x - 1.0, q.x + 1.0, q.y - 1.0, q.y + 1.0, |k| {
+        free &= k as usize == i || (positions[k as usize] - q).norm_squared() >= 1.0;
+    });
+    free
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{NeverInterrupt, random_initial};
+
+    #[test]
+    fn taps_leave_valid_deposits() {
+        let pos = random_initial(300, 10.0, 0.3, &mut Rng::new(1)).unwrap();
+        let mut p = Packing::unsupported(10.0, pos).unwrap();
+        let mut rng = Rng::new(2);
+        deposit(&mut p, &DepositParams::new(0.01).unwrap(), &mut rng, &NeverInterrupt).unwrap();
+        for gamma in [0.173, 0.5, 1.0, 1.414] {
+            let params = TapParams::from_gamma(gamma, 20, 0.01).unwrap();
+            let stats = tap(&mut p, &params, &mut rng, &NeverInterrupt).unwrap();
+            p.check_deposited().unwrap();
+            assert!(stats.mc_accepted > 0);
+        }
+    }
+
+    #[test]
+    fn rejects_bad_amplitude() {
+        let mut p = Packing::unsupported(3.0, vec![]).unwrap();
+        let mut params = TapParams::from_gamma(0.5, 20, 0.01).unwrap();
+        params.amplitude = 1.0;
+        assert!(tap(&mut p, &params, &mut Rng::new(0), &NeverInterrupt).is_err());
+        assert!(TapParams::from_gamma(f64::NAN, 20, 0.01).is_err());
+    }
+}
