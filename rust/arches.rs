@@ -18,23 +18,26 @@ pub struct Arch {
     pub span: f64,
 }
 
-/// The left and right disk supports of disk `i` (`None` where that side's support is
-/// not a disk, or the disk has fewer than two supports).
+/// The left and right disk supports of disk `i`: `None` on a side whose support is a
+/// wall, and on both sides unless the disk rests on two supports.
 fn left_right(packing: &Packing, i: usize) -> (Option<u32>, Option<u32>) {
     let [s1, s2] = packing.supports[i];
-    let (Support::Disk(a), Support::Disk(b)) = (s1, s2) else {
-        // A wall or the base ends any chain.
+    if !s1.is_some() || !s2.is_some() || s1 == Support::Base {
         return (None, None);
-    };
-    let x = packing.positions[i].x;
-    let (xa, xb) = (packing.positions[a as usize].x, packing.positions[b as usize].x);
-    if xa < x && xb > x {
-        (Some(a), Some(b))
-    } else if xb < x && xa > x {
-        (Some(b), Some(a))
-    } else {
-        (None, None)
     }
+    let x = packing.positions[i].x;
+    let (mut left, mut right) = (None, None);
+    for s in [s1, s2] {
+        if let Support::Disk(j) = s {
+            let xj = packing.positions[j as usize].x;
+            if xj < x {
+                left = Some(j);
+            } else if xj > x {
+                right = Some(j);
+            }
+        }
+    }
+    (left, right)
 }
 
 /// All arches of a packing (chains of two or more mutually stable disks), ordered by
