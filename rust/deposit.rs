@@ -14,7 +14,8 @@
 //!   lies on the other side of the centre from the first support (the disk is then
 //!   stable, even when that contact is above its centre: a wedge); otherwise the lower
 //!   of the two becomes the first support (ties to the new contact) and the disk goes
-//!   on rolling; a disk exactly above its pivot that rolls into a wall is held by it;
+//!   on rolling; a disk exactly above its pivot that is stopped by a contact in the
+//!   direction it rolls is held (the pivot counts as behind it);
 //! - a disk whose sole support is a wall, or a disk whose centre is not strictly below
 //!   its own, loses it and falls;
 //! - when a disk is displaced, every disk it supported loses it: a first support is
@@ -276,13 +277,13 @@ impl<'a> Deposition<'a> {
                 } else {
                     self.stats.zero_moves += 1;
                 }
-                self.second_contact(i, j, hit.obstacle);
+                self.second_contact(i, j, dir, hit.obstacle);
             }
         }
     }
 
-    /// The rolling disk `i` on pivot `j` has touched `contact`.
-    fn second_contact(&mut self, i: usize, j: usize, contact: Support) {
+    /// The rolling disk `i` on pivot `j`, rolling in direction `dir`, has touched `contact`.
+    fn second_contact(&mut self, i: usize, j: usize, dir: f64, contact: Support) {
         let x = self.packing.positions[i].x;
         let pivot = self.packing.positions[j];
         let side_of = |s: Support, positions: &[Point]| match s {
@@ -292,16 +293,18 @@ impl<'a> Deposition<'a> {
             _ => 0.0,
         };
         let y = self.packing.positions[i].y;
-        let side_pivot = pivot.x - x;
+        // A disk exactly above its pivot rolls the way the coin chose, so the pivot is
+        // behind it: a contact that stops the roll is on the other side. Without this a
+        // disk balanced on a pivot between two touching neighbours would roll into one
+        // of them forever.
+        let side_pivot = if pivot.x == x { dir } else { pivot.x - x };
         let side_contact = side_of(contact, &self.packing.positions);
         // A contact reached just as the disk comes level with its pivot leaves the pivot
         // beside it, not below: the pair then holds the disk only if the new contact is
         // below its centre (no disk rests on supports that are all above or level).
         let held_from_below = pivot.y < y
             || matches!(contact, Support::Disk(k) if self.packing.positions[k as usize].y < y);
-        // Opposite sides: stable. A disk exactly above its pivot that rolls into a wall
-        // it touches is also held (a column one diameter wide would otherwise never settle).
-        let opposite = side_pivot * side_contact < 0.0 || (side_pivot == 0.0 && contact.is_wall());
+        let opposite = side_pivot * side_contact < 0.0;
         if opposite && held_from_below {
             self.set_supports(i, Support::Disk(j as u32), contact);
             return;

@@ -147,7 +147,7 @@ impl Packing {
     /// only as a sole support, the first support a disk, at least one support a disk
     /// whose centre is strictly below the disk's own (no disk hangs from supports that
     /// are all above or level with it), and two supports on opposite sides of the
-    /// centre (or, for a disk exactly above its first support, a wall as the second).
+    /// centre (or a disk exactly above its first support, with any second contact).
     pub fn check_deposited(&self) -> Result<()> {
         self.check_geometry()?;
         for i in 0..self.len() {
@@ -182,8 +182,10 @@ impl Packing {
             }
             let (side1, _) = self.support_geometry(i, s1);
             let (side2, _) = self.support_geometry(i, s2);
-            let above_pivot_against_wall = side1 == 0.0 && s2.is_wall();
-            if side1 * side2 >= 0.0 && !above_pivot_against_wall {
+            // A disk exactly above its first support is held by a second contact on
+            // either side (see the deposition's rule for that case).
+            let exactly_above_first = side1 == 0.0;
+            if side1 * side2 >= 0.0 && !exactly_above_first {
                 return Err(invalid(
                     i,
                     format!("supports {s1:?} and {s2:?} are not on opposite sides of its centre"),

@@ -108,3 +108,28 @@ fn column_one_diameter_wide_stacks() {
         assert!((y - (0.5 + k as f64)).abs() < 1e-9, "{ys:?}");
     }
 }
+
+/// Regression: a disk exactly above its pivot (dx = 0 bit for bit), touching a
+/// neighbour below on one side and one above on the other, once rolled into one or the
+/// other forever (found at Γ = 1.414 after 70 taps). It is held by whichever it rolls into.
+#[test]
+fn disk_balanced_on_pivot_between_touching_neighbours_settles() {
+    let pivot = Point::new(5.0, 0.5);
+    let top = Point::new(5.0, 1.5);
+    let polar = |deg: f64| top + granjam::Vector::new(deg.to_radians().cos(), deg.to_radians().sin());
+    let (right, left) = (polar(-20.0), polar(170.0));
+    // The neighbours are pinned (marked stable) so only the balanced disk moves.
+    let supports = vec![
+        [Support::Base, Support::None],
+        [Support::Disk(0), Support::None],
+        [Support::Base, Support::None],
+        [Support::Base, Support::None],
+    ];
+    for seed in 0..16 {
+        let mut p = Packing::new(10.0, vec![pivot, top, right, left], supports.clone()).unwrap();
+        let stats = deposit(&mut p, &DepositParams::new(0.0062).unwrap(), &mut Rng::new(seed), &NeverInterrupt).unwrap();
+        assert!(stats.moves <= 2, "{stats:?}");
+        assert_eq!(p.positions[1], top);
+        assert!(matches!(p.supports[1], [Support::Disk(0), Support::Disk(2 | 3)]), "{:?}", p.supports[1]);
+    }
+}
