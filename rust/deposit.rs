@@ -28,6 +28,7 @@ use crate::interrupt::Interrupt;
 use crate::math::Point;
 use crate::packing::Packing;
 use crate::rng::Rng;
+use crate::rules::{MoveOrder, Rules, SupportLoss};
 use crate::support::Support;
 
 /// Parameters of a deposition.
@@ -39,6 +40,8 @@ pub struct DepositParams {
     /// ([`Error::Stuck`]); `None` picks a cap far above what the dynamics needs (see
     /// [`DepositParams::move_cap`]).
     pub max_moves_per_disk: Option<u64>,
+    /// The open rule choices.
+    pub rules: Rules,
 }
 
 impl DepositParams {
@@ -49,7 +52,7 @@ impl DepositParams {
                 "delta must be a finite number > 0, got {delta}"
             )));
         }
-        Ok(DepositParams { delta, max_moves_per_disk: None })
+        Ok(DepositParams { delta, max_moves_per_disk: None, rules: Rules::default() })
     }
 
     /// The cap on moves per disk for a packing whose highest centre is at `top`: 50
@@ -58,7 +61,8 @@ impl DepositParams {
     pub fn move_cap(&self, top: f64) -> u64 {
         self.max_moves_per_disk.unwrap_or_else(|| {
             let steps = (top / self.delta).ceil() + (2.0 * std::f64::consts::PI / self.delta).ceil();
-            50 * (steps as u64 + 100)
+            // `as` saturates for huge step counts (tiny δ); so do the additions.
+            (steps as u64).saturating_add(100).saturating_mul(50)
         })
     }
 }
@@ -96,10 +100,28 @@ pub fn deposit(
     Ok(state.stats)
 }
 
+/// Like [`deposit`], with a gap `[lo, hi]` in the base: a disk that reaches the bottom
+/// (`y = 0.5`) with its centre in the gap leaves the box. Returns the counts and the
+/// disks that left, in order; they stay in `packing` with supports `[Base, None]` and
+/// their last position, and are out of the dynamics (the caller removes them).
+pub fn deposit_through_opening(
+    packing: &mut Packing,
+    params: &DepositParams,
+    opening: (f64, f64),
+    rng: &mut Rng,
+    interrupt: &dyn Interrupt,
+) -> Result<(DepositStats, Vec<u32>)> {
+    let mut state = Deposition::new(packing, params);
+    state.opening = Some(opening);
+    state.run(rng, interrupt)?;
+    Ok((state.stats, state.exited))
+}
+
 /// The working state of one deposition.
 struct Deposition<'a> {
     packing: &'a mut Packing,
     delta: f64,
+    rules: Rules,
     cap: u64,
     grid: CellGrid,
     /// Disks that have disk `i` as a support.
@@ -107,6 +129,10 @@ struct Deposition<'a> {
     moves_of: Vec<u64>,
     woken: Vec<u32>,
     stats: DepositStats,
+    /// The gap in the base, `[lo, hi]` in x, if the scene has one.
+    opening: Option<(f64, f64)>,
+    /// Disks that fell through the opening, in the order they left.
+    exited: Vec<u32>,
 }
 
 impl<'a> Deposition<'a> {
@@ -125,16 +151,64 @@ impl<'a> Deposition<'a> {
         Deposition {
             packing,
             delta: params.delta,
+            rules: params.rules,
             cap: params.move_cap(top),
             grid,
             dependents,
             moves_of: vec![0; n],
             woken: Vec::new(),
             stats: DepositStats::default(),
+            opening: None,
+            exited: Vec::new(),
         }
     }
 
     fn run(&mut self, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<()> {
+        match self.rules.move_order {
+            MoveOrder::Sweeps => self.run_sweeps(rng, interrupt)?,
+            MoveOrder::RandomPick => self.run_random_picks(rng, interrupt)?,
+        }
+        self.stats.max_moves_of_a_disk = self.moves_of.iter().copied().max().unwrap_or(0);
+        Ok(())
+    }
+
+    /// [`MoveOrder::RandomPick`]: the unstable disks are kept in a pool (initially in
+    /// increasing index; a disk that becomes stable is swap-removed, a woken disk
+    /// appended); each move draws `below(pool size)`.
+    fn run_random_picks(&mut self, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<()> {
+        let n = self.packing.len();
+        const OUT: u32 = u32::MAX;
+        let mut pool: Vec<u32> = (0..n as u32).filter(|&i| !self.packing.is_stable(i as usize)).collect();
+        let mut slot = vec![OUT; n];
+        for (k, &i) in pool.iter().enumerate() {
+            slot[i as usize] = k as u32;
+        }
+        while !pool.is_empty() {
+            let i = pool[rng.below(pool.len() as u64) as usize] as usize;
+            self.move_disk(i, rng)?;
+            if self.stats.moves % POLL_EVERY == 0 && interrupt.interrupted() {
+                return Err(Error::Interrupted);
+            }
+            if self.packing.is_stable(i) {
+                let k = slot[i] as usize;
+                pool.swap_remove(k);
+                if k < pool.len() {
+                    slot[pool[k] as usize] = k as u32;
+                }
+                slot[i] = OUT;
+            }
+            for m in self.woken.drain(..) {
+                if slot[m as usize] == OUT && !self.packing.is_stable(m as usize) {
+                    slot[m as usize] = pool.len() as u32;
+                    pool.push(m);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// [`MoveOrder::Sweeps`].
+    fn run_sweeps(&mut self, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<()> {
         let n = self.packing.len();
         let mut sweep: Vec<u32> = (0..n as u32).filter(|&i| !self.packing.is_stable(i as usize)).collect();
         let mut queued = vec![false; n];
@@ -164,7 +238,6 @@ impl<'a> Deposition<'a> {
             }
             sweep = next;
         }
-        self.stats.max_moves_of_a_disk = self.moves_of.iter().copied().max().unwrap_or(0);
         Ok(())
     }
 
@@ -201,6 +274,10 @@ impl<'a> Deposition<'a> {
             None => {
                 self.stats.falls += 1;
                 self.displace(i, Point::new(p.x, p.y - delta));
+            }
+            Some(hit) if hit.obstacle == Support::Base && self.over_opening(p.x) => {
+                self.stats.falls += 1;
+                self.exit(i);
             }
             Some(hit) => {
                 if hit.travel > ZERO_MOVE {
@@ -322,6 +399,22 @@ impl<'a> Deposition<'a> {
         Point::new(p.x.clamp(0.5, self.packing.width - 0.5), p.y.max(0.5))
     }
 
+    fn over_opening(&self, x: f64) -> bool {
+        self.opening.is_some_and(|(lo, hi)| x >= lo && x <= hi)
+    }
+
+    /// Disk `i` leaves the box through the opening: the disks it supported lose it.
+    fn exit(&mut self, i: usize) {
+        self.grid.remove(i as u32);
+        let dependents = std::mem::take(&mut self.dependents[i]);
+        for &m in &dependents {
+            self.lose_support(m as usize, i as u32);
+        }
+        // Marked as resting on the base: never moved again.
+        self.set_supports(i, Support::Base, Support::None);
+        self.exited.push(i as u32);
+    }
+
     /// Moves disk `i` to `to`; the disks it supported lose it.
     fn displace(&mut self, i: usize, to: Point) {
         self.packing.positions[i] = to;
@@ -342,6 +435,9 @@ impl<'a> Deposition<'a> {
         let gone = Support::Disk(gone);
         let mut first = if s1 == gone { s2 } else { s1 };
         let second = if s1 == gone || s2 == gone { Support::None } else { s2 };
+        if self.rules.support_loss == SupportLoss::Fall && first != Support::Base {
+            first = Support::None;
+        }
         // A sole support must be a disk strictly below the centre; anything else
         // leaves the disk falling.
         if second == Support::None {

@@ -12,6 +12,7 @@
 
 pub mod arches;
 pub mod deposit;
+pub mod discharge;
 pub mod ensemble;
 pub mod error;
 pub mod geometry;
@@ -22,6 +23,7 @@ pub mod math;
 pub mod packing;
 pub mod packing_fraction;
 pub mod rng;
+pub mod rules;
 pub mod support;
 pub mod tap;
 
@@ -29,12 +31,14 @@ pub mod tap;
 pub mod python;
 
 pub use deposit::{DepositParams, DepositStats, deposit};
+pub use discharge::{DischargeResult, Opening, discharge};
 pub use error::{Error, Result};
 pub use initial::random_initial;
 pub use interrupt::{Interrupt, NeverInterrupt};
 pub use math::{Point, Real, Vector};
 pub use packing::Packing;
 pub use rng::Rng;
+pub use rules::{MoveOrder, Rules, SupportLoss};
 pub use support::Support;
 pub use tap::{TapParams, TapStats, tap};
 pub use arches::{Arch, find_arches};

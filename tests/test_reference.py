@@ -21,7 +21,9 @@ try:
     from granjam import random_initial
 except ImportError as exc:  # the bindings are not built (yet)
     rust_deposit = random_initial = None
-    _RUST_MISSING = f"granjam.deposit / granjam.random_initial are not importable ({exc}); build with `pip install -e .`"
+    _RUST_MISSING = (
+        f"granjam.deposit / granjam.random_initial are not importable ({exc}); build with `pip install -e .`"
+    )
 else:
     _RUST_MISSING = ""
 
@@ -287,6 +289,38 @@ def test_rust_and_reference_walk_the_same_path(delta, seed):
     positions = random_initial(30, 7.3, seed=seed % 1000, packing=0.35)
     rust, rust_stats = rust_deposit(positions, 7.3, delta=delta, seed=seed, stats=True)
     ref, ref_stats = reference.deposit(positions, 7.3, delta=delta, seed=seed, stats=True)
+    _assert_same(rust, ref)
+    assert rust_stats == ref_stats
+
+
+# Random placements (n, width, packing, placement seed, deposition seed) whose deposit
+# has a rolling disk meet a contact just as it comes level with its pivot (the
+# `held_from_below` rule of `second_contact`); before that rule they ended with a
+# disk resting on a level first support.
+_LEVEL_PIVOT_CASES = [
+    (11, 6.0, 0.07871797174919405, 356849396, 3507362050356849396),
+    (13, 10.720558843006396, 0.10405986078674742, 105267608, 320874545105267608),
+    (19, 4.7, 0.13131567150273496, 547175086, 5040632640547175086),
+]
+
+
+@requires_rust
+@pytest.mark.parametrize("n, width, packing, placement_seed, seed", _LEVEL_PIVOT_CASES)
+def test_rust_and_reference_agree_when_a_disk_comes_level_with_its_pivot(n, width, packing, placement_seed, seed):
+    positions = random_initial(n, width, seed=placement_seed, packing=packing)
+    rust, rust_stats = rust_deposit(positions, width, delta=0.0062, seed=seed, stats=True)
+    ref, ref_stats = reference.deposit(positions, width, delta=0.0062, seed=seed, stats=True)
+    _assert_same(rust, ref)
+    assert rust_stats == ref_stats
+
+
+@requires_rust
+@pytest.mark.parametrize("n, width", [(100, 10.0), (60, 3.0)])
+def test_rust_and_reference_agree_at_the_paper_step(n, width):
+    """The paper's δ = 0.0062, in an open box and in a narrow one (many wall contacts)."""
+    positions = random_initial(n, width, seed=n, packing=0.35)
+    rust, rust_stats = rust_deposit(positions, width, delta=0.0062, seed=n, stats=True)
+    ref, ref_stats = reference.deposit(positions, width, delta=0.0062, seed=n, stats=True)
     _assert_same(rust, ref)
     assert rust_stats == ref_stats
 

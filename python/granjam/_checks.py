@@ -7,7 +7,7 @@ import operator
 
 import numpy as np
 
-__all__ = ["as_delta", "as_positions", "as_seed", "as_width", "as_count", "as_real"]
+__all__ = ["as_choice", "as_delta", "as_positions", "as_seed", "as_width", "as_count", "as_real"]
 
 
 def as_real(value: object, name: str) -> float:
@@ -73,3 +73,15 @@ def as_positions(positions: object, name: str = "positions") -> np.ndarray:
     return arr
 
 
+
+
+CHOICES = {"move_order": ("sweeps", "random"), "support_loss": ("keep", "fall")}
+
+
+def as_choice(value: object, name: str) -> str:
+    """One of the names a rule option accepts."""
+    if not isinstance(value, str):
+        raise TypeError(f"{name} must be a string, got {type(value).__name__}")
+    if value not in CHOICES[name]:
+        raise ValueError(f"{name} must be one of {CHOICES[name]}, got {value!r}")
+    return value

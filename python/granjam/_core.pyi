@@ -21,6 +21,8 @@ def deposit(
     delta: float,
     seed: int,
     max_moves_per_disk: int | None = None,
+    move_order: str = "sweeps",
+    support_loss: str = "keep",
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], dict[str, Any]]: ...
 def check_packing(
     positions: npt.NDArray[np.float64],
@@ -30,12 +32,13 @@ def check_packing(
 ) -> None: ...
 def packing_fraction(positions: npt.NDArray[np.float64], x0: float, x1: float, y0: float, y1: float) -> float: ...
 def tap(
-    positions: npt.NDArray[np.float64], width: float, amplitude: float, mc_loops: int, delta: float, scale_from: float, seed: int
+    positions: npt.NDArray[np.float64], width: float, amplitude: float, mc_loops: int, delta: float, scale_from: float, seed: int,
+    move_order: str = "sweeps", support_loss: str = "keep",
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], dict[str, Any]]: ...
 def steady_state(
     n: int, width: float, amplitude: float, mc_loops: int, delta: float, scale_from: float,
     equilibration_taps: int, production_taps: int, save_every: int, initial_packing: float,
-    margin: float, replicas: int, seed: int, threads: int,
+    margin: float, replicas: int, seed: int, threads: int, move_order: str = "sweeps", support_loss: str = "keep",
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]]: ...
 def find_arches(
     positions: npt.NDArray[np.float64], supports: npt.NDArray[np.int64], width: float

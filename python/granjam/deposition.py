@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._checks import as_count, as_delta, as_positions, as_real, as_seed, as_width
+from ._checks import as_choice, as_count, as_delta, as_positions, as_real, as_seed, as_width
 from .packing import Packing
 
 __all__ = ["DEFAULT_DELTA", "random_initial", "deposit"]
@@ -53,6 +53,8 @@ def deposit(
     seed: int = 0,
     *,
     max_moves_per_disk: int | None = None,
+    move_order: str = "sweeps",
+    support_loss: str = "keep",
     stats: bool = False,
 ) -> Packing | tuple[Packing, dict[str, Any]]:
     """Deposit disks from ``positions`` until every disk is stable.
@@ -75,6 +77,12 @@ def deposit(
     max_moves_per_disk : int, optional
         Cap on the moves of one disk; ``None`` picks one far above what the dynamics
         needs. Reaching it raises :class:`DepositionStuckError`.
+    move_order : {"sweeps", "random"}
+        ``"sweeps"``: every unstable disk moves once per sweep in shuffled order (the
+        default); ``"random"``: one random unstable disk at a time. See ``docs/model.md``.
+    support_loss : {"keep", "fall"}
+        What a disk does when one of its two supports moves away: keep the other as its
+        first support (default), or lose both and fall.
     stats : bool
         Also return a dict of move counts.
 
@@ -98,6 +106,8 @@ def deposit(
     seed = as_seed(seed)
     if max_moves_per_disk is not None:
         max_moves_per_disk = as_count(max_moves_per_disk, "max_moves_per_disk", minimum=1)
-    pos, sup, info = _core.deposit(positions, width, delta, seed, max_moves_per_disk)
+    pos, sup, info = _core.deposit(
+        positions, width, delta, seed, max_moves_per_disk, as_choice(move_order, "move_order"), as_choice(support_loss, "support_loss")
+    )
     packing = Packing._trusted(pos, sup, width)
     return (packing, info) if stats else packing

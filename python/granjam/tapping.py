@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from . import _core
-from ._checks import as_count, as_delta, as_real, as_seed, as_width
+from ._checks import as_choice, as_count, as_delta, as_real, as_seed, as_width
 from .deposition import DEFAULT_DELTA
 from .packing import Packing
 
@@ -63,6 +63,8 @@ def tap(
     delta: float = DEFAULT_DELTA,
     seed: int = 0,
     scale_from: float = 0.0,
+    move_order: str = "sweeps",
+    support_loss: str = "keep",
 ) -> Packing:
     """Tap a packing once and deposit it again.
 
@@ -89,6 +91,8 @@ def tap(
     scale_from : float
         Height the expansion is measured from, in [0, 0.5]: 0 is the paper's
         multiplication of ``y`` by ``A``; 0.5 keeps the bottom layer on the base.
+    move_order, support_loss : str
+        Deposition rule options (see :func:`granjam.deposit`).
 
     Returns
     -------
@@ -100,7 +104,8 @@ def tap(
     a = amplitude_of(gamma, amplitude)
     mc_loops = as_count(mc_loops, "mc_loops")
     pos, sup, _ = _core.tap(
-        packing.positions, packing.width, a, mc_loops, as_delta(delta), _as_scale_from(scale_from), as_seed(seed)
+        packing.positions, packing.width, a, mc_loops, as_delta(delta), _as_scale_from(scale_from), as_seed(seed),
+        as_choice(move_order, "move_order"), as_choice(support_loss, "support_loss"),
     )
     return Packing._trusted(pos, sup, packing.width)
 
@@ -166,6 +171,8 @@ def steady_state(
     initial_packing: float = 0.35,
     margin: float = 2.0,
     threads: int | None = None,
+    move_order: str = "sweeps",
+    support_loss: str = "keep",
 ) -> Ensemble:
     """Run independent tapping chains to their steady state and save packings.
 
@@ -173,7 +180,10 @@ def steady_state(
     ``equilibration_taps`` times, then ``production_taps`` times with every
     ``save_every``-th packing saved. Replicas run in parallel (``threads``, default
     :func:`get_num_threads`); replica ``r`` uses random stream ``r`` of ``seed``, so the
-    results are identical whatever the number of threads.
+    results are identical whatever the number of threads. ``mc_loops`` and
+    ``scale_from`` are as in :func:`tap`; ``move_order`` and ``support_loss`` as in
+    :func:`granjam.deposit`; ``initial_packing`` is the area fraction of the starting
+    placement; ``margin`` that of the bulk window of φ.
 
     Returns
     -------
@@ -197,10 +207,11 @@ def steady_state(
         production_taps=production_taps, save_every=save_every, replicas=replicas, seed=as_seed(seed),
         mc_loops=mc_loops, scale_from=_as_scale_from(scale_from),
         initial_packing=as_real(initial_packing, "initial_packing"), margin=margin,
+        move_order=as_choice(move_order, "move_order"), support_loss=as_choice(support_loss, "support_loss"),
     )
     pos, sup, ids, series = _core.steady_state(
         n, width, a, mc_loops, delta, params["scale_from"], equilibration_taps, production_taps, save_every,
-        params["initial_packing"], margin, replicas, params["seed"], threads,
+        params["initial_packing"], margin, replicas, params["seed"], threads, params["move_order"], params["support_loss"],
     )
     packings = [Packing._trusted(pos[i], sup[i], width) for i in range(len(pos))]
     saved = pd.DataFrame({"replica": ids[:, 0], "tap": ids[:, 1]})

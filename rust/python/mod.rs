@@ -6,16 +6,16 @@ mod convert;
 mod errors;
 
 use numpy::ndarray::{Array2, Array3};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2};
-use pyo3::exceptions::PyRuntimeError;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2, PyReadonlyArray3 as PyReadonly3};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 use std::time::Duration;
 
-use crate::ensemble::{ChainParams, run_replicas};
-use crate::{DepositParams, DepositStats, Packing, Rng, Support, TapParams, interrupt::Interrupt};
+use crate::ensemble::{ChainParams, discharge_all, run_replicas};
+use crate::{DepositParams, DepositStats, MoveOrder, Opening, Packing, Point, Rng, Support, SupportLoss, TapParams, interrupt::Interrupt};
 use convert::{points_from, points_to_array, supports_from, supports_to_array};
 use errors::{DepositionStuckError, to_py};
 
@@ -73,7 +73,8 @@ fn random_initial<'py>(
 /// Deposits disks from `positions` (all supports cleared); returns the final
 /// positions, supports and a dict of move counts.
 #[pyfunction]
-#[pyo3(signature = (positions, width, delta, seed, max_moves_per_disk=None))]
+#[pyo3(signature = (positions, width, delta, seed, max_moves_per_disk=None, move_order="sweeps", support_loss="keep"))]
+#[allow(clippy::too_many_arguments)]
 fn deposit<'py>(
     py: Python<'py>,
     positions: PyReadonlyArray2<'py, f64>,
@@ -81,16 +82,34 @@ fn deposit<'py>(
     delta: f64,
     seed: u64,
     max_moves_per_disk: Option<u64>,
+    move_order: &str,
+    support_loss: &str,
 ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>, Bound<'py, PyDict>)> {
     let points = points_from(&positions)?;
-    let mut params = DepositParams::new(delta).map_err(to_py)?;
-    params.max_moves_per_disk = max_moves_per_disk;
+    let params = deposit_params(delta, move_order, support_loss, max_moves_per_disk)?;
     let (packing, stats) = detach_interruptible(py, |interrupt| {
         let mut packing = Packing::unsupported(width, points)?;
         let stats = crate::deposit(&mut packing, &params, &mut Rng::new(seed), interrupt)?;
         Ok((packing, stats))
     })?;
     Ok((points_to_array(py, &packing.positions), supports_to_array(py, &packing.supports), deposit_info(py, &stats)?))
+}
+
+/// Deposition parameters from Python's values; unknown rule names are ValueError.
+fn deposit_params(delta: f64, move_order: &str, support_loss: &str, max_moves_per_disk: Option<u64>) -> PyResult<DepositParams> {
+    let mut params = DepositParams::new(delta).map_err(to_py)?;
+    params.max_moves_per_disk = max_moves_per_disk;
+    params.rules.move_order = match move_order {
+        "sweeps" => MoveOrder::Sweeps,
+        "random" => MoveOrder::RandomPick,
+        other => return Err(PyValueError::new_err(format!("move_order must be 'sweeps' or 'random', got {other:?}"))),
+    };
+    params.rules.support_loss = match support_loss {
+        "keep" => SupportLoss::KeepOther,
+        "fall" => SupportLoss::Fall,
+        other => return Err(PyValueError::new_err(format!("support_loss must be 'keep' or 'fall', got {other:?}"))),
+    };
+    Ok(params)
 }
 
 fn deposit_info<'py>(py: Python<'py>, stats: &DepositStats) -> PyResult<Bound<'py, PyDict>> {
@@ -107,7 +126,7 @@ fn deposit_info<'py>(py: Python<'py>, stats: &DepositStats) -> PyResult<Bound<'p
 /// Taps the packing at `positions`: expansion by `amplitude`, `mc_loops` Monte Carlo
 /// loops, deposition; returns positions, supports and counts.
 #[pyfunction]
-#[pyo3(signature = (positions, width, amplitude, mc_loops, delta, scale_from, seed))]
+#[pyo3(signature = (positions, width, amplitude, mc_loops, delta, scale_from, seed, move_order="sweeps", support_loss="keep"))]
 #[allow(clippy::too_many_arguments)]
 fn tap<'py>(
     py: Python<'py>,
@@ -118,9 +137,11 @@ fn tap<'py>(
     delta: f64,
     scale_from: f64,
     seed: u64,
+    move_order: &str,
+    support_loss: &str,
 ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>, Bound<'py, PyDict>)> {
     let points = points_from(&positions)?;
-    let params = TapParams { amplitude, mc_loops, scale_from, deposit: DepositParams::new(delta).map_err(to_py)? };
+    let params = TapParams { amplitude, mc_loops, scale_from, deposit: deposit_params(delta, move_order, support_loss, None)? };
     let (packing, stats) = detach_interruptible(py, |interrupt| {
         let mut packing = Packing::unsupported(width, points)?;
         let stats = crate::tap(&mut packing, &params, &mut Rng::new(seed), interrupt)?;
@@ -144,7 +165,7 @@ type EnsembleArrays<'py> = (
 /// saved supports (R*S, N, 2), saved (replica, tap) pairs (R*S, 2), and the series
 /// (rows: replica, tap, phi, arches, arch_disks, moves).
 #[pyfunction]
-#[pyo3(signature = (n, width, amplitude, mc_loops, delta, scale_from, equilibration_taps, production_taps, save_every, initial_packing, margin, replicas, seed, threads))]
+#[pyo3(signature = (n, width, amplitude, mc_loops, delta, scale_from, equilibration_taps, production_taps, save_every, initial_packing, margin, replicas, seed, threads, move_order="sweeps", support_loss="keep"))]
 #[allow(clippy::too_many_arguments)]
 fn steady_state<'py>(
     py: Python<'py>,
@@ -162,11 +183,13 @@ fn steady_state<'py>(
     replicas: usize,
     seed: u64,
     threads: usize,
+    move_order: &str,
+    support_loss: &str,
 ) -> PyResult<EnsembleArrays<'py>> {
     let params = ChainParams {
         n,
         width,
-        tap: TapParams { amplitude, mc_loops, scale_from, deposit: DepositParams::new(delta).map_err(to_py)? },
+        tap: TapParams { amplitude, mc_loops, scale_from, deposit: deposit_params(delta, move_order, support_loss, None)? },
         equilibration_taps,
         production_taps,
         save_every,
@@ -227,6 +250,122 @@ fn bulk_window(positions: PyReadonlyArray2<'_, f64>, width: f64, margin: f64) ->
     Ok(crate::packing_fraction::bulk_window(&points_from(&positions)?, width, margin))
 }
 
+/// A discharge result as Python values: exited (original indices, exit order), kept
+/// (original indices), final positions, final supports, jammed, blocking (final indices),
+/// blocking span, counts.
+type DischargeArrays<'py> = (
+    Bound<'py, PyArray1<i64>>,
+    Bound<'py, PyArray1<i64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<i64>>,
+    bool,
+    Bound<'py, PyArray1<i64>>,
+    f64,
+    Bound<'py, PyDict>,
+);
+
+fn indices<'py>(py: Python<'py>, v: &[u32]) -> Bound<'py, PyArray1<i64>> {
+    v.iter().map(|&i| i as i64).collect::<Vec<_>>().into_pyarray(py)
+}
+
+/// Opens a gap of width `aperture` centred at `center` under a deposited packing and lets
+/// it flow until every remaining disk is stable.
+#[pyfunction]
+#[pyo3(signature = (positions, supports, width, aperture, center, delta, seed, move_order="sweeps", support_loss="keep"))]
+#[allow(clippy::too_many_arguments)]
+fn discharge<'py>(
+    py: Python<'py>,
+    positions: PyReadonlyArray2<'py, f64>,
+    supports: PyReadonlyArray2<'py, i64>,
+    width: f64,
+    aperture: f64,
+    center: f64,
+    delta: f64,
+    seed: u64,
+    move_order: &str,
+    support_loss: &str,
+) -> PyResult<DischargeArrays<'py>> {
+    let points = points_from(&positions)?;
+    let supports = supports_from(&supports)?;
+    let params = deposit_params(delta, move_order, support_loss, None)?;
+    let opening = Opening { aperture, center };
+    let r = detach_interruptible(py, |interrupt| {
+        let packing = Packing::new(width, points, supports)?;
+        crate::discharge(&packing, &opening, &params, &mut Rng::new(seed), interrupt)
+    })?;
+    Ok((
+        indices(py, &r.exited),
+        indices(py, &r.kept),
+        points_to_array(py, &r.packing.positions),
+        supports_to_array(py, &r.packing.supports),
+        r.jammed,
+        indices(py, &r.blocking),
+        r.blocking_span,
+        deposit_info(py, &r.stats)?,
+    ))
+}
+
+/// Per-discharge arrays of a batch, each of shape (P, A): avalanche size, jammed (0/1),
+/// blocking arch size, blocking arch span, moves.
+type BatchArrays<'py> = (
+    Bound<'py, PyArray2<i64>>,
+    Bound<'py, PyArray2<i64>>,
+    Bound<'py, PyArray2<i64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<i64>>,
+);
+
+/// One discharge per (packing, aperture) pair, in parallel; packings given as (P, N, 2)
+/// arrays.
+#[pyfunction]
+#[pyo3(signature = (positions, supports, width, apertures, center, delta, seed, threads, move_order="sweeps", support_loss="keep"))]
+#[allow(clippy::too_many_arguments)]
+fn discharge_batch<'py>(
+    py: Python<'py>,
+    positions: PyReadonly3<'py, f64>,
+    supports: PyReadonly3<'py, i64>,
+    width: f64,
+    apertures: Vec<f64>,
+    center: f64,
+    delta: f64,
+    seed: u64,
+    threads: usize,
+    move_order: &str,
+    support_loss: &str,
+) -> PyResult<BatchArrays<'py>> {
+    let (pos, sup) = (positions.as_array(), supports.as_array());
+    if pos.shape() != sup.shape() || pos.ndim() != 3 || pos.shape()[2] != 2 {
+        return Err(PyValueError::new_err("positions and supports must both have shape (P, N, 2)"));
+    }
+    let mut packings = Vec::with_capacity(pos.shape()[0]);
+    for (p, s) in pos.outer_iter().zip(sup.outer_iter()) {
+        let points: Vec<Point> = p.rows().into_iter().map(|r| Point::new(r[0], r[1])).collect();
+        let supports = s
+            .rows()
+            .into_iter()
+            .map(|r| match (Support::from_code(r[0]), Support::from_code(r[1])) {
+                (Some(a), Some(b)) => Ok([a, b]),
+                _ => Err(PyValueError::new_err("unknown support code")),
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        packings.push(Packing::new(width, points, supports).map_err(to_py)?);
+    }
+    let params = deposit_params(delta, move_order, support_loss, None)?;
+    let openings: Vec<Opening> = apertures.iter().map(|&aperture| Opening { aperture, center }).collect();
+    let results = detach_interruptible(py, |interrupt| discharge_all(&packings, &openings, &params, seed, threads, interrupt))?;
+    let shape = (packings.len(), openings.len());
+    let take = |f: &dyn Fn(&crate::DischargeResult) -> i64| {
+        Array2::from_shape_vec(shape, results.iter().map(f).collect()).expect("shape").into_pyarray(py)
+    };
+    Ok((
+        take(&|r| r.exited.len() as i64),
+        take(&|r| r.jammed as i64),
+        take(&|r| r.blocking.len() as i64),
+        Array2::from_shape_vec(shape, results.iter().map(|r| r.blocking_span).collect()).expect("shape").into_pyarray(py),
+        take(&|r| r.stats.moves as i64),
+    ))
+}
+
 /// Raises ValueError unless the arrays form a valid packing (with `deposited`, a
 /// valid deposit).
 #[pyfunction]
@@ -272,5 +411,7 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(steady_state, m)?)?;
     m.add_function(wrap_pyfunction!(find_arches, m)?)?;
     m.add_function(wrap_pyfunction!(bulk_window, m)?)?;
+    m.add_function(wrap_pyfunction!(discharge, m)?)?;
+    m.add_function(wrap_pyfunction!(discharge_batch, m)?)?;
     Ok(())
 }

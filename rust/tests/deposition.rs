@@ -63,7 +63,7 @@ fn disk_exactly_above_its_support_falls_off_one_side() {
 #[test]
 fn move_cap_names_the_stuck_disk() {
     let mut packing = Packing::unsupported(5.0, vec![Point::new(2.0, 40.0)]).unwrap();
-    let params = DepositParams { delta: 0.01, max_moves_per_disk: Some(100) };
+    let params = DepositParams { max_moves_per_disk: Some(100), ..DepositParams::new(0.01).unwrap() };
     let err = deposit(&mut packing, &params, &mut Rng::new(0), &NeverInterrupt).unwrap_err();
     assert!(matches!(err, Error::Stuck { disk: 0, moves: 101, .. }), "{err}");
 }
@@ -131,5 +131,25 @@ fn disk_balanced_on_pivot_between_touching_neighbours_settles() {
         assert!(stats.moves <= 2, "{stats:?}");
         assert_eq!(p.positions[1], top);
         assert!(matches!(p.supports[1], [Support::Disk(0), Support::Disk(2 | 3)]), "{:?}", p.supports[1]);
+    }
+}
+
+#[test]
+fn every_rule_variant_gives_valid_deposits() {
+    use granjam::{MoveOrder, Rules, SupportLoss};
+    for move_order in [MoveOrder::Sweeps, MoveOrder::RandomPick] {
+        for support_loss in [SupportLoss::KeepOther, SupportLoss::Fall] {
+            let positions = random_initial(400, 12.0, 0.35, &mut Rng::new(3)).unwrap();
+            let mut packing = Packing::unsupported(12.0, positions).unwrap();
+            let params = DepositParams { rules: Rules { move_order, support_loss }, ..DepositParams::new(0.0062).unwrap() };
+            deposit(&mut packing, &params, &mut Rng::new(4), &NeverInterrupt).unwrap();
+            packing.check_deposited().unwrap();
+            let mut tp = granjam::TapParams::from_gamma(0.7, 20, 0.0062).unwrap();
+            tp.deposit = params;
+            for _ in 0..3 {
+                granjam::tap(&mut packing, &tp, &mut Rng::new(5), &NeverInterrupt).unwrap();
+                packing.check_deposited().unwrap();
+            }
+        }
     }
 }

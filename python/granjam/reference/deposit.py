@@ -125,6 +125,7 @@ class _Deposition:
     # -- the sweeps ----------------------------------------------------------
 
     def run(self, rng: Rng) -> None:
+        """Sweep until no disk is unstable (``run_sweeps`` in Rust, the default move order)."""
         n = len(self.positions)
         sweep = [i for i in range(n) if not self.is_stable(i)]
         while sweep:

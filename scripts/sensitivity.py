@@ -1,0 +1,56 @@
+"""Sensitivity of the steady state to the rule choices the paper leaves open.
+
+Usage: python scripts/sensitivity.py --gamma 0.447 --equilibration 100 --production 100 --out docs/data/sensitivity_0.447.csv
+Each variant changes one choice from granjam's defaults (see docs/model.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import pandas as pd
+
+import granjam
+
+VARIANTS = {
+    "default": {},
+    "random-pick order": dict(move_order="random"),
+    "support loss: fall": dict(support_loss="fall"),
+    "expand from y=0.5": dict(scale_from=0.5),
+    "random order + fall": dict(move_order="random", support_loss="fall"),
+}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--gamma", type=float, default=0.447)
+    ap.add_argument("--equilibration", type=int, default=100)
+    ap.add_argument("--production", type=int, default=100)
+    ap.add_argument("--save-every", type=int, default=10)
+    ap.add_argument("--variants", nargs="*", default=list(VARIANTS))
+    ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--out", default=None)
+    args = ap.parse_args()
+    rows = []
+    for name in args.variants:
+        t0 = time.perf_counter()
+        ens = granjam.steady_state(
+            args.gamma, equilibration_taps=args.equilibration, production_taps=args.production,
+            save_every=args.save_every, seed=args.seed, threads=1, **VARIANTS[name],
+        )
+        prod = ens.production()
+        s = ens.summary()
+        rows.append(dict(
+            gamma=args.gamma, variant=name, phi=prod["phi"].mean(), phi_sem=s["phi_sem"],
+            arches_per_particle=prod["arches_per_particle"].mean(), mean_arch_size=prod["mean_arch_size"].mean(),
+            seconds_per_tap=(time.perf_counter() - t0) / (args.equilibration + args.production + 1),
+        ))
+        print(pd.Series(rows[-1]).to_string(), flush=True)
+        if args.out:
+            pd.DataFrame(rows).to_csv(args.out, index=False)
+    print(pd.DataFrame(rows).to_string(index=False))
+
+
+if __name__ == "__main__":
+    main()
