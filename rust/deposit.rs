@@ -104,15 +104,23 @@ pub fn deposit(
 /// (`y = 0.5`) with its centre in the gap leaves the box. Returns the counts and the
 /// disks that left, in order; they stay in `packing` with supports `[Base, None]` and
 /// their last position, and are out of the dynamics (the caller removes them).
+///
+/// The disks in `remove_first` are taken out before the dynamics starts (the disks they
+/// held lose them); they are not among the returned exits.
 pub fn deposit_through_opening(
     packing: &mut Packing,
     params: &DepositParams,
     opening: (f64, f64),
+    remove_first: &[u32],
     rng: &mut Rng,
     interrupt: &dyn Interrupt,
 ) -> Result<(DepositStats, Vec<u32>)> {
     let mut state = Deposition::new(packing, params);
     state.opening = Some(opening);
+    for &i in remove_first {
+        state.exit(i as usize);
+    }
+    state.exited.clear();
     state.run(rng, interrupt)?;
     Ok((state.stats, state.exited))
 }

@@ -80,17 +80,34 @@ pub fn discharge(
     rng: &mut Rng,
     interrupt: &dyn Interrupt,
 ) -> Result<DischargeResult> {
+    discharge_after_removing(packing, opening, &[], params, rng, interrupt)
+}
+
+/// [`discharge`] after taking the disks `remove` out of the packing (the repeated
+/// protocol breaks a blocking arch this way). Removed disks are in neither
+/// [`DischargeResult::exited`] nor [`DischargeResult::kept`].
+pub fn discharge_after_removing(
+    packing: &Packing,
+    opening: &Opening,
+    remove: &[u32],
+    params: &DepositParams,
+    rng: &mut Rng,
+    interrupt: &dyn Interrupt,
+) -> Result<DischargeResult> {
     opening.check(packing.width)?;
     packing.check_deposited()?;
+    if let Some(&bad) = remove.iter().find(|&&i| i as usize >= packing.len()) {
+        return Err(Error::InvalidParameter(format!("cannot remove disk {bad}: there are {} disks", packing.len())));
+    }
     let mut state = packing.clone();
     for (p, s) in state.positions.iter().zip(state.supports.iter_mut()) {
         if s[0] == Support::Base && opening.contains(p.x) {
             *s = [Support::None; 2];
         }
     }
-    let (stats, exited) = deposit_through_opening(&mut state, params, opening.interval(), rng, interrupt)?;
+    let (stats, exited) = deposit_through_opening(&mut state, params, opening.interval(), remove, rng, interrupt)?;
     let mut gone = vec![false; state.len()];
-    for &i in &exited {
+    for &i in exited.iter().chain(remove) {
         gone[i as usize] = true;
     }
     let kept: Vec<u32> = (0..state.len() as u32).filter(|&i| !gone[i as usize]).collect();
@@ -178,6 +195,27 @@ mod tests {
         let r = discharge(&p, &Opening { aperture: 1.0, center: 1.6 }, &DepositParams::new(0.01).unwrap(), &mut Rng::new(0), &NeverInterrupt).unwrap();
         assert!(r.exited.is_empty() && r.jammed);
         assert_eq!(r.blocking, vec![2]);
+    }
+
+    #[test]
+    fn removing_the_blocking_arch_lets_the_flow_resume() {
+        let p = deposited(400, 12.0, 4);
+        let opening = Opening { aperture: 2.0, center: 6.0 };
+        let params = DepositParams::new(0.0062).unwrap();
+        let mut current = discharge(&p, &opening, &params, &mut Rng::new(0), &NeverInterrupt).unwrap();
+        let mut resumed = 0;
+        for k in 1..6 {
+            if !current.jammed {
+                break;
+            }
+            let before = current.packing.len();
+            let next = discharge_after_removing(&current.packing, &opening, &current.blocking, &params, &mut Rng::new(k), &NeverInterrupt).unwrap();
+            assert_eq!(next.packing.len() + next.exited.len() + current.blocking.len(), before);
+            next.packing.check_deposited().unwrap();
+            resumed += (next.exited.len() > 0) as usize;
+            current = next;
+        }
+        assert!(resumed > 0);
     }
 
     #[test]

@@ -9,12 +9,21 @@ replays the same rules and random stream, written for clarity, used to test the 
 from . import plots
 from ._core import DepositionStuckError
 from .deposition import DEFAULT_DELTA, deposit, random_initial
+from .discharge import Discharge, discharge, discharge_repeated
+from .jamming import PAPER_APERTURES, discharges, jamming, mean_avalanche
 from .arches import ArchStatistics, arch_statistics, arches, p_arch
 from .measures import bulk_window, packing_fraction
 from .packing import BASE, LEFT_WALL, NONE, RIGHT_WALL, Packing
 from .tapping import Ensemble, get_num_threads, set_num_threads, steady_state, tap
 
 __all__ = [
+    "Discharge",
+    "PAPER_APERTURES",
+    "discharge",
+    "discharge_repeated",
+    "discharges",
+    "jamming",
+    "mean_avalanche",
     "ArchStatistics",
     "Ensemble",
     "arch_statistics",

@@ -44,3 +44,16 @@ def find_arches(
     positions: npt.NDArray[np.float64], supports: npt.NDArray[np.int64], width: float
 ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]]: ...
 def bulk_window(positions: npt.NDArray[np.float64], width: float, margin: float) -> tuple[float, float, float, float] | None: ...
+def discharge(
+    positions: npt.NDArray[np.float64], supports: npt.NDArray[np.int64], width: float, aperture: float, center: float,
+    delta: float, seed: int, move_order: str = "sweeps", support_loss: str = "keep", remove: list[int] = ...,
+) -> tuple[
+    npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.int64],
+    bool, npt.NDArray[np.int64], float, dict[str, Any],
+]: ...
+def discharge_batch(
+    positions: npt.NDArray[np.float64], supports: npt.NDArray[np.int64], width: float, apertures: list[float],
+    center: float, delta: float, seed: int, threads: int, move_order: str = "sweeps", support_loss: str = "keep",
+) -> tuple[
+    npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.int64]
+]: ...

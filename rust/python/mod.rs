@@ -271,7 +271,7 @@ fn indices<'py>(py: Python<'py>, v: &[u32]) -> Bound<'py, PyArray1<i64>> {
 /// Opens a gap of width `aperture` centred at `center` under a deposited packing and lets
 /// it flow until every remaining disk is stable.
 #[pyfunction]
-#[pyo3(signature = (positions, supports, width, aperture, center, delta, seed, move_order="sweeps", support_loss="keep"))]
+#[pyo3(signature = (positions, supports, width, aperture, center, delta, seed, move_order="sweeps", support_loss="keep", remove=Vec::new()))]
 #[allow(clippy::too_many_arguments)]
 fn discharge<'py>(
     py: Python<'py>,
@@ -284,6 +284,7 @@ fn discharge<'py>(
     seed: u64,
     move_order: &str,
     support_loss: &str,
+    remove: Vec<u32>,
 ) -> PyResult<DischargeArrays<'py>> {
     let points = points_from(&positions)?;
     let supports = supports_from(&supports)?;
@@ -291,7 +292,7 @@ fn discharge<'py>(
     let opening = Opening { aperture, center };
     let r = detach_interruptible(py, |interrupt| {
         let packing = Packing::new(width, points, supports)?;
-        crate::discharge(&packing, &opening, &params, &mut Rng::new(seed), interrupt)
+        crate::discharge::discharge_after_removing(&packing, &opening, &remove, &params, &mut Rng::new(seed), interrupt)
     })?;
     Ok((
         indices(py, &r.exited),
