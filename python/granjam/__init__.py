@@ -6,7 +6,7 @@ package is its Python front end. ``granjam.reference`` is a pure-Python kernel t
 replays the same rules and random stream, written for clarity, used to test the core.
 """
 
-from . import plots
+from . import plots, reproduce
 from ._core import DepositionStuckError
 from .deposition import DEFAULT_DELTA, deposit, random_initial
 from .discharge import Discharge, discharge, discharge_repeated
@@ -44,5 +44,6 @@ __all__ = [
     "RIGHT_WALL",
     "deposit",
     "plots",
+    "reproduce",
     "random_initial",
 ]

@@ -33,6 +33,33 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _reproduce(args: argparse.Namespace) -> int:
+    from . import reproduce
+
+    for g in args.gammas:
+        t = time.perf_counter()
+        folder = reproduce.run_gamma(
+            g, args.out, apertures=args.apertures, n=args.n, width=args.width, delta=args.delta,
+            equilibration_taps=args.equilibration, production_taps=args.production, save_every=args.save_every,
+            replicas=args.replicas, seed=args.seed, threads=args.threads,
+        )
+        print(f"gamma={g:g}: {time.perf_counter() - t:.0f} s -> {folder}", flush=True)
+    return _report(args)
+
+
+def _report(args: argparse.Namespace) -> int:
+    import pandas as pd
+
+    from . import reproduce
+
+    tables = reproduce.report(args.out)
+    with pd.option_context("display.width", 200, "display.max_columns", 30):
+        for name, table in tables.items():
+            print(f"\n== {name} ==")
+            print(table.to_string(index=False))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="granjam", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -43,6 +70,26 @@ def main(argv: list[str] | None = None) -> int:
     demo.add_argument("--seed", type=int, default=0)
     demo.add_argument("--out", default="packing.png")
     demo.set_defaults(run=_demo)
+    from .jamming import PAPER_APERTURES
+    from .reproduce import PAPER_GAMMAS
+
+    rep = sub.add_parser("reproduce", help="the paper's study: steady states, discharges, Table 1 and figures (paper protocol by default)")
+    rep.add_argument("--out", default="granjam-study")
+    rep.add_argument("--gammas", type=float, nargs="+", default=list(PAPER_GAMMAS))
+    rep.add_argument("--apertures", type=float, nargs="+", default=list(PAPER_APERTURES))
+    rep.add_argument("--n", type=int, default=1500)
+    rep.add_argument("--width", type=float, default=24.78)
+    rep.add_argument("--delta", type=float, default=0.0062)
+    rep.add_argument("--equilibration", type=int, default=1000)
+    rep.add_argument("--production", type=int, default=5000)
+    rep.add_argument("--save-every", type=int, default=10)
+    rep.add_argument("--replicas", type=int, default=1)
+    rep.add_argument("--seed", type=int, default=0)
+    rep.add_argument("--threads", type=int, default=None)
+    rep.set_defaults(run=_reproduce)
+    r = sub.add_parser("report", help="tables and figures of a study folder written by 'reproduce'")
+    r.add_argument("out")
+    r.set_defaults(run=_report)
     args = parser.parse_args(argv)
     return args.run(args)
 

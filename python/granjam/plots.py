@@ -7,7 +7,16 @@ import numpy as np
 
 from .packing import Packing
 
-__all__ = ["plot_arch_trends", "plot_packing", "plot_phi_vs_gamma"]
+__all__ = [
+    "plot_arch_size_distribution",
+    "plot_arch_trends",
+    "plot_avalanche_and_p_arch",
+    "plot_avalanche_distribution",
+    "plot_mean_avalanche",
+    "plot_packing",
+    "plot_phi_vs_gamma",
+    "plot_span_distributions",
+]
 
 
 def _axes(ax):
@@ -97,3 +106,114 @@ def plot_arch_trends(table, ax=None):
     ax2.errorbar(t["gamma"], t["mean_arch_size"], yerr=t.get("mean_arch_size_sem"), marker="s", color="k", label="mean arch size")
     ax2.set_ylabel("mean arch size (disks)")
     return ax
+
+
+def _new(ax, size=(5, 3.5)):
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=size)
+    return ax
+
+
+def plot_avalanche_distribution(table, aperture=2.25, axes=None, max_s=100):
+    """p(s) for each Γ at one opening, log-lin and log-log (the paper's Fig. 4), from a
+    :func:`granjam.jamming` table (several Γ concatenated)."""
+    import numpy as np
+
+    if axes is None:
+        import matplotlib.pyplot as plt
+
+        _, axes = plt.subplots(1, 2, figsize=(9, 3.5))
+    sub = table[np.isclose(table["D"], aperture)]
+    for gamma, g in sub.groupby("gamma"):
+        counts = g["s"].value_counts().sort_index()
+        p = counts / counts.sum()
+        p = p[p.index <= max_s]
+        for ax in axes:
+            ax.plot(p.index, p.values, "o-", ms=3, label=f"Γ={gamma:g}")
+    axes[0].set_yscale("log")
+    axes[1].set_xscale("log")
+    axes[1].set_yscale("log")
+    for ax in axes:
+        ax.set_xlabel("s")
+        ax.set_ylabel("p(s)")
+    axes[0].legend(fontsize=7)
+    axes[0].set_title(f"D = {aperture}")
+    return axes
+
+
+def plot_mean_avalanche(summary, ax=None):
+    """⟨s⟩ against Γ for each D (the paper's Fig. 5), from :func:`granjam.mean_avalanche`."""
+    ax = _new(ax)
+    for d, g in summary.groupby("D"):
+        g = g.sort_values("gamma")
+        ax.errorbar(g["gamma"], g["s_mean"], yerr=g["s_sem"], marker="o", label=f"D={d:g}")
+    ax.set_xlabel(r"$\Gamma$")
+    ax.set_ylabel(r"$\langle s \rangle$")
+    ax.set_yscale("log")
+    ax.legend(fontsize=7)
+    return ax
+
+
+def plot_avalanche_and_p_arch(summary, p_arch_table, axes=None):
+    """⟨s⟩ and P_arch(D) against Γ, one panel per D (the paper's Fig. 6). ``p_arch_table``
+    has columns ``gamma``, ``D``, ``p_arch``."""
+    ds = sorted(summary["D"].unique())
+    if axes is None:
+        import matplotlib.pyplot as plt
+
+        _, axes = plt.subplots(1, len(ds), figsize=(3.2 * len(ds), 3.2), squeeze=False)
+        axes = axes[0]
+    for ax, d in zip(axes, ds):
+        g = summary[summary["D"] == d].sort_values("gamma")
+        ax.errorbar(g["gamma"], g["s_mean"], yerr=g["s_sem"], marker="o", color="k")
+        ax.set_title(f"D = {d:g}")
+        ax.set_xlabel(r"$\Gamma$")
+        ax.set_ylabel(r"$\langle s \rangle$")
+        ax2 = ax.twinx()
+        pa = p_arch_table[p_arch_table["D"] == d].sort_values("gamma")
+        ax2.plot(pa["gamma"], pa["p_arch"], "s--", color="tab:red")
+        ax2.set_ylabel(r"$P_\mathrm{arch}(D)$", color="tab:red")
+    return axes
+
+
+def plot_arch_size_distribution(bulk_nk, blocking_tables, ax=None):
+    """n(k) of blocking arches for several D against k − D, with bulk arches (the paper's
+    Fig. 7). ``bulk_nk`` has columns ``k``, ``n_k``; ``blocking_tables`` maps D to a
+    table of jammed discharges with column ``k``."""
+    from .arches import size_distribution
+
+    ax = _new(ax)
+    ax.plot(bulk_nk["k"], bulk_nk["n_k"], "ko-", label="bulk (shift 0)")
+    for d, t in sorted(blocking_tables.items()):
+        nk = size_distribution(t["k"])
+        ax.plot(nk["k"] - d, nk["n_k"], "o-", ms=3, label=f"blocking, D={d:g}")
+    ax.set_yscale("log")
+    ax.set_xlabel("k − D (bulk: k)")
+    ax.set_ylabel("n(k)")
+    ax.legend(fontsize=7)
+    return ax
+
+
+def plot_span_distributions(bulk_arches, blocking, ks=(2, 3, 4, 5), axes=None, bin_width=0.1):
+    """n_k(x) of blocking arches (red dashed) against bulk arches (black), one panel per k
+    (the paper's Fig. 8). Both tables have columns ``k`` and ``span``."""
+    from .arches import span_density
+
+    if axes is None:
+        import matplotlib.pyplot as plt
+
+        _, axes = plt.subplots(1, len(ks), figsize=(3 * len(ks), 3), squeeze=False)
+        axes = axes[0]
+    b = span_density(bulk_arches, bin_width)
+    j = span_density(blocking.dropna(subset=["span"]), bin_width)
+    for ax, k in zip(axes, ks):
+        bk, jk = b[b["k"] == k], j[j["k"] == k]
+        ax.plot(bk["x"], bk["density"], "k-", label="bulk")
+        ax.plot(jk["x"], jk["density"], "r--", label="blocking")
+        ax.set_title(f"k = {k}")
+        ax.set_xlabel("span x")
+    axes[0].set_ylabel(r"$n_k(x)$")
+    axes[0].legend(fontsize=7)
+    return axes

@@ -135,8 +135,8 @@ class Ensemble:
 
     @property
     def gamma(self) -> float:
-        """Tap intensity ``sqrt(A - 1)``."""
-        return float(np.sqrt(self.params["amplitude"] - 1.0))
+        """Tap intensity: as given, or ``sqrt(A - 1)`` when the amplitude was given."""
+        return float(self.params.get("gamma", np.sqrt(self.params["amplitude"] - 1.0)))
 
     def production(self) -> pd.DataFrame:
         """The series rows of the production taps."""
@@ -203,7 +203,7 @@ def steady_state(
     threads = _num_threads if threads is None else as_count(threads, "threads")
     margin = as_real(margin, "margin")
     params = dict(
-        amplitude=a, n=n, width=width, delta=delta, equilibration_taps=equilibration_taps,
+        gamma=float(gamma) if gamma is not None else float(np.sqrt(a - 1.0)), amplitude=a, n=n, width=width, delta=delta, equilibration_taps=equilibration_taps,
         production_taps=production_taps, save_every=save_every, replicas=replicas, seed=as_seed(seed),
         mc_loops=mc_loops, scale_from=_as_scale_from(scale_from),
         initial_packing=as_real(initial_packing, "initial_packing"), margin=margin,

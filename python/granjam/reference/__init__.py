@@ -1,4 +1,4 @@
-"""The pure-Python reference kernel: the executable specification of the deposition.
+"""The pure-Python reference kernel: the executable specification of the model.
 
 It mirrors the Rust core file for file, written for reading rather than speed:
 
@@ -6,19 +6,32 @@ It mirrors the Rust core file for file, written for reading rather than speed:
   same draws in the same order as ``rust/rng.rs``;
 - :mod:`granjam.reference.geometry` — where a falling or rolling disk first touches
   something (``rust/geometry/``), with the same formulas evaluated in the same order;
-- :mod:`granjam.reference.deposit` — the Manna–Khakhar sweeps and support rules
-  (``rust/deposit.rs``).
+- :mod:`granjam.reference.deposition` — the Manna–Khakhar moves, move orders and
+  support rules, and the flow through an opening (``rust/deposit.rs``,
+  ``rust/rules.rs``);
+- :mod:`granjam.reference.tap` — expansion, Monte Carlo disordering and a new
+  deposit (``rust/tap.rs``);
+- :mod:`granjam.reference.arches` — chains of mutually stable disks
+  (``rust/arches.rs``);
+- :mod:`granjam.reference.discharge` — discharge through an opening in the base and
+  the blocking arch (``rust/discharge.rs``).
 
 Because every floating-point operation is the same IEEE operation as in Rust (plain
-Python floats and :mod:`math`, which call the same libm), :func:`deposit` returns the
-same packing as :func:`granjam.deposit` for the same arguments: positions to
-round-off (well within 1e-9) and identical supports. It only searches for obstacles
-by brute force instead of a cell list, so it costs O(N) per move: use it on tens of
-disks, to check the fast kernel or to read how the model works.
+Python floats and :mod:`math`, which call the same libm), :func:`deposit`,
+:func:`tap`, :func:`arches` and :func:`discharge` return the same results as
+:func:`granjam.deposit`, :func:`granjam.tap`, :func:`granjam.arches` and
+:func:`granjam.discharge.discharge` for the same arguments: positions to round-off
+(well within 1e-9) and identical supports, exit orders and arches. The reference only
+searches for obstacles by brute force instead of a cell list, so it costs O(N) per
+move: use it on tens of disks, to check the fast kernel or to read how the model
+works.
 """
 
 from . import geometry
-from .deposit import DEFAULT_DELTA, DepositionStuckError, deposit
+from .arches import arches
+from .deposition import DEFAULT_DELTA, DepositionStuckError, deposit
+from .discharge import discharge
 from .rng import Rng
+from .tap import tap
 
-__all__ = ["DEFAULT_DELTA", "DepositionStuckError", "Rng", "deposit", "geometry"]
+__all__ = ["DEFAULT_DELTA", "DepositionStuckError", "Rng", "arches", "deposit", "discharge", "geometry", "tap"]

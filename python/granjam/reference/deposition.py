@@ -1,21 +1,32 @@
 """The Manna–Khakhar pseudo-dynamics: disks fall a length δ or roll an arc δ over
 their one supporting disk until every disk is stable.
 
-A mirror of ``rust/deposit.rs``, written to be read. It takes every decision the
-Rust kernel takes, in the same order, and draws the same random numbers at the same
-moments, so from the same input and seed both end in the same configuration. The one
-deliberate difference is the search for obstacles: Rust asks its cell list for the
-disks near a move, this kernel offers every other disk. The geometry functions pick
-the contact of least travel with a fixed tie-break and ignore disks out of reach, so
-a superset of candidates gives the same contact (at O(N) cost per move, which is
-fine for the small systems a specification is checked on).
+A mirror of ``rust/deposit.rs`` (and of the rule options of ``rust/rules.rs``),
+written to be read. It takes every decision the Rust kernel takes, in the same
+order, and draws the same random numbers at the same moments, so from the same input
+and seed both end in the same configuration. The one deliberate difference is the
+search for obstacles: Rust asks its cell list for the disks near a move, this kernel
+offers every other disk still in the box. The geometry functions pick the contact of
+least travel with a fixed tie-break and ignore disks out of reach, so a superset of
+candidates gives the same contact (at O(N) cost per move, which is fine for the
+small systems a specification is checked on).
 
-Move order: the deposition runs in sweeps. A sweep takes the unstable disks in
-increasing index, shuffles them with the documented random stream
-(:meth:`Rng.shuffle`) and moves each once (skipping any that became stable in the
-meantime). Disks made unstable during a sweep (a support of theirs moved) join the
-next sweep, so none is ever lost. Deposition ends after the first sweep that leaves
-no disk unstable.
+(The module is called ``deposition`` rather than ``deposit`` so that the function
+:func:`granjam.reference.deposit` does not shadow its own module, as
+``granjam.deposition`` / :func:`granjam.deposit` do for the Rust kernel.)
+
+Move order (``move_order``, ``MoveOrder`` in Rust):
+
+- ``"sweeps"`` (the default): the deposition runs in sweeps. A sweep takes the
+  unstable disks in increasing index, shuffles them with the documented random
+  stream (:meth:`Rng.shuffle`) and moves each once (skipping any that became stable
+  in the meantime). Disks made unstable during a sweep (a support of theirs moved)
+  join the next sweep, so none is ever lost. Deposition ends after the first sweep
+  that leaves no disk unstable.
+- ``"random"`` (``RandomPick``): one disk at a time, drawn uniformly among the
+  unstable disks. They are kept in a pool (initially in increasing index); each move
+  draws ``below(len(pool))``; a disk that becomes stable is swap-removed, a disk
+  woken by the move is appended.
 
 Support rules:
 
@@ -25,31 +36,52 @@ Support rules:
   on the other side of the centre from the first support and one of the two is below
   the centre (the disk is then stable, even when that contact is above its centre: a
   wedge); otherwise the lower of the two becomes the first support (ties to the new
-  contact) and the disk goes on rolling; a disk exactly above its pivot that rolls
-  into a wall is held by it;
+  contact) and the disk goes on rolling. A disk exactly above its pivot rolls the way
+  the coin sent it, so the pivot counts as behind it: a contact that stops it is on
+  the other side, and holds it;
 - a disk whose sole support is a wall, or a disk whose centre is not strictly below
   its own, loses it and falls;
-- when a disk is displaced, every disk it supported loses it: a first support is
-  replaced by the second (if any) and the disk moves again.
+- when a disk is displaced, every disk it supported loses it (``support_loss``,
+  ``SupportLoss`` in Rust): with ``"keep"`` (the default) a first support is
+  replaced by the second (if any) and the disk moves again; with ``"fall"`` it loses
+  both and falls.
+
+Discharge (``deposit_through_opening``): with a gap ``[lo, hi]`` in the base, a disk
+that falls onto the base with its centre in the gap leaves the box instead of landing
+(see :mod:`granjam.reference.discharge`).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Dict, Iterator, List, Optional, Tuple, Union
+from typing import Dict, Iterator, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from .._checks import as_count, as_delta, as_seed
+from .._checks import as_choice, as_count, as_delta, as_seed
 from .._core import DepositionStuckError
 from ..packing import BASE, LEFT_WALL, NONE, RIGHT_WALL, Packing, as_positions, as_width
 from .geometry import ZERO_MOVE, Point, Roll, fall_to_contact, roll_to_contact
 from .rng import MASK64, Rng
 
-__all__ = ["DEFAULT_DELTA", "DepositionStuckError", "deposit", "move_cap"]
+__all__ = [
+    "DEFAULT_DELTA",
+    "DepositionStuckError",
+    "MOVE_ORDERS",
+    "SUPPORT_LOSSES",
+    "deposit",
+    "deposit_through_opening",
+    "move_cap",
+]
 
 DEFAULT_DELTA = 0.0062
 """The step of the paper (Uñac, Vidales & Pugnaloni), in diameters."""
+
+MOVE_ORDERS = ("sweeps", "random")
+"""Names of ``MoveOrder::Sweeps`` and ``MoveOrder::RandomPick``."""
+
+SUPPORT_LOSSES = ("keep", "fall")
+"""Names of ``SupportLoss::KeepOther`` and ``SupportLoss::Fall``."""
 
 
 def move_cap(top: float, delta: float, max_moves_per_disk: Optional[int] = None) -> int:
@@ -59,15 +91,15 @@ def move_cap(top: float, delta: float, max_moves_per_disk: Optional[int] = None)
     a full turn of rolling (``DepositParams::move_cap``): a disk needs about
     ``top / delta`` moves to fall and a few hundred more to roll into place.
 
-    Rust computes ``50 * (steps as u64 + 100)`` in ``u64``: the cast saturates and,
-    in a release build, the arithmetic wraps (it would overflow only for
-    ``delta`` below about 1e-17). This mirror reproduces the release behaviour.
+    Rust computes ``(steps as u64).saturating_add(100).saturating_mul(50)``: the
+    cast saturates at ``2**64 - 1`` (infinity included) and so do the additions, so a
+    tiny ``delta`` gives the largest cap rather than a wrapped, small one.
     """
     if max_moves_per_disk is not None:
         return max_moves_per_disk
     steps = _ceil(top / delta) + _ceil(2.0 * math.pi / delta)  # the f64 sum Rust forms
     steps_u64 = MASK64 if steps >= 2.0**64 else int(steps)  # `as u64` saturates
-    return (50 * ((steps_u64 + 100) & MASK64)) & MASK64
+    return min(min(steps_u64 + 100, MASK64) * 50, MASK64)
 
 
 def _ceil(v: float) -> float:
@@ -80,7 +112,8 @@ class _Deposition:
 
     Positions are ``(x, y)`` tuples of floats and supports ``[first, second]`` lists
     of support codes, so that all arithmetic is on Python floats, IEEE-identical to
-    Rust's ``f64``.
+    Rust's ``f64``. Both lists are updated in place: the caller reads the result from
+    them.
     """
 
     def __init__(
@@ -89,16 +122,22 @@ class _Deposition:
         supports: List[List[int]],
         width: float,
         delta: float,
-        max_moves_per_disk: Optional[int],
+        max_moves_per_disk: Optional[int] = None,
+        move_order: str = "sweeps",
+        support_loss: str = "keep",
     ) -> None:
         n = len(positions)
         self.positions = positions
         self.supports = supports
         self.width = width
         self.delta = delta
+        self.move_order = move_order
+        self.support_loss = support_loss
         top = max([0.5] + [p[1] for p in positions])
         self.cap = move_cap(top, delta, max_moves_per_disk)
-        # dependents[i]: the disks that have disk i as a support.
+        # dependents[i]: the disks that have disk i as a support, in the order Rust
+        # builds and updates them (it decides the order disks are woken in, which the
+        # "random" move order sees).
         self.dependents: List[List[int]] = [[] for _ in range(n)]
         for i, pair in enumerate(supports):
             for s in pair:
@@ -107,6 +146,12 @@ class _Deposition:
         self.moves_of = [0] * n
         self.woken: List[int] = []
         self.stats = {"moves": 0, "falls": 0, "rolls": 0, "zero_moves": 0, "sweeps": 0, "max_moves_of_a_disk": 0}
+        # The gap [lo, hi] in the base, if the scene has one, and the disks that left
+        # through it, in order. A disk that left is out of the box: Rust takes it out
+        # of its cell list, so it is no obstacle to anyone (in_box[i] is False).
+        self.opening: Optional[Tuple[float, float]] = None
+        self.exited: List[int] = []
+        self.in_box = [True] * n
 
     # -- state ---------------------------------------------------------------
 
@@ -116,16 +161,24 @@ class _Deposition:
         return s1 == BASE or (s1 != NONE and s2 != NONE)
 
     def others(self, *excluded: int) -> Iterator[Tuple[int, Point]]:
-        """Every disk but ``excluded``, as candidates for a contact (the brute-force
-        stand-in for the cell list: a superset of the disks within reach)."""
+        """Every disk in the box but ``excluded``, as candidates for a contact (the
+        brute-force stand-in for the cell list: a superset of the disks within reach)."""
         for k, q in enumerate(self.positions):
-            if k not in excluded:
+            if self.in_box[k] and k not in excluded:
                 yield k, q
 
-    # -- the sweeps ----------------------------------------------------------
+    # -- move orders ---------------------------------------------------------
 
     def run(self, rng: Rng) -> None:
-        """Sweep until no disk is unstable (``run_sweeps`` in Rust, the default move order)."""
+        """Move unstable disks until none is left (``Deposition::run``)."""
+        if self.move_order == "sweeps":
+            self.run_sweeps(rng)
+        else:
+            self.run_random_picks(rng)
+        self.stats["max_moves_of_a_disk"] = max(self.moves_of, default=0)
+
+    def run_sweeps(self, rng: Rng) -> None:
+        """Sweep until no disk is unstable (``run_sweeps``, the default move order)."""
         n = len(self.positions)
         sweep = [i for i in range(n) if not self.is_stable(i)]
         while sweep:
@@ -141,7 +194,36 @@ class _Deposition:
             following = {i for i in sweep + self.woken if not self.is_stable(i)}
             self.woken.clear()
             sweep = sorted(following)
-        self.stats["max_moves_of_a_disk"] = max(self.moves_of, default=0)
+
+    def run_random_picks(self, rng: Rng) -> None:
+        """One uniformly drawn unstable disk at a time (``run_random_picks``).
+
+        The pool and the slot of each disk in it are kept exactly as in Rust (swap
+        removal, appends in the order disks were woken), because the drawn index
+        ``below(len(pool))`` names a slot, so the pool's order is part of the stream.
+        """
+        n = len(self.positions)
+        out = -1  # u32::MAX in Rust: not in the pool
+        pool = [i for i in range(n) if not self.is_stable(i)]
+        slot = [out] * n
+        for k, i in enumerate(pool):
+            slot[i] = k
+        while pool:
+            i = pool[rng.below(len(pool))]
+            self.move_disk(i, rng)
+            if self.is_stable(i):
+                # Vec::swap_remove(k): the last element takes slot k.
+                k = slot[i]
+                last = pool.pop()
+                if k < len(pool):
+                    pool[k] = last
+                    slot[pool[k]] = k
+                slot[i] = out
+            for m in self.woken:
+                if slot[m] == out and not self.is_stable(m):
+                    slot[m] = len(pool)
+                    pool.append(m)
+            self.woken.clear()
 
     def move_disk(self, i: int, rng: Rng) -> None:
         """One move of the unstable disk ``i``: fall if it has no support, roll if it
@@ -168,12 +250,17 @@ class _Deposition:
 
     def fall(self, i: int) -> None:
         """Fall by ``delta``, or less onto the first thing in the way, which becomes
-        the sole support."""
+        the sole support; over the opening, the base is not there and the disk
+        leaves the box."""
         px, py = self.positions[i]
         hit = fall_to_contact((px, py), self.delta, self.others(i))
         if hit is None:
             self.stats["falls"] += 1
             self.displace(i, (px, py - self.delta))
+            return
+        if hit.obstacle == BASE and self.over_opening(px):
+            self.stats["falls"] += 1
+            self.exit(i)
             return
         if hit.travel > ZERO_MOVE:
             self.stats["falls"] += 1
@@ -235,29 +322,31 @@ class _Deposition:
             self.displace(i, to)
         else:
             self.stats["zero_moves"] += 1
-        self.second_contact(i, j, hit.obstacle)
+        self.second_contact(i, j, direction, hit.obstacle)
 
-    def second_contact(self, i: int, j: int, contact: int) -> None:
-        """The rolling disk ``i`` on pivot ``j`` has touched ``contact``.
+    def second_contact(self, i: int, j: int, direction: float, contact: int) -> None:
+        """The rolling disk ``i`` on pivot ``j``, rolling in ``direction``, has touched
+        ``contact``.
 
         The contact becomes the second support (the disk is stable) if it lies on the
-        other side of the centre from the pivot (or is a wall, for a disk exactly
-        above its pivot) and at least one of the two is below the centre; otherwise
-        the lower of the two carries the disk, which rolls on.
+        other side of the centre from the pivot and at least one of the two is below
+        the centre; otherwise the lower of the two carries the disk, which rolls on.
+        A disk exactly above its pivot (``pivot.x == x``, bit for bit) is set off by
+        the coin towards ``-direction`` in x (``direction = -1`` rolls right), so the
+        pivot counts as behind it, on the side ``direction``: a contact that stops the
+        roll lies ahead, on the other side, and holds the disk. Without this rule a
+        disk balanced on a pivot between two touching neighbours rolled into one of
+        them forever (docs/model.md, "Supports at a second contact").
         """
         x, y = self.positions[i]
         pivot = self.positions[j]
-        side_pivot = pivot[0] - x
+        side_pivot = direction if pivot[0] == x else pivot[0] - x
         side_contact = self.side_of(contact, x)
         # A contact reached just as the disk comes level with its pivot leaves the
         # pivot beside it, not below: the pair then holds the disk only if the new
         # contact is below its centre (no disk rests on supports all above or level).
         held_from_below = pivot[1] < y or (contact >= 0 and self.positions[contact][1] < y)
-        # Opposite sides: stable. A disk exactly above its pivot that rolls into a
-        # wall it touches is also held (a column one diameter wide would otherwise
-        # never settle).
-        is_wall = contact in (LEFT_WALL, RIGHT_WALL)
-        opposite = side_pivot * side_contact < 0.0 or (side_pivot == 0.0 and is_wall)
+        opposite = side_pivot * side_contact < 0.0
         if opposite and held_from_below:
             self.set_supports(i, j, contact)
             return
@@ -284,6 +373,26 @@ class _Deposition:
         x = lo if x < lo else hi if x > hi else x
         return (x, max(y, 0.5))
 
+    # -- the opening ---------------------------------------------------------
+
+    def over_opening(self, x: float) -> bool:
+        """True when a centre at ``x`` is over the gap in the base (ends included)."""
+        if self.opening is None:
+            return False
+        lo, hi = self.opening
+        return x >= lo and x <= hi
+
+    def exit(self, i: int) -> None:
+        """Disk ``i`` leaves the box through the opening (or is taken out): it is no
+        longer an obstacle, the disks it supported lose it, and it is marked as
+        resting on the base so that it is never moved again."""
+        self.in_box[i] = False
+        dependents, self.dependents[i] = self.dependents[i], []
+        for m in dependents:
+            self.lose_support(m, i)
+        self.set_supports(i, BASE, NONE)
+        self.exited.append(i)
+
     # -- supports ------------------------------------------------------------
 
     def displace(self, i: int, to: Point) -> None:
@@ -300,6 +409,8 @@ class _Deposition:
         s1, s2 = self.supports[m]
         first = s2 if s1 == gone else s1
         second = NONE if (s1 == gone or s2 == gone) else s2
+        if self.support_loss == "fall" and first != BASE:
+            first = NONE
         # A sole support must be a disk strictly below the centre, or the base;
         # anything else leaves the disk falling.
         if second == NONE:
@@ -329,11 +440,63 @@ class _Deposition:
 
 def _remove_item(items: List[int], item: int) -> None:
     """Remove one occurrence of ``item`` by swap-remove, as Rust does (the order of a
-    dependents list never affects the result, but mirroring it costs nothing)."""
+    dependents list decides the order disks are woken in, which matters to the
+    "random" move order)."""
     if item in items:
         at = items.index(item)
         items[at] = items[-1]
         items.pop()
+
+
+def run_deposition(
+    positions: List[Point],
+    supports: List[List[int]],
+    width: float,
+    delta: float,
+    rng: Rng,
+    *,
+    max_moves_per_disk: Optional[int] = None,
+    move_order: str = "sweeps",
+    support_loss: str = "keep",
+) -> Dict[str, int]:
+    """Deposit in place (``deposit`` in Rust): move the unstable disks of
+    ``positions``/``supports`` until all are stable, drawing from ``rng``; existing
+    supports are kept. Returns the counts. Arguments are taken as checked."""
+    state = _Deposition(positions, supports, width, delta, max_moves_per_disk, move_order, support_loss)
+    state.run(rng)
+    return state.stats
+
+
+def deposit_through_opening(
+    positions: List[Point],
+    supports: List[List[int]],
+    width: float,
+    delta: float,
+    opening: Tuple[float, float],
+    remove_first: Sequence[int],
+    rng: Rng,
+    *,
+    move_order: str = "sweeps",
+    support_loss: str = "keep",
+) -> Tuple[Dict[str, int], List[int]]:
+    """Deposit in place with a gap ``opening = (lo, hi)`` in the base
+    (``deposit_through_opening`` in Rust).
+
+    A disk that falls onto the base with its centre in ``[lo, hi]`` leaves the box.
+    Returns the counts and the disks that left, in order; they stay in the lists with
+    supports ``[BASE, NONE]`` and their last position (the caller removes them). The
+    disks ``remove_first`` are taken out before the dynamics starts, in the given
+    order (the disks they held lose them); they are not among the returned exits.
+    """
+    state = _Deposition(positions, supports, width, delta, None, move_order, support_loss)
+    state.opening = opening
+    for i in remove_first:
+        state.exit(i)
+    # As in Rust, only the record of exits is cleared: the disks the removals woke
+    # stay in `woken` and join the first sweep's follow-up (or the first pick's).
+    state.exited.clear()
+    state.run(rng)
+    return state.stats, state.exited
 
 
 def deposit(
@@ -343,6 +506,8 @@ def deposit(
     seed: int = 0,
     *,
     max_moves_per_disk: Optional[int] = None,
+    move_order: str = "sweeps",
+    support_loss: str = "keep",
     stats: bool = False,
 ) -> Union[Packing, Tuple[Packing, Dict[str, int]]]:
     """Deposit disks from ``positions`` with the pure-Python reference kernel.
@@ -363,12 +528,19 @@ def deposit(
     max_moves_per_disk : int, optional
         Moves one disk may make before the deposition is declared stuck; by default a
         cap far above what the dynamics needs (:func:`move_cap`).
+    move_order : {"sweeps", "random"}
+        ``"sweeps"``: every unstable disk moves once per sweep, in shuffled order (the
+        default); ``"random"``: one uniformly drawn unstable disk at a time.
+    support_loss : {"keep", "fall"}
+        What a disk does when one of its two supports moves away: keep the other as
+        its first support (the default), or lose both and fall.
     stats : bool
         Also return the counts of what the deposition did, with the keys of the Rust
         ``DepositStats``: ``moves`` (moves attempted), ``falls`` and ``rolls`` (steps
         that displaced a disk), ``zero_moves`` (moves that found a contact at once),
-        ``sweeps`` and ``max_moves_of_a_disk``. They equal the Rust kernel's too,
-        which makes them a sharp check that both kernels walk the same path.
+        ``sweeps`` (0 with ``move_order="random"``) and ``max_moves_of_a_disk``. They
+        equal the Rust kernel's too, which makes them a sharp check that both kernels
+        walk the same path.
 
     Returns
     -------
@@ -391,21 +563,27 @@ def deposit(
     seed = as_seed(seed)
     if max_moves_per_disk is not None:
         max_moves_per_disk = as_count(max_moves_per_disk, "max_moves_per_disk", minimum=1)
+    move_order = as_choice(move_order, "move_order")
+    support_loss = as_choice(support_loss, "support_loss")
     n = len(array)
     # The geometry checks of Packing::unsupported: inside the box, no overlap.
     Packing(array, np.full((n, 2), NONE, dtype=np.int64), width)
 
-    state = _Deposition(
-        positions=[(x, y) for x, y in array.tolist()],
-        supports=[[NONE, NONE] for _ in range(n)],
-        width=width,
-        delta=delta,
-        max_moves_per_disk=max_moves_per_disk,
+    pos: List[Point] = [(x, y) for x, y in array.tolist()]
+    sup: List[List[int]] = [[NONE, NONE] for _ in range(n)]
+    counts = run_deposition(
+        pos, sup, width, delta, Rng(seed),
+        max_moves_per_disk=max_moves_per_disk, move_order=move_order, support_loss=support_loss,
     )
-    state.run(Rng(seed))
-    packing = Packing(
-        np.array(state.positions, dtype=np.float64).reshape(n, 2),
-        np.array(state.supports, dtype=np.int64).reshape(n, 2),
+    packing = to_packing(pos, sup, width)
+    return (packing, dict(counts)) if stats else packing
+
+
+def to_packing(positions: List[Point], supports: List[List[int]], width: float) -> Packing:
+    """A :class:`Packing` of the kernel's lists (checked like any user packing)."""
+    n = len(positions)
+    return Packing(
+        np.array(positions, dtype=np.float64).reshape(n, 2),
+        np.array(supports, dtype=np.int64).reshape(n, 2),
         width,
     )
-    return (packing, dict(state.stats)) if stats else packing

@@ -1,0 +1,144 @@
+"""Discharge through an opening in the base, and the blocking arch that stops it.
+A mirror of ``rust/discharge.rs``.
+
+The opening of width ``D`` centred at ``c`` is the interval of centres
+``[c - D/2, c + D/2]`` (ends included): a disk that falls onto the base with its
+centre there leaves the box, even if its surface touches the edge. The flow is the
+ordinary deposition (:mod:`granjam.reference.deposition`) with that one change, set
+going by clearing the supports of the disks that rest on the base over the opening;
+everything else moves only when a support of its own moves.
+
+When the flow stops with disks over the opening, the lowest of them (ties to the
+lower index) rests on the structure under which the gap is empty: the blocking arch
+is the arch containing that disk, or the disk alone if it is in no arch.
+"""
+
+from __future__ import annotations
+
+from typing import List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from .._checks import as_choice, as_delta, as_seed
+from ..discharge import Discharge, opening_of
+from ..packing import BASE, NONE, Packing
+from .arches import find_arches
+from .deposition import DEFAULT_DELTA, deposit_through_opening
+from .geometry import Point
+from .rng import Rng
+
+__all__ = ["blocking_arch", "discharge", "opening_interval"]
+
+
+def opening_interval(aperture: float, center: float) -> Tuple[float, float]:
+    """The interval of centres that fall through (``Opening::interval``)."""
+    return (center - 0.5 * aperture, center + 0.5 * aperture)
+
+
+def _contains(interval: Tuple[float, float], x: float) -> bool:
+    lo, hi = interval
+    return x >= lo and x <= hi
+
+
+def blocking_arch(
+    positions: Sequence[Point], supports: Sequence[Sequence[int]], interval: Tuple[float, float]
+) -> Tuple[List[int], float]:
+    """The blocking arch of a packing at rest over the opening ``interval``: its
+    members left to right and its span; ``([], 0.0)`` when no centre is over the
+    opening (``blocking_arch`` in Rust).
+
+    The lowest disk whose centre is over the opening (least ``y``, ties to the lower
+    index) is held, through its supports, by a structure spanning the opening; that
+    structure is the arch containing it, or the disk alone (span 0).
+    """
+    over = [(y, i) for i, (x, y) in enumerate(positions) if _contains(interval, x)]
+    if not over:
+        return [], 0.0
+    lowest = min(over)[1]
+    xs = [x for x, _ in positions]
+    for members, span in find_arches(xs, supports):
+        if lowest in members:
+            return members, span
+    return [lowest], 0.0
+
+
+def discharge(
+    packing: Packing,
+    aperture: float,
+    center: Optional[float] = None,
+    delta: Optional[float] = None,
+    seed: int = 0,
+    *,
+    move_order: str = "sweeps",
+    support_loss: str = "keep",
+    remove: object = (),
+) -> Discharge:
+    """Open a gap of width ``aperture`` under a deposited packing and let it flow until
+    every remaining disk is stable, with the pure-Python reference kernel.
+
+    Same signature, checks and result as :func:`granjam.discharge.discharge`
+    (``discharge_after_removing`` in Rust): the disks ``remove`` are taken out first
+    (in increasing index, duplicates ignored) and are counted neither in the
+    avalanche nor among the kept disks.
+
+    Returns
+    -------
+    Discharge
+        The same as the core's for the same arguments: avalanche size, exit order,
+        kept disks, final packing (positions to round-off, supports exactly),
+        blocking arch and its span, and the number of moves.
+    """
+    if not isinstance(packing, Packing):
+        raise TypeError(f"packing must be a Packing, got {type(packing).__name__}")
+    d, c = opening_of(packing, aperture, center)
+    delta = DEFAULT_DELTA if delta is None else as_delta(delta)
+    remove = np.asarray(remove)
+    if remove.size and not np.issubdtype(remove.dtype, np.integer):
+        raise TypeError(f"remove must be disk indices, got dtype {remove.dtype}")
+    if remove.size and (remove.min() < 0 or remove.max() >= len(packing)):
+        raise ValueError(f"remove must be indices in [0, {len(packing)})")
+    removed = [int(i) for i in np.unique(remove)]
+    seed = as_seed(seed)
+    move_order = as_choice(move_order, "move_order")
+    support_loss = as_choice(support_loss, "support_loss")
+    packing.check_deposited()
+
+    width = packing.width
+    interval = opening_interval(d, c)
+    positions: List[Point] = [(x, y) for x, y in packing.positions.tolist()]
+    supports: List[List[int]] = packing.supports.tolist()
+    # Open the gap: the disks resting on the base over it lose the base.
+    for (x, _), s in zip(positions, supports):
+        if s[0] == BASE and _contains(interval, x):
+            s[0] = s[1] = NONE
+    counts, exited = deposit_through_opening(
+        positions, supports, width, delta, interval, removed, Rng(seed),
+        move_order=move_order, support_loss=support_loss,
+    )
+
+    # Re-index the disks left in the box and remap their supports.
+    gone = set(exited) | set(removed)
+    kept = [i for i in range(len(positions)) if i not in gone]
+    new_index = {i: k for k, i in enumerate(kept)}
+    final_positions = [positions[i] for i in kept]
+    final_supports = [[new_index[s] if s >= 0 else s for s in supports[i]] for i in kept]
+    members, span = blocking_arch(final_positions, final_supports, interval)
+
+    n = len(kept)
+    final = Packing(
+        np.array(final_positions, dtype=np.float64).reshape(n, 2),
+        np.array(final_supports, dtype=np.int64).reshape(n, 2),
+        width,
+    )
+    return Discharge(
+        avalanche_size=len(exited),
+        jammed=bool(members),
+        packing=final,
+        blocking_arch=np.array(members, dtype=np.int64),
+        blocking_span=float(span),
+        exited=np.array(exited, dtype=np.int64),
+        kept=np.array(kept, dtype=np.int64),
+        aperture=d,
+        center=c,
+        moves=int(counts["moves"]),
+    )

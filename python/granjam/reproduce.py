@@ -1,0 +1,165 @@
+"""The paper's study end to end: steady states at each Γ, one discharge per packing per
+opening, and the tables and figures compared with the paper (``granjam reproduce``).
+
+The defaults are the paper's protocol (1000 + 5000 taps, a packing every 10, N = 1500,
+W = 24.78, δ = 0.0062); shorten it with the arguments and say so when quoting numbers.
+Each Γ is written to its own folder as soon as it is done, so a long run can be
+reported on (``granjam report``) while it goes on.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .arches import arch_statistics, p_arch
+from .jamming import PAPER_APERTURES, jamming, mean_avalanche
+from .packing import Packing
+from .tapping import steady_state
+
+__all__ = ["PAPER_GAMMAS", "paper_table1", "report", "run_gamma"]
+
+PAPER_GAMMAS = (0.173, 0.224, 0.274, 0.316, 0.447, 0.548, 1.0, 1.414)
+"""The Γ of the paper's Table 1."""
+
+
+def paper_table1(path: str | Path | None = None) -> pd.DataFrame | None:
+    """The paper's Table 1 (``shared/reference-data/unac2012_table1.csv``) in long form
+    (``gamma``, ``phi``, ``D``, ``s``), or None if the file is not found."""
+    candidates = [Path(path)] if path else [
+        Path.cwd() / "shared" / "reference-data" / "unac2012_table1.csv",
+        Path.cwd().parent / "shared" / "reference-data" / "unac2012_table1.csv",
+        Path(__file__).resolve().parents[3] / "shared" / "reference-data" / "unac2012_table1.csv",
+    ]
+    for c in candidates:
+        if c.exists():
+            wide = pd.read_csv(c, comment="#")
+            long = wide.melt(id_vars=["phi", "gamma"], var_name="col", value_name="s")
+            long["D"] = long["col"].str.replace("s_D", "").astype(float)
+            return long.drop(columns="col")
+    return None
+
+
+def run_gamma(gamma: float, out: str | Path, apertures=PAPER_APERTURES, **options) -> Path:
+    """Run one Γ of the study and write its folder ``out/gamma_<Γ>``: ``series.csv``,
+    ``discharges.csv``, ``bulk_arches.csv``, ``p_arch.csv``, ``packings.npz`` and
+    ``meta.json``. ``options`` go to :func:`granjam.steady_state`."""
+    folder = Path(out) / f"gamma_{gamma:g}"
+    folder.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    ens = steady_state(gamma, **options)
+    t1 = time.perf_counter()
+    table = jamming(ensemble=ens, apertures=apertures)
+    t2 = time.perf_counter()
+    ens.series.to_csv(folder / "series.csv", index=False)
+    table.to_csv(folder / "discharges.csv", index=False)
+    stats = arch_statistics(ens.packings)
+    stats.arches.to_csv(folder / "bulk_arches.csv", index=False)
+    pd.DataFrame({"gamma": gamma, "D": list(apertures), "p_arch": [p_arch(ens.packings, d) for d in apertures]}).to_csv(
+        folder / "p_arch.csv", index=False
+    )
+    np.savez_compressed(
+        folder / "packings.npz",
+        positions=np.stack([p.positions for p in ens.packings]),
+        supports=np.stack([p.supports for p in ens.packings]).astype(np.int32),
+        width=ens.params["width"],
+    )
+    meta = dict(ens.params, gamma=gamma, apertures=list(apertures), seconds_tapping=t1 - t0, seconds_discharging=t2 - t1)
+    (folder / "meta.json").write_text(json.dumps(meta, indent=1))
+    return folder
+
+
+def _load(out: Path, name: str) -> pd.DataFrame:
+    frames = [pd.read_csv(f) for f in sorted(out.glob(f"gamma_*/{name}"))]
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
+def load_packings(folder: str | Path) -> list[Packing]:
+    """The saved packings of one Γ folder."""
+    data = np.load(Path(folder) / "packings.npz")
+    w = float(data["width"])
+    return [Packing(p, s.astype(np.int64), w) for p, s in zip(data["positions"], data["supports"])]
+
+
+def report(out: str | Path, figures: bool = True) -> dict[str, pd.DataFrame]:
+    """Tables (and figures, as PNG in ``out``) from a study folder: φ and arches against
+    Γ, ⟨s⟩ against Γ and D, and Table 1 side by side with the paper."""
+    out = Path(out)
+    discharges = _load(out, "discharges.csv")
+    bulk = _load(out, "bulk_arches.csv")
+    parch = _load(out, "p_arch.csv")
+    rows = []
+    for f in sorted(out.glob("gamma_*")):
+        m = json.loads((f / "meta.json").read_text())
+        s = pd.read_csv(f / "series.csv")
+        p = s[s["phase"] == "production"]
+        saved = pd.read_csv(f / "discharges.csv")[["replica", "tap"]].drop_duplicates()
+        kept = p.merge(saved, on=["replica", "tap"])
+        n = len(kept)
+        rows.append(
+            dict(
+                gamma=m["gamma"], production_taps=m["production_taps"], equilibration_taps=m["equilibration_taps"],
+                replicas=m["replicas"], packings=n, phi=p["phi"].mean(),
+                phi_sem=kept["phi"].std(ddof=1) / np.sqrt(n) if n > 1 else np.nan,
+                arches_per_particle=p["arches_per_particle"].mean(),
+                arches_per_particle_sem=kept["arches_per_particle"].std(ddof=1) / np.sqrt(n) if n > 1 else np.nan,
+                mean_arch_size=p["mean_arch_size"].mean(),
+                mean_arch_size_sem=kept["mean_arch_size"].std(ddof=1) / np.sqrt(n) if n > 1 else np.nan,
+                seconds_per_tap=m["seconds_tapping"] / (m["replicas"] * (m["equilibration_taps"] + m["production_taps"] + 1)),
+            )
+        )
+    phi_table = pd.DataFrame(rows)
+    s_table = mean_avalanche(discharges) if len(discharges) else pd.DataFrame()
+    paper = paper_table1()
+    comparison = s_table.copy()
+    if paper is not None and len(comparison):
+        comparison = comparison.merge(paper.rename(columns={"s": "s_paper", "phi": "phi_paper"}), on=["gamma", "D"], how="left")
+    result = dict(phi=phi_table, avalanches=comparison, p_arch=parch)
+    if figures and len(phi_table):
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from . import plots
+
+        ref = paper[["gamma", "phi"]].drop_duplicates() if paper is not None else None
+        ax = plots.plot_phi_vs_gamma(phi_table, reference=ref)
+        ax.figure.savefig(out / "fig2_phi_vs_gamma.png", dpi=130, bbox_inches="tight")
+        ax = plots.plot_arch_trends(phi_table)
+        ax.figure.savefig(out / "fig3_arches_vs_gamma.png", dpi=130, bbox_inches="tight")
+        if len(discharges):
+            axes = plots.plot_avalanche_distribution(discharges, 2.25)
+            axes[0].figure.savefig(out / "fig4_p_of_s.png", dpi=130, bbox_inches="tight")
+            ax = plots.plot_mean_avalanche(s_table)
+            if paper is not None:
+                for d, g in paper.groupby("D"):
+                    ax.plot(g["gamma"], g["s"], "x", color="k")
+            ax.figure.savefig(out / "fig5_mean_s_vs_gamma.png", dpi=130, bbox_inches="tight")
+            axes = plots.plot_avalanche_and_p_arch(s_table, parch)
+            axes[0].figure.savefig(out / "fig6_s_and_p_arch.png", dpi=130, bbox_inches="tight")
+            for target, name in [(0.387, "fig7_n_of_k.png"), (0.707, "fig8_span_distributions.png")]:
+                gammas = np.array(sorted(discharges["gamma"].unique()))
+                g = float(gammas[np.argmin(np.abs(gammas - target))])
+                folder = out / f"gamma_{g:g}"
+                b = pd.read_csv(folder / "bulk_arches.csv")
+                d = discharges[(discharges["gamma"] == g) & discharges["jammed"]]
+                if name.startswith("fig7"):
+                    from .arches import size_distribution
+
+                    ax = plots.plot_arch_size_distribution(size_distribution(b["k"]), {D: t for D, t in d.groupby("D")})
+                    ax.set_title(f"Γ = {g:g}")
+                    ax.figure.savefig(out / name, dpi=130, bbox_inches="tight")
+                else:
+                    axes = plots.plot_span_distributions(b, d[np.isclose(d["D"], 2.5)])
+                    axes[0].figure.suptitle(f"Γ = {g:g}, D = 2.5")
+                    axes[0].figure.savefig(out / name, dpi=130, bbox_inches="tight")
+        plt.close("all")
+    for name, table in result.items():
+        if len(table):
+            table.to_csv(out / f"{name}.csv", index=False)
+    return result
