@@ -212,7 +212,7 @@ mod tests {
             let next = discharge_after_removing(&current.packing, &opening, &current.blocking, &params, &mut Rng::new(k), &NeverInterrupt).unwrap();
             assert_eq!(next.packing.len() + next.exited.len() + current.blocking.len(), before);
             next.packing.check_deposited().unwrap();
-            resumed += (next.exited.len() > 0) as usize;
+            resumed += usize::from(!next.exited.is_empty());
             current = next;
         }
         assert!(resumed > 0);

@@ -130,6 +130,35 @@ pub fn run_replicas(
     })
 }
 
+
+
+/// One discharge per (packing, opening) pair, in parallel on `threads` threads. Pair
+/// `k = packing_index * openings.len() + opening_index` draws from
+/// [`Rng::stream`]`(seed, k)`; results come back in that order whatever the threads.
+pub fn discharge_all(
+    packings: &[Packing],
+    openings: &[crate::discharge::Opening],
+    params: &crate::deposit::DepositParams,
+    seed: u64,
+    threads: usize,
+    interrupt: &dyn Interrupt,
+) -> Result<Vec<crate::discharge::DischargeResult>> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::InvalidParameter(format!("cannot start {threads} threads: {e}")))?;
+    let pairs = packings.len() * openings.len();
+    pool.install(|| {
+        (0..pairs)
+            .into_par_iter()
+            .map(|k| {
+                let (p, o) = (k / openings.len(), k % openings.len());
+                crate::discharge::discharge(&packings[p], &openings[o], params, &mut Rng::stream(seed, k as u64), interrupt)
+            })
+            .collect()
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -171,31 +200,4 @@ mod tests {
         p.save_every = 0;
         assert!(p.check().is_err());
     }
-}
-
-/// One discharge per (packing, opening) pair, in parallel on `threads` threads. Pair
-/// `k = packing_index * openings.len() + opening_index` draws from
-/// [`Rng::stream`]`(seed, k)`; results come back in that order whatever the threads.
-pub fn discharge_all(
-    packings: &[Packing],
-    openings: &[crate::discharge::Opening],
-    params: &crate::deposit::DepositParams,
-    seed: u64,
-    threads: usize,
-    interrupt: &dyn Interrupt,
-) -> Result<Vec<crate::discharge::DischargeResult>> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| Error::InvalidParameter(format!("cannot start {threads} threads: {e}")))?;
-    let pairs = packings.len() * openings.len();
-    pool.install(|| {
-        (0..pairs)
-            .into_par_iter()
-            .map(|k| {
-                let (p, o) = (k / openings.len(), k % openings.len());
-                crate::discharge::discharge(&packings[p], &openings[o], params, &mut Rng::stream(seed, k as u64), interrupt)
-            })
-            .collect()
-    })
 }

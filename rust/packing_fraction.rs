@@ -63,6 +63,38 @@ pub fn packing_fraction(positions: &[Point], x0: f64, x1: f64, y0: f64, y1: f64)
     area / ((x1 - x0) * (y1 - y0))
 }
 
+
+
+/// Height of the free surface: the lowest of the highest centres in `floor(width)`
+/// equal columns across the box (so a bulk window never reaches into a dip of the
+/// surface). `None` for an empty packing or when a column is empty.
+pub fn free_surface(positions: &[Point], width: f64) -> Option<f64> {
+    let ncols = (width.floor() as usize).max(1);
+    let mut tops = vec![f64::NEG_INFINITY; ncols];
+    for p in positions {
+        let c = ((p.x / width * ncols as f64) as usize).min(ncols - 1);
+        tops[c] = tops[c].max(p.y);
+    }
+    let lowest = tops.iter().copied().fold(f64::INFINITY, f64::min);
+    lowest.is_finite().then_some(lowest)
+}
+
+/// The bulk window `(x0, x1, y0, y1)`: `margin` diameters in from each wall, up from
+/// the base and down from the [`free_surface`]; `None` if it would have no area.
+pub fn bulk_window(positions: &[Point], width: f64, margin: f64) -> Option<(f64, f64, f64, f64)> {
+    let top = free_surface(positions, width)?;
+    let (x0, x1, y0, y1) = (margin, width - margin, margin, top - margin);
+    (x1 > x0 && y1 > y0).then_some((x0, x1, y0, y1))
+}
+
+/// The packing fraction in the [`bulk_window`] (NaN if there is none).
+pub fn bulk_packing_fraction(positions: &[Point], width: f64, margin: f64) -> f64 {
+    match bulk_window(positions, width, margin) {
+        Some((x0, x1, y0, y1)) => packing_fraction(positions, x0, x1, y0, y1),
+        None => f64::NAN,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -111,35 +143,5 @@ mod tests {
         assert!((phi - PI / 4.0).abs() < 1e-14);
         let phi = packing_fraction(&pts, 2.3, 7.1, 3.2, 6.9);
         assert!((phi - PI / 4.0).abs() < 0.03);
-    }
-}
-
-/// Height of the free surface: the lowest of the highest centres in `floor(width)`
-/// equal columns across the box (so a bulk window never reaches into a dip of the
-/// surface). `None` for an empty packing or when a column is empty.
-pub fn free_surface(positions: &[Point], width: f64) -> Option<f64> {
-    let ncols = (width.floor() as usize).max(1);
-    let mut tops = vec![f64::NEG_INFINITY; ncols];
-    for p in positions {
-        let c = ((p.x / width * ncols as f64) as usize).min(ncols - 1);
-        tops[c] = tops[c].max(p.y);
-    }
-    let lowest = tops.iter().copied().fold(f64::INFINITY, f64::min);
-    lowest.is_finite().then_some(lowest)
-}
-
-/// The bulk window `(x0, x1, y0, y1)`: `margin` diameters in from each wall, up from
-/// the base and down from the [`free_surface`]; `None` if it would have no area.
-pub fn bulk_window(positions: &[Point], width: f64, margin: f64) -> Option<(f64, f64, f64, f64)> {
-    let top = free_surface(positions, width)?;
-    let (x0, x1, y0, y1) = (margin, width - margin, margin, top - margin);
-    (x1 > x0 && y1 > y0).then_some((x0, x1, y0, y1))
-}
-
-/// The packing fraction in the [`bulk_window`] (NaN if there is none).
-pub fn bulk_packing_fraction(positions: &[Point], width: f64, margin: f64) -> f64 {
-    match bulk_window(positions, width, margin) {
-        Some((x0, x1, y0, y1)) => packing_fraction(positions, x0, x1, y0, y1),
-        None => f64::NAN,
     }
 }

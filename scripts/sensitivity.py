@@ -1,7 +1,9 @@
 """Sensitivity of the steady state to the rule choices the paper leaves open.
 
 Usage: python scripts/sensitivity.py --gamma 0.447 --equilibration 100 --production 100 --out docs/data/sensitivity_0.447.csv
-Each variant changes one choice from granjam's defaults (see docs/model.md).
+Each variant changes one choice from granjam's defaults (see docs/model.md). For each it
+measures φ, arches per particle, mean arch size (production taps) and ⟨s⟩ at each
+aperture (one discharge per saved packing, with the variant's deposition rules).
 """
 
 from __future__ import annotations
@@ -30,6 +32,9 @@ def main() -> None:
     ap.add_argument("--save-every", type=int, default=10)
     ap.add_argument("--variants", nargs="*", default=list(VARIANTS))
     ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--replicas", type=int, default=1)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--apertures", type=float, nargs="*", default=[2.0, 2.5])
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
     rows = []
@@ -37,15 +42,22 @@ def main() -> None:
         t0 = time.perf_counter()
         ens = granjam.steady_state(
             args.gamma, equilibration_taps=args.equilibration, production_taps=args.production,
-            save_every=args.save_every, seed=args.seed, threads=1, **VARIANTS[name],
+            save_every=args.save_every, seed=args.seed, threads=args.threads, replicas=args.replicas, **VARIANTS[name],
         )
+        seconds_per_tap = (time.perf_counter() - t0) / (args.replicas * (args.equilibration + args.production + 1))
         prod = ens.production()
         s = ens.summary()
-        rows.append(dict(
-            gamma=args.gamma, variant=name, phi=prod["phi"].mean(), phi_sem=s["phi_sem"],
+        row = dict(
+            gamma=args.gamma, variant=name, packings=len(ens.packings), phi=prod["phi"].mean(), phi_sem=s["phi_sem"],
             arches_per_particle=prod["arches_per_particle"].mean(), mean_arch_size=prod["mean_arch_size"].mean(),
-            seconds_per_tap=(time.perf_counter() - t0) / (args.equilibration + args.production + 1),
-        ))
+            seconds_per_tap=seconds_per_tap,
+        )
+        if args.apertures:
+            table = granjam.mean_avalanche(granjam.jamming(ensemble=ens, apertures=args.apertures, threads=args.threads))
+            for _, r in table.iterrows():
+                row[f"s_D{r['D']:g}"] = r["s_mean"]
+                row[f"s_D{r['D']:g}_sem"] = r["s_sem"]
+        rows.append(row)
         print(pd.Series(rows[-1]).to_string(), flush=True)
         if args.out:
             pd.DataFrame(rows).to_csv(args.out, index=False)

@@ -132,6 +132,20 @@ def report(out: str | Path, figures: bool = True) -> dict[str, pd.DataFrame]:
         ax.figure.savefig(out / "fig2_phi_vs_gamma.png", dpi=130, bbox_inches="tight")
         ax = plots.plot_arch_trends(phi_table)
         ax.figure.savefig(out / "fig3_arches_vs_gamma.png", dpi=130, bbox_inches="tight")
+        folders = sorted(out.glob("gamma_*"), key=lambda f: abs(float(f.name[6:]) - 0.39))
+        if folders:
+            # Fig. 1: a steady-state packing near Γ = 0.39 with its arches, and the same
+            # packing after a discharge through D = 2.75 with the blocking arch filled.
+            from .discharge import discharge
+
+            packing = load_packings(folders[0])[-1]
+            d = discharge(packing, 2.75, seed=0)
+            fig, (a, b) = plt.subplots(1, 2, figsize=(8, 8))
+            plots.plot_packing(packing, ax=a)
+            plots.plot_packing(d.packing, ax=b, highlight=d.blocking_arch)
+            a.set_title(f"{folders[0].name.replace('_', ' = ')}: before")
+            b.set_title(f"after D = 2.75: s = {d.avalanche_size}")
+            fig.savefig(out / "fig1_packing_before_after.png", dpi=130, bbox_inches="tight")
         if len(discharges):
             axes = plots.plot_avalanche_distribution(discharges, 2.25)
             axes[0].figure.savefig(out / "fig4_p_of_s.png", dpi=130, bbox_inches="tight")

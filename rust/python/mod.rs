@@ -37,14 +37,9 @@ fn detach_interruptible<T: Send>(
                 let _ = tx.send(());
                 result
             });
-            loop {
-                match rx.recv_timeout(Duration::from_millis(50)) {
-                    Err(mpsc::RecvTimeoutError::Timeout) => {
-                        if Python::attach(|py| py.check_signals().is_err()) {
-                            stop.store(true, Ordering::Relaxed);
-                        }
-                    }
-                    _ => break,
+            while let Err(mpsc::RecvTimeoutError::Timeout) = rx.recv_timeout(Duration::from_millis(50)) {
+                if Python::attach(|py| py.check_signals().is_err()) {
+                    stop.store(true, Ordering::Relaxed);
                 }
             }
             worker.join()
@@ -55,6 +50,12 @@ fn detach_interruptible<T: Send>(
         Err(_) => Err(PyRuntimeError::new_err("internal error: the granjam core panicked (please report)")),
     }
 }
+
+/// Positions, supports and move counts of a packing produced by the core.
+type PackingArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>, Bound<'py, PyDict>);
+
+/// Flat member indices, offsets and spans of the arches of a packing.
+type ArchArrays<'py> = (Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<f64>>);
 
 /// `n` non-overlapping centres placed at random in a box `width` wide.
 #[pyfunction]
@@ -84,7 +85,7 @@ fn deposit<'py>(
     max_moves_per_disk: Option<u64>,
     move_order: &str,
     support_loss: &str,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>, Bound<'py, PyDict>)> {
+) -> PyResult<PackingArrays<'py>> {
     let points = points_from(&positions)?;
     let params = deposit_params(delta, move_order, support_loss, max_moves_per_disk)?;
     let (packing, stats) = detach_interruptible(py, |interrupt| {
@@ -139,7 +140,7 @@ fn tap<'py>(
     seed: u64,
     move_order: &str,
     support_loss: &str,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>, Bound<'py, PyDict>)> {
+) -> PyResult<PackingArrays<'py>> {
     let points = points_from(&positions)?;
     let params = TapParams { amplitude, mc_loops, scale_from, deposit: deposit_params(delta, move_order, support_loss, None)? };
     let (packing, stats) = detach_interruptible(py, |interrupt| {
@@ -231,7 +232,7 @@ fn find_arches<'py>(
     positions: PyReadonlyArray2<'py, f64>,
     supports: PyReadonlyArray2<'py, i64>,
     width: f64,
-) -> PyResult<(Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<ArchArrays<'py>> {
     let packing = Packing::new(width, points_from(&positions)?, supports_from(&supports)?).map_err(to_py)?;
     let arches = crate::find_arches(&packing);
     let mut members = Vec::new();
