@@ -1,0 +1,113 @@
+//! Bindings of deposition, packing checks and the packing fraction.
+
+use numpy::{PyArray2, PyReadonlyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use super::convert::{points_from, points_to_array, supports_from, supports_to_array};
+use super::detach_interruptible;
+use super::errors::to_py;
+use crate::{DepositParams, DepositStats, MoveOrder, Packing, Rng, SupportLoss};
+
+/// Positions, supports and move counts of a packing produced by the core.
+pub(super) type PackingArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>, Bound<'py, PyDict>);
+
+/// `n` non-overlapping centres placed at random in a box `width` wide.
+#[pyfunction]
+#[pyo3(signature = (n, width, seed, packing))]
+pub(super) fn random_initial<'py>(
+    py: Python<'py>,
+    n: usize,
+    width: f64,
+    seed: u64,
+    packing: f64,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let points = detach_interruptible(py, |_| crate::random_initial(n, width, packing, &mut Rng::new(seed)))?;
+    Ok(points_to_array(py, &points))
+}
+
+/// Deposits disks from `positions` (all supports cleared); returns the final
+/// positions, supports and a dict of move counts.
+#[pyfunction]
+#[pyo3(signature = (positions, width, delta, seed, max_moves_per_disk=None, move_order="sweeps", support_loss="keep"))]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn deposit<'py>(
+    py: Python<'py>,
+    positions: PyReadonlyArray2<'py, f64>,
+    width: f64,
+    delta: f64,
+    seed: u64,
+    max_moves_per_disk: Option<u64>,
+    move_order: &str,
+    support_loss: &str,
+) -> PyResult<PackingArrays<'py>> {
+    let points = points_from(&positions)?;
+    let params = deposit_params(delta, move_order, support_loss, max_moves_per_disk)?;
+    let (packing, stats) = detach_interruptible(py, |interrupt| {
+        let mut packing = Packing::unsupported(width, points)?;
+        let stats = crate::deposit(&mut packing, &params, &mut Rng::new(seed), interrupt)?;
+        Ok((packing, stats))
+    })?;
+    Ok((points_to_array(py, &packing.positions), supports_to_array(py, &packing.supports), deposit_info(py, &stats)?))
+}
+
+/// Deposition parameters from Python's values; unknown rule names are ValueError.
+pub(super) fn deposit_params(delta: f64, move_order: &str, support_loss: &str, max_moves_per_disk: Option<u64>) -> PyResult<DepositParams> {
+    let mut params = DepositParams::new(delta).map_err(to_py)?;
+    params.max_moves_per_disk = max_moves_per_disk;
+    params.rules.move_order = match move_order {
+        "sweeps" => MoveOrder::Sweeps,
+        "random" => MoveOrder::RandomPick,
+        other => return Err(PyValueError::new_err(format!("move_order must be 'sweeps' or 'random', got {other:?}"))),
+    };
+    params.rules.support_loss = match support_loss {
+        "keep" => SupportLoss::KeepOther,
+        "fall" => SupportLoss::Fall,
+        other => return Err(PyValueError::new_err(format!("support_loss must be 'keep' or 'fall', got {other:?}"))),
+    };
+    Ok(params)
+}
+
+pub(super) fn deposit_info<'py>(py: Python<'py>, stats: &DepositStats) -> PyResult<Bound<'py, PyDict>> {
+    let info = PyDict::new(py);
+    info.set_item("moves", stats.moves)?;
+    info.set_item("falls", stats.falls)?;
+    info.set_item("rolls", stats.rolls)?;
+    info.set_item("zero_moves", stats.zero_moves)?;
+    info.set_item("sweeps", stats.sweeps)?;
+    info.set_item("max_moves_of_a_disk", stats.max_moves_of_a_disk)?;
+    Ok(info)
+}
+
+/// Raises ValueError unless the arrays form a valid packing (with `deposited`, a
+/// valid deposit).
+#[pyfunction]
+pub(super) fn check_packing(
+    py: Python<'_>,
+    positions: PyReadonlyArray2<'_, f64>,
+    supports: PyReadonlyArray2<'_, i64>,
+    width: f64,
+    deposited: bool,
+) -> PyResult<()> {
+    let points = points_from(&positions)?;
+    let supports = supports_from(&supports)?;
+    py.detach(|| {
+        let packing = Packing::new(width, points, supports)?;
+        if deposited { packing.check_deposited() } else { Ok(()) }
+    })
+    .map_err(to_py)
+}
+
+/// Total disk area inside the window `(x0, x1, y0, y1)` over the window's area.
+#[pyfunction]
+pub(super) fn packing_fraction(positions: PyReadonlyArray2<'_, f64>, x0: f64, x1: f64, y0: f64, y1: f64) -> PyResult<f64> {
+    let points = points_from(&positions)?;
+    Ok(crate::packing_fraction::packing_fraction(&points, x0, x1, y0, y1))
+}
+
+/// The bulk window `(x0, x1, y0, y1)` of a packing, or None.
+#[pyfunction]
+pub(super) fn bulk_window(positions: PyReadonlyArray2<'_, f64>, width: f64, margin: f64) -> PyResult<Option<(f64, f64, f64, f64)>> {
+    Ok(crate::packing_fraction::bulk_window(&points_from(&positions)?, width, margin))
+}
