@@ -332,3 +332,34 @@ def test_discharge_rejects_what_the_core_rejects():
         with pytest.raises((TypeError, ValueError)) as ref_error:
             reference.discharge(*args, **kwargs)
         assert type(ref_error.value) is type(rust_error.value), (args, kwargs)
+
+
+# ---------------------------------------------------------------------------
+# At the paper's step
+# ---------------------------------------------------------------------------
+
+
+def test_taps_and_discharges_at_the_paper_step():
+    """δ = 0.0062 (the default of every entry point): many more, smaller moves."""
+    positions = granjam.random_initial(40, 6.0, seed=11, packing=0.35)
+    rust, ref = granjam.deposit(positions, 6.0, seed=11), reference.deposit(positions, 6.0, seed=11)
+    assert_same_packing(rust, ref)
+    for k, gamma in enumerate([1.414, 0.5]):
+        rust, ref = granjam.tap(rust, gamma, seed=k), reference.tap(ref, gamma, seed=k)
+        assert_same_packing(rust, ref)
+        assert_same_arches(rust, ref)
+    for seed in (12, 13):
+        packing = deposited(70, 8.0, 0.0062, seed)
+        for aperture in (2.0, 2.5, 3.0):
+            assert_same_discharge(
+                rust_discharge(packing, aperture, seed=seed), reference.discharge(packing, aperture, seed=seed)
+            )
+
+
+def test_the_reference_deposit_function_does_not_shadow_its_module():
+    import importlib
+
+    module = importlib.import_module("granjam.reference.deposition")
+    assert reference.deposit is module.deposit and callable(reference.deposit)
+    assert reference.tap.__module__ == "granjam.reference.tap"
+    assert reference.discharge.__module__ == "granjam.reference.discharge"

@@ -73,8 +73,13 @@ def run_gamma(gamma: float, out: str | Path, apertures=PAPER_APERTURES, **option
     return folder
 
 
+def _done(out: Path) -> list[Path]:
+    """The Γ folders whose run is complete (``meta.json`` is written last)."""
+    return sorted(f for f in out.glob("gamma_*") if (f / "meta.json").exists())
+
+
 def _load(out: Path, name: str) -> pd.DataFrame:
-    frames = [pd.read_csv(f) for f in sorted(out.glob(f"gamma_*/{name}"))]
+    frames = [pd.read_csv(f / name) for f in _done(out)]
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 
@@ -93,7 +98,7 @@ def report(out: str | Path, figures: bool = True) -> dict[str, pd.DataFrame]:
     bulk = _load(out, "bulk_arches.csv")
     parch = _load(out, "p_arch.csv")
     rows = []
-    for f in sorted(out.glob("gamma_*")):
+    for f in _done(out):
         m = json.loads((f / "meta.json").read_text())
         s = pd.read_csv(f / "series.csv")
         p = s[s["phase"] == "production"]
@@ -132,7 +137,7 @@ def report(out: str | Path, figures: bool = True) -> dict[str, pd.DataFrame]:
         ax.figure.savefig(out / "fig2_phi_vs_gamma.png", dpi=130, bbox_inches="tight")
         ax = plots.plot_arch_trends(phi_table)
         ax.figure.savefig(out / "fig3_arches_vs_gamma.png", dpi=130, bbox_inches="tight")
-        folders = sorted(out.glob("gamma_*"), key=lambda f: abs(float(f.name[6:]) - 0.39))
+        folders = sorted(_done(out), key=lambda f: abs(float(f.name[6:]) - 0.39))
         if folders:
             # Fig. 1: a steady-state packing near Γ = 0.39 with its arches, and the same
             # packing after a discharge through D = 2.75 with the blocking arch filled.
