@@ -20,7 +20,7 @@ reference = pytest.importorskip(
 )
 import granjam  # noqa: E402
 from granjam import _core  # noqa: E402
-from granjam.discharge import discharge as rust_discharge  # noqa: E402
+from granjam.discharging import discharge as rust_discharge  # noqa: E402
 from granjam.packing import BASE, NONE, RIGHT_WALL, Packing  # noqa: E402
 from granjam.reference.deposition import move_cap, run_deposition  # noqa: E402
 from granjam.reference.rng import MASK64, Rng  # noqa: E402
@@ -185,7 +185,7 @@ def test_taps_with_each_rule_combination(move_order, support_loss):
 
 def test_tap_walks_the_same_path():
     """The counts agree too, Monte Carlo acceptances included (the core's raw tap)."""
-    from granjam.reference.tap import tap_in_place
+    from granjam.reference.tapping import tap_in_place
 
     packing = deposited(40, 6.0, 0.05, 8)
     amplitude = 1.0 + 0.7**2
@@ -361,5 +361,5 @@ def test_the_reference_deposit_function_does_not_shadow_its_module():
 
     module = importlib.import_module("granjam.reference.deposition")
     assert reference.deposit is module.deposit and callable(reference.deposit)
-    assert reference.tap.__module__ == "granjam.reference.tap"
-    assert reference.discharge.__module__ == "granjam.reference.discharge"
+    assert reference.tap.__module__ == "granjam.reference.tapping"
+    assert reference.discharge.__module__ == "granjam.reference.discharging"

@@ -9,9 +9,9 @@ replays the same rules and random stream, written for clarity, used to test the 
 from . import plots, reproduce
 from ._core import DepositionStuckError
 from .deposition import DEFAULT_DELTA, deposit, random_initial
-from .discharge import Discharge, discharge, discharge_repeated
+from .discharging import Discharge, discharge, discharge_repeated
 from .jamming import PAPER_APERTURES, discharges, jamming, mean_avalanche
-from .arches import ArchStatistics, arch_statistics, arches, p_arch
+from .arch_analysis import ArchStatistics, arch_statistics, arches, p_arch
 from .measures import bulk_window, packing_fraction
 from .packing import BASE, LEFT_WALL, NONE, RIGHT_WALL, Packing
 from .tapping import Ensemble, get_num_threads, set_num_threads, steady_state, tap

@@ -55,7 +55,7 @@ def plot_packing(packing: Packing, ax=None, color: str = "0.75", window=None, ar
     if arches and len(pos):
         from matplotlib.collections import LineCollection
 
-        from .arches import arches as find_arches
+        from .arch_analysis import arches as find_arches
 
         segments = [pos[m] for m in find_arches(packing)["members"]]
         ax.add_collection(LineCollection(segments, colors="red", linewidths=1.2))
@@ -182,7 +182,7 @@ def plot_arch_size_distribution(bulk_nk, blocking_tables, ax=None):
     """n(k) of blocking arches for several D against k − D, with bulk arches (the paper's
     Fig. 7). ``bulk_nk`` has columns ``k``, ``n_k``; ``blocking_tables`` maps D to a
     table of jammed discharges with column ``k``."""
-    from .arches import size_distribution
+    from .arch_analysis import size_distribution
 
     ax = _new(ax)
     ax.plot(bulk_nk["k"], bulk_nk["n_k"], "ko-", label="bulk (shift 0)")
@@ -199,7 +199,7 @@ def plot_arch_size_distribution(bulk_nk, blocking_tables, ax=None):
 def plot_span_distributions(bulk_arches, blocking, ks=(2, 3, 4, 5), axes=None, bin_width=0.1):
     """n_k(x) of blocking arches (red dashed) against bulk arches (black), one panel per k
     (the paper's Fig. 8). Both tables have columns ``k`` and ``span``."""
-    from .arches import span_density
+    from .arch_analysis import span_density
 
     if axes is None:
         import matplotlib.pyplot as plt

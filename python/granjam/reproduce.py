@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .arches import arch_statistics, p_arch
+from .arch_analysis import arch_statistics, p_arch
 from .jamming import PAPER_APERTURES, jamming, mean_avalanche
 from .packing import Packing
 from .tapping import steady_state
@@ -141,7 +141,7 @@ def report(out: str | Path, figures: bool = True) -> dict[str, pd.DataFrame]:
         if folders:
             # Fig. 1: a steady-state packing near Γ = 0.39 with its arches, and the same
             # packing after a discharge through D = 2.75 with the blocking arch filled.
-            from .discharge import discharge
+            from .discharging import discharge
 
             packing = load_packings(folders[0])[-1]
             d = discharge(packing, 2.75, seed=0)
@@ -168,7 +168,7 @@ def report(out: str | Path, figures: bool = True) -> dict[str, pd.DataFrame]:
                 b = pd.read_csv(folder / "bulk_arches.csv")
                 d = discharges[(discharges["gamma"] == g) & discharges["jammed"]]
                 if name.startswith("fig7"):
-                    from .arches import size_distribution
+                    from .arch_analysis import size_distribution
 
                     ax = plots.plot_arch_size_distribution(size_distribution(b["k"]), {D: t for D, t in d.groupby("D")})
                     ax.set_title(f"Γ = {g:g}")

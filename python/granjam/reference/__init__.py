@@ -9,18 +9,18 @@ It mirrors the Rust core file for file, written for reading rather than speed:
 - :mod:`granjam.reference.deposition` — the Manna–Khakhar moves, move orders and
   support rules, and the flow through an opening (``rust/deposit.rs``,
   ``rust/rules.rs``);
-- :mod:`granjam.reference.tap` — expansion, Monte Carlo disordering and a new
+- :mod:`granjam.reference.tapping` — expansion, Monte Carlo disordering and a new
   deposit (``rust/tap.rs``);
-- :mod:`granjam.reference.arches` — chains of mutually stable disks
+- :mod:`granjam.reference.arch_analysis` — chains of mutually stable disks
   (``rust/arches.rs``);
-- :mod:`granjam.reference.discharge` — discharge through an opening in the base and
+- :mod:`granjam.reference.discharging` — discharge through an opening in the base and
   the blocking arch (``rust/discharge.rs``).
 
 Because every floating-point operation is the same IEEE operation as in Rust (plain
 Python floats and :mod:`math`, which call the same libm), :func:`deposit`,
 :func:`tap`, :func:`arches` and :func:`discharge` return the same results as
 :func:`granjam.deposit`, :func:`granjam.tap`, :func:`granjam.arches` and
-:func:`granjam.discharge.discharge` for the same arguments: positions to round-off
+:func:`granjam.discharge` for the same arguments: positions to round-off
 (well within 1e-9) and identical supports, exit orders and arches. The reference only
 searches for obstacles by brute force instead of a cell list, so it costs O(N) per
 move: use it on tens of disks, to check the fast kernel or to read how the model
@@ -28,10 +28,10 @@ works.
 """
 
 from . import geometry
-from .arches import arches
+from .arch_analysis import arches
 from .deposition import DEFAULT_DELTA, DepositionStuckError, deposit
-from .discharge import discharge
+from .discharging import discharge
 from .rng import Rng
-from .tap import tap
+from .tapping import tap
 
 __all__ = ["DEFAULT_DELTA", "DepositionStuckError", "Rng", "arches", "deposit", "discharge", "geometry", "tap"]

@@ -48,7 +48,7 @@ Support rules:
 
 Discharge (``deposit_through_opening``): with a gap ``[lo, hi]`` in the base, a disk
 that falls onto the base with its centre in the gap leaves the box instead of landing
-(see :mod:`granjam.reference.discharge`).
+(see :mod:`granjam.reference.discharging`).
 """
 
 from __future__ import annotations

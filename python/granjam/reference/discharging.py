@@ -20,9 +20,9 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 
 from .._checks import as_choice, as_delta, as_seed
-from ..discharge import Discharge, opening_of
+from ..discharging import Discharge, opening_of
 from ..packing import BASE, NONE, Packing
-from .arches import find_arches
+from .arch_analysis import find_arches
 from .deposition import DEFAULT_DELTA, deposit_through_opening
 from .geometry import Point
 from .rng import Rng
@@ -76,7 +76,7 @@ def discharge(
     """Open a gap of width ``aperture`` under a deposited packing and let it flow until
     every remaining disk is stable, with the pure-Python reference kernel.
 
-    Same signature, checks and result as :func:`granjam.discharge.discharge`
+    Same signature, checks and result as :func:`granjam.discharge`
     (``discharge_after_removing`` in Rust): the disks ``remove`` are taken out first
     (in increasing index, duplicates ignored) and are counted neither in the
     avalanche nor among the kept disks.
