@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import sys
 
-import pandas as pd
 
 from granjam import reproduce
 

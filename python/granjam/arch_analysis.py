@@ -12,7 +12,7 @@ from . import _core
 from ._checks import as_real
 from .packing import Packing
 
-__all__ = ["ArchStatistics", "arch_statistics", "arches", "p_arch", "structure_spans"]
+__all__ = ["ArchStatistics", "arch_frame", "arch_statistics", "arches", "p_arch", "structure_spans"]
 
 
 def _check(packing: object) -> Packing:
@@ -39,7 +39,12 @@ def arches(packing: Packing) -> pd.DataFrame:
         centres of the end disks), ``members`` (disk indices, left to right, as a
         numpy array), ``left`` and ``right`` (the end disks).
     """
-    members, offsets, spans = _raw(_check(packing))
+    return arch_frame(*_raw(_check(packing)))
+
+
+def arch_frame(members: np.ndarray, offsets: np.ndarray, spans: np.ndarray) -> pd.DataFrame:
+    """The table of :func:`arches` from flat members, offsets and spans (as the core
+    returns them; the reference kernel builds the same arrays)."""
     groups = [members[offsets[i] : offsets[i + 1]] for i in range(len(spans))]
     return pd.DataFrame(
         {

@@ -78,6 +78,21 @@ def opening_of(packing: Packing, aperture: object, center: object) -> tuple[floa
     return d, c
 
 
+def checked_discharge_args(packing, aperture, center, delta, remove) -> tuple[float, float, float, list[int]]:
+    """The checked opening ``(D, center)``, step and disks to remove (sorted, unique) of
+    a discharge; shared with the reference kernel."""
+    if not isinstance(packing, Packing):
+        raise TypeError(f"packing must be a Packing, got {type(packing).__name__}")
+    d, c = opening_of(packing, aperture, center)
+    delta = DEFAULT_DELTA if delta is None else as_delta(delta)
+    remove = np.asarray(remove)
+    if remove.size and not np.issubdtype(remove.dtype, np.integer):
+        raise TypeError(f"remove must be disk indices, got dtype {remove.dtype}")
+    if remove.size and (remove.min() < 0 or remove.max() >= len(packing)):
+        raise ValueError(f"remove must be indices in [0, {len(packing)})")
+    return d, c, delta, [int(i) for i in np.unique(remove)]
+
+
 def discharge(
     packing: Packing,
     aperture: float,
@@ -127,19 +142,11 @@ def discharge(
         For a bad opening (D <= 0, NaN, centre off the base) or a packing that is not
         deposited.
     """
-    if not isinstance(packing, Packing):
-        raise TypeError(f"packing must be a Packing, got {type(packing).__name__}")
-    d, c = opening_of(packing, aperture, center)
-    delta = DEFAULT_DELTA if delta is None else as_delta(delta)
-    remove = np.asarray(remove)
-    if remove.size and not np.issubdtype(remove.dtype, np.integer):
-        raise TypeError(f"remove must be disk indices, got dtype {remove.dtype}")
-    if remove.size and (remove.min() < 0 or remove.max() >= len(packing)):
-        raise ValueError(f"remove must be indices in [0, {len(packing)})")
+    d, c, delta, remove = checked_discharge_args(packing, aperture, center, delta, remove)
     exited, kept, pos, sup, jammed, blocking, span, info = _core.discharge(
         packing.positions, packing.supports, packing.width, d, c, delta, as_seed(seed),
         as_choice(move_order, "move_order"), as_choice(support_loss, "support_loss"),
-        [int(i) for i in np.unique(remove)],
+        remove,
     )
     return Discharge(
         avalanche_size=len(exited), jammed=bool(jammed), packing=Packing._trusted(pos, sup, packing.width),

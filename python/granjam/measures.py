@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 
 from . import _core
 from ._checks import as_real

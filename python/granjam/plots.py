@@ -3,7 +3,6 @@ returns the Axes."""
 
 from __future__ import annotations
 
-import numpy as np
 
 from .packing import Packing
 

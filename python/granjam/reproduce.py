@@ -95,7 +95,6 @@ def report(out: str | Path, figures: bool = True) -> dict[str, pd.DataFrame]:
     Γ, ⟨s⟩ against Γ and D, and Table 1 side by side with the paper."""
     out = Path(out)
     discharges = _load(out, "discharges.csv")
-    bulk = _load(out, "bulk_arches.csv")
     parch = _load(out, "p_arch.csv")
     rows = []
     for f in _done(out):

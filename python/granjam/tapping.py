@@ -47,7 +47,8 @@ def amplitude_of(gamma: float | None, amplitude: float | None) -> float:
     return 1.0 + g * g
 
 
-def _as_scale_from(scale_from: object) -> float:
+def as_scale_from(scale_from: object) -> float:
+    """A checked expansion origin, in [0, 0.5]."""
     s = as_real(scale_from, "scale_from")
     if not 0.0 <= s <= 0.5:
         raise ValueError(f"scale_from must be in [0, 0.5], got {s}")
@@ -104,7 +105,7 @@ def tap(
     a = amplitude_of(gamma, amplitude)
     mc_loops = as_count(mc_loops, "mc_loops")
     pos, sup, _ = _core.tap(
-        packing.positions, packing.width, a, mc_loops, as_delta(delta), _as_scale_from(scale_from), as_seed(seed),
+        packing.positions, packing.width, a, mc_loops, as_delta(delta), as_scale_from(scale_from), as_seed(seed),
         as_choice(move_order, "move_order"), as_choice(support_loss, "support_loss"),
     )
     return Packing._trusted(pos, sup, packing.width)
@@ -205,7 +206,7 @@ def steady_state(
     params = dict(
         gamma=float(gamma) if gamma is not None else float(np.sqrt(a - 1.0)), amplitude=a, n=n, width=width, delta=delta, equilibration_taps=equilibration_taps,
         production_taps=production_taps, save_every=save_every, replicas=replicas, seed=as_seed(seed),
-        mc_loops=mc_loops, scale_from=_as_scale_from(scale_from),
+        mc_loops=mc_loops, scale_from=as_scale_from(scale_from),
         initial_packing=as_real(initial_packing, "initial_packing"), margin=margin,
         move_order=as_choice(move_order, "move_order"), support_loss=as_choice(support_loss, "support_loss"),
     )

@@ -15,6 +15,7 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 import pandas as pd
 
+from ..arch_analysis import arch_frame
 from ..packing import BASE, NONE, Packing
 
 __all__ = ["arches", "find_arches", "left_right"]
@@ -90,13 +91,4 @@ def arches(packing: Packing) -> pd.DataFrame:
     members = np.array([m for group, _ in found for m in group], dtype=np.int64)
     offsets = np.array([0] + list(np.cumsum([len(group) for group, _ in found], dtype=np.int64)), dtype=np.int64)
     spans = np.array([span for _, span in found], dtype=np.float64)
-    groups = [members[offsets[i] : offsets[i + 1]] for i in range(len(spans))]
-    return pd.DataFrame(
-        {
-            "k": np.diff(offsets).astype(np.int64),
-            "span": spans,
-            "members": groups,
-            "left": [g[0] for g in groups] if groups else np.array([], dtype=np.int64),
-            "right": [g[-1] for g in groups] if groups else np.array([], dtype=np.int64),
-        }
-    )
+    return arch_frame(members, offsets, spans)

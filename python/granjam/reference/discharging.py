@@ -19,11 +19,11 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .._checks import as_choice, as_delta, as_seed
-from ..discharging import Discharge, opening_of
+from .._checks import as_choice, as_seed
+from ..discharging import Discharge, checked_discharge_args
 from ..packing import BASE, NONE, Packing
 from .arch_analysis import find_arches
-from .deposition import DEFAULT_DELTA, deposit_through_opening
+from .deposition import deposit_through_opening
 from .geometry import Point
 from .rng import Rng
 
@@ -88,16 +88,7 @@ def discharge(
         kept disks, final packing (positions to round-off, supports exactly),
         blocking arch and its span, and the number of moves.
     """
-    if not isinstance(packing, Packing):
-        raise TypeError(f"packing must be a Packing, got {type(packing).__name__}")
-    d, c = opening_of(packing, aperture, center)
-    delta = DEFAULT_DELTA if delta is None else as_delta(delta)
-    remove = np.asarray(remove)
-    if remove.size and not np.issubdtype(remove.dtype, np.integer):
-        raise TypeError(f"remove must be disk indices, got dtype {remove.dtype}")
-    if remove.size and (remove.min() < 0 or remove.max() >= len(packing)):
-        raise ValueError(f"remove must be indices in [0, {len(packing)})")
-    removed = [int(i) for i in np.unique(remove)]
+    d, c, delta, removed = checked_discharge_args(packing, aperture, center, delta, remove)
     seed = as_seed(seed)
     move_order = as_choice(move_order, "move_order")
     support_loss = as_choice(support_loss, "support_loss")

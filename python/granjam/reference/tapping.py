@@ -14,11 +14,11 @@ fail the test; this kernel simply tests every disk.
 from __future__ import annotations
 
 import math
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Optional
 
-from .._checks import as_choice, as_count, as_delta, as_real, as_seed
+from .._checks import as_choice, as_count, as_delta, as_seed
 from ..packing import NONE, Packing
-from ..tapping import amplitude_of
+from ..tapping import amplitude_of, as_scale_from
 from .deposition import DEFAULT_DELTA, run_deposition, to_packing
 from .geometry import Point
 from .rng import Rng
@@ -96,13 +96,6 @@ def tap_in_place(
     return dict(counts, mc_accepted=accepted, mc_rejected=rejected)
 
 
-def _as_scale_from(scale_from: object) -> float:
-    s = as_real(scale_from, "scale_from")
-    if not 0.0 <= s <= 0.5:
-        raise ValueError(f"scale_from must be in [0, 0.5], got {s}")
-    return s
-
-
 def tap(
     packing: Packing,
     gamma: Optional[float] = None,
@@ -137,7 +130,7 @@ def tap(
         # The core takes a u32 (PyO3 raises OverflowError for a larger int).
         raise OverflowError(f"mc_loops must be < 2**32, got {mc_loops}")
     delta = as_delta(delta)
-    scale_from = _as_scale_from(scale_from)
+    scale_from = as_scale_from(scale_from)
     seed = as_seed(seed)
     move_order = as_choice(move_order, "move_order")
     support_loss = as_choice(support_loss, "support_loss")
