@@ -64,6 +64,10 @@ def main() -> None:
     assert a.packings == b.packings, "thread count changed the results"
     print(f"4 replicas x 7 deposits: 1 thread {t1:.2f} s, 2 threads {t2:.2f} s, throughput ratio {t1 / t2:.2f}")
 
+    # 4. Memory of a paper-sized ensemble: 500 saved packings of 1500 disks.
+    if not args.quick:
+        ens = granjam.steady_state(0.173, equilibration_taps=0, production_taps=500, save_every=1, seed=6)
+        print(f"500 saved packings held: {len(ens.packings)}")
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak memory of this process: {peak:.0f} MB")
 

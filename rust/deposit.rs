@@ -141,6 +141,8 @@ struct Deposition<'a> {
     opening: Option<(f64, f64)>,
     /// Disks that fell through the opening, in the order they left.
     exited: Vec<u32>,
+    /// Scratch buffer of contact candidates, reused by every move.
+    candidates: Vec<(u32, Point)>,
 }
 
 impl<'a> Deposition<'a> {
@@ -168,6 +170,7 @@ impl<'a> Deposition<'a> {
             stats: DepositStats::default(),
             opening: None,
             exited: Vec::new(),
+            candidates: Vec::with_capacity(32),
         }
     }
 
@@ -272,13 +275,16 @@ impl<'a> Deposition<'a> {
         let p = self.packing.positions[i];
         let delta = self.delta;
         let positions = &self.packing.positions;
-        let mut candidates = Vec::new();
+        let mut candidates = std::mem::take(&mut self.candidates);
+        candidates.clear();
         self.grid.for_each_in(p.x - 1.0, p.x + 1.0, p.y - delta - 1.0, p.y, |k| {
             if k as usize != i {
                 candidates.push((k, positions[k as usize]));
             }
         });
-        match fall_to_contact(p, delta, candidates) {
+        let hit = fall_to_contact(p, delta, candidates.iter().copied());
+        self.candidates = candidates;
+        match hit {
             None => {
                 self.stats.falls += 1;
                 self.displace(i, Point::new(p.x, p.y - delta));
@@ -329,14 +335,17 @@ impl<'a> Deposition<'a> {
         let roll = Roll::new(pivot, p, dir, self.delta);
         let reach = 1.0 + roll.max_angle;
         let positions = &self.packing.positions;
-        let mut candidates = Vec::new();
+        let mut candidates = std::mem::take(&mut self.candidates);
+        candidates.clear();
         self.grid.for_each_in(p.x - reach, p.x + reach, p.y - reach, p.y + reach, |k| {
             if k as usize != i && k as usize != j {
                 candidates.push((k, positions[k as usize]));
             }
         });
         let width = self.packing.width;
-        match roll_to_contact(&roll, width, candidates) {
+        let hit = roll_to_contact(&roll, width, candidates.iter().copied());
+        self.candidates = candidates;
+        match hit {
             None if roll.reaches_horizontal() => {
                 self.stats.rolls += 1;
                 self.displace(i, roll.horizontal_position());
