@@ -137,7 +137,8 @@ def plot_avalanche_distribution(table, aperture=2.25, axes=None, max_s=100):
     for ax in axes:
         ax.set_xlabel("s")
         ax.set_ylabel("p(s)")
-    axes[0].legend(fontsize=7)
+    if axes[0].lines:
+        axes[0].legend(fontsize=7)
     axes[0].set_title(f"D = {aperture}")
     return axes
 
