@@ -163,7 +163,7 @@ def plot_avalanche_and_p_arch(summary, p_arch_table, axes=None):
     if axes is None:
         import matplotlib.pyplot as plt
 
-        _, axes = plt.subplots(1, len(ds), figsize=(3.2 * len(ds), 3.2), squeeze=False)
+        _, axes = plt.subplots(1, len(ds), figsize=(4.4 * len(ds), 3.4), squeeze=False)
         axes = axes[0]
     for ax, d in zip(axes, ds):
         g = summary[summary["D"] == d].sort_values("gamma")
@@ -175,6 +175,7 @@ def plot_avalanche_and_p_arch(summary, p_arch_table, axes=None):
         pa = p_arch_table[p_arch_table["D"] == d].sort_values("gamma")
         ax2.plot(pa["gamma"], pa["p_arch"], "s--", color="tab:red")
         ax2.set_ylabel(r"$P_\mathrm{arch}(D)$", color="tab:red")
+    axes[0].figure.tight_layout()
     return axes
 
 
@@ -216,4 +217,5 @@ def plot_span_distributions(bulk_arches, blocking, ks=(2, 3, 4, 5), axes=None, b
         ax.set_xlabel("span x")
     axes[0].set_ylabel(r"$n_k(x)$")
     axes[0].legend(fontsize=7)
+    axes[0].figure.tight_layout(rect=(0, 0, 1, 0.92))
     return axes
