@@ -6,7 +6,7 @@ package is its Python front end. ``granjam.reference`` is a pure-Python kernel t
 replays the same rules and random stream, written for clarity, used to test the core.
 """
 
-from . import plots, reproduce
+from . import plots, reference, reproduce
 from ._core import DepositionStuckError
 from .deposition import DEFAULT_DELTA, deposit, random_initial
 from .discharging import Discharge, discharge, discharge_repeated
@@ -44,6 +44,7 @@ __all__ = [
     "RIGHT_WALL",
     "deposit",
     "plots",
+    "reference",
     "reproduce",
     "random_initial",
 ]
