@@ -423,10 +423,7 @@ impl<'a> Deposition<'a> {
     /// Disk `i` leaves the box through the opening: the disks it supported lose it.
     fn exit(&mut self, i: usize) {
         self.grid.remove(i as u32);
-        let dependents = std::mem::take(&mut self.dependents[i]);
-        for &m in &dependents {
-            self.lose_support(m as usize, i as u32);
-        }
+        self.release_dependents(i);
         // Marked as resting on the base: never moved again.
         self.set_supports(i, Support::Base, Support::None);
         self.exited.push(i as u32);
@@ -436,14 +433,20 @@ impl<'a> Deposition<'a> {
     fn displace(&mut self, i: usize, to: Point) {
         self.packing.positions[i] = to;
         self.grid.update(i as u32, &to);
-        let dependents = std::mem::take(&mut self.dependents[i]);
+        self.release_dependents(i);
+    }
+
+    /// Every disk that disk `i` supported loses it (and moves again).
+    fn release_dependents(&mut self, i: usize) {
+        let mut dependents = std::mem::take(&mut self.dependents[i]);
         for &m in &dependents {
             self.lose_support(m as usize, i as u32);
         }
-        // `lose_support` may not add to `dependents[i]`: it only removes supports.
+        // `lose_support` only removes supports, so nothing was added meanwhile; the
+        // emptied list goes back to keep its allocation.
         debug_assert!(self.dependents[i].is_empty());
+        dependents.clear();
         self.dependents[i] = dependents;
-        self.dependents[i].clear();
     }
 
     /// Disk `m` loses disk `gone` as a support.
