@@ -180,7 +180,7 @@ def test_bad_random_initial_input():
 
 def test_bad_packing_arrays():
     with pytest.raises(TypeError, match="integer"):
-        granjam.Packing([[1.0, 0.5]], [[BASE, NONE]], 3.0) if False else granjam.Packing([[1.0, 0.5]], [[-2.0, -1.0]], 3.0)
+        granjam.Packing([[1.0, 0.5]], [[-2.0, -1.0]], 3.0)  # float supports
     with pytest.raises(ValueError, match="support"):
         granjam.Packing([[1.0, 0.5]], [[7, NONE]], 3.0)
     with pytest.raises(ValueError, match="shape"):
