@@ -1,6 +1,6 @@
 //! Conversions between numpy arrays and the core's types.
 
-use numpy::ndarray::Array2;
+use numpy::ndarray::{Array2, ArrayView2};
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -9,7 +9,11 @@ use crate::{Point, Support};
 
 /// An (N, 2) float64 array as points.
 pub fn points_from(array: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Point>> {
-    let view = array.as_array();
+    points_from_view(array.as_array())
+}
+
+/// An (N, 2) view of centres as points (also one packing of a (P, N, 2) batch).
+pub fn points_from_view(view: ArrayView2<'_, f64>) -> PyResult<Vec<Point>> {
     if view.ncols() != 2 {
         return Err(PyValueError::new_err(format!("positions must have shape (N, 2), got {:?}", view.shape())));
     }
@@ -18,7 +22,11 @@ pub fn points_from(array: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Point>> {
 
 /// An (N, 2) int64 array of support codes as supports.
 pub fn supports_from(array: &PyReadonlyArray2<'_, i64>) -> PyResult<Vec<[Support; 2]>> {
-    let view = array.as_array();
+    supports_from_view(array.as_array())
+}
+
+/// An (N, 2) view of support codes as supports (also one packing of a batch).
+pub fn supports_from_view(view: ArrayView2<'_, i64>) -> PyResult<Vec<[Support; 2]>> {
     if view.ncols() != 2 {
         return Err(PyValueError::new_err(format!("supports must have shape (N, 2), got {:?}", view.shape())));
     }

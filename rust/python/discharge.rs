@@ -6,12 +6,12 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::convert::{points_from, points_to_array, supports_from, supports_to_array};
+use super::convert::{points_from, points_from_view, points_to_array, supports_from, supports_from_view, supports_to_array};
 use super::deposition::{deposit_info, deposit_params};
 use super::detach_interruptible;
 use super::errors::to_py;
 use crate::ensemble::discharge_all;
-use crate::{Opening, Packing, Point, Rng, Support};
+use crate::{Opening, Packing, Rng};
 
 /// A discharge result as Python values: exited (original indices, exit order), kept
 /// (original indices), final positions, final supports, jammed, blocking (final indices),
@@ -103,16 +103,7 @@ pub(super) fn discharge_batch<'py>(
     }
     let mut packings = Vec::with_capacity(pos.shape()[0]);
     for (p, s) in pos.outer_iter().zip(sup.outer_iter()) {
-        let points: Vec<Point> = p.rows().into_iter().map(|r| Point::new(r[0], r[1])).collect();
-        let supports = s
-            .rows()
-            .into_iter()
-            .map(|r| match (Support::from_code(r[0]), Support::from_code(r[1])) {
-                (Some(a), Some(b)) => Ok([a, b]),
-                _ => Err(PyValueError::new_err("unknown support code")),
-            })
-            .collect::<PyResult<Vec<_>>>()?;
-        packings.push(Packing::new(width, points, supports).map_err(to_py)?);
+        packings.push(Packing::new(width, points_from_view(p)?, supports_from_view(s)?).map_err(to_py)?);
     }
     let params = deposit_params(delta, move_order, support_loss, None)?;
     let openings: Vec<Opening> = apertures.iter().map(|&aperture| Opening { aperture, center }).collect();
