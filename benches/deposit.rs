@@ -1,7 +1,7 @@
-//! Criterion benches of the deposition kernel.
+//! Criterion benches of the deposition kernel, plain and fast.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use granjam::{DepositParams, NeverInterrupt, Packing, Rng, deposit, random_initial};
+use granjam::{DepositParams, Kernel, NeverInterrupt, Packing, Rng, deposit, random_initial};
 use std::hint::black_box;
 
 /// One deposit of 1500 disks in the paper's box (width 24.78) from a loose random
@@ -9,16 +9,19 @@ use std::hint::black_box;
 fn deposit_1500(c: &mut Criterion) {
     let positions = random_initial(1500, 24.78, 0.35, &mut Rng::new(1)).unwrap();
     let start = Packing::unsupported(24.78, positions).unwrap();
-    let params = DepositParams::new(0.0062).unwrap();
     let mut group = c.benchmark_group("deposit");
     group.sample_size(10);
-    group.bench_function("1500 disks, delta 0.0062", |b| {
-        b.iter(|| {
-            let mut packing = start.clone();
-            deposit(&mut packing, &params, &mut Rng::new(2), &NeverInterrupt).unwrap();
-            black_box(packing)
-        })
-    });
+    for (name, kernel) in [("plain", Kernel::Plain), ("fast", Kernel::Fast)] {
+        let mut params = DepositParams::new(0.0062).unwrap();
+        params.kernel = kernel;
+        group.bench_function(format!("1500 disks, delta 0.0062, {name}"), |b| {
+            b.iter(|| {
+                let mut packing = start.clone();
+                deposit(&mut packing, &params, &mut Rng::new(2), &NeverInterrupt).unwrap();
+                black_box(packing)
+            })
+        });
+    }
     group.finish();
 }
 

@@ -1,52 +1,82 @@
 //! Criterion benches of the tap, discharge and arch-finding kernels on the paper's box
-//! (N = 1500, W = 24.78, δ = 0.0062).
+//! (N = 1500, W = 24.78, δ = 0.0062), each with the plain and the fast kernel.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use granjam::{
-    DepositParams, NeverInterrupt, Opening, Packing, Rng, TapParams, deposit, discharge, find_arches, random_initial, tap,
+    DepositParams, Kernel, NeverInterrupt, Opening, Packing, Rng, TapParams, deposit, discharge, find_arches,
+    random_initial, tap,
 };
 use std::hint::black_box;
 
 const WIDTH: f64 = 24.78;
+const DELTA: f64 = 0.0062;
 
-/// A packing after a few taps at Γ = 0.447 (not a steady state, but a tapped deposit).
-fn tapped_packing() -> Packing {
+fn tap_params(gamma: f64, kernel: Kernel) -> TapParams {
+    let mut params = TapParams::from_gamma(gamma, 20, DELTA).unwrap();
+    params.deposit.kernel = kernel;
+    params
+}
+
+/// A packing tapped 60 times at `gamma` (fast kernel) after a pour: close to the steady
+/// state at that intensity, which is what a tap in a study starts from.
+fn tapped_packing(gamma: f64) -> Packing {
     let mut rng = Rng::new(11);
     let pos = random_initial(1500, WIDTH, 0.35, &mut rng).unwrap();
     let mut p = Packing::unsupported(WIDTH, pos).unwrap();
-    deposit(&mut p, &DepositParams::new(0.0062).unwrap(), &mut rng, &NeverInterrupt).unwrap();
-    let params = TapParams::from_gamma(0.447, 20, 0.0062).unwrap();
-    for _ in 0..5 {
+    let mut params = DepositParams::new(DELTA).unwrap();
+    params.kernel = Kernel::Fast;
+    deposit(&mut p, &params, &mut rng, &NeverInterrupt).unwrap();
+    let params = tap_params(gamma, Kernel::Fast);
+    for _ in 0..60 {
         tap(&mut p, &params, &mut rng, &NeverInterrupt).unwrap();
     }
     p
 }
 
-fn kernels(c: &mut Criterion) {
-    let start = tapped_packing();
-    let mut group = c.benchmark_group("kernels");
+fn kernel_name(kernel: Kernel) -> &'static str {
+    match kernel {
+        Kernel::Plain => "plain",
+        Kernel::Fast => "fast",
+    }
+}
+
+fn taps(c: &mut Criterion) {
+    let mut group = c.benchmark_group("tap");
     group.sample_size(10);
-    for gamma in [0.447, 1.0] {
-        let params = TapParams::from_gamma(gamma, 20, 0.0062).unwrap();
-        group.bench_function(format!("tap 1500 disks, gamma {gamma}"), |b| {
+    for gamma in [0.447, 1.0, 1.414] {
+        let start = tapped_packing(gamma);
+        for kernel in [Kernel::Plain, Kernel::Fast] {
+            let params = tap_params(gamma, kernel);
+            group.bench_function(format!("1500 disks, gamma {gamma}, {}", kernel_name(kernel)), |b| {
+                b.iter(|| {
+                    let mut p = start.clone();
+                    black_box(tap(&mut p, &params, &mut Rng::new(3), &NeverInterrupt).unwrap())
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+fn discharges(c: &mut Criterion) {
+    let start = tapped_packing(1.0);
+    let opening = Opening { aperture: 2.5, center: WIDTH / 2.0 };
+    let mut group = c.benchmark_group("discharge");
+    group.sample_size(10);
+    for kernel in [Kernel::Plain, Kernel::Fast] {
+        let mut params = DepositParams::new(DELTA).unwrap();
+        params.kernel = kernel;
+        group.bench_function(format!("D=2.5, gamma 1.0 packing, 10 seeds, {}", kernel_name(kernel)), |b| {
             b.iter(|| {
-                let mut p = start.clone();
-                black_box(tap(&mut p, &params, &mut Rng::new(3), &NeverInterrupt).unwrap())
+                for seed in 0..10 {
+                    black_box(discharge(&start, &opening, &params, &mut Rng::new(seed), &NeverInterrupt).unwrap());
+                }
             })
         });
     }
-    let params = DepositParams::new(0.0062).unwrap();
-    let opening = Opening { aperture: 2.5, center: WIDTH / 2.0 };
-    group.bench_function("discharge D=2.5 (10 seeds)", |b| {
-        b.iter(|| {
-            for seed in 0..10 {
-                black_box(discharge(&start, &opening, &params, &mut Rng::new(seed), &NeverInterrupt).unwrap());
-            }
-        })
-    });
     group.bench_function("find arches, 1500 disks", |b| b.iter(|| black_box(find_arches(&start))));
     group.finish();
 }
 
-criterion_group!(benches, kernels);
+criterion_group!(benches, taps, discharges);
 criterion_main!(benches);

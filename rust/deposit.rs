@@ -22,6 +22,7 @@
 //!   replaced by the second (if any) and the disk moves again.
 
 use crate::error::{Error, Result};
+use crate::free_fall::{FreeFall, Kernel};
 use crate::geometry::{Roll, ZERO_MOVE, fall_to_contact, roll_to_contact};
 use crate::grid::CellGrid;
 use crate::interrupt::Interrupt;
@@ -42,6 +43,8 @@ pub struct DepositParams {
     pub max_moves_per_disk: Option<u64>,
     /// The open rule choices.
     pub rules: Rules,
+    /// The kernel that runs the dynamics ([`Kernel::Plain`] unless chosen).
+    pub kernel: Kernel,
 }
 
 impl DepositParams {
@@ -52,7 +55,7 @@ impl DepositParams {
                 "delta must be a finite number > 0, got {delta}"
             )));
         }
-        Ok(DepositParams { delta, max_moves_per_disk: None, rules: Rules::default() })
+        Ok(DepositParams { delta, max_moves_per_disk: None, rules: Rules::default(), kernel: Kernel::Plain })
     }
 
     /// The cap on moves per disk for a packing whose highest centre is at `top`: 50
@@ -72,8 +75,11 @@ impl DepositParams {
 pub struct DepositStats {
     /// Moves attempted (falls, rolls and zero-length contacts).
     pub moves: u64,
-    /// Fall steps that displaced a disk.
+    /// Fall steps that displaced a disk, one at a time.
     pub falls: u64,
+    /// Fall steps the fast kernel advanced in bulk ([`Kernel::Fast`]; 0 for the plain
+    /// kernel): `falls + lazy_falls` is comparable with the plain kernel's `falls`.
+    pub lazy_falls: u64,
     /// Roll steps that displaced a disk.
     pub rolls: u64,
     /// Moves that found a contact at once and displaced nothing.
@@ -143,6 +149,10 @@ struct Deposition<'a> {
     exited: Vec<u32>,
     /// Scratch buffer of contact candidates, reused by every move.
     candidates: Vec<(u32, Point)>,
+    /// The fast kernel's lazy falls; `None` for the plain kernel.
+    free_fall: Option<FreeFall>,
+    /// The last move was a free fall of δ.
+    moved_in_lockstep: bool,
 }
 
 impl<'a> Deposition<'a> {
@@ -171,13 +181,23 @@ impl<'a> Deposition<'a> {
             opening: None,
             exited: Vec::new(),
             candidates: Vec::with_capacity(32),
+            free_fall: (params.kernel == Kernel::Fast).then(|| FreeFall::new(n, params.delta)),
+            moved_in_lockstep: false,
         }
     }
 
     fn run(&mut self, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<()> {
         match self.rules.move_order {
             MoveOrder::Sweeps => self.run_sweeps(rng, interrupt)?,
+            MoveOrder::RandomPick if self.free_fall.is_some() => {
+                return Err(Error::InvalidParameter(
+                    "the fast kernel needs the sweeps move order (its lazy falls rely on every falling disk moving δ per sweep)".into(),
+                ));
+            }
             MoveOrder::RandomPick => self.run_random_picks(rng, interrupt)?,
+        }
+        if let Some(ff) = &self.free_fall {
+            self.stats.lazy_falls = ff.lazy_falls;
         }
         self.stats.max_moves_of_a_disk = self.moves_of.iter().copied().max().unwrap_or(0);
         Ok(())
@@ -218,12 +238,50 @@ impl<'a> Deposition<'a> {
         Ok(())
     }
 
-    /// [`MoveOrder::Sweeps`].
+    /// [`MoveOrder::Sweeps`]. With the fast kernel, each sweep starts by putting back
+    /// the lazy disks due to wake and making lazy the disks that may fall freely for a
+    /// while; sweeps in which only lazy disks would move are skipped.
     fn run_sweeps(&mut self, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<()> {
         let n = self.packing.len();
         let mut sweep: Vec<u32> = (0..n as u32).filter(|&i| !self.packing.is_stable(i as usize)).collect();
         let mut queued = vec![false; n];
-        while !sweep.is_empty() {
+        // Sweeps since the start, skipped ones included: the lazy disks' clock.
+        let mut clock: u64 = 0;
+        loop {
+            if let Some(ff) = self.free_fall.as_mut() {
+                if sweep.is_empty() {
+                    match ff.next_wake() {
+                        Some(t) => clock = clock.max(t),
+                        None => break,
+                    }
+                }
+                let before = sweep.len();
+                let moves_of = &mut self.moves_of;
+                ff.wake_due(clock, &mut self.packing.positions, &mut self.grid, |i, steps| {
+                    moves_of[i as usize] += steps;
+                    sweep.push(i);
+                });
+                if sweep.len() > before {
+                    sweep.sort_unstable();
+                }
+                let (dependents, packing) = (&self.dependents, &*self.packing);
+                ff.start_lazy_falls(
+                    clock,
+                    &mut sweep,
+                    &packing.positions,
+                    &packing.supports,
+                    |k| packing.is_stable(k),
+                    |k| !dependents[k].is_empty(),
+                    &self.grid,
+                );
+                #[cfg(debug_assertions)]
+                ff.check_invariant(clock, &self.packing.positions, &self.grid);
+                if sweep.is_empty() {
+                    continue;
+                }
+            } else if sweep.is_empty() {
+                break;
+            }
             self.stats.sweeps += 1;
             rng.shuffle(&mut sweep);
             for &i in &sweep {
@@ -234,6 +292,7 @@ impl<'a> Deposition<'a> {
                     }
                 }
             }
+            clock += 1;
             // The next sweep: this sweep's disks still unstable and the disks woken
             // meanwhile, each once, in increasing index.
             let mut next = Vec::with_capacity(sweep.len() + self.woken.len());
@@ -259,6 +318,7 @@ impl<'a> Deposition<'a> {
             let p = self.packing.positions[i];
             return Err(Error::Stuck { disk: i, moves: self.moves_of[i], cap: self.cap, x: p.x, y: p.y });
         }
+        self.moved_in_lockstep = false;
         match self.packing.supports[i][0] {
             Support::None => self.fall(i),
             Support::Disk(j) => self.roll(i, j as usize, rng),
@@ -268,6 +328,13 @@ impl<'a> Deposition<'a> {
                 self.fall(i)
             }
         }
+        // A free fall of δ keeps the disk in lockstep with the lazy disks: its gaps to
+        // them are unchanged, so only other moves need to wake them.
+        if let Some(ff) = self.free_fall.as_mut() {
+            if !self.moved_in_lockstep {
+                ff.after_move(i, &self.packing.positions, &self.grid);
+            }
+        }
         Ok(())
     }
 
@@ -275,10 +342,11 @@ impl<'a> Deposition<'a> {
         let p = self.packing.positions[i];
         let delta = self.delta;
         let positions = &self.packing.positions;
+        let free_fall = &self.free_fall;
         let mut candidates = std::mem::take(&mut self.candidates);
         candidates.clear();
         self.grid.for_each_in(p.x - 1.0, p.x + 1.0, p.y - delta - 1.0, p.y, |k| {
-            if k as usize != i {
+            if k as usize != i && !is_lazy(free_fall, k) {
                 candidates.push((k, positions[k as usize]));
             }
         });
@@ -287,6 +355,7 @@ impl<'a> Deposition<'a> {
         match hit {
             None => {
                 self.stats.falls += 1;
+                self.moved_in_lockstep = true;
                 self.displace(i, Point::new(p.x, p.y - delta));
             }
             Some(hit) if hit.obstacle == Support::Base && self.over_opening(p.x) => {
@@ -335,10 +404,11 @@ impl<'a> Deposition<'a> {
         let roll = Roll::new(pivot, p, dir, self.delta);
         let reach = 1.0 + roll.max_angle;
         let positions = &self.packing.positions;
+        let free_fall = &self.free_fall;
         let mut candidates = std::mem::take(&mut self.candidates);
         candidates.clear();
         self.grid.for_each_in(p.x - reach, p.x + reach, p.y - reach, p.y + reach, |k| {
-            if k as usize != i && k as usize != j {
+            if k as usize != i && k as usize != j && !is_lazy(free_fall, k) {
                 candidates.push((k, positions[k as usize]));
             }
         });
@@ -425,7 +495,7 @@ impl<'a> Deposition<'a> {
         self.grid.remove(i as u32);
         self.release_dependents(i);
         // Marked as resting on the base: never moved again.
-        self.set_supports(i, Support::Base, Support::None);
+        self.replace_supports(i, Support::Base, Support::None);
         self.exited.push(i as u32);
     }
 
@@ -480,7 +550,19 @@ impl<'a> Deposition<'a> {
         self.woken.push(m as u32);
     }
 
+    /// Sets the supports of disk `i`; with the fast kernel, a disk that comes to rest
+    /// moves forward the wake of the lazy disks falling towards it.
     fn set_supports(&mut self, i: usize, first: Support, second: Support) {
+        let was_stable = self.packing.is_stable(i);
+        self.replace_supports(i, first, second);
+        if !was_stable && self.packing.is_stable(i) {
+            if let Some(ff) = self.free_fall.as_mut() {
+                ff.after_rest(i, &self.packing.positions, &self.grid);
+            }
+        }
+    }
+
+    fn replace_supports(&mut self, i: usize, first: Support, second: Support) {
         let old = self.packing.supports[i];
         let new = [first, second];
         for s in old {
@@ -499,6 +581,12 @@ impl<'a> Deposition<'a> {
         }
         self.packing.supports[i] = new;
     }
+}
+
+/// True when disk `k` falls lazily: nothing can touch it, and its cell is stale.
+#[inline]
+fn is_lazy(free_fall: &Option<FreeFall>, k: u32) -> bool {
+    free_fall.as_ref().is_some_and(|ff| ff.is_lazy(k as usize))
 }
 
 fn remove_item(list: &mut Vec<u32>, item: u32) {

@@ -75,7 +75,7 @@ def as_positions(positions: object, name: str = "positions") -> np.ndarray:
 
 
 
-CHOICES = {"move_order": ("sweeps", "random"), "support_loss": ("keep", "fall")}
+CHOICES = {"move_order": ("sweeps", "random"), "support_loss": ("keep", "fall"), "kernel": ("plain", "fast")}
 
 
 def as_choice(value: object, name: str) -> str:

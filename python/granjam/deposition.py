@@ -55,6 +55,7 @@ def deposit(
     max_moves_per_disk: int | None = None,
     move_order: str = "sweeps",
     support_loss: str = "keep",
+    kernel: str = "plain",
     stats: bool = False,
 ) -> Packing | tuple[Packing, dict[str, Any]]:
     """Deposit disks from ``positions`` until every disk is stable.
@@ -83,6 +84,12 @@ def deposit(
     support_loss : {"keep", "fall"}
         What a disk does when one of its two supports moves away: keep the other as its
         first support (default), or lose both and fall.
+    kernel : {"plain", "fast"}
+        ``"plain"``: every unstable disk moves ``delta`` per sweep, the straightforward
+        reading of the paper (bit-identical to :mod:`granjam.reference`); ``"fast"``:
+        disks in free fall far from everything are advanced to where they may next meet
+        something in one step, with the same dynamics where disks meet (statistically
+        equivalent; needs ``move_order="sweeps"``). See ``docs/model.md``, "Fast kernel".
     stats : bool
         Also return a dict of move counts.
 
@@ -107,7 +114,8 @@ def deposit(
     if max_moves_per_disk is not None:
         max_moves_per_disk = as_count(max_moves_per_disk, "max_moves_per_disk", minimum=1)
     pos, sup, info = _core.deposit(
-        positions, width, delta, seed, max_moves_per_disk, as_choice(move_order, "move_order"), as_choice(support_loss, "support_loss")
+        positions, width, delta, seed, max_moves_per_disk, as_choice(move_order, "move_order"), as_choice(support_loss, "support_loss"),
+        as_choice(kernel, "kernel"),
     )
     packing = Packing._trusted(pos, sup, width)
     return (packing, info) if stats else packing

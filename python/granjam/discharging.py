@@ -102,6 +102,7 @@ def discharge(
     *,
     move_order: str = "sweeps",
     support_loss: str = "keep",
+    kernel: str = "plain",
     remove: object = (),
 ) -> Discharge:
     """Open a gap of width ``aperture`` in the base under a deposited packing and let it
@@ -126,8 +127,8 @@ def discharge(
         Step length (default 0.0062).
     seed : int
         Seed of the random stream.
-    move_order, support_loss : str
-        Deposition rule options (see :func:`granjam.deposit`).
+    move_order, support_loss, kernel : str
+        Deposition rule options and kernel (see :func:`granjam.deposit`).
     remove : array_like of int
         Disks to take out before the flow starts (how :func:`discharge_repeated` breaks a
         blocking arch); they are not counted in the avalanche.
@@ -146,7 +147,7 @@ def discharge(
     exited, kept, pos, sup, jammed, blocking, span, info = _core.discharge(
         packing.positions, packing.supports, packing.width, d, c, delta, as_seed(seed),
         as_choice(move_order, "move_order"), as_choice(support_loss, "support_loss"),
-        remove,
+        as_choice(kernel, "kernel"), remove,
     )
     return Discharge(
         avalanche_size=len(exited), jammed=bool(jammed), packing=Packing._trusted(pos, sup, packing.width),
@@ -166,6 +167,7 @@ def discharge_repeated(
     break_with: str = "arch",
     move_order: str = "sweeps",
     support_loss: str = "keep",
+    kernel: str = "plain",
 ) -> list[Discharge]:
     """The repeated protocol of most experiments: after each jam, break the blocking arch
     and let the flow go on from the same packing, up to ``avalanches`` avalanches or
@@ -180,7 +182,7 @@ def discharge_repeated(
     out: list[Discharge] = []
     current, remove = packing, np.array([], dtype=np.int64)
     for i in range(avalanches):
-        r = discharge(current, aperture, center, delta, seed + i, move_order=move_order, support_loss=support_loss, remove=remove)
+        r = discharge(current, aperture, center, delta, seed + i, move_order=move_order, support_loss=support_loss, kernel=kernel, remove=remove)
         out.append(r)
         if not r.jammed:
             break

@@ -30,10 +30,12 @@ def discharges(
     threads: int | None = None,
     move_order: str = "sweeps",
     support_loss: str = "keep",
+    kernel: str = "plain",
 ) -> pd.DataFrame:
     """One discharge of every packing through every opening (the paper's fresh-deposit
     protocol), run in parallel. Discharge ``k = packing * len(apertures) + aperture``
     uses random stream ``k`` of ``seed``, so results do not depend on the threads.
+    ``move_order``, ``support_loss`` and ``kernel`` are as in :func:`granjam.deposit`.
 
     Returns
     -------
@@ -62,7 +64,7 @@ def discharges(
     sup = np.stack([p.supports for p in packings])
     s, jammed, k, span, moves = _core.discharge_batch(
         pos, sup, width, apertures, c, as_delta(delta), as_seed(seed), threads,
-        as_choice(move_order, "move_order"), as_choice(support_loss, "support_loss"),
+        as_choice(move_order, "move_order"), as_choice(support_loss, "support_loss"), as_choice(kernel, "kernel"),
     )
     P, A = s.shape
     return pd.DataFrame(
@@ -97,7 +99,7 @@ def jamming(
 ) -> pd.DataFrame:
     """Steady-state packings at tap intensity ``gamma`` and one discharge per packing per
     opening (the paper's protocol). ``tap_options`` go to :func:`granjam.steady_state`
-    (``mc_loops``, ``scale_from``, ``move_order``, ``support_loss``, ...). Pass an
+    (``mc_loops``, ``scale_from``, ``move_order``, ``support_loss``, ``kernel``, ...). Pass an
     existing ``ensemble`` to discharge its packings instead of running a new one.
 
     Returns
@@ -111,7 +113,7 @@ def jamming(
             gamma, n, width, delta, equilibration_taps, production_taps, save_every, replicas, seed,
             threads=threads, **tap_options,
         )
-    rules = {k: v for k, v in ensemble.params.items() if k in ("move_order", "support_loss")}
+    rules = {k: v for k, v in ensemble.params.items() if k in ("move_order", "support_loss", "kernel")}
     table = discharges(ensemble.packings, apertures, center, ensemble.params["delta"], seed, threads=threads, **rules)
     table = table.join(ensemble.saved, on="packing")
     table.insert(0, "gamma", ensemble.gamma)

@@ -66,6 +66,7 @@ def tap(
     scale_from: float = 0.0,
     move_order: str = "sweeps",
     support_loss: str = "keep",
+    kernel: str = "plain",
 ) -> Packing:
     """Tap a packing once and deposit it again.
 
@@ -92,8 +93,8 @@ def tap(
     scale_from : float
         Height the expansion is measured from, in [0, 0.5]: 0 is the paper's
         multiplication of ``y`` by ``A``; 0.5 keeps the bottom layer on the base.
-    move_order, support_loss : str
-        Deposition rule options (see :func:`granjam.deposit`).
+    move_order, support_loss, kernel : str
+        Deposition rule options and kernel (see :func:`granjam.deposit`).
 
     Returns
     -------
@@ -106,7 +107,7 @@ def tap(
     mc_loops = as_count(mc_loops, "mc_loops")
     pos, sup, _ = _core.tap(
         packing.positions, packing.width, a, mc_loops, as_delta(delta), as_scale_from(scale_from), as_seed(seed),
-        as_choice(move_order, "move_order"), as_choice(support_loss, "support_loss"),
+        as_choice(move_order, "move_order"), as_choice(support_loss, "support_loss"), as_choice(kernel, "kernel"),
     )
     return Packing._trusted(pos, sup, packing.width)
 
@@ -174,6 +175,7 @@ def steady_state(
     threads: int | None = None,
     move_order: str = "sweeps",
     support_loss: str = "keep",
+    kernel: str = "plain",
 ) -> Ensemble:
     """Run independent tapping chains to their steady state and save packings.
 
@@ -182,7 +184,7 @@ def steady_state(
     ``save_every``-th packing saved. Replicas run in parallel (``threads``, default
     :func:`get_num_threads`); replica ``r`` uses random stream ``r`` of ``seed``, so the
     results are identical whatever the number of threads. ``mc_loops`` and
-    ``scale_from`` are as in :func:`tap`; ``move_order`` and ``support_loss`` as in
+    ``scale_from`` are as in :func:`tap`; ``move_order``, ``support_loss`` and ``kernel`` as in
     :func:`granjam.deposit`; ``initial_packing`` is the area fraction of the starting
     placement; ``margin`` that of the bulk window of φ.
 
@@ -209,10 +211,12 @@ def steady_state(
         mc_loops=mc_loops, scale_from=as_scale_from(scale_from),
         initial_packing=as_real(initial_packing, "initial_packing"), margin=margin,
         move_order=as_choice(move_order, "move_order"), support_loss=as_choice(support_loss, "support_loss"),
+        kernel=as_choice(kernel, "kernel"),
     )
     pos, sup, ids, series = _core.steady_state(
         n, width, a, mc_loops, delta, params["scale_from"], equilibration_taps, production_taps, save_every,
         params["initial_packing"], margin, replicas, params["seed"], threads, params["move_order"], params["support_loss"],
+        params["kernel"],
     )
     packings = [Packing._trusted(pos[i], sup[i], width) for i in range(len(pos))]
     saved = pd.DataFrame({"replica": ids[:, 0], "tap": ids[:, 1]})

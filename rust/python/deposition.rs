@@ -8,7 +8,7 @@ use pyo3::types::PyDict;
 use super::convert::{points_from, points_to_array, supports_from, supports_to_array};
 use super::detach_interruptible;
 use super::errors::to_py;
-use crate::{DepositParams, DepositStats, MoveOrder, Packing, Rng, SupportLoss};
+use crate::{DepositParams, DepositStats, Kernel, MoveOrder, Packing, Rng, SupportLoss};
 
 /// Positions, supports and move counts of a packing produced by the core.
 pub(super) type PackingArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>, Bound<'py, PyDict>);
@@ -30,7 +30,7 @@ pub(super) fn random_initial<'py>(
 /// Deposits disks from `positions` (all supports cleared); returns the final
 /// positions, supports and a dict of move counts.
 #[pyfunction]
-#[pyo3(signature = (positions, width, delta, seed, max_moves_per_disk=None, move_order="sweeps", support_loss="keep"))]
+#[pyo3(signature = (positions, width, delta, seed, max_moves_per_disk=None, move_order="sweeps", support_loss="keep", kernel="plain"))]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn deposit<'py>(
     py: Python<'py>,
@@ -41,9 +41,10 @@ pub(super) fn deposit<'py>(
     max_moves_per_disk: Option<u64>,
     move_order: &str,
     support_loss: &str,
+    kernel: &str,
 ) -> PyResult<PackingArrays<'py>> {
     let points = points_from(&positions)?;
-    let params = deposit_params(delta, move_order, support_loss, max_moves_per_disk)?;
+    let params = deposit_params(delta, move_order, support_loss, kernel, max_moves_per_disk)?;
     let (packing, stats) = detach_interruptible(py, |interrupt| {
         let mut packing = Packing::unsupported(width, points)?;
         let stats = crate::deposit(&mut packing, &params, &mut Rng::new(seed), interrupt)?;
@@ -53,7 +54,13 @@ pub(super) fn deposit<'py>(
 }
 
 /// Deposition parameters from Python's values; unknown rule names are ValueError.
-pub(super) fn deposit_params(delta: f64, move_order: &str, support_loss: &str, max_moves_per_disk: Option<u64>) -> PyResult<DepositParams> {
+pub(super) fn deposit_params(
+    delta: f64,
+    move_order: &str,
+    support_loss: &str,
+    kernel: &str,
+    max_moves_per_disk: Option<u64>,
+) -> PyResult<DepositParams> {
     let mut params = DepositParams::new(delta).map_err(to_py)?;
     params.max_moves_per_disk = max_moves_per_disk;
     params.rules.move_order = match move_order {
@@ -66,6 +73,14 @@ pub(super) fn deposit_params(delta: f64, move_order: &str, support_loss: &str, m
         "fall" => SupportLoss::Fall,
         other => return Err(PyValueError::new_err(format!("support_loss must be 'keep' or 'fall', got {other:?}"))),
     };
+    params.kernel = match kernel {
+        "plain" => Kernel::Plain,
+        "fast" => Kernel::Fast,
+        other => return Err(PyValueError::new_err(format!("kernel must be 'plain' or 'fast', got {other:?}"))),
+    };
+    if params.kernel == Kernel::Fast && params.rules.move_order == MoveOrder::RandomPick {
+        return Err(PyValueError::new_err("kernel='fast' needs move_order='sweeps' (its lazy falls rely on every falling disk moving delta per sweep)"));
+    }
     Ok(params)
 }
 
@@ -73,6 +88,7 @@ pub(super) fn deposit_info<'py>(py: Python<'py>, stats: &DepositStats) -> PyResu
     let info = PyDict::new(py);
     info.set_item("moves", stats.moves)?;
     info.set_item("falls", stats.falls)?;
+    info.set_item("lazy_falls", stats.lazy_falls)?;
     info.set_item("rolls", stats.rolls)?;
     info.set_item("zero_moves", stats.zero_moves)?;
     info.set_item("sweeps", stats.sweeps)?;

@@ -34,7 +34,7 @@ pub(super) fn indices<'py>(py: Python<'py>, v: &[u32]) -> Bound<'py, PyArray1<i6
 /// Opens a gap of width `aperture` centred at `center` under a deposited packing and lets
 /// it flow until every remaining disk is stable.
 #[pyfunction]
-#[pyo3(signature = (positions, supports, width, aperture, center, delta, seed, move_order="sweeps", support_loss="keep", remove=Vec::new()))]
+#[pyo3(signature = (positions, supports, width, aperture, center, delta, seed, move_order="sweeps", support_loss="keep", kernel="plain", remove=Vec::new()))]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn discharge<'py>(
     py: Python<'py>,
@@ -47,11 +47,12 @@ pub(super) fn discharge<'py>(
     seed: u64,
     move_order: &str,
     support_loss: &str,
+    kernel: &str,
     remove: Vec<u32>,
 ) -> PyResult<DischargeArrays<'py>> {
     let points = points_from(&positions)?;
     let supports = supports_from(&supports)?;
-    let params = deposit_params(delta, move_order, support_loss, None)?;
+    let params = deposit_params(delta, move_order, support_loss, kernel, None)?;
     let opening = Opening { aperture, center };
     let r = detach_interruptible(py, |interrupt| {
         let packing = Packing::new(width, points, supports)?;
@@ -82,7 +83,7 @@ type BatchArrays<'py> = (
 /// One discharge per (packing, aperture) pair, in parallel; packings given as (P, N, 2)
 /// arrays.
 #[pyfunction]
-#[pyo3(signature = (positions, supports, width, apertures, center, delta, seed, threads, move_order="sweeps", support_loss="keep"))]
+#[pyo3(signature = (positions, supports, width, apertures, center, delta, seed, threads, move_order="sweeps", support_loss="keep", kernel="plain"))]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn discharge_batch<'py>(
     py: Python<'py>,
@@ -96,6 +97,7 @@ pub(super) fn discharge_batch<'py>(
     threads: usize,
     move_order: &str,
     support_loss: &str,
+    kernel: &str,
 ) -> PyResult<BatchArrays<'py>> {
     let (pos, sup) = (positions.as_array(), supports.as_array());
     if pos.shape() != sup.shape() || pos.ndim() != 3 || pos.shape()[2] != 2 {
@@ -105,7 +107,7 @@ pub(super) fn discharge_batch<'py>(
     for (p, s) in pos.outer_iter().zip(sup.outer_iter()) {
         packings.push(Packing::new(width, points_from_view(p)?, supports_from_view(s)?).map_err(to_py)?);
     }
-    let params = deposit_params(delta, move_order, support_loss, None)?;
+    let params = deposit_params(delta, move_order, support_loss, kernel, None)?;
     let openings: Vec<Opening> = apertures.iter().map(|&aperture| Opening { aperture, center }).collect();
     let results = detach_interruptible(py, |interrupt| discharge_all(&packings, &openings, &params, seed, threads, interrupt))?;
     let shape = (packings.len(), openings.len());

@@ -13,7 +13,7 @@ use crate::{Packing, Rng, TapParams};
 /// Taps the packing at `positions`: expansion by `amplitude`, `mc_loops` Monte Carlo
 /// loops, deposition; returns positions, supports and counts.
 #[pyfunction]
-#[pyo3(signature = (positions, width, amplitude, mc_loops, delta, scale_from, seed, move_order="sweeps", support_loss="keep"))]
+#[pyo3(signature = (positions, width, amplitude, mc_loops, delta, scale_from, seed, move_order="sweeps", support_loss="keep", kernel="plain"))]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn tap<'py>(
     py: Python<'py>,
@@ -26,9 +26,10 @@ pub(super) fn tap<'py>(
     seed: u64,
     move_order: &str,
     support_loss: &str,
+    kernel: &str,
 ) -> PyResult<PackingArrays<'py>> {
     let points = points_from(&positions)?;
-    let params = TapParams { amplitude, mc_loops, scale_from, deposit: deposit_params(delta, move_order, support_loss, None)? };
+    let params = TapParams { amplitude, mc_loops, scale_from, deposit: deposit_params(delta, move_order, support_loss, kernel, None)? };
     let (packing, stats) = detach_interruptible(py, |interrupt| {
         let mut packing = Packing::unsupported(width, points)?;
         let stats = crate::tap(&mut packing, &params, &mut Rng::new(seed), interrupt)?;
@@ -52,7 +53,7 @@ type EnsembleArrays<'py> = (
 /// saved supports (R*S, N, 2), saved (replica, tap) pairs (R*S, 2), and the series
 /// (rows: replica, tap, phi, arches, arch_disks, moves).
 #[pyfunction]
-#[pyo3(signature = (n, width, amplitude, mc_loops, delta, scale_from, equilibration_taps, production_taps, save_every, initial_packing, margin, replicas, seed, threads, move_order="sweeps", support_loss="keep"))]
+#[pyo3(signature = (n, width, amplitude, mc_loops, delta, scale_from, equilibration_taps, production_taps, save_every, initial_packing, margin, replicas, seed, threads, move_order="sweeps", support_loss="keep", kernel="plain"))]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn steady_state<'py>(
     py: Python<'py>,
@@ -72,11 +73,12 @@ pub(super) fn steady_state<'py>(
     threads: usize,
     move_order: &str,
     support_loss: &str,
+    kernel: &str,
 ) -> PyResult<EnsembleArrays<'py>> {
     let params = ChainParams {
         n,
         width,
-        tap: TapParams { amplitude, mc_loops, scale_from, deposit: deposit_params(delta, move_order, support_loss, None)? },
+        tap: TapParams { amplitude, mc_loops, scale_from, deposit: deposit_params(delta, move_order, support_loss, kernel, None)? },
         equilibration_taps,
         production_taps,
         save_every,

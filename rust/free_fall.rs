@@ -1,0 +1,569 @@
+//! The fast kernel's free-fall skipping: disks falling through empty space are
+//! advanced many sweeps at once instead of one δ per sweep.
+//!
+//! In the sweep dynamics every falling disk moves down exactly δ per sweep, so disks in
+//! free fall move in lockstep and keep their offsets. A falling disk far from every
+//! disk that does not fall with it is made *lazy* at sweep `t_ref`: it leaves the
+//! sweeps, its position at the start of sweep `s` is `y_ref − (s − t_ref) δ`, and it is
+//! put back ("materialized") at its wake sweep. Meanwhile the other disks skip it in
+//! their contact searches; its cell entry is stale by at most the length of one lazy
+//! fall, which the searches below allow for.
+//!
+//! Invariant: a lazy disk stays more than a guard gap `G = 2.5 δ` (surface to surface)
+//! from every disk that is not lazy. Every move displaces a disk by at most δ, so no
+//! move can then reach a lazy disk, and the invariant is kept by four rules
+//! (`docs/model.md`, "Fast kernel"):
+//! 1. a disk starts a lazy fall only if no moving disk is within `G`, its neighbours
+//!    within `G` start with it (or are lazy already) and fall in lockstep safely, and
+//!    its wake sweep comes before its straight fall brings it within `G` of a resting
+//!    disk or the base;
+//! 2. after every move, the lazy disks within `G` of the moved disk wake at the next
+//!    sweep;
+//! 3. when a disk comes to rest, the lazy disks whose fall would bring them within `G`
+//!    of it have their wake moved forward to before that happens;
+//! 4. a lazy disk that wakes wakes the lazy disks within `G` of it.
+//!
+//! Where disks meet, the plain δ-stepped moves take over. The results are the same
+//! physics, not the same bits: the random stream is consumed differently (the kernels
+//! are compared statistically in the tests and in `docs/performance.md`).
+
+use crate::grid::CellGrid;
+use crate::math::Point;
+use crate::support::Support;
+
+/// Which kernel runs the deposition dynamics.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Kernel {
+    /// Every unstable disk moves δ per sweep: the straightforward reading of the paper,
+    /// bit-identical to the Python reference kernel.
+    #[default]
+    Plain,
+    /// As [`Kernel::Plain`], but disks in free fall far from everything are advanced
+    /// to the sweep where they may next meet something in one step (this module).
+    /// Requires [`crate::MoveOrder::Sweeps`].
+    Fast,
+}
+
+/// No lazy fall shorter than this many sweeps: a shorter one costs more than it saves.
+const MIN_SKIP: u64 = 4;
+/// Length of the longest lazy fall, in diameters: it bounds how stale a lazy disk's
+/// cell entry can be, hence the size of every search below.
+const MAX_FALL: f64 = 1.0;
+/// After a failed attempt to make a disk lazy, it is not tried again for
+/// `2^min(failures, MAX_BACKOFF_LOG2)` sweeps.
+const MAX_BACKOFF_LOG2: u32 = 5;
+
+/// A disk falling lazily: its position at the start of sweep `s` (for
+/// `t_ref <= s <= wake`) is `(x, y_ref − (s − t_ref) δ)`, with `(x, y_ref)` kept in the
+/// packing's positions until it wakes.
+#[derive(Clone, Copy, Debug)]
+struct LazyFall {
+    t_ref: u64,
+    wake: u64,
+}
+
+/// What a candidate's neighbourhood allows.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Verdict {
+    Open,
+    Failed,
+}
+
+/// The lazy-fall book-keeping of one deposition.
+pub(crate) struct FreeFall {
+    delta: f64,
+    /// Longest lazy fall, in sweeps.
+    max_skip: u64,
+    /// The guard gap `G`.
+    guard: f64,
+    lazy: Vec<Option<LazyFall>>,
+    lazy_count: usize,
+    wake_queue: WakeQueue,
+    /// The sweep being run (or about to run).
+    now: u64,
+    next_try: Vec<u64>,
+    failures: Vec<u32>,
+    /// Fall steps advanced lazily (counted into [`crate::DepositStats::lazy_falls`]).
+    pub(crate) lazy_falls: u64,
+    // Scratch buffers of one attempt, reused.
+    slot: Vec<u32>,
+    batch: Vec<u32>,
+    verdict: Vec<Verdict>,
+    skip: Vec<u64>,
+    near_pairs: Vec<(u32, u32)>,
+    found: Vec<u32>,
+}
+
+const NOT_IN_BATCH: u32 = u32::MAX;
+
+/// The wake sweeps of the lazy disks: a ring of one bucket per sweep over the next
+/// `max_skip + 1` sweeps (no wake is further ahead). An entry whose disk has since
+/// woken or been given an earlier wake is stale and skipped by the caller.
+struct WakeQueue {
+    buckets: Vec<Vec<u32>>,
+}
+
+impl WakeQueue {
+    fn new(max_skip: u64) -> WakeQueue {
+        WakeQueue { buckets: vec![Vec::new(); max_skip as usize + 2] }
+    }
+
+    fn bucket(&self, t: u64) -> usize {
+        (t % self.buckets.len() as u64) as usize
+    }
+
+    fn push(&mut self, t: u64, i: u32) {
+        let b = self.bucket(t);
+        self.buckets[b].push(i);
+    }
+
+    /// An entry of sweep `now`, removed; every sweep before `now` has been emptied.
+    fn pop(&mut self, now: u64) -> Option<u32> {
+        let b = self.bucket(now);
+        self.buckets[b].pop()
+    }
+
+    /// The first sweep after `now` with an entry that `live` accepts (dropping the
+    /// stale entries met on the way).
+    fn first_after(&mut self, now: u64, live: impl Fn(u64, u32) -> bool) -> Option<u64> {
+        for t in now + 1..now + self.buckets.len() as u64 {
+            let b = self.bucket(t);
+            self.buckets[b].retain(|&i| live(t, i));
+            if !self.buckets[b].is_empty() {
+                return Some(t);
+            }
+        }
+        None
+    }
+}
+
+impl FreeFall {
+    pub(crate) fn new(n: usize, delta: f64) -> FreeFall {
+        let max_skip = ((MAX_FALL / delta).floor() as u64).max(MIN_SKIP);
+        FreeFall {
+            delta,
+            max_skip,
+            guard: 2.5 * delta + 1e-9,
+            lazy: vec![None; n],
+            lazy_count: 0,
+            wake_queue: WakeQueue::new(max_skip),
+            now: 0,
+            next_try: vec![0; n],
+            failures: vec![0; n],
+            lazy_falls: 0,
+            slot: vec![NOT_IN_BATCH; n],
+            batch: Vec::new(),
+            verdict: Vec::new(),
+            skip: Vec::new(),
+            near_pairs: Vec::new(),
+            found: Vec::new(),
+        }
+    }
+
+    /// True when disk `i` is falling lazily (the other disks must skip it).
+    #[inline]
+    pub(crate) fn is_lazy(&self, i: usize) -> bool {
+        self.lazy[i].is_some()
+    }
+
+    /// The earliest wake sweep of the lazy disks, if any disk is lazy.
+    pub(crate) fn next_wake(&mut self) -> Option<u64> {
+        if self.lazy_count == 0 {
+            return None;
+        }
+        let lazy = &self.lazy;
+        self.wake_queue.first_after(self.now, |t, i| lazy[i as usize].is_some_and(|f| f.wake == t))
+    }
+
+    /// Longest time a lazy disk's cell entry lags behind, as a height.
+    fn staleness(&self) -> f64 {
+        (self.max_skip + 1) as f64 * self.delta
+    }
+
+    /// The height of lazy disk `k` (stored at `stored`) at the start of sweep `at`.
+    #[inline]
+    fn lazy_y(&self, f: LazyFall, stored: f64, at: u64) -> f64 {
+        stored - (at - f.t_ref) as f64 * self.delta
+    }
+
+    /// Collects into `self.found` the lazy disks whose centres at the start of sweep
+    /// `at` are within `1 + G` of `p`.
+    fn lazy_near(&mut self, p: Point, at: u64, positions: &[Point], grid: &CellGrid, skip_disk: usize) {
+        self.found.clear();
+        let reach = 1.0 + self.guard;
+        let stale = self.staleness();
+        let (lazy, found) = (&self.lazy, &mut self.found);
+        let delta = self.delta;
+        grid.for_each_in(p.x - reach, p.x + reach, p.y - reach, p.y + reach + stale, |k| {
+            let ku = k as usize;
+            if ku == skip_disk {
+                return;
+            }
+            if let Some(f) = lazy[ku] {
+                let q = positions[ku];
+                let qy = q.y - (at - f.t_ref) as f64 * delta;
+                let (dx, dy) = (q.x - p.x, qy - p.y);
+                if dx * dx + dy * dy < reach * reach {
+                    found.push(k);
+                }
+            }
+        });
+    }
+
+    /// Moves the wake of lazy disk `k` forward to sweep `t` (never later).
+    fn wake_by(&mut self, k: usize, t: u64) {
+        if let Some(f) = self.lazy[k].as_mut() {
+            if t < f.wake {
+                f.wake = t;
+                self.wake_queue.push(t, k as u32);
+            }
+        }
+    }
+
+    /// Rule 2: disk `i` has just moved (during sweep `now`): the lazy disks that will be
+    /// within `G` of it at the start of the next sweep (they fall δ meanwhile) wake then.
+    pub(crate) fn after_move(&mut self, i: usize, positions: &[Point], grid: &CellGrid) {
+        if self.lazy_count == 0 {
+            return;
+        }
+        let t = self.now + 1;
+        self.lazy_near(positions[i], t, positions, grid, i);
+        for n in 0..self.found.len() {
+            let k = self.found[n] as usize;
+            self.wake_by(k, t);
+        }
+    }
+
+    /// Rule 3: disk `i` has come to rest at `positions[i]` (during sweep `now`): every
+    /// lazy disk whose straight fall would bring it within `G` of it wakes before that.
+    pub(crate) fn after_rest(&mut self, i: usize, positions: &[Point], grid: &CellGrid) {
+        if self.lazy_count == 0 {
+            return;
+        }
+        let p = positions[i];
+        let reach = 1.0 + self.guard;
+        let top = p.y + reach + self.max_skip as f64 * self.delta + self.staleness();
+        self.found.clear();
+        let (lazy, found) = (&self.lazy, &mut self.found);
+        grid.for_each_in(p.x - reach, p.x + reach, p.y - reach, top, |k| {
+            if lazy[k as usize].is_some() {
+                found.push(k);
+            }
+        });
+        for n in 0..self.found.len() {
+            let k = self.found[n] as usize;
+            let f = self.lazy[k].expect("found lazy");
+            let q = positions[k];
+            let y = self.lazy_y(f, q.y, self.now);
+            let travel = travel_to_within(Point::new(q.x, y), p, reach);
+            let t = self.now.saturating_add(sweeps_within(travel, self.delta).max(1));
+            self.wake_by(k, t);
+        }
+    }
+
+    /// Puts back every lazy disk due to wake at sweep `now` at its lockstep position,
+    /// refreshing its cell, and (rule 4) the lazy disks within `G` of it; calls
+    /// `woken(disk, fall steps skipped)` for each.
+    pub(crate) fn wake_due(
+        &mut self,
+        now: u64,
+        positions: &mut [Point],
+        grid: &mut CellGrid,
+        mut woken: impl FnMut(u32, u64),
+    ) {
+        self.now = now;
+        while let Some(i) = self.wake_queue.pop(now) {
+            let iu = i as usize;
+            let Some(f) = self.lazy[iu] else { continue };
+            if f.wake != now {
+                continue;
+            }
+            let steps = now - f.t_ref;
+            let y = self.lazy_y(f, positions[iu].y, now);
+            positions[iu].y = y;
+            self.lazy[iu] = None;
+            self.lazy_count -= 1;
+            grid.update(i, &positions[iu]);
+            self.lazy_falls += steps;
+            woken(i, steps);
+            self.lazy_near(positions[iu], now, positions, grid, iu);
+            for n in 0..self.found.len() {
+                let k = self.found[n] as usize;
+                self.wake_by(k, now);
+            }
+        }
+    }
+
+    /// Debug builds: panics unless every lazy disk is at least `G` from every disk that
+    /// is not lazy at the start of sweep `now` (the invariant above).
+    #[cfg(debug_assertions)]
+    pub(crate) fn check_invariant(&self, now: u64, positions: &[Point], grid: &CellGrid) {
+        let reach = 1.0 + self.guard;
+        for (i, f) in self.lazy.iter().enumerate() {
+            let Some(f) = f else { continue };
+            let p = Point::new(positions[i].x, self.lazy_y(*f, positions[i].y, now));
+            grid.for_each_in(p.x - reach, p.x + reach, p.y - reach, p.y + reach, |k| {
+                let ku = k as usize;
+                if ku != i && self.lazy[ku].is_none() {
+                    let gap = (positions[ku] - p).norm() - 1.0;
+                    assert!(
+                        gap >= self.guard - 1e-9,
+                        "sweep {now}: lazy disk {i} at {p:?} (since {}, wake {}) is {gap} from disk {ku} at {:?}",
+                        f.t_ref,
+                        f.wake,
+                        positions[ku]
+                    );
+                }
+            });
+        }
+    }
+
+    /// Rule 1, at the start of sweep `now`: makes lazy the disks of `sweep` that fall
+    /// freely and may go on doing so for at least [`MIN_SKIP`] sweeps, and removes them
+    /// from `sweep`.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn start_lazy_falls(
+        &mut self,
+        now: u64,
+        sweep: &mut Vec<u32>,
+        positions: &[Point],
+        supports: &[[Support; 2]],
+        is_stable: impl Fn(usize) -> bool,
+        has_dependents: impl Fn(usize) -> bool,
+        grid: &CellGrid,
+    ) {
+        self.now = now;
+        self.batch.clear();
+        let floor_y = 0.5 + self.guard + MIN_SKIP as f64 * self.delta;
+        for &i in sweep.iter() {
+            let iu = i as usize;
+            if supports[iu] == [Support::None, Support::None]
+                && self.next_try[iu] <= now
+                && positions[iu].y > floor_y
+                && !has_dependents(iu)
+            {
+                self.slot[iu] = self.batch.len() as u32;
+                self.batch.push(i);
+            }
+        }
+        if self.batch.is_empty() {
+            return;
+        }
+        self.judge_batch(positions, &is_stable, grid);
+        let mut any = false;
+        for b in 0..self.batch.len() {
+            let i = self.batch[b] as usize;
+            self.slot[i] = NOT_IN_BATCH;
+            if self.verdict[b] == Verdict::Open {
+                let wake = now + self.skip[b];
+                self.lazy[i] = Some(LazyFall { t_ref: now, wake });
+                self.lazy_count += 1;
+                self.wake_queue.push(wake, i as u32);
+                self.failures[i] = 0;
+                any = true;
+            } else {
+                self.next_try[i] = now + (1u64 << self.failures[i].min(MAX_BACKOFF_LOG2));
+                self.failures[i] += 1;
+            }
+        }
+        if any {
+            sweep.retain(|&i| self.lazy[i as usize].is_none());
+        }
+    }
+
+    /// Decides every candidate of the batch: `verdict[b]` and, if open, `skip[b]`.
+    fn judge_batch(&mut self, positions: &[Point], is_stable: &impl Fn(usize) -> bool, grid: &CellGrid) {
+        let (delta, guard, max_skip, now) = (self.delta, self.guard, self.max_skip, self.now);
+        let reach = 1.0 + guard;
+        let fall = max_skip as f64 * delta;
+        let stale = self.staleness();
+        self.verdict.clear();
+        self.skip.clear();
+        self.near_pairs.clear();
+        for b in 0..self.batch.len() {
+            let i = self.batch[b] as usize;
+            let p = positions[i];
+            // Within `G` of the base before the lazy fall ends: stop short of it.
+            let to_base = p.y - 0.5 - guard;
+            let mut skip = max_skip.min(sweeps_within(to_base, delta));
+            let mut verdict = Verdict::Open;
+            let (lazy, slot, near_pairs) = (&self.lazy, &self.slot, &mut self.near_pairs);
+            grid.for_each_in(p.x - reach, p.x + reach, p.y - reach - fall, p.y + reach + stale, |k| {
+                let ku = k as usize;
+                if ku == i || verdict == Verdict::Failed {
+                    return;
+                }
+                let mut q = positions[ku];
+                if let Some(f) = lazy[ku] {
+                    q.y -= (now - f.t_ref) as f64 * delta;
+                }
+                let (dx, dy) = (q.x - p.x, q.y - p.y);
+                let near = dx * dx + dy * dy < reach * reach;
+                if lazy[ku].is_some() || slot[ku] != NOT_IN_BATCH {
+                    // Falls in lockstep with `i`: their gap stays as it is, however
+                    // small. A close candidate is recorded in case it stays behind.
+                    // Both ways: the other one may have stopped looking (it failed).
+                    if near && slot[ku] != NOT_IN_BATCH {
+                        near_pairs.push((b as u32, slot[ku]));
+                        near_pairs.push((slot[ku], b as u32));
+                    }
+                } else if is_stable(ku) {
+                    let travel = travel_to_within(p, q, reach);
+                    skip = skip.min(sweeps_within(travel, delta));
+                } else if near {
+                    // A moving disk within `G`.
+                    verdict = Verdict::Failed;
+                }
+            });
+            if skip < MIN_SKIP {
+                verdict = Verdict::Failed;
+            }
+            self.verdict.push(verdict);
+            self.skip.push(skip);
+        }
+        // A candidate that stays in the sweeps is a moving disk: its neighbours within
+        // `G` cannot start a lazy fall either (rule 1), and so on.
+        let mut failed: Vec<u32> = (0..self.batch.len() as u32).filter(|&b| self.verdict[b as usize] == Verdict::Failed).collect();
+        if failed.is_empty() {
+            return;
+        }
+        self.near_pairs.sort_unstable();
+        while let Some(b) = failed.pop() {
+            let from = self.near_pairs.partition_point(|&(a, _)| a < b);
+            for e in from..self.near_pairs.len() {
+                let (a, c) = self.near_pairs[e];
+                if a != b {
+                    break;
+                }
+                if self.verdict[c as usize] == Verdict::Open {
+                    self.verdict[c as usize] = Verdict::Failed;
+                    failed.push(c);
+                }
+            }
+        }
+    }
+}
+
+/// Whole fall steps of `delta` in `travel` (`floor`, 0 for negative travel, saturating
+/// for infinite travel: `as` truncates towards zero and saturates).
+#[inline]
+fn sweeps_within(travel: f64, delta: f64) -> u64 {
+    (travel.max(0.0) / delta) as u64
+}
+
+/// How far a disk at `p` falls straight down before its centre comes within `reach` of
+/// `q` (0 if it is already; infinite if it never does).
+fn travel_to_within(p: Point, q: Point, reach: f64) -> f64 {
+    let dx = p.x - q.x;
+    if dx.abs() >= reach {
+        return f64::INFINITY;
+    }
+    let above = p.y - q.y;
+    let h = (reach * reach - dx * dx).sqrt();
+    if above + h <= 0.0 {
+        // Already below and out of reach: falling only takes it further away.
+        f64::INFINITY
+    } else {
+        (above - h).max(0.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn start(ff: &mut FreeFall, sweep: &mut Vec<u32>, positions: &[Point], supports: &[[Support; 2]]) {
+        let grid = CellGrid::new(8.0, positions);
+        let stable = |k: usize| supports[k][0] == Support::Base || supports[k][1] != Support::None;
+        ff.start_lazy_falls(0, sweep, positions, supports, stable, |_| false, &grid);
+    }
+
+    #[test]
+    fn travel_to_within_reach() {
+        let q = Point::new(0.0, 0.0);
+        assert_eq!(travel_to_within(Point::new(0.0, 5.0), q, 1.0), 4.0);
+        assert_eq!(travel_to_within(Point::new(1.5, 5.0), q, 1.0), f64::INFINITY);
+        assert_eq!(travel_to_within(Point::new(0.0, -3.0), q, 1.0), f64::INFINITY);
+        assert_eq!(travel_to_within(Point::new(0.0, 0.5), q, 1.0), 0.0);
+    }
+
+    #[test]
+    fn a_lone_disk_falls_lazily_for_at_most_two_diameters() {
+        let delta = 0.01;
+        let positions = vec![Point::new(2.0, 10.5)];
+        let supports = vec![[Support::None; 2]];
+        let mut ff = FreeFall::new(1, delta);
+        let mut sweep = vec![0u32];
+        start(&mut ff, &mut sweep, &positions, &supports);
+        assert!(sweep.is_empty() && ff.is_lazy(0));
+        assert_eq!(ff.next_wake(), Some(ff.max_skip));
+        assert_eq!(ff.max_skip, 200);
+    }
+
+    #[test]
+    fn stops_short_of_a_resting_disk_below() {
+        let delta = 0.01;
+        let positions = vec![Point::new(2.0, 0.5), Point::new(2.3, 2.0)];
+        let supports = vec![[Support::Base, Support::None], [Support::None; 2]];
+        let mut ff = FreeFall::new(2, delta);
+        let mut sweep = vec![1u32];
+        start(&mut ff, &mut sweep, &positions, &supports);
+        let wake = ff.next_wake().unwrap();
+        let travel = 1.5 - ((1.0 + ff.guard).powi(2) - 0.09f64).sqrt();
+        assert_eq!(wake, (travel / delta).floor() as u64);
+        // At its wake its gap to the resting disk is still at least the guard.
+        let y = 2.0 - wake as f64 * delta;
+        assert!(((y - 0.5).hypot(0.3) - 1.0) >= ff.guard - 1e-12);
+    }
+
+    #[test]
+    fn a_moving_neighbour_keeps_a_disk_stepping_but_a_close_falling_one_does_not() {
+        let delta = 0.01;
+        // Disk 1 is moving (rolling on disk 2) and within the guard gap of disk 0.
+        let positions = vec![Point::new(2.0, 5.0), Point::new(3.01, 5.0), Point::new(3.5, 4.2)];
+        let supports = vec![[Support::None; 2], [Support::Disk(2), Support::None], [Support::Base, Support::None]];
+        let mut ff = FreeFall::new(3, delta);
+        let mut sweep = vec![0u32];
+        start(&mut ff, &mut sweep, &positions, &supports);
+        assert_eq!(sweep, vec![0]);
+        // Two falling disks, one just above the other or side by side, nearly touching:
+        // they fall lazily together and keep their gap.
+        for other in [Point::new(2.0, 6.000001), Point::new(3.000001, 5.0)] {
+            let positions = vec![Point::new(2.0, 5.0), other];
+            let supports = vec![[Support::None; 2]; 2];
+            let mut ff = FreeFall::new(2, delta);
+            let mut sweep = vec![0u32, 1];
+            start(&mut ff, &mut sweep, &positions, &supports);
+            assert!(sweep.is_empty());
+        }
+        // If one of them cannot fall lazily (disk 0 is about to land on disk 2), the
+        // other keeps stepping too, although its own way down is clear.
+        let positions = vec![Point::new(2.0, 1.53), Point::new(3.000001, 1.53), Point::new(2.0, 0.5)];
+        let supports = vec![[Support::None; 2], [Support::None; 2], [Support::Base, Support::None]];
+        let mut ff = FreeFall::new(3, delta);
+        let mut sweep = vec![0u32, 1];
+        start(&mut ff, &mut sweep, &positions, &supports);
+        assert_eq!(sweep, vec![0, 1]);
+    }
+
+    #[test]
+    fn a_move_near_a_lazy_disk_wakes_it_and_its_close_neighbours() {
+        let delta = 0.01;
+        let mut positions = vec![Point::new(2.0, 5.0), Point::new(3.000001, 5.0), Point::new(5.0, 5.0)];
+        let supports = vec![[Support::None; 2]; 3];
+        let mut ff = FreeFall::new(3, delta);
+        let mut sweep = vec![0u32, 1];
+        start(&mut ff, &mut sweep, &positions, &supports);
+        let mut grid = CellGrid::new(8.0, &positions);
+        // Disk 2 moves next to disk 1 during sweep 0 (its true place is unchanged).
+        positions[2] = Point::new(4.01, 5.0);
+        grid.update(2, &positions[2]);
+        ff.after_move(2, &positions, &grid);
+        assert_eq!(ff.next_wake(), Some(1));
+        let mut woken = vec![];
+        ff.wake_due(1, &mut positions, &mut grid, |i, s| woken.push((i, s)));
+        woken.sort();
+        assert_eq!(woken, vec![(0, 1), (1, 1)]);
+        assert!((positions[0].y - (5.0 - delta)).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,114 @@
+"""Are the fast and the plain kernel the same physics? Steady-state packings from each
+kernel, and per packing φ, arches per particle, mean arch size and the avalanche size s
+of one discharge at D = 2.5; then two-sample tests between the kernels.
+
+Usage:
+    python scripts/kernel_equivalence.py run --kernel plain --gammas 0.316 0.447 1.0 --out docs/data/equivalence
+    python scripts/kernel_equivalence.py run --kernel fast  --gammas 0.316 0.447 1.0 --out docs/data/equivalence
+    python scripts/kernel_equivalence.py compare --out docs/data/equivalence
+
+`run` writes one CSV per (Γ, kernel) with a row per saved packing and the seconds per
+tap; `compare` prints (and writes) a table of means, standard errors, the difference in
+units of its standard error, Welch's t-test and the two-sample Kolmogorov–Smirnov test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import time
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+import granjam
+
+MEASURES = ["phi", "arches_per_particle", "mean_arch_size", "s"]
+
+
+def per_packing(ens: granjam.Ensemble, kernel: str, aperture: float) -> pd.DataFrame:
+    """One row per saved packing: the series values at its tap and its avalanche size."""
+    rows = ens.saved.merge(ens.series, on=["replica", "tap"], how="left")
+    jam = granjam.discharges(ens.packings, [aperture], delta=ens.params["delta"], seed=ens.params["seed"], kernel=kernel)
+    rows["s"] = jam["s"].to_numpy()
+    rows["jammed"] = jam["jammed"].to_numpy()
+    return rows[["replica", "tap", "phi", "arches_per_particle", "mean_arch_size", "s", "jammed"]]
+
+
+def run(args: argparse.Namespace) -> None:
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for gamma in args.gammas:
+        t0 = time.perf_counter()
+        ens = granjam.steady_state(
+            gamma, delta=args.delta, equilibration_taps=args.equilibration, production_taps=args.production,
+            save_every=args.save_every, replicas=args.replicas, seed=args.seed, kernel=args.kernel,
+        )
+        taps = args.replicas * (1 + args.equilibration + args.production)
+        seconds_per_tap = (time.perf_counter() - t0) / taps * granjam.get_num_threads()
+        table = per_packing(ens, args.kernel, args.aperture)
+        table.insert(0, "kernel", args.kernel)
+        table.insert(0, "gamma", gamma)
+        table["core_seconds_per_tap"] = seconds_per_tap
+        path = out / f"gamma_{gamma}_{args.kernel}.csv"
+        table.to_csv(path, index=False)
+        print(f"gamma={gamma} kernel={args.kernel}: {len(table)} packings, {seconds_per_tap:.3f} core-s per tap -> {path}", flush=True)
+
+
+def compare_tables(plain: pd.DataFrame, fast: pd.DataFrame) -> pd.DataFrame:
+    """Means, standard errors and tests of every measure between two per-packing tables."""
+    rows = []
+    for m in MEASURES:
+        a, b = plain[m].dropna().to_numpy(), fast[m].dropna().to_numpy()
+        sem = np.hypot(a.std(ddof=1) / np.sqrt(len(a)), b.std(ddof=1) / np.sqrt(len(b)))
+        rows.append(dict(
+            measure=m, n_plain=len(a), plain=a.mean(), plain_sem=a.std(ddof=1) / np.sqrt(len(a)),
+            n_fast=len(b), fast=b.mean(), fast_sem=b.std(ddof=1) / np.sqrt(len(b)),
+            diff_in_sem=(b.mean() - a.mean()) / sem if sem > 0 else 0.0,
+            welch_p=stats.ttest_ind(a, b, equal_var=False).pvalue,
+            ks_p=stats.ks_2samp(a, b).pvalue,
+        ))
+    return pd.DataFrame(rows)
+
+
+def compare(args: argparse.Namespace) -> None:
+    out = pathlib.Path(args.out)
+    tables = []
+    for path in sorted(out.glob("gamma_*_plain.csv")):
+        fast_path = path.with_name(path.name.replace("_plain", "_fast"))
+        if not fast_path.exists():
+            continue
+        plain, fast = pd.read_csv(path), pd.read_csv(fast_path)
+        t = compare_tables(plain, fast)
+        t.insert(0, "gamma", plain["gamma"].iloc[0])
+        t["speedup_per_tap"] = plain["core_seconds_per_tap"].iloc[0] / fast["core_seconds_per_tap"].iloc[0]
+        tables.append(t)
+    table = pd.concat(tables, ignore_index=True)
+    table.to_csv(out / "comparison.csv", index=False)
+    with pd.option_context("display.width", 200, "display.max_columns", 20, "display.float_format", "{:.4g}".format):
+        print(table)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run")
+    r.add_argument("--kernel", choices=["plain", "fast"], required=True)
+    r.add_argument("--gammas", type=float, nargs="+", default=[0.316, 0.447, 1.0])
+    r.add_argument("--delta", type=float, default=0.0062)
+    r.add_argument("--equilibration", type=int, default=300)
+    r.add_argument("--production", type=int, default=500)
+    r.add_argument("--save-every", type=int, default=5)
+    r.add_argument("--replicas", type=int, default=2)
+    r.add_argument("--aperture", type=float, default=2.5)
+    r.add_argument("--seed", type=int, default=2026)
+    r.add_argument("--out", default="docs/data/equivalence")
+    c = sub.add_parser("compare")
+    c.add_argument("--out", default="docs/data/equivalence")
+    args = ap.parse_args()
+    run(args) if args.command == "run" else compare(args)
+
+
+if __name__ == "__main__":
+    main()
