@@ -59,22 +59,34 @@ fn taps(c: &mut Criterion) {
 }
 
 fn discharges(c: &mut Criterion) {
-    let start = tapped_packing(1.0);
+    // Five successive steady-state packings at Γ = 1.0, two seeds each: a mix of short
+    // and long avalanches, as in a study.
+    let mut p = tapped_packing(1.0);
+    let params = tap_params(1.0, Kernel::Fast);
+    let mut rng = Rng::new(5);
+    let packings: Vec<Packing> = (0..5)
+        .map(|_| {
+            tap(&mut p, &params, &mut rng, &NeverInterrupt).unwrap();
+            p.clone()
+        })
+        .collect();
     let opening = Opening { aperture: 2.5, center: WIDTH / 2.0 };
     let mut group = c.benchmark_group("discharge");
     group.sample_size(10);
     for kernel in [Kernel::Plain, Kernel::Fast] {
         let mut params = DepositParams::new(DELTA).unwrap();
         params.kernel = kernel;
-        group.bench_function(format!("D=2.5, gamma 1.0 packing, 10 seeds, {}", kernel_name(kernel)), |b| {
+        group.bench_function(format!("D=2.5, 5 gamma 1.0 packings x 2 seeds, {}", kernel_name(kernel)), |b| {
             b.iter(|| {
-                for seed in 0..10 {
-                    black_box(discharge(&start, &opening, &params, &mut Rng::new(seed), &NeverInterrupt).unwrap());
+                for start in &packings {
+                    for seed in 0..2 {
+                        black_box(discharge(start, &opening, &params, &mut Rng::new(seed), &NeverInterrupt).unwrap());
+                    }
                 }
             })
         });
     }
-    group.bench_function("find arches, 1500 disks", |b| b.iter(|| black_box(find_arches(&start))));
+    group.bench_function("find arches, 1500 disks", |b| b.iter(|| black_box(find_arches(&packings[0]))));
     group.finish();
 }
 
