@@ -1,0 +1,165 @@
+"""The speed/accuracy trade: φ, arches per particle, mean arch size and ⟨s⟩ at D = 2.5
+(with standard errors) and the cost per tap, against the step δ, the number of Monte
+Carlo loops per tap and the number of equilibration taps.
+
+Usage:
+    python scripts/trade_study.py delta --out docs/data/trade          # δ scan
+    python scripts/trade_study.py loops --out docs/data/trade          # mc_loops scan
+    python scripts/trade_study.py equilibration --out docs/data/trade  # φ against taps
+    python scripts/trade_study.py report --out docs/data/trade --figure docs/figures/trade_delta.png
+
+Each scan point is a steady-state ensemble (``replicas`` chains run in parallel) with the
+fast kernel and one discharge per saved packing. ``core_seconds_per_tap`` is the wall time
+of the ensemble times the threads, over the taps: the cost of a tap on one core.
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import time
+
+import numpy as np
+import pandas as pd
+
+import granjam
+
+DELTAS = [0.2, 0.1, 0.05, 0.02, 0.01, 0.0062, 0.003, 0.001]
+LOOPS = [0, 2, 5, 10, 20, 40]
+GAMMAS = [0.316, 0.447, 1.0]
+MEASURES = ["phi", "arches_per_particle", "mean_arch_size", "s"]
+
+
+def point(gamma: float, args: argparse.Namespace, **options) -> dict:
+    """One scan point: ensemble summary, ⟨s⟩ at D = 2.5 and the cost per tap."""
+    threads = min(args.replicas, granjam.get_num_threads())
+    t0 = time.perf_counter()
+    ens = granjam.steady_state(
+        gamma, equilibration_taps=args.equilibration, production_taps=args.production, save_every=args.save_every,
+        replicas=args.replicas, seed=args.seed, threads=threads, kernel="fast", **options,
+    )
+    taps = args.replicas * (1 + args.equilibration + args.production)
+    cost = (time.perf_counter() - t0) * threads / taps
+    summary = ens.summary()
+    t0 = time.perf_counter()
+    jam = granjam.discharges(ens.packings, [2.5], delta=ens.params["delta"], seed=args.seed, threads=threads, kernel="fast")
+    discharge_cost = (time.perf_counter() - t0) * threads / len(jam)
+    row = dict(gamma=gamma, **options, packings=len(ens.packings), core_seconds_per_tap=cost,
+               core_seconds_per_discharge=discharge_cost)
+    for m in ["phi", "arches_per_particle", "mean_arch_size"]:
+        row[m], row[m + "_sem"] = summary[m], summary[m + "_sem"]
+    row["s"], row["s_sem"] = jam["s"].mean(), jam["s"].std(ddof=1) / np.sqrt(len(jam))
+    return row
+
+
+def scan(args: argparse.Namespace, name: str, values: list, key: str) -> None:
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"{name}.csv"
+    rows = pd.read_csv(path).to_dict("records") if path.exists() else []
+    done = {(r["gamma"], r[key]) for r in rows}
+    for gamma in args.gammas:
+        for v in values:
+            if (gamma, v) in done:
+                continue
+            row = point(gamma, args, **{key: v})
+            rows.append(row)
+            pd.DataFrame(rows).to_csv(path, index=False)
+            print(f"{name}: gamma={gamma} {key}={v}: phi={row['phi']:.4f}±{row['phi_sem']:.4f} "
+                  f"arches={row['arches_per_particle']:.4f} <s>={row['s']:.1f}±{row['s_sem']:.1f} "
+                  f"{row['core_seconds_per_tap']:.3f} core-s/tap", flush=True)
+
+
+def equilibration(args: argparse.Namespace) -> None:
+    """φ, arches per particle and mean arch size against the tap number from long chains."""
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    frames = []
+    for gamma in args.gammas:
+        ens = granjam.steady_state(
+            gamma, equilibration_taps=0, production_taps=args.taps, save_every=args.taps, replicas=args.replicas,
+            seed=args.seed, threads=min(args.replicas, granjam.get_num_threads()), kernel="fast",
+        )
+        s = ens.series[["replica", "tap", "phi", "arches_per_particle", "mean_arch_size"]].copy()
+        s.insert(0, "gamma", gamma)
+        frames.append(s)
+        print(f"equilibration: gamma={gamma} done", flush=True)
+    pd.concat(frames).to_csv(out / "equilibration.csv", index=False)
+
+
+def extrapolate(table: pd.DataFrame, measure: str, upto: float = 0.02) -> tuple[float, float]:
+    """Weighted linear fit of ``measure`` against δ for δ <= ``upto``: value at δ = 0 and
+    its standard error."""
+    t = table[table["delta"] <= upto]
+    w = 1.0 / np.maximum(t[measure + "_sem"].to_numpy(), 1e-12) ** 2
+    X = np.column_stack([np.ones(len(t)), t["delta"].to_numpy()])
+    cov = np.linalg.inv(X.T @ (X * w[:, None]))
+    beta = cov @ (X.T @ (w * t[measure].to_numpy()))
+    return float(beta[0]), float(np.sqrt(cov[0, 0]))
+
+
+def report(args: argparse.Namespace) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = pathlib.Path(args.out)
+    table = pd.read_csv(out / "delta.csv")
+    rows = []
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    for gamma, t in table.groupby("gamma"):
+        t = t.sort_values("delta")
+        for m in MEASURES:
+            v0, e0 = extrapolate(t, m)
+            rows.append(dict(gamma=gamma, measure=m, at_delta_0=v0, sem=e0))
+            t[m + "_error"] = (t[m] - v0).abs()
+        for ax, m in zip(axes, ["phi", "arches_per_particle", "s"]):
+            ax.errorbar(t["core_seconds_per_tap"], t[m + "_error"], yerr=t[m + "_sem"], marker="o", capsize=2,
+                        label=f"Γ = {gamma}")
+            for _, r in t.iterrows():
+                ax.annotate(f"{r['delta']:g}", (r["core_seconds_per_tap"], r[m + "_error"]), fontsize=7,
+                            textcoords="offset points", xytext=(3, 3))
+    for ax, m in zip(axes, ["φ", "arches per particle", "⟨s⟩ at D = 2.5"]):
+        ax.set_xscale("log")
+        ax.set_yscale("symlog", linthresh={"φ": 1e-4, "arches per particle": 1e-4}.get(m, 0.5))
+        ax.set_xlabel("core seconds per tap (N = 1500)")
+        ax.set_ylabel(f"|{m}(δ) − {m}(δ→0)|")
+        ax.legend(fontsize=8)
+    axes[0].set_title("error against cost; points labelled by δ", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(args.figure, dpi=120)
+    ext = pd.DataFrame(rows)
+    ext.to_csv(out / "delta_extrapolated.csv", index=False)
+    with pd.option_context("display.width", 200, "display.max_columns", 30, "display.float_format", "{:.4g}".format):
+        print(table)
+        print(ext)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("command", choices=["delta", "loops", "equilibration", "report"])
+    ap.add_argument("--gammas", type=float, nargs="+", default=GAMMAS)
+    ap.add_argument("--deltas", type=float, nargs="+", default=DELTAS)
+    ap.add_argument("--loops", type=int, nargs="+", default=LOOPS)
+    ap.add_argument("--equilibration", type=int, default=200)
+    ap.add_argument("--production", type=int, default=150)
+    ap.add_argument("--save-every", type=int, default=3)
+    ap.add_argument("--taps", type=int, default=1000, help="chain length of the equilibration study")
+    ap.add_argument("--replicas", type=int, default=2)
+    ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--out", default="docs/data/trade")
+    ap.add_argument("--figure", default="docs/figures/trade_delta.png")
+    args = ap.parse_args()
+    if args.command == "delta":
+        scan(args, "delta", args.deltas, "delta")
+    elif args.command == "loops":
+        scan(args, "loops", args.loops, "mc_loops")
+    elif args.command == "equilibration":
+        equilibration(args)
+    else:
+        report(args)
+
+
+if __name__ == "__main__":
+    main()
