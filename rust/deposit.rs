@@ -262,6 +262,13 @@ impl<'a> Deposition<'a> {
                     sweep.push(i);
                 });
                 if sweep.len() > before {
+                    // A lazy fall's steps count as moves: the cap applies to them too.
+                    for &i in &sweep[before..] {
+                        if self.moves_of[i as usize] > self.cap {
+                            let (i, p) = (i as usize, self.packing.positions[i as usize]);
+                            return Err(Error::Stuck { disk: i, moves: self.moves_of[i], cap: self.cap, x: p.x, y: p.y });
+                        }
+                    }
                     sweep.sort_unstable();
                 }
                 let (dependents, packing) = (&self.dependents, &*self.packing);

@@ -191,7 +191,11 @@ def test_bad_packing_arrays():
 
 def test_move_cap_raises_naming_the_disk():
     with pytest.raises(granjam.DepositionStuckError, match="disk 0 made 11 moves"):
-        granjam.deposit([[1.0, 50.0]], 3.0, delta=0.01, max_moves_per_disk=10)
+        granjam.deposit([[1.0, 50.0]], 3.0, delta=0.01, max_moves_per_disk=10, kernel="plain")
+    # The fast kernel counts the steps of a lazy fall as moves: the cap is passed by a
+    # whole lazy fall (one diameter, 100 steps here) before it is noticed.
+    with pytest.raises(granjam.DepositionStuckError, match=r"disk 0 made 1\d\d moves \(cap 10\)"):
+        granjam.deposit([[1.0, 50.0]], 3.0, delta=0.01, max_moves_per_disk=10, kernel="fast")
 
 
 def test_ctrl_c_interrupts_a_long_deposit():

@@ -9,12 +9,21 @@ import math
 import numpy as np
 import pytest
 
+import granjam
+
 reference = pytest.importorskip(
     "granjam.reference", reason="granjam.reference needs granjam.packing, which needs the built granjam._core"
 )
 from granjam.packing import BASE, LEFT_WALL, NONE, RIGHT_WALL  # noqa: E402
 from granjam.reference import Rng, geometry  # noqa: E402
 from granjam.reference.geometry import Hit, Roll, fall_to_contact, roll_to_contact, wrap  # noqa: E402
+
+
+@pytest.fixture(autouse=True)
+def plain_kernel(monkeypatch):
+    """The reference mirrors the plain kernel bit for bit: every call here runs it."""
+    monkeypatch.setattr(granjam._checks, "DEFAULT_KERNEL", "plain")
+
 
 try:
     from granjam import deposit as rust_deposit
@@ -224,7 +233,7 @@ def test_stats_count_the_moves():
     p, stats = reference.deposit([[2.0, 2.5]], 5.0, delta=0.5, seed=0, stats=True)
     assert p.positions.tolist() == [[2.0, 0.5]]
     # Falls of 0.5 to y = 2.0, 1.5, 1.0, 0.5 (the last one meets the base), one per sweep.
-    assert stats == {"moves": 4, "falls": 4, "rolls": 0, "zero_moves": 0, "sweeps": 4, "max_moves_of_a_disk": 4}
+    assert stats == {"moves": 4, "falls": 4, "lazy_falls": 0, "rolls": 0, "zero_moves": 0, "sweeps": 4, "max_moves_of_a_disk": 4}
 
 
 def test_no_disks():

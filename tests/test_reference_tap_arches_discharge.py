@@ -25,6 +25,13 @@ from granjam.packing import BASE, NONE, RIGHT_WALL, Packing  # noqa: E402
 from granjam.reference.deposition import move_cap, run_deposition  # noqa: E402
 from granjam.reference.rng import MASK64, Rng  # noqa: E402
 
+
+@pytest.fixture(autouse=True)
+def plain_kernel(monkeypatch):
+    """The reference mirrors the plain kernel bit for bit: every call here runs it."""
+    monkeypatch.setattr(granjam._checks, "DEFAULT_KERNEL", "plain")
+
+
 RULES = [(order, loss) for order in ("sweeps", "random") for loss in ("keep", "fall")]
 
 

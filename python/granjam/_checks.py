@@ -78,6 +78,18 @@ def as_positions(positions: object, name: str = "positions") -> np.ndarray:
 CHOICES = {"move_order": ("sweeps", "random"), "support_loss": ("keep", "fall"), "kernel": ("plain", "fast")}
 
 
+DEFAULT_KERNEL = "fast"
+"""The kernel used when a call does not name one (``docs/model.md``, "Fast kernel")."""
+
+
+def as_kernel(kernel: object, move_order: str = "sweeps") -> str:
+    """The kernel a call runs: ``kernel`` if given, else :data:`DEFAULT_KERNEL` (the
+    plain kernel for ``move_order="random"``, which the fast kernel does not support)."""
+    if kernel is None:
+        return "plain" if move_order == "random" else DEFAULT_KERNEL
+    return as_choice(kernel, "kernel")
+
+
 def as_choice(value: object, name: str) -> str:
     """One of the names a rule option accepts."""
     if not isinstance(value, str):

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._checks import as_choice, as_count, as_delta, as_positions, as_real, as_seed, as_width
+from ._checks import as_choice, as_kernel, as_count, as_delta, as_positions, as_real, as_seed, as_width
 from .packing import Packing
 
 __all__ = ["DEFAULT_DELTA", "random_initial", "deposit"]
@@ -55,7 +55,7 @@ def deposit(
     max_moves_per_disk: int | None = None,
     move_order: str = "sweeps",
     support_loss: str = "keep",
-    kernel: str = "plain",
+    kernel: str | None = None,
     stats: bool = False,
 ) -> Packing | tuple[Packing, dict[str, Any]]:
     """Deposit disks from ``positions`` until every disk is stable.
@@ -84,12 +84,14 @@ def deposit(
     support_loss : {"keep", "fall"}
         What a disk does when one of its two supports moves away: keep the other as its
         first support (default), or lose both and fall.
-    kernel : {"plain", "fast"}
-        ``"plain"``: every unstable disk moves ``delta`` per sweep, the straightforward
-        reading of the paper (bit-identical to :mod:`granjam.reference`); ``"fast"``:
-        disks in free fall far from everything are advanced to where they may next meet
-        something in one step, with the same dynamics where disks meet (statistically
-        equivalent; needs ``move_order="sweeps"``). See ``docs/model.md``, "Fast kernel".
+    kernel : {"fast", "plain"}, optional
+        ``"fast"`` (the default with ``move_order="sweeps"``): disks in free fall far
+        from everything are advanced to where they may next meet something in one step,
+        with the plain kernel's moves wherever disks meet; statistically equivalent to
+        ``"plain"`` and 2 to 20 times faster. ``"plain"`` (the default with
+        ``move_order="random"``): every unstable disk moves ``delta`` per sweep, the
+        straightforward reading of the paper, bit-identical to :mod:`granjam.reference`.
+        See ``docs/model.md``, "Fast kernel".
     stats : bool
         Also return a dict of move counts.
 
@@ -115,7 +117,7 @@ def deposit(
         max_moves_per_disk = as_count(max_moves_per_disk, "max_moves_per_disk", minimum=1)
     pos, sup, info = _core.deposit(
         positions, width, delta, seed, max_moves_per_disk, as_choice(move_order, "move_order"), as_choice(support_loss, "support_loss"),
-        as_choice(kernel, "kernel"),
+        as_kernel(kernel, move_order),
     )
     packing = Packing._trusted(pos, sup, width)
     return (packing, info) if stats else packing

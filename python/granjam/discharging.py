@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
-from ._checks import as_choice, as_delta, as_real, as_seed
+from ._checks import as_choice, as_kernel, as_delta, as_real, as_seed
 from .deposition import DEFAULT_DELTA
 from .packing import Packing
 
@@ -102,7 +102,7 @@ def discharge(
     *,
     move_order: str = "sweeps",
     support_loss: str = "keep",
-    kernel: str = "plain",
+    kernel: str | None = None,
     remove: object = (),
 ) -> Discharge:
     """Open a gap of width ``aperture`` in the base under a deposited packing and let it
@@ -147,7 +147,7 @@ def discharge(
     exited, kept, pos, sup, jammed, blocking, span, info = _core.discharge(
         packing.positions, packing.supports, packing.width, d, c, delta, as_seed(seed),
         as_choice(move_order, "move_order"), as_choice(support_loss, "support_loss"),
-        as_choice(kernel, "kernel"), remove,
+        as_kernel(kernel, move_order), remove,
     )
     return Discharge(
         avalanche_size=len(exited), jammed=bool(jammed), packing=Packing._trusted(pos, sup, packing.width),
@@ -167,7 +167,7 @@ def discharge_repeated(
     break_with: str = "arch",
     move_order: str = "sweeps",
     support_loss: str = "keep",
-    kernel: str = "plain",
+    kernel: str | None = None,
 ) -> list[Discharge]:
     """The repeated protocol of most experiments: after each jam, break the blocking arch
     and let the flow go on from the same packing, up to ``avalanches`` avalanches or

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 from . import _core
-from ._checks import as_choice, as_count, as_delta, as_real, as_seed
+from ._checks import as_choice, as_kernel, as_count, as_delta, as_real, as_seed
 from .deposition import DEFAULT_DELTA
 from .packing import Packing
 from .tapping import Ensemble, steady_state
@@ -30,7 +30,7 @@ def discharges(
     threads: int | None = None,
     move_order: str = "sweeps",
     support_loss: str = "keep",
-    kernel: str = "plain",
+    kernel: str | None = None,
 ) -> pd.DataFrame:
     """One discharge of every packing through every opening (the paper's fresh-deposit
     protocol), run in parallel. Discharge ``k = packing * len(apertures) + aperture``
@@ -64,7 +64,7 @@ def discharges(
     sup = np.stack([p.supports for p in packings])
     s, jammed, k, span, moves = _core.discharge_batch(
         pos, sup, width, apertures, c, as_delta(delta), as_seed(seed), threads,
-        as_choice(move_order, "move_order"), as_choice(support_loss, "support_loss"), as_choice(kernel, "kernel"),
+        as_choice(move_order, "move_order"), as_choice(support_loss, "support_loss"), as_kernel(kernel, move_order),
     )
     P, A = s.shape
     return pd.DataFrame(

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from . import _core
-from ._checks import as_choice, as_count, as_delta, as_real, as_seed, as_width
+from ._checks import as_choice, as_kernel, as_count, as_delta, as_real, as_seed, as_width
 from .deposition import DEFAULT_DELTA
 from .packing import Packing
 
@@ -66,7 +66,7 @@ def tap(
     scale_from: float = 0.0,
     move_order: str = "sweeps",
     support_loss: str = "keep",
-    kernel: str = "plain",
+    kernel: str | None = None,
 ) -> Packing:
     """Tap a packing once and deposit it again.
 
@@ -107,7 +107,7 @@ def tap(
     mc_loops = as_count(mc_loops, "mc_loops")
     pos, sup, _ = _core.tap(
         packing.positions, packing.width, a, mc_loops, as_delta(delta), as_scale_from(scale_from), as_seed(seed),
-        as_choice(move_order, "move_order"), as_choice(support_loss, "support_loss"), as_choice(kernel, "kernel"),
+        as_choice(move_order, "move_order"), as_choice(support_loss, "support_loss"), as_kernel(kernel, move_order),
     )
     return Packing._trusted(pos, sup, packing.width)
 
@@ -175,7 +175,7 @@ def steady_state(
     threads: int | None = None,
     move_order: str = "sweeps",
     support_loss: str = "keep",
-    kernel: str = "plain",
+    kernel: str | None = None,
 ) -> Ensemble:
     """Run independent tapping chains to their steady state and save packings.
 
@@ -211,7 +211,7 @@ def steady_state(
         mc_loops=mc_loops, scale_from=as_scale_from(scale_from),
         initial_packing=as_real(initial_packing, "initial_packing"), margin=margin,
         move_order=as_choice(move_order, "move_order"), support_loss=as_choice(support_loss, "support_loss"),
-        kernel=as_choice(kernel, "kernel"),
+        kernel=as_kernel(kernel, move_order),
     )
     pos, sup, ids, series = _core.steady_state(
         n, width, a, mc_loops, delta, params["scale_from"], equilibration_taps, production_taps, save_every,
