@@ -488,7 +488,7 @@ mod tests {
     }
 
     #[test]
-    fn a_lone_disk_falls_lazily_for_at_most_two_diameters() {
+    fn a_lone_disk_falls_lazily_for_at_most_one_diameter() {
         let delta = 0.01;
         let positions = vec![Point::new(2.0, 10.5)];
         let supports = vec![[Support::None; 2]];
@@ -497,7 +497,7 @@ mod tests {
         start(&mut ff, &mut sweep, &positions, &supports);
         assert!(sweep.is_empty() && ff.is_lazy(0));
         assert_eq!(ff.next_wake(), Some(ff.max_skip));
-        assert_eq!(ff.max_skip, 200);
+        assert_eq!(ff.max_skip, 100);
     }
 
     #[test]

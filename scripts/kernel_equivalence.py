@@ -8,8 +8,10 @@ Usage:
     python scripts/kernel_equivalence.py compare --out docs/data/equivalence
 
 `run` writes one CSV per (Γ, kernel) with a row per saved packing and the seconds per
-tap; `compare` prints (and writes) a table of means, standard errors, the difference in
-units of its standard error, Welch's t-test and the two-sample Kolmogorov–Smirnov test.
+tap; `compare` prints (and writes) a table of means, standard errors (from block means
+of 10 successive packings of a chain, since successive packings are correlated), the
+difference in units of its standard error, Welch's t-test on the block means and the
+two-sample Kolmogorov–Smirnov test on the packings.
 """
 
 from __future__ import annotations
@@ -56,17 +58,39 @@ def run(args: argparse.Namespace) -> None:
         print(f"gamma={gamma} kernel={args.kernel}: {len(table)} packings, {seconds_per_tap:.3f} core-s per tap -> {path}", flush=True)
 
 
-def compare_tables(plain: pd.DataFrame, fast: pd.DataFrame) -> pd.DataFrame:
-    """Means, standard errors and tests of every measure between two per-packing tables."""
+def block_means(table: pd.DataFrame, measure: str, block: int) -> np.ndarray:
+    """Means of ``measure`` over runs of ``block`` consecutive saved packings of each
+    replica: successive packings of a chain are correlated, block means much less."""
+    means = []
+    for _, t in table.sort_values("tap").groupby("replica"):
+        v = t[measure].to_numpy()
+        for k in range(len(v) // block):
+            chunk = v[k * block : (k + 1) * block]
+            chunk = chunk[~np.isnan(chunk)]
+            if len(chunk):
+                means.append(chunk.mean())
+    return np.array(means)
+
+
+def compare_tables(plain: pd.DataFrame, fast: pd.DataFrame, block: int = 10) -> pd.DataFrame:
+    """Means, standard errors and tests of every measure between two per-packing tables.
+
+    The standard errors and Welch's test use block means (``block`` successive packings
+    of a replica), which are close to independent; the naive standard error of the
+    packings, which treats them as independent, is given beside them. The
+    Kolmogorov–Smirnov test compares the distributions of the packings themselves.
+    """
     rows = []
     for m in MEASURES:
         a, b = plain[m].dropna().to_numpy(), fast[m].dropna().to_numpy()
-        sem = np.hypot(a.std(ddof=1) / np.sqrt(len(a)), b.std(ddof=1) / np.sqrt(len(b)))
+        ba, bb = block_means(plain, m, block), block_means(fast, m, block)
+        sem_a, sem_b = ba.std(ddof=1) / np.sqrt(len(ba)), bb.std(ddof=1) / np.sqrt(len(bb))
+        sem = np.hypot(sem_a, sem_b)
         rows.append(dict(
-            measure=m, n_plain=len(a), plain=a.mean(), plain_sem=a.std(ddof=1) / np.sqrt(len(a)),
-            n_fast=len(b), fast=b.mean(), fast_sem=b.std(ddof=1) / np.sqrt(len(b)),
+            measure=m, n_plain=len(a), plain=a.mean(), plain_sem=sem_a, n_fast=len(b), fast=b.mean(), fast_sem=sem_b,
+            naive_sem=np.hypot(a.std(ddof=1) / np.sqrt(len(a)), b.std(ddof=1) / np.sqrt(len(b))),
             diff_in_sem=(b.mean() - a.mean()) / sem if sem > 0 else 0.0,
-            welch_p=stats.ttest_ind(a, b, equal_var=False).pvalue,
+            welch_p=stats.ttest_ind(ba, bb, equal_var=False).pvalue,
             ks_p=stats.ks_2samp(a, b).pvalue,
         ))
     return pd.DataFrame(rows)

@@ -2,7 +2,8 @@
 //! packing (debug builds also check the lazy-fall invariant at every sweep).
 
 use granjam::{
-    DepositParams, Kernel, NeverInterrupt, Opening, Packing, Rng, TapParams, deposit, discharge, random_initial, tap,
+    DepositParams, Kernel, NeverInterrupt, Opening, Packing, Point, Rng, TapParams, deposit, discharge, random_initial,
+    tap,
 };
 
 fn fast(delta: f64) -> DepositParams {
@@ -27,4 +28,56 @@ fn fast_taps_and_discharges_leave_valid_packings() {
             .unwrap();
         r.packing.check_deposited().unwrap();
     }
+}
+
+fn deposit_fast(width: f64, positions: Vec<Point>, delta: f64, seed: u64) -> Packing {
+    let mut p = Packing::unsupported(width, positions).unwrap();
+    deposit(&mut p, &fast(delta), &mut Rng::new(seed), &NeverInterrupt).unwrap();
+    p.check_deposited().unwrap();
+    p
+}
+
+#[test]
+fn fast_kernel_lands_a_lone_disk_exactly_on_the_base_and_stacks_a_column() {
+    for delta in [1e-4, 0.0062, 0.05, 0.5, 5.0] {
+        let p = deposit_fast(5.0, vec![Point::new(2.0, 70.3)], delta, 0);
+        assert_eq!(p.positions[0], Point::new(2.0, 0.5), "delta {delta}");
+        // A one-diameter-wide column of disks 1.5 apart: they stack at 0.5, 1.5, ...
+        let column: Vec<Point> = (0..8).map(|k| Point::new(0.5, 0.5 + 1.5 * k as f64)).collect();
+        let p = deposit_fast(1.0, column, delta, 1);
+        let mut ys: Vec<f64> = p.positions.iter().map(|q| q.y).collect();
+        ys.sort_by(f64::total_cmp);
+        for (k, y) in ys.iter().enumerate() {
+            assert!((y - (0.5 + k as f64)).abs() < 1e-9, "delta {delta}: {ys:?}");
+        }
+    }
+}
+
+#[test]
+fn fast_kernel_handles_touching_rows_and_exact_columns_at_any_delta() {
+    let width = 6.0;
+    // Rows of touching disks far above the base, and exact columns of touching disks:
+    // lockstep clusters with zero gaps.
+    let mut rows = vec![];
+    for r in 0..4 {
+        for c in 0..6 {
+            rows.push(Point::new(0.5 + c as f64, 20.0 + 3.0 * r as f64));
+        }
+    }
+    let columns: Vec<Point> = (0..12).map(|k| Point::new(0.5 + 2.0 * (k % 3) as f64, 10.0 + (k / 3) as f64)).collect();
+    for delta in [1e-3, 0.0062, 0.1, 1.0, 5.0] {
+        for seed in 0..3 {
+            deposit_fast(width, rows.clone(), delta, seed);
+            deposit_fast(width, columns.clone(), delta, seed);
+        }
+    }
+}
+
+#[test]
+fn fast_kernel_with_random_move_order_is_refused() {
+    let mut params = fast(0.01);
+    params.rules.move_order = granjam::MoveOrder::RandomPick;
+    let mut p = Packing::unsupported(5.0, vec![Point::new(2.0, 3.0)]).unwrap();
+    let err = deposit(&mut p, &params, &mut Rng::new(0), &NeverInterrupt).unwrap_err();
+    assert!(matches!(err, granjam::Error::InvalidParameter(_)), "{err}");
 }

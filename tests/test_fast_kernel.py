@@ -1,0 +1,94 @@
+"""The fast kernel against the plain one: valid packings, and the same statistics.
+
+The full comparison (200 packings of N = 1500 per Γ) is `scripts/kernel_equivalence.py`,
+reported in `docs/performance.md`; this is the same test at a small scale.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import granjam
+
+SMALL = dict(n=150, width=10.0, delta=0.02, equilibration_taps=20, production_taps=60, save_every=2, replicas=4, seed=5)
+
+
+def block_means(ens: granjam.Ensemble, column: str, block: int = 5) -> np.ndarray:
+    rows = ens.saved.merge(ens.series, on=["replica", "tap"])
+    out = []
+    for _, t in rows.groupby("replica"):
+        v = t[column].to_numpy()
+        out += [v[k : k + block].mean() for k in range(0, len(v) - block + 1, block)]
+    return np.array(out)
+
+
+def z_score(a: np.ndarray, b: np.ndarray) -> float:
+    sem = np.hypot(a.std(ddof=1) / np.sqrt(len(a)), b.std(ddof=1) / np.sqrt(len(b)))
+    return float((a.mean() - b.mean()) / sem)
+
+
+@pytest.fixture(scope="module")
+def ensembles() -> dict[tuple[str, float], granjam.Ensemble]:
+    return {
+        (kernel, gamma): granjam.steady_state(gamma, kernel=kernel, **SMALL)
+        for kernel in ("plain", "fast")
+        for gamma in (1.0, 0.5)
+    }
+
+
+@pytest.mark.parametrize("gamma", [1.0, 0.5])
+@pytest.mark.parametrize("column", ["phi", "arches_per_particle", "mean_arch_size"])
+def test_fast_and_plain_kernels_agree_at_small_scale(ensembles, column, gamma):
+    z = z_score(block_means(ensembles["plain", gamma], column), block_means(ensembles["fast", gamma], column))
+    assert abs(z) < 3.0, f"{column} at gamma {gamma}: fast and plain differ by {z:.1f} standard errors"
+
+
+def test_the_comparison_can_tell_two_tap_intensities_apart(ensembles):
+XX
+
+
+def test_fast_kernel_does_fewer_moves_for_the_same_falls(ensembles):
+    for gamma in (1.0, 0.5):
+        plain = ensembles["plain", gamma].series["moves"].sum()
+        fast = ensembles["fast", gamma].series["moves"].sum()
+        assert fast < plain / 2, (gamma, fast, plain)
+
+
+def test_fast_kernel_packings_are_valid_deposits(ensembles):
+    for gamma in (1.0, 0.5):
+        for p in ensembles["fast", gamma].packings[::10]:
+            p.check_deposited()
+
+
+def test_fast_discharges_leave_valid_packings_and_agree_with_plain(ensembles):
+    packings = ensembles["fast", 1.0].packings
+    tables = {k: granjam.discharges(packings, [2.5], delta=0.02, seed=3, kernel=k) for k in ("plain", "fast")}
+    for k, t in tables.items():
+        assert (t["s"] >= 0).all()
+    s_plain, s_fast = tables["plain"]["s"].to_numpy(), tables["fast"]["s"].to_numpy()
+    assert abs(z_score(s_plain.astype(float), s_fast.astype(float))) < 3.0
+    r = granjam.discharge(packings[0], 2.5, delta=0.02, seed=1, kernel="fast")
+    r.packing.check_deposited()
+    assert r.avalanche_size == len(r.exited)
+
+
+def test_fast_kernel_is_reproducible_across_threads():
+    kwargs = dict(SMALL, replicas=3, production_taps=10, save_every=5, kernel="fast")
+    a = granjam.steady_state(1.0, threads=1, **kwargs)
+    b = granjam.steady_state(1.0, threads=2, **kwargs)
+    for p, q in zip(a.packings, b.packings):
+        np.testing.assert_array_equal(p.positions, q.positions)
+        np.testing.assert_array_equal(p.supports, q.supports)
+
+
+def test_bad_kernel_names_and_combinations_are_value_errors():
+    pos = granjam.random_initial(10, 5.0, seed=1)
+    with pytest.raises(ValueError, match="kernel"):
+        granjam.deposit(pos, 5.0, kernel="turbo")
+    with pytest.raises(TypeError, match="kernel"):
+        granjam.deposit(pos, 5.0, kernel=1)
+    with pytest.raises(ValueError, match="sweeps"):
+        granjam.deposit(pos, 5.0, kernel="fast", move_order="random")
+    # Without a kernel named, the random move order runs the plain kernel.
+    granjam.deposit(pos, 5.0, move_order="random").check_deposited()
