@@ -45,7 +45,11 @@ def test_fast_and_plain_kernels_agree_at_small_scale(ensembles, column, gamma):
 
 
 def test_the_comparison_can_tell_two_tap_intensities_apart(ensembles):
-XX
+    # The same statistic separates Γ = 0.5 from Γ = 1.0 (z = 12 and 14 when written),
+    # far beyond the bound above: the agreement is not for lack of power.
+    for kernel in ("plain", "fast"):
+        z = z_score(block_means(ensembles[kernel, 0.5], "phi"), block_means(ensembles[kernel, 1.0], "phi"))
+        assert abs(z) > 6.0, f"{kernel}: z = {z:.1f}"
 
 
 def test_fast_kernel_does_fewer_moves_for_the_same_falls(ensembles):
