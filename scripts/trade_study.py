@@ -9,7 +9,9 @@ Usage:
     python scripts/trade_study.py report --out docs/data/trade --figure docs/figures/trade_delta.png
 
 Each scan point is a steady-state ensemble (``replicas`` chains run in parallel) with the
-fast kernel and one discharge per saved packing. ``core_seconds_per_tap`` is the wall time
+fast kernel and one discharge per saved packing. Standard errors come from means of 10
+successive saved packings of a chain (successive packings are correlated); the
+per-packing rows are kept in ``<out>/<scan>/packings.csv``. ``core_seconds_per_tap`` is the wall time
 of the ensemble times the threads, over the taps: the cost of a tap on one core.
 """
 
@@ -30,8 +32,19 @@ GAMMAS = [0.316, 0.447, 1.0]
 MEASURES = ["phi", "arches_per_particle", "mean_arch_size", "s"]
 
 
+def block_sem(rows: pd.DataFrame, column: str, block: int = 10) -> float:
+    """Standard error of the mean of ``column`` from means of ``block`` successive saved
+    packings of each replica (successive packings of a chain are correlated)."""
+    means = []
+    for _, t in rows.sort_values("tap").groupby("replica"):
+        v = t[column].dropna().to_numpy()
+        means += [v[k : k + block].mean() for k in range(0, len(v) - block + 1, block)]
+    return float(np.std(means, ddof=1) / np.sqrt(len(means))) if len(means) > 1 else float("nan")
+
+
 def point(gamma: float, args: argparse.Namespace, **options) -> dict:
-    """One scan point: ensemble summary, ⟨s⟩ at D = 2.5 and the cost per tap."""
+    """One scan point: means and block standard errors of the measures, ⟨s⟩ at D = 2.5
+    and the cost per tap; the per-packing rows are written beside the table."""
     threads = min(args.replicas, granjam.get_num_threads())
     t0 = time.perf_counter()
     ens = granjam.steady_state(
@@ -40,15 +53,22 @@ def point(gamma: float, args: argparse.Namespace, **options) -> dict:
     )
     taps = args.replicas * (1 + args.equilibration + args.production)
     cost = (time.perf_counter() - t0) * threads / taps
-    summary = ens.summary()
     t0 = time.perf_counter()
     jam = granjam.discharges(ens.packings, [2.5], delta=ens.params["delta"], seed=args.seed, threads=threads, kernel="fast")
     discharge_cost = (time.perf_counter() - t0) * threads / len(jam)
+    rows = ens.saved.merge(ens.series, on=["replica", "tap"], how="left")
+    rows["s"] = jam["s"].to_numpy()
+    key, value = next(iter(options.items()))
+    rows.insert(0, key, value)
+    rows.insert(0, "gamma", gamma)
+    packings_path = pathlib.Path(args.out) / "packings.csv"
+    rows[["gamma", key, "replica", "tap", *MEASURES]].to_csv(
+        packings_path, mode="a", header=not packings_path.exists(), index=False
+    )
     row = dict(gamma=gamma, **options, packings=len(ens.packings), core_seconds_per_tap=cost,
                core_seconds_per_discharge=discharge_cost)
-    for m in ["phi", "arches_per_particle", "mean_arch_size"]:
-        row[m], row[m + "_sem"] = summary[m], summary[m + "_sem"]
-    row["s"], row["s_sem"] = jam["s"].mean(), jam["s"].std(ddof=1) / np.sqrt(len(jam))
+    for m in MEASURES:
+        row[m], row[m + "_sem"] = rows[m].mean(), block_sem(rows, m)
     return row
 
 
@@ -56,6 +76,8 @@ def scan(args: argparse.Namespace, name: str, values: list, key: str) -> None:
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{name}.csv"
+    args.out = str(out / name)
+    pathlib.Path(args.out).mkdir(parents=True, exist_ok=True)
     rows = pd.read_csv(path).to_dict("records") if path.exists() else []
     done = {(r["gamma"], r[key]) for r in rows}
     for gamma in args.gammas:
