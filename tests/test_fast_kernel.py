@@ -96,3 +96,20 @@ def test_bad_kernel_names_and_combinations_are_value_errors():
         granjam.deposit(pos, 5.0, kernel="fast", move_order="random")
     # Without a kernel named, the random move order runs the plain kernel.
     granjam.deposit(pos, 5.0, move_order="random").check_deposited()
+
+
+def test_accuracy_levels_pick_delta_everywhere():
+    assert granjam.delta_for("paper") == 0.0062
+    assert list(granjam.ACCURACY_LEVELS.values()) == sorted(granjam.ACCURACY_LEVELS.values(), reverse=True)
+    pos = granjam.random_initial(40, 6.0, seed=2)
+    a = granjam.deposit(pos, 6.0, delta="draft", seed=1)
+    b = granjam.deposit(pos, 6.0, delta=granjam.delta_for("draft"), seed=1)
+    assert a == b
+    ens = granjam.steady_state(1.0, n=40, width=6.0, delta="standard", equilibration_taps=1, production_taps=2, save_every=1)
+    assert ens.params["delta"] == 0.02
+    with pytest.raises(ValueError, match="draft"):
+        granjam.deposit(pos, 6.0, delta="quick")
+    with pytest.raises(ValueError, match="accuracy"):
+        granjam.delta_for("quick")
+    with pytest.raises(TypeError):
+        granjam.delta_for(0.1)

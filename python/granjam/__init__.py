@@ -8,6 +8,7 @@ replays the same rules and random stream, written for clarity, used to test the 
 
 from . import plots, reference, reproduce
 from ._core import DepositionStuckError
+from .accuracy import ACCURACY_LEVELS, delta_for
 from .deposition import DEFAULT_DELTA, deposit, random_initial
 from .discharging import Discharge, discharge, discharge_repeated
 from .jamming import PAPER_APERTURES, discharges, jamming, mean_avalanche
@@ -17,6 +18,8 @@ from .packing import BASE, LEFT_WALL, NONE, RIGHT_WALL, Packing
 from .tapping import Ensemble, get_num_threads, set_num_threads, steady_state, tap
 
 __all__ = [
+    "ACCURACY_LEVELS",
+    "delta_for",
     "Discharge",
     "PAPER_APERTURES",
     "discharge",

@@ -42,7 +42,14 @@ def as_seed(seed: object) -> int:
 
 
 def as_delta(delta: object) -> float:
-    """A step length: a finite number > 0."""
+    """A step length: a finite number > 0, or the name of an accuracy level
+    (:data:`granjam.ACCURACY_LEVELS`)."""
+    if isinstance(delta, str):
+        from .accuracy import ACCURACY_LEVELS
+
+        if delta not in ACCURACY_LEVELS:
+            raise ValueError(f"delta must be a number > 0 or one of {tuple(ACCURACY_LEVELS)}, got {delta!r}")
+        return ACCURACY_LEVELS[delta]
     delta = as_real(delta, "delta")
     if delta <= 0.0:
         raise ValueError(f"delta must be > 0, got {delta}")

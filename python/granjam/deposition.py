@@ -49,7 +49,7 @@ def random_initial(n: int, width: float, seed: int = 0, packing: float = 0.35) -
 def deposit(
     positions: object,
     width: float,
-    delta: float = DEFAULT_DELTA,
+    delta: float | str = DEFAULT_DELTA,
     seed: int = 0,
     *,
     max_moves_per_disk: int | None = None,
@@ -71,8 +71,10 @@ def deposit(
         Starting centres, inside the box and not overlapping.
     width : float
         Box width in diameters (>= 1).
-    delta : float
-        Step length in diameters (> 0). The paper uses 0.0062.
+    delta : float or str
+        Step length in diameters (> 0). The paper uses 0.0062. Or an accuracy level,
+        ``"draft"``, ``"standard"``, ``"paper"`` or ``"fine"`` (see
+        :func:`granjam.delta_for`).
     seed : int
         Seed of the random stream that orders the moves, in [0, 2**64).
     max_moves_per_disk : int, optional
