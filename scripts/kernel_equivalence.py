@@ -6,12 +6,14 @@ Usage:
     python scripts/kernel_equivalence.py run --kernel plain --gammas 0.316 0.447 1.0 --out docs/data/equivalence
     python scripts/kernel_equivalence.py run --kernel fast  --gammas 0.316 0.447 1.0 --out docs/data/equivalence
     python scripts/kernel_equivalence.py compare --out docs/data/equivalence
+    python scripts/kernel_equivalence.py discharge --gammas 0.316 1.0 --out docs/data/equivalence
 
 `run` writes one CSV per (Γ, kernel) with a row per saved packing and the seconds per
 tap; `compare` prints (and writes) a table of means, standard errors (from block means
 of 10 successive packings of a chain, since successive packings are correlated), the
 difference in units of its standard error, Welch's t-test on the block means and the
-two-sample Kolmogorov–Smirnov test on the packings.
+two-sample Kolmogorov–Smirnov test on the packings. `discharge` discharges the same
+packings with each kernel (the discharge alone, paired).
 """
 
 from __future__ import annotations
@@ -72,6 +74,33 @@ def block_means(table: pd.DataFrame, measure: str, block: int) -> np.ndarray:
     return np.array(means)
 
 
+def discharge_pairs(args: argparse.Namespace) -> None:
+    """The discharge alone: the same packings (fast kernel, steady state at each Γ)
+    discharged once by each kernel; a paired comparison of the avalanche sizes."""
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for gamma in args.gammas:
+        ens = granjam.steady_state(
+            gamma, delta=args.delta, equilibration_taps=args.equilibration, production_taps=args.production,
+            save_every=args.save_every, replicas=args.replicas, seed=args.seed, kernel="fast",
+        )
+        table = ens.saved.copy()
+        for kernel in ("plain", "fast"):
+            t0 = time.perf_counter()
+            jam = granjam.discharges(ens.packings, [args.aperture], delta=args.delta, seed=args.seed, kernel=kernel)
+            table[f"s_{kernel}"] = jam["s"].to_numpy()
+            table[f"moves_{kernel}"] = jam["moves"].to_numpy()
+            table[f"seconds_{kernel}"] = (time.perf_counter() - t0) * granjam.get_num_threads() / len(jam)
+        table.insert(0, "gamma", gamma)
+        table.to_csv(out / f"discharge_pairs_gamma_{gamma}.csv", index=False)
+        d = table["s_fast"] - table["s_plain"]
+        print(f"gamma={gamma}: {len(table)} packings, <s> plain {table['s_plain'].mean():.1f}, fast {table['s_fast'].mean():.1f}, "
+              f"paired difference {d.mean():.1f} ± {d.std(ddof=1) / np.sqrt(len(d)):.1f}, "
+              f"Wilcoxon p = {stats.wilcoxon(table['s_fast'], table['s_plain']).pvalue:.3f}, "
+              f"KS p = {stats.ks_2samp(table['s_fast'], table['s_plain']).pvalue:.3f}; "
+              f"core-s per discharge plain {table['seconds_plain'].iloc[0]:.3f}, fast {table['seconds_fast'].iloc[0]:.3f}", flush=True)
+
+
 def compare_tables(plain: pd.DataFrame, fast: pd.DataFrame, block: int = 10) -> pd.DataFrame:
     """Means, standard errors and tests of every measure between two per-packing tables.
 
@@ -128,10 +157,20 @@ def main() -> None:
     r.add_argument("--aperture", type=float, default=2.5)
     r.add_argument("--seed", type=int, default=2026)
     r.add_argument("--out", default="docs/data/equivalence")
+    d = sub.add_parser("discharge")
+    d.add_argument("--gammas", type=float, nargs="+", default=[0.316, 1.0])
+    d.add_argument("--delta", type=float, default=0.0062)
+    d.add_argument("--equilibration", type=int, default=300)
+    d.add_argument("--production", type=int, default=500)
+    d.add_argument("--save-every", type=int, default=5)
+    d.add_argument("--replicas", type=int, default=2)
+    d.add_argument("--aperture", type=float, default=2.5)
+    d.add_argument("--seed", type=int, default=2027)
+    d.add_argument("--out", default="docs/data/equivalence")
     c = sub.add_parser("compare")
     c.add_argument("--out", default="docs/data/equivalence")
     args = ap.parse_args()
-    run(args) if args.command == "run" else compare(args)
+    {"run": run, "discharge": discharge_pairs, "compare": compare}[args.command](args)
 
 
 if __name__ == "__main__":
