@@ -6,6 +6,7 @@ Usage:
     python scripts/trade_study.py delta --out docs/data/trade          # δ scan
     python scripts/trade_study.py loops --out docs/data/trade          # mc_loops scan
     python scripts/trade_study.py equilibration --out docs/data/trade  # φ against taps
+    python scripts/trade_study.py cost --out docs/data/trade           # time per tap, quiet machine
     python scripts/trade_study.py report --out docs/data/trade --figure docs/figures/trade_delta.png
 
 Each scan point is a steady-state ensemble (``replicas`` chains run in parallel) with the
@@ -109,7 +110,7 @@ def equilibration(args: argparse.Namespace) -> None:
     pd.concat(frames).to_csv(out / "equilibration.csv", index=False)
 
 
-def extrapolate(table: pd.DataFrame, measure: str, upto: float = 0.02) -> tuple[float, float]:
+def extrapolate(table: pd.DataFrame, measure: str, upto: float = 0.01) -> tuple[float, float]:
     """Weighted linear fit of ``measure`` against δ for δ <= ``upto``: value at δ = 0 and
     its standard error."""
     t = table[table["delta"] <= upto]
@@ -120,6 +121,30 @@ def extrapolate(table: pd.DataFrame, measure: str, upto: float = 0.02) -> tuple[
     return float(beta[0]), float(np.sqrt(cov[0, 0]))
 
 
+def cost(args: argparse.Namespace) -> None:
+    """Time per tap and per discharge against δ, one thread, measured back to back (run it
+    on a quiet machine: the scans' own timings share the cores with other work)."""
+    out = pathlib.Path(args.out)
+    rows = []
+    for gamma in args.gammas:
+        base = granjam.deposit(granjam.random_initial(1500, 24.78, seed=1), 24.78, seed=1)
+        for s in range(30):
+            base = granjam.tap(base, gamma, seed=100 + s)
+        for delta in args.deltas:
+            p = granjam.tap(base, gamma, delta=delta, seed=1)
+            taps = []
+            for s in range(3):
+                t0 = time.perf_counter()
+                p = granjam.tap(p, gamma, delta=delta, seed=2 + s)
+                taps.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            jam = granjam.discharges([p] * 4, [2.5], delta=delta, seed=3, threads=1)
+            rows.append(dict(gamma=gamma, delta=delta, seconds_per_tap=float(np.median(taps)),
+                             seconds_per_discharge=(time.perf_counter() - t0) / len(jam), mean_s_of_4=jam["s"].mean()))
+            print(rows[-1], flush=True)
+    pd.DataFrame(rows).to_csv(out / "cost.csv", index=False)
+
+
 def report(args: argparse.Namespace) -> None:
     import matplotlib
 
@@ -128,27 +153,34 @@ def report(args: argparse.Namespace) -> None:
 
     out = pathlib.Path(args.out)
     table = pd.read_csv(out / "delta.csv")
+    cost_path = out / "cost.csv"
+    if cost_path.exists():
+        table = table.merge(pd.read_csv(cost_path)[["gamma", "delta", "seconds_per_tap", "seconds_per_discharge"]],
+                            on=["gamma", "delta"], how="left")
+    else:
+        table["seconds_per_tap"] = table["core_seconds_per_tap"]
     rows = []
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    labels = {"phi": "φ", "arches_per_particle": "arches per particle", "s": "⟨s⟩ at D = 2.5"}
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
     for gamma, t in table.groupby("gamma"):
         t = t.sort_values("delta")
         for m in MEASURES:
             v0, e0 = extrapolate(t, m)
             rows.append(dict(gamma=gamma, measure=m, at_delta_0=v0, sem=e0))
-            t[m + "_error"] = (t[m] - v0).abs()
-        for ax, m in zip(axes, ["phi", "arches_per_particle", "s"]):
-            ax.errorbar(t["core_seconds_per_tap"], t[m + "_error"], yerr=t[m + "_sem"], marker="o", capsize=2,
+            t[m + "_error"] = t[m] - v0
+        for ax, m in zip(axes, labels):
+            ax.errorbar(t["seconds_per_tap"], t[m + "_error"], yerr=t[m + "_sem"], marker="o", capsize=2,
                         label=f"Γ = {gamma}")
             for _, r in t.iterrows():
-                ax.annotate(f"{r['delta']:g}", (r["core_seconds_per_tap"], r[m + "_error"]), fontsize=7,
+                ax.annotate(f"{r['delta']:g}", (r["seconds_per_tap"], r[m + "_error"]), fontsize=7,
                             textcoords="offset points", xytext=(3, 3))
-    for ax, m in zip(axes, ["φ", "arches per particle", "⟨s⟩ at D = 2.5"]):
+    for ax, m in zip(axes, labels.values()):
         ax.set_xscale("log")
-        ax.set_yscale("symlog", linthresh={"φ": 1e-4, "arches per particle": 1e-4}.get(m, 0.5))
-        ax.set_xlabel("core seconds per tap (N = 1500)")
-        ax.set_ylabel(f"|{m}(δ) − {m}(δ→0)|")
+        ax.axhline(0.0, color="grey", lw=0.8)
+        ax.set_xlabel("seconds per tap, one core (N = 1500)")
+        ax.set_ylabel(f"{m}(δ) − {m}(δ → 0)")
         ax.legend(fontsize=8)
-    axes[0].set_title("error against cost; points labelled by δ", fontsize=9)
+    axes[0].set_title("fast kernel; points labelled by δ; δ → 0 from a fit over δ ≤ 0.01", fontsize=9)
     fig.tight_layout()
     fig.savefig(args.figure, dpi=120)
     ext = pd.DataFrame(rows)
@@ -160,7 +192,7 @@ def report(args: argparse.Namespace) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("command", choices=["delta", "loops", "equilibration", "report"])
+    ap.add_argument("command", choices=["delta", "loops", "equilibration", "cost", "report"])
     ap.add_argument("--gammas", type=float, nargs="+", default=GAMMAS)
     ap.add_argument("--deltas", type=float, nargs="+", default=DELTAS)
     ap.add_argument("--loops", type=int, nargs="+", default=LOOPS)
@@ -179,6 +211,8 @@ def main() -> None:
         scan(args, "loops", args.loops, "mc_loops")
     elif args.command == "equilibration":
         equilibration(args)
+    elif args.command == "cost":
+        cost(args)
     else:
         report(args)
 
