@@ -25,12 +25,20 @@ def delta_for(accuracy: str) -> float:
     Parameters
     ----------
     accuracy : {"draft", "standard", "paper", "fine"}
-        ``"draft"`` (δ = 0.05): exploratory runs, about 3 times cheaper per tap than
-        ``"paper"``; φ is low by up to 0.004 in the disordered regime and arches per
-        particle high by about 3 %. ``"standard"`` (δ = 0.02): φ and the arch
-        statistics within their statistical errors of δ → 0 in the disordered regime,
-        about twice as cheap as ``"paper"``. ``"paper"`` (δ = 0.0062): the paper's step.
-        ``"fine"`` (δ = 0.003): a check that a result does not depend on δ.
+        Measured with the fast kernel at N = 1500 against the δ → 0 extrapolation
+        (``docs/performance.md``, "The speed/accuracy trade"):
+
+        - ``"draft"`` (δ = 0.05): exploring the disordered regime only (Γ ≳ 0.7): φ
+          low by 0.003 and arches per particle 4 % high at Γ = 1.0; at Γ ≤ 0.45 the
+          packings do not order. A tap costs 0.6× and a discharge about 0.1× of
+          ``"paper"``.
+        - ``"standard"`` (δ = 0.02): the disordered regime: φ low by 0.0016, arches 2 %
+          high at Γ = 1.0; at Γ = 0.447 ordering is partly lost. Tap 0.6×, discharge
+          about 0.2×.
+        - ``"paper"`` (δ = 0.0062, the default): the paper's step; φ low by 0.0015 at
+          Γ = 1.0; use it in the ordered regime.
+        - ``"fine"`` (δ = 0.003): checking that a result does not depend on δ; φ within
+          0.0005 of δ → 0 at Γ = 1.0. Tap 1.6×, discharge about 2×.
 
     Returns
     -------
