@@ -7,6 +7,8 @@ Usage:
     python scripts/trade_study.py loops --out docs/data/trade          # mc_loops scan
     python scripts/trade_study.py equilibration --out docs/data/trade  # φ against taps
     python scripts/trade_study.py cost --out docs/data/trade           # time per tap, quiet machine
+    python scripts/trade_study.py discharge-delta --gammas 0.447 1.0 --deltas 0.0062 0.02 0.05 \
+        --equilibration 300 --production 500 --save-every 5 --out docs/data/trade   # the discharge's own δ
     python scripts/trade_study.py report --out docs/data/trade --figure docs/figures/trade_delta.png
 
 Each scan point is a steady-state ensemble (``replicas`` chains run in parallel) with the
@@ -145,6 +147,32 @@ def cost(args: argparse.Namespace) -> None:
     pd.DataFrame(rows).to_csv(out / "cost.csv", index=False)
 
 
+def discharge_delta(args: argparse.Namespace) -> None:
+    """The discharge's own step: the same steady-state packings (tapped at δ = 0.0062)
+    discharged at D = 2.5 with several δ, compared pair by pair with δ = 0.0062."""
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for gamma in args.gammas:
+        ens = granjam.steady_state(
+            gamma, equilibration_taps=args.equilibration, production_taps=args.production, save_every=args.save_every,
+            replicas=args.replicas, seed=args.seed, kernel="fast",
+        )
+        table = ens.saved.copy()
+        for delta in args.deltas:
+            t0 = time.perf_counter()
+            jam = granjam.jamming(ensemble=ens, apertures=[2.5], seed=args.seed, discharge_delta=delta)
+            table[f"s_{delta:g}"] = jam["s"].to_numpy()
+            table[f"core_seconds_{delta:g}"] = (time.perf_counter() - t0) * granjam.get_num_threads() / len(jam)
+        table.insert(0, "gamma", gamma)
+        table.to_csv(out / f"discharge_delta_gamma_{gamma}.csv", index=False)
+        ref = table["s_0.0062"]
+        for delta in args.deltas:
+            d = table[f"s_{delta:g}"] - ref
+            print(f"gamma={gamma} discharge delta={delta:g}: <s> = {table[f's_{delta:g}'].mean():.1f}, "
+                  f"paired difference from 0.0062 {d.mean():+.1f} ± {d.std(ddof=1) / np.sqrt(len(d)):.1f}, "
+                  f"{table[f'core_seconds_{delta:g}'].iloc[0]:.3f} core-s per discharge", flush=True)
+
+
 def report(args: argparse.Namespace) -> None:
     import matplotlib
 
@@ -192,7 +220,7 @@ def report(args: argparse.Namespace) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("command", choices=["delta", "loops", "equilibration", "cost", "report"])
+    ap.add_argument("command", choices=["delta", "loops", "equilibration", "cost", "discharge-delta", "report"])
     ap.add_argument("--gammas", type=float, nargs="+", default=GAMMAS)
     ap.add_argument("--deltas", type=float, nargs="+", default=DELTAS)
     ap.add_argument("--loops", type=int, nargs="+", default=LOOPS)
@@ -213,6 +241,8 @@ def main() -> None:
         equilibration(args)
     elif args.command == "cost":
         cost(args)
+    elif args.command == "discharge-delta":
+        discharge_delta(args)
     else:
         report(args)
 

@@ -117,3 +117,14 @@ def test_packing_that_is_not_deposited_is_rejected():
     loose = granjam.Packing([[3.0, 4.0]], [[granjam.NONE, granjam.NONE]], 6.0)
     with pytest.raises(ValueError, match="not stable"):
         granjam.discharge(loose, 2.0)
+
+
+def test_jamming_discharges_at_its_own_delta():
+    ens = granjam.steady_state(1.0, n=120, width=8.0, delta=0.02, equilibration_taps=2, production_taps=4, save_every=2, seed=3)
+    same = granjam.jamming(ensemble=ens, apertures=[2.5], seed=1)
+    coarse = granjam.jamming(ensemble=ens, apertures=[2.5], seed=1, discharge_delta="draft")
+    assert (same["discharge_delta"] == 0.02).all() and (coarse["discharge_delta"] == 0.05).all()
+    direct = granjam.discharges(ens.packings, [2.5], delta=0.05, seed=1)
+    assert coarse["s"].tolist() == direct["s"].tolist()
+    with pytest.raises(ValueError, match="delta"):
+        granjam.jamming(ensemble=ens, apertures=[2.5], discharge_delta=-1.0)

@@ -41,7 +41,7 @@ def _reproduce(args: argparse.Namespace) -> int:
         folder = reproduce.run_gamma(
             g, args.out, apertures=args.apertures, n=args.n, width=args.width, delta=args.delta,
             equilibration_taps=args.equilibration, production_taps=args.production, save_every=args.save_every,
-            replicas=args.replicas, seed=args.seed, threads=args.threads,
+            replicas=args.replicas, seed=args.seed, threads=args.threads, discharge_delta=args.discharge_delta,
         )
         print(f"gamma={g:g}: {time.perf_counter() - t:.0f} s -> {folder}", flush=True)
     return _report(args)
@@ -80,6 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     rep.add_argument("--n", type=int, default=1500)
     rep.add_argument("--width", type=float, default=24.78)
     rep.add_argument("--delta", type=float, default=0.0062)
+    rep.add_argument("--discharge-delta", type=float, default=None, help="step of the discharges (default: --delta)")
     rep.add_argument("--equilibration", type=int, default=1000)
     rep.add_argument("--production", type=int, default=5000)
     rep.add_argument("--save-every", type=int, default=10)

@@ -95,18 +95,22 @@ def jamming(
     ensemble: Ensemble | None = None,
     center: float | None = None,
     threads: int | None = None,
+    discharge_delta: float | str | None = None,
     **tap_options,
 ) -> pd.DataFrame:
     """Steady-state packings at tap intensity ``gamma`` and one discharge per packing per
     opening (the paper's protocol). ``tap_options`` go to :func:`granjam.steady_state`
     (``mc_loops``, ``scale_from``, ``move_order``, ``support_loss``, ``kernel``, ...). Pass an
     existing ``ensemble`` to discharge its packings instead of running a new one.
+    ``discharge_delta`` is the step of the discharges (default: the ensemble's δ); a
+    coarser one makes a study much cheaper, since a discharge costs about 1/δ and a fast
+    tap much less (``docs/performance.md``, "The speed/accuracy trade").
 
     Returns
     -------
     pandas.DataFrame
         One row per discharge: ``gamma``, ``D``, ``packing``, ``replica``, ``tap``,
-        ``seed``, ``s``, ``jammed``, ``k``, ``span``, ``moves``.
+        ``seed``, ``s``, ``jammed``, ``k``, ``span``, ``moves``, ``discharge_delta``.
     """
     if ensemble is None:
         ensemble = steady_state(
@@ -114,10 +118,12 @@ def jamming(
             threads=threads, **tap_options,
         )
     rules = {k: v for k, v in ensemble.params.items() if k in ("move_order", "support_loss", "kernel")}
-    table = discharges(ensemble.packings, apertures, center, ensemble.params["delta"], seed, threads=threads, **rules)
+    step = ensemble.params["delta"] if discharge_delta is None else as_delta(discharge_delta)
+    table = discharges(ensemble.packings, apertures, center, step, seed, threads=threads, **rules)
     table = table.join(ensemble.saved, on="packing")
     table.insert(0, "gamma", ensemble.gamma)
     table.insert(len(table.columns) - 1, "seed", seed)
+    table["discharge_delta"] = step
     return table
 
 

@@ -44,16 +44,17 @@ def paper_table1(path: str | Path | None = None) -> pd.DataFrame | None:
     return None
 
 
-def run_gamma(gamma: float, out: str | Path, apertures=PAPER_APERTURES, **options) -> Path:
+def run_gamma(gamma: float, out: str | Path, apertures=PAPER_APERTURES, discharge_delta=None, **options) -> Path:
     """Run one Γ of the study and write its folder ``out/gamma_<Γ>``: ``series.csv``,
     ``discharges.csv``, ``bulk_arches.csv``, ``p_arch.csv``, ``packings.npz`` and
-    ``meta.json``. ``options`` go to :func:`granjam.steady_state`."""
+    ``meta.json``. ``options`` go to :func:`granjam.steady_state`; ``discharge_delta``
+    to :func:`granjam.jamming`."""
     folder = Path(out) / f"gamma_{gamma:g}"
     folder.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     ens = steady_state(gamma, **options)
     t1 = time.perf_counter()
-    table = jamming(ensemble=ens, apertures=apertures)
+    table = jamming(ensemble=ens, apertures=apertures, discharge_delta=discharge_delta)
     t2 = time.perf_counter()
     ens.series.to_csv(folder / "series.csv", index=False)
     table.to_csv(folder / "discharges.csv", index=False)
@@ -68,7 +69,7 @@ def run_gamma(gamma: float, out: str | Path, apertures=PAPER_APERTURES, **option
         supports=np.stack([p.supports for p in ens.packings]).astype(np.int32),
         width=ens.params["width"],
     )
-    meta = dict(ens.params, gamma=gamma, apertures=list(apertures), seconds_tapping=t1 - t0, seconds_discharging=t2 - t1)
+    meta = dict(ens.params, gamma=gamma, apertures=list(apertures), discharge_delta=float(table["discharge_delta"].iloc[0]), seconds_tapping=t1 - t0, seconds_discharging=t2 - t1)
     (folder / "meta.json").write_text(json.dumps(meta, indent=1))
     return folder
 
