@@ -60,20 +60,6 @@ def run(args: argparse.Namespace) -> None:
         print(f"gamma={gamma} kernel={args.kernel}: {len(table)} packings, {seconds_per_tap:.3f} core-s per tap -> {path}", flush=True)
 
 
-def block_means(table: pd.DataFrame, measure: str, block: int) -> np.ndarray:
-    """Means of ``measure`` over runs of ``block`` consecutive saved packings of each
-    replica: successive packings of a chain are correlated, block means much less."""
-    means = []
-    for _, t in table.sort_values("tap").groupby("replica"):
-        v = t[measure].to_numpy()
-        for k in range(len(v) // block):
-            chunk = v[k * block : (k + 1) * block]
-            chunk = chunk[~np.isnan(chunk)]
-            if len(chunk):
-                means.append(chunk.mean())
-    return np.array(means)
-
-
 def discharge_pairs(args: argparse.Namespace) -> None:
     """The discharge alone: the same packings (fast kernel, steady state at each Γ)
     discharged once by each kernel; a paired comparison of the avalanche sizes."""
@@ -112,7 +98,7 @@ def compare_tables(plain: pd.DataFrame, fast: pd.DataFrame, block: int = 10) -> 
     rows = []
     for m in MEASURES:
         a, b = plain[m].dropna().to_numpy(), fast[m].dropna().to_numpy()
-        ba, bb = block_means(plain, m, block), block_means(fast, m, block)
+        ba, bb = granjam.block_means(plain, m, block), granjam.block_means(fast, m, block)
         sem_a, sem_b = ba.std(ddof=1) / np.sqrt(len(ba)), bb.std(ddof=1) / np.sqrt(len(bb))
         sem = np.hypot(sem_a, sem_b)
         rows.append(dict(

@@ -35,16 +35,6 @@ GAMMAS = [0.316, 0.447, 1.0]
 MEASURES = ["phi", "arches_per_particle", "mean_arch_size", "s"]
 
 
-def block_sem(rows: pd.DataFrame, column: str, block: int = 10) -> float:
-    """Standard error of the mean of ``column`` from means of ``block`` successive saved
-    packings of each replica (successive packings of a chain are correlated)."""
-    means = []
-    for _, t in rows.sort_values("tap").groupby("replica"):
-        v = t[column].dropna().to_numpy()
-        means += [v[k : k + block].mean() for k in range(0, len(v) - block + 1, block)]
-    return float(np.std(means, ddof=1) / np.sqrt(len(means))) if len(means) > 1 else float("nan")
-
-
 def point(gamma: float, args: argparse.Namespace, **options) -> dict:
     """One scan point: means and block standard errors of the measures, ⟨s⟩ at D = 2.5
     and the cost per tap; the per-packing rows are written beside the table."""
@@ -71,7 +61,7 @@ def point(gamma: float, args: argparse.Namespace, **options) -> dict:
     row = dict(gamma=gamma, **options, packings=len(ens.packings), core_seconds_per_tap=cost,
                core_seconds_per_discharge=discharge_cost)
     for m in MEASURES:
-        row[m], row[m + "_sem"] = rows[m].mean(), block_sem(rows, m)
+        row[m], row[m + "_sem"] = rows[m].mean(), granjam.block_sem(rows, m, 10)
     return row
 
 
