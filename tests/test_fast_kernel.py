@@ -15,12 +15,7 @@ SMALL = dict(n=150, width=10.0, delta=0.02, equilibration_taps=20, production_ta
 
 
 def block_means(ens: granjam.Ensemble, column: str, block: int = 5) -> np.ndarray:
-    rows = ens.saved.merge(ens.series, on=["replica", "tap"])
-    out = []
-    for _, t in rows.groupby("replica"):
-        v = t[column].to_numpy()
-        out += [v[k : k + block].mean() for k in range(0, len(v) - block + 1, block)]
-    return np.array(out)
+    return granjam.block_means(ens.saved.merge(ens.series, on=["replica", "tap"]), column, block)
 
 
 def z_score(a: np.ndarray, b: np.ndarray) -> float:

@@ -9,6 +9,7 @@ replays the same rules and random stream, written for clarity, used to test the 
 from . import plots, reference, reproduce
 from ._core import DepositionStuckError
 from .accuracy import ACCURACY_LEVELS, delta_for
+from .blocking import block_means, block_sem
 from .deposition import DEFAULT_DELTA, deposit, random_initial
 from .discharging import Discharge, discharge, discharge_repeated
 from .jamming import PAPER_APERTURES, discharges, jamming, mean_avalanche
@@ -20,6 +21,8 @@ from .tapping import Ensemble, get_num_threads, set_num_threads, steady_state, t
 __all__ = [
     "ACCURACY_LEVELS",
     "delta_for",
+    "block_means",
+    "block_sem",
     "Discharge",
     "PAPER_APERTURES",
     "discharge",

@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from . import _core
+from .blocking import block_sem
 from ._checks import as_choice, as_kernel, as_count, as_delta, as_real, as_seed, as_width
 from .deposition import DEFAULT_DELTA
 from .packing import Packing
@@ -144,15 +145,19 @@ class Ensemble:
         """The series rows of the production taps."""
         return self.series[self.series["phase"] == "production"]
 
-    def summary(self) -> pd.Series:
+    def summary(self, block: int = 1) -> pd.Series:
         """Means and standard errors over the saved packings of the packing fraction,
-        arches per particle and mean arch size."""
+        arches per particle and mean arch size.
+
+        ``block=1`` treats the saved packings as independent; successive packings of a
+        chain are correlated, so pass ``block=10`` (say) to take the errors from means
+        of that many successive packings of each replica (:func:`granjam.block_sem`).
+        """
         rows = self.series.merge(self.saved, on=["replica", "tap"])
         out = {"gamma": self.gamma, "packings": len(rows)}
         for col in ["phi", "arches_per_particle", "mean_arch_size"]:
-            v = rows[col].dropna()
-            out[col] = v.mean()
-            out[col + "_sem"] = v.std(ddof=1) / np.sqrt(len(v)) if len(v) > 1 else np.nan
+            out[col] = rows[col].mean()
+            out[col + "_sem"] = block_sem(rows, col, block)
         return pd.Series(out)
 
 
