@@ -13,12 +13,12 @@
 //! from every disk that is not lazy. Every move displaces a disk by at most δ, so no
 //! move can then reach a lazy disk, and the invariant is kept by four rules
 //! (`docs/model.md`, "Fast kernel"):
-//! 1. a disk starts a lazy fall only if no moving disk is within `G`, its neighbours
-//!    within `G` start with it (or are lazy already) and fall in lockstep safely, and
-//!    its wake sweep comes before its straight fall brings it within `G` of a resting
-//!    disk or the base;
-//! 2. after every move, the lazy disks within `G` of the moved disk wake at the next
-//!    sweep;
+//! 1. a disk starts a lazy fall only if no moving disk is within `G` and its falling
+//!    neighbours within `G` start with it (or are lazy already), and its wake sweep
+//!    comes before its straight fall brings it within `G` of a resting disk or the
+//!    base; falling neighbours keep their gap however small (`docs/model.md`, (a));
+//! 2. after every move that is not a free fall of δ (those keep every gap to a lazy
+//!    disk), the lazy disks within `G` of the moved disk at the next sweep wake then;
 //! 3. when a disk comes to rest, the lazy disks whose fall would bring them within `G`
 //!    of it have their wake moved forward to before that happens;
 //! 4. a lazy disk that wakes wakes the lazy disks within `G` of it.
