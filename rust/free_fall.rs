@@ -62,6 +62,14 @@ struct LazyFall {
     wake: u64,
 }
 
+impl LazyFall {
+    /// The height at the start of sweep `at` of the lazy disk stored at height `stored`.
+    #[inline]
+    fn height(self, stored: f64, at: u64, delta: f64) -> f64 {
+        stored - (at - self.t_ref) as f64 * delta
+    }
+}
+
 /// What a candidate's neighbourhood allows.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Verdict {
@@ -180,12 +188,6 @@ impl FreeFall {
         (self.max_skip + 1) as f64 * self.delta
     }
 
-    /// The height of lazy disk `k` (stored at `stored`) at the start of sweep `at`.
-    #[inline]
-    fn lazy_y(&self, f: LazyFall, stored: f64, at: u64) -> f64 {
-        stored - (at - f.t_ref) as f64 * self.delta
-    }
-
     /// Collects into `self.found` the lazy disks whose centres at the start of sweep
     /// `at` are within `1 + G` of `p`.
     fn lazy_near(&mut self, p: Point, at: u64, positions: &[Point], grid: &CellGrid, skip_disk: usize) {
@@ -201,7 +203,7 @@ impl FreeFall {
             }
             if let Some(f) = lazy[ku] {
                 let q = positions[ku];
-                let qy = q.y - (at - f.t_ref) as f64 * delta;
+                let qy = f.height(q.y, at, delta);
                 let (dx, dy) = (q.x - p.x, qy - p.y);
                 if dx * dx + dy * dy < reach * reach {
                     found.push(k);
@@ -254,7 +256,7 @@ impl FreeFall {
             let k = self.found[n] as usize;
             let f = self.lazy[k].expect("found lazy");
             let q = positions[k];
-            let y = self.lazy_y(f, q.y, self.now);
+            let y = f.height(q.y, self.now, self.delta);
             let travel = travel_to_within(Point::new(q.x, y), p, reach);
             let t = self.now.saturating_add(sweeps_within(travel, self.delta).max(1));
             self.wake_by(k, t);
@@ -279,7 +281,7 @@ impl FreeFall {
                 continue;
             }
             let steps = now - f.t_ref;
-            let y = self.lazy_y(f, positions[iu].y, now);
+            let y = f.height(positions[iu].y, now, self.delta);
             positions[iu].y = y;
             self.lazy[iu] = None;
             self.lazy_count -= 1;
@@ -301,7 +303,7 @@ impl FreeFall {
         let reach = 1.0 + self.guard;
         for (i, f) in self.lazy.iter().enumerate() {
             let Some(f) = f else { continue };
-            let p = Point::new(positions[i].x, self.lazy_y(*f, positions[i].y, now));
+            let p = Point::new(positions[i].x, f.height(positions[i].y, now, self.delta));
             grid.for_each_in(p.x - reach, p.x + reach, p.y - reach, p.y + reach, |k| {
                 let ku = k as usize;
                 if ku != i && self.lazy[ku].is_none() {
@@ -395,7 +397,7 @@ impl FreeFall {
                 }
                 let mut q = positions[ku];
                 if let Some(f) = lazy[ku] {
-                    q.y -= (now - f.t_ref) as f64 * delta;
+                    q.y = f.height(q.y, now, delta);
                 }
                 let (dx, dy) = (q.x - p.x, q.y - p.y);
                 let near = dx * dx + dy * dy < reach * reach;
