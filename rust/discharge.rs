@@ -1,8 +1,11 @@
 //! Discharge through an opening in the base, and the blocking arch that stops it
-//! (`docs/model.md`, "Discharge").
+//! (`docs/model.md`, "Discharge"), one at a time or in parallel batches.
 
 use crate::arches::find_arches;
-use crate::deposit::{DepositParams, DepositStats, deposit_through_opening};
+use rayon::prelude::*;
+
+use crate::ensemble::thread_pool;
+use crate::kernel::{DepositParams, DepositStats, deposit_through_opening};
 use crate::error::{Error, Result};
 use crate::interrupt::Interrupt;
 use crate::packing::Packing;
@@ -152,6 +155,29 @@ pub fn blocking_arch(packing: &Packing, opening: &Opening) -> (Vec<u32>, f64) {
         .find(|a| a.members.contains(&(lowest as u32)))
         .map(|a| (a.members, a.span))
         .unwrap_or((vec![lowest as u32], 0.0))
+}
+
+/// One discharge per (packing, opening) pair, in parallel on `threads` threads. Pair
+/// `k = packing_index * openings.len() + opening_index` draws from
+/// [`Rng::stream`]`(seed, k)`; results come back in that order whatever the threads.
+pub fn discharge_all(
+    packings: &[Packing],
+    openings: &[Opening],
+    params: &DepositParams,
+    seed: u64,
+    threads: usize,
+    interrupt: &dyn Interrupt,
+) -> Result<Vec<DischargeResult>> {
+    let pairs = packings.len() * openings.len();
+    thread_pool(threads)?.install(|| {
+        (0..pairs)
+            .into_par_iter()
+            .map(|k| {
+                let (p, o) = (k / openings.len(), k % openings.len());
+                discharge(&packings[p], &openings[o], params, &mut Rng::stream(seed, k as u64), interrupt)
+            })
+            .collect()
+    })
 }
 
 #[cfg(test)]

@@ -1,4 +1,5 @@
-//! Steady-state ensembles: independent tapping chains (replicas) run in parallel.
+//! Steady-state ensembles: independent tapping chains (replicas) run in parallel, and
+//! the one thread pool builder of every parallel run.
 //!
 //! Replica `r` of seed `s` draws everything from [`Rng::stream`]`(s, r)` and the
 //! replicas are collected in order, so the results are bit-identical whatever the
@@ -7,7 +8,7 @@
 use rayon::prelude::*;
 
 use crate::arches::find_arches;
-use crate::deposit::deposit;
+use crate::kernel::deposit;
 use crate::error::{Error, Result};
 use crate::initial::random_initial;
 use crate::interrupt::Interrupt;
@@ -109,6 +110,14 @@ pub fn run_chain(params: &ChainParams, rng: &mut Rng, interrupt: &dyn Interrupt)
     Ok(ChainResult { saved, series })
 }
 
+/// The rayon pool every parallel run uses: `threads` threads (`0`: one per core).
+pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::InvalidParameter(format!("cannot start {threads} threads: {e}")))
+}
+
 /// Runs `replicas` independent chains on `threads` threads (`0`: rayon's default).
 pub fn run_replicas(
     params: &ChainParams,
@@ -118,11 +127,7 @@ pub fn run_replicas(
     interrupt: &dyn Interrupt,
 ) -> Result<Vec<ChainResult>> {
     params.check()?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| Error::InvalidParameter(format!("cannot start {threads} threads: {e}")))?;
-    pool.install(|| {
+    thread_pool(threads)?.install(|| {
         (0..replicas)
             .into_par_iter()
             .map(|r| run_chain(params, &mut Rng::stream(seed, r as u64), interrupt))
@@ -131,33 +136,6 @@ pub fn run_replicas(
 }
 
 
-
-/// One discharge per (packing, opening) pair, in parallel on `threads` threads. Pair
-/// `k = packing_index * openings.len() + opening_index` draws from
-/// [`Rng::stream`]`(seed, k)`; results come back in that order whatever the threads.
-pub fn discharge_all(
-    packings: &[Packing],
-    openings: &[crate::discharge::Opening],
-    params: &crate::deposit::DepositParams,
-    seed: u64,
-    threads: usize,
-    interrupt: &dyn Interrupt,
-) -> Result<Vec<crate::discharge::DischargeResult>> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| Error::InvalidParameter(format!("cannot start {threads} threads: {e}")))?;
-    let pairs = packings.len() * openings.len();
-    pool.install(|| {
-        (0..pairs)
-            .into_par_iter()
-            .map(|k| {
-                let (p, o) = (k / openings.len(), k % openings.len());
-                crate::discharge::discharge(&packings[p], &openings[o], params, &mut Rng::stream(seed, k as u64), interrupt)
-            })
-            .collect()
-    })
-}
 
 #[cfg(test)]
 mod tests {

@@ -11,36 +11,34 @@
 #![warn(missing_docs)]
 
 pub mod arches;
-pub mod deposit;
 pub mod discharge;
 pub mod ensemble;
 pub mod error;
-pub mod free_fall;
 pub mod geometry;
 pub mod grid;
 pub mod initial;
 pub mod interrupt;
+pub mod kernel;
 pub mod math;
+pub mod model;
 pub mod packing;
 pub mod packing_fraction;
 pub mod rng;
-pub mod rules;
 pub mod support;
 pub mod tap;
 
 #[cfg(feature = "python")]
 pub mod python;
 
-pub use deposit::{DepositParams, DepositStats, deposit};
-pub use discharge::{DischargeResult, Opening, discharge};
+pub use discharge::{DischargeResult, Opening, discharge, discharge_all};
 pub use error::{Error, Result};
-pub use free_fall::Kernel;
 pub use initial::random_initial;
 pub use interrupt::{Interrupt, NeverInterrupt};
+pub use kernel::{DepositParams, DepositStats, Rules, deposit};
 pub use math::{Point, Real, Vector};
 pub use packing::Packing;
 pub use rng::Rng;
-pub use rules::{MoveOrder, Rules, SupportLoss};
+pub use model::{Kernel, McOrder, McStep, Model, MoveOrder, RollArc, SupportLoss};
 pub use support::Support;
 pub use tap::{TapParams, TapStats, tap};
 pub use arches::{Arch, find_arches};

@@ -1,7 +1,8 @@
 //! The tap: a vertical expansion by `A`, Monte Carlo disordering, and a new deposition
 //! (`docs/model.md`, "Tap").
 
-use crate::deposit::{DepositParams, DepositStats, deposit};
+use crate::kernel::{DepositParams, DepositStats, deposit};
+use crate::model::{MAX_MC_LOOPS, McOrder, McStep};
 use crate::error::{Error, Result};
 use crate::grid::CellGrid;
 use crate::interrupt::Interrupt;
@@ -17,6 +18,10 @@ pub struct TapParams {
     pub amplitude: f64,
     /// Monte Carlo loops over all disks after the expansion (the paper: about 20).
     pub mc_loops: u32,
+    /// Order of the disks within a loop.
+    pub mc_order: McOrder,
+    /// Distribution of a displacement.
+    pub mc_step: McStep,
     /// Height the expansion is measured from: `y -> scale_from + A (y - scale_from)`.
     /// The paper multiplies `y` by `A` (`scale_from = 0`); `0.5` keeps the first layer
     /// on the base.
@@ -31,7 +36,14 @@ impl TapParams {
         if !gamma.is_finite() || gamma <= 0.0 {
             return Err(Error::InvalidParameter(format!("gamma must be a finite number > 0, got {gamma}")));
         }
-        Ok(TapParams { amplitude: 1.0 + gamma * gamma, mc_loops, scale_from: 0.0, deposit: DepositParams::new(delta)? })
+        Ok(TapParams {
+            amplitude: 1.0 + gamma * gamma,
+            mc_loops,
+            mc_order: McOrder::Index,
+            mc_step: McStep::Length,
+            scale_from: 0.0,
+            deposit: DepositParams::new(delta)?,
+        })
     }
 
     /// Checks the parameters.
@@ -41,6 +53,9 @@ impl TapParams {
         }
         if !(0.0..=0.5).contains(&self.scale_from) {
             return Err(Error::InvalidParameter(format!("scale_from must be in [0, 0.5], got {}", self.scale_from)));
+        }
+        if self.mc_loops > MAX_MC_LOOPS {
+            return Err(Error::InvalidParameter(format!("mc_loops must be in [0, {MAX_MC_LOOPS}], got {}", self.mc_loops)));
         }
         DepositParams::new(self.deposit.delta).map(|_| ())
     }
@@ -59,9 +74,13 @@ pub struct TapStats {
 
 /// Taps `packing` in place: expand, disorder, clear all supports, deposit.
 ///
-/// Disordering: `mc_loops` loops; in each, every disk in increasing index draws a length
-/// `Δr = (A - 1) u1` and a direction `2π u2` (two uniform draws) and moves by it unless
-/// the new centre overlaps another disk (centres closer than 1), a wall or the base.
+/// Disordering: `mc_loops` loops; in each, every disk in turn (increasing index, or a
+/// fresh permutation drawn with [`Rng::shuffle`] for [`McOrder::Shuffled`]) draws a
+/// displacement from two uniforms `u1, u2` and moves by it unless the new centre
+/// overlaps another disk (centres closer than 1), a wall or the base. With `s = A − 1`:
+/// [`McStep::Length`] moves a length `s u1` in the direction `2π u2`; [`McStep::Area`]
+/// a length `s √u1` in the direction `2π u2`; [`McStep::Axes`] by
+/// `(s (2 u1 − 1), s (2 u2 − 1))`.
 pub fn tap(packing: &mut Packing, params: &TapParams, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<TapStats> {
     params.check()?;
     let a = params.amplitude;
@@ -73,12 +92,15 @@ pub fn tap(packing: &mut Packing, params: &TapParams, rng: &mut Rng, interrupt: 
     let max_step = a - 1.0;
     let width = packing.width;
     let mut grid = CellGrid::new(width, &packing.positions);
+    let mut order: Vec<usize> = (0..packing.len()).collect();
     for _ in 0..params.mc_loops {
-        for i in 0..packing.len() {
-            let r = max_step * rng.uniform();
-            let angle = 2.0 * std::f64::consts::PI * rng.uniform();
+        if params.mc_order == McOrder::Shuffled {
+            order.iter_mut().enumerate().for_each(|(k, i)| *i = k);
+            rng.shuffle(&mut order);
+        }
+        for &i in &order {
             let p = packing.positions[i];
-            let q = p + Vector::new(r * angle.cos(), r * angle.sin());
+            let q = p + displacement(params.mc_step, max_step, rng);
             if accept(&packing.positions, &grid, i, q, width) {
                 packing.positions[i] = q;
                 grid.update(i as u32, &q);
@@ -94,6 +116,19 @@ pub fn tap(packing: &mut Packing, params: &TapParams, rng: &mut Rng, interrupt: 
     packing.supports.iter_mut().for_each(|s| *s = [Support::None; 2]);
     stats.deposit = deposit(packing, &params.deposit, rng, interrupt)?;
     Ok(stats)
+}
+
+/// One Monte Carlo displacement of largest length (or side) `s` (see [`tap`]).
+fn displacement(step: McStep, s: f64, rng: &mut Rng) -> Vector {
+    let (u1, u2) = (rng.uniform(), rng.uniform());
+    match step {
+        McStep::Length | McStep::Area => {
+            let r = if step == McStep::Length { s * u1 } else { s * u1.sqrt() };
+            let angle = 2.0 * std::f64::consts::PI * u2;
+            Vector::new(r * angle.cos(), r * angle.sin())
+        }
+        McStep::Axes => Vector::new(s * (2.0 * u1 - 1.0), s * (2.0 * u2 - 1.0)),
+    }
 }
 
 fn accept(positions: &[Point], grid: &CellGrid, i: usize, q: Point, width: f64) -> bool {

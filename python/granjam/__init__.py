@@ -9,16 +9,19 @@ replays the same rules and random stream, written for clarity, used to test the 
 from . import plots, reference, reproduce
 from ._core import DepositionStuckError
 from .accuracy import ACCURACY_LEVELS, delta_for
-from .blocking import block_means, block_sem
-from .deposition import DEFAULT_DELTA, deposit, random_initial
-from .discharging import Discharge, discharge, discharge_repeated
-from .jamming import PAPER_APERTURES, discharges, jamming, mean_avalanche
+from .deposition import deposit, random_initial
+from .discharge import PAPER_APERTURES, Discharge, discharge, discharge_repeated, discharges, jamming, mean_avalanche
+from .model import PRESETS, Model
+from .stats import block_means, block_sem
 from .arch_analysis import ArchStatistics, arch_statistics, arches, p_arch
 from .measures import bulk_window, packing_fraction
 from .packing import BASE, LEFT_WALL, NONE, RIGHT_WALL, Packing
-from .tapping import Ensemble, get_num_threads, set_num_threads, steady_state, tap
+from .tapping import Ensemble, SteadyStateProtocol, get_num_threads, set_num_threads, steady_state, tap
 
 __all__ = [
+    "Model",
+    "PRESETS",
+    "SteadyStateProtocol",
     "ACCURACY_LEVELS",
     "delta_for",
     "block_means",
@@ -40,7 +43,6 @@ __all__ = [
     "steady_state",
     "tap",
     "BASE",
-    "DEFAULT_DELTA",
     "DepositionStuckError",
     "LEFT_WALL",
     "NONE",

@@ -1,4 +1,4 @@
-"""Argument checks shared by the kernels: TypeError for wrong types, ValueError for bad values."""
+"""Argument checks shared by the kernels (the model checks its own fields): TypeError for wrong types, ValueError for bad values."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import operator
 
 import numpy as np
 
-__all__ = ["as_choice", "as_delta", "as_positions", "as_seed", "as_width", "as_count", "as_real"]
+__all__ = ["as_positions", "as_seed", "as_width", "as_count", "as_real"]
 
 
 def as_real(value: object, name: str) -> float:
@@ -41,21 +41,6 @@ def as_seed(seed: object) -> int:
     return seed
 
 
-def as_delta(delta: object) -> float:
-    """A step length: a finite number > 0, or the name of an accuracy level
-    (:data:`granjam.ACCURACY_LEVELS`)."""
-    if isinstance(delta, str):
-        from .accuracy import ACCURACY_LEVELS
-
-        if delta not in ACCURACY_LEVELS:
-            raise ValueError(f"delta must be a number > 0 or one of {tuple(ACCURACY_LEVELS)}, got {delta!r}")
-        return ACCURACY_LEVELS[delta]
-    delta = as_real(delta, "delta")
-    if delta <= 0.0:
-        raise ValueError(f"delta must be > 0, got {delta}")
-    return delta
-
-
 def as_width(width: object) -> float:
     """Check a box width: a real number >= 1 (one diameter)."""
     width = as_real(width, "width")
@@ -78,29 +63,3 @@ def as_positions(positions: object, name: str = "positions") -> np.ndarray:
         bad = int(np.flatnonzero(~np.all(np.isfinite(arr), axis=1))[0])
         raise ValueError(f"{name}[{bad}] is not finite: {arr[bad].tolist()}")
     return arr
-
-
-
-
-CHOICES = {"move_order": ("sweeps", "random"), "support_loss": ("keep", "fall"), "kernel": ("plain", "fast")}
-
-
-DEFAULT_KERNEL = "fast"
-"""The kernel used when a call does not name one (``docs/model.md``, "Fast kernel")."""
-
-
-def as_kernel(kernel: object, move_order: str = "sweeps") -> str:
-    """The kernel a call runs: ``kernel`` if given, else :data:`DEFAULT_KERNEL` (the
-    plain kernel for ``move_order="random"``, which the fast kernel does not support)."""
-    if kernel is None:
-        return "plain" if move_order == "random" else DEFAULT_KERNEL
-    return as_choice(kernel, "kernel")
-
-
-def as_choice(value: object, name: str) -> str:
-    """One of the names a rule option accepts."""
-    if not isinstance(value, str):
-        raise TypeError(f"{name} must be a string, got {type(value).__name__}")
-    if value not in CHOICES[name]:
-        raise ValueError(f"{name} must be one of {CHOICES[name]}, got {value!r}")
-    return value

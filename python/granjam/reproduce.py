@@ -17,8 +17,10 @@ import numpy as np
 import pandas as pd
 
 from .arch_analysis import arch_statistics, p_arch
-from .jamming import PAPER_APERTURES, jamming, mean_avalanche
+from .discharge import PAPER_APERTURES, discharge, jamming, mean_avalanche
+from .model import Model, as_model
 from .packing import Packing
+from .stats import block_sem
 from .tapping import steady_state
 
 __all__ = ["PAPER_GAMMAS", "paper_table1", "report", "run_gamma"]
@@ -44,17 +46,18 @@ def paper_table1(path: str | Path | None = None) -> pd.DataFrame | None:
     return None
 
 
-def run_gamma(gamma: float, out: str | Path, apertures=PAPER_APERTURES, discharge_delta=None, **options) -> Path:
-    """Run one Γ of the study and write its folder ``out/gamma_<Γ>``: ``series.csv``,
-    ``discharges.csv``, ``bulk_arches.csv``, ``p_arch.csv``, ``packings.npz`` and
-    ``meta.json``. ``options`` go to :func:`granjam.steady_state`; ``discharge_delta``
-    to :func:`granjam.jamming`."""
+def run_gamma(gamma: float, out: str | Path, apertures=PAPER_APERTURES, model: Model | None = None, **protocol) -> Path:
+    """Run one Γ of the study under ``model`` and write its folder ``out/gamma_<Γ>``:
+    ``series.csv``, ``discharges.csv``, ``bulk_arches.csv``, ``p_arch.csv``,
+    ``packings.npz`` and ``meta.json`` (with ``model.to_dict()`` and the protocol).
+    ``protocol`` goes to :func:`granjam.steady_state`."""
+    model = as_model(model)
     folder = Path(out) / f"gamma_{gamma:g}"
     folder.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    ens = steady_state(gamma, **options)
+    ens = steady_state(gamma, model=model, **protocol)
     t1 = time.perf_counter()
-    table = jamming(ensemble=ens, apertures=apertures, discharge_delta=discharge_delta)
+    table = jamming(ensemble=ens, apertures=apertures)
     t2 = time.perf_counter()
     ens.series.to_csv(folder / "series.csv", index=False)
     table.to_csv(folder / "discharges.csv", index=False)
@@ -67,11 +70,20 @@ def run_gamma(gamma: float, out: str | Path, apertures=PAPER_APERTURES, discharg
         folder / "packings.npz",
         positions=np.stack([p.positions for p in ens.packings]),
         supports=np.stack([p.supports for p in ens.packings]).astype(np.int32),
-        width=ens.params["width"],
+        width=ens.protocol.width,
     )
-    meta = dict(ens.params, gamma=gamma, apertures=list(apertures), discharge_delta=float(table["discharge_delta"].iloc[0]), seconds_tapping=t1 - t0, seconds_discharging=t2 - t1)
+    meta = dict(
+        ens.protocol.to_dict(), model=model.to_dict(), model_key=model.key, apertures=list(apertures),
+        seconds_tapping=t1 - t0, seconds_discharging=t2 - t1,
+    )
     (folder / "meta.json").write_text(json.dumps(meta, indent=1))
     return folder
+
+
+def report_block(packings_per_replica: int) -> int:
+    """The block of the standard errors :func:`report` quotes: ten blocks of successive
+    saved packings per replica (one packing per block below ten packings)."""
+    return max(1, packings_per_replica // 10)
 
 
 def _done(out: Path) -> list[Path]:
@@ -93,7 +105,9 @@ def load_packings(folder: str | Path) -> list[Packing]:
 
 def report(out: str | Path, figures: bool = True) -> dict[str, pd.DataFrame]:
     """Tables (and figures, as PNG in ``out``) from a study folder: φ and arches against
-    Γ, ⟨s⟩ against Γ and D, and Table 1 side by side with the paper."""
+    Γ, ⟨s⟩ against Γ and D, and Table 1 side by side with the paper. Standard errors
+    are block errors (:func:`report_block`): successive packings of a chain are
+    correlated."""
     out = Path(out)
     discharges = _load(out, "discharges.csv")
     parch = _load(out, "p_arch.csv")
@@ -105,20 +119,25 @@ def report(out: str | Path, figures: bool = True) -> dict[str, pd.DataFrame]:
         saved = pd.read_csv(f / "discharges.csv")[["replica", "tap"]].drop_duplicates()
         kept = p.merge(saved, on=["replica", "tap"])
         n = len(kept)
+        block = report_block(n // max(1, m["replicas"]))
         rows.append(
             dict(
                 gamma=m["gamma"], production_taps=m["production_taps"], equilibration_taps=m["equilibration_taps"],
-                replicas=m["replicas"], packings=n, phi=p["phi"].mean(),
-                phi_sem=kept["phi"].std(ddof=1) / np.sqrt(n) if n > 1 else np.nan,
+                replicas=m["replicas"], packings=n, block=block, model_key=m.get("model_key", ""), phi=p["phi"].mean(),
+                phi_sem=block_sem(kept, "phi", block),
                 arches_per_particle=p["arches_per_particle"].mean(),
-                arches_per_particle_sem=kept["arches_per_particle"].std(ddof=1) / np.sqrt(n) if n > 1 else np.nan,
+                arches_per_particle_sem=block_sem(kept, "arches_per_particle", block),
                 mean_arch_size=p["mean_arch_size"].mean(),
-                mean_arch_size_sem=kept["mean_arch_size"].std(ddof=1) / np.sqrt(n) if n > 1 else np.nan,
+                mean_arch_size_sem=block_sem(kept, "mean_arch_size", block),
                 seconds_per_tap=m["seconds_tapping"] / (m["replicas"] * (m["equilibration_taps"] + m["production_taps"] + 1)),
             )
         )
     phi_table = pd.DataFrame(rows)
-    s_table = mean_avalanche(discharges) if len(discharges) else pd.DataFrame()
+    if len(discharges):
+        per_replica = discharges.groupby(["gamma", "D", "replica"]).size().min()
+        s_table = mean_avalanche(discharges, block=report_block(int(per_replica)))
+    else:
+        s_table = pd.DataFrame()
     paper = paper_table1()
     comparison = s_table.copy()
     if paper is not None and len(comparison):
@@ -141,8 +160,6 @@ def report(out: str | Path, figures: bool = True) -> dict[str, pd.DataFrame]:
         if folders:
             # Fig. 1: a steady-state packing near Γ = 0.39 with its arches, and the same
             # packing after a discharge through D = 2.75 with the blocking arch filled.
-            from .discharging import discharge
-
             packing = load_packings(folders[0])[-1]
             d = discharge(packing, 2.75, seed=0)
             fig, (a, b) = plt.subplots(1, 2, figsize=(8, 8))

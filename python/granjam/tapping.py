@@ -3,18 +3,20 @@
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
+import dataclasses
+import warnings
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
 from . import _core
-from .blocking import block_sem
-from ._checks import as_choice, as_kernel, as_count, as_delta, as_real, as_seed, as_width
-from .deposition import DEFAULT_DELTA
+from ._checks import as_count, as_real, as_seed, as_width
+from .model import Model, as_model
+from .stats import block_sem
 from .packing import Packing
 
-__all__ = ["Ensemble", "amplitude_of", "get_num_threads", "set_num_threads", "steady_state", "tap"]
+__all__ = ["Ensemble", "SteadyStateProtocol", "amplitude_of", "get_num_threads", "set_num_threads", "steady_state", "tap"]
 
 _num_threads: int = 0  # 0: rayon's default (one per core)
 
@@ -48,33 +50,21 @@ def amplitude_of(gamma: float | None, amplitude: float | None) -> float:
     return 1.0 + g * g
 
 
-def as_scale_from(scale_from: object) -> float:
-    """A checked expansion origin, in [0, 0.5]."""
-    s = as_real(scale_from, "scale_from")
-    if not 0.0 <= s <= 0.5:
-        raise ValueError(f"scale_from must be in [0, 0.5], got {s}")
-    return s
-
-
 def tap(
     packing: Packing,
     gamma: float | None = None,
     *,
     amplitude: float | None = None,
-    mc_loops: int = 20,
-    delta: float | str = DEFAULT_DELTA,
+    model: Model | None = None,
     seed: int = 0,
-    scale_from: float = 0.0,
-    move_order: str = "sweeps",
-    support_loss: str = "keep",
-    kernel: str | None = None,
 ) -> Packing:
     """Tap a packing once and deposit it again.
 
-    Every height is scaled by ``A = 1 + gamma**2`` (from ``y = scale_from``), then
-    ``mc_loops`` Monte Carlo loops displace each disk in turn by a length uniform in
-    ``(0, A - 1)`` in a uniform random direction, rejecting moves that overlap a disk, a
-    wall or the base; then all supports are cleared and the disks deposited. See
+    Every height is scaled by ``A = 1 + gamma**2`` (from ``y = model.scale_from``), then
+    ``model.mc_loops`` Monte Carlo loops displace each disk in turn (``model.mc_order``)
+    by a random step (``model.mc_step``; the paper's is a length uniform in
+    ``(0, A - 1)`` in a uniform direction), rejecting moves that overlap a disk, a wall
+    or the base; then all supports are cleared and the disks deposited. See
     ``docs/model.md``.
 
     Parameters
@@ -85,17 +75,10 @@ def tap(
         Tap intensity ``sqrt(A - 1)``; or give ``amplitude`` instead.
     amplitude : float, optional
         The expansion factor ``A > 1``.
-    mc_loops : int
-        Monte Carlo loops (the paper: about 20).
-    delta : float
-        Deposition step.
+    model : Model, optional
+        The rules of the tap and the deposition (default: ``Model()``).
     seed : int
         Seed of the random stream.
-    scale_from : float
-        Height the expansion is measured from, in [0, 0.5]: 0 is the paper's
-        multiplication of ``y`` by ``A``; 0.5 keeps the bottom layer on the base.
-    move_order, support_loss, kernel : str
-        Deposition rule options and kernel (see :func:`granjam.deposit`).
 
     Returns
     -------
@@ -105,12 +88,49 @@ def tap(
     if not isinstance(packing, Packing):
         raise TypeError(f"packing must be a Packing, got {type(packing).__name__}")
     a = amplitude_of(gamma, amplitude)
-    mc_loops = as_count(mc_loops, "mc_loops")
-    pos, sup, _ = _core.tap(
-        packing.positions, packing.width, a, mc_loops, as_delta(delta), as_scale_from(scale_from), as_seed(seed),
-        as_choice(move_order, "move_order"), as_choice(support_loss, "support_loss"), as_kernel(kernel, move_order),
-    )
+    pos, sup, _ = _core.tap(packing.positions, packing.width, a, as_model(model).to_dict(), as_seed(seed))
     return Packing._trusted(pos, sup, packing.width)
+
+
+@dataclass(frozen=True)
+class SteadyStateProtocol:
+    """What a steady-state run did, besides its model: the scene and the tapping protocol.
+
+    Attributes
+    ----------
+    gamma, amplitude : float
+        Tap intensity and expansion factor ``A = 1 + gamma**2``.
+    n : int
+        Disks.
+    width : float
+        Box width.
+    equilibration_taps, production_taps, save_every : int
+        Taps before saving, taps of production, saving period.
+    replicas : int
+        Independent chains.
+    seed : int
+        Seed; replica ``r`` draws from stream ``r`` of it.
+    initial_packing : float
+        Area fraction of each chain's starting placement.
+    margin : float
+        Margin of the bulk window of φ.
+    """
+
+    gamma: float
+    amplitude: float
+    n: int
+    width: float
+    equilibration_taps: int
+    production_taps: int
+    save_every: int
+    replicas: int
+    seed: int
+    initial_packing: float
+    margin: float
+
+    def to_dict(self) -> dict:
+        """The fields as plain values."""
+        return dataclasses.asdict(self)
 
 
 @dataclass(eq=False)
@@ -126,20 +146,31 @@ class Ensemble:
     series : pandas.DataFrame
         One row per tap of every replica (tap 0 is the initial deposit): ``replica``,
         ``tap``, ``phase`` (initial, equilibration, production), ``phi`` (bulk packing
-        fraction), ``arches``, ``arches_per_particle``, ``mean_arch_size``, ``moves``.
-    params : dict
-        The parameters of the run.
+        fraction; NaN where the bulk window is empty, with a warning), ``arches``,
+        ``arches_per_particle``, ``mean_arch_size``, ``moves``.
+    model : Model
+        The model the chains ran with.
+    protocol : SteadyStateProtocol
+        The scene and protocol of the run.
     """
 
     packings: list[Packing]
     saved: pd.DataFrame
     series: pd.DataFrame
-    params: dict = field(default_factory=dict)
+    model: Model
+    protocol: SteadyStateProtocol
 
     @property
     def gamma(self) -> float:
-        """Tap intensity: as given, or ``sqrt(A - 1)`` when the amplitude was given."""
-        return float(self.params.get("gamma", np.sqrt(self.params["amplitude"] - 1.0)))
+        """Tap intensity."""
+        return self.protocol.gamma
+
+    def __repr__(self) -> str:
+        p = self.protocol
+        return (
+            f"Ensemble(gamma={p.gamma:g}, n={p.n}, width={p.width:g}, replicas={p.replicas}, "
+            f"taps={p.equilibration_taps}+{p.production_taps}, packings={len(self.packings)}, model={self.model!r})"
+        )
 
     def production(self) -> pd.DataFrame:
         """The series rows of the production taps."""
@@ -165,7 +196,6 @@ def steady_state(
     gamma: float | None = None,
     n: int = 1500,
     width: float = 24.78,
-    delta: float | str = DEFAULT_DELTA,
     equilibration_taps: int = 1000,
     production_taps: int = 5000,
     save_every: int = 10,
@@ -173,63 +203,91 @@ def steady_state(
     seed: int = 0,
     *,
     amplitude: float | None = None,
-    mc_loops: int = 20,
-    scale_from: float = 0.0,
+    model: Model | None = None,
     initial_packing: float = 0.35,
     margin: float = 2.0,
     threads: int | None = None,
-    move_order: str = "sweeps",
-    support_loss: str = "keep",
-    kernel: str | None = None,
 ) -> Ensemble:
     """Run independent tapping chains to their steady state and save packings.
 
     Each replica starts from its own random placement, is deposited, tapped
     ``equilibration_taps`` times, then ``production_taps`` times with every
-    ``save_every``-th packing saved. Replicas run in parallel (``threads``, default
-    :func:`get_num_threads`); replica ``r`` uses random stream ``r`` of ``seed``, so the
-    results are identical whatever the number of threads. ``mc_loops`` and
-    ``scale_from`` are as in :func:`tap`; ``move_order``, ``support_loss`` and ``kernel`` as in
-    :func:`granjam.deposit`; ``initial_packing`` is the area fraction of the starting
-    placement; ``margin`` that of the bulk window of φ.
+    ``save_every``-th packing saved. Replicas run in parallel; replica ``r`` uses random
+    stream ``r`` of ``seed``, so the results are identical whatever the number of
+    threads.
+
+    Parameters
+    ----------
+    gamma : float
+        Tap intensity ``sqrt(A - 1)`` (> 0); or give ``amplitude``.
+    n : int
+        Disks (the paper: 1500).
+    width : float
+        Box width in diameters (the paper: 24.78).
+    equilibration_taps : int
+        Taps before saving starts (the paper: 1000).
+    production_taps : int
+        Taps of production (>= 1; the paper: 5000).
+    save_every : int
+        Save every this many production taps (the paper: 10).
+    replicas : int
+        Independent chains, run in parallel.
+    seed : int
+        Seed of the random streams.
+    amplitude : float, optional
+        The expansion factor ``A > 1`` instead of ``gamma``.
+    model : Model, optional
+        The rules of the taps and depositions (default: ``Model()``).
+    initial_packing : float
+        Area fraction of each chain's starting placement, in (0, 0.5].
+    margin : float
+        Margin of the bulk window of φ (:func:`granjam.bulk_window`), in diameters.
+    threads : int, optional
+        Threads (default :func:`get_num_threads`; 0: one per core).
 
     Returns
     -------
     Ensemble
     """
     a = amplitude_of(gamma, amplitude)
-    n = as_count(n, "n")
-    width = as_width(width)
-    delta = as_delta(delta)
-    equilibration_taps = as_count(equilibration_taps, "equilibration_taps")
+    model = as_model(model)
     production_taps = as_count(production_taps, "production_taps", minimum=1)
     save_every = as_count(save_every, "save_every", minimum=1)
     if save_every > production_taps:
         raise ValueError(f"save_every ({save_every}) is larger than production_taps ({production_taps})")
-    replicas = as_count(replicas, "replicas", minimum=1)
-    mc_loops = as_count(mc_loops, "mc_loops")
+    protocol = SteadyStateProtocol(
+        gamma=float(gamma) if gamma is not None else float(np.sqrt(a - 1.0)),
+        amplitude=a,
+        n=as_count(n, "n"),
+        width=as_width(width),
+        equilibration_taps=as_count(equilibration_taps, "equilibration_taps"),
+        production_taps=production_taps,
+        save_every=save_every,
+        replicas=as_count(replicas, "replicas", minimum=1),
+        seed=as_seed(seed),
+        initial_packing=as_real(initial_packing, "initial_packing"),
+        margin=as_real(margin, "margin"),
+    )
     threads = _num_threads if threads is None else as_count(threads, "threads")
-    margin = as_real(margin, "margin")
-    params = dict(
-        gamma=float(gamma) if gamma is not None else float(np.sqrt(a - 1.0)), amplitude=a, n=n, width=width, delta=delta, equilibration_taps=equilibration_taps,
-        production_taps=production_taps, save_every=save_every, replicas=replicas, seed=as_seed(seed),
-        mc_loops=mc_loops, scale_from=as_scale_from(scale_from),
-        initial_packing=as_real(initial_packing, "initial_packing"), margin=margin,
-        move_order=as_choice(move_order, "move_order"), support_loss=as_choice(support_loss, "support_loss"),
-        kernel=as_kernel(kernel, move_order),
-    )
-    pos, sup, ids, series = _core.steady_state(
-        n, width, a, mc_loops, delta, params["scale_from"], equilibration_taps, production_taps, save_every,
-        params["initial_packing"], margin, replicas, params["seed"], threads, params["move_order"], params["support_loss"],
-        params["kernel"],
-    )
-    packings = [Packing._trusted(pos[i], sup[i], width) for i in range(len(pos))]
+    chain = {k: v for k, v in protocol.to_dict().items() if k not in ("gamma", "seed")}
+    pos, sup, ids, series = _core.steady_state(model.to_dict(), chain, protocol.seed, threads)
+    packings = [Packing._trusted(pos[i], sup[i], protocol.width) for i in range(len(pos))]
     saved = pd.DataFrame({"replica": ids[:, 0], "tap": ids[:, 1]})
     s = pd.DataFrame(series, columns=["replica", "tap", "phi", "arches", "arch_disks", "moves"])
     for c in ["replica", "tap", "arches", "arch_disks", "moves"]:
         s[c] = s[c].astype(np.int64)
-    s.insert(2, "phase", np.where(s["tap"] == 0, "initial", np.where(s["tap"] <= equilibration_taps, "equilibration", "production")))
-    s["arches_per_particle"] = s["arches"] / n if n else np.nan
+    eq = protocol.equilibration_taps
+    s.insert(2, "phase", np.where(s["tap"] == 0, "initial", np.where(s["tap"] <= eq, "equilibration", "production")))
+    s["arches_per_particle"] = s["arches"] / protocol.n if protocol.n else np.nan
     s["mean_arch_size"] = s["arch_disks"] / s["arches"].where(s["arches"] > 0)
     s = s.drop(columns="arch_disks")
-    return Ensemble(packings=packings, saved=saved, series=s, params=params)
+    missing = int(s["phi"].isna().sum())
+    if missing:
+        warnings.warn(
+            f"phi could not be measured in {missing} of {len(s)} packings: the bulk window (margin {protocol.margin} "
+            f"from the walls, the base and the free surface) is empty in a box {protocol.width} wide holding "
+            f"{protocol.n} disks; phi is NaN there (pass a smaller margin or a larger scene)",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+    return Ensemble(packings=packings, saved=saved, series=s, model=model, protocol=protocol)

@@ -1,14 +1,14 @@
 //! Bindings of deposition, packing checks and the packing fraction.
 
 use numpy::{PyArray2, PyReadonlyArray2};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::convert::{points_from, points_to_array, supports_from, supports_to_array};
 use super::detach_interruptible;
 use super::errors::to_py;
-use crate::{DepositParams, DepositStats, Kernel, MoveOrder, Packing, Rng, SupportLoss};
+use super::model::model_from;
+use crate::{DepositStats, Packing, Rng};
 
 /// Positions, supports and move counts of a packing produced by the core.
 pub(super) type PackingArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>, Bound<'py, PyDict>);
@@ -27,61 +27,27 @@ pub(super) fn random_initial<'py>(
     Ok(points_to_array(py, &points))
 }
 
-/// Deposits disks from `positions` (all supports cleared); returns the final
-/// positions, supports and a dict of move counts.
+/// Deposits disks from `positions` (all supports cleared) under `model` (a model dict,
+/// [`model_from`]); returns the final positions, supports and a dict of move counts.
 #[pyfunction]
-#[pyo3(signature = (positions, width, delta, seed, max_moves_per_disk=None, move_order="sweeps", support_loss="keep", kernel="plain"))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (positions, width, model, seed, max_moves_per_disk=None))]
 pub(super) fn deposit<'py>(
     py: Python<'py>,
     positions: PyReadonlyArray2<'py, f64>,
     width: f64,
-    delta: f64,
+    model: &Bound<'py, PyDict>,
     seed: u64,
     max_moves_per_disk: Option<u64>,
-    move_order: &str,
-    support_loss: &str,
-    kernel: &str,
 ) -> PyResult<PackingArrays<'py>> {
     let points = points_from(&positions)?;
-    let params = deposit_params(delta, move_order, support_loss, kernel, max_moves_per_disk)?;
+    let mut params = model_from(model)?.deposit_params().map_err(to_py)?;
+    params.max_moves_per_disk = max_moves_per_disk;
     let (packing, stats) = detach_interruptible(py, |interrupt| {
         let mut packing = Packing::unsupported(width, points)?;
         let stats = crate::deposit(&mut packing, &params, &mut Rng::new(seed), interrupt)?;
         Ok((packing, stats))
     })?;
     Ok((points_to_array(py, &packing.positions), supports_to_array(py, &packing.supports), deposit_info(py, &stats)?))
-}
-
-/// Deposition parameters from Python's values; unknown rule names are ValueError.
-pub(super) fn deposit_params(
-    delta: f64,
-    move_order: &str,
-    support_loss: &str,
-    kernel: &str,
-    max_moves_per_disk: Option<u64>,
-) -> PyResult<DepositParams> {
-    let mut params = DepositParams::new(delta).map_err(to_py)?;
-    params.max_moves_per_disk = max_moves_per_disk;
-    params.rules.move_order = match move_order {
-        "sweeps" => MoveOrder::Sweeps,
-        "random" => MoveOrder::RandomPick,
-        other => return Err(PyValueError::new_err(format!("move_order must be 'sweeps' or 'random', got {other:?}"))),
-    };
-    params.rules.support_loss = match support_loss {
-        "keep" => SupportLoss::KeepOther,
-        "fall" => SupportLoss::Fall,
-        other => return Err(PyValueError::new_err(format!("support_loss must be 'keep' or 'fall', got {other:?}"))),
-    };
-    params.kernel = match kernel {
-        "plain" => Kernel::Plain,
-        "fast" => Kernel::Fast,
-        other => return Err(PyValueError::new_err(format!("kernel must be 'plain' or 'fast', got {other:?}"))),
-    };
-    if params.kernel == Kernel::Fast && params.rules.move_order == MoveOrder::RandomPick {
-        return Err(PyValueError::new_err("kernel='fast' needs move_order='sweeps' (its lazy falls rely on every falling disk moving delta per sweep)"));
-    }
-    Ok(params)
 }
 
 pub(super) fn deposit_info<'py>(py: Python<'py>, stats: &DepositStats) -> PyResult<Bound<'py, PyDict>> {

@@ -4,32 +4,30 @@ use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2};
 use pyo3::prelude::*;
 
-use super::convert::{points_from, points_to_array, supports_to_array};
-use super::deposition::{PackingArrays, deposit_info, deposit_params};
-use super::detach_interruptible;
-use crate::ensemble::{ChainParams, run_replicas};
-use crate::{Packing, Rng, TapParams};
+use pyo3::exceptions::PyValueError;
+use pyo3::types::PyDict;
 
-/// Taps the packing at `positions`: expansion by `amplitude`, `mc_loops` Monte Carlo
-/// loops, deposition; returns positions, supports and counts.
+use super::convert::{points_from, points_to_array, supports_to_array};
+use super::deposition::{PackingArrays, deposit_info};
+use super::detach_interruptible;
+use super::errors::to_py;
+use super::model::model_from;
+use crate::ensemble::{ChainParams, run_replicas};
+use crate::{Packing, Rng};
+
+/// Taps the packing at `positions` under `model`: expansion by `amplitude`, Monte
+/// Carlo disordering, deposition; returns positions, supports and counts.
 #[pyfunction]
-#[pyo3(signature = (positions, width, amplitude, mc_loops, delta, scale_from, seed, move_order="sweeps", support_loss="keep", kernel="plain"))]
-#[allow(clippy::too_many_arguments)]
 pub(super) fn tap<'py>(
     py: Python<'py>,
     positions: PyReadonlyArray2<'py, f64>,
     width: f64,
     amplitude: f64,
-    mc_loops: u32,
-    delta: f64,
-    scale_from: f64,
+    model: &Bound<'py, PyDict>,
     seed: u64,
-    move_order: &str,
-    support_loss: &str,
-    kernel: &str,
 ) -> PyResult<PackingArrays<'py>> {
     let points = points_from(&positions)?;
-    let params = TapParams { amplitude, mc_loops, scale_from, deposit: deposit_params(delta, move_order, support_loss, kernel, None)? };
+    let params = model_from(model)?.tap_params(amplitude).map_err(to_py)?;
     let (packing, stats) = detach_interruptible(py, |interrupt| {
         let mut packing = Packing::unsupported(width, points)?;
         let stats = crate::tap(&mut packing, &params, &mut Rng::new(seed), interrupt)?;
@@ -49,41 +47,39 @@ type EnsembleArrays<'py> = (
     Bound<'py, PyArray2<f64>>,
 );
 
-/// Runs `replicas` tapping chains in parallel. Returns saved positions (R*S, N, 2),
-/// saved supports (R*S, N, 2), saved (replica, tap) pairs (R*S, 2), and the series
-/// (rows: replica, tap, phi, arches, arch_disks, moves).
+/// A value of the protocol dict, by name.
+fn field<'py, T: FromPyObjectOwned<'py>>(protocol: &Bound<'py, PyDict>, key: &str) -> PyResult<T> {
+    protocol
+        .get_item(key)?
+        .ok_or_else(|| PyValueError::new_err(format!("the protocol has no field {key:?}")))?
+        .extract::<T>()
+        .map_err(|_| PyValueError::new_err(format!("protocol field {key} has a value of the wrong kind or range")))
+}
+
+/// Runs tapping chains in parallel under `model`, as the `protocol` dict describes them
+/// (`n`, `width`, `amplitude`, `equilibration_taps`, `production_taps`, `save_every`,
+/// `initial_packing`, `margin`, `replicas`). Returns saved positions (R*S, N, 2), saved
+/// supports (R*S, N, 2), saved (replica, tap) pairs (R*S, 2), and the series (rows:
+/// replica, tap, phi, arches, arch_disks, moves).
 #[pyfunction]
-#[pyo3(signature = (n, width, amplitude, mc_loops, delta, scale_from, equilibration_taps, production_taps, save_every, initial_packing, margin, replicas, seed, threads, move_order="sweeps", support_loss="keep", kernel="plain"))]
-#[allow(clippy::too_many_arguments)]
 pub(super) fn steady_state<'py>(
     py: Python<'py>,
-    n: usize,
-    width: f64,
-    amplitude: f64,
-    mc_loops: u32,
-    delta: f64,
-    scale_from: f64,
-    equilibration_taps: u32,
-    production_taps: u32,
-    save_every: u32,
-    initial_packing: f64,
-    margin: f64,
-    replicas: usize,
+    model: &Bound<'py, PyDict>,
+    protocol: &Bound<'py, PyDict>,
     seed: u64,
     threads: usize,
-    move_order: &str,
-    support_loss: &str,
-    kernel: &str,
 ) -> PyResult<EnsembleArrays<'py>> {
+    let n: usize = field(protocol, "n")?;
+    let replicas: usize = field(protocol, "replicas")?;
     let params = ChainParams {
         n,
-        width,
-        tap: TapParams { amplitude, mc_loops, scale_from, deposit: deposit_params(delta, move_order, support_loss, kernel, None)? },
-        equilibration_taps,
-        production_taps,
-        save_every,
-        initial_packing,
-        margin,
+        width: field(protocol, "width")?,
+        tap: model_from(model)?.tap_params(field(protocol, "amplitude")?).map_err(to_py)?,
+        equilibration_taps: field(protocol, "equilibration_taps")?,
+        production_taps: field(protocol, "production_taps")?,
+        save_every: field(protocol, "save_every")?,
+        initial_packing: field(protocol, "initial_packing")?,
+        margin: field(protocol, "margin")?,
     };
     let chains = detach_interruptible(py, |interrupt| run_replicas(&params, seed, replicas, threads, interrupt))?;
     let saved: Vec<(usize, u32, &Packing)> =

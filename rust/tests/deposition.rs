@@ -141,7 +141,7 @@ fn every_rule_variant_gives_valid_deposits() {
         for support_loss in [SupportLoss::KeepOther, SupportLoss::Fall] {
             let positions = random_initial(400, 12.0, 0.35, &mut Rng::new(3)).unwrap();
             let mut packing = Packing::unsupported(12.0, positions).unwrap();
-            let params = DepositParams { rules: Rules { move_order, support_loss }, ..DepositParams::new(0.0062).unwrap() };
+            let params = DepositParams { rules: Rules { move_order, support_loss, ..Rules::default() }, ..DepositParams::new(0.0062).unwrap() };
             deposit(&mut packing, &params, &mut Rng::new(4), &NeverInterrupt).unwrap();
             packing.check_deposited().unwrap();
             let mut tp = granjam::TapParams::from_gamma(0.7, 20, 0.0062).unwrap();

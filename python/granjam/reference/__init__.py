@@ -7,10 +7,13 @@ It mirrors the Rust core file for file, written for reading rather than speed:
 - :mod:`granjam.reference.geometry` — where a falling or rolling disk first touches
   something (``rust/geometry/``), with the same formulas evaluated in the same order;
 - :mod:`granjam.reference.deposition` — the Manna–Khakhar moves, move orders and
-  support rules, and the flow through an opening (``rust/deposit.rs``,
-  ``rust/rules.rs``);
+  support rules, and the flow through an opening (``rust/kernel/``,
+  ``rust/model.rs``);
 - :mod:`granjam.reference.tapping` — expansion, Monte Carlo disordering and a new
   deposit (``rust/tap.rs``);
+
+Every function takes the same ``model=`` as the core (a :class:`granjam.Model`), with
+the plain kernel, the only one the reference runs (default :data:`DEFAULT_MODEL`).
 - :mod:`granjam.reference.arch_analysis` — chains of mutually stable disks
   (``rust/arches.rs``);
 - :mod:`granjam.reference.discharging` — discharge through an opening in the base and
@@ -29,9 +32,9 @@ works.
 
 from . import geometry
 from .arch_analysis import arches
-from .deposition import DEFAULT_DELTA, DepositionStuckError, deposit
+from .deposition import DEFAULT_MODEL, DepositionStuckError, deposit
 from .discharging import discharge
 from .rng import Rng
 from .tapping import tap
 
-__all__ = ["DEFAULT_DELTA", "DepositionStuckError", "Rng", "arches", "deposit", "discharge", "geometry", "tap"]
+__all__ = ["DEFAULT_MODEL", "DepositionStuckError", "Rng", "arches", "deposit", "discharge", "geometry", "tap"]

@@ -58,30 +58,43 @@ from typing import Dict, Iterator, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from .._checks import as_choice, as_count, as_delta, as_seed
+from .._checks import as_count, as_seed
 from .._core import DepositionStuckError
+from ..model import Model, as_model
 from ..packing import BASE, LEFT_WALL, NONE, RIGHT_WALL, Packing, as_positions, as_width
 from .geometry import ZERO_MOVE, Point, Roll, fall_to_contact, roll_to_contact
 from .rng import MASK64, Rng
 
 __all__ = [
-    "DEFAULT_DELTA",
+    "DEFAULT_MODEL",
     "DepositionStuckError",
-    "MOVE_ORDERS",
-    "SUPPORT_LOSSES",
     "deposit",
     "deposit_through_opening",
     "move_cap",
+    "plain_model",
+    "roll_angle",
 ]
 
-DEFAULT_DELTA = 0.0062
-"""The step of the paper (Uñac, Vidales & Pugnaloni), in diameters."""
+DEFAULT_MODEL = Model(kernel="plain")
+"""The reference's default model: ``Model()`` with the plain kernel, the only one it runs."""
 
-MOVE_ORDERS = ("sweeps", "random")
-"""Names of ``MoveOrder::Sweeps`` and ``MoveOrder::RandomPick``."""
 
-SUPPORT_LOSSES = ("keep", "fall")
-"""Names of ``SupportLoss::KeepOther`` and ``SupportLoss::Fall``."""
+def plain_model(model: object) -> Model:
+    """``model`` checked for the reference kernel (``None``: :data:`DEFAULT_MODEL`): it
+    runs the plain kernel, so a model naming another one is a ValueError."""
+    model = DEFAULT_MODEL if model is None else as_model(model)
+    if model.kernel != "plain":
+        raise ValueError(
+            f"the reference kernel runs kernel='plain' only, got kernel={model.kernel!r}; "
+            "pass model.replace(kernel='plain')"
+        )
+    return model
+
+
+def roll_angle(delta: float, roll_arc: str) -> float:
+    """The angle one roll step turns the centre by (``Rules::roll_angle``): ``delta`` for
+    an arc of the centre's path, ``2 delta`` for an arc on the support's surface."""
+    return delta if roll_arc == "centre" else 2.0 * delta
 
 
 def move_cap(top: float, delta: float, max_moves_per_disk: Optional[int] = None) -> int:
@@ -122,17 +135,17 @@ class _Deposition:
         supports: List[List[int]],
         width: float,
         delta: float,
+        model: Model,
         max_moves_per_disk: Optional[int] = None,
-        move_order: str = "sweeps",
-        support_loss: str = "keep",
     ) -> None:
         n = len(positions)
         self.positions = positions
         self.supports = supports
         self.width = width
         self.delta = delta
-        self.move_order = move_order
-        self.support_loss = support_loss
+        self.roll_angle = roll_angle(delta, model.roll_arc)
+        self.move_order = model.move_order
+        self.support_loss = model.support_loss
         top = max([0.5] + [p[1] for p in positions])
         self.cap = move_cap(top, delta, max_moves_per_disk)
         # dependents[i]: the disks that have disk i as a support, in the order Rust
@@ -299,7 +312,7 @@ class _Deposition:
             return
         dx = p[0] - pivot[0]
         direction = self.roll_direction(dx, rng)
-        roll = Roll.start(pivot, p, direction, self.delta)
+        roll = Roll.start(pivot, p, direction, self.roll_angle)
         hit = roll_to_contact(roll, self.width, self.others(i, j))
         if hit is None:
             self.stats["rolls"] += 1
@@ -454,15 +467,14 @@ def run_deposition(
     width: float,
     delta: float,
     rng: Rng,
+    model: Model,
     *,
     max_moves_per_disk: Optional[int] = None,
-    move_order: str = "sweeps",
-    support_loss: str = "keep",
 ) -> Dict[str, int]:
     """Deposit in place (``deposit`` in Rust): move the unstable disks of
     ``positions``/``supports`` until all are stable, drawing from ``rng``; existing
     supports are kept. Returns the counts. Arguments are taken as checked."""
-    state = _Deposition(positions, supports, width, delta, max_moves_per_disk, move_order, support_loss)
+    state = _Deposition(positions, supports, width, delta, model, max_moves_per_disk)
     state.run(rng)
     return state.stats
 
@@ -475,9 +487,7 @@ def deposit_through_opening(
     opening: Tuple[float, float],
     remove_first: Sequence[int],
     rng: Rng,
-    *,
-    move_order: str = "sweeps",
-    support_loss: str = "keep",
+    model: Model,
 ) -> Tuple[Dict[str, int], List[int]]:
     """Deposit in place with a gap ``opening = (lo, hi)`` in the base
     (``deposit_through_opening`` in Rust).
@@ -488,7 +498,7 @@ def deposit_through_opening(
     disks ``remove_first`` are taken out before the dynamics starts, in the given
     order (the disks they held lose them); they are not among the returned exits.
     """
-    state = _Deposition(positions, supports, width, delta, None, move_order, support_loss)
+    state = _Deposition(positions, supports, width, delta, model)
     state.opening = opening
     for i in remove_first:
         state.exit(i)
@@ -502,17 +512,16 @@ def deposit_through_opening(
 def deposit(
     positions: object,
     width: float,
-    delta: float = DEFAULT_DELTA,
+    model: Optional[Model] = None,
     seed: int = 0,
     *,
     max_moves_per_disk: Optional[int] = None,
-    move_order: str = "sweeps",
-    support_loss: str = "keep",
     stats: bool = False,
 ) -> Union[Packing, Tuple[Packing, Dict[str, int]]]:
     """Deposit disks from ``positions`` with the pure-Python reference kernel.
 
-    Same signature, checks and result as :func:`granjam.deposit`.
+    Same signature, checks and result as :func:`granjam.deposit` with a plain-kernel
+    model.
 
     Parameters
     ----------
@@ -521,19 +530,14 @@ def deposit(
         start without supports.
     width : float
         Width of the box, in diameters (at least 1).
-    delta : float
-        Length of a fall step and arc length of a roll step, in diameters (> 0).
+    model : Model, optional
+        The rules and step δ; its kernel must be ``"plain"`` (default:
+        :data:`DEFAULT_MODEL`).
     seed : int
         Seed of the random stream (``Rng(seed)``), in ``[0, 2**64)``.
     max_moves_per_disk : int, optional
         Moves one disk may make before the deposition is declared stuck; by default a
         cap far above what the dynamics needs (:func:`move_cap`).
-    move_order : {"sweeps", "random"}
-        ``"sweeps"``: every unstable disk moves once per sweep, in shuffled order (the
-        default); ``"random"``: one uniformly drawn unstable disk at a time.
-    support_loss : {"keep", "fall"}
-        What a disk does when one of its two supports moves away: keep the other as
-        its first support (the default), or lose both and fall.
     stats : bool
         Also return the counts of what the deposition did, with the keys of the Rust
         ``DepositStats``: ``moves`` (moves attempted), ``falls`` and ``rolls`` (steps
@@ -559,22 +563,17 @@ def deposit(
     """
     width = as_width(width)
     array = as_positions(positions)
-    delta = as_delta(delta)
+    model = plain_model(model)
     seed = as_seed(seed)
     if max_moves_per_disk is not None:
         max_moves_per_disk = as_count(max_moves_per_disk, "max_moves_per_disk", minimum=1)
-    move_order = as_choice(move_order, "move_order")
-    support_loss = as_choice(support_loss, "support_loss")
     n = len(array)
     # The geometry checks of Packing::unsupported: inside the box, no overlap.
     Packing(array, np.full((n, 2), NONE, dtype=np.int64), width)
 
     pos: List[Point] = [(x, y) for x, y in array.tolist()]
     sup: List[List[int]] = [[NONE, NONE] for _ in range(n)]
-    counts = run_deposition(
-        pos, sup, width, delta, Rng(seed),
-        max_moves_per_disk=max_moves_per_disk, move_order=move_order, support_loss=support_loss,
-    )
+    counts = run_deposition(pos, sup, width, model.delta, Rng(seed), model, max_moves_per_disk=max_moves_per_disk)
     packing = to_packing(pos, sup, width)
     return (packing, dict(counts)) if stats else packing
 

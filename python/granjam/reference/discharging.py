@@ -19,11 +19,12 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .._checks import as_choice, as_seed
-from ..discharging import Discharge, checked_discharge_args
+from .._checks import as_seed
+from ..discharge import Discharge, checked_discharge_args
+from ..model import Model
 from ..packing import BASE, NONE, Packing
 from .arch_analysis import find_arches
-from .deposition import deposit_through_opening
+from .deposition import deposit_through_opening, plain_model
 from .geometry import Point
 from .rng import Rng
 
@@ -66,17 +67,16 @@ def discharge(
     packing: Packing,
     aperture: float,
     center: Optional[float] = None,
-    delta: Optional[float] = None,
+    model: Optional[Model] = None,
     seed: int = 0,
     *,
-    move_order: str = "sweeps",
-    support_loss: str = "keep",
     remove: object = (),
 ) -> Discharge:
     """Open a gap of width ``aperture`` under a deposited packing and let it flow until
     every remaining disk is stable, with the pure-Python reference kernel.
 
-    Same signature, checks and result as :func:`granjam.discharge`
+    Same signature, checks and result as :func:`granjam.discharge` with a plain-kernel
+    model, at its discharge step
     (``discharge_after_removing`` in Rust): the disks ``remove`` are taken out first
     (in increasing index, duplicates ignored) and are counted neither in the
     avalanche nor among the kept disks.
@@ -88,10 +88,9 @@ def discharge(
         kept disks, final packing (positions to round-off, supports exactly),
         blocking arch and its span, and the number of moves.
     """
-    d, c, delta, removed = checked_discharge_args(packing, aperture, center, delta, remove)
+    d, c, removed = checked_discharge_args(packing, aperture, center, remove)
+    model = plain_model(model)
     seed = as_seed(seed)
-    move_order = as_choice(move_order, "move_order")
-    support_loss = as_choice(support_loss, "support_loss")
     packing.check_deposited()
 
     width = packing.width
@@ -103,8 +102,7 @@ def discharge(
         if s[0] == BASE and _contains(interval, x):
             s[0] = s[1] = NONE
     counts, exited = deposit_through_opening(
-        positions, supports, width, delta, interval, removed, Rng(seed),
-        move_order=move_order, support_loss=support_loss,
+        positions, supports, width, model.discharge_step, interval, removed, Rng(seed), model
     )
 
     # Re-index the disks left in the box and remap their supports.

@@ -16,16 +16,15 @@ from __future__ import annotations
 import math
 from typing import Dict, List, Optional
 
-from .._checks import as_choice, as_count, as_delta, as_seed
+from .._checks import as_seed
+from ..model import Model
 from ..packing import NONE, Packing
-from ..tapping import amplitude_of, as_scale_from
-from .deposition import DEFAULT_DELTA, run_deposition, to_packing
+from ..tapping import amplitude_of
+from .deposition import plain_model, run_deposition, to_packing
 from .geometry import Point
 from .rng import Rng
 
 __all__ = ["tap", "tap_in_place"]
-
-_U32_MAX = 2**32 - 1
 
 
 def _accept(positions: List[Point], i: int, q: Point, width: float) -> bool:
@@ -48,43 +47,56 @@ def _accept(positions: List[Point], i: int, q: Point, width: float) -> bool:
     return True
 
 
+def displacement(mc_step: str, s: float, rng: Rng) -> Point:
+    """One Monte Carlo displacement of largest length (or side) ``s`` (``displacement``
+    in Rust), from two uniform draws ``u1, u2`` taken in that order: ``"length"`` moves
+    a length ``s u1`` in the direction ``2π u2``, ``"area"`` a length ``s √u1`` in the
+    direction ``2π u2``, ``"axes"`` by ``(s (2 u1 − 1), s (2 u2 − 1))``."""
+    u1 = rng.uniform()
+    u2 = rng.uniform()
+    if mc_step == "axes":
+        return (s * (2.0 * u1 - 1.0), s * (2.0 * u2 - 1.0))
+    r = s * u1 if mc_step == "length" else s * math.sqrt(u1)
+    angle = 2.0 * math.pi * u2
+    return (r * math.cos(angle), r * math.sin(angle))
+
+
 def tap_in_place(
     positions: List[Point],
     supports: List[List[int]],
     width: float,
     amplitude: float,
-    mc_loops: int,
-    scale_from: float,
-    delta: float,
+    model: Model,
     rng: Rng,
-    *,
-    move_order: str = "sweeps",
-    support_loss: str = "keep",
 ) -> Dict[str, int]:
     """Tap the disks in place (``tap`` in Rust): expand, disorder, clear all
     supports, deposit. Returns the counts of the deposition plus ``mc_accepted`` and
     ``mc_rejected``. Arguments are taken as checked.
 
-    1. Expansion: ``y -> s + A (y - s)`` with ``s = scale_from``.
-    2. Disordering: ``mc_loops`` loops; in each, every disk in increasing index draws
-       a length ``(A - 1) u1`` and a direction ``2π u2`` (two uniform draws, in that
-       order) and moves by it unless the new centre overlaps a disk, a wall or the
-       base. Both numbers are drawn whether or not the move is accepted, so every
-       loop consumes exactly ``2 N`` draws.
+    1. Expansion: ``y -> s + A (y - s)`` with ``s = model.scale_from``.
+    2. Disordering: ``model.mc_loops`` loops; in each, every disk in turn (increasing
+       index, or with ``mc_order="shuffled"`` the order of ``rng.shuffle`` applied to
+       ``0..N`` afresh each loop) draws a displacement (:func:`displacement`) and moves
+       by it unless the new centre overlaps a disk, a wall or the base. Both numbers
+       are drawn whether or not the move is accepted, so every loop consumes exactly
+       ``2 N`` draws (plus the shuffle's).
     3. All supports cleared; deposition from the same stream.
     """
     a = amplitude
-    base = scale_from
+    base = model.scale_from
     for k, (x, y) in enumerate(positions):
         positions[k] = (x, base + a * (y - base))
     accepted = rejected = 0
     max_step = a - 1.0
-    for _ in range(mc_loops):
-        for i in range(len(positions)):
-            r = max_step * rng.uniform()
-            angle = 2.0 * math.pi * rng.uniform()
+    order = list(range(len(positions)))
+    for _ in range(model.mc_loops):
+        if model.mc_order == "shuffled":
+            order = list(range(len(positions)))
+            rng.shuffle(order)
+        for i in order:
+            dx, dy = displacement(model.mc_step, max_step, rng)
             px, py = positions[i]
-            q = (px + r * math.cos(angle), py + r * math.sin(angle))
+            q = (px + dx, py + dy)
             if _accept(positions, i, q, width):
                 positions[i] = q
                 accepted += 1
@@ -92,7 +104,7 @@ def tap_in_place(
                 rejected += 1
     for s in supports:
         s[0] = s[1] = NONE
-    counts = run_deposition(positions, supports, width, delta, rng, move_order=move_order, support_loss=support_loss)
+    counts = run_deposition(positions, supports, width, model.delta, rng, model)
     return dict(counts, mc_accepted=accepted, mc_rejected=rejected)
 
 
@@ -101,20 +113,16 @@ def tap(
     gamma: Optional[float] = None,
     *,
     amplitude: Optional[float] = None,
-    mc_loops: int = 20,
-    delta: float = DEFAULT_DELTA,
+    model: Optional[Model] = None,
     seed: int = 0,
-    scale_from: float = 0.0,
-    move_order: str = "sweeps",
-    support_loss: str = "keep",
 ) -> Packing:
     """Tap a packing once and deposit it again, with the pure-Python reference kernel.
 
-    Same signature, checks and result as :func:`granjam.tap`: every height is scaled
-    by ``A = 1 + gamma**2`` (from ``y = scale_from``), ``mc_loops`` Monte Carlo loops
-    displace each disk in turn, then all supports are cleared and the disks deposited
-    (see :func:`tap_in_place` for the exact steps). The supports of ``packing`` are
-    ignored.
+    Same signature, checks and result as :func:`granjam.tap` with a plain-kernel model:
+    every height is scaled by ``A = 1 + gamma**2`` (from ``y = model.scale_from``),
+    ``model.mc_loops`` Monte Carlo loops displace each disk in turn, then all supports
+    are cleared and the disks deposited (see :func:`tap_in_place` for the exact steps).
+    The supports of ``packing`` are ignored.
 
     Returns
     -------
@@ -125,20 +133,10 @@ def tap(
     if not isinstance(packing, Packing):
         raise TypeError(f"packing must be a Packing, got {type(packing).__name__}")
     a = amplitude_of(gamma, amplitude)
-    mc_loops = as_count(mc_loops, "mc_loops")
-    if mc_loops > _U32_MAX:
-        # The core takes a u32 (PyO3 raises OverflowError for a larger int).
-        raise OverflowError(f"mc_loops must be < 2**32, got {mc_loops}")
-    delta = as_delta(delta)
-    scale_from = as_scale_from(scale_from)
+    model = plain_model(model)
     seed = as_seed(seed)
-    move_order = as_choice(move_order, "move_order")
-    support_loss = as_choice(support_loss, "support_loss")
     width = packing.width
     positions: List[Point] = [(x, y) for x, y in packing.positions.tolist()]
     supports: List[List[int]] = [[NONE, NONE] for _ in positions]
-    tap_in_place(
-        positions, supports, width, a, mc_loops, scale_from, delta, Rng(seed),
-        move_order=move_order, support_loss=support_loss,
-    )
+    tap_in_place(positions, supports, width, a, model, Rng(seed))
     return to_packing(positions, supports, width)

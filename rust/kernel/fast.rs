@@ -9,9 +9,10 @@
 //! their contact searches; its cell entry is stale by at most the length of one lazy
 //! fall, which the searches below allow for.
 //!
-//! Invariant: a lazy disk stays more than a guard gap `G = 2.5 δ` (surface to surface)
-//! from every disk that is not lazy. Every move displaces a disk by at most δ, so no
-//! move can then reach a lazy disk, and the invariant is kept by four rules
+//! Invariant: a lazy disk stays more than a guard gap `G = 2.5 m` (surface to surface)
+//! from every disk that is not lazy, where `m` is the longest single move: δ, or the
+//! roll step when it is longer (`roll_arc = "contact"` turns the centre by 2δ). Every
+//! move displaces a disk by at most `m`, so no move can then reach a lazy disk, and the invariant is kept by four rules
 //! (`docs/model.md`, "Fast kernel"):
 //! 1. a disk starts a lazy fall only if no moving disk is within `G` and its falling
 //!    neighbours within `G` start with it (or are lazy already), and its wake sweep
@@ -30,19 +31,6 @@
 use crate::grid::CellGrid;
 use crate::math::Point;
 use crate::support::Support;
-
-/// Which kernel runs the deposition dynamics.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Kernel {
-    /// Every unstable disk moves δ per sweep: the straightforward reading of the paper,
-    /// bit-identical to the Python reference kernel.
-    #[default]
-    Plain,
-    /// As [`Kernel::Plain`], but disks in free fall far from everything are advanced
-    /// to the sweep where they may next meet something in one step (this module).
-    /// Requires [`crate::MoveOrder::Sweeps`].
-    Fast,
-}
 
 /// No lazy fall shorter than this many sweeps: a shorter one costs more than it saves.
 const MIN_SKIP: u64 = 4;
@@ -146,12 +134,12 @@ impl WakeQueue {
 }
 
 impl FreeFall {
-    pub(crate) fn new(n: usize, delta: f64) -> FreeFall {
+    pub(crate) fn new(n: usize, delta: f64, longest_move: f64) -> FreeFall {
         let max_skip = ((MAX_FALL / delta).floor() as u64).max(MIN_SKIP);
         FreeFall {
             delta,
             max_skip,
-            guard: 2.5 * delta + 1e-9,
+            guard: 2.5 * longest_move + 1e-9,
             lazy: vec![None; n],
             lazy_count: 0,
             wake_queue: WakeQueue::new(max_skip),
@@ -494,7 +482,7 @@ mod tests {
         let delta = 0.01;
         let positions = vec![Point::new(2.0, 10.5)];
         let supports = vec![[Support::None; 2]];
-        let mut ff = FreeFall::new(1, delta);
+        let mut ff = FreeFall::new(1, delta, delta);
         let mut sweep = vec![0u32];
         start(&mut ff, &mut sweep, &positions, &supports);
         assert!(sweep.is_empty() && ff.is_lazy(0));
@@ -507,7 +495,7 @@ mod tests {
         let delta = 0.01;
         let positions = vec![Point::new(2.0, 0.5), Point::new(2.3, 2.0)];
         let supports = vec![[Support::Base, Support::None], [Support::None; 2]];
-        let mut ff = FreeFall::new(2, delta);
+        let mut ff = FreeFall::new(2, delta, delta);
         let mut sweep = vec![1u32];
         start(&mut ff, &mut sweep, &positions, &supports);
         let wake = ff.next_wake().unwrap();
@@ -524,7 +512,7 @@ mod tests {
         // Disk 1 is moving (rolling on disk 2) and within the guard gap of disk 0.
         let positions = vec![Point::new(2.0, 5.0), Point::new(3.01, 5.0), Point::new(3.5, 4.2)];
         let supports = vec![[Support::None; 2], [Support::Disk(2), Support::None], [Support::Base, Support::None]];
-        let mut ff = FreeFall::new(3, delta);
+        let mut ff = FreeFall::new(3, delta, delta);
         let mut sweep = vec![0u32];
         start(&mut ff, &mut sweep, &positions, &supports);
         assert_eq!(sweep, vec![0]);
@@ -533,7 +521,7 @@ mod tests {
         for other in [Point::new(2.0, 6.000001), Point::new(3.000001, 5.0)] {
             let positions = vec![Point::new(2.0, 5.0), other];
             let supports = vec![[Support::None; 2]; 2];
-            let mut ff = FreeFall::new(2, delta);
+            let mut ff = FreeFall::new(2, delta, delta);
             let mut sweep = vec![0u32, 1];
             start(&mut ff, &mut sweep, &positions, &supports);
             assert!(sweep.is_empty());
@@ -542,7 +530,7 @@ mod tests {
         // other keeps stepping too, although its own way down is clear.
         let positions = vec![Point::new(2.0, 1.53), Point::new(3.000001, 1.53), Point::new(2.0, 0.5)];
         let supports = vec![[Support::None; 2], [Support::None; 2], [Support::Base, Support::None]];
-        let mut ff = FreeFall::new(3, delta);
+        let mut ff = FreeFall::new(3, delta, delta);
         let mut sweep = vec![0u32, 1];
         start(&mut ff, &mut sweep, &positions, &supports);
         assert_eq!(sweep, vec![0, 1]);
@@ -553,7 +541,7 @@ mod tests {
         let delta = 0.01;
         let mut positions = vec![Point::new(2.0, 5.0), Point::new(3.000001, 5.0), Point::new(5.0, 5.0)];
         let supports = vec![[Support::None; 2]; 3];
-        let mut ff = FreeFall::new(3, delta);
+        let mut ff = FreeFall::new(3, delta, delta);
         let mut sweep = vec![0u32, 1];
         start(&mut ff, &mut sweep, &positions, &supports);
         let mut grid = CellGrid::new(8.0, &positions);

@@ -1,0 +1,245 @@
+"""The model: every rule and numerical choice of the dynamics, as one frozen value.
+
+A :class:`Model` is what a call needs besides its scene (disks, box, opening) and its
+protocol (taps, saves, discharges). It is validated once, when it is made; it can be
+compared, hashed (:attr:`Model.key`), saved and read back (dict, TOML, JSON), and it
+crosses into the Rust core as one value. The defaults, and the names every rule
+accepts, come from the core (``rust/model.rs``), so there is one source of each.
+``docs/model.md`` states every rule, its alternatives and the measurement behind the
+default.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import numbers
+import operator
+import sys
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from . import _core
+from .accuracy import ACCURACY_LEVELS
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+__all__ = ["Model", "PRESETS"]
+
+_DEFAULTS: dict[str, Any] = _core.default_model()
+CHOICES: dict[str, tuple[str, ...]] = dict(_core.MODEL_CHOICES)
+"""For each rule field, the names it accepts (from the core)."""
+
+MAX_MC_LOOPS: int = _core.MAX_MC_LOOPS
+
+_STEP_FIELDS = ("delta", "discharge_delta")
+
+
+def _step(value: object, name: str) -> float:
+    """A step length: a finite number > 0, or an accuracy level name."""
+    if isinstance(value, str):
+        if value not in ACCURACY_LEVELS:
+            raise ValueError(f"{name} must be a number > 0 or one of {tuple(ACCURACY_LEVELS)}, got {value!r}")
+        return ACCURACY_LEVELS[value]
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a number or an accuracy level name, got {type(value).__name__}")
+    value = float(value)
+    if not math.isfinite(value) or value <= 0.0:
+        raise ValueError(f"{name} must be a finite number > 0, got {value}")
+    return value
+
+
+@dataclass(frozen=True)
+class Model:
+    """Every rule and numerical choice of the dynamics (``docs/model.md``).
+
+    ``Model()`` is granjam's natural reading of the paper (the ``"natural"`` preset);
+    ``m.replace(delta="draft")`` is a changed copy. An unknown field or a bad value
+    raises ValueError (TypeError for a wrong type) naming the field and what it accepts.
+
+    Parameters
+    ----------
+    delta : float or str
+        Length of a fall step and arc length of a roll step, in diameters (the paper:
+        0.0062), or an accuracy level name (``"draft"``, ``"standard"``, ``"paper"``,
+        ``"fine"``; :func:`granjam.delta_for`), stored as its δ.
+    discharge_delta : float or str, optional
+        The step of discharges (``None``: ``delta``). A discharge costs about 1/δ, so
+        a coarser one makes a study much cheaper (``docs/performance.md``).
+    kernel : {"fast", "plain"}
+        ``"fast"`` advances disks in free fall far from everything to where they may
+        next meet something in one step; ``"plain"`` moves every unstable disk δ per
+        sweep and is bit-identical to :mod:`granjam.reference`. Same statistics.
+    move_order : {"sweeps", "random"}
+        Every unstable disk moves once per sweep in shuffled order, or one random
+        unstable disk at a time (plain kernel only).
+    support_loss : {"keep", "fall"}
+        A disk that loses one of two supports keeps the other and rolls on it, or falls.
+    roll_arc : {"centre", "contact"}
+        A roll's arc δ is measured on the centre's path (the centre turns by δ) or on
+        the support's surface (it turns by 2δ).
+    scale_from : float
+        Height the tap's expansion is measured from, in [0, 0.5]: 0 multiplies ``y``
+        by ``A`` (the paper's words); 0.5 keeps the bottom layer on the base.
+    mc_loops : int
+        Monte Carlo loops of a tap (the paper: "about 20"), in [0, ``MAX_MC_LOOPS``].
+    mc_order : {"index", "shuffled"}
+        Disks visited in increasing index in every loop, or in a fresh random order.
+    mc_step : {"length", "area", "axes"}
+        A displacement of length uniform in (0, A−1) in a uniform direction (the
+        paper's words), uniform in the disk of radius A−1, or Δx and Δy each uniform
+        in (−(A−1), A−1).
+    """
+
+    delta: float = _DEFAULTS["delta"]
+    discharge_delta: float | None = _DEFAULTS["discharge_delta"]
+    kernel: str = _DEFAULTS["kernel"]
+    move_order: str = _DEFAULTS["move_order"]
+    support_loss: str = _DEFAULTS["support_loss"]
+    roll_arc: str = _DEFAULTS["roll_arc"]
+    scale_from: float = _DEFAULTS["scale_from"]
+    mc_loops: int = _DEFAULTS["mc_loops"]
+    mc_order: str = _DEFAULTS["mc_order"]
+    mc_step: str = _DEFAULTS["mc_step"]
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "delta", _step(self.delta, "delta"))
+        if self.discharge_delta is not None:
+            set_(self, "discharge_delta", _step(self.discharge_delta, "discharge_delta"))
+        for name, allowed in CHOICES.items():
+            value = getattr(self, name)
+            if not isinstance(value, str):
+                raise TypeError(f"{name} must be a string, one of {allowed}, got {type(value).__name__}")
+            if value not in allowed:
+                raise ValueError(f"{name} must be one of {allowed}, got {value!r}")
+        if isinstance(self.scale_from, bool) or not isinstance(self.scale_from, numbers.Real):
+            raise TypeError(f"scale_from must be a real number, got {type(self.scale_from).__name__}")
+        set_(self, "scale_from", float(self.scale_from))
+        if isinstance(self.mc_loops, bool):
+            raise TypeError("mc_loops must be an integer, got bool")
+        try:
+            loops = operator.index(self.mc_loops)
+        except TypeError:
+            raise TypeError(f"mc_loops must be an integer, got {type(self.mc_loops).__name__}") from None
+        if not 0 <= loops <= MAX_MC_LOOPS:
+            raise ValueError(f"mc_loops must be in [0, {MAX_MC_LOOPS}], got {loops}")
+        set_(self, "mc_loops", loops)
+        # The core checks the values and their combinations (scale_from's range, the
+        # fast kernel with the random move order); its messages name the field.
+        _core.check_model(self.to_dict())
+
+    # -- copies and presets -------------------------------------------------------
+
+    def replace(self, **changes: Any) -> Model:
+        """A copy with ``changes`` applied (validated like a new model)."""
+        unknown = set(changes) - set(_field_names())
+        if unknown:
+            raise ValueError(f"unknown model field(s) {sorted(unknown)}; the fields are {_field_names()}")
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def preset(cls, name: str) -> Model:
+        """A named rule set (:data:`PRESETS` lists them; ``docs/model.md`` says why each)."""
+        if not isinstance(name, str):
+            raise TypeError(f"preset name must be a string, got {type(name).__name__}")
+        try:
+            return PRESETS[name]
+        except KeyError:
+            raise ValueError(f"preset must be one of {tuple(PRESETS)}, got {name!r}") from None
+
+    # -- the step of each part ----------------------------------------------------
+
+    @property
+    def discharge_step(self) -> float:
+        """The step discharges use: ``discharge_delta``, or ``delta``."""
+        return self.delta if self.discharge_delta is None else self.discharge_delta
+
+    # -- serialisation ------------------------------------------------------------
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fields as plain values (what :meth:`from_dict` reads)."""
+        return {name: getattr(self, name) for name in _field_names()}
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Model:
+        """A model from a mapping of fields; missing fields take their defaults."""
+        if not isinstance(data, Mapping):
+            raise TypeError(f"a model is read from a mapping, got {type(data).__name__}")
+        unknown = set(data) - set(_field_names())
+        if unknown:
+            raise ValueError(f"unknown model field(s) {sorted(map(str, unknown))}; the fields are {_field_names()}")
+        return cls(**data)
+
+    def to_json(self) -> str:
+        """Canonical JSON (sorted keys, no spaces): equal models give equal text."""
+        return json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+
+    @classmethod
+    def from_json(cls, text: str) -> Model:
+        """A model from :meth:`to_json`'s text (or any JSON object of fields)."""
+        if not isinstance(text, (str, bytes)):
+            raise TypeError(f"from_json reads text, got {type(text).__name__}")
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"not a JSON model: {exc}") from None
+        return cls.from_dict(data)
+
+    def to_toml(self) -> str:
+        """The model as a TOML document, one ``field = value`` line per field (a field
+        that is ``None`` is left out: TOML has no null)."""
+        lines = []
+        for name, value in self.to_dict().items():
+            if value is None:
+                continue
+            lines.append(f"{name} = {json.dumps(value) if isinstance(value, str) else repr(value)}")
+        return "\n".join(lines) + "\n"
+
+    @classmethod
+    def from_toml(cls, text: str) -> Model:
+        """A model from a TOML document of fields (:meth:`to_toml`)."""
+        if not isinstance(text, str):
+            raise TypeError(f"from_toml reads text, got {type(text).__name__}")
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ValueError(f"not a TOML model: {exc}") from None
+        return cls.from_dict(data)
+
+    @property
+    def key(self) -> str:
+        """A stable 16-hex-digit hash of :meth:`to_json`, for caches and file names."""
+        return hashlib.sha256(self.to_json().encode()).hexdigest()[:16]
+
+    def __repr__(self) -> str:
+        changed = [f"{n}={getattr(self, n)!r}" for n in _field_names() if getattr(self, n) != _DEFAULT_VALUES[n]]
+        return f"Model({', '.join(changed)})"
+
+
+def _field_names() -> tuple[str, ...]:
+    return tuple(f.name for f in dataclasses.fields(Model))
+
+
+_DEFAULT_VALUES = {f.name: f.default for f in dataclasses.fields(Model)}
+
+PRESETS: dict[str, Model] = {
+    "natural": Model(),
+}
+"""The named rule sets: ``"natural"`` is granjam's natural reading of the paper (the
+defaults)."""
+
+
+def as_model(model: object) -> Model:
+    """``model``, or the default :class:`Model` for ``None``; anything else is a TypeError."""
+    if model is None:
+        return PRESETS["natural"]
+    if not isinstance(model, Model):
+        raise TypeError(f"model must be a granjam.Model, got {type(model).__name__}")
+    return model

@@ -1,0 +1,243 @@
+//! The Manna–Khakhar pseudo-dynamics: disks fall a length δ or roll an arc δ over
+//! their one supporting disk until every disk is stable.
+//!
+//! Move order (`docs/model.md`, "Move order"): the deposition runs in sweeps. A
+//! sweep takes the unstable disks in increasing index, shuffles them with the
+//! documented random stream ([`Rng::shuffle`]) and moves each once. Disks made
+//! unstable during a sweep (a support of theirs moved) join the next sweep, so none
+//! is ever lost. Deposition ends after the first sweep that leaves no disk unstable.
+//!
+//! Support rules (`docs/model.md`, "Supports"):
+//! - a falling disk's first contact (base or disk) becomes its first support; the
+//!   base makes it stable;
+//! - a rolling disk's first contact (disk or wall) becomes its second support if it
+//!   lies on the other side of the centre from the first support (the disk is then
+//!   stable, even when that contact is above its centre: a wedge); otherwise the lower
+//!   of the two becomes the first support (ties to the new contact) and the disk goes
+//!   on rolling; a disk exactly above its pivot that is stopped by a contact in the
+//!   direction it rolls is held (the pivot counts as behind it);
+//! - a disk whose sole support is a wall, or a disk whose centre is not strictly below
+//!   its own, loses it and falls;
+//! - when a disk is displaced, every disk it supported loses it: a first support is
+//!   replaced by the second (if any) and the disk moves again.
+
+mod moves;
+mod random;
+mod sweeps;
+
+pub mod fast;
+
+use crate::error::{Error, Result};
+use crate::grid::CellGrid;
+use crate::interrupt::Interrupt;
+use crate::math::Point;
+use crate::model::{Kernel, MoveOrder, RollArc, SupportLoss};
+use crate::packing::Packing;
+use crate::rng::Rng;
+use crate::support::Support;
+use fast::FreeFall;
+
+/// The open rule choices of the deposition (fields of [`crate::Model`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Rules {
+    /// Move order.
+    pub move_order: MoveOrder,
+    /// Support loss.
+    pub support_loss: SupportLoss,
+    /// What an arc δ of a roll measures.
+    pub roll_arc: RollArc,
+}
+
+impl Default for Rules {
+    fn default() -> Rules {
+        Rules { move_order: MoveOrder::Sweeps, support_loss: SupportLoss::KeepOther, roll_arc: RollArc::Centre }
+    }
+}
+
+impl Rules {
+    /// The angle a roll step turns the centre by, for step `delta`.
+    pub fn roll_angle(&self, delta: f64) -> f64 {
+        match self.roll_arc {
+            RollArc::Centre => delta,
+            RollArc::Contact => 2.0 * delta,
+        }
+    }
+}
+
+/// Parameters of a deposition.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DepositParams {
+    /// Length of a fall step and arc length of a roll step, in diameters.
+    pub delta: f64,
+    /// Moves one disk may make before the deposition is declared stuck
+    /// ([`Error::Stuck`]); `None` picks a cap far above what the dynamics needs (see
+    /// [`DepositParams::move_cap`]).
+    pub max_moves_per_disk: Option<u64>,
+    /// The open rule choices.
+    pub rules: Rules,
+    /// The kernel that runs the dynamics ([`Kernel::Plain`] unless chosen).
+    pub kernel: Kernel,
+}
+
+impl DepositParams {
+    /// Parameters with step `delta` and the default move cap.
+    pub fn new(delta: f64) -> Result<DepositParams> {
+        if !delta.is_finite() || delta <= 0.0 {
+            return Err(Error::InvalidParameter(format!(
+                "delta must be a finite number > 0, got {delta}"
+            )));
+        }
+        Ok(DepositParams { delta, max_moves_per_disk: None, rules: Rules::default(), kernel: Kernel::Plain })
+    }
+
+    /// The cap on moves per disk for a packing whose highest centre is at `top`: 50
+    /// times the steps of a fall from the top plus a full turn of rolling. A disk
+    /// needs about `top / δ` moves to fall and a few hundred more to roll into place.
+    pub fn move_cap(&self, top: f64) -> u64 {
+        self.max_moves_per_disk.unwrap_or_else(|| {
+            let steps = (top / self.delta).ceil() + (2.0 * std::f64::consts::PI / self.delta).ceil();
+            // `as` saturates for huge step counts (tiny δ); so do the additions.
+            (steps as u64).saturating_add(100).saturating_mul(50)
+        })
+    }
+}
+
+/// Counts of what a deposition did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DepositStats {
+    /// Moves attempted (falls, rolls and zero-length contacts).
+    pub moves: u64,
+    /// Fall steps that displaced a disk, one at a time.
+    pub falls: u64,
+    /// Fall steps the fast kernel advanced in bulk ([`Kernel::Fast`]; 0 for the plain
+    /// kernel): `falls + lazy_falls` is comparable with the plain kernel's `falls`.
+    pub lazy_falls: u64,
+    /// Roll steps that displaced a disk.
+    pub rolls: u64,
+    /// Moves that found a contact at once and displaced nothing.
+    pub zero_moves: u64,
+    /// Sweeps over the unstable disks.
+    pub sweeps: u64,
+    /// Largest number of moves made by one disk.
+    pub max_moves_of_a_disk: u64,
+}
+
+/// How often (in moves) a deposition polls its [`Interrupt`].
+const POLL_EVERY: u64 = 1 << 16;
+
+/// Deposits `packing` in place: moves its unstable disks until all are stable.
+/// Existing supports are kept (a fresh deposit starts from none).
+pub fn deposit(
+    packing: &mut Packing,
+    params: &DepositParams,
+    rng: &mut Rng,
+    interrupt: &dyn Interrupt,
+) -> Result<DepositStats> {
+    let mut state = Deposition::new(packing, params);
+    state.run(rng, interrupt)?;
+    Ok(state.stats)
+}
+
+/// Like [`deposit`], with a gap `[lo, hi]` in the base: a disk that reaches the bottom
+/// (`y = 0.5`) with its centre in the gap leaves the box. Returns the counts and the
+/// disks that left, in order; they stay in `packing` with supports `[Base, None]` and
+/// their last position, and are out of the dynamics (the caller removes them).
+///
+/// The disks in `remove_first` are taken out before the dynamics starts (the disks they
+/// held lose them); they are not among the returned exits.
+pub fn deposit_through_opening(
+    packing: &mut Packing,
+    params: &DepositParams,
+    opening: (f64, f64),
+    remove_first: &[u32],
+    rng: &mut Rng,
+    interrupt: &dyn Interrupt,
+) -> Result<(DepositStats, Vec<u32>)> {
+    let mut state = Deposition::new(packing, params);
+    state.opening = Some(opening);
+    for &i in remove_first {
+        state.exit(i as usize);
+    }
+    state.exited.clear();
+    state.run(rng, interrupt)?;
+    Ok((state.stats, state.exited))
+}
+
+/// The working state of one deposition.
+struct Deposition<'a> {
+    packing: &'a mut Packing,
+    delta: f64,
+    /// The angle a roll step turns the centre by ([`Rules::roll_angle`]).
+    roll_angle: f64,
+    rules: Rules,
+    cap: u64,
+    grid: CellGrid,
+    /// Disks that have disk `i` as a support.
+    dependents: Vec<Vec<u32>>,
+    moves_of: Vec<u64>,
+    woken: Vec<u32>,
+    stats: DepositStats,
+    /// The gap in the base, `[lo, hi]` in x, if the scene has one.
+    opening: Option<(f64, f64)>,
+    /// Disks that fell through the opening, in the order they left.
+    exited: Vec<u32>,
+    /// Scratch buffer of contact candidates, reused by every move.
+    candidates: Vec<(u32, Point)>,
+    /// The fast kernel's lazy falls; `None` for the plain kernel.
+    free_fall: Option<FreeFall>,
+    /// The last move was a free fall of δ.
+    moved_in_lockstep: bool,
+}
+
+impl<'a> Deposition<'a> {
+    fn new(packing: &'a mut Packing, params: &DepositParams) -> Deposition<'a> {
+        let n = packing.len();
+        let top = packing.positions.iter().map(|p| p.y).fold(0.5, f64::max);
+        let grid = CellGrid::new(packing.width, &packing.positions);
+        let mut dependents = vec![Vec::new(); n];
+        for (i, s) in packing.supports.iter().enumerate() {
+            for support in s {
+                if let Support::Disk(j) = support {
+                    dependents[*j as usize].push(i as u32);
+                }
+            }
+        }
+        Deposition {
+            packing,
+            delta: params.delta,
+            roll_angle: params.rules.roll_angle(params.delta),
+            rules: params.rules,
+            cap: params.move_cap(top),
+            grid,
+            dependents,
+            moves_of: vec![0; n],
+            woken: Vec::new(),
+            stats: DepositStats::default(),
+            opening: None,
+            exited: Vec::new(),
+            candidates: Vec::with_capacity(32),
+            // The guard of the lazy falls is set by the longest move: a roll of
+            // `roll_angle` moves the centre a chord shorter than that angle.
+            free_fall: (params.kernel == Kernel::Fast)
+                .then(|| FreeFall::new(n, params.delta, params.delta.max(params.rules.roll_angle(params.delta)))),
+            moved_in_lockstep: false,
+        }
+    }
+
+    fn run(&mut self, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<()> {
+        match self.rules.move_order {
+            MoveOrder::Sweeps => self.run_sweeps(rng, interrupt)?,
+            MoveOrder::RandomPick if self.free_fall.is_some() => {
+                return Err(Error::InvalidParameter(
+                    "the fast kernel needs the sweeps move order (its lazy falls rely on every falling disk moving δ per sweep)".into(),
+                ));
+            }
+            MoveOrder::RandomPick => self.run_random_picks(rng, interrupt)?,
+        }
+        if let Some(ff) = &self.free_fall {
+            self.stats.lazy_falls = ff.lazy_falls;
+        }
+        self.stats.max_moves_of_a_disk = self.moves_of.iter().copied().max().unwrap_or(0);
+        Ok(())
+    }
+}

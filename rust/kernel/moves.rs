@@ -1,0 +1,298 @@
+//! The move physics shared by every scheduler: a fall of δ, a roll of one step over the
+//! one support, and the support rules (`docs/model.md`, "Supports").
+
+use super::Deposition;
+use super::fast::FreeFall;
+use crate::error::{Error, Result};
+use crate::geometry::{Roll, ZERO_MOVE, fall_to_contact, roll_to_contact};
+use crate::math::Point;
+use crate::model::SupportLoss;
+use crate::rng::Rng;
+use crate::support::Support;
+
+impl Deposition<'_> {
+
+    pub(super) fn move_disk(&mut self, i: usize, rng: &mut Rng) -> Result<()> {
+        self.stats.moves += 1;
+        self.moves_of[i] += 1;
+        if self.moves_of[i] > self.cap {
+            let p = self.packing.positions[i];
+            return Err(Error::Stuck { disk: i, moves: self.moves_of[i], cap: self.cap, x: p.x, y: p.y });
+        }
+        self.moved_in_lockstep = false;
+        match self.packing.supports[i][0] {
+            Support::None => self.fall(i),
+            Support::Disk(j) => self.roll(i, j as usize, rng),
+            // Not reached: a wall is never left as a sole support (see `lose_support`).
+            _ => {
+                self.set_supports(i, Support::None, Support::None);
+                self.fall(i)
+            }
+        }
+        // A free fall of δ keeps the disk in lockstep with the lazy disks: its gaps to
+        // them are unchanged, so only other moves need to wake them.
+        if let Some(ff) = self.free_fall.as_mut() {
+            if !self.moved_in_lockstep {
+                ff.after_move(i, &self.packing.positions, &self.grid);
+            }
+        }
+        Ok(())
+    }
+
+    pub(super) fn fall(&mut self, i: usize) {
+        let p = self.packing.positions[i];
+        let delta = self.delta;
+        let positions = &self.packing.positions;
+        let free_fall = &self.free_fall;
+        let mut candidates = std::mem::take(&mut self.candidates);
+        candidates.clear();
+        self.grid.for_each_in(p.x - 1.0, p.x + 1.0, p.y - delta - 1.0, p.y, |k| {
+            if k as usize != i && !is_lazy(free_fall, k) {
+                candidates.push((k, positions[k as usize]));
+            }
+        });
+        let hit = fall_to_contact(p, delta, candidates.iter().copied());
+        self.candidates = candidates;
+        match hit {
+            None => {
+                self.stats.falls += 1;
+                self.moved_in_lockstep = true;
+                self.displace(i, Point::new(p.x, p.y - delta));
+            }
+            Some(hit) if hit.obstacle == Support::Base && self.over_opening(p.x) => {
+                self.stats.falls += 1;
+                self.exit(i);
+            }
+            Some(hit) => {
+                if hit.travel > ZERO_MOVE {
+                    self.stats.falls += 1;
+                    let y = match hit.obstacle {
+                        Support::Disk(j) => {
+                            let q = self.packing.positions[j as usize];
+                            let dx = p.x - q.x;
+                            q.y + (1.0 - dx * dx).sqrt()
+                        }
+                        _ => 0.5,
+                    };
+                    self.displace(i, Point::new(p.x, y));
+                } else {
+                    self.stats.zero_moves += 1;
+                }
+                self.set_supports(i, hit.obstacle, Support::None);
+            }
+        }
+    }
+
+    pub(super) fn roll(&mut self, i: usize, j: usize, rng: &mut Rng) {
+        let p = self.packing.positions[i];
+        let pivot = self.packing.positions[j];
+        if pivot.y >= p.y {
+            // At or below the height of its support's centre: it cannot rest on it.
+            self.set_supports(i, Support::None, Support::None);
+            self.fall(i);
+            return;
+        }
+        let dx = p.x - pivot.x;
+        let dir = if dx > 0.0 {
+            -1.0
+        } else if dx < 0.0 {
+            1.0
+        } else if rng.coin() {
+            -1.0
+        } else {
+            1.0
+        };
+        let roll = Roll::new(pivot, p, dir, self.roll_angle);
+        let reach = 1.0 + roll.max_angle;
+        let positions = &self.packing.positions;
+        let free_fall = &self.free_fall;
+        let mut candidates = std::mem::take(&mut self.candidates);
+        candidates.clear();
+        self.grid.for_each_in(p.x - reach, p.x + reach, p.y - reach, p.y + reach, |k| {
+            if k as usize != i && k as usize != j && !is_lazy(free_fall, k) {
+                candidates.push((k, positions[k as usize]));
+            }
+        });
+        let width = self.packing.width;
+        let hit = roll_to_contact(&roll, width, candidates.iter().copied());
+        self.candidates = candidates;
+        match hit {
+            None if roll.reaches_horizontal() => {
+                self.stats.rolls += 1;
+                self.displace(i, roll.horizontal_position());
+                self.set_supports(i, Support::None, Support::None);
+            }
+            None => {
+                self.stats.rolls += 1;
+                let to = self.clamp_to_box(roll.position(roll.max_angle));
+                self.displace(i, to);
+            }
+            Some(hit) => {
+                if hit.travel > ZERO_MOVE {
+                    self.stats.rolls += 1;
+                    let to = match hit.obstacle {
+                        Support::LeftWall | Support::RightWall => {
+                            let x = if hit.obstacle == Support::LeftWall { 0.5 } else { width - 0.5 };
+                            let c = x - pivot.x;
+                            Point::new(x, pivot.y + (1.0 - c * c).max(0.0).sqrt())
+                        }
+                        _ => self.clamp_to_box(roll.position(hit.travel)),
+                    };
+                    self.displace(i, to);
+                } else {
+                    self.stats.zero_moves += 1;
+                }
+                self.second_contact(i, j, dir, hit.obstacle);
+            }
+        }
+    }
+
+    /// The rolling disk `i` on pivot `j`, rolling in direction `dir`, has touched `contact`.
+    pub(super) fn second_contact(&mut self, i: usize, j: usize, dir: f64, contact: Support) {
+        let x = self.packing.positions[i].x;
+        let pivot = self.packing.positions[j];
+        let side_of = |s: Support, positions: &[Point]| match s {
+            Support::LeftWall => -1.0,
+            Support::RightWall => 1.0,
+            Support::Disk(k) => positions[k as usize].x - x,
+            _ => 0.0,
+        };
+        let y = self.packing.positions[i].y;
+        // A disk exactly above its pivot rolls the way the coin chose, so the pivot is
+        // behind it: a contact that stops the roll is on the other side. Without this a
+        // disk balanced on a pivot between two touching neighbours would roll into one
+        // of them forever.
+        let side_pivot = if pivot.x == x { dir } else { pivot.x - x };
+        let side_contact = side_of(contact, &self.packing.positions);
+        // A contact reached just as the disk comes level with its pivot leaves the pivot
+        // beside it, not below: the pair then holds the disk only if the new contact is
+        // below its centre (no disk rests on supports that are all above or level).
+        let held_from_below = pivot.y < y
+            || matches!(contact, Support::Disk(k) if self.packing.positions[k as usize].y < y);
+        let opposite = side_pivot * side_contact < 0.0;
+        if opposite && held_from_below {
+            self.set_supports(i, Support::Disk(j as u32), contact);
+            return;
+        }
+        // Both contacts on one side: the lower one carries the disk, which rolls on.
+        match contact {
+            Support::Disk(k) if self.packing.positions[k as usize].y <= pivot.y => {
+                self.set_supports(i, contact, Support::None)
+            }
+            _ => self.set_supports(i, Support::Disk(j as u32), Support::None),
+        }
+    }
+
+    pub(super) fn clamp_to_box(&self, p: Point) -> Point {
+        Point::new(p.x.clamp(0.5, self.packing.width - 0.5), p.y.max(0.5))
+    }
+
+    pub(super) fn over_opening(&self, x: f64) -> bool {
+        self.opening.is_some_and(|(lo, hi)| x >= lo && x <= hi)
+    }
+
+    /// Disk `i` leaves the box through the opening: the disks it supported lose it.
+    pub(super) fn exit(&mut self, i: usize) {
+        self.grid.remove(i as u32);
+        self.release_dependents(i);
+        // Marked as resting on the base: never moved again.
+        self.replace_supports(i, Support::Base, Support::None);
+        self.exited.push(i as u32);
+    }
+
+    /// Moves disk `i` to `to`; the disks it supported lose it.
+    pub(super) fn displace(&mut self, i: usize, to: Point) {
+        self.packing.positions[i] = to;
+        self.grid.update(i as u32, &to);
+        self.release_dependents(i);
+    }
+
+    /// Every disk that disk `i` supported loses it (and moves again).
+    pub(super) fn release_dependents(&mut self, i: usize) {
+        let mut dependents = std::mem::take(&mut self.dependents[i]);
+        for &m in &dependents {
+            self.lose_support(m as usize, i as u32);
+        }
+        // `lose_support` only removes supports, so nothing was added meanwhile; the
+        // emptied list goes back to keep its allocation.
+        debug_assert!(self.dependents[i].is_empty());
+        dependents.clear();
+        self.dependents[i] = dependents;
+    }
+
+    /// Disk `m` loses disk `gone` as a support.
+    pub(super) fn lose_support(&mut self, m: usize, gone: u32) {
+        let [s1, s2] = self.packing.supports[m];
+        let gone = Support::Disk(gone);
+        let mut first = if s1 == gone { s2 } else { s1 };
+        let second = if s1 == gone || s2 == gone { Support::None } else { s2 };
+        if self.rules.support_loss == SupportLoss::Fall && first != Support::Base {
+            first = Support::None;
+        }
+        // A sole support must be a disk strictly below the centre; anything else
+        // leaves the disk falling.
+        if second == Support::None {
+            match first {
+                Support::Disk(k) if self.packing.positions[k as usize].y < self.packing.positions[m].y => {}
+                Support::Base => {}
+                _ => first = Support::None,
+            }
+        }
+        // The first support keeps its dependents entry only if it stays a support.
+        let keep = [first, second];
+        for s in [s1, s2] {
+            if let Support::Disk(k) = s {
+                if s != gone && !keep.contains(&s) {
+                    remove_item(&mut self.dependents[k as usize], m as u32);
+                }
+            }
+        }
+        self.packing.supports[m] = keep;
+        self.woken.push(m as u32);
+    }
+
+    /// Sets the supports of disk `i`; with the fast kernel, a disk that comes to rest
+    /// moves forward the wake of the lazy disks falling towards it.
+    pub(super) fn set_supports(&mut self, i: usize, first: Support, second: Support) {
+        let was_stable = self.packing.is_stable(i);
+        self.replace_supports(i, first, second);
+        if !was_stable && self.packing.is_stable(i) {
+            if let Some(ff) = self.free_fall.as_mut() {
+                ff.after_rest(i, &self.packing.positions, &self.grid);
+            }
+        }
+    }
+
+    pub(super) fn replace_supports(&mut self, i: usize, first: Support, second: Support) {
+        let old = self.packing.supports[i];
+        let new = [first, second];
+        for s in old {
+            if let Support::Disk(k) = s {
+                if !new.contains(&s) {
+                    remove_item(&mut self.dependents[k as usize], i as u32);
+                }
+            }
+        }
+        for s in new {
+            if let Support::Disk(k) = s {
+                if !old.contains(&s) {
+                    self.dependents[k as usize].push(i as u32);
+                }
+            }
+        }
+        self.packing.supports[i] = new;
+    }
+}
+
+
+/// True when disk `k` falls lazily: nothing can touch it, and its cell is stale.
+#[inline]
+fn is_lazy(free_fall: &Option<FreeFall>, k: u32) -> bool {
+    free_fall.as_ref().is_some_and(|ff| ff.is_lazy(k as usize))
+}
+
+fn remove_item(list: &mut Vec<u32>, item: u32) {
+    if let Some(at) = list.iter().position(|&k| k == item) {
+        list.swap_remove(at);
+    }
+}

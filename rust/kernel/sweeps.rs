@@ -1,0 +1,89 @@
+//! [`MoveOrder::Sweeps`](crate::MoveOrder::Sweeps): lockstep sweeps over the unstable
+//! disks, with the fast kernel's lazy falls woven in when it runs.
+
+use super::{Deposition, POLL_EVERY};
+use crate::error::{Error, Result};
+use crate::interrupt::Interrupt;
+use crate::rng::Rng;
+
+impl Deposition<'_> {
+    /// [`MoveOrder::Sweeps`]. With the fast kernel, each sweep starts by putting back
+    /// the lazy disks due to wake and making lazy the disks that may fall freely for a
+    /// while; sweeps in which only lazy disks would move are skipped.
+    pub(super) fn run_sweeps(&mut self, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<()> {
+        let n = self.packing.len();
+        let mut sweep: Vec<u32> = (0..n as u32).filter(|&i| !self.packing.is_stable(i as usize)).collect();
+        let mut queued = vec![false; n];
+        // Sweeps since the start, skipped ones included: the lazy disks' clock.
+        let mut clock: u64 = 0;
+        loop {
+            if let Some(ff) = self.free_fall.as_mut() {
+                if sweep.is_empty() {
+                    match ff.next_wake() {
+                        Some(t) => clock = clock.max(t),
+                        None => break,
+                    }
+                }
+                let before = sweep.len();
+                let moves_of = &mut self.moves_of;
+                ff.wake_due(clock, &mut self.packing.positions, &mut self.grid, |i, steps| {
+                    moves_of[i as usize] += steps;
+                    sweep.push(i);
+                });
+                if sweep.len() > before {
+                    // A lazy fall's steps count as moves: the cap applies to them too.
+                    for &i in &sweep[before..] {
+                        if self.moves_of[i as usize] > self.cap {
+                            let (i, p) = (i as usize, self.packing.positions[i as usize]);
+                            return Err(Error::Stuck { disk: i, moves: self.moves_of[i], cap: self.cap, x: p.x, y: p.y });
+                        }
+                    }
+                    sweep.sort_unstable();
+                }
+                let (dependents, packing) = (&self.dependents, &*self.packing);
+                ff.start_lazy_falls(
+                    clock,
+                    &mut sweep,
+                    &packing.positions,
+                    &packing.supports,
+                    |k| packing.is_stable(k),
+                    |k| !dependents[k].is_empty(),
+                    &self.grid,
+                );
+                #[cfg(debug_assertions)]
+                ff.check_invariant(clock, &self.packing.positions, &self.grid);
+                if sweep.is_empty() {
+                    continue;
+                }
+            } else if sweep.is_empty() {
+                break;
+            }
+            self.stats.sweeps += 1;
+            rng.shuffle(&mut sweep);
+            for &i in &sweep {
+                if !self.packing.is_stable(i as usize) {
+                    self.move_disk(i as usize, rng)?;
+                    if self.stats.moves % POLL_EVERY == 0 && interrupt.interrupted() {
+                        return Err(Error::Interrupted);
+                    }
+                }
+            }
+            clock += 1;
+            // The next sweep: this sweep's disks still unstable and the disks woken
+            // meanwhile, each once, in increasing index.
+            let mut next = Vec::with_capacity(sweep.len() + self.woken.len());
+            for i in sweep.iter().copied().chain(self.woken.drain(..)) {
+                if !queued[i as usize] && !self.packing.is_stable(i as usize) {
+                    queued[i as usize] = true;
+                    next.push(i);
+                }
+            }
+            next.sort_unstable();
+            for &i in &next {
+                queued[i as usize] = false;
+            }
+            sweep = next;
+        }
+        Ok(())
+    }
+}
