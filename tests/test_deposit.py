@@ -13,6 +13,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import granjam
+from granjam import Model
 from granjam import BASE, NONE, RIGHT_WALL, LEFT_WALL
 
 PAPER_WIDTH = 24.78
@@ -100,7 +101,7 @@ DEGENERATE = {
 def test_degenerate_scenes_terminate_validly(name, delta):
     pos, width = DEGENERATE[name]
     for seed in range(5):
-        p = granjam.deposit(pos, width, delta=delta, seed=seed)
+        p = granjam.deposit(pos, width, seed=seed, model=Model(delta=delta))
         assert_valid_deposit(p)
 
 
@@ -120,7 +121,7 @@ def test_disk_on_tangent_pair_sits_in_the_notch():
 )
 def test_property_random_inputs_give_valid_deposits(n, width, packing, delta, seed):
     pos = granjam.random_initial(n, width, seed=seed % 1000, packing=packing)
-    assert_valid_deposit(granjam.deposit(pos, width, delta=delta, seed=seed))
+    assert_valid_deposit(granjam.deposit(pos, width, seed=seed, model=Model(delta=delta)))
 
 
 def test_same_seed_same_result_and_seed_matters():
@@ -148,11 +149,8 @@ BAD = [
     (dict(positions=[[1.0, 1.0], [1.5, 1.0]]), ValueError, "overlaps"),
     (dict(positions=[[0.2, 1.0]]), ValueError, "outside the box"),
     (dict(positions=[[1.0, 0.2]]), ValueError, "outside the box"),
-    (dict(delta=0.0), ValueError, "delta"),
-    (dict(delta=-1.0), ValueError, "delta"),
-    (dict(delta=float("nan")), ValueError, "delta"),
-    (dict(delta="0.1"), ValueError, "delta must be a number > 0 or one of"),  # strings name accuracy levels
-    (dict(delta=[0.1]), TypeError, "delta"),
+    (dict(model=0.01), TypeError, "model must be a granjam.Model"),
+    (dict(model={"delta": 0.01}), TypeError, "model must be a granjam.Model"),
     (dict(width=0.5), ValueError, "width"),
     (dict(width=float("inf")), ValueError, "width"),
     (dict(seed=-1), ValueError, "seed"),
@@ -163,7 +161,7 @@ BAD = [
 
 @pytest.mark.parametrize("kwargs,exc,match", BAD)
 def test_bad_input_raises_a_clear_error(kwargs, exc, match):
-    args = dict(positions=[[1.0, 3.0]], width=5.0, delta=0.01, seed=0) | kwargs
+    args = dict(positions=[[1.0, 3.0]], width=5.0, model=Model(delta=0.01), seed=0) | kwargs
     with pytest.raises(exc, match=match):
         granjam.deposit(**args)
 
@@ -192,11 +190,11 @@ def test_bad_packing_arrays():
 
 def test_move_cap_raises_naming_the_disk():
     with pytest.raises(granjam.DepositionStuckError, match="disk 0 made 11 moves"):
-        granjam.deposit([[1.0, 50.0]], 3.0, delta=0.01, max_moves_per_disk=10, kernel="plain")
+        granjam.deposit([[1.0, 50.0]], 3.0, max_moves_per_disk=10, model=Model(delta=0.01, kernel="plain"))
     # The fast kernel counts the steps of a lazy fall as moves: the cap is passed by a
     # whole lazy fall (one diameter, 100 steps here) before it is noticed.
     with pytest.raises(granjam.DepositionStuckError, match=r"disk 0 made 1\d\d moves \(cap 10\)"):
-        granjam.deposit([[1.0, 50.0]], 3.0, delta=0.01, max_moves_per_disk=10, kernel="fast")
+        granjam.deposit([[1.0, 50.0]], 3.0, max_moves_per_disk=10, model=Model(delta=0.01, kernel="fast"))
 
 
 def test_ctrl_c_interrupts_a_long_deposit():
@@ -205,7 +203,7 @@ def test_ctrl_c_interrupts_a_long_deposit():
     timer.start()
     start = time.perf_counter()
     with pytest.raises(KeyboardInterrupt):
-        granjam.deposit(pos, 30.0, delta=0.0005)
+        granjam.deposit(pos, 30.0, model=Model(delta=0.0005))
     assert time.perf_counter() - start < 5.0
     timer.join()
 

@@ -7,19 +7,20 @@ import numpy as np
 import pytest
 
 import granjam
+from granjam import Model
 from test_deposit import assert_valid_deposit
 
 
 @pytest.fixture(scope="module")
 def packings():
-    ens = granjam.steady_state(0.5, n=400, width=12.0, delta=0.01, equilibration_taps=4, production_taps=6, save_every=2, seed=3)
+    ens = granjam.steady_state(0.5, n=400, width=12.0, equilibration_taps=4, production_taps=6, save_every=2, seed=3, model=Model(delta=0.01))
     return ens.packings
 
 
 @pytest.mark.parametrize("aperture", [1.5, 2.0, 2.5, 3.0])
 def test_avalanche_size_is_the_number_of_disks_removed(packings, aperture):
     for i, p in enumerate(packings):
-        d = granjam.discharge(p, aperture, delta=0.01, seed=i)
+        d = granjam.discharge(p, aperture, seed=i, model=Model(delta=0.01))
         assert d.avalanche_size == len(d.exited) == len(p) - len(d.packing)
         assert sorted(np.concatenate([d.exited, d.kept]).tolist()) == list(range(len(p)))
         assert_valid_deposit(d.packing)
@@ -37,7 +38,7 @@ def test_avalanche_size_is_the_number_of_disks_removed(packings, aperture):
 
 
 def test_disks_over_the_opening_never_rest_on_the_base(packings):
-    d = granjam.discharge(packings[0], 3.0, delta=0.01)
+    d = granjam.discharge(packings[0], 3.0, model=Model(delta=0.01))
     pos, sup = d.packing.positions, d.packing.supports
     over = np.abs(pos[:, 0] - d.center) <= 1.5
     assert not np.any(over & (sup[:, 0] == granjam.BASE))
@@ -46,32 +47,32 @@ def test_disks_over_the_opening_never_rest_on_the_base(packings):
 def test_removing_the_blocking_arch_lets_flow_resume(packings):
     resumed = 0
     for i, p in enumerate(packings):
-        d = granjam.discharge(p, 2.0, delta=0.01, seed=i)
+        d = granjam.discharge(p, 2.0, seed=i, model=Model(delta=0.01))
         if not d.jammed:
             continue
-        after = granjam.discharge(d.packing, 2.0, delta=0.01, seed=i, remove=d.blocking_arch)
+        after = granjam.discharge(d.packing, 2.0, seed=i, remove=d.blocking_arch, model=Model(delta=0.01))
         assert after.avalanche_size + len(after.packing) + d.blocking_k == len(d.packing)
         resumed += after.avalanche_size > 0
     assert resumed >= 1
 
 
 def test_repeated_protocol_runs_avalanches_from_the_same_packing(packings):
-    runs = granjam.discharge_repeated(packings[0], 2.0, avalanches=5, delta=0.01, seed=1)
+    runs = granjam.discharge_repeated(packings[0], 2.0, avalanches=5, seed=1, model=Model(delta=0.01))
     assert 1 <= len(runs) <= 5
     total = sum(r.avalanche_size for r in runs) + sum(r.blocking_k for r in runs[:-1]) + len(runs[-1].packing)
     assert total == len(packings[0])
-    lowest = granjam.discharge_repeated(packings[0], 2.0, avalanches=3, delta=0.01, seed=1, break_with="lowest")
+    lowest = granjam.discharge_repeated(packings[0], 2.0, avalanches=3, seed=1, break_with="lowest", model=Model(delta=0.01))
     assert lowest[0].avalanche_size == runs[0].avalanche_size
 
 
 def test_opening_as_wide_as_the_box_empties_it(packings):
-    d = granjam.discharge(packings[0], packings[0].width, delta=0.01)
+    d = granjam.discharge(packings[0], packings[0].width, model=Model(delta=0.01))
     assert len(d.packing) == 0 and not d.jammed
 
 
 def test_wide_opening_drains_down_to_the_side_piles(packings):
     p = packings[0]
-    d = granjam.discharge(p, 8.0, delta=0.01)
+    d = granjam.discharge(p, 8.0, model=Model(delta=0.01))
     assert not d.jammed
     x = d.packing.positions[:, 0]
     assert np.all(np.abs(x - d.center) > 4.0)
@@ -80,15 +81,15 @@ def test_wide_opening_drains_down_to_the_side_piles(packings):
 
 
 def test_batch_matches_single_discharges_and_threads(packings):
-    a = granjam.discharges(packings, [2.0, 2.5], delta=0.01, seed=5, threads=1)
-    b = granjam.discharges(packings, [2.0, 2.5], delta=0.01, seed=5, threads=2)
+    a = granjam.discharges(packings, [2.0, 2.5], seed=5, threads=1, model=Model(delta=0.01))
+    b = granjam.discharges(packings, [2.0, 2.5], seed=5, threads=2, model=Model(delta=0.01))
     assert a.equals(b)
     assert len(a) == 2 * len(packings)
     assert np.all(a.loc[~a["jammed"], "k"] == 0)
 
 
 def test_jamming_table(packings):
-    ens = granjam.steady_state(0.5, n=200, width=8.0, delta=0.02, equilibration_taps=2, production_taps=4, save_every=2, seed=1)
+    ens = granjam.steady_state(0.5, n=200, width=8.0, equilibration_taps=2, production_taps=4, save_every=2, seed=1, model=Model(delta=0.02))
     t = granjam.jamming(ensemble=ens, apertures=[2.0, 3.0])
     assert list(t.columns[:3]) == ["gamma", "packing", "D"]
     assert len(t) == 4 and set(t["tap"]) == {4, 6}
@@ -105,7 +106,7 @@ def test_jamming_table(packings):
         (dict(aperture=2.0, center=-0.5), ValueError, "center"),
         (dict(aperture=2.0, center=100.0), ValueError, "center"),
         (dict(aperture="2"), TypeError, "aperture"),
-        (dict(aperture=2.0, delta=0.0), ValueError, "delta"),
+        (dict(aperture=2.0, model="plain"), TypeError, "model"),
     ],
 )
 def test_bad_discharge_input(packings, kwargs, exc, match):
@@ -120,11 +121,11 @@ def test_packing_that_is_not_deposited_is_rejected():
 
 
 def test_jamming_discharges_at_its_own_delta():
-    ens = granjam.steady_state(1.0, n=120, width=8.0, delta=0.02, equilibration_taps=2, production_taps=4, save_every=2, seed=3)
+    ens = granjam.steady_state(1.0, n=120, width=8.0, equilibration_taps=2, production_taps=4, save_every=2, seed=3, model=Model(delta=0.02))
     same = granjam.jamming(ensemble=ens, apertures=[2.5], seed=1)
-    coarse = granjam.jamming(ensemble=ens, apertures=[2.5], seed=1, discharge_delta="draft")
+    coarse = granjam.jamming(ensemble=ens, apertures=[2.5], seed=1, model=ens.model.replace(discharge_delta="draft"))
     assert (same["discharge_delta"] == 0.02).all() and (coarse["discharge_delta"] == 0.05).all()
-    direct = granjam.discharges(ens.packings, [2.5], delta=0.05, seed=1)
+    direct = granjam.discharges(ens.packings, [2.5], seed=1, model=Model(delta=0.05))
     assert coarse["s"].tolist() == direct["s"].tolist()
     with pytest.raises(ValueError, match="delta"):
-        granjam.jamming(ensemble=ens, apertures=[2.5], discharge_delta=-1.0)
+        granjam.jamming(ensemble=ens, apertures=[2.5], model=Model(discharge_delta=-1.0))

@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 import granjam
+from granjam import Model
 
-SMALL = dict(n=150, width=10.0, delta=0.02, equilibration_taps=20, production_taps=60, save_every=2, replicas=4, seed=5)
+SMALL = dict(n=150, width=10.0, equilibration_taps=20, production_taps=60, save_every=2, replicas=4, seed=5)
 
 
 def block_means(ens: granjam.Ensemble, column: str, block: int = 5) -> np.ndarray:
@@ -26,7 +27,7 @@ def z_score(a: np.ndarray, b: np.ndarray) -> float:
 @pytest.fixture(scope="module")
 def ensembles() -> dict[tuple[str, float], granjam.Ensemble]:
     return {
-        (kernel, gamma): granjam.steady_state(gamma, kernel=kernel, **SMALL)
+        (kernel, gamma): granjam.steady_state(gamma, **SMALL, model=Model(delta=0.02, kernel=kernel))
         for kernel in ("plain", "fast")
         for gamma in (1.0, 0.5)
     }
@@ -62,18 +63,18 @@ def test_fast_kernel_packings_are_valid_deposits(ensembles):
 
 def test_fast_discharges_leave_valid_packings_and_agree_with_plain(ensembles):
     packings = ensembles["fast", 1.0].packings
-    tables = {k: granjam.discharges(packings, [2.5], delta=0.02, seed=3, kernel=k) for k in ("plain", "fast")}
+    tables = {k: granjam.discharges(packings, [2.5], seed=3, model=Model(delta=0.02, kernel=k)) for k in ("plain", "fast")}
     for k, t in tables.items():
         assert (t["s"] >= 0).all()
     s_plain, s_fast = tables["plain"]["s"].to_numpy(), tables["fast"]["s"].to_numpy()
     assert abs(z_score(s_plain.astype(float), s_fast.astype(float))) < 3.0
-    r = granjam.discharge(packings[0], 2.5, delta=0.02, seed=1, kernel="fast")
+    r = granjam.discharge(packings[0], 2.5, seed=1, model=Model(delta=0.02, kernel="fast"))
     r.packing.check_deposited()
     assert r.avalanche_size == len(r.exited)
 
 
 def test_fast_kernel_is_reproducible_across_threads():
-    kwargs = dict(SMALL, replicas=3, production_taps=10, save_every=5, kernel="fast")
+    kwargs = dict(SMALL, replicas=3, production_taps=10, save_every=5, model=Model(delta=0.02, kernel="fast"))
     a = granjam.steady_state(1.0, threads=1, **kwargs)
     b = granjam.steady_state(1.0, threads=2, **kwargs)
     for p, q in zip(a.packings, b.packings):
@@ -84,27 +85,46 @@ def test_fast_kernel_is_reproducible_across_threads():
 def test_bad_kernel_names_and_combinations_are_value_errors():
     pos = granjam.random_initial(10, 5.0, seed=1)
     with pytest.raises(ValueError, match="kernel"):
-        granjam.deposit(pos, 5.0, kernel="turbo")
+        granjam.deposit(pos, 5.0, model=Model(kernel="turbo"))
     with pytest.raises(TypeError, match="kernel"):
-        granjam.deposit(pos, 5.0, kernel=1)
+        granjam.deposit(pos, 5.0, model=Model(kernel=1))
     with pytest.raises(ValueError, match="sweeps"):
-        granjam.deposit(pos, 5.0, kernel="fast", move_order="random")
-    # Without a kernel named, the random move order runs the plain kernel.
-    granjam.deposit(pos, 5.0, move_order="random").check_deposited()
+        granjam.deposit(pos, 5.0, model=Model(kernel="fast", move_order="random"))
+    # The default kernel is the fast one, so the random move order must name the plain one.
+    with pytest.raises(ValueError, match="kernel='plain'"):
+        Model(move_order="random")
+    granjam.deposit(pos, 5.0, model=Model(kernel="plain", move_order="random")).check_deposited()
 
 
 def test_accuracy_levels_pick_delta_everywhere():
     assert granjam.delta_for("paper") == 0.0062
     assert list(granjam.ACCURACY_LEVELS.values()) == sorted(granjam.ACCURACY_LEVELS.values(), reverse=True)
     pos = granjam.random_initial(40, 6.0, seed=2)
-    a = granjam.deposit(pos, 6.0, delta="draft", seed=1)
-    b = granjam.deposit(pos, 6.0, delta=granjam.delta_for("draft"), seed=1)
+    a = granjam.deposit(pos, 6.0, seed=1, model=Model(delta="draft"))
+    b = granjam.deposit(pos, 6.0, seed=1, model=Model(delta=granjam.delta_for("draft")))
     assert a == b
-    ens = granjam.steady_state(1.0, n=40, width=6.0, delta="standard", equilibration_taps=1, production_taps=2, save_every=1)
-    assert ens.params["delta"] == 0.02
+    ens = granjam.steady_state(1.0, n=40, width=6.0, equilibration_taps=1, production_taps=2, save_every=1, model=Model(delta="standard"))
+    assert ens.model.delta == 0.02
     with pytest.raises(ValueError, match="draft"):
-        granjam.deposit(pos, 6.0, delta="quick")
+        granjam.deposit(pos, 6.0, model=Model(delta="quick"))
     with pytest.raises(ValueError, match="accuracy"):
         granjam.delta_for("quick")
     with pytest.raises(TypeError):
         granjam.delta_for(0.1)
+
+
+VARIANTS = [dict(roll_arc="contact"), dict(mc_step="axes", mc_order="shuffled"), dict(mc_step="area", support_loss="fall")]
+
+
+@pytest.mark.parametrize("variant", VARIANTS, ids=lambda v: ",".join(f"{k}={x}" for k, x in v.items()))
+def test_fast_and_plain_kernels_agree_under_the_new_rule_variants(variant):
+    # The same block-mean comparison as above, at one tap intensity, for the rules added
+    # for the rule study: the fast kernel's guard gap scales with the longest move
+    # (a contact-arc roll turns the centre by 2 delta), so its invariant holds there too.
+    kw = dict(SMALL, replicas=2, production_taps=40)
+    runs = {k: granjam.steady_state(0.7, **kw, model=Model(delta=0.02, kernel=k, **variant)) for k in ("plain", "fast")}
+    for column in ("phi", "arches_per_particle"):
+        z = z_score(block_means(runs["plain"], column), block_means(runs["fast"], column))
+        assert abs(z) < 3.5, f"{column} under {variant}: fast and plain differ by {z:.1f} standard errors"
+    for p in runs["fast"].packings[::5]:
+        p.check_deposited()

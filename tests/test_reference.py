@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import granjam
+from granjam import Model
 
 reference = pytest.importorskip(
     "granjam.reference", reason="granjam.reference needs granjam.packing, which needs the built granjam._core"
@@ -19,10 +20,6 @@ from granjam.reference import Rng, geometry  # noqa: E402
 from granjam.reference.geometry import Hit, Roll, fall_to_contact, roll_to_contact, wrap  # noqa: E402
 
 
-@pytest.fixture(autouse=True)
-def plain_kernel(monkeypatch):
-    """The reference mirrors the plain kernel bit for bit: every call here runs it."""
-    monkeypatch.setattr(granjam._checks, "DEFAULT_KERNEL", "plain")
 
 
 try:
@@ -177,14 +174,14 @@ def test_wrap_is_fmod_based():
 
 
 def test_single_disk_lands_on_the_base():
-    p = reference.deposit([[2.0, 7.3]], 5.0, delta=0.0062, seed=0)
+    p = reference.deposit([[2.0, 7.3]], 5.0, seed=0, model=Model(delta=0.0062, kernel="plain"))
     p.check_deposited()
     assert p.positions.tolist() == [[2.0, 0.5]]
     assert p.supports.tolist() == [[BASE, NONE]]
 
 
 def test_disk_dropped_off_centre_rolls_off_and_lands_beside():
-    p = reference.deposit([[5.0, 0.5], [5.3, 4.0]], 10.0, delta=0.0062, seed=0)
+    p = reference.deposit([[5.0, 0.5], [5.3, 4.0]], 10.0, seed=0, model=Model(delta=0.0062, kernel="plain"))
     p.check_deposited()
     assert p.supports[1].tolist() == [BASE, NONE]
     assert abs(p.positions[1, 1] - 0.5) < 1e-12
@@ -194,7 +191,7 @@ def test_disk_dropped_off_centre_rolls_off_and_lands_beside():
 
 @pytest.mark.parametrize("x", [1.6, 1.55, 1.7])
 def test_disk_between_two_base_disks_rests_at_1_3(x):
-    p = reference.deposit([[1.0, 0.5], [2.2, 0.5], [x, 3.0]], 5.0, delta=0.0062, seed=3)
+    p = reference.deposit([[1.0, 0.5], [2.2, 0.5], [x, 3.0]], 5.0, seed=3, model=Model(delta=0.0062, kernel="plain"))
     p.check_deposited()
     assert abs(p.positions[2, 0] - 1.6) < 1e-9
     assert abs(p.positions[2, 1] - 1.3) < 1e-9
@@ -202,7 +199,7 @@ def test_disk_between_two_base_disks_rests_at_1_3(x):
 
 
 def test_disk_rolling_towards_a_wall_stops_against_it():
-    p = reference.deposit([[1.8, 0.5], [1.9, 3.0]], 3.0, delta=0.0062, seed=0)
+    p = reference.deposit([[1.8, 0.5], [1.9, 3.0]], 3.0, seed=0, model=Model(delta=0.0062, kernel="plain"))
     p.check_deposited()
     assert p.supports[1].tolist() == [0, RIGHT_WALL]
     assert p.positions[1, 0] == 2.5
@@ -211,7 +208,7 @@ def test_disk_rolling_towards_a_wall_stops_against_it():
 
 @pytest.mark.parametrize("seed", range(8))
 def test_disk_exactly_above_its_support_falls_off_one_side(seed):
-    p = reference.deposit([[5.0, 0.5], [5.0, 3.0]], 10.0, delta=0.0062, seed=seed)
+    p = reference.deposit([[5.0, 0.5], [5.0, 3.0]], 10.0, seed=seed, model=Model(delta=0.0062, kernel="plain"))
     p.check_deposited()
     assert p.supports[1].tolist() == [BASE, NONE]
     assert abs(p.positions[1, 0] - 5.0) > 0.999
@@ -219,25 +216,25 @@ def test_disk_exactly_above_its_support_falls_off_one_side(seed):
 
 def test_column_one_diameter_wide_stacks():
     positions = [[0.5, 0.5 + 1.5 * k] for k in range(6)]
-    p = reference.deposit(positions, 1.0, delta=0.05, seed=1)
+    p = reference.deposit(positions, 1.0, seed=1, model=Model(delta=0.05, kernel="plain"))
     p.check_deposited()
     assert np.allclose(np.sort(p.positions[:, 1]), 0.5 + np.arange(6), atol=1e-9, rtol=0)
 
 
 def test_move_cap_names_the_stuck_disk():
     with pytest.raises(reference.DepositionStuckError, match=r"disk 0 made 101 moves \(cap 100\)"):
-        reference.deposit([[2.0, 40.0]], 5.0, delta=0.01, seed=0, max_moves_per_disk=100)
+        reference.deposit([[2.0, 40.0]], 5.0, seed=0, max_moves_per_disk=100, model=Model(delta=0.01, kernel="plain"))
 
 
 def test_stats_count_the_moves():
-    p, stats = reference.deposit([[2.0, 2.5]], 5.0, delta=0.5, seed=0, stats=True)
+    p, stats = reference.deposit([[2.0, 2.5]], 5.0, seed=0, stats=True, model=Model(delta=0.5, kernel="plain"))
     assert p.positions.tolist() == [[2.0, 0.5]]
     # Falls of 0.5 to y = 2.0, 1.5, 1.0, 0.5 (the last one meets the base), one per sweep.
     assert stats == {"moves": 4, "falls": 4, "lazy_falls": 0, "rolls": 0, "zero_moves": 0, "sweeps": 4, "max_moves_of_a_disk": 4}
 
 
 def test_no_disks():
-    p = reference.deposit(np.empty((0, 2)), 5.0)
+    p = reference.deposit(np.empty((0, 2)), 5.0, model=Model(kernel="plain"))
     assert len(p) == 0 and p.supports.shape == (0, 2)
 
 
@@ -248,10 +245,8 @@ def test_no_disks():
         ({"seed": 2**64}, ValueError),
         ({"seed": 1.5}, TypeError),
         ({"seed": "0"}, TypeError),
-        ({"delta": 0.0}, ValueError),
-        ({"delta": -0.1}, ValueError),
-        ({"delta": math.nan}, ValueError),
-        ({"delta": math.inf}, ValueError),
+        ({"model": Model(delta=0.1)}, ValueError),  # the fast kernel: the reference runs only the plain one
+        ({"model": 0.1}, TypeError),
         ({"width": 0.5}, ValueError),
         ({"positions": [[1.0, 1.0], [1.5, 1.0]]}, ValueError),  # overlap
         ({"positions": [[4.6, 1.0]]}, ValueError),  # outside the box
@@ -262,7 +257,7 @@ def test_no_disks():
     ],
 )
 def test_rejects_bad_arguments(kwargs, error):
-    args = {"positions": [[2.0, 3.0]], "width": 5.0, "delta": 0.1, "seed": 0} | kwargs
+    args = {"positions": [[2.0, 3.0]], "width": 5.0, "model": Model(delta=0.1, kernel="plain"), "seed": 0} | kwargs
     positions, width = args.pop("positions"), args.pop("width")
     with pytest.raises(error):
         reference.deposit(positions, width, **args)
@@ -286,8 +281,8 @@ def _assert_same(rust, ref):
 def test_rust_and_reference_deposit_the_same_packing(n, seed):
     width = 6.0 if seed % 2 == 0 else 8.0
     positions = random_initial(n, width, seed=seed, packing=0.3)
-    rust = rust_deposit(positions, width, delta=0.02, seed=seed)
-    ref = reference.deposit(positions, width, delta=0.02, seed=seed)
+    rust = rust_deposit(positions, width, seed=seed, model=Model(delta=0.02, kernel="plain"))
+    ref = reference.deposit(positions, width, seed=seed, model=Model(delta=0.02, kernel="plain"))
     _assert_same(rust, ref)
 
 
@@ -296,8 +291,8 @@ def test_rust_and_reference_deposit_the_same_packing(n, seed):
 def test_rust_and_reference_walk_the_same_path(delta, seed):
     """Also the move counts agree: the two kernels make the same moves in the same order."""
     positions = random_initial(30, 7.3, seed=seed % 1000, packing=0.35)
-    rust, rust_stats = rust_deposit(positions, 7.3, delta=delta, seed=seed, stats=True)
-    ref, ref_stats = reference.deposit(positions, 7.3, delta=delta, seed=seed, stats=True)
+    rust, rust_stats = rust_deposit(positions, 7.3, seed=seed, stats=True, model=Model(delta=delta, kernel="plain"))
+    ref, ref_stats = reference.deposit(positions, 7.3, seed=seed, stats=True, model=Model(delta=delta, kernel="plain"))
     _assert_same(rust, ref)
     assert rust_stats == ref_stats
 
@@ -317,8 +312,8 @@ _LEVEL_PIVOT_CASES = [
 @pytest.mark.parametrize("n, width, packing, placement_seed, seed", _LEVEL_PIVOT_CASES)
 def test_rust_and_reference_agree_when_a_disk_comes_level_with_its_pivot(n, width, packing, placement_seed, seed):
     positions = random_initial(n, width, seed=placement_seed, packing=packing)
-    rust, rust_stats = rust_deposit(positions, width, delta=0.0062, seed=seed, stats=True)
-    ref, ref_stats = reference.deposit(positions, width, delta=0.0062, seed=seed, stats=True)
+    rust, rust_stats = rust_deposit(positions, width, seed=seed, stats=True, model=Model(delta=0.0062, kernel="plain"))
+    ref, ref_stats = reference.deposit(positions, width, seed=seed, stats=True, model=Model(delta=0.0062, kernel="plain"))
     _assert_same(rust, ref)
     assert rust_stats == ref_stats
 
@@ -328,8 +323,8 @@ def test_rust_and_reference_agree_when_a_disk_comes_level_with_its_pivot(n, widt
 def test_rust_and_reference_agree_at_the_paper_step(n, width):
     """The paper's δ = 0.0062, in an open box and in a narrow one (many wall contacts)."""
     positions = random_initial(n, width, seed=n, packing=0.35)
-    rust, rust_stats = rust_deposit(positions, width, delta=0.0062, seed=n, stats=True)
-    ref, ref_stats = reference.deposit(positions, width, delta=0.0062, seed=n, stats=True)
+    rust, rust_stats = rust_deposit(positions, width, seed=n, stats=True, model=Model(delta=0.0062, kernel="plain"))
+    ref, ref_stats = reference.deposit(positions, width, seed=n, stats=True, model=Model(delta=0.0062, kernel="plain"))
     _assert_same(rust, ref)
     assert rust_stats == ref_stats
 
@@ -349,8 +344,8 @@ _SCENES = {
 @pytest.mark.parametrize("seed", [0, 1, 7])
 def test_rust_and_reference_agree_on_hand_built_scenes(scene, seed):
     positions, width = _SCENES[scene]
-    rust, rust_stats = rust_deposit(positions, width, delta=0.05, seed=seed, stats=True)
-    ref, ref_stats = reference.deposit(positions, width, delta=0.05, seed=seed, stats=True)
+    rust, rust_stats = rust_deposit(positions, width, seed=seed, stats=True, model=Model(delta=0.05, kernel="plain"))
+    ref, ref_stats = reference.deposit(positions, width, seed=seed, stats=True, model=Model(delta=0.05, kernel="plain"))
     _assert_same(rust, ref)
     assert rust_stats == ref_stats
 
@@ -358,8 +353,8 @@ def test_rust_and_reference_agree_on_hand_built_scenes(scene, seed):
 @requires_rust
 def test_rust_and_reference_agree_on_the_move_cap():
     with pytest.raises(reference.DepositionStuckError) as ref_error:
-        reference.deposit([[2.0, 40.0]], 5.0, delta=0.01, seed=0, max_moves_per_disk=100)
+        reference.deposit([[2.0, 40.0]], 5.0, seed=0, max_moves_per_disk=100, model=Model(delta=0.01, kernel="plain"))
     with pytest.raises(Exception) as rust_error:
-        rust_deposit([[2.0, 40.0]], 5.0, delta=0.01, seed=0, max_moves_per_disk=100)
+        rust_deposit([[2.0, 40.0]], 5.0, seed=0, max_moves_per_disk=100, model=Model(delta=0.01, kernel="plain"))
     assert type(ref_error.value) is type(rust_error.value)
     assert "disk 0 made 101 moves (cap 100)" in str(rust_error.value)

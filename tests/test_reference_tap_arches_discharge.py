@@ -19,17 +19,14 @@ reference = pytest.importorskip(
     "granjam.reference", reason="granjam.reference needs granjam.packing, which needs the built granjam._core"
 )
 import granjam  # noqa: E402
+from granjam import Model  # noqa: E402
 from granjam import _core  # noqa: E402
-from granjam.discharging import discharge as rust_discharge  # noqa: E402
+from granjam.discharge import discharge as rust_discharge  # noqa: E402
 from granjam.packing import BASE, NONE, RIGHT_WALL, Packing  # noqa: E402
 from granjam.reference.deposition import move_cap, run_deposition  # noqa: E402
 from granjam.reference.rng import MASK64, Rng  # noqa: E402
 
 
-@pytest.fixture(autouse=True)
-def plain_kernel(monkeypatch):
-    """The reference mirrors the plain kernel bit for bit: every call here runs it."""
-    monkeypatch.setattr(granjam._checks, "DEFAULT_KERNEL", "plain")
 
 
 RULES = [(order, loss) for order in ("sweeps", "random") for loss in ("keep", "fall")]
@@ -72,8 +69,8 @@ def deposited(n: int, width: float, delta: float, seed: int) -> Packing:
     """A Rust deposit (checked against the reference), the common input of the
     discharges so that both kernels start from the very same packing."""
     positions = granjam.random_initial(n, width, seed=seed, packing=0.35)
-    rust = granjam.deposit(positions, width, delta, seed)
-    assert_same_packing(rust, reference.deposit(positions, width, delta, seed))
+    rust = granjam.deposit(positions, width, seed=seed, model=Model(delta=delta, kernel="plain"))
+    assert_same_packing(rust, reference.deposit(positions, width, seed=seed, model=Model(delta=delta, kernel="plain")))
     return rust
 
 
@@ -86,9 +83,9 @@ def deposited(n: int, width: float, delta: float, seed: int) -> Packing:
 @pytest.mark.parametrize("n, width, seed", [(12, 6.0, 0), (25, 8.0, 1), (40, 6.0, 2), (40, 8.0, 2**64 - 1)])
 def test_deposit_with_each_rule_combination(move_order, support_loss, n, width, seed):
     positions = granjam.random_initial(n, width, seed=seed % 1000, packing=0.3)
-    kwargs = dict(move_order=move_order, support_loss=support_loss, stats=True)
-    rust, rust_stats = granjam.deposit(positions, width, 0.02, seed, **kwargs)
-    ref, ref_stats = reference.deposit(positions, width, 0.02, seed, **kwargs)
+    model = Model(delta=0.02, kernel="plain", move_order=move_order, support_loss=support_loss)
+    rust, rust_stats = granjam.deposit(positions, width, model, seed, stats=True)
+    ref, ref_stats = reference.deposit(positions, width, model, seed, stats=True)
     assert_same_packing(rust, ref)
     assert ref_stats == rust_stats  # the same moves, in the same order
     if move_order == "random":
@@ -109,9 +106,9 @@ _SCENES = {
 def test_hand_built_scenes_with_each_rule_combination(scene, move_order, support_loss):
     positions, width = _SCENES[scene]
     for seed in (0, 7):
-        kwargs = dict(move_order=move_order, support_loss=support_loss, stats=True)
-        rust, rust_stats = granjam.deposit(positions, width, 0.05, seed, **kwargs)
-        ref, ref_stats = reference.deposit(positions, width, 0.05, seed, **kwargs)
+        model = Model(delta=0.05, kernel="plain", move_order=move_order, support_loss=support_loss)
+        rust, rust_stats = granjam.deposit(positions, width, model, seed, stats=True)
+        ref, ref_stats = reference.deposit(positions, width, model, seed, stats=True)
         assert_same_packing(rust, ref)
         assert ref_stats == rust_stats
 
@@ -130,7 +127,7 @@ def test_disk_balanced_on_pivot_between_touching_neighbours_settles(seed):
     positions = [(5.0, 0.5), top, polar(-20.0), polar(170.0)]
     # The neighbours are pinned (marked stable) so only the balanced disk moves.
     supports = [[BASE, NONE], [0, NONE], [BASE, NONE], [BASE, NONE]]
-    stats = run_deposition(positions, supports, 10.0, 0.0062, Rng(seed))
+    stats = run_deposition(positions, supports, 10.0, 0.0062, Rng(seed), Model(kernel="plain"))
     assert stats["moves"] <= 2, stats
     assert positions[1] == top
     assert supports[1][0] == 0 and supports[1][1] in (2, 3), supports[1]
@@ -145,12 +142,16 @@ def test_move_cap_saturates():
     assert move_cap(7.0, 0.1, max_moves_per_disk=3) == 3
 
 
-@pytest.mark.parametrize("kwargs", [{"move_order": "lowest"}, {"support_loss": "re-derive"}, {"move_order": 1}])
-def test_deposit_rejects_unknown_rules_like_the_core(kwargs):
+@pytest.mark.parametrize("model", [Model(delta=0.1), {"delta": 0.1}, 0.1])
+def test_deposit_rejects_what_the_core_rejects(model):
+    # Unknown rule names are the Model's to refuse (tests/test_model.py); the reference
+    # refuses a model for another kernel, and both refuse what is not a Model.
     for kernel in (granjam.deposit, reference.deposit):
+        if kernel is granjam.deposit and isinstance(model, Model):
+            continue
         with pytest.raises((TypeError, ValueError)) as error:
-            kernel([[2.0, 3.0]], 5.0, 0.1, 0, **kwargs)
-        assert type(error.value) is (TypeError if kwargs.get("move_order") == 1 else ValueError)
+            kernel([[2.0, 3.0]], 5.0, model, 0)
+        assert type(error.value) is (ValueError if isinstance(model, Model) else TypeError)
 
 
 # ---------------------------------------------------------------------------
@@ -164,15 +165,15 @@ def test_deposit_rejects_unknown_rules_like_the_core(kwargs):
 def test_chained_taps(gamma, scale_from, seed):
     n, width, delta = (30, 6.0, 0.05) if seed == 0 else (50, 7.5, 0.03)
     positions = granjam.random_initial(n, width, seed=seed, packing=0.3)
-    rust = granjam.deposit(positions, width, delta, seed)
-    ref = reference.deposit(positions, width, delta, seed)
+    rust = granjam.deposit(positions, width, seed=seed, model=Model(delta=delta, kernel="plain"))
+    ref = reference.deposit(positions, width, seed=seed, model=Model(delta=delta, kernel="plain"))
     assert_same_packing(rust, ref)
     assert_same_arches(rust, ref)
     for k in range(3):
         # Each kernel taps its own previous result: the chains must not drift apart.
-        kwargs = dict(delta=delta, seed=100 * seed + k, scale_from=scale_from)
-        rust = granjam.tap(rust, gamma, **kwargs)
-        ref = reference.tap(ref, gamma, **kwargs)
+        model = Model(delta=delta, scale_from=scale_from, kernel="plain")
+        rust = granjam.tap(rust, gamma, model=model, seed=100 * seed + k)
+        ref = reference.tap(ref, gamma, model=model, seed=100 * seed + k)
         assert_same_packing(rust, ref)
         assert_same_arches(rust, ref)
 
@@ -180,12 +181,12 @@ def test_chained_taps(gamma, scale_from, seed):
 @pytest.mark.parametrize("move_order, support_loss", RULES)
 def test_taps_with_each_rule_combination(move_order, support_loss):
     positions = granjam.random_initial(40, 7.0, seed=3, packing=0.3)
-    rust = granjam.deposit(positions, 7.0, 0.04, 3, move_order=move_order, support_loss=support_loss)
-    ref = reference.deposit(positions, 7.0, 0.04, 3, move_order=move_order, support_loss=support_loss)
+    rust = granjam.deposit(positions, 7.0, seed=3, model=Model(delta=0.04, move_order=move_order, support_loss=support_loss, kernel="plain"))
+    ref = reference.deposit(positions, 7.0, seed=3, model=Model(delta=0.04, move_order=move_order, support_loss=support_loss, kernel="plain"))
     for k, gamma in enumerate([0.5, 1.0]):
-        kwargs = dict(delta=0.04, seed=k, move_order=move_order, support_loss=support_loss, mc_loops=10)
-        rust = granjam.tap(rust, gamma, **kwargs)
-        ref = reference.tap(ref, gamma, **kwargs)
+        model = Model(delta=0.04, move_order=move_order, support_loss=support_loss, mc_loops=10, kernel="plain")
+        rust = granjam.tap(rust, gamma, model=model, seed=k)
+        ref = reference.tap(ref, gamma, model=model, seed=k)
         assert_same_packing(rust, ref)
         assert_same_arches(rust, ref)
 
@@ -196,29 +197,32 @@ def test_tap_walks_the_same_path():
 
     packing = deposited(40, 6.0, 0.05, 8)
     amplitude = 1.0 + 0.7**2
-    _, _, rust_stats = _core.tap(packing.positions, 6.0, amplitude, 20, 0.05, 0.0, 9, "sweeps", "keep")
+    model = Model(delta=0.05, kernel="plain")
+    _, _, rust_stats = _core.tap(packing.positions, 6.0, amplitude, model.to_dict(), 9)
     positions = [tuple(p) for p in packing.positions.tolist()]
     supports = packing.supports.tolist()
-    ref_stats = tap_in_place(positions, supports, 6.0, amplitude, 20, 0.0, 0.05, Rng(9))
+    ref_stats = tap_in_place(positions, supports, 6.0, amplitude, model, Rng(9))
     assert ref_stats == dict(rust_stats)
     assert ref_stats["mc_accepted"] > 0 and ref_stats["mc_rejected"] > 0
 
 
 def test_tap_by_amplitude_without_mc_loops_and_bad_arguments():
     packing = deposited(30, 6.0, 0.05, 5)
-    for kwargs in [dict(amplitude=1.3), dict(amplitude=1.8, mc_loops=0)]:
-        assert_same_packing(granjam.tap(packing, delta=0.05, **kwargs), reference.tap(packing, delta=0.05, **kwargs))
+    for amplitude, loops in [(1.3, 20), (1.8, 0)]:
+        model = Model(delta=0.05, kernel="plain", mc_loops=loops)
+        assert_same_packing(
+            granjam.tap(packing, amplitude=amplitude, model=model), reference.tap(packing, amplitude=amplitude, model=model)
+        )
     bad = [
         ((packing,), {}),  # neither gamma nor amplitude
         ((packing, 0.5), {"amplitude": 1.2}),  # both
         ((packing, -0.5), {}),
         ((packing,), {"amplitude": 1.0}),
-        ((packing, 0.5), {"scale_from": 0.6}),
-        ((packing, 0.5), {"delta": 0.0}),
-        ((packing, 0.5), {"move_order": "lowest"}),
+        ((packing, 0.5), {"model": "plain"}),
         ((packing.positions, 0.5), {}),
     ]
     for args, kwargs in bad:
+        kwargs = {"model": Model(kernel="plain")} | kwargs
         with pytest.raises((TypeError, ValueError)) as rust_error:
             granjam.tap(*args, **kwargs)
         with pytest.raises((TypeError, ValueError)) as ref_error:
@@ -258,8 +262,8 @@ def test_arches_of_hand_built_packings():
 @pytest.mark.parametrize("n, seed", [(60, 0), (60, 1), (90, 2), (120, 3)])
 def test_discharge(n, seed, aperture):
     packing = deposited(n, 8.0, 0.03, seed)
-    rust = rust_discharge(packing, aperture, delta=0.03, seed=seed + 1)
-    ref = reference.discharge(packing, aperture, delta=0.03, seed=seed + 1)
+    rust = rust_discharge(packing, aperture, seed=seed + 1, model=Model(delta=0.03, kernel="plain"))
+    ref = reference.discharge(packing, aperture, seed=seed + 1, model=Model(delta=0.03, kernel="plain"))
     assert_same_discharge(rust, ref)
     assert ref.avalanche_size + len(ref.packing) == n
     assert ref.jammed == (ref.blocking_k > 0)
@@ -269,9 +273,9 @@ def test_discharge(n, seed, aperture):
 @pytest.mark.parametrize("aperture, center", [(2.0, None), (2.5, 3.1)])
 def test_discharge_with_each_rule_combination(move_order, support_loss, aperture, center):
     packing = deposited(80, 8.0, 0.03, 4)
-    kwargs = dict(delta=0.03, seed=5, move_order=move_order, support_loss=support_loss)
+    model = Model(delta=0.03, move_order=move_order, support_loss=support_loss, kernel="plain")
     assert_same_discharge(
-        rust_discharge(packing, aperture, center, **kwargs), reference.discharge(packing, aperture, center, **kwargs)
+        rust_discharge(packing, aperture, center, model, 5), reference.discharge(packing, aperture, center, model, 5)
     )
 
 
@@ -282,8 +286,8 @@ def test_discharge_after_removing_the_blocking_arch(n, seed, aperture):
     rust_remove = ref_remove = ()
     jams = 0
     for k in range(4):
-        rust = rust_discharge(rust_packing, aperture, delta=0.03, seed=k, remove=rust_remove)
-        ref = reference.discharge(ref_packing, aperture, delta=0.03, seed=k, remove=ref_remove)
+        rust = rust_discharge(rust_packing, aperture, seed=k, remove=rust_remove, model=Model(delta=0.03, kernel="plain"))
+        ref = reference.discharge(ref_packing, aperture, seed=k, remove=ref_remove, model=Model(delta=0.03, kernel="plain"))
         assert_same_discharge(rust, ref)
         if not ref.jammed:
             break
@@ -296,8 +300,8 @@ def test_discharge_after_removing_the_blocking_arch(n, seed, aperture):
 def test_discharge_removing_disks_in_any_order_and_repeated():
     packing = deposited(60, 8.0, 0.03, 0)
     for remove in ([17, 3, 3, 40], np.array([5, 0], dtype=np.int32), [59]):
-        rust = rust_discharge(packing, 2.0, delta=0.03, seed=2, remove=remove)
-        ref = reference.discharge(packing, 2.0, delta=0.03, seed=2, remove=remove)
+        rust = rust_discharge(packing, 2.0, seed=2, remove=remove, model=Model(delta=0.03, kernel="plain"))
+        ref = reference.discharge(packing, 2.0, seed=2, remove=remove, model=Model(delta=0.03, kernel="plain"))
         assert_same_discharge(rust, ref)
         gone = set(np.unique(remove).tolist())
         assert not gone & set(ref.kept.tolist()) and not gone & set(ref.exited.tolist())
@@ -307,14 +311,14 @@ def test_discharge_removing_disks_in_any_order_and_repeated():
 def test_discharge_hand_built():
     # A disk on two base disks whose centres are outside a gap of width 1 blocks it.
     single = Packing([[1.0, 0.5], [2.2, 0.5], [1.6, 1.3]], [[BASE, NONE], [BASE, NONE], [0, 1]], 5.0)
-    rust = rust_discharge(single, 1.0, 1.6, delta=0.01)
-    ref = reference.discharge(single, 1.0, 1.6, delta=0.01)
+    rust = rust_discharge(single, 1.0, 1.6, model=Model(delta=0.01, kernel="plain"))
+    ref = reference.discharge(single, 1.0, 1.6, model=Model(delta=0.01, kernel="plain"))
     assert_same_discharge(rust, ref)
     assert ref.avalanche_size == 0 and ref.jammed and ref.blocking_arch.tolist() == [2]
     # An opening as wide as the box empties it (but for a disk or two held by the walls).
     packing = deposited(60, 8.0, 0.03, 2)
-    rust = rust_discharge(packing, 8.0, delta=0.03)
-    ref = reference.discharge(packing, 8.0, delta=0.03)
+    rust = rust_discharge(packing, 8.0, model=Model(delta=0.03, kernel="plain"))
+    ref = reference.discharge(packing, 8.0, model=Model(delta=0.03, kernel="plain"))
     assert_same_discharge(rust, ref)
     assert len(ref.packing) <= 2
 
@@ -326,14 +330,14 @@ def test_discharge_rejects_what_the_core_rejects():
         ((packing, 0.0), {}),
         ((packing, math.nan), {}),
         ((packing, 2.0, 9.0), {}),
-        ((packing, 2.0), {"delta": -1.0}),
+        ((packing, 2.0), {"model": 0.03}),
         ((packing, 2.0), {"remove": [30]}),
         ((packing, 2.0), {"remove": [1.5]}),
-        ((packing, 2.0), {"support_loss": "nope"}),
         ((loose, 2.0), {}),
         ((packing.positions, 2.0), {}),
     ]
     for args, kwargs in bad:
+        kwargs = {"model": Model(kernel="plain")} | kwargs
         with pytest.raises((TypeError, ValueError)) as rust_error:
             rust_discharge(*args, **kwargs)
         with pytest.raises((TypeError, ValueError)) as ref_error:
@@ -349,17 +353,17 @@ def test_discharge_rejects_what_the_core_rejects():
 def test_taps_and_discharges_at_the_paper_step():
     """δ = 0.0062 (the default of every entry point): many more, smaller moves."""
     positions = granjam.random_initial(40, 6.0, seed=11, packing=0.35)
-    rust, ref = granjam.deposit(positions, 6.0, seed=11), reference.deposit(positions, 6.0, seed=11)
+    rust, ref = granjam.deposit(positions, 6.0, seed=11, model=Model(kernel="plain")), reference.deposit(positions, 6.0, seed=11, model=Model(kernel="plain"))
     assert_same_packing(rust, ref)
     for k, gamma in enumerate([1.414, 0.5]):
-        rust, ref = granjam.tap(rust, gamma, seed=k), reference.tap(ref, gamma, seed=k)
+        rust, ref = granjam.tap(rust, gamma, seed=k, model=Model(kernel="plain")), reference.tap(ref, gamma, seed=k, model=Model(kernel="plain"))
         assert_same_packing(rust, ref)
         assert_same_arches(rust, ref)
     for seed in (12, 13):
         packing = deposited(70, 8.0, 0.0062, seed)
         for aperture in (2.0, 2.5, 3.0):
             assert_same_discharge(
-                rust_discharge(packing, aperture, seed=seed), reference.discharge(packing, aperture, seed=seed)
+                rust_discharge(packing, aperture, seed=seed, model=Model(kernel="plain")), reference.discharge(packing, aperture, seed=seed, model=Model(kernel="plain"))
             )
 
 

@@ -6,11 +6,13 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+import json
+
 import pandas as pd
 
-from granjam import cli, reproduce
+from granjam import Model, cli, reproduce
 
-TINY = dict(n=150, width=8.0, delta=0.03, equilibration_taps=2, production_taps=4, save_every=2, seed=1)
+TINY = dict(n=150, width=8.0, model=Model(delta=0.03), equilibration_taps=2, production_taps=4, save_every=2, seed=1)
 
 
 def test_run_gamma_and_report(tmp_path):
@@ -30,6 +32,8 @@ def test_run_gamma_and_report(tmp_path):
     for name in ["fig1_packing_before_after", "fig2_phi_vs_gamma", "fig5_mean_s_vs_gamma", "fig8_span_distributions"]:
         assert (tmp_path / f"{name}.png").stat().st_size > 1000
     assert len(reproduce.load_packings(tmp_path / "gamma_0.447")) == 2
+    meta = json.loads((tmp_path / "gamma_1" / "meta.json").read_text())
+    assert Model.from_dict(meta["model"]) == Model(delta=0.03) and meta["model_key"] == Model(delta=0.03).key
 
 
 def test_paper_table1_long_form():
@@ -46,3 +50,16 @@ def test_cli_demo(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "deposited 120 disks" in printed and "packing fraction" in printed
     assert out.stat().st_size > 1000
+
+
+def test_cli_model_options(tmp_path, capsys):
+    # `granjam model` prints the defaults as TOML; --model and --set build the same Model.
+    assert cli.main(["model"]) == 0
+    assert Model.from_toml(capsys.readouterr().out) == Model()
+    path = tmp_path / "m.toml"
+    path.write_text(Model(kernel="plain", mc_loops=30).to_toml())
+    assert cli.main(["model", "--model", str(path), "--set", "mc_step=axes", "--set", "discharge_delta=draft"]) == 0
+    assert Model.from_toml(capsys.readouterr().out) == Model(kernel="plain", mc_loops=30, mc_step="axes", discharge_delta=0.05)
+    out = tmp_path / "p.png"
+    assert cli.main(["demo", "--n", "60", "--width", "6", "--delta", "draft", "--set", "kernel=plain", "--out", str(out)]) == 0
+    assert "delta=0.05" in capsys.readouterr().out

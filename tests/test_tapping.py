@@ -6,13 +6,14 @@ import numpy as np
 import pytest
 
 import granjam
+from granjam import Model
 from test_deposit import assert_valid_deposit
 
 
 @pytest.fixture(scope="module")
 def deposit_300():
     pos = granjam.random_initial(300, 10.0, seed=1)
-    return granjam.deposit(pos, 10.0, delta=0.01, seed=1)
+    return granjam.deposit(pos, 10.0, seed=1, model=Model(delta=0.01))
 
 
 @pytest.mark.parametrize("gamma", [0.173, 0.447, 1.0, 1.414])
@@ -20,20 +21,20 @@ def deposit_300():
 def test_taps_leave_valid_deposits(deposit_300, gamma, scale_from):
     p = deposit_300
     for seed in range(3):
-        p = granjam.tap(p, gamma=gamma, delta=0.01, seed=seed, scale_from=scale_from)
+        p = granjam.tap(p, gamma=gamma, seed=seed, model=Model(delta=0.01, scale_from=scale_from))
         assert len(p) == 300
         assert_valid_deposit(p)
 
 
 def test_gamma_and_amplitude_are_the_same_tap(deposit_300):
-    a = granjam.tap(deposit_300, gamma=0.5, delta=0.01, seed=3)
-    b = granjam.tap(deposit_300, amplitude=1.25, delta=0.01, seed=3)
+    a = granjam.tap(deposit_300, gamma=0.5, seed=3, model=Model(delta=0.01))
+    b = granjam.tap(deposit_300, amplitude=1.25, seed=3, model=Model(delta=0.01))
     assert a == b
 
 
 def test_zero_mc_loops_and_weak_taps_change_little(deposit_300):
     # A gentle tap without disordering lets the disks fall back almost in place.
-    p = granjam.tap(deposit_300, gamma=0.05, mc_loops=0, delta=0.01, seed=0)
+    p = granjam.tap(deposit_300, gamma=0.05, seed=0, model=Model(mc_loops=0, delta=0.01))
     assert np.median(np.abs(p.positions[:, 0] - deposit_300.positions[:, 0])) < 0.05
 
 
@@ -45,8 +46,7 @@ def test_zero_mc_loops_and_weak_taps_change_little(deposit_300):
         (dict(gamma=0.0), ValueError, "gamma"),
         (dict(gamma=float("nan")), ValueError, "gamma"),
         (dict(gamma=0.3, amplitude=1.09), ValueError, "exactly one"),
-        (dict(gamma=0.3, mc_loops=-1), ValueError, "mc_loops"),
-        (dict(gamma=0.3, scale_from=0.7), ValueError, "scale_from"),
+        (dict(gamma=0.3, model=0.7), TypeError, "model"),
         (dict(gamma="0.3"), TypeError, "gamma"),
     ],
 )
@@ -55,7 +55,7 @@ def test_bad_tap_parameters(deposit_300, kwargs, exc, match):
         granjam.tap(deposit_300, **kwargs)
 
 
-SMALL = dict(n=150, width=8.0, delta=0.02, equilibration_taps=3, production_taps=6, save_every=2, mc_loops=5, margin=1.0)
+SMALL = dict(n=150, width=8.0, equilibration_taps=3, production_taps=6, save_every=2, margin=1.0, model=Model(delta=0.02, mc_loops=5))
 
 
 def test_steady_state_shapes_and_series():
@@ -66,6 +66,8 @@ def test_steady_state_shapes_and_series():
     assert len(ens.series) == 3 * 10
     assert set(ens.series["phase"]) == {"initial", "equilibration", "production"}
     assert ens.gamma == pytest.approx(0.5)
+    assert ens.model == Model(delta=0.02, mc_loops=5) and ens.protocol.replicas == 3
+    assert "packings=9" in repr(ens) and len(repr(ens)) < 200  # a short repr, not every packing
     for p in ens.packings:
         assert_valid_deposit(p)
         assert p.positions.dtype == np.float64 and p.supports.dtype == np.int64
@@ -105,3 +107,14 @@ def test_bad_steady_state_parameters(kwargs, match):
     args = dict(SMALL, gamma=0.5) | kwargs
     with pytest.raises(ValueError, match=match):
         granjam.steady_state(**args)
+
+
+def test_steady_state_warns_when_phi_cannot_be_measured():
+    # A box too small for the bulk window: phi is NaN in every row, and the call says so.
+    with pytest.warns(RuntimeWarning, match="phi could not be measured"):
+        ens = granjam.steady_state(1.0, n=10, width=5.0, equilibration_taps=2, production_taps=4, save_every=2, model=Model(delta=0.05))
+    assert ens.series["phi"].isna().all()
+    with pytest.raises(ValueError):
+        granjam.packing_fraction(ens.packings[0])
+    with pytest.warns(RuntimeWarning, match="0 disks"):
+        granjam.steady_state(1.0, n=0, width=5.0, equilibration_taps=1, production_taps=2, save_every=1, model=Model(delta=0.05))

@@ -1,0 +1,188 @@
+"""granjam.Model: validation of every field, round trips through dict, TOML and JSON,
+the stable key, the repr, presets; and the new rule variants, bit for bit against the
+reference kernel."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import granjam
+from granjam import Model, reference
+
+# field -> (good values, bad values with the exception they raise)
+FIELDS = {
+    "delta": ([0.0062, 1, 5.0, 1e-5, "draft", "fine"], [(0.0, ValueError), (-1.0, ValueError), (math.nan, ValueError), (math.inf, ValueError), ("quick", ValueError), (True, TypeError), ([0.1], TypeError)]),
+    "discharge_delta": ([None, 0.02, "standard"], [(0.0, ValueError), (math.nan, ValueError), ("x", ValueError), ({}, TypeError)]),
+    "kernel": (["fast", "plain"], [("turbo", ValueError), ("", ValueError), (1, TypeError)]),
+    "move_order": (["sweeps"], [("lowest", ValueError), (None, TypeError)]),
+    "support_loss": (["keep", "fall"], [("re-derive", ValueError), (0, TypeError)]),
+    "roll_arc": (["centre", "contact"], [("center", ValueError), (2.0, TypeError)]),
+    "scale_from": ([0.0, 0.5, 0.25, 0], [(0.6, ValueError), (-0.1, ValueError), (math.nan, ValueError), ("0", TypeError), (False, TypeError)]),
+    "mc_loops": ([0, 20, 40, np.int64(15), granjam.model.MAX_MC_LOOPS], [(-1, ValueError), (2**32, ValueError), (granjam.model.MAX_MC_LOOPS + 1, ValueError), (1.5, TypeError), (True, TypeError), ("20", TypeError)]),
+    "mc_order": (["index", "shuffled"], [("random", ValueError), (None, TypeError)]),
+    "mc_step": (["length", "area", "axes"], [("box", ValueError), (1, TypeError)]),
+}
+
+
+def test_every_field_is_covered():
+    assert set(FIELDS) == set(Model().to_dict())
+
+
+@pytest.mark.parametrize("field", sorted(FIELDS))
+def test_good_values_are_accepted(field):
+    for value in FIELDS[field][0]:
+        m = Model(**{field: value})
+        assert m.replace(**{field: value}) == m
+
+
+@pytest.mark.parametrize("field", sorted(FIELDS))
+def test_bad_values_raise_naming_the_field(field):
+    for value, exc in FIELDS[field][1]:
+        with pytest.raises(exc, match=field):
+            Model(**{field: value})
+        with pytest.raises(exc, match=field):
+            Model().replace(**{field: value})
+
+
+def test_rule_errors_list_the_allowed_names():
+    with pytest.raises(ValueError, match=r"roll_arc must be one of \('centre', 'contact'\)"):
+        Model(roll_arc="edge")
+
+
+def test_unknown_fields_and_combinations():
+    with pytest.raises(ValueError, match="unknown model field.*'dleta'"):
+        Model().replace(dleta=0.1)
+    with pytest.raises(ValueError, match="unknown model field"):
+        Model.from_dict({"delta": 0.1, "colour": "red"})
+    with pytest.raises(TypeError):
+        Model.from_dict([("delta", 0.1)])
+    with pytest.raises(ValueError, match="move_order='sweeps'"):
+        Model(move_order="random")  # the default fast kernel needs sweeps
+    assert Model(move_order="random", kernel="plain").move_order == "random"
+
+
+def test_defaults_come_from_the_core_and_levels_resolve():
+    assert Model().to_dict() == granjam._core.default_model()
+    assert Model(delta="paper") == Model(delta=0.0062) == Model()
+    assert Model(delta=1).delta == 1.0 and isinstance(Model(delta=1).delta, float)
+    assert Model(discharge_delta="draft").discharge_step == 0.05
+    assert Model(delta=0.02).discharge_step == 0.02
+
+
+def test_frozen_equality_hash_and_key():
+    a, b = Model(kernel="plain", mc_loops=40), Model(mc_loops=40, kernel="plain")
+    assert a == b and hash(a) == hash(b) and a.key == b.key and len(a.key) == 16
+    assert a != Model() and a.key != Model().key
+    with pytest.raises(Exception):
+        a.delta = 0.1  # frozen
+    assert len({Model(), Model(), a}) == 2
+
+
+def test_repr_lists_only_what_differs_from_the_defaults():
+    assert repr(Model()) == "Model()"
+    assert repr(Model(kernel="plain", delta="draft")) == "Model(delta=0.05, kernel='plain')"
+
+
+MODELS = st.builds(
+    Model,
+    delta=st.floats(1e-5, 5.0) | st.sampled_from(list(granjam.ACCURACY_LEVELS)),
+    discharge_delta=st.none() | st.floats(1e-5, 5.0),
+    kernel=st.sampled_from(["fast", "plain"]),
+    support_loss=st.sampled_from(["keep", "fall"]),
+    roll_arc=st.sampled_from(["centre", "contact"]),
+    scale_from=st.floats(0.0, 0.5),
+    mc_loops=st.integers(0, granjam.model.MAX_MC_LOOPS),
+    mc_order=st.sampled_from(["index", "shuffled"]),
+    mc_step=st.sampled_from(["length", "area", "axes"]),
+)
+
+
+@settings(max_examples=200, deadline=None)
+@given(MODELS)
+def test_round_trips_keep_equality_and_key(m):
+    for back in (Model.from_dict(m.to_dict()), Model.from_toml(m.to_toml()), Model.from_json(m.to_json())):
+        assert back == m and back.key == m.key
+
+
+def test_bad_text_is_a_value_error():
+    with pytest.raises(ValueError, match="TOML"):
+        Model.from_toml("delta = = 1")
+    with pytest.raises(ValueError, match="JSON"):
+        Model.from_json("{delta")
+    with pytest.raises(ValueError, match="kernel"):
+        Model.from_toml('kernel = "turbo"')
+    with pytest.raises(TypeError):
+        Model.from_toml(b"delta = 0.1")
+
+
+def test_presets():
+    assert Model.preset("natural") == Model()
+    assert "natural" in granjam.PRESETS
+    with pytest.raises(ValueError, match="natural"):
+        Model.preset("nope")
+
+
+# ---------------------------------------------------------------------------
+# The new rule variants: the Rust plain kernel and the reference agree bit for bit
+# ---------------------------------------------------------------------------
+
+VARIANTS = [
+    dict(roll_arc="contact"),
+    dict(mc_order="shuffled"),
+    dict(mc_step="area"),
+    dict(mc_step="axes"),
+    dict(roll_arc="contact", support_loss="fall", mc_step="axes", mc_order="shuffled"),
+    dict(roll_arc="contact", move_order="random"),
+]
+
+
+def assert_same(a, b):
+    np.testing.assert_allclose(a.positions, b.positions, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(a.supports, b.supports)
+
+
+@pytest.mark.parametrize("variant", VARIANTS, ids=lambda v: ",".join(f"{k}={x}" for k, x in v.items()))
+@pytest.mark.parametrize("seed", [0, 1])
+def test_variants_match_the_reference_bit_for_bit(variant, seed):
+    model = Model(delta=0.03, kernel="plain", **variant)
+    pos = granjam.random_initial(40, 6.0, seed=seed)
+    rust, rust_stats = granjam.deposit(pos, 6.0, model, seed, stats=True)
+    ref, ref_stats = reference.deposit(pos, 6.0, model, seed, stats=True)
+    assert_same(rust, ref)
+    assert rust_stats == ref_stats
+    for k, gamma in enumerate([0.4, 1.0]):
+        rust = granjam.tap(rust, gamma, model=model, seed=10 * seed + k)
+        ref = reference.tap(ref, gamma, model=model, seed=10 * seed + k)
+        assert_same(rust, ref)
+    a = granjam.discharge(rust, 2.5, model=model, seed=seed)
+    b = reference.discharge(rust, 2.5, model=model, seed=seed)
+    assert_same(a.packing, b.packing)
+    assert a.exited.tolist() == b.exited.tolist() and a.blocking_arch.tolist() == b.blocking_arch.tolist()
+
+
+def test_variants_change_the_dynamics():
+    # Each variant is a different rule, not a relabelling: the same seed gives another packing.
+    pos = granjam.random_initial(60, 7.0, seed=4)
+    base = granjam.deposit(pos, 7.0, Model(delta=0.03, kernel="plain"), 1)
+    tapped = granjam.tap(base, 0.7, model=Model(delta=0.03, kernel="plain"), seed=2)
+    for variant in VARIANTS[:4]:
+        other = granjam.tap(base, 0.7, model=Model(delta=0.03, kernel="plain", **variant), seed=2)
+        assert other != tapped, variant
+
+
+def test_contact_arc_rolls_twice_as_far_per_step():
+    # One disk resting on a single pinned neighbour, just off its top: with the
+    # centre-arc rule each roll step turns the centre by delta, with the contact arc by
+    # 2 delta, so reaching the base takes about half the roll steps.
+    pos = [[5.0, 0.5], [5.05, 1.5 - 1e-12]]
+    rolls = {}
+    for arc in ("centre", "contact"):
+        p, stats = granjam.deposit(pos, 10.0, Model(delta=0.01, kernel="plain", roll_arc=arc), 0, stats=True)
+        p.check_deposited()
+        rolls[arc] = stats["rolls"]
+    assert rolls["contact"] == pytest.approx(rolls["centre"] / 2, abs=2)
