@@ -25,7 +25,11 @@ def main() -> None:
         packings = load_packings(folder)
         cells = []
         for m in margins:
-            v = [granjam.packing_fraction(p, margin=m) for p in packings]
+            try:
+                v = [granjam.packing_fraction(p, margin=m) for p in packings]
+            except ValueError:  # the box is too small for a window with this margin
+                cells.append("–")
+                continue
             cells.append(f"{np.mean(v):.4f}")
         whole = []
         for p in packings:

@@ -1,9 +1,11 @@
 """Sensitivity of the steady state to the rule choices the paper leaves open.
 
 Usage: python scripts/sensitivity.py --gamma 0.447 --equilibration 100 --production 100 --out docs/data/sensitivity_0.447.csv
-Each variant changes one choice from granjam's defaults (see docs/model.md). For each it
-measures φ, arches per particle, mean arch size (production taps) and ⟨s⟩ at each
-aperture (one discharge per saved packing, with the variant's deposition rules).
+Each variant changes one choice from a base model (``--model FILE.toml``, ``--set
+key=value``; default granjam's defaults, ``granjam.Model()``; see docs/model.md). For
+each it measures φ, arches per particle, mean arch size (production taps) and ⟨s⟩ at each
+aperture (one discharge per saved packing, with the variant's deposition rules). Every
+row records its model: ``model_key`` and ``model`` (``Model.to_dict()`` as JSON).
 """
 
 from __future__ import annotations
@@ -14,35 +16,44 @@ import time
 import pandas as pd
 
 import granjam
+from granjam.cli import _add_model_options, _model
 
+# The random move order runs on the plain kernel only (before the model, that was the
+# default kernel with move_order="random", so the committed rows used it too).
 VARIANTS = {
     "default": {},
-    "random-pick order": dict(move_order="random"),
+    "random-pick order": dict(move_order="random", kernel="plain"),
     "support loss: fall": dict(support_loss="fall"),
     "expand from y=0.5": dict(scale_from=0.5),
-    "random order + fall": dict(move_order="random", support_loss="fall"),
+    "random order + fall": dict(move_order="random", support_loss="fall", kernel="plain"),
 }
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--gamma", type=float, default=0.447)
+    _add_model_options(ap)
+    ap.add_argument("--n", type=int, default=1500)
+    ap.add_argument("--width", type=float, default=24.78)
     ap.add_argument("--equilibration", type=int, default=100)
     ap.add_argument("--production", type=int, default=100)
     ap.add_argument("--save-every", type=int, default=10)
-    ap.add_argument("--variants", nargs="*", default=list(VARIANTS))
+    ap.add_argument("--variants", nargs="*", default=list(VARIANTS), choices=list(VARIANTS))
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--replicas", type=int, default=1)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--apertures", type=float, nargs="*", default=[2.0, 2.5])
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
+    base = _model(args)
     rows = []
     for name in args.variants:
+        model = base.replace(**VARIANTS[name])
         t0 = time.perf_counter()
         ens = granjam.steady_state(
-            args.gamma, equilibration_taps=args.equilibration, production_taps=args.production,
-            save_every=args.save_every, seed=args.seed, threads=args.threads, replicas=args.replicas, **VARIANTS[name],
+            args.gamma, n=args.n, width=args.width, equilibration_taps=args.equilibration,
+            production_taps=args.production, save_every=args.save_every, seed=args.seed, threads=args.threads,
+            replicas=args.replicas, model=model,
         )
         seconds_per_tap = (time.perf_counter() - t0) / (args.replicas * (args.equilibration + args.production + 1))
         prod = ens.production()
@@ -57,11 +68,12 @@ def main() -> None:
             for _, r in table.iterrows():
                 row[f"s_D{r['D']:g}"] = r["s_mean"]
                 row[f"s_D{r['D']:g}_sem"] = r["s_sem"]
+        row.update(model_key=model.key, model=model.to_json())
         rows.append(row)
-        print(pd.Series(rows[-1]).to_string(), flush=True)
+        print(pd.Series(rows[-1]).drop("model").to_string(), flush=True)
         if args.out:
             pd.DataFrame(rows).to_csv(args.out, index=False)
-    print(pd.DataFrame(rows).to_string(index=False))
+    print(pd.DataFrame(rows).drop(columns="model").to_string(index=False))
 
 
 if __name__ == "__main__":

@@ -11,16 +11,25 @@ Usage:
         --equilibration 300 --production 500 --save-every 5 --out docs/data/trade   # the discharge's own δ
     python scripts/trade_study.py report --out docs/data/trade --figure docs/figures/trade_delta.png
 
-Each scan point is a steady-state ensemble (``replicas`` chains run in parallel) with the
-fast kernel and one discharge per saved packing. Standard errors come from means of 10
-successive saved packings of a chain (successive packings are correlated); the
-per-packing rows are kept in ``<out>/<scan>/packings.csv``. ``core_seconds_per_tap`` is the wall time
-of the ensemble times the threads, over the taps: the cost of a tap on one core.
+Each scan point is a steady-state ensemble (``replicas`` chains run in parallel) under
+one model and one discharge per saved packing. The model is built as the CLI builds it
+(``--model FILE.toml``, ``--set key=value``; default ``granjam.Model()``, the fast
+kernel); each scan point replaces the scanned field (``delta`` or ``mc_loops``). Standard
+errors come from means of 10 successive saved packings of a chain (successive packings
+are correlated); the per-packing rows are kept in ``<out>/<scan>/packings.csv``.
+``core_seconds_per_tap`` is the wall time of the ensemble times the threads, over the
+taps: the cost of a tap on one core.
+
+Every table records its models: a ``model_key`` column, and ``model`` (``Model.to_dict()``
+as JSON) in the one-row-per-point tables; ``<out>/models.json`` maps every key to its
+``Model.to_dict()``. A scan skips the points already in its table under the same model
+(rows written before the model column are taken as ``Model()`` with the scanned field).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import pathlib
 import time
 
@@ -28,6 +37,7 @@ import numpy as np
 import pandas as pd
 
 import granjam
+from granjam.cli import _add_model_options, _model
 
 DELTAS = [0.2, 0.1, 0.05, 0.02, 0.01, 0.0062, 0.003, 0.001]
 LOOPS = [0, 2, 5, 10, 20, 40]
@@ -35,33 +45,60 @@ GAMMAS = [0.316, 0.447, 1.0]
 MEASURES = ["phi", "arches_per_particle", "mean_arch_size", "s"]
 
 
-def point(gamma: float, args: argparse.Namespace, **options) -> dict:
-    """One scan point: means and block standard errors of the measures, ⟨s⟩ at D = 2.5
-    and the cost per tap; the per-packing rows are written beside the table."""
-    threads = min(args.replicas, granjam.get_num_threads())
-    t0 = time.perf_counter()
-    ens = granjam.steady_state(
-        gamma, equilibration_taps=args.equilibration, production_taps=args.production, save_every=args.save_every,
-        replicas=args.replicas, seed=args.seed, threads=threads, kernel="fast", **options,
+def record_models(out: pathlib.Path, *models: granjam.Model) -> None:
+    """Add ``models`` to ``out/models.json`` (key -> ``Model.to_dict()``)."""
+    path = out / "models.json"
+    known = json.loads(path.read_text()) if path.exists() else {}
+    known.update({m.key: m.to_dict() for m in models})
+    path.write_text(json.dumps(known, indent=1, sort_keys=True) + "\n")
+
+
+def append_csv(path: pathlib.Path, frame: pd.DataFrame) -> None:
+    """Append ``frame`` to the CSV at ``path``; a file with other columns (one written
+    before a column was added) is rewritten with the union of the columns."""
+    if path.exists():
+        header = pd.read_csv(path, nrows=0).columns.tolist()
+        if header != frame.columns.tolist():
+            frame = pd.concat([pd.read_csv(path), frame], ignore_index=True)
+            frame.to_csv(path, index=False)
+            return
+    frame.to_csv(path, mode="a", header=not path.exists(), index=False)
+
+
+def steady(gamma: float, args: argparse.Namespace, model: granjam.Model, threads: int | None, **protocol) -> granjam.Ensemble:
+    """The steady state of the scan's scene under ``model``; ``protocol`` overrides the
+    taps and saving of the command line."""
+    protocol = {"equilibration_taps": args.equilibration, "production_taps": args.production,
+                "save_every": args.save_every, **protocol}
+    return granjam.steady_state(
+        gamma, n=args.n, width=args.width, replicas=args.replicas, seed=args.seed, model=model, threads=threads, **protocol,
     )
+
+
+def point(gamma: float, args: argparse.Namespace, model: granjam.Model, key: str) -> dict:
+    """One scan point under ``model`` (``key`` its scanned field): means and block
+    standard errors of the measures, ⟨s⟩ at D = 2.5 and the cost per tap; the
+    per-packing rows are written beside the table."""
+    threads = min(args.replicas, args.threads or granjam.get_num_threads())
+    t0 = time.perf_counter()
+    ens = steady(gamma, args, model, threads)
     taps = args.replicas * (1 + args.equilibration + args.production)
     cost = (time.perf_counter() - t0) * threads / taps
     t0 = time.perf_counter()
-    jam = granjam.discharges(ens.packings, [2.5], delta=ens.params["delta"], seed=args.seed, threads=threads, kernel="fast")
+    jam = granjam.discharges(ens.packings, [2.5], model=ens.model, seed=args.seed, threads=threads)
     discharge_cost = (time.perf_counter() - t0) * threads / len(jam)
     rows = ens.saved.merge(ens.series, on=["replica", "tap"], how="left")
     rows["s"] = jam["s"].to_numpy()
-    key, value = next(iter(options.items()))
+    value = getattr(model, key)
     rows.insert(0, key, value)
     rows.insert(0, "gamma", gamma)
-    packings_path = pathlib.Path(args.out) / "packings.csv"
-    rows[["gamma", key, "replica", "tap", *MEASURES]].to_csv(
-        packings_path, mode="a", header=not packings_path.exists(), index=False
-    )
-    row = dict(gamma=gamma, **options, packings=len(ens.packings), core_seconds_per_tap=cost,
-               core_seconds_per_discharge=discharge_cost)
+    rows["model_key"] = model.key
+    append_csv(pathlib.Path(args.out) / "packings.csv", rows[["gamma", key, "replica", "tap", *MEASURES, "model_key"]])
+    row = {"gamma": gamma, key: value, "packings": len(ens.packings), "core_seconds_per_tap": cost,
+           "core_seconds_per_discharge": discharge_cost}
     for m in MEASURES:
         row[m], row[m + "_sem"] = rows[m].mean(), granjam.block_sem(rows, m, 10)
+    row.update(model_key=model.key, model=model.to_json())
     return row
 
 
@@ -71,13 +108,21 @@ def scan(args: argparse.Namespace, name: str, values: list, key: str) -> None:
     path = out / f"{name}.csv"
     args.out = str(out / name)
     pathlib.Path(args.out).mkdir(parents=True, exist_ok=True)
+    base = _model(args)
     rows = pd.read_csv(path).to_dict("records") if path.exists() else []
-    done = {(r["gamma"], r[key]) for r in rows}
+
+    def key_of(r: dict) -> str:
+        k = r.get("model_key")
+        return k if isinstance(k, str) else granjam.Model().replace(**{key: r[key]}).key
+
+    done = {(r["gamma"], key_of(r)) for r in rows}
     for gamma in args.gammas:
         for v in values:
-            if (gamma, v) in done:
+            model = base.replace(**{key: v})
+            if (gamma, model.key) in done:
                 continue
-            row = point(gamma, args, **{key: v})
+            record_models(out, model)
+            row = point(gamma, args, model, key)
             rows.append(row)
             pd.DataFrame(rows).to_csv(path, index=False)
             print(f"{name}: gamma={gamma} {key}={v}: phi={row['phi']:.4f}±{row['phi_sem']:.4f} "
@@ -89,14 +134,15 @@ def equilibration(args: argparse.Namespace) -> None:
     """φ, arches per particle and mean arch size against the tap number from long chains."""
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    model = _model(args)
+    record_models(out, model)
     frames = []
     for gamma in args.gammas:
-        ens = granjam.steady_state(
-            gamma, equilibration_taps=0, production_taps=args.taps, save_every=args.taps, replicas=args.replicas,
-            seed=args.seed, threads=min(args.replicas, granjam.get_num_threads()), kernel="fast",
-        )
+        ens = steady(gamma, args, model, min(args.replicas, args.threads or granjam.get_num_threads()),
+                     equilibration_taps=0, production_taps=args.taps, save_every=args.taps)
         s = ens.series[["replica", "tap", "phi", "arches_per_particle", "mean_arch_size"]].copy()
         s.insert(0, "gamma", gamma)
+        s["model_key"] = model.key
         frames.append(s)
         print(f"equilibration: gamma={gamma} done", flush=True)
     pd.concat(frames).to_csv(out / "equilibration.csv", index=False)
@@ -117,44 +163,56 @@ def cost(args: argparse.Namespace) -> None:
     """Time per tap and per discharge against δ, one thread, measured back to back (run it
     on a quiet machine: the scans' own timings share the cores with other work)."""
     out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    model = _model(args)
     rows = []
     for gamma in args.gammas:
-        base = granjam.deposit(granjam.random_initial(1500, 24.78, seed=1), 24.78, seed=1)
+        base = granjam.deposit(granjam.random_initial(args.n, args.width, seed=1), args.width, model, seed=1)
         for s in range(30):
-            base = granjam.tap(base, gamma, seed=100 + s)
+            base = granjam.tap(base, gamma, model=model, seed=100 + s)
         for delta in args.deltas:
-            p = granjam.tap(base, gamma, delta=delta, seed=1)
+            m = model.replace(delta=delta)
+            record_models(out, m)
+            p = granjam.tap(base, gamma, model=m, seed=1)
             taps = []
             for s in range(3):
                 t0 = time.perf_counter()
-                p = granjam.tap(p, gamma, delta=delta, seed=2 + s)
+                p = granjam.tap(p, gamma, model=m, seed=2 + s)
                 taps.append(time.perf_counter() - t0)
             t0 = time.perf_counter()
-            jam = granjam.discharges([p] * 4, [2.5], delta=delta, seed=3, threads=1)
-            rows.append(dict(gamma=gamma, delta=delta, seconds_per_tap=float(np.median(taps)),
-                             seconds_per_discharge=(time.perf_counter() - t0) / len(jam), mean_s_of_4=jam["s"].mean()))
-            print(rows[-1], flush=True)
+            jam = granjam.discharges([p] * 4, [2.5], model=m, seed=3, threads=1)
+            rows.append(dict(gamma=gamma, delta=m.delta, seconds_per_tap=float(np.median(taps)),
+                             seconds_per_discharge=(time.perf_counter() - t0) / len(jam), mean_s_of_4=jam["s"].mean(),
+                             model_key=m.key, model=m.to_json()))
+            print({k: v for k, v in rows[-1].items() if k != "model"}, flush=True)
     pd.DataFrame(rows).to_csv(out / "cost.csv", index=False)
 
 
 def discharge_delta(args: argparse.Namespace) -> None:
-    """The discharge's own step: the same steady-state packings (tapped at δ = 0.0062)
-    discharged at D = 2.5 with several δ, compared pair by pair with δ = 0.0062."""
+    """The discharge's own step: the same steady-state packings (tapped at the model's δ,
+    0.0062 by default) discharged at D = 2.5 with several δ (the model's
+    ``discharge_delta``), compared pair by pair with δ = 0.0062."""
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    model = _model(args)
+    dischargers = {delta: model.replace(discharge_delta=delta) for delta in args.deltas}
+    record_models(out, model, *dischargers.values())
+    threads = args.threads or granjam.get_num_threads()
     for gamma in args.gammas:
-        ens = granjam.steady_state(
-            gamma, equilibration_taps=args.equilibration, production_taps=args.production, save_every=args.save_every,
-            replicas=args.replicas, seed=args.seed, kernel="fast",
-        )
+        ens = steady(gamma, args, model, args.threads)
         table = ens.saved.copy()
-        for delta in args.deltas:
+        for delta, m in dischargers.items():
             t0 = time.perf_counter()
-            jam = granjam.jamming(ensemble=ens, apertures=[2.5], seed=args.seed, discharge_delta=delta)
+            jam = granjam.jamming(ensemble=ens, apertures=[2.5], seed=args.seed, model=m, threads=args.threads)
             table[f"s_{delta:g}"] = jam["s"].to_numpy()
-            table[f"core_seconds_{delta:g}"] = (time.perf_counter() - t0) * granjam.get_num_threads() / len(jam)
+            table[f"core_seconds_{delta:g}"] = (time.perf_counter() - t0) * threads / len(jam)
         table.insert(0, "gamma", gamma)
+        table["model_key"] = model.key
+        for delta, m in dischargers.items():
+            table[f"model_key_{delta:g}"] = m.key
         table.to_csv(out / f"discharge_delta_gamma_{gamma}.csv", index=False)
+        if "s_0.0062" not in table:
+            continue
         ref = table["s_0.0062"]
         for delta in args.deltas:
             d = table[f"s_{delta:g}"] - ref
@@ -204,7 +262,7 @@ def report(args: argparse.Namespace) -> None:
     ext = pd.DataFrame(rows)
     ext.to_csv(out / "delta_extrapolated.csv", index=False)
     with pd.option_context("display.width", 200, "display.max_columns", 30, "display.float_format", "{:.4g}".format):
-        print(table)
+        print(table.drop(columns=["model"], errors="ignore"))
         print(ext)
 
 
@@ -219,6 +277,10 @@ def main() -> None:
     ap.add_argument("--save-every", type=int, default=3)
     ap.add_argument("--taps", type=int, default=1000, help="chain length of the equilibration study")
     ap.add_argument("--replicas", type=int, default=2)
+    _add_model_options(ap, delta=False)
+    ap.add_argument("--n", type=int, default=1500)
+    ap.add_argument("--width", type=float, default=24.78)
+    ap.add_argument("--threads", type=int, default=None, help="threads (default: one per core)")
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--out", default="docs/data/trade")
     ap.add_argument("--figure", default="docs/figures/trade_delta.png")
