@@ -78,7 +78,7 @@ class Api:
         return dict(path=path, version=ver, commit=commit, api="Model" if self.new else "keywords",
                     python=platform.python_version(), executable=sys.executable)
 
-    def _model(self, kernel: str | None = None, delta: float | None = None):
+    def model_from_args(self, kernel: str | None = None, delta: float | None = None):
         changes = {k: v for k, v in (("kernel", kernel), ("delta", delta)) if v is not None}
         return self.g.Model(**changes)
 
@@ -97,22 +97,22 @@ class Api:
 
     def deposit(self, positions, width, seed, kernel=None, delta=None):
         if self.new:
-            return self.g.deposit(positions, width, self._model(kernel, delta), seed=seed)
+            return self.g.deposit(positions, width, self.model_from_args(kernel, delta), seed=seed)
         return self.g.deposit(positions, width, seed=seed, **self._keywords(kernel, delta))
 
     def tap(self, packing, gamma, seed, kernel=None):
         if self.new:
-            return self.g.tap(packing, gamma, model=self._model(kernel), seed=seed)
+            return self.g.tap(packing, gamma, model=self.model_from_args(kernel), seed=seed)
         return self.g.tap(packing, gamma, seed=seed, **self._keywords(kernel))
 
     def discharges(self, packings, apertures, seed, threads, kernel=None):
         if self.new:
-            return self.g.discharges(packings, apertures, model=self._model(kernel), seed=seed, threads=threads)
+            return self.g.discharges(packings, apertures, model=self.model_from_args(kernel), seed=seed, threads=threads)
         return self.g.discharges(packings, apertures, seed=seed, threads=threads, **self._keywords(kernel))
 
     def steady_state(self, gamma, threads, kernel=None, **protocol):
         if self.new:
-            return self.g.steady_state(gamma, model=self._model(kernel), threads=threads, **protocol)
+            return self.g.steady_state(gamma, model=self.model_from_args(kernel), threads=threads, **protocol)
         return self.g.steady_state(gamma, threads=threads, **self._keywords(kernel), **protocol)
 
 

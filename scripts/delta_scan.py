@@ -16,14 +16,14 @@ import time
 import pandas as pd
 
 import granjam
-from granjam.cli import _add_model_options, _model, _step
+from granjam.cli import add_model_options, model_from_args, parse_step
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--gamma", type=float, default=1.0)
-    ap.add_argument("--deltas", type=_step, nargs="*", default=[0.2, 0.1, 0.05, 0.02, 0.01, 0.0062, 0.003])
-    _add_model_options(ap, delta=False)
+    ap.add_argument("--deltas", type=parse_step, nargs="*", default=[0.2, 0.1, 0.05, 0.02, 0.01, 0.0062, 0.003])
+    add_model_options(ap, delta=False)
     ap.add_argument("--n", type=int, default=1500)
     ap.add_argument("--width", type=float, default=24.78)
     ap.add_argument("--equilibration", type=int, default=30)
@@ -32,7 +32,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
-    base = _model(args)
+    base = model_from_args(args)
     rows = []
     for delta in args.deltas:
         model = base.replace(delta=delta)

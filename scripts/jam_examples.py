@@ -18,7 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 import granjam
-from granjam.cli import _add_model_options
+from granjam.cli import add_model_options
 from granjam.reproduce import load_packings
 
 
@@ -41,7 +41,7 @@ def main() -> None:
     ap.add_argument("aperture", type=float)
     ap.add_argument("out")
     ap.add_argument("--jams", type=int, default=4, help="how many packings to discharge and draw")
-    _add_model_options(ap)
+    add_model_options(ap)
     args = ap.parse_args()
     model = granjam.Model.from_toml(Path(args.model).read_text()) if args.model else study_model(args.folder)
     changes = dict(args.set or [])

@@ -34,14 +34,14 @@ import pandas as pd
 from scipy import stats
 
 import granjam
-from granjam.cli import _add_model_options, _model
+from granjam.cli import add_model_options, model_from_args
 
 MEASURES = ["phi", "arches_per_particle", "mean_arch_size", "s"]
 
 
 def model_of(args: argparse.Namespace, kernel: str | None = None) -> granjam.Model:
     """The model of ``--model``/``--set``/``--delta``, with ``kernel`` (or ``--kernel``)."""
-    model = _model(args)
+    model = model_from_args(args)
     kernel = kernel or getattr(args, "kernel", None)
     return model.replace(kernel=kernel) if kernel else model
 
@@ -192,7 +192,7 @@ def main() -> None:
     d = sub.add_parser("discharge", help="the same (fast-kernel) packings discharged by each kernel")
     d.add_argument("--gammas", type=float, nargs="+", default=[0.316, 1.0])
     for p, seed in ((r, 2026), (d, 2027)):
-        _add_model_options(p)
+        add_model_options(p)
         p.add_argument("--n", type=int, default=1500)
         p.add_argument("--width", type=float, default=24.78)
         p.add_argument("--equilibration", type=int, default=300)

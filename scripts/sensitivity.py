@@ -16,7 +16,7 @@ import time
 import pandas as pd
 
 import granjam
-from granjam.cli import _add_model_options, _model
+from granjam.cli import add_model_options, model_from_args
 
 # The random move order runs on the plain kernel only (before the model, that was the
 # default kernel with move_order="random", so the committed rows used it too).
@@ -32,7 +32,7 @@ VARIANTS = {
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--gamma", type=float, default=0.447)
-    _add_model_options(ap)
+    add_model_options(ap)
     ap.add_argument("--n", type=int, default=1500)
     ap.add_argument("--width", type=float, default=24.78)
     ap.add_argument("--equilibration", type=int, default=100)
@@ -45,7 +45,7 @@ def main() -> None:
     ap.add_argument("--apertures", type=float, nargs="*", default=[2.0, 2.5])
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
-    base = _model(args)
+    base = model_from_args(args)
     rows = []
     for name in args.variants:
         model = base.replace(**VARIANTS[name])

@@ -37,7 +37,7 @@ import numpy as np
 import pandas as pd
 
 import granjam
-from granjam.cli import _add_model_options, _model
+from granjam.cli import add_model_options, model_from_args
 
 DELTAS = [0.2, 0.1, 0.05, 0.02, 0.01, 0.0062, 0.003, 0.001]
 LOOPS = [0, 2, 5, 10, 20, 40]
@@ -108,7 +108,7 @@ def scan(args: argparse.Namespace, name: str, values: list, key: str) -> None:
     path = out / f"{name}.csv"
     args.out = str(out / name)
     pathlib.Path(args.out).mkdir(parents=True, exist_ok=True)
-    base = _model(args)
+    base = model_from_args(args)
     rows = pd.read_csv(path).to_dict("records") if path.exists() else []
 
     def key_of(r: dict) -> str:
@@ -134,7 +134,7 @@ def equilibration(args: argparse.Namespace) -> None:
     """φ, arches per particle and mean arch size against the tap number from long chains."""
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    model = _model(args)
+    model = model_from_args(args)
     record_models(out, model)
     frames = []
     for gamma in args.gammas:
@@ -164,7 +164,7 @@ def cost(args: argparse.Namespace) -> None:
     on a quiet machine: the scans' own timings share the cores with other work)."""
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    model = _model(args)
+    model = model_from_args(args)
     rows = []
     for gamma in args.gammas:
         base = granjam.deposit(granjam.random_initial(args.n, args.width, seed=1), args.width, model, seed=1)
@@ -194,7 +194,7 @@ def discharge_delta(args: argparse.Namespace) -> None:
     ``discharge_delta``), compared pair by pair with δ = 0.0062."""
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    model = _model(args)
+    model = model_from_args(args)
     dischargers = {delta: model.replace(discharge_delta=delta) for delta in args.deltas}
     record_models(out, model, *dischargers.values())
     threads = args.threads or granjam.get_num_threads()
@@ -277,7 +277,7 @@ def main() -> None:
     ap.add_argument("--save-every", type=int, default=3)
     ap.add_argument("--taps", type=int, default=1000, help="chain length of the equilibration study")
     ap.add_argument("--replicas", type=int, default=2)
-    _add_model_options(ap, delta=False)
+    add_model_options(ap, delta=False)
     ap.add_argument("--n", type=int, default=1500)
     ap.add_argument("--width", type=float, default=24.78)
     ap.add_argument("--threads", type=int, default=None, help="threads (default: one per core)")

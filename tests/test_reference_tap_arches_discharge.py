@@ -21,7 +21,7 @@ reference = pytest.importorskip(
 import granjam  # noqa: E402
 from granjam import Model  # noqa: E402
 from granjam import _core  # noqa: E402
-from granjam.discharge import discharge as rust_discharge  # noqa: E402
+from granjam.discharging import discharge as rust_discharge  # noqa: E402
 from granjam.packing import BASE, NONE, RIGHT_WALL, Packing  # noqa: E402
 from granjam.reference.deposition import move_cap, run_deposition  # noqa: E402
 from granjam.reference.rng import MASK64, Rng  # noqa: E402

@@ -10,7 +10,7 @@ from . import plots, reference, reproduce
 from ._core import DepositionStuckError
 from .accuracy import ACCURACY_LEVELS, delta_for
 from .deposition import deposit, random_initial
-from .discharge import PAPER_APERTURES, Discharge, discharge, discharge_repeated, discharges, jamming, mean_avalanche
+from .discharging import PAPER_APERTURES, Discharge, discharge, discharge_repeated, discharges, jamming, mean_avalanche
 from .model import PRESETS, Model
 from .stats import block_means, block_sem
 from .arch_analysis import ArchStatistics, arch_statistics, arches, p_arch

@@ -13,7 +13,7 @@ else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 
-def _setting(text: str) -> tuple[str, object]:
+def parse_setting(text: str) -> tuple[str, object]:
     """``key=value`` of ``--set``: the value is read as a TOML value (numbers, quoted
     strings, ``true``) or, failing that, taken as a bare string; ``none`` is None."""
     key, sep, value = text.partition("=")
@@ -28,7 +28,7 @@ def _setting(text: str) -> tuple[str, object]:
         return key.strip(), value
 
 
-def _step(text: str) -> float | str:
+def parse_step(text: str) -> float | str:
     """A δ on the command line: a number or an accuracy level name."""
     try:
         return float(text)
@@ -36,7 +36,7 @@ def _step(text: str) -> float | str:
         return text
 
 
-def _model(args: argparse.Namespace):
+def model_from_args(args: argparse.Namespace):
     """The one model a command runs: ``--model FILE.toml``, then each ``--set``, then
     the ``--delta``/``--discharge-delta`` shorthands."""
     from .model import Model
@@ -49,14 +49,14 @@ def _model(args: argparse.Namespace):
     return model.replace(**changes) if changes else model
 
 
-def _add_model_options(parser: argparse.ArgumentParser, delta: bool = True) -> None:
+def add_model_options(parser: argparse.ArgumentParser, delta: bool = True) -> None:
     parser.add_argument("--model", metavar="FILE.toml", help="the model (rules and steps) as TOML; default: granjam.Model()")
     parser.add_argument(
-        "--set", metavar="KEY=VALUE", type=_setting, action="append",
+        "--set", metavar="KEY=VALUE", type=parse_setting, action="append",
         help="change one model field (repeatable), e.g. --set kernel=plain --set mc_loops=40",
     )
     if delta:
-        parser.add_argument("--delta", type=_step, default=None, help="the step δ in diameters, or an accuracy level (draft, standard, paper, fine)")
+        parser.add_argument("--delta", type=parse_step, default=None, help="the step δ in diameters, or an accuracy level (draft, standard, paper, fine)")
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -67,7 +67,7 @@ def _demo(args: argparse.Namespace) -> int:
 
     import granjam
 
-    model = _model(args)
+    model = model_from_args(args)
     positions = granjam.random_initial(args.n, args.width, seed=args.seed)
     start = time.perf_counter()
     packing, info = granjam.deposit(positions, args.width, model, seed=args.seed, stats=True)
@@ -89,7 +89,7 @@ def _demo(args: argparse.Namespace) -> int:
 def _reproduce(args: argparse.Namespace) -> int:
     from . import reproduce
 
-    model = _model(args)
+    model = model_from_args(args)
     print(f"model: {model} (key {model.key})", flush=True)
     for g in args.gammas:
         t = time.perf_counter()
@@ -116,7 +116,7 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _print_model(args: argparse.Namespace) -> int:
-    print(_model(args).to_toml(), end="")
+    print(model_from_args(args).to_toml(), end="")
     return 0
 
 
@@ -126,11 +126,11 @@ def main(argv: list[str] | None = None) -> int:
     demo = sub.add_parser("demo", help="deposit disks from a random placement, print time and packing fraction, save a picture")
     demo.add_argument("--n", type=int, default=1500)
     demo.add_argument("--width", type=float, default=24.78)
-    _add_model_options(demo)
+    add_model_options(demo)
     demo.add_argument("--seed", type=int, default=0)
     demo.add_argument("--out", default="packing.png")
     demo.set_defaults(run=_demo)
-    from .discharge import PAPER_APERTURES
+    from .discharging import PAPER_APERTURES
     from .reproduce import PAPER_GAMMAS
 
     rep = sub.add_parser("reproduce", help="the paper's study: steady states, discharges, Table 1 and figures (paper protocol by default)")
@@ -139,8 +139,8 @@ def main(argv: list[str] | None = None) -> int:
     rep.add_argument("--apertures", type=float, nargs="+", default=list(PAPER_APERTURES))
     rep.add_argument("--n", type=int, default=1500)
     rep.add_argument("--width", type=float, default=24.78)
-    _add_model_options(rep)
-    rep.add_argument("--discharge-delta", type=_step, default=None, help="step of the discharges (default: the model's δ)")
+    add_model_options(rep)
+    rep.add_argument("--discharge-delta", type=parse_step, default=None, help="step of the discharges (default: the model's δ)")
     rep.add_argument("--equilibration", type=int, default=1000)
     rep.add_argument("--production", type=int, default=5000)
     rep.add_argument("--save-every", type=int, default=10)
@@ -149,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     rep.add_argument("--threads", type=int, default=None)
     rep.set_defaults(run=_reproduce)
     mod = sub.add_parser("model", help="print a model as TOML (the defaults, or --model FILE with --set changes)")
-    _add_model_options(mod, delta=False)
+    add_model_options(mod, delta=False)
     mod.set_defaults(run=_print_model)
     r = sub.add_parser("report", help="tables and figures of a study folder written by 'reproduce'")
     r.add_argument("out")

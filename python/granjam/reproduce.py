@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from .arch_analysis import arch_statistics, p_arch
-from .discharge import PAPER_APERTURES, discharge, jamming, mean_avalanche
+from .discharging import PAPER_APERTURES, discharge, jamming, mean_avalanche
 from .model import Model, as_model
 from .packing import Packing
 from .stats import block_sem

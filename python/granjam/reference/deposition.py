@@ -1,7 +1,7 @@
 """The Manna–Khakhar pseudo-dynamics: disks fall a length δ or roll an arc δ over
 their one supporting disk until every disk is stable.
 
-A mirror of ``rust/deposit.rs`` (and of the rule options of ``rust/rules.rs``),
+A mirror of ``rust/kernel/`` (and of the rule options of ``rust/model.rs``),
 written to be read. It takes every decision the Rust kernel takes, in the same
 order, and draws the same random numbers at the same moments, so from the same input
 and seed both end in the same configuration. The one deliberate difference is the

@@ -20,7 +20,7 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 
 from .._checks import as_seed
-from ..discharge import Discharge, checked_discharge_args
+from ..discharging import Discharge, checked_discharge_args
 from ..model import Model
 from ..packing import BASE, NONE, Packing
 from .arch_analysis import find_arches
