@@ -71,12 +71,22 @@ class Api:
             ver = getattr(self.g, "__version__", "?")
         try:
             commit = subprocess.run(
-                ["git", "-C", path, "describe", "--always", "--dirty"], capture_output=True, text=True, timeout=10, check=False
+                ["git", "-C", path, "describe", "--always", "--dirty"],
+                capture_output=True,
+                text=True,
+                timeout=10,
+                check=False,
             ).stdout.strip()
         except Exception:
             commit = ""
-        return dict(path=path, version=ver, commit=commit, api="Model" if self.new else "keywords",
-                    python=platform.python_version(), executable=sys.executable)
+        return dict(
+            path=path,
+            version=ver,
+            commit=commit,
+            api="Model" if self.new else "keywords",
+            python=platform.python_version(),
+            executable=sys.executable,
+        )
 
     def model_from_args(self, kernel: str | None = None, delta: float | None = None):
         changes = {k: v for k, v in (("kernel", kernel), ("delta", delta)) if v is not None}
@@ -107,7 +117,9 @@ class Api:
 
     def discharges(self, packings, apertures, seed, threads, kernel=None):
         if self.new:
-            return self.g.discharges(packings, apertures, model=self.model_from_args(kernel), seed=seed, threads=threads)
+            return self.g.discharges(
+                packings, apertures, model=self.model_from_args(kernel), seed=seed, threads=threads
+            )
         return self.g.discharges(packings, apertures, seed=seed, threads=threads, **self._keywords(kernel))
 
     def steady_state(self, gamma, threads, kernel=None, **protocol):
@@ -146,7 +158,9 @@ class Runner:
 
     def packing(self, name: str):
         if name not in self._packings:
-            self._packings[name] = self.api.packing(self.inputs[f"{name}/positions"], self.inputs[f"{name}/supports"], self.width)
+            self._packings[name] = self.api.packing(
+                self.inputs[f"{name}/positions"], self.inputs[f"{name}/supports"], self.width
+            )
         return self._packings[name]
 
     def run(self, case: str, **kw) -> dict:
@@ -226,7 +240,10 @@ class Worker:
         self.name = name
         self.proc = subprocess.Popen(
             [python, os.path.abspath(__file__), "--worker", inputs_path],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+            bufsize=1,
         )
 
     def run(self, case: str, **kw) -> dict:
@@ -235,9 +252,11 @@ class Worker:
         while True:
             line = self.proc.stdout.readline()
             if not line:
-                raise RuntimeError(f"the {self.name} worker ({self.proc.args[0]}) stopped (exit code {self.proc.wait()})")
+                raise RuntimeError(
+                    f"the {self.name} worker ({self.proc.args[0]}) stopped (exit code {self.proc.wait()})"
+                )
             if line.startswith(REPLY):
-                return json.loads(line[len(REPLY):])
+                return json.loads(line[len(REPLY) :])
             sys.stderr.write(f"[{self.name}] {line}")
 
     def close(self) -> None:
@@ -284,9 +303,13 @@ def measure(sides, case: str, variants: list, repeat: int, **kw) -> dict:
                 out[s.name].append(dict(error=errors[0]))
                 continue
             digests = {r["digest"] for r in rs}
-            out[s.name].append(dict(seconds=statistics.median(r["seconds"] for r in rs),
-                                    digest=digests.pop() if len(digests) == 1 else None, **{
-                                        k: v for k, v in rs[0].items() if k not in ("seconds", "digest")}))
+            out[s.name].append(
+                dict(
+                    seconds=statistics.median(r["seconds"] for r in rs),
+                    digest=digests.pop() if len(digests) == 1 else None,
+                    **{k: v for k, v in rs[0].items() if k not in ("seconds", "digest")},
+                )
+            )
     return out
 
 
@@ -313,7 +336,9 @@ def against_baseline(results: dict, labels: list, current: str = "current", base
     """One line: for each variant, baseline / current and whether the results agree."""
     if baseline not in results:
         return
-    parts = [f"{label} {ratio(b, c, 2)} ({same(b, c)})" for label, c, b in zip(labels, results[current], results[baseline])]
+    parts = [
+        f"{label} {ratio(b, c, 2)} ({same(b, c)})" for label, c, b in zip(labels, results[current], results[baseline])
+    ]
     print("    baseline / current: " + ", ".join(parts), flush=True)
 
 
@@ -338,8 +363,11 @@ def make_inputs(n: int, width: float) -> dict:
     with seeds 1000, 1001, ..., saved after 20 and 40 taps (and 40 to 44 at Γ = 1.0)."""
     api = Api()
     g = api.g
-    inputs = {"width": np.float64(width), "small": g.random_initial(60, 8.0, seed=1),
-              "start": g.random_initial(n, width, seed=3)}
+    inputs = {
+        "width": np.float64(width),
+        "small": g.random_initial(60, 8.0, seed=1),
+        "start": g.random_initial(n, width, seed=3),
+    }
     for gamma in sorted(set(PAPER_GAMMAS) | set(TAP_GAMMAS)):
         keep = {20} if gamma not in TAP_GAMMAS else {20, 40}
         if gamma == 1.0:
@@ -356,7 +384,9 @@ def make_inputs(n: int, width: float) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="fewer repetitions, no memory measurement")
-    ap.add_argument("--baseline", metavar="PYTHON", help="an interpreter with another granjam installed, measured beside this one")
+    ap.add_argument(
+        "--baseline", metavar="PYTHON", help="an interpreter with another granjam installed, measured beside this one"
+    )
     ap.add_argument("--n", type=int, default=1500, help="disks of the scenes (1500: the paper's)")
     ap.add_argument("--width", type=float, default=WIDTH, help="box width")
     ap.add_argument("--worker", metavar="INPUTS", help=argparse.SUPPRESS)
@@ -368,8 +398,11 @@ def main() -> None:
         raise SystemExit(f"--baseline: no interpreter {args.baseline!r}")
     rep = 1 if args.quick else 3
     n, width = args.n, args.width
-    print(f"granjam benchmarks on {platform.machine()} {platform.processor() or ''}, python {platform.python_version()}, "
-          f"{time.strftime('%Y-%m-%d')}", flush=True)
+    print(
+        f"granjam benchmarks on {platform.machine()} {platform.processor() or ''}, python {platform.python_version()}, "
+        f"{time.strftime('%Y-%m-%d')}",
+        flush=True,
+    )
     t0 = time.perf_counter()
     inputs = make_inputs(n, width)
     print(f"inputs (placements, packings tapped 20 and 40 times): {time.perf_counter() - t0:.1f} s", flush=True)
@@ -389,8 +422,11 @@ def main() -> None:
         for name, info in infos.items():
             if "error" in info:
                 raise SystemExit(f"{name}: granjam could not be imported: {info['error']}")
-            print(f"{name:8s}: granjam {info['version']} {info['commit']} ({info['api']} API) from {info['path']}, "
-                  f"python {info['python']}", flush=True)
+            print(
+                f"{name:8s}: granjam {info['version']} {info['commit']} ({info['api']} API) from {info['path']}, "
+                f"python {info['python']}",
+                flush=True,
+            )
         if args.baseline and infos["current"]["path"] == infos["baseline"]["path"]:
             print("warning: the baseline imports the same granjam as the current version (PYTHONPATH?)", flush=True)
         run_all(sides, rep, n, width, args.quick)
@@ -409,8 +445,15 @@ def run_all(sides, rep: int, n: int, width: float, quick: bool) -> None:
     print("deposit 60 disks (W=8, delta=0.0062):", flush=True)
     for name in names:
         r, k = ref[name][0], rust[name][0]
-        agree = "n/a" if "error" in r or "error" in k else ("identical" if r["digest"] == k["digest"] else "KERNELS DISAGREE")
-        print(f"  {name:8s}: reference {seconds(r)}, Rust plain {seconds(k, 'ms')}, ratio {ratio(r, k, 0)}; {agree}", flush=True)
+        agree = (
+            "n/a"
+            if "error" in r or "error" in k
+            else ("identical" if r["digest"] == k["digest"] else "KERNELS DISAGREE")
+        )
+        print(
+            f"  {name:8s}: reference {seconds(r)}, Rust plain {seconds(k, 'ms')}, ratio {ratio(r, k, 0)}; {agree}",
+            flush=True,
+        )
         if agree == "KERNELS DISAGREE":
             raise SystemExit(f"{name}: the Rust plain kernel and the reference disagree")
     if "baseline" in ref:
@@ -421,7 +464,10 @@ def run_all(sides, rep: int, n: int, width: float, quick: bool) -> None:
     for g in TAP_GAMMAS:
         kernels_side_by_side(sides, f"one tap, {n} disks, gamma={g}", "tap", rep, gamma=g, taps=40)
     discharges = kernels_side_by_side(
-        sides, "10 discharges at D=2.5 (5 packings at gamma=1.0, 2 seeds)", "discharges", max(1, rep - 1),
+        sides,
+        "10 discharges at D=2.5 (5 packings at gamma=1.0, 2 seeds)",
+        "discharges",
+        max(1, rep - 1),
         names=[f"gamma_1.0_{t}" for t in range(40, 45)] * 2,
     )
 
@@ -433,13 +479,18 @@ def run_all(sides, rep: int, n: int, width: float, quick: bool) -> None:
         one, two = threads[name]
         if "error" not in one and "error" not in two and one["digest"] != two["digest"]:
             raise SystemExit(f"{name}: the thread count changed the results")
-        print(f"  {name:8s}: 1 thread {seconds(one)}, 2 threads {seconds(two)}, throughput ratio {ratio(one, two, 2)}", flush=True)
+        print(
+            f"  {name:8s}: 1 thread {seconds(one)}, 2 threads {seconds(two)}, throughput ratio {ratio(one, two, 2)}",
+            flush=True,
+        )
     against_baseline(threads, ["1 thread", "2 threads"])
 
     # 4. The paper's protocol at the fast kernel's measured speed.
     taps = measure(sides, "tap", [{"gamma": g} for g in PAPER_GAMMAS], 1, taps=20, seeds=5, seed=0)
     for i, g in enumerate(PAPER_GAMMAS):
-        print(f"  fast tap at gamma={g}: " + ", ".join(f"{name} {seconds(taps[name][i])}" for name in names), flush=True)
+        print(
+            f"  fast tap at gamma={g}: " + ", ".join(f"{name} {seconds(taps[name][i])}" for name in names), flush=True
+        )
     against_baseline(taps, [f"{g}" for g in PAPER_GAMMAS])
     hours = {}
     for name in names:
@@ -449,15 +500,30 @@ def run_all(sides, rep: int, n: int, width: float, quick: bool) -> None:
         total_tap = sum(r["seconds"] for r in taps[name])
         t_dis = discharges[name][1]["seconds"] / 10
         hours[name] = (6001 * total_tap + len(PAPER_GAMMAS) * 4 * 500 * t_dis) / 3600
-        print(f"  {name:8s}: paper protocol (8 gammas x 6001 taps + 8 x 4 x 500 discharges at {t_dis:.3f} s, N={n}): "
-              f"{hours[name]:.2f} core-hours ({6001 * total_tap / 3600:.2f} in taps)", flush=True)
+        print(
+            f"  {name:8s}: paper protocol (8 gammas x 6001 taps + 8 x 4 x 500 discharges at {t_dis:.3f} s, N={n}): "
+            f"{hours[name]:.2f} core-hours ({6001 * total_tap / 3600:.2f} in taps)",
+            flush=True,
+        )
     if len(hours) == 2:
         print(f"    baseline / current: {hours['baseline'] / hours['current']:.2f}x", flush=True)
 
     # 5. Memory of a paper-sized ensemble: 500 saved packings of 1500 disks.
     if not quick:
-        held = measure(sides, "steady", [{}], 1, gamma=0.173, threads=None, n=n, width=width, equilibration_taps=0,
-                       production_taps=500, save_every=1, seed=6)
+        held = measure(
+            sides,
+            "steady",
+            [{}],
+            1,
+            gamma=0.173,
+            threads=None,
+            n=n,
+            width=width,
+            equilibration_taps=0,
+            production_taps=500,
+            save_every=1,
+            seed=6,
+        )
         for name in names:
             r = held[name][0]
             print(f"  {name:8s}: 500 saved packings held: {r.get('packings', r.get('error'))}", flush=True)

@@ -38,19 +38,37 @@ def main() -> None:
         model = base.replace(delta=delta)
         t0 = time.perf_counter()
         ens = granjam.steady_state(
-            args.gamma, n=args.n, width=args.width, equilibration_taps=args.equilibration,
-            production_taps=args.production, save_every=args.save_every, seed=args.seed, model=model, threads=1,
+            args.gamma,
+            n=args.n,
+            width=args.width,
+            equilibration_taps=args.equilibration,
+            production_taps=args.production,
+            save_every=args.save_every,
+            seed=args.seed,
+            model=model,
+            threads=1,
         )
         per_tap = (time.perf_counter() - t0) / (args.equilibration + args.production + 1)
         s = ens.summary()
         jam = granjam.mean_avalanche(granjam.jamming(ensemble=ens, apertures=[2.5], threads=1))
-        rows.append(dict(
-            gamma=args.gamma, delta=model.delta, packings=len(ens.packings), phi=s["phi"], phi_sem=s["phi_sem"],
-            arches_per_particle=s["arches_per_particle"], arches_per_particle_sem=s["arches_per_particle_sem"],
-            mean_arch_size=s["mean_arch_size"], mean_arch_size_sem=s["mean_arch_size_sem"],
-            s_D2_5=jam["s_mean"].iloc[0], s_D2_5_sem=jam["s_sem"].iloc[0], seconds_per_tap=per_tap,
-            model_key=model.key, model=model.to_json(),
-        ))
+        rows.append(
+            dict(
+                gamma=args.gamma,
+                delta=model.delta,
+                packings=len(ens.packings),
+                phi=s["phi"],
+                phi_sem=s["phi_sem"],
+                arches_per_particle=s["arches_per_particle"],
+                arches_per_particle_sem=s["arches_per_particle_sem"],
+                mean_arch_size=s["mean_arch_size"],
+                mean_arch_size_sem=s["mean_arch_size_sem"],
+                s_D2_5=jam["s_mean"].iloc[0],
+                s_D2_5_sem=jam["s_sem"].iloc[0],
+                seconds_per_tap=per_tap,
+                model_key=model.key,
+                model=model.to_json(),
+            )
+        )
         print(pd.Series(rows[-1]).drop("model").to_string(), flush=True)
         if args.out:
             pd.DataFrame(rows).to_csv(args.out, index=False)

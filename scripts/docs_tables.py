@@ -134,14 +134,27 @@ def _study_phi(study: str) -> str:
     rows = []
     for _, r in phi.iterrows():
         pp = paper.get(r["gamma"], float("nan"))
-        rows.append([
-            gam(r["gamma"]), pm(r["phi"], r["phi_sem"], 4), "–" if pp != pp else f"{pp:.4f}",
-            pm(r["arches_per_particle"], r["arches_per_particle_sem"], 4),
-            pm(r["mean_arch_size"], r["mean_arch_size_sem"], 3), str(int(r["packings"])), f"{r['seconds_per_tap']:.2f}",
-        ])
+        rows.append(
+            [
+                gam(r["gamma"]),
+                pm(r["phi"], r["phi_sem"], 4),
+                "–" if pp != pp else f"{pp:.4f}",
+                pm(r["arches_per_particle"], r["arches_per_particle_sem"], 4),
+                pm(r["mean_arch_size"], r["mean_arch_size_sem"], 3),
+                str(int(r["packings"])),
+                f"{r['seconds_per_tap']:.2f}",
+            ]
+        )
     return markdown(
-        ["Γ", "φ granjam", "φ paper", "arches per particle", "mean arch size", "packings",
-         "wall s per tap (2 replicas, 2 threads)"],
+        [
+            "Γ",
+            "φ granjam",
+            "φ paper",
+            "arches per particle",
+            "mean arch size",
+            "packings",
+            "wall s per tap (2 replicas, 2 threads)",
+        ],
         rows,
     )
 
@@ -203,19 +216,31 @@ def sensitivity() -> str:
 
     rows = []
     for v in variants:
-        rows.append([
-            v,
-            cell(a, v, lambda r: pm(r["phi"], r["phi_sem"], 4)),
-            cell(b, v, lambda r: pm(r["phi"], r["phi_sem"], 4)),
-            cell(a, v, lambda r: f"{r['arches_per_particle']:.3f}") + " / "
-            + cell(b, v, lambda r: f"{r['arches_per_particle']:.3f}"),
-            cell(a, v, lambda r: f"{r['mean_arch_size']:.2f}") + " / " + cell(b, v, lambda r: f"{r['mean_arch_size']:.2f}"),
-            *[cell(b, v, lambda r, d=d: pm(r[f"s_D{d}"], r[f"s_D{d}_sem"], 1)) for d in ("2", "2.5", "2.75")],
-        ])
+        rows.append(
+            [
+                v,
+                cell(a, v, lambda r: pm(r["phi"], r["phi_sem"], 4)),
+                cell(b, v, lambda r: pm(r["phi"], r["phi_sem"], 4)),
+                cell(a, v, lambda r: f"{r['arches_per_particle']:.3f}")
+                + " / "
+                + cell(b, v, lambda r: f"{r['arches_per_particle']:.3f}"),
+                cell(a, v, lambda r: f"{r['mean_arch_size']:.2f}")
+                + " / "
+                + cell(b, v, lambda r: f"{r['mean_arch_size']:.2f}"),
+                *[cell(b, v, lambda r, d=d: pm(r[f"s_D{d}"], r[f"s_D{d}_sem"], 1)) for d in ("2", "2.5", "2.75")],
+            ]
+        )
     return markdown(
-        ["variant", "φ at Γ = 0.447", "φ at Γ = 0.548", "arches per particle (0.447 / 0.548)",
-         "mean arch size (0.447 / 0.548)", "⟨s⟩ D = 2.0 (Γ = 0.548)", "⟨s⟩ D = 2.5 (Γ = 0.548)",
-         "⟨s⟩ D = 2.75 (Γ = 0.548)"],
+        [
+            "variant",
+            "φ at Γ = 0.447",
+            "φ at Γ = 0.548",
+            "arches per particle (0.447 / 0.548)",
+            "mean arch size (0.447 / 0.548)",
+            "⟨s⟩ D = 2.0 (Γ = 0.548)",
+            "⟨s⟩ D = 2.5 (Γ = 0.548)",
+            "⟨s⟩ D = 2.75 (Γ = 0.548)",
+        ],
         rows,
     )
 
@@ -240,20 +265,33 @@ def trade_discharge_delta() -> str:
             else:
                 t["_d"] = t[f"s_{d}"] - t[f"s_{ref}"]
                 diff = minus(f"{t['_d'].mean():+.1f} ± {block_sem(t, '_d'):.1f}")
-            rows.append([gam(_gamma_of(path)), d, f"{t[f's_{d}'].mean():.1f}", diff,
-                         f"{t[f'core_seconds_{d}'].iloc[0]:.3f}"])
-    return markdown(["Γ", "discharge δ", "⟨s⟩ at D = 2.5", "paired difference from δ = 0.0062",
-                     "core-s per discharge (loaded)"], rows)
+            rows.append(
+                [gam(_gamma_of(path)), d, f"{t[f's_{d}'].mean():.1f}", diff, f"{t[f'core_seconds_{d}'].iloc[0]:.3f}"]
+            )
+    return markdown(
+        ["Γ", "discharge δ", "⟨s⟩ at D = 2.5", "paired difference from δ = 0.0062", "core-s per discharge (loaded)"],
+        rows,
+    )
 
 
 def _equivalence(folder: str, ks: bool) -> str:
     c = read(f"{folder}/comparison.csv")
-    labels = {"phi": "φ", "arches_per_particle": "arches per particle", "mean_arch_size": "mean arch size",
-              "s": "⟨s⟩ at D = 2.5"}
+    labels = {
+        "phi": "φ",
+        "arches_per_particle": "arches per particle",
+        "mean_arch_size": "mean arch size",
+        "s": "⟨s⟩ at D = 2.5",
+    }
     rows = []
     for _, r in c.iterrows():
-        row = [gam(r["gamma"]), labels[r["measure"]], pm2(r["plain"], r["plain_sem"]), pm2(r["fast"], r["fast_sem"]),
-               signed(r["diff_in_sem"], 1), f"{r['welch_p']:.2f}"]
+        row = [
+            gam(r["gamma"]),
+            labels[r["measure"]],
+            pm2(r["plain"], r["plain_sem"]),
+            pm2(r["fast"], r["fast_sem"]),
+            signed(r["diff_in_sem"], 1),
+            f"{r['welch_p']:.2f}",
+        ]
         rows.append(row + ([p_value(r["ks_p"])] if ks else []))
     header = ["Γ", "measure", "plain", "fast", "difference / σ", "Welch p"] + (["KS p"] if ks else [])
     return markdown(header, rows)
@@ -275,33 +313,69 @@ def equivalence_discharge() -> str:
     for path in sorted((DATA / "equivalence").glob("discharge_pairs_gamma_*.csv"), key=_gamma_of):
         t = pd.read_csv(path)
         t["_d"] = t["s_fast"] - t["s_plain"]
-        rows.append([gam(_gamma_of(path)), str(len(t)), f"{t['s_plain'].mean():.1f}", f"{t['s_fast'].mean():.1f}",
-                     minus(f"{t['_d'].mean():+.1f} ± {block_sem(t, '_d'):.1f}"),
-                     f"{t['seconds_plain'].iloc[0]:.2f}", f"{t['seconds_fast'].iloc[0]:.2f}"])
-    return markdown(["Γ", "packings", "⟨s⟩ plain", "⟨s⟩ fast", "paired difference (fast − plain)",
-                     "core-s per discharge, plain (loaded)", "fast (loaded)"], rows)
+        rows.append(
+            [
+                gam(_gamma_of(path)),
+                str(len(t)),
+                f"{t['s_plain'].mean():.1f}",
+                f"{t['s_fast'].mean():.1f}",
+                minus(f"{t['_d'].mean():+.1f} ± {block_sem(t, '_d'):.1f}"),
+                f"{t['seconds_plain'].iloc[0]:.2f}",
+                f"{t['seconds_fast'].iloc[0]:.2f}",
+            ]
+        )
+    return markdown(
+        [
+            "Γ",
+            "packings",
+            "⟨s⟩ plain",
+            "⟨s⟩ fast",
+            "paired difference (fast − plain)",
+            "core-s per discharge, plain (loaded)",
+            "fast (loaded)",
+        ],
+        rows,
+    )
 
 
 def _trade_scan_rows(t: pd.DataFrame, key: str) -> list[list[str]]:
     rows = []
     for _, r in t.iterrows():
-        rows.append([
-            gam(r["gamma"]), f"{r[key]:g}", pm(r["phi"], r["phi_sem"], 4),
-            pm(r["arches_per_particle"], r["arches_per_particle_sem"], 4), pm(r["mean_arch_size"], r["mean_arch_size_sem"], 3),
-            pm(r["s"], r["s_sem"], 1),
-        ])
+        rows.append(
+            [
+                gam(r["gamma"]),
+                f"{r[key]:g}",
+                pm(r["phi"], r["phi_sem"], 4),
+                pm(r["arches_per_particle"], r["arches_per_particle_sem"], 4),
+                pm(r["mean_arch_size"], r["mean_arch_size_sem"], 3),
+                pm(r["s"], r["s_sem"], 1),
+            ]
+        )
     return rows
 
 
 @table
 def trade_delta() -> str:
-    t = read("trade/delta.csv").merge(read("trade/cost.csv")[["gamma", "delta", "seconds_per_tap"]], on=["gamma", "delta"])
+    t = read("trade/delta.csv").merge(
+        read("trade/cost.csv")[["gamma", "delta", "seconds_per_tap"]], on=["gamma", "delta"]
+    )
     t = t.sort_values(["gamma", "delta"], ascending=[True, False])
     rows = _trade_scan_rows(t, "delta")
     for row, (_, r) in zip(rows, t.iterrows()):
         row += [f"{r['seconds_per_tap']:.3f}", f"{r['core_seconds_per_discharge'] / r['s']:.4f}"]
-    return markdown(["Γ", "δ", "φ", "arches per particle", "mean arch size", "⟨s⟩ at D = 2.5", "s per tap",
-                     "discharge s per disk out"], rows)
+    return markdown(
+        [
+            "Γ",
+            "δ",
+            "φ",
+            "arches per particle",
+            "mean arch size",
+            "⟨s⟩ at D = 2.5",
+            "s per tap",
+            "discharge s per disk out",
+        ],
+        rows,
+    )
 
 
 @table
@@ -310,8 +384,18 @@ def trade_loops() -> str:
     rows = _trade_scan_rows(t, "mc_loops")
     for row, (_, r) in zip(rows, t.iterrows()):
         row.append(f"{r['core_seconds_per_tap']:.3f}")
-    return markdown(["Γ", "Monte Carlo loops", "φ", "arches per particle", "mean arch size", "⟨s⟩ at D = 2.5",
-                     "core-s per tap (loaded)"], rows)
+    return markdown(
+        [
+            "Γ",
+            "Monte Carlo loops",
+            "φ",
+            "arches per particle",
+            "mean arch size",
+            "⟨s⟩ at D = 2.5",
+            "core-s per tap (loaded)",
+        ],
+        rows,
+    )
 
 
 @table
@@ -321,8 +405,10 @@ def trade_equilibration() -> str:
     rows = []
     for g, x in t.groupby("gamma"):
         ref = x[(x["tap"] >= 501) & (x["tap"] <= 1000)]["phi"].mean()
-        rows.append([gam(g), f"{ref:.4f}"]
-                    + [signed(x[(x["tap"] >= e + 1) & (x["tap"] <= e + 100)]["phi"].mean() - ref, 4) for e in starts])
+        rows.append(
+            [gam(g), f"{ref:.4f}"]
+            + [signed(x[(x["tap"] >= e + 1) & (x["tap"] <= e + 100)]["phi"].mean() - ref, 4) for e in starts]
+        )
     return markdown(["Γ", "φ over taps 501–1000", *[f"E = {e}" for e in starts]], rows)
 
 
@@ -352,8 +438,10 @@ def accuracy_levels() -> str:
     rows = []
     for name, d, use, note in LEVELS:
         r = at(delta, 1.0, d)
-        error = (f"φ {signed(r['phi'] - zero['phi'], 4)}, arches per particle "
-                 f"{signed(100 * (r['arches_per_particle'] / zero['arches_per_particle'] - 1), 1)} % at Γ = 1.0")
+        error = (
+            f"φ {signed(r['phi'] - zero['phi'], 4)}, arches per particle "
+            f"{signed(100 * (r['arches_per_particle'] / zero['arches_per_particle'] - 1), 1)} % at Γ = 1.0"
+        )
         if note:
             r447 = at(delta, 0.447, d)
             error += "; " + note.format(phi_0447=pm(r447["phi"], r447["phi_sem"], 3))
@@ -364,17 +452,36 @@ def accuracy_levels() -> str:
             disk = r["core_seconds_per_discharge"] / r["s"] / paper_disk
             ratio = f"tap {tap:.1f}×, discharge about {disk:.1g}×"
         rows.append([f'`"{name}"`', f"{d:g}", use, error, ratio])
-    return markdown(["level", "δ", "for", "error against δ → 0 (measured)",
-                     "cost against \"paper\" at Γ = 1.0 (tap; discharge per disk out)"], rows)
+    return markdown(
+        [
+            "level",
+            "δ",
+            "for",
+            "error against δ → 0 (measured)",
+            'cost against "paper" at Γ = 1.0 (tap; discharge per disk out)',
+        ],
+        rows,
+    )
 
 
 @table
 def delta_scan_plain() -> str:
     t = read("delta_scan_gamma1.csv").sort_values("delta", ascending=False)
-    rows = [[f"{r['delta']:g}", str(int(r["packings"])), f"{r['phi']:.4f}", f"{r['arches_per_particle']:.4f}",
-             f"{r['mean_arch_size']:.3f}", f"{r['s_D2_5']:.1f}", f"{r['seconds_per_tap']:.2f}"] for _, r in t.iterrows()]
-    return markdown(["δ", "packings", "φ", "arches per particle", "mean arch size", "⟨s⟩ at D = 2.5",
-                     "s per tap (loaded)"], rows)
+    rows = [
+        [
+            f"{r['delta']:g}",
+            str(int(r["packings"])),
+            f"{r['phi']:.4f}",
+            f"{r['arches_per_particle']:.4f}",
+            f"{r['mean_arch_size']:.3f}",
+            f"{r['s_D2_5']:.1f}",
+            f"{r['seconds_per_tap']:.2f}",
+        ]
+        for _, r in t.iterrows()
+    ]
+    return markdown(
+        ["δ", "packings", "φ", "arches per particle", "mean arch size", "⟨s⟩ at D = 2.5", "s per tap (loaded)"], rows
+    )
 
 
 # ---------------------------------------------------------------- the blocks

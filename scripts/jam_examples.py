@@ -60,8 +60,11 @@ def main() -> None:
         for x in (c - aperture / 2, c + aperture / 2):
             ax.axvline(x, color="b", lw=0.5)
         ax.set_title(f"s={d.avalanche_size} k={d.blocking_k} span={d.blocking_span:.2f}")
-    fig.suptitle(f"{args.folder}: first jams at D = {aperture} (blocking arch in orange, opening between blue lines)\n"
-                 f"{model!r} (key {model.key})", fontsize=9)
+    fig.suptitle(
+        f"{args.folder}: first jams at D = {aperture} (blocking arch in orange, opening between blue lines)\n"
+        f"{model!r} (key {model.key})",
+        fontsize=9,
+    )
     fig.savefig(args.out, dpi=110, bbox_inches="tight")
     print(f"{args.jams} jams under {model!r} -> {args.out}")
 

@@ -56,8 +56,16 @@ def record_models(out: pathlib.Path, *models: granjam.Model) -> None:
 
 def steady(gamma: float, args: argparse.Namespace, model: granjam.Model) -> granjam.Ensemble:
     return granjam.steady_state(
-        gamma, n=args.n, width=args.width, equilibration_taps=args.equilibration, production_taps=args.production,
-        save_every=args.save_every, replicas=args.replicas, seed=args.seed, model=model, threads=args.threads,
+        gamma,
+        n=args.n,
+        width=args.width,
+        equilibration_taps=args.equilibration,
+        production_taps=args.production,
+        save_every=args.save_every,
+        replicas=args.replicas,
+        seed=args.seed,
+        model=model,
+        threads=args.threads,
     )
 
 
@@ -89,7 +97,10 @@ def run(args: argparse.Namespace) -> None:
         table["model_key"] = model.key
         path = out / f"gamma_{gamma}_{model.kernel}.csv"
         table.to_csv(path, index=False)
-        print(f"gamma={gamma} {model!r}: {len(table)} packings, {seconds_per_tap:.3f} core-s per tap -> {path}", flush=True)
+        print(
+            f"gamma={gamma} {model!r}: {len(table)} packings, {seconds_per_tap:.3f} core-s per tap -> {path}",
+            flush=True,
+        )
 
 
 def discharge_pairs(args: argparse.Namespace) -> None:
@@ -116,11 +127,14 @@ def discharge_pairs(args: argparse.Namespace) -> None:
             table[f"model_key_{kernel}"] = m.key
         table.to_csv(out / f"discharge_pairs_gamma_{gamma}.csv", index=False)
         d = table["s_fast"] - table["s_plain"]
-        print(f"gamma={gamma}: {len(table)} packings, <s> plain {table['s_plain'].mean():.1f}, fast {table['s_fast'].mean():.1f}, "
-              f"paired difference {d.mean():.1f} ± {d.std(ddof=1) / np.sqrt(len(d)):.1f}, "
-              f"Wilcoxon p = {stats.wilcoxon(table['s_fast'], table['s_plain']).pvalue:.3f}, "
-              f"KS p = {stats.ks_2samp(table['s_fast'], table['s_plain']).pvalue:.3f}; "
-              f"core-s per discharge plain {table['seconds_plain'].iloc[0]:.3f}, fast {table['seconds_fast'].iloc[0]:.3f}", flush=True)
+        print(
+            f"gamma={gamma}: {len(table)} packings, <s> plain {table['s_plain'].mean():.1f}, fast {table['s_fast'].mean():.1f}, "
+            f"paired difference {d.mean():.1f} ± {d.std(ddof=1) / np.sqrt(len(d)):.1f}, "
+            f"Wilcoxon p = {stats.wilcoxon(table['s_fast'], table['s_plain']).pvalue:.3f}, "
+            f"KS p = {stats.ks_2samp(table['s_fast'], table['s_plain']).pvalue:.3f}; "
+            f"core-s per discharge plain {table['seconds_plain'].iloc[0]:.3f}, fast {table['seconds_fast'].iloc[0]:.3f}",
+            flush=True,
+        )
 
 
 def compare_tables(plain: pd.DataFrame, fast: pd.DataFrame, block: int = 10) -> pd.DataFrame:
@@ -137,13 +151,21 @@ def compare_tables(plain: pd.DataFrame, fast: pd.DataFrame, block: int = 10) -> 
         ba, bb = granjam.block_means(plain, m, block), granjam.block_means(fast, m, block)
         sem_a, sem_b = ba.std(ddof=1) / np.sqrt(len(ba)), bb.std(ddof=1) / np.sqrt(len(bb))
         sem = np.hypot(sem_a, sem_b)
-        rows.append(dict(
-            measure=m, n_plain=len(a), plain=a.mean(), plain_sem=sem_a, n_fast=len(b), fast=b.mean(), fast_sem=sem_b,
-            naive_sem=np.hypot(a.std(ddof=1) / np.sqrt(len(a)), b.std(ddof=1) / np.sqrt(len(b))),
-            diff_in_sem=(b.mean() - a.mean()) / sem if sem > 0 else 0.0,
-            welch_p=stats.ttest_ind(ba, bb, equal_var=False).pvalue,
-            ks_p=stats.ks_2samp(a, b).pvalue,
-        ))
+        rows.append(
+            dict(
+                measure=m,
+                n_plain=len(a),
+                plain=a.mean(),
+                plain_sem=sem_a,
+                n_fast=len(b),
+                fast=b.mean(),
+                fast_sem=sem_b,
+                naive_sem=np.hypot(a.std(ddof=1) / np.sqrt(len(a)), b.std(ddof=1) / np.sqrt(len(b))),
+                diff_in_sem=(b.mean() - a.mean()) / sem if sem > 0 else 0.0,
+                welch_p=stats.ttest_ind(ba, bb, equal_var=False).pvalue,
+                ks_p=stats.ks_2samp(a, b).pvalue,
+            )
+        )
     return pd.DataFrame(rows)
 
 
@@ -160,8 +182,11 @@ def check_models(out: pathlib.Path, plain: pd.DataFrame, fast: pd.DataFrame) -> 
         return
     differ = sorted(k for k in set(a) | set(b) if k != "kernel" and a.get(k) != b.get(k))
     if differ:
-        print(f"warning: at gamma={plain['gamma'].iloc[0]} the plain and fast runs differ in {differ}, "
-              f"not only in the kernel", flush=True)
+        print(
+            f"warning: at gamma={plain['gamma'].iloc[0]} the plain and fast runs differ in {differ}, "
+            f"not only in the kernel",
+            flush=True,
+        )
 
 
 def compare(args: argparse.Namespace) -> None:
@@ -187,7 +212,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="steady states under one kernel, one discharge per packing")
-    r.add_argument("--kernel", choices=["plain", "fast"], required=True, help="the model's kernel (overrides --set kernel=)")
+    r.add_argument(
+        "--kernel", choices=["plain", "fast"], required=True, help="the model's kernel (overrides --set kernel=)"
+    )
     r.add_argument("--gammas", type=float, nargs="+", default=[0.316, 0.447, 1.0])
     d = sub.add_parser("discharge", help="the same (fast-kernel) packings discharged by each kernel")
     d.add_argument("--gammas", type=float, nargs="+", default=[0.316, 1.0])

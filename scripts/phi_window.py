@@ -34,7 +34,7 @@ def main() -> None:
         whole = []
         for p in packings:
             y = p.positions[:, 1]
-            top = np.mean(np.sort(y)[-int(p.width):]) + 0.5
+            top = np.mean(np.sort(y)[-int(p.width) :]) + 0.5
             whole.append(len(p) * np.pi / 4 / (p.width * top))
         print(f"| {float(folder.name[6:]):g} | " + " | ".join(cells) + f" | {np.mean(whole):.4f} |")
 

@@ -1,16 +1,27 @@
 """Record hashes of today's results for fixed seeds (run on main before the Model refactor)."""
-import hashlib, json, sys
+
+import hashlib
+import json
+import sys
+
 import numpy as np
+
 import granjam
+
 
 def h(*arrays):
     m = hashlib.sha256()
     for a in arrays:
         a = np.ascontiguousarray(a)
-        m.update(str(a.dtype).encode()); m.update(str(a.shape).encode()); m.update(a.tobytes())
+        m.update(str(a.dtype).encode())
+        m.update(str(a.shape).encode())
+        m.update(a.tobytes())
     return m.hexdigest()[:16]
 
-def hp(p): return h(p.positions, p.supports)
+
+def hp(p):
+    return h(p.positions, p.supports)
+
 
 out = {}
 pos = granjam.random_initial(200, 10.0, seed=11)
@@ -23,10 +34,28 @@ base = granjam.deposit(pos, 10.0, delta=0.02, seed=1, kernel="plain")
 for kernel in ["plain", "fast"]:
     for g in [0.447, 1.0]:
         out[f"tap/{kernel}/{g}"] = hp(granjam.tap(base, gamma=g, delta=0.02, seed=5, kernel=kernel))
-out["tap/fast/scale0.5/loops7"] = hp(granjam.tap(base, gamma=0.7, delta=0.02, seed=5, kernel="fast", scale_from=0.5, mc_loops=7))
+out["tap/fast/scale0.5/loops7"] = hp(
+    granjam.tap(base, gamma=0.7, delta=0.02, seed=5, kernel="fast", scale_from=0.5, mc_loops=7)
+)
 for kernel in ["plain", "fast"]:
-    ens = granjam.steady_state(0.6, n=150, width=8.0, delta=0.03, equilibration_taps=4, production_taps=6, save_every=3, replicas=2, seed=9, kernel=kernel, threads=2)
-    out[f"steady_state/{kernel}"] = h(*[p.positions for p in ens.packings], *[p.supports for p in ens.packings], ens.series[["phi", "arches", "moves"]].to_numpy())
+    ens = granjam.steady_state(
+        0.6,
+        n=150,
+        width=8.0,
+        delta=0.03,
+        equilibration_taps=4,
+        production_taps=6,
+        save_every=3,
+        replicas=2,
+        seed=9,
+        kernel=kernel,
+        threads=2,
+    )
+    out[f"steady_state/{kernel}"] = h(
+        *[p.positions for p in ens.packings],
+        *[p.supports for p in ens.packings],
+        ens.series[["phi", "arches", "moves"]].to_numpy(),
+    )
 tapped = granjam.tap(base, gamma=1.0, delta=0.02, seed=5, kernel="plain")
 for kernel in ["plain", "fast"]:
     d = granjam.discharge(tapped, 2.5, delta=0.02, seed=3, kernel=kernel)
@@ -35,7 +64,19 @@ for kernel in ["plain", "fast"]:
     out[f"discharges/{kernel}"] = h(t[["s", "k", "moves"]].to_numpy(), t["span"].fillna(-1).to_numpy())
     rep = granjam.discharge_repeated(tapped, 2.0, 3, delta=0.02, seed=8, kernel=kernel)
     out[f"discharge_repeated/{kernel}"] = h(np.array([r.avalanche_size for r in rep]), rep[-1].packing.positions)
-ens = granjam.steady_state(0.6, n=150, width=8.0, delta=0.03, equilibration_taps=4, production_taps=6, save_every=3, replicas=2, seed=9, kernel="fast", threads=2)
+ens = granjam.steady_state(
+    0.6,
+    n=150,
+    width=8.0,
+    delta=0.03,
+    equilibration_taps=4,
+    production_taps=6,
+    save_every=3,
+    replicas=2,
+    seed=9,
+    kernel="fast",
+    threads=2,
+)
 t = granjam.jamming(ensemble=ens, apertures=[2.0, 2.5], discharge_delta=0.05, seed=2)
 out["jamming/fast/discharge_delta"] = h(t[["s", "k", "moves"]].to_numpy())
 ref = granjam.reference.deposit(pos[:30], 10.0, 0.05, seed=2)

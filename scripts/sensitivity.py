@@ -51,20 +51,34 @@ def main() -> None:
         model = base.replace(**VARIANTS[name])
         t0 = time.perf_counter()
         ens = granjam.steady_state(
-            args.gamma, n=args.n, width=args.width, equilibration_taps=args.equilibration,
-            production_taps=args.production, save_every=args.save_every, seed=args.seed, threads=args.threads,
-            replicas=args.replicas, model=model,
+            args.gamma,
+            n=args.n,
+            width=args.width,
+            equilibration_taps=args.equilibration,
+            production_taps=args.production,
+            save_every=args.save_every,
+            seed=args.seed,
+            threads=args.threads,
+            replicas=args.replicas,
+            model=model,
         )
         seconds_per_tap = (time.perf_counter() - t0) / (args.replicas * (args.equilibration + args.production + 1))
         prod = ens.production()
         s = ens.summary()
         row = dict(
-            gamma=args.gamma, variant=name, packings=len(ens.packings), phi=prod["phi"].mean(), phi_sem=s["phi_sem"],
-            arches_per_particle=prod["arches_per_particle"].mean(), mean_arch_size=prod["mean_arch_size"].mean(),
+            gamma=args.gamma,
+            variant=name,
+            packings=len(ens.packings),
+            phi=prod["phi"].mean(),
+            phi_sem=s["phi_sem"],
+            arches_per_particle=prod["arches_per_particle"].mean(),
+            mean_arch_size=prod["mean_arch_size"].mean(),
             seconds_per_tap=seconds_per_tap,
         )
         if args.apertures:
-            table = granjam.mean_avalanche(granjam.jamming(ensemble=ens, apertures=args.apertures, threads=args.threads))
+            table = granjam.mean_avalanche(
+                granjam.jamming(ensemble=ens, apertures=args.apertures, threads=args.threads)
+            )
             for _, r in table.iterrows():
                 row[f"s_D{r['D']:g}"] = r["s_mean"]
                 row[f"s_D{r['D']:g}_sem"] = r["s_sem"]

@@ -65,13 +65,26 @@ def append_csv(path: pathlib.Path, frame: pd.DataFrame) -> None:
     frame.to_csv(path, mode="a", header=not path.exists(), index=False)
 
 
-def steady(gamma: float, args: argparse.Namespace, model: granjam.Model, threads: int | None, **protocol) -> granjam.Ensemble:
+def steady(
+    gamma: float, args: argparse.Namespace, model: granjam.Model, threads: int | None, **protocol
+) -> granjam.Ensemble:
     """The steady state of the scan's scene under ``model``; ``protocol`` overrides the
     taps and saving of the command line."""
-    protocol = {"equilibration_taps": args.equilibration, "production_taps": args.production,
-                "save_every": args.save_every, **protocol}
+    protocol = {
+        "equilibration_taps": args.equilibration,
+        "production_taps": args.production,
+        "save_every": args.save_every,
+        **protocol,
+    }
     return granjam.steady_state(
-        gamma, n=args.n, width=args.width, replicas=args.replicas, seed=args.seed, model=model, threads=threads, **protocol,
+        gamma,
+        n=args.n,
+        width=args.width,
+        replicas=args.replicas,
+        seed=args.seed,
+        model=model,
+        threads=threads,
+        **protocol,
     )
 
 
@@ -94,8 +107,13 @@ def point(gamma: float, args: argparse.Namespace, model: granjam.Model, key: str
     rows.insert(0, "gamma", gamma)
     rows["model_key"] = model.key
     append_csv(pathlib.Path(args.out) / "packings.csv", rows[["gamma", key, "replica", "tap", *MEASURES, "model_key"]])
-    row = {"gamma": gamma, key: value, "packings": len(ens.packings), "core_seconds_per_tap": cost,
-           "core_seconds_per_discharge": discharge_cost}
+    row = {
+        "gamma": gamma,
+        key: value,
+        "packings": len(ens.packings),
+        "core_seconds_per_tap": cost,
+        "core_seconds_per_discharge": discharge_cost,
+    }
     for m in MEASURES:
         row[m], row[m + "_sem"] = rows[m].mean(), granjam.block_sem(rows, m, 10)
     row.update(model_key=model.key, model=model.to_json())
@@ -125,9 +143,12 @@ def scan(args: argparse.Namespace, name: str, values: list, key: str) -> None:
             row = point(gamma, args, model, key)
             rows.append(row)
             pd.DataFrame(rows).to_csv(path, index=False)
-            print(f"{name}: gamma={gamma} {key}={v}: phi={row['phi']:.4f}±{row['phi_sem']:.4f} "
-                  f"arches={row['arches_per_particle']:.4f} <s>={row['s']:.1f}±{row['s_sem']:.1f} "
-                  f"{row['core_seconds_per_tap']:.3f} core-s/tap", flush=True)
+            print(
+                f"{name}: gamma={gamma} {key}={v}: phi={row['phi']:.4f}±{row['phi_sem']:.4f} "
+                f"arches={row['arches_per_particle']:.4f} <s>={row['s']:.1f}±{row['s_sem']:.1f} "
+                f"{row['core_seconds_per_tap']:.3f} core-s/tap",
+                flush=True,
+            )
 
 
 def equilibration(args: argparse.Namespace) -> None:
@@ -138,8 +159,15 @@ def equilibration(args: argparse.Namespace) -> None:
     record_models(out, model)
     frames = []
     for gamma in args.gammas:
-        ens = steady(gamma, args, model, min(args.replicas, args.threads or granjam.get_num_threads()),
-                     equilibration_taps=0, production_taps=args.taps, save_every=args.taps)
+        ens = steady(
+            gamma,
+            args,
+            model,
+            min(args.replicas, args.threads or granjam.get_num_threads()),
+            equilibration_taps=0,
+            production_taps=args.taps,
+            save_every=args.taps,
+        )
         s = ens.series[["replica", "tap", "phi", "arches_per_particle", "mean_arch_size"]].copy()
         s.insert(0, "gamma", gamma)
         s["model_key"] = model.key
@@ -181,9 +209,17 @@ def cost(args: argparse.Namespace) -> None:
                 taps.append(time.perf_counter() - t0)
             t0 = time.perf_counter()
             jam = granjam.discharges([p] * 4, [2.5], model=m, seed=3, threads=1)
-            rows.append(dict(gamma=gamma, delta=m.delta, seconds_per_tap=float(np.median(taps)),
-                             seconds_per_discharge=(time.perf_counter() - t0) / len(jam), mean_s_of_4=jam["s"].mean(),
-                             model_key=m.key, model=m.to_json()))
+            rows.append(
+                dict(
+                    gamma=gamma,
+                    delta=m.delta,
+                    seconds_per_tap=float(np.median(taps)),
+                    seconds_per_discharge=(time.perf_counter() - t0) / len(jam),
+                    mean_s_of_4=jam["s"].mean(),
+                    model_key=m.key,
+                    model=m.to_json(),
+                )
+            )
             print({k: v for k, v in rows[-1].items() if k != "model"}, flush=True)
     pd.DataFrame(rows).to_csv(out / "cost.csv", index=False)
 
@@ -216,9 +252,12 @@ def discharge_delta(args: argparse.Namespace) -> None:
         ref = table["s_0.0062"]
         for delta in args.deltas:
             d = table[f"s_{delta:g}"] - ref
-            print(f"gamma={gamma} discharge delta={delta:g}: <s> = {table[f's_{delta:g}'].mean():.1f}, "
-                  f"paired difference from 0.0062 {d.mean():+.1f} ± {d.std(ddof=1) / np.sqrt(len(d)):.1f}, "
-                  f"{table[f'core_seconds_{delta:g}'].iloc[0]:.3f} core-s per discharge", flush=True)
+            print(
+                f"gamma={gamma} discharge delta={delta:g}: <s> = {table[f's_{delta:g}'].mean():.1f}, "
+                f"paired difference from 0.0062 {d.mean():+.1f} ± {d.std(ddof=1) / np.sqrt(len(d)):.1f}, "
+                f"{table[f'core_seconds_{delta:g}'].iloc[0]:.3f} core-s per discharge",
+                flush=True,
+            )
 
 
 def report(args: argparse.Namespace) -> None:
@@ -231,8 +270,11 @@ def report(args: argparse.Namespace) -> None:
     table = pd.read_csv(out / "delta.csv")
     cost_path = out / "cost.csv"
     if cost_path.exists():
-        table = table.merge(pd.read_csv(cost_path)[["gamma", "delta", "seconds_per_tap", "seconds_per_discharge"]],
-                            on=["gamma", "delta"], how="left")
+        table = table.merge(
+            pd.read_csv(cost_path)[["gamma", "delta", "seconds_per_tap", "seconds_per_discharge"]],
+            on=["gamma", "delta"],
+            how="left",
+        )
     else:
         table["seconds_per_tap"] = table["core_seconds_per_tap"]
     rows = []
@@ -245,11 +287,17 @@ def report(args: argparse.Namespace) -> None:
             rows.append(dict(gamma=gamma, measure=m, at_delta_0=v0, sem=e0))
             t[m + "_error"] = t[m] - v0
         for ax, m in zip(axes, labels):
-            ax.errorbar(t["seconds_per_tap"], t[m + "_error"], yerr=t[m + "_sem"], marker="o", capsize=2,
-                        label=f"Γ = {gamma}")
+            ax.errorbar(
+                t["seconds_per_tap"], t[m + "_error"], yerr=t[m + "_sem"], marker="o", capsize=2, label=f"Γ = {gamma}"
+            )
             for _, r in t.iterrows():
-                ax.annotate(f"{r['delta']:g}", (r["seconds_per_tap"], r[m + "_error"]), fontsize=7,
-                            textcoords="offset points", xytext=(3, 3))
+                ax.annotate(
+                    f"{r['delta']:g}",
+                    (r["seconds_per_tap"], r[m + "_error"]),
+                    fontsize=7,
+                    textcoords="offset points",
+                    xytext=(3, 3),
+                )
     for ax, m in zip(axes, labels.values()):
         ax.set_xscale("log")
         ax.axhline(0.0, color="grey", lw=0.8)

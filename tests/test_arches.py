@@ -87,7 +87,7 @@ def test_arch_statistics_tables():
     assert stats.summary["mean_arch_size"] == pytest.approx(2.5)
     nk = stats.size_distribution.set_index("k")["n_k"]
     assert nk.to_dict() == {2: 0.5, 3: 0.5}
-    for k, group in stats.span_distribution.groupby("k"):
+    for _k, group in stats.span_distribution.groupby("k"):
         assert (group["density"] * (group["x_hi"] - group["x_lo"])).sum() == pytest.approx(1.0)
 
 

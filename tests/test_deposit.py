@@ -13,8 +13,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import granjam
-from granjam import Model
-from granjam import BASE, NONE, RIGHT_WALL, LEFT_WALL
+from granjam import BASE, LEFT_WALL, NONE, RIGHT_WALL, Model
 
 PAPER_WIDTH = 24.78
 

@@ -5,15 +5,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from test_deposit import assert_valid_deposit
 
 import granjam
 from granjam import Model
-from test_deposit import assert_valid_deposit
 
 
 @pytest.fixture(scope="module")
 def packings():
-    ens = granjam.steady_state(0.5, n=400, width=12.0, equilibration_taps=4, production_taps=6, save_every=2, seed=3, model=Model(delta=0.01))
+    ens = granjam.steady_state(
+        0.5, n=400, width=12.0, equilibration_taps=4, production_taps=6, save_every=2, seed=3, model=Model(delta=0.01)
+    )
     return ens.packings
 
 
@@ -61,7 +63,9 @@ def test_repeated_protocol_runs_avalanches_from_the_same_packing(packings):
     assert 1 <= len(runs) <= 5
     total = sum(r.avalanche_size for r in runs) + sum(r.blocking_k for r in runs[:-1]) + len(runs[-1].packing)
     assert total == len(packings[0])
-    lowest = granjam.discharge_repeated(packings[0], 2.0, avalanches=3, seed=1, break_with="lowest", model=Model(delta=0.01))
+    lowest = granjam.discharge_repeated(
+        packings[0], 2.0, avalanches=3, seed=1, break_with="lowest", model=Model(delta=0.01)
+    )
     assert lowest[0].avalanche_size == runs[0].avalanche_size
 
 
@@ -89,7 +93,9 @@ def test_batch_matches_single_discharges_and_threads(packings):
 
 
 def test_jamming_table(packings):
-    ens = granjam.steady_state(0.5, n=200, width=8.0, equilibration_taps=2, production_taps=4, save_every=2, seed=1, model=Model(delta=0.02))
+    ens = granjam.steady_state(
+        0.5, n=200, width=8.0, equilibration_taps=2, production_taps=4, save_every=2, seed=1, model=Model(delta=0.02)
+    )
     t = granjam.jamming(ensemble=ens, apertures=[2.0, 3.0])
     assert list(t.columns[:3]) == ["gamma", "packing", "D"]
     assert len(t) == 4 and set(t["tap"]) == {4, 6}
@@ -121,7 +127,9 @@ def test_packing_that_is_not_deposited_is_rejected():
 
 
 def test_jamming_discharges_at_its_own_delta():
-    ens = granjam.steady_state(1.0, n=120, width=8.0, equilibration_taps=2, production_taps=4, save_every=2, seed=3, model=Model(delta=0.02))
+    ens = granjam.steady_state(
+        1.0, n=120, width=8.0, equilibration_taps=2, production_taps=4, save_every=2, seed=3, model=Model(delta=0.02)
+    )
     same = granjam.jamming(ensemble=ens, apertures=[2.5], seed=1)
     coarse = granjam.jamming(ensemble=ens, apertures=[2.5], seed=1, model=ens.model.replace(discharge_delta="draft"))
     assert (same["discharge_delta"] == 0.02).all() and (coarse["discharge_delta"] == 0.05).all()

@@ -80,8 +80,9 @@ def test_every_registered_table_is_placed_and_every_placed_table_is_known():
 def test_check_mode_reports_a_stale_block_and_rewriting_fixes_it():
     text = (DOCS / "comparison.md").read_text(encoding="utf-8")
     assert "<!-- table:sensitivity -->" in text
-    broken = re.sub(r"(<!-- table:sensitivity -->\n)(.*?)(<!-- /table:sensitivity -->)",
-                    r"\1| stale | copy |\n\3", text, flags=re.S)
+    broken = re.sub(
+        r"(<!-- table:sensitivity -->\n)(.*?)(<!-- /table:sensitivity -->)", r"\1| stale | copy |\n\3", text, flags=re.S
+    )
     fixed, stale = gen.render(broken, {})
     assert stale == ["sensitivity"]
     assert fixed == text
@@ -121,7 +122,9 @@ def test_no_placeholder_residue(page):
 def test_tables_are_well_formed_without_empty_or_nan_cells(page):
     text = _prose(page.read_text(encoding="utf-8"))
     for start, rows in _tables(text):
-        assert len(rows) >= 2 and re.fullmatch(r"\|(\s*:?-+:?\s*\|)+", rows[1]), f"{page.name}:{start + 1}: no header rule"
+        assert len(rows) >= 2 and re.fullmatch(r"\|(\s*:?-+:?\s*\|)+", rows[1]), (
+            f"{page.name}:{start + 1}: no header rule"
+        )
         width = len(_cells(rows[0]))
         for row in rows:
             assert row.endswith("|"), f"{page.name}: row does not end with '|': {row[-40:]}"
@@ -143,8 +146,9 @@ def test_every_marker_pair_is_matched(page):
         o, c = OPEN.search(line), CLOSE.search(line)
         if re.search(r"<!--\s*/?\s*table\b", line):
             assert o or c, f"{page.name}:{i}: malformed marker {line.strip()}"
-            assert line.strip() in {f"<!-- table:{(o or c)[1]} -->", f"<!-- /table:{(o or c)[1]} -->"}, \
+            assert line.strip() in {f"<!-- table:{(o or c)[1]} -->", f"<!-- /table:{(o or c)[1]} -->"}, (
                 f"{page.name}:{i}: a marker must be alone on its line"
+            )
         if o:
             assert open_name is None, f"{page.name}:{i}: table:{o[1]} opens inside table:{open_name}"
             open_name = o[1]
@@ -185,7 +189,7 @@ def test_the_generator_refuses_unknown_tables():
 def test_every_table_is_generated_or_says_it_is_hand_written(page):
     lines = page.read_text(encoding="utf-8").split("\n")
     inside = set()
-    for name, _indent, first, end in gen.blocks("\n".join(lines)):
+    for _name, _indent, first, end in gen.blocks("\n".join(lines)):
         inside |= set(range(first, end))
     for start, _rows in _tables("\n".join(lines)):
         if start in inside:

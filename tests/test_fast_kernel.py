@@ -63,8 +63,10 @@ def test_fast_kernel_packings_are_valid_deposits(ensembles):
 
 def test_fast_discharges_leave_valid_packings_and_agree_with_plain(ensembles):
     packings = ensembles["fast", 1.0].packings
-    tables = {k: granjam.discharges(packings, [2.5], seed=3, model=Model(delta=0.02, kernel=k)) for k in ("plain", "fast")}
-    for k, t in tables.items():
+    tables = {
+        k: granjam.discharges(packings, [2.5], seed=3, model=Model(delta=0.02, kernel=k)) for k in ("plain", "fast")
+    }
+    for t in tables.values():
         assert (t["s"] >= 0).all()
     s_plain, s_fast = tables["plain"]["s"].to_numpy(), tables["fast"]["s"].to_numpy()
     assert abs(z_score(s_plain.astype(float), s_fast.astype(float))) < 3.0
@@ -103,7 +105,9 @@ def test_accuracy_levels_pick_delta_everywhere():
     a = granjam.deposit(pos, 6.0, seed=1, model=Model(delta="draft"))
     b = granjam.deposit(pos, 6.0, seed=1, model=Model(delta=granjam.delta_for("draft")))
     assert a == b
-    ens = granjam.steady_state(1.0, n=40, width=6.0, equilibration_taps=1, production_taps=2, save_every=1, model=Model(delta="standard"))
+    ens = granjam.steady_state(
+        1.0, n=40, width=6.0, equilibration_taps=1, production_taps=2, save_every=1, model=Model(delta="standard")
+    )
     assert ens.model.delta == 0.02
     with pytest.raises(ValueError, match="draft"):
         granjam.deposit(pos, 6.0, model=Model(delta="quick"))
@@ -113,7 +117,11 @@ def test_accuracy_levels_pick_delta_everywhere():
         granjam.delta_for(0.1)
 
 
-VARIANTS = [dict(roll_arc="contact"), dict(mc_step="axes", mc_order="shuffled"), dict(mc_step="area", support_loss="fall")]
+VARIANTS = [
+    dict(roll_arc="contact"),
+    dict(mc_step="axes", mc_order="shuffled"),
+    dict(mc_step="area", support_loss="fall"),
+]
 
 
 @pytest.mark.parametrize("variant", VARIANTS, ids=lambda v: ",".join(f"{k}={x}" for k, x in v.items()))

@@ -40,7 +40,9 @@ def current() -> dict[str, str]:
     m = {k: Model(delta=0.02, kernel=k) for k in ("plain", "fast")}
     for kernel in ["plain", "fast"]:
         out[f"deposit/{kernel}"] = of_packing(granjam.deposit(pos, 10.0, m[kernel], seed=1))
-    out["deposit/plain/random"] = of_packing(granjam.deposit(pos, 10.0, m["plain"].replace(move_order="random"), seed=1))
+    out["deposit/plain/random"] = of_packing(
+        granjam.deposit(pos, 10.0, m["plain"].replace(move_order="random"), seed=1)
+    )
     out["deposit/fast/fall"] = of_packing(granjam.deposit(pos, 10.0, m["fast"].replace(support_loss="fall"), seed=1))
     base = granjam.deposit(pos, 10.0, m["plain"], seed=1)
     for kernel in ["plain", "fast"]:
@@ -51,11 +53,20 @@ def current() -> dict[str, str]:
     )
     for kernel in ["plain", "fast"]:
         ens = granjam.steady_state(
-            0.6, n=150, width=8.0, equilibration_taps=4, production_taps=6, save_every=3, replicas=2, seed=9,
-            model=Model(delta=0.03, kernel=kernel), threads=2,
+            0.6,
+            n=150,
+            width=8.0,
+            equilibration_taps=4,
+            production_taps=6,
+            save_every=3,
+            replicas=2,
+            seed=9,
+            model=Model(delta=0.03, kernel=kernel),
+            threads=2,
         )
         out[f"steady_state/{kernel}"] = digest(
-            *[p.positions for p in ens.packings], *[p.supports for p in ens.packings],
+            *[p.positions for p in ens.packings],
+            *[p.supports for p in ens.packings],
             ens.series[["phi", "arches", "moves"]].to_numpy(),
         )
     tapped = granjam.tap(base, gamma=1.0, model=m["plain"], seed=5)
@@ -65,10 +76,20 @@ def current() -> dict[str, str]:
         t = granjam.discharges([base, tapped], [2.0, 2.75], model=m[kernel], seed=4, threads=2)
         out[f"discharges/{kernel}"] = digest(t[["s", "k", "moves"]].to_numpy(), t["span"].fillna(-1).to_numpy())
         rep = granjam.discharge_repeated(tapped, 2.0, 3, model=m[kernel], seed=8)
-        out[f"discharge_repeated/{kernel}"] = digest(np.array([r.avalanche_size for r in rep]), rep[-1].packing.positions)
+        out[f"discharge_repeated/{kernel}"] = digest(
+            np.array([r.avalanche_size for r in rep]), rep[-1].packing.positions
+        )
     ens = granjam.steady_state(
-        0.6, n=150, width=8.0, equilibration_taps=4, production_taps=6, save_every=3, replicas=2, seed=9,
-        model=Model(delta=0.03, kernel="fast", discharge_delta=0.05), threads=2,
+        0.6,
+        n=150,
+        width=8.0,
+        equilibration_taps=4,
+        production_taps=6,
+        save_every=3,
+        replicas=2,
+        seed=9,
+        model=Model(delta=0.03, kernel="fast", discharge_delta=0.05),
+        threads=2,
     )
     t = granjam.jamming(ensemble=ens, apertures=[2.0, 2.5], seed=2)
     out["jamming/fast/discharge_delta"] = digest(t[["s", "k", "moves"]].to_numpy())

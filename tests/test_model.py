@@ -16,14 +16,41 @@ from granjam import Model, reference
 
 # field -> (good values, bad values with the exception they raise)
 FIELDS = {
-    "delta": ([0.0062, 1, 5.0, 1e-5, "draft", "fine"], [(0.0, ValueError), (-1.0, ValueError), (math.nan, ValueError), (math.inf, ValueError), ("quick", ValueError), (True, TypeError), ([0.1], TypeError)]),
-    "discharge_delta": ([None, 0.02, "standard"], [(0.0, ValueError), (math.nan, ValueError), ("x", ValueError), ({}, TypeError)]),
+    "delta": (
+        [0.0062, 1, 5.0, 1e-5, "draft", "fine"],
+        [
+            (0.0, ValueError),
+            (-1.0, ValueError),
+            (math.nan, ValueError),
+            (math.inf, ValueError),
+            ("quick", ValueError),
+            (True, TypeError),
+            ([0.1], TypeError),
+        ],
+    ),
+    "discharge_delta": (
+        [None, 0.02, "standard"],
+        [(0.0, ValueError), (math.nan, ValueError), ("x", ValueError), ({}, TypeError)],
+    ),
     "kernel": (["fast", "plain"], [("turbo", ValueError), ("", ValueError), (1, TypeError)]),
     "move_order": (["sweeps"], [("lowest", ValueError), (None, TypeError)]),
     "support_loss": (["keep", "fall"], [("re-derive", ValueError), (0, TypeError)]),
     "roll_arc": (["centre", "contact"], [("center", ValueError), (2.0, TypeError)]),
-    "scale_from": ([0.0, 0.5, 0.25, 0], [(0.6, ValueError), (-0.1, ValueError), (math.nan, ValueError), ("0", TypeError), (False, TypeError)]),
-    "mc_loops": ([0, 20, 40, np.int64(15), granjam.model.MAX_MC_LOOPS], [(-1, ValueError), (2**32, ValueError), (granjam.model.MAX_MC_LOOPS + 1, ValueError), (1.5, TypeError), (True, TypeError), ("20", TypeError)]),
+    "scale_from": (
+        [0.0, 0.5, 0.25, 0],
+        [(0.6, ValueError), (-0.1, ValueError), (math.nan, ValueError), ("0", TypeError), (False, TypeError)],
+    ),
+    "mc_loops": (
+        [0, 20, 40, np.int64(15), granjam.model.MAX_MC_LOOPS],
+        [
+            (-1, ValueError),
+            (2**32, ValueError),
+            (granjam.model.MAX_MC_LOOPS + 1, ValueError),
+            (1.5, TypeError),
+            (True, TypeError),
+            ("20", TypeError),
+        ],
+    ),
     "mc_order": (["index", "shuffled"], [("random", ValueError), (None, TypeError)]),
     "mc_step": (["length", "area", "axes"], [("box", ValueError), (1, TypeError)]),
 }

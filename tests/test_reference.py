@@ -9,7 +9,6 @@ import math
 import numpy as np
 import pytest
 
-import granjam
 from granjam import Model
 
 reference = pytest.importorskip(
@@ -18,9 +17,6 @@ reference = pytest.importorskip(
 from granjam.packing import BASE, LEFT_WALL, NONE, RIGHT_WALL  # noqa: E402
 from granjam.reference import Rng, geometry  # noqa: E402
 from granjam.reference.geometry import Hit, Roll, fall_to_contact, roll_to_contact, wrap  # noqa: E402
-
-
-
 
 try:
     from granjam import deposit as rust_deposit
@@ -230,7 +226,15 @@ def test_stats_count_the_moves():
     p, stats = reference.deposit([[2.0, 2.5]], 5.0, seed=0, stats=True, model=Model(delta=0.5, kernel="plain"))
     assert p.positions.tolist() == [[2.0, 0.5]]
     # Falls of 0.5 to y = 2.0, 1.5, 1.0, 0.5 (the last one meets the base), one per sweep.
-    assert stats == {"moves": 4, "falls": 4, "lazy_falls": 0, "rolls": 0, "zero_moves": 0, "sweeps": 4, "max_moves_of_a_disk": 4}
+    assert stats == {
+        "moves": 4,
+        "falls": 4,
+        "lazy_falls": 0,
+        "rolls": 0,
+        "zero_moves": 0,
+        "sweeps": 4,
+        "max_moves_of_a_disk": 4,
+    }
 
 
 def test_no_disks():
@@ -313,7 +317,9 @@ _LEVEL_PIVOT_CASES = [
 def test_rust_and_reference_agree_when_a_disk_comes_level_with_its_pivot(n, width, packing, placement_seed, seed):
     positions = random_initial(n, width, seed=placement_seed, packing=packing)
     rust, rust_stats = rust_deposit(positions, width, seed=seed, stats=True, model=Model(delta=0.0062, kernel="plain"))
-    ref, ref_stats = reference.deposit(positions, width, seed=seed, stats=True, model=Model(delta=0.0062, kernel="plain"))
+    ref, ref_stats = reference.deposit(
+        positions, width, seed=seed, stats=True, model=Model(delta=0.0062, kernel="plain")
+    )
     _assert_same(rust, ref)
     assert rust_stats == ref_stats
 

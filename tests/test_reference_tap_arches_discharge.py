@@ -19,15 +19,11 @@ reference = pytest.importorskip(
     "granjam.reference", reason="granjam.reference needs granjam.packing, which needs the built granjam._core"
 )
 import granjam  # noqa: E402
-from granjam import Model  # noqa: E402
-from granjam import _core  # noqa: E402
+from granjam import Model, _core  # noqa: E402
 from granjam.discharging import discharge as rust_discharge  # noqa: E402
 from granjam.packing import BASE, NONE, RIGHT_WALL, Packing  # noqa: E402
 from granjam.reference.deposition import move_cap, run_deposition  # noqa: E402
 from granjam.reference.rng import MASK64, Rng  # noqa: E402
-
-
-
 
 RULES = [(order, loss) for order in ("sweeps", "random") for loss in ("keep", "fall")]
 
@@ -181,8 +177,18 @@ def test_chained_taps(gamma, scale_from, seed):
 @pytest.mark.parametrize("move_order, support_loss", RULES)
 def test_taps_with_each_rule_combination(move_order, support_loss):
     positions = granjam.random_initial(40, 7.0, seed=3, packing=0.3)
-    rust = granjam.deposit(positions, 7.0, seed=3, model=Model(delta=0.04, move_order=move_order, support_loss=support_loss, kernel="plain"))
-    ref = reference.deposit(positions, 7.0, seed=3, model=Model(delta=0.04, move_order=move_order, support_loss=support_loss, kernel="plain"))
+    rust = granjam.deposit(
+        positions,
+        7.0,
+        seed=3,
+        model=Model(delta=0.04, move_order=move_order, support_loss=support_loss, kernel="plain"),
+    )
+    ref = reference.deposit(
+        positions,
+        7.0,
+        seed=3,
+        model=Model(delta=0.04, move_order=move_order, support_loss=support_loss, kernel="plain"),
+    )
     for k, gamma in enumerate([0.5, 1.0]):
         model = Model(delta=0.04, move_order=move_order, support_loss=support_loss, mc_loops=10, kernel="plain")
         rust = granjam.tap(rust, gamma, model=model, seed=k)
@@ -211,7 +217,8 @@ def test_tap_by_amplitude_without_mc_loops_and_bad_arguments():
     for amplitude, loops in [(1.3, 20), (1.8, 0)]:
         model = Model(delta=0.05, kernel="plain", mc_loops=loops)
         assert_same_packing(
-            granjam.tap(packing, amplitude=amplitude, model=model), reference.tap(packing, amplitude=amplitude, model=model)
+            granjam.tap(packing, amplitude=amplitude, model=model),
+            reference.tap(packing, amplitude=amplitude, model=model),
         )
     bad = [
         ((packing,), {}),  # neither gamma nor amplitude
@@ -237,9 +244,7 @@ def test_tap_by_amplitude_without_mc_loops_and_bad_arguments():
 
 def test_arches_of_hand_built_packings():
     h = 0.5 + math.sqrt(0.19)
-    two = Packing(
-        [[1.0, 0.5], [1.9, h], [2.9, h], [3.8, 0.5]], [[BASE, NONE], [0, 2], [3, 1], [BASE, NONE]], 5.0
-    )
+    two = Packing([[1.0, 0.5], [1.9, h], [2.9, h], [3.8, 0.5]], [[BASE, NONE], [0, 2], [3, 1], [BASE, NONE]], 5.0)
     # A disk held between a disk and the right wall pairs with nothing on that side.
     wall = Packing([[1.8, 0.5], [2.5, 0.5 + math.sqrt(0.51)]], [[BASE, NONE], [0, RIGHT_WALL]], 3.0)
     empty = Packing(np.empty((0, 2)), np.empty((0, 2), dtype=np.int64), 3.0)
@@ -286,8 +291,12 @@ def test_discharge_after_removing_the_blocking_arch(n, seed, aperture):
     rust_remove = ref_remove = ()
     jams = 0
     for k in range(4):
-        rust = rust_discharge(rust_packing, aperture, seed=k, remove=rust_remove, model=Model(delta=0.03, kernel="plain"))
-        ref = reference.discharge(ref_packing, aperture, seed=k, remove=ref_remove, model=Model(delta=0.03, kernel="plain"))
+        rust = rust_discharge(
+            rust_packing, aperture, seed=k, remove=rust_remove, model=Model(delta=0.03, kernel="plain")
+        )
+        ref = reference.discharge(
+            ref_packing, aperture, seed=k, remove=ref_remove, model=Model(delta=0.03, kernel="plain")
+        )
         assert_same_discharge(rust, ref)
         if not ref.jammed:
             break
@@ -353,17 +362,24 @@ def test_discharge_rejects_what_the_core_rejects():
 def test_taps_and_discharges_at_the_paper_step():
     """δ = 0.0062 (the default of every entry point): many more, smaller moves."""
     positions = granjam.random_initial(40, 6.0, seed=11, packing=0.35)
-    rust, ref = granjam.deposit(positions, 6.0, seed=11, model=Model(kernel="plain")), reference.deposit(positions, 6.0, seed=11, model=Model(kernel="plain"))
+    rust, ref = (
+        granjam.deposit(positions, 6.0, seed=11, model=Model(kernel="plain")),
+        reference.deposit(positions, 6.0, seed=11, model=Model(kernel="plain")),
+    )
     assert_same_packing(rust, ref)
     for k, gamma in enumerate([1.414, 0.5]):
-        rust, ref = granjam.tap(rust, gamma, seed=k, model=Model(kernel="plain")), reference.tap(ref, gamma, seed=k, model=Model(kernel="plain"))
+        rust, ref = (
+            granjam.tap(rust, gamma, seed=k, model=Model(kernel="plain")),
+            reference.tap(ref, gamma, seed=k, model=Model(kernel="plain")),
+        )
         assert_same_packing(rust, ref)
         assert_same_arches(rust, ref)
     for seed in (12, 13):
         packing = deposited(70, 8.0, 0.0062, seed)
         for aperture in (2.0, 2.5, 3.0):
             assert_same_discharge(
-                rust_discharge(packing, aperture, seed=seed, model=Model(kernel="plain")), reference.discharge(packing, aperture, seed=seed, model=Model(kernel="plain"))
+                rust_discharge(packing, aperture, seed=seed, model=Model(kernel="plain")),
+                reference.discharge(packing, aperture, seed=seed, model=Model(kernel="plain")),
             )
 
 

@@ -59,7 +59,12 @@ def test_cli_model_options(tmp_path, capsys):
     path = tmp_path / "m.toml"
     path.write_text(Model(kernel="plain", mc_loops=30).to_toml())
     assert cli.main(["model", "--model", str(path), "--set", "mc_step=axes", "--set", "discharge_delta=draft"]) == 0
-    assert Model.from_toml(capsys.readouterr().out) == Model(kernel="plain", mc_loops=30, mc_step="axes", discharge_delta=0.05)
+    assert Model.from_toml(capsys.readouterr().out) == Model(
+        kernel="plain", mc_loops=30, mc_step="axes", discharge_delta=0.05
+    )
     out = tmp_path / "p.png"
-    assert cli.main(["demo", "--n", "60", "--width", "6", "--delta", "draft", "--set", "kernel=plain", "--out", str(out)]) == 0
+    assert (
+        cli.main(["demo", "--n", "60", "--width", "6", "--delta", "draft", "--set", "kernel=plain", "--out", str(out)])
+        == 0
+    )
     assert "delta=0.05" in capsys.readouterr().out

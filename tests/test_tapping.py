@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from test_deposit import assert_valid_deposit
 
 import granjam
 from granjam import Model
-from test_deposit import assert_valid_deposit
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +55,15 @@ def test_bad_tap_parameters(deposit_300, kwargs, exc, match):
         granjam.tap(deposit_300, **kwargs)
 
 
-SMALL = dict(n=150, width=8.0, equilibration_taps=3, production_taps=6, save_every=2, margin=1.0, model=Model(delta=0.02, mc_loops=5))
+SMALL = dict(
+    n=150,
+    width=8.0,
+    equilibration_taps=3,
+    production_taps=6,
+    save_every=2,
+    margin=1.0,
+    model=Model(delta=0.02, mc_loops=5),
+)
 
 
 def test_steady_state_shapes_and_series():
@@ -112,9 +120,13 @@ def test_bad_steady_state_parameters(kwargs, match):
 def test_steady_state_warns_when_phi_cannot_be_measured():
     # A box too small for the bulk window: phi is NaN in every row, and the call says so.
     with pytest.warns(RuntimeWarning, match="phi could not be measured"):
-        ens = granjam.steady_state(1.0, n=10, width=5.0, equilibration_taps=2, production_taps=4, save_every=2, model=Model(delta=0.05))
+        ens = granjam.steady_state(
+            1.0, n=10, width=5.0, equilibration_taps=2, production_taps=4, save_every=2, model=Model(delta=0.05)
+        )
     assert ens.series["phi"].isna().all()
     with pytest.raises(ValueError):
         granjam.packing_fraction(ens.packings[0])
     with pytest.warns(RuntimeWarning, match="0 disks"):
-        granjam.steady_state(1.0, n=0, width=5.0, equilibration_taps=1, production_taps=2, save_every=1, model=Model(delta=0.05))
+        granjam.steady_state(
+            1.0, n=0, width=5.0, equilibration_taps=1, production_taps=2, save_every=1, model=Model(delta=0.05)
+        )

@@ -9,13 +9,13 @@ replays the same rules and random stream, written for clarity, used to test the 
 from . import plots, reference, reproduce
 from ._core import DepositionStuckError
 from .accuracy import ACCURACY_LEVELS, delta_for
+from .arch_analysis import ArchStatistics, arch_statistics, arches, p_arch
 from .deposition import deposit, random_initial
 from .discharging import PAPER_APERTURES, Discharge, discharge, discharge_repeated, discharges, jamming, mean_avalanche
-from .model import PRESETS, Model
-from .stats import block_means, block_sem
-from .arch_analysis import ArchStatistics, arch_statistics, arches, p_arch
 from .measures import bulk_window, packing_fraction
+from .model import PRESETS, Model
 from .packing import BASE, LEFT_WALL, NONE, RIGHT_WALL, Packing
+from .stats import block_means, block_sem
 from .tapping import Ensemble, SteadyStateProtocol, get_num_threads, set_num_threads, steady_state, tap
 
 __all__ = [

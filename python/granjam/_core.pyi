@@ -46,7 +46,9 @@ def steady_state(
 def find_arches(
     positions: npt.NDArray[np.float64], supports: npt.NDArray[np.int64], width: float
 ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]]: ...
-def bulk_window(positions: npt.NDArray[np.float64], width: float, margin: float) -> tuple[float, float, float, float] | None: ...
+def bulk_window(
+    positions: npt.NDArray[np.float64], width: float, margin: float
+) -> tuple[float, float, float, float] | None: ...
 def discharge(
     packing: tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], float],
     opening: tuple[float, float],
@@ -54,8 +56,14 @@ def discharge(
     seed: int,
     remove: list[int] = ...,
 ) -> tuple[
-    npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.int64],
-    bool, npt.NDArray[np.int64], float, dict[str, Any],
+    npt.NDArray[np.int64],
+    npt.NDArray[np.int64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.int64],
+    bool,
+    npt.NDArray[np.int64],
+    float,
+    dict[str, Any],
 ]: ...
 def discharge_batch(
     packings: tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], float],

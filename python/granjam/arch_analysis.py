@@ -120,7 +120,18 @@ def span_density(arch_table: pd.DataFrame, bin_width: float = 0.1, max_k: int | 
         edges = np.arange(0.0, top + 2 * bin_width, bin_width)
         counts, edges = np.histogram(group["span"], bins=edges)
         density = counts / (counts.sum() * bin_width)
-        rows.append(pd.DataFrame({"k": k, "x_lo": edges[:-1], "x_hi": edges[1:], "x": 0.5 * (edges[:-1] + edges[1:]), "density": density, "count": counts}))
+        rows.append(
+            pd.DataFrame(
+                {
+                    "k": k,
+                    "x_lo": edges[:-1],
+                    "x_hi": edges[1:],
+                    "x": 0.5 * (edges[:-1] + edges[1:]),
+                    "density": density,
+                    "count": counts,
+                }
+            )
+        )
     if not rows:
         return pd.DataFrame(columns=["k", "x_lo", "x_hi", "x", "density", "count"])
     return pd.concat(rows, ignore_index=True)
@@ -129,7 +140,9 @@ def span_density(arch_table: pd.DataFrame, bin_width: float = 0.1, max_k: int | 
 def size_distribution(ks: pd.Series) -> pd.DataFrame:
     """n(k) of a series of arch sizes: the fraction of arches with k disks."""
     counts = ks.value_counts().sort_index()
-    return pd.DataFrame({"k": counts.index.astype(np.int64), "count": counts.values, "n_k": counts.values / max(counts.sum(), 1)})
+    return pd.DataFrame(
+        {"k": counts.index.astype(np.int64), "count": counts.values, "n_k": counts.values / max(counts.sum(), 1)}
+    )
 
 
 def arch_statistics(packings: Packing | Iterable[Packing], span_bin: float = 0.1) -> ArchStatistics:
@@ -141,7 +154,15 @@ def arch_statistics(packings: Packing | Iterable[Packing], span_bin: float = 0.1
         t = arches(p)[["k", "span"]]
         t.insert(0, "packing", i)
         tables.append(t)
-        per.append({"packing": i, "n": len(p), "arches": len(t), "arches_per_particle": len(t) / len(p) if len(p) else np.nan, "mean_arch_size": t["k"].mean() if len(t) else np.nan})
+        per.append(
+            {
+                "packing": i,
+                "n": len(p),
+                "arches": len(t),
+                "arches_per_particle": len(t) / len(p) if len(p) else np.nan,
+                "mean_arch_size": t["k"].mean() if len(t) else np.nan,
+            }
+        )
     if not per:
         raise ValueError("arch_statistics needs at least one packing")
     table = pd.concat(tables, ignore_index=True)

@@ -50,13 +50,23 @@ def model_from_args(args: argparse.Namespace):
 
 
 def add_model_options(parser: argparse.ArgumentParser, delta: bool = True) -> None:
-    parser.add_argument("--model", metavar="FILE.toml", help="the model (rules and steps) as TOML; default: granjam.Model()")
     parser.add_argument(
-        "--set", metavar="KEY=VALUE", type=parse_setting, action="append",
+        "--model", metavar="FILE.toml", help="the model (rules and steps) as TOML; default: granjam.Model()"
+    )
+    parser.add_argument(
+        "--set",
+        metavar="KEY=VALUE",
+        type=parse_setting,
+        action="append",
         help="change one model field (repeatable), e.g. --set kernel=plain --set mc_loops=40",
     )
     if delta:
-        parser.add_argument("--delta", type=parse_step, default=None, help="the step δ in diameters, or an accuracy level (draft, standard, paper, fine)")
+        parser.add_argument(
+            "--delta",
+            type=parse_step,
+            default=None,
+            help="the step δ in diameters, or an accuracy level (draft, standard, paper, fine)",
+        )
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -77,7 +87,9 @@ def _demo(args: argparse.Namespace) -> int:
     phi = granjam.packing_fraction(packing)
     print(f"deposited {len(packing)} disks in a box {args.width} wide, {model}: {elapsed:.3f} s")
     print(f"moves: {info['moves']:,} ({info['falls']:,} falls, {info['rolls']:,} rolls, {info['sweeps']:,} sweeps)")
-    print(f"packing fraction in the bulk window x=[{window[0]:.2f}, {window[1]:.2f}] y=[{window[2]:.2f}, {window[3]:.2f}]: {phi:.4f}")
+    print(
+        f"packing fraction in the bulk window x=[{window[0]:.2f}, {window[1]:.2f}] y=[{window[2]:.2f}, {window[3]:.2f}]: {phi:.4f}"
+    )
     ax = granjam.plots.plot_packing(packing, window=window)
     ax.set_title(f"N={len(packing)}, delta={model.delta}, phi={phi:.4f}")
     ax.figure.savefig(args.out, dpi=150, bbox_inches="tight")
@@ -94,9 +106,18 @@ def _reproduce(args: argparse.Namespace) -> int:
     for g in args.gammas:
         t = time.perf_counter()
         folder = reproduce.run_gamma(
-            g, args.out, apertures=args.apertures, model=model, n=args.n, width=args.width,
-            equilibration_taps=args.equilibration, production_taps=args.production, save_every=args.save_every,
-            replicas=args.replicas, seed=args.seed, threads=args.threads,
+            g,
+            args.out,
+            apertures=args.apertures,
+            model=model,
+            n=args.n,
+            width=args.width,
+            equilibration_taps=args.equilibration,
+            production_taps=args.production,
+            save_every=args.save_every,
+            replicas=args.replicas,
+            seed=args.seed,
+            threads=args.threads,
         )
         print(f"gamma={g:g}: {time.perf_counter() - t:.0f} s -> {folder}", flush=True)
     return _report(args)
@@ -123,7 +144,9 @@ def _print_model(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="granjam", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
-    demo = sub.add_parser("demo", help="deposit disks from a random placement, print time and packing fraction, save a picture")
+    demo = sub.add_parser(
+        "demo", help="deposit disks from a random placement, print time and packing fraction, save a picture"
+    )
     demo.add_argument("--n", type=int, default=1500)
     demo.add_argument("--width", type=float, default=24.78)
     add_model_options(demo)
@@ -133,14 +156,19 @@ def main(argv: list[str] | None = None) -> int:
     from .discharging import PAPER_APERTURES
     from .reproduce import PAPER_GAMMAS
 
-    rep = sub.add_parser("reproduce", help="the paper's study: steady states, discharges, Table 1 and figures (paper protocol by default)")
+    rep = sub.add_parser(
+        "reproduce",
+        help="the paper's study: steady states, discharges, Table 1 and figures (paper protocol by default)",
+    )
     rep.add_argument("--out", default="granjam-study")
     rep.add_argument("--gammas", type=float, nargs="+", default=list(PAPER_GAMMAS))
     rep.add_argument("--apertures", type=float, nargs="+", default=list(PAPER_APERTURES))
     rep.add_argument("--n", type=int, default=1500)
     rep.add_argument("--width", type=float, default=24.78)
     add_model_options(rep)
-    rep.add_argument("--discharge-delta", type=parse_step, default=None, help="step of the discharges (default: the model's δ)")
+    rep.add_argument(
+        "--discharge-delta", type=parse_step, default=None, help="step of the discharges (default: the model's δ)"
+    )
     rep.add_argument("--equilibration", type=int, default=1000)
     rep.add_argument("--production", type=int, default=5000)
     rep.add_argument("--save-every", type=int, default=10)

@@ -9,8 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from . import _core
-from . import tapping
+from . import _core, tapping
 from ._checks import as_count, as_real, as_seed
 from .model import Model, as_model
 from .packing import Packing
@@ -161,8 +160,15 @@ def discharge(
         (packing.positions, packing.supports, packing.width), (d, c), as_model(model).to_dict(), as_seed(seed), remove
     )
     return Discharge(
-        avalanche_size=len(exited), jammed=bool(jammed), packing=Packing._trusted(pos, sup, packing.width),
-        blocking_arch=blocking, blocking_span=float(span), exited=exited, kept=kept, aperture=d, center=c,
+        avalanche_size=len(exited),
+        jammed=bool(jammed),
+        packing=Packing._trusted(pos, sup, packing.width),
+        blocking_arch=blocking,
+        blocking_span=float(span),
+        exited=exited,
+        kept=kept,
+        aperture=d,
+        center=c,
         moves=int(info["moves"]),
     )
 
@@ -308,8 +314,18 @@ def jamming(
     """
     if ensemble is None:
         ensemble = steady_state(
-            gamma, n, width, equilibration_taps, production_taps, save_every, replicas, seed,
-            model=as_model(model), threads=threads, initial_packing=initial_packing, margin=margin,
+            gamma,
+            n,
+            width,
+            equilibration_taps,
+            production_taps,
+            save_every,
+            replicas,
+            seed,
+            model=as_model(model),
+            threads=threads,
+            initial_packing=initial_packing,
+            margin=margin,
         )
     elif not isinstance(ensemble, Ensemble):
         raise TypeError(f"ensemble must be an Ensemble, got {type(ensemble).__name__}")
@@ -334,6 +350,16 @@ def mean_avalanche(table: pd.DataFrame, by: Sequence[str] = ("gamma", "D"), bloc
     rows = []
     for key, g in table.groupby(list(by)):
         key = key if isinstance(key, tuple) else (key,)
-        sem = block_sem(g, "s", block) if block > 1 else (g["s"].std(ddof=1) / np.sqrt(len(g)) if len(g) > 1 else np.nan)
-        rows.append({**dict(zip(by, key)), "s_mean": g["s"].mean(), "s_sem": sem, "discharges": len(g), "jam_fraction": g["jammed"].mean()})
+        sem = (
+            block_sem(g, "s", block) if block > 1 else (g["s"].std(ddof=1) / np.sqrt(len(g)) if len(g) > 1 else np.nan)
+        )
+        rows.append(
+            {
+                **dict(zip(by, key)),
+                "s_mean": g["s"].mean(),
+                "s_sem": sem,
+                "discharges": len(g),
+                "jam_fraction": g["jammed"].mean(),
+            }
+        )
     return pd.DataFrame(rows)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-
 from . import _core
 from ._checks import as_real
 from .packing import Packing
@@ -34,11 +33,15 @@ def bulk_window(packing: Packing, margin: float = DEFAULT_MARGIN) -> tuple[float
         raise ValueError(f"margin must be >= 0, got {margin}")
     window = _core.bulk_window(packing.positions, packing.width, margin)
     if window is None:
-        raise ValueError(f"the packing ({len(packing)} disks, width {packing.width}) is too small for a bulk window with margin {margin}")
+        raise ValueError(
+            f"the packing ({len(packing)} disks, width {packing.width}) is too small for a bulk window with margin {margin}"
+        )
     return window
 
 
-def packing_fraction(packing: Packing, margin: float = DEFAULT_MARGIN, window: tuple[float, float, float, float] | None = None) -> float:
+def packing_fraction(
+    packing: Packing, margin: float = DEFAULT_MARGIN, window: tuple[float, float, float, float] | None = None
+) -> float:
     """Fraction of the bulk window covered by disks, counting the exact area of the disk
     parts inside it.
 

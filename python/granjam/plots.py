@@ -3,7 +3,6 @@ returns the Axes."""
 
 from __future__ import annotations
 
-
 from .packing import Packing
 
 __all__ = [
@@ -50,7 +49,11 @@ def plot_packing(packing: Packing, ax=None, color: str = "0.75", window=None, ar
     disks = [Circle((x, y), 0.5) for x, y in pos]
     ax.add_collection(PatchCollection(disks, facecolor=color, edgecolor="0.3", linewidth=0.3))
     if highlight is not None and len(highlight):
-        ax.add_collection(PatchCollection([Circle(tuple(pos[i]), 0.5) for i in highlight], facecolor="tab:orange", edgecolor="0.3", linewidth=0.3))
+        ax.add_collection(
+            PatchCollection(
+                [Circle(tuple(pos[i]), 0.5) for i in highlight], facecolor="tab:orange", edgecolor="0.3", linewidth=0.3
+            )
+        )
     if arches and len(pos):
         from matplotlib.collections import LineCollection
 
@@ -98,11 +101,20 @@ def plot_arch_trends(table, ax=None):
 
         _, ax = plt.subplots(figsize=(5, 3.5))
     t = table.sort_values("gamma")
-    ax.errorbar(t["gamma"], t["arches_per_particle"], yerr=t.get("arches_per_particle_sem"), marker="o", color="tab:red", label="arches per particle")
+    ax.errorbar(
+        t["gamma"],
+        t["arches_per_particle"],
+        yerr=t.get("arches_per_particle_sem"),
+        marker="o",
+        color="tab:red",
+        label="arches per particle",
+    )
     ax.set_xlabel(r"$\Gamma$")
     ax.set_ylabel("arches per particle", color="tab:red")
     ax2 = ax.twinx()
-    ax2.errorbar(t["gamma"], t["mean_arch_size"], yerr=t.get("mean_arch_size_sem"), marker="s", color="k", label="mean arch size")
+    ax2.errorbar(
+        t["gamma"], t["mean_arch_size"], yerr=t.get("mean_arch_size_sem"), marker="s", color="k", label="mean arch size"
+    )
     ax2.set_ylabel("mean arch size (disks)")
     return ax
 

@@ -32,11 +32,15 @@ PAPER_GAMMAS = (0.173, 0.224, 0.274, 0.316, 0.447, 0.548, 1.0, 1.414)
 def paper_table1(path: str | Path | None = None) -> pd.DataFrame | None:
     """The paper's Table 1 (``shared/reference-data/unac2012_table1.csv``) in long form
     (``gamma``, ``phi``, ``D``, ``s``), or None if the file is not found."""
-    candidates = [Path(path)] if path else [
-        Path.cwd() / "shared" / "reference-data" / "unac2012_table1.csv",
-        Path.cwd().parent / "shared" / "reference-data" / "unac2012_table1.csv",
-        Path(__file__).resolve().parents[3] / "shared" / "reference-data" / "unac2012_table1.csv",
-    ]
+    candidates = (
+        [Path(path)]
+        if path
+        else [
+            Path.cwd() / "shared" / "reference-data" / "unac2012_table1.csv",
+            Path.cwd().parent / "shared" / "reference-data" / "unac2012_table1.csv",
+            Path(__file__).resolve().parents[3] / "shared" / "reference-data" / "unac2012_table1.csv",
+        ]
+    )
     for c in candidates:
         if c.exists():
             wide = pd.read_csv(c, comment="#")
@@ -73,8 +77,12 @@ def run_gamma(gamma: float, out: str | Path, apertures=PAPER_APERTURES, model: M
         width=ens.protocol.width,
     )
     meta = dict(
-        ens.protocol.to_dict(), model=model.to_dict(), model_key=model.key, apertures=list(apertures),
-        seconds_tapping=t1 - t0, seconds_discharging=t2 - t1,
+        ens.protocol.to_dict(),
+        model=model.to_dict(),
+        model_key=model.key,
+        apertures=list(apertures),
+        seconds_tapping=t1 - t0,
+        seconds_discharging=t2 - t1,
     )
     (folder / "meta.json").write_text(json.dumps(meta, indent=1))
     return folder
@@ -122,14 +130,21 @@ def report(out: str | Path, figures: bool = True) -> dict[str, pd.DataFrame]:
         block = report_block(n // max(1, m["replicas"]))
         rows.append(
             dict(
-                gamma=m["gamma"], production_taps=m["production_taps"], equilibration_taps=m["equilibration_taps"],
-                replicas=m["replicas"], packings=n, block=block, model_key=m.get("model_key", ""), phi=p["phi"].mean(),
+                gamma=m["gamma"],
+                production_taps=m["production_taps"],
+                equilibration_taps=m["equilibration_taps"],
+                replicas=m["replicas"],
+                packings=n,
+                block=block,
+                model_key=m.get("model_key", ""),
+                phi=p["phi"].mean(),
                 phi_sem=block_sem(kept, "phi", block),
                 arches_per_particle=p["arches_per_particle"].mean(),
                 arches_per_particle_sem=block_sem(kept, "arches_per_particle", block),
                 mean_arch_size=p["mean_arch_size"].mean(),
                 mean_arch_size_sem=block_sem(kept, "mean_arch_size", block),
-                seconds_per_tap=m["seconds_tapping"] / (m["replicas"] * (m["equilibration_taps"] + m["production_taps"] + 1)),
+                seconds_per_tap=m["seconds_tapping"]
+                / (m["replicas"] * (m["equilibration_taps"] + m["production_taps"] + 1)),
             )
         )
     phi_table = pd.DataFrame(rows)
@@ -141,7 +156,9 @@ def report(out: str | Path, figures: bool = True) -> dict[str, pd.DataFrame]:
     paper = paper_table1()
     comparison = s_table.copy()
     if paper is not None and len(comparison):
-        comparison = comparison.merge(paper.rename(columns={"s": "s_paper", "phi": "phi_paper"}), on=["gamma", "D"], how="left")
+        comparison = comparison.merge(
+            paper.rename(columns={"s": "s_paper", "phi": "phi_paper"}), on=["gamma", "D"], how="left"
+        )
     result = dict(phi=phi_table, avalanches=comparison, p_arch=parch)
     if figures and len(phi_table):
         import matplotlib
@@ -173,8 +190,10 @@ def report(out: str | Path, figures: bool = True) -> dict[str, pd.DataFrame]:
             axes[0].figure.savefig(out / "fig4_p_of_s.png", dpi=130, bbox_inches="tight")
             ax = plots.plot_mean_avalanche(s_table)
             if paper is not None:
-                for d, g in paper.groupby("D"):
-                    ax.plot(g["gamma"], g["s"], "x", color="k")
+                for k, (_d, g) in enumerate(paper.groupby("D")):
+                    # One legend entry names the paper's points (the same mark for every D).
+                    ax.plot(g["gamma"], g["s"], "x", color="k", label="paper (Table 1)" if k == 0 else None)
+                ax.legend(fontsize=8)
             ax.figure.savefig(out / "fig5_mean_s_vs_gamma.png", dpi=130, bbox_inches="tight")
             axes = plots.plot_avalanche_and_p_arch(s_table, parch)
             axes[0].figure.savefig(out / "fig6_s_and_p_arch.png", dpi=130, bbox_inches="tight")

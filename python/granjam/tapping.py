@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import os
 import dataclasses
+import os
 import warnings
 from dataclasses import dataclass
 
@@ -13,10 +13,18 @@ import pandas as pd
 from . import _core
 from ._checks import as_count, as_real, as_seed, as_width
 from .model import Model, as_model
-from .stats import block_sem
 from .packing import Packing
+from .stats import block_sem
 
-__all__ = ["Ensemble", "SteadyStateProtocol", "amplitude_of", "get_num_threads", "set_num_threads", "steady_state", "tap"]
+__all__ = [
+    "Ensemble",
+    "SteadyStateProtocol",
+    "amplitude_of",
+    "get_num_threads",
+    "set_num_threads",
+    "steady_state",
+    "tap",
+]
 
 _num_threads: int = 0  # 0: rayon's default (one per core)
 

@@ -158,7 +158,15 @@ class _Deposition:
                     self.dependents[s].append(i)
         self.moves_of = [0] * n
         self.woken: List[int] = []
-        self.stats = {"moves": 0, "falls": 0, "lazy_falls": 0, "rolls": 0, "zero_moves": 0, "sweeps": 0, "max_moves_of_a_disk": 0}
+        self.stats = {
+            "moves": 0,
+            "falls": 0,
+            "lazy_falls": 0,
+            "rolls": 0,
+            "zero_moves": 0,
+            "sweeps": 0,
+            "max_moves_of_a_disk": 0,
+        }
         # The gap [lo, hi] in the base, if the scene has one, and the disks that left
         # through it, in order. A disk that left is out of the box: Rust takes it out
         # of its cell list, so it is no obstacle to anyone (in_box[i] is False).
