@@ -159,12 +159,15 @@ pub fn blocking_arch(packing: &Packing, opening: &Opening) -> (Vec<u32>, f64) {
 
 /// One discharge per (packing, opening) pair, in parallel on `threads` threads. Pair
 /// `k = packing_index * openings.len() + opening_index` draws from
-/// [`Rng::stream`]`(seed, k)`; results come back in that order whatever the threads.
+/// [`Rng::stream`]`(seed, first_stream + k)`; results come back in that order whatever
+/// the threads. A batch that starts at packing `i` of a larger set passes
+/// `first_stream = i * openings.len()` and gets what the whole set's call gives.
 pub fn discharge_all(
     packings: &[Packing],
     openings: &[Opening],
     params: &DepositParams,
     seed: u64,
+    first_stream: u64,
     threads: usize,
     interrupt: &dyn Interrupt,
 ) -> Result<Vec<DischargeResult>> {
@@ -174,7 +177,7 @@ pub fn discharge_all(
             .into_par_iter()
             .map(|k| {
                 let (p, o) = (k / openings.len(), k % openings.len());
-                discharge(&packings[p], &openings[o], params, &mut Rng::stream(seed, k as u64), interrupt)
+                discharge(&packings[p], &openings[o], params, &mut Rng::stream(seed, first_stream + k as u64), interrupt)
             })
             .collect()
     })

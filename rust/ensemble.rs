@@ -90,24 +90,112 @@ fn record(tap: u32, packing: &Packing, margin: f64, moves: u64) -> TapRecord {
     }
 }
 
-/// Runs one chain from a random placement: deposit, equilibrate, produce.
-pub fn run_chain(params: &ChainParams, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<ChainResult> {
+/// Where a tapping chain stands after tap [`ChainState::tap`]: its packing and its
+/// random stream. Continuing from it gives, bit for bit, what the uninterrupted chain
+/// gives, so a chain can be run in segments, checkpointed and resumed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChainState {
+    /// Taps done (0: the initial deposit).
+    pub tap: u32,
+    /// The packing after that tap.
+    pub packing: Packing,
+    /// The chain's random stream, where it stands.
+    pub rng: Rng,
+}
+
+/// Starts a chain: a random placement from `rng` and its deposit (tap 0). Returns the
+/// state and the record of tap 0.
+pub fn start_chain(params: &ChainParams, mut rng: Rng, interrupt: &dyn Interrupt) -> Result<(ChainState, TapRecord)> {
     params.check()?;
-    let positions = random_initial(params.n, params.width, params.initial_packing, rng)?;
+    let positions = random_initial(params.n, params.width, params.initial_packing, &mut rng)?;
     let mut packing = Packing::unsupported(params.width, positions)?;
-    let stats = deposit(&mut packing, &params.tap.deposit, rng, interrupt)?;
-    let mut series = vec![record(0, &packing, params.margin, stats.moves)];
-    let mut saved = Vec::new();
+    let stats = deposit(&mut packing, &params.tap.deposit, &mut rng, interrupt)?;
+    let record = record(0, &packing, params.margin, stats.moves);
+    Ok((ChainState { tap: 0, packing, rng }, record))
+}
+
+/// Taps the chain at `state` on to tap `until` (at most the protocol's last tap),
+/// recording every tap and saving the production packings as the protocol says.
+pub fn advance_chain(
+    params: &ChainParams,
+    state: &mut ChainState,
+    until: u32,
+    interrupt: &dyn Interrupt,
+) -> Result<ChainResult> {
+    params.check()?;
     let total = params.equilibration_taps + params.production_taps;
-    for t in 1..=total {
-        let stats = tap(&mut packing, &params.tap, rng, interrupt)?;
-        series.push(record(t, &packing, params.margin, stats.deposit.moves));
+    if until > total || until < state.tap {
+        return Err(Error::InvalidParameter(format!(
+            "a chain at tap {} cannot be advanced to tap {until} (the protocol has {total} taps)",
+            state.tap
+        )));
+    }
+    let mut series = Vec::with_capacity((until - state.tap) as usize);
+    let mut saved = Vec::new();
+    for t in state.tap + 1..=until {
+        let stats = tap(&mut state.packing, &params.tap, &mut state.rng, interrupt)?;
+        state.tap = t;
+        series.push(record(t, &state.packing, params.margin, stats.deposit.moves));
         let into_production = t.saturating_sub(params.equilibration_taps);
         if into_production > 0 && into_production % params.save_every == 0 {
-            saved.push((t, packing.clone()));
+            saved.push((t, state.packing.clone()));
         }
     }
     Ok(ChainResult { saved, series })
+}
+
+/// Runs one chain from a random placement: deposit, equilibrate, produce.
+pub fn run_chain(params: &ChainParams, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<ChainResult> {
+    let (mut state, first) = start_chain(params, rng.clone(), interrupt)?;
+    let total = params.equilibration_taps + params.production_taps;
+    let mut result = advance_chain(params, &mut state, total, interrupt)?;
+    result.series.insert(0, first);
+    *rng = state.rng;
+    Ok(result)
+}
+
+/// One segment of replica `replica`: from `state` (or, for `None`, from the start of
+/// the replica's stream [`Rng::stream`]`(seed, replica)`, tap 0 included) on to tap
+/// `until`. Returns the segment's records and saves, and the state it ends in.
+pub fn run_segment(
+    params: &ChainParams,
+    seed: u64,
+    replica: u64,
+    state: Option<ChainState>,
+    until: u32,
+    interrupt: &dyn Interrupt,
+) -> Result<(ChainResult, ChainState)> {
+    let (mut state, first) = match state {
+        Some(state) => (state, None),
+        None => {
+            let (state, record) = start_chain(params, Rng::stream(seed, replica), interrupt)?;
+            (state, Some(record))
+        }
+    };
+    let mut result = advance_chain(params, &mut state, until, interrupt)?;
+    if let Some(first) = first {
+        result.series.insert(0, first);
+    }
+    Ok((result, state))
+}
+
+/// Runs [`run_segment`] for several replicas in parallel on `threads` threads, each
+/// entry of `starts` being `(replica, state)`; results come back in that order.
+pub fn run_segments(
+    params: &ChainParams,
+    seed: u64,
+    starts: Vec<(u64, Option<ChainState>)>,
+    until: u32,
+    threads: usize,
+    interrupt: &dyn Interrupt,
+) -> Result<Vec<(ChainResult, ChainState)>> {
+    params.check()?;
+    thread_pool(threads)?.install(|| {
+        starts
+            .into_par_iter()
+            .map(|(replica, state)| run_segment(params, seed, replica, state, until, interrupt))
+            .collect()
+    })
 }
 
 /// The rayon pool every parallel run uses: `threads` threads (`0`: one per core).
@@ -168,6 +256,25 @@ mod tests {
                 p.check_deposited().unwrap();
             }
         }
+    }
+
+    #[test]
+    fn segments_continue_the_chain_bit_for_bit() {
+        let params = small();
+        let whole = run_replicas(&params, 7, 2, 1, &NeverInterrupt).unwrap();
+        // Replica 1 in three segments: taps 0..=1, 2..=4, 5..=6.
+        let (a, state) = run_segment(&params, 7, 1, None, 1, &NeverInterrupt).unwrap();
+        let (b, state) = run_segment(&params, 7, 1, Some(state), 4, &NeverInterrupt).unwrap();
+        let (c, end) = run_segment(&params, 7, 1, Some(state), 6, &NeverInterrupt).unwrap();
+        let series: Vec<_> = [a.series, b.series, c.series].concat();
+        let saved: Vec<_> = [a.saved, b.saved, c.saved].concat();
+        assert_eq!(series, whole[1].series);
+        assert_eq!(saved, whole[1].saved);
+        assert_eq!(end.tap, 6);
+        // A state rebuilt from its parts (what a checkpoint file holds) continues the same.
+        let rebuilt = ChainState { tap: end.tap, packing: end.packing.clone(), rng: Rng::new(end.rng.state()) };
+        assert_eq!(rebuilt, end);
+        assert!(run_segment(&params, 7, 1, Some(end), 5, &NeverInterrupt).is_err());
     }
 
     #[test]

@@ -27,6 +27,12 @@ impl Rng {
         Rng { state: seed }
     }
 
+    /// The state: [`Rng::new`] of it continues the stream exactly where it is (what a
+    /// checkpoint of a tapping chain stores).
+    pub fn state(&self) -> u64 {
+        self.state
+    }
+
     /// Independent stream number `stream` of `seed` (used for replicas).
     pub fn stream(seed: u64, stream: u64) -> Self {
         Rng { state: mix(seed) ^ mix(stream.wrapping_add(1)) }

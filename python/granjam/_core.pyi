@@ -40,9 +40,20 @@ def packing_fraction(positions: npt.NDArray[np.float64], x0: float, x1: float, y
 def tap(
     positions: npt.NDArray[np.float64], width: float, amplitude: float, model: _ModelDict, seed: int
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], dict[str, Any]]: ...
-def steady_state(
-    model: _ModelDict, protocol: dict[str, Any], seed: int, threads: int
-) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]]: ...
+def chain_segments(
+    model: _ModelDict,
+    protocol: dict[str, Any],
+    seed: int,
+    starts: list[tuple[int, tuple[int, npt.NDArray[np.float64], npt.NDArray[np.int64], int] | None]],
+    until: int,
+    threads: int,
+) -> tuple[
+    npt.NDArray[np.float64],
+    npt.NDArray[np.int64],
+    npt.NDArray[np.int64],
+    npt.NDArray[np.float64],
+    list[tuple[int, npt.NDArray[np.float64], npt.NDArray[np.int64], int]],
+]: ...
 def find_arches(
     positions: npt.NDArray[np.float64], supports: npt.NDArray[np.int64], width: float
 ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]]: ...
@@ -70,7 +81,7 @@ def discharge_batch(
     apertures: list[float],
     center: float,
     model: _ModelDict,
-    seed: int,
+    streams: tuple[int, int],
     threads: int,
 ) -> tuple[
     npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.int64]

@@ -218,11 +218,14 @@ def discharges(
     seed: int = 0,
     *,
     threads: int | None = None,
+    first_packing: int = 0,
 ) -> pd.DataFrame:
     """One discharge of every packing through every opening (the paper's fresh-deposit
     protocol), run in parallel at the model's discharge step. Discharge
     ``k = packing * len(apertures) + aperture`` uses random stream ``k`` of ``seed``, so
-    results do not depend on the threads.
+    results do not depend on the threads. ``first_packing = i`` says the packings are a
+    batch that starts at packing ``i`` of a larger set: their discharges then use the
+    streams the whole set's call would, so a set can be discharged in batches.
 
     Returns
     -------
@@ -247,10 +250,11 @@ def discharges(
     if not 0 <= c <= width:
         raise ValueError(f"the opening's center must lie on the base [0, {width}], got {c}")
     threads = tapping._num_threads if threads is None else as_count(threads, "threads")
+    first_packing = as_count(first_packing, "first_packing")
     pos = np.stack([p.positions for p in packings])
     sup = np.stack([p.supports for p in packings])
     s, jammed, k, span, moves = _core.discharge_batch(
-        (pos, sup, width), apertures, c, as_model(model).to_dict(), as_seed(seed), threads
+        (pos, sup, width), apertures, c, as_model(model).to_dict(), (as_seed(seed), first_packing * len(apertures)), threads
     )
     P, A = s.shape
     return pd.DataFrame(

@@ -200,6 +200,74 @@ class Ensemble:
         return pd.Series(out)
 
 
+@dataclass
+class Segments:
+    """What :func:`run_segments` returns: the saved packings (as arrays), their
+    ``(replica, tap)``, the per-tap series rows and each chain's final state
+    ``(tap, positions, supports, rng_state)``."""
+
+    saved_positions: np.ndarray
+    saved_supports: np.ndarray
+    saved_ids: np.ndarray
+    series: np.ndarray
+    states: list
+
+
+def chain_params(protocol: SteadyStateProtocol) -> dict:
+    """The protocol as the core's chain parameters."""
+    return {k: v for k, v in protocol.to_dict().items() if k not in ("gamma", "seed", "replicas")}
+
+
+def run_segments(
+    model: Model,
+    protocol: SteadyStateProtocol,
+    starts: list,
+    threads: int,
+    progress: bool | None = None,
+    until: int | None = None,
+) -> Segments:
+    """Advance the chains ``starts`` (``(replica, state or None)``) to tap ``until``
+    (default: the protocol's last), in chunks of about a second when a progress bar is
+    shown. Chunks continue each chain's random stream, so the result is the same bit
+    for bit however the work is cut."""
+    from .progress import Chunks, progress_bar, show_progress
+
+    total = protocol.equilibration_taps + protocol.production_taps
+    until = total if until is None else until
+    chain = chain_params(protocol)
+    taps = {0 if s is None else int(s[0]) for _, s in starts}
+    if len(taps) > 1:
+        raise ValueError(f"the chains of one call must stand at the same tap, got taps {sorted(taps)}")
+    first = taps.pop() if taps else until
+    show = show_progress(progress)
+    parts = []
+    states = list(starts)
+    done_taps = first
+    with progress_bar(until - done_taps, "tap", f"steady state Γ={protocol.gamma:g}", show) as bar:
+        chunks = Chunks(until - done_taps) if show else None
+        while True:
+            step = until - done_taps if chunks is None else chunks.next()
+            target = done_taps + step
+            out = _core.chain_segments(model.to_dict(), chain, protocol.seed, states, target, threads)
+            parts.append(out[:4])
+            states = [(r, s) for (r, _), s in zip(states, out[4])]
+            if chunks is not None:
+                chunks.done(step)
+            bar.update(target - done_taps)
+            done_taps = target
+            if done_taps >= until:
+                break
+    n = protocol.n
+    pos = np.concatenate([p[0] for p in parts]) if parts else np.empty((0, n, 2))
+    sup = np.concatenate([p[1] for p in parts]) if parts else np.empty((0, n, 2), dtype=np.int64)
+    ids = np.concatenate([p[2] for p in parts]) if parts else np.empty((0, 2), dtype=np.int64)
+    series = np.concatenate([p[3] for p in parts]) if parts else np.empty((0, 6))
+    # Chunks come replica-interleaved; order everything replica by replica, in tap order.
+    order = np.lexsort((ids[:, 1], ids[:, 0])) if len(ids) else np.arange(0)
+    series = series[np.lexsort((series[:, 1], series[:, 0]))] if len(series) else series
+    return Segments(pos[order], sup[order], ids[order], series, [s for _, s in states])
+
+
 def steady_state(
     gamma: float | None = None,
     n: int = 1500,
@@ -215,6 +283,7 @@ def steady_state(
     initial_packing: float = 0.35,
     margin: float = 2.0,
     threads: int | None = None,
+    progress: bool | None = None,
 ) -> Ensemble:
     """Run independent tapping chains to their steady state and save packings.
 
@@ -252,6 +321,10 @@ def steady_state(
         Margin of the bulk window of φ (:func:`granjam.bulk_window`), in diameters.
     threads : int, optional
         Threads (default :func:`get_num_threads`; 0: one per core).
+    progress : bool, optional
+        Show a progress bar (taps done, rate, time left); default: when stderr is a
+        terminal. The chains then run in chunks of about a second each, which changes
+        nothing in the results.
 
     Returns
     -------
@@ -277,8 +350,8 @@ def steady_state(
         margin=as_real(margin, "margin"),
     )
     threads = _num_threads if threads is None else as_count(threads, "threads")
-    chain = {k: v for k, v in protocol.to_dict().items() if k not in ("gamma", "seed")}
-    pos, sup, ids, series = _core.steady_state(model.to_dict(), chain, protocol.seed, threads)
+    segments = run_segments(model, protocol, [(r, None) for r in range(protocol.replicas)], threads, progress)
+    pos, sup, ids, series = segments.saved_positions, segments.saved_supports, segments.saved_ids, segments.series
     packings = [Packing._trusted(pos[i], sup[i], protocol.width) for i in range(len(pos))]
     saved = pd.DataFrame({"replica": ids[:, 0], "tap": ids[:, 1]})
     s = pd.DataFrame(series, columns=["replica", "tap", "phi", "arches", "arch_disks", "moves"])

@@ -79,7 +79,9 @@ type BatchArrays<'py> = (
 );
 
 /// One discharge per (packing, aperture) pair, in parallel, under `model` (at its
-/// discharge step); packings given as `(positions, supports, width)` with (P, N, 2) arrays.
+/// discharge step); packings given as `(positions, supports, width)` with (P, N, 2)
+/// arrays. `streams = (seed, first_stream)`: pair `k` draws from stream
+/// `first_stream + k` of `seed` ([`crate::discharge_all`]).
 #[pyfunction]
 pub(super) fn discharge_batch<'py>(
     py: Python<'py>,
@@ -87,7 +89,7 @@ pub(super) fn discharge_batch<'py>(
     apertures: Vec<f64>,
     center: f64,
     model: &Bound<'py, PyDict>,
-    seed: u64,
+    streams: (u64, u64),
     threads: usize,
 ) -> PyResult<BatchArrays<'py>> {
     let (positions, supports, width) = packings;
@@ -101,7 +103,7 @@ pub(super) fn discharge_batch<'py>(
     }
     let params = model_from(model)?.discharge_params().map_err(to_py)?;
     let openings: Vec<Opening> = apertures.iter().map(|&aperture| Opening { aperture, center }).collect();
-    let results = detach_interruptible(py, |interrupt| crate::discharge_all(&packings, &openings, &params, seed, threads, interrupt))?;
+    let results = detach_interruptible(py, |interrupt| crate::discharge_all(&packings, &openings, &params, streams.0, streams.1, threads, interrupt))?;
     let shape = (packings.len(), openings.len());
     let take = |f: &dyn Fn(&crate::DischargeResult) -> i64| {
         Array2::from_shape_vec(shape, results.iter().map(f).collect()).expect("shape").into_pyarray(py)

@@ -72,7 +72,7 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(deposition::check_packing, m)?)?;
     m.add_function(wrap_pyfunction!(deposition::packing_fraction, m)?)?;
     m.add_function(wrap_pyfunction!(tapping::tap, m)?)?;
-    m.add_function(wrap_pyfunction!(tapping::steady_state, m)?)?;
+    m.add_function(wrap_pyfunction!(tapping::chain_segments, m)?)?;
     m.add_function(wrap_pyfunction!(arches::find_arches, m)?)?;
     m.add_function(wrap_pyfunction!(deposition::bulk_window, m)?)?;
     m.add_function(wrap_pyfunction!(discharge::discharge, m)?)?;
