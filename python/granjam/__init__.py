@@ -6,7 +6,15 @@ package is its Python front end. ``granjam.reference`` is a pure-Python kernel t
 replays the same rules and random stream, written for clarity, used to test the core.
 """
 
-from . import plots, reference, reproduce
+from importlib.metadata import PackageNotFoundError as _PackageNotFoundError
+from importlib.metadata import version as _version
+
+try:
+    __version__ = _version("granjam")
+except _PackageNotFoundError:  # pragma: no cover - running from a source tree without metadata
+    __version__ = "0+unknown"
+
+from . import io, plots, reference, reproduce, study
 from ._core import DepositionStuckError
 from .accuracy import ACCURACY_LEVELS, delta_for
 from .arch_analysis import ArchStatistics, arch_statistics, arches, p_arch
@@ -16,9 +24,18 @@ from .measures import bulk_window, packing_fraction
 from .model import PRESETS, Model
 from .packing import BASE, LEFT_WALL, NONE, RIGHT_WALL, Packing
 from .stats import block_means, block_sem
+from .study import Study, StudyFileError, StudySpec, load, run_study
 from .tapping import Ensemble, SteadyStateProtocol, get_num_threads, set_num_threads, steady_state, tap
 
 __all__ = [
+    "__version__",
+    "Study",
+    "StudyFileError",
+    "StudySpec",
+    "io",
+    "load",
+    "run_study",
+    "study",
     "Model",
     "PRESETS",
     "SteadyStateProtocol",

@@ -1,0 +1,154 @@
+"""How a study is stored: one folder, Parquet tables written unit by unit, each file
+written atomically, and a ``study.json`` of provenance.
+
+Layout of a study folder (every file is written to a temporary name and renamed)::
+
+    study.json                      the spec and the provenance of every session
+    checkpoints/g<Γ>_r<R>.npz       where chain R of Γ stands: tap, positions, supports,
+                                    rng_state (plain arrays; np.load(allow_pickle=False))
+    series/g<Γ>_r<R>_t<a>-<b>.parquet      one row per tap a..b of the chain
+    packings/g<Γ>_r<R>_t<a>-<b>.parquet    one row per packing saved in taps a..b
+    discharges/g<Γ>_p<i>-<j>.parquet       one row per discharge of packings i..j-1
+
+The packings table holds the coordinates and supports of each saved packing as list
+columns (``positions``: 2N float64 x0, y0, x1, y1, ...; ``supports``: 2N int64 support
+codes, :data:`granjam.NONE` etc.), so a study loads without pickle. Every Parquet file
+carries the study's key and granjam's version in its schema metadata (``granjam``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+__all__ = [
+    "SCHEMAS",
+    "StudyFileError",
+    "atomic_write",
+    "read_checkpoint",
+    "read_table",
+    "write_checkpoint",
+    "write_table",
+]
+
+SCHEMAS: dict[str, dict[str, str]] = {
+    "series": {
+        "gamma": "double", "replica": "int64", "tap": "int64", "phase": "string", "phi": "double",
+        "arches": "int64", "arches_per_particle": "double", "mean_arch_size": "double", "moves": "int64",
+    },
+    "packings": {
+        "gamma": "double", "replica": "int64", "tap": "int64", "index": "int64", "seed": "int64", "phi": "double",
+        "arches": "int64", "arches_per_particle": "double", "mean_arch_size": "double",
+        "positions": "list<double>", "supports": "list<int64>",
+    },
+    "discharges": {
+        "gamma": "double", "D": "double", "packing": "int64", "replica": "int64", "tap": "int64", "seed": "int64",
+        "s": "int64", "jammed": "bool", "k": "int64", "span": "double", "moves": "int64", "discharge_delta": "double",
+    },
+}  # fmt: skip
+"""The columns of each table and their Arrow types: anything else is refused on load."""
+
+
+class StudyFileError(ValueError):
+    """A study file that cannot be used: truncated, corrupt, of another schema or of
+    another study. The message names the file and the problem."""
+
+
+def atomic_write(path: Path, write) -> None:
+    """Call ``write(tmp_path)`` and rename the result onto ``path`` (same folder), so a
+    reader never sees a half-written file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        write(Path(tmp))
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _arrow_schema(table: str, meta: dict[str, Any]):
+    import pyarrow as pa
+
+    types = {
+        "double": pa.float64(), "int64": pa.int64(), "string": pa.string(), "bool": pa.bool_(),
+        "list<double>": pa.list_(pa.float64()), "list<int64>": pa.list_(pa.int64()),
+    }  # fmt: skip
+    fields = [pa.field(name, types[t]) for name, t in SCHEMAS[table].items()]
+    return pa.schema(fields, metadata={"granjam": json.dumps(meta, sort_keys=True)})
+
+
+def write_table(path: Path, table: str, frame: pd.DataFrame, meta: dict[str, Any]) -> None:
+    """Write ``frame`` (the columns of ``SCHEMAS[table]``) to ``path`` atomically."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    schema = _arrow_schema(table, meta)
+    columns = []
+    for f in schema:
+        values = frame[f.name]
+        if pa.types.is_list(f.type):
+            columns.append(pa.array([np.asarray(v) for v in values], type=f.type))
+        else:
+            columns.append(pa.array(values.to_numpy(), type=f.type, from_pandas=True))
+    arrow = pa.Table.from_arrays(columns, schema=schema)
+    atomic_write(path, lambda tmp: pq.write_table(arrow, tmp))
+
+
+def read_table(path: Path, table: str, key: str | None = None) -> pd.DataFrame:
+    """Read one Parquet file of ``table``; refuse it, naming the file, if it is not
+    readable, has other columns, or belongs to another study (``key``)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    try:
+        arrow = pq.read_table(path)
+    except (pa.ArrowException, OSError) as exc:
+        raise StudyFileError(f"{path}: not a readable Parquet file (truncated or corrupt?): {exc}") from None
+    expected = _arrow_schema(table, {})
+    got = {f.name: f.type for f in arrow.schema}
+    want = {f.name: f.type for f in expected}
+    if got != want:
+        missing, extra = sorted(set(want) - set(got)), sorted(set(got) - set(want))
+        wrong = sorted(n for n in set(want) & set(got) if want[n] != got[n])
+        raise StudyFileError(
+            f"{path}: not a granjam {table} table (missing {missing}, unexpected {extra}, wrong types {wrong})"
+        )
+    meta = json.loads((arrow.schema.metadata or {}).get(b"granjam", b"{}"))
+    if key is not None and meta.get("study_key") != key:
+        raise StudyFileError(f"{path}: written by another study (key {meta.get('study_key')!r}, this study {key!r})")
+    return arrow.to_pandas()
+
+
+def write_checkpoint(path: Path, tap: int, positions: np.ndarray, supports: np.ndarray, rng_state: int) -> None:
+    """Where a chain stands, as plain arrays, written atomically."""
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as f:
+            np.savez(
+                f, tap=np.int64(tap), positions=positions, supports=supports, rng_state=np.uint64(rng_state)
+            )
+
+    atomic_write(path, write)
+
+
+def read_checkpoint(path: Path) -> tuple[int, np.ndarray, np.ndarray, int]:
+    """``(tap, positions, supports, rng_state)`` of a checkpoint; a damaged file is a
+    :class:`StudyFileError` naming it."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return (
+                int(data["tap"]),
+                np.ascontiguousarray(data["positions"], dtype=np.float64),
+                np.ascontiguousarray(data["supports"], dtype=np.int64),
+                int(data["rng_state"]),
+            )
+    except (OSError, ValueError, KeyError, EOFError) as exc:
+        raise StudyFileError(f"{path}: not a readable chain checkpoint: {exc}") from None
