@@ -1,15 +1,15 @@
 """Pictures of the first few jams of a study's packings at one Γ and D.
 
-Usage: python scripts/jam_examples.py STUDY_DIR/gamma_1 2.0 docs/figures/jams_gamma1_D2.png [--set key=value ...]
+Usage: python scripts/jam_examples.py STUDY_DIR 1.0 2.0 docs/figures/jams_gamma1_D2.png [--set key=value ...]
 
-The packings are discharged under the model the study ran with (its ``meta.json``;
-``--model FILE.toml`` replaces it, ``--set`` and ``--delta`` change it).
+STUDY_DIR is a study written by ``granjam reproduce`` (:func:`granjam.load`). The
+packings are discharged under the model the study ran with (``--model FILE.toml``
+replaces it, ``--set`` and ``--delta`` change it).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import matplotlib
@@ -19,36 +19,24 @@ import matplotlib.pyplot as plt
 
 import granjam
 from granjam.cli import add_model_options
-from granjam.reproduce import load_packings
-
-
-def study_model(folder: Path) -> granjam.Model:
-    """The model of a study folder: ``meta.json``'s ``model`` or, in folders written
-    before the model existed, the rule fields it stored flat (the rest: defaults)."""
-    path = folder / "meta.json"
-    if not path.exists():
-        return granjam.Model()
-    meta = json.loads(path.read_text())
-    if "model" in meta:
-        return granjam.Model.from_dict(meta["model"])
-    fields = granjam.Model().to_dict()
-    return granjam.Model.from_dict({k: v for k, v in meta.items() if k in fields})
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("folder", type=Path)
+    ap.add_argument("gamma", type=float)
     ap.add_argument("aperture", type=float)
     ap.add_argument("out")
     ap.add_argument("--jams", type=int, default=4, help="how many packings to discharge and draw")
     add_model_options(ap)
     args = ap.parse_args()
-    model = granjam.Model.from_toml(Path(args.model).read_text()) if args.model else study_model(args.folder)
+    study = granjam.load(args.folder)
+    model = granjam.Model.from_toml(Path(args.model).read_text()) if args.model else study.model
     changes = dict(args.set or [])
     if args.delta is not None:
         changes["delta"] = args.delta
     model = model.replace(**changes) if changes else model
-    packings = load_packings(args.folder)
+    packings = study.packings_of(args.gamma)
     aperture = args.aperture
     fig, axes = plt.subplots(1, args.jams, figsize=(4 * args.jams, 5), squeeze=False)
     for i, ax in enumerate(axes[0]):
@@ -61,7 +49,7 @@ def main() -> None:
             ax.axvline(x, color="b", lw=0.5)
         ax.set_title(f"s={d.avalanche_size} k={d.blocking_k} span={d.blocking_span:.2f}")
     fig.suptitle(
-        f"{args.folder}: first jams at D = {aperture} (blocking arch in orange, opening between blue lines)\n"
+        f"{args.folder}, Γ = {args.gamma:g}: first jams at D = {aperture} (blocking arch in orange, opening between blue lines)\n"
         f"{model!r} (key {model.key})",
         fontsize=9,
     )

@@ -6,7 +6,6 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import json
 
 import pandas as pd
 
@@ -15,33 +14,23 @@ from granjam import Model, cli, reproduce
 TINY = dict(n=150, width=8.0, model=Model(delta=0.03), equilibration_taps=2, production_taps=4, save_every=2, seed=1)
 
 
-def test_run_gamma_and_report(tmp_path):
-    for g in (0.447, 1.0):
-        folder = reproduce.run_gamma(g, tmp_path, apertures=(2.0, 2.5), **TINY)
-        assert (folder / "meta.json").exists()
-    (tmp_path / "gamma_9").mkdir()  # an unfinished run is skipped
-    tables = reproduce.report(tmp_path)
-    assert tables["phi"]["gamma"].tolist() == [0.447, 1.0]
-    assert tables["phi"]["packings"].tolist() == [2, 2]
-    av = tables["avalanches"]
-    assert len(av) == 4 and set(av["D"]) == {2.0, 2.5}
-    assert (av["discharges"] == 2).all()
-    # Paper values are merged in where the paper has that Γ and D.
-    if reproduce.paper_table1() is not None:
-        assert av.loc[(av["gamma"] == 0.447) & (av["D"] == 2.0), "s_paper"].iloc[0] == 10
-    for name in ["fig1_packing_before_after", "fig2_phi_vs_gamma", "fig5_mean_s_vs_gamma", "fig8_span_distributions"]:
-        assert (tmp_path / f"{name}.png").stat().st_size > 1000
-    assert len(reproduce.load_packings(tmp_path / "gamma_0.447")) == 2
-    meta = json.loads((tmp_path / "gamma_1" / "meta.json").read_text())
-    assert Model.from_dict(meta["model"]) == Model(delta=0.03) and meta["model_key"] == Model(delta=0.03).key
-
-
-def test_paper_table1_long_form():
+def test_paper_table1_ships_with_the_package():
     t = reproduce.paper_table1()
-    if t is None:
-        return
-    assert len(t) == 32 and set(t["D"]) == {2.0, 2.25, 2.5, 2.75}
     assert isinstance(t, pd.DataFrame)
+    assert len(t) == 32 and set(t["D"]) == {2.0, 2.25, 2.5, 2.75}
+    assert t.loc[(t["gamma"] == 1.0) & (t["D"] == 2.0), "s"].iloc[0] == 47
+    assert t.loc[t["gamma"] == 0.447, "phi"].iloc[0] == 0.754
+
+
+def test_version(capsys):
+    import pytest
+
+    import granjam
+
+    assert granjam.__version__ and granjam.__version__ != "0+unknown"
+    with pytest.raises(SystemExit):
+        cli.main(["--version"])
+    assert capsys.readouterr().out.strip() == f"granjam {granjam.__version__}"
 
 
 def test_cli_demo(tmp_path, capsys):

@@ -98,28 +98,58 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def _reproduce(args: argparse.Namespace) -> int:
-    from . import reproduce
+def _client(args: argparse.Namespace):
+    """The Dask client of ``--cluster local:N`` or ``--scheduler ADDRESS`` (or None)."""
+    if not (args.cluster or args.scheduler):
+        return None, None
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise SystemExit("--cluster and --scheduler need Dask: pip install 'granjam[dask]'") from None
+    if args.scheduler:
+        return Client(args.scheduler), None
+    kind, _, count = args.cluster.partition(":")
+    if kind != "local" or not count.isdigit() or int(count) < 1:
+        raise SystemExit(f"--cluster takes local:N (N worker processes), got {args.cluster!r}")
+    cluster = LocalCluster(n_workers=int(count), threads_per_worker=1, processes=True, dashboard_address=None)
+    return Client(cluster), cluster
 
-    model = model_from_args(args)
-    print(f"model: {model} (key {model.key})", flush=True)
-    for g in args.gammas:
-        t = time.perf_counter()
-        folder = reproduce.run_gamma(
-            g,
-            args.out,
-            apertures=args.apertures,
-            model=model,
-            n=args.n,
-            width=args.width,
-            equilibration_taps=args.equilibration,
-            production_taps=args.production,
-            save_every=args.save_every,
-            replicas=args.replicas,
-            seed=args.seed,
-            threads=args.threads,
+
+def _spec(args: argparse.Namespace):
+    from .study import StudySpec
+
+    overrides = dict(
+        model=model_from_args(args), n=args.n, width=args.width,
+        equilibration_taps=args.equilibration, production_taps=args.production, save_every=args.save_every,
+        replicas=args.replicas, seed=args.seed, segment_taps=args.segment_taps, discharge_batch=args.discharge_batch,
+    )  # fmt: skip
+    if args.gammas is not None:
+        overrides["gammas"] = tuple(args.gammas)
+    if args.apertures is not None:
+        overrides["apertures"] = tuple(args.apertures)
+    return StudySpec.at_scale(args.scale, **overrides)
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from .study import run_study
+
+    spec = _spec(args)
+    if not args.quiet:
+        print(
+            f"study {args.out}: {spec.scale} scale, model {spec.model} (key {spec.model.key}), {spec.units()} units",
+            flush=True,
         )
-        print(f"gamma={g:g}: {time.perf_counter() - t:.0f} s -> {folder}", flush=True)
+    client, cluster = _client(args)
+    start = time.perf_counter()
+    try:
+        run_study(args.out, spec, threads=args.threads, client=client, progress=False if args.quiet else None)
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    if not args.quiet:
+        print(f"done in {time.perf_counter() - start:.0f} s", flush=True)
     return _report(args)
 
 
@@ -127,8 +157,13 @@ def _report(args: argparse.Namespace) -> int:
     import pandas as pd
 
     from . import reproduce
+    from .study import StudyFileError
 
-    tables = reproduce.report(args.out)
+    try:
+        tables = reproduce.report(args.out, formats=tuple(getattr(args, "formats", None) or ("png",)))
+    except (FileNotFoundError, StudyFileError) as exc:
+        print(f"granjam report: {exc}", file=sys.stderr)
+        return 2
     with pd.option_context("display.width", 200, "display.max_columns", 30):
         for name, table in tables.items():
             print(f"\n== {name} ==")
@@ -142,45 +177,92 @@ def _print_model(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="granjam", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
-    demo = sub.add_parser(
-        "demo", help="deposit disks from a random placement, print time and packing fraction, save a picture"
-    )
-    demo.add_argument("--n", type=int, default=1500)
-    demo.add_argument("--width", type=float, default=24.78)
-    add_model_options(demo)
-    demo.add_argument("--seed", type=int, default=0)
-    demo.add_argument("--out", default="packing.png")
-    demo.set_defaults(run=_demo)
+    from . import __version__
     from .discharging import PAPER_APERTURES
-    from .reproduce import PAPER_GAMMAS
+    from .study import PAPER_GAMMAS, SCALES
+
+    parser = argparse.ArgumentParser(
+        prog="granjam", description=__doc__, formatter_class=argparse.ArgumentDefaultsHelpFormatter
+    )
+    parser.add_argument("--version", action="version", version=f"granjam {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    fmt = argparse.ArgumentDefaultsHelpFormatter
+    demo = sub.add_parser(
+        "demo",
+        help="deposit disks from a random placement, print time and packing fraction, save a picture",
+        formatter_class=fmt,
+    )
+    demo.add_argument("--n", type=int, default=1500, help="number of disks")
+    demo.add_argument("--width", type=float, default=24.78, help="box width, in disk diameters")
+    add_model_options(demo)
+    demo.add_argument("--seed", type=int, default=0, help="seed of the random streams")
+    demo.add_argument("--out", default="packing.png", help="where to save the picture")
+    demo.set_defaults(run=_demo)
 
     rep = sub.add_parser(
         "reproduce",
-        help="the paper's study: steady states, discharges, Table 1 and figures (paper protocol by default)",
+        help="the paper's study: steady states, discharges, Table 1 and figures; resumable (rerun the same command)",
+        formatter_class=fmt,
     )
-    rep.add_argument("--out", default="granjam-study")
-    rep.add_argument("--gammas", type=float, nargs="+", default=list(PAPER_GAMMAS))
-    rep.add_argument("--apertures", type=float, nargs="+", default=list(PAPER_APERTURES))
-    rep.add_argument("--n", type=int, default=1500)
-    rep.add_argument("--width", type=float, default=24.78)
+    rep.add_argument("--out", default="granjam-study", help="the study's folder (created, or resumed)")
+    rep.add_argument(
+        "--scale", choices=tuple(SCALES), default="paper",
+        help="named protocol: 'paper' (1000 + 5000 taps, 500 packings per Γ: hours) or 'quick' (every Γ in minutes, reduced); the options below override it",
+    )  # fmt: skip
+    rep.add_argument(
+        "--gammas",
+        type=float,
+        nargs="+",
+        default=list(PAPER_GAMMAS),
+        help="tap intensities Γ = sqrt(A - 1) (default: the paper's Table 1)",
+    )
+    rep.add_argument(
+        "--apertures", type=float, nargs="+", default=list(PAPER_APERTURES), help="opening widths D, in diameters"
+    )
+    rep.add_argument("--n", type=int, default=1500, help="number of disks")
+    rep.add_argument("--width", type=float, default=24.78, help="box width, in diameters")
     add_model_options(rep)
     rep.add_argument(
-        "--discharge-delta", type=parse_step, default=None, help="step of the discharges (default: the model's δ)"
+        "--discharge-delta",
+        type=parse_step,
+        default=None,
+        help="step of the discharges, in diameters or a level (default: the model's)",
     )
-    rep.add_argument("--equilibration", type=int, default=1000)
-    rep.add_argument("--production", type=int, default=5000)
-    rep.add_argument("--save-every", type=int, default=10)
-    rep.add_argument("--replicas", type=int, default=1)
-    rep.add_argument("--seed", type=int, default=0)
-    rep.add_argument("--threads", type=int, default=None)
+    rep.add_argument("--equilibration", type=int, default=None, help="taps before saving (default: the scale's)")
+    rep.add_argument("--production", type=int, default=None, help="production taps (default: the scale's)")
+    rep.add_argument(
+        "--save-every",
+        type=int,
+        default=None,
+        help="save a packing every this many production taps (default: the scale's)",
+    )
+    rep.add_argument("--replicas", type=int, default=None, help="independent chains per Γ (default: the scale's)")
+    rep.add_argument("--seed", type=int, default=0, help="seed of the chains and the discharges")
+    rep.add_argument("--threads", type=int, default=None, help="threads of the local executor (default: one per core)")
+    rep.add_argument("--segment-taps", type=int, default=100, help="taps per unit of work (a checkpoint after each)")
+    rep.add_argument("--discharge-batch", type=int, default=50, help="packings per unit of discharges")
+    rep.add_argument(
+        "--cluster", metavar="local:N", default=None, help="run the units on a Dask LocalCluster of N worker processes"
+    )
+    rep.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="run the units on an existing Dask scheduler (a shared folder)",
+    )
+    rep.add_argument("--quiet", action="store_true", help="no progress bar or messages, only the report")
+    rep.add_argument("--formats", nargs="+", default=["png"], choices=["png", "svg", "pdf"], help="figure formats")
     rep.set_defaults(run=_reproduce)
-    mod = sub.add_parser("model", help="print a model as TOML (the defaults, or --model FILE with --set changes)")
+    mod = sub.add_parser(
+        "model", help="print a model as TOML (the defaults, or --model FILE with --set changes)", formatter_class=fmt
+    )
     add_model_options(mod, delta=False)
     mod.set_defaults(run=_print_model)
-    r = sub.add_parser("report", help="tables and figures of a study folder written by 'reproduce'")
-    r.add_argument("out")
+    r = sub.add_parser(
+        "report", help="tables and figures of a study folder written by 'reproduce'", formatter_class=fmt
+    )
+    r.add_argument("out", help="the study's folder")
+    r.add_argument("--formats", nargs="+", default=["png"], choices=["png", "svg", "pdf"], help="figure formats")
     r.set_defaults(run=_report)
     args = parser.parse_args(argv)
     return args.run(args)

@@ -254,7 +254,12 @@ def discharges(
     pos = np.stack([p.positions for p in packings])
     sup = np.stack([p.supports for p in packings])
     s, jammed, k, span, moves = _core.discharge_batch(
-        (pos, sup, width), apertures, c, as_model(model).to_dict(), (as_seed(seed), first_packing * len(apertures)), threads
+        (pos, sup, width),
+        apertures,
+        c,
+        as_model(model).to_dict(),
+        (as_seed(seed), first_packing * len(apertures)),
+        threads,
     )
     P, A = s.shape
     return pd.DataFrame(

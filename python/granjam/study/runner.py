@@ -110,7 +110,9 @@ def run_segment(folder: Path, spec: StudySpec, gamma: float, replicas: list[int]
         rows[c] = rows[c].astype(np.int64)
     eq = spec.equilibration_taps
     rows.insert(0, "gamma", gamma)
-    rows.insert(3, "phase", np.where(rows["tap"] == 0, "initial", np.where(rows["tap"] <= eq, "equilibration", "production")))
+    rows.insert(
+        3, "phase", np.where(rows["tap"] == 0, "initial", np.where(rows["tap"] <= eq, "equilibration", "production"))
+    )
     rows["arches_per_particle"] = rows["arches"] / spec.n
     rows["mean_arch_size"] = rows["arch_disks"] / rows["arches"].where(rows["arches"] > 0)
     meta = _meta(spec)
@@ -149,7 +151,9 @@ def run_chain(folder: str | Path, spec: StudySpec | dict, gamma: float, replica:
     return count
 
 
-def run_batch(folder: str | Path, spec: StudySpec | dict, gamma: float, first: int, last: int, threads: int = 1, *_after) -> int:
+def run_batch(
+    folder: str | Path, spec: StudySpec | dict, gamma: float, first: int, last: int, threads: int = 1, *_after
+) -> int:
     """Discharges of packings ``first..last-1`` of ``gamma`` (a Dask task; ``_after``
     are the chain tasks it waits for). Returns 1 if it ran, 0 if already done."""
     folder, spec = Path(folder), _spec(spec)
@@ -347,14 +351,25 @@ def _run_dask(folder: Path, spec: StudySpec, client, threads_per_task: int, bar)
     futures = {}
     for g in spec.gammas:
         chains = [
-            client.submit(run_chain, folder_s, spec_dict, g, r, threads_per_task, pure=False, key=f"chain-{spec.key}-{g:g}-{r}")
+            client.submit(
+                run_chain, folder_s, spec_dict, g, r, threads_per_task, pure=False, key=f"chain-{spec.key}-{g:g}-{r}"
+            )
             for r in range(spec.replicas)
         ]
         for f in chains:
             futures[f] = "chain"
         for a, b in spec.batches():
             f = client.submit(
-                run_batch, folder_s, spec_dict, g, a, b, threads_per_task, *chains, pure=False, key=f"batch-{spec.key}-{g:g}-{a}"
+                run_batch,
+                folder_s,
+                spec_dict,
+                g,
+                a,
+                b,
+                threads_per_task,
+                *chains,
+                pure=False,
+                key=f"batch-{spec.key}-{g:g}-{a}",
             )
             futures[f] = "batch"
     for f in as_completed(list(futures)):
@@ -388,7 +403,15 @@ class Study:
         ``discharge_delta``.
     """
 
-    def __init__(self, folder: Path, spec: StudySpec, meta: dict, packings: pd.DataFrame, series: pd.DataFrame, discharges: pd.DataFrame):
+    def __init__(
+        self,
+        folder: Path,
+        spec: StudySpec,
+        meta: dict,
+        packings: pd.DataFrame,
+        series: pd.DataFrame,
+        discharges: pd.DataFrame,
+    ):
         self.folder = folder
         self.spec = spec
         self.meta = meta
@@ -447,4 +470,3 @@ def load(folder: str | Path) -> Study:
         folder, spec, meta,
         _read_all(folder, "packings", key), _read_all(folder, "series", key), _read_all(folder, "discharges", key),
     )  # fmt: skip
-

@@ -172,7 +172,11 @@ class StudySpec:
         out = []
         for name in a:
             if name == "model":
-                out += [f"model.{k}: {a['model'][k]!r} != {b['model'][k]!r}" for k in a["model"] if a["model"][k] != b["model"][k]]
+                out += [
+                    f"model.{k}: {a['model'][k]!r} != {b['model'][k]!r}"
+                    for k in a["model"]
+                    if a["model"][k] != b["model"][k]
+                ]
             elif a[name] != b[name]:
                 out.append(f"{name}: {a[name]!r} != {b[name]!r}")
         return out

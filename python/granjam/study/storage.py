@@ -132,9 +132,7 @@ def write_checkpoint(path: Path, tap: int, positions: np.ndarray, supports: np.n
 
     def write(tmp: Path) -> None:
         with open(tmp, "wb") as f:
-            np.savez(
-                f, tap=np.int64(tap), positions=positions, supports=supports, rng_state=np.uint64(rng_state)
-            )
+            np.savez(f, tap=np.int64(tap), positions=positions, supports=supports, rng_state=np.uint64(rng_state))
 
     atomic_write(path, write)
 

@@ -1,0 +1,180 @@
+"""Studies that survive and scale (granjam.study): resume after SIGKILL, Dask, Parquet
+storage, refusals, progress."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import granjam
+from granjam import Model, StudySpec
+
+TINY = StudySpec(
+    model=Model(delta=0.05),
+    gammas=(0.5, 1.0),
+    apertures=(2.0, 2.5),
+    n=100,
+    width=8.0,
+    equilibration_taps=5,
+    production_taps=10,
+    save_every=2,
+    replicas=2,
+    seed=3,
+    segment_taps=4,
+    discharge_batch=3,
+)
+
+
+def assert_same_study(a: granjam.Study, b: granjam.Study) -> None:
+    pd.testing.assert_frame_equal(a.packings, b.packings)
+    pd.testing.assert_frame_equal(a.series, b.series)
+    pd.testing.assert_frame_equal(a.discharges, b.discharges)
+    for i in range(len(a.packings)):
+        assert a.packing(i) == b.packing(i)
+
+
+@pytest.fixture(scope="module")
+def whole(tmp_path_factory) -> granjam.Study:
+    return granjam.run_study(tmp_path_factory.mktemp("whole"), TINY, progress=False)
+
+
+def test_a_study_is_steady_state_plus_jamming(whole):
+    # Cut into units or not, the study computes what the one-call API computes.
+    for g in TINY.gammas:
+        ens = granjam.steady_state(
+            g,
+            n=100,
+            width=8.0,
+            equilibration_taps=5,
+            production_taps=10,
+            save_every=2,
+            replicas=2,
+            seed=3,
+            model=TINY.model,
+        )
+        assert whole.packings_of(g) == ens.packings
+        jam = granjam.jamming(ensemble=ens, apertures=TINY.apertures, seed=3).sort_values(["packing", "D"])
+        mine = whole.discharges[whole.discharges["gamma"] == g]
+        np.testing.assert_array_equal(
+            mine[["s", "k", "moves", "replica", "tap"]], jam[["s", "k", "moves", "replica", "tap"]]
+        )
+        series = whole.series[whole.series["gamma"] == g]
+        np.testing.assert_array_equal(series[["phi", "arches", "moves"]], ens.series[["phi", "arches", "moves"]])
+    assert whole.complete and len(whole.packings) == 2 * 10 and len(whole.discharges) == 2 * 10 * 2
+    assert whole.meta["study_key"] == TINY.key and whole.meta["sessions"][0]["finished"]
+    assert whole.model == TINY.model
+
+
+def test_killed_study_resumes_to_the_same_results(tmp_path, whole):
+    # A larger spec so that the kill lands part-way through the chains.
+    spec = TINY
+    folder = tmp_path / "killed"
+    script = textwrap.dedent(
+        f"""
+        import granjam, json
+        spec = granjam.StudySpec.from_dict(json.loads({json.dumps(json.dumps(spec.to_dict()))}))
+        granjam.run_study({str(folder)!r}, spec, progress=False, threads=1)
+        """
+    )
+    proc = subprocess.Popen([sys.executable, "-c", script])
+    deadline = time.time() + 60
+    while time.time() < deadline and not list((folder / "checkpoints").glob("*.npz")):
+        time.sleep(0.005)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    partial = len(list((folder / "packings").glob("*.parquet")))
+    assert partial < len(spec.gammas) * spec.replicas * len(spec.segments()), "the kill came too late to test a resume"
+    resumed = granjam.run_study(folder, spec, progress=False)
+    assert_same_study(resumed, whole)
+    assert len(resumed.meta["sessions"]) == 2
+
+
+def test_rerunning_a_finished_study_does_nothing_new(tmp_path, whole):
+    folder = tmp_path / "again"
+    first = granjam.run_study(folder, TINY, progress=False)
+    stamps = {p: p.stat().st_mtime_ns for p in folder.rglob("*.parquet")}
+    again = granjam.run_study(folder, TINY, progress=False)
+    assert {p: p.stat().st_mtime_ns for p in folder.rglob("*.parquet")} == stamps
+    assert_same_study(first, again)
+
+
+def test_a_folder_with_another_study_is_refused_naming_the_difference(tmp_path):
+    folder = tmp_path / "s"
+    small = StudySpec(**{**TINY.__dict__, "gammas": (1.0,), "production_taps": 4, "equilibration_taps": 0})
+    granjam.run_study(folder, small, progress=False)
+    other = StudySpec(**{**small.__dict__, "model": Model(delta=0.05, mc_loops=30)})
+    with pytest.raises(ValueError, match=r"model.mc_loops: 30 != 20"):
+        granjam.run_study(folder, other, progress=False)
+
+
+def test_damaged_files_are_refused_naming_the_file(tmp_path):
+    folder = tmp_path / "s"
+    small = StudySpec(**{**TINY.__dict__, "gammas": (1.0,), "production_taps": 4, "equilibration_taps": 0})
+    granjam.run_study(folder, small, progress=False)
+    part = sorted((folder / "discharges").glob("*.parquet"))[0]
+    part.write_bytes(part.read_bytes()[: part.stat().st_size // 2])  # truncated
+    with pytest.raises(granjam.StudyFileError, match=part.name):
+        granjam.load(folder)
+    part.unlink()
+    pd.DataFrame({"x": [1]}).to_parquet(part)  # another schema
+    with pytest.raises(granjam.StudyFileError, match="not a granjam discharges table"):
+        granjam.load(folder)
+    part.unlink()
+    checkpoint = sorted((folder / "checkpoints").glob("*.npz"))[0]
+    checkpoint.write_bytes(b"not a checkpoint")
+    with pytest.raises(granjam.StudyFileError, match=checkpoint.name):
+        granjam.run_study(folder, small, progress=False)
+    with pytest.raises(FileNotFoundError, match="no study"):
+        granjam.load(tmp_path / "nowhere")
+
+
+def test_local_cluster_gives_the_same_results(tmp_path, whole):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            b = granjam.run_study(tmp_path / "dask", TINY, client=client, progress=False)
+    assert_same_study(whole, b)
+    assert b.meta["sessions"][-1]["executor"].startswith("dask") and b.meta["sessions"][-1]["workers"] == 2
+
+
+def test_progress_bar_shows_and_can_be_turned_off(tmp_path, capfd):
+    small = StudySpec(**{**TINY.__dict__, "gammas": (1.0,)})
+    granjam.run_study(tmp_path / "a", small, progress=True)
+    assert "unit" in capfd.readouterr().err
+    granjam.run_study(tmp_path / "b", small, progress=False)
+    assert capfd.readouterr().err == ""
+    ens_bar = granjam.steady_state(
+        1.0, n=80, width=8.0, equilibration_taps=3, production_taps=6, save_every=2, model=TINY.model, progress=True
+    )
+    assert "tap" in capfd.readouterr().err
+    ens = granjam.steady_state(
+        1.0, n=80, width=8.0, equilibration_taps=3, production_taps=6, save_every=2, model=TINY.model, progress=False
+    )
+    assert capfd.readouterr().err == ""
+    assert ens.packings == ens_bar.packings  # chunks change nothing
+
+
+def test_cli_reproduce_and_report(tmp_path, capsys):
+    from granjam import cli
+
+    out = tmp_path / "cli"
+    args = ["reproduce", "--out", str(out), "--scale", "quick", "--gammas", "0.447", "--apertures", "2.0", "--n", "80",
+            "--width", "8", "--equilibration", "2", "--production", "4", "--save-every", "2", "--quiet"]  # fmt: skip
+    assert cli.main(args) == 0
+    printed = capsys.readouterr().out
+    assert "REDUCED RUN (quick)" in printed and "s_paper" in printed
+    meta = json.loads((out / "study.json").read_text())
+    assert meta["spec"]["scale"] == "quick" and meta["spec"]["model"]["discharge_delta"] == 0.05
+    assert meta["sessions"][0]["command_line"]
+    assert (out / "fig5_mean_s_vs_gamma.png").stat().st_size > 1000
+    assert cli.main(["report", str(tmp_path / "missing")]) == 2
+    assert "no study" in capsys.readouterr().err
