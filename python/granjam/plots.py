@@ -3,6 +3,8 @@ returns the Axes."""
 
 from __future__ import annotations
 
+import numpy as np
+
 from .packing import Packing
 
 __all__ = [
@@ -116,6 +118,8 @@ def plot_arch_trends(table, ax=None):
         t["gamma"], t["mean_arch_size"], yerr=t.get("mean_arch_size_sem"), marker="s", color="k", label="mean arch size"
     )
     ax2.set_ylabel("mean arch size (disks)")
+    handles = ax.get_legend_handles_labels()[0] + ax2.get_legend_handles_labels()[0]
+    ax2.legend(handles, [h.get_label() for h in handles], fontsize=8)
     return ax
 
 
@@ -142,7 +146,7 @@ def plot_avalanche_distribution(table, aperture=2.25, axes=None, max_s=100):
         p = counts / counts.sum()
         p = p[p.index <= max_s]
         for ax in axes:
-            ax.plot(p.index, p.values, "o-", ms=3, label=f"Γ={gamma:g}")
+            ax.plot(p.index, p.values, "o-", ms=3, label=f"Γ = {gamma:g}")
     axes[0].set_yscale("log")
     axes[1].set_xscale("log")
     axes[1].set_yscale("log")
@@ -155,12 +159,18 @@ def plot_avalanche_distribution(table, aperture=2.25, axes=None, max_s=100):
     return axes
 
 
-def plot_mean_avalanche(summary, ax=None):
-    """⟨s⟩ against Γ for each D (the paper's Fig. 5), from :func:`granjam.mean_avalanche`."""
+def plot_mean_avalanche(summary, ax=None, reference=None):
+    """⟨s⟩ against Γ for each D (the paper's Fig. 5), from :func:`granjam.mean_avalanche`;
+    ``reference`` (columns ``gamma``, ``D``, ``s``, e.g. the paper's Table 1) is drawn as
+    crosses in the colour of the same D."""
     ax = _new(ax)
     for d, g in summary.groupby("D"):
         g = g.sort_values("gamma")
-        ax.errorbar(g["gamma"], g["s_mean"], yerr=g["s_sem"], marker="o", label=f"D={d:g}")
+        line = ax.errorbar(g["gamma"], g["s_mean"], yerr=g["s_sem"], marker="o", label=f"D = {d:g}")
+        if reference is not None:
+            r = reference[np.isclose(reference["D"], d)].sort_values("gamma")
+            if len(r):
+                ax.plot(r["gamma"], r["s"], "x", ms=7, color=line[0].get_color(), label=f"paper, D = {d:g}")
     ax.set_xlabel(r"$\Gamma$")
     ax.set_ylabel(r"$\langle s \rangle$")
     ax.set_yscale("log")
@@ -179,14 +189,16 @@ def plot_avalanche_and_p_arch(summary, p_arch_table, axes=None):
         axes = axes[0]
     for ax, d in zip(axes, ds):
         g = summary[summary["D"] == d].sort_values("gamma")
-        ax.errorbar(g["gamma"], g["s_mean"], yerr=g["s_sem"], marker="o", color="k")
+        ax.errorbar(g["gamma"], g["s_mean"], yerr=g["s_sem"], marker="o", color="k", label=r"$\langle s \rangle$")
         ax.set_title(f"D = {d:g}")
         ax.set_xlabel(r"$\Gamma$")
         ax.set_ylabel(r"$\langle s \rangle$")
         ax2 = ax.twinx()
         pa = p_arch_table[p_arch_table["D"] == d].sort_values("gamma")
-        ax2.plot(pa["gamma"], pa["p_arch"], "s--", color="tab:red")
+        ax2.plot(pa["gamma"], pa["p_arch"], "s--", color="tab:red", label=r"$P_\mathrm{arch}(D)$")
         ax2.set_ylabel(r"$P_\mathrm{arch}(D)$", color="tab:red")
+        handles = ax.get_legend_handles_labels()[0] + ax2.get_legend_handles_labels()[0]
+        ax2.legend(handles, [h.get_label() for h in handles], fontsize=7)
     axes[0].figure.tight_layout()
     return axes
 
@@ -201,7 +213,7 @@ def plot_arch_size_distribution(bulk_nk, blocking_tables, ax=None):
     ax.plot(bulk_nk["k"], bulk_nk["n_k"], "ko-", label="bulk (shift 0)")
     for d, t in sorted(blocking_tables.items()):
         nk = size_distribution(t["k"])
-        ax.plot(nk["k"] - d, nk["n_k"], "o-", ms=3, label=f"blocking, D={d:g}")
+        ax.plot(nk["k"] - d, nk["n_k"], "o-", ms=3, label=f"blocking, D = {d:g}")
     ax.set_yscale("log")
     ax.set_xlabel("k − D (bulk: k)")
     ax.set_ylabel("n(k)")

@@ -134,7 +134,8 @@ def _figures(study: Study, phi_table, s_table, parch, paper, formats) -> None:
     label = stamp(study) + ("  [reduced run]" if reduced(study) else "")
 
     def save(fig, name):
-        fig.text(0.01, 0.005, label, fontsize=5, color="0.4", ha="left", va="bottom")
+        # Above the axes, where no tick label or axis label can be under it.
+        fig.text(0.01, 1.0, label, fontsize=5, color="0.4", ha="left", va="bottom", transform=fig.transFigure)
         for fmt in formats:
             fig.savefig(out / f"{name}.{fmt}", dpi=130, bbox_inches="tight")
 
@@ -159,11 +160,8 @@ def _figures(study: Study, phi_table, s_table, parch, paper, formats) -> None:
         target = min(ds, key=lambda x: abs(x - 2.25))
         axes = plots.plot_avalanche_distribution(discharges, target)
         save(axes[0].figure, "fig4_p_of_s")
-        ax = plots.plot_mean_avalanche(s_table)
-        for k, (_d, g) in enumerate(paper.groupby("D")):
-            # One legend entry names the paper's points (the same mark for every D).
-            ax.plot(g["gamma"], g["s"], "x", color="k", label="paper (Table 1)" if k == 0 else None)
-        ax.legend(fontsize=7)
+        ax = plots.plot_mean_avalanche(s_table, reference=paper)
+        ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # beside the data, not on it
         save(ax.figure, "fig5_mean_s_vs_gamma")
         axes = plots.plot_avalanche_and_p_arch(s_table, parch)
         save(axes[0].figure, "fig6_s_and_p_arch")

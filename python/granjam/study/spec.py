@@ -22,11 +22,11 @@ SCALES: dict[str, dict[str, Any]] = {
     # The paper's protocol: 1000 + 5000 taps, a packing every 10 (500 per Γ), one
     # discharge per packing and opening.
     "paper": dict(equilibration_taps=1000, production_taps=5000, save_every=10, replicas=1),
-    # Every Γ of Table 1 within about ten minutes on two cores: 2 chains of 60 + 60
-    # taps, a packing every 6 (20 packings per Γ), discharges at the draft step.
-    # Reduced: the ordered plateau is not reached at the lowest Γ and the errors are
-    # large; the report says so.
-    "quick": dict(equilibration_taps=60, production_taps=60, save_every=6, replicas=2, discharge_delta="draft"),
+    # Every Γ of Table 1 within ten minutes on two cores: 2 chains of 80 + 120 taps, a
+    # packing every 4 (60 packings per Γ), discharges at the draft step. Reduced: the
+    # ordered plateau is not reached at the lowest Γ and the errors are large; the
+    # report says so.
+    "quick": dict(equilibration_taps=80, production_taps=120, save_every=4, replicas=2, discharge_delta="draft"),
 }
 """Named protocols for ``granjam reproduce --scale``: explicit options override them."""
 
