@@ -5,7 +5,7 @@ use crate::arches::find_arches;
 use rayon::prelude::*;
 
 use crate::ensemble::thread_pool;
-use crate::kernel::{DepositParams, DepositStats, deposit_through_opening};
+use crate::kernel::{DepositParams, DepositStats, Frames, flow_through_opening};
 use crate::error::{Error, Result};
 use crate::interrupt::Interrupt;
 use crate::packing::Packing;
@@ -97,6 +97,20 @@ pub fn discharge_after_removing(
     rng: &mut Rng,
     interrupt: &dyn Interrupt,
 ) -> Result<DischargeResult> {
+    discharge_recorded(packing, opening, remove, params, rng, interrupt, None)
+}
+
+/// [`discharge_after_removing`], recording snapshots of the flow into `frames` when
+/// given ([`Frames`]: plain kernel, sweeps move order; the same result as without).
+pub fn discharge_recorded(
+    packing: &Packing,
+    opening: &Opening,
+    remove: &[u32],
+    params: &DepositParams,
+    rng: &mut Rng,
+    interrupt: &dyn Interrupt,
+    frames: Option<&mut Frames>,
+) -> Result<DischargeResult> {
     opening.check(packing.width)?;
     packing.check_deposited()?;
     if let Some(&bad) = remove.iter().find(|&&i| i as usize >= packing.len()) {
@@ -108,7 +122,7 @@ pub fn discharge_after_removing(
             *s = [Support::None; 2];
         }
     }
-    let (stats, exited) = deposit_through_opening(&mut state, params, opening.interval(), remove, rng, interrupt)?;
+    let (stats, exited) = flow_through_opening(&mut state, params, opening.interval(), remove, rng, interrupt, frames)?;
     let mut gone = vec![false; state.len()];
     for &i in exited.iter().chain(remove) {
         gone[i as usize] = true;
@@ -193,6 +207,24 @@ mod tests {
         let mut p = Packing::unsupported(width, pos).unwrap();
         deposit(&mut p, &DepositParams::new(0.0062).unwrap(), &mut Rng::new(seed), &NeverInterrupt).unwrap();
         p
+    }
+
+    #[test]
+    fn recording_snapshots_changes_nothing() {
+        let p = deposited(150, 8.0, 4);
+        let opening = Opening { aperture: 2.5, center: 4.0 };
+        let params = DepositParams::new(0.02).unwrap();
+        let plain = discharge(&p, &opening, &params, &mut Rng::new(1), &NeverInterrupt).unwrap();
+        let mut frames = Frames::every(10);
+        let recorded = discharge_recorded(&p, &opening, &[], &params, &mut Rng::new(1), &NeverInterrupt, Some(&mut frames)).unwrap();
+        assert_eq!(plain, recorded);
+        assert!(frames.positions.len() > 2);
+        assert_eq!(frames.positions[0], p.positions);
+        assert_eq!(*frames.exited.last().unwrap(), plain.exited.len());
+        assert!(frames.exited.windows(2).all(|w| w[0] <= w[1]));
+        let fast = DepositParams { kernel: crate::Kernel::Fast, ..params };
+        let mut frames = Frames::every(10);
+        assert!(discharge_recorded(&p, &opening, &[], &fast, &mut Rng::new(1), &NeverInterrupt, Some(&mut frames)).is_err());
     }
 
     #[test]

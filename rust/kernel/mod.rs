@@ -138,6 +138,32 @@ pub fn deposit(
     Ok(state.stats)
 }
 
+/// Snapshots of a flow, for pictures of it: the positions every `every` sweeps (the
+/// start and the end included), and how many disks had left by then. Recorded by the
+/// plain kernel with the sweeps move order only: the fast kernel's lazy disks have no
+/// position between their wakes.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Frames {
+    /// Sweeps between snapshots (>= 1).
+    pub every: u64,
+    /// The positions of every disk (exited disks where they left) at each snapshot.
+    pub positions: Vec<Vec<Point>>,
+    /// How many disks had left the box at each snapshot (the first of the exit order).
+    pub exited: Vec<usize>,
+}
+
+impl Frames {
+    /// An empty recording of a snapshot every `every` sweeps.
+    pub fn every(every: u64) -> Frames {
+        Frames { every: every.max(1), ..Frames::default() }
+    }
+
+    fn record(&mut self, positions: &[Point], exited: usize) {
+        self.positions.push(positions.to_vec());
+        self.exited.push(exited);
+    }
+}
+
 /// Like [`deposit`], with a gap `[lo, hi]` in the base: a disk that reaches the bottom
 /// (`y = 0.5`) with its centre in the gap leaves the box. Returns the counts and the
 /// disks that left, in order; they stay in `packing` with supports `[Base, None]` and
@@ -153,14 +179,43 @@ pub fn deposit_through_opening(
     rng: &mut Rng,
     interrupt: &dyn Interrupt,
 ) -> Result<(DepositStats, Vec<u32>)> {
+    flow_through_opening(packing, params, opening, remove_first, rng, interrupt, None)
+}
+
+/// [`deposit_through_opening`], recording snapshots into `frames` when given.
+pub fn flow_through_opening(
+    packing: &mut Packing,
+    params: &DepositParams,
+    opening: (f64, f64),
+    remove_first: &[u32],
+    rng: &mut Rng,
+    interrupt: &dyn Interrupt,
+    frames: Option<&mut Frames>,
+) -> Result<(DepositStats, Vec<u32>)> {
+    if frames.is_some() && (params.kernel != Kernel::Plain || params.rules.move_order != MoveOrder::Sweeps) {
+        return Err(Error::InvalidParameter(
+            "snapshots of a flow are recorded by kernel='plain' with move_order='sweeps' only".into(),
+        ));
+    }
     let mut state = Deposition::new(packing, params);
     state.opening = Some(opening);
     for &i in remove_first {
         state.exit(i as usize);
     }
     state.exited.clear();
-    state.run(rng, interrupt)?;
-    Ok((state.stats, state.exited))
+    // The recording is owned by the state while it runs and handed back after.
+    let mut owned = frames.as_ref().map(|f| Frames::every(f.every));
+    if let Some(f) = owned.as_mut() {
+        f.record(&state.packing.positions, 0);
+    }
+    state.frames = owned;
+    let outcome = state.run(rng, interrupt);
+    if let (Some(mut f), Some(out)) = (state.frames.take(), frames) {
+        f.record(&state.packing.positions, state.exited.len());
+        *out = f;
+    }
+    outcome?;
+    Ok((state.stats, std::mem::take(&mut state.exited)))
 }
 
 /// The working state of one deposition.
@@ -187,6 +242,8 @@ struct Deposition<'a> {
     free_fall: Option<FreeFall>,
     /// The last move was a free fall of δ.
     moved_in_lockstep: bool,
+    /// Snapshots of the flow, when they are being recorded.
+    frames: Option<Frames>,
 }
 
 impl<'a> Deposition<'a> {
@@ -221,6 +278,7 @@ impl<'a> Deposition<'a> {
             free_fall: (params.kernel == Kernel::Fast)
                 .then(|| FreeFall::new(n, params.delta, params.delta.max(params.rules.roll_angle(params.delta)))),
             moved_in_lockstep: false,
+            frames: None,
         }
     }
 

@@ -69,6 +69,11 @@ impl Deposition<'_> {
                 }
             }
             clock += 1;
+            if let Some(frames) = self.frames.as_mut() {
+                if clock % frames.every == 0 {
+                    frames.record(&self.packing.positions, self.exited.len());
+                }
+            }
             // The next sweep: this sweep's disks still unstable and the disks woken
             // meanwhile, each once, in increasing index.
             let mut next = Vec::with_capacity(sweep.len() + self.woken.len());
