@@ -25,7 +25,7 @@ use crate::error::{Error, Result};
 use crate::free_fall::{FreeFall, Kernel};
 use crate::geometry::{Roll, ZERO_MOVE, fall_to_contact, roll_to_contact};
 use crate::grid::CellGrid;
-use crate::interrupt::Interrupt;
+use crate::interrupt::{Interrupt, Poller};
 use crate::math::Point;
 use crate::packing::Packing;
 use crate::rng::Rng;
@@ -50,24 +50,68 @@ pub struct DepositParams {
 impl DepositParams {
     /// Parameters with step `delta` and the default move cap.
     pub fn new(delta: f64) -> Result<DepositParams> {
-        if !delta.is_finite() || delta <= 0.0 {
-            return Err(Error::InvalidParameter(format!(
-                "delta must be a finite number > 0, got {delta}"
-            )));
-        }
+        check_delta(delta)?;
         Ok(DepositParams { delta, max_moves_per_disk: None, rules: Rules::default(), kernel: Kernel::Plain })
+    }
+
+    /// Checks that the step can move a disk anywhere in a box `width` wide whose highest
+    /// centre is at `top` ([`check_delta`], then [`check_resolution`]).
+    pub fn check_scene(&self, width: f64, top: f64) -> Result<()> {
+        check_delta(self.delta)?;
+        check_resolution(self.delta, width, top)
     }
 
     /// The cap on moves per disk for a packing whose highest centre is at `top`: 50
     /// times the steps of a fall from the top plus a full turn of rolling. A disk
     /// needs about `top / δ` moves to fall and a few hundred more to roll into place.
+    ///
+    /// Finite for every scene [`DepositParams::check_scene`] accepts: δ is then above
+    /// half the float spacing at `top` (so `top / δ < 2^54`) and at least [`ZERO_MOVE`]
+    /// (so `2π / δ < 6.3e12`), and the cap stays below 2^60 (`docs/limits.md`). The
+    /// saturating arithmetic only matters for parameters the checks refuse.
     pub fn move_cap(&self, top: f64) -> u64 {
         self.max_moves_per_disk.unwrap_or_else(|| {
             let steps = (top / self.delta).ceil() + (2.0 * std::f64::consts::PI / self.delta).ceil();
-            // `as` saturates for huge step counts (tiny δ); so do the additions.
             (steps as u64).saturating_add(100).saturating_mul(50)
         })
     }
+}
+
+/// Checks a step length: finite and at least [`ZERO_MOVE`]. A shorter step is a
+/// zero-length move by the model's own rule (a contact within it is gained without a
+/// displacement), so the dynamics would treat every free fall and every contact
+/// differently; and a fall of one diameter would take more than 10^12 moves.
+pub fn check_delta(delta: f64) -> Result<()> {
+    if !delta.is_finite() || delta < ZERO_MOVE {
+        return Err(Error::InvalidParameter(format!(
+            "delta must be a finite number >= {ZERO_MOVE:e} (ZERO_MOVE: a shorter move is a zero-length move), got {delta:e}"
+        )));
+    }
+    Ok(())
+}
+
+/// Half the spacing of the float64 numbers at `c` (`c >= 0` finite): the smallest
+/// step that, subtracted from `c` or added to it, is sure to change it.
+pub fn half_ulp(c: f64) -> f64 {
+    let c = c.abs();
+    0.5 * (f64::from_bits(c.to_bits() + 1) - c)
+}
+
+/// Checks that a step `delta` can move a disk at every coordinate of a box `width`
+/// wide whose highest centre is at `top`: more than half the float spacing at the
+/// largest coordinate, `max(width, top)`. A fall subtracts δ from `y` and a roll moves
+/// the centre by δ along its arc (sideways at the top of the pivot), so a smaller δ is
+/// rounded away: the disk never moves and the deposition runs into its move cap (a hang,
+/// in practice). Issue 11, F4.
+pub fn check_resolution(delta: f64, width: f64, top: f64) -> Result<()> {
+    let largest = width.max(top);
+    let limit = half_ulp(largest);
+    if delta <= limit {
+        return Err(Error::InvalidParameter(format!(
+            "delta = {delta:e} cannot move a disk at coordinate {largest:e}: it must exceed half the float64 spacing there ({limit:e}); use a larger delta, or a smaller box or lower centres"
+        )));
+    }
+    Ok(())
 }
 
 /// Counts of what a deposition did.
@@ -90,9 +134,6 @@ pub struct DepositStats {
     pub max_moves_of_a_disk: u64,
 }
 
-/// How often (in moves) a deposition polls its [`Interrupt`].
-const POLL_EVERY: u64 = 1 << 16;
-
 /// Deposits `packing` in place: moves its unstable disks until all are stable.
 /// Existing supports are kept (a fresh deposit starts from none).
 pub fn deposit(
@@ -101,9 +142,15 @@ pub fn deposit(
     rng: &mut Rng,
     interrupt: &dyn Interrupt,
 ) -> Result<DepositStats> {
+    params.check_scene(packing.width, top_of(packing))?;
     let mut state = Deposition::new(packing, params);
     state.run(rng, interrupt)?;
     Ok(state.stats)
+}
+
+/// The highest centre of a packing (0.5, the lowest possible, if it is empty).
+fn top_of(packing: &Packing) -> f64 {
+    packing.positions.iter().map(|p| p.y).fold(0.5, f64::max)
 }
 
 /// Like [`deposit`], with a gap `[lo, hi]` in the base: a disk that reaches the bottom
@@ -121,6 +168,7 @@ pub fn deposit_through_opening(
     rng: &mut Rng,
     interrupt: &dyn Interrupt,
 ) -> Result<(DepositStats, Vec<u32>)> {
+    params.check_scene(packing.width, top_of(packing))?;
     let mut state = Deposition::new(packing, params);
     state.opening = Some(opening);
     for &i in remove_first {
@@ -158,7 +206,7 @@ struct Deposition<'a> {
 impl<'a> Deposition<'a> {
     fn new(packing: &'a mut Packing, params: &DepositParams) -> Deposition<'a> {
         let n = packing.len();
-        let top = packing.positions.iter().map(|p| p.y).fold(0.5, f64::max);
+        let top = top_of(packing);
         let grid = CellGrid::new(packing.width, &packing.positions);
         let mut dependents = vec![Vec::new(); n];
         for (i, s) in packing.supports.iter().enumerate() {
@@ -187,14 +235,15 @@ impl<'a> Deposition<'a> {
     }
 
     fn run(&mut self, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<()> {
+        let poller = &mut Poller::new(interrupt);
         match self.rules.move_order {
-            MoveOrder::Sweeps => self.run_sweeps(rng, interrupt)?,
+            MoveOrder::Sweeps => self.run_sweeps(rng, poller)?,
             MoveOrder::RandomPick if self.free_fall.is_some() => {
                 return Err(Error::InvalidParameter(
                     "the fast kernel needs the sweeps move order (its lazy falls rely on every falling disk moving δ per sweep)".into(),
                 ));
             }
-            MoveOrder::RandomPick => self.run_random_picks(rng, interrupt)?,
+            MoveOrder::RandomPick => self.run_random_picks(rng, poller)?,
         }
         if let Some(ff) = &self.free_fall {
             self.stats.lazy_falls = ff.lazy_falls;
@@ -206,7 +255,7 @@ impl<'a> Deposition<'a> {
     /// [`MoveOrder::RandomPick`]: the unstable disks are kept in a pool (initially in
     /// increasing index; a disk that becomes stable is swap-removed, a woken disk
     /// appended); each move draws `below(pool size)`.
-    fn run_random_picks(&mut self, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<()> {
+    fn run_random_picks(&mut self, rng: &mut Rng, poller: &mut Poller) -> Result<()> {
         let n = self.packing.len();
         const OUT: u32 = u32::MAX;
         let mut pool: Vec<u32> = (0..n as u32).filter(|&i| !self.packing.is_stable(i as usize)).collect();
@@ -217,9 +266,7 @@ impl<'a> Deposition<'a> {
         while !pool.is_empty() {
             let i = pool[rng.below(pool.len() as u64) as usize] as usize;
             self.move_disk(i, rng)?;
-            if self.stats.moves % POLL_EVERY == 0 && interrupt.interrupted() {
-                return Err(Error::Interrupted);
-            }
+            poller.work(1)?;
             if self.packing.is_stable(i) {
                 let k = slot[i] as usize;
                 pool.swap_remove(k);
@@ -241,7 +288,11 @@ impl<'a> Deposition<'a> {
     /// [`MoveOrder::Sweeps`]. With the fast kernel, each sweep starts by putting back
     /// the lazy disks due to wake and making lazy the disks that may fall freely for a
     /// while; sweeps in which only lazy disks would move are skipped.
-    fn run_sweeps(&mut self, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<()> {
+    ///
+    /// The interrupt is polled by work done, not by moves: a sweep that only wakes lazy
+    /// disks and starts their next lazy fall moves nothing, and a deposit can run through
+    /// millions of those (issue 11, F9).
+    fn run_sweeps(&mut self, rng: &mut Rng, poller: &mut Poller) -> Result<()> {
         let n = self.packing.len();
         let mut sweep: Vec<u32> = (0..n as u32).filter(|&i| !self.packing.is_stable(i as usize)).collect();
         let mut queued = vec![false; n];
@@ -249,6 +300,9 @@ impl<'a> Deposition<'a> {
         let mut clock: u64 = 0;
         loop {
             if let Some(ff) = self.free_fall.as_mut() {
+                // The book-keeping below visits every disk of the sweep and every lazy
+                // disk woken: one unit of work each.
+                poller.work(1 + sweep.len() as u64)?;
                 if sweep.is_empty() {
                     match ff.next_wake() {
                         Some(t) => clock = clock.max(t),
@@ -262,6 +316,7 @@ impl<'a> Deposition<'a> {
                     sweep.push(i);
                 });
                 if sweep.len() > before {
+                    poller.work((sweep.len() - before) as u64)?;
                     // A lazy fall's steps count as moves: the cap applies to them too.
                     for &i in &sweep[before..] {
                         if self.moves_of[i as usize] > self.cap {
@@ -294,9 +349,7 @@ impl<'a> Deposition<'a> {
             for &i in &sweep {
                 if !self.packing.is_stable(i as usize) {
                     self.move_disk(i as usize, rng)?;
-                    if self.stats.moves % POLL_EVERY == 0 && interrupt.interrupted() {
-                        return Err(Error::Interrupted);
-                    }
+                    poller.work(1)?;
                 }
             }
             clock += 1;

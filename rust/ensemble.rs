@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use crate::arches::find_arches;
 use crate::deposit::deposit;
 use crate::error::{Error, Result};
-use crate::initial::random_initial;
+use crate::initial::random_initial_interruptible;
 use crate::interrupt::Interrupt;
 use crate::packing::Packing;
 use crate::packing_fraction::bulk_packing_fraction;
@@ -92,7 +92,7 @@ fn record(tap: u32, packing: &Packing, margin: f64, moves: u64) -> TapRecord {
 /// Runs one chain from a random placement: deposit, equilibrate, produce.
 pub fn run_chain(params: &ChainParams, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<ChainResult> {
     params.check()?;
-    let positions = random_initial(params.n, params.width, params.initial_packing, rng)?;
+    let positions = random_initial_interruptible(params.n, params.width, params.initial_packing, rng, interrupt)?;
     let mut packing = Packing::unsupported(params.width, positions)?;
     let stats = deposit(&mut packing, &params.tap.deposit, rng, interrupt)?;
     let mut series = vec![record(0, &packing, params.margin, stats.moves)];

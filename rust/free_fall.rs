@@ -27,6 +27,8 @@
 //! physics, not the same bits: the random stream is consumed differently (the kernels
 //! are compared statistically in the tests and in `docs/performance.md`).
 
+use std::collections::BTreeMap;
+
 use crate::grid::CellGrid;
 use crate::math::Point;
 use crate::support::Support;
@@ -104,44 +106,61 @@ pub(crate) struct FreeFall {
 
 const NOT_IN_BATCH: u32 = u32::MAX;
 
-/// The wake sweeps of the lazy disks: a ring of one bucket per sweep over the next
-/// `max_skip + 1` sweeps (no wake is further ahead). An entry whose disk has since
-/// woken or been given an earlier wake is stale and skipped by the caller.
+/// The wake sweeps of the lazy disks: one bucket per sweep that has a wake, in sweep
+/// order. An entry whose disk has since woken or been given an earlier wake is stale and
+/// skipped by the caller.
+///
+/// A map and not a ring of one bucket per sweep over the next `max_skip + 1` sweeps: the
+/// ring took 24/δ bytes whatever the number of disks (240 GB at δ = 1e-10, issue 11, F1)
+/// and [`WakeQueue::first_after`] scanned it bucket by bucket. The map holds only the
+/// sweeps with a wake (at most one per lazy disk and pending `wake_by`), and the entries of
+/// a bucket are pushed and popped in the same order as in the ring, so the wakes are too.
 struct WakeQueue {
-    buckets: Vec<Vec<u32>>,
+    buckets: BTreeMap<u64, Vec<u32>>,
+    /// Emptied buckets kept for reuse: waking is the fast kernel's inner loop, and a
+    /// bucket per wake sweep would otherwise be an allocation per wake.
+    spare: Vec<Vec<u32>>,
 }
 
 impl WakeQueue {
-    fn new(max_skip: u64) -> WakeQueue {
-        WakeQueue { buckets: vec![Vec::new(); max_skip as usize + 2] }
-    }
-
-    fn bucket(&self, t: u64) -> usize {
-        (t % self.buckets.len() as u64) as usize
+    fn new() -> WakeQueue {
+        WakeQueue { buckets: BTreeMap::new(), spare: Vec::new() }
     }
 
     fn push(&mut self, t: u64, i: u32) {
-        let b = self.bucket(t);
-        self.buckets[b].push(i);
+        let spare = &mut self.spare;
+        self.buckets.entry(t).or_insert_with(|| spare.pop().unwrap_or_default()).push(i);
+    }
+
+    /// Retires an emptied bucket.
+    fn retire(&mut self, t: u64) {
+        if let Some(bucket) = self.buckets.remove(&t) {
+            debug_assert!(bucket.is_empty());
+            self.spare.push(bucket);
+        }
     }
 
     /// An entry of sweep `now`, removed; every sweep before `now` has been emptied.
     fn pop(&mut self, now: u64) -> Option<u32> {
-        let b = self.bucket(now);
-        self.buckets[b].pop()
+        let bucket = self.buckets.get_mut(&now)?;
+        let i = bucket.pop();
+        if bucket.is_empty() {
+            self.retire(now);
+        }
+        i
     }
 
     /// The first sweep after `now` with an entry that `live` accepts (dropping the
     /// stale entries met on the way).
     fn first_after(&mut self, now: u64, live: impl Fn(u64, u32) -> bool) -> Option<u64> {
-        for t in now + 1..now + self.buckets.len() as u64 {
-            let b = self.bucket(t);
-            self.buckets[b].retain(|&i| live(t, i));
-            if !self.buckets[b].is_empty() {
+        loop {
+            let (&t, bucket) = self.buckets.range_mut(now + 1..).next()?;
+            bucket.retain(|&i| live(t, i));
+            if !bucket.is_empty() {
                 return Some(t);
             }
+            self.retire(t);
         }
-        None
     }
 }
 
@@ -154,7 +173,7 @@ impl FreeFall {
             guard: 2.5 * delta + 1e-9,
             lazy: vec![None; n],
             lazy_count: 0,
-            wake_queue: WakeQueue::new(max_skip),
+            wake_queue: WakeQueue::new(),
             now: 0,
             next_try: vec![0; n],
             failures: vec![0; n],

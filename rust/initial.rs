@@ -2,8 +2,9 @@
 
 use crate::error::{Error, Result};
 use crate::grid::CellGrid;
+use crate::interrupt::{Interrupt, NeverInterrupt, Poller};
 use crate::math::Point;
-use crate::packing::check_width;
+use crate::packing::{check_disk_count, check_width};
 use crate::rng::Rng;
 
 /// Largest area fraction accepted: random sequential addition jams near 0.547.
@@ -15,23 +16,37 @@ pub const MAX_INITIAL_PACKING: f64 = 0.5;
 /// Each attempt draws `x` then `y` uniformly over the allowed centres and is
 /// rejected if it overlaps a placed disk.
 pub fn random_initial(n: usize, width: f64, packing: f64, rng: &mut Rng) -> Result<Vec<Point>> {
+    random_initial_interruptible(n, width, packing, rng, &NeverInterrupt)
+}
+
+/// [`random_initial`], polling `interrupt` every few thousand attempts (a placement near
+/// the highest packing makes millions of rejected attempts; issue 11, F8). The same
+/// random stream and result.
+pub fn random_initial_interruptible(
+    n: usize,
+    width: f64,
+    packing: f64,
+    rng: &mut Rng,
+    interrupt: &dyn Interrupt,
+) -> Result<Vec<Point>> {
     check_width(width)?;
     if !packing.is_finite() || packing <= 0.0 || packing > MAX_INITIAL_PACKING {
         return Err(Error::InvalidParameter(format!(
             "packing must be in (0, {MAX_INITIAL_PACKING}], got {packing}"
         )));
     }
-    if n >= u32::MAX as usize {
-        return Err(Error::InvalidParameter(format!("n is too large: {n}")));
-    }
+    // Before the allocations below, which would abort the process for a huge n.
+    check_disk_count(n)?;
     let height = (n as f64 * std::f64::consts::PI / (4.0 * width * packing)).max(1.0);
     let (xs, ys) = (width - 1.0, height - 1.0);
     let mut grid = CellGrid::empty(width, height, n);
     let mut placed: Vec<Point> = Vec::with_capacity(n);
     let max_attempts = 10_000 * (n as u64 + 10);
     let mut attempts = 0u64;
+    let mut poller = Poller::new(interrupt);
     while placed.len() < n {
         attempts += 1;
+        poller.work(1)?;
         if attempts > max_attempts {
             return Err(Error::InvalidParameter(format!(
                 "could not place {n} disks at packing {packing} in width {width} (placed {}); try a lower packing",

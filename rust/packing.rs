@@ -22,19 +22,70 @@ fn invalid(disk: usize, reason: impl Into<String>) -> Error {
     Error::InvalidPacking { disk, reason: reason.into() }
 }
 
-/// Checks a box width.
+/// Widest box accepted, 2^20 ≈ 1.05e6 diameters. A centre near the right wall has
+/// `x ≈ width`, where the float64 spacing is at most 2^-32 ≈ 2.3e-10 here: a roll
+/// places a centre to a few of those, within [`CONTACT_TOL`] (1e-9). In a box 2^23
+/// wide the spacing alone is 1.9e-9 and contacts could not be placed within the
+/// tolerance (`docs/limits.md`).
+pub const MAX_WIDTH: f64 = 1_048_576.0;
+
+/// Most disks accepted in one packing, 2^24 = 16 777 216. A deposit needs about 300
+/// bytes per disk at its peak (`docs/limits.md`), so this is about 5 GB; it is checked
+/// before anything of that size is allocated, because a failed allocation aborts the
+/// process instead of raising an error (issue 11, F3). Disk indices are `u32`.
+pub const MAX_DISKS: usize = 1 << 24;
+
+/// Checks a box width: finite, at least one diameter, at most [`MAX_WIDTH`].
 pub fn check_width(width: f64) -> Result<()> {
     if !width.is_finite() || width < 1.0 {
         return Err(Error::InvalidParameter(format!(
             "width must be a finite number >= 1 (one disk diameter), got {width}"
         )));
     }
+    if width > MAX_WIDTH {
+        return Err(Error::InvalidParameter(format!(
+            "width must be at most {MAX_WIDTH} (2^20: beyond it float64 cannot place contacts within the contact tolerance {CONTACT_TOL:e}), got {width:e}"
+        )));
+    }
     Ok(())
+}
+
+/// Checks a number of disks against [`MAX_DISKS`].
+pub fn check_disk_count(n: usize) -> Result<()> {
+    if n > MAX_DISKS {
+        return Err(Error::InvalidParameter(format!(
+            "at most {MAX_DISKS} disks (2^24, about 5 GB for a deposit; see docs/limits.md), got {n}"
+        )));
+    }
+    Ok(())
+}
+
+/// `positions` with every centre that lies outside the box by at most [`CONTACT_TOL`]
+/// moved onto the box's edge: such a centre touches the wall or the base by the model's
+/// own definition of a contact, and the dynamics must start from centres inside the box
+/// (it clamps every roll there; a centre left outside would stay outside, issue 11, F7).
+/// Centres further out are left for [`Packing::check_geometry`] to refuse, and centres
+/// inside are not touched (bit for bit).
+fn clamp_into_box(width: f64, mut positions: Vec<Point>) -> Vec<Point> {
+    let (lo, hi) = (0.5, width - 0.5);
+    for p in &mut positions {
+        if p.x < lo && p.x >= lo - CONTACT_TOL {
+            p.x = lo;
+        } else if p.x > hi && p.x <= hi + CONTACT_TOL {
+            p.x = hi;
+        }
+        if p.y < lo && p.y >= lo - CONTACT_TOL {
+            p.y = lo;
+        }
+    }
+    positions
 }
 
 impl Packing {
     /// Disks at `positions` with no supports, checked to be finite, inside the box and
-    /// free of overlaps (beyond [`CONTACT_TOL`]).
+    /// free of overlaps (beyond [`CONTACT_TOL`]). A centre outside the box by at most
+    /// [`CONTACT_TOL`] is moved onto the box's edge (it touches the wall or the base);
+    /// one further out is refused.
     pub fn unsupported(width: f64, positions: Vec<Point>) -> Result<Packing> {
         let n = positions.len();
         Packing::new(width, positions, vec![[Support::None; 2]; n])
@@ -52,10 +103,8 @@ impl Packing {
                 supports.len()
             )));
         }
-        if positions.len() >= u32::MAX as usize {
-            return Err(Error::InvalidParameter("too many disks".into()));
-        }
-        let packing = Packing { width, positions, supports };
+        check_disk_count(positions.len())?;
+        let packing = Packing { width, positions: clamp_into_box(width, positions), supports };
         packing.check_geometry()?;
         for (i, s) in packing.supports.iter().enumerate() {
             for support in s {
@@ -88,9 +137,11 @@ impl Packing {
         s1 == Support::Base || (s1.is_some() && s2.is_some())
     }
 
-    /// Finite centres inside the box, no overlap beyond [`CONTACT_TOL`].
+    /// Finite centres inside the box (exactly: the constructors move a centre outside by
+    /// at most [`CONTACT_TOL`] onto the edge, and the dynamics never puts one outside),
+    /// no overlap beyond [`CONTACT_TOL`].
     pub fn check_geometry(&self) -> Result<()> {
-        let (lo, hi) = (0.5 - CONTACT_TOL, self.width - 0.5 + CONTACT_TOL);
+        let (lo, hi) = (0.5, self.width - 0.5);
         for (i, p) in self.positions.iter().enumerate() {
             if !p.x.is_finite() || !p.y.is_finite() {
                 return Err(invalid(i, format!("position ({}, {}) is not finite", p.x, p.y)));

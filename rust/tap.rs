@@ -4,7 +4,7 @@
 use crate::deposit::{DepositParams, DepositStats, deposit};
 use crate::error::{Error, Result};
 use crate::grid::CellGrid;
-use crate::interrupt::Interrupt;
+use crate::interrupt::{Interrupt, Poller};
 use crate::math::{Point, Vector};
 use crate::packing::Packing;
 use crate::rng::Rng;
@@ -69,12 +69,19 @@ pub fn tap(packing: &mut Packing, params: &TapParams, rng: &mut Rng, interrupt: 
     for p in &mut packing.positions {
         p.y = base + a * (p.y - base);
     }
+    // The deposition checks δ against the heights it starts from; checking the expanded
+    // heights now refuses a δ too fine for them before the Monte Carlo loops, not after.
+    let top = packing.positions.iter().map(|p| p.y).fold(0.5, f64::max);
+    params.deposit.check_scene(packing.width, top)?;
     let mut stats = TapStats::default();
     let max_step = a - 1.0;
     let width = packing.width;
     let mut grid = CellGrid::new(width, &packing.positions);
+    // Polled per displacement, not per loop: one loop over 10^7 disks takes seconds.
+    let mut poller = Poller::new(interrupt);
     for _ in 0..params.mc_loops {
         for i in 0..packing.len() {
+            poller.work(1)?;
             let r = max_step * rng.uniform();
             let angle = 2.0 * std::f64::consts::PI * rng.uniform();
             let p = packing.positions[i];
@@ -86,9 +93,6 @@ pub fn tap(packing: &mut Packing, params: &TapParams, rng: &mut Rng, interrupt: 
             } else {
                 stats.mc_rejected += 1;
             }
-        }
-        if interrupt.interrupted() {
-            return Err(Error::Interrupted);
         }
     }
     packing.supports.iter_mut().for_each(|s| *s = [Support::None; 2]);

@@ -23,7 +23,8 @@ pub(super) fn random_initial<'py>(
     seed: u64,
     packing: f64,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let points = detach_interruptible(py, |_| crate::random_initial(n, width, packing, &mut Rng::new(seed)))?;
+    let points =
+        detach_interruptible(py, |interrupt| crate::random_initial_interruptible(n, width, packing, &mut Rng::new(seed), interrupt))?;
     Ok(points_to_array(py, &points))
 }
 

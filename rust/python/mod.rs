@@ -23,13 +23,18 @@ use errors::{DepositionStuckError, to_py};
 /// thread polls Python's signal handlers every 50 ms; Ctrl-C raises a flag that `work`
 /// sees through its [`Interrupt`], so it stops and KeyboardInterrupt is raised. A panic
 /// in `work` becomes a RuntimeError instead of crossing the boundary.
+///
+/// The exception the signal handler raised (KeyboardInterrupt, or whatever a custom
+/// handler raises) is the one re-raised, and it wins over whatever `work` returned: a
+/// computation that ignores the flag, or that finishes between the signal and its next
+/// poll, must not swallow the user's Ctrl-C (issue 11, F8).
 fn detach_interruptible<T: Send>(
     py: Python<'_>,
     work: impl FnOnce(&dyn Interrupt) -> crate::Result<T> + Send,
 ) -> PyResult<T> {
     let stop = AtomicBool::new(false);
     let stopped = || stop.load(Ordering::Relaxed);
-    let outcome = py.detach(|| {
+    let (outcome, signal) = py.detach(|| {
         std::thread::scope(|scope| {
             let (tx, rx) = mpsc::channel();
             let worker = scope.spawn(move || {
@@ -37,14 +42,21 @@ fn detach_interruptible<T: Send>(
                 let _ = tx.send(());
                 result
             });
+            let mut signal: Option<PyErr> = None;
             while let Err(mpsc::RecvTimeoutError::Timeout) = rx.recv_timeout(Duration::from_millis(50)) {
-                if Python::attach(|py| py.check_signals().is_err()) {
-                    stop.store(true, Ordering::Relaxed);
+                if signal.is_none() {
+                    if let Err(e) = Python::attach(|py| py.check_signals()) {
+                        signal = Some(e);
+                        stop.store(true, Ordering::Relaxed);
+                    }
                 }
             }
-            worker.join()
+            (worker.join(), signal)
         })
     });
+    if let Some(e) = signal {
+        return Err(e);
+    }
     match outcome {
         Ok(result) => result.map_err(to_py),
         Err(_) => Err(PyRuntimeError::new_err("internal error: the granjam core panicked (please report)")),
