@@ -522,6 +522,39 @@ mod tests {
     }
 
     #[test]
+    fn the_wake_queue_holds_only_live_wakes_at_any_delta() {
+        // δ = 1e-12: the ring of one bucket per sweep it replaces had 1e12 + 2 buckets
+        // (24 TB, issue 11, F1). The map holds the one wake sweep there is.
+        let positions = vec![Point::new(2.0, 10.5)];
+        let supports = vec![[Support::None; 2]];
+        let mut ff = FreeFall::new(1, 1e-12);
+        let mut sweep = vec![0u32];
+        start(&mut ff, &mut sweep, &positions, &supports);
+        assert!(sweep.is_empty() && ff.is_lazy(0));
+        assert_eq!(ff.wake_queue.buckets.len(), 1);
+        assert_eq!(ff.next_wake(), Some(ff.max_skip));
+        assert_eq!(ff.max_skip, 1_000_000_000_000);
+    }
+
+    #[test]
+    fn the_wake_queue_keeps_the_order_of_a_ring_bucket() {
+        let mut q = WakeQueue::new();
+        for (t, i) in [(5, 1), (5, 2), (9, 3), (7, 4)] {
+            q.push(t, i);
+        }
+        // A bucket whose entries are all stale is dropped on the way to the first live one.
+        assert_eq!(q.first_after(0, |t, _| t != 5), Some(7));
+        assert!(!q.buckets.contains_key(&5));
+        assert_eq!((q.pop(7), q.pop(7)), (Some(4), None));
+        // Last in, first out within a sweep, an entry pushed while the sweep is drained
+        // included; nothing is left once every bucket is drained.
+        q.push(9, 5);
+        assert_eq!((q.pop(9), q.pop(9), q.pop(9)), (Some(5), Some(3), None));
+        assert!(q.buckets.is_empty());
+        assert_eq!(q.first_after(0, |_, _| true), None);
+    }
+
+    #[test]
     fn stops_short_of_a_resting_disk_below() {
         let delta = 0.01;
         let positions = vec![Point::new(2.0, 0.5), Point::new(2.3, 2.0)];

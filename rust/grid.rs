@@ -200,11 +200,18 @@ impl CellGrid {
             // A rectangle with more cells than there are occupied ones (a huge step, or
             // a query reaching far into empty space): go through the occupied cells
             // instead, in the same order, so the cost is bounded by the disks.
-            let mut hit: Vec<(&Cell, &Vec<u32>)> = self
+            let mut hits = self
                 .sparse
                 .iter()
-                .filter(|(c, _)| (r0..=r1).contains(&c.row) && (c0..=c1).contains(&c.col))
-                .collect();
+                .filter(|(c, _)| (r0..=r1).contains(&c.row) && (c0..=c1).contains(&c.col));
+            // One occupied cell in reach (a lone disk falling from high up) is the common
+            // case here: it needs no ordering, hence no allocation.
+            let (Some(first), second) = (hits.next(), hits.next()) else { return };
+            let Some(second) = second else {
+                first.1.iter().for_each(|&k| visit(k));
+                return;
+            };
+            let mut hit: Vec<(&Cell, &Vec<u32>)> = [first, second].into_iter().chain(hits).collect();
             hit.sort_unstable_by_key(|(c, _)| (c.row, c.col));
             for (_, cell) in hit {
                 cell.iter().for_each(|&k| visit(k));

@@ -65,3 +65,32 @@ pub fn random_initial_interruptible(
     }
     Ok(placed)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::interrupt::POLL_WORK;
+    use std::sync::atomic::{AtomicU64, Ordering};
+
+    #[test]
+    fn a_huge_n_is_refused_before_anything_is_allocated() {
+        // Issue 11, F3: 300 million disks aborted the process on allocation.
+        let err = random_initial(300_000_000, 10.0, 0.35, &mut Rng::new(0)).unwrap_err();
+        assert!(matches!(&err, Error::InvalidParameter(m) if m.contains("300000000")), "{err}");
+        assert!(random_initial(2, 1e12, 0.35, &mut Rng::new(0)).is_err());
+    }
+
+    #[test]
+    fn polls_the_interrupt_while_placing() {
+        // Issue 11, F8: the placement ignored Ctrl-C. Interrupted after a few polls, and
+        // the same placement as without an interrupt otherwise.
+        let polls = AtomicU64::new(0);
+        let after_three = || polls.fetch_add(1, Ordering::Relaxed) >= 3;
+        let err = random_initial_interruptible(200_000, 10.0, 0.5, &mut Rng::new(1), &after_three);
+        assert_eq!(err, Err(Error::Interrupted));
+        assert_eq!(polls.load(Ordering::Relaxed), 4);
+        let never = || false;
+        let a = random_initial_interruptible(3 * POLL_WORK as usize, 20.0, 0.3, &mut Rng::new(2), &never).unwrap();
+        assert_eq!(a, random_initial(3 * POLL_WORK as usize, 20.0, 0.3, &mut Rng::new(2)).unwrap());
+    }
+}

@@ -272,6 +272,35 @@ mod tests {
     }
 
     #[test]
+    fn centres_just_outside_are_clamped_onto_the_edge_and_further_out_refused() {
+        // Issue 11, F7: within CONTACT_TOL of the box, a centre touches the wall or the
+        // base, and is put there exactly.
+        let eps = 0.5 * CONTACT_TOL;
+        let p = Packing::unsupported(10.0, vec![Point::new(9.5 + eps, 3.0), Point::new(0.5 - eps, 0.5 - eps), Point::new(5.0, 0.5 - eps)]).unwrap();
+        assert_eq!(p.positions, vec![Point::new(9.5, 3.0), Point::new(0.5, 0.5), Point::new(5.0, 0.5)]);
+        // Centres inside are untouched, bit for bit.
+        let inside = vec![Point::new(0.5, 0.5), Point::new(9.5, 0.5000000000000001), Point::new(3.1234567890123, 7.0)];
+        assert_eq!(Packing::unsupported(10.0, inside.clone()).unwrap().positions, inside);
+        for outside in [Point::new(9.5 + 3.0 * CONTACT_TOL, 3.0), Point::new(0.5 - 3.0 * CONTACT_TOL, 3.0), Point::new(3.0, 0.5 - 3.0 * CONTACT_TOL)] {
+            assert!(matches!(Packing::unsupported(10.0, vec![outside]), Err(Error::InvalidPacking { disk: 0, .. })));
+        }
+        // The check of a packing built by hand is exact: no centre outside passes it.
+        let by_hand = Packing { width: 10.0, positions: vec![Point::new(9.5 + eps, 3.0)], supports: vec![[Support::None; 2]] };
+        assert!(by_hand.check_geometry().is_err());
+    }
+
+    #[test]
+    fn width_and_disk_count_have_documented_caps() {
+        assert!(Packing::unsupported(MAX_WIDTH, vec![Point::new(0.5, 0.5), Point::new(MAX_WIDTH - 0.5, 0.5)]).is_ok());
+        for w in [MAX_WIDTH * 1.000001, 1e12, f64::INFINITY] {
+            let err = Packing::unsupported(w, vec![]).unwrap_err();
+            assert!(matches!(&err, Error::InvalidParameter(m) if m.contains("width")), "{err}");
+        }
+        assert!(check_disk_count(MAX_DISKS).is_ok());
+        assert!(matches!(check_disk_count(MAX_DISKS + 1), Err(Error::InvalidParameter(m)) if m.contains("16777216")));
+    }
+
+    #[test]
     fn deposited_checks() {
         // Two disks on the base, one on top between them.
         let pos = vec![Point::new(1.0, 0.5), Point::new(2.2, 0.5), Point::new(1.6, 1.3)];

@@ -153,3 +153,101 @@ fn every_rule_variant_gives_valid_deposits() {
         }
     }
 }
+
+// Issue 11: the extremes. Each scene below used to abort, hang or pass an invalid input
+// through.
+
+fn fast(delta: f64) -> DepositParams {
+    DepositParams { kernel: granjam::Kernel::Fast, ..DepositParams::new(delta).unwrap() }
+}
+
+#[test]
+fn a_tall_drop_and_a_wide_box_cost_the_disks_not_the_box() {
+    // F2: the dense grid of width × height cells took 330 MB for one disk at y = 1e6 in
+    // W = 10, and aborted at W = 1e12. The grid's own test bounds its cells; here the
+    // scenes run and give valid deposits.
+    for params in [fast(0.0062), DepositParams::new(0.5).unwrap()] {
+        let mut p = Packing::unsupported(10.0, vec![Point::new(5.0, 1e5), Point::new(5.3, 2e5)]).unwrap();
+        deposit(&mut p, &params, &mut Rng::new(0), &NeverInterrupt).unwrap();
+        p.check_deposited().unwrap();
+        assert_eq!(p.positions[0], Point::new(5.0, 0.5));
+    }
+    let w = granjam::MAX_WIDTH;
+    let mut p = Packing::unsupported(w, vec![Point::new(1.0, 0.5), Point::new(w - 3.0, 20.0), Point::new(w - 2.6, 30.0)]).unwrap();
+    deposit(&mut p, &fast(0.0062), &mut Rng::new(0), &NeverInterrupt).unwrap();
+    p.check_deposited().unwrap();
+    assert!(Packing::unsupported(1e12, vec![Point::new(1.0, 0.5)]).is_err());
+}
+
+#[test]
+fn delta_is_refused_below_zero_move_and_below_the_float_spacing_of_the_scene() {
+    // F4: δ = 1e-13 hung the plain kernel (10^13 moves per diameter, a cap of 4e15).
+    for delta in [1e-13, 0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(matches!(DepositParams::new(delta), Err(Error::InvalidParameter(m)) if m.contains("ZERO_MOVE")));
+    }
+    assert!(DepositParams::new(granjam::geometry::ZERO_MOVE).is_ok());
+    // At y = 1e14 the float64 spacing is 0.0156: the paper's δ = 0.0062 is rounded away.
+    let mut p = Packing::unsupported(10.0, vec![Point::new(5.0, 1e14)]).unwrap();
+    let err = deposit(&mut p, &fast(0.0062), &mut Rng::new(0), &NeverInterrupt).unwrap_err();
+    assert!(matches!(&err, Error::InvalidParameter(m) if m.contains("6.2e-3") && m.contains("7.8125e-3")), "{err}");
+    assert_eq!(p.positions[0], Point::new(5.0, 1e14), "refused before anything moved");
+    // At δ = ZERO_MOVE the disk lands (within ZERO_MOVE of the base: a landing that
+    // short is a zero-length move, by the model's rule).
+    let mut p = Packing::unsupported(10.0, vec![Point::new(5.0, 3.0)]).unwrap();
+    deposit(&mut p, &fast(1e-12), &mut Rng::new(0), &NeverInterrupt).unwrap();
+    p.check_deposited().unwrap();
+    assert!((p.positions[0].y - 0.5).abs() <= 1e-12, "{:?}", p.positions[0]);
+    // A tap refuses before its Monte Carlo loops when the expansion lifts the pile too
+    // high for δ.
+    let mut p = Packing::unsupported(10.0, vec![Point::new(5.0, 1e10)]).unwrap();
+    let params = granjam::TapParams::from_gamma(100.0, u32::MAX, 1e-6).unwrap();
+    assert!(matches!(granjam::tap(&mut p, &params, &mut Rng::new(0), &NeverInterrupt), Err(Error::InvalidParameter(_))));
+}
+
+#[test]
+fn the_move_cap_is_finite_at_every_accepted_delta() {
+    // The smallest δ accepted at each height gives a cap below 2^60: it never saturates.
+    for top in [0.5, 1.0, 1e3, 1e6, 1e12, 1e300] {
+        let limit = granjam::deposit::half_ulp(top);
+        let delta = f64::max(granjam::geometry::ZERO_MOVE, f64::from_bits(limit.to_bits() + 1));
+        let params = DepositParams::new(delta).unwrap();
+        params.check_scene(10.0, top).unwrap();
+        assert!(params.move_cap(top) < 1 << 60, "top {top}: cap {}", params.move_cap(top));
+        // Where the float spacing, not ZERO_MOVE, sets the limit, a scene four times
+        // higher refuses that δ.
+        if delta > granjam::geometry::ZERO_MOVE {
+            assert!(params.check_scene(10.0, top * 4.0).is_err());
+        }
+    }
+}
+
+#[test]
+fn lazy_falls_poll_the_interrupt() {
+    // F9: polling was tied to `moves % 65536`, and a lazy fall makes no counted move:
+    // this deposit made a few dozen moves and never polled.
+    use std::sync::atomic::{AtomicU64, Ordering};
+    let polls = AtomicU64::new(0);
+    let counting = || {
+        polls.fetch_add(1, Ordering::Relaxed);
+        false
+    };
+    let mut p = Packing::unsupported(10.0, vec![Point::new(5.0, 2e5)]).unwrap();
+    let stats = deposit(&mut p, &fast(0.0062), &mut Rng::new(0), &counting).unwrap();
+    assert!(stats.moves < 100, "{stats:?}");
+    assert!(polls.load(Ordering::Relaxed) >= 40, "{} polls", polls.load(Ordering::Relaxed));
+    // And an interrupt stops it.
+    let fired = || true;
+    let mut p = Packing::unsupported(10.0, vec![Point::new(5.0, 2e5)]).unwrap();
+    assert_eq!(deposit(&mut p, &fast(0.0062), &mut Rng::new(0), &fired), Err(Error::Interrupted));
+}
+
+#[test]
+fn monte_carlo_loops_poll_the_interrupt_per_displacement() {
+    // 4 billion loops over 3 disks: stopped after the first few thousand displacements.
+    let fired = || true;
+    let mut p = Packing::unsupported(10.0, vec![Point::new(2.0, 0.5), Point::new(5.0, 0.5), Point::new(8.0, 0.5)]).unwrap();
+    let params = granjam::TapParams::from_gamma(0.5, u32::MAX, 0.0062).unwrap();
+    let t = std::time::Instant::now();
+    assert_eq!(granjam::tap(&mut p, &params, &mut Rng::new(0), &fired), Err(Error::Interrupted));
+    assert!(t.elapsed().as_secs_f64() < 1.0);
+}

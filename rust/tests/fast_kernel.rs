@@ -81,3 +81,17 @@ fn fast_kernel_with_random_move_order_is_refused() {
     let err = deposit(&mut p, &params, &mut Rng::new(0), &NeverInterrupt).unwrap_err();
     assert!(matches!(err, granjam::Error::InvalidParameter(_)), "{err}");
 }
+
+#[test]
+fn tiny_steps_cost_no_memory() {
+    // Issue 11, F1: the wake queue took 24/δ bytes (24 GB at δ = 1e-9, 24 TB at 1e-12)
+    // and aborted the process. A lone disk at those steps lands at once.
+    for delta in [1e-7, 1e-9, 1e-12] {
+        let mut p = Packing::unsupported(10.0, vec![Point::new(5.0, 1.5), Point::new(2.0, 4.0)]).unwrap();
+        let stats = deposit(&mut p, &fast(delta), &mut Rng::new(0), &NeverInterrupt).unwrap();
+        p.check_deposited().unwrap();
+        // On the base, to within ZERO_MOVE (a shorter landing is a zero-length move).
+        assert!(p.positions.iter().all(|q| (q.y - 0.5).abs() <= 1e-12), "delta {delta}: {:?}", p.positions);
+        assert!(stats.lazy_falls > 0);
+    }
+}
