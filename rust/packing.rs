@@ -1,7 +1,7 @@
 //! Disk state: centres, supports, and the invariants of a deposited packing.
 
 use crate::error::{Error, Result};
-use crate::geometry::CONTACT_TOL;
+use crate::geometry::{CONTACT_TOL, ZERO_MOVE};
 use crate::grid::CellGrid;
 use crate::math::Point;
 use crate::support::Support;
@@ -22,15 +22,17 @@ fn invalid(disk: usize, reason: impl Into<String>) -> Error {
     Error::InvalidPacking { disk, reason: reason.into() }
 }
 
-/// Widest box accepted, 2^20 ≈ 1.05e6 diameters. A centre near the right wall has
-/// `x ≈ width`, where the float64 spacing is at most 2^-32 ≈ 2.3e-10 here: a roll
-/// places a centre to a few of those, within [`CONTACT_TOL`] (1e-9). In a box 2^23
-/// wide the spacing alone is 1.9e-9 and contacts could not be placed within the
-/// tolerance (`docs/limits.md`).
-pub const MAX_WIDTH: f64 = 1_048_576.0;
+/// Widest box accepted, 2^13 = 8192 diameters: below it the float64 spacing of every
+/// `x` is at most 9.1e-13, under [`ZERO_MOVE`], so the round-off of a roll (a few
+/// spacings) is a zero-length move, as the model needs (`docs/model.md`, "Tolerances").
+/// Further out the round-off of a roll displaces a disk by more than `ZERO_MOVE`, the
+/// disks it supports lose it, and a pile stops settling: 300-disk piles deposited at
+/// `x ≈ 32000` (spacing 3.6e-12) all ran into the move cap; at `x ≈ 16000` (1.8e-12)
+/// they settled (`docs/limits.md`).
+pub const MAX_WIDTH: f64 = 8192.0;
 
-/// Most disks accepted in one packing, 2^24 = 16 777 216. A deposit needs about 300
-/// bytes per disk at its peak (`docs/limits.md`), so this is about 5 GB; it is checked
+/// Most disks accepted in one packing, 2^24 = 16 777 216. A deposit needs about 250
+/// bytes per disk at its peak (`docs/limits.md`), so this is about 4 GB; it is checked
 /// before anything of that size is allocated, because a failed allocation aborts the
 /// process instead of raising an error (issue 11, F3). Disk indices are `u32`.
 pub const MAX_DISKS: usize = 1 << 24;
@@ -44,7 +46,7 @@ pub fn check_width(width: f64) -> Result<()> {
     }
     if width > MAX_WIDTH {
         return Err(Error::InvalidParameter(format!(
-            "width must be at most {MAX_WIDTH} (2^20: beyond it float64 cannot place contacts within the contact tolerance {CONTACT_TOL:e}), got {width:e}"
+            "width must be at most {MAX_WIDTH} (2^13: beyond it the float64 round-off of x exceeds ZERO_MOVE = {ZERO_MOVE:e} and piles do not settle; see docs/limits.md), got {width:e}"
         )));
     }
     Ok(())
@@ -54,7 +56,7 @@ pub fn check_width(width: f64) -> Result<()> {
 pub fn check_disk_count(n: usize) -> Result<()> {
     if n > MAX_DISKS {
         return Err(Error::InvalidParameter(format!(
-            "at most {MAX_DISKS} disks (2^24, about 5 GB for a deposit; see docs/limits.md), got {n}"
+            "at most {MAX_DISKS} disks (2^24, about 4 GB for a deposit; see docs/limits.md), got {n}"
         )));
     }
     Ok(())

@@ -70,6 +70,11 @@ pub fn packing_fraction(positions: &[Point], x0: f64, x1: f64, y0: f64, y1: f64)
 /// surface). `None` for an empty packing or when a column is empty.
 pub fn free_surface(positions: &[Point], width: f64) -> Option<f64> {
     let ncols = (width.floor() as usize).max(1);
+    // Fewer disks than columns leave a column empty: no surface, and no allocation of
+    // one entry per column of a box much wider than its disks.
+    if positions.len() < ncols {
+        return None;
+    }
     let mut tops = vec![f64::NEG_INFINITY; ncols];
     for p in positions {
         let c = ((p.x / width * ncols as f64) as usize).min(ncols - 1);

@@ -121,12 +121,12 @@ def test_f1_tiny_delta_costs_no_memory(delta):
         "granjam.deposit([[1, 0.5], [3, 2]], 1e12)",
         "granjam.random_initial(2, 1e12)",
         "granjam.Packing([[1, 0.5]], [[granjam.BASE, granjam.NONE]], 1e12)",
-        "granjam.deposit([[1, 0.5]], 1048576.5)",
+        "granjam.deposit([[1, 0.5]], 8192.5)",
     ],
     ids=["deposit", "random_initial", "Packing", "just-over-the-cap"],
 )
 def test_f2_a_width_beyond_the_cap_is_refused(call):
-    assert_refused(run_child(f"outcome(lambda: {call})"), "width", "1048576")
+    assert_refused(run_child(f"outcome(lambda: {call})"), "width", "8192")
 
 
 def test_f2_delta_rounded_away_at_the_height_is_refused():
@@ -145,7 +145,7 @@ def test_f2_a_tall_drop_costs_the_disk_not_the_box(kernel, height):
 
 
 def test_f2_a_wide_box_costs_the_disks_not_the_box():
-    w = 1048576.0
+    w = 8192.0
     out = run_child(f"outcome(lambda: granjam.deposit(np.array([[5.0, 3.0], [{w} - 3.0, 7.0], [{w} - 2.7, 9.0]]), {w}))")
     assert_valid(out, 3, w)
     assert out["extra_mb"] < 50, out["extra_mb"]

@@ -4,6 +4,11 @@
 //! from what it hits), so the only errors are round-off of a few 1e-16. The
 //! tolerances are many orders of magnitude above that and many below any physical
 //! length (δ = 0.0062).
+//!
+//! Round-off grows with the coordinates: a few float64 spacings, 9.1e-13 each just
+//! below 8192. The caps on the width and on δ (`packing::MAX_WIDTH`,
+//! `deposit::check_resolution`) keep it under [`ZERO_MOVE`]; `docs/limits.md` gives
+//! the measurements.
 
 use crate::math::Point;
 

@@ -180,6 +180,27 @@ fn a_tall_drop_and_a_wide_box_cost_the_disks_not_the_box() {
 }
 
 #[test]
+fn a_pile_at_the_far_wall_of_the_widest_box_settles() {
+    // MAX_WIDTH is where the float spacing of x reaches ZERO_MOVE: further out the
+    // round-off of rolls counts as displacements and piles ran into the move cap (at
+    // x ≈ 32000 in 4 of 4 seeds). At the cap a pile settles, in both kernels, and taps.
+    let w = granjam::MAX_WIDTH;
+    for params in [fast(0.0062), DepositParams::new(0.0062).unwrap()] {
+        let positions: Vec<Point> = random_initial(300, 15.0, 0.35, &mut Rng::new(1))
+            .unwrap()
+            .into_iter()
+            .map(|p| Point::new(p.x + w - 15.0, p.y))
+            .collect();
+        let mut p = Packing::unsupported(w, positions).unwrap();
+        deposit(&mut p, &params, &mut Rng::new(2), &NeverInterrupt).unwrap();
+        p.check_deposited().unwrap();
+        let tap = granjam::TapParams { deposit: params, ..granjam::TapParams::from_gamma(0.7, 20, 0.0062).unwrap() };
+        granjam::tap(&mut p, &tap, &mut Rng::new(3), &NeverInterrupt).unwrap();
+        p.check_deposited().unwrap();
+    }
+}
+
+#[test]
 fn delta_is_refused_below_zero_move_and_below_the_float_spacing_of_the_scene() {
     // F4: δ = 1e-13 hung the plain kernel (10^13 moves per diameter, a cap of 4e15).
     for delta in [1e-13, 0.0, -1.0, f64::NAN, f64::INFINITY] {
