@@ -25,7 +25,8 @@ const CELL: f64 = 1.0;
 
 /// Dense cells allowed per disk (besides [`DENSE_CELLS_MIN`]). Every deposit from a
 /// random placement at area fraction 0.35 (2.3 cells per disk) and every tap up to
-/// Γ ≈ 1.9 (expanded piles of at most about 8 cells per disk) fit in the dense rows.
+/// Γ ≈ 2 (an expanded pile takes about 1.1 A cells per disk, A = 1 + Γ², plus the spread
+/// of the Monte Carlo loops) stay in the dense rows; at most 192 bytes per disk.
 pub const DENSE_CELLS_PER_DISK: usize = 8;
 /// Dense cells allowed whatever the number of disks (1.5 MiB of empty cells at most).
 pub const DENSE_CELLS_MIN: usize = 1 << 16;

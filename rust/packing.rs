@@ -31,8 +31,8 @@ fn invalid(disk: usize, reason: impl Into<String>) -> Error {
 /// they settled (`docs/limits.md`).
 pub const MAX_WIDTH: f64 = 8192.0;
 
-/// Most disks accepted in one packing, 2^24 = 16 777 216. A deposit needs about 250
-/// bytes per disk at its peak (`docs/limits.md`), so this is about 4 GB; it is checked
+/// Most disks accepted in one packing, 2^24 = 16 777 216. A deposit needs 250 to 500
+/// bytes per disk at its peak (`docs/limits.md`), so this is 4 to 8 GB; it is checked
 /// before anything of that size is allocated, because a failed allocation aborts the
 /// process instead of raising an error (issue 11, F3). Disk indices are `u32`.
 pub const MAX_DISKS: usize = 1 << 24;
@@ -56,7 +56,7 @@ pub fn check_width(width: f64) -> Result<()> {
 pub fn check_disk_count(n: usize) -> Result<()> {
     if n > MAX_DISKS {
         return Err(Error::InvalidParameter(format!(
-            "at most {MAX_DISKS} disks (2^24, about 4 GB for a deposit; see docs/limits.md), got {n}"
+            "at most {MAX_DISKS} disks (2^24, 4 to 8 GB for a deposit; see docs/limits.md), got {n}"
         )));
     }
     Ok(())
