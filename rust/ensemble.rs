@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use crate::arches::find_arches;
 use crate::kernel::deposit;
 use crate::error::{Error, Result};
-use crate::initial::random_initial;
+use crate::initial::random_initial_interruptible;
 use crate::interrupt::Interrupt;
 use crate::packing::Packing;
 use crate::packing_fraction::bulk_packing_fraction;
@@ -107,7 +107,7 @@ pub struct ChainState {
 /// state and the record of tap 0.
 pub fn start_chain(params: &ChainParams, mut rng: Rng, interrupt: &dyn Interrupt) -> Result<(ChainState, TapRecord)> {
     params.check()?;
-    let positions = random_initial(params.n, params.width, params.initial_packing, &mut rng)?;
+    let positions = random_initial_interruptible(params.n, params.width, params.initial_packing, &mut rng, interrupt)?;
     let mut packing = Packing::unsupported(params.width, positions)?;
     let stats = deposit(&mut packing, &params.tap.deposit, &mut rng, interrupt)?;
     let record = record(0, &packing, params.margin, stats.moves);

@@ -7,6 +7,7 @@
 //! reads them from here.
 
 use crate::error::{Error, Result};
+use crate::geometry::ZERO_MOVE;
 use crate::kernel::DepositParams;
 use crate::tap::TapParams;
 
@@ -241,9 +242,14 @@ impl Model {
     }
 }
 
+/// A step must be finite and at least [`ZERO_MOVE`] (`docs/limits.md`: a shorter move is
+/// a zero-length move by the model's own rule); the scene's float resolution is checked
+/// when a deposition starts ([`crate::kernel::check_resolution`]).
 fn check_step(name: &str, delta: f64) -> Result<()> {
-    if !delta.is_finite() || delta <= 0.0 {
-        return Err(Error::InvalidParameter(format!("{name} must be a finite number > 0, got {delta}")));
+    if !delta.is_finite() || delta < ZERO_MOVE {
+        return Err(Error::InvalidParameter(format!(
+            "{name} must be a finite number >= {ZERO_MOVE:e} (ZERO_MOVE: a shorter move is a zero-length move), got {delta:e}"
+        )));
     }
     Ok(())
 }

@@ -1,7 +1,7 @@
 //! Disk state: centres, supports, and the invariants of a deposited packing.
 
 use crate::error::{Error, Result};
-use crate::geometry::CONTACT_TOL;
+use crate::geometry::{CONTACT_TOL, ZERO_MOVE};
 use crate::grid::CellGrid;
 use crate::math::Point;
 use crate::support::Support;
@@ -22,19 +22,72 @@ fn invalid(disk: usize, reason: impl Into<String>) -> Error {
     Error::InvalidPacking { disk, reason: reason.into() }
 }
 
-/// Checks a box width.
+/// Widest box accepted, 2^13 = 8192 diameters: below it the float64 spacing of every
+/// `x` is at most 9.1e-13, under [`ZERO_MOVE`], so the round-off of a roll (a few
+/// spacings) is a zero-length move, as the model needs (`docs/model.md`, "Tolerances").
+/// Further out the round-off of a roll displaces a disk by more than `ZERO_MOVE`, the
+/// disks it supports lose it, and a pile stops settling: 300-disk piles deposited at
+/// `x ≈ 32000` (spacing 3.6e-12) all ran into the move cap; at `x ≈ 16000` (1.8e-12)
+/// they settled (`docs/limits.md`).
+pub const MAX_WIDTH: f64 = 8192.0;
+
+/// Most disks accepted in one packing, 2^24 = 16 777 216. A deposit needs 250 to 500
+/// bytes per disk at its peak (`docs/limits.md`), so this is 4 to 8 GB; it is checked
+/// before anything of that size is allocated, because a failed allocation aborts the
+/// process instead of raising an error (issue 11, F3). Disk indices are `u32`.
+pub const MAX_DISKS: usize = 1 << 24;
+
+/// Checks a box width: finite, at least one diameter, at most [`MAX_WIDTH`].
 pub fn check_width(width: f64) -> Result<()> {
     if !width.is_finite() || width < 1.0 {
         return Err(Error::InvalidParameter(format!(
             "width must be a finite number >= 1 (one disk diameter), got {width}"
         )));
     }
+    if width > MAX_WIDTH {
+        return Err(Error::InvalidParameter(format!(
+            "width must be at most {MAX_WIDTH} (2^13: beyond it the float64 round-off of x exceeds ZERO_MOVE = {ZERO_MOVE:e} and piles do not settle; see docs/limits.md), got {width:e}"
+        )));
+    }
     Ok(())
+}
+
+/// Checks a number of disks against [`MAX_DISKS`].
+pub fn check_disk_count(n: usize) -> Result<()> {
+    if n > MAX_DISKS {
+        return Err(Error::InvalidParameter(format!(
+            "at most {MAX_DISKS} disks (2^24, 4 to 8 GB for a deposit; see docs/limits.md), got {n}"
+        )));
+    }
+    Ok(())
+}
+
+/// `positions` with every centre that lies outside the box by at most [`CONTACT_TOL`]
+/// moved onto the box's edge: such a centre touches the wall or the base by the model's
+/// own definition of a contact, and the dynamics must start from centres inside the box
+/// (it clamps every roll there; a centre left outside would stay outside, issue 11, F7).
+/// Centres further out are left for [`Packing::check_geometry`] to refuse, and centres
+/// inside are not touched (bit for bit).
+fn clamp_into_box(width: f64, mut positions: Vec<Point>) -> Vec<Point> {
+    let (lo, hi) = (0.5, width - 0.5);
+    for p in &mut positions {
+        if p.x < lo && p.x >= lo - CONTACT_TOL {
+            p.x = lo;
+        } else if p.x > hi && p.x <= hi + CONTACT_TOL {
+            p.x = hi;
+        }
+        if p.y < lo && p.y >= lo - CONTACT_TOL {
+            p.y = lo;
+        }
+    }
+    positions
 }
 
 impl Packing {
     /// Disks at `positions` with no supports, checked to be finite, inside the box and
-    /// free of overlaps (beyond [`CONTACT_TOL`]).
+    /// free of overlaps (beyond [`CONTACT_TOL`]). A centre outside the box by at most
+    /// [`CONTACT_TOL`] is moved onto the box's edge (it touches the wall or the base);
+    /// one further out is refused.
     pub fn unsupported(width: f64, positions: Vec<Point>) -> Result<Packing> {
         let n = positions.len();
         Packing::new(width, positions, vec![[Support::None; 2]; n])
@@ -52,10 +105,8 @@ impl Packing {
                 supports.len()
             )));
         }
-        if positions.len() >= u32::MAX as usize {
-            return Err(Error::InvalidParameter("too many disks".into()));
-        }
-        let packing = Packing { width, positions, supports };
+        check_disk_count(positions.len())?;
+        let packing = Packing { width, positions: clamp_into_box(width, positions), supports };
         packing.check_geometry()?;
         for (i, s) in packing.supports.iter().enumerate() {
             for support in s {
@@ -88,9 +139,11 @@ impl Packing {
         s1 == Support::Base || (s1.is_some() && s2.is_some())
     }
 
-    /// Finite centres inside the box, no overlap beyond [`CONTACT_TOL`].
+    /// Finite centres inside the box (exactly: the constructors move a centre outside by
+    /// at most [`CONTACT_TOL`] onto the edge, and the dynamics never puts one outside),
+    /// no overlap beyond [`CONTACT_TOL`].
     pub fn check_geometry(&self) -> Result<()> {
-        let (lo, hi) = (0.5 - CONTACT_TOL, self.width - 0.5 + CONTACT_TOL);
+        let (lo, hi) = (0.5, self.width - 0.5);
         for (i, p) in self.positions.iter().enumerate() {
             if !p.x.is_finite() || !p.y.is_finite() {
                 return Err(invalid(i, format!("position ({}, {}) is not finite", p.x, p.y)));
@@ -218,6 +271,35 @@ mod tests {
         assert!(matches!(err, Err(Error::InvalidPacking { disk: 0, .. })));
         let err = Packing::unsupported(0.5, vec![]);
         assert!(matches!(err, Err(Error::InvalidParameter(_))));
+    }
+
+    #[test]
+    fn centres_just_outside_are_clamped_onto_the_edge_and_further_out_refused() {
+        // Issue 11, F7: within CONTACT_TOL of the box, a centre touches the wall or the
+        // base, and is put there exactly.
+        let eps = 0.5 * CONTACT_TOL;
+        let p = Packing::unsupported(10.0, vec![Point::new(9.5 + eps, 3.0), Point::new(0.5 - eps, 0.5 - eps), Point::new(5.0, 0.5 - eps)]).unwrap();
+        assert_eq!(p.positions, vec![Point::new(9.5, 3.0), Point::new(0.5, 0.5), Point::new(5.0, 0.5)]);
+        // Centres inside are untouched, bit for bit.
+        let inside = vec![Point::new(0.5, 0.5), Point::new(9.5, 0.5000000000000001), Point::new(3.1234567890123, 7.0)];
+        assert_eq!(Packing::unsupported(10.0, inside.clone()).unwrap().positions, inside);
+        for outside in [Point::new(9.5 + 3.0 * CONTACT_TOL, 3.0), Point::new(0.5 - 3.0 * CONTACT_TOL, 3.0), Point::new(3.0, 0.5 - 3.0 * CONTACT_TOL)] {
+            assert!(matches!(Packing::unsupported(10.0, vec![outside]), Err(Error::InvalidPacking { disk: 0, .. })));
+        }
+        // The check of a packing built by hand is exact: no centre outside passes it.
+        let by_hand = Packing { width: 10.0, positions: vec![Point::new(9.5 + eps, 3.0)], supports: vec![[Support::None; 2]] };
+        assert!(by_hand.check_geometry().is_err());
+    }
+
+    #[test]
+    fn width_and_disk_count_have_documented_caps() {
+        assert!(Packing::unsupported(MAX_WIDTH, vec![Point::new(0.5, 0.5), Point::new(MAX_WIDTH - 0.5, 0.5)]).is_ok());
+        for w in [MAX_WIDTH * 1.000001, 1e12, f64::INFINITY] {
+            let err = Packing::unsupported(w, vec![]).unwrap_err();
+            assert!(matches!(&err, Error::InvalidParameter(m) if m.contains("width")), "{err}");
+        }
+        assert!(check_disk_count(MAX_DISKS).is_ok());
+        assert!(matches!(check_disk_count(MAX_DISKS + 1), Err(Error::InvalidParameter(m)) if m.contains("16777216")));
     }
 
     #[test]

@@ -5,7 +5,7 @@ use crate::kernel::{DepositParams, DepositStats, deposit};
 use crate::model::{MAX_MC_LOOPS, McOrder, McStep};
 use crate::error::{Error, Result};
 use crate::grid::CellGrid;
-use crate::interrupt::Interrupt;
+use crate::interrupt::{Interrupt, Poller};
 use crate::math::{Point, Vector};
 use crate::packing::Packing;
 use crate::rng::Rng;
@@ -88,17 +88,24 @@ pub fn tap(packing: &mut Packing, params: &TapParams, rng: &mut Rng, interrupt: 
     for p in &mut packing.positions {
         p.y = base + a * (p.y - base);
     }
+    // The deposition checks δ against the heights it starts from; checking the expanded
+    // heights now refuses a δ too fine for them before the Monte Carlo loops, not after.
+    let top = packing.positions.iter().map(|p| p.y).fold(0.5, f64::max);
+    params.deposit.check_scene(packing.width, top)?;
     let mut stats = TapStats::default();
     let max_step = a - 1.0;
     let width = packing.width;
     let mut grid = CellGrid::new(width, &packing.positions);
     let mut order: Vec<usize> = (0..packing.len()).collect();
+    // Polled per displacement, not per loop: one loop over 10^7 disks takes seconds.
+    let mut poller = Poller::new(interrupt);
     for _ in 0..params.mc_loops {
         if params.mc_order == McOrder::Shuffled {
             order.iter_mut().enumerate().for_each(|(k, i)| *i = k);
             rng.shuffle(&mut order);
         }
         for &i in &order {
+            poller.work(1)?;
             let p = packing.positions[i];
             let q = p + displacement(params.mc_step, max_step, rng);
             if accept(&packing.positions, &grid, i, q, width) {
@@ -108,9 +115,6 @@ pub fn tap(packing: &mut Packing, params: &TapParams, rng: &mut Rng, interrupt: 
             } else {
                 stats.mc_rejected += 1;
             }
-        }
-        if interrupt.interrupted() {
-            return Err(Error::Interrupted);
         }
     }
     packing.supports.iter_mut().for_each(|s| *s = [Support::None; 2]);

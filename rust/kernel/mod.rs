@@ -28,8 +28,9 @@ mod sweeps;
 pub mod fast;
 
 use crate::error::{Error, Result};
+use crate::geometry::ZERO_MOVE;
 use crate::grid::CellGrid;
-use crate::interrupt::Interrupt;
+use crate::interrupt::{Interrupt, Poller};
 use crate::math::Point;
 use crate::model::{Kernel, MoveOrder, RollArc, SupportLoss};
 use crate::packing::Packing;
@@ -82,24 +83,68 @@ pub struct DepositParams {
 impl DepositParams {
     /// Parameters with step `delta` and the default move cap.
     pub fn new(delta: f64) -> Result<DepositParams> {
-        if !delta.is_finite() || delta <= 0.0 {
-            return Err(Error::InvalidParameter(format!(
-                "delta must be a finite number > 0, got {delta}"
-            )));
-        }
+        check_delta(delta)?;
         Ok(DepositParams { delta, max_moves_per_disk: None, rules: Rules::default(), kernel: Kernel::Plain })
+    }
+
+    /// Checks that the step can move a disk anywhere in a box `width` wide whose highest
+    /// centre is at `top` ([`check_delta`], then [`check_resolution`]).
+    pub fn check_scene(&self, width: f64, top: f64) -> Result<()> {
+        check_delta(self.delta)?;
+        check_resolution(self.delta, width, top)
     }
 
     /// The cap on moves per disk for a packing whose highest centre is at `top`: 50
     /// times the steps of a fall from the top plus a full turn of rolling. A disk
     /// needs about `top / δ` moves to fall and a few hundred more to roll into place.
+    ///
+    /// Finite for every scene [`DepositParams::check_scene`] accepts: δ is then above
+    /// half the float spacing at `top` (so `top / δ < 2^54`) and at least [`ZERO_MOVE`]
+    /// (so `2π / δ < 6.3e12`), and the cap stays below 2^60 (`docs/limits.md`). The
+    /// saturating arithmetic only matters for parameters the checks refuse.
     pub fn move_cap(&self, top: f64) -> u64 {
         self.max_moves_per_disk.unwrap_or_else(|| {
             let steps = (top / self.delta).ceil() + (2.0 * std::f64::consts::PI / self.delta).ceil();
-            // `as` saturates for huge step counts (tiny δ); so do the additions.
             (steps as u64).saturating_add(100).saturating_mul(50)
         })
     }
+}
+
+/// Checks a step length: finite and at least [`ZERO_MOVE`]. A shorter step is a
+/// zero-length move by the model's own rule (a contact within it is gained without a
+/// displacement), so the dynamics would treat every free fall and every contact
+/// differently; and a fall of one diameter would take more than 10^12 moves.
+pub fn check_delta(delta: f64) -> Result<()> {
+    if !delta.is_finite() || delta < ZERO_MOVE {
+        return Err(Error::InvalidParameter(format!(
+            "delta must be a finite number >= {ZERO_MOVE:e} (ZERO_MOVE: a shorter move is a zero-length move), got {delta:e}"
+        )));
+    }
+    Ok(())
+}
+
+/// Half the spacing of the float64 numbers at `c` (`c >= 0` finite): the smallest
+/// step that, subtracted from `c` or added to it, is sure to change it.
+pub fn half_ulp(c: f64) -> f64 {
+    let c = c.abs();
+    0.5 * (f64::from_bits(c.to_bits() + 1) - c)
+}
+
+/// Checks that a step `delta` can move a disk at every coordinate of a box `width`
+/// wide whose highest centre is at `top`: more than half the float spacing at the
+/// largest coordinate, `max(width, top)`. A fall subtracts δ from `y` and a roll moves
+/// the centre by δ along its arc (sideways at the top of the pivot), so a smaller δ is
+/// rounded away: the disk never moves and the deposition runs into its move cap (a hang,
+/// in practice). Issue 11, F4.
+pub fn check_resolution(delta: f64, width: f64, top: f64) -> Result<()> {
+    let largest = width.max(top);
+    let limit = half_ulp(largest);
+    if delta <= limit {
+        return Err(Error::InvalidParameter(format!(
+            "delta = {delta:e} cannot move a disk at coordinate {largest:e}: it must exceed half the float64 spacing there ({limit:e}); use a larger delta, or a smaller box or lower centres"
+        )));
+    }
+    Ok(())
 }
 
 /// Counts of what a deposition did.
@@ -122,9 +167,6 @@ pub struct DepositStats {
     pub max_moves_of_a_disk: u64,
 }
 
-/// How often (in moves) a deposition polls its [`Interrupt`].
-const POLL_EVERY: u64 = 1 << 16;
-
 /// Deposits `packing` in place: moves its unstable disks until all are stable.
 /// Existing supports are kept (a fresh deposit starts from none).
 pub fn deposit(
@@ -133,9 +175,15 @@ pub fn deposit(
     rng: &mut Rng,
     interrupt: &dyn Interrupt,
 ) -> Result<DepositStats> {
+    params.check_scene(packing.width, top_of(packing))?;
     let mut state = Deposition::new(packing, params);
     state.run(rng, interrupt)?;
     Ok(state.stats)
+}
+
+/// The highest centre of a packing (0.5, the lowest possible, if it is empty).
+fn top_of(packing: &Packing) -> f64 {
+    packing.positions.iter().map(|p| p.y).fold(0.5, f64::max)
 }
 
 /// Snapshots of a flow, for pictures of it: the positions every `every` sweeps (the
@@ -197,6 +245,7 @@ pub fn flow_through_opening(
             "snapshots of a flow are recorded by kernel='plain' with move_order='sweeps' only".into(),
         ));
     }
+    params.check_scene(packing.width, top_of(packing))?;
     let mut state = Deposition::new(packing, params);
     state.opening = Some(opening);
     for &i in remove_first {
@@ -249,7 +298,7 @@ struct Deposition<'a> {
 impl<'a> Deposition<'a> {
     fn new(packing: &'a mut Packing, params: &DepositParams) -> Deposition<'a> {
         let n = packing.len();
-        let top = packing.positions.iter().map(|p| p.y).fold(0.5, f64::max);
+        let top = top_of(packing);
         let grid = CellGrid::new(packing.width, &packing.positions);
         let mut dependents = vec![Vec::new(); n];
         for (i, s) in packing.supports.iter().enumerate() {
@@ -283,14 +332,15 @@ impl<'a> Deposition<'a> {
     }
 
     fn run(&mut self, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<()> {
+        let poller = &mut Poller::new(interrupt);
         match self.rules.move_order {
-            MoveOrder::Sweeps => self.run_sweeps(rng, interrupt)?,
+            MoveOrder::Sweeps => self.run_sweeps(rng, poller)?,
             MoveOrder::RandomPick if self.free_fall.is_some() => {
                 return Err(Error::InvalidParameter(
                     "the fast kernel needs the sweeps move order (its lazy falls rely on every falling disk moving δ per sweep)".into(),
                 ));
             }
-            MoveOrder::RandomPick => self.run_random_picks(rng, interrupt)?,
+            MoveOrder::RandomPick => self.run_random_picks(rng, poller)?,
         }
         if let Some(ff) = &self.free_fall {
             self.stats.lazy_falls = ff.lazy_falls;

@@ -1,15 +1,15 @@
 //! [`MoveOrder::RandomPick`](crate::MoveOrder::RandomPick): one random unstable disk at a time.
 
-use super::{Deposition, POLL_EVERY};
-use crate::error::{Error, Result};
-use crate::interrupt::Interrupt;
+use super::Deposition;
+use crate::error::Result;
+use crate::interrupt::Poller;
 use crate::rng::Rng;
 
 impl Deposition<'_> {
     /// [`MoveOrder::RandomPick`]: the unstable disks are kept in a pool (initially in
     /// increasing index; a disk that becomes stable is swap-removed, a woken disk
     /// appended); each move draws `below(pool size)`.
-    pub(super) fn run_random_picks(&mut self, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<()> {
+    pub(super) fn run_random_picks(&mut self, rng: &mut Rng, poller: &mut Poller) -> Result<()> {
         let n = self.packing.len();
         const OUT: u32 = u32::MAX;
         let mut pool: Vec<u32> = (0..n as u32).filter(|&i| !self.packing.is_stable(i as usize)).collect();
@@ -20,9 +20,7 @@ impl Deposition<'_> {
         while !pool.is_empty() {
             let i = pool[rng.below(pool.len() as u64) as usize] as usize;
             self.move_disk(i, rng)?;
-            if self.stats.moves % POLL_EVERY == 0 && interrupt.interrupted() {
-                return Err(Error::Interrupted);
-            }
+            poller.work(1)?;
             if self.packing.is_stable(i) {
                 let k = slot[i] as usize;
                 pool.swap_remove(k);

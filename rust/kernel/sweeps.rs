@@ -1,16 +1,20 @@
 //! [`MoveOrder::Sweeps`](crate::MoveOrder::Sweeps): lockstep sweeps over the unstable
 //! disks, with the fast kernel's lazy falls woven in when it runs.
 
-use super::{Deposition, POLL_EVERY};
+use super::Deposition;
 use crate::error::{Error, Result};
-use crate::interrupt::Interrupt;
+use crate::interrupt::Poller;
 use crate::rng::Rng;
 
 impl Deposition<'_> {
     /// [`MoveOrder::Sweeps`]. With the fast kernel, each sweep starts by putting back
     /// the lazy disks due to wake and making lazy the disks that may fall freely for a
     /// while; sweeps in which only lazy disks would move are skipped.
-    pub(super) fn run_sweeps(&mut self, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<()> {
+    ///
+    /// The interrupt is polled by work done, not by moves: a sweep that only wakes lazy
+    /// disks and starts their next lazy fall moves nothing, and a deposit can run through
+    /// millions of those (issue 11, F9).
+    pub(super) fn run_sweeps(&mut self, rng: &mut Rng, poller: &mut Poller) -> Result<()> {
         let n = self.packing.len();
         let mut sweep: Vec<u32> = (0..n as u32).filter(|&i| !self.packing.is_stable(i as usize)).collect();
         let mut queued = vec![false; n];
@@ -18,6 +22,9 @@ impl Deposition<'_> {
         let mut clock: u64 = 0;
         loop {
             if let Some(ff) = self.free_fall.as_mut() {
+                // The book-keeping below visits every disk of the sweep and every lazy
+                // disk woken: one unit of work each.
+                poller.work(1 + sweep.len() as u64)?;
                 if sweep.is_empty() {
                     match ff.next_wake() {
                         Some(t) => clock = clock.max(t),
@@ -31,6 +38,7 @@ impl Deposition<'_> {
                     sweep.push(i);
                 });
                 if sweep.len() > before {
+                    poller.work((sweep.len() - before) as u64)?;
                     // A lazy fall's steps count as moves: the cap applies to them too.
                     for &i in &sweep[before..] {
                         if self.moves_of[i as usize] > self.cap {
@@ -63,9 +71,7 @@ impl Deposition<'_> {
             for &i in &sweep {
                 if !self.packing.is_stable(i as usize) {
                     self.move_disk(i as usize, rng)?;
-                    if self.stats.moves % POLL_EVERY == 0 && interrupt.interrupted() {
-                        return Err(Error::Interrupted);
-                    }
+                    poller.work(1)?;
                 }
             }
             clock += 1;
