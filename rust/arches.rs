@@ -81,7 +81,12 @@ mod tests {
     #[test]
     fn two_disk_arch_between_piles() {
         // 0 and 3 on the base, 1 and 2 hold each other over the gap.
-        let pos = vec![Point::new(1.0, 0.5), Point::new(1.9, 0.5 + 0.19f64.sqrt()), Point::new(2.9, 0.5 + 0.19f64.sqrt()), Point::new(3.8, 0.5)];
+        let pos = vec![
+            Point::new(1.0, 0.5),
+            Point::new(1.9, 0.5 + 0.19f64.sqrt()),
+            Point::new(2.9, 0.5 + 0.19f64.sqrt()),
+            Point::new(3.8, 0.5),
+        ];
         let sup = vec![
             [Support::Base, Support::None],
             [Support::Disk(0), Support::Disk(2)],

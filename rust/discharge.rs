@@ -5,9 +5,9 @@ use crate::arches::find_arches;
 use rayon::prelude::*;
 
 use crate::ensemble::thread_pool;
-use crate::kernel::{DepositParams, DepositStats, Frames, flow_through_opening};
 use crate::error::{Error, Result};
 use crate::interrupt::Interrupt;
+use crate::kernel::{DepositParams, DepositStats, Frames, flow_through_opening};
 use crate::packing::Packing;
 use crate::rng::Rng;
 use crate::support::Support;
@@ -26,7 +26,10 @@ impl Opening {
     /// the base (`0 <= center <= width`). An opening wider than the box opens it all.
     pub fn check(&self, width: f64) -> Result<()> {
         if !self.aperture.is_finite() || self.aperture <= 0.0 {
-            return Err(Error::InvalidParameter(format!("aperture must be a finite number > 0, got {}", self.aperture)));
+            return Err(Error::InvalidParameter(format!(
+                "aperture must be a finite number > 0, got {}",
+                self.aperture
+            )));
         }
         if !self.center.is_finite() || self.center < 0.0 || self.center > width {
             return Err(Error::InvalidParameter(format!(
@@ -191,7 +194,13 @@ pub fn discharge_all(
             .into_par_iter()
             .map(|k| {
                 let (p, o) = (k / openings.len(), k % openings.len());
-                discharge(&packings[p], &openings[o], params, &mut Rng::stream(seed, first_stream + k as u64), interrupt)
+                discharge(
+                    &packings[p],
+                    &openings[o],
+                    params,
+                    &mut Rng::stream(seed, first_stream + k as u64),
+                    interrupt,
+                )
             })
             .collect()
     })
@@ -216,7 +225,9 @@ mod tests {
         let params = DepositParams::new(0.02).unwrap();
         let plain = discharge(&p, &opening, &params, &mut Rng::new(1), &NeverInterrupt).unwrap();
         let mut frames = Frames::every(10);
-        let recorded = discharge_recorded(&p, &opening, &[], &params, &mut Rng::new(1), &NeverInterrupt, Some(&mut frames)).unwrap();
+        let recorded =
+            discharge_recorded(&p, &opening, &[], &params, &mut Rng::new(1), &NeverInterrupt, Some(&mut frames))
+                .unwrap();
         assert_eq!(plain, recorded);
         assert!(frames.positions.len() > 2);
         assert_eq!(frames.positions[0], p.positions);
@@ -224,7 +235,9 @@ mod tests {
         assert!(frames.exited.windows(2).all(|w| w[0] <= w[1]));
         let fast = DepositParams { kernel: crate::Kernel::Fast, ..params };
         let mut frames = Frames::every(10);
-        assert!(discharge_recorded(&p, &opening, &[], &fast, &mut Rng::new(1), &NeverInterrupt, Some(&mut frames)).is_err());
+        assert!(
+            discharge_recorded(&p, &opening, &[], &fast, &mut Rng::new(1), &NeverInterrupt, Some(&mut frames)).is_err()
+        );
     }
 
     #[test]
@@ -232,7 +245,8 @@ mod tests {
         let p = deposited(400, 12.0, 1);
         for (d, seed) in [(2.0, 0), (2.5, 1), (3.0, 2)] {
             let opening = Opening { aperture: d, center: 6.0 };
-            let r = discharge(&p, &opening, &DepositParams::new(0.0062).unwrap(), &mut Rng::new(seed), &NeverInterrupt).unwrap();
+            let r = discharge(&p, &opening, &DepositParams::new(0.0062).unwrap(), &mut Rng::new(seed), &NeverInterrupt)
+                .unwrap();
             assert_eq!(r.exited.len() + r.packing.len(), p.len());
             r.packing.check_deposited().unwrap();
             assert_eq!(r.jammed, !r.blocking.is_empty());
@@ -251,9 +265,17 @@ mod tests {
     fn single_disk_over_a_narrow_gap_blocks_it() {
         // A disk resting on two base disks whose centres are outside a gap of width 1.
         let pos = vec![Point::new(1.0, 0.5), Point::new(2.2, 0.5), Point::new(1.6, 1.3)];
-        let sup = vec![[Support::Base, Support::None], [Support::Base, Support::None], [Support::Disk(0), Support::Disk(1)]];
+        let sup =
+            vec![[Support::Base, Support::None], [Support::Base, Support::None], [Support::Disk(0), Support::Disk(1)]];
         let p = Packing::new(5.0, pos, sup).unwrap();
-        let r = discharge(&p, &Opening { aperture: 1.0, center: 1.6 }, &DepositParams::new(0.01).unwrap(), &mut Rng::new(0), &NeverInterrupt).unwrap();
+        let r = discharge(
+            &p,
+            &Opening { aperture: 1.0, center: 1.6 },
+            &DepositParams::new(0.01).unwrap(),
+            &mut Rng::new(0),
+            &NeverInterrupt,
+        )
+        .unwrap();
         assert!(r.exited.is_empty() && r.jammed);
         assert_eq!(r.blocking, vec![2]);
     }
@@ -270,7 +292,15 @@ mod tests {
                 break;
             }
             let before = current.packing.len();
-            let next = discharge_after_removing(&current.packing, &opening, &current.blocking, &params, &mut Rng::new(k), &NeverInterrupt).unwrap();
+            let next = discharge_after_removing(
+                &current.packing,
+                &opening,
+                &current.blocking,
+                &params,
+                &mut Rng::new(k),
+                &NeverInterrupt,
+            )
+            .unwrap();
             assert_eq!(next.packing.len() + next.exited.len() + current.blocking.len(), before);
             next.packing.check_deposited().unwrap();
             resumed += usize::from(!next.exited.is_empty());
@@ -283,10 +313,17 @@ mod tests {
     fn bad_openings() {
         let p = deposited(50, 6.0, 3);
         let params = DepositParams::new(0.02).unwrap();
-        for o in [Opening { aperture: 0.0, center: 3.0 }, Opening { aperture: f64::NAN, center: 3.0 }, Opening { aperture: 2.0, center: 7.0 }] {
+        for o in [
+            Opening { aperture: 0.0, center: 3.0 },
+            Opening { aperture: f64::NAN, center: 3.0 },
+            Opening { aperture: 2.0, center: 7.0 },
+        ] {
             assert!(discharge(&p, &o, &params, &mut Rng::new(0), &NeverInterrupt).is_err());
         }
         let loose = Packing::unsupported(6.0, vec![Point::new(3.0, 4.0)]).unwrap();
-        assert!(discharge(&loose, &Opening { aperture: 2.0, center: 3.0 }, &params, &mut Rng::new(0), &NeverInterrupt).is_err());
+        assert!(
+            discharge(&loose, &Opening { aperture: 2.0, center: 3.0 }, &params, &mut Rng::new(0), &NeverInterrupt)
+                .is_err()
+        );
     }
 }

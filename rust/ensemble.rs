@@ -8,10 +8,10 @@
 use rayon::prelude::*;
 
 use crate::arches::find_arches;
-use crate::kernel::deposit;
 use crate::error::{Error, Result};
 use crate::initial::random_initial_interruptible;
 use crate::interrupt::Interrupt;
+use crate::kernel::deposit;
 use crate::packing::Packing;
 use crate::packing_fraction::bulk_packing_fraction;
 use crate::rng::Rng;
@@ -216,14 +216,9 @@ pub fn run_replicas(
 ) -> Result<Vec<ChainResult>> {
     params.check()?;
     thread_pool(threads)?.install(|| {
-        (0..replicas)
-            .into_par_iter()
-            .map(|r| run_chain(params, &mut Rng::stream(seed, r as u64), interrupt))
-            .collect()
+        (0..replicas).into_par_iter().map(|r| run_chain(params, &mut Rng::stream(seed, r as u64), interrupt)).collect()
     })
 }
-
-
 
 #[cfg(test)]
 mod tests {

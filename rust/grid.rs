@@ -201,10 +201,7 @@ impl CellGrid {
             // A rectangle with more cells than there are occupied ones (a huge step, or
             // a query reaching far into empty space): go through the occupied cells
             // instead, in the same order, so the cost is bounded by the disks.
-            let mut hits = self
-                .sparse
-                .iter()
-                .filter(|(c, _)| (r0..=r1).contains(&c.row) && (c0..=c1).contains(&c.col));
+            let mut hits = self.sparse.iter().filter(|(c, _)| (r0..=r1).contains(&c.row) && (c0..=c1).contains(&c.col));
             // One occupied cell in reach (a lone disk falling from high up) is the common
             // case here: it needs no ordering, hence no allocation.
             let (Some(first), second) = (hits.next(), hits.next()) else { return };
@@ -278,7 +275,8 @@ mod tests {
     fn sparse_and_dense_rows_visit_in_the_same_order() {
         // The same disks in a grid that holds them all densely and in one that holds
         // them all sparsely (a wide box with no dense row): the same visits, in order.
-        let pts: Vec<Point> = (0..200).map(|k| Point::new(0.5 + (k * 7 % 19) as f64 * 0.5, 0.5 + (k * 13 % 31) as f64 * 0.7)).collect();
+        let pts: Vec<Point> =
+            (0..200).map(|k| Point::new(0.5 + (k * 7 % 19) as f64 * 0.5, 0.5 + (k * 13 % 31) as f64 * 0.7)).collect();
         let dense = CellGrid::new(10.0, &pts);
         let mut sparse = CellGrid::empty(10.0, 30.0, pts.len());
         sparse.dense_rows = 0;
@@ -286,7 +284,9 @@ mod tests {
         for (i, p) in pts.iter().enumerate() {
             sparse.insert(i as u32, p);
         }
-        for (x0, x1, y0, y1) in [(0.0, 3.0, 0.0, 2.0), (2.5, 7.1, 4.0, 9.9), (-5.0, 50.0, -1.0, 1e9), (4.0, 4.0, 12.2, 12.2)] {
+        for (x0, x1, y0, y1) in
+            [(0.0, 3.0, 0.0, 2.0), (2.5, 7.1, 4.0, 9.9), (-5.0, 50.0, -1.0, 1e9), (4.0, 4.0, 12.2, 12.2)]
+        {
             assert_eq!(seen(&dense, x0, x1, y0, y1), seen(&sparse, x0, x1, y0, y1));
         }
     }

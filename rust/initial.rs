@@ -31,9 +31,7 @@ pub fn random_initial_interruptible(
 ) -> Result<Vec<Point>> {
     check_width(width)?;
     if !packing.is_finite() || packing <= 0.0 || packing > MAX_INITIAL_PACKING {
-        return Err(Error::InvalidParameter(format!(
-            "packing must be in (0, {MAX_INITIAL_PACKING}], got {packing}"
-        )));
+        return Err(Error::InvalidParameter(format!("packing must be in (0, {MAX_INITIAL_PACKING}], got {packing}")));
     }
     // Before the allocations below, which would abort the process for a huge n.
     check_disk_count(n)?;

@@ -30,15 +30,15 @@ pub mod tap;
 #[cfg(feature = "python")]
 pub mod python;
 
+pub use arches::{Arch, find_arches};
 pub use discharge::{DischargeResult, Opening, discharge, discharge_all};
 pub use error::{Error, Result};
 pub use initial::{random_initial, random_initial_interruptible};
 pub use interrupt::{Interrupt, NeverInterrupt, Poller};
 pub use kernel::{DepositParams, DepositStats, Rules, deposit};
 pub use math::{Point, Real, Vector};
+pub use model::{Kernel, McOrder, McStep, Model, MoveOrder, RollArc, SupportLoss};
 pub use packing::{MAX_DISKS, MAX_WIDTH, Packing};
 pub use rng::Rng;
-pub use model::{Kernel, McOrder, McStep, Model, MoveOrder, RollArc, SupportLoss};
 pub use support::Support;
 pub use tap::{TapParams, TapStats, tap};
-pub use arches::{Arch, find_arches};

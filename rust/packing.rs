@@ -225,10 +225,7 @@ impl Packing {
             }
             let below = |s: Support| s.disk().is_some_and(|j| self.positions[j as usize].y < p.y);
             if !below(s1) && !below(s2) {
-                return Err(invalid(
-                    i,
-                    format!("rests on supports {s1:?} and {s2:?}, none of them below its centre"),
-                ));
+                return Err(invalid(i, format!("rests on supports {s1:?} and {s2:?}, none of them below its centre")));
             }
             if s1 == s2 {
                 return Err(invalid(i, "both supports are the same"));
@@ -239,10 +236,7 @@ impl Packing {
             // either side (see the deposition's rule for that case).
             let exactly_above_first = side1 == 0.0;
             if side1 * side2 >= 0.0 && !exactly_above_first {
-                return Err(invalid(
-                    i,
-                    format!("supports {s1:?} and {s2:?} are not on opposite sides of its centre"),
-                ));
+                return Err(invalid(i, format!("supports {s1:?} and {s2:?} are not on opposite sides of its centre")));
             }
         }
         Ok(())
@@ -278,16 +272,25 @@ mod tests {
         // Issue 11, F7: within CONTACT_TOL of the box, a centre touches the wall or the
         // base, and is put there exactly.
         let eps = 0.5 * CONTACT_TOL;
-        let p = Packing::unsupported(10.0, vec![Point::new(9.5 + eps, 3.0), Point::new(0.5 - eps, 0.5 - eps), Point::new(5.0, 0.5 - eps)]).unwrap();
+        let p = Packing::unsupported(
+            10.0,
+            vec![Point::new(9.5 + eps, 3.0), Point::new(0.5 - eps, 0.5 - eps), Point::new(5.0, 0.5 - eps)],
+        )
+        .unwrap();
         assert_eq!(p.positions, vec![Point::new(9.5, 3.0), Point::new(0.5, 0.5), Point::new(5.0, 0.5)]);
         // Centres inside are untouched, bit for bit.
         let inside = vec![Point::new(0.5, 0.5), Point::new(9.5, 0.5000000000000001), Point::new(3.1234567890123, 7.0)];
         assert_eq!(Packing::unsupported(10.0, inside.clone()).unwrap().positions, inside);
-        for outside in [Point::new(9.5 + 3.0 * CONTACT_TOL, 3.0), Point::new(0.5 - 3.0 * CONTACT_TOL, 3.0), Point::new(3.0, 0.5 - 3.0 * CONTACT_TOL)] {
+        for outside in [
+            Point::new(9.5 + 3.0 * CONTACT_TOL, 3.0),
+            Point::new(0.5 - 3.0 * CONTACT_TOL, 3.0),
+            Point::new(3.0, 0.5 - 3.0 * CONTACT_TOL),
+        ] {
             assert!(matches!(Packing::unsupported(10.0, vec![outside]), Err(Error::InvalidPacking { disk: 0, .. })));
         }
         // The check of a packing built by hand is exact: no centre outside passes it.
-        let by_hand = Packing { width: 10.0, positions: vec![Point::new(9.5 + eps, 3.0)], supports: vec![[Support::None; 2]] };
+        let by_hand =
+            Packing { width: 10.0, positions: vec![Point::new(9.5 + eps, 3.0)], supports: vec![[Support::None; 2]] };
         assert!(by_hand.check_geometry().is_err());
     }
 
@@ -306,18 +309,12 @@ mod tests {
     fn deposited_checks() {
         // Two disks on the base, one on top between them.
         let pos = vec![Point::new(1.0, 0.5), Point::new(2.2, 0.5), Point::new(1.6, 1.3)];
-        let sup = vec![
-            [Support::Base, Support::None],
-            [Support::Base, Support::None],
-            [Support::Disk(0), Support::Disk(1)],
-        ];
+        let sup =
+            vec![[Support::Base, Support::None], [Support::Base, Support::None], [Support::Disk(0), Support::Disk(1)]];
         let p = Packing::new(5.0, pos.clone(), sup).unwrap();
         p.check_deposited().unwrap();
-        let same_side = vec![
-            [Support::Base, Support::None],
-            [Support::Base, Support::None],
-            [Support::Disk(0), Support::None],
-        ];
+        let same_side =
+            vec![[Support::Base, Support::None], [Support::Base, Support::None], [Support::Disk(0), Support::None]];
         let p = Packing::new(5.0, pos, same_side).unwrap();
         assert!(p.check_deposited().is_err());
     }

@@ -63,8 +63,6 @@ pub fn packing_fraction(positions: &[Point], x0: f64, x1: f64, y0: f64, y1: f64)
     area / ((x1 - x0) * (y1 - y0))
 }
 
-
-
 /// Height of the free surface: the lowest of the highest centres in `floor(width)`
 /// equal columns across the box (so a bulk window never reaches into a dip of the
 /// surface). `None` for an empty packing or when a column is empty.

@@ -1,12 +1,12 @@
 //! The tap: a vertical expansion by `A`, Monte Carlo disordering, and a new deposition
 //! (`docs/model.md`, "Tap").
 
-use crate::kernel::{DepositParams, DepositStats, deposit};
-use crate::model::{MAX_MC_LOOPS, McOrder, McStep};
 use crate::error::{Error, Result};
 use crate::grid::CellGrid;
 use crate::interrupt::{Interrupt, Poller};
+use crate::kernel::{DepositParams, DepositStats, deposit};
 use crate::math::{Point, Vector};
+use crate::model::{MAX_MC_LOOPS, McOrder, McStep};
 use crate::packing::Packing;
 use crate::rng::Rng;
 use crate::support::Support;
@@ -55,7 +55,10 @@ impl TapParams {
             return Err(Error::InvalidParameter(format!("scale_from must be in [0, 0.5], got {}", self.scale_from)));
         }
         if self.mc_loops > MAX_MC_LOOPS {
-            return Err(Error::InvalidParameter(format!("mc_loops must be in [0, {MAX_MC_LOOPS}], got {}", self.mc_loops)));
+            return Err(Error::InvalidParameter(format!(
+                "mc_loops must be in [0, {MAX_MC_LOOPS}], got {}",
+                self.mc_loops
+            )));
         }
         DepositParams::new(self.deposit.delta).map(|_| ())
     }

@@ -14,11 +14,7 @@ use crate::support::Support;
 /// a disk that has just rolled off its support to the horizontal from landing on it
 /// again. A disk already in contact (or overlapping by round-off) from above is hit
 /// at travel 0.
-pub fn fall_to_contact(
-    p: Point,
-    max_travel: f64,
-    candidates: impl IntoIterator<Item = (u32, Point)>,
-) -> Option<Hit> {
+pub fn fall_to_contact(p: Point, max_travel: f64, candidates: impl IntoIterator<Item = (u32, Point)>) -> Option<Hit> {
     let mut best = None;
     let to_base = (p.y - 0.5).max(0.0);
     if to_base <= max_travel {

@@ -43,8 +43,7 @@ impl Hit {
     pub(crate) fn earliest(best: Option<Hit>, candidate: Hit) -> Option<Hit> {
         match best {
             Some(b)
-                if b.travel < candidate.travel
-                    || (b.travel == candidate.travel && b.rank() <= candidate.rank()) =>
+                if b.travel < candidate.travel || (b.travel == candidate.travel && b.rank() <= candidate.rank()) =>
             {
                 Some(b)
             }

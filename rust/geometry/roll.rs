@@ -73,11 +73,7 @@ fn wrap(a: f64) -> f64 {
 /// `cos α = |k - pivot| / 2`. A disk that already touches `k` (or overlaps it by
 /// round-off) hits it at angle 0 only if the step goes deeper into that arc; a disk
 /// rolling *away* from a neighbour it touches is not stopped by it.
-pub fn roll_to_contact(
-    roll: &Roll,
-    width: f64,
-    candidates: impl IntoIterator<Item = (u32, Point)>,
-) -> Option<Hit> {
+pub fn roll_to_contact(roll: &Roll, width: f64, candidates: impl IntoIterator<Item = (u32, Point)>) -> Option<Hit> {
     let mut best = None;
     // The wall ahead: the rolling centre reaches it where cos θ = c.
     let (wall, c) = if roll.dir < 0.0 {

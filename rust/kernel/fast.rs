@@ -432,7 +432,8 @@ impl FreeFall {
         }
         // A candidate that stays in the sweeps is a moving disk: its neighbours within
         // `G` cannot start a lazy fall either (rule 1), and so on.
-        let mut failed: Vec<u32> = (0..self.batch.len() as u32).filter(|&b| self.verdict[b as usize] == Verdict::Failed).collect();
+        let mut failed: Vec<u32> =
+            (0..self.batch.len() as u32).filter(|&b| self.verdict[b as usize] == Verdict::Failed).collect();
         if failed.is_empty() {
             return;
         }

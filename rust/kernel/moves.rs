@@ -11,7 +11,6 @@ use crate::rng::Rng;
 use crate::support::Support;
 
 impl Deposition<'_> {
-
     pub(super) fn move_disk(&mut self, i: usize, rng: &mut Rng) -> Result<()> {
         self.stats.moves += 1;
         self.moves_of[i] += 1;
@@ -167,8 +166,8 @@ impl Deposition<'_> {
         // A contact reached just as the disk comes level with its pivot leaves the pivot
         // beside it, not below: the pair then holds the disk only if the new contact is
         // below its centre (no disk rests on supports that are all above or level).
-        let held_from_below = pivot.y < y
-            || matches!(contact, Support::Disk(k) if self.packing.positions[k as usize].y < y);
+        let held_from_below =
+            pivot.y < y || matches!(contact, Support::Disk(k) if self.packing.positions[k as usize].y < y);
         let opposite = side_pivot * side_contact < 0.0;
         if opposite && held_from_below {
             self.set_supports(i, Support::Disk(j as u32), contact);
@@ -283,7 +282,6 @@ impl Deposition<'_> {
         self.packing.supports[i] = new;
     }
 }
-
 
 /// True when disk `k` falls lazily: nothing can touch it, and its cell is stale.
 #[inline]

@@ -43,7 +43,13 @@ impl Deposition<'_> {
                     for &i in &sweep[before..] {
                         if self.moves_of[i as usize] > self.cap {
                             let (i, p) = (i as usize, self.packing.positions[i as usize]);
-                            return Err(Error::Stuck { disk: i, moves: self.moves_of[i], cap: self.cap, x: p.x, y: p.y });
+                            return Err(Error::Stuck {
+                                disk: i,
+                                moves: self.moves_of[i],
+                                cap: self.cap,
+                                x: p.x,
+                                y: p.y,
+                            });
                         }
                     }
                     sweep.sort_unstable();

@@ -23,8 +23,9 @@ pub(super) fn random_initial<'py>(
     seed: u64,
     packing: f64,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let points =
-        detach_interruptible(py, |interrupt| crate::random_initial_interruptible(n, width, packing, &mut Rng::new(seed), interrupt))?;
+    let points = detach_interruptible(py, |interrupt| {
+        crate::random_initial_interruptible(n, width, packing, &mut Rng::new(seed), interrupt)
+    })?;
     Ok(points_to_array(py, &points))
 }
 
@@ -84,13 +85,23 @@ pub(super) fn check_packing(
 
 /// Total disk area inside the window `(x0, x1, y0, y1)` over the window's area.
 #[pyfunction]
-pub(super) fn packing_fraction(positions: PyReadonlyArray2<'_, f64>, x0: f64, x1: f64, y0: f64, y1: f64) -> PyResult<f64> {
+pub(super) fn packing_fraction(
+    positions: PyReadonlyArray2<'_, f64>,
+    x0: f64,
+    x1: f64,
+    y0: f64,
+    y1: f64,
+) -> PyResult<f64> {
     let points = points_from(&positions)?;
     Ok(crate::packing_fraction::packing_fraction(&points, x0, x1, y0, y1))
 }
 
 /// The bulk window `(x0, x1, y0, y1)` of a packing, or None.
 #[pyfunction]
-pub(super) fn bulk_window(positions: PyReadonlyArray2<'_, f64>, width: f64, margin: f64) -> PyResult<Option<(f64, f64, f64, f64)>> {
+pub(super) fn bulk_window(
+    positions: PyReadonlyArray2<'_, f64>,
+    width: f64,
+    margin: f64,
+) -> PyResult<Option<(f64, f64, f64, f64)>> {
     Ok(crate::packing_fraction::bulk_window(&points_from(&positions)?, width, margin))
 }

@@ -6,11 +6,13 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::convert::{points_from, points_from_view, points_to_array, supports_from, supports_from_view, supports_to_array};
+use super::convert::{
+    points_from, points_from_view, points_to_array, supports_from, supports_from_view, supports_to_array,
+};
 use super::deposition::deposit_info;
-use super::model::model_from;
 use super::detach_interruptible;
 use super::errors::to_py;
+use super::model::model_from;
 use crate::{Opening, Packing, Rng};
 
 /// A discharge result as Python values: exited (original indices, exit order), kept
@@ -103,7 +105,9 @@ pub(super) fn discharge_batch<'py>(
     }
     let params = model_from(model)?.discharge_params().map_err(to_py)?;
     let openings: Vec<Opening> = apertures.iter().map(|&aperture| Opening { aperture, center }).collect();
-    let results = detach_interruptible(py, |interrupt| crate::discharge_all(&packings, &openings, &params, streams.0, streams.1, threads, interrupt))?;
+    let results = detach_interruptible(py, |interrupt| {
+        crate::discharge_all(&packings, &openings, &params, streams.0, streams.1, threads, interrupt)
+    })?;
     let shape = (packings.len(), openings.len());
     let take = |f: &dyn Fn(&crate::DischargeResult) -> i64| {
         Array2::from_shape_vec(shape, results.iter().map(f).collect()).expect("shape").into_pyarray(py)
@@ -112,7 +116,9 @@ pub(super) fn discharge_batch<'py>(
         take(&|r| r.exited.len() as i64),
         take(&|r| r.jammed as i64),
         take(&|r| r.blocking.len() as i64),
-        Array2::from_shape_vec(shape, results.iter().map(|r| r.blocking_span).collect()).expect("shape").into_pyarray(py),
+        Array2::from_shape_vec(shape, results.iter().map(|r| r.blocking_span).collect())
+            .expect("shape")
+            .into_pyarray(py),
         take(&|r| r.stats.moves as i64),
     ))
 }

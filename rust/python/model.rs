@@ -29,11 +29,15 @@ fn item<'py>(dict: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyAny>
 }
 
 fn real(dict: &Bound<'_, PyDict>, key: &str) -> PyResult<f64> {
-    item(dict, key)?.extract::<f64>().map_err(|_| PyTypeError::new_err(format!("model field {key} must be a real number")))
+    item(dict, key)?
+        .extract::<f64>()
+        .map_err(|_| PyTypeError::new_err(format!("model field {key} must be a real number")))
 }
 
 fn name(dict: &Bound<'_, PyDict>, key: &str) -> PyResult<String> {
-    item(dict, key)?.extract::<String>().map_err(|_| PyTypeError::new_err(format!("model field {key} must be a string")))
+    item(dict, key)?
+        .extract::<String>()
+        .map_err(|_| PyTypeError::new_err(format!("model field {key} must be a string")))
 }
 
 /// The model described by `dict`, checked ([`Model::check`]): unknown or missing fields

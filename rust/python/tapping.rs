@@ -118,13 +118,9 @@ pub(super) fn chain_segments<'py>(
         begin.push((replica, state));
     }
     let replicas: Vec<u64> = begin.iter().map(|(r, _)| *r).collect();
-    let chains =
-        detach_interruptible(py, |interrupt| run_segments(&params, seed, begin, until, threads, interrupt))?;
-    let saved: Vec<(u64, u32, &Packing)> = chains
-        .iter()
-        .zip(&replicas)
-        .flat_map(|((c, _), &r)| c.saved.iter().map(move |(t, p)| (r, *t, p)))
-        .collect();
+    let chains = detach_interruptible(py, |interrupt| run_segments(&params, seed, begin, until, threads, interrupt))?;
+    let saved: Vec<(u64, u32, &Packing)> =
+        chains.iter().zip(&replicas).flat_map(|((c, _), &r)| c.saved.iter().map(move |(t, p)| (r, *t, p))).collect();
     let mut pos = Vec::with_capacity(saved.len() * n * 2);
     let mut sup = Vec::with_capacity(saved.len() * n * 2);
     let mut ids = Vec::with_capacity(saved.len() * 2);
@@ -137,14 +133,26 @@ pub(super) fn chain_segments<'py>(
     let mut rows = 0;
     for ((c, _), &r) in chains.iter().zip(&replicas) {
         for rec in &c.series {
-            series.extend([r as f64, rec.tap as f64, rec.phi, rec.arches as f64, rec.arch_disks as f64, rec.moves as f64]);
+            series.extend([
+                r as f64,
+                rec.tap as f64,
+                rec.phi,
+                rec.arches as f64,
+                rec.arch_disks as f64,
+                rec.moves as f64,
+            ]);
             rows += 1;
         }
     }
     let states = chains
         .iter()
         .map(|(_, s)| {
-            (s.tap, points_to_array(py, &s.packing.positions), supports_to_array(py, &s.packing.supports), s.rng.state())
+            (
+                s.tap,
+                points_to_array(py, &s.packing.positions),
+                supports_to_array(py, &s.packing.supports),
+                s.rng.state(),
+            )
         })
         .collect();
     Ok((

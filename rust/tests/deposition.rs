@@ -28,12 +28,7 @@ fn disk_dropped_off_centre_rolls_off_and_lands_beside() {
 #[test]
 fn disk_between_two_base_disks_rests_at_1_3() {
     for x in [1.6, 1.55, 1.7] {
-        let p = deposit_from(
-            5.0,
-            vec![Point::new(1.0, 0.5), Point::new(2.2, 0.5), Point::new(x, 3.0)],
-            0.0062,
-            3,
-        );
+        let p = deposit_from(5.0, vec![Point::new(1.0, 0.5), Point::new(2.2, 0.5), Point::new(x, 3.0)], 0.0062, 3);
         assert!((p.positions[2].x - 1.6).abs() < 1e-9, "{x}: {:?}", p.positions[2]);
         assert!((p.positions[2].y - 1.3).abs() < 1e-9);
         let mut s = p.supports[2];
@@ -127,7 +122,8 @@ fn disk_balanced_on_pivot_between_touching_neighbours_settles() {
     ];
     for seed in 0..16 {
         let mut p = Packing::new(10.0, vec![pivot, top, right, left], supports.clone()).unwrap();
-        let stats = deposit(&mut p, &DepositParams::new(0.0062).unwrap(), &mut Rng::new(seed), &NeverInterrupt).unwrap();
+        let stats =
+            deposit(&mut p, &DepositParams::new(0.0062).unwrap(), &mut Rng::new(seed), &NeverInterrupt).unwrap();
         assert!(stats.moves <= 2, "{stats:?}");
         assert_eq!(p.positions[1], top);
         assert!(matches!(p.supports[1], [Support::Disk(0), Support::Disk(2 | 3)]), "{:?}", p.supports[1]);
@@ -141,7 +137,10 @@ fn every_rule_variant_gives_valid_deposits() {
         for support_loss in [SupportLoss::KeepOther, SupportLoss::Fall] {
             let positions = random_initial(400, 12.0, 0.35, &mut Rng::new(3)).unwrap();
             let mut packing = Packing::unsupported(12.0, positions).unwrap();
-            let params = DepositParams { rules: Rules { move_order, support_loss, ..Rules::default() }, ..DepositParams::new(0.0062).unwrap() };
+            let params = DepositParams {
+                rules: Rules { move_order, support_loss, ..Rules::default() },
+                ..DepositParams::new(0.0062).unwrap()
+            };
             deposit(&mut packing, &params, &mut Rng::new(4), &NeverInterrupt).unwrap();
             packing.check_deposited().unwrap();
             let mut tp = granjam::TapParams::from_gamma(0.7, 20, 0.0062).unwrap();
@@ -173,7 +172,9 @@ fn a_tall_drop_and_a_wide_box_cost_the_disks_not_the_box() {
         assert_eq!(p.positions[0], Point::new(5.0, 0.5));
     }
     let w = granjam::MAX_WIDTH;
-    let mut p = Packing::unsupported(w, vec![Point::new(1.0, 0.5), Point::new(w - 3.0, 20.0), Point::new(w - 2.6, 30.0)]).unwrap();
+    let mut p =
+        Packing::unsupported(w, vec![Point::new(1.0, 0.5), Point::new(w - 3.0, 20.0), Point::new(w - 2.6, 30.0)])
+            .unwrap();
     deposit(&mut p, &fast(0.0062), &mut Rng::new(0), &NeverInterrupt).unwrap();
     p.check_deposited().unwrap();
     assert!(Packing::unsupported(1e12, vec![Point::new(1.0, 0.5)]).is_err());
@@ -222,7 +223,10 @@ fn delta_is_refused_below_zero_move_and_below_the_float_spacing_of_the_scene() {
     // high for δ.
     let mut p = Packing::unsupported(10.0, vec![Point::new(5.0, 1e10)]).unwrap();
     let params = granjam::TapParams::from_gamma(100.0, u32::MAX, 1e-6).unwrap();
-    assert!(matches!(granjam::tap(&mut p, &params, &mut Rng::new(0), &NeverInterrupt), Err(Error::InvalidParameter(_))));
+    assert!(matches!(
+        granjam::tap(&mut p, &params, &mut Rng::new(0), &NeverInterrupt),
+        Err(Error::InvalidParameter(_))
+    ));
 }
 
 #[test]
@@ -267,7 +271,8 @@ fn monte_carlo_loops_poll_the_interrupt_per_displacement() {
     // The most loops a tap may make, over 3 disks: stopped after the first few thousand
     // displacements.
     let fired = || true;
-    let mut p = Packing::unsupported(10.0, vec![Point::new(2.0, 0.5), Point::new(5.0, 0.5), Point::new(8.0, 0.5)]).unwrap();
+    let mut p =
+        Packing::unsupported(10.0, vec![Point::new(2.0, 0.5), Point::new(5.0, 0.5), Point::new(8.0, 0.5)]).unwrap();
     let params = granjam::TapParams::from_gamma(0.5, granjam::model::MAX_MC_LOOPS, 0.0062).unwrap();
     let t = std::time::Instant::now();
     assert_eq!(granjam::tap(&mut p, &params, &mut Rng::new(0), &fired), Err(Error::Interrupted));

@@ -24,8 +24,9 @@ fn fast_taps_and_discharges_leave_valid_packings() {
             tap(&mut p, &params, &mut rng, &NeverInterrupt).unwrap_or_else(|e| panic!("seed {seed} tap {t}: {e}"));
             p.check_deposited().unwrap_or_else(|e| panic!("seed {seed} tap {t} (gamma {gamma}): {e}"));
         }
-        let r = discharge(&p, &Opening { aperture: 2.5, center: width / 2.0 }, &fast(0.0062), &mut rng, &NeverInterrupt)
-            .unwrap();
+        let r =
+            discharge(&p, &Opening { aperture: 2.5, center: width / 2.0 }, &fast(0.0062), &mut rng, &NeverInterrupt)
+                .unwrap();
         r.packing.check_deposited().unwrap();
     }
 }
