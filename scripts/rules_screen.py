@@ -328,6 +328,22 @@ def cmd_report(args: argparse.Namespace) -> None:
                 cells.append(f"{_fmt(r['effect'], r['err_propagated'])} [{r['err_dummy']:.2g}]{mark}")
             print(f"| {c} | " + " | ".join(cells) + " |")
 
+    # Against Table 1: φ − paper under both definitions, ⟨s⟩ / paper.
+    print("\n## Against Table 1: φ − φ_paper (bulk / column), ⟨s⟩ / ⟨s⟩_paper\n")
+    heads = [f"Γ={g:g} φ" for g in PAPER_PHI] + [f"Γ={g:g} D={d:g} ⟨s⟩" for g, d in PAPER_S]
+    print("| run | " + " | ".join(heads) + " |")
+    print("|---|" + "---|" * len(heads))
+    get = lambda o, run: means[(means["observable"] == o) & (means["run"] == run)]["mean"]
+    for run in range(1, 13):
+        cells = []
+        for g, ref in PAPER_PHI.items():
+            b, c = get(f"phi_bulk@{g:g}", run), get(f"phi_column@{g:g}", run)
+            cells.append("" if b.empty else f"{b.iloc[0] - ref:+.4f} / {c.iloc[0] - ref:+.4f}")
+        for (g, d), ref in PAPER_S.items():
+            s = get(f"s@{g:g},D{d:g}", run)
+            cells.append("" if s.empty else f"{s.iloc[0] / ref:.2f}")
+        print(f"| {run} | " + " | ".join(cells) + " |")
+
     # Block-size check of the errors.
     print("\n## Block-size check: median over runs of sem(block) / sem(default block)\n")
     for name, g, col, d in observables():
