@@ -108,7 +108,9 @@ def test_f1_delta_below_zero_move_is_refused():
 @pytest.mark.parametrize("delta", [1e-9, 1e-12])
 def test_f1_tiny_delta_costs_no_memory(delta):
     # At 1e-9 the wake queue alone was 24 GB; at 1e-12, 24 TB.
-    out = run_child(f"outcome(lambda: granjam.deposit(np.array([[5.0, 1.5], [2.0, 3.0]]), 10.0, granjam.Model(delta={delta}, kernel='fast'), stats=False))")
+    out = run_child(
+        f"outcome(lambda: granjam.deposit(np.array([[5.0, 1.5], [2.0, 3.0]]), 10.0, granjam.Model(delta={delta}, kernel='fast'), stats=False))"
+    )
     pos = assert_valid(out, 2, 10.0)
     assert np.all(np.abs(pos[:, 1] - 0.5) <= 1e-12)
     assert out["extra_mb"] < 50, out["extra_mb"]
@@ -140,7 +142,9 @@ def test_f2_delta_rounded_away_at_the_height_is_refused():
 def test_f2_a_tall_drop_costs_the_disk_not_the_box(kernel, height):
     # One disk at y = 1e6 in W = 10 took 330 MB (peak RSS of the whole interpreter:
     # 337 MB before, 73 MB after, of which 72 MB is the import).
-    out = run_child(f"outcome(lambda: granjam.deposit(np.array([[5.0, {height}]]), 10.0, granjam.Model(kernel='{kernel}')))")
+    out = run_child(
+        f"outcome(lambda: granjam.deposit(np.array([[5.0, {height}]]), 10.0, granjam.Model(kernel='{kernel}')))"
+    )
     pos = assert_valid(out, 1, 10.0)
     assert pos.tolist() == [[5.0, 0.5]]
     assert out["extra_mb"] < 50, out["extra_mb"]
@@ -148,7 +152,9 @@ def test_f2_a_tall_drop_costs_the_disk_not_the_box(kernel, height):
 
 def test_f2_a_wide_box_costs_the_disks_not_the_box():
     w = 8192.0
-    out = run_child(f"outcome(lambda: granjam.deposit(np.array([[5.0, 3.0], [{w} - 3.0, 7.0], [{w} - 2.7, 9.0]]), {w}))")
+    out = run_child(
+        f"outcome(lambda: granjam.deposit(np.array([[5.0, 3.0], [{w} - 3.0, 7.0], [{w} - 2.7, 9.0]]), {w}))"
+    )
     assert_valid(out, 3, w)
     assert out["extra_mb"] < 50, out["extra_mb"]
 
@@ -179,7 +185,9 @@ def test_f3_a_huge_n_is_refused_before_allocating():
 
 
 def test_f4_plain_kernel_refuses_delta_below_zero_move():
-    out = run_child("outcome(lambda: granjam.deposit(np.array([[5.0, 1.5]]), 10.0, granjam.Model(delta=1e-13, kernel='plain')))")
+    out = run_child(
+        "outcome(lambda: granjam.deposit(np.array([[5.0, 1.5]]), 10.0, granjam.Model(delta=1e-13, kernel='plain')))"
+    )
     assert_refused(out, "1e-13", "ZERO_MOVE")
 
 

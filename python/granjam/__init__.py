@@ -14,7 +14,7 @@ try:
 except _PackageNotFoundError:  # pragma: no cover - running from a source tree without metadata
     __version__ = "0+unknown"
 
-from . import io, plots, reference, reproduce, study
+from . import animation, io, plots, reference, reproduce, study
 from ._core import DepositionStuckError
 from .accuracy import ACCURACY_LEVELS, delta_for
 from .arch_analysis import ArchStatistics, arch_statistics, arches, p_arch
@@ -32,6 +32,7 @@ __all__ = [
     "Study",
     "StudyFileError",
     "StudySpec",
+    "animation",
     "io",
     "load",
     "run_study",

@@ -86,3 +86,12 @@ def discharge_batch(
 ) -> tuple[
     npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.int64]
 ]: ...
+def discharge_frames(
+    packing: tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], float],
+    opening: tuple[float, float],
+    model: _ModelDict,
+    seed: int,
+    every: int,
+) -> tuple[
+    npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.int64]
+]: ...

@@ -7,6 +7,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - Python 3.10
@@ -90,7 +92,7 @@ def _demo(args: argparse.Namespace) -> int:
     print(
         f"packing fraction in the bulk window x=[{window[0]:.2f}, {window[1]:.2f}] y=[{window[2]:.2f}, {window[3]:.2f}]: {phi:.4f}"
     )
-    ax = granjam.plots.plot_packing(packing, window=window)
+    ax = granjam.plots.plot_packing(packing, window=window, legend=True)
     ax.set_title(f"N={len(packing)}, delta={model.delta}, phi={phi:.4f}")
     ax.figure.savefig(args.out, dpi=150, bbox_inches="tight")
     plt.close(ax.figure)
@@ -168,6 +170,31 @@ def _report(args: argparse.Namespace) -> int:
         for name, table in tables.items():
             print(f"\n== {name} ==")
             print(table.to_string(index=False))
+    return 0
+
+
+def _animate(args: argparse.Namespace) -> int:
+    import granjam
+
+    model = model_from_args(args)
+    if args.study:
+        study = granjam.load(args.study)
+        model = study.model if not (args.model or args.set or args.delta is not None) else model
+        rows = study.packings[np.isclose(study.packings["gamma"], args.gamma)] if args.gamma else study.packings
+        if not len(rows):
+            print(f"granjam animate: no packing at gamma {args.gamma} in {args.study}", file=sys.stderr)
+            return 2
+        packing = study.packing(int(rows.index[min(args.index, len(rows) - 1)]))
+    else:
+        packing = granjam.deposit(
+            granjam.random_initial(args.n, args.width, seed=args.seed), args.width, model, args.seed
+        )
+        for k in range(args.taps):
+            packing = granjam.tap(packing, args.gamma or 1.0, model=model, seed=args.seed + 1 + k)
+    frames = granjam.animation.discharge_frames(packing, args.aperture, model=model, seed=args.seed, every=args.every)
+    path = granjam.animation.animate_discharge(frames, args.out, fps=args.fps, window=args.window)
+    s = int(frames.exited_count[-1])
+    print(f"{len(frames)} frames, s = {s}{' (jammed)' if len(frames.blocking_arch) else ''} -> {path}")
     return 0
 
 
@@ -253,6 +280,30 @@ def main(argv: list[str] | None = None) -> int:
     rep.add_argument("--quiet", action="store_true", help="no progress bar or messages, only the report")
     rep.add_argument("--formats", nargs="+", default=["png"], choices=["png", "svg", "pdf"], help="figure formats")
     rep.set_defaults(run=_reproduce)
+    ani = sub.add_parser(
+        "animate",
+        help="a GIF or MP4 of one discharge: the opening, the bulk arches, the moving disks and the blocking arch",
+        formatter_class=fmt,
+    )
+    ani.add_argument("--out", default="discharge.gif", help="the file to write (.gif, or .mp4 with ffmpeg)")
+    ani.add_argument("--study", default=None, help="take the packing from this study folder (else a fresh one is made)")
+    ani.add_argument(
+        "--gamma",
+        type=float,
+        default=None,
+        help="tap intensity Γ: of the study's packing, or of the fresh taps (default 1.0)",
+    )
+    ani.add_argument("--index", type=int, default=0, help="which of the study's packings at that Γ")
+    ani.add_argument("--n", type=int, default=400, help="disks of a fresh packing")
+    ani.add_argument("--width", type=float, default=12.0, help="box width of a fresh packing, in diameters")
+    ani.add_argument("--taps", type=int, default=5, help="taps of a fresh packing before the discharge")
+    ani.add_argument("--aperture", type=float, default=2.5, help="opening width D, in diameters")
+    ani.add_argument("--every", type=int, default=20, help="sweeps between frames")
+    ani.add_argument("--fps", type=int, default=15, help="frames per second")
+    ani.add_argument("--window", type=float, default=8.0, help="height shown above the base, in diameters")
+    ani.add_argument("--seed", type=int, default=0, help="seed of the packing and the discharge")
+    add_model_options(ani)
+    ani.set_defaults(run=_animate)
     mod = sub.add_parser(
         "model", help="print a model as TOML (the defaults, or --model FILE with --set changes)", formatter_class=fmt
     )

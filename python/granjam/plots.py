@@ -27,7 +27,15 @@ def _axes(ax):
     return ax
 
 
-def plot_packing(packing: Packing, ax=None, color: str = "0.75", window=None, arches: bool = True, highlight=None):
+def plot_packing(
+    packing: Packing,
+    ax=None,
+    color: str = "0.75",
+    window=None,
+    arches: bool = True,
+    highlight=None,
+    legend: bool = False,
+):
     """Draw a packing to scale: the disks, the base and the walls.
 
     Parameters
@@ -42,6 +50,8 @@ def plot_packing(packing: Packing, ax=None, color: str = "0.75", window=None, ar
         Draw every arch as red segments joining its members' centres (the paper's Fig. 1).
     highlight : array of int, optional
         Disks to fill in a second colour (e.g. a blocking arch).
+    legend : bool
+        Add a legend naming each mark drawn.
     """
     from matplotlib.collections import PatchCollection
     from matplotlib.patches import Circle, Rectangle
@@ -73,6 +83,18 @@ def plot_packing(packing: Packing, ax=None, color: str = "0.75", window=None, ar
     ax.set_aspect("equal")
     ax.set_xlabel("x / d")
     ax.set_ylabel("y / d")
+    if legend:
+        from matplotlib.lines import Line2D
+
+        marks = [Line2D([], [], marker="o", ls="", color=color, mec="0.3", label="disks (diameter d)")]
+        if arches:
+            marks.append(Line2D([], [], color="red", lw=1.2, label="arches (mutually stable disks)"))
+        if highlight is not None and len(highlight):
+            marks.append(Line2D([], [], marker="o", ls="", color="tab:orange", label="highlighted disks"))
+        if window is not None:
+            marks.append(Line2D([], [], color="tab:blue", ls="--", label="bulk window of φ"))
+        marks.append(Line2D([], [], color="k", lw=1, label="base and walls"))
+        ax.legend(handles=marks, loc="upper center", bbox_to_anchor=(0.5, -0.08), fontsize=7, ncol=2)
     return ax
 
 

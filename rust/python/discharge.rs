@@ -1,7 +1,7 @@
 //! Bindings of the discharge and of parallel discharge batches.
 
-use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyReadonlyArray3};
+use numpy::ndarray::{Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -13,6 +13,7 @@ use super::deposition::deposit_info;
 use super::detach_interruptible;
 use super::errors::to_py;
 use super::model::model_from;
+use crate::kernel::Frames;
 use crate::{Opening, Packing, Rng};
 
 /// A discharge result as Python values: exited (original indices, exit order), kept
@@ -122,3 +123,55 @@ pub(super) fn discharge_batch<'py>(
         take(&|r| r.stats.moves as i64),
     ))
 }
+
+/// Snapshots of one discharge: positions (F, N, 2) every `every` sweeps (start and end
+/// included; exited disks where they left), how many disks had left at each (F,), the
+/// exit order, and the blocking arch (final indices) with the disks kept. Recorded by
+/// the plain kernel with the sweeps move order ([`crate::kernel::Frames`]).
+#[pyfunction]
+pub(super) fn discharge_frames<'py>(
+    py: Python<'py>,
+    packing: PackingArgs<'py>,
+    opening: (f64, f64),
+    model: &Bound<'py, PyDict>,
+    seed: u64,
+    every: u64,
+) -> PyResult<FrameArrays<'py>> {
+    let (positions, supports, width) = packing;
+    let points = points_from(&positions)?;
+    let supports = supports_from(&supports)?;
+    let params = model_from(model)?.discharge_params().map_err(to_py)?;
+    let opening = Opening { aperture: opening.0, center: opening.1 };
+    let (r, frames) = detach_interruptible(py, |interrupt| {
+        let packing = Packing::new(width, points, supports)?;
+        let mut frames = Frames::every(every);
+        let r = crate::discharge::discharge_recorded(
+            &packing,
+            &opening,
+            &[],
+            &params,
+            &mut Rng::new(seed),
+            interrupt,
+            Some(&mut frames),
+        )?;
+        Ok((r, frames))
+    })?;
+    let n = frames.positions.first().map_or(0, Vec::len);
+    let flat: Vec<f64> = frames.positions.iter().flat_map(|f| f.iter().flat_map(|p| [p.x, p.y])).collect();
+    Ok((
+        Array3::from_shape_vec((frames.positions.len(), n, 2), flat).expect("shape").into_pyarray(py),
+        frames.exited.iter().map(|&e| e as i64).collect::<Vec<_>>().into_pyarray(py),
+        indices(py, &r.exited),
+        indices(py, &r.kept),
+        indices(py, &r.blocking),
+    ))
+}
+
+/// Snapshots of a discharge as Python values (see [`discharge_frames`]).
+type FrameArrays<'py> = (
+    Bound<'py, PyArray3<f64>>,
+    Bound<'py, PyArray1<i64>>,
+    Bound<'py, PyArray1<i64>>,
+    Bound<'py, PyArray1<i64>>,
+    Bound<'py, PyArray1<i64>>,
+);
