@@ -72,6 +72,12 @@ def test_a_study_is_steady_state_plus_jamming(whole):
     assert whole.complete and len(whole.packings) == 2 * 10 and len(whole.discharges) == 2 * 10 * 2
     assert whole.meta["study_key"] == TINY.key and whole.meta["sessions"][0]["finished"]
     assert whole.model == TINY.model
+    import pyarrow.parquet as pq
+
+    part = next((whole.folder / "discharges").glob("*.parquet"))
+    meta = json.loads(pq.read_schema(part).metadata[b"granjam"])
+    assert meta["study_key"] == TINY.key and StudySpec.from_dict(meta["spec"]) == TINY
+    assert meta["model"] == TINY.model.to_dict() and meta["granjam_version"] == granjam.__version__ and meta["host"]
 
 
 def test_killed_study_resumes_to_the_same_results(tmp_path, whole):

@@ -21,6 +21,7 @@ Executors:
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 import json
 import platform
 import socket
@@ -72,9 +73,14 @@ def _batch(folder: Path, gamma: float, first: int, last: int) -> Path:
 
 
 def _meta(spec: StudySpec) -> dict[str, Any]:
+    """What every Parquet file of the study carries in its metadata: the study's key and
+    spec (model, protocol, seeds), and who wrote it (version, commit, host)."""
     from .. import __version__
 
-    return {"study_key": spec.key, "granjam_version": __version__, "model": spec.model.to_dict()}
+    return {
+        "study_key": spec.key, "spec": spec.to_dict(), "model": spec.model.to_dict(), "granjam_version": __version__,
+        "git_commit": _git_commit(), "host": socket.gethostname(),
+    }  # fmt: skip
 
 
 # ---------------------------------------------------------------------------
@@ -206,6 +212,7 @@ def _packings_of(folder: Path, spec: StudySpec, gamma: float) -> pd.DataFrame:
 # ---------------------------------------------------------------------------
 
 
+@functools.lru_cache(maxsize=1)
 def _git_commit() -> str | None:
     here = Path(__file__).resolve().parent
     try:
