@@ -66,21 +66,42 @@ CASES = {
         "granjam.deposit(pos, 8192.0, stats=True)",
     ),
     # N at the paper's aspect (height of the placement ~136 d): cost per disk.
-    "N = 1500, W = 24.78 fast": ("pos = granjam.random_initial(1500, 24.78, seed=1)", "granjam.deposit(pos, 24.78, stats=True)"),
-    "N = 15000, W = 247.8 fast": ("pos = granjam.random_initial(15000, 247.8, seed=1)", "granjam.deposit(pos, 247.8, stats=True)"),
-    "N = 150000, W = 2478 fast": ("pos = granjam.random_initial(150000, 2478.0, seed=1)", "granjam.deposit(pos, 2478.0, stats=True)"),
-    "N = 1500, W = 24.78 plain": ("pos = granjam.random_initial(1500, 24.78, seed=1)", "granjam.deposit(pos, 24.78, kernel='plain', stats=True)"),
-    "N = 15000, W = 247.8 plain": ("pos = granjam.random_initial(15000, 247.8, seed=1)", "granjam.deposit(pos, 247.8, kernel='plain', stats=True)"),
+    "N = 1500, W = 24.78 fast": (
+        "pos = granjam.random_initial(1500, 24.78, seed=1)",
+        "granjam.deposit(pos, 24.78, stats=True)",
+    ),
+    "N = 15000, W = 247.8 fast": (
+        "pos = granjam.random_initial(15000, 247.8, seed=1)",
+        "granjam.deposit(pos, 247.8, stats=True)",
+    ),
+    "N = 150000, W = 2478 fast": (
+        "pos = granjam.random_initial(150000, 2478.0, seed=1)",
+        "granjam.deposit(pos, 2478.0, stats=True)",
+    ),
+    "N = 1500, W = 24.78 plain": (
+        "pos = granjam.random_initial(1500, 24.78, seed=1)",
+        "granjam.deposit(pos, 24.78, kernel='plain', stats=True)",
+    ),
+    "N = 15000, W = 247.8 plain": (
+        "pos = granjam.random_initial(15000, 247.8, seed=1)",
+        "granjam.deposit(pos, 247.8, kernel='plain', stats=True)",
+    ),
     # N = 2e4 (issue 11's benchmark size), W = 100.
     "N = 2e4, W = 100: random_initial": ("", "granjam.random_initial(20000, 100.0, seed=1)"),
-    "N = 2e4, W = 100: deposit fast": ("pos = granjam.random_initial(20000, 100.0, seed=1)", "granjam.deposit(pos, 100.0, stats=True)"),
+    "N = 2e4, W = 100: deposit fast": (
+        "pos = granjam.random_initial(20000, 100.0, seed=1)",
+        "granjam.deposit(pos, 100.0, stats=True)",
+    ),
     "N = 2e4, W = 100: tap fast, gamma 1": (
         "p = granjam.deposit(granjam.random_initial(20000, 100.0, seed=1), 100.0)",
         "granjam.tap(p, gamma=1.0)",
     ),
     # delta: 200 disks in W = 10.
     **{
-        f"delta = {d} {k}": ("pos = granjam.random_initial(200, 10.0, seed=1)", f"granjam.deposit(pos, 10.0, delta={d}, kernel='{k}', stats=True)")
+        f"delta = {d} {k}": (
+            "pos = granjam.random_initial(200, 10.0, seed=1)",
+            f"granjam.deposit(pos, 10.0, delta={d}, kernel='{k}', stats=True)",
+        )
         for d in ["1e-5", "1e-4", "1e-3", "0.0062", "0.1", "1.0", "5.0"]
         for k in ["fast", "plain"]
         if not (d == "1e-5" and k == "plain")
@@ -103,7 +124,9 @@ def run(name: str, setup: str, call: str, timeout: float = 1800.0) -> dict:
     except subprocess.TimeoutExpired:
         return dict(seconds=timeout, extra_mb=float("nan"), outcome="TIMEOUT")
     if proc.returncode != 0:
-        return dict(seconds=float("nan"), extra_mb=float("nan"), outcome=f"DIED ({proc.returncode}): {proc.stderr[-300:]}")
+        return dict(
+            seconds=float("nan"), extra_mb=float("nan"), outcome=f"DIED ({proc.returncode}): {proc.stderr[-300:]}"
+        )
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
