@@ -80,6 +80,10 @@ _GENERATOR = [+1, +1, -1, +1, +1, +1, -1, -1, -1, +1, -1]
 DESIGN = np.array([np.roll(_GENERATOR, r) for r in range(11)] + [[-1] * 11], dtype=int)
 assert (DESIGN.T @ DESIGN == 12 * np.eye(11)).all(), "the PB matrix must be orthogonal"
 assert (DESIGN.sum(axis=0) == 0).all(), "every column must be balanced"
+# The fold-over (runs 13–24: every sign of runs 1–12 reversed). PB12 with its fold-over
+# is a resolution-IV design: main effects are then free of two-factor interactions.
+FULL = np.vstack([DESIGN, -DESIGN])
+RUNS = tuple(range(1, 25))
 
 # Table 1 of the paper (shared/reference-data/unac2012_table1.csv) at the diagnostic points.
 PAPER_PHI = {0.173: 0.8425, 0.447: 0.7540, 1.0: 0.7354}
@@ -92,7 +96,7 @@ def base_model() -> granjam.Model:
 
 def run_model(run: int) -> granjam.Model:
     """The model of run ``run`` (1-based)."""
-    levels = DESIGN[run - 1]
+    levels = FULL[run - 1]
     changes = {}
     for j, (name, (field, low, high)) in enumerate(FACTORS.items()):
         changes[field] = high if levels[j] > 0 else low
@@ -101,11 +105,11 @@ def run_model(run: int) -> granjam.Model:
 
 def design_table() -> pd.DataFrame:
     rows = []
-    for run in range(1, 13):
+    for run in RUNS:
         m = run_model(run)
         row = {"run": run}
         for j, c in enumerate(COLUMNS):
-            row[c + "_level"] = int(DESIGN[run - 1, j])
+            row[c + "_level"] = int(FULL[run - 1, j])
         for name, (field, _, _) in FACTORS.items():
             row[name] = getattr(m, field)
         row["model_key"] = m.key
@@ -227,7 +231,7 @@ def observables() -> list[tuple[str, float, str, float | None]]:
 
 def load_units() -> dict[tuple[int, float], pd.DataFrame]:
     units = {}
-    for run in range(1, 13):
+    for run in RUNS:
         for g in GAMMAS:
             f = OUT / f"{unit_name(run, g)}.csv"
             if f.exists():
@@ -239,7 +243,7 @@ def run_means(units, block_phi: int, block_s: int) -> pd.DataFrame:
     rows = []
     for name, g, col, d in observables():
         block = block_s if d is not None else block_phi
-        for run in range(1, 13):
+        for run in RUNS:
             t = units.get((run, g))
             if t is None or col not in t:
                 continue
@@ -256,34 +260,51 @@ def run_means(units, block_phi: int, block_s: int) -> pd.DataFrame:
 
 
 def effects(means: pd.DataFrame) -> pd.DataFrame:
+    """Every column's effect on every observable: from the 12 PB runs (``design`` "PB12")
+    and, where the fold-over is complete, from all 24 runs ("PB12+foldover", with
+    ``alias``: half the difference of the two halves' effects, the two-factor
+    interactions aliased with the column in the PB12 design)."""
     from scipy import stats as sst
 
     rows = []
     for obs, g in means.groupby("observable", sort=False):
         g = g.set_index("run").sort_index()
-        if len(g) < 12:
-            continue
-        y, e = g["mean"].to_numpy(), g["sem"].to_numpy()
+        sets = []
+        if all(r in g.index for r in range(1, 13)):
+            sets.append(("PB12", list(range(1, 13))))
+        if all(r in g.index for r in range(1, 25)):
+            sets.append(("PB12+foldover", list(range(1, 25))))
         is_phi = obs.startswith("phi")
         # For φ the discharge-only column is a dummy too: the chains do not use it.
         noise_cols = [c for c in COLUMNS if c in DUMMIES or (is_phi and c in DISCHARGE_ONLY)]
-        eff = {c: float(DESIGN[:, j] @ y / 6) for j, c in enumerate(COLUMNS)}
-        err_prop = float(np.sqrt(np.sum(e**2)) / 6)
-        err_dummy = float(np.sqrt(np.mean([eff[c] ** 2 for c in noise_cols])))
-        dof = len(noise_cols)
-        t_crit = float(sst.t.ppf(0.975, dof))
-        for c in COLUMNS:
-            z_p, z_d = eff[c] / err_prop, eff[c] / err_dummy
-            sig = abs(z_p) > 2 and abs(z_d) > t_crit
-            rows.append({
-                "observable": obs, "column": c, "kind": "dummy" if c in noise_cols else "factor",
-                "effect": eff[c], "err_propagated": err_prop, "err_dummy": err_dummy, "dummy_dof": dof,
-                "z_propagated": z_p, "z_dummy": z_d, "t_crit_dummy": t_crit,
-                "significant": bool(sig and c not in noise_cols),
-                "grand_mean": float(y.mean()),
-                "mean_low": float(y[DESIGN[:, COLUMNS.index(c)] < 0].mean()),
-                "mean_high": float(y[DESIGN[:, COLUMNS.index(c)] > 0].mean()),
-            })
+        for design, runs in sets:
+            X = FULL[np.array(runs) - 1]
+            y, e = g.loc[runs, "mean"].to_numpy(), g.loc[runs, "sem"].to_numpy()
+            half = len(runs) / 2
+            eff = {c: float(X[:, j] @ y / half) for j, c in enumerate(COLUMNS)}
+            err_prop = float(np.sqrt(np.sum(e**2)) / half)
+            err_dummy = float(np.sqrt(np.mean([eff[c] ** 2 for c in noise_cols])))
+            dof = len(noise_cols)
+            t_crit = float(sst.t.ppf(0.975, dof))
+            alias = {}
+            if design == "PB12+foldover":
+                yp, yf = y[:12], y[12:]
+                for j, c in enumerate(COLUMNS):
+                    alias[c] = float((FULL[:12, j] @ yp / 6 - FULL[12:, j] @ yf / 6) / 2)
+            for j, c in enumerate(COLUMNS):
+                z_p, z_d = eff[c] / err_prop, eff[c] / err_dummy
+                sig = abs(z_p) > 2 and abs(z_d) > t_crit
+                rows.append({
+                    "design": design, "observable": obs, "column": c,
+                    "kind": "dummy" if c in noise_cols else "factor",
+                    "effect": eff[c], "err_propagated": err_prop, "err_dummy": err_dummy, "dummy_dof": dof,
+                    "z_propagated": z_p, "z_dummy": z_d, "t_crit_dummy": t_crit,
+                    "significant": bool(sig and c not in noise_cols),
+                    "alias_2fi": alias.get(c, float("nan")),
+                    "grand_mean": float(y.mean()),
+                    "mean_low": float(y[X[:, j] < 0].mean()),
+                    "mean_high": float(y[X[:, j] > 0].mean()),
+                })
     return pd.DataFrame(rows)
 
 
@@ -308,24 +329,27 @@ def cmd_report(args: argparse.Namespace) -> None:
     obs_names = list(dict.fromkeys(means["observable"]))
     print("| run | " + " | ".join(obs_names) + " |")
     print("|---|" + "---|" * len(obs_names))
-    for run in range(1, 13):
+    have = sorted(set(means["run"]))
+    for run in have:
         cells = []
         for o in obs_names:
             r = means[(means["observable"] == o) & (means["run"] == run)]
             cells.append("" if r.empty else f"{r['mean'].iloc[0]:.4g} ± {r['sem'].iloc[0]:.2g}")
         print(f"| {run} | " + " | ".join(cells) + " |")
 
-    if len(eff):
-        print("\n## Effects: mean(high) − mean(low) ± propagated error [dummy error]; ** significant\n")
-        obs_done = list(dict.fromkeys(eff["observable"]))
+    for design in ([] if eff.empty else list(dict.fromkeys(eff["design"]))):
+        e_d = eff[eff["design"] == design]
+        print(f"\n## Effects ({design}): mean(high) − mean(low) ± propagated error [dummy error]; ** significant\n")
+        obs_done = list(dict.fromkeys(e_d["observable"]))
         print("| column | " + " | ".join(obs_done) + " |")
         print("|---|" + "---|" * len(obs_done))
         for c in COLUMNS:
             cells = []
             for o in obs_done:
-                r = eff[(eff["observable"] == o) & (eff["column"] == c)].iloc[0]
+                r = e_d[(e_d["observable"] == o) & (e_d["column"] == c)].iloc[0]
                 mark = " **" if r["significant"] else (" (d)" if r["kind"] == "dummy" else "")
-                cells.append(f"{_fmt(r['effect'], r['err_propagated'])} [{r['err_dummy']:.2g}]{mark}")
+                extra = f" {{2fi {r['alias_2fi']:+.2g}}}" if np.isfinite(r["alias_2fi"]) else ""
+                cells.append(f"{_fmt(r['effect'], r['err_propagated'])} [{r['err_dummy']:.2g}]{mark}{extra}")
             print(f"| {c} | " + " | ".join(cells) + " |")
 
     # Against Table 1: φ − paper under both definitions, ⟨s⟩ / paper.
@@ -334,7 +358,7 @@ def cmd_report(args: argparse.Namespace) -> None:
     print("| run | " + " | ".join(heads) + " |")
     print("|---|" + "---|" * len(heads))
     get = lambda o, run: means[(means["observable"] == o) & (means["run"] == run)]["mean"]
-    for run in range(1, 13):
+    for run in have:
         cells = []
         for g, ref in PAPER_PHI.items():
             b, c = get(f"phi_bulk@{g:g}", run), get(f"phi_column@{g:g}", run)
@@ -350,7 +374,7 @@ def cmd_report(args: argparse.Namespace) -> None:
         ratios = {}
         for b in (1, 5, 10, 20, 40):
             r = []
-            for run in range(1, 13):
+            for run in RUNS:
                 t = units.get((run, g))
                 if t is None or col not in t:
                     continue
@@ -366,7 +390,7 @@ def cmd_report(args: argparse.Namespace) -> None:
     print("\n## Drift: φ_bulk (2nd half − 1st half of production) / its error, per run\n")
     for g in sorted(GAMMAS):
         cells = []
-        for run in range(1, 13):
+        for run in RUNS:
             f = OUT / f"{unit_name(run, g)}_series.csv"
             if not f.exists():
                 cells.append("")
