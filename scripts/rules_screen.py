@@ -256,6 +256,15 @@ def run_means(units, block_phi: int, block_s: int) -> pd.DataFrame:
             if d is not None:  # ln⟨s⟩: multiplicative effects, error by the delta method
                 rows.append({"observable": f"ln_s@{g:g},D{d:g}", "gamma": g, "D": d, "run": run,
                              "mean": math.log(mean), "sem": sem / mean, "n": len(t), "block": block})
+    # The transition's drop, φ(0.387) − φ(0.447) (independent chains: errors in quadrature).
+    by = {(r["observable"], r["run"]): r for r in rows}
+    for kind in ("phi_bulk", "phi_column"):
+        for run in RUNS:
+            a, b = by.get((f"{kind}@0.387", run)), by.get((f"{kind}@0.447", run))
+            if a and b:
+                rows.append({"observable": f"{kind}_drop", "gamma": float("nan"), "D": None, "run": run,
+                             "mean": a["mean"] - b["mean"], "sem": math.hypot(a["sem"], b["sem"]),
+                             "n": min(a["n"], b["n"]), "block": block_phi})
     return pd.DataFrame(rows)
 
 
