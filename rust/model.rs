@@ -180,15 +180,7 @@ impl Model {
         if let Some(d) = self.discharge_delta {
             check_step("discharge_delta", d)?;
         }
-        if !(0.0..=0.5).contains(&self.scale_from) {
-            return Err(Error::InvalidParameter(format!("scale_from must be in [0, 0.5], got {}", self.scale_from)));
-        }
-        if self.mc_loops > MAX_MC_LOOPS {
-            return Err(Error::InvalidParameter(format!(
-                "mc_loops must be in [0, {MAX_MC_LOOPS}], got {}",
-                self.mc_loops
-            )));
-        }
+        check_tap_rules(self.scale_from, self.mc_loops)?;
         if self.kernel == Kernel::Fast && self.move_order == MoveOrder::RandomPick {
             return Err(Error::InvalidParameter(
                 "kernel='fast' needs move_order='sweeps' (its lazy falls rely on every falling disk moving delta per \
@@ -240,6 +232,19 @@ impl Model {
         params.check()?;
         Ok(params)
     }
+}
+
+/// Checks the tap's rules: the expansion origin in `[0, 0.5]` and at most
+/// [`MAX_MC_LOOPS`] Monte Carlo loops (shared by [`Model::check`] and
+/// [`TapParams::check`]).
+pub fn check_tap_rules(scale_from: f64, mc_loops: u32) -> Result<()> {
+    if !(0.0..=0.5).contains(&scale_from) {
+        return Err(Error::InvalidParameter(format!("scale_from must be in [0, 0.5], got {scale_from}")));
+    }
+    if mc_loops > MAX_MC_LOOPS {
+        return Err(Error::InvalidParameter(format!("mc_loops must be in [0, {MAX_MC_LOOPS}], got {mc_loops}")));
+    }
+    Ok(())
 }
 
 /// A step must be finite and at least [`ZERO_MOVE`] (`docs/limits.md`: a shorter move is

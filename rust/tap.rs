@@ -6,7 +6,7 @@ use crate::grid::CellGrid;
 use crate::interrupt::{Interrupt, Poller};
 use crate::kernel::{DepositParams, DepositStats, deposit};
 use crate::math::{Point, Vector};
-use crate::model::{MAX_MC_LOOPS, McOrder, McStep};
+use crate::model::{McOrder, McStep, check_tap_rules};
 use crate::packing::Packing;
 use crate::rng::Rng;
 use crate::support::Support;
@@ -51,15 +51,7 @@ impl TapParams {
         if !self.amplitude.is_finite() || self.amplitude <= 1.0 {
             return Err(Error::InvalidParameter(format!("amplitude A must be > 1, got {}", self.amplitude)));
         }
-        if !(0.0..=0.5).contains(&self.scale_from) {
-            return Err(Error::InvalidParameter(format!("scale_from must be in [0, 0.5], got {}", self.scale_from)));
-        }
-        if self.mc_loops > MAX_MC_LOOPS {
-            return Err(Error::InvalidParameter(format!(
-                "mc_loops must be in [0, {MAX_MC_LOOPS}], got {}",
-                self.mc_loops
-            )));
-        }
+        check_tap_rules(self.scale_from, self.mc_loops)?;
         DepositParams::new(self.deposit.delta).map(|_| ())
     }
 }

@@ -37,6 +37,11 @@ pub(super) fn indices<'py>(py: Python<'py>, v: &[u32]) -> Bound<'py, PyArray1<i6
 /// The arrays and width of a packing, as Python passes them: `(positions, supports, width)`.
 type PackingArgs<'py> = (PyReadonlyArray2<'py, f64>, PyReadonlyArray2<'py, i64>, f64);
 
+/// The width, centres and supports of a packing handed in as [`PackingArgs`].
+fn packing_parts(packing: &PackingArgs<'_>) -> PyResult<(f64, Vec<crate::Point>, Vec<[crate::Support; 2]>)> {
+    Ok((packing.2, points_from(&packing.0)?, supports_from(&packing.1)?))
+}
+
 /// Opens a gap `opening = (aperture, center)` under a deposited packing and lets it flow
 /// under `model` (at its discharge step) until every remaining disk is stable; the disks
 /// `remove` are taken out first.
@@ -50,9 +55,7 @@ pub(super) fn discharge<'py>(
     seed: u64,
     remove: Vec<u32>,
 ) -> PyResult<DischargeArrays<'py>> {
-    let (positions, supports, width) = packing;
-    let points = points_from(&positions)?;
-    let supports = supports_from(&supports)?;
+    let (width, points, supports) = packing_parts(&packing)?;
     let params = model_from(model)?.discharge_params().map_err(to_py)?;
     let opening = Opening { aperture: opening.0, center: opening.1 };
     let r = detach_interruptible(py, |interrupt| {
@@ -137,9 +140,7 @@ pub(super) fn discharge_frames<'py>(
     seed: u64,
     every: u64,
 ) -> PyResult<FrameArrays<'py>> {
-    let (positions, supports, width) = packing;
-    let points = points_from(&positions)?;
-    let supports = supports_from(&supports)?;
+    let (width, points, supports) = packing_parts(&packing)?;
     let params = model_from(model)?.discharge_params().map_err(to_py)?;
     let opening = Opening { aperture: opening.0, center: opening.1 };
     let (r, frames) = detach_interruptible(py, |interrupt| {
