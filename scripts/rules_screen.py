@@ -7,7 +7,9 @@ Usage:
 
 A two-level Plackett–Burman design of 12 runs (``DESIGN``) over seven rule factors
 (``FACTORS``); the four unused columns of the 12-run matrix (``d1``–``d4``) are dummy
-factors whose "effects" estimate the noise. Every run is measured at the diagnostic
+factors whose "effects" estimate the noise. Runs 13–24 are its fold-over (every sign
+reversed; ``python scripts/rules_screen.py run --runs 13 ... 24 --gammas 0.387 0.447``):
+with them the main effects are free of two-factor interactions. Every run is measured at the diagnostic
 points of issue 10: φ at Γ = 0.173, 0.387, 0.447 and 1.0, and ⟨s⟩ at D = 2.0 and 2.75 for
 Γ = 0.447 and 1.0 (the paper's box: N = 1500, W = 24.78, δ = 0.0062 for taps, fast
 kernel). One tapping chain per (run, Γ); a packing is saved every ``save_every``
@@ -326,7 +328,7 @@ def _fmt(v: float, err: float) -> str:
 
 def cmd_report(args: argparse.Namespace) -> None:
     units = load_units()
-    print(f"{len(units)} of {12 * len(GAMMAS)} units done")
+    print(f"{len(units)} units done (the design: 12 runs at {len(GAMMAS)} Γ, and the fold-over runs 13–24 at Γ = 0.387 and 0.447)")
     means = run_means(units, args.block_phi, args.block_s)
     _write_atomic(OUT / "run_means.csv", means.to_csv(index=False, float_format="%.6g"))
     eff = effects(means)
