@@ -29,6 +29,7 @@ of the saved packings taken as independent, and the page says so.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import re
 import sys
@@ -186,6 +187,63 @@ def study_phi() -> str:
 @table
 def study_s() -> str:
     return _study_s("study")
+
+
+def _paper_run() -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, int]:
+    """The full-protocol study (docs/data/paper_natural): its packings, discharges, the
+    paper's Table 1 merged into the report's ⟨s⟩, and the block (ten per chain)."""
+    folder = DATA / "paper_natural"
+    packings = pd.read_parquet(folder / "packings_summary.parquet")
+    discharges = pd.read_parquet(folder / "discharges.parquet")
+    avalanches = pd.read_csv(folder / "avalanches.csv")
+    spec = json.loads((folder / "study.json").read_text())["spec"]
+    block = max(1, spec["production_taps"] // spec["save_every"] // 10)
+    return packings, discharges, avalanches, block
+
+
+@table
+def paper_natural_phi() -> str:
+    """φ and arches of the full protocol, block errors over the saved packings."""
+    packings, _, avalanches, block = _paper_run()
+    phi = read("paper_natural/phi.csv")
+    paper = avalanches.groupby("gamma")["phi_paper"].first()
+    rows = []
+    for g, grp in packings.groupby("gamma"):
+        r = phi[np.isclose(phi["gamma"], g)].iloc[0]
+        assert len(grp) == r["packings"]
+        pp = paper.get(g, float("nan"))
+        sem = block_sem(grp, "phi", block)
+        rows.append(
+            [
+                gam(g),
+                pm2(r["phi"], sem),
+                "–" if pp != pp else f"{pp:.4f}",
+                "–" if pp != pp else signed(r["phi"] - pp, 4),
+                pm(r["arches_per_particle"], block_sem(grp, "arches_per_particle", block), 4),
+                pm(r["mean_arch_size"], block_sem(grp, "mean_arch_size", block), 3),
+            ]
+        )
+    return markdown(["Γ", "φ granjam", "φ paper", "granjam − paper", "arches per particle", "mean arch size"], rows)
+
+
+@table
+def paper_natural_s() -> str:
+    """⟨s⟩ of the full protocol with block errors, the paper's value and the z-score."""
+    _, discharges, avalanches, block = _paper_run()
+    ds = sorted(avalanches["D"].unique())
+    rows = []
+    for g, grp in avalanches.sort_values("gamma").groupby("gamma"):
+        cells = [gam(g)]
+        for d in ds:
+            r = grp[np.isclose(grp["D"], d)].iloc[0]
+            mine = discharges[np.isclose(discharges["gamma"], g) & np.isclose(discharges["D"], d)]
+            assert len(mine) == r["discharges"] and np.isclose(mine["s"].mean(), r["s_mean"]), (g, d)
+            sem = block_sem(mine, "s", block)
+            sp = r["s_paper"]
+            z = (r["s_mean"] - sp) / sem
+            cells.append(f"{pm(r['s_mean'], sem, 1)} ({sp:g}; z = {minus(f'{z:.0f}')})")
+        rows.append(cells)
+    return markdown(["Γ", *[f"⟨s⟩ D = {d:g} (paper; z)" for d in ds]], rows)
 
 
 @table

@@ -100,7 +100,7 @@ def run_model(run: int) -> granjam.Model:
     """The model of run ``run`` (1-based)."""
     levels = FULL[run - 1]
     changes = {}
-    for j, (name, (field, low, high)) in enumerate(FACTORS.items()):
+    for j, (_name, (field, low, high)) in enumerate(FACTORS.items()):
         changes[field] = high if levels[j] > 0 else low
     return base_model().replace(**changes)
 
@@ -123,7 +123,7 @@ def phi_column(packing: granjam.Packing) -> float:
     """Whole-column packing fraction: N π/4 over W × (mean height of the int(W) highest
     centres + 0.5)."""
     y = packing.positions[:, 1]
-    top = float(np.mean(np.sort(y)[-int(packing.width):])) + 0.5
+    top = float(np.mean(np.sort(y)[-int(packing.width) :])) + 0.5
     return len(packing) * math.pi / 4 / (packing.width * top)
 
 
@@ -149,19 +149,31 @@ def run_unit(run: int, gamma: float, protocol: dict) -> dict:
     seed, dseed = seeds(run, gamma)
     c0, w0 = time.process_time(), time.perf_counter()
     ens = granjam.steady_state(
-        gamma, n=N, width=WIDTH, equilibration_taps=protocol["equilibration_taps"],
-        production_taps=protocol["production_taps"], save_every=protocol["save_every"],
-        replicas=1, seed=seed, model=model, threads=1,
+        gamma,
+        n=N,
+        width=WIDTH,
+        equilibration_taps=protocol["equilibration_taps"],
+        production_taps=protocol["production_taps"],
+        save_every=protocol["save_every"],
+        replicas=1,
+        seed=seed,
+        model=model,
+        threads=1,
     )
     cpu_taps, wall_taps = time.process_time() - c0, time.perf_counter() - w0
     saved = ens.saved.merge(ens.series, on=["replica", "tap"], how="left")
-    table = pd.DataFrame({
-        "run": run, "gamma": gamma, "replica": saved["replica"], "tap": saved["tap"],
-        "phi_bulk": saved["phi"].to_numpy(),
-        "phi_column": [phi_column(p) for p in ens.packings],
-        "arches_per_particle": saved["arches_per_particle"].to_numpy(),
-        "mean_arch_size": saved["mean_arch_size"].to_numpy(),
-    })
+    table = pd.DataFrame(
+        {
+            "run": run,
+            "gamma": gamma,
+            "replica": saved["replica"],
+            "tap": saved["tap"],
+            "phi_bulk": saved["phi"].to_numpy(),
+            "phi_column": [phi_column(p) for p in ens.packings],
+            "arches_per_particle": saved["arches_per_particle"].to_numpy(),
+            "mean_arch_size": saved["mean_arch_size"].to_numpy(),
+        }
+    )
     cpu_dis = wall_dis = 0.0
     discharges = 0
     if gamma in DISCHARGE_GAMMAS:
@@ -178,11 +190,20 @@ def run_unit(run: int, gamma: float, protocol: dict) -> dict:
             table[f"span_{tag}"] = g["span"].to_numpy()
     series = ens.series[["tap", "phase", "phi", "arches_per_particle", "mean_arch_size", "moves"]]
     meta = {
-        "run": run, "gamma": gamma, "model": model.to_dict(), "model_key": model.key,
-        "protocol": protocol, "seed": seed, "discharge_seed": dseed, "apertures": list(APERTURES),
-        "packings": len(ens.packings), "discharges": discharges,
-        "cpu_seconds_tapping": cpu_taps, "wall_seconds_tapping": wall_taps,
-        "cpu_seconds_discharging": cpu_dis, "wall_seconds_discharging": wall_dis,
+        "run": run,
+        "gamma": gamma,
+        "model": model.to_dict(),
+        "model_key": model.key,
+        "protocol": protocol,
+        "seed": seed,
+        "discharge_seed": dseed,
+        "apertures": list(APERTURES),
+        "packings": len(ens.packings),
+        "discharges": discharges,
+        "cpu_seconds_tapping": cpu_taps,
+        "wall_seconds_tapping": wall_taps,
+        "cpu_seconds_discharging": cpu_dis,
+        "wall_seconds_discharging": wall_dis,
         "granjam_version": getattr(granjam, "__version__", None),
     }
     name = unit_name(run, gamma)
@@ -195,8 +216,13 @@ def run_unit(run: int, gamma: float, protocol: dict) -> dict:
 def cmd_run(args: argparse.Namespace) -> None:
     OUT.mkdir(parents=True, exist_ok=True)
     _write_atomic(OUT / "design.csv", design_table().to_csv(index=False))
-    protocol = {"n": N, "width": WIDTH, "equilibration_taps": args.equilibration,
-                "production_taps": args.production, "save_every": args.save_every}
+    protocol = {
+        "n": N,
+        "width": WIDTH,
+        "equilibration_taps": args.equilibration,
+        "production_taps": args.production,
+        "save_every": args.save_every,
+    }
     gammas = [g for g in GAMMAS if args.gammas is None or g in args.gammas]
     runs = args.runs or list(range(1, 13))
     t_start = time.perf_counter()
@@ -212,7 +238,8 @@ def cmd_run(args: argparse.Namespace) -> None:
             elapsed = time.perf_counter() - t_start
             print(
                 f"{name}: taps {meta['cpu_seconds_tapping']:.0f} cpu-s, discharges {meta['cpu_seconds_discharging']:.0f} "
-                f"cpu-s; elapsed {elapsed / 60:.1f} min", flush=True,
+                f"cpu-s; elapsed {elapsed / 60:.1f} min",
+                flush=True,
             )
 
 
@@ -251,22 +278,50 @@ def run_means(units, block_phi: int, block_s: int) -> pd.DataFrame:
                 continue
             mean = float(t[col].mean())
             sem = granjam.block_sem(t, col, block)
-            row = {"observable": name, "gamma": g, "D": d, "run": run, "mean": mean, "sem": sem, "n": len(t), "block": block}
+            row = {
+                "observable": name,
+                "gamma": g,
+                "D": d,
+                "run": run,
+                "mean": mean,
+                "sem": sem,
+                "n": len(t),
+                "block": block,
+            }
             if d is not None:
                 row["jam_fraction"] = float(t[f"jammed_D{d:.2f}"].mean())
             rows.append(row)
             if d is not None:  # ln⟨s⟩: multiplicative effects, error by the delta method
-                rows.append({"observable": f"ln_s@{g:g},D{d:g}", "gamma": g, "D": d, "run": run,
-                             "mean": math.log(mean), "sem": sem / mean, "n": len(t), "block": block})
+                rows.append(
+                    {
+                        "observable": f"ln_s@{g:g},D{d:g}",
+                        "gamma": g,
+                        "D": d,
+                        "run": run,
+                        "mean": math.log(mean),
+                        "sem": sem / mean,
+                        "n": len(t),
+                        "block": block,
+                    }
+                )
     # The transition's drop, φ(0.387) − φ(0.447) (independent chains: errors in quadrature).
     by = {(r["observable"], r["run"]): r for r in rows}
     for kind in ("phi_bulk", "phi_column"):
         for run in RUNS:
             a, b = by.get((f"{kind}@0.387", run)), by.get((f"{kind}@0.447", run))
             if a and b:
-                rows.append({"observable": f"{kind}_drop", "gamma": float("nan"), "D": None, "run": run,
-                             "mean": a["mean"] - b["mean"], "sem": math.hypot(a["sem"], b["sem"]),
-                             "n": min(a["n"], b["n"]), "block": block_phi})
+                rows.append(
+                    {
+                        "observable": f"{kind}_drop",
+                        "gamma": float("nan"),
+                        "D": None,
+                        "run": run,
+                        "mean": a["mean"] - b["mean"],
+                        "sem": math.hypot(a["sem"], b["sem"]),
+                        "n": min(a["n"], b["n"]),
+                        "block": block_phi,
+                    }
+                )
     return pd.DataFrame(rows)
 
 
@@ -305,17 +360,26 @@ def effects(means: pd.DataFrame) -> pd.DataFrame:
             for j, c in enumerate(COLUMNS):
                 z_p, z_d = eff[c] / err_prop, eff[c] / err_dummy
                 sig = abs(z_p) > 2 and abs(z_d) > t_crit
-                rows.append({
-                    "design": design, "observable": obs, "column": c,
-                    "kind": "dummy" if c in noise_cols else "factor",
-                    "effect": eff[c], "err_propagated": err_prop, "err_dummy": err_dummy, "dummy_dof": dof,
-                    "z_propagated": z_p, "z_dummy": z_d, "t_crit_dummy": t_crit,
-                    "significant": bool(sig and c not in noise_cols),
-                    "alias_2fi": alias.get(c, float("nan")),
-                    "grand_mean": float(y.mean()),
-                    "mean_low": float(y[X[:, j] < 0].mean()),
-                    "mean_high": float(y[X[:, j] > 0].mean()),
-                })
+                rows.append(
+                    {
+                        "design": design,
+                        "observable": obs,
+                        "column": c,
+                        "kind": "dummy" if c in noise_cols else "factor",
+                        "effect": eff[c],
+                        "err_propagated": err_prop,
+                        "err_dummy": err_dummy,
+                        "dummy_dof": dof,
+                        "z_propagated": z_p,
+                        "z_dummy": z_d,
+                        "t_crit_dummy": t_crit,
+                        "significant": bool(sig and c not in noise_cols),
+                        "alias_2fi": alias.get(c, float("nan")),
+                        "grand_mean": float(y.mean()),
+                        "mean_low": float(y[X[:, j] < 0].mean()),
+                        "mean_high": float(y[X[:, j] > 0].mean()),
+                    }
+                )
     return pd.DataFrame(rows)
 
 
@@ -328,7 +392,9 @@ def _fmt(v: float, err: float) -> str:
 
 def cmd_report(args: argparse.Namespace) -> None:
     units = load_units()
-    print(f"{len(units)} units done (the design: 12 runs at {len(GAMMAS)} Γ, and the fold-over runs 13–24 at Γ = 0.387 and 0.447)")
+    print(
+        f"{len(units)} units done (the design: 12 runs at {len(GAMMAS)} Γ, and the fold-over runs 13–24 at Γ = 0.387 and 0.447)"
+    )
     means = run_means(units, args.block_phi, args.block_s)
     _write_atomic(OUT / "run_means.csv", means.to_csv(index=False, float_format="%.6g"))
     eff = effects(means)
@@ -348,7 +414,7 @@ def cmd_report(args: argparse.Namespace) -> None:
             cells.append("" if r.empty else f"{r['mean'].iloc[0]:.4g} ± {r['sem'].iloc[0]:.2g}")
         print(f"| {run} | " + " | ".join(cells) + " |")
 
-    for design in ([] if eff.empty else list(dict.fromkeys(eff["design"]))):
+    for design in [] if eff.empty else list(dict.fromkeys(eff["design"])):
         e_d = eff[eff["design"] == design]
         print(f"\n## Effects ({design}): mean(high) − mean(low) ± propagated error [dummy error]; ** significant\n")
         obs_done = list(dict.fromkeys(e_d["observable"]))
@@ -410,9 +476,13 @@ def cmd_report(args: argparse.Namespace) -> None:
             p = s[s["phase"] == "production"].reset_index(drop=True)
             h = len(p) // 2
             a, b = p["phi"].iloc[:h], p["phi"].iloc[h:]
-            bm = lambda v: np.array([v.iloc[i:i + 80].mean() for i in range(0, len(v) - 79, 80)])
+            bm = lambda v: np.array([v.iloc[i : i + 80].mean() for i in range(0, len(v) - 79, 80)])
             ea, eb = bm(a), bm(b)
-            err = math.sqrt(ea.var(ddof=1) / len(ea) + eb.var(ddof=1) / len(eb)) if min(len(ea), len(eb)) > 1 else float("nan")
+            err = (
+                math.sqrt(ea.var(ddof=1) / len(ea) + eb.var(ddof=1) / len(eb))
+                if min(len(ea), len(eb)) > 1
+                else float("nan")
+            )
             cells.append(f"{(b.mean() - a.mean()) / err:+.1f}")
         print(f"Γ = {g:g}: " + " ".join(cells))
 
@@ -423,13 +493,21 @@ def cmd_report(args: argparse.Namespace) -> None:
         cd = sum(m["cpu_seconds_discharging"] for m in metas)
         taps = sum(m["protocol"]["equilibration_taps"] + m["protocol"]["production_taps"] + 1 for m in metas)
         dis = sum(m["discharges"] for m in metas)
-        print(f"\n## Compute\n\n{len(metas)} units; {taps} taps in {ct:.0f} cpu-s ({ct / taps * 1000:.1f} ms per tap); "
-              f"{dis} discharges in {cd:.0f} cpu-s; total {(ct + cd) / 60:.1f} cpu-min")
+        print(
+            f"\n## Compute\n\n{len(metas)} units; {taps} taps in {ct:.0f} cpu-s ({ct / taps * 1000:.1f} ms per tap); "
+            f"{dis} discharges in {cd:.0f} cpu-s; total {(ct + cd) / 60:.1f} cpu-min"
+        )
         by_g = {}
         for m in metas:
             by_g.setdefault(m["gamma"], []).append(m)
         for g, ms in sorted(by_g.items()):
-            t = np.array([m["cpu_seconds_tapping"] / (m["protocol"]["equilibration_taps"] + m["protocol"]["production_taps"] + 1) for m in ms])
+            t = np.array(
+                [
+                    m["cpu_seconds_tapping"]
+                    / (m["protocol"]["equilibration_taps"] + m["protocol"]["production_taps"] + 1)
+                    for m in ms
+                ]
+            )
             line = f"Γ = {g:g}: {1000 * t.mean():.1f} ms per tap (runs {1000 * t.min():.1f}–{1000 * t.max():.1f})"
             if ms[0]["discharges"]:
                 dd = [(m["cpu_seconds_discharging"] / m["discharges"], m["model"]["discharge_delta"]) for m in ms]
