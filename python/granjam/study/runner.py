@@ -40,6 +40,7 @@ from ..progress import progress_bar, show_progress
 from ..tapping import chain_params, get_num_threads
 from .spec import StudySpec
 from .storage import (
+    SCHEMAS,
     StudyFileError,
     atomic_write,
     read_checkpoint,
@@ -194,13 +195,7 @@ def _packing_of(row, width: float) -> Packing:
 def _read_all(folder: Path, table: str, key: str, pattern: str = "*.parquet") -> pd.DataFrame:
     files = sorted((folder / table).glob(pattern))
     frames = [read_table(f, table, key) for f in files]
-    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(_columns(table)))
-
-
-def _columns(table: str):
-    from .storage import SCHEMAS
-
-    return SCHEMAS[table]
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(SCHEMAS[table]))
 
 
 def _packings_of(folder: Path, spec: StudySpec, gamma: float) -> pd.DataFrame:
