@@ -37,7 +37,7 @@ pub use initial::{random_initial, random_initial_interruptible};
 pub use interrupt::{Interrupt, NeverInterrupt, Poller};
 pub use kernel::{DepositParams, DepositStats, Rules, deposit};
 pub use math::{Point, Real, Vector};
-pub use model::{Kernel, McOrder, McStep, Model, MoveOrder, RollArc, SupportLoss};
+pub use model::{ExitRule, Kernel, McOrder, McStep, Model, MoveOrder, RollArc, SupportLoss};
 pub use packing::{MAX_DISKS, MAX_WIDTH, Packing};
 pub use rng::Rng;
 pub use support::Support;

@@ -126,6 +126,20 @@ rule_enum! {
     }
 }
 
+rule_enum! {
+    /// When a disk falling through the opening leaves the box (`docs/model.md`,
+    /// "Discharge").
+    ExitRule, "exit_rule" {
+        /// As its fall over the opening reaches the base level (centre at y = 0.5): it
+        /// is taken out at once, and the disks it held lose it.
+        AtBase = "at_base",
+        /// It falls on vertically through the opening, δ per move, an obstacle to the
+        /// disks around it but a support to none, and leaves once it is wholly below
+        /// the base (centre at y <= -0.5).
+        FallThrough = "fall_through",
+    }
+}
+
 /// Every rule and numerical choice of the dynamics.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
@@ -141,6 +155,8 @@ pub struct Model {
     pub support_loss: SupportLoss,
     /// What an arc δ of a roll measures.
     pub roll_arc: RollArc,
+    /// When a disk falling through the opening leaves the box.
+    pub exit_rule: ExitRule,
     /// Height the tap's expansion is measured from: `y -> scale_from + A (y - scale_from)`.
     pub scale_from: f64,
     /// Monte Carlo loops of a tap (the paper: "about 20").
@@ -165,6 +181,7 @@ impl Default for Model {
             move_order: MoveOrder::Sweeps,
             support_loss: SupportLoss::KeepOther,
             roll_arc: RollArc::Centre,
+            exit_rule: ExitRule::AtBase,
             scale_from: 0.0,
             mc_loops: 20,
             mc_order: McOrder::Index,
@@ -205,6 +222,7 @@ impl Model {
             move_order: self.move_order,
             support_loss: self.support_loss,
             roll_arc: self.roll_arc,
+            exit_rule: self.exit_rule,
         };
         Ok(params)
     }

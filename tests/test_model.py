@@ -36,6 +36,7 @@ FIELDS = {
     "move_order": (["sweeps"], [("lowest", ValueError), (None, TypeError)]),
     "support_loss": (["keep", "fall"], [("re-derive", ValueError), (0, TypeError)]),
     "roll_arc": (["centre", "contact"], [("center", ValueError), (2.0, TypeError)]),
+    "exit_rule": (["at_base", "fall_through"], [("through", ValueError), (1, TypeError)]),
     "scale_from": (
         [0.0, 0.5, 0.25, 0],
         [(0.6, ValueError), (-0.1, ValueError), (math.nan, ValueError), ("0", TypeError), (False, TypeError)],
@@ -122,6 +123,7 @@ MODELS = st.builds(
     kernel=st.sampled_from(["fast", "plain"]),
     support_loss=st.sampled_from(["keep", "fall"]),
     roll_arc=st.sampled_from(["centre", "contact"]),
+    exit_rule=st.sampled_from(["at_base", "fall_through"]),
     scale_from=st.floats(0.0, 0.5),
     mc_loops=st.integers(0, granjam.model.MAX_MC_LOOPS),
     mc_order=st.sampled_from(["index", "shuffled"]),
@@ -165,6 +167,8 @@ VARIANTS = [
     dict(mc_step="axes"),
     dict(roll_arc="contact", support_loss="fall", mc_step="axes", mc_order="shuffled"),
     dict(roll_arc="contact", move_order="random"),
+    dict(exit_rule="fall_through"),
+    dict(exit_rule="fall_through", move_order="random", support_loss="fall"),
 ]
 
 
@@ -197,7 +201,7 @@ def test_variants_change_the_dynamics():
     pos = granjam.random_initial(60, 7.0, seed=4)
     base = granjam.deposit(pos, 7.0, Model(delta=0.03, kernel="plain"), 1)
     tapped = granjam.tap(base, 0.7, model=Model(delta=0.03, kernel="plain"), seed=2)
-    for variant in VARIANTS[:4]:
+    for variant in VARIANTS[:4]:  # the tap rules
         other = granjam.tap(base, 0.7, model=Model(delta=0.03, kernel="plain", **variant), seed=2)
         assert other != tapped, variant
 
@@ -213,3 +217,64 @@ def test_contact_arc_rolls_twice_as_far_per_step():
         p.check_deposited()
         rolls[arc] = stats["rolls"]
     assert rolls["contact"] == pytest.approx(rolls["centre"] / 2, abs=2)
+
+
+# ---------------------------------------------------------------------------
+# exit_rule: when a disk falling through the opening leaves
+# ---------------------------------------------------------------------------
+
+
+def test_keys_recorded_before_exit_rule_existed_still_hold():
+    # The key of the defaults was fixed before exit_rule was a field (it is pinned in
+    # docs/data study records); a later field at its default is left out of it.
+    assert Model().key == "eb586a85d3c5a66f"
+    assert "exit_rule" not in Model().canonical() and "exit_rule" in Model().to_dict()
+    assert Model(exit_rule="fall_through").key != Model().key
+
+
+def one_disk_over_the_opening(exit_rule, delta=0.01):
+    p = granjam.Packing([[5.0, 0.5]], [[granjam.BASE, granjam.NONE]], 10.0)
+    return granjam.discharge(p, 2.0, model=Model(delta=delta, kernel="plain", exit_rule=exit_rule), seed=0)
+
+
+def test_a_disk_falling_through_takes_one_diameter_of_falls_to_leave():
+    # at_base: it leaves on its first move. fall_through: it falls a diameter, delta by
+    # delta, and leaves on the k-th move, the first that would take its centre from
+    # y = 0.5 to y <= -0.5: k = ceil(1 / delta) = 34 for delta = 0.03.
+    at_base = one_disk_over_the_opening("at_base", delta=0.03)
+    through = one_disk_over_the_opening("fall_through", delta=0.03)
+    assert at_base.avalanche_size == through.avalanche_size == 1
+    assert not at_base.jammed and not through.jammed
+    assert at_base.moves == 1
+    assert through.moves == math.ceil(1.0 / 0.03) == 34
+
+
+def test_a_disk_passing_through_is_an_obstacle_but_no_support():
+    # Disk 2 rests on disks 0 and 1, both on the base over the opening. They fall
+    # through; disk 2 falls after them, touching them but resting on neither (it would
+    # roll off sideways if it did), and leaves last. The reference agrees.
+    h = 0.5 + math.sqrt(1.0 - 0.55**2)
+    p = granjam.Packing(
+        [[4.45, 0.5], [5.55, 0.5], [5.0, h]], [[granjam.BASE, granjam.NONE]] * 2 + [[0, 1]], 10.0
+    )
+    model = Model(delta=0.02, kernel="plain", exit_rule="fall_through")
+    out = granjam.discharge(p, 2.0, model=model, seed=3)
+    ref = reference.discharge(p, 2.0, model=model, seed=3)
+    assert out.exited.tolist() == ref.exited.tolist()
+    assert sorted(out.exited[:2].tolist()) == [0, 1] and out.exited[2] == 2
+    # 49 falls each for disks 0 and 1 (ceil(1 / 0.02) = 50 moves each, the last one the
+    # exit), and disk 2 needs more than its 1 + h / 0.02 free-fall steps: it waits behind them.
+    assert out.moves > 2 * 50 + 50
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_fall_through_leaves_valid_packings_with_both_kernels(seed):
+    pos = granjam.random_initial(300, 12.0, seed=seed)
+    for kernel in ("plain", "fast"):
+        model = Model(delta=0.02, kernel=kernel, exit_rule="fall_through")
+        packing = granjam.tap(granjam.deposit(pos, 12.0, model, seed), 0.7, model=model, seed=seed)
+        for aperture in (1.5, 2.0, 3.0):
+            out = granjam.discharge(packing, aperture, model=model, seed=seed)
+            out.packing.check_deposited()  # every disk stable, no overlap, in the box
+            assert out.avalanche_size + len(out.packing) == len(packing)
+            assert out.packing.positions[:, 1].min() >= 0.5 - 1e-9

@@ -84,6 +84,11 @@ class Model:
     roll_arc : {"centre", "contact"}
         A roll's arc δ is measured on the centre's path (the centre turns by δ) or on
         the support's surface (it turns by 2δ).
+    exit_rule : {"at_base", "fall_through"}
+        When a disk falling through a discharge's opening leaves the box: as its
+        centre reaches the base level (taken out at once), or after falling on
+        vertically through the opening, an obstacle but a support to none, until it
+        is wholly below the base.
     scale_from : float
         Height the tap's expansion is measured from, in [0, 0.5]: 0 multiplies ``y``
         by ``A`` (the paper's words); 0.5 keeps the bottom layer on the base.
@@ -103,6 +108,7 @@ class Model:
     move_order: str = _DEFAULTS["move_order"]
     support_loss: str = _DEFAULTS["support_loss"]
     roll_arc: str = _DEFAULTS["roll_arc"]
+    exit_rule: str = _DEFAULTS["exit_rule"]
     scale_from: float = _DEFAULTS["scale_from"]
     mc_loops: int = _DEFAULTS["mc_loops"]
     mc_order: str = _DEFAULTS["mc_order"]
@@ -177,9 +183,20 @@ class Model:
             raise ValueError(f"unknown model field(s) {sorted(map(str, unknown))}; the fields are {_field_names()}")
         return cls(**data)
 
+    def canonical(self) -> dict[str, Any]:
+        """The fields that identify the model: :meth:`to_dict` less the fields added
+        after the key scheme was fixed (:data:`LATER_FIELDS`) while they hold their
+        defaults, so that a model, and a study recorded with it, keeps its key."""
+        out = self.to_dict()
+        for name in LATER_FIELDS:
+            if out[name] == _DEFAULT_VALUES[name]:
+                del out[name]
+        return out
+
     def to_json(self) -> str:
-        """Canonical JSON (sorted keys, no spaces): equal models give equal text."""
-        return json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+        """Canonical JSON of :meth:`canonical` (sorted keys, no spaces): equal models
+        give equal text."""
+        return json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
 
     @classmethod
     def from_json(cls, text: str) -> Model:
@@ -228,6 +245,10 @@ def _field_names() -> tuple[str, ...]:
 
 
 _DEFAULT_VALUES = {f.name: f.default for f in dataclasses.fields(Model)}
+
+LATER_FIELDS: tuple[str, ...] = ("exit_rule",)
+"""Fields added after the model's key scheme was fixed (December 2026): left out of
+:meth:`Model.canonical` at their defaults, so keys recorded before they existed hold."""
 
 PRESETS: dict[str, Model] = {
     "natural": Model(),

@@ -15,9 +15,20 @@ use crate::support::Support;
 /// again. A disk already in contact (or overlapping by round-off) from above is hit
 /// at travel 0.
 pub fn fall_to_contact(p: Point, max_travel: f64, candidates: impl IntoIterator<Item = (u32, Point)>) -> Option<Hit> {
+    fall_to_contact_over(p, max_travel, true, candidates)
+}
+
+/// [`fall_to_contact`], with or without the base under the disk (`base = false` over
+/// the opening of a discharge whose disks fall through it).
+pub fn fall_to_contact_over(
+    p: Point,
+    max_travel: f64,
+    base: bool,
+    candidates: impl IntoIterator<Item = (u32, Point)>,
+) -> Option<Hit> {
     let mut best = None;
     let to_base = (p.y - 0.5).max(0.0);
-    if to_base <= max_travel {
+    if base && to_base <= max_travel {
         best = Hit::earliest(best, Hit { travel: to_base, obstacle: Support::Base });
     }
     for (j, q) in candidates {

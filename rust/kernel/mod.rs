@@ -32,7 +32,7 @@ use crate::geometry::ZERO_MOVE;
 use crate::grid::CellGrid;
 use crate::interrupt::{Interrupt, Poller};
 use crate::math::Point;
-use crate::model::{Kernel, MoveOrder, RollArc, SupportLoss};
+use crate::model::{ExitRule, Kernel, MoveOrder, RollArc, SupportLoss};
 use crate::packing::Packing;
 use crate::rng::Rng;
 use crate::support::Support;
@@ -47,11 +47,18 @@ pub struct Rules {
     pub support_loss: SupportLoss,
     /// What an arc δ of a roll measures.
     pub roll_arc: RollArc,
+    /// When a disk falling through the opening leaves the box.
+    pub exit_rule: ExitRule,
 }
 
 impl Default for Rules {
     fn default() -> Rules {
-        Rules { move_order: MoveOrder::Sweeps, support_loss: SupportLoss::KeepOther, roll_arc: RollArc::Centre }
+        Rules {
+            move_order: MoveOrder::Sweeps,
+            support_loss: SupportLoss::KeepOther,
+            roll_arc: RollArc::Centre,
+            exit_rule: ExitRule::AtBase,
+        }
     }
 }
 

@@ -4,9 +4,9 @@
 use super::Deposition;
 use super::fast::FreeFall;
 use crate::error::{Error, Result};
-use crate::geometry::{Roll, ZERO_MOVE, fall_to_contact, roll_to_contact};
+use crate::geometry::{Roll, ZERO_MOVE, fall_to_contact_over, roll_to_contact};
 use crate::math::Point;
-use crate::model::SupportLoss;
+use crate::model::{ExitRule, SupportLoss};
 use crate::rng::Rng;
 use crate::support::Support;
 
@@ -41,6 +41,9 @@ impl Deposition<'_> {
     pub(super) fn fall(&mut self, i: usize) {
         let p = self.packing.positions[i];
         let delta = self.delta;
+        // Under `exit_rule = "fall_through"` there is no base over the opening: the
+        // disk falls on through it.
+        let through = self.rules.exit_rule == ExitRule::FallThrough && self.over_opening(p.x);
         let positions = &self.packing.positions;
         let free_fall = &self.free_fall;
         let mut candidates = std::mem::take(&mut self.candidates);
@@ -50,9 +53,14 @@ impl Deposition<'_> {
                 candidates.push((k, positions[k as usize]));
             }
         });
-        let hit = fall_to_contact(p, delta, candidates.iter().copied());
+        let hit = fall_to_contact_over(p, delta, !through, candidates.iter().copied());
         self.candidates = candidates;
         match hit {
+            None if through && p.y - delta <= -0.5 => {
+                // Wholly below the base: it has left the box.
+                self.stats.falls += 1;
+                self.exit(i);
+            }
             None => {
                 self.stats.falls += 1;
                 self.moved_in_lockstep = true;
@@ -77,7 +85,11 @@ impl Deposition<'_> {
                 } else {
                     self.stats.zero_moves += 1;
                 }
-                self.set_supports(i, hit.obstacle, Support::None);
+                // A disk passing through the opening supports nothing: the disk that met
+                // it stays in contact and falls on behind it.
+                if !self.is_passing_through(hit.obstacle) {
+                    self.set_supports(i, hit.obstacle, Support::None);
+                }
             }
         }
     }
@@ -141,7 +153,11 @@ impl Deposition<'_> {
                 } else {
                     self.stats.zero_moves += 1;
                 }
-                self.second_contact(i, j, dir, hit.obstacle);
+                // A disk passing through the opening only blocks the roll, which goes on
+                // once it has moved away.
+                if !self.is_passing_through(hit.obstacle) {
+                    self.second_contact(i, j, dir, hit.obstacle);
+                }
             }
         }
     }
@@ -188,6 +204,18 @@ impl Deposition<'_> {
 
     pub(super) fn over_opening(&self, x: f64) -> bool {
         self.opening.is_some_and(|(lo, hi)| x >= lo && x <= hi)
+    }
+
+    /// True when `s` is a disk falling through the opening (`exit_rule =
+    /// "fall_through"`): its centre over the opening and below the base level.
+    pub(super) fn is_passing_through(&self, s: Support) -> bool {
+        match s {
+            Support::Disk(k) if self.rules.exit_rule == ExitRule::FallThrough => {
+                let q = self.packing.positions[k as usize];
+                q.y < 0.5 && self.over_opening(q.x)
+            }
+            _ => false,
+        }
     }
 
     /// Disk `i` leaves the box through the opening: the disks it supported lose it.

@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
 use super::errors::to_py;
-use crate::model::{Kernel, MAX_MC_LOOPS, McOrder, McStep, Model, MoveOrder, RollArc, SupportLoss};
+use crate::model::{ExitRule, Kernel, MAX_MC_LOOPS, McOrder, McStep, Model, MoveOrder, RollArc, SupportLoss};
 
 /// The fields of a model, in the order `granjam.Model` lists them.
 const FIELDS: &[&str] = &[
@@ -18,6 +18,7 @@ const FIELDS: &[&str] = &[
     "move_order",
     "support_loss",
     "roll_arc",
+    "exit_rule",
     "scale_from",
     "mc_loops",
     "mc_order",
@@ -63,6 +64,7 @@ pub fn model_from(dict: &Bound<'_, PyDict>) -> PyResult<Model> {
         move_order: MoveOrder::parse(&name(dict, "move_order")?).map_err(to_py)?,
         support_loss: SupportLoss::parse(&name(dict, "support_loss")?).map_err(to_py)?,
         roll_arc: RollArc::parse(&name(dict, "roll_arc")?).map_err(to_py)?,
+        exit_rule: ExitRule::parse(&name(dict, "exit_rule")?).map_err(to_py)?,
         scale_from: real(dict, "scale_from")?,
         mc_loops: mc_loops as u32,
         mc_order: McOrder::parse(&name(dict, "mc_order")?).map_err(to_py)?,
@@ -81,6 +83,7 @@ pub fn model_to_dict<'py>(py: Python<'py>, model: &Model) -> PyResult<Bound<'py,
     dict.set_item("move_order", model.move_order.name())?;
     dict.set_item("support_loss", model.support_loss.name())?;
     dict.set_item("roll_arc", model.roll_arc.name())?;
+    dict.set_item("exit_rule", model.exit_rule.name())?;
     dict.set_item("scale_from", model.scale_from)?;
     dict.set_item("mc_loops", model.mc_loops)?;
     dict.set_item("mc_order", model.mc_order.name())?;
@@ -109,6 +112,7 @@ pub fn model_choices(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     add(MoveOrder::FIELD, MoveOrder::NAMES)?;
     add(SupportLoss::FIELD, SupportLoss::NAMES)?;
     add(RollArc::FIELD, RollArc::NAMES)?;
+    add(ExitRule::FIELD, ExitRule::NAMES)?;
     add(McOrder::FIELD, McOrder::NAMES)?;
     add(McStep::FIELD, McStep::NAMES)?;
     Ok(dict)

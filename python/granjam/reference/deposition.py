@@ -146,6 +146,7 @@ class _Deposition:
         self.roll_angle = roll_angle(delta, model.roll_arc)
         self.move_order = model.move_order
         self.support_loss = model.support_loss
+        self.exit_rule = model.exit_rule
         top = max([0.5] + [p[1] for p in positions])
         self.cap = move_cap(top, delta, max_moves_per_disk)
         # dependents[i]: the disks that have disk i as a support, in the order Rust
@@ -274,7 +275,14 @@ class _Deposition:
         the sole support; over the opening, the base is not there and the disk
         leaves the box."""
         px, py = self.positions[i]
-        hit = fall_to_contact((px, py), self.delta, self.others(i))
+        # Under exit_rule="fall_through" there is no base over the opening: the disk
+        # falls on through it, and leaves once wholly below the base.
+        through = self.exit_rule == "fall_through" and self.over_opening(px)
+        hit = fall_to_contact((px, py), self.delta, self.others(i), base=not through)
+        if hit is None and through and py - self.delta <= -0.5:
+            self.stats["falls"] += 1
+            self.exit(i)
+            return
         if hit is None:
             self.stats["falls"] += 1
             self.displace(i, (px, py - self.delta))
@@ -295,7 +303,10 @@ class _Deposition:
             self.displace(i, (px, y))
         else:
             self.stats["zero_moves"] += 1
-        self.set_supports(i, hit.obstacle, NONE)
+        # A disk passing through the opening supports nothing: the disk that met it
+        # stays in contact and falls on behind it.
+        if not self.is_passing_through(hit.obstacle):
+            self.set_supports(i, hit.obstacle, NONE)
 
     # -- rolls ---------------------------------------------------------------
 
@@ -343,7 +354,10 @@ class _Deposition:
             self.displace(i, to)
         else:
             self.stats["zero_moves"] += 1
-        self.second_contact(i, j, direction, hit.obstacle)
+        # A disk passing through the opening only blocks the roll, which goes on once
+        # it has moved away.
+        if not self.is_passing_through(hit.obstacle):
+            self.second_contact(i, j, direction, hit.obstacle)
 
     def second_contact(self, i: int, j: int, direction: float, contact: int) -> None:
         """The rolling disk ``i`` on pivot ``j``, rolling in ``direction``, has touched
@@ -402,6 +416,15 @@ class _Deposition:
             return False
         lo, hi = self.opening
         return x >= lo and x <= hi
+
+    def is_passing_through(self, s: int) -> bool:
+        """True when support code ``s`` is a disk falling through the opening
+        (``exit_rule="fall_through"``): its centre over the opening, below the base
+        level."""
+        if s < 0 or self.exit_rule != "fall_through":
+            return False
+        qx, qy = self.positions[s]
+        return qy < 0.5 and self.over_opening(qx)
 
     def exit(self, i: int) -> None:
         """Disk ``i`` leaves the box through the opening (or is taken out): it is no

@@ -123,7 +123,7 @@ def earliest(best: Optional[Hit], candidate: Hit) -> Hit:
 # ---------------------------------------------------------------------------
 
 
-def fall_to_contact(p: Point, max_travel: float, candidates: Candidates) -> Optional[Hit]:
+def fall_to_contact(p: Point, max_travel: float, candidates: Candidates, base: bool = True) -> Optional[Hit]:
     """The first contact of a disk at ``p`` falling straight down by at most
     ``max_travel``, along the whole path (no tunnelling at any step length), against
     the base and the ``candidates``; ``None`` if the path is free.
@@ -132,12 +132,13 @@ def fall_to_contact(p: Point, max_travel: float, candidates: Candidates) -> Opti
     diameter away horizontally: a disk level with ``p`` is grazed, not hit, which
     keeps a disk that has just rolled off its support to the horizontal from landing
     on it again. A disk already in contact (or overlapping by round-off) from above
-    is hit at travel 0.
+    is hit at travel 0. With ``base=False`` there is no base under the disk (over the
+    opening of a discharge whose disks fall through it).
     """
     px, py = p
     best: Optional[Hit] = None
     to_base = max(py - 0.5, 0.0)
-    if to_base <= max_travel:
+    if base and to_base <= max_travel:
         best = earliest(best, Hit(to_base, BASE))
     for j, (qx, qy) in candidates:
         dx = px - qx

@@ -163,7 +163,9 @@ class StudySpec:
     @property
     def key(self) -> str:
         """A stable hash of the spec (canonical JSON)."""
-        text = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+        data = self.to_dict()
+        data["model"] = self.model.canonical()
+        text = json.dumps(data, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def differences(self, other: StudySpec) -> list[str]:

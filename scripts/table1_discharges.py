@@ -1,0 +1,159 @@
+"""Table 1 under any model whose tap rules are those of a finished set of chains
+(``scripts/paper_chains.py``): discharge every saved packing once through every opening
+of the paper, resumably, then report φ and ⟨s⟩ with block errors, the paper's values and
+z-scores.
+
+    python scripts/table1_discharges.py run CHAINS OUT --model unac2012 [--threads 1]
+    python scripts/table1_discharges.py report CHAINS OUT
+
+The discharges are those :func:`granjam.study.run_study` would run for the model (the
+same seed, streams and batches), so the result is the model's paper-scale study; only
+the chains are shared. The script refuses a model whose tap rules differ from the
+chains'.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+import granjam
+from granjam import Model
+from granjam.stats import block_sem
+from granjam.study import SCALES, StudySpec
+from granjam.study.runner import _packing_of, _packings_of, _read_all
+
+TAP_FIELDS = ("delta", "kernel", "move_order", "support_loss", "roll_arc", "scale_from", "mc_loops", "mc_order", "mc_step")
+TABLE1 = Path(granjam.__file__).parent / "data" / "unac2012_table1.csv"
+BATCH = 50
+
+
+def chains_spec(chains: Path) -> StudySpec:
+    meta = json.loads((chains / "chains.json").read_text()) if (chains / "chains.json").exists() else {}
+    model = Model.from_dict(meta["model"]) if "model" in meta else Model()
+    return StudySpec(model=model, scale="paper", **SCALES["paper"])
+
+
+def run(chains: Path, out: Path, model: Model, threads: int) -> None:
+    spec = chains_spec(chains)
+    tap_rules = {f: getattr(spec.model, f) for f in TAP_FIELDS}
+    mine = {f: getattr(model, f) for f in TAP_FIELDS}
+    # The discharges may run another kernel or step: only the chains' own rules matter.
+    for f in ("kernel",):
+        tap_rules.pop(f), mine.pop(f)
+    if tap_rules != mine:
+        raise SystemExit(f"the model's tap rules {mine} differ from the chains' {tap_rules}")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "model.json").write_text(model.to_json())
+    for gamma in spec.gammas:
+        table = _packings_of(chains, spec, gamma)
+        if len(table) < spec.saves_per_replica:
+            print(f"gamma {gamma:g}: {len(table)} packings saved so far; skipped", flush=True)
+            continue
+        table = table.sort_values("index")
+        for first in range(0, len(table), BATCH):
+            path = out / f"g{gamma:g}_p{first:04d}.csv"
+            if path.exists():
+                continue
+            rows = table.iloc[first : first + BATCH]
+            packings = [_packing_of(r, spec.width) for r in rows.itertuples()]
+            c0 = time.process_time()
+            d = granjam.discharges(packings, spec.apertures, None, model, spec.seed, threads=threads, first_packing=first)
+            d["packing"] += first
+            d.insert(0, "gamma", gamma)
+            d["cpu_s"] = (time.process_time() - c0) / len(d)
+            tmp = path.with_suffix(".tmp")
+            d.to_csv(tmp, index=False)
+            tmp.rename(path)
+        print(f"gamma {gamma:g}: done", flush=True)
+
+
+def report(chains: Path, out: Path) -> pd.DataFrame:
+    spec = chains_spec(chains)
+    model = Model.from_json((out / "model.json").read_text())
+    paper = pd.read_csv(TABLE1, comment="#")
+    series = _read_all(chains, "series", spec.key)
+    packings = pd.concat([_packings_of(chains, spec, g) for g in spec.gammas], ignore_index=True)
+    d = pd.concat([pd.read_csv(p) for p in sorted(out.glob("g*_p*.csv"))], ignore_index=True)
+    rows = []
+    for gamma in spec.gammas:
+        pk = packings[packings.gamma == gamma].sort_values("index")
+        pk = pk.assign(phi_column=[column_phi(r, spec) for r in pk.itertuples()])
+        ref = paper[np.isclose(paper.gamma, gamma)]
+        row = dict(gamma=gamma, packings=len(pk))
+        for col, name in (("phi", "phi_bulk"), ("phi_column", "phi_column")):
+            m, e = pk[col].mean(), block_sem(pk, col, 10)
+            row[name], row[name + "_err"] = m, e
+            if len(ref):
+                row[name + "_z"] = (m - ref.phi.iloc[0]) / e
+        row["phi_paper"] = ref.phi.iloc[0] if len(ref) else np.nan
+        for aperture in spec.apertures:
+            g = d[(d.gamma == gamma) & np.isclose(d.D, aperture)].sort_values("packing")
+            if g.empty:
+                continue
+            m, e = g["s"].mean(), block_sem(g, "s", 10)
+            paper_s = ref[f"s_D{aperture:.2f}"].iloc[0] if len(ref) else np.nan
+            row.update({f"s_{aperture:g}": m, f"s_{aperture:g}_err": e, f"s_{aperture:g}_paper": paper_s,
+                        f"s_{aperture:g}_z": (m - paper_s) / e, f"s_{aperture:g}_ratio": m / paper_s,
+                        f"jam_{aperture:g}": g["jammed"].mean()})  # fmt: skip
+        rows.append(row)
+    result = pd.DataFrame(rows)
+    result.to_csv(out / "table1.csv", index=False)
+    cpu = d["cpu_s"].sum() / 3600
+    print(f"model {model!r} (key {model.key}); chains {chains} (tap rules of {spec.model!r})")
+    print(f"discharges: {len(d)}, CPU {cpu:.2f} h; taps: {int(series.tap.max() if len(series) else 0)} per Γ")
+    print(to_markdown(result, spec.apertures))
+    return result
+
+
+def column_phi(row, spec: StudySpec) -> float:
+    """The whole column under its surface: N π/4 over W × (h + 0.5), h the mean height
+    of the int(W) highest centres (docs/rules-study.md, "two packing fractions")."""
+    y = np.sort(np.asarray(row.positions, dtype=float).reshape(-1, 2)[:, 1])
+    h = y[-int(spec.width) :].mean()
+    return spec.n * np.pi / 4 / (spec.width * (h + 0.5))
+
+
+def to_markdown(t: pd.DataFrame, apertures) -> str:
+    head = "| Γ | φ bulk | φ column | paper φ | " + " | ".join(f"⟨s⟩ D={a:g} (paper, z)" for a in apertures) + " |"
+    lines = [head, "|" + "---|" * (4 + len(apertures))]
+    for r in t.itertuples():
+        r = r._asdict()
+        cells = [f"{r['gamma']:g}", f"{r['phi_bulk']:.4f} ± {r['phi_bulk_err']:.4f}",
+                 f"{r['phi_column']:.4f} ± {r['phi_column_err']:.4f}", f"{r['phi_paper']:.4f}"]  # fmt: skip
+        for a in apertures:
+            k = f"s_{a:g}".replace(".", "_")
+            if k in r and not pd.isna(r[k]):
+                cells.append(f"{r[k]:.1f} ± {r[k + '_err']:.1f} ({r[k + '_paper']:g}, {r[k + '_z']:+.1f})")
+            else:
+                cells.append("–")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("what", choices=["run", "report"])
+    ap.add_argument("chains", type=Path)
+    ap.add_argument("out", type=Path)
+    ap.add_argument("--model", default="natural", help="a preset name, or a TOML file")
+    ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE")
+    ap.add_argument("--threads", type=int, default=1)
+    args = ap.parse_args()
+    if args.what == "run":
+        model = Model.from_toml(Path(args.model).read_text()) if args.model.endswith(".toml") else Model.preset(args.model)
+        for item in args.set:
+            k, v = item.split("=", 1)
+            model = model.replace(**{k: json.loads(v) if v[:1] in "0123456789-[{" else v})
+        run(args.chains, args.out, model, args.threads)
+    else:
+        report(args.chains, args.out)
+
+
+if __name__ == "__main__":
+    main()
