@@ -254,6 +254,25 @@ mod tests {
     }
 
     #[test]
+    fn falling_through_leaves_valid_packings_with_both_kernels() {
+        // exit_rule = "fall_through": leaving disks fall below the base before they go;
+        // nothing may be left below the base level, and every disk is counted once.
+        let p = deposited(400, 12.0, 5);
+        for kernel in [crate::Kernel::Plain, crate::Kernel::Fast] {
+            for (d, seed) in [(2.0, 0), (2.75, 1), (4.0, 2)] {
+                let mut params = DepositParams { kernel, ..DepositParams::new(0.0062).unwrap() };
+                params.rules.exit_rule = crate::ExitRule::FallThrough;
+                let opening = Opening { aperture: d, center: 6.0 };
+                let r = discharge(&p, &opening, &params, &mut Rng::new(seed), &NeverInterrupt).unwrap();
+                assert_eq!(r.exited.len() + r.packing.len(), p.len());
+                r.packing.check_deposited().unwrap();
+                assert!(r.packing.positions.iter().all(|q| q.y >= 0.5));
+                assert_eq!(r.jammed, !r.blocking.is_empty());
+            }
+        }
+    }
+
+    #[test]
     fn opening_wider_than_the_box_empties_it() {
         let p = deposited(200, 8.0, 2);
         let opening = Opening { aperture: 8.0, center: 4.0 };

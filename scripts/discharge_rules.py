@@ -79,7 +79,7 @@ def make_packings(out: Path, threads: int) -> None:
             positions=np.stack([p.positions for p in ens.packings]),
             supports=np.stack([p.supports for p in ens.packings]),
             width=ens.packings[0].width,
-            phi=np.asarray(ens.phi),
+            phi=ens.series.merge(ens.saved, on=["replica", "tap"])["phi"].to_numpy(),
         )
         print(f"gamma {gamma:g}: {len(ens.packings)} packings, {time.process_time() - t0:.0f} s CPU", flush=True)
 

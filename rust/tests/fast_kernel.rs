@@ -2,8 +2,8 @@
 //! packing (debug builds also check the lazy-fall invariant at every sweep).
 
 use granjam::{
-    DepositParams, Kernel, NeverInterrupt, Opening, Packing, Point, Rng, TapParams, deposit, discharge, random_initial,
-    tap,
+    DepositParams, ExitRule, Kernel, NeverInterrupt, Opening, Packing, Point, Rng, TapParams, deposit, discharge,
+    random_initial, tap,
 };
 
 fn fast(delta: f64) -> DepositParams {
@@ -27,6 +27,12 @@ fn fast_taps_and_discharges_leave_valid_packings() {
         let r =
             discharge(&p, &Opening { aperture: 2.5, center: width / 2.0 }, &fast(0.0062), &mut rng, &NeverInterrupt)
                 .unwrap();
+        r.packing.check_deposited().unwrap();
+        // Disks falling through the opening (below the base level) under the invariant.
+        let mut through = fast(0.0062);
+        through.rules.exit_rule = ExitRule::FallThrough;
+        let r = discharge(&p, &Opening { aperture: 2.5, center: width / 2.0 }, &through, &mut rng, &NeverInterrupt)
+            .unwrap();
         r.packing.check_deposited().unwrap();
     }
 }
