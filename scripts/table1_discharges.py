@@ -28,7 +28,17 @@ from granjam.stats import block_sem
 from granjam.study import SCALES, StudySpec
 from granjam.study.runner import _packing_of, _packings_of, _read_all
 
-TAP_FIELDS = ("delta", "kernel", "move_order", "support_loss", "roll_arc", "scale_from", "mc_loops", "mc_order", "mc_step")
+TAP_FIELDS = (
+    "delta",
+    "kernel",
+    "move_order",
+    "support_loss",
+    "roll_arc",
+    "scale_from",
+    "mc_loops",
+    "mc_order",
+    "mc_step",
+)
 TABLE1 = Path(granjam.__file__).parent / "data" / "unac2012_table1.csv"
 BATCH = 50
 
@@ -63,7 +73,9 @@ def run(chains: Path, out: Path, model: Model, threads: int) -> None:
             rows = table.iloc[first : first + BATCH]
             packings = [_packing_of(r, spec.width) for r in rows.itertuples()]
             c0 = time.process_time()
-            d = granjam.discharges(packings, spec.apertures, None, model, spec.seed, threads=threads, first_packing=first)
+            d = granjam.discharges(
+                packings, spec.apertures, None, model, spec.seed, threads=threads, first_packing=first
+            )
             d["packing"] += first
             d.insert(0, "gamma", gamma)
             d["cpu_s"] = (time.process_time() - c0) / len(d)
@@ -146,7 +158,9 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args()
     if args.what == "run":
-        model = Model.from_toml(Path(args.model).read_text()) if args.model.endswith(".toml") else Model.preset(args.model)
+        model = (
+            Model.from_toml(Path(args.model).read_text()) if args.model.endswith(".toml") else Model.preset(args.model)
+        )
         for item in args.set:
             k, v = item.split("=", 1)
             model = model.replace(**{k: json.loads(v) if v[:1] in "0123456789-[{" else v})

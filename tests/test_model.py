@@ -254,9 +254,7 @@ def test_a_disk_passing_through_is_an_obstacle_but_no_support():
     # through; disk 2 falls after them, touching them but resting on neither (it would
     # roll off sideways if it did), and leaves last. The reference agrees.
     h = 0.5 + math.sqrt(1.0 - 0.55**2)
-    p = granjam.Packing(
-        [[4.45, 0.5], [5.55, 0.5], [5.0, h]], [[granjam.BASE, granjam.NONE]] * 2 + [[0, 1]], 10.0
-    )
+    p = granjam.Packing([[4.45, 0.5], [5.55, 0.5], [5.0, h]], [[granjam.BASE, granjam.NONE]] * 2 + [[0, 1]], 10.0)
     model = Model(delta=0.02, kernel="plain", exit_rule="fall_through")
     out = granjam.discharge(p, 2.0, model=model, seed=3)
     ref = reference.discharge(p, 2.0, model=model, seed=3)
