@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from mdtable import markdown
 
 import granjam
 from granjam import Model
@@ -127,7 +128,7 @@ def report(out: Path) -> None:
     print("## Cell means of s (± naive sem over the 100 packings; cells share packings)\n")
     wide = means.assign(col=lambda t: [f"Γ={g:g}, D={d:g}" for g, d in zip(t.gamma, t.D)])
     wide["txt"] = [f"{m:.1f} ± {e:.1f}" for m, e in zip(wide["mean"], wide["sem"])]
-    print(wide.pivot_table(index=keys, columns="col", values="txt", aggfunc="first").to_markdown())
+    print(markdown(wide.pivot_table(index=keys, columns="col", values="txt", aggfunc="first")))
     # Paired main effects: per packing, the mean over high cells minus the mean over low.
     rows = []
     for (gamma, d), g in data.groupby(["gamma", "D"]):
@@ -144,9 +145,9 @@ def report(out: Path) -> None:
     eff = pd.DataFrame(rows)
     eff.to_csv(out / "effects.csv", index=False)
     print("\n## Paired main effects (high − low, ± sem over packings)\n")
-    eff["txt"] = [f"{e:+.2f} ± {s:.2f}" for e, s in zip(eff.effect, eff.sem)]
+    eff["txt"] = [f"{e:+.2f} ± {s:.2f}" for e, s in zip(eff["effect"], eff["sem"])]
     eff["col"] = [f"{o} Γ={g:g}, D={d:g}" for o, g, d in zip(eff.observable, eff.gamma, eff.D)]
-    print(eff.pivot_table(index="factor", columns="col", values="txt", aggfunc="first").to_markdown())
+    print(markdown(eff.pivot_table(index="factor", columns="col", values="txt", aggfunc="first")))
     cpu = data.groupby(keys)["cpu_s"].first()
     print(f"\nCPU: {cpu.sum() / 60:.1f} min over {len(cpu)} cells; per cell:\n{cpu.round(0).to_string()}")
     (out / "design.json").write_text(json.dumps(dict(factors=FACTORS, gammas=GAMMAS, apertures=APERTURES,

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from mdtable import markdown
 
 import granjam
 from granjam import Model
@@ -57,15 +58,13 @@ def report(out: Path) -> pd.DataFrame:
     cells.to_csv(out / "cells.csv", index=False)
     cells["txt"] = [f"{m:.4f} ± {e:.4f}" for m, e in zip(cells["mean"], cells["sem"])]
     print("φ (bulk), mean over replicas ± its standard error (between-chain scatter)\n")
-    print(
-        cells.pivot_table(index=["roll_arc", "mc_loops"], columns="gamma", values="txt", aggfunc="first").to_markdown()
-    )
+    print(markdown(cells.pivot_table(index=["roll_arc", "mc_loops"], columns="gamma", values="txt", aggfunc="first")))
     wide = cells.pivot_table(index=["roll_arc", "mc_loops"], columns="gamma", values="mean")
     err = cells.pivot_table(index=["roll_arc", "mc_loops"], columns="gamma", values="sem")
     drop = wide[GAMMAS[0]] - wide[GAMMAS[1]]
     drop_err = np.hypot(err[GAMMAS[0]], err[GAMMAS[1]])
     print("\ndrop φ(0.387) − φ(0.447):\n")
-    print(pd.DataFrame({"drop": drop.round(4), "err": drop_err.round(4)}).to_markdown())
+    print(markdown(pd.DataFrame({"drop": drop.round(4), "err": drop_err.round(4)})))
     print(f"\nCPU: {data.groupby(['mc_loops', 'roll_arc', 'gamma'])['cpu_s'].first().sum() / 60:.1f} min")
     return cells
 

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from mdtable import markdown
 
 import granjam
 from granjam import Model
@@ -96,7 +97,7 @@ def report(out: Path, silo: Path) -> None:
     print("## ⟨s⟩(D), fresh protocol (± sem over packings, every 5th of the chain's 500)\n")
     g = fresh.groupby(["model", "gamma", "D"])["s"].agg(["mean", "sem", "count"]).reset_index()
     g["txt"] = [f"{m:.1f} ± {e:.1f}" for m, e in zip(g["mean"], g["sem"])]
-    print(g.pivot_table(index=["model", "gamma"], columns="D", values="txt", aggfunc="first").to_markdown())
+    print(markdown(g.pivot_table(index=["model", "gamma"], columns="D", values="txt", aggfunc="first")))
     for (model, gamma), t in g.groupby(["model", "gamma"]):
         for lo in (1.5, 2.0):
             sel = t[t.D >= lo]
@@ -112,7 +113,7 @@ def report(out: Path, silo: Path) -> None:
         print("\n## ⟨s⟩(D), repeated protocol (avalanches 2–6 of each chain while ≥ 1000 disks are left)\n")
         r = later.groupby(["model", "gamma", "D"])["s"].agg(["mean", "sem", "count"]).reset_index()
         r["txt"] = [f"{m:.1f} ± {e:.1f} ({c})" for m, e, c in zip(r["mean"], r["sem"], r["count"])]
-        print(r.pivot_table(index=["model", "gamma"], columns="D", values="txt", aggfunc="first").to_markdown())
+        print(markdown(r.pivot_table(index=["model", "gamma"], columns="D", values="txt", aggfunc="first")))
         for (model, gamma), t in r.groupby(["model", "gamma"]):
             a, b, e = fit_b(t.D, t["mean"], t["sem"])
             rows.append(
@@ -141,7 +142,7 @@ def report(out: Path, silo: Path) -> None:
     fits.to_csv(out / "fits.csv", index=False)
     g.to_csv(out / "fresh_means.csv", index=False)
     print("\n## Fits of ln(⟨s⟩ + 1) = a + b D²\n")
-    print(fits.to_markdown(index=False, floatfmt=".3f"))
+    print(markdown(fits, index=False, floatfmt=".3f"))
 
 
 def main() -> None:

@@ -151,6 +151,7 @@ def test_bad_text_is_a_value_error():
 
 def test_presets():
     assert Model.preset("natural") == Model()
+    assert Model().presets == ("natural", "unac2012") and Model(mc_loops=21).presets == ()
     assert "natural" in granjam.PRESETS
     with pytest.raises(ValueError, match="natural"):
         Model.preset("nope")
@@ -276,3 +277,26 @@ def test_fall_through_leaves_valid_packings_with_both_kernels(seed):
             out.packing.check_deposited()  # every disk stable, no overlap, in the box
             assert out.avalanche_size + len(out.packing) == len(packing)
             assert out.packing.positions[:, 1].min() >= 0.5 - 1e-9
+
+
+def test_the_unac2012_preset_pins_its_rules():
+    # Every rule of the preset is a reading of the paper's words (docs/model.md,
+    # "Presets"); changing one is a change of the preset, to be justified there.
+    m = Model.preset("unac2012")
+    assert m.to_dict() == dict(
+        delta=0.0062, discharge_delta=None, kernel="fast", move_order="sweeps", support_loss="keep",
+        roll_arc="centre", exit_rule="at_base", scale_from=0.0, mc_loops=20, mc_order="index", mc_step="length",
+    )  # fmt: skip
+    assert m.key == Model().key == "eb586a85d3c5a66f"
+
+
+def test_reproduce_runs_the_unac2012_preset_unless_told_otherwise():
+    from granjam.cli import REPRODUCE_PRESET, build_parser, model_from_args
+
+    assert REPRODUCE_PRESET == "unac2012"
+    args = build_parser().parse_args(["reproduce", "--out", "x"])
+    assert model_from_args(args) == Model.preset("unac2012")
+    args = build_parser().parse_args(["reproduce", "--out", "x", "--model", "natural", "--set", "mc_loops=25"])
+    assert model_from_args(args) == Model(mc_loops=25)
+    with pytest.raises(SystemExit, match="preset name"):
+        model_from_args(build_parser().parse_args(["reproduce", "--out", "x", "--model", "nope"]))

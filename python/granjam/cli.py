@@ -14,6 +14,9 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
+REPRODUCE_PRESET = "unac2012"
+"""The preset ``granjam reproduce`` runs unless ``--model`` names another (issue 10)."""
+
 
 def parse_setting(text: str) -> tuple[str, object]:
     """``key=value`` of ``--set``: the value is read as a TOML value (numbers, quoted
@@ -39,11 +42,18 @@ def parse_step(text: str) -> float | str:
 
 
 def model_from_args(args: argparse.Namespace):
-    """The one model a command runs: ``--model FILE.toml``, then each ``--set``, then
-    the ``--delta``/``--discharge-delta`` shorthands."""
-    from .model import Model
+    """The one model a command runs: ``--model`` (a preset name or a TOML file; default:
+    the command's preset), then each ``--set``, then the ``--delta``/``--discharge-delta``
+    shorthands."""
+    from .model import PRESETS, Model
 
-    model = Model.from_toml(Path(args.model).read_text()) if getattr(args, "model", None) else Model()
+    name = getattr(args, "model", None) or getattr(args, "default_model", "natural")
+    if name in PRESETS:
+        model = Model.preset(name)
+    elif name.endswith(".toml") or Path(name).exists():
+        model = Model.from_toml(Path(name).read_text())
+    else:
+        raise SystemExit(f"--model takes a preset name {tuple(PRESETS)} or a TOML file, got {name!r}")
     changes = dict(getattr(args, "set", None) or [])
     for name in ("delta", "discharge_delta"):
         if getattr(args, name, None) is not None:
@@ -51,9 +61,12 @@ def model_from_args(args: argparse.Namespace):
     return model.replace(**changes) if changes else model
 
 
-def add_model_options(parser: argparse.ArgumentParser, delta: bool = True) -> None:
+def add_model_options(parser: argparse.ArgumentParser, delta: bool = True, default: str = "natural") -> None:
+    parser.set_defaults(default_model=default)
     parser.add_argument(
-        "--model", metavar="FILE.toml", help="the model (rules and steps) as TOML; default: granjam.Model()"
+        "--model",
+        metavar="PRESET|FILE.toml",
+        help=f"the model (rules and steps): a preset name or a TOML file (default: the {default!r} preset)",
     )
     parser.add_argument(
         "--set",
@@ -138,7 +151,9 @@ def _reproduce(args: argparse.Namespace) -> int:
     spec = _spec(args)
     if not args.quiet:
         print(
-            f"study {args.out}: {spec.scale} scale, model {spec.model} (key {spec.model.key}), {spec.units()} units",
+            f"study {args.out}: {spec.scale} scale, model {spec.model!r}"
+            f"{' = preset ' + ' = '.join(spec.model.presets) if spec.model.presets else ''} (key {spec.model.key}), "
+            f"{spec.units()} units",
             flush=True,
         )
     client, cluster = _client(args)
@@ -204,6 +219,12 @@ def _print_model(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return args.run(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``granjam`` command line: one subcommand per task."""
     from . import __version__
     from .discharging import PAPER_APERTURES
     from .study import PAPER_GAMMAS, SCALES
@@ -248,7 +269,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     rep.add_argument("--n", type=int, default=1500, help="number of disks")
     rep.add_argument("--width", type=float, default=24.78, help="box width, in diameters")
-    add_model_options(rep)
+    add_model_options(rep, default=REPRODUCE_PRESET)
     rep.add_argument(
         "--discharge-delta",
         type=parse_step,
@@ -305,7 +326,9 @@ def main(argv: list[str] | None = None) -> int:
     add_model_options(ani)
     ani.set_defaults(run=_animate)
     mod = sub.add_parser(
-        "model", help="print a model as TOML (the defaults, or --model FILE with --set changes)", formatter_class=fmt
+        "model",
+        help="print a model as TOML (the defaults, or --model PRESET|FILE with --set changes)",
+        formatter_class=fmt,
     )
     add_model_options(mod, delta=False)
     mod.set_defaults(run=_print_model)
@@ -315,8 +338,7 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("out", help="the study's folder")
     r.add_argument("--formats", nargs="+", default=["png"], choices=["png", "svg", "pdf"], help="figure formats")
     r.set_defaults(run=_report)
-    args = parser.parse_args(argv)
-    return args.run(args)
+    return parser
 
 
 if __name__ == "__main__":

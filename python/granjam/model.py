@@ -160,6 +160,11 @@ class Model:
         except KeyError:
             raise ValueError(f"preset must be one of {tuple(PRESETS)}, got {name!r}") from None
 
+    @property
+    def presets(self) -> tuple[str, ...]:
+        """The names of the presets equal to this model (empty if none)."""
+        return tuple(name for name, m in PRESETS.items() if m == self)
+
     # -- the step of each part ----------------------------------------------------
 
     @property
@@ -250,11 +255,40 @@ LATER_FIELDS: tuple[str, ...] = ("exit_rule",)
 """Fields added after the model's key scheme was fixed (December 2026): left out of
 :meth:`Model.canonical` at their defaults, so keys recorded before they existed hold."""
 
+UNAC2012 = dict(
+    # "a free fall of length δ ... or a roll of arc-length δ", δ = 0.0062 throughout.
+    delta=0.0062,
+    discharge_delta=None,
+    # "choosing a disk ... allowing a free fall ... or a roll": every unstable disk
+    # moves once per sweep (the fast kernel runs the same moves).
+    kernel="fast",
+    move_order="sweeps",
+    # "this information is updated after each move": the other support is kept.
+    support_loss="keep",
+    # "a roll of arc-length δ over its supporting disk": the disk's own path.
+    roll_arc="centre",
+    # "disks that reach the bottom [over the opening] will fall vertically": they
+    # leave there.
+    exit_rule="at_base",
+    # "multiplying the vertical coordinate of each particle by a factor A".
+    scale_from=0.0,
+    # "several (about 20) Monte Carlo loops".
+    mc_loops=20,
+    mc_order="index",
+    # "a random length Δr uniformly distributed in the range 0 < Δr < A − 1".
+    mc_step="length",
+)
+"""The rules of the ``"unac2012"`` preset, each with the words of the paper it reads
+(``docs/model.md``, "Presets"; the choice among the readings: ``docs/rules-study.md``)."""
+
 PRESETS: dict[str, Model] = {
     "natural": Model(),
+    "unac2012": Model(**UNAC2012),
 }
 """The named rule sets: ``"natural"`` is granjam's natural reading of the paper (the
-defaults)."""
+defaults); ``"unac2012"`` is the rule set, among the readings the paper's text allows,
+that the rule study (issue 10) found closest to the paper's Table 1. Today the two are
+equal: no reading screened moved the results materially towards the table."""
 
 
 def as_model(model: object) -> Model:

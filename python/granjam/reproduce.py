@@ -59,8 +59,9 @@ def reduced(study: Study) -> str | None:
 def stamp(study: Study) -> str:
     """A one-line description of the model and protocol, stamped on every figure."""
     s = study.spec
+    presets = f" (preset {' = '.join(s.model.presets)})" if s.model.presets else ""
     return (
-        f"granjam {study.meta['sessions'][-1].get('granjam_version', '?')}  {s.model!r}  "
+        f"granjam {study.meta['sessions'][-1].get('granjam_version', '?')}  {s.model!r}{presets}  "
         f"taps {s.equilibration_taps}+{s.production_taps}/{s.save_every} × {s.replicas}, N={s.n}, W={s.width:g}"
     )
 
