@@ -49,7 +49,7 @@ def chains_spec(chains: Path) -> StudySpec:
     return StudySpec(model=model, scale="paper", **SCALES["paper"])
 
 
-def run(chains: Path, out: Path, model: Model, threads: int) -> None:
+def run(chains: Path, out: Path, model: Model, threads: int, gammas: list[float] | None = None) -> None:
     spec = chains_spec(chains)
     tap_rules = {f: getattr(spec.model, f) for f in TAP_FIELDS}
     mine = {f: getattr(model, f) for f in TAP_FIELDS}
@@ -60,7 +60,9 @@ def run(chains: Path, out: Path, model: Model, threads: int) -> None:
         raise SystemExit(f"the model's tap rules {mine} differ from the chains' {tap_rules}")
     out.mkdir(parents=True, exist_ok=True)
     (out / "model.json").write_text(model.to_json())
-    for gamma in spec.gammas:
+    # Two processes may share the work, e.g. one from each end of the Γ list: a batch
+    # both happen to run is written twice with the same content.
+    for gamma in gammas or spec.gammas:
         table = _packings_of(chains, spec, gamma)
         if len(table) < spec.saves_per_replica:
             print(f"gamma {gamma:g}: {len(table)} packings saved so far; skipped", flush=True)
@@ -156,6 +158,7 @@ def main() -> None:
     ap.add_argument("--model", default="natural", help="a preset name, or a TOML file")
     ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE")
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--gammas", default=None, help="comma-separated Γ, in the order to run them")
     args = ap.parse_args()
     if args.what == "run":
         model = (
@@ -164,7 +167,8 @@ def main() -> None:
         for item in args.set:
             k, v = item.split("=", 1)
             model = model.replace(**{k: json.loads(v) if v[:1] in "0123456789-[{" else v})
-        run(args.chains, args.out, model, args.threads)
+        gammas = [float(g) for g in args.gammas.split(",")] if args.gammas else None
+        run(args.chains, args.out, model, args.threads, gammas)
     else:
         report(args.chains, args.out)
 
