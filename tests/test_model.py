@@ -300,3 +300,17 @@ def test_reproduce_runs_the_unac2012_preset_unless_told_otherwise():
     assert model_from_args(args) == Model(mc_loops=25)
     with pytest.raises(SystemExit, match="preset name"):
         model_from_args(build_parser().parse_args(["reproduce", "--out", "x", "--model", "nope"]))
+
+
+def test_unac2012_preset_at_small_scale_agrees_with_its_full_run():
+    # The preset's full paper-scale run (docs/rules-study.md, "Table 1 in full"; chains
+    # docs/data/paper_natural, the same bits): at Gamma = 1.0, phi = 0.7531 +- 0.0001 and
+    # <s> at D = 2.0 is 5.9 +- 0.2, against the paper's 0.7354 and 47. A short run of the
+    # preset must land on granjam's numbers, not on the paper's: 60 + 60 taps (the
+    # disordered branch forgets its start within a few taps) and 15 discharges.
+    model = Model.preset("unac2012")
+    ens = granjam.steady_state(1.0, equilibration_taps=60, production_taps=60, save_every=4, seed=5, model=model)
+    phi = ens.summary()["phi"]
+    assert abs(phi - 0.7531) < 0.004, phi
+    s = granjam.discharges(ens.packings, [2.0], model=model.replace(discharge_delta="standard"), seed=5)["s"]
+    assert s.mean() < 15.0, s.mean()  # granjam's 5.9 +- 1.5 here; the paper's 47 would fail
