@@ -29,8 +29,8 @@ from granjam.study.runner import _packing_of, _packings_of
 
 GAMMAS = (0.173, 1.0)
 APERTURES = (1.5, 2.0, 2.5, 3.0, 3.5, 4.0)
-FRESH_PACKINGS = 100  # every 5th of the 500 saved
-REPEATED = dict(packings=20, avalanches=6, apertures=(1.5, 2.0, 2.5, 3.0))
+FRESH_PACKINGS = 60  # every 5th of the first 300 saved
+REPEATED = dict(packings=12, avalanches=6, apertures=(1.5, 2.0, 2.5, 3.0))
 DISCHARGE_DELTA = 0.02
 SEED = 77
 SILO = Path(__file__).resolve().parents[2] / "shared" / "reference-data" / "silo2d_mean_avalanche_digitized.csv"
@@ -94,7 +94,7 @@ def report(out: Path, silo: Path) -> None:
     fresh = pd.concat([pd.read_csv(p) for p in sorted(out.glob("fresh_*.csv"))], ignore_index=True)
     rep_files = sorted(out.glob("repeated_*.csv"))
     repeated = pd.concat([pd.read_csv(p) for p in rep_files], ignore_index=True) if rep_files else None
-    print("## ⟨s⟩(D), fresh protocol (± sem over packings, every 5th of the chain's 500)\n")
+    print("## ⟨s⟩(D), fresh protocol (± sem over packings: every 5th of the chain's first 300)\n")
     g = fresh.groupby(["model", "gamma", "D"])["s"].agg(["mean", "sem", "count"]).reset_index()
     g["txt"] = [f"{m:.1f} ± {e:.1f}" for m, e in zip(g["mean"], g["sem"])]
     print(markdown(g.pivot_table(index=["model", "gamma"], columns="D", values="txt", aggfunc="first")))

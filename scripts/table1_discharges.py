@@ -41,6 +41,7 @@ TAP_FIELDS = (
 )
 TABLE1 = Path(granjam.__file__).parent / "data" / "unac2012_table1.csv"
 BATCH = 50
+BLOCK = 50  # 10 blocks of 50 successive packings (500 taps), as `granjam report`
 
 
 def chains_spec(chains: Path) -> StudySpec:
@@ -101,16 +102,17 @@ def report(chains: Path, out: Path) -> pd.DataFrame:
         ref = paper[np.isclose(paper.gamma, gamma)]
         row = dict(gamma=gamma, packings=len(pk))
         for col, name in (("phi", "phi_bulk"), ("phi_column", "phi_column")):
-            m, e = pk[col].mean(), block_sem(pk, col, 10)
+            m, e = pk[col].mean(), block_sem(pk, col, BLOCK)
             row[name], row[name + "_err"] = m, e
             if len(ref):
                 row[name + "_z"] = (m - ref.phi.iloc[0]) / e
         row["phi_paper"] = ref.phi.iloc[0] if len(ref) else np.nan
         for aperture in spec.apertures:
             g = d[(d.gamma == gamma) & np.isclose(d.D, aperture)].sort_values("packing")
+            g = g.assign(replica=0, tap=g["packing"])
             if g.empty:
                 continue
-            m, e = g["s"].mean(), block_sem(g, "s", 10)
+            m, e = g["s"].mean(), block_sem(g, "s", BLOCK)
             paper_s = ref[f"s_D{aperture:.2f}"].iloc[0] if len(ref) else np.nan
             row.update({f"s_{aperture:g}": m, f"s_{aperture:g}_err": e, f"s_{aperture:g}_paper": paper_s,
                         f"s_{aperture:g}_z": (m - paper_s) / e, f"s_{aperture:g}_ratio": m / paper_s,
@@ -136,12 +138,11 @@ def column_phi(row, spec: StudySpec) -> float:
 def to_markdown(t: pd.DataFrame, apertures) -> str:
     head = "| Γ | φ bulk | φ column | paper φ | " + " | ".join(f"⟨s⟩ D={a:g} (paper, z)" for a in apertures) + " |"
     lines = [head, "|" + "---|" * (4 + len(apertures))]
-    for r in t.itertuples():
-        r = r._asdict()
-        cells = [f"{r['gamma']:g}", f"{r['phi_bulk']:.4f} ± {r['phi_bulk_err']:.4f}",
-                 f"{r['phi_column']:.4f} ± {r['phi_column_err']:.4f}", f"{r['phi_paper']:.4f}"]  # fmt: skip
+    for r in t.to_dict("records"):
+        cells = [f"{r['gamma']:g}", f"{r['phi_bulk']:.4f} ± {r['phi_bulk_err']:.5f}",
+                 f"{r['phi_column']:.4f} ± {r['phi_column_err']:.5f}", f"{r['phi_paper']:.4f}"]  # fmt: skip
         for a in apertures:
-            k = f"s_{a:g}".replace(".", "_")
+            k = f"s_{a:g}"
             if k in r and not pd.isna(r[k]):
                 cells.append(f"{r[k]:.1f} ± {r[k + '_err']:.1f} ({r[k + '_paper']:g}, {r[k + '_z']:+.1f})")
             else:

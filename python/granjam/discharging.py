@@ -124,7 +124,8 @@ def discharge(
 
     Disks that reach the bottom with their centre inside the opening interval
     ``[center - D/2, center + D/2]`` fall through (even if their surface touches the
-    edge) and leave the box; everything else follows the same pseudo-dynamics as
+    edge) and leave the box, at once or after falling on through the opening
+    (:attr:`Model.exit_rule`); everything else follows the same pseudo-dynamics as
     :func:`granjam.deposit`, at the model's discharge step
     (:attr:`Model.discharge_step`). Only the disks that move cost anything.
 
