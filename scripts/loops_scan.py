@@ -1,4 +1,4 @@
-"""Issue 10, refinement: Monte Carlo loops within the text's "about 20" (15–30), crossed
+"""Issue 10, refinement: Monte Carlo loops within the text's "about 20" (15, 20, 30), crossed
 with both readings of the roll arc, at the transition (Γ = 0.387 and 0.447), with
 independent replicas so that the between-chain scatter is measured, not assumed.
 
@@ -25,7 +25,7 @@ from mdtable import markdown
 import granjam
 from granjam import Model
 
-LOOPS = (15, 20, 25, 30)
+LOOPS = (15, 20, 30)
 ROLL_ARCS = ("centre", "contact")
 GAMMAS = (0.387, 0.447)
 REPLICAS = 3

@@ -88,13 +88,15 @@ def run(chains: Path, out: Path, model: Model, threads: int, gammas: list[float]
         print(f"gamma {gamma:g}: done", flush=True)
 
 
-def report(chains: Path, out: Path) -> pd.DataFrame:
+def report(chains: Path, out: Path, other: Path | None = None) -> pd.DataFrame:
     spec = chains_spec(chains)
     model = Model.from_json((out / "model.json").read_text())
     paper = pd.read_csv(TABLE1, comment="#")
     series = _read_all(chains, "series", spec.key)
     packings = pd.concat([_packings_of(chains, spec, g) for g in spec.gammas], ignore_index=True)
     d = pd.concat([pd.read_csv(p) for p in sorted(out.glob("g*_p*.csv"))], ignore_index=True)
+    # Another run's discharges of the same packings (e.g. at another step), paired.
+    o = pd.read_parquet(other) if other is not None else None
     rows = []
     for gamma in spec.gammas:
         pk = packings[packings.gamma == gamma].sort_values("index")
@@ -112,11 +114,19 @@ def report(chains: Path, out: Path) -> pd.DataFrame:
             g = g.assign(replica=0, tap=g["packing"])
             if g.empty:
                 continue
-            m, e = g["s"].mean(), block_sem(g, "s", BLOCK)
+            m, e = g["s"].mean(), block_sem(g, "s", block_for(len(g)))
             paper_s = ref[f"s_D{aperture:.2f}"].iloc[0] if len(ref) else np.nan
             row.update({f"s_{aperture:g}": m, f"s_{aperture:g}_err": e, f"s_{aperture:g}_paper": paper_s,
                         f"s_{aperture:g}_z": (m - paper_s) / e, f"s_{aperture:g}_ratio": m / paper_s,
-                        f"jam_{aperture:g}": g["jammed"].mean()})  # fmt: skip
+                        f"jam_{aperture:g}": g["jammed"].mean(), f"n_{aperture:g}": len(g)})  # fmt: skip
+            if o is not None:
+                og = o[np.isclose(o.gamma, gamma) & np.isclose(o.D, aperture)].set_index("packing")["s"]
+                pair = g.set_index("packing")["s"] - og.reindex(g["packing"]).to_numpy()
+                pair = pair.dropna().reset_index().rename(columns={"s": "diff"}).assign(replica=0)
+                pair["tap"] = pair["packing"]
+                row[f"s_{aperture:g}_other"] = og.reindex(g["packing"]).mean()
+                row[f"s_{aperture:g}_diff"] = pair["diff"].mean()
+                row[f"s_{aperture:g}_diff_err"] = block_sem(pair, "diff", block_for(len(pair)))
         rows.append(row)
     result = pd.DataFrame(rows)
     result.to_csv(out / "table1.csv", index=False)
@@ -124,7 +134,31 @@ def report(chains: Path, out: Path) -> pd.DataFrame:
     print(f"model {model!r} (key {model.key}); chains {chains} (tap rules of {spec.model!r})")
     print(f"discharges: {len(d)}, CPU {cpu:.2f} h; taps: {int(series.tap.max() if len(series) else 0)} per Γ")
     print(to_markdown(result, spec.apertures))
+    counts = {g: sorted({int(r[f"n_{a:g}"]) for a in spec.apertures if f"n_{a:g}" in r and not pd.isna(r[f"n_{a:g}"])})
+              for g, r in zip(result.gamma, result.to_dict("records"))}  # fmt: skip
+    print(f"\ndischarges per (Γ, D): {counts}")
+    if o is not None:
+        print(f"\npaired against {other}: ⟨s⟩ here − there on the same packings and seeds (± block error)\n")
+        lines = ["| Γ | " + " | ".join(f"D={a:g}: there → here (diff)" for a in spec.apertures) + " |",
+                 "|" + "---|" * (1 + len(spec.apertures))]  # fmt: skip
+        for r in result.to_dict("records"):
+            cells = [f"{r['gamma']:g}"]
+            for a in spec.apertures:
+                k = f"s_{a:g}"
+                if k + "_diff" in r and not pd.isna(r[k + "_diff"]):
+                    cells.append(
+                        f"{r[k + '_other']:.1f} → {r[k]:.1f} ({r[k + '_diff']:+.1f} ± {r[k + '_diff_err']:.1f})"
+                    )
+                else:
+                    cells.append("–")
+            lines.append("| " + " | ".join(cells) + " |")
+        print("\n".join(lines))
     return result
+
+
+def block_for(count: int) -> int:
+    """Blocks of 50 packings when there are at least 5 of them, else of 10."""
+    return BLOCK if count >= 5 * BLOCK else 10
 
 
 def column_phi(row, spec: StudySpec) -> float:
@@ -160,6 +194,7 @@ def main() -> None:
     ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--gammas", default=None, help="comma-separated Γ, in the order to run them")
+    ap.add_argument("--paired", type=Path, default=None, help="report: a discharges.parquet of the same packings")
     args = ap.parse_args()
     if args.what == "run":
         model = (
@@ -171,7 +206,7 @@ def main() -> None:
         gammas = [float(g) for g in args.gammas.split(",")] if args.gammas else None
         run(args.chains, args.out, model, args.threads, gammas)
     else:
-        report(args.chains, args.out)
+        report(args.chains, args.out, args.paired)
 
 
 if __name__ == "__main__":
