@@ -106,12 +106,18 @@ impl CellGrid {
         }
     }
 
+    // `as u64` truncates towards zero and saturates (0 for negative numbers and NaN), so
+    // it equals `floor().max(0.0) as u64` for every input, without the call to `floor`
+    // (a software routine on the baseline x86-64 target: 7 % of a discharge's
+    // instructions, issue 13).
+    #[inline]
     fn col(&self, x: f64) -> u64 {
-        ((x / CELL).floor().max(0.0) as u64).min(self.ncols - 1)
+        ((x / CELL) as u64).min(self.ncols - 1)
     }
 
+    #[inline]
     fn row(&self, y: f64) -> u64 {
-        (y / CELL).floor().max(0.0) as u64
+        (y / CELL) as u64
     }
 
     fn cell(&self, p: &Point) -> Cell {

@@ -23,6 +23,9 @@ pub struct Roll {
     /// Largest angle of the step: `δ`, cut at the horizontal through the pivot (the
     /// disk then loses the pivot and falls; it never rolls underneath it).
     pub max_angle: f64,
+    /// The rolling centre relative to the pivot at the start (`p − pivot`), whose polar
+    /// angle is `theta0`.
+    pub rel: Vector,
 }
 
 impl Roll {
@@ -32,7 +35,21 @@ impl Roll {
         let rel = p - pivot;
         let theta0 = rel.y.atan2(rel.x);
         let to_horizontal = if dir < 0.0 { theta0 } else { PI - theta0 };
-        Roll { pivot, theta0, dir, max_angle: delta.min(to_horizontal).max(0.0) }
+        Roll { pivot, theta0, dir, max_angle: delta.min(to_horizontal).max(0.0), rel }
+    }
+
+    /// A distance from `p` (the rolling centre this step was made from) beyond which no
+    /// disk can be touched in this step: the centre moves along an arc of at most
+    /// `max_angle` on the unit circle about the pivot, so it stays within `max_angle` of
+    /// the circle's point at `theta0`, which is `| |p − pivot| − 1 |` from `p`. The
+    /// margin of 1e-6 is far above the round-off of [`roll_to_contact`]'s angles (at
+    /// worst about 1e-8 rad, where `acos` is evaluated near 1). A candidate at this
+    /// distance or more never gives a hit with travel at most `max_angle`, so leaving it
+    /// out changes no result, bit for bit.
+    pub fn reach(&self, p: Point) -> f64 {
+        debug_assert_eq!(p - self.pivot, self.rel);
+        let off = (self.rel.norm() - 1.0).abs();
+        1.0 + self.max_angle + off + 1e-6
     }
 
     /// True when the step ends on the horizontal through the pivot.
@@ -93,10 +110,22 @@ pub fn roll_to_contact(roll: &Roll, width: f64, candidates: impl IntoIterator<It
     if let Some(travel) = wall_travel.filter(|&t| t <= roll.max_angle) {
         best = Hit::earliest(best, Hit { travel, obstacle: wall });
     }
+    let rel_norm = roll.rel.norm();
     for (k, q) in candidates {
         let d = q - roll.pivot;
         let dist = d.norm();
         if dist >= 2.0 || dist == 0.0 {
+            continue;
+        }
+        // A disk clearly behind the rolling one (its direction from the pivot less than
+        // 90° from the rolling centre's, and more than 1e-9 rad behind it in the
+        // direction of the roll) is never hit: its `centre` below is negative (its
+        // round-off, about 1e-15, is far below the margin), which gives no contact in
+        // either branch. Deciding it from the cross product spares two of the three
+        // `acos` and `atan2` of half the candidates; the result is the same bit for bit.
+        let cross = roll.rel.x * d.y - roll.rel.y * d.x;
+        let dot = roll.rel.x * d.x + roll.rel.y * d.y;
+        if dot > 0.0 && roll.dir * cross < -1e-9 * rel_norm * dist {
             continue;
         }
         let alpha = (0.5 * dist).acos();

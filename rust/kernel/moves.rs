@@ -103,13 +103,21 @@ impl Deposition<'_> {
         };
         let roll = Roll::new(pivot, p, dir, self.roll_angle);
         let reach = 1.0 + roll.max_angle;
+        // Only the disks that the step can reach are handed to `roll_to_contact`
+        // ([`Roll::reach`]); the others give no contact within the step, so the result is
+        // the same, without their `acos` and `atan2`.
+        let near = roll.reach(p);
+        let near2 = near * near;
         let positions = &self.packing.positions;
         let free_fall = &self.free_fall;
         let mut candidates = std::mem::take(&mut self.candidates);
         candidates.clear();
         self.grid.for_each_in(p.x - reach, p.x + reach, p.y - reach, p.y + reach, |k| {
             if k as usize != i && k as usize != j && !is_lazy(free_fall, k) {
-                candidates.push((k, positions[k as usize]));
+                let q = positions[k as usize];
+                if (q - p).norm_squared() < near2 {
+                    candidates.push((k, q));
+                }
             }
         });
         let width = self.packing.width;

@@ -18,6 +18,8 @@ impl Deposition<'_> {
         let n = self.packing.len();
         let mut sweep: Vec<u32> = (0..n as u32).filter(|&i| !self.packing.is_stable(i as usize)).collect();
         let mut queued = vec![false; n];
+        // Scratch lists, reused by every sweep.
+        let (mut order, mut next, mut extra): (Vec<u32>, Vec<u32>, Vec<u32>) = (Vec::new(), Vec::new(), Vec::new());
         // Sweeps since the start, skipped ones included: the lazy disks' clock.
         let mut clock: u64 = 0;
         loop {
@@ -73,8 +75,13 @@ impl Deposition<'_> {
                 break;
             }
             self.stats.sweeps += 1;
-            rng.shuffle(&mut sweep);
-            for &i in &sweep {
+            // The sweep stays in increasing index; its moves follow a shuffled copy (the
+            // same permutation of the same list as shuffling it in place), so that the
+            // next sweep is a merge of two sorted lists instead of a sort.
+            order.clear();
+            order.extend_from_slice(&sweep);
+            rng.shuffle(&mut order);
+            for &i in &order {
                 if !self.packing.is_stable(i as usize) {
                     self.move_disk(i as usize, rng)?;
                     poller.work(1)?;
@@ -87,20 +94,62 @@ impl Deposition<'_> {
                 }
             }
             // The next sweep: this sweep's disks still unstable and the disks woken
-            // meanwhile, each once, in increasing index.
-            let mut next = Vec::with_capacity(sweep.len() + self.woken.len());
-            for i in sweep.iter().copied().chain(self.woken.drain(..)) {
-                if !queued[i as usize] && !self.packing.is_stable(i as usize) {
+            // meanwhile, each once, in increasing index (no allocation per sweep).
+            next.clear();
+            for &i in &sweep {
+                if !self.packing.is_stable(i as usize) {
                     queued[i as usize] = true;
                     next.push(i);
                 }
             }
-            next.sort_unstable();
-            for &i in &next {
+            extra.clear();
+            for i in self.woken.drain(..) {
+                if !queued[i as usize] && !self.packing.is_stable(i as usize) {
+                    queued[i as usize] = true;
+                    extra.push(i);
+                }
+            }
+            extra.sort_unstable();
+            merge_sorted(&next, &extra, &mut sweep);
+            for &i in &sweep {
                 queued[i as usize] = false;
             }
-            sweep = next;
         }
         Ok(())
+    }
+}
+
+/// Writes into `out` the union of `a` and `b`, both increasing and disjoint, in
+/// increasing order.
+fn merge_sorted(a: &[u32], b: &[u32], out: &mut Vec<u32>) {
+    out.clear();
+    out.reserve(a.len() + b.len());
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        if a[i] < b[j] {
+            out.push(a[i]);
+            i += 1;
+        } else {
+            out.push(b[j]);
+            j += 1;
+        }
+    }
+    out.extend_from_slice(&a[i..]);
+    out.extend_from_slice(&b[j..]);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::merge_sorted;
+
+    #[test]
+    fn merge_is_the_sorted_union() {
+        let mut out = vec![99];
+        merge_sorted(&[1, 4, 5, 9], &[0, 2, 10, 11], &mut out);
+        assert_eq!(out, vec![0, 1, 2, 4, 5, 9, 10, 11]);
+        merge_sorted(&[], &[3], &mut out);
+        assert_eq!(out, vec![3]);
+        merge_sorted(&[2, 3], &[], &mut out);
+        assert_eq!(out, vec![2, 3]);
     }
 }
