@@ -7,7 +7,8 @@ Prints, each measured in this run:
 1. the Rust (plain) kernel against the pure-Python reference on a small system;
 2. the fast kernel against the plain kernel, alternating the two: a deposit of 1500
    disks, one tap at Γ = 0.447, 1.0 and 1.414 (from packings tapped 40 times at that
-   Γ), and discharges at D = 2.5;
+   Γ), and 10 discharges at D = 2.5 of 5 steady-state packings at Γ = 1.0 and of 5
+   at Γ = 0.447 (after 300 taps);
 3. replicas on 1 against 2 threads;
 4. the cost of the paper's protocol (Table 1: 8 Γ, 6001 taps each, 500 discharges at
    each of 4 openings) extrapolated from the fast kernel's measured times;
@@ -43,6 +44,7 @@ import numpy as np
 WIDTH = 24.78
 PAPER_GAMMAS = (0.173, 0.224, 0.274, 0.316, 0.447, 0.548, 1.0, 1.414)
 TAP_GAMMAS = (0.447, 1.0, 1.414)
+STEADY_0447 = 300  # taps before the Γ = 0.447 packings that are discharged
 KERNELS = ("plain", "fast")
 REPLY = "@@ "  # a worker's replies start with this; anything else it prints is not one
 
@@ -360,7 +362,7 @@ def kernels_side_by_side(sides, label: str, case: str, repeat: int, **kw) -> dic
 def make_inputs(n: int, width: float) -> dict:
     """The starting placements and tapped packings every side measures on, made with this
     granjam (its default model): chains deposited from a placement of seed 2 and tapped
-    with seeds 1000, 1001, ..., saved after 20 and 40 taps (and 40 to 44 at Γ = 1.0)."""
+    with seeds 1000, 1001, ..., saved after 20 and 40 taps (and 40 to 44 at Γ = 1.0, 300 to 304 at Γ = 0.447)."""
     api = Api()
     g = api.g
     inputs = {
@@ -372,6 +374,10 @@ def make_inputs(n: int, width: float) -> dict:
         keep = {20} if gamma not in TAP_GAMMAS else {20, 40}
         if gamma == 1.0:
             keep |= {40, 41, 42, 43, 44}
+        if gamma == 0.447:
+            # The ordered regime takes 100-300 taps to reach its steady state
+            # (docs/performance.md, "Equilibration taps"): its discharges start after 300.
+            keep |= set(range(STEADY_0447, STEADY_0447 + 5))
         p = api.deposit(g.random_initial(n, width, seed=2), width, 2)
         for s in range(max(keep)):
             p = api.tap(p, gamma, 1000 + s)
@@ -405,7 +411,11 @@ def main() -> None:
     )
     t0 = time.perf_counter()
     inputs = make_inputs(n, width)
-    print(f"inputs (placements, packings tapped 20 and 40 times): {time.perf_counter() - t0:.1f} s", flush=True)
+    print(
+        f"inputs (placements, packings tapped 20 and 40 times, {STEADY_0447} at gamma=0.447): "
+        f"{time.perf_counter() - t0:.1f} s",
+        flush=True,
+    )
 
     tmp = tempfile.TemporaryDirectory(prefix="granjam-bench-")
     sides: list = []
@@ -469,6 +479,13 @@ def run_all(sides, rep: int, n: int, width: float, quick: bool) -> None:
         "discharges",
         max(1, rep - 1),
         names=[f"gamma_1.0_{t}" for t in range(40, 45)] * 2,
+    )
+    kernels_side_by_side(
+        sides,
+        f"10 discharges at D=2.5 (5 packings at gamma=0.447 after {STEADY_0447} taps, 2 seeds)",
+        "discharges",
+        max(1, rep - 1),
+        names=[f"gamma_0.447_{t}" for t in range(STEADY_0447, STEADY_0447 + 5)] * 2,
     )
 
     # 3. Replicas on 1 and 2 threads: same results, throughput ratio.

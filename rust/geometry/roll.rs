@@ -72,7 +72,9 @@ impl Roll {
 
 /// Wraps an angle into `(-π, π]`.
 fn wrap(a: f64) -> f64 {
-    let mut a = a % (2.0 * PI);
+    // `a % 2π` is `a` itself when `|a| < 2π` (always, for a difference of two `atan2`
+    // values, but at exactly ±2π): the `fmod` call is made only when it can change `a`.
+    let mut a = if a.abs() < 2.0 * PI { a } else { a % (2.0 * PI) };
     if a <= -PI {
         a += 2.0 * PI;
     } else if a > PI {
@@ -98,17 +100,23 @@ pub fn roll_to_contact(roll: &Roll, width: f64, candidates: impl IntoIterator<It
     } else {
         (Support::LeftWall, 0.5 - roll.pivot.x)
     };
-    let cos0 = roll.theta0.cos();
-    let already_there = if roll.dir < 0.0 { cos0 >= c } else { cos0 <= c };
-    let wall_travel = if already_there {
-        Some(0.0)
-    } else if c.abs() < 1.0 {
-        Some(((c.acos() - roll.theta0) * roll.dir).max(0.0))
-    } else {
-        None // beyond the reach of this circle
-    };
-    if let Some(travel) = wall_travel.filter(|&t| t <= roll.max_angle) {
-        best = Hit::earliest(best, Hit { travel, obstacle: wall });
+    // `cos θ0` lies in [−1, 1]: when the wall is farther than the circle reaches
+    // (`c > 1` ahead on the right, `c < −1` on the left) the disk is not already there and
+    // the wall is out of reach (`|c| >= 1`), which is decided without computing it.
+    let out_of_reach = if roll.dir < 0.0 { c > 1.0 } else { c < -1.0 };
+    if !out_of_reach {
+        let cos0 = roll.theta0.cos();
+        let already_there = if roll.dir < 0.0 { cos0 >= c } else { cos0 <= c };
+        let wall_travel = if already_there {
+            Some(0.0)
+        } else if c.abs() < 1.0 {
+            Some(((c.acos() - roll.theta0) * roll.dir).max(0.0))
+        } else {
+            None // beyond the reach of this circle
+        };
+        if let Some(travel) = wall_travel.filter(|&t| t <= roll.max_angle) {
+            best = Hit::earliest(best, Hit { travel, obstacle: wall });
+        }
     }
     let rel_norm = roll.rel.norm();
     for (k, q) in candidates {

@@ -54,7 +54,11 @@ impl Deposition<'_> {
                             });
                         }
                     }
-                    sweep.sort_unstable();
+                    // The sweep is sorted and the woken disks are not in it (a lazy disk
+                    // left it): sort them and merge.
+                    sweep[before..].sort_unstable();
+                    merge_sorted(&sweep[..before], &sweep[before..], &mut next);
+                    std::mem::swap(&mut sweep, &mut next);
                 }
                 let (dependents, packing) = (&self.dependents, &*self.packing);
                 ff.start_lazy_falls(
