@@ -157,6 +157,101 @@ pub fn roll_to_contact(roll: &Roll, width: f64, candidates: impl IntoIterator<It
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rng::Rng;
+
+    /// `roll_to_contact` as it was before issue 13 (every candidate through `acos` and
+    /// `atan2`, `fmod` always, `cos θ0` always): the shortcuts must give the same hits,
+    /// bit for bit.
+    fn roll_to_contact_unfiltered(roll: &Roll, width: f64, candidates: &[(u32, Point)]) -> Option<Hit> {
+        fn wrap_fmod(a: f64) -> f64 {
+            let mut a = a % (2.0 * PI);
+            if a <= -PI {
+                a += 2.0 * PI;
+            } else if a > PI {
+                a -= 2.0 * PI;
+            }
+            a
+        }
+        let mut best = None;
+        let (wall, c) = if roll.dir < 0.0 {
+            (Support::RightWall, width - 0.5 - roll.pivot.x)
+        } else {
+            (Support::LeftWall, 0.5 - roll.pivot.x)
+        };
+        let cos0 = roll.theta0.cos();
+        let already_there = if roll.dir < 0.0 { cos0 >= c } else { cos0 <= c };
+        let wall_travel = if already_there {
+            Some(0.0)
+        } else if c.abs() < 1.0 {
+            Some(((c.acos() - roll.theta0) * roll.dir).max(0.0))
+        } else {
+            None
+        };
+        if let Some(travel) = wall_travel.filter(|&t| t <= roll.max_angle) {
+            best = Hit::earliest(best, Hit { travel, obstacle: wall });
+        }
+        for &(k, q) in candidates {
+            let d = q - roll.pivot;
+            let dist = d.norm();
+            if dist >= 2.0 || dist == 0.0 {
+                continue;
+            }
+            let alpha = (0.5 * dist).acos();
+            let centre = wrap_fmod(roll.dir * (d.y.atan2(d.x) - roll.theta0));
+            let travel = if centre.abs() < alpha {
+                if centre > 0.0 {
+                    0.0
+                } else {
+                    continue;
+                }
+            } else {
+                centre - alpha
+            };
+            if travel >= 0.0 && travel <= roll.max_angle {
+                best = Hit::earliest(best, Hit { travel, obstacle: Support::Disk(k) });
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn the_shortcuts_give_the_same_hits_bit_for_bit() {
+        // Random scenes of the kinds a roll meets: neighbours touching the rolling disk
+        // (to round-off) all around it, neighbours at random, walls near and far, steps
+        // from 1e-4 to beyond a quarter turn; the candidates a move hands over are those
+        // within `Roll::reach` (as `Deposition::roll` filters them).
+        let mut rng = Rng::new(13);
+        let mut hits = 0;
+        for case in 0..200_000 {
+            let width = 2.0 + 6.0 * rng.uniform();
+            let pivot = Point::new(0.5 + (width - 1.0) * rng.uniform(), 0.5 + 3.0 * rng.uniform());
+            let a = 0.02 + (PI - 0.04) * rng.uniform();
+            let r = 1.0 + (rng.uniform() - 0.5) * 2e-12;
+            let p = pivot + Vector::new(a.cos(), a.sin()) * r;
+            let dir = if p.x > pivot.x { -1.0 } else { 1.0 };
+            let delta = [1e-4, 0.0062, 0.02, 0.1, 0.5, 2.0][case % 6];
+            let roll = Roll::new(pivot, p, dir, delta);
+            let mut candidates = Vec::new();
+            let touching = rng.below(4) as u32;
+            for k in 0..8u32 {
+                let q = if k < touching {
+                    let b = 2.0 * PI * rng.uniform();
+                    p + Vector::new(b.cos(), b.sin()) * (1.0 + (rng.uniform() - 0.5) * 2e-12)
+                } else {
+                    pivot + Vector::new(4.0 * rng.uniform() - 2.0, 4.0 * rng.uniform() - 2.0)
+                };
+                candidates.push((k, q));
+            }
+            let old = roll_to_contact_unfiltered(&roll, width, &candidates);
+            let near = roll.reach(p);
+            let kept = candidates.iter().copied().filter(|&(_, q)| (q - p).norm_squared() < near * near);
+            let new = roll_to_contact(&roll, width, kept);
+            assert_eq!(old.map(|h| (h.travel.to_bits(), h.obstacle)), new.map(|h| (h.travel.to_bits(), h.obstacle)));
+            hits += usize::from(old.is_some());
+        }
+        // Both outcomes are well represented.
+        assert!(hits > 20_000 && hits < 180_000, "{hits} hits of 200000");
+    }
 
     fn roll_from(pivot: Point, p: Point, delta: f64) -> Roll {
         let dir = if p.x > pivot.x { -1.0 } else { 1.0 };

@@ -75,6 +75,10 @@ pub(crate) struct FreeFall {
     /// The guard gap `G`.
     guard: f64,
     lazy: Vec<Option<LazyFall>>,
+    /// `lazy[i].is_some()`, one byte a disk: every contact search of every move asks
+    /// it of every candidate, and 24-byte entries made that a walk over 36 kB for 1500
+    /// disks.
+    is_lazy: Vec<bool>,
     lazy_count: usize,
     wake_queue: WakeQueue,
     /// The sweep being run (or about to run).
@@ -90,6 +94,94 @@ pub(crate) struct FreeFall {
     skip: Vec<u64>,
     near_pairs: Vec<(u32, u32)>,
     found: Vec<u32>,
+    /// The lazy disks by the cell of their (stale) cell-grid entry.
+    cells: LazyCells,
+}
+
+/// The lazy disks alone, in the dense cells of the [`CellGrid`] (column `floor(x)`, row
+/// `floor(y)` of the position stored when the disk became lazy, where its cell-grid
+/// entry stays until it wakes). A search for lazy disks visits the same cells as a
+/// search of the cell grid and finds the same lazy disks (in another order, which
+/// nothing depends on: every use below takes them as a set), without visiting every
+/// other disk of those cells: the moves that need the search happen where disks meet,
+/// in cells full of disks that are not lazy (issue 13: the searches of rule 2 were 18 %
+/// of a tap's instructions).
+///
+/// Only the grid's dense rows are mirrored (so this takes at most as much memory as
+/// they do, whatever the heights): a search that reaches above them searches the cell
+/// grid instead ([`LazyCells::covers`]).
+struct LazyCells {
+    /// `cols[c][r]`: the lazy disks of cell (row `r`, column `c`), grown on demand.
+    cols: Vec<Vec<Vec<u32>>>,
+    /// The grid's dense rows (set before the first disk becomes lazy).
+    dense_rows: usize,
+}
+
+impl LazyCells {
+    fn new() -> LazyCells {
+        LazyCells { cols: Vec::new(), dense_rows: 0 }
+    }
+
+    /// True when a search up to height `y1` stays within the mirrored rows.
+    #[inline]
+    fn covers(&self, y1: f64) -> bool {
+        (y1 as usize) < self.dense_rows
+    }
+
+    /// The cell of a centre: as [`CellGrid`]'s (`as` truncates and saturates like its
+    /// `floor().max(0.0)`; its clamp to the last column never applies to a centre
+    /// inside the box).
+    #[inline]
+    fn cell(p: Point) -> (usize, usize) {
+        (p.x as usize, p.y as usize)
+    }
+
+    fn insert(&mut self, i: u32, p: Point) {
+        let (c, r) = LazyCells::cell(p);
+        if r >= self.dense_rows {
+            return;
+        }
+        if c >= self.cols.len() {
+            self.cols.resize_with(c + 1, Vec::new);
+        }
+        let col = &mut self.cols[c];
+        if r >= col.len() {
+            col.resize_with(r + 1, Vec::new);
+        }
+        col[r].push(i);
+    }
+
+    fn remove(&mut self, i: u32, p: Point) {
+        let (c, r) = LazyCells::cell(p);
+        if r >= self.dense_rows {
+            return;
+        }
+        let cell = &mut self.cols[c][r];
+        let at = cell.iter().position(|&k| k == i).expect("a lazy disk is in its cell");
+        cell.swap_remove(at);
+    }
+
+    /// Calls `visit` with every lazy disk whose cell meets `[x0, x1] x [y0, y1]`: the
+    /// lazy disks [`CellGrid::for_each_in`] would visit, if [`LazyCells::covers`]`(y1)`.
+    #[inline]
+    fn for_each_in(&self, x0: f64, x1: f64, y0: f64, y1: f64, mut visit: impl FnMut(u32)) {
+        debug_assert!(self.covers(y1));
+        let (c0, c1) = (x0 as usize, x1 as usize);
+        let (r0, r1) = (y0 as usize, y1 as usize);
+        if c0 >= self.cols.len() || r0 > r1 {
+            return;
+        }
+        for col in &self.cols[c0..=c1.min(self.cols.len() - 1)] {
+            if r0 >= col.len() {
+                continue;
+            }
+            for cell in &col[r0..=r1.min(col.len() - 1)] {
+                for &k in cell {
+                    visit(k);
+                }
+            }
+        }
+    }
 }
 
 const NOT_IN_BATCH: u32 = u32::MAX;
@@ -160,6 +252,7 @@ impl FreeFall {
             max_skip,
             guard: 2.5 * longest_move + 1e-9,
             lazy: vec![None; n],
+            is_lazy: vec![false; n],
             lazy_count: 0,
             wake_queue: WakeQueue::new(),
             now: 0,
@@ -172,13 +265,14 @@ impl FreeFall {
             skip: Vec::new(),
             near_pairs: Vec::new(),
             found: Vec::new(),
+            cells: LazyCells::new(),
         }
     }
 
     /// True when disk `i` is falling lazily (the other disks must skip it).
     #[inline]
     pub(crate) fn is_lazy(&self, i: usize) -> bool {
-        self.lazy[i].is_some()
+        self.is_lazy[i]
     }
 
     /// The earliest wake sweep of the lazy disks, if any disk is lazy.
@@ -203,7 +297,8 @@ impl FreeFall {
         let stale = self.staleness();
         let (lazy, found) = (&self.lazy, &mut self.found);
         let delta = self.delta;
-        grid.for_each_in(p.x - reach, p.x + reach, p.y - reach, p.y + reach + stale, |k| {
+        let (x0, x1, y0, y1) = (p.x - reach, p.x + reach, p.y - reach, p.y + reach + stale);
+        let visit = |k: u32| {
             let ku = k as usize;
             if ku == skip_disk {
                 return;
@@ -216,7 +311,12 @@ impl FreeFall {
                     found.push(k);
                 }
             }
-        });
+        };
+        if self.cells.covers(y1) {
+            self.cells.for_each_in(x0, x1, y0, y1, visit);
+        } else {
+            grid.for_each_in(x0, x1, y0, y1, visit);
+        }
     }
 
     /// Moves the wake of lazy disk `k` forward to sweep `t` (never later).
@@ -254,11 +354,16 @@ impl FreeFall {
         let top = p.y + reach + self.max_skip as f64 * self.delta + self.staleness();
         self.found.clear();
         let (lazy, found) = (&self.lazy, &mut self.found);
-        grid.for_each_in(p.x - reach, p.x + reach, p.y - reach, top, |k| {
+        let visit = |k: u32| {
             if lazy[k as usize].is_some() {
                 found.push(k);
             }
-        });
+        };
+        if self.cells.covers(top) {
+            self.cells.for_each_in(p.x - reach, p.x + reach, p.y - reach, top, visit);
+        } else {
+            grid.for_each_in(p.x - reach, p.x + reach, p.y - reach, top, visit);
+        }
         for n in 0..self.found.len() {
             let k = self.found[n] as usize;
             let f = self.lazy[k].expect("found lazy");
@@ -288,9 +393,11 @@ impl FreeFall {
                 continue;
             }
             let steps = now - f.t_ref;
+            self.cells.remove(i, positions[iu]);
             let y = f.height(positions[iu].y, now, self.delta);
             positions[iu].y = y;
             self.lazy[iu] = None;
+            self.is_lazy[iu] = false;
             self.lazy_count -= 1;
             grid.update(i, &positions[iu]);
             self.lazy_falls += steps;
@@ -342,6 +449,7 @@ impl FreeFall {
         grid: &CellGrid,
     ) {
         self.now = now;
+        self.cells.dense_rows = grid.dense_rows() as usize;
         self.batch.clear();
         let floor_y = 0.5 + self.guard + MIN_SKIP as f64 * self.delta;
         for &i in sweep.iter() {
@@ -366,7 +474,9 @@ impl FreeFall {
             if self.verdict[b] == Verdict::Open {
                 let wake = now + self.skip[b];
                 self.lazy[i] = Some(LazyFall { t_ref: now, wake });
+                self.is_lazy[i] = true;
                 self.lazy_count += 1;
+                self.cells.insert(i as u32, positions[i]);
                 self.wake_queue.push(wake, i as u32);
                 self.failures[i] = 0;
                 any = true;
@@ -385,7 +495,6 @@ impl FreeFall {
         let (delta, guard, max_skip, now) = (self.delta, self.guard, self.max_skip, self.now);
         let reach = 1.0 + guard;
         let fall = max_skip as f64 * delta;
-        let stale = self.staleness();
         self.verdict.clear();
         self.skip.clear();
         self.near_pairs.clear();
@@ -397,7 +506,11 @@ impl FreeFall {
             let mut skip = max_skip.min(sweeps_within(to_base, delta));
             let mut verdict = Verdict::Open;
             let (lazy, slot, near_pairs) = (&self.lazy, &self.slot, &mut self.near_pairs);
-            grid.for_each_in(p.x - reach, p.x + reach, p.y - reach - fall, p.y + reach + stale, |k| {
+            // Up to `reach` above: a lazy disk has no say here (it falls in lockstep with
+            // `i` and is not in the batch), so its stale cell entry need not be reached,
+            // and a disk that is not lazy has its entry where it is; none higher than
+            // `reach` above `p` is near or in the way (`travel_to_within` is infinite).
+            grid.for_each_in(p.x - reach, p.x + reach, p.y - reach - fall, p.y + reach, |k| {
                 let ku = k as usize;
                 if ku == i || verdict == Verdict::Failed {
                     return;
