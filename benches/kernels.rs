@@ -58,33 +58,49 @@ fn taps(c: &mut Criterion) {
     group.finish();
 }
 
-fn discharges(c: &mut Criterion) {
-    // Five successive steady-state packings at Γ = 1.0, two seeds each: a mix of short
-    // and long avalanches, as in a study.
-    let mut p = tapped_packing(1.0);
-    let params = tap_params(1.0, Kernel::Fast);
+/// Five successive packings at `gamma` after `taps` fast taps from [`tapped_packing`].
+fn successive_packings(gamma: f64, taps: usize) -> Vec<Packing> {
+    let mut p = tapped_packing(gamma);
+    let params = tap_params(gamma, Kernel::Fast);
     let mut rng = Rng::new(5);
-    let packings: Vec<Packing> = (0..5)
+    for _ in 0..taps {
+        tap(&mut p, &params, &mut rng, &NeverInterrupt).unwrap();
+    }
+    (0..5)
         .map(|_| {
             tap(&mut p, &params, &mut rng, &NeverInterrupt).unwrap();
             p.clone()
         })
-        .collect();
+        .collect()
+}
+
+fn discharges(c: &mut Criterion) {
+    // Five successive steady-state packings, two seeds each: a mix of short and long
+    // avalanches, as in a study. At Γ = 1.0 the steady state is reached within 10 taps;
+    // the ordered regime at Γ = 0.447 takes 100-300 (docs/performance.md), so its
+    // packings come after 240 more taps (300 in all).
     let opening = Opening { aperture: 2.5, center: WIDTH / 2.0 };
     let mut group = c.benchmark_group("discharge");
     group.sample_size(10);
-    for kernel in [Kernel::Plain, Kernel::Fast] {
-        let mut params = DepositParams::new(DELTA).unwrap();
-        params.kernel = kernel;
-        group.bench_function(format!("D=2.5, 5 gamma 1.0 packings x 2 seeds, {}", kernel_name(kernel)), |b| {
-            b.iter(|| {
-                for start in &packings {
-                    for seed in 0..2 {
-                        black_box(discharge(start, &opening, &params, &mut Rng::new(seed), &NeverInterrupt).unwrap());
+    let mut packings = Vec::new();
+    for (gamma, label) in [(1.0, "1.0"), (0.447, "0.447")] {
+        let set = successive_packings(gamma, if gamma < 1.0 { 240 } else { 0 });
+        for kernel in [Kernel::Plain, Kernel::Fast] {
+            let mut params = DepositParams::new(DELTA).unwrap();
+            params.kernel = kernel;
+            group.bench_function(format!("D=2.5, 5 gamma {label} packings x 2 seeds, {}", kernel_name(kernel)), |b| {
+                b.iter(|| {
+                    for start in &set {
+                        for seed in 0..2 {
+                            black_box(
+                                discharge(start, &opening, &params, &mut Rng::new(seed), &NeverInterrupt).unwrap(),
+                            );
+                        }
                     }
-                }
-            })
-        });
+                })
+            });
+        }
+        packings.extend(set);
     }
     group.bench_function("find arches, 1500 disks", |b| b.iter(|| black_box(find_arches(&packings[0]))));
     group.finish();

@@ -66,33 +66,13 @@ impl Hasher for CellHasher {
     }
 }
 
-/// Disks a dense cell holds in place. A cell is a unit square, which holds at most four
-/// centres of disks that do not overlap (five points in a unit square have two within
-/// 0.71 of each other); a cell that gets more anyway keeps the rest in
-/// [`CellGrid::spill`].
-const INLINE: usize = 5;
-
-/// A dense cell: its disks in the order they entered (a removal moves the last one into
-/// the gap, as `Vec::swap_remove` does), the first [`INLINE`] in place and the rest in
-/// the grid's spill list of the cell. 24 bytes, like the `Vec<u32>` it replaces, and no
-/// allocation of its own: a contact search reads its cells' disks from the cell array
-/// itself instead of from one heap block per cell (issue 13).
-#[derive(Clone, Copy, Debug, Default)]
-struct DenseCell {
-    len: u32,
-    inline: [u32; INLINE],
-}
-
 /// A grid of cells, each holding the indices of the disks whose centres are in it.
 #[derive(Clone, Debug)]
 pub struct CellGrid {
     ncols: u64,
     /// Rows `0..dense_rows` are in `dense`, row-major; the rows above in `sparse`.
     dense_rows: u64,
-    dense: Vec<DenseCell>,
-    /// The disks of dense cell `k` beyond its first [`INLINE`], by `k` (empty unless
-    /// disks overlap).
-    spill: HashMap<usize, Vec<u32>, BuildHasherDefault<CellHasher>>,
+    dense: Vec<Vec<u32>>,
     sparse: HashMap<Cell, Vec<u32>, BuildHasherDefault<CellHasher>>,
     cell_of: Vec<Cell>,
 }
@@ -120,8 +100,7 @@ impl CellGrid {
         CellGrid {
             ncols,
             dense_rows,
-            dense: vec![DenseCell::default(); (dense_rows * ncols) as usize],
-            spill: HashMap::default(),
+            dense: vec![Vec::new(); (dense_rows * ncols) as usize],
             sparse: HashMap::default(),
             cell_of: vec![ABSENT; n],
         }
@@ -145,64 +124,12 @@ impl CellGrid {
         Cell { row: self.row(p.y), col: self.col(p.x) }
     }
 
-    /// The index of dense cell `c` (`c.row < dense_rows`).
-    #[inline]
-    fn dense_index(&self, c: Cell) -> usize {
-        (c.row * self.ncols + c.col) as usize
-    }
-
-    /// Disk `at` of dense cell `k` (`at` below its length).
-    fn dense_get(&self, k: usize, at: usize) -> u32 {
-        if at < INLINE { self.dense[k].inline[at] } else { self.spill[&k][at - INLINE] }
-    }
-
-    fn dense_set(&mut self, k: usize, at: usize, i: u32) {
-        if at < INLINE {
-            self.dense[k].inline[at] = i;
+    /// The disks of cell `c`, if any cell is there.
+    fn cell_mut(&mut self, c: Cell) -> &mut Vec<u32> {
+        if c.row < self.dense_rows {
+            &mut self.dense[(c.row * self.ncols + c.col) as usize]
         } else {
-            self.spill.get_mut(&k).expect("spilled cell")[at - INLINE] = i;
-        }
-    }
-
-    fn dense_push(&mut self, k: usize, i: u32) {
-        let len = self.dense[k].len as usize;
-        if len < INLINE {
-            self.dense[k].inline[len] = i;
-        } else {
-            self.spill.entry(k).or_default().push(i);
-        }
-        self.dense[k].len += 1;
-    }
-
-    /// `swap_remove` of disk `i` from dense cell `k`, if it is there.
-    fn dense_remove(&mut self, k: usize, i: u32) {
-        let len = self.dense[k].len as usize;
-        let Some(at) = (0..len).find(|&a| self.dense_get(k, a) == i) else { return };
-        let last = len - 1;
-        if at != last {
-            let moved = self.dense_get(k, last);
-            self.dense_set(k, at, moved);
-        }
-        if last >= INLINE {
-            let spilled = self.spill.get_mut(&k).expect("spilled cell");
-            spilled.pop();
-            if spilled.is_empty() {
-                self.spill.remove(&k);
-            }
-        }
-        self.dense[k].len -= 1;
-    }
-
-    /// Calls `visit` with the disks of dense cell `k`, in order.
-    #[inline]
-    fn dense_visit(&self, k: usize, visit: &mut impl FnMut(u32)) {
-        let cell = &self.dense[k];
-        let len = cell.len as usize;
-        for &j in &cell.inline[..len.min(INLINE)] {
-            visit(j);
-        }
-        if len > INLINE {
-            self.spill[&k].iter().for_each(|&j| visit(j));
+            self.sparse.entry(c).or_default()
         }
     }
 
@@ -214,11 +141,7 @@ impl CellGrid {
     /// Adds disk `i` at `p`.
     pub fn insert(&mut self, i: u32, p: &Point) {
         let c = self.cell(p);
-        if c.row < self.dense_rows {
-            self.dense_push(self.dense_index(c), i);
-        } else {
-            self.sparse.entry(c).or_default().push(i);
-        }
+        self.cell_mut(c).push(i);
         self.cell_of[i as usize] = c;
     }
 
@@ -228,17 +151,14 @@ impl CellGrid {
         if c == ABSENT {
             return;
         }
-        if c.row < self.dense_rows {
-            self.dense_remove(self.dense_index(c), i);
-        } else {
-            let cell = self.sparse.entry(c).or_default();
-            if let Some(at) = cell.iter().position(|&k| k == i) {
-                cell.swap_remove(at);
-            }
-            // An empty sparse cell is dropped: the map holds only occupied cells.
-            if cell.is_empty() {
-                self.sparse.remove(&c);
-            }
+        let cell = self.cell_mut(c);
+        if let Some(at) = cell.iter().position(|&k| k == i) {
+            cell.swap_remove(at);
+        }
+        let emptied = cell.is_empty();
+        // An empty sparse cell is dropped: the map holds only occupied cells.
+        if emptied && c.row >= self.dense_rows {
+            self.sparse.remove(&c);
         }
         self.cell_of[i as usize] = ABSENT;
     }
@@ -264,8 +184,10 @@ impl CellGrid {
         if r0 < self.dense_rows {
             for r in r0..=r1.min(self.dense_rows - 1) {
                 let base = (r * self.ncols) as usize;
-                for k in base + c0 as usize..=base + c1 as usize {
-                    self.dense_visit(k, &mut visit);
+                for cell in &self.dense[base + c0 as usize..=base + c1 as usize] {
+                    for &k in cell {
+                        visit(k);
+                    }
                 }
             }
         }
@@ -315,33 +237,6 @@ impl CellGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_crowded_cell_keeps_the_order_of_a_vec() {
-        // Overlapping disks (a cell of 9) spill past the in-place slots; every insert and
-        // removal leaves the same order as `Vec::push` and `Vec::swap_remove`.
-        let mut rng = crate::rng::Rng::new(5);
-        let n = 9u32;
-        let mut g = CellGrid::empty(4.0, 4.0, n as usize);
-        let mut model: Vec<u32> = Vec::new();
-        for step in 0..2000 {
-            let i = rng.below(u64::from(n)) as u32;
-            if let Some(at) = model.iter().position(|&k| k == i) {
-                model.swap_remove(at);
-                g.remove(i);
-            } else {
-                model.push(i);
-                g.insert(i, &Point::new(1.5, 2.5));
-            }
-            let mut seen = Vec::new();
-            g.for_each_in(0.0, 3.0, 0.0, 3.0, |k| seen.push(k));
-            assert_eq!(seen, model, "step {step}");
-        }
-        while let Some(i) = model.pop() {
-            g.remove(i);
-        }
-        assert!(g.spill.is_empty());
-    }
 
     #[test]
     fn cells_by_cast_are_the_cells_by_floor() {
