@@ -106,12 +106,18 @@ impl CellGrid {
         }
     }
 
+    // `as u64` truncates towards zero and saturates (0 for negative numbers and NaN), so
+    // it equals `floor().max(0.0) as u64` for every input, without the call to `floor`
+    // (a software routine on the baseline x86-64 target: 7 % of a discharge's
+    // instructions, issue 13).
+    #[inline]
     fn col(&self, x: f64) -> u64 {
-        ((x / CELL).floor().max(0.0) as u64).min(self.ncols - 1)
+        ((x / CELL) as u64).min(self.ncols - 1)
     }
 
+    #[inline]
     fn row(&self, y: f64) -> u64 {
-        (y / CELL).floor().max(0.0) as u64
+        (y / CELL) as u64
     }
 
     fn cell(&self, p: &Point) -> Cell {
@@ -125,6 +131,11 @@ impl CellGrid {
         } else {
             self.sparse.entry(c).or_default()
         }
+    }
+
+    /// The rows held densely: rows `0..dense_rows()`; the rows above live in a map.
+    pub fn dense_rows(&self) -> u64 {
+        self.dense_rows
     }
 
     /// Adds disk `i` at `p`.
@@ -226,6 +237,34 @@ impl CellGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn cells_by_cast_are_the_cells_by_floor() {
+        let grid = CellGrid::empty(24.78, 50.0, 10);
+        for x in [
+            -1e300,
+            -3.5,
+            -1.0,
+            -0.5,
+            -1e-300,
+            -0.0,
+            0.0,
+            1e-300,
+            0.5,
+            0.999_999_999_999_999_9,
+            1.0,
+            24.28,
+            24.78,
+            25.5,
+            1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ] {
+            assert_eq!(grid.col(x), ((x / CELL).floor().max(0.0) as u64).min(grid.ncols - 1), "col {x}");
+            assert_eq!(grid.row(x), (x / CELL).floor().max(0.0) as u64, "row {x}");
+        }
+    }
 
     fn seen(g: &CellGrid, x0: f64, x1: f64, y0: f64, y1: f64) -> Vec<u32> {
         let mut seen = vec![];
