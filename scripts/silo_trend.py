@@ -33,6 +33,7 @@ FRESH_PACKINGS = 60  # every 5th of the first 300 saved
 REPEATED = dict(packings=12, avalanches=6, apertures=(1.5, 2.0, 2.5, 3.0))
 DISCHARGE_DELTA = 0.02
 SEED = 77
+FIT_MAX_S = 150.0  # N / 10
 SILO = Path(__file__).resolve().parents[2] / "shared" / "reference-data" / "silo2d_mean_avalanche_digitized.csv"
 
 
@@ -96,11 +97,18 @@ def report(out: Path, silo: Path) -> None:
     repeated = pd.concat([pd.read_csv(p) for p in rep_files], ignore_index=True) if rep_files else None
     print("## ⟨s⟩(D), fresh protocol (± sem over packings: every 5th of the chain's first 300)\n")
     g = fresh.groupby(["model", "gamma", "D"])["s"].agg(["mean", "sem", "count"]).reset_index()
-    g["txt"] = [f"{m:.1f} ± {e:.1f}" for m, e in zip(g["mean"], g["sem"])]
+    g["jam"] = fresh.groupby(["model", "gamma", "D"])["jammed"].mean().to_numpy()
+    g["txt"] = [f"{m:.1f} ± {e:.1f} (jams {j:.2f})" for m, e, j in zip(g["mean"], g["sem"], g["jam"])]
     print(markdown(g.pivot_table(index=["model", "gamma"], columns="D", values="txt", aggfunc="first")))
-    for (model, gamma), t in g.groupby(["model", "gamma"]):
+    # Fitted only where the box is far from draining: <s> below N / 10 and at least 95 %
+    # of the discharges jammed (an avalanche of most of the box is the box's size, not
+    # the opening's).
+    fit_ok = (g["mean"] < FIT_MAX_S) & (g["jam"] >= 0.95)
+    for (model, gamma), t in g[fit_ok].groupby(["model", "gamma"]):
         for lo in (1.5, 2.0):
             sel = t[t.D >= lo]
+            if len(sel) < 3:
+                continue
             a, b, e = fit_b(sel.D, sel["mean"], sel["sem"])
             rows.append(
                 dict(
