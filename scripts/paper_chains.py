@@ -11,7 +11,9 @@ serves every model that shares those rules (``scripts/table1_discharges.py`` che
 from __future__ import annotations
 
 import argparse
+import json
 import time
+from pathlib import Path
 
 import granjam
 from granjam.study import SCALES, StudySpec
@@ -29,6 +31,9 @@ def main() -> None:
     if args.gammas:
         kwargs["gammas"] = tuple(float(g) for g in args.gammas.split(","))
     spec = StudySpec(model=granjam.Model.preset(args.model), scale="paper", **kwargs)
+    # The chains' model, for scripts/table1_discharges.py to check its tap rules against.
+    Path(args.folder).mkdir(parents=True, exist_ok=True)
+    (Path(args.folder) / "chains.json").write_text(json.dumps({"model": spec.model.to_dict()}))
     for gamma in spec.gammas:
         t0 = time.perf_counter()
         n = run_chain(args.folder, spec, gamma, 0, threads=args.threads)

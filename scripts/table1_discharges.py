@@ -28,25 +28,18 @@ from granjam.stats import block_sem
 from granjam.study import SCALES, StudySpec
 from granjam.study.runner import _packing_of, _packings_of, _read_all
 
-TAP_FIELDS = (
-    "delta",
-    "kernel",
-    "move_order",
-    "support_loss",
-    "roll_arc",
-    "scale_from",
-    "mc_loops",
-    "mc_order",
-    "mc_step",
-)
+# The fields the chains depend on besides the kernel (the discharges may run another
+# kernel: the two kernels share the rules and the statistics).
+TAP_FIELDS = ("delta", "move_order", "support_loss", "roll_arc", "scale_from", "mc_loops", "mc_order", "mc_step")
 TABLE1 = Path(granjam.__file__).parent / "data" / "unac2012_table1.csv"
 BATCH = 50
 BLOCK = 50  # 10 blocks of 50 successive packings (500 taps), as `granjam report`
 
 
 def chains_spec(chains: Path) -> StudySpec:
-    meta = json.loads((chains / "chains.json").read_text()) if (chains / "chains.json").exists() else {}
-    model = Model.from_dict(meta["model"]) if "model" in meta else Model()
+    # Written by scripts/paper_chains.py; chains from before it wrote one are natural.
+    path = chains / "chains.json"
+    model = Model.from_dict(json.loads(path.read_text())["model"]) if path.exists() else Model()
     return StudySpec(model=model, scale="paper", **SCALES["paper"])
 
 
@@ -54,9 +47,6 @@ def run(chains: Path, out: Path, model: Model, threads: int, gammas: list[float]
     spec = chains_spec(chains)
     tap_rules = {f: getattr(spec.model, f) for f in TAP_FIELDS}
     mine = {f: getattr(model, f) for f in TAP_FIELDS}
-    # The discharges may run another kernel or step: only the chains' own rules matter.
-    for f in ("kernel",):
-        tap_rules.pop(f), mine.pop(f)
     if tap_rules != mine:
         raise SystemExit(f"the model's tap rules {mine} differ from the chains' {tap_rules}")
     out.mkdir(parents=True, exist_ok=True)
