@@ -117,7 +117,13 @@ def summarise(frame: pd.DataFrame) -> dict:
         rms.append(np.sqrt(np.mean(dist**2)))
         far.append(np.mean(dist > FAR))
     height = np.mean([p[:, 1].max() for p in pos.values()])
-    return dict(rms=np.mean(rms), rms_max=np.max(rms), far=np.mean(far), top=height)
+    # Distinct outcomes: seeds grouped when no disk of one ends FAR from its place in the
+    # other (a few classes mean a few order-decided choices, not a diffuse scatter).
+    classes: list[np.ndarray] = []
+    for p in pos.values():
+        if not any(np.all(np.linalg.norm(p - c, axis=1) <= FAR) for c in classes):
+            classes.append(p)
+    return dict(rms=np.mean(rms), rms_max=np.max(rms), far=np.mean(far), outcomes=len(classes), top=height)
 
 
 def report(out: Path) -> pd.DataFrame:
