@@ -26,23 +26,55 @@ pub fn fall_to_contact_over(
     base: bool,
     candidates: impl IntoIterator<Item = (u32, Point)>,
 ) -> Option<Hit> {
-    let mut best = None;
-    let to_base = (p.y - 0.5).max(0.0);
-    if base && to_base <= max_travel {
-        best = Hit::earliest(best, Hit { travel: to_base, obstacle: Support::Base });
-    }
+    let mut search = FallSearch::new(p, max_travel, base);
     for (j, q) in candidates {
-        let dx = p.x - q.x;
-        let above = p.y - q.y;
+        search.consider(j, q);
+    }
+    search.hit()
+}
+
+/// [`fall_to_contact_over`] one candidate at a time: a move hands each disk to it as its
+/// cell search visits the disk, with no buffer in between. The earliest hit does not
+/// depend on the order of the candidates ([`Hit::earliest`] breaks ties by rank), so the
+/// result is the same, bit for bit.
+pub(crate) struct FallSearch {
+    p: Point,
+    max_travel: f64,
+    best: Option<Hit>,
+}
+
+impl FallSearch {
+    /// A search for the disk at `p` falling by at most `max_travel`, with the base under
+    /// it if `base`.
+    #[inline]
+    pub(crate) fn new(p: Point, max_travel: f64, base: bool) -> FallSearch {
+        let mut best = None;
+        let to_base = (p.y - 0.5).max(0.0);
+        if base && to_base <= max_travel {
+            best = Hit::earliest(best, Hit { travel: to_base, obstacle: Support::Base });
+        }
+        FallSearch { p, max_travel, best }
+    }
+
+    /// Takes disk `j` at `q` into account.
+    #[inline]
+    pub(crate) fn consider(&mut self, j: u32, q: Point) {
+        let dx = self.p.x - q.x;
+        let above = self.p.y - q.y;
         if dx.abs() >= 1.0 || above <= 0.0 {
-            continue;
+            return;
         }
         let travel = (above - (1.0 - dx * dx).sqrt()).max(0.0);
-        if travel <= max_travel {
-            best = Hit::earliest(best, Hit { travel, obstacle: Support::Disk(j) });
+        if travel <= self.max_travel {
+            self.best = Hit::earliest(self.best, Hit { travel, obstacle: Support::Disk(j) });
         }
     }
-    best
+
+    /// The first contact among the candidates considered.
+    #[inline]
+    pub(crate) fn hit(self) -> Option<Hit> {
+        self.best
+    }
 }
 
 #[cfg(test)]

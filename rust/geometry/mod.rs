@@ -9,6 +9,7 @@ mod fall;
 mod roll;
 mod tolerance;
 
+pub(crate) use fall::FallSearch;
 pub use fall::{fall_to_contact, fall_to_contact_over};
 pub use roll::{Roll, roll_to_contact};
 pub use tolerance::{CONTACT_TOL, ZERO_MOVE, touching};

@@ -292,7 +292,7 @@ struct Deposition<'a> {
     opening: Option<(f64, f64)>,
     /// Disks that fell through the opening, in the order they left.
     exited: Vec<u32>,
-    /// Scratch buffer of contact candidates, reused by every move.
+    /// Scratch buffer of a roll's contact candidates, reused by every roll.
     candidates: Vec<(u32, Point)>,
     /// The fast kernel's lazy falls; `None` for the plain kernel.
     free_fall: Option<FreeFall>,

@@ -4,7 +4,7 @@
 use super::Deposition;
 use super::fast::FreeFall;
 use crate::error::{Error, Result};
-use crate::geometry::{Roll, ZERO_MOVE, fall_to_contact_over, roll_to_contact};
+use crate::geometry::{FallSearch, Roll, ZERO_MOVE, roll_to_contact};
 use crate::math::Point;
 use crate::model::{ExitRule, SupportLoss};
 use crate::rng::Rng;
@@ -46,15 +46,14 @@ impl Deposition<'_> {
         let through = self.rules.exit_rule == ExitRule::FallThrough && self.over_opening(p.x);
         let positions = &self.packing.positions;
         let free_fall = &self.free_fall;
-        let mut candidates = std::mem::take(&mut self.candidates);
-        candidates.clear();
+        // `fall_to_contact_over`, fed by the cell search itself: no buffer of candidates.
+        let mut search = FallSearch::new(p, delta, !through);
         self.grid.for_each_in(p.x - 1.0, p.x + 1.0, p.y - delta - 1.0, p.y, |k| {
             if k as usize != i && !is_lazy(free_fall, k) {
-                candidates.push((k, positions[k as usize]));
+                search.consider(k, positions[k as usize]);
             }
         });
-        let hit = fall_to_contact_over(p, delta, !through, candidates.iter().copied());
-        self.candidates = candidates;
+        let hit = search.hit();
         match hit {
             None if through && p.y - delta <= -0.5 => {
                 // Wholly below the base: it has left the box.
