@@ -220,10 +220,16 @@ def test_deposit_releases_the_gil():
 
     t = threading.Thread(target=count)
     t.start()
-    granjam.deposit(pos, PAPER_WIDTH)
+    # The plain kernel: about 1 s here (the fast kernel's 0.08 s left too few ticks to
+    # tell a released GIL from scheduling noise). A held GIL would stop the counter for
+    # the whole call, so it would tick only before and after it.
+    start = time.perf_counter()
+    granjam.deposit(pos, PAPER_WIDTH, Model(kernel="plain"))
+    seconds = time.perf_counter() - start
     done.set()
     t.join()
-    assert ticks > 50  # the counter ran while the ~1 s deposit was in Rust
+    # At most one tick per 1 ms sleep; ask for a tenth of that, and at least 20.
+    assert ticks > max(20, 0.1 * seconds / 0.001)
 
 
 def test_infeasible_initial_placement_is_a_clear_error():
