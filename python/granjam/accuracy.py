@@ -34,7 +34,10 @@ def delta_for(accuracy: str) -> float:
           ``"paper"``.
         - ``"standard"`` (δ = 0.02): the disordered regime: φ low by 0.0016, arches 2 %
           high at Γ = 1.0; at Γ = 0.447 ordering is partly lost. Tap 0.6×, discharge
-          about 0.2×.
+          about 0.2×. As the discharge step alone (``Model(discharge_delta=...)``) on
+          the same packings: ⟨s⟩ 0.7–1.2 (12–17 %) low on ordered packings (Γ ≤ 0.274),
+          unchanged within its errors on disordered ones (Γ ≥ 0.447), paired over 500
+          packings per point (``docs/rules-study.md``, "Table 1 in full").
         - ``"paper"`` (δ = 0.0062, the default): the paper's step; φ low by 0.0015 at
           Γ = 1.0; use it in the ordered regime.
         - ``"fine"`` (δ = 0.003): checking that a result does not depend on δ; φ within
