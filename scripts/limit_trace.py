@@ -98,6 +98,8 @@ def report(out: Path) -> None:
         print(f"\nseed {s}: supports set per disk over the whole pour {counts}")
         near = log[log.disk.isin(involved) & log.sweep.between(sweep - 3, sweep + 6)]
         print(near.to_string(index=False))
+        print(f"final centres and supports (seed {s}):")
+        print(final[s].loc[sorted(involved)].to_string())
 
 
 def main() -> None:
