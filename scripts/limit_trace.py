@@ -33,7 +33,7 @@ def run(out: Path, scene: str, delta: float, seeds: list[int]) -> None:
     out.mkdir(parents=True, exist_ok=True)
     start, width = scenes()[scene]
     (out / "trace.json").write_text(json.dumps({"scene": scene, "delta": delta, "seeds": seeds}))
-    kernel = next(c for c in vars(reference).values() if isinstance(c, type) and hasattr(c, "set_supports"))
+    kernel = reference._Deposition  # the reference's one deposition state; its methods are wrapped
     original_set, original_direction = kernel.set_supports, kernel.roll_direction
     log: list[tuple] = []
     coins: list[int] = []
@@ -78,6 +78,8 @@ def report(out: Path) -> None:
     print(
         f"{meta['scene']} at δ = {meta['delta']:g}, seeds {a_seed} and {b_seed}: {len(far)} disks end > {FAR} apart\n"
     )
+    if far.empty:
+        return  # the two orders gave the same packing: nothing to trace
     firsts = []
     for disk in far:
         runs = [logs[s][logs[s].disk == disk] for s in (a_seed, b_seed)]
