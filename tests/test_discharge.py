@@ -137,3 +137,38 @@ def test_jamming_discharges_at_its_own_delta():
     assert coarse["s"].tolist() == direct["s"].tolist()
     with pytest.raises(ValueError, match="delta"):
         granjam.jamming(ensemble=ens, apertures=[2.5], model=Model(discharge_delta=-1.0))
+
+
+def _full_first_layer_packing(seed: int) -> granjam.Packing:
+    """A packing whose first layer is full: 8 disks on the base of a box 8.3 wide, held
+    apart by the walls (as granjam's ordered packings are in the paper's box), with 90
+    disks deposited at random on top."""
+    width = 8.3
+    spacing = (width - 1.0) / 7
+    row = np.column_stack([0.5 + spacing * np.arange(8), np.full(8, 0.6)])
+    above = granjam.random_initial(90, width, seed=seed) + [0.0, 1.2]
+    p = granjam.deposit(np.vstack([row, above]), width, Model(delta=0.01), seed=seed)
+    on_base = np.sort(p.positions[p.positions[:, 1] <= 0.5 + 1e-9, 0])
+    assert np.allclose(on_base, row[:, 0])
+    return p
+
+
+@pytest.mark.parametrize("kernel", ["plain", "fast"])
+def test_openings_that_free_the_same_first_layer_disks_are_the_same_discharge(kernel):
+    # docs/rules-study.md, "The opening the first layer leaves": with the base disks at
+    # x = 0.5 + 1.043 k, D = 2.0, 2.5 and 2.75 centred at 4.15 all free disks 3 and 4, and
+    # every disk that reaches the base between disks 2 and 5 has its centre in all three
+    # intervals: the three are one scene, and with the same random numbers one discharge.
+    # D = 3.2 also frees disks 2 and 5.
+    model = Model(delta=0.01, kernel=kernel)
+    sizes = []
+    for seed in range(3):
+        p = _full_first_layer_packing(seed)
+        d2, d25, d275, d32 = (granjam.discharge(p, d, seed=seed, model=model) for d in (2.0, 2.5, 2.75, 3.2))
+        for other in (d25, d275):
+            assert other.avalanche_size == d2.avalanche_size
+            assert np.array_equal(other.exited, d2.exited)
+            assert np.array_equal(other.packing.positions, d2.packing.positions)
+        assert {2, 5} <= set(d32.exited.tolist()) and not {2, 5} & set(d2.exited.tolist())
+        sizes.append((d2.avalanche_size, d32.avalanche_size))
+    assert any(a != b for a, b in sizes)

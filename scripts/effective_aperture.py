@@ -1,0 +1,161 @@
+"""The opening that the first layer leaves: why ⟨s⟩ is flat in D on ordered packings.
+
+The paper (section "Results", the paragraph on the aperture's position) expects that on
+ordered packings "particles just at the edges of the orifice do not flow in the
+pseudo-dynamics and these will produce a reduced effective aperture", so that ⟨s⟩ would
+oscillate with D, and says that this "does not happen in our simulations": the first
+layer deviates enough from a crystal to mask it.
+
+This script measures it on a run's saved packings. A discharge releases the disks on the
+base whose centres lie in ``[c - D/2, c + D/2]`` (c the box's centre); the disks on the
+base just outside stay where they are, so a disk can reach the bottom only between the
+nearest two of them. For every packing and D it records:
+
+- ``released``: how many disks on the base the opening takes away;
+- ``d_eff``: the gap between the surfaces of the two disks on the base nearest the
+  opening that stay, ``x_right - x_left - 1`` (in diameters);
+- ``same_as_2``: whether the opening releases the same disks as D = 2.0. Then the two
+  discharges are the same scene: with the same random numbers they are the same
+  discharge, bit for bit.
+
+It joins them with the run's discharges (``s``) and prints, per Γ and D, the mean
+``d_eff``, the fraction of packings whose opening is D = 2.0's, and ⟨s⟩; then ⟨s⟩ by
+``d_eff`` pooled over D, which shows whether the avalanche follows D or the gap.
+
+    python scripts/effective_aperture.py /work/runs/chains_natural \\
+        docs/data/paper_unac2012/discharges.csv.gz --out docs/data/paper_unac2012
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from mdtable import markdown
+
+from granjam.study.runner import _read_all
+
+WIDTH = 24.78
+APERTURES = (2.0, 2.25, 2.5, 2.75)
+ON_BASE = 0.5 + 1e-9  # a disk rests on the base when its centre is this low
+
+
+def first_layer(positions: np.ndarray) -> np.ndarray:
+    """The sorted x of the disks resting on the base."""
+    return np.sort(positions[positions[:, 1] <= ON_BASE, 0])
+
+
+def openings(xs: np.ndarray, width: float = WIDTH) -> list[dict]:
+    """What each aperture leaves of the first layer ``xs`` (sorted x of the disks on the
+    base): released disks, the nearest remaining ones and the gap between them."""
+    c = 0.5 * width
+    rows = []
+    for d in APERTURES:
+        lo, hi = c - 0.5 * d, c + 0.5 * d
+        inside = (xs >= lo) & (xs <= hi)
+        left, right = xs[xs < lo], xs[xs > hi]
+        x_left = left[-1] if len(left) else 0.0  # the wall: a surface at x = 0 is a centre at -0.5
+        x_right = right[0] if len(right) else width
+        gap = (x_right - x_left - 1.0) if len(left) and len(right) else np.nan
+        rows.append(dict(D=d, released=int(inside.sum()), first=tuple(np.flatnonzero(inside)), d_eff=gap))
+    first2 = rows[0]["first"]
+    for r in rows:
+        r["same_as_2"] = r.pop("first") == first2
+    return rows
+
+
+def measure(chains: Path, gammas: list[float] | None) -> pd.DataFrame:
+    table = _read_all(chains, "packings", None)
+    if gammas:
+        table = table[np.isin(np.round(table.gamma, 6), np.round(gammas, 6))]
+    rows = []
+    for r in table.itertuples():
+        xs = first_layer(np.asarray(r.positions, dtype=np.float64).reshape(-1, 2))
+        spacing = np.diff(xs)
+        for o in openings(xs):
+            rows.append(
+                dict(
+                    gamma=r.gamma,
+                    packing=r.index,
+                    on_base=len(xs),
+                    spacing_sd=float(spacing.std()) if len(spacing) > 1 else np.nan,
+                    **o,
+                )
+            )
+    return pd.DataFrame(rows)
+
+
+def report(geometry: pd.DataFrame, discharges: pd.DataFrame) -> str:
+    both = geometry.merge(discharges[["gamma", "packing", "D", "s"]], on=["gamma", "packing", "D"], how="inner")
+    out = []
+    layer = geometry.drop_duplicates(["gamma", "packing"]).groupby("gamma")
+    out.append("## The first layer\n")
+    out.append(
+        markdown(
+            pd.DataFrame(
+                {
+                    "Γ": layer.on_base.mean().index,
+                    "disks on the base (mean)": layer.on_base.mean().round(2).to_numpy(),
+                    "sd of their spacing (mean)": layer.spacing_sd.mean().round(3).to_numpy(),
+                    "packings": layer.size().to_numpy(),
+                }
+            ),
+            index=False,
+        )
+    )
+    out.append("\n## Per Γ and D\n")
+    rows = []
+    for (gamma, d), g in both.groupby(["gamma", "D"]):
+        rows.append(
+            {
+                "Γ": gamma,
+                "D": d,
+                "released (mean)": round(g.released.mean(), 2),
+                "d_eff (mean ± sd)": f"{g.d_eff.mean():.3f} ± {g.d_eff.std():.3f}",
+                "same disks as D = 2": f"{g.same_as_2.mean():.2f}",
+                "⟨s⟩": round(g.s.mean(), 1),
+                "packings": len(g),
+            }
+        )
+    out.append(markdown(pd.DataFrame(rows), index=False))
+    out.append("\n## ⟨s⟩ by the gap, pooled over D\n")
+    bins = np.array([0.0, 1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5, 3.0, 9.0])
+    both["gap"] = pd.cut(both.d_eff, bins)
+    rows = []
+    for (gamma, gap), g in both.groupby(["gamma", "gap"], observed=True):
+        per_d = g.groupby("D").s.agg(["mean", "size"])
+        rows.append(
+            {
+                "Γ": gamma,
+                "d_eff": str(gap),
+                "discharges": len(g),
+                "⟨s⟩": round(g.s.mean(), 1),
+                "⟨s⟩ per D (discharges)": ", ".join(
+                    f"{d:g}: {m:.1f} ({int(n)})" for d, (m, n) in per_d.iterrows() if n >= 20
+                ),
+            }
+        )
+    out.append(markdown(pd.DataFrame(rows), index=False))
+    return "\n".join(out) + "\n"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("chains", type=Path, help="a study folder with packings/ (scripts/paper_chains.py)")
+    ap.add_argument("discharges", type=Path, help="its discharges, one row per discharge (gamma, packing, D, s)")
+    ap.add_argument("--gammas", type=float, nargs="+", default=None)
+    ap.add_argument("--out", type=Path, default=None, help="write effective_aperture.csv.gz and .txt here")
+    args = ap.parse_args()
+    geometry = measure(args.chains, args.gammas)
+    text = report(geometry, pd.read_csv(args.discharges))
+    print(text)
+    if args.out:
+        args.out.mkdir(parents=True, exist_ok=True)
+        geometry.to_csv(args.out / "effective_aperture.csv.gz", index=False)
+        (args.out / "effective_aperture.txt").write_text(text)
+
+
+if __name__ == "__main__":
+    main()
