@@ -14,9 +14,11 @@ nearest two of them. For every packing and D it records:
 - ``released``: how many disks on the base the opening takes away;
 - ``d_eff``: the gap between the surfaces of the two disks on the base nearest the
   opening that stay, ``x_right - x_left - 1`` (in diameters);
-- ``same_as_2``: whether the opening releases the same disks as D = 2.0. Then the two
-  discharges are the same scene: with the same random numbers they are the same
-  discharge, bit for bit.
+- ``every_landing_exits``: whether every disk that can reach the base between those two
+  (its centre in ``[x_left + 1, x_right - 1]``) has its centre in the interval;
+- ``same_as_2``: whether the opening releases the same disks as D = 2.0. When it does and
+  every landing exits at both, the two discharges are the same scene: with the same
+  random numbers they are the same discharge, bit for bit.
 
 It joins them with the run's discharges (``s``) and prints, per Γ and D, the mean
 ``d_eff``, the fraction of packings whose opening is D = 2.0's, and ⟨s⟩; then ⟨s⟩ by
@@ -59,7 +61,18 @@ def openings(xs: np.ndarray, width: float = WIDTH) -> list[dict]:
         x_left = left[-1] if len(left) else 0.0  # the wall: a surface at x = 0 is a centre at -0.5
         x_right = right[0] if len(right) else width
         gap = (x_right - x_left - 1.0) if len(left) and len(right) else np.nan
-        rows.append(dict(D=d, released=int(inside.sum()), first=tuple(np.flatnonzero(inside)), d_eff=gap))
+        # A disk reaches the base between the two that stay, its centre in
+        # [x_left + 1, x_right - 1]; inside the interval it leaves wherever it lands.
+        every_landing_exits = bool(x_left + 1.0 >= lo and x_right - 1.0 <= hi)
+        rows.append(
+            dict(
+                D=d,
+                released=int(inside.sum()),
+                first=tuple(np.flatnonzero(inside)),
+                d_eff=gap,
+                every_landing_exits=every_landing_exits,
+            )
+        )
     first2 = rows[0]["first"]
     for r in rows:
         r["same_as_2"] = r.pop("first") == first2
@@ -115,6 +128,7 @@ def report(geometry: pd.DataFrame, discharges: pd.DataFrame) -> str:
                 "released (mean)": round(g.released.mean(), 2),
                 "d_eff (mean ± sd)": f"{g.d_eff.mean():.3f} ± {g.d_eff.std():.3f}",
                 "same disks as D = 2": f"{g.same_as_2.mean():.2f}",
+                "every landing exits": f"{g.every_landing_exits.mean():.3f}",
                 "⟨s⟩": round(g.s.mean(), 1),
                 "packings": len(g),
             }
