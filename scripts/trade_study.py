@@ -7,6 +7,8 @@ Usage:
     python scripts/trade_study.py loops --out docs/data/trade          # mc_loops scan
     python scripts/trade_study.py equilibration --out docs/data/trade  # φ against taps
     python scripts/trade_study.py cost --out docs/data/trade           # time per tap, quiet machine
+    python scripts/trade_study.py cost-kernels --gammas 0.447 1.0 --deltas 0.05 0.02 0.01 0.0062 0.003 \
+        --out docs/data/trade   # plain against fast, side by side, quiet machine
     python scripts/trade_study.py discharge-delta --gammas 0.447 1.0 --deltas 0.0062 0.02 0.05 \
         --equilibration 300 --production 500 --save-every 5 --out docs/data/trade   # the discharge's own δ
     python scripts/trade_study.py report --out docs/data/trade --figure docs/figures/trade_delta.png
@@ -224,6 +226,50 @@ def cost(args: argparse.Namespace) -> None:
     pd.DataFrame(rows).to_csv(out / "cost.csv", index=False)
 
 
+def cost_kernels(args: argparse.Namespace) -> None:
+    """Time per tap and per disk out of a discharge against δ for the plain and the fast
+    kernel, side by side: for each Γ and δ the two kernels alternate on the same inputs,
+    one thread, so a change in the machine's load hits both (run it on a quiet machine).
+    Each kernel taps its own copy of the same packing 5 times (the median is kept) and
+    discharges the 5 packings it made at D = 2.5 with two seeds each."""
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    model = model_from_args(args)
+    rows = []
+    for gamma in args.gammas:
+        base = granjam.deposit(granjam.random_initial(args.n, args.width, seed=1), args.width, model, seed=1)
+        for s in range(30):
+            base = granjam.tap(base, gamma, model=model, seed=100 + s)
+        for delta in args.deltas:
+            for kernel in ("plain", "fast"):
+                m = model.replace(delta=delta, kernel=kernel)
+                record_models(out, m)
+                p, made, taps = base, [], []
+                for s in range(5):
+                    t0 = time.perf_counter()
+                    p = granjam.tap(p, gamma, model=m, seed=2 + s)
+                    taps.append(time.perf_counter() - t0)
+                    made.append(p)
+                t0 = time.perf_counter()
+                jam = granjam.discharges(made + made, [2.5], model=m, seed=3, threads=1)
+                seconds = time.perf_counter() - t0
+                rows.append(
+                    dict(
+                        gamma=gamma,
+                        delta=m.delta,
+                        kernel=kernel,
+                        seconds_per_tap=float(np.median(taps)),
+                        seconds_per_discharge=seconds / len(jam),
+                        seconds_per_disk_out=seconds / max(int(jam["s"].sum()), 1),
+                        disks_out=int(jam["s"].sum()),
+                        model_key=m.key,
+                        model=m.to_json(),
+                    )
+                )
+                print({k: v for k, v in rows[-1].items() if k != "model"}, flush=True)
+                pd.DataFrame(rows).to_csv(out / "cost_kernels.csv", index=False)
+
+
 def discharge_delta(args: argparse.Namespace) -> None:
     """The discharge's own step: the same steady-state packings (tapped at the model's δ,
     0.0062 by default) discharged at D = 2.5 with several δ (the model's
@@ -316,7 +362,9 @@ def report(args: argparse.Namespace) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("command", choices=["delta", "loops", "equilibration", "cost", "discharge-delta", "report"])
+    ap.add_argument(
+        "command", choices=["delta", "loops", "equilibration", "cost", "cost-kernels", "discharge-delta", "report"]
+    )
     ap.add_argument("--gammas", type=float, nargs="+", default=GAMMAS)
     ap.add_argument("--deltas", type=float, nargs="+", default=DELTAS)
     ap.add_argument("--loops", type=int, nargs="+", default=LOOPS)
@@ -341,6 +389,8 @@ def main() -> None:
         equilibration(args)
     elif args.command == "cost":
         cost(args)
+    elif args.command == "cost-kernels":
+        cost_kernels(args)
     elif args.command == "discharge-delta":
         discharge_delta(args)
     else:
