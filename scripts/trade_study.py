@@ -12,6 +12,10 @@ Usage:
     python scripts/trade_study.py discharge-delta --gammas 0.447 1.0 --deltas 0.0062 0.02 0.05 \
         --equilibration 300 --production 500 --save-every 5 --out docs/data/trade   # the discharge's own δ
     python scripts/trade_study.py report --out docs/data/trade --figure docs/figures/trade_delta.png
+    python scripts/trade_study.py delta --set kernel=plain --gammas 0.447 1.0 \
+        --deltas 0.05 0.02 0.01 0.0062 0.003 --out docs/data/trade_plain          # δ scan, plain kernel
+    python scripts/trade_study.py report-kernels --out docs/data/trade --plain docs/data/trade_plain \
+        --figure docs/figures/trade_kernels.png   # both kernels: error against cost
 
 Each scan point is a steady-state ensemble (``replicas`` chains run in parallel) under
 one model and one discharge per saved packing. The model is built as the CLI builds it
@@ -37,6 +41,7 @@ import time
 
 import numpy as np
 import pandas as pd
+from mdtable import markdown
 
 import granjam
 from granjam.cli import add_model_options, model_from_args
@@ -189,6 +194,14 @@ def extrapolate(table: pd.DataFrame, measure: str, upto: float = 0.01) -> tuple[
     return float(beta[0]), float(np.sqrt(cov[0, 0]))
 
 
+def timing_input(args: argparse.Namespace, model: granjam.Model, gamma: float) -> granjam.Packing:
+    """The packing the cost measurements start from: a pour tapped 30 times at Γ."""
+    base = granjam.deposit(granjam.random_initial(args.n, args.width, seed=1), args.width, model, seed=1)
+    for s in range(30):
+        base = granjam.tap(base, gamma, model=model, seed=100 + s)
+    return base
+
+
 def cost(args: argparse.Namespace) -> None:
     """Time per tap and per discharge against δ, one thread, measured back to back (run it
     on a quiet machine: the scans' own timings share the cores with other work)."""
@@ -197,9 +210,7 @@ def cost(args: argparse.Namespace) -> None:
     model = model_from_args(args)
     rows = []
     for gamma in args.gammas:
-        base = granjam.deposit(granjam.random_initial(args.n, args.width, seed=1), args.width, model, seed=1)
-        for s in range(30):
-            base = granjam.tap(base, gamma, model=model, seed=100 + s)
+        base = timing_input(args, model, gamma)
         for delta in args.deltas:
             m = model.replace(delta=delta)
             record_models(out, m)
@@ -237,9 +248,7 @@ def cost_kernels(args: argparse.Namespace) -> None:
     model = model_from_args(args)
     rows = []
     for gamma in args.gammas:
-        base = granjam.deposit(granjam.random_initial(args.n, args.width, seed=1), args.width, model, seed=1)
-        for s in range(30):
-            base = granjam.tap(base, gamma, model=model, seed=100 + s)
+        base = timing_input(args, model, gamma)
         for delta in args.deltas:
             for kernel in ("plain", "fast"):
                 m = model.replace(delta=delta, kernel=kernel)
@@ -360,10 +369,77 @@ def report(args: argparse.Namespace) -> None:
         print(ext)
 
 
+def report_kernels(args: argparse.Namespace) -> None:
+    """Both kernels' δ scans side by side: each measure against the fast kernel's δ → 0
+    extrapolation, beside the cost per tap and per disk out of ``cost_kernels.csv``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = pathlib.Path(args.out)
+    scans = {"fast": pd.read_csv(out / "delta.csv"), "plain": pd.read_csv(pathlib.Path(args.plain) / "delta.csv")}
+    cost = pd.read_csv(out / "cost_kernels.csv")
+    gammas = sorted(set(scans["plain"].gamma))
+    rows = []
+    fig, axes = plt.subplots(1, len(gammas), figsize=(6 * len(gammas), 4.2), squeeze=False)
+    for ax, gamma in zip(axes[0], gammas):
+        fast = scans["fast"][np.isclose(scans["fast"].gamma, gamma)].sort_values("delta")
+        phi0, phi0_sem = extrapolate(fast, "phi")
+        for kernel, style in (("plain", "s--"), ("fast", "o-")):
+            t = scans[kernel][np.isclose(scans[kernel].gamma, gamma)].sort_values("delta")
+            t = t[t.delta.isin(scans["plain"].delta)]
+            c = cost[(cost.kernel == kernel) & np.isclose(cost.gamma, gamma)].set_index("delta")
+            t = t.assign(
+                tap_s=t.delta.map(c.seconds_per_tap),
+                disk_out_s=t.delta.map(c.seconds_per_disk_out),
+                phi_error=t.phi - phi0,
+            )
+            ax.errorbar(t.tap_s, t.phi_error, yerr=t.phi_sem, fmt=style, capsize=2, label=kernel)
+            for _, r in t.iterrows():
+                ax.annotate(
+                    f"{r.delta:g}", (r.tap_s, r.phi_error), fontsize=7, textcoords="offset points", xytext=(3, 3)
+                )
+                rows.append(
+                    {
+                        "Γ": gamma,
+                        "δ": r.delta,
+                        "kernel": kernel,
+                        "φ − φ(δ → 0)": f"{r.phi_error:+.4f} ± {r.phi_sem:.4f}",
+                        "arches per particle": f"{r.arches_per_particle:.4f} ± {r.arches_per_particle_sem:.4f}",
+                        "mean arch size": f"{r.mean_arch_size:.3f} ± {r.mean_arch_size_sem:.3f}",
+                        "⟨s⟩ at D = 2.5": f"{r.s:.1f} ± {r.s_sem:.1f}",
+                        "s per tap": f"{r.tap_s:.3f}",
+                        "discharge s per disk out": f"{r.disk_out_s:.4f}",
+                    }
+                )
+        ax.set_xscale("log")
+        ax.axhline(0.0, color="grey", lw=0.8)
+        ax.set_xlabel("seconds per tap, one core (N = 1500)")
+        ax.set_ylabel("φ(δ) − φ(δ → 0)")
+        ax.set_title(f"Γ = {gamma}: δ → 0 from the fast kernel's fit, {phi0:.4f} ± {phi0_sem:.4f}", fontsize=9)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(args.figure, dpi=120)
+    table = pd.DataFrame(rows).sort_values(["Γ", "δ", "kernel"], ascending=[True, False, False])
+    table.to_csv(out / "kernels.csv", index=False)
+    print(markdown(table, index=False))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument(
-        "command", choices=["delta", "loops", "equilibration", "cost", "cost-kernels", "discharge-delta", "report"]
+        "command",
+        choices=[
+            "delta",
+            "loops",
+            "equilibration",
+            "cost",
+            "cost-kernels",
+            "discharge-delta",
+            "report",
+            "report-kernels",
+        ],
     )
     ap.add_argument("--gammas", type=float, nargs="+", default=GAMMAS)
     ap.add_argument("--deltas", type=float, nargs="+", default=DELTAS)
@@ -380,6 +456,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--out", default="docs/data/trade")
     ap.add_argument("--figure", default="docs/figures/trade_delta.png")
+    ap.add_argument("--plain", default="docs/data/trade_plain", help="report-kernels: the plain kernel's δ scan")
     args = ap.parse_args()
     if args.command == "delta":
         scan(args, "delta", args.deltas, "delta")
@@ -393,6 +470,8 @@ def main() -> None:
         cost_kernels(args)
     elif args.command == "discharge-delta":
         discharge_delta(args)
+    elif args.command == "report-kernels":
+        report_kernels(args)
     else:
         report(args)
 
