@@ -371,48 +371,53 @@ def report(args: argparse.Namespace) -> None:
 
 def report_kernels(args: argparse.Namespace) -> None:
     """Both kernels' δ scans side by side: each measure against the fast kernel's δ → 0
-    extrapolation, beside the cost per tap and per disk out of ``cost_kernels.csv``."""
+    extrapolation, beside the cost per tap and per disk out of ``cost_kernels.csv``.
+
+    The error quoted is the larger of the block error and the standard error of the
+    chains' means (two chains: half their difference): in the ordered regime the chains
+    of a scan point differ by more than their block errors say."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    out = pathlib.Path(args.out)
-    scans = {"fast": pd.read_csv(out / "delta.csv"), "plain": pd.read_csv(pathlib.Path(args.plain) / "delta.csv")}
+    out, plain = pathlib.Path(args.out), pathlib.Path(args.plain)
+    scans = {"fast": out, "plain": plain}
+    per_packing = {k: pd.read_csv(d / "delta" / "packings.csv") for k, d in scans.items()}
+    fast_table = pd.read_csv(out / "delta.csv")
     cost = pd.read_csv(out / "cost_kernels.csv")
-    gammas = sorted(set(scans["plain"].gamma))
+    deltas = sorted(set(per_packing["plain"].delta), reverse=True)
+    gammas = sorted(set(per_packing["plain"].gamma))
     rows = []
     fig, axes = plt.subplots(1, len(gammas), figsize=(6 * len(gammas), 4.2), squeeze=False)
     for ax, gamma in zip(axes[0], gammas):
-        fast = scans["fast"][np.isclose(scans["fast"].gamma, gamma)].sort_values("delta")
+        fast = fast_table[np.isclose(fast_table.gamma, gamma)].sort_values("delta")
         phi0, phi0_sem = extrapolate(fast, "phi")
         for kernel, style in (("plain", "s--"), ("fast", "o-")):
-            t = scans[kernel][np.isclose(scans[kernel].gamma, gamma)].sort_values("delta")
-            t = t[t.delta.isin(scans["plain"].delta)]
-            c = cost[(cost.kernel == kernel) & np.isclose(cost.gamma, gamma)].set_index("delta")
-            t = t.assign(
-                tap_s=t.delta.map(c.seconds_per_tap),
-                disk_out_s=t.delta.map(c.seconds_per_disk_out),
-                phi_error=t.phi - phi0,
-            )
-            ax.errorbar(t.tap_s, t.phi_error, yerr=t.phi_sem, fmt=style, capsize=2, label=kernel)
-            for _, r in t.iterrows():
-                ax.annotate(
-                    f"{r.delta:g}", (r.tap_s, r.phi_error), fontsize=7, textcoords="offset points", xytext=(3, 3)
-                )
-                rows.append(
-                    {
-                        "Γ": gamma,
-                        "δ": r.delta,
-                        "kernel": kernel,
-                        "φ − φ(δ → 0)": f"{r.phi_error:+.4f} ± {r.phi_sem:.4f}",
-                        "arches per particle": f"{r.arches_per_particle:.4f} ± {r.arches_per_particle_sem:.4f}",
-                        "mean arch size": f"{r.mean_arch_size:.3f} ± {r.mean_arch_size_sem:.3f}",
-                        "⟨s⟩ at D = 2.5": f"{r.s:.1f} ± {r.s_sem:.1f}",
-                        "s per tap": f"{r.tap_s:.3f}",
-                        "discharge s per disk out": f"{r.disk_out_s:.4f}",
-                    }
-                )
+            points = []
+            for delta in deltas:
+                t = per_packing[kernel]
+                t = t[np.isclose(t.gamma, gamma) & np.isclose(t.delta, delta)]
+                c = cost[(cost.kernel == kernel) & np.isclose(cost.gamma, gamma) & np.isclose(cost.delta, delta)]
+                if t.empty or c.empty:
+                    continue
+                row = {"Γ": gamma, "δ": delta, "kernel": kernel}
+                for m, digits in (("phi", 4), ("arches_per_particle", 4), ("mean_arch_size", 3), ("s", 1)):
+                    chains = t.groupby("replica")[m].mean()
+                    err = max(granjam.block_sem(t, m, 10), chains.std(ddof=1) / np.sqrt(len(chains)))
+                    value = t[m].mean() - (phi0 if m == "phi" else 0.0)
+                    sign = "+" if m == "phi" else ""
+                    row[m] = f"{value:{sign}.{digits}f} ± {err:.{digits}f}"
+                    if m == "phi":
+                        points.append((c.seconds_per_tap.iloc[0], value, err, delta))
+                        row["φ of each chain"] = ", ".join(f"{v:.4f}" for v in chains)
+                row["s per tap"] = f"{c.seconds_per_tap.iloc[0]:.3f}"
+                row["discharge s per disk out"] = f"{c.seconds_per_disk_out.iloc[0]:.4f}"
+                rows.append(row)
+            x, y, e, d = map(np.array, zip(*points))
+            ax.errorbar(x, y, yerr=e, fmt=style, capsize=2, label=kernel)
+            for xi, yi, di in zip(x, y, d):
+                ax.annotate(f"{di:g}", (xi, yi), fontsize=7, textcoords="offset points", xytext=(3, 3))
         ax.set_xscale("log")
         ax.axhline(0.0, color="grey", lw=0.8)
         ax.set_xlabel("seconds per tap, one core (N = 1500)")
@@ -421,7 +426,14 @@ def report_kernels(args: argparse.Namespace) -> None:
         ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(args.figure, dpi=120)
-    table = pd.DataFrame(rows).sort_values(["Γ", "δ", "kernel"], ascending=[True, False, False])
+    table = pd.DataFrame(rows).rename(
+        columns={
+            "phi": "φ − φ(δ → 0)",
+            "arches_per_particle": "arches per particle",
+            "mean_arch_size": "mean arch size",
+            "s": "⟨s⟩ at D = 2.5",
+        }
+    )
     table.to_csv(out / "kernels.csv", index=False)
     print(markdown(table, index=False))
 

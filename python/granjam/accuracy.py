@@ -43,6 +43,13 @@ def delta_for(accuracy: str) -> float:
         - ``"fine"`` (δ = 0.003): checking that a result does not depend on δ; φ within
           0.0005 of δ → 0 at Γ = 1.0. Tap 1.6×, discharge about 2×.
 
+        The levels hold for either kernel (``Model(kernel=...)``): at Γ = 1.0 the plain
+        and the fast kernel agree at every δ from 0.05 to 0.003 (φ within 0.0007), and
+        a plain tap costs 3.5× a fast one at δ = 0.05, 14× at 0.0062 and 18× at 0.003; a
+        discharge costs the same with either. In the ordered regime (Γ ≲ 0.45) short
+        runs do not resolve the kernels to better than about 0.01 in φ
+        (``docs/performance.md``, "Both kernels over δ").
+
     Returns
     -------
     float
