@@ -134,6 +134,21 @@ def report(geometry: pd.DataFrame, discharges: pd.DataFrame) -> str:
             }
         )
     out.append(markdown(pd.DataFrame(rows), index=False))
+    out.append("\n## ⟨s⟩ by whether the opening frees only D = 2.0's disks\n")
+    rows = []
+    for (gamma, d), g in both[both.D > 2.0].groupby(["gamma", "D"]):
+        same, more = g[g.same_as_2], g[~g.same_as_2]
+        rows.append(
+            {
+                "Γ": gamma,
+                "D": d,
+                "⟨s⟩, the same disks as D = 2.0 (packings)": f"{same.s.mean():.1f} ({len(same)})"
+                if len(same)
+                else "none",
+                "⟨s⟩, more disks (packings)": f"{more.s.mean():.1f} ({len(more)})" if len(more) else "none",
+            }
+        )
+    out.append(markdown(pd.DataFrame(rows), index=False))
     out.append("\n## ⟨s⟩ by the gap, pooled over D\n")
     bins = np.array([0.0, 1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5, 3.0, 9.0])
     both["gap"] = pd.cut(both.d_eff, bins)
