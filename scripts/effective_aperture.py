@@ -145,7 +145,7 @@ def report(geometry: pd.DataFrame, discharges: pd.DataFrame) -> str:
                 "⟨s⟩, the same disks as D = 2.0 (packings)": f"{same.s.mean():.1f} ({len(same)})"
                 if len(same)
                 else "none",
-                "⟨s⟩, more disks (packings)": f"{more.s.mean():.1f} ({len(more)})" if len(more) else "none",
+                "⟨s⟩, more disks (packings)": f"{more.s.mean():.1f} ({len(more)})" if len(more) else "no packing",
             }
         )
     out.append(markdown(pd.DataFrame(rows), index=False))
