@@ -37,46 +37,31 @@ import numpy as np
 import pandas as pd
 from mdtable import markdown
 
-from granjam.study.runner import _read_all
+import granjam
+from granjam.study.runner import _packing_of, _read_all
 
 WIDTH = 24.78
 APERTURES = (2.0, 2.25, 2.5, 2.75)
-ON_BASE = 0.5 + 1e-9  # a disk rests on the base when its centre is this low
 
 
-def first_layer(positions: np.ndarray) -> np.ndarray:
+def first_layer(packing: granjam.Packing) -> np.ndarray:
     """The sorted x of the disks resting on the base."""
-    return np.sort(positions[positions[:, 1] <= ON_BASE, 0])
+    return np.sort(packing.positions[packing.supports[:, 0] == granjam.BASE, 0])
 
 
-def openings(xs: np.ndarray, width: float = WIDTH) -> list[dict]:
-    """What each aperture leaves of the first layer ``xs`` (sorted x of the disks on the
-    base): released disks, the nearest remaining ones and the gap between them."""
-    c = 0.5 * width
-    rows = []
-    for d in APERTURES:
-        lo, hi = c - 0.5 * d, c + 0.5 * d
-        inside = (xs >= lo) & (xs <= hi)
-        left, right = xs[xs < lo], xs[xs > hi]
-        x_left = left[-1] if len(left) else 0.0  # the wall: a surface at x = 0 is a centre at -0.5
-        x_right = right[0] if len(right) else width
-        gap = (x_right - x_left - 1.0) if len(left) and len(right) else np.nan
-        # A disk reaches the base between the two that stay, its centre in
-        # [x_left + 1, x_right - 1]; inside the interval it leaves wherever it lands.
-        every_landing_exits = bool(x_left + 1.0 >= lo and x_right - 1.0 <= hi)
-        rows.append(
-            dict(
-                D=d,
-                released=int(inside.sum()),
-                first=tuple(np.flatnonzero(inside)),
-                d_eff=gap,
-                every_landing_exits=every_landing_exits,
-            )
+def openings(packing: granjam.Packing) -> list[dict]:
+    """What each aperture leaves of the first layer (``granjam.first_layer_opening``)."""
+    found = [granjam.first_layer_opening(packing, d) for d in APERTURES]
+    return [
+        dict(
+            D=o.aperture,
+            released=len(o.freed),
+            d_eff=o.gap if o.left >= 0 and o.right >= 0 else np.nan,
+            every_landing_exits=o.every_landing_exits,
+            same_as_2=bool(np.array_equal(o.freed, found[0].freed)),
         )
-    first2 = rows[0]["first"]
-    for r in rows:
-        r["same_as_2"] = r.pop("first") == first2
-    return rows
+        for o in found
+    ]
 
 
 def measure(chains: Path, gammas: list[float] | None) -> pd.DataFrame:
@@ -85,9 +70,10 @@ def measure(chains: Path, gammas: list[float] | None) -> pd.DataFrame:
         table = table[np.isin(np.round(table.gamma, 6), np.round(gammas, 6))]
     rows = []
     for r in table.itertuples():
-        xs = first_layer(np.asarray(r.positions, dtype=np.float64).reshape(-1, 2))
+        packing = _packing_of(r, WIDTH)
+        xs = first_layer(packing)
         spacing = np.diff(xs)
-        for o in openings(xs):
+        for o in openings(packing):
             rows.append(
                 dict(
                     gamma=r.gamma,

@@ -164,6 +164,11 @@ def test_openings_that_free_the_same_first_layer_disks_are_the_same_discharge(ke
     sizes = []
     for seed in range(3):
         p = _full_first_layer_packing(seed)
+        o2, o25, o275, o32 = (granjam.first_layer_opening(p, d) for d in (2.0, 2.5, 2.75, 3.2))
+        assert o2.freed.tolist() == [3, 4] and (o2.left, o2.right) == (2, 5) and o2.every_landing_exits
+        assert o2.gap == pytest.approx(p.positions[5, 0] - p.positions[2, 0] - 1.0)
+        assert o2.same_scene(o25) and o2.same_scene(o275) and not o2.same_scene(o32)
+        assert o32.freed.tolist() == [2, 3, 4, 5] and (o32.left, o32.right) == (1, 6)
         d2, d25, d275, d32 = (granjam.discharge(p, d, seed=seed, model=model) for d in (2.0, 2.5, 2.75, 3.2))
         for other in (d25, d275):
             assert other.avalanche_size == d2.avalanche_size
@@ -172,3 +177,21 @@ def test_openings_that_free_the_same_first_layer_disks_are_the_same_discharge(ke
         assert {2, 5} <= set(d32.exited.tolist()) and not {2, 5} & set(d2.exited.tolist())
         sizes.append((d2.avalanche_size, d32.avalanche_size))
     assert any(a != b for a, b in sizes)
+
+
+def test_first_layer_opening_at_a_wall_and_bad_input():
+    p = _full_first_layer_packing(0)
+    # An opening at the left wall frees disks 0 and 1; the wall bounds the gap.
+    o = granjam.first_layer_opening(p, 2.5, center=0.5)
+    assert o.freed.tolist() == [0, 1] and (o.left, o.right) == (-1, 2)
+    assert o.gap == pytest.approx(p.positions[2, 0] - 0.5)
+    # Too narrow to free anything between two disks: every landing still exits only if
+    # the interval covers the gap's landing zone.
+    narrow = granjam.first_layer_opening(p, 0.1, center=0.5 * (p.positions[3, 0] + p.positions[4, 0]))
+    assert narrow.freed.size == 0 and (narrow.left, narrow.right) == (3, 4) and narrow.every_landing_exits
+    with pytest.raises(ValueError, match="aperture"):
+        granjam.first_layer_opening(p, 0.0)
+    with pytest.raises(ValueError, match="center"):
+        granjam.first_layer_opening(p, 2.0, center=-1.0)
+    with pytest.raises(TypeError, match="packing"):
+        granjam.first_layer_opening(p.positions, 2.0)

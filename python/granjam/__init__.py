@@ -19,7 +19,17 @@ from ._core import DepositionStuckError
 from .accuracy import ACCURACY_LEVELS, delta_for
 from .arch_analysis import ArchStatistics, arch_statistics, arches, p_arch
 from .deposition import deposit, random_initial
-from .discharging import PAPER_APERTURES, Discharge, discharge, discharge_repeated, discharges, jamming, mean_avalanche
+from .discharging import (
+    PAPER_APERTURES,
+    Discharge,
+    FirstLayerOpening,
+    discharge,
+    discharge_repeated,
+    discharges,
+    first_layer_opening,
+    jamming,
+    mean_avalanche,
+)
 from .measures import bulk_window, packing_fraction
 from .model import PRESETS, Model
 from .packing import BASE, LEFT_WALL, NONE, RIGHT_WALL, Packing
@@ -45,10 +55,12 @@ __all__ = [
     "block_means",
     "block_sem",
     "Discharge",
+    "FirstLayerOpening",
     "PAPER_APERTURES",
     "discharge",
     "discharge_repeated",
     "discharges",
+    "first_layer_opening",
     "jamming",
     "mean_avalanche",
     "ArchStatistics",

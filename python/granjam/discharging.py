@@ -12,7 +12,7 @@ import pandas as pd
 from . import _core, tapping
 from ._checks import as_count, as_real, as_seed
 from .model import Model, as_model
-from .packing import Packing
+from .packing import BASE, Packing
 from .stats import block_sem
 from .tapping import Ensemble, steady_state
 
@@ -22,6 +22,8 @@ __all__ = [
     "discharge",
     "discharge_repeated",
     "discharges",
+    "FirstLayerOpening",
+    "first_layer_opening",
     "jamming",
     "mean_avalanche",
     "opening_of",
@@ -93,6 +95,110 @@ def opening_of(packing: Packing, aperture: object, center: object) -> tuple[floa
     if not 0.0 <= c <= packing.width:
         raise ValueError(f"the opening's center must lie on the base [0, {packing.width}], got {c}")
     return d, c
+
+
+@dataclass(frozen=True, eq=False)
+class FirstLayerOpening:
+    """What an opening leaves of the first layer (:func:`first_layer_opening`).
+
+    The disks on the base over the opening leave at once; those just outside stay where
+    they are, so a disk can reach the bottom only between the nearest two of them: the
+    effective opening is set by the first layer, not by D alone
+    (``docs/model.md``, "Discharge").
+
+    Attributes
+    ----------
+    aperture, center : float
+        The opening.
+    freed : numpy.ndarray
+        Indices of the disks on the base whose centres lie in
+        ``[center - aperture/2, center + aperture/2]``, left to right: they leave first.
+    left, right : int
+        The disk on the base nearest the opening on each side that stays, or -1 where
+        there is none (a wall bounds the gap instead).
+    gap : float
+        Width left between the surfaces of ``left`` and ``right`` (or the walls), in
+        diameters.
+    every_landing_exits : bool
+        Whether every centre that can reach the base between ``left`` and ``right`` is
+        in the interval, so that every disk reaching the bottom there leaves.
+    """
+
+    aperture: float
+    center: float
+    freed: np.ndarray
+    left: int
+    right: int
+    gap: float
+    every_landing_exits: bool
+
+    def same_scene(self, other: FirstLayerOpening) -> bool:
+        """True when this opening and ``other`` (of the same packing) free the same disks
+        and every landing exits at both. With the same model and seed the two discharges
+        are then the same flow, bit for bit: the same disks leave in the same order and
+        the same packing is left. (The blocking arch is looked for over each opening's
+        own interval, so it may still differ.)"""
+        return (
+            np.array_equal(self.freed, other.freed)
+            and self.left == other.left
+            and self.right == other.right
+            and self.every_landing_exits
+            and other.every_landing_exits
+        )
+
+
+def first_layer_opening(packing: Packing, aperture: float, center: float | None = None) -> FirstLayerOpening:
+    """What an opening of width ``aperture`` centred at ``center`` (default: the middle
+    of the base) leaves of ``packing``'s first layer.
+
+    Parameters
+    ----------
+    packing : Packing
+        A deposited packing.
+    aperture : float
+        The opening's width D (> 0), in diameters.
+    center : float, optional
+        The opening's centre on the base ``[0, width]``.
+
+    Returns
+    -------
+    FirstLayerOpening
+
+    Examples
+    --------
+    Two openings whose :meth:`FirstLayerOpening.same_scene` is true give the same
+    flow; on ordered packings of the paper's box D = 2.0 to 2.75 usually do
+    (``docs/rules-study.md``, "The opening the first layer leaves"):
+
+    >>> import granjam
+    >>> p = granjam.deposit(granjam.random_initial(200, 10.0, seed=1), 10.0, seed=1)
+    >>> o = granjam.first_layer_opening(p, 2.0)
+    >>> bool(o.gap > 0) and bool((p.supports[o.freed, 0] == granjam.BASE).all())
+    True
+    """
+    if not isinstance(packing, Packing):
+        raise TypeError(f"packing must be a Packing, got {type(packing).__name__}")
+    d, c = opening_of(packing, aperture, center)
+    lo, hi = c - 0.5 * d, c + 0.5 * d
+    on_base = np.flatnonzero(packing.supports[:, 0] == BASE)
+    on_base = on_base[np.argsort(packing.positions[on_base, 0], kind="stable")]
+    x = packing.positions[on_base, 0]
+    inside = (x >= lo) & (x <= hi)
+    left_of, right_of = on_base[x < lo], on_base[x > hi]
+    left = int(left_of[-1]) if len(left_of) else -1
+    right = int(right_of[0]) if len(right_of) else -1
+    # A wall bounds the gap like a disk centred half a diameter behind it.
+    x_left = packing.positions[left, 0] if left >= 0 else -0.5
+    x_right = packing.positions[right, 0] if right >= 0 else packing.width + 0.5
+    return FirstLayerOpening(
+        aperture=d,
+        center=c,
+        freed=on_base[inside],
+        left=left,
+        right=right,
+        gap=float(x_right - x_left - 1.0),
+        every_landing_exits=bool(x_left + 1.0 >= lo and x_right - 1.0 <= hi),
+    )
 
 
 def checked_discharge_args(packing, aperture, center, remove) -> tuple[float, float, list[int]]:
