@@ -46,9 +46,10 @@ def delta_for(accuracy: str) -> float:
         The levels hold for either kernel (``Model(kernel=...)``): at Γ = 1.0 the plain
         and the fast kernel agree at every δ from 0.05 to 0.003 (φ within 0.0007), and
         a plain tap costs 3.5× a fast one at δ = 0.05, 14× at 0.0062 and 18× at 0.003; a
-        discharge costs the same with either. In the ordered regime (Γ ≲ 0.45) short
-        runs do not resolve the kernels to better than about 0.01 in φ
-        (``docs/performance.md``, "Both kernels over δ").
+        discharge costs the same with either. In the ordered regime (Γ ≲ 0.45) the
+        chains spread more: 8 chains at Γ = 0.447 and δ = 0.0062 see no difference
+        between the kernels at the level of 0.004 in φ (``docs/performance.md``, "Both
+        kernels over δ").
 
     Returns
     -------
