@@ -185,8 +185,8 @@ def test_first_layer_opening_at_a_wall_and_bad_input():
     o = granjam.first_layer_opening(p, 2.5, center=0.5)
     assert o.freed.tolist() == [0, 1] and (o.left, o.right) == (-1, 2)
     assert o.gap == pytest.approx(p.positions[2, 0] - 0.5)
-    # Too narrow to free anything between two disks: every landing still exits only if
-    # the interval covers the gap's landing zone.
+    # An opening narrower than the gap between disks 3 and 4 (1.043 apart) frees nothing;
+    # no centre can reach the base between them, so every landing exits vacuously.
     narrow = granjam.first_layer_opening(p, 0.1, center=0.5 * (p.positions[3, 0] + p.positions[4, 0]))
     assert narrow.freed.size == 0 and (narrow.left, narrow.right) == (3, 4) and narrow.every_landing_exits
     with pytest.raises(ValueError, match="aperture"):
