@@ -13,7 +13,7 @@ disks on the base the opening frees (``granjam.first_layer_opening``) and âŸ¨sâŸ
 block error. The discharges use the same seeds at both centres.
 
     python scripts/aperture_position.py /work/runs/chains_natural --gamma 0.274 \\
-        --packings 100 --out docs/data/paper_unac2012/aperture_position.csv
+        --packings 100 --out docs/data/paper_unac2012/aperture_position_0.274.csv
 """
 
 from __future__ import annotations
@@ -51,6 +51,7 @@ def main() -> None:
     for shift in (0.0, args.shift):
         center = 0.5 * WIDTH + shift
         jam = granjam.discharges(packings, APERTURES, center=center, model=model, seed=args.seed, threads=args.threads)
+        jam["gamma"] = args.gamma
         jam["shift"] = shift
         jam["freed"] = [
             len(granjam.first_layer_opening(packings[p], d, center).freed) for p, d in zip(jam["packing"], jam["D"])
