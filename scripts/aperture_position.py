@@ -29,7 +29,7 @@ import granjam
 from granjam.study.runner import _packing_of, _read_all
 
 WIDTH = 24.78
-APERTURES = (2.0, 2.25, 2.5, 2.75)
+APERTURES = granjam.PAPER_APERTURES
 
 
 def main() -> None:
@@ -60,15 +60,15 @@ def main() -> None:
     jam = pd.concat(frames, ignore_index=True)
     rows = []
     for (shift, d), g in jam.groupby(["shift", "D"]):
-        g = g.sort_values("packing")
-        blocks = g["s"].to_numpy()[: len(g) // 10 * 10].reshape(-1, 10).mean(axis=1)
+        # One chain: blocks of 10 successive packings.
+        sem = granjam.block_sem(g.assign(replica=0, tap=g["packing"]), "s", 10)
         counts = g["freed"].value_counts().sort_index()
         rows.append(
             {
                 "shift": shift,
                 "D": d,
                 "disks freed (packings)": ", ".join(f"{k}: {v}" for k, v in counts.items()),
-                "⟨s⟩": f"{g['s'].mean():.1f} ± {blocks.std(ddof=1) / np.sqrt(len(blocks)):.1f}",
+                "⟨s⟩": f"{g['s'].mean():.1f} ± {sem:.1f}",
                 "discharges": len(g),
             }
         )

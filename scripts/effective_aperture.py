@@ -18,7 +18,7 @@ nearest two of them. For every packing and D it records:
   (its centre in ``[x_left + 1, x_right - 1]``) has its centre in the interval;
 - ``same_as_2``: whether the opening releases the same disks as D = 2.0. When it does and
   every landing exits at both, the two discharges are the same scene: with the same
-  random numbers they are the same discharge, bit for bit.
+  random numbers they are the same flow, bit for bit (``FirstLayerOpening.same_scene``).
 
 It joins them with the run's discharges (``s``) and prints, per Γ and D, the mean
 ``d_eff``, the fraction of packings whose opening is D = 2.0's, and ⟨s⟩; then ⟨s⟩ by
@@ -41,7 +41,7 @@ import granjam
 from granjam.study.runner import _packing_of, _read_all
 
 WIDTH = 24.78
-APERTURES = (2.0, 2.25, 2.5, 2.75)
+APERTURES = granjam.PAPER_APERTURES
 
 
 def first_layer(packing: granjam.Packing) -> np.ndarray:
