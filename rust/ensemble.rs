@@ -14,44 +14,27 @@ use crate::interrupt::Interrupt;
 use crate::kernel::deposit;
 use crate::packing::Packing;
 use crate::packing_fraction::bulk_packing_fraction;
+use crate::protocol::Protocol;
 use crate::rng::Rng;
 use crate::tap::{TapParams, tap};
 
-/// One tapping chain.
+/// One tapping chain: its protocol, its box and its tap.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ChainParams {
-    /// Number of disks.
-    pub n: usize,
+    /// The protocol (disks, taps, saves; its `replicas` and `seed` say which chains
+    /// [`run_replicas`] runs).
+    pub protocol: Protocol,
     /// Box width.
     pub width: f64,
     /// The tap.
     pub tap: TapParams,
-    /// Taps before saving starts.
-    pub equilibration_taps: u32,
-    /// Taps during which every `save_every`-th packing is saved.
-    pub production_taps: u32,
-    /// Saving period in production.
-    pub save_every: u32,
-    /// Area fraction of the random placement the chain starts from.
-    pub initial_packing: f64,
-    /// Margin of the bulk window of the packing fraction.
-    pub margin: f64,
 }
 
 impl ChainParams {
     /// Checks the parameters.
     pub fn check(&self) -> Result<()> {
         self.tap.check()?;
-        if self.production_taps == 0 {
-            return Err(Error::InvalidParameter("production_taps must be >= 1".into()));
-        }
-        if self.save_every == 0 || self.save_every > self.production_taps {
-            return Err(Error::InvalidParameter(format!(
-                "save_every must be in [1, production_taps={}], got {}",
-                self.production_taps, self.save_every
-            )));
-        }
-        Ok(())
+        self.protocol.check()
     }
 }
 
@@ -107,10 +90,16 @@ pub struct ChainState {
 /// state and the record of tap 0.
 pub fn start_chain(params: &ChainParams, mut rng: Rng, interrupt: &dyn Interrupt) -> Result<(ChainState, TapRecord)> {
     params.check()?;
-    let positions = random_initial_interruptible(params.n, params.width, params.initial_packing, &mut rng, interrupt)?;
+    let positions = random_initial_interruptible(
+        params.protocol.n,
+        params.width,
+        params.protocol.initial_packing,
+        &mut rng,
+        interrupt,
+    )?;
     let mut packing = Packing::unsupported(params.width, positions)?;
     let stats = deposit(&mut packing, &params.tap.deposit, &mut rng, interrupt)?;
-    let record = record(0, &packing, params.margin, stats.moves);
+    let record = record(0, &packing, params.protocol.margin, stats.moves);
     Ok((ChainState { tap: 0, packing, rng }, record))
 }
 
@@ -123,7 +112,7 @@ pub fn advance_chain(
     interrupt: &dyn Interrupt,
 ) -> Result<ChainResult> {
     params.check()?;
-    let total = params.equilibration_taps + params.production_taps;
+    let total = params.protocol.total_taps();
     if until > total || until < state.tap {
         return Err(Error::InvalidParameter(format!(
             "a chain at tap {} cannot be advanced to tap {until} (the protocol has {total} taps)",
@@ -135,9 +124,9 @@ pub fn advance_chain(
     for t in state.tap + 1..=until {
         let stats = tap(&mut state.packing, &params.tap, &mut state.rng, interrupt)?;
         state.tap = t;
-        series.push(record(t, &state.packing, params.margin, stats.deposit.moves));
-        let into_production = t.saturating_sub(params.equilibration_taps);
-        if into_production > 0 && into_production % params.save_every == 0 {
+        series.push(record(t, &state.packing, params.protocol.margin, stats.deposit.moves));
+        let into_production = t.saturating_sub(params.protocol.equilibration_taps);
+        if into_production > 0 && into_production % params.protocol.save_every == 0 {
             saved.push((t, state.packing.clone()));
         }
     }
@@ -147,7 +136,7 @@ pub fn advance_chain(
 /// Runs one chain from a random placement: deposit, equilibrate, produce.
 pub fn run_chain(params: &ChainParams, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<ChainResult> {
     let (mut state, first) = start_chain(params, rng.clone(), interrupt)?;
-    let total = params.equilibration_taps + params.production_taps;
+    let total = params.protocol.total_taps();
     let mut result = advance_chain(params, &mut state, total, interrupt)?;
     result.series.insert(0, first);
     *rng = state.rng;
@@ -227,14 +216,17 @@ mod tests {
 
     fn small() -> ChainParams {
         ChainParams {
-            n: 120,
+            protocol: Protocol {
+                n: 120,
+                equilibration_taps: 2,
+                production_taps: 4,
+                save_every: 2,
+                initial_packing: 0.3,
+                margin: 1.0,
+                ..Protocol::default()
+            },
             width: 8.0,
             tap: TapParams::from_gamma(0.5, 5, 0.02).unwrap(),
-            equilibration_taps: 2,
-            production_taps: 4,
-            save_every: 2,
-            initial_packing: 0.3,
-            margin: 1.0,
         }
     }
 
@@ -275,9 +267,9 @@ mod tests {
     #[test]
     fn rejects_bad_save_every() {
         let mut p = small();
-        p.save_every = 5;
+        p.protocol.save_every = 5;
         assert!(p.check().is_err());
-        p.save_every = 0;
+        p.protocol.save_every = 0;
         assert!(p.check().is_err());
     }
 }

@@ -23,7 +23,9 @@ pub mod math;
 pub mod model;
 pub mod packing;
 pub mod packing_fraction;
+pub mod protocol;
 pub mod rng;
+pub mod scene;
 pub mod support;
 pub mod tap;
 
@@ -39,6 +41,8 @@ pub use kernel::{DepositParams, DepositStats, Rules, deposit};
 pub use math::{Point, Real, Vector};
 pub use model::{ExitRule, Kernel, McOrder, McStep, Model, MoveOrder, RollArc, SupportLoss};
 pub use packing::{MAX_DISKS, MAX_WIDTH, Packing};
+pub use protocol::Protocol;
 pub use rng::Rng;
+pub use scene::Scene;
 pub use support::Support;
 pub use tap::{TapParams, TapStats, tap};

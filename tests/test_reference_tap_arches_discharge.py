@@ -204,7 +204,7 @@ def test_tap_walks_the_same_path():
     packing = deposited(40, 6.0, 0.05, 8)
     amplitude = 1.0 + 0.7**2
     model = Model(delta=0.05, kernel="plain")
-    _, _, rust_stats = _core.tap(packing.positions, 6.0, amplitude, model.to_dict(), 9)
+    _, _, rust_stats = _core.tap(packing.positions, packing.scene.to_dict(), amplitude, model.to_dict(), 9)
     positions = [tuple(p) for p in packing.positions.tolist()]
     supports = packing.supports.tolist()
     ref_stats = tap_in_place(positions, supports, 6.0, amplitude, model, Rng(9))

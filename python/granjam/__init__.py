@@ -14,28 +14,30 @@ try:
 except _PackageNotFoundError:  # pragma: no cover - running from a source tree without metadata
     __version__ = "0+unknown"
 
-from . import animation, io, plots, reference, reproduce, study
+from . import animation, io, paper, plots, reference, reproduce, study
 from ._core import DepositionStuckError
 from .accuracy import ACCURACY_LEVELS, delta_for
 from .arch_analysis import ArchStatistics, arch_statistics, arches, p_arch
 from .deposition import deposit, random_initial
 from .discharging import (
     PAPER_APERTURES,
-    Discharge,
     FirstLayerOpening,
     discharge,
     discharge_repeated,
     discharges,
     first_layer_opening,
-    jamming,
-    mean_avalanche,
 )
+from .jamming import jamming, mean_avalanche
 from .measures import bulk_window, packing_fraction
 from .model import PRESETS, Model
 from .packing import BASE, LEFT_WALL, NONE, RIGHT_WALL, Packing
+from .protocol import Protocol
+from .records import Discharge
+from .scene import Opening, Scene
 from .stats import block_means, block_sem
 from .study import Study, StudyFileError, StudySpec, load, run_study
-from .tapping import Ensemble, SteadyStateProtocol, get_num_threads, set_num_threads, steady_state, tap
+from .tapping import Ensemble, steady_state, tap
+from .threads import get_num_threads, set_num_threads
 
 __all__ = [
     "__version__",
@@ -48,8 +50,11 @@ __all__ = [
     "run_study",
     "study",
     "Model",
+    "Opening",
     "PRESETS",
-    "SteadyStateProtocol",
+    "Protocol",
+    "Scene",
+    "paper",
     "ACCURACY_LEVELS",
     "delta_for",
     "block_means",

@@ -7,7 +7,7 @@ import operator
 
 import numpy as np
 
-__all__ = ["as_positions", "as_seed", "as_width", "as_count", "as_real"]
+__all__ = ["amplitude_of", "as_positions", "as_seed", "as_width", "as_count", "as_real", "gamma_of"]
 
 
 def as_real(value: object, name: str) -> float:
@@ -63,3 +63,24 @@ def as_positions(positions: object, name: str = "positions") -> np.ndarray:
         bad = int(np.flatnonzero(~np.all(np.isfinite(arr), axis=1))[0])
         raise ValueError(f"{name}[{bad}] is not finite: {arr[bad].tolist()}")
     return arr
+
+
+def amplitude_of(gamma: object, amplitude: object) -> float:
+    """The expansion factor ``A`` from ``gamma = sqrt(A - 1)`` or ``A`` itself (one of them)."""
+    if (gamma is None) == (amplitude is None):
+        raise ValueError("give exactly one of gamma and amplitude")
+    if amplitude is not None:
+        a = as_real(amplitude, "amplitude")
+        if a <= 1.0:
+            raise ValueError(f"amplitude A must be > 1, got {a}")
+        return a
+    g = as_real(gamma, "gamma")
+    if g <= 0.0:
+        raise ValueError(f"gamma must be > 0, got {g}")
+    return 1.0 + g * g
+
+
+def gamma_of(gamma: object, amplitude: object) -> float:
+    """Γ of a call given ``gamma`` or ``amplitude`` (one of them)."""
+    a = amplitude_of(gamma, amplitude)
+    return as_real(gamma, "gamma") if gamma is not None else float(np.sqrt(a - 1.0))

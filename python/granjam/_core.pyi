@@ -19,13 +19,22 @@ MODEL_CHOICES: dict[str, tuple[str, ...]]
 
 _ModelDict = dict[str, Any]
 """A model as ``granjam.Model.to_dict()`` makes it: the one way a model crosses the boundary."""
+_SceneDict = dict[str, Any]
+"""A scene as ``granjam.Scene.to_dict()`` makes it: ``{"width": W, "openings": [{"width": D, "center": c}]}``."""
+_OpeningDict = dict[str, float]
+"""An opening as ``granjam.Opening.to_dict()`` makes it (placed: its centre set)."""
+_ProtocolDict = dict[str, Any]
+"""A protocol as ``granjam.Protocol.to_dict()`` makes it."""
 
 def default_model() -> _ModelDict: ...
 def check_model(model: _ModelDict) -> _ModelDict: ...
-def random_initial(n: int, width: float, seed: int, packing: float) -> npt.NDArray[np.float64]: ...
+def default_protocol() -> _ProtocolDict: ...
+def check_protocol(protocol: _ProtocolDict) -> None: ...
+def check_scene(scene: _SceneDict) -> None: ...
+def random_initial(n: int, scene: _SceneDict, seed: int, packing: float) -> npt.NDArray[np.float64]: ...
 def deposit(
     positions: npt.NDArray[np.float64],
-    width: float,
+    scene: _SceneDict,
     model: _ModelDict,
     seed: int,
     max_moves_per_disk: int | None = None,
@@ -33,17 +42,18 @@ def deposit(
 def check_packing(
     positions: npt.NDArray[np.float64],
     supports: npt.NDArray[np.int64],
-    width: float,
+    scene: _SceneDict,
     deposited: bool,
 ) -> None: ...
 def packing_fraction(positions: npt.NDArray[np.float64], x0: float, x1: float, y0: float, y1: float) -> float: ...
 def tap(
-    positions: npt.NDArray[np.float64], width: float, amplitude: float, model: _ModelDict, seed: int
+    positions: npt.NDArray[np.float64], scene: _SceneDict, amplitude: float, model: _ModelDict, seed: int
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], dict[str, Any]]: ...
 def chain_segments(
     model: _ModelDict,
-    protocol: dict[str, Any],
-    seed: int,
+    scene: _SceneDict,
+    protocol: _ProtocolDict,
+    amplitude: float,
     starts: list[tuple[int, tuple[int, npt.NDArray[np.float64], npt.NDArray[np.int64], int] | None]],
     until: int,
     threads: int,
@@ -55,14 +65,15 @@ def chain_segments(
     list[tuple[int, npt.NDArray[np.float64], npt.NDArray[np.int64], int]],
 ]: ...
 def find_arches(
-    positions: npt.NDArray[np.float64], supports: npt.NDArray[np.int64], width: float
+    positions: npt.NDArray[np.float64], supports: npt.NDArray[np.int64], scene: _SceneDict
 ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]]: ...
 def bulk_window(
-    positions: npt.NDArray[np.float64], width: float, margin: float
+    positions: npt.NDArray[np.float64], scene: _SceneDict, margin: float
 ) -> tuple[float, float, float, float] | None: ...
 def discharge(
-    packing: tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], float],
-    opening: tuple[float, float],
+    positions: npt.NDArray[np.float64],
+    supports: npt.NDArray[np.int64],
+    scene: _SceneDict,
     model: _ModelDict,
     seed: int,
     remove: list[int] = ...,
@@ -77,9 +88,10 @@ def discharge(
     dict[str, Any],
 ]: ...
 def discharge_batch(
-    packings: tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], float],
-    apertures: list[float],
-    center: float,
+    positions: npt.NDArray[np.float64],
+    supports: npt.NDArray[np.int64],
+    scene: _SceneDict,
+    openings: list[_OpeningDict],
     model: _ModelDict,
     streams: tuple[int, int],
     threads: int,
@@ -87,8 +99,9 @@ def discharge_batch(
     npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.int64]
 ]: ...
 def discharge_frames(
-    packing: tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], float],
-    opening: tuple[float, float],
+    positions: npt.NDArray[np.float64],
+    supports: npt.NDArray[np.int64],
+    scene: _SceneDict,
     model: _ModelDict,
     seed: int,
     every: int,

@@ -9,9 +9,9 @@ import numpy as np
 
 from . import _core
 from ._checks import as_count, as_seed
-from .discharging import checked_discharge_args
 from .model import Model, as_model
 from .packing import Packing
+from .records import checked_discharge_args
 
 __all__ = ["DischargeFrames", "animate_discharge", "discharge_frames"]
 
@@ -78,13 +78,18 @@ def discharge_frames(
     wakes. (The plain kernel's discharge is statistically the fast one's; the final
     state is exactly ``granjam.discharge(packing, ..., model=model.replace(kernel="plain"))``.)
     """
-    d, c, _ = checked_discharge_args(packing, aperture, center, ())
+    placed, _ = checked_discharge_args(packing, aperture, center, ())
     model = as_model(model).replace(kernel="plain")
     every = as_count(every, "every", minimum=1)
     pos, counts, exited, kept, blocking = _core.discharge_frames(
-        (packing.positions, packing.supports, packing.width), (d, c), model.to_dict(), as_seed(seed), every
+        packing.positions,
+        packing.supports,
+        packing.scene.with_opening(placed).to_dict(),
+        model.to_dict(),
+        as_seed(seed),
+        every,
     )
-    return DischargeFrames(pos, counts, exited, kept, blocking, packing, d, c, every)
+    return DischargeFrames(pos, counts, exited, kept, blocking, packing, placed.width, placed.center, every)
 
 
 def animate_discharge(

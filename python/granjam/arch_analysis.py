@@ -11,6 +11,7 @@ import pandas as pd
 from . import _core
 from ._checks import as_real
 from .packing import Packing
+from .records import arch_frame
 
 __all__ = ["ArchStatistics", "arch_frame", "arch_statistics", "arches", "p_arch", "structure_spans"]
 
@@ -22,7 +23,7 @@ def _check(packing: object) -> Packing:
 
 
 def _raw(packing: Packing):
-    return _core.find_arches(packing.positions, packing.supports, packing.width)
+    return _core.find_arches(packing.positions, packing.supports, packing.scene.to_dict())
 
 
 def arches(packing: Packing) -> pd.DataFrame:
@@ -40,21 +41,6 @@ def arches(packing: Packing) -> pd.DataFrame:
         numpy array), ``left`` and ``right`` (the end disks).
     """
     return arch_frame(*_raw(_check(packing)))
-
-
-def arch_frame(members: np.ndarray, offsets: np.ndarray, spans: np.ndarray) -> pd.DataFrame:
-    """The table of :func:`arches` from flat members, offsets and spans (as the core
-    returns them; the reference kernel builds the same arrays)."""
-    groups = [members[offsets[i] : offsets[i + 1]] for i in range(len(spans))]
-    return pd.DataFrame(
-        {
-            "k": np.diff(offsets).astype(np.int64),
-            "span": spans,
-            "members": groups,
-            "left": [g[0] for g in groups] if groups else np.array([], dtype=np.int64),
-            "right": [g[-1] for g in groups] if groups else np.array([], dtype=np.int64),
-        }
-    )
 
 
 def structure_spans(packing: Packing) -> np.ndarray:

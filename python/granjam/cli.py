@@ -225,9 +225,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``granjam`` command line: one subcommand per task."""
-    from . import __version__
-    from .discharging import PAPER_APERTURES
-    from .study import PAPER_GAMMAS, SCALES
+    from . import __version__, paper
+    from .study import SCALES
 
     parser = argparse.ArgumentParser(
         prog="granjam", description=__doc__, formatter_class=argparse.ArgumentDefaultsHelpFormatter
@@ -240,8 +239,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="deposit disks from a random placement, print time and packing fraction, save a picture",
         formatter_class=fmt,
     )
-    demo.add_argument("--n", type=int, default=1500, help="number of disks")
-    demo.add_argument("--width", type=float, default=24.78, help="box width, in disk diameters")
+    demo.add_argument("--n", type=int, default=paper.PROTOCOL.n, help="number of disks")
+    demo.add_argument("--width", type=float, default=paper.WIDTH, help="box width, in disk diameters")
     add_model_options(demo)
     demo.add_argument("--seed", type=int, default=0, help="seed of the random streams")
     demo.add_argument("--out", default="packing.png", help="where to save the picture")
@@ -261,14 +260,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--gammas",
         type=float,
         nargs="+",
-        default=list(PAPER_GAMMAS),
+        default=list(paper.GAMMAS),
         help="tap intensities Γ = sqrt(A - 1) (default: the paper's Table 1)",
     )
     rep.add_argument(
-        "--apertures", type=float, nargs="+", default=list(PAPER_APERTURES), help="opening widths D, in diameters"
+        "--apertures", type=float, nargs="+", default=list(paper.APERTURES), help="opening widths D, in diameters"
     )
-    rep.add_argument("--n", type=int, default=1500, help="number of disks")
-    rep.add_argument("--width", type=float, default=24.78, help="box width, in diameters")
+    rep.add_argument("--n", type=int, default=paper.PROTOCOL.n, help="number of disks")
+    rep.add_argument("--width", type=float, default=paper.WIDTH, help="box width, in diameters")
     add_model_options(rep, default=REPRODUCE_PRESET)
     rep.add_argument(
         "--discharge-delta",

@@ -7,26 +7,30 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._checks import as_count, as_positions, as_real, as_seed, as_width
+from ._checks import as_count, as_positions, as_real, as_seed
 from .model import Model, as_model
 from .packing import Packing
+from .scene import Scene, scene_or_width
 
 __all__ = ["random_initial", "deposit"]
 
 
-def random_initial(n: int, width: float, seed: int = 0, packing: float = 0.35) -> np.ndarray:
+def random_initial(
+    n: int, scene: Scene | float | None = None, seed: int = 0, packing: float = 0.35, *, width: float | None = None
+) -> np.ndarray:
     """A loose random placement of ``n`` disks to deposit from.
 
     Disks are placed by random sequential addition (uniform centres, overlapping tries
-    rejected) in a box ``width`` wide and just tall enough that they cover the area
+    rejected) in the scene's box, up to just the height at which they cover the area
     fraction ``packing`` of it.
 
     Parameters
     ----------
     n : int
         Number of disks (>= 0).
-    width : float
-        Box width in diameters (>= 1).
+    scene : Scene or float
+        The scene (:class:`granjam.Scene`), or the width of its box in diameters (>= 1);
+        default: the paper's box.
     seed : int
         Seed of the random stream, in [0, 2**64).
     packing : float
@@ -38,18 +42,19 @@ def random_initial(n: int, width: float, seed: int = 0, packing: float = 0.35) -
         (n, 2) float64 array of non-overlapping centres inside the box.
     """
     n = as_count(n, "n")
-    width = as_width(width)
+    scene = scene_or_width(scene, width)
     seed = as_seed(seed)
     packing = as_real(packing, "packing")
-    return _core.random_initial(n, width, seed, packing)
+    return _core.random_initial(n, scene.to_dict(), seed, packing)
 
 
 def deposit(
     positions: object,
-    width: float,
+    scene: Scene | float | None = None,
     model: Model | None = None,
     seed: int = 0,
     *,
+    width: float | None = None,
     max_moves_per_disk: int | None = None,
     stats: bool = False,
 ) -> Packing | tuple[Packing, dict[str, Any]]:
@@ -64,8 +69,9 @@ def deposit(
     ----------
     positions : array_like, shape (N, 2)
         Starting centres, inside the box and not overlapping.
-    width : float
-        Box width in diameters (>= 1).
+    scene : Scene or float
+        The scene (:class:`granjam.Scene`; its base stays closed), or the width of its
+        box in diameters (>= 1); ``width=`` is a keyword shorthand for the latter.
     model : Model, optional
         The rules, step δ and kernel (default: ``Model()``).
     seed : int
@@ -90,12 +96,12 @@ def deposit(
     KeyboardInterrupt
         On Ctrl-C; the call releases the GIL while it runs.
     """
-    width = as_width(width)
+    scene = scene_or_width(scene, width)
     positions = as_positions(positions)
     model = as_model(model)
     seed = as_seed(seed)
     if max_moves_per_disk is not None:
         max_moves_per_disk = as_count(max_moves_per_disk, "max_moves_per_disk", minimum=1)
-    pos, sup, info = _core.deposit(positions, width, model.to_dict(), seed, max_moves_per_disk)
-    packing = Packing._trusted(pos, sup, width)
+    pos, sup, info = _core.deposit(positions, scene.to_dict(), model.to_dict(), seed, max_moves_per_disk)
+    packing = Packing._trusted(pos, sup, scene)
     return (packing, info) if stats else packing

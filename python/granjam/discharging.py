@@ -1,5 +1,7 @@
 """Discharge through an opening in the base: one discharge, the repeated protocol, and
-parallel jamming ensembles (one discharge per steady-state packing per opening)."""
+parallel batches (one discharge per packing per opening). The ensembles of the paper's
+protocol, steady states and their discharges, are composed above this, in
+:mod:`granjam.jamming`."""
 
 from __future__ import annotations
 
@@ -9,12 +11,14 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from . import _core, tapping
-from ._checks import as_count, as_real, as_seed
+from . import _core
+from ._checks import as_count, as_seed
 from .model import Model, as_model
 from .packing import BASE, Packing
-from .stats import block_sem
-from .tapping import Ensemble, steady_state
+from .paper import APERTURES as PAPER_APERTURES
+from .records import Discharge, checked_discharge_args, opening_for
+from .scene import Opening
+from .threads import threads_for
 
 __all__ = [
     "PAPER_APERTURES",
@@ -24,77 +28,7 @@ __all__ = [
     "discharges",
     "FirstLayerOpening",
     "first_layer_opening",
-    "jamming",
-    "mean_avalanche",
-    "opening_of",
 ]
-
-PAPER_APERTURES = (2.0, 2.25, 2.5, 2.75)
-"""The openings of the paper's Table 1."""
-
-
-@dataclass(eq=False)
-class Discharge:
-    """The outcome of one discharge.
-
-    Attributes
-    ----------
-    avalanche_size : int
-        Number of disks that left the box (s).
-    jammed : bool
-        Whether a structure over the opening stopped the flow.
-    packing : Packing
-        The disks left in the box, at rest (re-indexed; see ``kept``).
-    blocking_arch : numpy.ndarray
-        Indices in ``packing`` of the blocking arch, left to right (empty if not jammed):
-        the arch containing the lowest disk whose centre is over the opening, or that
-        disk alone when it belongs to no arch.
-    blocking_span : float
-        Horizontal span of the blocking arch (0 for a single disk).
-    exited : numpy.ndarray
-        Indices in the input packing of the disks that left, in the order they left.
-    kept : numpy.ndarray
-        Indices in the input packing of the disks left: ``packing`` disk ``k`` is input
-        disk ``kept[k]``.
-    aperture, center : float
-        The opening.
-    moves : int
-        Moves of the dynamics.
-    """
-
-    avalanche_size: int
-    jammed: bool
-    packing: Packing
-    blocking_arch: np.ndarray
-    blocking_span: float
-    exited: np.ndarray
-    kept: np.ndarray
-    aperture: float
-    center: float
-    moves: int = 0
-
-    @property
-    def blocking_k(self) -> int:
-        """Number of disks in the blocking arch (0 if not jammed)."""
-        return len(self.blocking_arch)
-
-    def __repr__(self) -> str:
-        return (
-            f"Discharge(D={self.aperture}, s={self.avalanche_size}, jammed={self.jammed}, "
-            f"blocking k={self.blocking_k}, span={self.blocking_span:.3f})"
-        )
-
-
-def opening_of(packing: Packing, aperture: object, center: object) -> tuple[float, float]:
-    """Checked ``(aperture, center)``: ``aperture > 0``; ``center`` on the base
-    ``[0, width]`` (``None``: the middle)."""
-    d = as_real(aperture, "aperture")
-    if d <= 0:
-        raise ValueError(f"aperture must be > 0, got {d}")
-    c = packing.width / 2 if center is None else as_real(center, "center")
-    if not 0.0 <= c <= packing.width:
-        raise ValueError(f"the opening's center must lie on the base [0, {packing.width}], got {c}")
-    return d, c
 
 
 @dataclass(frozen=True, eq=False)
@@ -147,7 +81,9 @@ class FirstLayerOpening:
         )
 
 
-def first_layer_opening(packing: Packing, aperture: float, center: float | None = None) -> FirstLayerOpening:
+def first_layer_opening(
+    packing: Packing, aperture: float | None = None, center: float | None = None, *, opening: Opening | None = None
+) -> FirstLayerOpening:
     """What an opening of width ``aperture`` centred at ``center`` (default: the middle
     of the base) leaves of ``packing``'s first layer.
 
@@ -155,10 +91,13 @@ def first_layer_opening(packing: Packing, aperture: float, center: float | None 
     ----------
     packing : Packing
         A deposited packing.
-    aperture : float
-        The opening's width D (> 0), in diameters.
+    aperture : float, optional
+        The opening's width D (> 0), in diameters (or give ``opening``; with neither,
+        the packing's scene's one opening).
     center : float, optional
-        The opening's centre on the base ``[0, width]``.
+        The opening's centre on the base ``[0, width]`` (default: the middle).
+    opening : Opening, optional
+        The opening, instead of ``aperture`` and ``center``.
 
     Returns
     -------
@@ -178,8 +117,9 @@ def first_layer_opening(packing: Packing, aperture: float, center: float | None 
     """
     if not isinstance(packing, Packing):
         raise TypeError(f"packing must be a Packing, got {type(packing).__name__}")
-    d, c = opening_of(packing, aperture, center)
-    lo, hi = c - 0.5 * d, c + 0.5 * d
+    placed = opening_for(packing.scene, aperture, center, opening)
+    d, c = placed.width, placed.center
+    lo, hi = placed.interval
     on_base = np.flatnonzero(packing.supports[:, 0] == BASE)
     on_base = on_base[np.argsort(packing.positions[on_base, 0], kind="stable")]
     x = packing.positions[on_base, 0]
@@ -201,32 +141,18 @@ def first_layer_opening(packing: Packing, aperture: float, center: float | None 
     )
 
 
-def checked_discharge_args(packing, aperture, center, remove) -> tuple[float, float, list[int]]:
-    """The checked opening ``(D, center)`` and disks to remove (sorted, unique) of a
-    discharge; shared with the reference kernel."""
-    if not isinstance(packing, Packing):
-        raise TypeError(f"packing must be a Packing, got {type(packing).__name__}")
-    d, c = opening_of(packing, aperture, center)
-    remove = np.asarray(remove)
-    if remove.size and not np.issubdtype(remove.dtype, np.integer):
-        raise TypeError(f"remove must be disk indices, got dtype {remove.dtype}")
-    if remove.size and (remove.min() < 0 or remove.max() >= len(packing)):
-        raise ValueError(f"remove must be indices in [0, {len(packing)})")
-    return d, c, [int(i) for i in np.unique(remove)]
-
-
 def discharge(
     packing: Packing,
-    aperture: float,
+    aperture: float | None = None,
     center: float | None = None,
     model: Model | None = None,
     seed: int = 0,
     *,
+    opening: Opening | None = None,
     remove: object = (),
 ) -> Discharge:
-    """Open a gap of width ``aperture`` in the base under a deposited packing and let it
-    flow until every remaining disk is stable (a jam, or nothing left that can reach the
-    opening).
+    """Open an opening in the base under a deposited packing and let it flow until every
+    remaining disk is stable (a jam, or nothing left that can reach the opening).
 
     Disks that reach the bottom with their centre inside the opening interval
     ``[center - D/2, center + D/2]`` fall through (even if their surface touches the
@@ -239,15 +165,18 @@ def discharge(
     ----------
     packing : Packing
         A deposited packing (checked with :meth:`Packing.check_deposited`).
-    aperture : float
+    aperture : float, optional
         Width D of the opening, in diameters (> 0). An opening as wide as the box opens
-        the whole base.
+        the whole base. Shorthand for ``opening=Opening(aperture, center)``; with
+        neither, the packing's scene's one opening is opened.
     center : float, optional
         Centre of the opening (default: the middle of the base).
     model : Model, optional
         The rules and step (default: ``Model()``).
     seed : int
         Seed of the random stream.
+    opening : Opening, optional
+        The opening (:class:`granjam.Opening`), instead of ``aperture`` and ``center``.
     remove : array_like of int
         Disks to take out before the flow starts (how :func:`discharge_repeated` breaks a
         blocking arch); they are not counted in the avalanche.
@@ -262,32 +191,38 @@ def discharge(
         For a bad opening (D <= 0, NaN, centre off the base) or a packing that is not
         deposited.
     """
-    d, c, remove = checked_discharge_args(packing, aperture, center, remove)
+    placed, remove = checked_discharge_args(packing, aperture, center, remove, opening)
     exited, kept, pos, sup, jammed, blocking, span, info = _core.discharge(
-        (packing.positions, packing.supports, packing.width), (d, c), as_model(model).to_dict(), as_seed(seed), remove
+        packing.positions,
+        packing.supports,
+        packing.scene.with_opening(placed).to_dict(),
+        as_model(model).to_dict(),
+        as_seed(seed),
+        remove,
     )
     return Discharge(
         avalanche_size=len(exited),
         jammed=bool(jammed),
-        packing=Packing._trusted(pos, sup, packing.width),
+        packing=Packing._trusted(pos, sup, packing.scene),
         blocking_arch=blocking,
         blocking_span=float(span),
         exited=exited,
         kept=kept,
-        aperture=d,
-        center=c,
+        aperture=placed.width,
+        center=placed.center,
         moves=int(info["moves"]),
     )
 
 
 def discharge_repeated(
     packing: Packing,
-    aperture: float,
+    aperture: float | None,
     avalanches: int,
     center: float | None = None,
     model: Model | None = None,
     seed: int = 0,
     *,
+    opening: Opening | None = None,
     break_with: str = "arch",
 ) -> list[Discharge]:
     """The repeated protocol of most experiments: after each jam, break the blocking arch
@@ -302,10 +237,13 @@ def discharge_repeated(
         raise ValueError(f"break_with must be 'arch' or 'lowest', got {break_with!r}")
     avalanches = as_count(avalanches, "avalanches")
     model = as_model(model)
+    if not isinstance(packing, Packing):
+        raise TypeError(f"packing must be a Packing, got {type(packing).__name__}")
+    placed = opening_for(packing.scene, aperture, center, opening)
     out: list[Discharge] = []
     current, remove = packing, np.array([], dtype=np.int64)
     for i in range(avalanches):
-        r = discharge(current, aperture, center, model, seed + i, remove=remove)
+        r = discharge(current, model=model, seed=seed + i, opening=placed, remove=remove)
         out.append(r)
         if not r.jammed:
             break
@@ -319,7 +257,7 @@ def discharge_repeated(
 
 def discharges(
     packings: Sequence[Packing],
-    apertures: Iterable[float] = PAPER_APERTURES,
+    apertures: Iterable[float | Opening] = PAPER_APERTURES,
     center: float | None = None,
     model: Model | None = None,
     seed: int = 0,
@@ -328,7 +266,9 @@ def discharges(
     first_packing: int = 0,
 ) -> pd.DataFrame:
     """One discharge of every packing through every opening (the paper's fresh-deposit
-    protocol), run in parallel at the model's discharge step. Discharge
+    protocol), run in parallel at the model's discharge step. ``apertures`` are the
+    openings' widths, centred at ``center`` (default: the middle of the base), or
+    :class:`granjam.Opening` values. Discharge
     ``k = packing * len(apertures) + aperture`` uses random stream ``k`` of ``seed``, so
     results do not depend on the threads. ``first_packing = i`` says the packings are a
     batch that starts at packing ``i`` of a larger set: their discharges then use the
@@ -347,23 +287,25 @@ def discharges(
     for p in packings:
         if not isinstance(p, Packing):
             raise TypeError(f"packings must be Packing objects, got {type(p).__name__}")
-    width, n = packings[0].width, len(packings[0])
-    if any(p.width != width or len(p) != n for p in packings):
+    scene, n = packings[0].scene.closed(), len(packings[0])
+    if any(p.width != scene.width or len(p) != n for p in packings):
         raise ValueError("all packings must have the same width and number of disks")
-    apertures = [as_real(d, "aperture") for d in apertures]
-    if not apertures or min(apertures) <= 0:
-        raise ValueError(f"apertures must be > 0, got {apertures}")
-    c = width / 2 if center is None else as_real(center, "center")
-    if not 0 <= c <= width:
-        raise ValueError(f"the opening's center must lie on the base [0, {width}], got {c}")
-    threads = tapping._num_threads if threads is None else as_count(threads, "threads")
+    if isinstance(apertures, (str, bytes)) or not isinstance(apertures, Iterable):
+        raise TypeError(f"apertures must be an iterable of widths or openings, got {type(apertures).__name__}")
+    openings = [
+        opening_for(scene, opening=d) if isinstance(d, Opening) else opening_for(scene, d, center) for d in apertures
+    ]
+    if not openings:
+        raise ValueError("discharges needs at least one opening")
+    threads = threads_for(threads)
     first_packing = as_count(first_packing, "first_packing")
     pos = np.stack([p.positions for p in packings])
     sup = np.stack([p.supports for p in packings])
     s, jammed, k, span, moves = _core.discharge_batch(
-        (pos, sup, width),
-        apertures,
-        c,
+        pos,
+        sup,
+        scene.to_dict(),
+        [o.to_dict() for o in openings],
         as_model(model).to_dict(),
         (as_seed(seed), first_packing * len(apertures)),
         threads,
@@ -372,7 +314,7 @@ def discharges(
     return pd.DataFrame(
         {
             "packing": np.repeat(np.arange(P), A),
-            "D": np.tile(apertures, P),
+            "D": np.tile([o.width for o in openings], P),
             "s": s.ravel(),
             "jammed": jammed.ravel().astype(bool),
             "k": k.ravel(),
@@ -380,102 +322,3 @@ def discharges(
             "moves": moves.ravel(),
         }
     )
-
-
-def jamming(
-    gamma: float | None = None,
-    apertures: Iterable[float] = PAPER_APERTURES,
-    n: int = 1500,
-    width: float = 24.78,
-    equilibration_taps: int = 1000,
-    production_taps: int = 5000,
-    save_every: int = 10,
-    replicas: int = 1,
-    seed: int = 0,
-    *,
-    model: Model | None = None,
-    ensemble: Ensemble | None = None,
-    center: float | None = None,
-    threads: int | None = None,
-    initial_packing: float = 0.35,
-    margin: float = 2.0,
-) -> pd.DataFrame:
-    """Steady-state packings at tap intensity ``gamma`` and one discharge per packing per
-    opening (the paper's protocol).
-
-    Parameters
-    ----------
-    gamma, n, width, equilibration_taps, production_taps, save_every, replicas, seed
-        The steady state, as in :func:`granjam.steady_state` (ignored with ``ensemble``,
-        but for ``seed``, which also seeds the discharges).
-    apertures : iterable of float
-        Opening widths D (default: the paper's 2.0, 2.25, 2.5 and 2.75).
-    model : Model, optional
-        The rules; discharges run at its :attr:`Model.discharge_step`. Default:
-        ``ensemble.model`` with an ensemble, else ``Model()``.
-    ensemble : Ensemble, optional
-        Discharge the packings of this ensemble instead of running a new one.
-    center : float, optional
-        Centre of the openings (default: the middle of the base).
-    threads : int, optional
-        Threads of the steady state and the discharges.
-    initial_packing, margin : float
-        As in :func:`granjam.steady_state`.
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per discharge: ``gamma``, ``D``, ``packing``, ``replica``, ``tap``,
-        ``seed``, ``s``, ``jammed``, ``k``, ``span``, ``moves``, ``discharge_delta``.
-    """
-    if ensemble is None:
-        ensemble = steady_state(
-            gamma,
-            n,
-            width,
-            equilibration_taps,
-            production_taps,
-            save_every,
-            replicas,
-            seed,
-            model=as_model(model),
-            threads=threads,
-            initial_packing=initial_packing,
-            margin=margin,
-        )
-    elif not isinstance(ensemble, Ensemble):
-        raise TypeError(f"ensemble must be an Ensemble, got {type(ensemble).__name__}")
-    model = ensemble.model if model is None else as_model(model)
-    table = discharges(ensemble.packings, apertures, center, model, seed, threads=threads)
-    table = table.join(ensemble.saved, on="packing")
-    table.insert(0, "gamma", ensemble.gamma)
-    table.insert(len(table.columns) - 1, "seed", seed)
-    table["discharge_delta"] = model.discharge_step
-    return table
-
-
-def mean_avalanche(table: pd.DataFrame, by: Sequence[str] = ("gamma", "D"), block: int = 1) -> pd.DataFrame:
-    """⟨s⟩ with its standard error, the number of discharges and the fraction that
-    jammed, grouped by ``by``.
-
-    ``block=1`` treats the discharges as independent. Packings saved in succession from
-    one chain are correlated; with the ``replica`` and ``tap`` columns of
-    :func:`jamming`, ``block=b`` takes the error from means of ``b`` successive packings
-    of each replica (:func:`granjam.block_sem`).
-    """
-    rows = []
-    for key, g in table.groupby(list(by)):
-        key = key if isinstance(key, tuple) else (key,)
-        sem = (
-            block_sem(g, "s", block) if block > 1 else (g["s"].std(ddof=1) / np.sqrt(len(g)) if len(g) > 1 else np.nan)
-        )
-        rows.append(
-            {
-                **dict(zip(by, key)),
-                "s_mean": g["s"].mean(),
-                "s_sem": sem,
-                "discharges": len(g),
-                "jam_fraction": g["jammed"].mean(),
-            }
-        )
-    return pd.DataFrame(rows)

@@ -15,7 +15,7 @@ DEFAULT_MARGIN = 2.0
 def free_surface(packing: Packing) -> float:
     """Height of the free surface: the lowest of the highest centres in ``floor(width)``
     equal columns across the box (so the window never reaches into a dip of the surface)."""
-    window = _core.bulk_window(packing.positions, packing.width, 0.0)
+    window = _core.bulk_window(packing.positions, packing.scene.to_dict(), 0.0)
     return float("nan") if window is None else window[3]
 
 
@@ -31,7 +31,7 @@ def bulk_window(packing: Packing, margin: float = DEFAULT_MARGIN) -> tuple[float
     margin = as_real(margin, "margin")
     if margin < 0:
         raise ValueError(f"margin must be >= 0, got {margin}")
-    window = _core.bulk_window(packing.positions, packing.width, margin)
+    window = _core.bulk_window(packing.positions, packing.scene.to_dict(), margin)
     if window is None:
         raise ValueError(
             f"the packing ({len(packing)} disks, width {packing.width}) is too small for a bulk window with margin {margin}"

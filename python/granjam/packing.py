@@ -1,4 +1,4 @@
-"""The :class:`Packing`: disk centres and supporting contacts in a flat-bottomed box."""
+"""The :class:`Packing`: disk centres and supporting contacts in a scene (:class:`granjam.Scene`)."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ import numpy as np
 
 from . import _core
 from ._checks import as_positions, as_width
+from .scene import Scene, as_scene
 
 NONE: int = _core.NONE
 """Support code: no support."""
@@ -39,8 +40,9 @@ def _as_supports(supports: object, n: int) -> np.ndarray:
 
 
 class Packing:
-    """Disks of diameter 1 in a box with a flat base at ``y = 0`` and walls at ``x = 0``
-    and ``x = width``, with each disk's first and second supporting contact.
+    """Disks of diameter 1 in a scene (today a box with a flat base at ``y = 0`` and
+    walls at ``x = 0`` and ``x = width``), with each disk's first and second supporting
+    contact.
 
     Parameters
     ----------
@@ -51,8 +53,9 @@ class Packing:
     supports : array_like of int, shape (N, 2)
         First and second supporting contact of each disk: a disk index, or one of
         :data:`NONE`, :data:`BASE`, :data:`LEFT_WALL`, :data:`RIGHT_WALL`.
-    width : float
-        Width of the box, in diameters (at least 1).
+    scene : Scene or float
+        The scene the disks stand in (:class:`granjam.Scene`), or the width of its box
+        in diameters (at least 1).
 
     Raises
     ------
@@ -68,23 +71,25 @@ class Packing:
     :meth:`check_deposited` to verify the invariants of a deposit.
     """
 
-    __slots__ = ("_positions", "_supports", "_width")
+    __slots__ = ("_positions", "_supports", "_scene")
 
-    def __init__(self, positions: object, supports: object, width: float) -> None:
-        self._width = as_width(width)
+    def __init__(self, positions: object, supports: object, scene: Scene | float) -> None:
+        self._scene = as_scene(scene)
         self._positions = as_positions(positions)
         self._supports = _as_supports(supports, len(self._positions))
-        _core.check_packing(self._positions, self._supports, self._width, False)
+        _core.check_packing(self._positions, self._supports, self._scene.to_dict(), False)
         self._positions.setflags(write=False)
         self._supports.setflags(write=False)
 
     @classmethod
-    def _trusted(cls, positions: np.ndarray, supports: np.ndarray, width: float) -> "Packing":
-        """A packing from arrays the core produced (no copies, no checks)."""
+    def _trusted(cls, positions: np.ndarray, supports: np.ndarray, scene: Scene) -> "Packing":
+        """A packing from arrays the core produced in ``scene`` (no copies, no checks)."""
+        if not isinstance(scene, Scene):
+            raise TypeError(f"scene must be a granjam.Scene, got {type(scene).__name__}")
         self = object.__new__(cls)
         positions.setflags(write=False)
         supports.setflags(write=False)
-        self._positions, self._supports, self._width = positions, supports, float(width)
+        self._positions, self._supports, self._scene = positions, supports, scene
         return self
 
     @property
@@ -99,21 +104,27 @@ class Packing:
 
     @property
     def width(self) -> float:
-        """Width of the box, in diameters."""
-        return self._width
+        """Width of the box, in diameters (``scene.width``)."""
+        return self._scene.width
+
+    @property
+    def scene(self) -> Scene:
+        """The scene the disks stand in."""
+        return self._scene
 
     def __len__(self) -> int:
         return len(self._positions)
 
     def __repr__(self) -> str:
         top = float(self._positions[:, 1].max()) if len(self) else 0.0
-        return f"Packing(n={len(self)}, width={self._width}, top={top:.3f})"
+        openings = f", openings={list(self._scene.openings)!r}" if self._scene.openings else ""
+        return f"Packing(n={len(self)}, width={self._scene.width}{openings}, top={top:.3f})"
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Packing):
             return NotImplemented
         return (
-            self._width == other._width
+            self._scene == other._scene
             and np.array_equal(self._positions, other._positions)
             and np.array_equal(self._supports, other._supports)
         )
@@ -127,7 +138,7 @@ class Packing:
         sides of its centre, the first a disk strictly below it), every support touching
         its disk within 1e-9 diameters, every centre inside the box, and no overlaps.
         """
-        _core.check_packing(self._positions, self._supports, self._width, True)
+        _core.check_packing(self._positions, self._supports, self._scene.to_dict(), True)
 
     def is_deposited(self) -> bool:
         """True when :meth:`check_deposited` passes."""

@@ -9,14 +9,15 @@ Figs. 1–8 and the comparison with the paper's values, which ship with the pack
 
 from __future__ import annotations
 
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from . import paper
 from .arch_analysis import arch_statistics, p_arch, size_distribution
-from .discharging import discharge, mean_avalanche
+from .discharging import discharge
+from .jamming import mean_avalanche
 from .stats import block_sem
 from .study import PAPER_GAMMAS, Study, load
 
@@ -24,13 +25,9 @@ __all__ = ["PAPER_GAMMAS", "paper_table1", "report", "report_block"]
 
 
 def paper_table1() -> pd.DataFrame:
-    """The paper's Table 1 in long form (``gamma``, ``phi``, ``D``, ``s``), from the copy
-    shipped in the package (``granjam/data/unac2012_table1.csv``)."""
-    with resources.files("granjam").joinpath("data/unac2012_table1.csv").open() as f:
-        wide = pd.read_csv(f, comment="#")
-    long = wide.melt(id_vars=["phi", "gamma"], var_name="col", value_name="s")
-    long["D"] = long["col"].str.replace("s_D", "").astype(float)
-    return long.drop(columns="col")
+    """The paper's Table 1 in long form (``gamma``, ``phi``, ``D``, ``s``):
+    :func:`granjam.paper.table1`."""
+    return paper.table1()
 
 
 def report_block(packings_per_replica: int) -> int:
@@ -42,17 +39,15 @@ def report_block(packings_per_replica: int) -> int:
 def reduced(study: Study) -> str | None:
     """Why the study is not the paper's protocol, or None if it is."""
     s = study.spec
-    paper = (1000, 5000, 10)
-    if (
-        (s.equilibration_taps, s.production_taps, s.save_every) == paper
-        and s.n == 1500
-        and abs(s.width - 24.78) < 1e-12
-    ):
+    p, ref = s.protocol, paper.PROTOCOL
+    fields = ("n", "equilibration_taps", "production_taps", "save_every")
+    if all(getattr(p, f) == getattr(ref, f) for f in fields) and s.scene == paper.SCENE:
         return None
     return (
-        f"REDUCED RUN ({s.scale}): {s.replicas} chain(s) of {s.equilibration_taps} + {s.production_taps} taps, "
-        f"a packing every {s.save_every} ({s.packings_per_gamma} packings per Γ), N = {s.n}, W = {s.width:g}; "
-        "the paper: 1000 + 5000 taps, 500 packings per Γ, N = 1500, W = 24.78"
+        f"REDUCED RUN ({s.scale}): {p.replicas} chain(s) of {p.equilibration_taps} + {p.production_taps} taps, "
+        f"a packing every {p.save_every} ({p.packings} packings per Γ), N = {p.n}, W = {s.scene.width:g}; "
+        f"the paper: {ref.equilibration_taps} + {ref.production_taps} taps, {ref.packings} packings per Γ, "
+        f"N = {ref.n}, W = {paper.WIDTH:g}"
     )
 
 
@@ -62,7 +57,8 @@ def stamp(study: Study) -> str:
     presets = f" (preset {' = '.join(s.model.presets)})" if s.model.presets else ""
     return (
         f"granjam {study.meta['sessions'][-1].get('granjam_version', '?')}  {s.model!r}{presets}  "
-        f"taps {s.equilibration_taps}+{s.production_taps}/{s.save_every} × {s.replicas}, N={s.n}, W={s.width:g}"
+        f"taps {s.protocol.equilibration_taps}+{s.protocol.production_taps}/{s.protocol.save_every} × "
+        f"{s.protocol.replicas}, N={s.protocol.n}, W={s.scene.width:g}"
     )
 
 

@@ -1,61 +1,41 @@
-"""Tapping and steady-state ensembles of tapped packings."""
+"""Tapping, and steady-state ensembles of tapped packings.
+
+A steady-state run is three values and a tap intensity: the :class:`granjam.Scene`
+(the box), the :class:`granjam.Protocol` (disks, taps, saves, replicas, seed) and the
+:class:`granjam.Model` (the rules). :func:`run_segments` is the one path by which
+chains run, here and in a study's units (:mod:`granjam.study.units`), and
+:meth:`Segments.series_table` the one shape of the per-tap table.
+"""
 
 from __future__ import annotations
 
-import dataclasses
-import os
 import warnings
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from . import _core
-from ._checks import as_count, as_real, as_seed, as_width
+from ._checks import amplitude_of, as_seed, gamma_of
 from .model import Model, as_model
 from .packing import Packing
+from .protocol import Protocol, protocol_with
+from .scene import Scene, as_scene
 from .stats import block_sem
+from .threads import get_num_threads, set_num_threads, threads_for
 
 __all__ = [
     "Ensemble",
-    "SteadyStateProtocol",
+    "Segments",
     "amplitude_of",
+    "gamma_of",
     "get_num_threads",
+    "run_segments",
     "set_num_threads",
     "steady_state",
     "tap",
 ]
-
-_num_threads: int = 0  # 0: rayon's default (one per core)
-
-
-def set_num_threads(n: int | None) -> None:
-    """Set how many threads ensemble runs use by default (``None`` or 0: one per core).
-
-    Results do not depend on it: every replica has its own random stream.
-    """
-    global _num_threads
-    _num_threads = 0 if n is None else as_count(n, "n", minimum=0)
-
-
-def get_num_threads() -> int:
-    """The number of threads ensemble runs use by default."""
-    return _num_threads or (os.cpu_count() or 1)
-
-
-def amplitude_of(gamma: float | None, amplitude: float | None) -> float:
-    """The expansion factor ``A`` from ``gamma = sqrt(A - 1)`` or ``A`` itself (one of them)."""
-    if (gamma is None) == (amplitude is None):
-        raise ValueError("give exactly one of gamma and amplitude")
-    if amplitude is not None:
-        a = as_real(amplitude, "amplitude")
-        if a <= 1.0:
-            raise ValueError(f"amplitude A must be > 1, got {a}")
-        return a
-    g = as_real(gamma, "gamma")
-    if g <= 0.0:
-        raise ValueError(f"gamma must be > 0, got {g}")
-    return 1.0 + g * g
 
 
 def tap(
@@ -78,7 +58,7 @@ def tap(
     Parameters
     ----------
     packing : Packing
-        The packing to tap (its supports are ignored).
+        The packing to tap (its supports are ignored); the tap keeps its scene.
     gamma : float
         Tap intensity ``sqrt(A - 1)``; or give ``amplitude`` instead.
     amplitude : float, optional
@@ -96,49 +76,9 @@ def tap(
     if not isinstance(packing, Packing):
         raise TypeError(f"packing must be a Packing, got {type(packing).__name__}")
     a = amplitude_of(gamma, amplitude)
-    pos, sup, _ = _core.tap(packing.positions, packing.width, a, as_model(model).to_dict(), as_seed(seed))
-    return Packing._trusted(pos, sup, packing.width)
-
-
-@dataclass(frozen=True)
-class SteadyStateProtocol:
-    """What a steady-state run did, besides its model: the scene and the tapping protocol.
-
-    Attributes
-    ----------
-    gamma, amplitude : float
-        Tap intensity and expansion factor ``A = 1 + gamma**2``.
-    n : int
-        Disks.
-    width : float
-        Box width.
-    equilibration_taps, production_taps, save_every : int
-        Taps before saving, taps of production, saving period.
-    replicas : int
-        Independent chains.
-    seed : int
-        Seed; replica ``r`` draws from stream ``r`` of it.
-    initial_packing : float
-        Area fraction of each chain's starting placement.
-    margin : float
-        Margin of the bulk window of φ.
-    """
-
-    gamma: float
-    amplitude: float
-    n: int
-    width: float
-    equilibration_taps: int
-    production_taps: int
-    save_every: int
-    replicas: int
-    seed: int
-    initial_packing: float
-    margin: float
-
-    def to_dict(self) -> dict:
-        """The fields as plain values."""
-        return dataclasses.asdict(self)
+    scene = packing.scene
+    pos, sup, _ = _core.tap(packing.positions, scene.to_dict(), a, as_model(model).to_dict(), as_seed(seed))
+    return Packing._trusted(pos, sup, scene)
 
 
 @dataclass(eq=False)
@@ -152,31 +92,34 @@ class Ensemble:
     saved : pandas.DataFrame
         ``replica`` and ``tap`` of each saved packing (same order as ``packings``).
     series : pandas.DataFrame
-        One row per tap of every replica (tap 0 is the initial deposit): ``replica``,
+        One row per tap of every replica (tap 0 is the initial deposit), the columns of
+        a study's series table (:meth:`Segments.series_table`): ``gamma``, ``replica``,
         ``tap``, ``phase`` (initial, equilibration, production), ``phi`` (bulk packing
         fraction; NaN where the bulk window is empty, with a warning), ``arches``,
         ``arches_per_particle``, ``mean_arch_size``, ``moves``.
+    gamma, amplitude : float
+        Tap intensity and expansion factor ``A = 1 + gamma**2``.
     model : Model
-        The model the chains ran with.
-    protocol : SteadyStateProtocol
-        The scene and protocol of the run.
+        The rules the chains ran with.
+    scene : Scene
+        The box.
+    protocol : Protocol
+        The taps, saves, replicas and seed.
     """
 
     packings: list[Packing]
     saved: pd.DataFrame
     series: pd.DataFrame
+    gamma: float
+    amplitude: float
     model: Model
-    protocol: SteadyStateProtocol
-
-    @property
-    def gamma(self) -> float:
-        """Tap intensity."""
-        return self.protocol.gamma
+    scene: Scene
+    protocol: Protocol
 
     def __repr__(self) -> str:
         p = self.protocol
         return (
-            f"Ensemble(gamma={p.gamma:g}, n={p.n}, width={p.width:g}, replicas={p.replicas}, "
+            f"Ensemble(gamma={self.gamma:g}, n={p.n}, width={self.scene.width:g}, replicas={p.replicas}, "
             f"taps={p.equilibration_taps}+{p.production_taps}, packings={len(self.packings)}, model={self.model!r})"
         )
 
@@ -193,7 +136,7 @@ class Ensemble:
         of that many successive packings of each replica (:func:`granjam.block_sem`).
         """
         rows = self.series.merge(self.saved, on=["replica", "tap"])
-        out = {"gamma": self.gamma, "packings": len(rows)}
+        out: dict[str, Any] = {"gamma": self.gamma, "packings": len(rows)}
         for col in ["phi", "arches_per_particle", "mean_arch_size"]:
             out[col] = rows[col].mean()
             out[col + "_sem"] = block_sem(rows, col, block)
@@ -204,7 +147,7 @@ class Ensemble:
 class Segments:
     """What :func:`run_segments` returns: the saved packings (as arrays), their
     ``(replica, tap)``, the per-tap series rows and each chain's final state
-    ``(tap, positions, supports, rng_state)``."""
+    ``(tap, positions, supports, rng_state)``, replica by replica in tap order."""
 
     saved_positions: np.ndarray
     saved_supports: np.ndarray
@@ -212,43 +155,69 @@ class Segments:
     series: np.ndarray
     states: list
 
+    def series_table(self, gamma: float, protocol: Protocol) -> pd.DataFrame:
+        """The per-tap table of these chains: one row per tap, the columns of a study's
+        series table (``gamma``, ``replica``, ``tap``, ``phase``, ``phi``, ``arches``,
+        ``arches_per_particle``, ``mean_arch_size``, ``moves``)."""
+        raw = pd.DataFrame(self.series, columns=["replica", "tap", "phi", "arches", "arch_disks", "moves"])
+        ints = {c: raw[c].astype(np.int64) for c in ["replica", "tap", "arches", "arch_disks", "moves"]}
+        taps = ints["tap"].to_numpy()
+        eq = protocol.equilibration_taps
+        arches = ints["arches"]
+        return pd.DataFrame(
+            {
+                "gamma": np.full(len(raw), float(gamma)),
+                "replica": ints["replica"],
+                "tap": ints["tap"],
+                "phase": np.where(taps == 0, "initial", np.where(taps <= eq, "equilibration", "production")),
+                "phi": raw["phi"],
+                "arches": arches,
+                "arches_per_particle": arches / protocol.n if protocol.n else np.nan,
+                "mean_arch_size": ints["arch_disks"] / arches.where(arches > 0),
+                "moves": ints["moves"],
+            }
+        )
 
-def chain_params(protocol: SteadyStateProtocol) -> dict:
-    """The protocol as the core's chain parameters."""
-    return {k: v for k, v in protocol.to_dict().items() if k not in ("gamma", "seed", "replicas")}
+    def packings(self, scene: Scene) -> list[Packing]:
+        """The saved packings, in the order of :attr:`saved_ids`."""
+        pos, sup = self.saved_positions, self.saved_supports
+        return [Packing._trusted(pos[i], sup[i], scene) for i in range(len(pos))]
 
 
 def run_segments(
     model: Model,
-    protocol: SteadyStateProtocol,
+    scene: Scene,
+    protocol: Protocol,
+    gamma: float,
     starts: list,
     threads: int,
     progress: bool | None = None,
     until: int | None = None,
 ) -> Segments:
-    """Advance the chains ``starts`` (``(replica, state or None)``) to tap ``until``
-    (default: the protocol's last), in chunks of about a second when a progress bar is
-    shown. Chunks continue each chain's random stream, so the result is the same bit
-    for bit however the work is cut."""
+    """Advance the chains ``starts`` (``(replica, state or None)``; ``None`` starts the
+    replica's stream of ``protocol.seed`` afresh) at tap intensity ``gamma`` to tap
+    ``until`` (default: the protocol's last), in chunks of about a second when a
+    progress bar is shown. Chunks continue each chain's random stream, so the result is
+    the same bit for bit however the work is cut."""
     from .progress import Chunks, progress_bar, show_progress
 
-    total = protocol.equilibration_taps + protocol.production_taps
-    until = total if until is None else until
-    chain = chain_params(protocol)
+    amplitude = amplitude_of(gamma, None)
+    until = protocol.total_taps if until is None else until
     taps = {0 if s is None else int(s[0]) for _, s in starts}
     if len(taps) > 1:
         raise ValueError(f"the chains of one call must stand at the same tap, got taps {sorted(taps)}")
     first = taps.pop() if taps else until
     show = show_progress(progress)
+    model_d, scene_d, protocol_d = model.to_dict(), scene.to_dict(), protocol.to_dict()
     parts = []
     states = list(starts)
     done_taps = first
-    with progress_bar(until - done_taps, "tap", f"steady state Γ={protocol.gamma:g}", show) as bar:
+    with progress_bar(until - done_taps, "tap", f"steady state Γ={gamma:g}", show) as bar:
         chunks = Chunks(until - done_taps) if show else None
         while True:
             step = until - done_taps if chunks is None else chunks.next()
             target = done_taps + step
-            out = _core.chain_segments(model.to_dict(), chain, protocol.seed, states, target, threads)
+            out = _core.chain_segments(model_d, scene_d, protocol_d, amplitude, states, target, threads)
             parts.append(out[:4])
             states = [(r, s) for (r, _), s in zip(states, out[4])]
             if chunks is not None:
@@ -270,105 +239,82 @@ def run_segments(
 
 def steady_state(
     gamma: float | None = None,
-    n: int = 1500,
-    width: float = 24.78,
-    equilibration_taps: int = 1000,
-    production_taps: int = 5000,
-    save_every: int = 10,
-    replicas: int = 1,
-    seed: int = 0,
+    protocol: Protocol | None = None,
+    scene: Scene | float | None = None,
+    model: Model | None = None,
     *,
     amplitude: float | None = None,
-    model: Model | None = None,
-    initial_packing: float = 0.35,
-    margin: float = 2.0,
     threads: int | None = None,
     progress: bool | None = None,
+    width: float | None = None,
+    **protocol_fields: Any,
 ) -> Ensemble:
     """Run independent tapping chains to their steady state and save packings.
 
     Each replica starts from its own random placement, is deposited, tapped
-    ``equilibration_taps`` times, then ``production_taps`` times with every
-    ``save_every``-th packing saved. Replicas run in parallel; replica ``r`` uses random
-    stream ``r`` of ``seed``, so the results are identical whatever the number of
-    threads.
+    ``protocol.equilibration_taps`` times, then ``protocol.production_taps`` times with
+    every ``protocol.save_every``-th packing saved. Replicas run in parallel; replica
+    ``r`` uses random stream ``r`` of ``protocol.seed``, so the results are identical
+    whatever the number of threads.
 
     Parameters
     ----------
     gamma : float
         Tap intensity ``sqrt(A - 1)`` (> 0); or give ``amplitude``.
-    n : int
-        Disks (the paper: 1500).
-    width : float
-        Box width in diameters (the paper: 24.78).
-    equilibration_taps : int
-        Taps before saving starts (the paper: 1000).
-    production_taps : int
-        Taps of production (>= 1; the paper: 5000).
-    save_every : int
-        Save every this many production taps (the paper: 10).
-    replicas : int
-        Independent chains, run in parallel.
-    seed : int
-        Seed of the random streams.
-    amplitude : float, optional
-        The expansion factor ``A > 1`` instead of ``gamma``.
+    protocol : Protocol, optional
+        Disks, taps, saves, replicas and seed (default: the paper's, ``Protocol()``).
+    scene : Scene or float, optional
+        The box (default: the paper's, ``Scene()``); a bare width is its box.
     model : Model, optional
         The rules of the taps and depositions (default: ``Model()``).
-    initial_packing : float
-        Area fraction of each chain's starting placement, in (0, 0.5].
-    margin : float
-        Margin of the bulk window of φ (:func:`granjam.bulk_window`), in diameters.
+    amplitude : float, optional
+        The expansion factor ``A > 1`` instead of ``gamma``.
     threads : int, optional
-        Threads (default :func:`get_num_threads`; 0: one per core).
+        Threads (default :func:`granjam.get_num_threads`; 0: one per core).
     progress : bool, optional
         Show a progress bar (taps done, rate, time left); default: when stderr is a
         terminal. The chains then run in chunks of about a second each, which changes
         nothing in the results.
+    width : float, optional
+        Shorthand for ``scene=Scene(width)``.
+    **protocol_fields
+        Shorthand for fields of the protocol (``n=60, production_taps=100, seed=3``):
+        they replace those of ``protocol``.
 
     Returns
     -------
     Ensemble
     """
+    g = gamma_of(gamma, amplitude)
     a = amplitude_of(gamma, amplitude)
+    if width is not None:
+        if scene is not None:
+            raise ValueError("give the box as scene= or as width=, not both")
+        scene = width
+    scene = as_scene(scene)
+    protocol = protocol_with(protocol, protocol_fields)
     model = as_model(model)
-    production_taps = as_count(production_taps, "production_taps", minimum=1)
-    save_every = as_count(save_every, "save_every", minimum=1)
-    if save_every > production_taps:
-        raise ValueError(f"save_every ({save_every}) is larger than production_taps ({production_taps})")
-    protocol = SteadyStateProtocol(
-        gamma=float(gamma) if gamma is not None else float(np.sqrt(a - 1.0)),
-        amplitude=a,
-        n=as_count(n, "n"),
-        width=as_width(width),
-        equilibration_taps=as_count(equilibration_taps, "equilibration_taps"),
-        production_taps=production_taps,
-        save_every=save_every,
-        replicas=as_count(replicas, "replicas", minimum=1),
-        seed=as_seed(seed),
-        initial_packing=as_real(initial_packing, "initial_packing"),
-        margin=as_real(margin, "margin"),
+    segments = run_segments(
+        model, scene, protocol, g, [(r, None) for r in range(protocol.replicas)], threads_for(threads), progress
     )
-    threads = _num_threads if threads is None else as_count(threads, "threads")
-    segments = run_segments(model, protocol, [(r, None) for r in range(protocol.replicas)], threads, progress)
-    pos, sup, ids, series = segments.saved_positions, segments.saved_supports, segments.saved_ids, segments.series
-    packings = [Packing._trusted(pos[i], sup[i], protocol.width) for i in range(len(pos))]
-    saved = pd.DataFrame({"replica": ids[:, 0], "tap": ids[:, 1]})
-    s = pd.DataFrame(series, columns=["replica", "tap", "phi", "arches", "arch_disks", "moves"])
-    for c in ["replica", "tap", "arches", "arch_disks", "moves"]:
-        s[c] = s[c].astype(np.int64)
-    eq = protocol.equilibration_taps
-    s.insert(2, "phase", np.where(s["tap"] == 0, "initial", np.where(s["tap"] <= eq, "equilibration", "production")))
-    s["arches_per_particle"] = s["arches"] / protocol.n if protocol.n else np.nan
-    s["mean_arch_size"] = s["arch_disks"] / s["arches"].where(s["arches"] > 0)
-    s = s.drop(columns="arch_disks")
-    missing = int(s["phi"].isna().sum())
+    series = segments.series_table(g, protocol)
+    missing = int(series["phi"].isna().sum())
     if missing:
         warnings.warn(
-            f"phi could not be measured in {missing} of {len(s)} packings: the bulk window (margin {protocol.margin} "
-            f"from the walls, the base and the free surface) is empty in a box {protocol.width} wide holding "
-            f"{protocol.n} disks; phi is NaN there (pass a smaller margin or a larger scene)",
+            f"phi could not be measured in {missing} of {len(series)} packings: the bulk window (margin "
+            f"{protocol.margin} from the walls, the base and the free surface) is empty in a box {scene.width} wide "
+            f"holding {protocol.n} disks; phi is NaN there (pass a smaller margin or a larger scene)",
             RuntimeWarning,
             stacklevel=2,
         )
-    return Ensemble(packings=packings, saved=saved, series=s, model=model, protocol=protocol)
+    ids = segments.saved_ids
+    return Ensemble(
+        packings=segments.packings(scene),
+        saved=pd.DataFrame({"replica": ids[:, 0], "tap": ids[:, 1]}),
+        series=series,
+        gamma=g,
+        amplitude=a,
+        model=model,
+        scene=scene,
+        protocol=protocol,
+    )

@@ -2,9 +2,11 @@
 
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 use super::convert::{points_from, supports_from};
 use super::errors::to_py;
+use super::scene::scene_from;
 use crate::Packing;
 
 /// Flat member indices, offsets and spans of the arches of a packing.
@@ -16,8 +18,9 @@ pub(super) fn find_arches<'py>(
     py: Python<'py>,
     positions: PyReadonlyArray2<'py, f64>,
     supports: PyReadonlyArray2<'py, i64>,
-    width: f64,
+    scene: &Bound<'py, PyDict>,
 ) -> PyResult<ArchArrays<'py>> {
+    let width = scene_from(scene)?.width;
     let packing = Packing::new(width, points_from(&positions)?, supports_from(&supports)?).map_err(to_py)?;
     let arches = crate::find_arches(&packing);
     let mut members = Vec::new();

@@ -8,39 +8,43 @@ use super::convert::{points_from, points_to_array, supports_from, supports_to_ar
 use super::detach_interruptible;
 use super::errors::to_py;
 use super::model::model_from;
+use super::scene::scene_from;
 use crate::{DepositStats, Packing, Rng};
 
 /// Positions, supports and move counts of a packing produced by the core.
 pub(super) type PackingArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>, Bound<'py, PyDict>);
 
-/// `n` non-overlapping centres placed at random in a box `width` wide.
+/// `n` non-overlapping centres placed at random in the box of `scene`.
 #[pyfunction]
-#[pyo3(signature = (n, width, seed, packing))]
+#[pyo3(signature = (n, scene, seed, packing))]
 pub(super) fn random_initial<'py>(
     py: Python<'py>,
     n: usize,
-    width: f64,
+    scene: &Bound<'py, PyDict>,
     seed: u64,
     packing: f64,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let width = scene_from(scene)?.width;
     let points = detach_interruptible(py, |interrupt| {
         crate::random_initial_interruptible(n, width, packing, &mut Rng::new(seed), interrupt)
     })?;
     Ok(points_to_array(py, &points))
 }
 
-/// Deposits disks from `positions` (all supports cleared) under `model` (a model dict,
-/// [`model_from`]); returns the final positions, supports and a dict of move counts.
+/// Deposits disks from `positions` (all supports cleared) in the box of `scene` (a
+/// scene dict, [`scene_from`]) under `model` (a model dict, [`model_from`]); returns the
+/// final positions, supports and a dict of move counts.
 #[pyfunction]
-#[pyo3(signature = (positions, width, model, seed, max_moves_per_disk=None))]
+#[pyo3(signature = (positions, scene, model, seed, max_moves_per_disk=None))]
 pub(super) fn deposit<'py>(
     py: Python<'py>,
     positions: PyReadonlyArray2<'py, f64>,
-    width: f64,
+    scene: &Bound<'py, PyDict>,
     model: &Bound<'py, PyDict>,
     seed: u64,
     max_moves_per_disk: Option<u64>,
 ) -> PyResult<PackingArrays<'py>> {
+    let width = scene_from(scene)?.width;
     let points = points_from(&positions)?;
     let mut params = model_from(model)?.deposit_params().map_err(to_py)?;
     params.max_moves_per_disk = max_moves_per_disk;
@@ -71,9 +75,10 @@ pub(super) fn check_packing(
     py: Python<'_>,
     positions: PyReadonlyArray2<'_, f64>,
     supports: PyReadonlyArray2<'_, i64>,
-    width: f64,
+    scene: &Bound<'_, PyDict>,
     deposited: bool,
 ) -> PyResult<()> {
+    let width = scene_from(scene)?.width;
     let points = points_from(&positions)?;
     let supports = supports_from(&supports)?;
     py.detach(|| {
@@ -96,12 +101,13 @@ pub(super) fn packing_fraction(
     Ok(crate::packing_fraction::packing_fraction(&points, x0, x1, y0, y1))
 }
 
-/// The bulk window `(x0, x1, y0, y1)` of a packing, or None.
+/// The bulk window `(x0, x1, y0, y1)` of a packing in `scene`, or None.
 #[pyfunction]
 pub(super) fn bulk_window(
     positions: PyReadonlyArray2<'_, f64>,
-    width: f64,
+    scene: &Bound<'_, PyDict>,
     margin: f64,
 ) -> PyResult<Option<(f64, f64, f64, f64)>> {
+    let width = scene_from(scene)?.width;
     Ok(crate::packing_fraction::bulk_window(&points_from(&positions)?, width, margin))
 }

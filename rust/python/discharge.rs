@@ -13,6 +13,7 @@ use super::deposition::deposit_info;
 use super::detach_interruptible;
 use super::errors::to_py;
 use super::model::model_from;
+use super::scene::{opening_from, scene_from};
 use crate::kernel::Frames;
 use crate::{Opening, Packing, Rng};
 
@@ -34,32 +35,36 @@ pub(super) fn indices<'py>(py: Python<'py>, v: &[u32]) -> Bound<'py, PyArray1<i6
     v.iter().map(|&i| i as i64).collect::<Vec<_>>().into_pyarray(py)
 }
 
-/// The arrays and width of a packing, as Python passes them: `(positions, supports, width)`.
-type PackingArgs<'py> = (PyReadonlyArray2<'py, f64>, PyReadonlyArray2<'py, i64>, f64);
-
-/// The width, centres and supports of a packing handed in as [`PackingArgs`].
-fn packing_parts(packing: &PackingArgs<'_>) -> PyResult<(f64, Vec<crate::Point>, Vec<[crate::Support; 2]>)> {
-    Ok((packing.2, points_from(&packing.0)?, supports_from(&packing.1)?))
+/// The packing of `positions` and `supports` in the box of `scene`, and the scene's one
+/// opening ([`crate::Scene::single_opening`]).
+fn packing_and_opening(
+    positions: &PyReadonlyArray2<'_, f64>,
+    supports: &PyReadonlyArray2<'_, i64>,
+    scene: &Bound<'_, PyDict>,
+) -> PyResult<(Packing, Opening)> {
+    let scene = scene_from(scene)?;
+    let opening = scene.single_opening().map_err(to_py)?;
+    let packing = Packing::new(scene.width, points_from(positions)?, supports_from(supports)?).map_err(to_py)?;
+    Ok((packing, opening))
 }
 
-/// Opens a gap `opening = (aperture, center)` under a deposited packing and lets it flow
-/// under `model` (at its discharge step) until every remaining disk is stable; the disks
-/// `remove` are taken out first.
+/// Opens the one opening of `scene` under the deposited packing of `positions` and
+/// `supports` and lets it flow under `model` (at its discharge step) until every
+/// remaining disk is stable; the disks `remove` are taken out first.
 #[pyfunction]
-#[pyo3(signature = (packing, opening, model, seed, remove=Vec::new()))]
+#[pyo3(signature = (positions, supports, scene, model, seed, remove=Vec::new()))]
 pub(super) fn discharge<'py>(
     py: Python<'py>,
-    packing: PackingArgs<'py>,
-    opening: (f64, f64),
+    positions: PyReadonlyArray2<'py, f64>,
+    supports: PyReadonlyArray2<'py, i64>,
+    scene: &Bound<'py, PyDict>,
     model: &Bound<'py, PyDict>,
     seed: u64,
     remove: Vec<u32>,
 ) -> PyResult<DischargeArrays<'py>> {
-    let (width, points, supports) = packing_parts(&packing)?;
+    let (packing, opening) = packing_and_opening(&positions, &supports, scene)?;
     let params = model_from(model)?.discharge_params().map_err(to_py)?;
-    let opening = Opening { aperture: opening.0, center: opening.1 };
     let r = detach_interruptible(py, |interrupt| {
-        let packing = Packing::new(width, points, supports)?;
         crate::discharge::discharge_after_removing(&packing, &opening, &remove, &params, &mut Rng::new(seed), interrupt)
     })?;
     Ok((
@@ -84,21 +89,28 @@ type BatchArrays<'py> = (
     Bound<'py, PyArray2<i64>>,
 );
 
-/// One discharge per (packing, aperture) pair, in parallel, under `model` (at its
-/// discharge step); packings given as `(positions, supports, width)` with (P, N, 2)
-/// arrays. `streams = (seed, first_stream)`: pair `k` draws from stream
+/// One discharge per (packing, opening) pair, in parallel, under `model` (at its
+/// discharge step); the packings, (P, N, 2) arrays of positions and supports, stand in
+/// the closed box of `scene`, and each discharge opens one of `openings` (opening dicts,
+/// [`opening_from`]). `streams = (seed, first_stream)`: pair `k` draws from stream
 /// `first_stream + k` of `seed` ([`crate::discharge_all`]).
 #[pyfunction]
+#[allow(clippy::too_many_arguments)]
 pub(super) fn discharge_batch<'py>(
     py: Python<'py>,
-    packings: (PyReadonlyArray3<'py, f64>, PyReadonlyArray3<'py, i64>, f64),
-    apertures: Vec<f64>,
-    center: f64,
+    positions: PyReadonlyArray3<'py, f64>,
+    supports: PyReadonlyArray3<'py, i64>,
+    scene: &Bound<'py, PyDict>,
+    openings: Vec<Bound<'py, PyDict>>,
     model: &Bound<'py, PyDict>,
     streams: (u64, u64),
     threads: usize,
 ) -> PyResult<BatchArrays<'py>> {
-    let (positions, supports, width) = packings;
+    let mut scene = scene_from(scene)?;
+    if !scene.openings.is_empty() {
+        return Err(PyValueError::new_err("discharge_batch takes the closed box; its openings are listed apart"));
+    }
+    let width = scene.width;
     let (pos, sup) = (positions.as_array(), supports.as_array());
     if pos.shape() != sup.shape() || pos.ndim() != 3 || pos.shape()[2] != 2 {
         return Err(PyValueError::new_err("positions and supports must both have shape (P, N, 2)"));
@@ -108,7 +120,12 @@ pub(super) fn discharge_batch<'py>(
         packings.push(Packing::new(width, points_from_view(p)?, supports_from_view(s)?).map_err(to_py)?);
     }
     let params = model_from(model)?.discharge_params().map_err(to_py)?;
-    let openings: Vec<Opening> = apertures.iter().map(|&aperture| Opening { aperture, center }).collect();
+    let openings: Vec<Opening> = openings.iter().map(opening_from).collect::<PyResult<_>>()?;
+    for opening in &openings {
+        // Each opening is checked as the scene's one opening.
+        scene.openings = vec![*opening];
+        scene.check().map_err(to_py)?;
+    }
     let results = detach_interruptible(py, |interrupt| {
         crate::discharge_all(&packings, &openings, &params, streams.0, streams.1, threads, interrupt)
     })?;
@@ -127,24 +144,23 @@ pub(super) fn discharge_batch<'py>(
     ))
 }
 
-/// Snapshots of one discharge: positions (F, N, 2) every `every` sweeps (start and end
+/// Snapshots of one discharge through the one opening of `scene`: positions (F, N, 2) every `every` sweeps (start and end
 /// included; exited disks where they left), how many disks had left at each (F,), the
 /// exit order, and the blocking arch (final indices) with the disks kept. Recorded by
 /// the plain kernel with the sweeps move order ([`crate::kernel::Frames`]).
 #[pyfunction]
 pub(super) fn discharge_frames<'py>(
     py: Python<'py>,
-    packing: PackingArgs<'py>,
-    opening: (f64, f64),
+    positions: PyReadonlyArray2<'py, f64>,
+    supports: PyReadonlyArray2<'py, i64>,
+    scene: &Bound<'py, PyDict>,
     model: &Bound<'py, PyDict>,
     seed: u64,
     every: u64,
 ) -> PyResult<FrameArrays<'py>> {
-    let (width, points, supports) = packing_parts(&packing)?;
+    let (packing, opening) = packing_and_opening(&positions, &supports, scene)?;
     let params = model_from(model)?.discharge_params().map_err(to_py)?;
-    let opening = Opening { aperture: opening.0, center: opening.1 };
     let (r, frames) = detach_interruptible(py, |interrupt| {
-        let packing = Packing::new(width, points, supports)?;
         let mut frames = Frames::every(every);
         let r = crate::discharge::discharge_recorded(
             &packing,

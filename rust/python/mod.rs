@@ -9,6 +9,7 @@ mod deposition;
 mod discharge;
 mod errors;
 mod model;
+mod scene;
 mod tapping;
 
 use pyo3::exceptions::PyRuntimeError;
@@ -79,6 +80,9 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MODEL_CHOICES", model::model_choices(m.py())?)?;
     m.add_function(wrap_pyfunction!(model::default_model, m)?)?;
     m.add_function(wrap_pyfunction!(model::check_model, m)?)?;
+    m.add_function(wrap_pyfunction!(scene::default_protocol, m)?)?;
+    m.add_function(wrap_pyfunction!(scene::check_protocol, m)?)?;
+    m.add_function(wrap_pyfunction!(scene::check_scene, m)?)?;
     m.add_function(wrap_pyfunction!(deposition::random_initial, m)?)?;
     m.add_function(wrap_pyfunction!(deposition::deposit, m)?)?;
     m.add_function(wrap_pyfunction!(deposition::check_packing, m)?)?;

@@ -12,20 +12,22 @@ use super::deposition::{PackingArrays, deposit_info};
 use super::detach_interruptible;
 use super::errors::to_py;
 use super::model::model_from;
+use super::scene::{protocol_from, scene_from};
 use crate::ensemble::{ChainParams, ChainState, run_segments};
 use crate::{Packing, Rng};
 
-/// Taps the packing at `positions` under `model`: expansion by `amplitude`, Monte
+/// Taps the packing at `positions` in the box of `scene` under `model`: expansion by `amplitude`, Monte
 /// Carlo disordering, deposition; returns positions, supports and counts.
 #[pyfunction]
 pub(super) fn tap<'py>(
     py: Python<'py>,
     positions: PyReadonlyArray2<'py, f64>,
-    width: f64,
+    scene: &Bound<'py, PyDict>,
     amplitude: f64,
     model: &Bound<'py, PyDict>,
     seed: u64,
 ) -> PyResult<PackingArrays<'py>> {
+    let width = scene_from(scene)?.width;
     let points = points_from(&positions)?;
     let params = model_from(model)?.tap_params(amplitude).map_err(to_py)?;
     let (packing, stats) = detach_interruptible(py, |interrupt| {
@@ -54,51 +56,45 @@ type StateArrays<'py> = (u32, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64
 /// A chain state handed in by Python: `(tap, positions, supports, rng_state)`.
 type StateArgs<'py> = (u32, PyReadonlyArray2<'py, f64>, PyReadonlyArray2<'py, i64>, u64);
 
-/// A value of the protocol dict, by name.
-fn field<'py, T: FromPyObjectOwned<'py>>(protocol: &Bound<'py, PyDict>, key: &str) -> PyResult<T> {
-    protocol
-        .get_item(key)?
-        .ok_or_else(|| PyValueError::new_err(format!("the protocol has no field {key:?}")))?
-        .extract::<T>()
-        .map_err(|_| PyValueError::new_err(format!("protocol field {key} has a value of the wrong kind or range")))
-}
-
-/// The chain parameters of `model` and the `protocol` dict (`n`, `width`, `amplitude`,
-/// `equilibration_taps`, `production_taps`, `save_every`, `initial_packing`, `margin`).
-fn chain_params(model: &Bound<'_, PyDict>, protocol: &Bound<'_, PyDict>) -> PyResult<ChainParams> {
+/// The chain parameters of `model`, `scene` and `protocol` (the one converter of each)
+/// at tap amplitude `amplitude`.
+fn chain_params(
+    model: &Bound<'_, PyDict>,
+    scene: &Bound<'_, PyDict>,
+    protocol: &Bound<'_, PyDict>,
+    amplitude: f64,
+) -> PyResult<ChainParams> {
     let params = ChainParams {
-        n: field(protocol, "n")?,
-        width: field(protocol, "width")?,
-        tap: model_from(model)?.tap_params(field(protocol, "amplitude")?).map_err(to_py)?,
-        equilibration_taps: field(protocol, "equilibration_taps")?,
-        production_taps: field(protocol, "production_taps")?,
-        save_every: field(protocol, "save_every")?,
-        initial_packing: field(protocol, "initial_packing")?,
-        margin: field(protocol, "margin")?,
+        protocol: protocol_from(protocol)?,
+        width: scene_from(scene)?.width,
+        tap: model_from(model)?.tap_params(amplitude).map_err(to_py)?,
     };
     params.check().map_err(to_py)?;
     Ok(params)
 }
 
-/// Runs tapping chains in parallel under `model`, as the `protocol` dict describes
-/// them, each from its start in `starts` (`(replica, state)`, with state `None` for the
-/// start of replica `replica`'s stream of `seed`, or `(tap, positions, supports,
+/// Runs tapping chains at tap amplitude `amplitude` in parallel under `model`, in the
+/// box of `scene`, as `protocol` describes them, each from its start in `starts`
+/// (`(replica, state)`, with state `None` for the start of replica `replica`'s stream
+/// of the protocol's seed, or `(tap, positions, supports,
 /// rng_state)` to continue a chain) on to tap `until`. Returns saved positions (S, N,
 /// 2), saved supports (S, N, 2), saved (replica, tap) pairs (S, 2), the series (rows:
 /// replica, tap, phi, arches, arch_disks, moves) and each chain's final state, in the
 /// order of `starts`. Segments continue a chain bit for bit.
 #[pyfunction]
+#[allow(clippy::too_many_arguments)]
 pub(super) fn chain_segments<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyDict>,
+    scene: &Bound<'py, PyDict>,
     protocol: &Bound<'py, PyDict>,
-    seed: u64,
+    amplitude: f64,
     starts: Vec<(u64, Option<StateArgs<'py>>)>,
     until: u32,
     threads: usize,
 ) -> PyResult<SegmentArrays<'py>> {
-    let params = chain_params(model, protocol)?;
-    let n = params.n;
+    let params = chain_params(model, scene, protocol, amplitude)?;
+    let (n, seed) = (params.protocol.n, params.protocol.seed);
     let mut begin = Vec::with_capacity(starts.len());
     for (replica, state) in starts {
         let state = match state {

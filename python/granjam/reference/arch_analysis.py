@@ -15,8 +15,8 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 import pandas as pd
 
-from ..arch_analysis import arch_frame
 from ..packing import BASE, NONE, Packing
+from ..records import arch_frame
 
 __all__ = ["arches", "find_arches", "left_right"]
 

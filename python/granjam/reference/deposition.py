@@ -61,7 +61,8 @@ import numpy as np
 from .._checks import as_count, as_seed
 from .._core import DepositionStuckError
 from ..model import Model, as_model
-from ..packing import BASE, LEFT_WALL, NONE, RIGHT_WALL, Packing, as_positions, as_width
+from ..packing import BASE, LEFT_WALL, NONE, RIGHT_WALL, Packing, as_positions
+from ..scene import Scene, scene_or_width
 from .geometry import ZERO_MOVE, Point, Roll, fall_to_contact, roll_to_contact
 from .rng import MASK64, Rng
 
@@ -542,10 +543,11 @@ def deposit_through_opening(
 
 def deposit(
     positions: object,
-    width: float,
+    scene: Union[Scene, float, None] = None,
     model: Optional[Model] = None,
     seed: int = 0,
     *,
+    width: Optional[float] = None,
     max_moves_per_disk: Optional[int] = None,
     stats: bool = False,
 ) -> Union[Packing, Tuple[Packing, Dict[str, int]]]:
@@ -559,8 +561,8 @@ def deposit(
     positions : array_like, shape (N, 2)
         Starting centres; they must lie inside the box and not overlap. All disks
         start without supports.
-    width : float
-        Width of the box, in diameters (at least 1).
+    scene : Scene or float
+        The scene (its box), or the width of the box in diameters (at least 1).
     model : Model, optional
         The rules and step δ; its kernel must be ``"plain"`` (default:
         :data:`DEFAULT_MODEL`).
@@ -592,7 +594,8 @@ def deposit(
     DepositionStuckError
         If a disk exceeds the move cap.
     """
-    width = as_width(width)
+    scene = scene_or_width(scene, width)
+    width = scene.width
     array = as_positions(positions)
     model = plain_model(model)
     seed = as_seed(seed)
@@ -600,20 +603,20 @@ def deposit(
         max_moves_per_disk = as_count(max_moves_per_disk, "max_moves_per_disk", minimum=1)
     n = len(array)
     # The geometry checks of Packing::unsupported: inside the box, no overlap.
-    Packing(array, np.full((n, 2), NONE, dtype=np.int64), width)
+    Packing(array, np.full((n, 2), NONE, dtype=np.int64), scene)
 
     pos: List[Point] = [(x, y) for x, y in array.tolist()]
     sup: List[List[int]] = [[NONE, NONE] for _ in range(n)]
     counts = run_deposition(pos, sup, width, model.delta, Rng(seed), model, max_moves_per_disk=max_moves_per_disk)
-    packing = to_packing(pos, sup, width)
+    packing = to_packing(pos, sup, scene)
     return (packing, dict(counts)) if stats else packing
 
 
-def to_packing(positions: List[Point], supports: List[List[int]], width: float) -> Packing:
-    """A :class:`Packing` of the kernel's lists (checked like any user packing)."""
+def to_packing(positions: List[Point], supports: List[List[int]], scene: Union[Scene, float]) -> Packing:
+    """A :class:`Packing` of the kernel's lists in ``scene`` (checked like any user packing)."""
     n = len(positions)
     return Packing(
         np.array(positions, dtype=np.float64).reshape(n, 2),
         np.array(supports, dtype=np.int64).reshape(n, 2),
-        width,
+        scene,
     )

@@ -20,9 +20,10 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 
 from .._checks import as_seed
-from ..discharging import Discharge, checked_discharge_args
 from ..model import Model
 from ..packing import BASE, NONE, Packing
+from ..records import Discharge, checked_discharge_args
+from ..scene import Opening
 from .arch_analysis import find_arches
 from .deposition import deposit_through_opening, plain_model
 from .geometry import Point
@@ -65,14 +66,15 @@ def blocking_arch(
 
 def discharge(
     packing: Packing,
-    aperture: float,
+    aperture: Optional[float] = None,
     center: Optional[float] = None,
     model: Optional[Model] = None,
     seed: int = 0,
     *,
+    opening: Optional[Opening] = None,
     remove: object = (),
 ) -> Discharge:
-    """Open a gap of width ``aperture`` under a deposited packing and let it flow until
+    """Open a gap of width ``aperture`` (or ``opening``, or the scene's one opening) under a deposited packing and let it flow until
     every remaining disk is stable, with the pure-Python reference kernel.
 
     Same signature, checks and result as :func:`granjam.discharge` with a plain-kernel
@@ -88,7 +90,8 @@ def discharge(
         kept disks, final packing (positions to round-off, supports exactly),
         blocking arch and its span, and the number of moves.
     """
-    d, c, removed = checked_discharge_args(packing, aperture, center, remove)
+    placed, removed = checked_discharge_args(packing, aperture, center, remove, opening)
+    d, c = placed.width, placed.center
     model = plain_model(model)
     seed = as_seed(seed)
     packing.check_deposited()
@@ -117,7 +120,7 @@ def discharge(
     final = Packing(
         np.array(final_positions, dtype=np.float64).reshape(n, 2),
         np.array(final_supports, dtype=np.int64).reshape(n, 2),
-        width,
+        packing.scene,
     )
     return Discharge(
         avalanche_size=len(exited),

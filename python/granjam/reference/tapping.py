@@ -16,10 +16,9 @@ from __future__ import annotations
 import math
 from typing import Dict, List, Optional
 
-from .._checks import as_seed
+from .._checks import amplitude_of, as_seed
 from ..model import Model
 from ..packing import NONE, Packing
-from ..tapping import amplitude_of
 from .deposition import plain_model, run_deposition, to_packing
 from .geometry import Point
 from .rng import Rng
@@ -139,4 +138,4 @@ def tap(
     positions: List[Point] = [(x, y) for x, y in packing.positions.tolist()]
     supports: List[List[int]] = [[NONE, NONE] for _ in positions]
     tap_in_place(positions, supports, width, a, model, Rng(seed))
-    return to_packing(positions, supports, width)
+    return to_packing(positions, supports, packing.scene)

@@ -1,10 +1,23 @@
-"""Studies that survive and scale: a study is a model plus a protocol, cut into units of
-work that are written atomically, resumed where they stopped, and run in this process
-or on Dask workers (:mod:`granjam.study.runner`); stored as Parquet with provenance
-(:mod:`granjam.study.storage`)."""
+"""Studies that survive and scale: a study is a model, a scene and a protocol at each Γ,
+with its openings (:mod:`granjam.study.spec`), cut into units of work that are written
+atomically and resumed where they stopped (:mod:`granjam.study.units`), run in this
+process or on Dask workers (:mod:`granjam.study.executors`), stored as Parquet with
+provenance (:mod:`granjam.study.storage`) and read back (:mod:`granjam.study.results`)."""
 
-from .runner import Study, load, run_study
-from .spec import PAPER_GAMMAS, SCALES, StudySpec
-from .storage import StudyFileError
+from .results import Study, load
+from .runner import run_study
+from .spec import PAPER_GAMMAS, SCALE_MODELS, SCALES, StudySpec
+from .storage import StudyFileError, packing_of, read_tables
 
-__all__ = ["PAPER_GAMMAS", "SCALES", "Study", "StudyFileError", "StudySpec", "load", "run_study"]
+__all__ = [
+    "PAPER_GAMMAS",
+    "SCALES",
+    "SCALE_MODELS",
+    "Study",
+    "StudyFileError",
+    "StudySpec",
+    "load",
+    "packing_of",
+    "read_tables",
+    "run_study",
+]

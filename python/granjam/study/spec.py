@@ -1,119 +1,187 @@
-"""What a study is: a model, a tapping protocol per Γ, the openings, the seeds, and how
-the work is cut into units. Two runs of equal specs give equal results, bit for bit."""
+"""What a study is: the three values of a job (model, scene, protocol), the Γ list, the
+openings, and how the work is cut into units. Two runs of equal specs give equal
+results, bit for bit."""
 
 from __future__ import annotations
 
 import dataclasses
 import hashlib
 import json
-from dataclasses import dataclass, field
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
-from .._checks import as_count, as_real, as_seed, as_width
-from ..discharging import PAPER_APERTURES
+from .._checks import as_count, as_real
 from ..model import Model, as_model
+from ..paper import APERTURES, GAMMAS
+from ..protocol import SCALES as PROTOCOL_SCALES
+from ..protocol import Protocol, as_protocol
+from ..scene import Opening, Scene, _as_opening, as_scene
 
-__all__ = ["SCALES", "StudySpec", "PAPER_GAMMAS"]
+__all__ = ["PAPER_GAMMAS", "SCALES", "SCALE_MODELS", "StudySpec"]
 
-PAPER_GAMMAS = (0.173, 0.224, 0.274, 0.316, 0.447, 0.548, 1.0, 1.414)
-"""The Γ of the paper's Table 1."""
+PAPER_GAMMAS = GAMMAS
+"""The Γ of the paper's Table 1 (:data:`granjam.paper.GAMMAS`)."""
 
-SCALES: dict[str, dict[str, Any]] = {
-    # The paper's protocol: 1000 + 5000 taps, a packing every 10 (500 per Γ), one
-    # discharge per packing and opening.
-    "paper": dict(equilibration_taps=1000, production_taps=5000, save_every=10, replicas=1),
-    # Every Γ of Table 1 within ten minutes on two cores: 2 chains of 80 + 120 taps, a
-    # packing every 4 (60 packings per Γ), discharges at the draft step. Reduced: the
-    # ordered plateau is not reached at the lowest Γ and the errors are large; the
-    # report says so.
-    "quick": dict(equilibration_taps=80, production_taps=120, save_every=4, replicas=2, discharge_delta="draft"),
+SCALE_MODELS: dict[str, dict[str, Any]] = {
+    "paper": {},
+    # A quick study discharges at the draft step (unless the model sets its own).
+    "quick": {"discharge_delta": "draft"},
 }
-"""Named protocols for ``granjam reproduce --scale``: explicit options override them."""
+"""What each named scale changes in the model, unless the model sets it."""
+
+_SCALE_FIELDS = ("equilibration_taps", "production_taps", "save_every", "replicas")
+SCALES: dict[str, dict[str, Any]] = {
+    name: {**{k: getattr(protocol, k) for k in _SCALE_FIELDS}, **SCALE_MODELS[name]}
+    for name, protocol in PROTOCOL_SCALES.items()
+}
+"""Named protocols for ``granjam reproduce --scale`` as keyword dicts (the protocol's
+taps and replicas, and the model's discharge step): explicit options override them.
+The protocols themselves: :data:`granjam.protocol.SCALES`."""
+
+_PROTOCOL_FIELDS = tuple(f.name for f in dataclasses.fields(Protocol))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class StudySpec:
-    """A study: the model, the scene, the protocol at each Γ, the openings and seeds, and
-    the size of its units of work.
+    """A study: the model, the scene, the protocol run at each Γ, the openings, and the
+    size of its units of work.
 
-    Every Γ runs ``replicas`` chains of ``equilibration_taps + production_taps`` taps
-    from stream ``r`` of ``seed`` (as :func:`granjam.steady_state`), saving every
-    ``save_every``-th production packing, and discharges each saved packing once
-    through each opening with ``seed`` (as :func:`granjam.jamming`). The work is cut
-    into chain segments of ``segment_taps`` taps and batches of ``discharge_batch``
-    packings; the cut changes nothing in the results.
+    Every Γ runs ``protocol.replicas`` chains (as :func:`granjam.steady_state`) and
+    discharges each saved packing once through each opening with the protocol's seed
+    (as :func:`granjam.jamming`). The work is cut into chain segments of
+    ``segment_taps`` taps and batches of ``discharge_batch`` packings; the cut changes
+    nothing in the results.
+
+    Parameters
+    ----------
+    model : Model, optional
+        The rules (default ``Model()``).
+    scene : Scene or float, optional
+        The box (default: the paper's); its base stays closed in the chains.
+    protocol : Protocol, optional
+        The taps, saves, replicas and seed (default: the paper's).
+    gammas : iterable of float
+        The tap intensities, distinct and > 0 (default: the paper's).
+    openings : iterable of Opening or float
+        The openings each packing is discharged through, one at a time (default: the
+        paper's, in the middle of the base). ``apertures=`` is accepted as a synonym.
+    segment_taps, discharge_batch : int
+        The size of the units of work.
+    scale : str
+        A label: the named scale the spec was made from (``"custom"`` otherwise).
+    **fields
+        Shorthand for protocol fields (``n=``, ``production_taps=``, ...) and ``width=``
+        for the scene's width: they replace those of ``protocol`` and ``scene``.
     """
 
-    model: Model = field(default_factory=Model)
-    gammas: tuple[float, ...] = PAPER_GAMMAS
-    apertures: tuple[float, ...] = PAPER_APERTURES
-    n: int = 1500
-    width: float = 24.78
-    equilibration_taps: int = 1000
-    production_taps: int = 5000
-    save_every: int = 10
-    replicas: int = 1
-    seed: int = 0
-    initial_packing: float = 0.35
-    margin: float = 2.0
-    segment_taps: int = 100
-    discharge_batch: int = 50
-    scale: str = "custom"
+    model: Model
+    scene: Scene
+    protocol: Protocol
+    gammas: tuple[float, ...]
+    openings: tuple[Opening, ...]
+    segment_taps: int
+    discharge_batch: int
+    scale: str
 
-    def __post_init__(self) -> None:
+    def __init__(
+        self,
+        model: Model | None = None,
+        scene: Scene | float | None = None,
+        protocol: Protocol | None = None,
+        gammas: Iterable[float] = GAMMAS,
+        openings: Iterable[Opening | float] | None = None,
+        segment_taps: int = 100,
+        discharge_batch: int = 50,
+        scale: str = "custom",
+        *,
+        apertures: Iterable[Opening | float] | None = None,
+        width: float | None = None,
+        **fields: Any,
+    ) -> None:
         set_ = object.__setattr__
-        set_(self, "model", as_model(self.model))
-        gammas = tuple(as_real(g, "gamma") for g in self.gammas)
+        unknown = set(fields) - set(_PROTOCOL_FIELDS)
+        if unknown:
+            raise ValueError(f"unknown study field(s) {sorted(unknown)}")
+        scene = as_scene(scene)
+        if width is not None:
+            scene = scene.replace(width=width)
+        protocol = as_protocol(protocol)
+        if fields:
+            protocol = protocol.replace(**fields)
+        set_(self, "model", as_model(model))
+        set_(self, "scene", scene.closed())
+        set_(self, "protocol", protocol)
+        if isinstance(gammas, (str, bytes)) or not isinstance(gammas, Iterable):
+            raise TypeError(f"gammas must be an iterable of numbers, got {type(gammas).__name__}")
+        gammas = tuple(as_real(g, "gamma") for g in gammas)
         if not gammas or min(gammas) <= 0 or len(set(gammas)) != len(gammas):
             raise ValueError(f"gammas must be distinct numbers > 0, got {gammas}")
         set_(self, "gammas", gammas)
-        apertures = tuple(as_real(d, "aperture") for d in self.apertures)
-        if not apertures or min(apertures) <= 0:
-            raise ValueError(f"apertures must be numbers > 0, got {apertures}")
-        set_(self, "apertures", apertures)
-        set_(self, "n", as_count(self.n, "n", minimum=1))
-        set_(self, "width", as_width(self.width))
-        set_(self, "equilibration_taps", as_count(self.equilibration_taps, "equilibration_taps"))
-        set_(self, "production_taps", as_count(self.production_taps, "production_taps", minimum=1))
-        set_(self, "save_every", as_count(self.save_every, "save_every", minimum=1))
-        if self.save_every > self.production_taps:
-            raise ValueError(f"save_every ({self.save_every}) is larger than production_taps ({self.production_taps})")
-        set_(self, "replicas", as_count(self.replicas, "replicas", minimum=1))
-        set_(self, "seed", as_seed(self.seed))
-        set_(self, "initial_packing", as_real(self.initial_packing, "initial_packing"))
-        set_(self, "margin", as_real(self.margin, "margin"))
-        set_(self, "segment_taps", as_count(self.segment_taps, "segment_taps", minimum=1))
-        set_(self, "discharge_batch", as_count(self.discharge_batch, "discharge_batch", minimum=1))
-        if not isinstance(self.scale, str):
-            raise TypeError(f"scale must be a string, got {type(self.scale).__name__}")
+        if openings is not None and apertures is not None:
+            raise ValueError("give openings= or apertures=, not both")
+        chosen = (
+            APERTURES if openings is None and apertures is None else openings if openings is not None else apertures
+        )
+        if isinstance(chosen, (str, bytes)) or not isinstance(chosen, Iterable):
+            raise TypeError(f"openings must be an iterable of openings or widths, got {type(chosen).__name__}")
+        placed = tuple(_as_opening(o).placed(scene.width) for o in chosen)
+        if not placed:
+            raise ValueError("a study needs at least one opening")
+        set_(self, "openings", placed)
+        set_(self, "segment_taps", as_count(segment_taps, "segment_taps", minimum=1))
+        set_(self, "discharge_batch", as_count(discharge_batch, "discharge_batch", minimum=1))
+        if not isinstance(scale, str):
+            raise TypeError(f"scale must be a string, got {type(scale).__name__}")
+        set_(self, "scale", scale)
 
     @classmethod
     def at_scale(cls, scale: str, **overrides: Any) -> StudySpec:
-        """The named protocol ``scale`` (:data:`SCALES`) with ``overrides`` on top; a
-        ``discharge_delta`` in the scale goes to the model unless the model sets one."""
+        """The named protocol ``scale`` (:data:`SCALES`) with ``overrides`` on top (``None``
+        values are ignored); the scale's model changes apply unless the model sets them."""
         if scale not in SCALES:
             raise ValueError(f"scale must be one of {tuple(SCALES)}, got {scale!r}")
-        base = dict(SCALES[scale])
-        discharge_delta = base.pop("discharge_delta", None)
-        options = {**base, **{k: v for k, v in overrides.items() if v is not None}}
+        options = {k: v for k, v in overrides.items() if v is not None}
         model = as_model(options.pop("model", None))
-        if discharge_delta is not None and model.discharge_delta is None:
-            model = model.replace(discharge_delta=discharge_delta)
-        return cls(model=model, scale=scale, **options)
+        for name, value in SCALE_MODELS[scale].items():
+            if getattr(model, name) is None:
+                model = model.replace(**{name: value})
+        protocol = options.pop("protocol", None) or PROTOCOL_SCALES[scale]
+        return cls(model=model, protocol=protocol, scale=scale, **options)
+
+    def replace(self, **changes: Any) -> StudySpec:
+        """A copy with ``changes`` (fields, or protocol-field and ``width`` shorthands)."""
+        current = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        return StudySpec(**{**current, **changes})
+
+    # -- shorthands ----------------------------------------------------------------
+
+    @property
+    def apertures(self) -> tuple[float, ...]:
+        """The openings' widths."""
+        return tuple(o.width for o in self.openings)
+
+    def __getattr__(self, name: str) -> Any:
+        # spec.n, spec.seed, ... read the protocol; spec.width the scene.
+        if name in _PROTOCOL_FIELDS:
+            return getattr(self.protocol, name)
+        if name == "width":
+            return self.scene.width
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     # -- the work ----------------------------------------------------------------
 
     @property
     def total_taps(self) -> int:
-        return self.equilibration_taps + self.production_taps
+        return self.protocol.total_taps
 
     @property
     def saves_per_replica(self) -> int:
-        return self.production_taps // self.save_every
+        return self.protocol.saves_per_replica
 
     @property
     def packings_per_gamma(self) -> int:
-        return self.replicas * self.saves_per_replica
+        return self.protocol.packings
 
     def segments(self) -> list[tuple[int, int]]:
         """The chain segments as ``(first tap, last tap)``: tap 0 (the initial deposit)
@@ -128,41 +196,59 @@ class StudySpec:
 
     def units(self) -> int:
         """Units of work: every segment of every chain and every discharge batch."""
-        return len(self.gammas) * (self.replicas * len(self.segments()) + len(self.batches()))
-
-    def protocol(self, gamma: float):
-        """The :class:`granjam.SteadyStateProtocol` of one Γ."""
-        from ..tapping import SteadyStateProtocol
-
-        return SteadyStateProtocol(
-            gamma=gamma, amplitude=1.0 + gamma * gamma, n=self.n, width=self.width,
-            equilibration_taps=self.equilibration_taps, production_taps=self.production_taps,
-            save_every=self.save_every, replicas=self.replicas, seed=self.seed,
-            initial_packing=self.initial_packing, margin=self.margin,
-        )  # fmt: skip
+        return len(self.gammas) * (self.protocol.replicas * len(self.segments()) + len(self.batches()))
 
     # -- identity ----------------------------------------------------------------
 
-    def to_dict(self) -> dict[str, Any]:
-        out = dataclasses.asdict(self)
-        out["model"] = self.model.to_dict()
-        out["gammas"], out["apertures"] = list(self.gammas), list(self.apertures)
+    def _flat(self) -> dict[str, Any] | None:
+        """The spec in the flat form studies were recorded in before the scene and the
+        protocol became values (December 2026), or None when it needs more (openings off
+        the middle): the form its key is computed from, so that recorded studies keep
+        their keys."""
+        middle = self.scene.width / 2
+        if any(o.center != middle for o in self.openings):
+            return None
+        out: dict[str, Any] = {"model": self.model.to_dict(), "gammas": list(self.gammas)}
+        out["apertures"] = list(self.apertures)
+        p = self.protocol
+        out.update(n=p.n, width=self.scene.width, equilibration_taps=p.equilibration_taps)
+        out.update(production_taps=p.production_taps, save_every=p.save_every, replicas=p.replicas, seed=p.seed)
+        out.update(initial_packing=p.initial_packing, margin=p.margin, segment_taps=self.segment_taps)
+        out.update(discharge_batch=self.discharge_batch, scale=self.scale)
         return out
 
+    def to_dict(self) -> dict[str, Any]:
+        """The spec as plain values: the flat form when it suffices (what every study so far
+        recorded), else ``model``, ``scene``, ``protocol``, ``gammas``, ``openings``,
+        ``segment_taps``, ``discharge_batch``, ``scale``."""
+        flat = self._flat()
+        if flat is not None:
+            return flat
+        return {
+            "model": self.model.to_dict(), "scene": self.scene.to_dict(), "protocol": self.protocol.to_dict(),
+            "gammas": list(self.gammas), "openings": [o.to_dict() for o in self.openings],
+            "segment_taps": self.segment_taps, "discharge_batch": self.discharge_batch, "scale": self.scale,
+        }  # fmt: skip
+
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> StudySpec:
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = set(data) - known
-        if unknown:
-            raise ValueError(f"unknown study field(s) {sorted(unknown)}")
+    def from_dict(cls, data: Mapping[str, Any]) -> StudySpec:
+        """A spec from :meth:`to_dict`'s mapping (either form)."""
+        if not isinstance(data, Mapping):
+            raise TypeError(f"a study spec is read from a mapping, got {type(data).__name__}")
         data = dict(data)
         data["model"] = Model.from_dict(data.get("model", {}))
-        data["gammas"], data["apertures"] = tuple(data["gammas"]), tuple(data["apertures"])
+        if "scene" in data:
+            data["scene"] = Scene.from_dict(data["scene"])
+        if "protocol" in data:
+            data["protocol"] = Protocol.from_dict(data["protocol"])
+        if "openings" in data:
+            data["openings"] = tuple(Opening(**o) if isinstance(o, Mapping) else o for o in data["openings"])
         return cls(**data)
 
     @property
     def key(self) -> str:
-        """A stable hash of the spec (canonical JSON)."""
+        """A stable hash of the spec (canonical JSON of :meth:`to_dict`, the model in its
+        canonical form)."""
         data = self.to_dict()
         data["model"] = self.model.canonical()
         text = json.dumps(data, sort_keys=True, separators=(",", ":"))
@@ -172,13 +258,13 @@ class StudySpec:
         """``field: this != other`` for every field that differs (the model field by field)."""
         a, b = self.to_dict(), other.to_dict()
         out = []
-        for name in a:
-            if name == "model":
+        for name in sorted(set(a) | set(b)):
+            if name == "model" and name in a and name in b:
                 out += [
                     f"model.{k}: {a['model'][k]!r} != {b['model'][k]!r}"
                     for k in a["model"]
-                    if a["model"][k] != b["model"][k]
+                    if a["model"][k] != b["model"].get(k)
                 ]
-            elif a[name] != b[name]:
-                out.append(f"{name}: {a[name]!r} != {b[name]!r}")
+            elif a.get(name) != b.get(name):
+                out.append(f"{name}: {a.get(name)!r} != {b.get(name)!r}")
         return out

@@ -31,8 +31,13 @@ __all__ = [
     "SCHEMAS",
     "StudyFileError",
     "atomic_write",
+    "batch_path",
+    "checkpoint_path",
+    "packing_of",
+    "part_path",
     "read_checkpoint",
     "read_table",
+    "read_tables",
     "write_checkpoint",
     "write_table",
 ]
@@ -53,6 +58,25 @@ SCHEMAS: dict[str, dict[str, str]] = {
     },
 }  # fmt: skip
 """The columns of each table and their Arrow types: anything else is refused on load."""
+
+
+def _g(gamma: float) -> str:
+    return f"g{gamma:g}"
+
+
+def checkpoint_path(folder: Path, gamma: float, replica: int) -> Path:
+    """Where chain ``replica`` of ``gamma`` checkpoints."""
+    return folder / "checkpoints" / f"{_g(gamma)}_r{replica}.npz"
+
+
+def part_path(folder: Path, table: str, gamma: float, replica: int, a: int, b: int) -> Path:
+    """The ``series`` or ``packings`` part of taps ``a..b`` of chain ``replica`` of ``gamma``."""
+    return folder / table / f"{_g(gamma)}_r{replica}_t{a}-{b}.parquet"
+
+
+def batch_path(folder: Path, gamma: float, first: int, last: int) -> Path:
+    """The discharges of packings ``first..last-1`` of ``gamma``."""
+    return folder / "discharges" / f"{_g(gamma)}_p{first}-{last}.parquet"
 
 
 class StudyFileError(ValueError):
@@ -150,3 +174,28 @@ def read_checkpoint(path: Path) -> tuple[int, np.ndarray, np.ndarray, int]:
             )
     except (OSError, ValueError, KeyError, EOFError) as exc:
         raise StudyFileError(f"{path}: not a readable chain checkpoint: {exc}") from None
+
+
+def read_tables(folder: Path, table: str, key: str | None = None, gamma: float | None = None) -> pd.DataFrame:
+    """Every file of ``table`` (``"series"``, ``"packings"`` or ``"discharges"``) in a
+    study folder, concatenated (of one Γ with ``gamma``); each file is checked as
+    :func:`read_table` checks it. The public reader for tools that need the raw tables
+    (coordinates included); :func:`granjam.load` is the usual way in."""
+    if table not in SCHEMAS:
+        raise ValueError(f"table must be one of {tuple(SCHEMAS)}, got {table!r}")
+    pattern = "*.parquet" if gamma is None else f"{_g(gamma)}_*.parquet"
+    files = sorted((Path(folder) / table).glob(pattern))
+    frames = [read_table(f, table, key) for f in files]
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(SCHEMAS[table]))
+
+
+def packing_of(row: Any, scene: Any):
+    """The :class:`granjam.Packing` of one row of a packings table (a namedtuple from
+    ``itertuples()`` or a mapping), in ``scene`` (a :class:`granjam.Scene` or a width)."""
+    from ..packing import Packing
+    from ..scene import as_scene
+
+    get = row.get if isinstance(row, dict) else lambda k: getattr(row, k)
+    positions = np.ascontiguousarray(np.asarray(get("positions"), dtype=np.float64).reshape(-1, 2))
+    supports = np.ascontiguousarray(np.asarray(get("supports"), dtype=np.int64).reshape(-1, 2))
+    return Packing._trusted(positions, supports, as_scene(scene))

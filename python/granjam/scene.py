@@ -1,0 +1,215 @@
+"""The scene: the container the disks live in and the openings in its base.
+
+A :class:`Scene` is the third value of a job, beside the :class:`granjam.Model` (the
+rules) and the :class:`granjam.Protocol` (the taps and saves). Today the container is
+the paper's box (a flat base at ``y = 0`` and two vertical walls at ``x = 0`` and
+``x = width``) with any number of :class:`Opening` in the base; a discharge opens one of
+them. ``Scene()`` is the paper's box, 24.78 diameters wide, and a bare width is accepted
+wherever a scene is (``granjam.deposit(pos, 24.78)`` is ``deposit(pos, Scene(24.78))``).
+
+A scene is frozen, validated once when it is made, compared and hashed by value, and
+crosses into the Rust core as one value (``rust/python/scene.rs``), which checks it
+again: the core trusts no caller.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import numbers
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from . import _core
+from ._checks import as_real, as_width
+
+__all__ = ["Opening", "Scene", "as_scene", "scene_or_width"]
+
+
+@dataclass(frozen=True)
+class Opening:
+    """An opening of width ``width`` in the base, centred at ``center``.
+
+    Disks whose centres reach the base inside ``[center - width/2, center + width/2]``
+    fall through it (``docs/model.md``, "Discharge").
+
+    Parameters
+    ----------
+    width : float
+        The opening's width D, in diameters (> 0).
+    center : float, optional
+        Its centre on the base; ``None`` (the default) places it in the middle of the
+        base of whatever scene it is put in (:meth:`placed`).
+    """
+
+    width: float
+    center: float | None = None
+
+    def __post_init__(self) -> None:
+        d = as_real(self.width, "opening width (aperture)")
+        if d <= 0:
+            raise ValueError(f"an opening's width (aperture) must be > 0, got {d}")
+        object.__setattr__(self, "width", d)
+        if self.center is not None:
+            object.__setattr__(self, "center", as_real(self.center, "opening center"))
+
+    def placed(self, scene_width: float) -> Opening:
+        """This opening with its centre set (the middle of a base ``scene_width`` wide
+        when it has none) and checked to lie on that base."""
+        c = scene_width / 2 if self.center is None else self.center
+        if not 0.0 <= c <= scene_width:
+            raise ValueError(f"the opening's center must lie on the base [0, {scene_width}], got {c}")
+        return Opening(self.width, c)
+
+    @property
+    def interval(self) -> tuple[float, float]:
+        """The centres that fall through: ``(center - width/2, center + width/2)``."""
+        if self.center is None:
+            raise ValueError("this opening has no centre yet; place it in a scene (Opening.placed)")
+        return (self.center - 0.5 * self.width, self.center + 0.5 * self.width)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fields as plain values."""
+        return {"width": self.width, "center": self.center}
+
+
+def _as_opening(value: object) -> Opening:
+    if isinstance(value, Opening):
+        return value
+    if isinstance(value, numbers.Real) and not isinstance(value, bool):
+        return Opening(float(value))
+    if isinstance(value, Mapping):
+        unknown = set(value) - {"width", "center"}
+        if unknown:
+            raise ValueError(
+                f"unknown opening field(s) {sorted(map(str, unknown))}; the fields are ['width', 'center']"
+            )
+        return Opening(**value)
+    raise TypeError(f"an opening must be a granjam.Opening, a width or a mapping, got {type(value).__name__}")
+
+
+@dataclass(frozen=True)
+class Scene:
+    """The container and the openings in its base (today: the paper's box).
+
+    Parameters
+    ----------
+    width : float
+        Width of the box in diameters, in [1, 8192] (the paper's: 24.78). The walls
+        stand at ``x = 0`` and ``x = width``, the flat base at ``y = 0``.
+    openings : iterable of Opening (or widths)
+        Openings in the base, left to right, not overlapping; an opening without a
+        centre goes in the middle of the base. A bare number is an opening of that
+        width in the middle. A deposit or a tap keeps the base closed; a discharge
+        opens the opening it is given, or the scene's one opening.
+
+    Examples
+    --------
+    >>> import granjam
+    >>> granjam.Scene().width
+    24.78
+    >>> granjam.Scene(10.0, openings=[2.5]).openings
+    (Opening(width=2.5, center=5.0),)
+    """
+
+    width: float = 24.78
+    openings: tuple[Opening, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        width = as_width(self.width)
+        object.__setattr__(self, "width", width)
+        if isinstance(self.openings, (str, bytes)) or not isinstance(self.openings, Iterable):
+            raise TypeError(f"openings must be an iterable of openings, got {type(self.openings).__name__}")
+        openings = tuple(_as_opening(o).placed(width) for o in self.openings)
+        object.__setattr__(self, "openings", openings)
+        # The core holds the rules of a valid scene (width range, openings on the base,
+        # left to right and apart); its messages name the problem.
+        _core.check_scene(self.to_dict())
+
+    # -- copies -------------------------------------------------------------------
+
+    def replace(self, **changes: Any) -> Scene:
+        """A copy with ``changes`` applied (validated like a new scene)."""
+        unknown = set(changes) - {f.name for f in dataclasses.fields(Scene)}
+        if unknown:
+            raise ValueError(f"unknown scene field(s) {sorted(unknown)}; the fields are ['width', 'openings']")
+        return dataclasses.replace(self, **changes)
+
+    def closed(self) -> Scene:
+        """The same container with its base closed (no openings)."""
+        return self if not self.openings else Scene(self.width)
+
+    def with_opening(self, opening: Opening | float) -> Scene:
+        """The closed container with ``opening`` (an :class:`Opening` or a width, placed
+        in the middle when it has no centre) as its one opening."""
+        return Scene(self.width, (_as_opening(opening),))
+
+    @property
+    def opening(self) -> Opening:
+        """The scene's one opening (a ValueError if it has none or several)."""
+        if len(self.openings) != 1:
+            raise ValueError(
+                f"the scene has {len(self.openings)} openings; give the opening to open (a discharge opens one)"
+            )
+        return self.openings[0]
+
+    # -- serialisation ------------------------------------------------------------
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fields as plain values (what :meth:`from_dict` reads and the core takes)."""
+        return {"width": self.width, "openings": [o.to_dict() for o in self.openings]}
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Scene:
+        """A scene from :meth:`to_dict`'s mapping."""
+        if not isinstance(data, Mapping):
+            raise TypeError(f"a scene is read from a mapping, got {type(data).__name__}")
+        unknown = set(data) - {"width", "openings"}
+        if unknown:
+            raise ValueError(
+                f"unknown scene field(s) {sorted(map(str, unknown))}; the fields are ['width', 'openings']"
+            )
+        return cls(**data)
+
+    def to_json(self) -> str:
+        """Canonical JSON (sorted keys, no spaces): equal scenes give equal text."""
+        return json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+
+    @property
+    def key(self) -> str:
+        """A stable 16-hex-digit hash of :meth:`to_json`."""
+        return hashlib.sha256(self.to_json().encode()).hexdigest()[:16]
+
+    def __repr__(self) -> str:
+        if not self.openings:
+            return f"Scene(width={self.width!r})"
+        return f"Scene(width={self.width!r}, openings={list(self.openings)!r})"
+
+
+def as_scene(scene: object) -> Scene:
+    """``scene`` as a :class:`Scene`: a scene itself, a bare width (the box of that
+    width), or ``None`` (the paper's box). Anything else is a TypeError."""
+    if scene is None:
+        return _PAPER_BOX
+    if isinstance(scene, Scene):
+        return scene
+    if isinstance(scene, numbers.Real) and not isinstance(scene, bool):
+        return Scene(float(scene))
+    raise TypeError(f"scene must be a granjam.Scene or a box width, got {type(scene).__name__}")
+
+
+_PAPER_BOX = Scene()
+
+
+def scene_or_width(scene: object, width: object) -> Scene:
+    """The scene of a call that takes ``scene`` or the keyword shorthand ``width=`` (one
+    of them; neither is the paper's box)."""
+    if width is not None:
+        if scene is not None:
+            raise ValueError("give the box as scene= or as width=, not both")
+        if isinstance(width, bool) or not isinstance(width, numbers.Real):
+            raise TypeError(f"width must be a real number, got {type(width).__name__}")
+        return Scene(float(width))
+    return as_scene(scene)

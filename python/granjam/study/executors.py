@@ -1,0 +1,69 @@
+"""Where a study's units run: in this process (:func:`run_local`) or as Dask tasks
+(:func:`run_dask`). Either gives the same files, bit for bit.
+
+- local: each segment runs the replicas of a Γ in parallel, each batch its discharges,
+  on ``threads`` threads; Ctrl-C stops it within a second.
+- Dask (a ``distributed.Client``): one task per chain (its segments in order) and one
+  per discharge batch, each on ``threads_per_task`` threads, so several Γ and replicas
+  run side by side on the workers. The folder must be shared by the workers (the same
+  machine, or a shared file system).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .spec import StudySpec
+from .units import chain_tap, run_batch, run_chain, run_segment
+
+__all__ = ["run_dask", "run_local"]
+
+
+def run_local(folder: Path, spec: StudySpec, threads: int, bar) -> None:
+    for g in spec.gammas:
+        taps = {r: chain_tap(folder, spec, g, r) for r in range(spec.protocol.replicas)}
+        for a, b in spec.segments():
+            behind = [r for r, t in taps.items() if t < b]
+            # Chains resumed at different points catch up one group at a time.
+            for start in sorted({taps[r] for r in behind}):
+                group = [r for r in behind if taps[r] == start]
+                if start >= a - 1:
+                    run_segment(folder, spec, g, group, a, b, threads)
+                    for r in group:
+                        taps[r] = b
+                    bar.update(len(group))
+        for a, b in spec.batches():
+            bar.update(run_batch(folder, spec, g, a, b, threads))
+
+
+def run_dask(folder: Path, spec: StudySpec, client, threads_per_task: int, bar) -> None:
+    from distributed import as_completed
+
+    spec_dict = spec.to_dict()
+    folder_s = str(folder.resolve())
+    futures = {}
+    for g in spec.gammas:
+        chains = [
+            client.submit(
+                run_chain, folder_s, spec_dict, g, r, threads_per_task, pure=False, key=f"chain-{spec.key}-{g:g}-{r}"
+            )
+            for r in range(spec.protocol.replicas)
+        ]
+        for f in chains:
+            futures[f] = "chain"
+        for a, b in spec.batches():
+            f = client.submit(
+                run_batch,
+                folder_s,
+                spec_dict,
+                g,
+                a,
+                b,
+                threads_per_task,
+                *chains,
+                pure=False,
+                key=f"batch-{spec.key}-{g:g}-{a}",
+            )
+            futures[f] = "batch"
+    for f in as_completed(list(futures)):
+        bar.update(f.result())

@@ -1,0 +1,106 @@
+//! The one converter of the scene and the protocol: Python dicts of plain values (what
+//! `granjam.Scene.to_dict()` and `granjam.Protocol.to_dict()` make) become a [`Scene`]
+//! and a [`Protocol`], checked. Every binding takes them this way; no binding reads a
+//! box width, an opening or a protocol field from anywhere else.
+
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use super::errors::to_py;
+use crate::{Opening, Protocol, Scene};
+
+fn item<'py>(dict: &Bound<'py, PyDict>, what: &str, key: &str) -> PyResult<Bound<'py, PyAny>> {
+    dict.get_item(key)?.ok_or_else(|| PyValueError::new_err(format!("the {what} has no field {key:?}")))
+}
+
+fn value<'py, T: FromPyObjectOwned<'py>>(dict: &Bound<'py, PyDict>, what: &str, key: &str) -> PyResult<T> {
+    item(dict, what, key)?
+        .extract::<T>()
+        .map_err(|_| PyTypeError::new_err(format!("{what} field {key} has a value of the wrong type or range")))
+}
+
+fn only_fields(dict: &Bound<'_, PyDict>, what: &str, fields: &[&str]) -> PyResult<()> {
+    for key in dict.keys() {
+        let key: String = key.extract()?;
+        if !fields.contains(&key.as_str()) {
+            return Err(PyValueError::new_err(format!("unknown {what} field {key:?}; the fields are {fields:?}")));
+        }
+    }
+    Ok(())
+}
+
+/// An opening dict `{"width": D, "center": c}`, unchecked (the scene checks it).
+pub fn opening_from(dict: &Bound<'_, PyDict>) -> PyResult<Opening> {
+    only_fields(dict, "opening", &["width", "center"])?;
+    Ok(Opening { aperture: value(dict, "opening", "width")?, center: value(dict, "opening", "center")? })
+}
+
+/// The scene described by `dict` (`{"width": W, "openings": [opening, ...]}`), checked
+/// ([`Scene::check`]).
+pub fn scene_from(dict: &Bound<'_, PyDict>) -> PyResult<Scene> {
+    only_fields(dict, "scene", &["width", "openings"])?;
+    let openings = item(dict, "scene", "openings")?;
+    let openings = openings
+        .cast::<PyList>()
+        .map_err(|_| PyTypeError::new_err("scene field openings must be a list of opening dicts"))?;
+    let mut list = Vec::with_capacity(openings.len());
+    for o in openings.iter() {
+        let o = o.cast::<PyDict>().map_err(|_| PyTypeError::new_err("an opening must be a dict"))?;
+        list.push(opening_from(o)?);
+    }
+    let scene = Scene { width: value(dict, "scene", "width")?, openings: list };
+    scene.check().map_err(to_py)?;
+    Ok(scene)
+}
+
+/// The protocol described by `dict` (every field of [`Protocol::FIELDS`]), checked
+/// ([`Protocol::check`]).
+pub fn protocol_from(dict: &Bound<'_, PyDict>) -> PyResult<Protocol> {
+    only_fields(dict, "protocol", Protocol::FIELDS)?;
+    let what = "protocol";
+    let protocol = Protocol {
+        n: value(dict, what, "n")?,
+        equilibration_taps: value(dict, what, "equilibration_taps")?,
+        production_taps: value(dict, what, "production_taps")?,
+        save_every: value(dict, what, "save_every")?,
+        replicas: value(dict, what, "replicas")?,
+        seed: value(dict, what, "seed")?,
+        initial_packing: value(dict, what, "initial_packing")?,
+        margin: value(dict, what, "margin")?,
+    };
+    protocol.check().map_err(to_py)?;
+    Ok(protocol)
+}
+
+/// `protocol` as a dict of plain values (the inverse of [`protocol_from`]).
+fn protocol_to_dict<'py>(py: Python<'py>, protocol: &Protocol) -> PyResult<Bound<'py, PyDict>> {
+    let dict = PyDict::new(py);
+    dict.set_item("n", protocol.n)?;
+    dict.set_item("equilibration_taps", protocol.equilibration_taps)?;
+    dict.set_item("production_taps", protocol.production_taps)?;
+    dict.set_item("save_every", protocol.save_every)?;
+    dict.set_item("replicas", protocol.replicas)?;
+    dict.set_item("seed", protocol.seed)?;
+    dict.set_item("initial_packing", protocol.initial_packing)?;
+    dict.set_item("margin", protocol.margin)?;
+    Ok(dict)
+}
+
+/// The default protocol (the paper's), as a dict.
+#[pyfunction]
+pub(super) fn default_protocol(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    protocol_to_dict(py, &Protocol::default())
+}
+
+/// Checks a protocol dict (ValueError naming the field, TypeError for a wrong type).
+#[pyfunction]
+pub(super) fn check_protocol(protocol: &Bound<'_, PyDict>) -> PyResult<()> {
+    protocol_from(protocol).map(|_| ())
+}
+
+/// Checks a scene dict (ValueError naming the problem, TypeError for a wrong type).
+#[pyfunction]
+pub(super) fn check_scene(scene: &Bound<'_, PyDict>) -> PyResult<()> {
+    scene_from(scene).map(|_| ())
+}
