@@ -83,3 +83,15 @@ def test_the_study_spec_is_three_values():
     assert same == spec and same.key == spec.key
     with pytest.raises(ValueError, match="unknown study field"):
         granjam.StudySpec(taps=3)
+
+
+def test_a_study_and_an_ensemble_share_one_series_table(tmp_path):
+    """The study's units run through tapping.run_segments: the same chains, the same table."""
+    model = Model(delta=0.05, mc_loops=5)
+    protocol = Protocol(n=40, equilibration_taps=1, production_taps=4, save_every=2, replicas=1, seed=2)
+    spec = granjam.StudySpec(model=model, scene=6.0, protocol=protocol, gammas=(0.6,), openings=[2.0], segment_taps=2)
+    study = granjam.run_study(tmp_path / "s", spec, threads=1, progress=False)
+    ens = granjam.steady_state(0.6, protocol, 6.0, model, threads=1)
+    assert list(study.series.columns) == list(ens.series.columns)
+    assert study.series.equals(ens.series)
+    assert study.packings_of(0.6)[0] == ens.packings[0] and study.packings_of(0.6)[0].scene == granjam.Scene(6.0)

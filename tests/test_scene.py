@@ -27,7 +27,8 @@ def test_the_default_scene_is_the_papers_box():
     assert Scene().openings == ()
     s = Scene(10.0, openings=[Opening(1.5, center=2.0), 2.5])
     assert s.openings == (Opening(1.5, 2.0), Opening(2.5, 5.0))  # a bare width goes in the middle
-    assert Scene.from_dict(json.loads(s.to_json())) == s and s.key != Scene(10.0).key
+    assert Scene.from_dict(json.loads(s.to_json())) == s == Scene.from_json(s.to_json()) == Scene.from_toml(s.to_toml())
+    assert s.key != Scene(10.0).key and s.replace(width=12.0).openings[1] == Opening(2.5, 5.0)
     assert s.closed() == Scene(10.0) and s.with_opening(3.0).openings == (Opening(3.0, 5.0),)
 
 

@@ -12,23 +12,15 @@ default.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
 import math
 import numbers
 import operator
-import sys
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from . import _core
+from ._value import FrozenValue
 from .accuracy import ACCURACY_LEVELS
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 __all__ = ["Model", "PRESETS"]
 
@@ -56,7 +48,7 @@ def _step(value: object, name: str) -> float:
 
 
 @dataclass(frozen=True)
-class Model:
+class Model(FrozenValue):
     """Every rule and numerical choice of the dynamics (``docs/model.md``).
 
     ``Model()`` is granjam's natural reading of the paper (the ``"natural"`` preset);
@@ -114,6 +106,8 @@ class Model:
     mc_order: str = _DEFAULTS["mc_order"]
     mc_step: str = _DEFAULTS["mc_step"]
 
+    WHAT = "model"
+
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         set_(self, "delta", _step(self.delta, "delta"))
@@ -143,13 +137,6 @@ class Model:
 
     # -- copies and presets -------------------------------------------------------
 
-    def replace(self, **changes: Any) -> Model:
-        """A copy with ``changes`` applied (validated like a new model)."""
-        unknown = set(changes) - set(_field_names())
-        if unknown:
-            raise ValueError(f"unknown model field(s) {sorted(unknown)}; the fields are {_field_names()}")
-        return dataclasses.replace(self, **changes)
-
     @classmethod
     def preset(cls, name: str) -> Model:
         """A named rule set (:data:`PRESETS` lists them; ``docs/model.md`` says why each)."""
@@ -172,21 +159,7 @@ class Model:
         """The step discharges use: ``discharge_delta``, or ``delta``."""
         return self.delta if self.discharge_delta is None else self.discharge_delta
 
-    # -- serialisation ------------------------------------------------------------
-
-    def to_dict(self) -> dict[str, Any]:
-        """The fields as plain values (what :meth:`from_dict` reads)."""
-        return {name: getattr(self, name) for name in _field_names()}
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Model:
-        """A model from a mapping of fields; missing fields take their defaults."""
-        if not isinstance(data, Mapping):
-            raise TypeError(f"a model is read from a mapping, got {type(data).__name__}")
-        unknown = set(data) - set(_field_names())
-        if unknown:
-            raise ValueError(f"unknown model field(s) {sorted(map(str, unknown))}; the fields are {_field_names()}")
-        return cls(**data)
+    # -- serialisation (the rest: granjam._value.FrozenValue) -----------------------
 
     def canonical(self) -> dict[str, Any]:
         """The fields that identify the model: :meth:`to_dict` less the fields added
@@ -197,48 +170,6 @@ class Model:
             if out[name] == _DEFAULT_VALUES[name]:
                 del out[name]
         return out
-
-    def to_json(self) -> str:
-        """Canonical JSON of :meth:`canonical` (sorted keys, no spaces): equal models
-        give equal text."""
-        return json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
-
-    @classmethod
-    def from_json(cls, text: str) -> Model:
-        """A model from :meth:`to_json`'s text (or any JSON object of fields)."""
-        if not isinstance(text, (str, bytes)):
-            raise TypeError(f"from_json reads text, got {type(text).__name__}")
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"not a JSON model: {exc}") from None
-        return cls.from_dict(data)
-
-    def to_toml(self) -> str:
-        """The model as a TOML document, one ``field = value`` line per field (a field
-        that is ``None`` is left out: TOML has no null)."""
-        lines = []
-        for name, value in self.to_dict().items():
-            if value is None:
-                continue
-            lines.append(f"{name} = {json.dumps(value) if isinstance(value, str) else repr(value)}")
-        return "\n".join(lines) + "\n"
-
-    @classmethod
-    def from_toml(cls, text: str) -> Model:
-        """A model from a TOML document of fields (:meth:`to_toml`)."""
-        if not isinstance(text, str):
-            raise TypeError(f"from_toml reads text, got {type(text).__name__}")
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise ValueError(f"not a TOML model: {exc}") from None
-        return cls.from_dict(data)
-
-    @property
-    def key(self) -> str:
-        """A stable 16-hex-digit hash of :meth:`to_json`, for caches and file names."""
-        return hashlib.sha256(self.to_json().encode()).hexdigest()[:16]
 
     def __repr__(self) -> str:
         changed = [f"{n}={getattr(self, n)!r}" for n in _field_names() if getattr(self, n) != _DEFAULT_VALUES[n]]

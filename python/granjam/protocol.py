@@ -10,21 +10,13 @@ paper's protocol; :meth:`Protocol.scale` names the reduced ones.
 
 from __future__ import annotations
 
-import dataclasses
-import hashlib
-import json
-import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from . import _core
 from ._checks import as_count, as_real, as_seed
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
+from ._value import FrozenValue
 
 __all__ = ["Protocol", "SCALES", "as_protocol", "protocol_with"]
 
@@ -32,7 +24,7 @@ _DEFAULTS: dict[str, Any] = _core.default_protocol()
 
 
 @dataclass(frozen=True)
-class Protocol:
+class Protocol(FrozenValue):
     """How a steady-state run taps and saves (the defaults are the paper's protocol).
 
     Each of ``replicas`` chains starts from its own random placement (at area fraction
@@ -72,6 +64,8 @@ class Protocol:
     initial_packing: float = _DEFAULTS["initial_packing"]
     margin: float = _DEFAULTS["margin"]
 
+    WHAT = "protocol"
+
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         # Types here; the ranges and relations (save_every <= production_taps, ...) in
@@ -87,13 +81,6 @@ class Protocol:
         _core.check_protocol(self.to_dict())
 
     # -- copies and scales --------------------------------------------------------
-
-    def replace(self, **changes: Any) -> Protocol:
-        """A copy with ``changes`` applied (validated like a new protocol)."""
-        unknown = set(changes) - set(_field_names())
-        if unknown:
-            raise ValueError(f"unknown protocol field(s) {sorted(unknown)}; the fields are {list(_field_names())}")
-        return dataclasses.replace(self, **changes)
 
     @classmethod
     def paper(cls) -> Protocol:
@@ -132,66 +119,9 @@ class Protocol:
         """``"initial"`` (tap 0), ``"equilibration"`` or ``"production"``."""
         return "initial" if tap == 0 else "equilibration" if tap <= self.equilibration_taps else "production"
 
-    # -- serialisation ------------------------------------------------------------
-
-    def to_dict(self) -> dict[str, Any]:
-        """The fields as plain values (what :meth:`from_dict` reads and the core takes)."""
-        return {name: getattr(self, name) for name in _field_names()}
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Protocol:
-        """A protocol from a mapping of fields; missing fields take their defaults."""
-        if not isinstance(data, Mapping):
-            raise TypeError(f"a protocol is read from a mapping, got {type(data).__name__}")
-        unknown = set(data) - set(_field_names())
-        if unknown:
-            raise ValueError(
-                f"unknown protocol field(s) {sorted(map(str, unknown))}; the fields are {list(_field_names())}"
-            )
-        return cls(**data)
-
-    def to_json(self) -> str:
-        """Canonical JSON (sorted keys, no spaces): equal protocols give equal text."""
-        return json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
-
-    @classmethod
-    def from_json(cls, text: str) -> Protocol:
-        """A protocol from :meth:`to_json`'s text (or any JSON object of fields)."""
-        if not isinstance(text, (str, bytes)):
-            raise TypeError(f"from_json reads text, got {type(text).__name__}")
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"not a JSON protocol: {exc}") from None
-        return cls.from_dict(data)
-
-    def to_toml(self) -> str:
-        """The protocol as a TOML document, one ``field = value`` line per field."""
-        return "".join(f"{name} = {value!r}\n" for name, value in self.to_dict().items())
-
-    @classmethod
-    def from_toml(cls, text: str) -> Protocol:
-        """A protocol from a TOML document of fields (:meth:`to_toml`)."""
-        if not isinstance(text, str):
-            raise TypeError(f"from_toml reads text, got {type(text).__name__}")
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise ValueError(f"not a TOML protocol: {exc}") from None
-        return cls.from_dict(data)
-
-    @property
-    def key(self) -> str:
-        """A stable 16-hex-digit hash of :meth:`to_json`."""
-        return hashlib.sha256(self.to_json().encode()).hexdigest()[:16]
-
     def __repr__(self) -> str:
-        changed = [f"{n}={getattr(self, n)!r}" for n in _field_names() if getattr(self, n) != _DEFAULTS[n]]
+        changed = [f"{n}={getattr(self, n)!r}" for n in self.field_names() if getattr(self, n) != _DEFAULTS[n]]
         return f"Protocol({', '.join(changed)})"
-
-
-def _field_names() -> tuple[str, ...]:
-    return tuple(f.name for f in dataclasses.fields(Protocol))
 
 
 SCALES: dict[str, Protocol] = {

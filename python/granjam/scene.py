@@ -14,9 +14,6 @@ again: the core trusts no caller.
 
 from __future__ import annotations
 
-import dataclasses
-import hashlib
-import json
 import numbers
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -24,6 +21,7 @@ from typing import Any
 
 from . import _core
 from ._checks import as_real, as_width
+from ._value import FrozenValue
 
 __all__ = ["Opening", "Scene", "as_scene", "scene_or_width"]
 
@@ -91,7 +89,7 @@ def _as_opening(value: object) -> Opening:
 
 
 @dataclass(frozen=True)
-class Scene:
+class Scene(FrozenValue):
     """The container and the openings in its base (today: the paper's box).
 
     Parameters
@@ -117,6 +115,8 @@ class Scene:
     width: float = 24.78
     openings: tuple[Opening, ...] = field(default=())
 
+    WHAT = "scene"
+
     def __post_init__(self) -> None:
         width = as_width(self.width)
         object.__setattr__(self, "width", width)
@@ -128,14 +128,7 @@ class Scene:
         # left to right and apart); its messages name the problem.
         _core.check_scene(self.to_dict())
 
-    # -- copies -------------------------------------------------------------------
-
-    def replace(self, **changes: Any) -> Scene:
-        """A copy with ``changes`` applied (validated like a new scene)."""
-        unknown = set(changes) - {f.name for f in dataclasses.fields(Scene)}
-        if unknown:
-            raise ValueError(f"unknown scene field(s) {sorted(unknown)}; the fields are ['width', 'openings']")
-        return dataclasses.replace(self, **changes)
+    # -- copies (replace, dict/JSON/TOML, key: granjam._value.FrozenValue) ----------
 
     def closed(self) -> Scene:
         """The same container with its base closed (no openings)."""
@@ -161,26 +154,13 @@ class Scene:
         """The fields as plain values (what :meth:`from_dict` reads and the core takes)."""
         return {"width": self.width, "openings": [o.to_dict() for o in self.openings]}
 
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Scene:
-        """A scene from :meth:`to_dict`'s mapping."""
-        if not isinstance(data, Mapping):
-            raise TypeError(f"a scene is read from a mapping, got {type(data).__name__}")
-        unknown = set(data) - {"width", "openings"}
-        if unknown:
-            raise ValueError(
-                f"unknown scene field(s) {sorted(map(str, unknown))}; the fields are ['width', 'openings']"
-            )
-        return cls(**data)
-
-    def to_json(self) -> str:
-        """Canonical JSON (sorted keys, no spaces): equal scenes give equal text."""
-        return json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
-
-    @property
-    def key(self) -> str:
-        """A stable 16-hex-digit hash of :meth:`to_json`."""
-        return hashlib.sha256(self.to_json().encode()).hexdigest()[:16]
+    def to_toml(self) -> str:
+        """The scene as a TOML document: ``width = W`` and one ``[[openings]]`` table per
+        opening (what :meth:`from_toml` reads)."""
+        lines = [f"width = {self.width!r}"]
+        for o in self.openings:
+            lines += ["", "[[openings]]", f"width = {o.width!r}", f"center = {o.center!r}"]
+        return "\n".join(lines) + "\n"
 
     def __repr__(self) -> str:
         if not self.openings:
