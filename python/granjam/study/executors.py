@@ -14,6 +14,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .spec import StudySpec
+from .storage import gamma_name
 from .units import chain_tap, run_batch, run_chain, run_segment
 
 __all__ = ["run_dask", "run_local"]
@@ -45,7 +46,14 @@ def run_dask(folder: Path, spec: StudySpec, client, threads_per_task: int, bar) 
     for g in spec.gammas:
         chains = [
             client.submit(
-                run_chain, folder_s, spec_dict, g, r, threads_per_task, pure=False, key=f"chain-{spec.key}-{g:g}-{r}"
+                run_chain,
+                folder_s,
+                spec_dict,
+                g,
+                r,
+                threads_per_task,
+                pure=False,
+                key=f"chain-{spec.key}-{gamma_name(g)}-{r}",
             )
             for r in range(spec.protocol.replicas)
         ]
@@ -62,7 +70,7 @@ def run_dask(folder: Path, spec: StudySpec, client, threads_per_task: int, bar) 
                 threads_per_task,
                 *chains,
                 pure=False,
-                key=f"batch-{spec.key}-{g:g}-{a}",
+                key=f"batch-{spec.key}-{gamma_name(g)}-{a}",
             )
             futures[f] = "batch"
     for f in as_completed(list(futures)):

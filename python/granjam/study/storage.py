@@ -60,23 +60,27 @@ SCHEMAS: dict[str, dict[str, str]] = {
 """The columns of each table and their Arrow types: anything else is refused on load."""
 
 
-def _g(gamma: float) -> str:
-    return f"g{gamma:g}"
+def gamma_name(gamma: float) -> str:
+    """Γ in a file name, losslessly: the short form studies have always used (``g0.173``,
+    ``g1``) where it reads back as the same float, else the shortest repr that does
+    (``g1.0000001``), so two Γ never share a name."""
+    short = f"{gamma:g}"
+    return f"g{short}" if float(short) == gamma else f"g{gamma!r}"
 
 
 def checkpoint_path(folder: Path, gamma: float, replica: int) -> Path:
     """Where chain ``replica`` of ``gamma`` checkpoints."""
-    return folder / "checkpoints" / f"{_g(gamma)}_r{replica}.npz"
+    return folder / "checkpoints" / f"{gamma_name(gamma)}_r{replica}.npz"
 
 
 def part_path(folder: Path, table: str, gamma: float, replica: int, a: int, b: int) -> Path:
     """The ``series`` or ``packings`` part of taps ``a..b`` of chain ``replica`` of ``gamma``."""
-    return folder / table / f"{_g(gamma)}_r{replica}_t{a}-{b}.parquet"
+    return folder / table / f"{gamma_name(gamma)}_r{replica}_t{a}-{b}.parquet"
 
 
 def batch_path(folder: Path, gamma: float, first: int, last: int) -> Path:
     """The discharges of packings ``first..last-1`` of ``gamma``."""
-    return folder / "discharges" / f"{_g(gamma)}_p{first}-{last}.parquet"
+    return folder / "discharges" / f"{gamma_name(gamma)}_p{first}-{last}.parquet"
 
 
 class StudyFileError(ValueError):
@@ -183,7 +187,7 @@ def read_tables(folder: Path, table: str, key: str | None = None, gamma: float |
     (coordinates included); :func:`granjam.load` is the usual way in."""
     if table not in SCHEMAS:
         raise ValueError(f"table must be one of {tuple(SCHEMAS)}, got {table!r}")
-    pattern = "*.parquet" if gamma is None else f"{_g(gamma)}_*.parquet"
+    pattern = "*.parquet" if gamma is None else f"{gamma_name(gamma)}_*.parquet"
     files = sorted((Path(folder) / table).glob(pattern))
     frames = [read_table(f, table, key) for f in files]
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(SCHEMAS[table]))
