@@ -131,14 +131,16 @@ def test_damaged_files_are_refused_naming_the_file(tmp_path):
     with pytest.raises(granjam.StudyFileError, match=part.name):
         granjam.load(folder)
     part.unlink()
-    pd.DataFrame({"x": [1]}).to_parquet(part)  # another schema
-    with pytest.raises(granjam.StudyFileError, match="not a granjam discharges table"):
+    pd.DataFrame({"x": [1]}).to_parquet(part)  # another file in its place
+    with pytest.raises(granjam.StudyFileError, match=part.name):
         granjam.load(folder)
     part.unlink()
     checkpoint = sorted((folder / "checkpoints").glob("*.npz"))[0]
+    original = checkpoint.read_bytes()
     checkpoint.write_bytes(b"not a checkpoint")
-    with pytest.raises(granjam.StudyFileError, match=checkpoint.name):
-        granjam.run_study(folder, small, progress=False)
+    assert not granjam.load(folder).complete  # both damaged units are missing now
+    rebuilt = granjam.run_study(folder, small, progress=False)  # ... and a rerun rebuilds them
+    assert rebuilt.complete and checkpoint.read_bytes() == original
     with pytest.raises(FileNotFoundError, match="no study"):
         granjam.load(tmp_path / "nowhere")
 

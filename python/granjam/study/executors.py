@@ -13,26 +13,27 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .manifest import read_records, segment_unit, unit_done
 from .spec import StudySpec
 from .storage import gamma_name
-from .units import chain_tap, run_batch, run_chain, run_segment
+from .units import run_batch, run_chain, run_segment
 
 __all__ = ["run_dask", "run_local"]
 
 
 def run_local(folder: Path, spec: StudySpec, threads: int, bar) -> None:
+    """Every unit not done, in this process: segment by segment, the chains that lack a
+    segment in one parallel call (each rebuilt from its checkpoint of the segment
+    before), then each Γ's discharge batches."""
     for g in spec.gammas:
-        taps = {r: chain_tap(folder, spec, g, r) for r in range(spec.protocol.replicas)}
         for a, b in spec.segments():
-            behind = [r for r, t in taps.items() if t < b]
-            # Chains resumed at different points catch up one group at a time.
-            for start in sorted({taps[r] for r in behind}):
-                group = [r for r in behind if taps[r] == start]
-                if start >= a - 1:
-                    run_segment(folder, spec, g, group, a, b, threads)
-                    for r in group:
-                        taps[r] = b
-                    bar.update(len(group))
+            records = read_records(folder, spec.key)
+            group = [
+                r for r in range(spec.protocol.replicas) if not unit_done(folder, records, segment_unit(g, r, a, b))
+            ]
+            if group:
+                run_segment(folder, spec, g, group, a, b, threads)
+                bar.update(len(group))
         for a, b in spec.batches():
             bar.update(run_batch(folder, spec, g, a, b, threads))
 

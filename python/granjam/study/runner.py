@@ -20,9 +20,11 @@ from typing import Any
 from ..progress import progress_bar, show_progress
 from ..threads import get_num_threads
 from .executors import run_dask, run_local
+from .lock import FolderLock
+from .manifest import MANIFEST, read_records
 from .results import Study, load
 from .spec import StudySpec
-from .storage import StudyFileError, atomic_write
+from .storage import TMP_SUFFIX, StudyFileError, atomic_write
 from .units import git_commit, pending
 
 __all__ = ["Study", "load", "run_study"]
@@ -39,15 +41,24 @@ def _open_folder(folder: Path, spec: StudySpec, session: dict[str, Any]) -> dict
         try:
             record = json.loads(path.read_text())
             other = StudySpec.from_dict(record["spec"])
-        except (ValueError, KeyError, TypeError) as exc:
-            raise StudyFileError(f"{path}: not a granjam study record: {exc}") from None
+            if not isinstance(record.get("sessions"), list):
+                raise TypeError("its sessions are not a list")
+        except (OSError, ValueError, KeyError, TypeError, RecursionError) as exc:
+            raise StudyFileError(f"{path}: not a granjam study record ({type(exc).__name__}: {exc})") from None
         if other.key != spec.key:
             diff = "; ".join(spec.differences(other)) or "(same fields, other key)"
             raise ValueError(
                 f"{folder} holds a study with other parameters ({diff}); use another folder, or rerun with its parameters"
             )
+        if not (folder / MANIFEST).is_dir() and any((folder / t).is_dir() for t in ("series", "checkpoints")):
+            raise StudyFileError(
+                f"{folder}: a study written before manifests (granjam 0.1), whose files cannot be checked; "
+                "read it with granjam.load, and run the study in a new folder"
+            )
     else:
-        folder.mkdir(parents=True, exist_ok=True)
+        # Without study.json the folder may still hold units of some study: the manifest
+        # says whose (read_records refuses records of another key, naming them).
+        read_records(folder, spec.key)
         record = {"spec": spec.to_dict(), "study_key": spec.key, "sessions": []}
     record["sessions"].append(session)
     _write_record(path, record)
@@ -103,17 +114,23 @@ def run_study(
         "workers": None if client is None else len(client.scheduler_info().get("workers", {})),
         "command_line": list(sys.argv if command_line is None else command_line),
     }  # fmt: skip
-    record = _open_folder(folder, spec, session)
-    for stale in folder.rglob(".*.tmp"):  # left by a killed run
-        stale.unlink(missing_ok=True)
-    todo = pending(folder, spec)
-    with progress_bar(spec.units(), "unit", f"study {folder.name}", show_progress(progress)) as bar:
-        bar.update(spec.units() - sum(n for _, n in todo))
-        if client is None:
-            run_local(folder, spec, threads, bar)
-        else:
-            run_dask(folder, spec, client, threads_per_task, bar)
-    session["finished"] = _now()
-    record["sessions"][-1] = session
-    _write_record(folder / "study.json", record)
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"{folder} is a file, not a study folder")
+    folder.mkdir(parents=True, exist_ok=True)
+    with FolderLock(folder):
+        record = _open_folder(folder, spec, session)
+        # Only granjam's own temporary files, left by a killed run (the lock says no other
+        # run is writing): never a user's .tmp files.
+        for stale in folder.rglob(f".*{TMP_SUFFIX}"):
+            stale.unlink(missing_ok=True)
+        todo = pending(folder, spec)
+        with progress_bar(spec.units(), "unit", f"study {folder.name}", show_progress(progress)) as bar:
+            bar.update(spec.units() - sum(n for _, n in todo))
+            if client is None:
+                run_local(folder, spec, threads, bar)
+            else:
+                run_dask(folder, spec, client, threads_per_task, bar)
+        session["finished"] = _now()
+        record["sessions"][-1] = session
+        _write_record(folder / "study.json", record)
     return load(folder)

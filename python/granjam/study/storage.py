@@ -4,8 +4,12 @@ written atomically, and a ``study.json`` of provenance.
 Layout of a study folder (every file is written to a temporary name and renamed)::
 
     study.json                      the spec and the provenance of every session
-    checkpoints/g<Γ>_r<R>.npz       where chain R of Γ stands: tap, positions, supports,
-                                    rng_state (plain arrays; np.load(allow_pickle=False))
+    manifest/<unit>.json            one record per unit done: each file it wrote, its rows,
+                                    bytes and SHA-256 (granjam.study.manifest)
+    .granjam.lock                   held by the one run writing the folder (host, pid, start)
+    checkpoints/g<Γ>_r<R>_t<b>.npz  where chain R of Γ stands after tap b: tap, positions,
+                                    supports, rng_state, study_key (plain arrays;
+                                    np.load(allow_pickle=False))
     series/g<Γ>_r<R>_t<a>-<b>.parquet      one row per tap a..b of the chain
     packings/g<Γ>_r<R>_t<a>-<b>.parquet    one row per packing saved in taps a..b
     discharges/g<Γ>_p<i>-<j>.parquet       one row per discharge of packings i..j-1
@@ -13,7 +17,9 @@ Layout of a study folder (every file is written to a temporary name and renamed)
 The packings table holds the coordinates and supports of each saved packing as list
 columns (``positions``: 2N float64 x0, y0, x1, y1, ...; ``supports``: 2N int64 support
 codes, :data:`granjam.NONE` etc.), so a study loads without pickle. Every Parquet file
-carries the study's key and granjam's version in its schema metadata (``granjam``).
+carries the study's key and granjam's version in its schema metadata (``granjam``), and
+is written with page checksums, verified on every read. Temporary files end in
+``.<pid>.granjam-tmp``; files take the mode the umask gives, as any file the user makes.
 """
 
 from __future__ import annotations
@@ -68,9 +74,10 @@ def gamma_name(gamma: float) -> str:
     return f"g{short}" if float(short) == gamma else f"g{gamma!r}"
 
 
-def checkpoint_path(folder: Path, gamma: float, replica: int) -> Path:
-    """Where chain ``replica`` of ``gamma`` checkpoints."""
-    return folder / "checkpoints" / f"{gamma_name(gamma)}_r{replica}.npz"
+def checkpoint_path(folder: Path, gamma: float, replica: int, tap: int) -> Path:
+    """Where chain ``replica`` of ``gamma`` stands after tap ``tap`` (one checkpoint per
+    segment, so that any one segment can be rebuilt from the one before it)."""
+    return folder / "checkpoints" / f"{gamma_name(gamma)}_r{replica}_t{tap}.npz"
 
 
 def part_path(folder: Path, table: str, gamma: float, replica: int, a: int, b: int) -> Path:
@@ -88,14 +95,27 @@ class StudyFileError(ValueError):
     another study. The message names the file and the problem."""
 
 
+TMP_SUFFIX = ".granjam-tmp"
+"""How granjam's temporary files end (``.<name>.<random>.<pid>.granjam-tmp``): a run
+removes only these, never a user's own ``.tmp`` files."""
+
+
+def _file_mode() -> int:
+    # The mode a new file gets from the umask (os.umask can only be read by setting it).
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def atomic_write(path: Path, write) -> None:
     """Call ``write(tmp_path)`` and rename the result onto ``path`` (same folder), so a
-    reader never sees a half-written file."""
+    reader never sees a half-written file; the file takes the umask's mode."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".{os.getpid()}{TMP_SUFFIX}", dir=path.parent)
     os.close(fd)
     try:
         write(Path(tmp))
+        os.chmod(tmp, _file_mode())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -127,7 +147,7 @@ def write_table(path: Path, table: str, frame: pd.DataFrame, meta: dict[str, Any
         else:
             columns.append(pa.array(values.to_numpy(), type=f.type, from_pandas=True))
     arrow = pa.Table.from_arrays(columns, schema=schema)
-    atomic_write(path, lambda tmp: pq.write_table(arrow, tmp))
+    atomic_write(path, lambda tmp: pq.write_table(arrow, tmp, write_page_checksum=True))
 
 
 def read_table(path: Path, table: str, key: str | None = None) -> pd.DataFrame:
@@ -137,7 +157,7 @@ def read_table(path: Path, table: str, key: str | None = None) -> pd.DataFrame:
     import pyarrow.parquet as pq
 
     try:
-        arrow = pq.read_table(path)
+        arrow = pq.read_table(path, page_checksum_verification=True)
     except (pa.ArrowException, OSError) as exc:
         raise StudyFileError(f"{path}: not a readable Parquet file (truncated or corrupt?): {exc}") from None
     expected = _arrow_schema(table, {})
@@ -155,29 +175,41 @@ def read_table(path: Path, table: str, key: str | None = None) -> pd.DataFrame:
     return arrow.to_pandas()
 
 
-def write_checkpoint(path: Path, tap: int, positions: np.ndarray, supports: np.ndarray, rng_state: int) -> None:
-    """Where a chain stands, as plain arrays, written atomically."""
+def write_checkpoint(
+    path: Path, tap: int, positions: np.ndarray, supports: np.ndarray, rng_state: int, key: str
+) -> None:
+    """Where a chain stands, as plain arrays with the study's key, written atomically."""
 
     def write(tmp: Path) -> None:
         with open(tmp, "wb") as f:
-            np.savez(f, tap=np.int64(tap), positions=positions, supports=supports, rng_state=np.uint64(rng_state))
+            np.savez(
+                f, tap=np.int64(tap), positions=positions, supports=supports, rng_state=np.uint64(rng_state),
+                study_key=np.array(key),
+            )  # fmt: skip
 
     atomic_write(path, write)
 
 
-def read_checkpoint(path: Path) -> tuple[int, np.ndarray, np.ndarray, int]:
-    """``(tap, positions, supports, rng_state)`` of a checkpoint; a damaged file is a
+def read_checkpoint(path: Path, key: str | None = None) -> tuple[int, np.ndarray, np.ndarray, int]:
+    """``(tap, positions, supports, rng_state)`` of a checkpoint. A damaged file (a zip
+    whose CRC fails, a truncated or foreign one) or one of another study (``key``) is a
     :class:`StudyFileError` naming it."""
     try:
         with np.load(path, allow_pickle=False) as data:
+            if key is not None and str(data["study_key"]) != key:
+                raise StudyFileError(
+                    f"{path}: a checkpoint of another study (key {str(data['study_key'])!r}, this study {key!r})"
+                )
             return (
                 int(data["tap"]),
                 np.ascontiguousarray(data["positions"], dtype=np.float64),
                 np.ascontiguousarray(data["supports"], dtype=np.int64),
                 int(data["rng_state"]),
             )
-    except (OSError, ValueError, KeyError, EOFError) as exc:
-        raise StudyFileError(f"{path}: not a readable chain checkpoint: {exc}") from None
+    except StudyFileError:
+        raise
+    except Exception as exc:  # zipfile.BadZipFile, a CRC error, EOFError, KeyError, ValueError, OSError
+        raise StudyFileError(f"{path}: not a readable chain checkpoint ({type(exc).__name__}: {exc})") from None
 
 
 def read_tables(folder: Path, table: str, key: str | None = None, gamma: float | None = None) -> pd.DataFrame:

@@ -21,6 +21,7 @@ import pandas as pd
 
 from ..discharging import discharges
 from ..tapping import run_segments
+from .manifest import batch_unit, check_file, read_records, record_unit, segment_unit, unit_done
 from .spec import StudySpec
 from .storage import (
     StudyFileError,
@@ -29,12 +30,12 @@ from .storage import (
     packing_of,
     part_path,
     read_checkpoint,
-    read_tables,
+    read_table,
     write_checkpoint,
     write_table,
 )
 
-__all__ = ["chain_tap", "pending", "run_batch", "run_chain", "run_segment"]
+__all__ = ["pending", "read_recorded", "run_batch", "run_chain", "run_segment"]
 
 
 @functools.lru_cache(maxsize=1)
@@ -64,10 +65,38 @@ def as_spec(spec: StudySpec | dict) -> StudySpec:
     return spec if isinstance(spec, StudySpec) else StudySpec.from_dict(spec)
 
 
-def chain_tap(folder: Path, spec: StudySpec, gamma: float, replica: int) -> int:
-    """The last tap chain ``replica`` of ``gamma`` has checkpointed (-1: not started)."""
-    path = checkpoint_path(folder, gamma, replica)
-    return read_checkpoint(path)[0] if path.exists() else -1
+def read_recorded(
+    folder: Path, spec: StudySpec, records: dict, table: str, gamma: float | None = None, strict: bool = True
+) -> tuple[pd.DataFrame, list[str]]:
+    """The rows of ``table`` in the files the manifest lists (of one Γ with ``gamma``),
+    each checked against its record; and the files listed but missing. A file whose
+    bytes or rows differ from its record is a :class:`StudyFileError` naming it (with
+    ``strict``), else it counts as missing."""
+    from .storage import SCHEMAS, gamma_name
+
+    prefix = None if gamma is None else f"{table}/{gamma_name(gamma)}_"
+    frames, missing = [], []
+    for record in records.values():
+        for rel, entry in sorted(record["files"].items()):
+            if not rel.startswith(f"{table}/") or (prefix is not None and not rel.startswith(prefix)):
+                continue
+            problem = check_file(folder, rel, entry)
+            if problem == "missing":
+                missing.append(rel)
+                continue
+            if problem is not None:
+                if not strict:
+                    missing.append(rel)
+                    continue
+                raise StudyFileError(
+                    f"{folder / rel}: {problem}; remove it and rerun the study's command to rebuild it"
+                )
+            frame = read_table(folder / rel, table, spec.key)
+            if len(frame) != entry["rows"]:
+                raise StudyFileError(f"{folder / rel}: {len(frame)} rows, written with {entry['rows']}")
+            frames.append(frame)
+    frame = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(SCHEMAS[table]))
+    return frame, missing
 
 
 def run_segment(folder: Path, spec: StudySpec, gamma: float, replicas: list[int], a: int, b: int, threads: int) -> None:
@@ -79,8 +108,8 @@ def run_segment(folder: Path, spec: StudySpec, gamma: float, replicas: list[int]
         if a == 0:
             starts.append((r, None))
         else:
-            path = checkpoint_path(folder, gamma, r)
-            state = read_checkpoint(path)
+            path = checkpoint_path(folder, gamma, r, a - 1)
+            state = read_checkpoint(path, spec.key)
             if state[0] != a - 1:
                 raise StudyFileError(f"{path}: at tap {state[0]}, expected {a - 1}")
             starts.append((r, state))
@@ -91,7 +120,8 @@ def run_segment(folder: Path, spec: StudySpec, gamma: float, replicas: list[int]
     meta = file_meta(spec)
     for k, r in enumerate(replicas):
         mine = rows[rows["replica"] == r]
-        write_table(part_path(folder, "series", gamma, r, a, b), "series", mine, meta)
+        series_path = part_path(folder, "series", gamma, r, a, b)
+        write_table(series_path, "series", mine, meta)
         saved = np.flatnonzero(ids[:, 0] == r)
         taps = ids[saved, 1]
         index = r * spec.saves_per_replica + (taps - protocol.equilibration_taps) // protocol.save_every - 1
@@ -107,19 +137,24 @@ def run_segment(folder: Path, spec: StudySpec, gamma: float, replicas: list[int]
                 "supports": list(segments.saved_supports[saved].reshape(len(saved), 2 * n)),
             }
         )  # fmt: skip
-        write_table(part_path(folder, "packings", gamma, r, a, b), "packings", packings, meta)
+        packings_path = part_path(folder, "packings", gamma, r, a, b)
+        write_table(packings_path, "packings", packings, meta)
         tap, positions, supports, rng_state = segments.states[k]
-        write_checkpoint(checkpoint_path(folder, gamma, r), tap, positions, supports, rng_state)
+        state_path = checkpoint_path(folder, gamma, r, tap)
+        write_checkpoint(state_path, tap, positions, supports, rng_state, spec.key)
+        files = {series_path: len(mine), packings_path: len(packings), state_path: 1}
+        record_unit(folder, segment_unit(gamma, r, a, b), files, spec.key)
 
 
 def run_chain(folder: str | Path, spec: StudySpec | dict, gamma: float, replica: int, threads: int = 1) -> int:
     """Every segment chain ``replica`` of ``gamma`` still lacks, in order (a Dask task).
     Returns the number of segments run."""
     folder, spec = Path(folder), as_spec(spec)
-    done = chain_tap(folder, spec, gamma, replica)
+    records = read_records(folder, spec.key)
     count = 0
     for a, b in spec.segments():
-        if b > done:
+        # In order: a segment is rebuilt from the checkpoint of the one before it.
+        if not unit_done(folder, records, segment_unit(gamma, replica, a, b)):
             run_segment(folder, spec, gamma, [replica], a, b, threads)
             count += 1
     return count
@@ -131,10 +166,11 @@ def run_batch(
     """Discharges of packings ``first..last-1`` of ``gamma`` (a Dask task; ``_after``
     are the chain tasks it waits for). Returns 1 if it ran, 0 if already done."""
     folder, spec = Path(folder), as_spec(spec)
-    path = batch_path(folder, gamma, first, last)
-    if path.exists():
+    records = read_records(folder, spec.key)
+    unit = batch_unit(gamma, first, last)
+    if unit_done(folder, records, unit):
         return 0
-    table = read_tables(folder, "packings", spec.key, gamma)
+    table, _ = read_recorded(folder, spec, records, "packings", gamma)
     rows = table[(table["index"] >= first) & (table["index"] < last)].sort_values("index")
     if len(rows) != last - first:
         raise StudyFileError(f"{folder}: packings {first}..{last - 1} of gamma {gamma:g} are not all saved yet")
@@ -146,20 +182,23 @@ def run_batch(
     out.insert(0, "gamma", gamma)
     out["seed"] = seed
     out["discharge_delta"] = spec.model.discharge_step
+    path = batch_path(folder, gamma, first, last)
     write_table(path, "discharges", out, file_meta(spec))
+    record_unit(folder, unit, {path: len(out)}, spec.key)
     return 1
 
 
 def pending(folder: Path, spec: StudySpec) -> list[tuple[tuple, int]]:
-    """The units not done yet, as (what, count)."""
+    """The units not done yet (no record, or a file of theirs missing or damaged), as
+    (what, count)."""
+    records = read_records(folder, spec.key)
     out = []
     for g in spec.gammas:
         for r in range(spec.protocol.replicas):
-            done = chain_tap(folder, spec, g, r)
-            left = sum(1 for _, b in spec.segments() if b > done)
+            left = sum(1 for a, b in spec.segments() if not unit_done(folder, records, segment_unit(g, r, a, b)))
             if left:
                 out.append((("chain", g, r), left))
         for a, b in spec.batches():
-            if not batch_path(folder, g, a, b).exists():
+            if not unit_done(folder, records, batch_unit(g, a, b)):
                 out.append((("batch", g, a, b), 1))
     return out
