@@ -9,6 +9,13 @@ use crate::error::{Error, Result};
 use crate::initial::MAX_INITIAL_PACKING;
 use crate::packing::check_disk_count;
 
+/// Most independent chains in one protocol (2^16): each is a task of its own, listed
+/// before any runs.
+pub const MAX_REPLICAS: u32 = 1 << 16;
+
+/// Largest seed of a protocol, 2^63 - 1: studies store it in signed 64-bit columns.
+pub const MAX_STUDY_SEED: u64 = i64::MAX as u64;
+
 /// A tapping protocol (`granjam.Protocol` in Python).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Protocol {
@@ -72,8 +79,17 @@ impl Protocol {
                 self.production_taps
             )));
         }
-        if self.replicas == 0 {
-            return Err(Error::InvalidParameter("replicas must be >= 1".into()));
+        if self.replicas == 0 || self.replicas > MAX_REPLICAS {
+            return Err(Error::InvalidParameter(format!(
+                "replicas must be in [1, {MAX_REPLICAS}], got {}",
+                self.replicas
+            )));
+        }
+        if self.seed > MAX_STUDY_SEED {
+            return Err(Error::InvalidParameter(format!(
+                "seed must be below 2^63 (a study stores it as a signed 64-bit integer), got {}",
+                self.seed
+            )));
         }
         if !(self.initial_packing > 0.0 && self.initial_packing <= MAX_INITIAL_PACKING) {
             return Err(Error::InvalidParameter(format!(

@@ -175,3 +175,30 @@ def test_two_gammas_that_agree_to_six_digits_keep_all_their_data(tmp_path):
     done = granjam.run_study(tmp_path / "s", spec, threads=1, progress=False)
     assert done.complete and sorted(done.packings["gamma"].unique()) == [1.0, 1.0000001]
     assert len(done.discharges) == 2 * spec.packings_per_gamma
+
+
+@pytest.mark.parametrize(
+    "call,match",
+    [
+        (lambda: Protocol(seed=2**63), "seed must be below 2"),
+        (lambda: Protocol(replicas=2**40), "replicas"),
+        (lambda: Protocol(equilibration_taps=2**63), "equilibration_taps"),
+        (lambda: granjam.set_num_threads(5000), "at most 1024"),
+        (lambda: Model().replace(delta=10**400), "delta"),
+        (lambda: Model.from_json("[" * 100_000 + "]" * 100_000), "nested too deeply"),
+        (lambda: granjam.tap(granjam.Packing([[1.0, 0.5]], [[granjam.BASE, granjam.NONE]], 3.0), 1e155), "too large"),
+        (
+            lambda: granjam.tap(granjam.Packing([[1.0, 0.5], [1.0, 3.5]], [[granjam.NONE] * 2] * 2, 3.0), 1e154),
+            "not finite",
+        ),
+    ],
+)
+def test_inputs_that_used_to_crash_or_hang_are_refused_by_name(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
+
+
+def test_bad_threads_are_refused_before_the_folder_is_made(tmp_path):
+    with pytest.raises(ValueError, match="threads"):
+        granjam.run_study(tmp_path / "s", SPEC, threads=-1, progress=False)
+    assert not (tmp_path / "s").exists()

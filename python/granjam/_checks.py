@@ -14,7 +14,10 @@ def as_real(value: object, name: str) -> float:
     """A finite real number (bool is not one)."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:  # an int beyond float64
+        raise ValueError(f"{name} must be finite, got an integer of {int(value).bit_length()} bits") from None
     if not np.isfinite(value):
         raise ValueError(f"{name} must be finite, got {value}")
     return value
@@ -77,7 +80,10 @@ def amplitude_of(gamma: object, amplitude: object) -> float:
     g = as_real(gamma, "gamma")
     if g <= 0.0:
         raise ValueError(f"gamma must be > 0, got {g}")
-    return 1.0 + g * g
+    a = 1.0 + g * g
+    if not np.isfinite(a):
+        raise ValueError(f"gamma = {g:g} is too large: A = 1 + gamma**2 overflows float64")
+    return a
 
 
 def gamma_of(gamma: object, amplitude: object) -> float:

@@ -75,6 +75,8 @@ class FrozenValue:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
             raise ValueError(f"not a JSON {cls.WHAT}: {exc}") from None
+        except RecursionError:
+            raise ValueError(f"not a JSON {cls.WHAT}: nested too deeply") from None
         return cls.from_dict(data)
 
     def to_toml(self) -> str:

@@ -299,6 +299,8 @@ def discharges(
         raise ValueError("discharges needs at least one opening")
     threads = threads_for(threads)
     first_packing = as_count(first_packing, "first_packing")
+    if first_packing >= 2**32:
+        raise ValueError(f"first_packing must be < 2**32, got {first_packing}")
     pos = np.stack([p.positions for p in packings])
     sup = np.stack([p.supports for p in packings])
     s, jammed, k, span, moves = _core.discharge_batch(

@@ -12,11 +12,22 @@ __all__ = ["get_num_threads", "set_num_threads", "threads_for"]
 
 _default: int = 0  # 0: one per core (rayon's default)
 
+MAX_THREADS = 1024
+"""Most threads a call may ask for: checked before any is started (asking for thousands
+would spend seconds starting them before the core refused)."""
+
+
+def _checked(n: object, name: str) -> int:
+    n = as_count(n, name, minimum=0)
+    if n > MAX_THREADS:
+        raise ValueError(f"{name} must be at most {MAX_THREADS}, got {n}")
+    return n
+
 
 def set_num_threads(n: int | None) -> None:
     """Set how many threads parallel calls use by default (``None`` or 0: one per core)."""
     global _default
-    _default = 0 if n is None else as_count(n, "n", minimum=0)
+    _default = 0 if n is None else _checked(n, "n")
 
 
 def get_num_threads() -> int:
@@ -27,4 +38,4 @@ def get_num_threads() -> int:
 def threads_for(threads: int | None) -> int:
     """The threads a call runs on: ``threads`` (checked; 0 is one per core), or the
     default of :func:`set_num_threads` for ``None``, as the core takes it."""
-    return _default if threads is None else as_count(threads, "threads")
+    return _default if threads is None else _checked(threads, "threads")

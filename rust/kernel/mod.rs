@@ -145,6 +145,11 @@ pub fn half_ulp(c: f64) -> f64 {
 /// in practice). Issue 11, F4.
 pub fn check_resolution(delta: f64, width: f64, top: f64) -> Result<()> {
     let largest = width.max(top);
+    if !largest.is_finite() {
+        return Err(Error::InvalidParameter(format!(
+            "the disks' coordinates are not finite (highest centre {top:e}): a tap's expansion A·y overflowed float64; use a smaller tap amplitude"
+        )));
+    }
     let limit = half_ulp(largest);
     if delta <= limit {
         return Err(Error::InvalidParameter(format!(

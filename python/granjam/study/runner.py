@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from ..progress import progress_bar, show_progress
-from ..threads import get_num_threads
+from ..threads import get_num_threads, threads_for
 from .executors import run_dask, run_local
 from .lock import FolderLock
 from .manifest import MANIFEST, read_records
@@ -105,7 +105,9 @@ def run_study(
     from .. import __version__
 
     folder = Path(folder)
-    threads = get_num_threads() if threads is None else int(threads)
+    # Every input is checked before the folder is touched.
+    threads = get_num_threads() if threads is None else threads_for(threads)
+    threads_per_task = threads_for(threads_per_task)
     session = {
         "started": _now(), "finished": None, "host": socket.gethostname(), "platform": platform.platform(),
         "python": sys.version.split()[0], "granjam_version": __version__, "git_commit": git_commit(),
