@@ -202,3 +202,25 @@ def test_bad_threads_are_refused_before_the_folder_is_made(tmp_path):
     with pytest.raises(ValueError, match="threads"):
         granjam.run_study(tmp_path / "s", SPEC, threads=-1, progress=False)
     assert not (tmp_path / "s").exists()
+
+
+def test_a_study_that_cannot_be_written_still_reports(study, monkeypatch):
+    folder, _ = study
+
+    def refuse(path, write):
+        raise PermissionError(13, "Permission denied", str(path))
+
+    monkeypatch.setattr(granjam.reproduce, "atomic_write", refuse)
+    with pytest.warns(RuntimeWarning, match="not written"):
+        tables = granjam.reproduce.report(folder, figures=True)
+    assert len(tables["phi"]) == 1 and len(tables["avalanches"]) == 1
+    assert not (folder / "phi.csv").exists()
+
+
+def test_report_files_replace_the_old_ones_whole(study):
+    folder, _ = study
+    granjam.reproduce.report(folder, figures=False)
+    first = (folder / "phi.csv").read_bytes()
+    granjam.reproduce.report(folder, figures=False)
+    assert (folder / "phi.csv").read_bytes() == first
+    assert not list(folder.glob(".*granjam-tmp"))

@@ -9,6 +9,7 @@ Figs. 1–8 and the comparison with the paper's values, which ship with the pack
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,7 @@ from .discharging import discharge
 from .jamming import mean_avalanche
 from .stats import block_sem
 from .study import PAPER_GAMMAS, Study, load
+from .study.storage import atomic_write
 
 __all__ = ["PAPER_GAMMAS", "paper_table1", "report", "report_block"]
 
@@ -111,11 +113,17 @@ def report(
     note = reduced(study)
     if note:
         result["note"] = pd.DataFrame({"note": [note]})
-    if figures and len(phi_table):
-        _figures(study, phi_table, s_table, parch, paper, formats)
-    for name, table in result.items():
-        if len(table):
-            table.to_csv(out / f"{name}.csv", index=False)
+    try:
+        # Every file is written to a temporary name and renamed: a full disk or a killed
+        # run leaves the last good file, never a truncated one.
+        for name, table in result.items():
+            if len(table):
+                atomic_write(out / f"{name}.csv", lambda tmp, t=table: t.to_csv(tmp, index=False))
+        if figures and len(phi_table):
+            _figures(study, phi_table, s_table, parch, paper, formats)
+    except OSError as exc:
+        # A read-only study still reports: the tables are returned (and printed by the CLI).
+        warnings.warn(f"{out}: the report's files were not written ({exc})", RuntimeWarning, stacklevel=2)
     return result
 
 
@@ -134,7 +142,9 @@ def _figures(study: Study, phi_table, s_table, parch, paper, formats) -> None:
         # Above the axes, where no tick label or axis label can be under it.
         fig.text(0.01, 1.0, label, fontsize=5, color="0.4", ha="left", va="bottom", transform=fig.transFigure)
         for fmt in formats:
-            fig.savefig(out / f"{name}.{fmt}", dpi=130, bbox_inches="tight")
+            atomic_write(
+                out / f"{name}.{fmt}", lambda tmp, f=fmt: fig.savefig(tmp, format=f, dpi=130, bbox_inches="tight")
+            )
 
     ax = plots.plot_phi_vs_gamma(phi_table, reference=paper[["gamma", "phi"]].drop_duplicates())
     save(ax.figure, "fig2_phi_vs_gamma")
