@@ -13,19 +13,23 @@ is the smallest fraction of avalanches larger than 100 that brings the mean to t
 paper's, even if every one of them emptied the whole box (N disks). Beside it is the
 95 % upper limit of granjam's own fraction (the rule of three, 3/n, when none was seen).
 
-    python scripts/avalanche_tail.py docs/data/paper_unac2012/discharges.csv.gz
+    python lab/avalanche_tail.py docs/data/paper_unac2012/discharges.csv.gz
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from mdtable import markdown
 
 import granjam
+
+# The Markdown tables are the doc tooling's (tools/mdtable.py); the lab runs as scripts, not a package.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
+from mdtable import markdown
 
 TABLE1 = Path(granjam.__file__).parent / "data" / "unac2012_table1.csv"
 N_DISKS = 1500

@@ -1,7 +1,7 @@
 """A first look at the speed/accuracy trade in δ: φ, arches and ⟨s⟩ at D = 2.5 against
 the step length, with the time per tap.
 
-Usage: python scripts/delta_scan.py --gamma 1.0 --equilibration 30 --production 30 --out docs/data/delta_scan_gamma1.csv
+Usage: python lab/delta_scan.py --gamma 1.0 --equilibration 30 --production 30 --out docs/data/delta_scan_gamma1.csv
 
 Each δ of ``--deltas`` (numbers or accuracy level names) replaces the δ of one model
 (``--model FILE.toml``, ``--set key=value``; default ``granjam.Model()``). Every row

@@ -5,9 +5,9 @@ The tap rules are held at the natural reading; a fixed set of steady-state packi
 the flow. Every cell discharges the same packings with the same seeds, so differences
 between cells are paired (the packing-to-packing variance cancels in the contrasts).
 
-    python scripts/discharge_rules.py packings OUT    # the steady-state packings (.npz)
-    python scripts/discharge_rules.py run OUT [--threads 2]
-    python scripts/discharge_rules.py report OUT
+    python lab/discharge_rules.py packings OUT    # the steady-state packings (.npz)
+    python lab/discharge_rules.py run OUT [--threads 2]
+    python lab/discharge_rules.py report OUT
 
 Factors (discharge phase only; the packings are the natural model's):
 - ``exit_rule``: at_base | fall_through
@@ -26,15 +26,19 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from mdtable import markdown
 
 import granjam
 from granjam import Model
+
+# The Markdown tables are the doc tooling's (tools/mdtable.py); the lab runs as scripts, not a package.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
+from mdtable import markdown
 
 GAMMAS = (0.447, 1.0)
 APERTURES = (2.0, 2.75)

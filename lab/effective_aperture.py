@@ -24,23 +24,26 @@ It joins them with the run's discharges (``s``) and prints, per Γ and D, the me
 ``d_eff``, the fraction of packings whose opening is D = 2.0's, and ⟨s⟩; then ⟨s⟩ by
 ``d_eff`` pooled over D, which shows whether the avalanche follows D or the gap.
 
-    python scripts/effective_aperture.py /work/runs/chains_natural \\
+    python lab/effective_aperture.py /work/runs/chains_natural \\
         docs/data/paper_unac2012/discharges.csv.gz --out docs/data/paper_unac2012
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from mdtable import markdown
 
 import granjam
-from granjam.study.runner import _packing_of, _read_all
 
-WIDTH = 24.78
+# The Markdown tables are the doc tooling's (tools/mdtable.py); the lab runs as scripts, not a package.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
+from mdtable import markdown
+from paper_chains import chains_width, packing_of, read_chains
+
 APERTURES = granjam.PAPER_APERTURES
 
 
@@ -65,12 +68,13 @@ def openings(packing: granjam.Packing) -> list[dict]:
 
 
 def measure(chains: Path, gammas: list[float] | None) -> pd.DataFrame:
-    table = _read_all(chains, "packings", None)
+    table = read_chains(chains, "packings")
+    width = chains_width(chains)
     if gammas:
         table = table[np.isin(np.round(table.gamma, 6), np.round(gammas, 6))]
     rows = []
     for r in table.itertuples():
-        packing = _packing_of(r, WIDTH)
+        packing = packing_of(r, width)
         xs = first_layer(packing)
         spacing = np.diff(xs)
         for o in openings(packing):
@@ -158,7 +162,7 @@ def report(geometry: pd.DataFrame, discharges: pd.DataFrame) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("chains", type=Path, help="a study folder with packings/ (scripts/paper_chains.py)")
+    ap.add_argument("chains", type=Path, help="a chains folder (lab/paper_chains.py)")
     ap.add_argument("discharges", type=Path, help="its discharges, one row per discharge (gamma, packing, D, s)")
     ap.add_argument("--gammas", type=float, nargs="+", default=None)
     ap.add_argument("--out", type=Path, default=None, help="write effective_aperture.csv.gz and .txt here")

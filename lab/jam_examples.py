@@ -1,6 +1,6 @@
 """Pictures of the first few jams of a study's packings at one Γ and D.
 
-Usage: python scripts/jam_examples.py STUDY_DIR 1.0 2.0 docs/figures/jams_gamma1_D2.png [--set key=value ...]
+Usage: python lab/jam_examples.py STUDY_DIR 1.0 2.0 docs/figures/jams_gamma1_D2.png [--set key=value ...]
 
 STUDY_DIR is a study written by ``granjam reproduce`` (:func:`granjam.load`). The
 packings are discharged under the model the study ran with (``--model FILE.toml``

@@ -1,7 +1,7 @@
 """Where and how granjam's jams form (issue 10, lead 3): for the packings of a study,
 discharge each through the given openings and record the blocking arch's geometry.
 
-Usage: python scripts/jam_geometry.py STUDY_DIR OUT.csv --gammas 0.447 1.0 --apertures 2.0 2.75 --packings 30
+Usage: python lab/jam_geometry.py STUDY_DIR OUT.csv --gammas 0.447 1.0 --apertures 2.0 2.75 --packings 30
 
 Per jam: the avalanche s, the arch size k and span, the heights of its lowest and end
 disks, what each end disk rests on (the base, disks on the base, or disks higher up: a

@@ -3,10 +3,10 @@ kernel, and per packing φ, arches per particle, mean arch size and the avalanch
 of one discharge at D = 2.5; then two-sample tests between the kernels.
 
 Usage:
-    python scripts/kernel_equivalence.py run --kernel plain --gammas 0.316 0.447 1.0 --out docs/data/equivalence
-    python scripts/kernel_equivalence.py run --kernel fast  --gammas 0.316 0.447 1.0 --out docs/data/equivalence
-    python scripts/kernel_equivalence.py compare --out docs/data/equivalence
-    python scripts/kernel_equivalence.py discharge --gammas 0.316 1.0 --out docs/data/equivalence
+    python lab/kernel_equivalence.py run --kernel plain --gammas 0.316 0.447 1.0 --out docs/data/equivalence
+    python lab/kernel_equivalence.py run --kernel fast  --gammas 0.316 0.447 1.0 --out docs/data/equivalence
+    python lab/kernel_equivalence.py compare --out docs/data/equivalence
+    python lab/kernel_equivalence.py discharge --gammas 0.316 1.0 --out docs/data/equivalence
 
 `run` and `discharge` take the model as the CLI does (``--model FILE.toml``, ``--set
 key=value``, ``--delta``); ``--kernel`` sets its kernel (`discharge` taps with the fast

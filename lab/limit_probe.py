@@ -14,8 +14,8 @@ distance between the same disk's final centres, and the fraction of disks whose 
 centres differ by more than 0.1 (a different contact choice, not round-off). It also
 gives the distance of the seed-averaged φ from the smallest δ's.
 
-    python scripts/limit_probe.py run OUT      # resumable, one CSV per (scene, δ)
-    python scripts/limit_probe.py report OUT
+    python lab/limit_probe.py run OUT      # resumable, one CSV per (scene, δ)
+    python lab/limit_probe.py report OUT
 
 The plain kernel is deterministic, so ``run`` rebuilds the per-(scene, δ) files bit for
 bit; ``docs/data/limit_probe`` keeps only ``summary.csv``, ``perturbed.csv`` and the
@@ -26,15 +26,19 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from mdtable import markdown
 
 import granjam
 from granjam import Model
+
+# The Markdown tables are the doc tooling's (tools/mdtable.py); the lab runs as scripts, not a package.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
+from mdtable import markdown
 
 DELTAS = (0.02, 0.01, 0.005, 0.0025, 0.00125, 0.000625, 0.0003125, 0.00015625)
 SEEDS = 6

@@ -1,13 +1,13 @@
-"""Issue 13: trace where two sweep orders of one pour part ways (``docs/model.md``,
+"""Issue 13: trace where two sweep orders of one pour part ways (``docs/reference/model.md``,
 "The δ → 0 limit", "The choice, traced").
 
 Runs the pure-Python reference kernel (bit for bit the plain kernel) on one scene of
-``scripts/limit_probe.py`` with two seeds, logging every support it sets (sweep, disk,
+``lab/limit_probe.py`` with two seeds, logging every support it sets (sweep, disk,
 first, second, centre) and every coin it tosses, then finds the disk whose sequence of
 support labels differs first and prints its history and its supports' in both runs.
 
-    python scripts/limit_trace.py run OUT [--scene pour300] [--delta 0.000625] [--seeds 0,3]
-    python scripts/limit_trace.py report OUT
+    python lab/limit_trace.py run OUT [--scene pour300] [--delta 0.000625] [--seeds 0,3]
+    python lab/limit_trace.py report OUT
 
 The logs (``OUT/seed{S}.csv.gz``) take minutes per seed (the reference is slow) and are
 rebuilt bit for bit by ``run``.

@@ -2,28 +2,32 @@
 with both readings of the roll arc, at the transition (Γ = 0.387 and 0.447), with
 independent replicas so that the between-chain scatter is measured, not assumed.
 
-    python scripts/loops_scan.py run OUT
-    python scripts/loops_scan.py report OUT
+    python lab/loops_scan.py run OUT
+    python lab/loops_scan.py report OUT
 
 Each cell (loops, roll_arc, Γ) runs REPLICAS chains of 300 + 800 taps, a packing every
 4 (200 per chain); a chain's φ is its mean over its saved packings. The cell's error is
 the standard error over its chains (between-chain scatter, which at the transition
-exceeds the block errors of one chain: docs/rules-study.md).
+exceeds the block errors of one chain: docs/notebook/rules-study.md).
 """
 
 from __future__ import annotations
 
 import argparse
 import itertools
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from mdtable import markdown
 
 import granjam
 from granjam import Model
+
+# The Markdown tables are the doc tooling's (tools/mdtable.py); the lab runs as scripts, not a package.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
+from mdtable import markdown
 
 LOOPS = (15, 20, 30)
 ROLL_ARCS = ("centre", "contact")

@@ -1,6 +1,6 @@
 """How the packing fraction depends on the measuring window, on saved packings of a study.
 
-Usage: python scripts/phi_window.py STUDY_DIR
+Usage: python lab/phi_window.py STUDY_DIR
 For each Γ: φ with margins 0.5, 1, 2 (default), 4 diameters, and φ of the whole column
 below the free surface counted as N π/4 over W × (mean height of the column tops).
 """

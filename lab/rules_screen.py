@@ -1,14 +1,14 @@
 """Screening study of issue 10: which rule readings move the paper's φ and ⟨s⟩.
 
 Usage:
-    python scripts/rules_screen.py run [--equilibration 300 --production 800 --save-every 4]
-    python scripts/rules_screen.py report
-    python scripts/rules_screen.py design
+    python lab/rules_screen.py run [--equilibration 300 --production 800 --save-every 4]
+    python lab/rules_screen.py report
+    python lab/rules_screen.py design
 
 A two-level Plackett–Burman design of 12 runs (``DESIGN``) over seven rule factors
 (``FACTORS``); the four unused columns of the 12-run matrix (``d1``–``d4``) are dummy
 factors whose "effects" estimate the noise. Runs 13–24 are its fold-over (every sign
-reversed; ``python scripts/rules_screen.py run --runs 13 ... 24 --gammas 0.387 0.447``):
+reversed; ``python lab/rules_screen.py run --runs 13 ... 24 --gammas 0.387 0.447``):
 with them the main effects are free of two-factor interactions. Every run is measured at the diagnostic
 points of issue 10: φ at Γ = 0.173, 0.387, 0.447 and 1.0, and ⟨s⟩ at D = 2.0 and 2.75 for
 Γ = 0.447 and 1.0 (the paper's box: N = 1500, W = 24.78, δ = 0.0062 for taps, fast
@@ -30,13 +30,13 @@ packings for φ, ``--block-s`` for s), then every column's effect, mean(high) �
 of the 12 run means, with two errors: propagated from the runs' block errors
 (sqrt(Σ sem²)/6) and from the dummy columns (the root mean square of their effects). It
 writes ``run_means.csv`` and ``effects.csv`` and prints the tables of
-``docs/rules-study.md``.
+``docs/notebook/rules-study.md``.
 
 Two packing fractions are measured on every saved packing:
 - ``phi_bulk``: granjam's φ, the area fraction of the bulk window (2 diameters in from
   the walls, the base and the free surface; ``granjam.packing_fraction``);
 - ``phi_column``: the whole column, N π/4 over W × (h + 0.5), where h is the mean height
-  of the int(W) highest centres (issue 10, lead 2; ``scripts/phi_window.py``).
+  of the int(W) highest centres (issue 10, lead 2; ``lab/phi_window.py``).
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 """Sensitivity of the steady state to the rule choices the paper leaves open.
 
-Usage: python scripts/sensitivity.py --gamma 0.447 --equilibration 100 --production 100 --out docs/data/sensitivity_0.447.csv
+Usage: python lab/sensitivity.py --gamma 0.447 --equilibration 100 --production 100 --out docs/data/sensitivity_0.447.csv
 Each variant changes one choice from a base model (``--model FILE.toml``, ``--set
-key=value``; default granjam's defaults, ``granjam.Model()``; see docs/model.md). For
+key=value``; default granjam's defaults, ``granjam.Model()``; see docs/reference/model.md). For
 each it measures φ, arches per particle, mean arch size (production taps) and ⟨s⟩ at each
 aperture (one discharge per saved packing, with the variant's deposition rules). Every
 row records its model: ``model_key`` and ``model`` (``Model.to_dict()`` as JSON).

@@ -3,29 +3,32 @@
 Fresh protocol (one discharge per packing, the paper's) and repeated protocol (the
 experiments': after each jam the blocking arch is removed and the flow goes on), for
 each model given, at Γ = 0.173 and 1.0, on packings of the paper-scale chains
-(``scripts/paper_chains.py``). Fits ln(⟨s⟩ + 1) = a + b D² (weighted least squares,
+(``lab/paper_chains.py``). Fits ln(⟨s⟩ + 1) = a + b D² (weighted least squares,
 σ of ln(⟨s⟩+1) = sem / (⟨s⟩ + 1)) and compares b with the digitised 2D silo data
-(``python/granjam/data``'s copy is not used: the file is read from
-``shared/reference-data`` or ``--silo``).
+(``docs/data/silo_trend/silo2d_mean_avalanche_digitized.csv``, its sources in its
+header; ``--silo`` reads another file).
 
-    python scripts/silo_trend.py run CHAINS OUT --models natural,unac2012
-    python scripts/silo_trend.py report OUT [--silo FILE]
+    python lab/silo_trend.py run CHAINS OUT --models natural,unac2012
+    python lab/silo_trend.py report OUT [--silo FILE]
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from mdtable import markdown
 
 import granjam
 from granjam import Model
-from granjam.study import SCALES, StudySpec
-from granjam.study.runner import _packing_of, _packings_of
+
+# The Markdown tables are the doc tooling's (tools/mdtable.py); the lab runs as scripts, not a package.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
+from mdtable import markdown
+from paper_chains import chains_width, packing_of, read_chains
 
 GAMMAS = (0.173, 1.0)
 APERTURES = (1.5, 2.0, 2.5, 3.0, 3.5, 4.0)
@@ -34,13 +37,13 @@ REPEATED = dict(packings=12, avalanches=6, apertures=(1.5, 2.0, 2.5, 3.0))
 DISCHARGE_DELTA = 0.02
 SEED = 77
 FIT_MAX_S = 150.0  # N / 10
-SILO = Path(__file__).resolve().parents[2] / "shared" / "reference-data" / "silo2d_mean_avalanche_digitized.csv"
+SILO = Path(__file__).resolve().parents[1] / "docs" / "data" / "silo_trend" / "silo2d_mean_avalanche_digitized.csv"
 
 
 def packings_of(chains: Path, gamma: float, count: int, stride: int) -> list[granjam.Packing]:
-    spec = StudySpec(model=Model(), scale="paper", **SCALES["paper"])
-    table = _packings_of(chains, spec, gamma).sort_values("index").iloc[::stride][:count]
-    return [_packing_of(r, spec.width) for r in table.itertuples()]
+    table = read_chains(chains, "packings", gamma).sort_values("index").iloc[::stride][:count]
+    width = chains_width(chains)
+    return [packing_of(r, width) for r in table.itertuples()]
 
 
 def run(chains: Path, out: Path, models: list[str]) -> None:
@@ -92,6 +95,8 @@ def fit_b(d: np.ndarray, s_mean: np.ndarray, s_sem: np.ndarray | None = None) ->
 
 def report(out: Path, silo: Path) -> None:
     rows = []
+    if not list(out.glob("fresh_*.csv")):
+        raise SystemExit(f"{out}: no fresh_*.csv (run `silo_trend.py run CHAINS {out}` first)")
     fresh = pd.concat([pd.read_csv(p) for p in sorted(out.glob("fresh_*.csv"))], ignore_index=True)
     rep_files = sorted(out.glob("repeated_*.csv"))
     repeated = pd.concat([pd.read_csv(p) for p in rep_files], ignore_index=True) if rep_files else None

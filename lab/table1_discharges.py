@@ -1,10 +1,10 @@
 """Table 1 under any model whose tap rules are those of a finished set of chains
-(``scripts/paper_chains.py``): discharge every saved packing once through every opening
+(``lab/paper_chains.py``): discharge every saved packing once through every opening
 of the paper, resumably, then report φ and ⟨s⟩ with block errors, the paper's values and
 z-scores.
 
-    python scripts/table1_discharges.py run CHAINS OUT --model unac2012 [--threads 1]
-    python scripts/table1_discharges.py report CHAINS OUT
+    python lab/table1_discharges.py run CHAINS OUT --model unac2012 [--threads 1]
+    python lab/table1_discharges.py report CHAINS OUT
 
 The discharges are those :func:`granjam.study.run_study` would run for the model (the
 same seed, streams and batches), so the result is the model's paper-scale study; only
@@ -21,12 +21,11 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from paper_chains import chains_model, packing_of, provenance, read_chains
 
 import granjam
-from granjam import Model
-from granjam.stats import block_sem
+from granjam import Model, block_sem
 from granjam.study import SCALES, StudySpec
-from granjam.study.runner import _packing_of, _packings_of, _read_all
 
 # The fields the chains depend on besides the kernel (the discharges may run another
 # kernel: the two kernels share the rules and the statistics).
@@ -36,11 +35,26 @@ BATCH = 50
 BLOCK = 50  # 10 blocks of 50 successive packings (500 taps), as `granjam report`
 
 
+# The protocol fields the chains' files must share with the paper-scale spec.
+PROTOCOL_FIELDS = ("n", "width", "equilibration_taps", "production_taps", "save_every", "replicas", "seed")
+
+
 def chains_spec(chains: Path) -> StudySpec:
-    # Written by scripts/paper_chains.py; chains from before it wrote one are natural.
-    path = chains / "chains.json"
-    model = Model.from_dict(json.loads(path.read_text())["model"]) if path.exists() else Model()
-    return StudySpec(model=model, scale="paper", **SCALES["paper"])
+    """The paper-scale study of the chains' model; refuses chains run with another protocol."""
+    spec = StudySpec(model=chains_model(chains), scale="paper", **SCALES["paper"])
+    ran = provenance(chains)["spec"]
+    differ = [f"{f}: {ran.get(f)!r} != {getattr(spec, f)!r}" for f in PROTOCOL_FIELDS if ran.get(f) != getattr(spec, f)]
+    if differ:
+        raise SystemExit(f"{chains}: not paper-scale chains ({'; '.join(differ)})")
+    return spec
+
+
+def packings_table(chains: Path, gamma: float) -> pd.DataFrame:
+    """The saved packings of one Γ (none yet: an empty table)."""
+    try:
+        return read_chains(chains, "packings", gamma)
+    except FileNotFoundError:
+        return pd.DataFrame(columns=["gamma", "index", "positions", "supports"])
 
 
 def run(chains: Path, out: Path, model: Model, threads: int, gammas: list[float] | None = None) -> None:
@@ -54,7 +68,7 @@ def run(chains: Path, out: Path, model: Model, threads: int, gammas: list[float]
     # Two processes may share the work, e.g. one from each end of the Γ list: a batch
     # both happen to run is written twice with the same content.
     for gamma in gammas or spec.gammas:
-        table = _packings_of(chains, spec, gamma)
+        table = packings_table(chains, gamma)
         if len(table) < spec.saves_per_replica:
             print(f"gamma {gamma:g}: {len(table)} packings saved so far; skipped", flush=True)
             continue
@@ -64,7 +78,7 @@ def run(chains: Path, out: Path, model: Model, threads: int, gammas: list[float]
             if path.exists():
                 continue
             rows = table.iloc[first : first + BATCH]
-            packings = [_packing_of(r, spec.width) for r in rows.itertuples()]
+            packings = [packing_of(r, spec.width) for r in rows.itertuples()]
             c0 = time.process_time()
             d = granjam.discharges(
                 packings, spec.apertures, None, model, spec.seed, threads=threads, first_packing=first
@@ -82,8 +96,8 @@ def report(chains: Path, out: Path, other: Path | None = None) -> pd.DataFrame:
     spec = chains_spec(chains)
     model = Model.from_json((out / "model.json").read_text())
     paper = pd.read_csv(TABLE1, comment="#")
-    series = _read_all(chains, "series", spec.key)
-    packings = pd.concat([_packings_of(chains, spec, g) for g in spec.gammas], ignore_index=True)
+    series = read_chains(chains, "series")
+    packings = pd.concat([packings_table(chains, g) for g in spec.gammas], ignore_index=True)
     d = pd.concat([pd.read_csv(p) for p in sorted(out.glob("g*_p*.csv"))], ignore_index=True)
     # Another run's discharges of the same packings (e.g. at another step), paired.
     o = pd.read_parquet(other) if other is not None else None
@@ -153,7 +167,7 @@ def block_for(count: int) -> int:
 
 def column_phi(row, spec: StudySpec) -> float:
     """The whole column under its surface: N π/4 over W × (h + 0.5), h the mean height
-    of the int(W) highest centres (docs/rules-study.md, "two packing fractions")."""
+    of the int(W) highest centres (docs/notebook/rules-study.md, "two packing fractions")."""
     y = np.sort(np.asarray(row.positions, dtype=float).reshape(-1, 2)[:, 1])
     h = y[-int(spec.width) :].mean()
     return spec.n * np.pi / 4 / (spec.width * (h + 0.5))

@@ -3,18 +3,18 @@
 Carlo loops per tap and the number of equilibration taps.
 
 Usage:
-    python scripts/trade_study.py delta --out docs/data/trade          # δ scan
-    python scripts/trade_study.py loops --out docs/data/trade          # mc_loops scan
-    python scripts/trade_study.py equilibration --out docs/data/trade  # φ against taps
-    python scripts/trade_study.py cost --out docs/data/trade           # time per tap, quiet machine
-    python scripts/trade_study.py cost-kernels --gammas 0.447 1.0 --deltas 0.05 0.02 0.01 0.0062 0.003 \
+    python lab/trade_study.py delta --out docs/data/trade          # δ scan
+    python lab/trade_study.py loops --out docs/data/trade          # mc_loops scan
+    python lab/trade_study.py equilibration --out docs/data/trade  # φ against taps
+    python lab/trade_study.py cost --out docs/data/trade           # time per tap, quiet machine
+    python lab/trade_study.py cost-kernels --gammas 0.447 1.0 --deltas 0.05 0.02 0.01 0.0062 0.003 \
         --out docs/data/trade   # plain against fast, side by side, quiet machine
-    python scripts/trade_study.py discharge-delta --gammas 0.447 1.0 --deltas 0.0062 0.02 0.05 \
+    python lab/trade_study.py discharge-delta --gammas 0.447 1.0 --deltas 0.0062 0.02 0.05 \
         --equilibration 300 --production 500 --save-every 5 --out docs/data/trade   # the discharge's own δ
-    python scripts/trade_study.py report --out docs/data/trade --figure docs/figures/trade_delta.png
-    python scripts/trade_study.py delta --set kernel=plain --gammas 0.447 1.0 \
+    python lab/trade_study.py report --out docs/data/trade --figure docs/figures/trade_delta.png
+    python lab/trade_study.py delta --set kernel=plain --gammas 0.447 1.0 \
         --deltas 0.05 0.02 0.01 0.0062 0.003 --out docs/data/trade_plain          # δ scan, plain kernel
-    python scripts/trade_study.py report-kernels --out docs/data/trade --plain docs/data/trade_plain \
+    python lab/trade_study.py report-kernels --out docs/data/trade --plain docs/data/trade_plain \
         --figure docs/figures/trade_kernels.png   # both kernels: error against cost
 
 Each scan point is a steady-state ensemble (``replicas`` chains run in parallel) under
@@ -37,14 +37,18 @@ from __future__ import annotations
 import argparse
 import json
 import pathlib
+import sys
 import time
 
 import numpy as np
 import pandas as pd
-from mdtable import markdown
 
 import granjam
 from granjam.cli import add_model_options, model_from_args
+
+# The Markdown tables are the doc tooling's (tools/mdtable.py); the lab runs as scripts, not a package.
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tools"))
+from mdtable import markdown
 
 DELTAS = [0.2, 0.1, 0.05, 0.02, 0.01, 0.0062, 0.003, 0.001]
 LOOPS = [0, 2, 5, 10, 20, 40]

@@ -1,8 +1,8 @@
 """The tables of docs/*.md that come from data under docs/data, generated in place.
 
 Usage:
-    python scripts/docs_tables.py            # rewrite every marked block of docs/*.md
-    python scripts/docs_tables.py --check    # exit 1, listing the stale blocks, if any differs
+    python tools/docs_tables.py            # rewrite every marked block of docs/*.md
+    python tools/docs_tables.py --check    # exit 1, listing the stale blocks, if any differs
 
 A generated table sits between two marker lines (indented like the table, if it is
 inside a list item):
@@ -18,8 +18,8 @@ timings, throwaway runs) is written by hand and preceded by a line
 
 Standard errors. Where the per-packing rows are committed (the study's discharges, the
 trade study's and the kernel comparison's packings), errors are standard errors of means
-of blocks of 10 successive packings of each chain, as ``scripts/trade_study.py`` and
-``scripts/kernel_equivalence.py`` compute them (``granjam.block_sem``, re-implemented
+of blocks of 10 successive packings of each chain, as ``lab/trade_study.py`` and
+``lab/kernel_equivalence.py`` compute them (``granjam.block_sem``, re-implemented
 here so that this script needs only numpy and pandas, not the compiled extension).
 Where only a summary is committed (φ and arches of ``granjam reproduce``, the
 sensitivity runs), the file's own error is quoted, which is the naive standard error
