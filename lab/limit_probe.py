@@ -131,7 +131,10 @@ def summarise(frame: pd.DataFrame) -> dict:
 
 
 def report(out: Path) -> pd.DataFrame:
-    data = pd.concat([pd.read_csv(p) for p in sorted(out.glob("*_d*.csv"))], ignore_index=True)
+    files = sorted(out.glob("*_d*.csv"))
+    if not files:
+        raise SystemExit(f"{out}: no per-(scene, δ) files; `limit_probe.py run {out}` rebuilds them bit for bit")
+    data = pd.concat([pd.read_csv(p) for p in files], ignore_index=True)
     rows = []
     for (scene, delta), g in data.groupby(["scene", "delta"]):
         rows.append(dict(scene=scene, delta=delta, disks=g.disk.nunique(), **summarise(g)))

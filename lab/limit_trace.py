@@ -71,6 +71,9 @@ def run(out: Path, scene: str, delta: float, seeds: list[int]) -> None:
 def report(out: Path) -> None:
     meta = json.loads((out / "trace.json").read_text())
     a_seed, b_seed = meta["seeds"][:2]
+    missing = [f"seed{s}.csv.gz" for s in (a_seed, b_seed) if not (out / f"seed{s}.csv.gz").exists()]
+    if missing:
+        raise SystemExit(f"{out}: no {', '.join(missing)}; `limit_trace.py run {out}` rebuilds the logs bit for bit")
     logs = {s: pd.read_csv(out / f"seed{s}.csv.gz") for s in (a_seed, b_seed)}
     final = {s: pd.read_csv(out / f"final{s}.csv", index_col="disk") for s in (a_seed, b_seed)}
     dist = np.hypot(final[a_seed].x - final[b_seed].x, final[a_seed].y - final[b_seed].y)

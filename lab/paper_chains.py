@@ -103,9 +103,13 @@ def packing_of(row, width: float) -> granjam.Packing:
 
 
 def summary(folder: Path) -> pd.DataFrame:
-    """Per Γ: the packings saved and the last tap reached."""
-    packings = read_chains(folder, "packings")
-    return packings.groupby("gamma").agg(packings=("index", "size"), last_tap=("tap", "max")).reset_index()
+    """Per Γ: the last tap reached and the packings saved (none before the production taps)."""
+    taps = read_chains(folder, "series").groupby("gamma")["tap"].max().rename("last_tap")
+    try:
+        saved = read_chains(folder, "packings").groupby("gamma").size().rename("packings")
+    except FileNotFoundError:
+        saved = pd.Series(dtype=int, name="packings")
+    return pd.concat([taps, saved], axis=1).fillna({"packings": 0}).astype({"packings": int}).reset_index()
 
 
 def main() -> None:
@@ -117,8 +121,12 @@ def main() -> None:
     ap.add_argument("--summary", action="store_true", help="print what the folder holds; run nothing")
     args = ap.parse_args()
     if args.summary:
+        try:
+            table = summary(args.folder)
+        except FileNotFoundError as e:
+            raise SystemExit(f"{e}: no chain segment written yet") from None
         print(f"{args.folder}: chains of {chains_model(args.folder)!r}")
-        print(summary(args.folder).to_string(index=False))
+        print(table.to_string(index=False))
         return
     # The runner's chain unit: there is no public call that runs chains without discharges.
     from granjam.study import SCALES, StudySpec

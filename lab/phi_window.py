@@ -1,42 +1,53 @@
-"""How the packing fraction depends on the measuring window, on saved packings of a study.
+"""How the packing fraction depends on the measuring window, on the saved packings of a
+study.
 
-Usage: python lab/phi_window.py STUDY_DIR
-For each Γ: φ with margins 0.5, 1, 2 (default), 4 diameters, and φ of the whole column
-below the free surface counted as N π/4 over W × (mean height of the column tops).
+    python lab/phi_window.py STUDY_DIR [--margins 0.5 1 2 4]
+
+STUDY_DIR is a study written by ``granjam reproduce`` (read with :func:`granjam.load`).
+For each Γ it prints a Markdown row: the mean φ over the saved packings with the bulk
+window's margin at 0.5, 1, 2 (granjam's default) and 4 diameters
+(``granjam.packing_fraction``; "–" where the box is too small for the window), and φ of
+the whole column below the free surface, N π/4 over W × (h + 0.5) with h the mean height
+of the int(W) highest centres (``phi_column`` of ``lab/rules_screen.py``).
 """
 
 from __future__ import annotations
 
-import sys
+import argparse
 from pathlib import Path
 
 import numpy as np
+from rules_screen import phi_column
 
 import granjam
-from granjam.reproduce import _done, load_packings
+
+
+def window_row(packings: list[granjam.Packing], margins: list[float]) -> list[str]:
+    """The cells of one Γ: mean φ at each margin, then the whole column's."""
+    cells = []
+    for m in margins:
+        try:
+            v = [granjam.packing_fraction(p, margin=m) for p in packings]
+        except ValueError:  # the box is too small for a window with this margin
+            cells.append("–")
+            continue
+        cells.append(f"{np.mean(v):.4f}")
+    cells.append(f"{np.mean([phi_column(p) for p in packings]):.4f}")
+    return cells
 
 
 def main() -> None:
-    out = Path(sys.argv[1])
-    margins = [0.5, 1.0, 2.0, 4.0]
-    print("| Γ | " + " | ".join(f"margin {m:g}" for m in margins) + " | whole column |")
-    print("|---|" + "---|" * (len(margins) + 1))
-    for folder in sorted(_done(out), key=lambda f: float(f.name[6:])):
-        packings = load_packings(folder)
-        cells = []
-        for m in margins:
-            try:
-                v = [granjam.packing_fraction(p, margin=m) for p in packings]
-            except ValueError:  # the box is too small for a window with this margin
-                cells.append("–")
-                continue
-            cells.append(f"{np.mean(v):.4f}")
-        whole = []
-        for p in packings:
-            y = p.positions[:, 1]
-            top = np.mean(np.sort(y)[-int(p.width) :]) + 0.5
-            whole.append(len(p) * np.pi / 4 / (p.width * top))
-        print(f"| {float(folder.name[6:]):g} | " + " | ".join(cells) + f" | {np.mean(whole):.4f} |")
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("study", type=Path, help="a study folder (granjam reproduce)")
+    ap.add_argument("--margins", type=float, nargs="+", default=[0.5, 1.0, 2.0, 4.0], help="window margins, diameters")
+    args = ap.parse_args()
+    study = granjam.load(args.study)
+    print("| Γ | " + " | ".join(f"margin {m:g}" for m in args.margins) + " | whole column |")
+    print("|---|" + "---|" * (len(args.margins) + 1))
+    for gamma in study.spec.gammas:
+        packings = study.packings_of(gamma)
+        if packings:
+            print(f"| {gamma:g} | " + " | ".join(window_row(packings, args.margins)) + " |")
 
 
 if __name__ == "__main__":
