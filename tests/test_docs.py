@@ -18,7 +18,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
-SCRIPT = ROOT / "scripts" / "docs_tables.py"
+SCRIPT = ROOT / "tools" / "docs_tables.py"
 PAGES = sorted(DOCS.glob("*.md"))
 # Pages whose every table must be generated or say that it is hand-written.
 DATA_PAGES = [DOCS / "comparison.md", DOCS / "performance.md"]

@@ -1,5 +1,5 @@
 """A DataFrame as a Markdown table, without pandas' optional ``tabulate`` dependency
-(shared by the study scripts, which run from this folder)."""
+(shared by the lab's scripts, lab/*.py, which put this folder on their path)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,14 @@
-"""Record hashes of today's results for fixed seeds (run on main before the Model refactor)."""
+"""Record hashes of today's results for fixed seeds (run on main before the Model refactor).
+
+ARCHIVED: kept as the record of how tests/data/golden_e6c568a.json was made, not to be
+run. It was run once at commit e6c568a, before granjam.Model, with that commit's API
+(``delta=``, ``kernel=``, ``move_order=`` ... as keywords of deposit, tap, steady_state,
+discharge), which no longer exists: today it fails with a TypeError at its first call.
+tests/test_golden.py recomputes the same hashes through the current API and checks them
+against that file; it, not this script, is the living check.
+
+    python lab/archive/record_golden_e6c568a.py OUT.json    # (at commit e6c568a only)
+"""
 
 import hashlib
 import json

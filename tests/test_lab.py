@@ -1,0 +1,104 @@
+"""The lab's scripts (lab/*.py, not lab/archive/) still run: each imports without
+simulating anything, its --help exits 0 and is its own, and lab/README.md indexes every
+one of them. The studies themselves are too long for CI; lab/README.md says how each runs.
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib.util
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import granjam
+
+ROOT = Path(__file__).resolve().parents[1]
+LAB = ROOT / "lab"
+SCRIPTS = sorted(LAB.glob("*.py"))
+NAMES = [p.stem for p in SCRIPTS]
+
+# granjam's entry points that simulate: none may run while a script is imported.
+SIMULATIONS = [
+    "deposit", "tap", "steady_state", "jamming", "discharge", "discharges", "discharge_repeated",
+    "random_initial", "run_study",
+]  # fmt: skip
+
+
+def test_the_lab_is_where_it_should_be():
+    assert len(SCRIPTS) >= 19, SCRIPTS
+    assert not list(ROOT.glob("scripts/*.py")), "scripts/ became lab/ (and tools/)"
+    assert (ROOT / "tools" / "mdtable.py").exists() and (ROOT / "tools" / "docs_tables.py").exists()
+
+
+@pytest.fixture
+def lab_path(monkeypatch):
+    """sys.path as ``python lab/NAME.py`` has it (lab/ first), restored afterwards, and
+    the modules the import adds to sys.modules removed again."""
+    monkeypatch.syspath_prepend(str(LAB))
+    before = set(sys.modules)
+    yield
+    for name in set(sys.modules) - before:
+        del sys.modules[name]
+
+
+def _forbid(name):
+    def simulate(*args, **kwargs):
+        raise AssertionError(f"granjam.{name} called at import time")
+
+    return simulate
+
+
+@pytest.mark.parametrize("path", SCRIPTS, ids=NAMES)
+def test_imports_without_simulating(path, lab_path, monkeypatch):
+    for name in SIMULATIONS:
+        monkeypatch.setattr(granjam, name, _forbid(name))
+    monkeypatch.setattr(granjam.reference, "deposit", _forbid("reference.deposit"))
+    spec = importlib.util.spec_from_file_location(f"lab_{path.stem}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert callable(getattr(module, "main", None)), f"{path.name} has no main()"
+
+
+@pytest.mark.parametrize("path", SCRIPTS, ids=NAMES)
+def test_help(path):
+    proc = subprocess.run(
+        [sys.executable, str(path.relative_to(ROOT)), "--help"], cwd=ROOT, capture_output=True, text=True, timeout=60
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("usage:"), proc.stdout[:200]
+    # Its own help: the module docstring's first line, and how to run it from its place.
+    first = ast.get_docstring(ast.parse(path.read_text(encoding="utf-8"))).splitlines()[0]
+    assert " ".join(first.split()) in " ".join(proc.stdout.split())
+    assert f"lab/{path.name}" in proc.stdout
+    assert "scripts/" not in proc.stdout
+
+
+def test_extremes_slow_calls_bind_to_the_current_api():
+    # The slow cases are not run in CI, so their calls are checked against granjam's
+    # signatures: a removed keyword must fail here, not become a row of the table.
+    proc = subprocess.run(
+        [sys.executable, "lab/extremes_slow.py", "--check"], cwd=ROOT, capture_output=True, text=True, timeout=60
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert re.search(r"\d+ cases, 0 wrong calls", proc.stdout), proc.stdout
+
+
+def test_extremes_slow_check_catches_a_removed_keyword(lab_path):
+    import extremes_slow
+
+    cases = {"old keyword": ("", "granjam.deposit([[5, 3]], 10.0, kernel='fast')")}
+    assert extremes_slow.check_calls(cases) == [
+        "old keyword: granjam.deposit: got an unexpected keyword argument 'kernel'"
+    ]
+
+
+def test_the_readme_indexes_every_script():
+    text = (LAB / "README.md").read_text(encoding="utf-8")
+    listed = re.findall(r"^\| `([\w/]+)\.py` \|", text, flags=re.M)
+    assert sorted(n for n in listed if "/" not in n) == sorted(NAMES)
+    for archived in (n for n in listed if n.startswith("archive/")):
+        assert (LAB / f"{archived}.py").exists(), archived
