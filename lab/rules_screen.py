@@ -87,7 +87,7 @@ assert (DESIGN.sum(axis=0) == 0).all(), "every column must be balanced"
 FULL = np.vstack([DESIGN, -DESIGN])
 RUNS = tuple(range(1, 25))
 
-# Table 1 of the paper (shared/reference-data/unac2012_table1.csv) at the diagnostic points.
+# Table 1 of the paper (python/granjam/data/unac2012_table1.csv) at the diagnostic points.
 PAPER_PHI = {0.173: 0.8425, 0.447: 0.7540, 1.0: 0.7354}
 PAPER_S = {(0.447, 2.0): 10.0, (0.447, 2.75): 130.0, (1.0, 2.0): 47.0, (1.0, 2.75): 104.0}
 
