@@ -26,6 +26,10 @@ import numpy as np
 import pandas as pd
 
 import granjam
+from granjam.study import SCALES, StudySpec
+
+# The runner's chain unit: no public call runs chains without their discharges.
+from granjam.study.runner import run_chain
 
 TABLES = ("packings", "series")
 
@@ -128,10 +132,6 @@ def main() -> None:
         print(f"{args.folder}: chains of {chains_model(args.folder)!r}")
         print(table.to_string(index=False))
         return
-    # The runner's chain unit: there is no public call that runs chains without discharges.
-    from granjam.study import SCALES, StudySpec
-    from granjam.study.runner import run_chain
-
     kwargs = dict(SCALES["paper"])
     if args.gammas:
         kwargs["gammas"] = tuple(float(g) for g in args.gammas.split(","))
