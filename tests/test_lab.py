@@ -7,9 +7,11 @@ from __future__ import annotations
 
 import ast
 import importlib.util
+import os
 import re
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -63,11 +65,23 @@ def test_imports_without_simulating(path, lab_path, monkeypatch):
     assert callable(getattr(module, "main", None)), f"{path.name} has no main()"
 
 
-@pytest.mark.parametrize("path", SCRIPTS, ids=NAMES)
-def test_help(path):
-    proc = subprocess.run(
-        [sys.executable, str(path.relative_to(ROOT)), "--help"], cwd=ROOT, capture_output=True, text=True, timeout=60
+def _help(path: Path) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, str(path.relative_to(ROOT)), "--help"], cwd=ROOT, capture_output=True, text=True, timeout=120
     )
+
+
+@pytest.fixture(scope="module")
+def helps():
+    """Every script's ``--help``, run side by side (each is an interpreter start and the
+    imports, about a second of CPU: in turn they would take most of this file's time)."""
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        return dict(zip(NAMES, pool.map(_help, SCRIPTS)))
+
+
+@pytest.mark.parametrize("path", SCRIPTS, ids=NAMES)
+def test_help(path, helps):
+    proc = helps[path.stem]
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith("usage:"), proc.stdout[:200]
     # Its own help: the module docstring's first line, and how to run it from its place.
