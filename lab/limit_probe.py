@@ -14,8 +14,8 @@ distance between the same disk's final centres, and the fraction of disks whose 
 centres differ by more than 0.1 (a different contact choice, not round-off). It also
 gives the distance of the seed-averaged φ from the smallest δ's.
 
-    python scripts/limit_probe.py run OUT      # resumable, one CSV per (scene, δ)
-    python scripts/limit_probe.py report OUT
+    python lab/limit_probe.py run OUT      # resumable, one CSV per (scene, δ)
+    python lab/limit_probe.py report OUT
 
 The plain kernel is deterministic, so ``run`` rebuilds the per-(scene, δ) files bit for
 bit; ``docs/data/limit_probe`` keeps only ``summary.csv``, ``perturbed.csv`` and the
@@ -26,15 +26,19 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from mdtable import markdown
 
 import granjam
 from granjam import Model
+
+# The Markdown tables are the doc tooling's (tools/mdtable.py); the lab runs as scripts, not a package.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
+from mdtable import markdown
 
 DELTAS = (0.02, 0.01, 0.005, 0.0025, 0.00125, 0.000625, 0.0003125, 0.00015625)
 SEEDS = 6
@@ -127,7 +131,10 @@ def summarise(frame: pd.DataFrame) -> dict:
 
 
 def report(out: Path) -> pd.DataFrame:
-    data = pd.concat([pd.read_csv(p) for p in sorted(out.glob("*_d*.csv"))], ignore_index=True)
+    files = sorted(out.glob("*_d*.csv"))
+    if not files:
+        raise SystemExit(f"{out}: no per-(scene, δ) files; `limit_probe.py run {out}` rebuilds them bit for bit")
+    data = pd.concat([pd.read_csv(p) for p in files], ignore_index=True)
     rows = []
     for (scene, delta), g in data.groupby(["scene", "delta"]):
         rows.append(dict(scene=scene, delta=delta, disks=g.disk.nunique(), **summarise(g)))
