@@ -29,7 +29,7 @@ import granjam
 from granjam.study import SCALES, StudySpec
 
 # The runner's chain unit: no public call runs chains without their discharges.
-from granjam.study.runner import run_chain
+from granjam.study.units import run_chain
 
 TABLES = ("packings", "series")
 
