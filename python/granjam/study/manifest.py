@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -68,7 +69,7 @@ def record_unit(folder: Path, unit: str, files: dict[Path, int], key: str) -> No
 def read_records(folder: Path, key: str) -> dict[str, dict[str, Any]]:
     """Every unit's record, by unit name. A damaged record, or one written by another
     study, is a :class:`StudyFileError` naming it."""
-    out = {}
+    out, strays = {}, []
     for path in sorted((folder / MANIFEST).glob("*.json")):
         try:
             record = json.loads(path.read_text())
@@ -86,8 +87,17 @@ def read_records(folder: Path, key: str) -> dict[str, dict[str, Any]]:
                 "the folder holds files of two studies"
             )
         if record.get("unit") != path.stem:
-            raise StudyFileError(f"{path}: the record of unit {record.get('unit')!r} under another name")
+            # A copy of a record (a backup, "x (copy).json"): the record of its unit is
+            # the one under the unit's own name.
+            strays.append(path.name)
+            continue
         out[path.stem] = record
+    if strays:
+        warnings.warn(
+            f"{folder / MANIFEST}: ignored {len(strays)} record(s) under another unit's name: {', '.join(strays[:5])}",
+            UserWarning,
+            stacklevel=2,
+        )
     return out
 
 

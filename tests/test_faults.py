@@ -1,0 +1,170 @@
+"""Fault injection into a study folder: whatever is deleted, duplicated, truncated or
+bit-flipped, and wherever a run is killed, a study is refused naming the damaged file,
+or read as incomplete, or read unchanged; never silently different. After the damaged
+file is removed (or nothing), a rerun of the same spec rebuilds the clean study, bit for
+bit. The quick form runs in CI; ``pytest -m validation`` runs the long form."""
+
+from __future__ import annotations
+
+import collections
+import json
+import os
+import random
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import granjam
+from granjam import Model, Protocol, StudySpec
+
+SPEC = StudySpec(
+    model=Model(delta=0.05, mc_loops=5),
+    scene=6.0,
+    protocol=Protocol(n=40, equilibration_taps=1, production_taps=6, save_every=2, replicas=2, seed=11),
+    gammas=(0.5, 1.0),
+    openings=[2.0, 2.5],
+    segment_taps=2,
+    discharge_batch=2,
+)
+KINDS = ("delete", "duplicate", "truncate", "flip")
+
+
+@pytest.fixture(scope="module")
+def clean(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("clean") / "s"
+    granjam.run_study(folder, SPEC, threads=1, progress=False)
+    return folder
+
+
+def tables(study):
+    return (study.packings, study.series, study.discharges)
+
+
+def same(a, b) -> bool:
+    return all(x.equals(y) for x, y in zip(tables(a), tables(b)))
+
+
+def inject(folder: Path, rng: random.Random) -> tuple[str, Path]:
+    files = sorted(p for p in folder.rglob("*") if p.is_file() and not p.name.startswith("."))
+    target = rng.choice(files)
+    kind = rng.choice(KINDS)
+    data = target.read_bytes()
+    if kind == "delete":
+        target.unlink()
+    elif kind == "duplicate":
+        shutil.copy(target, target.with_name(target.stem + " (copy)" + target.suffix))
+    elif kind == "truncate":
+        target.write_bytes(data[: rng.randrange(len(data))])
+    else:
+        damaged = bytearray(data)
+        damaged[rng.randrange(len(data))] ^= 1 << rng.randrange(8)
+        target.write_bytes(bytes(damaged))
+    return kind, target
+
+
+def run_faults(clean: Path, tmp_path: Path, count: int, seed: int) -> collections.Counter:
+    reference = granjam.load(clean)
+    rng = random.Random(seed)
+    outcomes: collections.Counter = collections.Counter()
+    for i in range(count):
+        folder = tmp_path / f"f{i}"
+        shutil.copytree(clean, folder)
+        kind, target = inject(folder, rng)
+        where = target.parent.name if target.parent != folder else target.name
+        try:
+            with _quiet():
+                study = granjam.load(folder)
+        except granjam.StudyFileError as exc:
+            named = Path(str(exc).split(": ", 1)[0])
+            # The message names a file of the study: the damaged one, or the data file a
+            # damaged record no longer vouches for.
+            assert named.is_relative_to(folder), f"{kind} {target}: {exc}"
+            outcome = "refused"
+            named.unlink(missing_ok=True)  # what a user does with the file named
+        except FileNotFoundError:
+            assert target.name == "study.json" and kind == "delete"
+            outcome = "no study"
+        else:
+            if study.complete:
+                assert same(study, reference), f"{kind} {target}: read as complete but different"
+                outcome = "unchanged"
+            else:
+                outcome = "incomplete"
+        if outcome != "no study":
+            with _quiet():
+                rebuilt = granjam.run_study(folder, SPEC, threads=1, progress=False)
+                again = granjam.load(folder)
+            assert rebuilt.complete and same(again, reference), f"{kind} {target}: not rebuilt to the clean study"
+        outcomes[(kind, where, outcome)] += 1
+        shutil.rmtree(folder)
+    return outcomes
+
+
+class _quiet:
+    """Warnings about ignored copies are expected here; they are tested elsewhere."""
+
+    def __enter__(self):
+        import warnings
+
+        self._w = warnings.catch_warnings()
+        self._w.__enter__()
+        warnings.simplefilter("ignore", UserWarning)
+
+    def __exit__(self, *exc):
+        self._w.__exit__(*exc)
+
+
+def test_faults_quick(clean, tmp_path):
+    outcomes = run_faults(clean, tmp_path, count=24, seed=1)
+    assert sum(outcomes.values()) == 24
+    assert {o for (_, _, o) in outcomes} - {"refused", "incomplete", "unchanged", "no study"} == set()
+
+
+@pytest.mark.validation
+def test_faults_long(clean, tmp_path):
+    outcomes = run_faults(clean, tmp_path, count=400, seed=2)
+    print("\nfaults injected:", sum(outcomes.values()))
+    for key, n in sorted(outcomes.items()):
+        print(" ", *key, n)
+    by_kind = collections.Counter(k for (k, _, _) in outcomes.elements())
+    assert all(by_kind[k] > 50 for k in KINDS)
+
+
+def _killed_then_resumed(clean: Path, tmp_path: Path, delay: float, name: str) -> bool:
+    folder = tmp_path / name
+    script = (
+        "import granjam, json\n"
+        f"spec = granjam.StudySpec.from_dict(json.loads({json.dumps(json.dumps(SPEC.to_dict()))}))\n"
+        f"granjam.run_study({str(folder)!r}, spec, progress=False, threads=1)\n"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", script])
+    time.sleep(delay)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    if not (folder / "study.json").exists():
+        return False
+    resumed = granjam.run_study(folder, SPEC, threads=1, progress=False)
+    assert same(resumed, granjam.load(clean))
+    return True
+
+
+@pytest.mark.validation
+def test_kills_at_random_points_resume_bit_for_bit(clean, tmp_path):
+    rng = random.Random(3)
+    resumed = sum(_killed_then_resumed(clean, tmp_path, rng.uniform(0.5, 4.0), f"k{i}") for i in range(20))
+    assert resumed >= 10
+
+
+def test_a_spec_of_another_study_is_refused_even_with_a_copied_study_json(clean, tmp_path):
+    folder = tmp_path / "s"
+    shutil.copytree(clean, folder)
+    record = json.loads((folder / "study.json").read_text())
+    record["spec"]["seed"] = 12  # a study.json edited by hand to claim another spec
+    (folder / "study.json").write_text(json.dumps(record))
+    with pytest.raises(granjam.StudyFileError, match="another study"):
+        granjam.load(folder)
