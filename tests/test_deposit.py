@@ -6,6 +6,7 @@ from __future__ import annotations
 import _thread
 import threading
 import time
+import traceback
 
 import numpy as np
 import pytest
@@ -196,40 +197,63 @@ def test_move_cap_raises_naming_the_disk():
         granjam.deposit([[1.0, 50.0]], 3.0, max_moves_per_disk=10, model=Model(delta=0.01, kernel="fast"))
 
 
+def wait_for_cpu(seconds: float) -> None:
+    """Return once this process has used ``seconds`` more CPU time: the work of a call
+    running in another thread, whatever the machine's load."""
+    start = time.process_time()
+    while time.process_time() - start < seconds:
+        time.sleep(0.005)
+
+
 def test_ctrl_c_interrupts_a_long_deposit():
+    # A deposit of minutes (δ = 0.0005), interrupted once it has done 0.2 s of work. The
+    # latency is counted in CPU time (the work the core does before it answers), which a
+    # loaded machine does not stretch; the wall-clock bound only catches a hang.
     pos = granjam.random_initial(3000, 30.0, seed=0, packing=0.1)
-    timer = threading.Timer(0.3, _thread.interrupt_main)
+    sent: dict[str, float] = {}
+
+    def interrupt() -> None:
+        wait_for_cpu(0.2)
+        sent.update(cpu=time.process_time(), wall=time.perf_counter())
+        _thread.interrupt_main()
+
+    timer = threading.Thread(target=interrupt)
     timer.start()
-    start = time.perf_counter()
-    with pytest.raises(KeyboardInterrupt):
+    with pytest.raises(KeyboardInterrupt) as info:
         granjam.deposit(pos, 30.0, model=Model(delta=0.0005))
-    assert time.perf_counter() - start < 5.0
+    cpu, wall = time.process_time() - sent["cpu"], time.perf_counter() - sent["wall"]
     timer.join()
+    frames = [f.filename for f in traceback.extract_tb(info.tb)]
+    assert any("granjam" in f for f in frames), f"not raised inside the deposit: {frames}"
+    assert cpu < 1.0, f"KeyboardInterrupt after {cpu:.2f} CPU-s of work"
+    assert wall < 5.0, f"KeyboardInterrupt {wall:.2f} s after the interrupt"
 
 
 def test_deposit_releases_the_gil():
+    # Another thread ticks while the core deposits (the plain kernel, about 1 s here). A
+    # held GIL would stop it for the whole call (the core never hands the GIL over), so
+    # every tick would fall before or after the call; a released one lets it tick through
+    # the call. Only where the ticks fall relative to the call's own span is checked, not
+    # their rate, which a loaded machine lowers.
     pos = granjam.random_initial(1500, PAPER_WIDTH, seed=1)
-    ticks = 0
+    ticks: list[float] = []
     done = threading.Event()
 
-    def count():
-        nonlocal ticks
+    def count() -> None:
         while not done.is_set():
-            ticks += 1
+            ticks.append(time.perf_counter())
             time.sleep(0.001)
 
     t = threading.Thread(target=count)
     t.start()
-    # The plain kernel: about 1 s here (the fast kernel's 0.08 s left too few ticks to
-    # tell a released GIL from scheduling noise). A held GIL would stop the counter for
-    # the whole call, so it would tick only before and after it.
     start = time.perf_counter()
     granjam.deposit(pos, PAPER_WIDTH, Model(kernel="plain"))
-    seconds = time.perf_counter() - start
+    end = time.perf_counter()
     done.set()
     t.join()
-    # At most one tick per 1 ms sleep; ask for a tenth of that, and at least 20.
-    assert ticks > max(20, 0.1 * seconds / 0.001)
+    quarter = (end - start) / 4
+    inside = sum(start + quarter < x < end - quarter for x in ticks)
+    assert inside >= 5, f"{inside} of {len(ticks)} ticks in the middle half of a {end - start:.2f} s call"
 
 
 def test_infeasible_initial_placement_is_a_clear_error():

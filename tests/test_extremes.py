@@ -272,7 +272,7 @@ INTERRUPTED_CHILD = textwrap.dedent(
     try:
         {call}
     except KeyboardInterrupt:
-        print("interrupted", flush=True)
+        print("interrupted", time.process_time(), flush=True)
     else:
         print("finished", flush=True)
     """
@@ -282,6 +282,17 @@ INTERRUPTED_CHILD = textwrap.dedent(
 def readline_within(proc: subprocess.Popen, timeout: float) -> str:
     ready, _, _ = select.select([proc.stdout], [], [], timeout)
     return proc.stdout.readline().strip() if ready else ""
+
+
+def cpu_seconds(pid: int) -> float | None:
+    """CPU time (user + system, all threads) a running process has used, from /proc
+    (None off Linux)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def vm_hwm_mb(pid: int) -> float | None:
@@ -324,16 +335,30 @@ def test_ctrl_c_is_answered_within_a_second(name):
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         assert readline_within(proc, TIMEOUT) == "ready", proc.stderr.read() if proc.poll() is not None else ""
-        time.sleep(0.7)  # well into the call
+        # Well into the call: half a second of the child's own CPU time after "ready" (the
+        # call is all it does then), which a loaded machine cannot cut short as it can a
+        # sleep. Off Linux, a sleep.
+        ready = cpu_seconds(proc.pid)
+        if ready is None:
+            time.sleep(0.7)
+        else:
+            deadline = time.monotonic() + TIMEOUT
+            while (cpu_seconds(proc.pid) or 0.0) - ready < 0.5:
+                assert proc.poll() is None and time.monotonic() < deadline, "the call ended or stalled"
+                time.sleep(0.01)
         assert proc.poll() is None
         peak = vm_hwm_mb(proc.pid)
-        sent = time.monotonic()
+        cpu_sent, sent = cpu_seconds(proc.pid), time.monotonic()
         proc.send_signal(signal.SIGINT)
         line = readline_within(proc, 10.0)
-        latency = time.monotonic() - sent
-        assert line == "interrupted", (line, proc.stderr.read() if proc.poll() is not None else "")
-        print(f"{name}: KeyboardInterrupt {latency * 1000:.0f} ms after SIGINT")
-        assert latency < 1.0, f"KeyboardInterrupt {latency:.2f} s after SIGINT"
+        wall = time.monotonic() - sent
+        assert line.startswith("interrupted"), (line, proc.stderr.read() if proc.poll() is not None else "")
+        # The latency in the child's CPU time (the work it did before answering): what
+        # the core controls, and what load does not stretch. The wall time only bounds a hang.
+        latency = float(line.split()[1]) - cpu_sent if cpu_sent is not None else wall
+        print(f"{name}: KeyboardInterrupt {latency * 1000:.0f} ms of CPU, {wall * 1000:.0f} ms wall after SIGINT")
+        assert latency < 1.0, f"KeyboardInterrupt {latency:.2f} CPU-s after SIGINT"
+        assert wall < 5.0, f"KeyboardInterrupt {wall:.2f} s after SIGINT"
         if peak is not None:
             assert peak < 300, f"{peak:.0f} MB resident while running"
         assert proc.wait(timeout=10.0) == 0
@@ -341,6 +366,8 @@ def test_ctrl_c_is_answered_within_a_second(name):
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+        proc.stdout.close()  # unclosed pipes are a ResourceWarning, an error in this suite
+        proc.stderr.close()
 
 
 # --- F5: mc_loops beyond its range is a ValueError naming it (not an OverflowError). --

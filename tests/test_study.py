@@ -4,12 +4,10 @@ storage, refusals, progress."""
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
 import textwrap
-import time
 
 import numpy as np
 import pandas as pd
@@ -81,22 +79,33 @@ def test_a_study_is_steady_state_plus_jamming(whole):
 
 
 def test_killed_study_resumes_to_the_same_results(tmp_path, whole):
-    # A larger spec so that the kill lands part-way through the chains.
+    # The child SIGKILLs itself (nothing cleaned up) right after its third chain
+    # checkpoint lands on disk: part-way through the chains (one chain a segment ahead of
+    # the other), at the same point however loaded the machine. A parent polling for a
+    # checkpoint could come after the end of so small a study.
     spec = TINY
     folder = tmp_path / "killed"
     script = textwrap.dedent(
         f"""
-        import granjam, json
+        import json, os, signal
+        import granjam
+
+        replace, landed = os.replace, []
+
+        def replace_then_die(src, dst, *args, **kwargs):
+            replace(src, dst, *args, **kwargs)
+            if str(dst).endswith(".npz"):
+                landed.append(dst)
+                if len(landed) == 3:
+                    os.kill(os.getpid(), signal.SIGKILL)
+
+        os.replace = replace_then_die  # the study's files are written atomically, by a rename
         spec = granjam.StudySpec.from_dict(json.loads({json.dumps(json.dumps(spec.to_dict()))}))
         granjam.run_study({str(folder)!r}, spec, progress=False, threads=1)
         """
     )
-    proc = subprocess.Popen([sys.executable, "-c", script])
-    deadline = time.time() + 60
-    while time.time() < deadline and not list((folder / "checkpoints").glob("*.npz")):
-        time.sleep(0.005)
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == -signal.SIGKILL, f"not killed at the third checkpoint: {proc.stderr[-2000:]}"
     partial = len(list((folder / "packings").glob("*.parquet")))
     assert partial < len(spec.gammas) * spec.replicas * len(spec.segments()), "the kill came too late to test a resume"
     resumed = granjam.run_study(folder, spec, progress=False)
