@@ -89,6 +89,9 @@ def test_batch_matches_single_discharges_and_threads(packings):
     b = granjam.discharges(packings, [2.0, 2.5], seed=5, threads=2, model=Model(delta=0.01))
     assert a.equals(b)
     assert len(a) == 2 * len(packings)
+    # A batch of the later packings, told where it starts, repeats their rows of the whole.
+    tail = granjam.discharges(packings[1:], [2.0, 2.5], seed=5, first_packing=1, model=Model(delta=0.01))
+    assert tail.drop(columns="packing").equals(a.iloc[2:].drop(columns="packing").reset_index(drop=True))
     assert np.all(a.loc[~a["jammed"], "k"] == 0)
 
 

@@ -66,8 +66,13 @@ def test_fast_discharges_leave_valid_packings_and_agree_with_plain(ensembles):
     tables = {
         k: granjam.discharges(packings, [2.5], seed=3, model=Model(delta=0.02, kernel=k)) for k in ("plain", "fast")
     }
+    n = SMALL["n"]
     for t in tables.values():
-        assert (t["s"] >= 0).all()
+        # An opening frees at least the disk above it, and the side piles stay; a jam rests
+        # on an arch of two disks or more (one cannot span 2.5 diameters), a flow that
+        # did not jam on none.
+        assert t["s"].between(1, n - 1).all(), t["s"].describe()
+        assert (t.loc[t["jammed"], "k"] >= 2).all() and (t.loc[~t["jammed"], "k"] == 0).all()
     s_plain, s_fast = tables["plain"]["s"].to_numpy(), tables["fast"]["s"].to_numpy()
     assert abs(z_score(s_plain.astype(float), s_fast.astype(float))) < 3.0
     r = granjam.discharge(packings[0], 2.5, seed=1, model=Model(delta=0.02, kernel="fast"))

@@ -4,6 +4,7 @@ reference kernel."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -106,8 +107,8 @@ def test_frozen_equality_hash_and_key():
     a, b = Model(kernel="plain", mc_loops=40), Model(mc_loops=40, kernel="plain")
     assert a == b and hash(a) == hash(b) and a.key == b.key and len(a.key) == 16
     assert a != Model() and a.key != Model().key
-    with pytest.raises(Exception):
-        a.delta = 0.1  # frozen
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        a.delta = 0.1
     assert len({Model(), Model(), a}) == 2
 
 

@@ -11,8 +11,6 @@ import pandas as pd
 
 from granjam import Model, cli, reproduce
 
-TINY = dict(n=150, width=8.0, model=Model(delta=0.03), equilibration_taps=2, production_taps=4, save_every=2, seed=1)
-
 
 def test_paper_table1_ships_with_the_package():
     t = reproduce.paper_table1()
