@@ -364,3 +364,12 @@ def test_rust_and_reference_agree_on_the_move_cap():
         rust_deposit([[2.0, 40.0]], 5.0, seed=0, max_moves_per_disk=100, model=Model(delta=0.01, kernel="plain"))
     assert type(ref_error.value) is type(rust_error.value)
     assert "disk 0 made 101 moves (cap 100)" in str(rust_error.value)
+
+
+def test_the_reference_deposit_function_does_not_shadow_its_module():
+    import importlib
+
+    module = importlib.import_module("granjam.reference.deposition")
+    assert reference.deposit is module.deposit and callable(reference.deposit)
+    assert reference.tap.__module__ == "granjam.reference.tapping"
+    assert reference.discharge.__module__ == "granjam.reference.discharging"
