@@ -1,4 +1,4 @@
-"""The study runner and the command line, on tiny systems."""
+"""The command line (`granjam demo`, `granjam model`, `--version`) and the paper's Table 1 as shipped."""
 
 from __future__ import annotations
 

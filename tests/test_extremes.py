@@ -4,11 +4,12 @@ Every reproducer of failures F1-F4, F7 (which aborted the interpreter, hung, or 
 input outside the box through) runs in its own interpreter with a timeout, so a
 regression fails one test instead of killing the run; the result is checked independently
 of the package's own checks. The Ctrl-C tests (F8, F9) send SIGINT to an interpreter
-running a long call and expect KeyboardInterrupt within a second.
+running a long call and expect KeyboardInterrupt within a second of its CPU time.
 
 The limits these tests hold the core to are in ``docs/limits.md``. The slow cases (a disk
-dropped from 1e9, N = 2e4, the full placements) are in ``scripts/extremes_slow.py``, not
-here: this file runs in about 30 s.
+dropped from 1e9, N = 2e4, the full placements) are the validation
+``tests/test_extremes_slow.py`` (``pytest -m validation``), not here: this file runs in
+about 30 s.
 """
 
 from __future__ import annotations
