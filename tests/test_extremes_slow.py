@@ -51,6 +51,7 @@ CHILD = textwrap.dedent(
 PAPER = "p = granjam.deposit(granjam.random_initial(1500, 24.78, seed=1), 24.78)"
 
 # name -> (setup, call, N, W, the cost docs/limits.md quotes in s, or None).
+# Case names in ASCII: they are the test ids (`-k`).
 CASES = {
     # Heights: one disk dropped (fast kernel: one lazy fall per diameter; plain: one move per δ).
     "drop from 1e8, fast": ("", "granjam.deposit([[5, 1e8]], 10.0, Model(kernel='fast'))", 1, 10.0, 16),
@@ -89,7 +90,7 @@ CASES = {
         100.0,
         1.7,
     ),
-    "N = 2e4, W = 100: tap at Γ = 1": (
+    "N = 2e4, W = 100: tap at gamma = 1": (
         "p = granjam.deposit(granjam.random_initial(20000, 100.0, seed=1), 100.0)",
         "granjam.tap(p, gamma=1.0)",
         20000,
@@ -97,14 +98,14 @@ CASES = {
         1.7,
     ),
     # δ: 200 disks in W = 10, down to the finest steps the page quotes.
-    "δ = 1e-5, fast": (
+    "delta = 1e-5, fast": (
         "pos = granjam.random_initial(200, 10.0, seed=1)",
         "granjam.deposit(pos, 10.0, Model(delta=1e-5, kernel='fast'))",
         200,
         10.0,
         2.7,
     ),
-    "δ = 1e-4, plain": (
+    "delta = 1e-4, plain": (
         "pos = granjam.random_initial(200, 10.0, seed=1)",
         "granjam.deposit(pos, 10.0, Model(delta=1e-4, kernel='plain'))",
         200,
@@ -112,8 +113,8 @@ CASES = {
         2.1,
     ),
     # Strong taps: the deposit after the expansion falls from A times the heights.
-    "tap at Γ = 30, paper box (F9)": (PAPER, "granjam.tap(p, gamma=30.0)", 1500, 24.78, 16),
-    "tap at Γ = 100, N = 2000, W = 1000 (F2)": (
+    "tap at gamma = 30, paper box (F9)": (PAPER, "granjam.tap(p, gamma=30.0)", 1500, 24.78, 16),
+    "tap at gamma = 100, N = 2000, W = 1000 (F2)": (
         "p = granjam.deposit(granjam.random_initial(2000, 1000.0, seed=1), 1000.0)",
         "granjam.tap(p, gamma=100.0)",
         2000,
