@@ -1,6 +1,6 @@
-"""The slow extremes of issue 11 (a validation: ``pytest -m validation``; about five
-minutes on two cores): the cases ``tests/test_extremes.py`` leaves out for their cost,
-held to the limits of ``docs/limits.md``.
+"""The slow extremes of issue 11 (a validation: ``pytest -m validation``; about 5.5
+CPU-minutes, one case at a time): the cases ``tests/test_extremes.py`` leaves out for
+their cost, held to the limits of ``docs/limits.md``.
 
 Each case runs in its own interpreter (a crash or a hang fails that case, not the run),
 writes its result to a file and reports the growth of its peak resident memory during

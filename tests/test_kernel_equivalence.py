@@ -1,5 +1,5 @@
 """The fast kernel is the plain kernel's physics at the paper's scale (a validation:
-``pytest -m validation``; minutes on two cores).
+``pytest -m validation``; about 11 CPU-minutes).
 
 Steady states of N = 1500 in the paper's box at δ = 0.0062 and Γ = 1.0, four chains per
 kernel (30 equilibration + 100 production taps, a packing every 2 taps: 200 packings),
@@ -21,7 +21,9 @@ import pytest
 import granjam
 from granjam import Model
 
-pytestmark = [pytest.mark.validation, pytest.mark.timeout(1800)]
+# The limit only catches a hang: the module takes about 11 CPU-minutes (its fixture, in the
+# first test), 25 min of wall time measured on the 2-core machine under a load of about 8.
+pytestmark = [pytest.mark.validation, pytest.mark.timeout(3600)]
 
 GAMMA = 1.0
 APERTURE = 2.5
