@@ -179,7 +179,8 @@ def parse_lammps_data(path) -> dict:
     atom_style sphere, and extra sections read as integers), after the read_data manual:
     the first line is a title, '#' starts a comment, blank lines are skipped, a header
     line is values followed by a keyword, a section is its name, a blank line, its rows."""
-    lines = open(path).read().splitlines()
+    with open(path) as f:  # closed at once: an unclosed file is a ResourceWarning, an error here
+        lines = f.read().splitlines()
     out = {"title": lines[0], "sections": {}}
     section = None
     for raw in lines[1:]:
