@@ -1,4 +1,4 @@
-"""The study runner and the command line, on tiny systems."""
+"""The command line (`granjam demo`, `granjam model`, `--version`) and the paper's Table 1 as shipped."""
 
 from __future__ import annotations
 
@@ -10,8 +10,6 @@ matplotlib.use("Agg")
 import pandas as pd
 
 from granjam import Model, cli, reproduce
-
-TINY = dict(n=150, width=8.0, model=Model(delta=0.03), equilibration_taps=2, production_taps=4, save_every=2, seed=1)
 
 
 def test_paper_table1_ships_with_the_package():
