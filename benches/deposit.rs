@@ -1,7 +1,7 @@
 //! Criterion benches of the deposition kernel, plain and fast.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use granjam::{DepositParams, Kernel, NeverInterrupt, Packing, Rng, deposit, random_initial};
+use granjam::{Kernel, Model, NeverInterrupt, Packing, Rng, deposit, random_initial};
 use std::hint::black_box;
 
 /// One deposit of 1500 disks in the paper's box (width 24.78) from a loose random
@@ -12,8 +12,7 @@ fn deposit_1500(c: &mut Criterion) {
     let mut group = c.benchmark_group("deposit");
     group.sample_size(10);
     for (name, kernel) in [("plain", Kernel::Plain), ("fast", Kernel::Fast)] {
-        let mut params = DepositParams::new(0.0062).unwrap();
-        params.kernel = kernel;
+        let params = Model { delta: 0.0062, kernel, ..Model::default() }.deposit_params().unwrap();
         group.bench_function(format!("1500 disks, delta 0.0062, {name}"), |b| {
             b.iter(|| {
                 let mut packing = start.clone();

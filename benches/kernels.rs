@@ -3,18 +3,21 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use granjam::{
-    DepositParams, Kernel, NeverInterrupt, Opening, Packing, Rng, TapParams, deposit, discharge, find_arches,
-    random_initial, tap,
+    Kernel, Model, NeverInterrupt, Opening, Packing, Rng, TapParams, deposit, discharge, find_arches, random_initial,
+    tap,
 };
 use std::hint::black_box;
 
 const WIDTH: f64 = 24.78;
 const DELTA: f64 = 0.0062;
 
+/// The default model (its 20 Monte Carlo loops, its rules) at δ = `DELTA` with `kernel`.
+fn model(kernel: Kernel) -> Model {
+    Model { delta: DELTA, kernel, ..Model::default() }
+}
+
 fn tap_params(gamma: f64, kernel: Kernel) -> TapParams {
-    let mut params = TapParams::from_gamma(gamma, 20, DELTA).unwrap();
-    params.deposit.kernel = kernel;
-    params
+    model(kernel).tap_params(1.0 + gamma * gamma).unwrap()
 }
 
 /// A packing tapped 60 times at `gamma` (fast kernel) after a pour: close to the steady
@@ -23,9 +26,7 @@ fn tapped_packing(gamma: f64) -> Packing {
     let mut rng = Rng::new(11);
     let pos = random_initial(1500, WIDTH, 0.35, &mut rng).unwrap();
     let mut p = Packing::unsupported(WIDTH, pos).unwrap();
-    let mut params = DepositParams::new(DELTA).unwrap();
-    params.kernel = Kernel::Fast;
-    deposit(&mut p, &params, &mut rng, &NeverInterrupt).unwrap();
+    deposit(&mut p, &model(Kernel::Fast).deposit_params().unwrap(), &mut rng, &NeverInterrupt).unwrap();
     let params = tap_params(gamma, Kernel::Fast);
     for _ in 0..60 {
         tap(&mut p, &params, &mut rng, &NeverInterrupt).unwrap();
@@ -86,8 +87,7 @@ fn discharges(c: &mut Criterion) {
     for (gamma, label) in [(1.0, "1.0"), (0.447, "0.447")] {
         let set = successive_packings(gamma, if gamma < 1.0 { 240 } else { 0 });
         for kernel in [Kernel::Plain, Kernel::Fast] {
-            let mut params = DepositParams::new(DELTA).unwrap();
-            params.kernel = kernel;
+            let params = model(kernel).discharge_params().unwrap();
             group.bench_function(format!("D=2.5, 5 gamma {label} packings x 2 seeds, {}", kernel_name(kernel)), |b| {
                 b.iter(|| {
                     for start in &set {

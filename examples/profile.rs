@@ -13,7 +13,7 @@
 //! every result (positions' bits and supports).
 
 use granjam::{
-    DepositParams, Kernel, NeverInterrupt, Opening, Packing, Point, Rng, Support, TapParams, deposit, discharge,
+    Kernel, Model, NeverInterrupt, Opening, Packing, Point, Rng, Support, TapParams, deposit, discharge,
     random_initial, tap,
 };
 use std::time::Instant;
@@ -23,10 +23,13 @@ const DELTA: f64 = 0.0062;
 const EQUILIBRATION: usize = 300;
 const SAVED: usize = 5;
 
+/// The default model (its 20 Monte Carlo loops, its rules) at δ = `DELTA` with `kernel`.
+fn model(kernel: Kernel) -> Model {
+    Model { delta: DELTA, kernel, ..Model::default() }
+}
+
 fn tap_params(gamma: f64, kernel: Kernel) -> TapParams {
-    let mut params = TapParams::from_gamma(gamma, 20, DELTA).unwrap();
-    params.deposit.kernel = kernel;
-    params
+    model(kernel).tap_params(1.0 + gamma * gamma).unwrap()
 }
 
 fn save(path: &std::path::Path, packings: &[Packing]) {
@@ -67,9 +70,7 @@ fn steady_packings(gamma: f64) -> Vec<Packing> {
     let mut rng = Rng::new(11);
     let pos = random_initial(1500, WIDTH, 0.35, &mut rng).unwrap();
     let mut p = Packing::unsupported(WIDTH, pos).unwrap();
-    let mut params = DepositParams::new(DELTA).unwrap();
-    params.kernel = Kernel::Fast;
-    deposit(&mut p, &params, &mut rng, &NeverInterrupt).unwrap();
+    deposit(&mut p, &model(Kernel::Fast).deposit_params().unwrap(), &mut rng, &NeverInterrupt).unwrap();
     let params = tap_params(gamma, Kernel::Fast);
     for _ in 0..EQUILIBRATION {
         tap(&mut p, &params, &mut rng, &NeverInterrupt).unwrap();
@@ -118,8 +119,7 @@ fn main() {
             }
         }
         _ => {
-            let mut params = DepositParams::new(DELTA).unwrap();
-            params.kernel = kernel;
+            let params = model(kernel).discharge_params().unwrap();
             let opening = Opening { aperture: 2.5, center: WIDTH / 2.0 };
             for k in 0..reps {
                 let start = &packings[k as usize % packings.len()];

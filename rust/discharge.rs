@@ -209,12 +209,18 @@ pub fn discharge_all(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{NeverInterrupt, Point, deposit, random_initial};
+    use crate::{Kernel, Model, NeverInterrupt, Point, deposit, random_initial};
+
+    /// The deposition parameters of the plain kernel at step `delta`, the default rules
+    /// otherwise.
+    fn plain(delta: f64) -> DepositParams {
+        Model { delta, kernel: Kernel::Plain, ..Model::default() }.deposit_params().unwrap()
+    }
 
     fn deposited(n: usize, width: f64, seed: u64) -> Packing {
         let pos = random_initial(n, width, 0.35, &mut Rng::new(seed)).unwrap();
         let mut p = Packing::unsupported(width, pos).unwrap();
-        deposit(&mut p, &DepositParams::new(0.0062).unwrap(), &mut Rng::new(seed), &NeverInterrupt).unwrap();
+        deposit(&mut p, &plain(0.0062), &mut Rng::new(seed), &NeverInterrupt).unwrap();
         p
     }
 
@@ -222,7 +228,7 @@ mod tests {
     fn recording_snapshots_changes_nothing() {
         let p = deposited(150, 8.0, 4);
         let opening = Opening { aperture: 2.5, center: 4.0 };
-        let params = DepositParams::new(0.02).unwrap();
+        let params = plain(0.02);
         let plain = discharge(&p, &opening, &params, &mut Rng::new(1), &NeverInterrupt).unwrap();
         let mut frames = Frames::every(10);
         let recorded =
@@ -233,7 +239,7 @@ mod tests {
         assert_eq!(frames.positions[0], p.positions);
         assert_eq!(*frames.exited.last().unwrap(), plain.exited.len());
         assert!(frames.exited.windows(2).all(|w| w[0] <= w[1]));
-        let fast = DepositParams { kernel: crate::Kernel::Fast, ..params };
+        let fast = DepositParams { kernel: Kernel::Fast, ..params };
         let mut frames = Frames::every(10);
         assert!(
             discharge_recorded(&p, &opening, &[], &fast, &mut Rng::new(1), &NeverInterrupt, Some(&mut frames)).is_err()
@@ -245,8 +251,7 @@ mod tests {
         let p = deposited(400, 12.0, 1);
         for (d, seed) in [(2.0, 0), (2.5, 1), (3.0, 2)] {
             let opening = Opening { aperture: d, center: 6.0 };
-            let r = discharge(&p, &opening, &DepositParams::new(0.0062).unwrap(), &mut Rng::new(seed), &NeverInterrupt)
-                .unwrap();
+            let r = discharge(&p, &opening, &plain(0.0062), &mut Rng::new(seed), &NeverInterrupt).unwrap();
             assert_eq!(r.exited.len() + r.packing.len(), p.len());
             r.packing.check_deposited().unwrap();
             assert_eq!(r.jammed, !r.blocking.is_empty());
@@ -258,10 +263,10 @@ mod tests {
         // exit_rule = "fall_through": leaving disks fall below the base before they go;
         // nothing may be left below the base level, and every disk is counted once.
         let p = deposited(400, 12.0, 5);
-        for kernel in [crate::Kernel::Plain, crate::Kernel::Fast] {
+        for kernel in [Kernel::Plain, Kernel::Fast] {
             for (d, seed) in [(2.0, 0), (2.75, 1), (4.0, 2)] {
-                let mut params = DepositParams { kernel, ..DepositParams::new(0.0062).unwrap() };
-                params.rules.exit_rule = crate::ExitRule::FallThrough;
+                let model = Model { kernel, exit_rule: crate::ExitRule::FallThrough, ..Model::default() };
+                let params = model.discharge_params().unwrap();
                 let opening = Opening { aperture: d, center: 6.0 };
                 let r = discharge(&p, &opening, &params, &mut Rng::new(seed), &NeverInterrupt).unwrap();
                 assert_eq!(r.exited.len() + r.packing.len(), p.len());
@@ -276,7 +281,7 @@ mod tests {
     fn opening_wider_than_the_box_empties_it() {
         let p = deposited(200, 8.0, 2);
         let opening = Opening { aperture: 8.0, center: 4.0 };
-        let r = discharge(&p, &opening, &DepositParams::new(0.02).unwrap(), &mut Rng::new(0), &NeverInterrupt).unwrap();
+        let r = discharge(&p, &opening, &plain(0.02), &mut Rng::new(0), &NeverInterrupt).unwrap();
         assert!(r.packing.len() <= 2, "{} left", r.packing.len());
     }
 
@@ -287,14 +292,8 @@ mod tests {
         let sup =
             vec![[Support::Base, Support::None], [Support::Base, Support::None], [Support::Disk(0), Support::Disk(1)]];
         let p = Packing::new(5.0, pos, sup).unwrap();
-        let r = discharge(
-            &p,
-            &Opening { aperture: 1.0, center: 1.6 },
-            &DepositParams::new(0.01).unwrap(),
-            &mut Rng::new(0),
-            &NeverInterrupt,
-        )
-        .unwrap();
+        let r = discharge(&p, &Opening { aperture: 1.0, center: 1.6 }, &plain(0.01), &mut Rng::new(0), &NeverInterrupt)
+            .unwrap();
         assert!(r.exited.is_empty() && r.jammed);
         assert_eq!(r.blocking, vec![2]);
     }
@@ -303,7 +302,7 @@ mod tests {
     fn removing_the_blocking_arch_lets_the_flow_resume() {
         let p = deposited(400, 12.0, 4);
         let opening = Opening { aperture: 2.0, center: 6.0 };
-        let params = DepositParams::new(0.0062).unwrap();
+        let params = plain(0.0062);
         let mut current = discharge(&p, &opening, &params, &mut Rng::new(0), &NeverInterrupt).unwrap();
         let mut resumed = 0;
         for k in 1..6 {
@@ -331,7 +330,7 @@ mod tests {
     #[test]
     fn bad_openings() {
         let p = deposited(50, 6.0, 3);
-        let params = DepositParams::new(0.02).unwrap();
+        let params = plain(0.02);
         for o in [
             Opening { aperture: 0.0, center: 3.0 },
             Opening { aperture: f64::NAN, center: 3.0 },

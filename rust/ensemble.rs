@@ -223,13 +223,15 @@ pub fn run_replicas(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::NeverInterrupt;
+    use crate::{Kernel, Model, NeverInterrupt};
 
     fn small() -> ChainParams {
         ChainParams {
             n: 120,
             width: 8.0,
-            tap: TapParams::from_gamma(0.5, 5, 0.02).unwrap(),
+            tap: Model { delta: 0.02, kernel: Kernel::Plain, mc_loops: 5, ..Model::default() }
+                .tap_params(1.25)
+                .unwrap(),
             equilibration_taps: 2,
             production_taps: 4,
             save_every: 2,

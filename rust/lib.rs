@@ -24,6 +24,7 @@ pub mod model;
 pub mod packing;
 pub mod packing_fraction;
 pub mod rng;
+pub mod rules;
 pub mod support;
 pub mod tap;
 
@@ -37,8 +38,9 @@ pub use initial::{random_initial, random_initial_interruptible};
 pub use interrupt::{Interrupt, NeverInterrupt, Poller};
 pub use kernel::{DepositParams, DepositStats, Rules, deposit};
 pub use math::{Point, Real, Vector};
-pub use model::{ExitRule, Kernel, McOrder, McStep, Model, MoveOrder, RollArc, SupportLoss};
+pub use model::Model;
 pub use packing::{MAX_DISKS, MAX_WIDTH, Packing};
 pub use rng::Rng;
+pub use rules::{ExitRule, Kernel, McOrder, McStep, MoveOrder, RollArc, SupportLoss};
 pub use support::Support;
 pub use tap::{TapParams, TapStats, tap};

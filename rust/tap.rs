@@ -6,12 +6,13 @@ use crate::grid::CellGrid;
 use crate::interrupt::{Interrupt, Poller};
 use crate::kernel::{DepositParams, DepositStats, deposit};
 use crate::math::{Point, Vector};
-use crate::model::{McOrder, McStep, check_tap_rules};
 use crate::packing::Packing;
 use crate::rng::Rng;
+use crate::rules::{McOrder, McStep, check_mc_loops, check_scale_from};
 use crate::support::Support;
 
-/// Parameters of a tap.
+/// Parameters of a tap, made from a model ([`crate::Model::tap_params`]), which holds
+/// their defaults.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TapParams {
     /// Expansion factor `A > 1`; the tap intensity is `Γ = sqrt(A - 1)`.
@@ -31,28 +32,14 @@ pub struct TapParams {
 }
 
 impl TapParams {
-    /// A tap of intensity `gamma` (`A = 1 + gamma²`), the paper's defaults otherwise.
-    pub fn from_gamma(gamma: f64, mc_loops: u32, delta: f64) -> Result<TapParams> {
-        if !gamma.is_finite() || gamma <= 0.0 {
-            return Err(Error::InvalidParameter(format!("gamma must be a finite number > 0, got {gamma}")));
-        }
-        Ok(TapParams {
-            amplitude: 1.0 + gamma * gamma,
-            mc_loops,
-            mc_order: McOrder::Index,
-            mc_step: McStep::Length,
-            scale_from: 0.0,
-            deposit: DepositParams::new(delta)?,
-        })
-    }
-
-    /// Checks the parameters.
+    /// Checks the parameters (the rules' checks are those of [`crate::rules`]).
     pub fn check(&self) -> Result<()> {
         if !self.amplitude.is_finite() || self.amplitude <= 1.0 {
             return Err(Error::InvalidParameter(format!("amplitude A must be > 1, got {}", self.amplitude)));
         }
-        check_tap_rules(self.scale_from, self.mc_loops)?;
-        DepositParams::new(self.deposit.delta).map(|_| ())
+        check_scale_from(self.scale_from)?;
+        check_mc_loops(self.mc_loops.into())?;
+        self.deposit.check()
     }
 }
 
@@ -144,28 +131,42 @@ fn accept(positions: &[Point], grid: &CellGrid, i: usize, q: Point, width: f64) 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{NeverInterrupt, random_initial};
+    use crate::{Kernel, Model, NeverInterrupt, random_initial};
+
+    /// The tap of intensity `gamma` (`A = 1 + Γ²`) with the plain kernel at δ = 0.01.
+    fn plain_tap(gamma: f64) -> TapParams {
+        Model { delta: 0.01, kernel: Kernel::Plain, ..Model::default() }.tap_params(1.0 + gamma * gamma).unwrap()
+    }
 
     #[test]
     fn taps_leave_valid_deposits() {
         let pos = random_initial(300, 10.0, 0.3, &mut Rng::new(1)).unwrap();
         let mut p = Packing::unsupported(10.0, pos).unwrap();
         let mut rng = Rng::new(2);
-        deposit(&mut p, &DepositParams::new(0.01).unwrap(), &mut rng, &NeverInterrupt).unwrap();
+        deposit(&mut p, &plain_tap(0.5).deposit, &mut rng, &NeverInterrupt).unwrap();
         for gamma in [0.173, 0.5, 1.0, 1.414] {
-            let params = TapParams::from_gamma(gamma, 20, 0.01).unwrap();
-            let stats = tap(&mut p, &params, &mut rng, &NeverInterrupt).unwrap();
+            let stats = tap(&mut p, &plain_tap(gamma), &mut rng, &NeverInterrupt).unwrap();
             p.check_deposited().unwrap();
             assert!(stats.mc_accepted > 0);
         }
     }
 
     #[test]
-    fn rejects_bad_amplitude() {
+    fn rejects_bad_parameters() {
         let mut p = Packing::unsupported(3.0, vec![]).unwrap();
-        let mut params = TapParams::from_gamma(0.5, 20, 0.01).unwrap();
-        params.amplitude = 1.0;
-        assert!(tap(&mut p, &params, &mut Rng::new(0), &NeverInterrupt).is_err());
-        assert!(TapParams::from_gamma(f64::NAN, 20, 0.01).is_err());
+        for amplitude in [1.0, 0.5, f64::NAN] {
+            let params = TapParams { amplitude, ..plain_tap(0.5) };
+            assert!(tap(&mut p, &params, &mut Rng::new(0), &NeverInterrupt).is_err());
+        }
+        assert!(Model::default().tap_params(f64::NAN).is_err());
+        let params = TapParams { mc_loops: crate::rules::MAX_MC_LOOPS + 1, ..plain_tap(0.5) };
+        assert!(params.check().unwrap_err().to_string().contains("mc_loops"));
+        let params = TapParams { scale_from: 0.7, ..plain_tap(0.5) };
+        assert!(params.check().unwrap_err().to_string().contains("scale_from"));
+        // The deposition's parameters are checked with the tap's, before anything moves.
+        let mut params = plain_tap(0.5);
+        params.deposit.kernel = Kernel::Fast;
+        params.deposit.rules.move_order = crate::MoveOrder::RandomPick;
+        assert!(params.check().unwrap_err().to_string().contains("move_order"));
     }
 }

@@ -3,8 +3,9 @@
 A :class:`Model` is what a call needs besides its scene (disks, box, opening) and its
 protocol (taps, saves, discharges). It is validated once, when it is made; it can be
 compared, hashed (:attr:`Model.key`), saved and read back (dict, TOML, JSON), and it
-crosses into the Rust core as one value. The defaults, and the names every rule
-accepts, come from the core (``rust/model.rs``), so there is one source of each.
+crosses into the Rust core as one value. The defaults, the names every rule accepts
+and the checks of every value come from the core (``rust/model.rs``,
+``rust/rules.rs``), so there is one source of each.
 ``docs/model.md`` states every rule, its alternatives and the measurement behind the
 default.
 """
@@ -14,7 +15,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import math
 import numbers
 import operator
 import sys
@@ -42,17 +42,15 @@ _STEP_FIELDS = ("delta", "discharge_delta")
 
 
 def _step(value: object, name: str) -> float:
-    """A step length: a finite number > 0, or an accuracy level name."""
+    """A step length as a float: a number, or an accuracy level name resolved to its δ.
+    The range (finite, at least ``ZERO_MOVE``) is the core's check (``rust/rules.rs``)."""
     if isinstance(value, str):
         if value not in ACCURACY_LEVELS:
             raise ValueError(f"{name} must be a number > 0 or one of {tuple(ACCURACY_LEVELS)}, got {value!r}")
         return ACCURACY_LEVELS[value]
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name} must be a number or an accuracy level name, got {type(value).__name__}")
-    value = float(value)
-    if not math.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value}")
-    return value
+    return float(value)
 
 
 @dataclass(frozen=True)
@@ -131,14 +129,13 @@ class Model:
         if isinstance(self.mc_loops, bool):
             raise TypeError("mc_loops must be an integer, got bool")
         try:
-            loops = operator.index(self.mc_loops)
+            set_(self, "mc_loops", operator.index(self.mc_loops))
         except TypeError:
             raise TypeError(f"mc_loops must be an integer, got {type(self.mc_loops).__name__}") from None
-        if not 0 <= loops <= MAX_MC_LOOPS:
-            raise ValueError(f"mc_loops must be in [0, {MAX_MC_LOOPS}], got {loops}")
-        set_(self, "mc_loops", loops)
-        # The core checks the values and their combinations (scale_from's range, the
-        # fast kernel with the random move order); its messages name the field.
+        # Above, only the types; the core checks every value and their combinations
+        # (the steps' and scale_from's ranges, mc_loops in [0, MAX_MC_LOOPS], the fast
+        # kernel with the random move order: ``rust/rules.rs``), with messages that
+        # name the field.
         _core.check_model(self.to_dict())
 
     # -- copies and presets -------------------------------------------------------

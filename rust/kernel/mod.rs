@@ -28,17 +28,17 @@ mod sweeps;
 pub mod fast;
 
 use crate::error::{Error, Result};
-use crate::geometry::ZERO_MOVE;
 use crate::grid::CellGrid;
 use crate::interrupt::{Interrupt, Poller};
 use crate::math::Point;
-use crate::model::{ExitRule, Kernel, MoveOrder, RollArc, SupportLoss};
 use crate::packing::Packing;
 use crate::rng::Rng;
+use crate::rules::{ExitRule, Kernel, MoveOrder, RollArc, SupportLoss, check_kernel_order, check_step};
 use crate::support::Support;
 use fast::FreeFall;
 
-/// The open rule choices of the deposition (fields of [`crate::Model`]).
+/// The open rule choices of the deposition (fields of [`crate::Model`], which makes
+/// them: [`crate::Model::deposit_params`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Rules {
     /// Move order.
@@ -51,17 +51,6 @@ pub struct Rules {
     pub exit_rule: ExitRule,
 }
 
-impl Default for Rules {
-    fn default() -> Rules {
-        Rules {
-            move_order: MoveOrder::Sweeps,
-            support_loss: SupportLoss::KeepOther,
-            roll_arc: RollArc::Centre,
-            exit_rule: ExitRule::AtBase,
-        }
-    }
-}
-
 impl Rules {
     /// The angle a roll step turns the centre by, for step `delta`.
     pub fn roll_angle(&self, delta: f64) -> f64 {
@@ -72,7 +61,8 @@ impl Rules {
     }
 }
 
-/// Parameters of a deposition.
+/// Parameters of a deposition, made from a model ([`crate::Model::deposit_params`],
+/// [`crate::Model::discharge_params`]), which holds their defaults.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DepositParams {
     /// Length of a fall step and arc length of a roll step, in diameters.
@@ -83,21 +73,24 @@ pub struct DepositParams {
     pub max_moves_per_disk: Option<u64>,
     /// The open rule choices.
     pub rules: Rules,
-    /// The kernel that runs the dynamics ([`Kernel::Plain`] unless chosen).
+    /// The kernel that runs the dynamics.
     pub kernel: Kernel,
 }
 
 impl DepositParams {
-    /// Parameters with step `delta` and the default move cap.
-    pub fn new(delta: f64) -> Result<DepositParams> {
-        check_delta(delta)?;
-        Ok(DepositParams { delta, max_moves_per_disk: None, rules: Rules::default(), kernel: Kernel::Plain })
+    /// Checks the step ([`check_step`]) and the kernel against the move order
+    /// ([`check_kernel_order`]): the fields are public, so parameters not made by
+    /// [`crate::Model`] are checked again before they run.
+    pub fn check(&self) -> Result<()> {
+        check_step("delta", self.delta)?;
+        check_kernel_order(self.kernel, self.rules.move_order)
     }
 
-    /// Checks that the step can move a disk anywhere in a box `width` wide whose highest
-    /// centre is at `top` ([`check_delta`], then [`check_resolution`]).
+    /// Checks the parameters ([`DepositParams::check`]) and that the step can move a
+    /// disk anywhere in a box `width` wide whose highest centre is at `top`
+    /// ([`check_resolution`]).
     pub fn check_scene(&self, width: f64, top: f64) -> Result<()> {
-        check_delta(self.delta)?;
+        self.check()?;
         check_resolution(self.delta, width, top)
     }
 
@@ -106,7 +99,8 @@ impl DepositParams {
     /// needs about `top / δ` moves to fall and a few hundred more to roll into place.
     ///
     /// Finite for every scene [`DepositParams::check_scene`] accepts: δ is then above
-    /// half the float spacing at `top` (so `top / δ < 2^54`) and at least [`ZERO_MOVE`]
+    /// half the float spacing at `top` (so `top / δ < 2^54`) and at least
+    /// [`crate::geometry::ZERO_MOVE`]
     /// (so `2π / δ < 6.3e12`), and the cap stays below 2^60 (`docs/limits.md`). The
     /// saturating arithmetic only matters for parameters the checks refuse.
     pub fn move_cap(&self, top: f64) -> u64 {
@@ -115,19 +109,6 @@ impl DepositParams {
             (steps as u64).saturating_add(100).saturating_mul(50)
         })
     }
-}
-
-/// Checks a step length: finite and at least [`ZERO_MOVE`]. A shorter step is a
-/// zero-length move by the model's own rule (a contact within it is gained without a
-/// displacement), so the dynamics would treat every free fall and every contact
-/// differently; and a fall of one diameter would take more than 10^12 moves.
-pub fn check_delta(delta: f64) -> Result<()> {
-    if !delta.is_finite() || delta < ZERO_MOVE {
-        return Err(Error::InvalidParameter(format!(
-            "delta must be a finite number >= {ZERO_MOVE:e} (ZERO_MOVE: a shorter move is a zero-length move), got {delta:e}"
-        )));
-    }
-    Ok(())
 }
 
 /// Half the spacing of the float64 numbers at `c` (`c >= 0` finite): the smallest
@@ -342,12 +323,11 @@ impl<'a> Deposition<'a> {
         let poller = &mut Poller::new(interrupt);
         match self.rules.move_order {
             MoveOrder::Sweeps => self.run_sweeps(rng, poller)?,
-            MoveOrder::RandomPick if self.free_fall.is_some() => {
-                return Err(Error::InvalidParameter(
-                    "the fast kernel needs the sweeps move order (its lazy falls rely on every falling disk moving δ per sweep)".into(),
-                ));
+            MoveOrder::RandomPick => {
+                // Refused by `DepositParams::check` before any deposition starts.
+                debug_assert!(self.free_fall.is_none(), "the fast kernel needs the sweeps move order");
+                self.run_random_picks(rng, poller)?
             }
-            MoveOrder::RandomPick => self.run_random_picks(rng, poller)?,
         }
         if let Some(ff) = &self.free_fall {
             self.stats.lazy_falls = ff.lazy_falls;

@@ -6,8 +6,8 @@ use super::fast::FreeFall;
 use crate::error::{Error, Result};
 use crate::geometry::{FallSearch, Roll, ZERO_MOVE, roll_to_contact};
 use crate::math::Point;
-use crate::model::{ExitRule, SupportLoss};
 use crate::rng::Rng;
+use crate::rules::{ExitRule, SupportLoss};
 use crate::support::Support;
 
 impl Deposition<'_> {

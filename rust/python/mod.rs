@@ -75,7 +75,7 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CONTACT_TOL", crate::geometry::CONTACT_TOL)?;
     m.add("ZERO_MOVE", crate::geometry::ZERO_MOVE)?;
     m.add("DepositionStuckError", m.py().get_type::<DepositionStuckError>())?;
-    m.add("MAX_MC_LOOPS", crate::model::MAX_MC_LOOPS)?;
+    m.add("MAX_MC_LOOPS", crate::rules::MAX_MC_LOOPS)?;
     m.add("MODEL_CHOICES", model::model_choices(m.py())?)?;
     m.add_function(wrap_pyfunction!(model::default_model, m)?)?;
     m.add_function(wrap_pyfunction!(model::check_model, m)?)?;

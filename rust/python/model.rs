@@ -1,29 +1,25 @@
 //! The one converter of the model: a Python dict of field names to plain values (what
-//! `granjam.Model._core_dict()` makes) becomes a [`Model`], and back. Every binding
-//! takes the model this way; the rule names are parsed by the enums in
-//! [`crate::model`], nowhere else.
+//! `granjam.Model.to_dict()` makes) becomes a [`Model`], and back. Every binding
+//! takes the model this way. The rule fields are read, written and listed through
+//! [`Model::rule_fields_mut`], so a new rule needs nothing here; their names are
+//! parsed, and every value checked, by [`crate::rules`], nowhere else.
 
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::{PyOverflowError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
 use super::errors::to_py;
-use crate::model::{ExitRule, Kernel, MAX_MC_LOOPS, McOrder, McStep, Model, MoveOrder, RollArc, SupportLoss};
+use crate::model::Model;
+use crate::rules::{check_mc_loops, mc_loops_error};
 
-/// The fields of a model, in the order `granjam.Model` lists them.
-const FIELDS: &[&str] = &[
-    "delta",
-    "discharge_delta",
-    "kernel",
-    "move_order",
-    "support_loss",
-    "roll_arc",
-    "exit_rule",
-    "scale_from",
-    "mc_loops",
-    "mc_order",
-    "mc_step",
-];
+/// The fields of a model that are numbers; the rest are the rule fields.
+const NUMBERS: [&str; 4] = ["delta", "discharge_delta", "scale_from", "mc_loops"];
+
+/// Every field of a model: the numbers, then the rules in declaration order.
+fn fields() -> Vec<&'static str> {
+    let mut model = Model::default();
+    NUMBERS.into_iter().chain(model.rule_fields_mut().map(|rule| rule.field())).collect()
+}
 
 fn item<'py>(dict: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyAny>> {
     dict.get_item(key)?.ok_or_else(|| PyValueError::new_err(format!("the model has no field {key:?}")))
@@ -41,35 +37,38 @@ fn name(dict: &Bound<'_, PyDict>, key: &str) -> PyResult<String> {
         .map_err(|_| PyTypeError::new_err(format!("model field {key} must be a string")))
 }
 
+/// The count of Monte Carlo loops, range-checked by [`check_mc_loops`]: any Python
+/// integer is handed to it, one beyond `i128` straight to its error.
+fn mc_loops(dict: &Bound<'_, PyDict>) -> PyResult<u32> {
+    let value = item(dict, "mc_loops")?;
+    match value.extract::<i128>() {
+        Ok(loops) => check_mc_loops(loops).map_err(to_py),
+        Err(err) if err.is_instance_of::<PyOverflowError>(value.py()) => Err(to_py(mc_loops_error(value.str()?))),
+        Err(_) => Err(PyTypeError::new_err("model field mc_loops must be an integer")),
+    }
+}
+
 /// The model described by `dict`, checked ([`Model::check`]): unknown or missing fields
 /// and bad values are ValueError, wrong types TypeError.
 pub fn model_from(dict: &Bound<'_, PyDict>) -> PyResult<Model> {
+    let fields = fields();
     for key in dict.keys() {
         let key: String = key.extract()?;
-        if !FIELDS.contains(&key.as_str()) {
-            return Err(PyValueError::new_err(format!("unknown model field {key:?}; the fields are {FIELDS:?}")));
+        if !fields.contains(&key.as_str()) {
+            return Err(PyValueError::new_err(format!("unknown model field {key:?}; the fields are {fields:?}")));
         }
     }
     let discharge_delta = item(dict, "discharge_delta")?;
-    let mc_loops = item(dict, "mc_loops")?
-        .extract::<u64>()
-        .map_err(|_| PyValueError::new_err(format!("mc_loops must be an integer in [0, {MAX_MC_LOOPS}]")))?;
-    if mc_loops > u64::from(MAX_MC_LOOPS) {
-        return Err(PyValueError::new_err(format!("mc_loops must be in [0, {MAX_MC_LOOPS}], got {mc_loops}")));
-    }
-    let model = Model {
+    let mut model = Model {
         delta: real(dict, "delta")?,
         discharge_delta: if discharge_delta.is_none() { None } else { Some(real(dict, "discharge_delta")?) },
-        kernel: Kernel::parse(&name(dict, "kernel")?).map_err(to_py)?,
-        move_order: MoveOrder::parse(&name(dict, "move_order")?).map_err(to_py)?,
-        support_loss: SupportLoss::parse(&name(dict, "support_loss")?).map_err(to_py)?,
-        roll_arc: RollArc::parse(&name(dict, "roll_arc")?).map_err(to_py)?,
-        exit_rule: ExitRule::parse(&name(dict, "exit_rule")?).map_err(to_py)?,
         scale_from: real(dict, "scale_from")?,
-        mc_loops: mc_loops as u32,
-        mc_order: McOrder::parse(&name(dict, "mc_order")?).map_err(to_py)?,
-        mc_step: McStep::parse(&name(dict, "mc_step")?).map_err(to_py)?,
+        mc_loops: mc_loops(dict)?,
+        ..Model::default()
     };
+    for rule in model.rule_fields_mut() {
+        rule.set_name(&name(dict, rule.field())?).map_err(to_py)?;
+    }
     model.check().map_err(to_py)?;
     Ok(model)
 }
@@ -79,15 +78,12 @@ pub fn model_to_dict<'py>(py: Python<'py>, model: &Model) -> PyResult<Bound<'py,
     let dict = PyDict::new(py);
     dict.set_item("delta", model.delta)?;
     dict.set_item("discharge_delta", model.discharge_delta)?;
-    dict.set_item("kernel", model.kernel.name())?;
-    dict.set_item("move_order", model.move_order.name())?;
-    dict.set_item("support_loss", model.support_loss.name())?;
-    dict.set_item("roll_arc", model.roll_arc.name())?;
-    dict.set_item("exit_rule", model.exit_rule.name())?;
     dict.set_item("scale_from", model.scale_from)?;
     dict.set_item("mc_loops", model.mc_loops)?;
-    dict.set_item("mc_order", model.mc_order.name())?;
-    dict.set_item("mc_step", model.mc_step.name())?;
+    let mut model = *model;
+    for rule in model.rule_fields_mut() {
+        dict.set_item(rule.field(), rule.name())?;
+    }
     Ok(dict)
 }
 
@@ -107,13 +103,8 @@ pub(super) fn check_model<'py>(py: Python<'py>, model: &Bound<'py, PyDict>) -> P
 /// For each rule field, the names it accepts.
 pub fn model_choices(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let dict = PyDict::new(py);
-    let add = |field: &str, names: &[&str]| dict.set_item(field, PyTuple::new(py, names)?);
-    add(Kernel::FIELD, Kernel::NAMES)?;
-    add(MoveOrder::FIELD, MoveOrder::NAMES)?;
-    add(SupportLoss::FIELD, SupportLoss::NAMES)?;
-    add(RollArc::FIELD, RollArc::NAMES)?;
-    add(ExitRule::FIELD, ExitRule::NAMES)?;
-    add(McOrder::FIELD, McOrder::NAMES)?;
-    add(McStep::FIELD, McStep::NAMES)?;
+    for rule in Model::default().rule_fields_mut() {
+        dict.set_item(rule.field(), PyTuple::new(py, rule.choices())?)?;
+    }
     Ok(dict)
 }

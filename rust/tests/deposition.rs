@@ -1,10 +1,29 @@
 //! Deposition: analytic cases and the invariants of every deposited packing.
 
-use granjam::{DepositParams, Error, NeverInterrupt, Packing, Point, Rng, Support, deposit, random_initial};
+use granjam::{
+    DepositParams, Error, Kernel, Model, NeverInterrupt, Packing, Point, Rng, Support, TapParams, deposit,
+    random_initial,
+};
+
+/// The deposition parameters of the plain kernel at step `delta`, the default rules
+/// otherwise.
+fn plain(delta: f64) -> DepositParams {
+    Model { delta, kernel: Kernel::Plain, ..Model::default() }.deposit_params().unwrap()
+}
+
+/// The same with the fast kernel.
+fn fast(delta: f64) -> DepositParams {
+    Model { delta, kernel: Kernel::Fast, ..Model::default() }.deposit_params().unwrap()
+}
+
+/// The expansion factor of a tap of intensity `gamma`.
+fn amplitude(gamma: f64) -> f64 {
+    1.0 + gamma * gamma
+}
 
 fn deposit_from(width: f64, positions: Vec<Point>, delta: f64, seed: u64) -> Packing {
     let mut packing = Packing::unsupported(width, positions).unwrap();
-    deposit(&mut packing, &DepositParams::new(delta).unwrap(), &mut Rng::new(seed), &NeverInterrupt).unwrap();
+    deposit(&mut packing, &plain(delta), &mut Rng::new(seed), &NeverInterrupt).unwrap();
     packing.check_deposited().unwrap();
     packing
 }
@@ -58,7 +77,7 @@ fn disk_exactly_above_its_support_falls_off_one_side() {
 #[test]
 fn move_cap_names_the_stuck_disk() {
     let mut packing = Packing::unsupported(5.0, vec![Point::new(2.0, 40.0)]).unwrap();
-    let params = DepositParams { max_moves_per_disk: Some(100), ..DepositParams::new(0.01).unwrap() };
+    let params = DepositParams { max_moves_per_disk: Some(100), ..plain(0.01) };
     let err = deposit(&mut packing, &params, &mut Rng::new(0), &NeverInterrupt).unwrap_err();
     assert!(matches!(err, Error::Stuck { disk: 0, moves: 101, .. }), "{err}");
 }
@@ -67,7 +86,7 @@ fn move_cap_names_the_stuck_disk() {
 fn interrupt_stops_the_deposition() {
     let positions = random_initial(300, 10.0, 0.3, &mut Rng::new(0)).unwrap();
     let mut packing = Packing::unsupported(10.0, positions).unwrap();
-    let err = deposit(&mut packing, &DepositParams::new(0.0062).unwrap(), &mut Rng::new(0), &|| true);
+    let err = deposit(&mut packing, &plain(0.0062), &mut Rng::new(0), &|| true);
     assert_eq!(err, Err(Error::Interrupted));
 }
 
@@ -78,7 +97,7 @@ fn paper_box_deposits_are_valid_and_far_from_the_cap() {
         let positions = random_initial(1500, width, 0.35, &mut Rng::new(seed)).unwrap();
         let top = positions.iter().map(|p| p.y).fold(0.0, f64::max);
         let mut packing = Packing::unsupported(width, positions).unwrap();
-        let params = DepositParams::new(0.0062).unwrap();
+        let params = plain(0.0062);
         let stats = deposit(&mut packing, &params, &mut Rng::new(seed + 100), &NeverInterrupt).unwrap();
         packing.check_deposited().unwrap();
         assert!(stats.max_moves_of_a_disk * 10 < params.move_cap(top), "{stats:?}");
@@ -122,8 +141,7 @@ fn disk_balanced_on_pivot_between_touching_neighbours_settles() {
     ];
     for seed in 0..16 {
         let mut p = Packing::new(10.0, vec![pivot, top, right, left], supports.clone()).unwrap();
-        let stats =
-            deposit(&mut p, &DepositParams::new(0.0062).unwrap(), &mut Rng::new(seed), &NeverInterrupt).unwrap();
+        let stats = deposit(&mut p, &plain(0.0062), &mut Rng::new(seed), &NeverInterrupt).unwrap();
         assert!(stats.moves <= 2, "{stats:?}");
         assert_eq!(p.positions[1], top);
         assert!(matches!(p.supports[1], [Support::Disk(0), Support::Disk(2 | 3)]), "{:?}", p.supports[1]);
@@ -132,19 +150,15 @@ fn disk_balanced_on_pivot_between_touching_neighbours_settles() {
 
 #[test]
 fn every_rule_variant_gives_valid_deposits() {
-    use granjam::{MoveOrder, Rules, SupportLoss};
+    use granjam::{MoveOrder, SupportLoss};
     for move_order in [MoveOrder::Sweeps, MoveOrder::RandomPick] {
         for support_loss in [SupportLoss::KeepOther, SupportLoss::Fall] {
             let positions = random_initial(400, 12.0, 0.35, &mut Rng::new(3)).unwrap();
             let mut packing = Packing::unsupported(12.0, positions).unwrap();
-            let params = DepositParams {
-                rules: Rules { move_order, support_loss, ..Rules::default() },
-                ..DepositParams::new(0.0062).unwrap()
-            };
-            deposit(&mut packing, &params, &mut Rng::new(4), &NeverInterrupt).unwrap();
+            let model = Model { kernel: Kernel::Plain, move_order, support_loss, ..Model::default() };
+            deposit(&mut packing, &model.deposit_params().unwrap(), &mut Rng::new(4), &NeverInterrupt).unwrap();
             packing.check_deposited().unwrap();
-            let mut tp = granjam::TapParams::from_gamma(0.7, 20, 0.0062).unwrap();
-            tp.deposit = params;
+            let tp = model.tap_params(amplitude(0.7)).unwrap();
             for _ in 0..3 {
                 granjam::tap(&mut packing, &tp, &mut Rng::new(5), &NeverInterrupt).unwrap();
                 packing.check_deposited().unwrap();
@@ -156,16 +170,12 @@ fn every_rule_variant_gives_valid_deposits() {
 // Issue 11: the extremes. Each scene below used to abort, hang or pass an invalid input
 // through.
 
-fn fast(delta: f64) -> DepositParams {
-    DepositParams { kernel: granjam::Kernel::Fast, ..DepositParams::new(delta).unwrap() }
-}
-
 #[test]
 fn a_tall_drop_and_a_wide_box_cost_the_disks_not_the_box() {
     // F2: the dense grid of width × height cells took 330 MB for one disk at y = 1e6 in
     // W = 10, and aborted at W = 1e12. The grid's own test bounds its cells; here the
     // scenes run and give valid deposits.
-    for params in [fast(0.0062), DepositParams::new(0.5).unwrap()] {
+    for params in [fast(0.0062), plain(0.5)] {
         let mut p = Packing::unsupported(10.0, vec![Point::new(5.0, 1e5), Point::new(5.3, 2e5)]).unwrap();
         deposit(&mut p, &params, &mut Rng::new(0), &NeverInterrupt).unwrap();
         p.check_deposited().unwrap();
@@ -186,7 +196,7 @@ fn a_pile_at_the_far_wall_of_the_widest_box_settles() {
     // round-off of rolls counts as displacements and piles ran into the move cap (at
     // x ≈ 32000 in 4 of 4 seeds). At the cap a pile settles, in both kernels, and taps.
     let w = granjam::MAX_WIDTH;
-    for params in [fast(0.0062), DepositParams::new(0.0062).unwrap()] {
+    for params in [fast(0.0062), plain(0.0062)] {
         let positions: Vec<Point> = random_initial(300, 15.0, 0.35, &mut Rng::new(1))
             .unwrap()
             .into_iter()
@@ -195,7 +205,7 @@ fn a_pile_at_the_far_wall_of_the_widest_box_settles() {
         let mut p = Packing::unsupported(w, positions).unwrap();
         deposit(&mut p, &params, &mut Rng::new(2), &NeverInterrupt).unwrap();
         p.check_deposited().unwrap();
-        let tap = granjam::TapParams { deposit: params, ..granjam::TapParams::from_gamma(0.7, 20, 0.0062).unwrap() };
+        let tap = TapParams { deposit: params, ..Model::default().tap_params(amplitude(0.7)).unwrap() };
         granjam::tap(&mut p, &tap, &mut Rng::new(3), &NeverInterrupt).unwrap();
         p.check_deposited().unwrap();
     }
@@ -204,10 +214,16 @@ fn a_pile_at_the_far_wall_of_the_widest_box_settles() {
 #[test]
 fn delta_is_refused_below_zero_move_and_below_the_float_spacing_of_the_scene() {
     // F4: δ = 1e-13 hung the plain kernel (10^13 moves per diameter, a cap of 4e15).
+    let at = |delta: f64| Model { delta, ..Model::default() };
     for delta in [1e-13, 0.0, -1.0, f64::NAN, f64::INFINITY] {
-        assert!(matches!(DepositParams::new(delta), Err(Error::InvalidParameter(m)) if m.contains("ZERO_MOVE")));
+        assert!(matches!(at(delta).deposit_params(), Err(Error::InvalidParameter(m)) if m.contains("ZERO_MOVE")));
+        // Parameters built by hand are refused by the deposition itself.
+        let params = DepositParams { delta, ..plain(0.0062) };
+        let mut p = Packing::unsupported(10.0, vec![Point::new(5.0, 3.0)]).unwrap();
+        let err = deposit(&mut p, &params, &mut Rng::new(0), &NeverInterrupt).unwrap_err();
+        assert!(matches!(&err, Error::InvalidParameter(m) if m.contains("ZERO_MOVE")), "{err}");
     }
-    assert!(DepositParams::new(granjam::geometry::ZERO_MOVE).is_ok());
+    assert!(at(granjam::geometry::ZERO_MOVE).deposit_params().is_ok());
     // At y = 1e14 the float64 spacing is 0.0156: the paper's δ = 0.0062 is rounded away.
     let mut p = Packing::unsupported(10.0, vec![Point::new(5.0, 1e14)]).unwrap();
     let err = deposit(&mut p, &fast(0.0062), &mut Rng::new(0), &NeverInterrupt).unwrap_err();
@@ -220,13 +236,12 @@ fn delta_is_refused_below_zero_move_and_below_the_float_spacing_of_the_scene() {
     p.check_deposited().unwrap();
     assert!((p.positions[0].y - 0.5).abs() <= 1e-12, "{:?}", p.positions[0]);
     // A tap refuses before its Monte Carlo loops when the expansion lifts the pile too
-    // high for δ.
+    // high for δ: y = 1e10 becomes 1e14, where the float spacing is 0.0156.
     let mut p = Packing::unsupported(10.0, vec![Point::new(5.0, 1e10)]).unwrap();
-    let params = granjam::TapParams::from_gamma(100.0, u32::MAX, 1e-6).unwrap();
-    assert!(matches!(
-        granjam::tap(&mut p, &params, &mut Rng::new(0), &NeverInterrupt),
-        Err(Error::InvalidParameter(_))
-    ));
+    let model = Model { delta: 1e-6, mc_loops: granjam::rules::MAX_MC_LOOPS, ..Model::default() };
+    let err = granjam::tap(&mut p, &model.tap_params(amplitude(100.0)).unwrap(), &mut Rng::new(0), &NeverInterrupt)
+        .unwrap_err();
+    assert!(matches!(&err, Error::InvalidParameter(m) if m.contains("cannot move a disk")), "{err}");
 }
 
 #[test]
@@ -235,7 +250,7 @@ fn the_move_cap_is_finite_at_every_accepted_delta() {
     for top in [0.5, 1.0, 1e3, 1e6, 1e12, 1e300] {
         let limit = granjam::kernel::half_ulp(top);
         let delta = f64::max(granjam::geometry::ZERO_MOVE, f64::from_bits(limit.to_bits() + 1));
-        let params = DepositParams::new(delta).unwrap();
+        let params = plain(delta);
         params.check_scene(10.0, top).unwrap();
         assert!(params.move_cap(top) < 1 << 60, "top {top}: cap {}", params.move_cap(top));
         // Where the float spacing, not ZERO_MOVE, sets the limit, a scene four times
@@ -273,7 +288,8 @@ fn monte_carlo_loops_poll_the_interrupt_per_displacement() {
     let fired = || true;
     let mut p =
         Packing::unsupported(10.0, vec![Point::new(2.0, 0.5), Point::new(5.0, 0.5), Point::new(8.0, 0.5)]).unwrap();
-    let params = granjam::TapParams::from_gamma(0.5, granjam::model::MAX_MC_LOOPS, 0.0062).unwrap();
+    let model = Model { kernel: Kernel::Plain, mc_loops: granjam::rules::MAX_MC_LOOPS, ..Model::default() };
+    let params = model.tap_params(amplitude(0.5)).unwrap();
     let t = std::time::Instant::now();
     assert_eq!(granjam::tap(&mut p, &params, &mut Rng::new(0), &fired), Err(Error::Interrupted));
     assert!(t.elapsed().as_secs_f64() < 1.0);

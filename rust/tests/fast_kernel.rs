@@ -2,12 +2,18 @@
 //! packing (debug builds also check the lazy-fall invariant at every sweep).
 
 use granjam::{
-    DepositParams, ExitRule, Kernel, NeverInterrupt, Opening, Packing, Point, Rng, TapParams, deposit, discharge,
+    DepositParams, ExitRule, Kernel, Model, NeverInterrupt, Opening, Packing, Point, Rng, deposit, discharge,
     random_initial, tap,
 };
 
+/// The fast kernel at step `delta` (the default model's kernel), the default rules
+/// otherwise.
+fn fast_model(delta: f64) -> Model {
+    Model { delta, kernel: Kernel::Fast, ..Model::default() }
+}
+
 fn fast(delta: f64) -> DepositParams {
-    DepositParams { kernel: Kernel::Fast, ..DepositParams::new(delta).unwrap() }
+    fast_model(delta).deposit_params().unwrap()
 }
 
 #[test]
@@ -20,7 +26,7 @@ fn fast_taps_and_discharges_leave_valid_packings() {
         deposit(&mut p, &fast(0.0062), &mut rng, &NeverInterrupt).unwrap();
         p.check_deposited().unwrap();
         for (t, gamma) in [0.173, 0.447, 1.0, 1.414, 0.316, 0.447, 0.447, 0.7].iter().cycle().take(24).enumerate() {
-            let params = TapParams { deposit: fast(0.0062), ..TapParams::from_gamma(*gamma, 20, 0.0062).unwrap() };
+            let params = fast_model(0.0062).tap_params(1.0 + gamma * gamma).unwrap();
             tap(&mut p, &params, &mut rng, &NeverInterrupt).unwrap_or_else(|e| panic!("seed {seed} tap {t}: {e}"));
             p.check_deposited().unwrap_or_else(|e| panic!("seed {seed} tap {t} (gamma {gamma}): {e}"));
         }
@@ -29,8 +35,7 @@ fn fast_taps_and_discharges_leave_valid_packings() {
                 .unwrap();
         r.packing.check_deposited().unwrap();
         // Disks falling through the opening (below the base level) under the invariant.
-        let mut through = fast(0.0062);
-        through.rules.exit_rule = ExitRule::FallThrough;
+        let through = Model { exit_rule: ExitRule::FallThrough, ..fast_model(0.0062) }.discharge_params().unwrap();
         let r = discharge(&p, &Opening { aperture: 2.5, center: width / 2.0 }, &through, &mut rng, &NeverInterrupt)
             .unwrap();
         r.packing.check_deposited().unwrap();
@@ -82,11 +87,15 @@ fn fast_kernel_handles_touching_rows_and_exact_columns_at_any_delta() {
 
 #[test]
 fn fast_kernel_with_random_move_order_is_refused() {
+    // By the model, and by the deposition when the parameters are built by hand.
+    let random = granjam::MoveOrder::RandomPick;
+    assert!(Model { move_order: random, ..fast_model(0.01) }.deposit_params().is_err());
     let mut params = fast(0.01);
-    params.rules.move_order = granjam::MoveOrder::RandomPick;
+    params.rules.move_order = random;
     let mut p = Packing::unsupported(5.0, vec![Point::new(2.0, 3.0)]).unwrap();
     let err = deposit(&mut p, &params, &mut Rng::new(0), &NeverInterrupt).unwrap_err();
-    assert!(matches!(err, granjam::Error::InvalidParameter(_)), "{err}");
+    assert!(matches!(&err, granjam::Error::InvalidParameter(m) if m.contains("move_order='sweeps'")), "{err}");
+    assert_eq!(p.positions[0], Point::new(2.0, 3.0), "refused before anything moved");
 }
 
 #[test]
