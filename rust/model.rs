@@ -78,16 +78,16 @@ impl Model {
     /// (the Python binding reads, writes and lists them by name). The one list of the
     /// rule fields outside the struct itself.
     pub fn rule_fields_mut(&mut self) -> impl Iterator<Item = &mut dyn RuleField> {
-        let fields: [&mut dyn RuleField; 7] = [
-            &mut self.kernel,
+        [
+            &mut self.kernel as &mut dyn RuleField,
             &mut self.move_order,
             &mut self.support_loss,
             &mut self.roll_arc,
             &mut self.exit_rule,
             &mut self.mc_order,
             &mut self.mc_step,
-        ];
-        fields.into_iter()
+        ]
+        .into_iter()
     }
 
     /// The step of discharges.
@@ -158,6 +158,21 @@ mod tests {
         }
         let m = Model { move_order: MoveOrder::RandomPick, kernel: Kernel::Plain, ..Model::default() };
         assert_eq!(m.deposit_params().unwrap().rules.move_order, MoveOrder::RandomPick);
+    }
+
+    #[test]
+    fn rule_fields_are_listed_once_each_and_set_the_model() {
+        let mut m = Model::default();
+        for rule in m.rule_fields_mut() {
+            rule.set_name(rule.choices()[1]).unwrap();
+        }
+        let fields: Vec<&str> = m.rule_fields_mut().map(|rule| rule.field()).collect();
+        let mut distinct = fields.clone();
+        distinct.sort_unstable();
+        distinct.dedup();
+        assert_eq!(distinct.len(), fields.len(), "{fields:?}");
+        assert_eq!((m.kernel, m.roll_arc, m.mc_step), (Kernel::Fast, RollArc::Contact, McStep::Area));
+        assert_eq!((m.move_order, m.exit_rule), (MoveOrder::RandomPick, ExitRule::FallThrough));
     }
 
     #[test]
