@@ -9,7 +9,8 @@
 //! tap's parameters and the Python converter all call the same code.
 //!
 //! This module is a leaf: it depends on [`crate::error`] and on the constant
-//! [`ZERO_MOVE`] only, and [`crate::model`], [`crate::kernel`] and [`crate::tap`](mod@crate::tap) import
+//! [`ZERO_MOVE`] only (defined in `geometry/tolerance.rs`, which depends on nothing
+//! but `math.rs`), and [`crate::model`], [`crate::kernel`] and [`crate::tap`](mod@crate::tap) import
 //! it, never the other way round.
 
 use std::fmt::Display;

@@ -100,9 +100,9 @@ impl DepositParams {
     ///
     /// Finite for every scene [`DepositParams::check_scene`] accepts: δ is then above
     /// half the float spacing at `top` (so `top / δ < 2^54`) and at least
-    /// [`crate::geometry::ZERO_MOVE`]
-    /// (so `2π / δ < 6.3e12`), and the cap stays below 2^60 (`docs/limits.md`). The
-    /// saturating arithmetic only matters for parameters the checks refuse.
+    /// [`crate::geometry::ZERO_MOVE`] (so `2π / δ < 6.3e12`), and the cap stays below
+    /// 2^60 (`docs/limits.md`). The saturating arithmetic only matters for parameters
+    /// the checks refuse.
     pub fn move_cap(&self, top: f64) -> u64 {
         self.max_moves_per_disk.unwrap_or_else(|| {
             let steps = (top / self.delta).ceil() + (2.0 * std::f64::consts::PI / self.delta).ceil();
