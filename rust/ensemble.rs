@@ -212,7 +212,7 @@ pub fn run_replicas(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::NeverInterrupt;
+    use crate::{Kernel, Model, NeverInterrupt};
 
     fn small() -> ChainParams {
         ChainParams {
@@ -226,7 +226,9 @@ mod tests {
                 ..Protocol::default()
             },
             width: 8.0,
-            tap: TapParams::from_gamma(0.5, 5, 0.02).unwrap(),
+            tap: Model { delta: 0.02, kernel: Kernel::Plain, mc_loops: 5, ..Model::default() }
+                .tap_params(1.25)
+                .unwrap(),
         }
     }
 
