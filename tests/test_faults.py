@@ -90,7 +90,9 @@ def run_faults(clean: Path, tmp_path: Path, count: int, seed: int) -> collection
             assert target.name == "study.json" and kind == "delete"
             outcome = "no study"
         else:
-            if study.complete:
+            with _quiet():
+                complete = study.complete
+            if complete:
                 assert same(study, reference), f"{kind} {target}: read as complete but different"
                 outcome = "unchanged"
             else:
@@ -99,7 +101,8 @@ def run_faults(clean: Path, tmp_path: Path, count: int, seed: int) -> collection
             with _quiet():
                 rebuilt = granjam.run_study(folder, SPEC, threads=1, progress=False)
                 again = granjam.load(folder)
-            assert rebuilt.complete and same(again, reference), f"{kind} {target}: not rebuilt to the clean study"
+                complete = rebuilt.complete
+            assert complete and same(again, reference), f"{kind} {target}: not rebuilt to the clean study"
         outcomes[(kind, where, outcome)] += 1
         shutil.rmtree(folder)
     return outcomes
