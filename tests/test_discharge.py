@@ -155,7 +155,7 @@ def _full_first_layer_packing(seed: int) -> granjam.Packing:
 
 @pytest.mark.parametrize("kernel", ["plain", "fast"])
 def test_openings_that_free_the_same_first_layer_disks_are_the_same_discharge(kernel):
-    # docs/rules-study.md, "The opening the first layer leaves": with the base disks at
+    # docs/notebook/rules-study.md, "The opening the first layer leaves": with the base disks at
     # x = 0.5 + 1.043 k, D = 2.0, 2.5 and 2.75 centred at 4.15 all free disks 3 and 4, and
     # every disk that reaches the base between disks 2 and 5 has its centre in all three
     # intervals: the three are one scene, and with the same random numbers one discharge.

@@ -1,7 +1,8 @@
-"""The pages in docs/: generated tables up to date, no placeholder residue, markers matched.
+"""The pages in docs/reference and docs/notebook: generated tables up to date, no placeholder
+residue, markers matched, notebook pages led by their current answers, cited paths present.
 
 Needs only the standard library, numpy and pandas (not the compiled extension): the
-generator, scripts/docs_tables.py, reads docs/data and nothing else.
+generator, tools/docs_tables.py, reads docs/data and nothing else.
 """
 
 from __future__ import annotations
@@ -18,10 +19,13 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
-SCRIPT = ROOT / "scripts" / "docs_tables.py"
-PAGES = sorted(DOCS.glob("*.md"))
+SCRIPT = ROOT / "tools" / "docs_tables.py"
+REFERENCE = DOCS / "reference"
+NOTEBOOK = DOCS / "notebook"
+PAGES = sorted([*REFERENCE.glob("*.md"), *NOTEBOOK.glob("*.md")])
+NOTEBOOK_PAGES = sorted(NOTEBOOK.glob("*.md"))
 # Pages whose every table must be generated or say that it is hand-written.
-DATA_PAGES = [DOCS / "comparison.md", DOCS / "performance.md"]
+DATA_PAGES = [NOTEBOOK / "comparison.md", NOTEBOOK / "performance.md"]
 
 OPEN = re.compile(r"<!-- table:([\w.-]+) -->")
 CLOSE = re.compile(r"<!-- /table:([\w.-]+) -->")
@@ -78,7 +82,7 @@ def test_every_registered_table_is_placed_and_every_placed_table_is_known():
 
 
 def test_check_mode_reports_a_stale_block_and_rewriting_fixes_it():
-    text = (DOCS / "comparison.md").read_text(encoding="utf-8")
+    text = (NOTEBOOK / "comparison.md").read_text(encoding="utf-8")
     assert "<!-- table:sensitivity -->" in text
     broken = re.sub(
         r"(<!-- table:sensitivity -->\n)(.*?)(<!-- /table:sensitivity -->)", r"\1| stale | copy |\n\3", text, flags=re.S

@@ -6,8 +6,8 @@ regression fails one test instead of killing the run; the result is checked inde
 of the package's own checks. The Ctrl-C tests (F8, F9) send SIGINT to an interpreter
 running a long call and expect KeyboardInterrupt within a second.
 
-The limits these tests hold the core to are in ``docs/limits.md``. The slow cases (a disk
-dropped from 1e9, N = 2e4, the full placements) are in ``scripts/extremes_slow.py``, not
+The limits these tests hold the core to are in ``docs/reference/limits.md``. The slow cases (a disk
+dropped from 1e9, N = 2e4, the full placements) are in ``lab/extremes_slow.py``, not
 here: this file runs in about 30 s.
 """
 

@@ -1,7 +1,7 @@
 """The fast kernel against the plain one: valid packings, and the same statistics.
 
-The full comparison (200 packings of N = 1500 per Γ) is `scripts/kernel_equivalence.py`,
-reported in `docs/performance.md`; this is the same test at a small scale.
+The full comparison (200 packings of N = 1500 per Γ) is `lab/kernel_equivalence.py`,
+reported in `docs/notebook/performance.md`; this is the same test at a small scale.
 """
 
 from __future__ import annotations

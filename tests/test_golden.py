@@ -1,6 +1,6 @@
 """The Model refactor changed nothing: with the default rules, deposits, taps, steady
 states and discharges for fixed seeds reproduce, bit for bit, the hashes recorded on
-commit e6c568a before it (``scripts/record_golden_e6c568a.py`` wrote
+commit e6c568a before it (``lab/archive/record_golden_e6c568a.py`` wrote
 ``tests/data/golden_e6c568a.json`` with the old keyword API; these are the same calls
 through ``model=``)."""
 

@@ -280,7 +280,7 @@ def test_fall_through_leaves_valid_packings_with_both_kernels(seed):
 
 
 def test_the_unac2012_preset_pins_its_rules():
-    # Every rule of the preset is a reading of the paper's words (docs/model.md,
+    # Every rule of the preset is a reading of the paper's words (docs/reference/model.md,
     # "Presets"); changing one is a change of the preset, to be justified there.
     m = Model.preset("unac2012")
     assert m.to_dict() == dict(
@@ -303,7 +303,7 @@ def test_reproduce_runs_the_unac2012_preset_unless_told_otherwise():
 
 
 def test_unac2012_preset_at_small_scale_agrees_with_its_full_run():
-    # The preset's full paper-scale run (docs/rules-study.md, "Table 1 in full"; chains
+    # The preset's full paper-scale run (docs/notebook/rules-study.md, "Table 1 in full"; chains
     # docs/data/paper_natural, the same bits): at Gamma = 1.0, phi = 0.7531 +- 0.0001 and
     # <s> at D = 2.0 is 5.9 +- 0.2, against the paper's 0.7354 and 47. A short run of the
     # preset must land on granjam's numbers, not on the paper's: 60 + 60 taps (the

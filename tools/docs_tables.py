@@ -1,8 +1,9 @@
-"""The tables of docs/*.md that come from data under docs/data, generated in place.
+"""The tables of the docs pages (docs/reference/*.md, docs/notebook/*.md) that come from
+data under docs/data, generated in place.
 
 Usage:
-    python scripts/docs_tables.py            # rewrite every marked block of docs/*.md
-    python scripts/docs_tables.py --check    # exit 1, listing the stale blocks, if any differs
+    python tools/docs_tables.py            # rewrite every marked block of the pages
+    python tools/docs_tables.py --check    # exit 1, listing the stale blocks, if any differs
 
 A generated table sits between two marker lines (indented like the table, if it is
 inside a list item):
@@ -18,8 +19,8 @@ timings, throwaway runs) is written by hand and preceded by a line
 
 Standard errors. Where the per-packing rows are committed (the study's discharges, the
 trade study's and the kernel comparison's packings), errors are standard errors of means
-of blocks of 10 successive packings of each chain, as ``scripts/trade_study.py`` and
-``scripts/kernel_equivalence.py`` compute them (``granjam.block_sem``, re-implemented
+of blocks of 10 successive packings of each chain, as ``lab/trade_study.py`` and
+``lab/kernel_equivalence.py`` compute them (``granjam.block_sem``, re-implemented
 here so that this script needs only numpy and pandas, not the compiled extension).
 Where only a summary is committed (φ and arches of ``granjam reproduce``, the
 sensitivity runs), the file's own error is quoted, which is the naive standard error
@@ -42,6 +43,8 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 DATA = DOCS / "data"
+# The folders of pages: the reference (what the code does) and the notebook (what was measured).
+PAGE_DIRS = [DOCS / "reference", DOCS / "notebook"]
 BLOCK = 10
 
 OPEN = re.compile(r"^(?P<indent>[ \t]*)<!-- table:(?P<name>[\w.-]+) -->[ \t]*$")
@@ -126,7 +129,7 @@ def read(relative: str) -> pd.DataFrame:
     return pd.read_csv(DATA / relative)
 
 
-# ---------------------------------------------------------------- docs/comparison.md
+# ---------------------------------------------------------------- docs/notebook/comparison.md
 
 
 def _study_phi(study: str) -> str:
@@ -303,7 +306,7 @@ def sensitivity() -> str:
     )
 
 
-# ---------------------------------------------------------------- docs/performance.md
+# ---------------------------------------------------------------- docs/notebook/performance.md
 
 
 def _gamma_of(path: Path) -> float:
@@ -581,7 +584,8 @@ def blocks(text: str) -> list[tuple[str, str, int, int]]:
 
 
 def pages() -> list[Path]:
-    return sorted(DOCS.glob("*.md"))
+    """Every page that may hold a generated table."""
+    return sorted(page for folder in PAGE_DIRS for page in folder.glob("*.md"))
 
 
 def render(text: str, cache: dict[str, str]) -> tuple[str, list[str]]:
@@ -601,7 +605,7 @@ def render(text: str, cache: dict[str, str]) -> tuple[str, list[str]]:
 
 
 def run(check: bool) -> list[str]:
-    """Regenerate (or, with ``check``, only compare) every block of docs/*.md; returns
+    """Regenerate (or, with ``check``, only compare) every block of the pages; returns
     the stale blocks as ``page: table:NAME``, and the registered tables no page holds."""
     cache: dict[str, str] = {}
     problems, placed = [], set()
