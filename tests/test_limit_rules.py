@@ -1,4 +1,4 @@
-"""The δ → 0 derivations of docs/reference/model.md ("The δ → 0 limit"), checked on the reference
+"""The δ → 0 derivations of docs/notebook/delta-limit.md, checked on the reference
 kernel (bit for bit the plain kernel), stopped part-way by its move cap."""
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ def ride(seed: int, delta: float, moves: int, tilt: float) -> tuple[tuple[float,
 @pytest.mark.parametrize("delta", [0.01, 0.0025])
 @pytest.mark.parametrize("tilt", [0.3, 0.9])
 def test_a_rider_on_a_falling_disk_falls_with_it_its_offset_frozen(delta, tilt):
-    # The shuffled-sweep chain of docs/reference/model.md: the rider touches its support for a
+    # The shuffled-sweep chain of docs/notebook/delta-limit.md: the rider touches its support for a
     # geometric number of sweeps, rolls exactly one step (an angle δ), then falls δ per
     # sweep with its support and never rolls again. If it rolled in every sweep in which
     # it moved first (half of them), it would turn by about moves·δ/2 (2.5 rad here) and
