@@ -235,3 +235,72 @@ def test_block_sem_is_the_naive_error_for_blocks_of_one():
     assert np.isclose(gen.block_sem(t, "x", 1), t["x"].std(ddof=1) / np.sqrt(12))
     means = gen.block_means(t, "x", 4)  # one block of 4 per replica, the last 2 dropped
     assert np.allclose(means, [t["x"][:4].mean(), t["x"][6:10].mean()])
+
+
+# ---------------------------------------------------------------- where the pages are
+
+
+def test_every_page_lives_in_reference_or_notebook():
+    # docs/ holds the two folders of pages, the data and the figures; no page of its own.
+    assert not sorted(p.name for p in DOCS.glob("*.md"))
+    for name in ["model.md", "limits.md", "io.md", "cluster.md"]:
+        assert (REFERENCE / name).is_file(), name
+    for name in ["performance.md", "rules-study.md", "comparison.md", "delta-limit.md"]:
+        assert (NOTEBOOK / name).is_file(), name
+    assert set(gen.pages()) == set(PAGES)  # the generator reads the same pages
+
+
+ANSWERS_HEADER = ["question", "answer", "measured by", "date", "machine"]
+DATE = re.compile(r"\b20\d\d-\d\d-\d\d\b")
+
+
+@pytest.mark.parametrize("page", NOTEBOOK_PAGES, ids=lambda p: p.name)
+def test_notebook_pages_open_with_their_dated_current_answers(page):
+    lines = page.read_text(encoding="utf-8").split("\n")
+    sections = [(i, line) for i, line in enumerate(lines) if line.startswith("## ")]
+    assert sections and sections[0][1] == "## Current answers", f"{page.name}: first section {sections[:1]}"
+    assert "## History" in [line for _, line in sections], f"{page.name}: no '## History' section"
+    end = sections[1][0] if len(sections) > 1 else len(lines)
+    tables = _tables("\n".join(lines[sections[0][0] : end]))
+    assert tables, f"{page.name}: no table of current answers"
+    _, rows = tables[0]
+    assert _cells(rows[0]) == ANSWERS_HEADER, f"{page.name}: {rows[0]}"
+    assert len(rows) > 2, f"{page.name}: no answers"
+    for row in rows[2:]:
+        assert DATE.search(_cells(row)[3]), f"{page.name}: an answer without a date: {row[:80]}"
+
+
+# Repository paths the pages and the README cite, outside URLs and absolute paths.
+CITED = re.compile(
+    r"(?<![\w/.~-])((?:docs|tools|tests|python|rust|benches|benchmarks|examples|lab|\.ci)/[^\s`)'\",;|]*)"
+)
+
+
+def _exists(path: str) -> bool:
+    if (ROOT / path).exists():
+        return True
+    # A pattern (gamma_*/meta.json, gamma_*_{plain,fast}.csv) must match a file.
+    if re.search(r"[*{}]", path):
+        return any(ROOT.glob(re.sub(r"\{[^}]*\}", "*", path)))
+    # A placeholder (aperture_position_G.csv, the --out of a command) names a file in a
+    # folder that must exist.
+    name = path.rstrip("/").rsplit("/", 1)[-1]
+    return bool(re.search(r"(?<![A-Za-z])[A-Z]+(?![a-z])", name)) and (ROOT / path).parent.is_dir()
+
+
+def test_cited_paths_exist_and_none_is_outside_the_repository():
+    lab_here = (ROOT / "lab").is_dir()
+    missing = []
+    for page in [ROOT / "README.md", *PAGES]:
+        text = page.read_text(encoding="utf-8")
+        assert not re.search(r"(?<![\w/.~-])(scripts|shared)/", text), f"{page.name} cites scripts/ or shared/"
+        for m in CITED.finditer(text):
+            path = m[1].rstrip(".:")
+            if path.startswith("lab/") and not lab_here:
+                # Before the lab wing is merged its scripts are still in scripts/.
+                if path in {"lab/", "lab/README.md", "lab/archive/"}:
+                    continue
+                path = "scripts/" + path.rsplit("/", 1)[-1]
+            if not _exists(path):
+                missing.append(f"{page.relative_to(ROOT)}: {m[1]}")
+    assert not missing, "\n".join(missing)
