@@ -295,7 +295,7 @@ def test_cited_paths_exist_and_none_is_outside_the_repository():
         text = page.read_text(encoding="utf-8")
         assert not re.search(r"(?<![\w/.~-])(scripts|shared)/", text), f"{page.name} cites scripts/ or shared/"
         for m in CITED.finditer(text):
-            path = m[1].rstrip(".:")
+            path = m[1].split("::")[0].rstrip(".:")  # a pytest node id names its file
             if path.startswith("lab/") and not lab_here:
                 # Before the lab wing is merged its scripts are still in scripts/.
                 if path in {"lab/", "lab/README.md", "lab/archive/"}:
