@@ -6,7 +6,7 @@ regression fails one test instead of killing the run; the result is checked inde
 of the package's own checks. The Ctrl-C tests (F8, F9) send SIGINT to an interpreter
 running a long call and expect KeyboardInterrupt within a second of its CPU time.
 
-The limits these tests hold the core to are in ``docs/limits.md``. The slow cases (a disk
+The limits these tests hold the core to are in ``docs/reference/limits.md``. The slow cases (a disk
 dropped from 1e9, N = 2e4, the full placements) are the validation
 ``tests/test_extremes_slow.py`` (``pytest -m validation``), not here: this file runs in
 about 30 s.
