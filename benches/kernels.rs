@@ -78,7 +78,7 @@ fn successive_packings(gamma: f64, taps: usize) -> Vec<Packing> {
 fn discharges(c: &mut Criterion) {
     // Five successive steady-state packings, two seeds each: a mix of short and long
     // avalanches, as in a study. At Γ = 1.0 the steady state is reached within 10 taps;
-    // the ordered regime at Γ = 0.447 takes 100-300 (docs/performance.md), so its
+    // the ordered regime at Γ = 0.447 takes 100-300 (docs/notebook/performance.md), so its
     // packings come after 240 more taps (300 in all).
     let opening = Opening { aperture: 2.5, center: WIDTH / 2.0 };
     let mut group = c.benchmark_group("discharge");

@@ -376,7 +376,7 @@ def make_inputs(n: int, width: float) -> dict:
             keep |= {40, 41, 42, 43, 44}
         if gamma == 0.447:
             # The ordered regime takes 100-300 taps to reach its steady state
-            # (docs/performance.md, "Equilibration taps"): its discharges start after 300.
+            # (docs/notebook/performance.md, "Equilibration taps"): its discharges start after 300.
             keep |= set(range(STEADY_0447, STEADY_0447 + 5))
         p = api.deposit(g.random_initial(n, width, seed=2), width, 2)
         for s in range(max(keep)):

@@ -1,5 +1,5 @@
-"""Issue 13: trace where two sweep orders of one pour part ways (``docs/reference/model.md``,
-"The δ → 0 limit", "The choice, traced").
+"""Issue 13: trace where two sweep orders of one pour part ways (``docs/notebook/delta-limit.md``,
+"The choice, traced").
 
 Runs the pure-Python reference kernel (bit for bit the plain kernel) on one scene of
 ``lab/limit_probe.py`` with two seeds, logging every support it sets (sweep, disk,

@@ -1,4 +1,4 @@
-//! Arches: chains of mutually stable disks (`docs/model.md`, "Arches").
+//! Arches: chains of mutually stable disks (`docs/reference/model.md`, "Arches").
 //!
 //! Disks A and B are mutually stable when A is the left supporting particle of B and
 //! B the right supporting particle of A (or the other way round). "Left" and "right"

@@ -1,5 +1,5 @@
 //! Discharge through an opening in the base, and the blocking arch that stops it
-//! (`docs/model.md`, "Discharge"), one at a time or in parallel batches.
+//! (`docs/reference/model.md`, "Discharge"), one at a time or in parallel batches.
 
 use crate::arches::find_arches;
 use rayon::prelude::*;

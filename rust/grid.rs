@@ -1,7 +1,7 @@
 //! The cell list (spatial hashing) that makes a move cost O(1) in the number of disks.
 //!
 //! Square cells of one diameter, `ceil(width)` columns. Memory follows the disks, not
-//! the box (`docs/limits.md`):
+//! the box (`docs/reference/limits.md`):
 //! - the bottom rows, where the disks of a pile are, are a dense array of cells (one
 //!   index computation per cell visited, the fast path every move takes). It covers the
 //!   rows up to two above the highest centre the grid is built for, as in a plain dense

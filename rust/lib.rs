@@ -7,7 +7,7 @@
 //!
 //! The core is free of Python: the PyO3 bindings live in [`python`] behind the
 //! `python` cargo feature, so `cargo test` and `cargo bench` need no interpreter.
-//! Every rule the model implements is stated in `docs/model.md`.
+//! Every rule the model implements is stated in `docs/reference/model.md`.
 #![warn(missing_docs)]
 
 pub mod arches;

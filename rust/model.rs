@@ -1,7 +1,7 @@
 //! The model: every rule and numerical choice of the dynamics, as one value.
 //!
 //! The rules are enums of [`crate::rules`], which also checks their values;
-//! `docs/model.md` states each choice, its alternatives and the measurement that
+//! `docs/reference/model.md` states each choice, its alternatives and the measurement that
 //! decided the default. [`Model::default`] is the one source of the defaults: the
 //! Python `granjam.Model` reads them from here, and the kernel's and the tap's
 //! parameters ([`DepositParams`], [`TapParams`]) are made from a model

@@ -1,7 +1,7 @@
 //! The open rules of the dynamics and the checks of their values.
 //!
 //! The paper leaves several rules open; each is an enum here, named in one place (the
-//! names below are the ones Python and TOML files use), and `docs/model.md` states
+//! names below are the ones Python and TOML files use), and `docs/reference/model.md` states
 //! each choice, its alternatives and the measurement that decided the default. The
 //! checks of the numbers the rules take (a step, the tap's expansion origin, the count
 //! of Monte Carlo loops) and of the one forbidden combination (the fast kernel with the
@@ -96,7 +96,7 @@ macro_rules! rule_enum {
 }
 
 rule_enum! {
-    /// Which kernel runs the deposition dynamics (`docs/model.md`, "Fast kernel").
+    /// Which kernel runs the deposition dynamics (`docs/reference/model.md`, "Fast kernel").
     Kernel, "kernel" {
         /// Every unstable disk moves δ per sweep: the straightforward reading of the
         /// paper, bit-identical to the Python reference kernel.
@@ -166,7 +166,7 @@ rule_enum! {
 }
 
 rule_enum! {
-    /// When a disk falling through the opening leaves the box (`docs/model.md`,
+    /// When a disk falling through the opening leaves the box (`docs/reference/model.md`,
     /// "Discharge").
     ExitRule, "exit_rule" {
         /// As its fall over the opening reaches the base level (centre at y = 0.5): it
@@ -187,7 +187,7 @@ pub const MAX_MC_LOOPS: u32 = 100_000;
 /// least [`ZERO_MOVE`]. A shorter step is a zero-length move by the model's own rule (a
 /// contact within it is gained without a displacement), so the dynamics would treat
 /// every free fall and every contact differently; and a fall of one diameter would take
-/// more than 10^12 moves (`docs/limits.md`). The scene's float resolution is checked when
+/// more than 10^12 moves (`docs/reference/limits.md`). The scene's float resolution is checked when
 /// a deposition starts ([`crate::kernel::check_resolution`]).
 pub fn check_step(name: &str, delta: f64) -> Result<()> {
     if !delta.is_finite() || delta < ZERO_MOVE {

@@ -2,7 +2,7 @@
 //!
 //! Today the container is the paper's box: a flat base at `y = 0` and two vertical walls
 //! at `x = 0` and `x = width`. The openings are the gaps in the base a discharge opens
-//! (`docs/model.md`, "Discharge"). A [`Scene`] is what crosses from Python
+//! (`docs/reference/model.md`, "Discharge"). A [`Scene`] is what crosses from Python
 //! (`granjam.Scene`) as one value; the kernels take what they need of it.
 
 use crate::discharge::Opening;

@@ -1,5 +1,5 @@
 //! The tap: a vertical expansion by `A`, Monte Carlo disordering, and a new deposition
-//! (`docs/model.md`, "Tap").
+//! (`docs/reference/model.md`, "Tap").
 
 use crate::error::{Error, Result};
 use crate::grid::CellGrid;

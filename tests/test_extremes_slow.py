@@ -1,6 +1,6 @@
 """The slow extremes of issue 11 (a validation: ``pytest -m validation``; about 5.5
 CPU-minutes, one case at a time): the cases ``tests/test_extremes.py`` leaves out for
-their cost, held to the limits of ``docs/limits.md``.
+their cost, held to the limits of ``docs/reference/limits.md``.
 
 Each case runs in its own interpreter (a crash or a hang fails that case, not the run),
 writes its result to a file and reports the growth of its peak resident memory during
@@ -50,7 +50,7 @@ CHILD = textwrap.dedent(
 
 PAPER = "p = granjam.deposit(granjam.random_initial(1500, 24.78, seed=1), 24.78)"
 
-# name -> (setup, call, N, W, the cost docs/limits.md quotes in s, or None).
+# name -> (setup, call, N, W, the cost docs/reference/limits.md quotes in s, or None).
 # Case names in ASCII: they are the test ids (`-k`).
 CASES = {
     # Heights: one disk dropped (fast kernel: one lazy fall per diameter; plain: one move per δ).
@@ -158,7 +158,9 @@ def test_slow_extreme_case_is_valid_within_the_memory_limit(name, tmp_path):
     setup, call, n, width, quoted = CASES[name]
     # Ten times the cost the page quotes, or 10 minutes: a hang, not a slow machine.
     out = run_child(setup, call, str(tmp_path / "result.npz"), timeout=max(600.0, 10 * (quoted or 0)))
-    print(f"{name}: {out['seconds']:.3g} s (docs/limits.md: {quoted} s), {out['extra_mb']:.1f} MB extra peak RSS")
+    print(
+        f"{name}: {out['seconds']:.3g} s (docs/reference/limits.md: {quoted} s), {out['extra_mb']:.1f} MB extra peak RSS"
+    )
     with np.load(tmp_path / "result.npz") as f:
         arrays = dict(f)
     pos = arrays["positions"].reshape(-1, 2)
@@ -170,7 +172,7 @@ def test_slow_extreme_case_is_valid_within_the_memory_limit(name, tmp_path):
     if n == 1:
         # A disk dropped from any height lands exactly on the base, below where it fell.
         assert pos.tolist() == [[5.0, 0.5]]
-    # docs/limits.md: memory follows N, not the box: a few disks take no memory for a tall
+    # docs/reference/limits.md: memory follows N, not the box: a few disks take no memory for a tall
     # or wide box (under 50 MB, against GB before issue 11), a large scene at most 500
     # bytes per disk (arrays in and out included).
     limit = 50.0 if n < 10_000 else 500e-6 * n

@@ -129,6 +129,7 @@ def test_faults_quick(clean, tmp_path):
 
 
 @pytest.mark.validation
+@pytest.mark.timeout(3600)
 def test_faults_long(clean, tmp_path):
     outcomes = run_faults(clean, tmp_path, count=400, seed=2)
     print("\nfaults injected:", sum(outcomes.values()))
@@ -139,6 +140,8 @@ def test_faults_long(clean, tmp_path):
 
 
 def _killed_then_resumed(clean: Path, tmp_path: Path, delay: float, name: str) -> bool:
+    """Start the study in a child, kill it ``delay`` seconds after it has opened its
+    folder, resume it here; True if the kill landed while the child was running."""
     folder = tmp_path / name
     script = (
         "import granjam, json\n"
@@ -146,21 +149,25 @@ def _killed_then_resumed(clean: Path, tmp_path: Path, delay: float, name: str) -
         f"granjam.run_study({str(folder)!r}, spec, progress=False, threads=1)\n"
     )
     proc = subprocess.Popen([sys.executable, "-c", script])
+    deadline = time.monotonic() + 120
+    while not (folder / "study.json").exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
     time.sleep(delay)
+    killed = proc.poll() is None
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
-    if not (folder / "study.json").exists():
-        return False
     resumed = granjam.run_study(folder, SPEC, threads=1, progress=False)
-    assert same(resumed, granjam.load(clean))
-    return True
+    assert same(resumed, granjam.load(clean)), f"kill after {delay:.2f} s: resumed to another study"
+    return killed
 
 
 @pytest.mark.validation
+@pytest.mark.timeout(1800)
 def test_kills_at_random_points_resume_bit_for_bit(clean, tmp_path):
     rng = random.Random(3)
-    resumed = sum(_killed_then_resumed(clean, tmp_path, rng.uniform(0.5, 4.0), f"k{i}") for i in range(20))
-    assert resumed >= 10
+    killed = sum(_killed_then_resumed(clean, tmp_path, rng.uniform(0.0, 2.0), f"k{i}") for i in range(20))
+    print(f"\nkills mid-run: {killed} of 20, every one resumed bit for bit")
+    assert killed >= 10
 
 
 def test_a_spec_of_another_study_is_refused_even_with_a_copied_study_json(clean, tmp_path):

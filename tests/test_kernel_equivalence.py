@@ -3,13 +3,13 @@
 
 Steady states of N = 1500 in the paper's box at δ = 0.0062 and Γ = 1.0, four chains per
 kernel (30 equilibration + 100 production taps, a packing every 2 taps: 200 packings),
-one discharge per packing at D = 2.5. The measures of ``docs/performance.md`` ("Is the
+one discharge per packing at D = 2.5. The measures of ``docs/notebook/performance.md`` ("Is the
 fast kernel the same physics?") must agree within three standard errors, the errors
 taken from block means of 5 successive packings of a chain (successive packings are
 correlated), and those errors must be small enough for the agreement to mean something.
 ``tests/test_fast_kernel.py`` is the same comparison at N = 150 on every run;
 Γ ≤ 0.447, where chains are correlated over hundreds of taps, needs core-hours
-(``docs/performance.md``).
+(``docs/notebook/performance.md``).
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ APERTURE = 2.5
 PROTOCOL = dict(n=1500, width=24.78, equilibration_taps=30, production_taps=100, save_every=2, replicas=4, seed=2026)
 BLOCK = 5
 # The resolution the comparison must have, about three times the standard errors of the
-# 200-packing comparison at Γ = 1.0 in docs/performance.md (0.0003 in φ, 0.0005 in arches
+# 200-packing comparison at Γ = 1.0 in docs/notebook/performance.md (0.0003 in φ, 0.0005 in arches
 # per particle, 0.002 in the mean arch size, 2 in ⟨s⟩): a wider error would let a real
 # difference pass as agreement.
 MAX_SEM = {"phi": 0.001, "arches_per_particle": 0.0015, "mean_arch_size": 0.006, "s": 5.0}

@@ -1,7 +1,7 @@
 """Named accuracy levels: the step δ to use for a given tolerance.
 
 Every function that takes ``delta`` also takes one of these names. The levels come
-from the trade study in ``docs/performance.md`` ("The speed/accuracy trade"), which
+from the trade study in ``docs/notebook/performance.md`` ("The speed/accuracy trade"), which
 measured φ, the arch statistics and ⟨s⟩ at D = 2.5 against δ at Γ = 0.316, 0.447 and
 1.0 and extrapolated them to δ → 0.
 """
@@ -26,7 +26,7 @@ def delta_for(accuracy: str) -> float:
     ----------
     accuracy : {"draft", "standard", "paper", "fine"}
         Measured with the fast kernel at N = 1500 against the δ → 0 extrapolation
-        (``docs/performance.md``, "The speed/accuracy trade"):
+        (``docs/notebook/performance.md``, "The speed/accuracy trade"):
 
         - ``"draft"`` (δ = 0.05): exploring the disordered regime only (Γ ≳ 0.7): φ
           low by 0.003 and arches per particle 4 % high at Γ = 1.0; at Γ ≤ 0.45 the
@@ -37,7 +37,7 @@ def delta_for(accuracy: str) -> float:
           about 0.2×. As the discharge step alone (``Model(discharge_delta=...)``) on
           the same packings: ⟨s⟩ 0.7–1.2 (12–17 %) low on ordered packings (Γ ≤ 0.274),
           unchanged within its errors on disordered ones (Γ ≥ 0.447), paired over 500
-          packings per point (``docs/rules-study.md``, "Table 1 in full").
+          packings per point (``docs/notebook/rules-study.md``, "Table 1 in full").
         - ``"paper"`` (δ = 0.0062, the default): the paper's step; φ low by 0.0015 at
           Γ = 1.0; use it in the ordered regime.
         - ``"fine"`` (δ = 0.003): checking that a result does not depend on δ; φ within
@@ -48,7 +48,7 @@ def delta_for(accuracy: str) -> float:
         a plain tap costs 3.5× a fast one at δ = 0.05, 14× at 0.0062 and 18× at 0.003; a
         discharge costs the same with either. In the ordered regime (Γ ≲ 0.45) the
         chains spread more: 8 chains at Γ = 0.447 and δ = 0.0062 see no difference
-        between the kernels at the level of 0.004 in φ (``docs/performance.md``, "Both
+        between the kernels at the level of 0.004 in φ (``docs/notebook/performance.md``, "Both
         kernels over δ").
 
     Returns

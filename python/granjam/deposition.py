@@ -63,7 +63,7 @@ def deposit(
     Every disk starts with no support; disks fall a length δ or roll an arc δ over
     their one supporting disk, in sweeps (or one at a time, as the model says), until
     each rests on the base or on two supports on opposite sides of its centre. The
-    rules are stated in ``docs/model.md``.
+    rules are stated in ``docs/reference/model.md``.
 
     Parameters
     ----------

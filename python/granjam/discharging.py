@@ -38,7 +38,7 @@ class FirstLayerOpening:
     The disks on the base over the opening leave at once; those just outside stay where
     they are, so a disk can reach the bottom only between the nearest two of them: the
     effective opening is set by the first layer, not by D alone
-    (``docs/model.md``, "Discharge").
+    (``docs/reference/model.md``, "Discharge").
 
     Attributes
     ----------
@@ -107,7 +107,7 @@ def first_layer_opening(
     --------
     Two openings whose :meth:`FirstLayerOpening.same_scene` is true give the same
     flow; on ordered packings of the paper's box D = 2.0 to 2.75 usually do
-    (``docs/rules-study.md``, "The opening the first layer leaves"):
+    (``docs/notebook/rules-study.md``, "The opening the first layer leaves"):
 
     >>> import granjam
     >>> p = granjam.deposit(granjam.random_initial(200, 10.0, seed=1), 10.0, seed=1)

@@ -6,7 +6,7 @@ compared, hashed (:attr:`Model.key`), saved and read back (dict, TOML, JSON), an
 crosses into the Rust core as one value. The defaults, the names every rule accepts
 and the checks of every value come from the core (``rust/model.rs``,
 ``rust/rules.rs``), so there is one source of each.
-``docs/model.md`` states every rule, its alternatives and the measurement behind the
+``docs/reference/model.md`` states every rule, its alternatives and the measurement behind the
 default.
 """
 
@@ -50,7 +50,7 @@ def _step(value: object, name: str) -> float:
 
 @dataclass(frozen=True)
 class Model(FrozenValue):
-    """Every rule and numerical choice of the dynamics (``docs/model.md``).
+    """Every rule and numerical choice of the dynamics (``docs/reference/model.md``).
 
     ``Model()`` is granjam's natural reading of the paper (the ``"natural"`` preset);
     ``m.replace(delta="draft")`` is a changed copy. An unknown field or a bad value
@@ -64,7 +64,7 @@ class Model(FrozenValue):
         ``"fine"``; :func:`granjam.delta_for`), stored as its δ.
     discharge_delta : float or str, optional
         The step of discharges (``None``: ``delta``). A discharge costs about 1/δ, so
-        a coarser one makes a study much cheaper (``docs/performance.md``).
+        a coarser one makes a study much cheaper (``docs/notebook/performance.md``).
     kernel : {"fast", "plain"}
         ``"fast"`` advances disks in free fall far from everything to where they may
         next meet something in one step; ``"plain"`` moves every unstable disk δ per
@@ -139,7 +139,7 @@ class Model(FrozenValue):
 
     @classmethod
     def preset(cls, name: str) -> Model:
-        """A named rule set (:data:`PRESETS` lists them; ``docs/model.md`` says why each)."""
+        """A named rule set (:data:`PRESETS` lists them; ``docs/reference/model.md`` says why each)."""
         if not isinstance(name, str):
             raise TypeError(f"preset name must be a string, got {type(name).__name__}")
         try:
@@ -210,7 +210,7 @@ UNAC2012 = dict(
     mc_step="length",
 )
 """The rules of the ``"unac2012"`` preset, each with the words of the paper it reads
-(``docs/model.md``, "Presets"; the choice among the readings: ``docs/rules-study.md``)."""
+(``docs/reference/model.md``, "Presets"; the choice among the readings: ``docs/notebook/rules-study.md``)."""
 
 PRESETS: dict[str, Model] = {
     "natural": Model(),

@@ -31,7 +31,7 @@ class Opening:
     """An opening of width ``width`` in the base, centred at ``center``.
 
     Disks whose centres reach the base inside ``[center - width/2, center + width/2]``
-    fall through it (``docs/model.md``, "Discharge").
+    fall through it (``docs/reference/model.md``, "Discharge").
 
     Parameters
     ----------

@@ -53,7 +53,7 @@ def tap(
     by a random step (``model.mc_step``; the paper's is a length uniform in
     ``(0, A - 1)`` in a uniform direction), rejecting moves that overlap a disk, a wall
     or the base; then all supports are cleared and the disks deposited. See
-    ``docs/model.md``.
+    ``docs/reference/model.md``.
 
     Parameters
     ----------

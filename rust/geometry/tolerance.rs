@@ -7,7 +7,7 @@
 //!
 //! Round-off grows with the coordinates: a few float64 spacings, 9.1e-13 each just
 //! below 8192. The caps on the width and on δ (`packing::MAX_WIDTH`,
-//! `kernel::check_resolution`) keep it under [`ZERO_MOVE`]; `docs/limits.md` gives
+//! `kernel::check_resolution`) keep it under [`ZERO_MOVE`]; `docs/reference/limits.md` gives
 //! the measurements.
 
 use crate::math::Point;

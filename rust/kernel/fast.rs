@@ -13,11 +13,11 @@
 //! from every disk that is not lazy, where `m` is the longest single move: δ, or the
 //! roll step when it is longer (`roll_arc = "contact"` turns the centre by 2δ). Every
 //! move displaces a disk by at most `m`, so no move can then reach a lazy disk, and the invariant is kept by four rules
-//! (`docs/model.md`, "Fast kernel"):
+//! (`docs/reference/model.md`, "Fast kernel"):
 //! 1. a disk starts a lazy fall only if no moving disk is within `G` and its falling
 //!    neighbours within `G` start with it (or are lazy already), and its wake sweep
 //!    comes before its straight fall brings it within `G` of a resting disk or the
-//!    base; falling neighbours keep their gap however small (`docs/model.md`, (a));
+//!    base; falling neighbours keep their gap however small (`docs/reference/model.md`, (a));
 //! 2. after every move that is not a free fall of δ (those keep every gap to a lazy
 //!    disk), the lazy disks within `G` of the moved disk at the next sweep wake then;
 //! 3. when a disk comes to rest, the lazy disks whose fall would bring them within `G`
@@ -26,7 +26,7 @@
 //!
 //! Where disks meet, the plain δ-stepped moves take over. The results are the same
 //! physics, not the same bits: the random stream is consumed differently (the kernels
-//! are compared statistically in the tests and in `docs/performance.md`).
+//! are compared statistically in the tests and in `docs/notebook/performance.md`).
 
 use std::collections::BTreeMap;
 

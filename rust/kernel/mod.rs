@@ -1,13 +1,13 @@
 //! The Manna–Khakhar pseudo-dynamics: disks fall a length δ or roll an arc δ over
 //! their one supporting disk until every disk is stable.
 //!
-//! Move order (`docs/model.md`, "Move order"): the deposition runs in sweeps. A
+//! Move order (`docs/reference/model.md`, "Move order"): the deposition runs in sweeps. A
 //! sweep takes the unstable disks in increasing index, shuffles them with the
 //! documented random stream ([`Rng::shuffle`]) and moves each once. Disks made
 //! unstable during a sweep (a support of theirs moved) join the next sweep, so none
 //! is ever lost. Deposition ends after the first sweep that leaves no disk unstable.
 //!
-//! Support rules (`docs/model.md`, "Supports"):
+//! Support rules (`docs/reference/model.md`, "Supports"):
 //! - a falling disk's first contact (base or disk) becomes its first support; the
 //!   base makes it stable;
 //! - a rolling disk's first contact (disk or wall) becomes its second support if it
@@ -101,7 +101,7 @@ impl DepositParams {
     /// Finite for every scene [`DepositParams::check_scene`] accepts: δ is then above
     /// half the float spacing at `top` (so `top / δ < 2^54`) and at least
     /// [`crate::geometry::ZERO_MOVE`] (so `2π / δ < 6.3e12`), and the cap stays below
-    /// 2^60 (`docs/limits.md`). The saturating arithmetic only matters for parameters
+    /// 2^60 (`docs/reference/limits.md`). The saturating arithmetic only matters for parameters
     /// the checks refuse.
     pub fn move_cap(&self, top: f64) -> u64 {
         self.max_moves_per_disk.unwrap_or_else(|| {

@@ -1,5 +1,5 @@
 //! The move physics shared by every scheduler: a fall of δ, a roll of one step over the
-//! one support, and the support rules (`docs/model.md`, "Supports").
+//! one support, and the support rules (`docs/reference/model.md`, "Supports").
 
 use super::Deposition;
 use super::fast::FreeFall;

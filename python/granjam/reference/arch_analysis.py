@@ -1,5 +1,5 @@
 """Arches: chains of mutually stable disks. A mirror of ``rust/arches.rs``
-(``docs/model.md``, "Arches").
+(``docs/reference/model.md``, "Arches").
 
 Disks A and B are mutually stable when A is the left supporting disk of B and B the
 right supporting disk of A. "Left" and "right" are by the supports' centres relative

@@ -372,7 +372,7 @@ class _Deposition:
         pivot counts as behind it, on the side ``direction``: a contact that stops the
         roll lies ahead, on the other side, and holds the disk. Without this rule a
         disk balanced on a pivot between two touching neighbours rolled into one of
-        them forever (docs/model.md, "Supports at a second contact").
+        them forever (docs/reference/model.md, "Supports at a second contact").
         """
         x, y = self.positions[i]
         pivot = self.positions[j]

@@ -1,5 +1,5 @@
 """The tap: a vertical expansion by ``A``, Monte Carlo disordering, and a new
-deposition. A mirror of ``rust/tap.rs`` (``docs/model.md``, "Tap").
+deposition. A mirror of ``rust/tap.rs`` (``docs/reference/model.md``, "Tap").
 
 One random stream, ``Rng(seed)``, serves the whole tap: the Monte Carlo loops draw
 from it first and the deposition then continues the same stream. That is what the
