@@ -224,3 +224,33 @@ def test_report_files_replace_the_old_ones_whole(study):
     granjam.reproduce.report(folder, figures=False)
     assert (folder / "phi.csv").read_bytes() == first
     assert not list(folder.glob(".*granjam-tmp"))
+
+
+def test_a_study_of_granjam_0_1_loads_with_a_warning_and_is_not_resumed(study):
+    folder, done = study
+    shutil.rmtree(folder / "manifest")
+    with pytest.warns(UserWarning, match="before manifests"):
+        old = granjam.load(folder)
+    assert same_tables(old, done) and old.complete
+    with pytest.raises(granjam.StudyFileError, match="before manifests"):
+        granjam.run_study(folder, SPEC, threads=1, progress=False)
+
+
+def test_a_run_killed_before_its_first_unit_resumes(tmp_path):
+    folder = tmp_path / "s"
+    with pytest.raises(KeyboardInterrupt):
+        granjam.run_study(folder, SPEC, threads=1, progress=False, client=_Interrupting())
+    assert (folder / "study.json").exists() and (folder / "manifest").is_dir()
+    assert granjam.run_study(folder, SPEC, threads=1, progress=False).complete
+
+
+class _Interrupting:
+    """A stand-in Dask client whose first task is a Ctrl-C (the run stops before any unit)."""
+
+    scheduler = "interrupting"
+
+    def scheduler_info(self):
+        return {"workers": {}}
+
+    def submit(self, *args, **kwargs):
+        raise KeyboardInterrupt

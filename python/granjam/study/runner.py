@@ -50,7 +50,7 @@ def _open_folder(folder: Path, spec: StudySpec, session: dict[str, Any]) -> dict
             raise ValueError(
                 f"{folder} holds a study with other parameters ({diff}); use another folder, or rerun with its parameters"
             )
-        if not (folder / MANIFEST).is_dir() and any((folder / t).is_dir() for t in ("series", "checkpoints")):
+        if not (folder / MANIFEST).is_dir():
             raise StudyFileError(
                 f"{folder}: a study written before manifests (granjam 0.1), whose files cannot be checked; "
                 "read it with granjam.load, and run the study in a new folder"
@@ -59,6 +59,8 @@ def _open_folder(folder: Path, spec: StudySpec, session: dict[str, Any]) -> dict
         # Without study.json the folder may still hold units of some study: the manifest
         # says whose (read_records refuses records of another key, naming them).
         read_records(folder, spec.key)
+        # The manifest's folder first: a study.json beside no manifest is a study of 0.1.
+        (folder / MANIFEST).mkdir(exist_ok=True)
         record = {"spec": spec.to_dict(), "study_key": spec.key, "sessions": []}
     record["sessions"].append(session)
     _write_record(path, record)
