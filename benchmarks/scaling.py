@@ -1,0 +1,644 @@
+"""How the cost of a tap and of a discharge grows with the work (issue 19, item 9).
+
+Usage::
+
+    python benchmarks/scaling.py run [--quick] [--series n height] [--only N ...]
+    python benchmarks/scaling.py report [--figure docs/figures/scaling.png]
+    python benchmarks/scaling.py export --n 3000 --out /tmp/packings.txt   # for the move counters
+    python benchmarks/scaling.py where COUNTS.csv ...                       # aggregate them
+
+Two series of scenes, the paper's box (flat base, two walls) with ``granjam.Model()``
+(the fast kernel, δ = 0.0062):
+
+- ``n``: against N at the paper's column height, ``W = 24.78 N / 1500``, for N = 1500,
+  6000, 24 000 and 100 000;
+- ``height``: against the column height at the paper's width W = 24.78, for N = 1500,
+  3000 and 6000 (1, 2 and 4 times the paper's height).
+
+At each scene a deposit from ``granjam.random_initial`` is tapped a few times (6, then
+the samples): **these packings are a few taps from a deposit, not the steady state**;
+this benchmark is about cost. Measured on them: a tap at Γ = 0.447 and at Γ = 1.0 (per
+disk), and a discharge through D = 2.5 of the Γ = 1.0 packings (per disk out). Each
+measurement reports the wall time (``time.perf_counter``, the minimum over repeats of
+the same call), the counts of the dynamics (moves, falls, lazy falls, rolls,
+zero-length moves, sweeps: deterministic, the same on any machine and under any load)
+and the peak resident memory (``ru_maxrss``) of the fresh process it ran in, before and
+after the measured calls (tracemalloc would not see the Rust core's allocations).
+
+``run`` appends one row per measurement to ``tap.csv`` and ``discharge.csv`` in
+``--out`` (default ``docs/data/scaling``; with ``--quick``, a temporary folder) as each
+finishes, and skips the rows already there when run again, so it can be stopped and
+resumed. The packings are cached in ``--cache``. Every measurement runs in a process of
+its own (``_worker``), one thread.
+
+``report`` prints the tables of ``docs/notebook/scaling.md`` from the CSVs and draws
+``docs/figures/scaling.png``. ``export`` and ``where`` serve the move counters of
+``benchmarks/scaling_counters.patch`` (see that page, "Where a discharge's moves go").
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import datetime
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+PAPER_N, PAPER_W = 1500, 24.78
+PREP_TAPS = 6  # taps from the deposit before the first sample
+TAP_GAMMAS = (0.447, 1.0)
+DISCHARGE_GAMMA, APERTURE = 1.0, 2.5
+REPLY = "@@ "  # a worker's reply line starts with this; anything else it prints is not one
+
+# Scenes: series -> [(N, W)].
+SERIES = {
+    "n": [(n, PAPER_W * n / PAPER_N) for n in (1500, 6000, 24000, 100000)],
+    "height": [(n, PAPER_W) for n in (1500, 3000, 6000)],
+}
+QUICK_SERIES = {
+    "n": [(n, PAPER_W * n / PAPER_N) for n in (250, 500)],
+    "height": [(n, PAPER_W / 4) for n in (250, 500)],
+}
+
+COUNT_KEYS = ("moves", "falls", "lazy_falls", "rolls", "zero_moves", "sweeps", "max_moves_of_a_disk")
+TAP_FIELDS = (
+    ("series", "n", "width", "gamma", "sample", "seed", "prep_taps", "repeats", "seconds", "seconds_all", "top")
+    + COUNT_KEYS
+    + ("mc_accepted", "mc_rejected", "rss_before_kib", "rss_peak_kib", "date", "commit", "host")
+)
+DISCHARGE_FIELDS = (
+    (
+        "series",
+        "n",
+        "width",
+        "gamma",
+        "aperture",
+        "sample",
+        "seed",
+        "prep_taps",
+        "repeats",
+        "seconds",
+        "seconds_all",
+        "top",
+        "s",
+        "jammed",
+    )  # fmt: skip
+    + COUNT_KEYS
+    + ("rss_before_kib", "rss_peak_kib", "date", "commit", "host")
+)
+KEY_FIELDS = ("series", "n", "width", "gamma", "sample")
+
+
+# ------------------------------------------------------------------ the worker (one process per measurement)
+
+
+def rss_kib() -> int:
+    """Peak resident memory of this process so far (KiB on Linux)."""
+    return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+
+
+def chain_path(cache: Path, n: int, width: float, gamma: float, sample: int) -> Path:
+    return cache / f"n{n}_w{width:.6f}" / f"gamma{gamma:g}_tap{PREP_TAPS + sample}.npz"
+
+
+def tap_seed(n: int, tap_index: int) -> int:
+    """Seed of tap ``tap_index`` of a chain (1, 2, ...); the measured taps of sample
+    ``i`` use ``10**6 + i``, which no chain tap uses."""
+    return 1000 * n + tap_index
+
+
+def prepare(cache: Path, n: int, width: float, gamma: float, samples: int) -> dict:
+    """The chain of a scene at ``gamma``: a deposit (seed ``n``), then ``PREP_TAPS +
+    samples`` taps; the packings after taps ``PREP_TAPS .. PREP_TAPS + samples - 1`` are
+    saved, one file each. Returns the deposit's counts and the times."""
+    import granjam
+
+    model = granjam.Model()
+    t0 = time.perf_counter()
+    packing, info = granjam.deposit(granjam.random_initial(n, width, seed=n), width, model=model, seed=n, stats=True)
+    t_deposit = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    for k in range(1, PREP_TAPS + samples):
+        packing = granjam.tap(packing, gamma=gamma, model=model, seed=tap_seed(n, k))
+        if k >= PREP_TAPS:
+            path = chain_path(cache, n, width, gamma, k - PREP_TAPS)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(".tmp.npz")
+            np.savez(tmp, positions=packing.positions, supports=packing.supports, width=packing.width)
+            tmp.replace(path)
+    return {"deposit_seconds": t_deposit, "tap_seconds": time.perf_counter() - t0, "deposit": info}
+
+
+def load_packing(path: Path):
+    import granjam
+
+    with np.load(path) as f:
+        return granjam.Packing(f["positions"], f["supports"], float(f["width"]))
+
+
+def counted_tap(packing, gamma: float, model, seed: int):
+    """``granjam.tap`` with its counts: the public call returns only the packing, so the
+    counts come from the extension's ``tap``, the call it makes (``tapping.py``)."""
+    import granjam
+    from granjam import _core
+
+    a = 1.0 + gamma * gamma
+    pos, sup, info = _core.tap(packing.positions, packing.width, a, model.to_dict(), seed)
+    return granjam.Packing(pos, sup, packing.width), dict(info)
+
+
+def counted_discharge(packing, aperture: float, model, seed: int) -> dict:
+    """The counts of ``granjam.discharge`` (which returns only ``.moves``), from the
+    extension's ``discharge``, the call it makes (``discharging.py``)."""
+    from granjam import _core
+
+    out = _core.discharge(
+        (packing.positions, packing.supports, packing.width), (aperture, packing.width / 2), model.to_dict(), seed
+    )
+    return dict(out[-1])
+
+
+def measure_tap(cache: Path, n: int, width: float, gamma: float, sample: int, repeats: int) -> dict:
+    import granjam
+
+    granjam.set_num_threads(1)
+    model = granjam.Model()
+    packing = load_packing(chain_path(cache, n, width, gamma, sample))
+    seed = 10**6 + sample
+    before = rss_kib()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = granjam.tap(packing, gamma=gamma, model=model, seed=seed)
+        times.append(time.perf_counter() - t0)
+    counted, info = counted_tap(packing, gamma, model, seed)
+    if counted != out:
+        raise RuntimeError("the counted tap differs from granjam.tap")
+    return {
+        "seconds": min(times),
+        "seconds_all": " ".join(f"{t:.6g}" for t in times),
+        "top": float(packing.positions[:, 1].max()),
+        **{k: info[k] for k in (*COUNT_KEYS, "mc_accepted", "mc_rejected")},
+        "rss_before_kib": before,
+        "rss_peak_kib": rss_kib(),
+    }
+
+
+def measure_discharge(cache: Path, n: int, width: float, sample: int, repeats: int) -> dict:
+    import granjam
+
+    granjam.set_num_threads(1)
+    model = granjam.Model()
+    packing = load_packing(chain_path(cache, n, width, DISCHARGE_GAMMA, sample))
+    seed = sample
+    before = rss_kib()
+    times, results = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        results.append(granjam.discharge(packing, aperture=APERTURE, model=model, seed=seed))
+        times.append(time.perf_counter() - t0)
+    d = results[0]
+    if any((r.avalanche_size, r.moves) != (d.avalanche_size, d.moves) for r in results):
+        raise RuntimeError("a repeated discharge gave another result")
+    info = counted_discharge(packing, APERTURE, model, seed)
+    if info["moves"] != d.moves:
+        raise RuntimeError("the counted discharge differs from granjam.discharge")
+    return {
+        "seconds": min(times),
+        "seconds_all": " ".join(f"{t:.6g}" for t in times),
+        "top": float(packing.positions[:, 1].max()),
+        "s": d.avalanche_size,
+        "jammed": int(d.jammed),
+        **{k: info[k] for k in COUNT_KEYS},
+        "rss_before_kib": before,
+        "rss_peak_kib": rss_kib(),
+    }
+
+
+def worker(request: str) -> None:
+    r = json.loads(request)
+    cache = Path(r.pop("cache"))
+    task = r.pop("task")
+    reply = {"prepare": prepare, "tap": measure_tap, "discharge": measure_discharge}[task](cache, **r)
+    sys.stdout.write(REPLY + json.dumps(reply) + "\n")
+
+
+def in_worker(request: dict) -> dict:
+    """Run one request in a fresh process: its peak memory is its own."""
+    env = dict(os.environ, RAYON_NUM_THREADS="1")
+    proc = subprocess.run(
+        [sys.executable, os.path.abspath(__file__), "_worker", json.dumps(request)],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=False,
+    )
+    for line in proc.stdout.splitlines():
+        if line.startswith(REPLY):
+            return json.loads(line[len(REPLY) :])
+    raise RuntimeError(f"worker {request} failed (exit {proc.returncode}):\n{proc.stderr[-3000:]}")
+
+
+# ------------------------------------------------------------------ run
+
+
+def provenance() -> dict:
+    try:
+        commit = subprocess.run(
+            ["git", "-C", str(ROOT), "describe", "--always", "--dirty"], capture_output=True, text=True, check=False
+        ).stdout.strip()
+    except OSError:
+        commit = "?"
+    return {
+        "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "commit": commit or "?",
+        "host": platform.node(),
+    }
+
+
+def read_rows(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def row_key(row: dict) -> tuple:
+    return (row["series"], int(row["n"]), f"{float(row['width']):.6f}", f"{float(row['gamma']):g}", int(row["sample"]))
+
+
+def append_row(path: Path, fields: tuple, row: dict) -> None:
+    new = not path.exists()
+    with path.open("a", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fields)
+        if new:
+            w.writeheader()
+        w.writerow({k: row.get(k, "") for k in fields})
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def run(args: argparse.Namespace) -> None:
+    out = (
+        Path(args.out)
+        if args.out
+        else (Path(tempfile.mkdtemp(prefix="scaling_")) if args.quick else ROOT / "docs/data/scaling")
+    )
+    cache = (
+        Path(args.cache)
+        if args.cache
+        else Path(tempfile.gettempdir()) / ("granjam_scaling_quick" if args.quick else "granjam_scaling")
+    )
+    out.mkdir(parents=True, exist_ok=True)
+    series = QUICK_SERIES if args.quick else SERIES
+    tap_samples, tap_repeats = (1, 1) if args.quick else (args.tap_samples, args.tap_repeats)
+    dis_samples, dis_repeats = (2, 1) if args.quick else (args.discharge_samples, args.discharge_repeats)
+    tap_csv, dis_csv = out / "tap.csv", out / "discharge.csv"
+    done = {row_key(r) for r in read_rows(tap_csv)}
+    done_d = {row_key(r) for r in read_rows(dis_csv)}
+    print(f"writing {tap_csv} and {dis_csv}; packings cached in {cache}", flush=True)
+    for name in args.series:
+        for n, width in series[name]:
+            if args.only and n not in args.only:
+                continue
+            for gamma in TAP_GAMMAS:
+                need = max(tap_samples, dis_samples if gamma == DISCHARGE_GAMMA else 0)
+                if not all(chain_path(cache, n, width, gamma, i).exists() for i in range(need)):
+                    t0 = time.perf_counter()
+                    prep = in_worker(
+                        {
+                            "task": "prepare",
+                            "cache": str(cache),
+                            "n": n,
+                            "width": width,
+                            "gamma": gamma,
+                            "samples": need,
+                        }
+                    )
+                    print(
+                        f"  prepared N={n} W={width:.4g} Γ={gamma}: deposit {prep['deposit_seconds']:.2f} s "
+                        f"({prep['deposit']['moves']} moves), {PREP_TAPS + need - 1} taps {prep['tap_seconds']:.1f} s "
+                        f"[{time.perf_counter() - t0:.1f} s]",
+                        flush=True,
+                    )
+                for i in range(tap_samples):
+                    base = {"series": name, "n": n, "width": width, "gamma": gamma, "sample": i}
+                    if row_key(base) in done:
+                        continue
+                    r = in_worker({"task": "tap", "cache": str(cache), "n": n, "width": width, "gamma": gamma,
+                                   "sample": i, "repeats": tap_repeats})  # fmt: skip
+                    row = {
+                        **base,
+                        "seed": 10**6 + i,
+                        "prep_taps": PREP_TAPS + i,
+                        "repeats": tap_repeats,
+                        **r,
+                        **provenance(),
+                    }
+                    append_row(tap_csv, TAP_FIELDS, row)
+                    print(
+                        f"{name:6} N={n:6} W={width:8.3f} tap Γ={gamma:<5} #{i}: {r['seconds'] / n * 1e6:7.2f} µs/disk, "
+                        f"{r['moves'] / n:8.1f} moves/disk, peak {r['rss_peak_kib'] / 1024:.0f} MiB",
+                        flush=True,
+                    )
+            for i in range(dis_samples):
+                base = {"series": name, "n": n, "width": width, "gamma": DISCHARGE_GAMMA, "sample": i}
+                if row_key(base) in done_d:
+                    continue
+                r = in_worker({"task": "discharge", "cache": str(cache), "n": n, "width": width, "sample": i,
+                               "repeats": dis_repeats})  # fmt: skip
+                row = {**base, "aperture": APERTURE, "seed": i, "prep_taps": PREP_TAPS + i, "repeats": dis_repeats,
+                       **r, **provenance()}  # fmt: skip
+                append_row(dis_csv, DISCHARGE_FIELDS, row)
+                print(
+                    f"{name:6} N={n:6} W={width:8.3f} discharge #{i}: s = {r['s']:4}, {r['moves']:9} moves, "
+                    f"{r['seconds']:.3f} s, peak {r['rss_peak_kib'] / 1024:.0f} MiB",
+                    flush=True,
+                )
+    print(f"done: {out}")
+
+
+# ------------------------------------------------------------------ report
+
+
+def load_tables(data: Path):
+    import pandas as pd
+
+    taps = pd.read_csv(data / "tap.csv")
+    dis = pd.read_csv(data / "discharge.csv")
+    return taps, dis
+
+
+def summaries(data: Path):
+    """Per scene: the tap costs per disk (mean over samples of each sample's minimum
+    time) and the discharge costs per disk out (sums over the discharges)."""
+    import pandas as pd
+
+    taps, dis = load_tables(data)
+    taps["us_per_disk"] = taps["seconds"] / taps["n"] * 1e6
+    taps["moves_per_disk"] = taps["moves"] / taps["n"]
+    taps["mib_added"] = (taps["rss_peak_kib"] - taps["rss_before_kib"]) / 1024
+    t = (
+        taps.groupby(["series", "n", "width", "gamma"])
+        .agg(
+            samples=("sample", "size"),
+            repeats=("repeats", "min"),
+            top=("top", "mean"),
+            us_per_disk=("us_per_disk", "mean"),
+            moves_per_disk=("moves_per_disk", "mean"),
+            lazy_per_disk=("lazy_falls", "mean"),
+            peak_mib=("rss_peak_kib", "max"),
+            mib_added=("mib_added", "max"),
+        )
+        .reset_index()
+    )
+    t["lazy_per_disk"] /= t["n"]
+    t["peak_mib"] /= 1024
+    g = dis.groupby(["series", "n", "width"])
+    d = g.agg(
+        discharges=("sample", "size"),
+        repeats=("repeats", "min"),
+        top=("top", "mean"),
+        s_total=("s", "sum"),
+        jammed=("jammed", "sum"),
+        moves=("moves", "sum"),
+        falls=("falls", "sum"),
+        rolls=("rolls", "sum"),
+        zero_moves=("zero_moves", "sum"),
+        seconds=("seconds", "sum"),
+        peak_mib=("rss_peak_kib", "max"),
+        before_mib=("rss_before_kib", "max"),
+    ).reset_index()
+    d["moves_per_out"] = d["moves"] / d["s_total"]
+    d["ms_per_out"] = d["seconds"] / d["s_total"] * 1e3
+    d["us_per_move"] = d["seconds"] / d["moves"] * 1e6
+    d["peak_mib"] /= 1024
+    d["before_mib"] /= 1024
+    return t, d, pd
+
+
+def fmt(x: float, digits: int = 3) -> str:
+    if x != x:  # NaN
+        return "–"
+    if abs(x) >= 1000:
+        return f"{x:,.0f}".replace(",", " ")
+    return f"{x:.{digits}g}"
+
+
+def report(args: argparse.Namespace) -> None:
+    data = Path(args.data)
+    t, d, pd = summaries(data)
+    paper_top = None
+    for name, title in (("n", "against N at the paper's column height (W = 24.78 N / 1500)"),
+                        ("height", "against the column height at the paper's width W = 24.78")):  # fmt: skip
+        tt, dd = t[t.series == name], d[d.series == name]
+        if tt.empty and dd.empty:
+            continue
+        if paper_top is None and not dd.empty:
+            paper_top = float(dd.sort_values("n").iloc[0]["top"])
+        print(f"\n#### Taps {title}\n")
+        print(
+            "| N | W | top | Γ | samples × repeats | µs per disk | moves per disk | lazy falls per disk | peak MiB (added by the tap) |"
+        )
+        print("|---|---|---|---|---|---|---|---|---|")
+        for r in tt.sort_values(["n", "gamma"]).itertuples():
+            print(
+                f"| {r.n} | {r.width:.5g} | {r.top:.1f} | {r.gamma:g} | {r.samples} × {r.repeats} | {fmt(r.us_per_disk)} "
+                f"| {fmt(r.moves_per_disk)} | {fmt(r.lazy_per_disk)} | {r.peak_mib:.0f} ({r.mib_added:.1f}) |"
+            )
+        print(f"\n#### Discharges through D = {APERTURE} of Γ = {DISCHARGE_GAMMA} packings, {title}\n")
+        print(
+            "| N | W | top | discharges (jammed) | disks out | moves per disk out | falls : rolls : zero | ms per disk out | µs per move | peak MiB (before) |"
+        )
+        print("|---|---|---|---|---|---|---|---|---|---|")
+        for r in dd.sort_values("n").itertuples():
+            m = r.falls + r.rolls + r.zero_moves
+            print(
+                f"| {r.n} | {r.width:.5g} | {r.top:.1f} | {r.discharges} ({r.jammed}) | {r.s_total} | {fmt(r.moves_per_out)} "
+                f"| {r.falls / m:.2f} : {r.rolls / m:.2f} : {r.zero_moves / m:.2f} | {fmt(r.ms_per_out)} | {r.us_per_move:.2f} "
+                f"| {r.peak_mib:.0f} ({r.before_mib:.0f}) |"
+            )
+    hh = d[d.series == "height"].sort_values("top")
+    if len(hh) >= 2:
+        slope = np.polyfit(np.log(hh["top"]), np.log(hh["moves_per_out"]), 1)[0]
+        print(f"\nmoves per disk out ∝ top^{slope:.2f} (fit over the height series)")
+    if args.figure:
+        figure(t, d, Path(args.figure), Path(args.where) if args.where else None)
+        print(f"\nwrote {args.figure}")
+
+
+def figure(t, d, path: Path, where: Path | None) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = 4 if where is not None and where.exists() else 3
+    fig, axes = plt.subplots(rows, 2, figsize=(9, 2.6 * rows), squeeze=False)
+    for col, (name, xlabel) in enumerate((("n", "N (column height fixed, W = 24.78 N/1500)"),
+                                          ("height", "column height: top of the packing / d (W = 24.78)"))):  # fmt: skip
+        tt, dd = t[t.series == name], d[d.series == name].sort_values("n")
+        xt = (lambda f: f["n"]) if name == "n" else (lambda f: f["top"])
+        for gamma, mark in zip(TAP_GAMMAS, ("o-", "s-")):
+            g = tt[tt.gamma == gamma].sort_values("n")
+            axes[0, col].plot(xt(g), g["us_per_disk"], mark, label=f"tap Γ = {gamma:g}, per disk")
+            axes[1, col].plot(xt(g), g["moves_per_disk"], mark, label=f"tap Γ = {gamma:g}, per disk")
+            axes[2, col].plot(xt(g), g["mib_added"], mark, label=f"tap Γ = {gamma:g}")
+        axes[0, col].plot(xt(dd), dd["ms_per_out"] * 1e3, "^-", label=f"discharge D = {APERTURE:g}, per disk out")
+        axes[1, col].plot(xt(dd), dd["moves_per_out"], "^-", label=f"discharge D = {APERTURE:g}, per disk out")
+        axes[2, col].plot(xt(dd), dd["peak_mib"] - dd["before_mib"], "^-", label="discharge")
+        if name == "height" and len(dd) >= 2:
+            x0, y0 = float(dd["top"].iloc[0]), float(dd["moves_per_out"].iloc[0])
+            xs = np.array([dd["top"].min(), dd["top"].max()])
+            axes[1, col].plot(xs, y0 * (xs / x0) ** 1.5, "k:", lw=1, label="∝ height^1.5")
+            axes[1, col].plot(xs, y0 * (xs / x0), "k--", lw=0.8, label="∝ height")
+        axes[0, col].set_ylabel("wall time / µs (loaded machine)")
+        axes[1, col].set_ylabel("moves")
+        axes[2, col].set_ylabel("peak memory added / MiB")
+        axes[2, col].set_xlabel(xlabel)
+        for r in range(3):
+            axes[r, col].set_xscale("log")
+            axes[r, col].set_yscale("log")
+            axes[r, col].legend(fontsize=6)
+            axes[r, col].grid(True, which="both", lw=0.3, alpha=0.5)
+    if rows == 4:
+        where_panels(axes[3], where)
+    fig.suptitle("granjam.Model() (fast kernel, δ = 0.0062), one thread; packings 6–17 taps from a deposit", fontsize=9)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+# ------------------------------------------------------------------ the move counters (export, where)
+
+
+def export(args: argparse.Namespace) -> None:
+    """Write the cached Γ = 1.0 sample packings of a scene in the text format of the
+    counters' driver (``benchmarks/scaling_counters.patch``, examples/discharge_counts.rs):
+    per packing a line ``N WIDTH_BITS SEED``, then ``x_bits y_bits support0 support1`` per
+    disk (hex bits of the float64, support codes as ``Support::code``)."""
+    cache = Path(args.cache)
+    width = PAPER_W * args.n / PAPER_N if args.series == "n" else PAPER_W
+    lines = []
+    for i in range(args.samples):
+        with np.load(chain_path(cache, args.n, width, DISCHARGE_GAMMA, i)) as f:
+            pos, sup, w = f["positions"], f["supports"], float(f["width"])
+        lines.append(f"{len(pos)} {np.float64(w).view(np.uint64):x} {i}")
+        xb, yb = pos[:, 0].view(np.uint64), pos[:, 1].view(np.uint64)
+        lines.extend(f"{a:x} {b:x} {s0} {s1}" for a, b, (s0, s1) in zip(xb, yb, sup))
+    Path(args.out).write_text("\n".join(lines) + "\n")
+    print(f"wrote {args.samples} packings of N = {args.n}, W = {width:g} to {args.out}")
+
+
+KINDS = ("free_fall", "landing", "zero_fall", "free_roll", "contact_roll", "zero_roll")
+
+
+def where(args: argparse.Namespace) -> None:
+    """Aggregate the counters' per-disk rows (one CSV per scene) by the disk's initial
+    height above the opening and its horizontal distance from the opening's centre."""
+    import pandas as pd
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for p in args.counts:
+        c = pd.read_csv(p)
+        n, width = int(c["n"].iloc[0]), float(c["width"].iloc[0])
+        outs = c.groupby("sample")["exited"].sum().sum()
+        c["h"] = np.floor(c["y0"] - 0.5).clip(lower=0)
+        c["dx"] = np.floor((c["x0"] - width / 2).abs())
+        c["moves"] = c[list(KINDS)].sum(axis=1)
+        by_h = c.groupby("h")[["moves", *KINDS, "lazy_falls", "after_last_exit", "exited", "path", "drop"]].sum()
+        by_h["disks"] = c.groupby("h").size()
+        by_h["moved"] = c[c["moves"] > 0].groupby("h").size()
+        by_h = by_h.fillna(0).reset_index()
+        by_h.insert(0, "width", width)
+        by_h.insert(0, "n", n)
+        by_h["disks_out_total"] = outs
+        by_h.to_csv(out / f"where_n{n}_height.csv", index=False)
+        by_x = c.groupby("dx")[["moves", "exited"]].sum().reset_index()
+        by_x.insert(0, "width", width)
+        by_x.insert(0, "n", n)
+        by_x["disks_out_total"] = outs
+        by_x.to_csv(out / f"where_n{n}_dx.csv", index=False)
+        total = c["moves"].sum()
+        print(
+            f"N = {n}: {len(c.groupby('sample'))} discharges, {outs} disks out, {total} moves ({total / outs:.0f} per disk out)"
+        )
+        for k in KINDS:
+            print(f"  {k:13} {c[k].sum() / total:6.1%}")
+        print(f"  after the last exit {c['after_last_exit'].sum() / total:6.1%}")
+
+
+def where_panels(axes, where: Path) -> None:
+    import pandas as pd
+
+    for p in sorted(where.glob("where_n*_height.csv"), key=lambda q: int(q.stem.split("_")[1][1:])):
+        w = pd.read_csv(p)
+        per_out = w["moves"] / w["disks_out_total"]
+        axes[0].plot(w["h"] + 0.5, per_out, "-", label=f"N = {int(w['n'].iloc[0])}")
+        frac = w["moves"].cumsum() / w["moves"].sum()
+        axes[1].plot(w["h"] + 0.5, frac, "-", label=f"N = {int(w['n'].iloc[0])}")
+    axes[0].set_xlabel("initial height of the disk above the opening / d (W = 24.78)")
+    axes[0].set_ylabel("moves per disk out, per layer")
+    axes[0].set_yscale("log")
+    axes[1].set_xlabel("initial height of the disk above the opening / d")
+    axes[1].set_ylabel("share of the moves made by disks below")
+    for a in axes:
+        a.legend(fontsize=6)
+        a.grid(True, lw=0.3, alpha=0.5)
+
+
+# ------------------------------------------------------------------ command line
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="measure (resumable: rows already in the CSVs are skipped)")
+    r.add_argument(
+        "--quick", action="store_true", help="a smoke run on small scenes (about 20 s), into a temporary folder"
+    )
+    r.add_argument("--out", help="folder of tap.csv and discharge.csv (default docs/data/scaling)")
+    r.add_argument("--cache", help="folder of the cached packings (default: the system's temporary folder)")
+    r.add_argument("--series", nargs="+", choices=tuple(SERIES), default=list(SERIES))
+    r.add_argument("--only", nargs="+", type=int, help="only these N")
+    r.add_argument("--tap-samples", type=int, default=3, help="taps of successive packings per scene and Γ")
+    r.add_argument("--tap-repeats", type=int, default=3, help="timings of each tap (the minimum is kept)")
+    r.add_argument("--discharge-samples", type=int, default=12, help="discharges per scene")
+    r.add_argument("--discharge-repeats", type=int, default=1, help="timings of each discharge")
+    rep = sub.add_parser("report", help="print the tables and draw the figure")
+    rep.add_argument("--data", default=str(ROOT / "docs/data/scaling"))
+    rep.add_argument("--figure", default=str(ROOT / "docs/figures/scaling.png"), help="'' for none")
+    rep.add_argument("--where", default=str(ROOT / "docs/data/scaling"), help="folder of the where_*.csv tables")
+    e = sub.add_parser("export", help="write cached packings for the move counters' driver")
+    e.add_argument("--n", type=int, required=True)
+    e.add_argument("--series", choices=tuple(SERIES), default="height")
+    e.add_argument("--samples", type=int, default=12)
+    e.add_argument("--cache", default=str(Path(tempfile.gettempdir()) / "granjam_scaling"))
+    e.add_argument("--out", required=True)
+    w = sub.add_parser("where", help="aggregate the move counters' per-disk CSVs")
+    w.add_argument("counts", nargs="+")
+    w.add_argument("--out", default=str(ROOT / "docs/data/scaling"))
+    wk = sub.add_parser("_worker", help=argparse.SUPPRESS)
+    wk.add_argument("request")
+    args = p.parse_args(argv)
+    {"run": run, "report": report, "export": export, "where": where, "_worker": lambda a: worker(a.request)}[
+        args.command
+    ](args)
+
+
+if __name__ == "__main__":
+    main()
