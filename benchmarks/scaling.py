@@ -72,7 +72,20 @@ QUICK_SERIES = {
 
 COUNT_KEYS = ("moves", "falls", "lazy_falls", "rolls", "zero_moves", "sweeps", "max_moves_of_a_disk")
 TAP_FIELDS = (
-    ("series", "n", "width", "gamma", "sample", "seed", "prep_taps", "repeats", "seconds", "seconds_all", "top")
+    (
+        "series",
+        "n",
+        "width",
+        "gamma",
+        "sample",
+        "seed",
+        "prep_taps",
+        "repeats",
+        "seconds",
+        "cpu_seconds",
+        "seconds_all",
+        "top",
+    )
     + COUNT_KEYS
     + ("mc_accepted", "mc_rejected", "rss_before_kib", "rss_peak_kib", "date", "commit", "host")
 )
@@ -88,6 +101,7 @@ DISCHARGE_FIELDS = (
         "prep_taps",
         "repeats",
         "seconds",
+        "cpu_seconds",
         "seconds_all",
         "top",
         "s",
@@ -107,8 +121,8 @@ def rss_kib() -> int:
     return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
 
 
-def chain_path(cache: Path, n: int, width: float, gamma: float, sample: int) -> Path:
-    return cache / f"n{n}_w{width:.6f}" / f"gamma{gamma:g}_tap{PREP_TAPS + sample}.npz"
+def chain_path(cache: Path, n: int, width: float, gamma: float, sample: int, prep: int = PREP_TAPS) -> Path:
+    return cache / f"n{n}_w{width:.6f}" / f"gamma{gamma:g}_tap{prep + sample}.npz"
 
 
 def tap_seed(n: int, tap_index: int) -> int:
@@ -117,10 +131,10 @@ def tap_seed(n: int, tap_index: int) -> int:
     return 1000 * n + tap_index
 
 
-def prepare(cache: Path, n: int, width: float, gamma: float, samples: int) -> dict:
-    """The chain of a scene at ``gamma``: a deposit (seed ``n``), then ``PREP_TAPS +
-    samples`` taps; the packings after taps ``PREP_TAPS .. PREP_TAPS + samples - 1`` are
-    saved, one file each. Returns the deposit's counts and the times."""
+def prepare(cache: Path, n: int, width: float, gamma: float, samples: int, prep: int = PREP_TAPS) -> dict:
+    """The chain of a scene at ``gamma``: a deposit (seed ``n``), then ``prep + samples
+    - 1`` taps; the packings after taps ``prep .. prep + samples - 1`` are saved, one
+    file each. Returns the deposit's counts and the times."""
     import granjam
 
     model = granjam.Model()
@@ -128,10 +142,10 @@ def prepare(cache: Path, n: int, width: float, gamma: float, samples: int) -> di
     packing, info = granjam.deposit(granjam.random_initial(n, width, seed=n), width, model=model, seed=n, stats=True)
     t_deposit = time.perf_counter() - t0
     t0 = time.perf_counter()
-    for k in range(1, PREP_TAPS + samples):
+    for k in range(1, prep + samples):
         packing = granjam.tap(packing, gamma=gamma, model=model, seed=tap_seed(n, k))
-        if k >= PREP_TAPS:
-            path = chain_path(cache, n, width, gamma, k - PREP_TAPS)
+        if k >= prep:
+            path = chain_path(cache, n, width, gamma, k - prep, prep)
             path.parent.mkdir(parents=True, exist_ok=True)
             tmp = path.with_suffix(".tmp.npz")
             np.savez(tmp, positions=packing.positions, supports=packing.supports, width=packing.width)
@@ -168,24 +182,28 @@ def counted_discharge(packing, aperture: float, model, seed: int) -> dict:
     return dict(out[-1])
 
 
-def measure_tap(cache: Path, n: int, width: float, gamma: float, sample: int, repeats: int) -> dict:
+def measure_tap(
+    cache: Path, n: int, width: float, gamma: float, sample: int, repeats: int, prep: int = PREP_TAPS
+) -> dict:
     import granjam
 
     granjam.set_num_threads(1)
     model = granjam.Model()
-    packing = load_packing(chain_path(cache, n, width, gamma, sample))
+    packing = load_packing(chain_path(cache, n, width, gamma, sample, prep))
     seed = 10**6 + sample
     before = rss_kib()
-    times = []
+    times, cpu = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = granjam.tap(packing, gamma=gamma, model=model, seed=seed)
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
     counted, info = counted_tap(packing, gamma, model, seed)
     if counted != out:
         raise RuntimeError("the counted tap differs from granjam.tap")
     return {
         "seconds": min(times),
+        "cpu_seconds": min(cpu),
         "seconds_all": " ".join(f"{t:.6g}" for t in times),
         "top": float(packing.positions[:, 1].max()),
         **{k: info[k] for k in (*COUNT_KEYS, "mc_accepted", "mc_rejected")},
@@ -194,19 +212,20 @@ def measure_tap(cache: Path, n: int, width: float, gamma: float, sample: int, re
     }
 
 
-def measure_discharge(cache: Path, n: int, width: float, sample: int, repeats: int) -> dict:
+def measure_discharge(cache: Path, n: int, width: float, sample: int, repeats: int, prep: int = PREP_TAPS) -> dict:
     import granjam
 
     granjam.set_num_threads(1)
     model = granjam.Model()
-    packing = load_packing(chain_path(cache, n, width, DISCHARGE_GAMMA, sample))
+    packing = load_packing(chain_path(cache, n, width, DISCHARGE_GAMMA, sample, prep))
     seed = sample
     before = rss_kib()
-    times, results = [], []
+    times, cpu, results = [], [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         results.append(granjam.discharge(packing, aperture=APERTURE, model=model, seed=seed))
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
     d = results[0]
     if any((r.avalanche_size, r.moves) != (d.avalanche_size, d.moves) for r in results):
         raise RuntimeError("a repeated discharge gave another result")
@@ -215,6 +234,7 @@ def measure_discharge(cache: Path, n: int, width: float, sample: int, repeats: i
         raise RuntimeError("the counted discharge differs from granjam.discharge")
     return {
         "seconds": min(times),
+        "cpu_seconds": min(cpu),
         "seconds_all": " ".join(f"{t:.6g}" for t in times),
         "top": float(packing.positions[:, 1].max()),
         "s": d.avalanche_size,
@@ -304,6 +324,7 @@ def run(args: argparse.Namespace) -> None:
     tap_samples, tap_repeats = (1, 1) if args.quick else (args.tap_samples, args.tap_repeats)
     dis_samples, dis_repeats = (2, 1) if args.quick else (args.discharge_samples, args.discharge_repeats)
     tap_csv, dis_csv = out / "tap.csv", out / "discharge.csv"
+    prep_taps = args.prep_taps
     done = {row_key(r) for r in read_rows(tap_csv)}
     done_d = {row_key(r) for r in read_rows(dis_csv)}
     print(f"writing {tap_csv} and {dis_csv}; packings cached in {cache}", flush=True)
@@ -313,7 +334,7 @@ def run(args: argparse.Namespace) -> None:
                 continue
             for gamma in TAP_GAMMAS:
                 need = max(tap_samples, dis_samples if gamma == DISCHARGE_GAMMA else 0)
-                if not all(chain_path(cache, n, width, gamma, i).exists() for i in range(need)):
+                if not all(chain_path(cache, n, width, gamma, i, prep_taps).exists() for i in range(need)):
                     t0 = time.perf_counter()
                     prep = in_worker(
                         {
@@ -323,11 +344,12 @@ def run(args: argparse.Namespace) -> None:
                             "width": width,
                             "gamma": gamma,
                             "samples": need,
+                            "prep": prep_taps,
                         }
                     )
                     print(
                         f"  prepared N={n} W={width:.4g} Γ={gamma}: deposit {prep['deposit_seconds']:.2f} s "
-                        f"({prep['deposit']['moves']} moves), {PREP_TAPS + need - 1} taps {prep['tap_seconds']:.1f} s "
+                        f"({prep['deposit']['moves']} moves), {prep_taps + need - 1} taps {prep['tap_seconds']:.1f} s "
                         f"[{time.perf_counter() - t0:.1f} s]",
                         flush=True,
                     )
@@ -336,11 +358,11 @@ def run(args: argparse.Namespace) -> None:
                     if row_key(base) in done:
                         continue
                     r = in_worker({"task": "tap", "cache": str(cache), "n": n, "width": width, "gamma": gamma,
-                                   "sample": i, "repeats": tap_repeats})  # fmt: skip
+                                   "sample": i, "repeats": tap_repeats, "prep": prep_taps})  # fmt: skip
                     row = {
                         **base,
                         "seed": 10**6 + i,
-                        "prep_taps": PREP_TAPS + i,
+                        "prep_taps": prep_taps + i,
                         "repeats": tap_repeats,
                         **r,
                         **provenance(),
@@ -356,8 +378,8 @@ def run(args: argparse.Namespace) -> None:
                 if row_key(base) in done_d:
                     continue
                 r = in_worker({"task": "discharge", "cache": str(cache), "n": n, "width": width, "sample": i,
-                               "repeats": dis_repeats})  # fmt: skip
-                row = {**base, "aperture": APERTURE, "seed": i, "prep_taps": PREP_TAPS + i, "repeats": dis_repeats,
+                               "repeats": dis_repeats, "prep": prep_taps})  # fmt: skip
+                row = {**base, "aperture": APERTURE, "seed": i, "prep_taps": prep_taps + i, "repeats": dis_repeats,
                        **r, **provenance()}  # fmt: skip
                 append_row(dis_csv, DISCHARGE_FIELDS, row)
                 print(
@@ -386,6 +408,7 @@ def summaries(data: Path):
 
     taps, dis = load_tables(data)
     taps["us_per_disk"] = taps["seconds"] / taps["n"] * 1e6
+    taps["cpu_us_per_disk"] = taps["cpu_seconds"] / taps["n"] * 1e6
     taps["moves_per_disk"] = taps["moves"] / taps["n"]
     taps["mib_added"] = (taps["rss_peak_kib"] - taps["rss_before_kib"]) / 1024
     t = (
@@ -395,6 +418,7 @@ def summaries(data: Path):
             repeats=("repeats", "min"),
             top=("top", "mean"),
             us_per_disk=("us_per_disk", "mean"),
+            cpu_us_per_disk=("cpu_us_per_disk", "mean"),
             moves_per_disk=("moves_per_disk", "mean"),
             lazy_per_disk=("lazy_falls", "mean"),
             peak_mib=("rss_peak_kib", "max"),
@@ -416,11 +440,26 @@ def summaries(data: Path):
         rolls=("rolls", "sum"),
         zero_moves=("zero_moves", "sum"),
         seconds=("seconds", "sum"),
+        cpu_seconds=("cpu_seconds", "sum"),
         peak_mib=("rss_peak_kib", "max"),
         before_mib=("rss_before_kib", "max"),
     ).reset_index()
     d["moves_per_out"] = d["moves"] / d["s_total"]
     d["ms_per_out"] = d["seconds"] / d["s_total"] * 1e3
+    d["cpu_ms_per_out"] = d["cpu_seconds"] / d["s_total"] * 1e3
+    d["cpu_us_per_move"] = d["cpu_seconds"] / d["moves"] * 1e6
+    # The discharges' sizes are broad: a bootstrap over the discharges (fixed seed)
+    # gives the 16–84 % range of the moves per disk out.
+    rng = np.random.default_rng(0)
+    lo, hi = [], []
+    for key in zip(d["series"], d["n"], d["width"]):
+        g = dis[(dis.series == key[0]) & (dis.n == key[1]) & (dis.width == key[2])]
+        m, o = g["moves"].to_numpy(float), g["s"].to_numpy(float)
+        k = rng.integers(0, len(g), size=(2000, len(g)))
+        ratio = m[k].sum(axis=1) / np.maximum(o[k].sum(axis=1), 1)
+        lo.append(np.percentile(ratio, 16))
+        hi.append(np.percentile(ratio, 84))
+    d["moves_per_out_lo"], d["moves_per_out_hi"] = lo, hi
     d["us_per_move"] = d["seconds"] / d["moves"] * 1e6
     d["peak_mib"] /= 1024
     d["before_mib"] /= 1024
@@ -448,30 +487,35 @@ def report(args: argparse.Namespace) -> None:
             paper_top = float(dd.sort_values("n").iloc[0]["top"])
         print(f"\n#### Taps {title}\n")
         print(
-            "| N | W | top | Γ | samples × repeats | µs per disk | moves per disk | lazy falls per disk | peak MiB (added by the tap) |"
+            "| N | W | top | Γ | samples × repeats | µs per disk, wall (CPU) | moves per disk | lazy falls per disk | peak MiB (added by the tap) |"
         )
         print("|---|---|---|---|---|---|---|---|---|")
         for r in tt.sort_values(["n", "gamma"]).itertuples():
             print(
-                f"| {r.n} | {r.width:.5g} | {r.top:.1f} | {r.gamma:g} | {r.samples} × {r.repeats} | {fmt(r.us_per_disk)} "
+                f"| {r.n} | {r.width:.5g} | {r.top:.1f} | {r.gamma:g} | {r.samples} × {r.repeats} | {fmt(r.us_per_disk)} ({fmt(r.cpu_us_per_disk)}) "
                 f"| {fmt(r.moves_per_disk)} | {fmt(r.lazy_per_disk)} | {r.peak_mib:.0f} ({r.mib_added:.1f}) |"
             )
         print(f"\n#### Discharges through D = {APERTURE} of Γ = {DISCHARGE_GAMMA} packings, {title}\n")
         print(
-            "| N | W | top | discharges (jammed) | disks out | moves per disk out | falls : rolls : zero | ms per disk out | µs per move | peak MiB (before) |"
+            "| N | W | top | discharges (jammed) | disks out | moves per disk out (16–84 %) | falls : rolls : zero "
+            "| ms per disk out, wall (CPU) | µs per move, wall (CPU) | peak MiB (before) |"
         )
         print("|---|---|---|---|---|---|---|---|---|---|")
         for r in dd.sort_values("n").itertuples():
             m = r.falls + r.rolls + r.zero_moves
             print(
-                f"| {r.n} | {r.width:.5g} | {r.top:.1f} | {r.discharges} ({r.jammed}) | {r.s_total} | {fmt(r.moves_per_out)} "
-                f"| {r.falls / m:.2f} : {r.rolls / m:.2f} : {r.zero_moves / m:.2f} | {fmt(r.ms_per_out)} | {r.us_per_move:.2f} "
+                f"| {r.n} | {r.width:.5g} | {r.top:.1f} | {r.discharges} ({r.jammed}) | {r.s_total} "
+                f"| {fmt(r.moves_per_out)} ({fmt(r.moves_per_out_lo)}–{fmt(r.moves_per_out_hi)}) "
+                f"| {r.falls / m:.2f} : {r.rolls / m:.2f} : {r.zero_moves / m:.2f} | {fmt(r.ms_per_out)} ({fmt(r.cpu_ms_per_out)}) "
+                f"| {r.us_per_move:.2f} ({r.cpu_us_per_move:.2f}) "
                 f"| {r.peak_mib:.0f} ({r.before_mib:.0f}) |"
             )
     hh = d[d.series == "height"].sort_values("top")
     if len(hh) >= 2:
         slope = np.polyfit(np.log(hh["top"]), np.log(hh["moves_per_out"]), 1)[0]
         print(f"\nmoves per disk out ∝ top^{slope:.2f} (fit over the height series)")
+    if args.where and any(Path(args.where).glob("where_*_height.csv")):
+        where_report(Path(args.where))
     if args.figure:
         figure(t, d, Path(args.figure), Path(args.where) if args.where else None)
         print(f"\nwrote {args.figure}")
@@ -483,7 +527,7 @@ def figure(t, d, path: Path, where: Path | None) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = 4 if where is not None and where.exists() else 3
+    rows = 4 if where is not None and any(where.glob("where_*_height.csv")) else 3
     fig, axes = plt.subplots(rows, 2, figsize=(9, 2.6 * rows), squeeze=False)
     for col, (name, xlabel) in enumerate((("n", "N (column height fixed, W = 24.78 N/1500)"),
                                           ("height", "column height: top of the packing / d (W = 24.78)"))):  # fmt: skip
@@ -532,7 +576,7 @@ def export(args: argparse.Namespace) -> None:
     width = PAPER_W * args.n / PAPER_N if args.series == "n" else PAPER_W
     lines = []
     for i in range(args.samples):
-        with np.load(chain_path(cache, args.n, width, DISCHARGE_GAMMA, i)) as f:
+        with np.load(chain_path(cache, args.n, width, DISCHARGE_GAMMA, i, args.prep_taps)) as f:
             pos, sup, w = f["positions"], f["supports"], float(f["width"])
         lines.append(f"{len(pos)} {np.float64(w).view(np.uint64):x} {i}")
         xb, yb = pos[:, 0].view(np.uint64), pos[:, 1].view(np.uint64)
@@ -542,58 +586,122 @@ def export(args: argparse.Namespace) -> None:
 
 
 KINDS = ("free_fall", "landing", "zero_fall", "free_roll", "contact_roll", "zero_roll")
+"""The counters' kinds of move: a fall of δ that touches nothing; a fall that ends on a
+contact (or leaves through the opening); a fall that finds a contact at once (no
+displacement); the same three for a roll step over the one support."""
+BANDS = ((0.0, 0.1), (0.1, 0.25), (0.25, 0.5), (0.5, 0.75), (0.75, 2.0))
+"""Bands of initial height above the opening, as fractions of the column's top."""
 
 
 def where(args: argparse.Namespace) -> None:
-    """Aggregate the counters' per-disk rows (one CSV per scene) by the disk's initial
-    height above the opening and its horizontal distance from the opening's centre."""
+    """Aggregate the counters' output (``PREFIX.disks.csv`` and ``PREFIX.summary.csv``
+    per scene, written by examples/discharge_counts.rs of the patch) by the disk's
+    initial height above the opening, in layers one diameter thick; writes
+    ``where_TAG_height.csv`` and ``where_TAG_summary.csv`` (one row per discharge)."""
     import pandas as pd
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    for p in args.counts:
-        c = pd.read_csv(p)
+    layers, summaries_ = [], []
+    for prefix in args.prefixes:
+        c = pd.read_csv(f"{prefix}.disks.csv")
+        s = pd.read_csv(f"{prefix}.summary.csv")
         n, width = int(c["n"].iloc[0]), float(c["width"].iloc[0])
-        outs = c.groupby("sample")["exited"].sum().sum()
+        outs = int(c["exited"].sum())
         c["h"] = np.floor(c["y0"] - 0.5).clip(lower=0)
-        c["dx"] = np.floor((c["x0"] - width / 2).abs())
         c["moves"] = c[list(KINDS)].sum(axis=1)
-        by_h = c.groupby("h")[["moves", *KINDS, "lazy_falls", "after_last_exit", "exited", "path", "drop"]].sum()
-        by_h["disks"] = c.groupby("h").size()
-        by_h["moved"] = c[c["moves"] > 0].groupby("h").size()
-        by_h = by_h.fillna(0).reset_index()
+        c["moved"] = (c["moves"] + c["lazy_falls"] > 0).astype(int)
+        sums = ["moves", *KINDS, "lazy_falls", "after_last_exit", "exited", "moved", "woken", "path", "drop"]
+        by_h = c.groupby("h")[sums].sum()
+        by_h.insert(0, "disks", c.groupby("h").size())
+        by_h = by_h.reset_index()
+        by_h.insert(0, "top", c.groupby("sample")["y0"].max().mean())
+        by_h.insert(0, "discharges", c["sample"].nunique())
+        by_h.insert(0, "disks_out", outs)
         by_h.insert(0, "width", width)
         by_h.insert(0, "n", n)
-        by_h["disks_out_total"] = outs
-        by_h.to_csv(out / f"where_n{n}_height.csv", index=False)
-        by_x = c.groupby("dx")[["moves", "exited"]].sum().reset_index()
-        by_x.insert(0, "width", width)
-        by_x.insert(0, "n", n)
-        by_x["disks_out_total"] = outs
-        by_x.to_csv(out / f"where_n{n}_dx.csv", index=False)
-        total = c["moves"].sum()
+        layers.append(by_h)
+        summaries_.append(s)
+        total = int(c["moves"].sum())
+        if total != int(s["moves"].sum()):
+            raise RuntimeError(f"{prefix}: the per-disk moves do not add up to the discharges' moves")
         print(
-            f"N = {n}: {len(c.groupby('sample'))} discharges, {outs} disks out, {total} moves ({total / outs:.0f} per disk out)"
+            f"N = {n}, W = {width:g}: {c['sample'].nunique()} discharges, {outs} disks out, {total / outs:.0f} moves per disk out"
         )
-        for k in KINDS:
-            print(f"  {k:13} {c[k].sum() / total:6.1%}")
-        print(f"  after the last exit {c['after_last_exit'].sum() / total:6.1%}")
+        print("  " + ", ".join(f"{k} {c[k].sum() / total:.1%}" for k in KINDS))
+        print(
+            f"  after the last exit {s['moves_after_last_exit'].sum() / total:.1%}, "
+            f"after the earliest exact stop {s['moves_after_stop'].sum() / total:.1%}"
+        )
+    pd.concat(layers).to_csv(out / f"where_{args.tag}_height.csv", index=False)
+    pd.concat(summaries_).to_csv(out / f"where_{args.tag}_summary.csv", index=False)
+    print(f"wrote {out}/where_{args.tag}_height.csv and where_{args.tag}_summary.csv")
 
 
-def where_panels(axes, where: Path) -> None:
+def where_report(data: Path) -> None:
+    """Print the tables of "Where a discharge's moves go" from the where_*.csv files."""
     import pandas as pd
 
-    for p in sorted(where.glob("where_n*_height.csv"), key=lambda q: int(q.stem.split("_")[1][1:])):
-        w = pd.read_csv(p)
-        per_out = w["moves"] / w["disks_out_total"]
-        axes[0].plot(w["h"] + 0.5, per_out, "-", label=f"N = {int(w['n'].iloc[0])}")
-        frac = w["moves"].cumsum() / w["moves"].sum()
-        axes[1].plot(w["h"] + 0.5, frac, "-", label=f"N = {int(w['n'].iloc[0])}")
-    axes[0].set_xlabel("initial height of the disk above the opening / d (W = 24.78)")
-    axes[0].set_ylabel("moves per disk out, per layer")
+    for path in sorted(data.glob("where_*_height.csv")):
+        tag = path.stem[len("where_") : -len("_height")]
+        w = pd.read_csv(path)
+        s = pd.read_csv(data / f"where_{tag}_summary.csv")
+        print(f"\n#### Where the moves go ({tag}): by the disk's initial height above the opening\n")
+        print(
+            "| N | top | band (× top) | share of the moves | moves per disk out | disks that move, per discharge (of) "
+            "| drop per disk out / d | moves per δ of drop | landing : contact roll : zero : free fall : free roll |"
+        )
+        print("|---|---|---|---|---|---|---|---|---|")
+        for n, g in w.groupby("n"):
+            top, outs, nd = float(g["top"].iloc[0]), int(g["disks_out"].iloc[0]), int(g["discharges"].iloc[0])
+            total = g["moves"].sum()
+            for lo, hi in BANDS:
+                b = g[(g["h"] >= lo * top) & (g["h"] < hi * top)]
+                m = b["moves"].sum()
+                if m == 0:
+                    continue
+                kinds = [b["landing"].sum(), b["contact_roll"].sum(), b["zero_fall"].sum() + b["zero_roll"].sum(),
+                         b["free_fall"].sum(), b["free_roll"].sum()]  # fmt: skip
+                print(
+                    f"| {n} | {top:.0f} | {lo:g}–{min(hi, 1):g} | {m / total:.1%} | {fmt(m / outs)} "
+                    f"| {b['moved'].sum() / nd:.0f} ({b['disks'].sum() / nd:.0f}) | {b['drop'].sum() / outs:.2f} "
+                    f"| {m * 0.0062 / b['drop'].sum():.1f} | {' : '.join(f'{k / m:.2f}' for k in kinds)} |"
+                )
+            print(
+                f"| {n} | {top:.0f} | all | 100 % | {fmt(total / outs)} | {g['moved'].sum() / nd:.0f} ({g['disks'].sum() / nd:.0f}) "
+                f"| {g['drop'].sum() / outs:.2f} | {total * 0.0062 / g['drop'].sum():.1f} | path / drop = {g['path'].sum() / g['drop'].sum():.2f} |"
+            )
+        print(f"\n#### After the jam ({tag}): what stopping a discharge early could save at most\n")
+        print(
+            "| N | discharges | moves | after the last exit | after the earliest exact stop: share (median of the discharges) |"
+        )
+        print("|---|---|---|---|---|")
+        for n, g in s.groupby("n"):
+            m = g["moves"].sum()
+            print(
+                f"| {n} | {len(g)} | {fmt(m)} | {g['moves_after_last_exit'].sum() / m:.1%} "
+                f"| {g['moves_after_stop'].sum() / m:.1%} ({(g['moves_after_stop'] / g['moves'].clip(lower=1)).median():.1%}) |"
+            )
+
+
+def where_panels(axes, data: Path) -> None:
+    import pandas as pd
+
+    for path in sorted(data.glob("where_*_height.csv")):
+        tag = path.stem[len("where_") : -len("_height")]
+        w = pd.read_csv(path)
+        for n, g in w.groupby("n"):
+            top, outs = float(g["top"].iloc[0]), int(g["disks_out"].iloc[0])
+            ls = "-" if tag == "prep6" else "--"
+            axes[0].plot(g["h"] + 0.5, g["moves"] / outs, ls, lw=1, label=f"N = {n} ({tag})")
+            axes[1].plot(
+                (g["h"] + 0.5) / top, g["moves"].cumsum() / g["moves"].sum(), ls, lw=1, label=f"N = {n} ({tag})"
+            )
+    axes[0].set_xlabel("initial height above the opening / d (W = 24.78, D = 2.5, Γ = 1.0)")
+    axes[0].set_ylabel("moves per disk out, per layer of 1 d")
     axes[0].set_yscale("log")
-    axes[1].set_xlabel("initial height of the disk above the opening / d")
-    axes[1].set_ylabel("share of the moves made by disks below")
+    axes[1].set_xlabel("initial height above the opening / top of the column")
+    axes[1].set_ylabel("share of the moves made below")
     for a in axes:
         a.legend(fontsize=6)
         a.grid(True, lw=0.3, alpha=0.5)
@@ -615,6 +723,7 @@ def main(argv: list[str] | None = None) -> None:
     r.add_argument("--cache", help="folder of the cached packings (default: the system's temporary folder)")
     r.add_argument("--series", nargs="+", choices=tuple(SERIES), default=list(SERIES))
     r.add_argument("--only", nargs="+", type=int, help="only these N")
+    r.add_argument("--prep-taps", type=int, default=PREP_TAPS, help="taps from the deposit before the first sample")
     r.add_argument("--tap-samples", type=int, default=3, help="taps of successive packings per scene and Γ")
     r.add_argument("--tap-repeats", type=int, default=3, help="timings of each tap (the minimum is kept)")
     r.add_argument("--discharge-samples", type=int, default=12, help="discharges per scene")
@@ -627,10 +736,12 @@ def main(argv: list[str] | None = None) -> None:
     e.add_argument("--n", type=int, required=True)
     e.add_argument("--series", choices=tuple(SERIES), default="height")
     e.add_argument("--samples", type=int, default=12)
+    e.add_argument("--prep-taps", type=int, default=PREP_TAPS)
     e.add_argument("--cache", default=str(Path(tempfile.gettempdir()) / "granjam_scaling"))
     e.add_argument("--out", required=True)
-    w = sub.add_parser("where", help="aggregate the move counters' per-disk CSVs")
-    w.add_argument("counts", nargs="+")
+    w = sub.add_parser("where", help="aggregate the move counters' output")
+    w.add_argument("prefixes", nargs="+", help="PREFIX of PREFIX.disks.csv and PREFIX.summary.csv, one per scene")
+    w.add_argument("--tag", default="prep6", help="name of the packings (prep6: 6 taps from a deposit)")
     w.add_argument("--out", default=str(ROOT / "docs/data/scaling"))
     wk = sub.add_parser("_worker", help=argparse.SUPPRESS)
     wk.add_argument("request")
