@@ -707,6 +707,39 @@ def where_panels(axes, data: Path) -> None:
         a.grid(True, lw=0.3, alpha=0.5)
 
 
+def locality(args: argparse.Namespace) -> None:
+    """Is a tap's cost per move at large N the memory layout? Taps the cached Γ = 0.447
+    sample 0 of each scene of the ``n`` series twice: with the disks numbered as
+    ``random_initial`` placed them (at random in space, so a disk's neighbours lie
+    anywhere in memory) and renumbered by (x column, y). The renumbered tap is another
+    random sequence (other bits, the same statistics); only its cost is compared. CPU
+    time, alternated, ``--repeats`` times, in this one process."""
+    import granjam
+
+    granjam.set_num_threads(1)
+    model = granjam.Model()
+    path = Path(args.out)
+    for n, width in SERIES["n"]:
+        if args.only and n not in args.only:
+            continue
+        p = load_packing(chain_path(Path(args.cache), n, width, 0.447, 0))
+        order = np.lexsort((p.positions[:, 1], np.floor(p.positions[:, 0])))
+        variants = {"as placed": p, "sorted": granjam.Packing(p.positions[order], np.full((n, 2), -1), p.width)}
+        for rep in range(args.repeats):
+            for name, q in variants.items():
+                c0, t0 = time.process_time(), time.perf_counter()
+                _, info = counted_tap(q, 0.447, model, 10**6)
+                cpu, wall = time.process_time() - c0, time.perf_counter() - t0
+                row = {"n": n, "width": width, "numbering": name, "repeat": rep, "cpu_seconds": cpu, "seconds": wall,
+                       **{k: info[k] for k in COUNT_KEYS}, **provenance()}  # fmt: skip
+                append_row(path, tuple(row), row)
+                print(
+                    f"N = {n:6} {name:9} #{rep}: {cpu / n * 1e6:6.1f} µs CPU per disk, "
+                    f"{cpu / info['moves'] * 1e6:5.2f} µs CPU per move ({info['moves'] / n:.1f} moves per disk)",
+                    flush=True,
+                )
+
+
 # ------------------------------------------------------------------ command line
 
 
@@ -743,12 +776,22 @@ def main(argv: list[str] | None = None) -> None:
     w.add_argument("prefixes", nargs="+", help="PREFIX of PREFIX.disks.csv and PREFIX.summary.csv, one per scene")
     w.add_argument("--tag", default="prep6", help="name of the packings (prep6: 6 taps from a deposit)")
     w.add_argument("--out", default=str(ROOT / "docs/data/scaling"))
+    lo = sub.add_parser("locality", help="a tap's cost with the disks renumbered in space (another random sequence)")
+    lo.add_argument("--only", nargs="+", type=int, help="only these N")
+    lo.add_argument("--repeats", type=int, default=2)
+    lo.add_argument("--cache", default=str(Path(tempfile.gettempdir()) / "granjam_scaling"))
+    lo.add_argument("--out", default=str(ROOT / "docs/data/scaling/locality.csv"))
     wk = sub.add_parser("_worker", help=argparse.SUPPRESS)
     wk.add_argument("request")
     args = p.parse_args(argv)
-    {"run": run, "report": report, "export": export, "where": where, "_worker": lambda a: worker(a.request)}[
-        args.command
-    ](args)
+    {
+        "run": run,
+        "report": report,
+        "export": export,
+        "where": where,
+        "locality": locality,
+        "_worker": lambda a: worker(a.request),
+    }[args.command](args)
 
 
 if __name__ == "__main__":
