@@ -396,7 +396,7 @@ def run(args: argparse.Namespace) -> None:
 def load_tables(data: Path):
     import pandas as pd
 
-    taps = pd.read_csv(data / "tap.csv")
+    taps = pd.read_csv(data / "tap.csv") if (data / "tap.csv").exists() else pd.DataFrame(columns=TAP_FIELDS)
     dis = pd.read_csv(data / "discharge.csv")
     return taps, dis
 
@@ -485,16 +485,17 @@ def report(args: argparse.Namespace) -> None:
             continue
         if paper_top is None and not dd.empty:
             paper_top = float(dd.sort_values("n").iloc[0]["top"])
-        print(f"\n#### Taps {title}\n")
-        print(
-            "| N | W | top | Γ | samples × repeats | µs per disk, wall (CPU) | moves per disk | lazy falls per disk | peak MiB (added by the tap) |"
-        )
-        print("|---|---|---|---|---|---|---|---|---|")
-        for r in tt.sort_values(["n", "gamma"]).itertuples():
+        if not tt.empty:
+            print(f"\n#### Taps {title}\n")
             print(
-                f"| {r.n} | {r.width:.5g} | {r.top:.1f} | {r.gamma:g} | {r.samples} × {r.repeats} | {fmt(r.us_per_disk)} ({fmt(r.cpu_us_per_disk)}) "
-                f"| {fmt(r.moves_per_disk)} | {fmt(r.lazy_per_disk)} | {r.peak_mib:.0f} ({r.mib_added:.1f}) |"
+                "| N | W | top | Γ | samples × repeats | µs per disk, wall (CPU) | moves per disk | lazy falls per disk | peak MiB (added by the tap) |"
             )
+            print("|---|---|---|---|---|---|---|---|---|")
+            for r in tt.sort_values(["n", "gamma"]).itertuples():
+                print(
+                    f"| {r.n} | {r.width:.5g} | {r.top:.1f} | {r.gamma:g} | {r.samples} × {r.repeats} | {fmt(r.us_per_disk)} ({fmt(r.cpu_us_per_disk)}) "
+                    f"| {fmt(r.moves_per_disk)} | {fmt(r.lazy_per_disk)} | {r.peak_mib:.0f} ({r.mib_added:.1f}) |"
+                )
         print(f"\n#### Discharges through D = {APERTURE} of Γ = {DISCHARGE_GAMMA} packings, {title}\n")
         print(
             "| N | W | top | discharges (jammed) | disks out | moves per disk out (16–84 %) | falls : rolls : zero "
@@ -526,6 +527,7 @@ def figure(t, d, path: Path, where: Path | None) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     rows = 4 if where is not None and any(where.glob("where_*_height.csv")) else 3
     fig, axes = plt.subplots(rows, 2, figsize=(9, 2.6 * rows), squeeze=False)
@@ -535,18 +537,27 @@ def figure(t, d, path: Path, where: Path | None) -> None:
         xt = (lambda f: f["n"]) if name == "n" else (lambda f: f["top"])
         for gamma, mark in zip(TAP_GAMMAS, ("o-", "s-")):
             g = tt[tt.gamma == gamma].sort_values("n")
-            axes[0, col].plot(xt(g), g["us_per_disk"], mark, label=f"tap Γ = {gamma:g}, per disk")
+            line = axes[0, col].plot(xt(g), g["cpu_us_per_disk"], mark, label=f"tap Γ = {gamma:g}, per disk")[0]
+            axes[0, col].plot(xt(g), g["us_per_disk"], ":", color=line.get_color(), lw=0.8)
             axes[1, col].plot(xt(g), g["moves_per_disk"], mark, label=f"tap Γ = {gamma:g}, per disk")
             axes[2, col].plot(xt(g), g["mib_added"], mark, label=f"tap Γ = {gamma:g}")
-        axes[0, col].plot(xt(dd), dd["ms_per_out"] * 1e3, "^-", label=f"discharge D = {APERTURE:g}, per disk out")
-        axes[1, col].plot(xt(dd), dd["moves_per_out"], "^-", label=f"discharge D = {APERTURE:g}, per disk out")
+        line = axes[0, col].plot(
+            xt(dd), dd["cpu_ms_per_out"] * 1e3, "^-", label=f"discharge D = {APERTURE:g}, per disk out"
+        )[0]
+        axes[0, col].plot(
+            xt(dd), dd["ms_per_out"] * 1e3, ":", color=line.get_color(), lw=0.8, label="(dotted: wall time)"
+        )
+        axes[1, col].errorbar(
+            xt(dd), dd["moves_per_out"], yerr=[dd["moves_per_out"] - dd["moves_per_out_lo"], dd["moves_per_out_hi"] - dd["moves_per_out"]],
+            fmt="^-", capsize=2, label=f"discharge D = {APERTURE:g}, per disk out (16–84 %)",
+        )  # fmt: skip
         axes[2, col].plot(xt(dd), dd["peak_mib"] - dd["before_mib"], "^-", label="discharge")
         if name == "height" and len(dd) >= 2:
             x0, y0 = float(dd["top"].iloc[0]), float(dd["moves_per_out"].iloc[0])
             xs = np.array([dd["top"].min(), dd["top"].max()])
             axes[1, col].plot(xs, y0 * (xs / x0) ** 1.5, "k:", lw=1, label="∝ height^1.5")
             axes[1, col].plot(xs, y0 * (xs / x0), "k--", lw=0.8, label="∝ height")
-        axes[0, col].set_ylabel("wall time / µs (loaded machine)")
+        axes[0, col].set_ylabel("CPU time / µs")
         axes[1, col].set_ylabel("moves")
         axes[2, col].set_ylabel("peak memory added / MiB")
         axes[2, col].set_xlabel(xlabel)
@@ -555,9 +566,18 @@ def figure(t, d, path: Path, where: Path | None) -> None:
             axes[r, col].set_yscale("log")
             axes[r, col].legend(fontsize=6)
             axes[r, col].grid(True, which="both", lw=0.3, alpha=0.5)
+            ticks = sorted(set(int(round(v)) for v in xt(dd))) if len(dd) else []
+            if ticks:
+                axes[r, col].xaxis.set_major_locator(matplotlib.ticker.FixedLocator(ticks))
+                axes[r, col].xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
+                axes[r, col].xaxis.set_major_formatter(matplotlib.ticker.FixedFormatter([str(v) for v in ticks]))
     if rows == 4:
         where_panels(axes[3], where)
-    fig.suptitle("granjam.Model() (fast kernel, δ = 0.0062), one thread; packings 6–17 taps from a deposit", fontsize=9)
+    fig.suptitle(
+        "granjam.Model() (fast kernel, δ = 0.0062), one thread, a loaded 2-core machine; packings 6+ taps from a deposit\n"
+        "benchmarks/scaling.py report (data: docs/data/scaling)",
+        fontsize=8,
+    )
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
@@ -740,6 +760,33 @@ def locality(args: argparse.Namespace) -> None:
                 )
 
 
+def overhead(args: argparse.Namespace) -> None:
+    """The fixed cost of a discharge, apart from its moves: ``granjam.discharge`` of the
+    cached Γ = 1.0 sample 0 of each scene of the ``n`` series through an opening so
+    narrow (1e-6) that no disk stands over it (checked: 0 moves), CPU time, the minimum
+    of ``--repeats``, in this one process."""
+    import granjam
+
+    granjam.set_num_threads(1)
+    model = granjam.Model()
+    for n, width in SERIES["n"]:
+        if args.only and n not in args.only:
+            continue
+        p = load_packing(chain_path(Path(args.cache), n, width, DISCHARGE_GAMMA, 0))
+        cpu = []
+        for _ in range(args.repeats):
+            c0 = time.process_time()
+            d = granjam.discharge(p, aperture=1e-6, model=model, seed=0)
+            cpu.append(time.process_time() - c0)
+            if d.moves != 0:
+                raise RuntimeError(f"N = {n}: a disk stands over the opening; pick another")
+        row = {"n": n, "width": width, "repeats": args.repeats, "cpu_seconds": min(cpu), **provenance()}
+        append_row(Path(args.out), tuple(row), row)
+        print(
+            f"N = {n:6}: a discharge that moves nothing costs {min(cpu) * 1e3:7.2f} ms CPU ({min(cpu) / n * 1e6:.2f} µs per disk)"
+        )
+
+
 # ------------------------------------------------------------------ command line
 
 
@@ -781,6 +828,11 @@ def main(argv: list[str] | None = None) -> None:
     lo.add_argument("--repeats", type=int, default=2)
     lo.add_argument("--cache", default=str(Path(tempfile.gettempdir()) / "granjam_scaling"))
     lo.add_argument("--out", default=str(ROOT / "docs/data/scaling/locality.csv"))
+    ov = sub.add_parser("overhead", help="the fixed cost of a discharge that moves nothing")
+    ov.add_argument("--only", nargs="+", type=int, help="only these N")
+    ov.add_argument("--repeats", type=int, default=5)
+    ov.add_argument("--cache", default=str(Path(tempfile.gettempdir()) / "granjam_scaling"))
+    ov.add_argument("--out", default=str(ROOT / "docs/data/scaling/overhead.csv"))
     wk = sub.add_parser("_worker", help=argparse.SUPPRESS)
     wk.add_argument("request")
     args = p.parse_args(argv)
@@ -790,6 +842,7 @@ def main(argv: list[str] | None = None) -> None:
         "export": export,
         "where": where,
         "locality": locality,
+        "overhead": overhead,
         "_worker": lambda a: worker(a.request),
     }[args.command](args)
 
