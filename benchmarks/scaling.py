@@ -712,11 +712,10 @@ def where_panels(axes, data: Path) -> None:
         w = pd.read_csv(path)
         for n, g in w.groupby("n"):
             top, outs = float(g["top"].iloc[0]), int(g["disks_out"].iloc[0])
-            ls = "-" if tag == "prep6" else "--"
-            axes[0].plot(g["h"] + 0.5, g["moves"] / outs, ls, lw=1, label=f"N = {n} ({tag})")
-            axes[1].plot(
-                (g["h"] + 0.5) / top, g["moves"].cumsum() / g["moves"].sum(), ls, lw=1, label=f"N = {n} ({tag})"
-            )
+            style = {"ls": "-" if tag == "prep6" else "--", "lw": 1, "color": f"C{sorted(w['n'].unique()).index(n)}"}
+            label = f"N = {n}, {tag[4:]} taps from a deposit"
+            axes[0].plot(g["h"] + 0.5, g["moves"] / outs, **style, label=label)
+            axes[1].plot((g["h"] + 0.5) / top, g["moves"].cumsum() / g["moves"].sum(), **style, label=label)
     axes[0].set_xlabel("initial height above the opening / d (W = 24.78, D = 2.5, Γ = 1.0)")
     axes[0].set_ylabel("moves per disk out, per layer of 1 d")
     axes[0].set_yscale("log")
