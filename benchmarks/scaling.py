@@ -4,8 +4,10 @@ Usage::
 
     python benchmarks/scaling.py run [--quick] [--series n height] [--only N ...]
     python benchmarks/scaling.py report [--figure docs/figures/scaling.png]
+    python benchmarks/scaling.py overhead                                   # a discharge that moves nothing
+    python benchmarks/scaling.py locality                                   # a tap, disks renumbered in space
     python benchmarks/scaling.py export --n 3000 --out /tmp/packings.txt   # for the move counters
-    python benchmarks/scaling.py where COUNTS.csv ...                       # aggregate them
+    python benchmarks/scaling.py where PREFIX ... [--tag prep6]             # aggregate their output
 
 Two series of scenes, the paper's box (flat base, two walls) with ``granjam.Model()``
 (the fast kernel, δ = 0.0062):
@@ -19,8 +21,8 @@ At each scene a deposit from ``granjam.random_initial`` is tapped a few times (6
 the samples): **these packings are a few taps from a deposit, not the steady state**;
 this benchmark is about cost. Measured on them: a tap at Γ = 0.447 and at Γ = 1.0 (per
 disk), and a discharge through D = 2.5 of the Γ = 1.0 packings (per disk out). Each
-measurement reports the wall time (``time.perf_counter``, the minimum over repeats of
-the same call), the counts of the dynamics (moves, falls, lazy falls, rolls,
+measurement reports the wall and the CPU time (``time.perf_counter`` and
+``time.process_time``, each the minimum over repeats of the same call), the counts of the dynamics (moves, falls, lazy falls, rolls,
 zero-length moves, sweeps: deterministic, the same on any machine and under any load)
 and the peak resident memory (``ru_maxrss``) of the fresh process it ran in, before and
 after the measured calls (tracemalloc would not see the Rust core's allocations).
@@ -33,7 +35,9 @@ its own (``_worker``), one thread.
 
 ``report`` prints the tables of ``docs/notebook/scaling.md`` from the CSVs and draws
 ``docs/figures/scaling.png``. ``export`` and ``where`` serve the move counters of
-``benchmarks/scaling_counters.patch`` (see that page, "Where a discharge's moves go").
+``benchmarks/scaling_counters.patch``, a throwaway instrumentation of the Rust kernel
+that is never applied to ``rust/`` (that page, "Where a discharge's moves go", says how
+to run it).
 """
 
 from __future__ import annotations
