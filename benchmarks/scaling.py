@@ -171,8 +171,8 @@ def counted_tap(packing, gamma: float, model, seed: int):
     from granjam import _core
 
     a = 1.0 + gamma * gamma
-    pos, sup, info = _core.tap(packing.positions, packing.width, a, model.to_dict(), seed)
-    return granjam.Packing(pos, sup, packing.width), dict(info)
+    pos, sup, info = _core.tap(packing.positions, packing.scene.to_dict(), a, model.to_dict(), seed)
+    return granjam.Packing(pos, sup, packing.scene), dict(info)
 
 
 def counted_discharge(packing, aperture: float, model, seed: int) -> dict:
@@ -180,9 +180,8 @@ def counted_discharge(packing, aperture: float, model, seed: int) -> dict:
     extension's ``discharge``, the call it makes (``discharging.py``)."""
     from granjam import _core
 
-    out = _core.discharge(
-        (packing.positions, packing.supports, packing.width), (aperture, packing.width / 2), model.to_dict(), seed
-    )
+    scene = packing.scene.with_opening(aperture)  # in the middle of the base
+    out = _core.discharge(packing.positions, packing.supports, scene.to_dict(), model.to_dict(), seed)
     return dict(out[-1])
 
 
