@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import collections
 import json
-import os
 import random
 import shutil
 import signal
@@ -154,7 +153,8 @@ def _killed_then_resumed(clean: Path, tmp_path: Path, delay: float, name: str) -
         time.sleep(0.01)
     time.sleep(delay)
     killed = proc.poll() is None
-    os.kill(proc.pid, signal.SIGKILL)
+    if killed:
+        proc.send_signal(signal.SIGKILL)
     proc.wait()
     resumed = granjam.run_study(folder, SPEC, threads=1, progress=False)
     assert same(resumed, granjam.load(clean)), f"kill after {delay:.2f} s: resumed to another study"

@@ -254,3 +254,24 @@ class _Interrupting:
 
     def submit(self, *args, **kwargs):
         raise KeyboardInterrupt
+
+
+def test_a_directory_named_study_json_is_refused_by_name(tmp_path):
+    (tmp_path / "s" / "study.json").mkdir(parents=True)
+    with pytest.raises(granjam.StudyFileError, match="study.json: not a file"):
+        granjam.load(tmp_path / "s")
+    with pytest.raises(granjam.StudyFileError, match="study.json"):
+        granjam.run_study(tmp_path / "s", SPEC, threads=1, progress=False)
+
+
+@pytest.mark.parametrize("text", ["1e-400", "2.5e-330"])
+def test_an_underflowing_step_is_refused_as_typed(text):
+    import argparse
+
+    from granjam.cli import parse_setting, parse_step
+
+    with pytest.raises(argparse.ArgumentTypeError, match=text):
+        parse_step(text)
+    with pytest.raises(argparse.ArgumentTypeError, match=text):
+        parse_setting(f"delta={text}")
+    assert parse_step("0.0") == 0.0 and parse_setting("delta=0.02") == ("delta", 0.02)

@@ -28,15 +28,24 @@ def parse_setting(text: str) -> tuple[str, object]:
     if value.lower() == "none":
         return key.strip(), None
     try:
-        return key.strip(), tomllib.loads(f"v = {value}")["v"]
+        parsed = tomllib.loads(f"v = {value}")["v"]
     except tomllib.TOMLDecodeError:
         return key.strip(), value
+    return key.strip(), _no_underflow(parsed, value, f"--set {key.strip()}")
+
+
+def _no_underflow(number: object, text: str, what: str) -> object:
+    """``number`` unless it is a float that the text's nonzero value underflowed to 0
+    (``1e-400``): a silent 0 would be refused as 'got 0.0', naming a value nobody typed."""
+    if isinstance(number, float) and number == 0.0 and any(c in "123456789" for c in text.lower().split("e")[0]):
+        raise argparse.ArgumentTypeError(f"{what}: {text} is below the smallest float64 (it would read as 0)")
+    return number
 
 
 def parse_step(text: str) -> float | str:
     """A δ on the command line: a number or an accuracy level name."""
     try:
-        return float(text)
+        return _no_underflow(float(text), text, "the step")
     except ValueError:
         return text
 

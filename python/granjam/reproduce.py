@@ -21,7 +21,7 @@ from .discharging import discharge
 from .jamming import mean_avalanche
 from .stats import block_sem
 from .study import PAPER_GAMMAS, Study, load
-from .study.storage import atomic_write
+from .study.storage import StudyFileError, atomic_write
 
 __all__ = ["PAPER_GAMMAS", "paper_table1", "report", "report_block"]
 
@@ -121,7 +121,7 @@ def report(
                 atomic_write(out / f"{name}.csv", lambda tmp, t=table: t.to_csv(tmp, index=False))
         if figures and len(phi_table):
             _figures(study, phi_table, s_table, parch, paper, formats)
-    except OSError as exc:
+    except (OSError, StudyFileError) as exc:
         # A read-only study still reports: the tables are returned (and printed by the CLI).
         warnings.warn(f"{out}: the report's files were not written ({exc})", RuntimeWarning, stacklevel=2)
     return result

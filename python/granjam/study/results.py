@@ -111,8 +111,10 @@ def load(folder: str | Path) -> Study:
     """
     folder = Path(folder)
     path = folder / "study.json"
-    if not path.is_file():
+    if not path.exists():
         raise FileNotFoundError(f"{folder}: no study here (no study.json)")
+    if not path.is_file():
+        raise StudyFileError(f"{path}: not a file")
     try:
         meta = json.loads(path.read_text())
         spec = StudySpec.from_dict(meta["spec"])

@@ -110,8 +110,11 @@ def _file_mode() -> int:
 def atomic_write(path: Path, write) -> None:
     """Call ``write(tmp_path)`` and rename the result onto ``path`` (same folder), so a
     reader never sees a half-written file; the file takes the umask's mode."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".{os.getpid()}{TMP_SUFFIX}", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".{os.getpid()}{TMP_SUFFIX}", dir=path.parent)
+    except PermissionError as exc:
+        raise StudyFileError(f"{path.parent}: cannot write here ({exc.strerror})") from None
     os.close(fd)
     try:
         write(Path(tmp))
