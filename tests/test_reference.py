@@ -230,6 +230,7 @@ def test_stats_count_the_moves():
         "moves": 4,
         "falls": 4,
         "lazy_falls": 0,
+        "long_falls": 0,
         "rolls": 0,
         "zero_moves": 0,
         "sweeps": 4,

@@ -24,6 +24,19 @@
 //!    of it have their wake moved forward to before that happens;
 //! 4. a lazy disk that wakes wakes the lazy disks within `G` of it.
 //!
+//! A lazy fall is at most [`MAX_FALL`] long, so that every search above reaches a lazy
+//! disk's stale cell entry, except a *long* lazy fall: a disk whose centre is above
+//! [`LONG_FALL_ABOVE`] and whose way down is clear for more than [`MAX_FALL`] falls
+//! lazily, in one step, to a diameter ([`LONG_MARGIN`]) above where it may next come
+//! within `G` of a resting disk or the base, so that a fall of any length costs O(1)
+//! wakes (issue 20, item 5). Its stale entry may be anywhere above it, so the long
+//! fallers are also kept by column ([`FreeFall::long`]), and rules 2 to 4 search them
+//! there, by their true heights, with the margin added to every reach (a wake too early
+//! is always safe: the disk is put back where it is and judged again). Below
+//! [`LONG_FALL_ABOVE`] nothing changes, bit for bit: a scene whose disks all stay below
+//! it (every golden hash, the paper's scene up to Γ ≈ 4) never takes that path
+//! (`tests/test_long_falls.py`).
+//!
 //! Where disks meet, the plain δ-stepped moves take over. The results are the same
 //! physics, not the same bits: the random stream is consumed differently (the kernels
 //! are compared statistically in the tests and in `docs/performance.md`).
@@ -39,6 +52,16 @@ const MIN_SKIP: u64 = 4;
 /// Length of the longest lazy fall, in diameters: it bounds how stale a lazy disk's
 /// cell entry can be, hence the size of every search below.
 const MAX_FALL: f64 = 1.0;
+/// Height above which a disk may start a long lazy fall (longer than [`MAX_FALL`]). A
+/// disk below it falls lazily one diameter at a time, as before the long falls existed,
+/// so scenes that stay below it keep their bits; above it, at most this many wakes of a
+/// disk are one diameter long, so the cost of any fall stays bounded.
+pub const LONG_FALL_ABOVE: f64 = 1024.0;
+/// A long lazy fall ends this far (in diameters, on top of `G`) above where it may meet
+/// something, and the searches for long fallers reach this much further: it covers the
+/// rounding of `y_ref − k δ` far from the origin (a few ulps of `y_ref`, 1e-4 at 1e12),
+/// and leaves the last diameter of the fall to the ordinary lazy falls.
+const LONG_MARGIN: f64 = 1.0;
 /// After a failed attempt to make a disk lazy, it is not tried again for
 /// `2^min(failures, MAX_BACKOFF_LOG2)` sweeps.
 const MAX_BACKOFF_LOG2: u32 = 5;
@@ -50,6 +73,8 @@ const MAX_BACKOFF_LOG2: u32 = 5;
 struct LazyFall {
     t_ref: u64,
     wake: u64,
+    /// A long lazy fall: the disk is in [`FreeFall::long`], not in [`FreeFall::cells`].
+    long: bool,
 }
 
 impl LazyFall {
@@ -96,6 +121,15 @@ pub(crate) struct FreeFall {
     found: Vec<u32>,
     /// The lazy disks by the cell of their (stale) cell-grid entry.
     cells: LazyCells,
+    /// The disks in a long lazy fall, by column (`floor(x)`, grown on demand): their
+    /// stale cell entries may be any height above them, so they are searched here.
+    long: Vec<Vec<u32>>,
+    /// Disks in `long`.
+    long_count: usize,
+    /// Long lazy falls started (counted into [`crate::DepositStats::long_falls`]).
+    pub(crate) long_falls: u64,
+    /// Scratch: `long_fall[b]` when candidate `b` of the batch starts a long fall.
+    long_fall: Vec<bool>,
 }
 
 /// The lazy disks alone, in the dense cells of the [`CellGrid`] (column `floor(x)`, row
@@ -266,6 +300,10 @@ impl FreeFall {
             near_pairs: Vec::new(),
             found: Vec::new(),
             cells: LazyCells::new(),
+            long: Vec::new(),
+            long_count: 0,
+            long_falls: 0,
+            long_fall: Vec::new(),
         }
     }
 
@@ -316,6 +354,20 @@ impl FreeFall {
             self.cells.for_each_in(x0, x1, y0, y1, visit);
         } else {
             grid.for_each_in(x0, x1, y0, y1, visit);
+        }
+        if self.long_count > 0 {
+            // The long fallers, by their true heights (found twice is harmless: every
+            // use takes the found disks as a set).
+            let far = reach + LONG_MARGIN;
+            for_each_long(&self.long, p.x - far, p.x + far, |k| {
+                let ku = k as usize;
+                let f = lazy[ku].expect("a long faller is lazy");
+                let q = positions[ku];
+                let (dx, dy) = (q.x - p.x, f.height(q.y, at, delta) - p.y);
+                if ku != skip_disk && dx * dx + dy * dy < far * far {
+                    found.push(k);
+                }
+            });
         }
     }
 
@@ -373,6 +425,23 @@ impl FreeFall {
             let t = self.now.saturating_add(sweeps_within(travel, self.delta).max(1));
             self.wake_by(k, t);
         }
+        if self.long_count > 0 {
+            // The long fallers above it, whatever their height: each wakes a margin
+            // before its fall would bring it within `G` of the disk at rest.
+            self.found.clear();
+            let far = reach + LONG_MARGIN;
+            let found = &mut self.found;
+            for_each_long(&self.long, p.x - far, p.x + far, |k| found.push(k));
+            for n in 0..self.found.len() {
+                let k = self.found[n] as usize;
+                let f = self.lazy[k].expect("a long faller is lazy");
+                let q = positions[k];
+                let y = f.height(q.y, self.now, self.delta);
+                let travel = travel_to_within(Point::new(q.x, y), p, far);
+                let t = self.now.saturating_add(sweeps_within(travel, self.delta).max(1));
+                self.wake_by(k, t);
+            }
+        }
     }
 
     /// Puts back every lazy disk due to wake at sweep `now` at its lockstep position,
@@ -393,7 +462,12 @@ impl FreeFall {
                 continue;
             }
             let steps = now - f.t_ref;
-            self.cells.remove(i, positions[iu]);
+            if f.long {
+                remove_long(&mut self.long, i, positions[iu]);
+                self.long_count -= 1;
+            } else {
+                self.cells.remove(i, positions[iu]);
+            }
             let y = f.height(positions[iu].y, now, self.delta);
             positions[iu].y = y;
             self.lazy[iu] = None;
@@ -473,10 +547,17 @@ impl FreeFall {
             self.slot[i] = NOT_IN_BATCH;
             if self.verdict[b] == Verdict::Open {
                 let wake = now + self.skip[b];
-                self.lazy[i] = Some(LazyFall { t_ref: now, wake });
+                let long = self.long_fall[b];
+                self.lazy[i] = Some(LazyFall { t_ref: now, wake, long });
                 self.is_lazy[i] = true;
                 self.lazy_count += 1;
-                self.cells.insert(i as u32, positions[i]);
+                if long {
+                    insert_long(&mut self.long, i as u32, positions[i]);
+                    self.long_count += 1;
+                    self.long_falls += 1;
+                } else {
+                    self.cells.insert(i as u32, positions[i]);
+                }
                 self.wake_queue.push(wake, i as u32);
                 self.failures[i] = 0;
                 any = true;
@@ -497,6 +578,7 @@ impl FreeFall {
         let fall = max_skip as f64 * delta;
         self.verdict.clear();
         self.skip.clear();
+        self.long_fall.clear();
         self.near_pairs.clear();
         for b in 0..self.batch.len() {
             let i = self.batch[b] as usize;
@@ -540,8 +622,17 @@ impl FreeFall {
             if skip < MIN_SKIP {
                 verdict = Verdict::Failed;
             }
+            // Clear for the longest lazy fall, high up: perhaps clear much further.
+            let mut long = false;
+            if verdict == Verdict::Open && skip == max_skip && p.y > LONG_FALL_ABOVE {
+                let far = long_fall_sweeps(p, i, positions, lazy, is_stable, grid, reach, guard, delta);
+                if far > max_skip {
+                    (skip, long) = (far, true);
+                }
+            }
             self.verdict.push(verdict);
             self.skip.push(skip);
+            self.long_fall.push(long);
         }
         // A candidate that stays in the sweeps is a moving disk: its neighbours within
         // `G` cannot start a lazy fall either (rule 1), and so on.
@@ -565,6 +656,63 @@ impl FreeFall {
             }
         }
     }
+}
+
+/// The sweeps a disk at `p` (disk `i`, high up and with nothing moving within `G`) may
+/// fall lazily in one long fall: until a diameter ([`LONG_MARGIN`], plus a rounding
+/// allowance of a few ulps of its height) before its straight fall brings it within `G`
+/// of the base or of a resting disk, at any depth. The disks that move meanwhile are
+/// the concern of rules 2 and 3, as for any lazy fall; the lazy ones fall with it.
+#[allow(clippy::too_many_arguments)]
+fn long_fall_sweeps(
+    p: Point,
+    i: usize,
+    positions: &[Point],
+    lazy: &[Option<LazyFall>],
+    is_stable: &impl Fn(usize) -> bool,
+    grid: &CellGrid,
+    reach: f64,
+    guard: f64,
+    delta: f64,
+) -> u64 {
+    let mut travel = p.y - 0.5 - guard;
+    // Every disk in the column below (and up to `reach` above), the far empty cells
+    // costing nothing (`CellGrid::for_each_in` goes through the occupied sparse cells).
+    grid.for_each_in(p.x - reach, p.x + reach, 0.0, p.y + reach, |k| {
+        let ku = k as usize;
+        if ku != i && lazy[ku].is_none() && is_stable(ku) {
+            travel = travel.min(travel_to_within(p, positions[ku], reach));
+        }
+    });
+    let rounding = p.y * f64::EPSILON * 16.0;
+    sweeps_within(travel - LONG_MARGIN - rounding, delta)
+}
+
+/// Calls `visit` with every long faller whose column meets `[x0, x1]`.
+#[inline]
+fn for_each_long(long: &[Vec<u32>], x0: f64, x1: f64, mut visit: impl FnMut(u32)) {
+    // `as` truncates and saturates: a negative bound is column 0.
+    let (c0, c1) = (x0 as usize, x1 as usize);
+    if c0 >= long.len() {
+        return;
+    }
+    for col in &long[c0..=c1.min(long.len() - 1)] {
+        col.iter().for_each(|&k| visit(k));
+    }
+}
+
+fn insert_long(long: &mut Vec<Vec<u32>>, i: u32, p: Point) {
+    let c = p.x as usize;
+    if c >= long.len() {
+        long.resize_with(c + 1, Vec::new);
+    }
+    long[c].push(i);
+}
+
+fn remove_long(long: &mut [Vec<u32>], i: u32, p: Point) {
+    let col = &mut long[p.x as usize];
+    let at = col.iter().position(|&k| k == i).expect("a long faller is in its column");
+    col.swap_remove(at);
 }
 
 /// Whole fall steps of `delta` in `travel` (`floor`, 0 for negative travel, saturating

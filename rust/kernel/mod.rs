@@ -91,7 +91,11 @@ impl DepositParams {
     /// ([`check_resolution`]).
     pub fn check_scene(&self, width: f64, top: f64) -> Result<()> {
         self.check()?;
-        check_resolution(self.delta, width, top)
+        check_resolution(self.delta, width, top)?;
+        if self.kernel == Kernel::Plain {
+            check_plain_sweeps(self.delta, top)?;
+        }
+        Ok(())
     }
 
     /// The cap on moves per disk for a packing whose highest centre is at `top`: 50
@@ -140,6 +144,26 @@ pub fn check_resolution(delta: f64, width: f64, top: f64) -> Result<()> {
     Ok(())
 }
 
+/// The most sweeps the plain kernel is asked to run: a disk falls δ per sweep, so a
+/// scene whose highest centre is at `top` takes about `(top − 0.5) / δ` sweeps to
+/// settle. 1e9 sweeps of a lone disk take about 10 minutes (measured: a drop from 1e6,
+/// 1.6e8 sweeps, 97 s, `docs/limits.md`); a pile of N disks, N times that. The fast
+/// kernel has no such limit: its free falls cost O(1) whatever their length.
+pub const PLAIN_SWEEP_BUDGET: f64 = 1e9;
+
+/// Refuses, before any work, a scene the plain kernel would take more than
+/// [`PLAIN_SWEEP_BUDGET`] sweeps to settle (issue 20, item 4): a drop from 1e9 at the
+/// paper's δ is 1.6e11 sweeps, days of work.
+pub fn check_plain_sweeps(delta: f64, top: f64) -> Result<()> {
+    let sweeps = (top - 0.5).max(0.0) / delta;
+    if sweeps > PLAIN_SWEEP_BUDGET {
+        return Err(Error::InvalidParameter(format!(
+            "kernel='plain' would take about {sweeps:.2e} sweeps ((highest centre {top:e} - 0.5) / delta {delta:e}) to settle this scene, above its budget of {PLAIN_SWEEP_BUDGET:.0e} sweeps; use kernel='fast', whose free falls cost O(1), a larger delta, or lower centres"
+        )));
+    }
+    Ok(())
+}
+
 /// Counts of what a deposition did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct DepositStats {
@@ -150,6 +174,10 @@ pub struct DepositStats {
     /// Fall steps the fast kernel advanced in bulk ([`Kernel::Fast`]; 0 for the plain
     /// kernel): `falls + lazy_falls` is comparable with the plain kernel's `falls`.
     pub lazy_falls: u64,
+    /// Long lazy falls started by the fast kernel: falls of more than a diameter, from
+    /// above [`fast::LONG_FALL_ABOVE`], each advanced in one step (0 for the plain kernel
+    /// and for every scene whose disks stay below that height).
+    pub long_falls: u64,
     /// Roll steps that displaced a disk.
     pub rolls: u64,
     /// Moves that found a contact at once and displaced nothing.
@@ -336,6 +364,7 @@ impl<'a> Deposition<'a> {
         }
         if let Some(ff) = &self.free_fall {
             self.stats.lazy_falls = ff.lazy_falls;
+            self.stats.long_falls = ff.long_falls;
         }
         self.stats.max_moves_of_a_disk = self.moves_of.iter().copied().max().unwrap_or(0);
         Ok(())

@@ -61,6 +61,7 @@ pub(super) fn deposit_info<'py>(py: Python<'py>, stats: &DepositStats) -> PyResu
     info.set_item("moves", stats.moves)?;
     info.set_item("falls", stats.falls)?;
     info.set_item("lazy_falls", stats.lazy_falls)?;
+    info.set_item("long_falls", stats.long_falls)?;
     info.set_item("rolls", stats.rolls)?;
     info.set_item("zero_moves", stats.zero_moves)?;
     info.set_item("sweeps", stats.sweeps)?;

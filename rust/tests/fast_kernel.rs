@@ -111,3 +111,58 @@ fn tiny_steps_cost_no_memory() {
         assert!(stats.lazy_falls > 0);
     }
 }
+
+#[test]
+fn a_fall_of_any_length_is_one_long_lazy_fall() {
+    // Issue 20, item 5: a lazy fall was at most a diameter long, so a disk dropped from
+    // 1e9 took 1e9 wakes (3 minutes). From above `LONG_FALL_ABOVE` it now falls to a
+    // diameter above the base in one step, whatever the height, and lands.
+    for (y, delta) in [(2000.0, 0.0062), (1e9, 0.0062), (1e12, 0.0062), (1e9, 0.5), (1e6, 1e-5)] {
+        let mut p = Packing::unsupported(10.0, vec![Point::new(5.0, y)]).unwrap();
+        let stats = deposit(&mut p, &fast(delta), &mut Rng::new(0), &NeverInterrupt).unwrap();
+        // On the base, to within ZERO_MOVE (a shorter landing is a zero-length move).
+        let q = p.positions[0];
+        assert!(q.x == 5.0 && (q.y - 0.5).abs() <= 1e-12, "y {y}, delta {delta}: {q:?}");
+        assert_eq!(stats.long_falls, 1, "y {y}, delta {delta}: {stats:?}");
+        assert!(stats.moves < 10, "y {y}, delta {delta}: {stats:?}");
+    }
+    // Below it, nothing changed: a lazy fall per diameter.
+    let mut p = Packing::unsupported(10.0, vec![Point::new(5.0, 1000.0)]).unwrap();
+    let stats = deposit(&mut p, &fast(0.0062), &mut Rng::new(0), &NeverInterrupt).unwrap();
+    assert_eq!((p.positions[0], stats.long_falls), (Point::new(5.0, 0.5), 0));
+}
+
+#[test]
+fn long_falls_onto_a_pile_and_among_each_other_keep_the_invariant() {
+    // Disks far above a pile, alone, in touching pairs and rows (lockstep clusters, one
+    // of which may start a long fall and the other not), at heights from just above
+    // `LONG_FALL_ABOVE` to 1e9: they wake before they reach the pile or each other (the
+    // debug build checks the invariant at every sweep) and land on the pile.
+    let width = 10.0;
+    for seed in 0..3 {
+        let mut rng = Rng::new(seed);
+        let mut pos = random_initial(120, width, 0.35, &mut rng).unwrap();
+        for k in 0..30 {
+            let x = 0.5 + rng.uniform() * (width - 1.0);
+            let y = [1030.0, 5e3, 1e5, 1e9][k % 4] * (1.0 + rng.uniform());
+            pos.push(Point::new(x, y));
+            if k % 3 == 0 && x + 1.0 <= width - 0.5 {
+                pos.push(Point::new(x + 1.0 + 1e-7, y + 0.3));
+            }
+            if k % 5 == 0 {
+                pos.push(Point::new(x, y + 1.0 + 1e-9));
+            }
+        }
+        let n = pos.len();
+        let mut p = Packing::unsupported(width, pos).unwrap();
+        let stats = deposit(&mut p, &fast(0.0062), &mut rng, &NeverInterrupt).unwrap();
+        p.check_deposited().unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        assert!(stats.long_falls >= 30, "seed {seed}: {stats:?}");
+        assert!(p.positions.iter().all(|q| q.y < 2.0 * n as f64), "seed {seed}: all landed on the pile");
+        // A strong tap of the result: every disk goes up by A = 1e6 + 1, MC loops and all.
+        let params = fast_model(0.0062).tap_params(1.0 + 1e6).unwrap();
+        let stats = tap(&mut p, &params, &mut rng, &NeverInterrupt).unwrap();
+        p.check_deposited().unwrap_or_else(|e| panic!("seed {seed}, tap: {e}"));
+        assert!(stats.deposit.long_falls > 0);
+    }
+}

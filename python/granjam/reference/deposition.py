@@ -164,6 +164,7 @@ class _Deposition:
             "moves": 0,
             "falls": 0,
             "lazy_falls": 0,
+            "long_falls": 0,
             "rolls": 0,
             "zero_moves": 0,
             "sweeps": 0,
