@@ -311,12 +311,19 @@ def vm_hwm_mb(pid: int) -> float | None:
 LONG_CALLS = {
     # F8: 25 s of placement attempts, which ignored the interrupt and lost the Ctrl-C.
     "random_initial": ("", "granjam.random_initial(200000, 10.0, packing=0.5)"),
-    # F9 and F2: a lone disk from 1e9 falls lazily for about 3 minutes and makes a
-    # handful of counted moves (so polling by move count never came); it also must not
-    # take memory for the 1e12 empty cells of its box.
-    "deposit": ("", "granjam.deposit([[5, 1e9]], 1000.0)"),
-    # F9: a strong fast tap of the paper's box, 17 s, mostly lazy falls.
-    "tap": ("p = granjam.deposit(granjam.random_initial(1500, 24.78, seed=1), 24.78)", "granjam.tap(p, gamma=30.0)"),
+    # F9: a deposit that is mostly lazy wakes (2e7 of them, and 2e6 moves, 7 s): 20 000
+    # lone disks in rows below LONG_FALL_ABOVE, each falling lazily a diameter at a time.
+    # (A lone disk from 1e9, the case of F9, is now one long lazy fall: a millisecond.)
+    "deposit": (
+        "x = np.arange(4000) * 2 + 1.0; pos = np.concatenate([np.column_stack([x, np.full(4000, 1000.0 - 3 * k)]) for k in range(5)])",
+        "granjam.deposit(pos, 8001.0)",
+    ),
+    # F9: a tap of the paper's box at a fine step (its rolls cost 1/δ), about 6 s. (The
+    # strong tap at Γ = 30 this was, 17 s, is 0.3 s since the long lazy falls.)
+    "tap": (
+        "p = granjam.deposit(granjam.random_initial(1500, 24.78, seed=1), 24.78)",
+        "granjam.tap(p, gamma=1.0, model=granjam.Model(delta=1e-4))",
+    ),
     "steady_state": (
         "",
         "granjam.steady_state(1.0, n=1500, width=24.78, equilibration_taps=100000, production_taps=10, save_every=10, threads=1, progress=False)",

@@ -53,9 +53,10 @@ PAPER = "p = granjam.deposit(granjam.random_initial(1500, 24.78, seed=1), 24.78)
 # name -> (setup, call, N, W, the cost docs/limits.md quotes in s, or None).
 # Case names in ASCII: they are the test ids (`-k`).
 CASES = {
-    # Heights: one disk dropped (fast kernel: one lazy fall per diameter; plain: one move per δ).
-    "drop from 1e8, fast": ("", "granjam.deposit([[5, 1e8]], 10.0, Model(kernel='fast'))", 1, 10.0, 16),
-    "drop from 1e9, W = 1000 (F2, F9)": ("", "granjam.deposit([[5, 1e9]], 1000.0)", 1, 1000.0, 184),
+    # Heights: one disk dropped (fast kernel: one long lazy fall, issue 20; plain: one move
+    # per δ). Before the long falls, 1e8 took 16 s and 1e9 184 s.
+    "drop from 1e8, fast": ("", "granjam.deposit([[5, 1e8]], 10.0, Model(kernel='fast'))", 1, 10.0, None),
+    "drop from 1e9, W = 1000 (F2, F9)": ("", "granjam.deposit([[5, 1e9]], 1000.0)", 1, 1000.0, None),
     "drop from 1e6, plain": ("", "granjam.deposit([[5, 1e6]], 10.0, Model(kernel='plain'))", 1, 10.0, None),
     # Widths: three disks in the widest box, and a heap against its right wall, where the
     # round-off of x is largest (the reason for the width cap).

@@ -34,7 +34,7 @@
 //! there, by their true heights, with the margin added to every reach (a wake too early
 //! is always safe: the disk is put back where it is and judged again). Below
 //! [`LONG_FALL_ABOVE`] nothing changes, bit for bit: a scene whose disks all stay below
-//! it (every golden hash, the paper's scene up to Γ ≈ 4) never takes that path
+//! it (every golden hash, the paper's box up to Γ = 3) never takes that path
 //! (`tests/test_long_falls.py`).
 //!
 //! Where disks meet, the plain δ-stepped moves take over. The results are the same

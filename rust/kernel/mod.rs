@@ -146,9 +146,9 @@ pub fn check_resolution(delta: f64, width: f64, top: f64) -> Result<()> {
 
 /// The most sweeps the plain kernel is asked to run: a disk falls δ per sweep, so a
 /// scene whose highest centre is at `top` takes about `(top − 0.5) / δ` sweeps to
-/// settle. 1e9 sweeps of a lone disk take about 10 minutes (measured: a drop from 1e6,
-/// 1.6e8 sweeps, 97 s, `docs/limits.md`); a pile of N disks, N times that. The fast
-/// kernel has no such limit: its free falls cost O(1) whatever their length.
+/// settle. 1e9 sweeps of a lone disk take about a minute (measured: a drop from 1e6,
+/// 1.6e8 sweeps, 8.8 s, `docs/limits.md`), a pile's fall up to N times that. The fast
+/// kernel needs no such limit: its free falls cost O(1) whatever their length.
 pub const PLAIN_SWEEP_BUDGET: f64 = 1e9;
 
 /// Refuses, before any work, a scene the plain kernel would take more than
