@@ -250,7 +250,9 @@ fn the_move_cap_is_finite_at_every_accepted_delta() {
     for top in [0.5, 1.0, 1e3, 1e6, 1e12, 1e300] {
         let limit = granjam::kernel::half_ulp(top);
         let delta = f64::max(granjam::geometry::ZERO_MOVE, f64::from_bits(limit.to_bits() + 1));
-        let params = plain(delta);
+        // The fast kernel: the plain one refuses most of these scenes for their sweeps
+        // (`PLAIN_SWEEP_BUDGET`); the cap is the same for both.
+        let params = fast(delta);
         params.check_scene(10.0, top).unwrap();
         assert!(params.move_cap(top) < 1 << 60, "top {top}: cap {}", params.move_cap(top));
         // Where the float spacing, not ZERO_MOVE, sets the limit, a scene four times
@@ -264,20 +266,23 @@ fn the_move_cap_is_finite_at_every_accepted_delta() {
 #[test]
 fn lazy_falls_poll_the_interrupt() {
     // F9: polling was tied to `moves % 65536`, and a lazy fall makes no counted move:
-    // this deposit made a few dozen moves and never polled.
+    // a lone disk from 2e5 made a few dozen moves and never polled. Since the long lazy
+    // falls (issue 20) such a drop is one lazy fall, so the deposit is 200 lone disks
+    // below `LONG_FALL_ABOVE`, a lazy fall per diameter each: 2e5 wakes, a few moves each.
     use std::sync::atomic::{AtomicU64, Ordering};
     let polls = AtomicU64::new(0);
     let counting = || {
         polls.fetch_add(1, Ordering::Relaxed);
         false
     };
-    let mut p = Packing::unsupported(10.0, vec![Point::new(5.0, 2e5)]).unwrap();
+    let row = || (0..200).map(|k| Point::new(1.0 + 2.0 * k as f64, 1000.0)).collect::<Vec<_>>();
+    let mut p = Packing::unsupported(401.0, row()).unwrap();
     let stats = deposit(&mut p, &fast(0.0062), &mut Rng::new(0), &counting).unwrap();
-    assert!(stats.moves < 100, "{stats:?}");
+    assert!(stats.moves < 2000 && stats.long_falls == 0, "{stats:?}");
     assert!(polls.load(Ordering::Relaxed) >= 40, "{} polls", polls.load(Ordering::Relaxed));
     // And an interrupt stops it.
     let fired = || true;
-    let mut p = Packing::unsupported(10.0, vec![Point::new(5.0, 2e5)]).unwrap();
+    let mut p = Packing::unsupported(401.0, row()).unwrap();
     assert_eq!(deposit(&mut p, &fast(0.0062), &mut Rng::new(0), &fired), Err(Error::Interrupted));
 }
 
