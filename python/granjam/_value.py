@@ -100,6 +100,17 @@ class FrozenValue:
             raise ValueError(f"not a TOML {cls.WHAT}: {exc}") from None
         return cls.from_dict(data)
 
+    @staticmethod
+    def named(table: Mapping[str, V], name: object, what: str) -> V:
+        """``table[name]`` of a table of named values (presets, scales); a name that is
+        not a string is a TypeError, an unknown one a ValueError listing the names."""
+        if not isinstance(name, str):
+            raise TypeError(f"{what} name must be a string, got {type(name).__name__}")
+        try:
+            return table[name]
+        except KeyError:
+            raise ValueError(f"{what} must be one of {tuple(table)}, got {name!r}") from None
+
     @property
     def key(self) -> str:
         """A stable 16-hex-digit hash of :meth:`to_json`, for caches and file names."""

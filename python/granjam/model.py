@@ -140,12 +140,7 @@ class Model(FrozenValue):
     @classmethod
     def preset(cls, name: str) -> Model:
         """A named rule set (:data:`PRESETS` lists them; ``docs/reference/model.md`` says why each)."""
-        if not isinstance(name, str):
-            raise TypeError(f"preset name must be a string, got {type(name).__name__}")
-        try:
-            return PRESETS[name]
-        except KeyError:
-            raise ValueError(f"preset must be one of {tuple(PRESETS)}, got {name!r}") from None
+        return cls.named(PRESETS, name, "preset")
 
     @property
     def presets(self) -> tuple[str, ...]:

@@ -91,12 +91,7 @@ class Protocol(FrozenValue):
     @classmethod
     def scale(cls, name: str) -> Protocol:
         """A named protocol (:data:`SCALES`): ``"paper"`` or ``"quick"``."""
-        if not isinstance(name, str):
-            raise TypeError(f"scale name must be a string, got {type(name).__name__}")
-        try:
-            return SCALES[name]
-        except KeyError:
-            raise ValueError(f"scale must be one of {tuple(SCALES)}, got {name!r}") from None
+        return cls.named(SCALES, name, "scale")
 
     # -- what it makes ------------------------------------------------------------
 
