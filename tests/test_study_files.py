@@ -275,3 +275,15 @@ def test_an_underflowing_step_is_refused_as_typed(text):
     with pytest.raises(argparse.ArgumentTypeError, match=text):
         parse_setting(f"delta={text}")
     assert parse_step("0.0") == 0.0 and parse_setting("delta=0.02") == ("delta", 0.02)
+
+
+def test_an_unreachable_scheduler_is_one_line_and_writes_nothing(tmp_path):
+    pytest.importorskip("distributed")
+    out = subprocess.run(
+        [sys.executable, "-m", "granjam.cli", "reproduce", "--out", str(tmp_path / "s"), "--scale", "quick",
+         "--scheduler", "tcp://127.0.0.1:1", "--quiet"],
+        capture_output=True, text=True, timeout=50,
+    )  # fmt: skip
+    assert out.returncode != 0 and "Traceback" not in out.stderr
+    assert "cannot reach the Dask scheduler 'tcp://127.0.0.1:1'" in out.stderr
+    assert not (tmp_path / "s").exists()

@@ -131,7 +131,11 @@ def _client(args: argparse.Namespace):
     except ImportError:
         raise SystemExit("--cluster and --scheduler need Dask: pip install 'granjam[dask]'") from None
     if args.scheduler:
-        return Client(args.scheduler), None
+        try:
+            # A scheduler that does not answer in 10 s is named in one line, not a traceback.
+            return Client(args.scheduler, timeout="10s"), None
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise SystemExit(f"granjam reproduce: cannot reach the Dask scheduler {args.scheduler!r}: {exc}") from None
     kind, _, count = args.cluster.partition(":")
     if kind != "local" or not count.isdigit() or int(count) < 1:
         raise SystemExit(f"--cluster takes local:N (N worker processes), got {args.cluster!r}")
