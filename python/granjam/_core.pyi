@@ -26,6 +26,9 @@ _OpeningDict = dict[str, float]
 _ProtocolDict = dict[str, Any]
 """A protocol as ``granjam.Protocol.to_dict()`` makes it."""
 
+def build_info() -> dict[str, Any]:
+    """``{"git_commit": str | None, "git_dirty": bool | None, "version": str}``, stamped at build time (build.rs)."""
+
 def default_model() -> _ModelDict: ...
 def check_model(model: _ModelDict) -> _ModelDict: ...
 def default_protocol() -> _ProtocolDict: ...

@@ -1,5 +1,10 @@
-"""Exports of packings to the files the field's tools read: extended XYZ (OVITO, ASE), GSD
-(HOOMD-blue, OVITO) and LAMMPS data files (``atom_style sphere``, for DEM cross-checks).
+"""Packings to and from the files the field's tools read: extended XYZ (OVITO, ASE), GSD
+(HOOMD-blue, OVITO) and LAMMPS data files (``atom_style sphere``, for DEM cross-checks;
+``atomic`` for ASE), and ASE's ``Atoms`` in memory.
+
+Each writer has a reader (:func:`read_extxyz`, :func:`read_gsd`, :func:`read_lammps_data`)
+that gives back a :class:`Packing` with its scene and supports. They read granjam's own
+files exactly, and other programs' files of 2D disks of diameter 1 (see "Reading").
 
 Coordinates
 -----------
@@ -28,27 +33,86 @@ A disk's two supports are written as they are in :attr:`Packing.supports`: a dis
 alone turns disk indices into LAMMPS atom IDs (index + 1). A disk's arch id is the row of
 its arch in :func:`granjam.arches` of that packing (arches are chains, so a disk is in at
 most one), or -1 when it is in no arch.
+
+The scene
+---------
+Each file also holds the packing's scene (:class:`granjam.Scene`: the box's width and the
+openings in its base) as its canonical JSON (:meth:`granjam.Scene.to_json`): the
+``scene`` key of an extended XYZ frame, the ``granjam/scene`` log chunk of a GSD frame
+(the JSON's bytes, uint8), and ``scene=...`` at the end of a LAMMPS data file's title
+line, which LAMMPS and ASE skip.
+
+Reading
+-------
+A reader gives one :class:`Packing` per frame. What a file does not hold is filled in
+and said:
+
+- no scene record (another program's file, or one granjam wrote before 0.3): the closed
+  box of the file's width (``Lx``, ``xhi - xlo``, the first cell vector);
+- no supports (a LAMMPS file written without ``supports=True``, another program's
+  file): every support is :data:`granjam.NONE` and a :class:`MissingSupportsWarning`
+  says so, since such a packing has no arches and is no deposit
+  (:meth:`Packing.is_deposited` is False); ``warnings.simplefilter("ignore",
+  MissingSupportsWarning)`` silences it where that is expected.
+
+A file that holds no granjam packing is a ValueError naming the file, the frame and the
+reason: a particle off the plane (z not 0) or a 3D frame, more than one kind of particle,
+a diameter other than 1, no box, a tilted box, a disk outside the box or two disks that
+overlap, or text that is not the format at all. Arch ids in a file are not read:
+:func:`granjam.arches` finds them again from the supports.
 """
 
 from __future__ import annotations
 
 import contextlib
+import math
 import os
+import re
 import tempfile
-from collections.abc import Iterable, Iterator
+import warnings
+from collections.abc import Iterable, Iterator, Mapping
+from typing import Any
 
 import numpy as np
 
+from . import _core
 from ._checks import as_real
 from .arch_analysis import arches as _arches
-from .packing import Packing
+from .packing import NONE, Packing
+from .scene import Scene
 
-__all__ = ["arch_ids", "box_height", "write_extxyz", "write_gsd", "write_lammps_data"]
+__all__ = [
+    "MissingSupportsWarning",
+    "arch_ids",
+    "box_height",
+    "from_ase",
+    "read_extxyz",
+    "read_gsd",
+    "read_lammps_data",
+    "to_ase",
+    "write_extxyz",
+    "write_gsd",
+    "write_lammps_data",
+]
 
 GSD_TYPE = "disk"
 """The particle type name in GSD files."""
 XYZ_SPECIES = "X"
 """The species of every disk in extended XYZ files (ASE's dummy element, atomic number 0)."""
+GSD_SCENE = "granjam/scene"
+"""The GSD log chunk holding the scene's JSON, as uint8 bytes."""
+LAMMPS_STYLES = ("sphere", "atomic")
+"""The LAMMPS atom styles granjam writes and reads."""
+
+
+class MissingSupportsWarning(UserWarning):
+    """A file read holds no supports: the packing's supports are all :data:`granjam.NONE`.
+
+    Such a packing has no arches (:func:`granjam.arches` finds none) and is not a deposit.
+    A warning of its own class rather than a silent attribute, so that a study of
+    arches cannot run on it unnoticed, and so it can be silenced by class where
+    positions alone are wanted.
+    """
 
 
 # ----------------------------------------------------------------------------- checks
@@ -163,6 +227,11 @@ def _f(x: float) -> str:
     return repr(float(x))
 
 
+def _quoted(text: str) -> str:
+    """``text`` as an extended XYZ quoted value (backslash and double quote escaped)."""
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
 # ----------------------------------------------------------------------------- extended XYZ
 
 
@@ -193,19 +262,21 @@ def write_extxyz(
     -----
     Each frame is a line with the number of disks, a comment line of ``key=value`` pairs::
 
-        Lattice="W 0.0 0.0 0.0 H 0.0 0.0 0.0 1.0" Properties=species:S:1:pos:R:3:radius:R:1:diameter:R:1:supports:I:2:arch_id:I:1 pbc="F F F" width=W height=H frame=i n_arches=A
+        Lattice="W 0.0 0.0 0.0 H 0.0 0.0 0.0 1.0" Properties=species:S:1:pos:R:3:radius:R:1:diameter:R:1:supports:I:2:arch_id:I:1 pbc="F F F" width=W height=H frame=i scene="{\\"openings\\":[],\\"width\\":W}" n_arches=A
 
     and one line per disk: species ``X`` (ASE's dummy element), ``x y 0.0`` in granjam's
     coordinates (the cell is ``[0, W] x [0, H] x [0, 1]`` with its corner at the origin,
     open boundaries), radius 0.5, diameter 1.0, the two supports (disk indices or the
     negative codes, as in :attr:`Packing.supports`) and the arch id (:func:`arch_ids`).
     With ``arches=False`` the ``arch_id`` column and ``n_arches`` are left out.
+    ``scene`` is the scene's JSON (:meth:`granjam.Scene.to_json`), its quotes escaped.
     Floats are written in the shortest form that reads back as the same float64, so
     positions and the box round-trip exactly.
 
     ``ase.io.read(path, index=":")`` gives one Atoms per frame with ``positions``, ``cell``,
     ``pbc``, ``arrays["radius"]``, ``arrays["diameter"]``, ``arrays["supports"]`` (N, 2),
-    ``arrays["arch_id"]`` and ``info["width"]``, ``info["height"]``, ``info["frame"]``.
+    ``arrays["arch_id"]`` and ``info["width"]``, ``info["height"]``, ``info["frame"]``,
+    ``info["scene"]`` (the JSON text). :func:`read_extxyz` reads the file back.
     OVITO maps ``radius`` to its Radius property and keeps the other columns as
     particle properties of the same names.
     """
@@ -221,7 +292,7 @@ def write_extxyz(
         w = p.width
         comment = (
             f'Lattice="{_f(w)} 0.0 0.0 0.0 {_f(h)} 0.0 0.0 0.0 1.0" Properties={props} pbc="F F F" '
-            f"width={_f(w)} height={_f(h)} frame={i}"
+            f"width={_f(w)} height={_f(h)} frame={i} scene={_quoted(p.scene.to_json())}"
         )
         ids = None
         if arches:
@@ -287,7 +358,11 @@ def write_gsd(
     - ``particles/granjam/arch_id``: (N,) int64, :func:`arch_ids` (only with ``arches``);
     - ``granjam/width`` and ``granjam/height``: (1,) float64, ``W`` and ``H`` as float64
       (the box holds them as float32);
-    - ``granjam/n_arches``: (1,) int64 (only with ``arches``).
+    - ``granjam/n_arches``: (1,) int64 (only with ``arches``);
+    - ``granjam/scene``: (L,) uint8, the bytes of the scene's JSON
+      (:meth:`granjam.Scene.to_json`).
+
+    :func:`read_gsd` reads the file back.
 
     OVITO shows the ``log/particles/...`` chunks as particle properties.
     """
@@ -320,6 +395,7 @@ def write_gsd(
             "particles/granjam/supports": np.array(p.supports, dtype=np.int64),
             "granjam/width": np.array([w], dtype=np.float64),
             "granjam/height": np.array([h], dtype=np.float64),
+            GSD_SCENE: np.frombuffer(p.scene.to_json().encode("ascii"), dtype=np.uint8).copy(),
         }
         if arches:
             ids = arch_ids(p)
@@ -339,11 +415,12 @@ def write_lammps_data(
     packing: Packing,
     path: str | os.PathLike,
     *,
-    density: float = 1.0,
+    density: float | None = None,
     height: float | None = None,
     supports: bool = False,
+    atom_style: str = "sphere",
 ) -> None:
-    """Write a packing as a 2D LAMMPS data file for ``atom_style sphere``.
+    """Write a packing as a 2D LAMMPS data file for ``atom_style sphere`` (or ``atomic``).
 
     Parameters
     ----------
@@ -351,32 +428,38 @@ def write_lammps_data(
         The packing (one; a data file holds one configuration).
     path : str or os.PathLike
         The file to write (replaced if it exists); ``.data`` by convention.
-    density : float, default 1.0
-        The ``density`` column, > 0, from which LAMMPS sets each particle's mass (as mass
-        per volume of a sphere of that diameter; whether a 2D run takes it per disc area
-        instead depends on the LAMMPS version, see its ``read_data`` and ``set`` pages).
-        Where the mass matters, set it in the input script (``set type 1 mass ...`` or
-        ``set type 1 density/disc ...``).
+    density : float, optional
+        The ``density`` column of ``atom_style sphere``, > 0 (default 1.0), from which
+        LAMMPS sets each particle's mass (as mass per volume of a sphere of that
+        diameter; whether a 2D run takes it per disc area instead depends on the LAMMPS
+        version, see its ``read_data`` and ``set`` pages). Where the mass matters, set
+        it in the input script (``set type 1 mass ...`` or ``set type 1 density/disc
+        ...``). ``atom_style atomic`` has no such column: giving one is a ValueError.
     height : float, optional
         Box height ``H`` (``yhi``); default :func:`box_height`, the top of the highest disk.
     supports : bool, default False
         Append a ``Supports`` section with each disk's supports and arch id, read by LAMMPS
         through ``fix property/atom`` and ``read_data ... fix`` (see Notes). Off by
         default, since ``read_data`` without the ``fix`` keyword refuses unknown sections.
+    atom_style : {"sphere", "atomic"}, default "sphere"
+        ``sphere`` (``id type diameter density x y z``) for granular runs; ``atomic``
+        (``id type x y z``) for tools that read no other, such as ASE's ``lammps-data``
+        reader (the diameter 1 is then implied).
 
     Raises
     ------
     TypeError
         If ``packing`` is not a Packing or an argument has the wrong type.
     ValueError
-        If ``density`` is not a positive finite number, ``height`` is below the top of
-        the highest disk, or ``path`` is a folder.
+        If ``density`` is not a positive finite number or is given with ``atomic``,
+        ``atom_style`` is not one of the two, ``height`` is below the top of the highest
+        disk, or ``path`` is a folder.
 
     Notes
     -----
     The file is::
 
-        granjam packing: N disks of diameter 1 in a box of width W (atom_style sphere, dimension 2)
+        granjam packing: N disks of diameter 1 in a box of width W (atom_style sphere, dimension 2) scene={...}
 
         N atoms
         1 atom types
@@ -391,9 +474,12 @@ def write_lammps_data(
         ...
 
     with ``id`` = disk index + 1 and granjam's coordinates unchanged (``z = 0``, inside the
-    thin z slab a 2D LAMMPS run needs). Floats are written in the shortest form that reads
-    back as the same float64. The box boundaries (``f f p`` for the walls and base) are
-    set in the input script, not here. With ``supports=True`` the file ends with::
+    thin z slab a 2D LAMMPS run needs). The title line ends with the scene's JSON
+    (:meth:`granjam.Scene.to_json`); LAMMPS and ASE skip that line. Floats are written
+    in the shortest form that reads back as the same float64. The box boundaries
+    (``f f p`` for the walls and base) are set in the input script, not here. With
+    ``atom_style="atomic"`` the rows are ``id 1 x y 0.0``. With ``supports=True`` the
+    file ends with::
 
         Supports
 
@@ -405,17 +491,26 @@ def write_lammps_data(
 
         fix props all property/atom i_support1 i_support2 i_arch
         read_data packing.data fix props NULL Supports
+
+    :func:`read_lammps_data` reads the file back.
     """
     p = _check_packing(packing)
     path = _as_path(path)
-    rho = as_real(density, "density")
-    if not rho > 0:
-        raise ValueError(f"density must be > 0, got {rho!r}")
+    style = _as_style(atom_style)
+    if density is None:
+        rho = 1.0
+    elif style == "atomic":
+        raise ValueError("density is a column of atom_style sphere; atom_style atomic has none")
+    else:
+        rho = as_real(density, "density")
+        if not rho > 0:
+            raise ValueError(f"density must be > 0, got {rho!r}")
     supports = _as_flag(supports, "supports")
     h = box_height(p, height)
     n, w = len(p), p.width
     lines = [
-        f"granjam packing: {n} disks of diameter 1 in a box of width {_f(w)} (atom_style sphere, dimension 2)",
+        f"granjam packing: {n} disks of diameter 1 in a box of width {_f(w)} (atom_style {style}, dimension 2) "
+        f"scene={p.scene.to_json()}",
         "",
         f"{n} atoms",
         "1 atom types",
@@ -424,11 +519,11 @@ def write_lammps_data(
         f"0.0 {_f(h)} ylo yhi",
         "-0.5 0.5 zlo zhi",
         "",
-        "Atoms # sphere",
+        f"Atoms # {style}",
         "",
     ]
-    rho_text = _f(rho)
-    lines += [f"{j + 1} 1 1.0 {rho_text} {_f(x)} {_f(y)} 0.0" for j, (x, y) in enumerate(p.positions)]
+    sphere = f" 1.0 {_f(rho)}" if style == "sphere" else ""
+    lines += [f"{j + 1} 1{sphere} {_f(x)} {_f(y)} 0.0" for j, (x, y) in enumerate(p.positions)]
     if supports:
         sup = np.where(p.supports >= 0, p.supports + 1, p.supports)
         ids = arch_ids(p)
@@ -437,3 +532,726 @@ def write_lammps_data(
     with _atomic(path) as tmp:
         with open(tmp, "w", encoding="ascii", newline="\n") as f:
             f.write("\n".join(lines) + "\n")
+
+
+def _as_style(atom_style: object) -> str:
+    if not isinstance(atom_style, str):
+        raise TypeError(f"atom_style must be a string, got {type(atom_style).__name__}")
+    if atom_style not in LAMMPS_STYLES:
+        raise ValueError(f"atom_style must be one of {LAMMPS_STYLES}, got {atom_style!r}")
+    return atom_style
+
+
+# ----------------------------------------------------------------------------- reading: common
+
+
+_TOL = _core.CONTACT_TOL
+"""How far a diameter may be from 1 (and a radius from 0.5): the contact tolerance."""
+_DIGITS_HINT = (
+    " (if another program wrote the file, check how many digits it kept: ASE writes 8 decimals, and disks"
+    " that touch then overlap by more than the tolerance of 1e-9)"
+)
+
+
+def _read_path(path: object) -> str:
+    path = _as_path(path)
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"no such file: {path!r}")
+    return path
+
+
+def _scene_of(scene_json: str | None, width: float | None, where: str) -> Scene:
+    """The scene a file records (its JSON), else the closed box of the file's width."""
+    if scene_json is not None:
+        try:
+            return Scene.from_json(scene_json)
+        except (ValueError, TypeError) as exc:
+            raise ValueError(f"{where}: the scene record is not a granjam scene: {exc}") from None
+    if width is None:
+        raise ValueError(f"{where}: no box: the file gives no width for the packing's box")
+    return Scene(width)
+
+
+def _check_plane(z: np.ndarray, where: str) -> None:
+    off = np.flatnonzero(z != 0.0)
+    if len(off):
+        raise ValueError(
+            f"{where}: particle {int(off[0])} has z = {float(z[off[0]])!r}: 3D particles; a granjam packing is 2D (z = 0)"
+        )
+
+
+def _check_size(values: np.ndarray | None, expected: float, name: str, where: str) -> None:
+    if values is None:
+        return
+    bad = np.flatnonzero(~(np.abs(np.asarray(values, dtype=np.float64) - expected) <= _TOL))
+    if len(bad):
+        raise ValueError(
+            f"{where}: particle {int(bad[0])} has {name} {float(values[bad[0]])!r}: granjam's disks all have "
+            f"diameter 1 (its unit of length); rescale the file first"
+        )
+
+
+def _check_one_kind(kinds: np.ndarray | list, what: str, where: str) -> None:
+    found = sorted({str(k) for k in kinds})
+    if len(found) > 1:
+        raise ValueError(
+            f"{where}: {len(found)} kinds of particles ({what} {', '.join(found[:5])}): granjam's disks are one kind"
+        )
+
+
+def _packing(positions: np.ndarray, supports: np.ndarray | None, scene: Scene, where: str, hint: str = "") -> Packing:
+    """The Packing of a frame read, checked; no supports is a MissingSupportsWarning."""
+    if supports is None:
+        warnings.warn(
+            f"{where} holds no supports: every support is NONE, so the packing has no arches and is no deposit",
+            MissingSupportsWarning,
+            stacklevel=3,
+        )
+        supports = np.full((len(positions), 2), NONE, dtype=np.int64)
+    try:
+        return Packing(positions, supports, scene)
+    except (ValueError, TypeError) as exc:
+        # The hint is on how rounding in another program's file can cause an overlap.
+        said = str(exc)
+        raise ValueError(f"{where}: {said}{hint if 'overlap' in said else ''}") from None
+
+
+def _as_frame_index(frame: object) -> int | None:
+    if frame is None:
+        return None
+    if isinstance(frame, bool) or not isinstance(frame, (int, np.integer)):
+        raise TypeError(f"frame must be an integer or None, got {type(frame).__name__}")
+    return int(frame)
+
+
+def _pick(frames: list[Any], frame: int | None, path: str) -> Any:
+    if frame is None:
+        return frames
+    if not -len(frames) <= frame < len(frames):
+        raise ValueError(f"{path}: frame {frame} does not exist: the file has {len(frames)} frame(s)")
+    return frames[frame]
+
+
+def _from_columns(
+    pos: np.ndarray,
+    *,
+    cell: np.ndarray | None,
+    kinds: Any,
+    radius: np.ndarray | None,
+    diameter: np.ndarray | None,
+    supports: np.ndarray | None,
+    info: Mapping[str, Any],
+    where: str,
+    hint: str = "",
+) -> Packing:
+    """A packing from extended-XYZ-like columns (a text frame or an ASE Atoms): positions
+    (N, 3), the cell (3, 3) or None, the particle kinds, and ``info`` (``scene``, ``width``)."""
+    if pos.ndim != 2 or pos.shape[1] != 3:
+        raise ValueError(f"{where}: positions must have 3 components (x y z), got shape {pos.shape}")
+    _check_plane(pos[:, 2], where)
+    _check_one_kind(kinds, "species", where)
+    _check_size(radius, 0.5, "radius", where)
+    _check_size(diameter, 1.0, "diameter", where)
+    scene_json = info.get("scene")
+    if scene_json is not None and not isinstance(scene_json, str):
+        raise ValueError(f"{where}: the scene record must be JSON text, got {type(scene_json).__name__}")
+    width = info.get("width")
+    if width is not None:
+        try:
+            width = float(width)
+        except (TypeError, ValueError):
+            raise ValueError(f"{where}: width must be a number, got {width!r}") from None
+    elif cell is not None and np.any(cell != 0):
+        a, b = cell[0], cell[1]
+        if a[1] != 0 or a[2] != 0 or b[0] != 0 or b[2] != 0:
+            raise ValueError(f"{where}: the box is tilted (cell {cell.tolist()}); granjam's box is [0, W] x [0, H]")
+        width = float(a[0])
+    if supports is not None:
+        supports = np.asarray(supports)
+        if supports.shape != (len(pos), 2) or not np.issubdtype(supports.dtype, np.integer):
+            raise ValueError(f"{where}: supports must be (N, 2) integers, got {supports.dtype} {supports.shape}")
+    scene = _scene_of(scene_json, width, where)
+    return _packing(np.ascontiguousarray(pos[:, :2], dtype=np.float64), supports, scene, where, hint)
+
+
+# ----------------------------------------------------------------------------- reading: extended XYZ
+
+_KEY_VALUE = re.compile(r'\s*([^\s=]+)(?:\s*=\s*("(?:[^"\\]|\\.)*"|[^\s"]+))?')
+_UNESCAPE = re.compile(r"\\(.)")
+_XYZ_TYPES = {"S": str, "R": float, "I": int, "L": lambda t: t in ("T", "True", "true")}
+
+
+def _key_values(line: str, where: str) -> dict[str, str]:
+    """The ``key=value`` pairs of an extended XYZ comment line (quoted values unescaped)."""
+    out: dict[str, str] = {}
+    pos, line = 0, line.rstrip()
+    while pos < len(line):
+        m = _KEY_VALUE.match(line, pos)
+        if not m or m.end() == pos:
+            raise ValueError(f"{where}: cannot read the comment line at {line[pos : pos + 30]!r}")
+        key, value = m.group(1), m.group(2)
+        if value is None:
+            value = "T"  # a bare key is a true flag
+        elif value.startswith('"'):
+            value = _UNESCAPE.sub(r"\1", value[1:-1])
+        out[key] = value
+        pos = m.end()
+    return out
+
+
+def _properties(text: str, where: str) -> list[tuple[str, str, int]]:
+    parts = text.split(":")
+    if len(parts) % 3:
+        raise ValueError(f"{where}: Properties={text!r} is not name:type:count triples")
+    out = []
+    for i in range(0, len(parts), 3):
+        name, kind, count = parts[i : i + 3]
+        if kind not in _XYZ_TYPES or not count.isdigit() or int(count) < 1:
+            raise ValueError(f"{where}: Properties={text!r}: bad column {name}:{kind}:{count}")
+        out.append((name, kind, int(count)))
+    return out
+
+
+def _xyz_frame(lines: list[str], start: int, path: str, index: int) -> tuple[Packing, int]:
+    """The packing of the frame whose count line is ``lines[start]``, and the next line's index."""
+    where = f"{path}: frame {index}"
+    try:
+        n = int(lines[start].strip())
+    except ValueError:
+        raise ValueError(
+            f"{where}: line {start + 1} should be the number of particles, got {lines[start][:40]!r}: not an extended XYZ file"
+        ) from None
+    if n < 0 or start + 2 + n > len(lines):
+        raise ValueError(f"{where}: the file ends before the {n} particle lines the frame announces")
+    info = _key_values(lines[start + 1], where)
+    if "Lattice" not in info and "width" not in info and "scene" not in info:
+        raise ValueError(f"{where}: no box: the comment line has no Lattice (nor granjam's width or scene)")
+    cell = None
+    if "Lattice" in info:
+        try:
+            cell = np.array([float(v) for v in info["Lattice"].split()], dtype=np.float64)
+        except ValueError:
+            cell = np.zeros(0)
+        if cell.shape != (9,):
+            raise ValueError(f"{where}: Lattice={info['Lattice']!r} is not 9 numbers")
+        cell = cell.reshape(3, 3)
+    props = _properties(info.get("Properties", "species:S:1:pos:R:3"), where)
+    width = sum(c for _, _, c in props)
+    columns: dict[str, list[list[Any]]] = {name: [] for name, _, _ in props}
+    for row in range(start + 2, start + 2 + n):
+        words = lines[row].split()
+        if len(words) != width:
+            raise ValueError(f"{where}: line {row + 1} has {len(words)} columns, Properties gives {width}")
+        k = 0
+        for name, kind, count in props:
+            try:
+                columns[name].append([_XYZ_TYPES[kind](w) for w in words[k : k + count]])
+            except ValueError:
+                raise ValueError(
+                    f"{where}: line {row + 1}: column {name} must be of type {kind}: {words[k : k + count]}"
+                ) from None
+            k += count
+    if "pos" not in columns:
+        raise ValueError(f"{where}: no pos column in Properties")
+
+    def column(name: str, dtype: type) -> np.ndarray | None:
+        if name not in columns:
+            return None
+        return np.array(columns[name], dtype=dtype).reshape(n, -1)
+
+    pos = column("pos", np.float64)
+    radius, diameter, supports = (
+        column("radius", np.float64),
+        column("diameter", np.float64),
+        column("supports", np.int64),
+    )
+    species = columns.get("species", [])
+    packing = _from_columns(
+        pos if pos is not None else np.zeros((0, 3)),
+        cell=cell,
+        kinds=[s[0] for s in species],
+        radius=None if radius is None else radius[:, 0],
+        diameter=None if diameter is None else diameter[:, 0],
+        supports=supports,
+        info=info,
+        where=where,
+        hint=_DIGITS_HINT,
+    )
+    return packing, start + 2 + n
+
+
+def read_extxyz(path: str | os.PathLike, frame: int | None = None) -> list[Packing] | Packing:
+    """Read packings from an extended XYZ file (:func:`write_extxyz`'s, OVITO's or ASE's).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    frame : int, optional
+        The frame to read (negative counts from the end). Default: every frame.
+
+    Returns
+    -------
+    list of Packing, or Packing
+        One packing per frame, or the packing of ``frame``.
+
+    Raises
+    ------
+    FileNotFoundError
+        If there is no such file.
+    ValueError
+        If the file is not extended XYZ, or a frame holds no granjam packing (see the
+        module's "Reading"), or ``frame`` does not exist.
+    TypeError
+        If ``path`` or ``frame`` has the wrong type.
+
+    Warns
+    -----
+    MissingSupportsWarning
+        For a frame without a ``supports`` column (its supports are all NONE).
+
+    Notes
+    -----
+    The columns read are ``pos`` (z must be 0), and where present ``species`` (one
+    species), ``radius`` (0.5), ``diameter`` (1) and ``supports`` (two integers per
+    disk); others are ignored. The scene is the ``scene`` key (JSON), else the closed
+    box of width ``width``, else of the first cell vector of ``Lattice`` (which must
+    then be ``(W, 0, 0)``, with ``b = (0, H, 0)``). Files that :func:`write_extxyz`
+    wrote come back exactly: ``read_extxyz(f) == [p]`` after ``write_extxyz(p, f)``.
+    Other programs may round positions (ASE writes 8 decimals), so that touching
+    disks overlap by more than the tolerance of 1e-9 and are refused.
+    """
+    path = _read_path(path)
+    frame = _as_frame_index(frame)
+    try:
+        with open(path, encoding="utf-8") as f:
+            lines = f.read().splitlines()
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not an extended XYZ file (not text)") from None
+    while lines and not lines[-1].strip():
+        lines.pop()
+    if not lines:
+        raise ValueError(f"{path}: the file is empty: not an extended XYZ file")
+    packings, start = [], 0
+    while start < len(lines):
+        packing, start = _xyz_frame(lines, start, path, len(packings))
+        packings.append(packing)
+    return _pick(packings, frame, path)
+
+
+# ----------------------------------------------------------------------------- reading: ASE
+
+
+def _ase_atoms() -> type:
+    try:
+        from ase import Atoms  # type: ignore[import-untyped]
+    except ImportError as exc:
+        raise ImportError("this needs ASE, the Atomic Simulation Environment (pip install ase)") from exc
+    return Atoms
+
+
+def to_ase(packing: Packing, *, arches: bool = True, height: float | None = None) -> Any:
+    """The packing as an ``ase.Atoms``, laid out as :func:`write_extxyz` lays out a frame.
+
+    Parameters
+    ----------
+    packing : Packing
+    arches : bool, default True
+        Find the arches and set ``arrays["arch_id"]`` and ``info["n_arches"]``.
+    height : float, optional
+        Box height ``H``; default :func:`box_height`.
+
+    Returns
+    -------
+    ase.Atoms
+        One atom of species ``X`` per disk at ``(x, y, 0)``, cell ``diag(W, H, 1)``, no
+        periodic boundaries; ``arrays`` ``radius`` (0.5), ``diameter`` (1), ``supports``
+        (N, 2) and ``arch_id``; ``info`` ``width``, ``height`` and ``scene`` (JSON).
+        ``ase.io.write(f, atoms, format="extxyz")`` writes a file :func:`read_extxyz`
+        reads, and :func:`from_ase` gives the packing back exactly.
+
+    Raises
+    ------
+    ImportError
+        If ASE is not installed.
+    TypeError
+        If ``packing`` is not a Packing.
+    ValueError
+        If ``height`` is below the top of the highest disk.
+    """
+    p = _check_packing(packing)
+    arches = _as_flag(arches, "arches")
+    h = box_height(p, height)
+    atoms_type = _ase_atoms()
+    n, w = len(p), p.width
+    pos = np.zeros((n, 3))
+    pos[:, :2] = p.positions
+    atoms = atoms_type(symbols=[XYZ_SPECIES] * n, positions=pos, cell=np.diag([w, h, 1.0]), pbc=False)
+    atoms.new_array("radius", np.full(n, 0.5))
+    atoms.new_array("diameter", np.ones(n))
+    atoms.new_array("supports", np.array(p.supports, dtype=np.int64))
+    atoms.info.update(width=w, height=h, scene=p.scene.to_json())
+    if arches:
+        ids = arch_ids(p)
+        atoms.new_array("arch_id", ids)
+        atoms.info["n_arches"] = int(ids.max()) + 1 if n else 0
+    return atoms
+
+
+def from_ase(atoms: Any) -> Packing:
+    """The packing held by an ``ase.Atoms`` (:func:`to_ase`'s, or one that ASE read).
+
+    Parameters
+    ----------
+    atoms : ase.Atoms
+        Atoms of one kind in the plane ``z = 0``. The scene is ``info["scene"]`` (JSON),
+        else the closed box of width ``info["width"]``, else of the cell's first vector;
+        the supports are ``arrays["supports"]``; ``arrays["radius"]`` and
+        ``arrays["diameter"]``, where present, must be 0.5 and 1.
+
+    Returns
+    -------
+    Packing
+
+    Raises
+    ------
+    ImportError
+        If ASE is not installed.
+    TypeError
+        If ``atoms`` is not an ``ase.Atoms``.
+    ValueError
+        If the atoms hold no granjam packing (see the module's "Reading").
+
+    Warns
+    -----
+    MissingSupportsWarning
+        If ``arrays`` has no ``supports``.
+    """
+    atoms_type = _ase_atoms()
+    if not isinstance(atoms, atoms_type):
+        raise TypeError(f"atoms must be an ase.Atoms, got {type(atoms).__name__}")
+    arrays = atoms.arrays
+    return _from_columns(
+        np.array(atoms.positions, dtype=np.float64),
+        cell=np.array(atoms.cell[:], dtype=np.float64),
+        kinds=atoms.get_chemical_symbols(),
+        radius=arrays.get("radius"),
+        diameter=arrays.get("diameter"),
+        supports=arrays.get("supports"),
+        info=atoms.info,
+        where="the atoms",
+        hint=_DIGITS_HINT,
+    )
+
+
+# ----------------------------------------------------------------------------- reading: GSD
+
+_FLOAT32_HINT = (
+    " (the file holds float32 positions only, about 7 significant digits: disks that touch can overlap"
+    " by more than the tolerance of 1e-9 at that precision)"
+)
+
+
+def _gsd_frame(frame: Any, has_box: bool, path: str, index: int) -> Packing:
+    where = f"{path}: frame {index}"
+    conf, parts, log = frame.configuration, frame.particles, frame.log
+    if not has_box:
+        raise ValueError(f"{where}: no box: the file has no configuration/box")
+    if conf.dimensions != 2:
+        raise ValueError(f"{where}: a {conf.dimensions}D frame (configuration.dimensions); a granjam packing is 2D")
+    box = np.asarray(conf.box, dtype=np.float64)
+    if np.any(box[3:] != 0):
+        raise ValueError(
+            f"{where}: the box is tilted (xy, xz, yz = {box[3:].tolist()}); granjam's box is [0, W] x [0, H]"
+        )
+    n = int(parts.N)
+    pos32 = np.asarray(parts.position, dtype=np.float32).reshape(n, 3)
+    _check_plane(pos32[:, 2], where)
+    typeid = np.asarray(parts.typeid).reshape(n)
+    types = list(parts.types or [])
+    _check_one_kind([types[t] if t < len(types) else t for t in typeid], "types", where)
+    _check_size(np.asarray(parts.diameter).reshape(n), 1.0, "diameter", where)
+    scene_bytes = log.get(GSD_SCENE)
+    scene_json = None
+    if scene_bytes is not None:
+        try:
+            scene_json = np.asarray(scene_bytes, dtype=np.uint8).tobytes().decode("ascii")
+        except (UnicodeDecodeError, TypeError, ValueError):
+            raise ValueError(f"{where}: the log chunk {GSD_SCENE} is not ASCII JSON text") from None
+    exact = [log.get(k) for k in ("particles/granjam/position", "granjam/width", "granjam/height")]
+    if all(x is not None for x in exact):
+        xy, w, h = np.asarray(exact[0], dtype=np.float64).reshape(n, 2), float(exact[1][0]), float(exact[2][0])
+        # The writer's own arithmetic: a file whose float32 positions were changed by
+        # another program after granjam wrote it no longer matches its exact coordinates.
+        centred = np.stack([xy[:, 0] - 0.5 * w, xy[:, 1] - 0.5 * h], axis=1).astype(np.float32)
+        if not np.array_equal(centred, pos32[:, :2]):
+            raise ValueError(
+                f"{where}: particles.position disagrees with the exact coordinates logged in "
+                "particles/granjam/position: the file was changed after granjam wrote it"
+            )
+        hint = ""
+    else:
+        w, h = float(box[0]), float(box[1])
+        xy = pos32[:, :2].astype(np.float64) + np.array([0.5 * w, 0.5 * h])
+        hint = _FLOAT32_HINT
+    supports = log.get("particles/granjam/supports")
+    if supports is not None:
+        supports = np.asarray(supports).reshape(n, 2)
+    scene = _scene_of(scene_json, w, where)
+    return _packing(np.ascontiguousarray(xy), supports, scene, where, hint)
+
+
+def read_gsd(path: str | os.PathLike, frame: int | None = None) -> list[Packing] | Packing:
+    """Read packings from a HOOMD-schema GSD file (:func:`write_gsd`'s, or HOOMD-blue's).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    frame : int, optional
+        The frame to read (negative counts from the end). Default: every frame.
+
+    Returns
+    -------
+    list of Packing, or Packing
+        One packing per frame, or the packing of ``frame``.
+
+    Raises
+    ------
+    FileNotFoundError
+        If there is no such file.
+    ValueError
+        If the file is not GSD, or a frame holds no granjam packing (see the module's
+        "Reading"), or ``frame`` does not exist.
+    TypeError
+        If ``path`` or ``frame`` has the wrong type.
+    ImportError
+        If the ``gsd`` package is not installed.
+
+    Warns
+    -----
+    MissingSupportsWarning
+        For a frame without ``particles/granjam/supports`` in its log.
+
+    Notes
+    -----
+    A frame must be 2D (``configuration.dimensions`` 2, z = 0) with an untilted box, one
+    particle type and diameters 1. Where granjam logged the exact coordinates
+    (``particles/granjam/position``, ``granjam/width``, ``granjam/height``) they are
+    read, and checked against the float32 ``particles.position``; otherwise a disk at
+    ``(x, y)`` of HOOMD's centred box is at ``(x + Lx/2, y + Ly/2)`` in granjam's, in
+    float32 precision. The scene is the ``granjam/scene`` chunk, else the closed box of
+    width ``granjam/width`` or ``Lx``.
+    """
+    path = _read_path(path)
+    frame = _as_frame_index(frame)
+    try:
+        import gsd.fl  # type: ignore[import-untyped]
+        import gsd.hoomd  # type: ignore[import-untyped]
+    except ImportError as exc:
+        raise ImportError("read_gsd needs the gsd package (pip install gsd, or granjam's test extra)") from exc
+    try:
+        traj = gsd.hoomd.open(path, "r")
+    except (RuntimeError, OSError, ValueError, RuntimeWarning) as exc:
+        raise ValueError(f"{path}: not a GSD file ({exc})") from None
+    with traj:
+        if traj.file.schema != "hoomd":
+            raise ValueError(f"{path}: a GSD file of schema {traj.file.schema!r}, not HOOMD's")
+        has_box = len(traj) > 0 and traj.file.chunk_exists(frame=0, name="configuration/box")
+        indices = range(len(traj)) if frame is None else [_pick(list(range(len(traj))), frame, path)]
+        packings = [_gsd_frame(traj[i], has_box, path, i) for i in indices]
+    if not packings and frame is None:
+        raise ValueError(f"{path}: the GSD file has no frames")
+    return packings if frame is None else packings[0]
+
+
+# ----------------------------------------------------------------------------- reading: LAMMPS data
+
+_HEADER = {
+    "atoms": re.compile(r"^(\S+)\s+atoms$"),
+    "atom types": re.compile(r"^(\S+)\s+atom\s+types$"),
+    "x": re.compile(r"^(\S+)\s+(\S+)\s+xlo\s+xhi$"),
+    "y": re.compile(r"^(\S+)\s+(\S+)\s+ylo\s+yhi$"),
+    "z": re.compile(r"^(\S+)\s+(\S+)\s+zlo\s+zhi$"),
+    "tilt": re.compile(r"^(\S+)\s+(\S+)\s+(\S+)\s+xy\s+xz\s+yz$"),
+}
+_TITLE_SCENE = re.compile(r"\sscene=(\{.*\})\s*$")
+_NUMBER = re.compile(r"^[-+]?(\d|\.\d)")
+
+
+def _lammps_sections(
+    lines: list[str], where: str
+) -> tuple[dict[str, list[str]], dict[str, list[list[str]]], dict[str, str]]:
+    """The header's matches, each section's rows (split) and the comment after each
+    section's name, of a data file's lines (the title line excluded)."""
+    header: dict[str, list[str]] = {}
+    sections: dict[str, list[list[str]]] = {}
+    comments: dict[str, str] = {}
+    current = None
+    for raw in lines:
+        text, _, comment = raw.partition("#")
+        text = text.strip()
+        if not text:
+            continue
+        if _NUMBER.match(text):
+            if current is None:
+                for key, pattern in _HEADER.items():
+                    m = pattern.match(" ".join(text.split()))
+                    if m:
+                        header[key] = list(m.groups())
+                        break
+            else:
+                sections[current].append(text.split())
+        else:
+            current = " ".join(text.split())
+            if current in sections:
+                raise ValueError(f"{where}: the section {current!r} appears twice")
+            sections[current], comments[current] = [], comment.strip()
+    return header, sections, comments
+
+
+def read_lammps_data(path: str | os.PathLike, *, atom_style: str | None = None) -> Packing:
+    """Read a packing from a 2D LAMMPS data file (:func:`write_lammps_data`'s, LAMMPS's
+    ``write_data``, ASE's).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    atom_style : {"sphere", "atomic"}, optional
+        The style of the Atoms rows. Default: the comment after ``Atoms`` (``Atoms #
+        sphere``), else told from the number of columns (5 or 8 is ``atomic``).
+
+    Returns
+    -------
+    Packing
+        Disk ``i`` is the atom of the i-th smallest ID.
+
+    Raises
+    ------
+    FileNotFoundError
+        If there is no such file.
+    ValueError
+        If the file is not a LAMMPS data file, its atom style is neither of the two, or
+        it holds no granjam packing (see the module's "Reading").
+    TypeError
+        If an argument has the wrong type.
+
+    Warns
+    -----
+    MissingSupportsWarning
+        If the file has no ``Supports`` section (``write_lammps_data(...,
+        supports=True)`` writes one).
+
+    Notes
+    -----
+    The box is ``xlo xhi`` and ``ylo yhi`` (both required; a tilted box is refused); a
+    disk at ``(x, y)`` is at ``(x - xlo, y - ylo)`` in granjam's box, so the base is at
+    ``ylo`` and the walls at ``xlo`` and ``xhi``. Every atom must have z = 0, one type,
+    and (``sphere``) diameter 1, and no image flags other than 0 in x and y (the walls
+    are not periodic). Other sections (Masses, Velocities, labels...) are ignored. The
+    scene is the title line's ``scene=`` JSON, else the closed box of width
+    ``xhi - xlo``. Files :func:`write_lammps_data` wrote come back exactly.
+    """
+    path = _read_path(path)
+    style = None if atom_style is None else _as_style(atom_style)
+    where = path
+    try:
+        with open(path, encoding="utf-8") as f:
+            lines = f.read().splitlines()
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not a LAMMPS data file (not text)") from None
+    if not lines:
+        raise ValueError(f"{path}: the file is empty: not a LAMMPS data file")
+    header, sections, comments = _lammps_sections(lines[1:], where)
+    if "atoms" not in header or "Atoms" not in sections:
+        raise ValueError(f"{where}: no 'N atoms' line or no Atoms section: not a LAMMPS data file")
+    for key, label in (("x", "xlo xhi"), ("y", "ylo yhi")):
+        if key not in header:
+            raise ValueError(f"{where}: no box: the header has no '{label}' line")
+    try:
+        n = int(header["atoms"][0])
+        xlo, xhi = (float(v) for v in header["x"])
+        ylo, yhi = (float(v) for v in header["y"])
+        tilt = [float(v) for v in header.get("tilt", ["0", "0", "0"])]
+    except ValueError as exc:
+        raise ValueError(f"{where}: a header value is not a number: {exc}") from None
+    if any(tilt):
+        raise ValueError(f"{where}: the box is tilted (xy xz yz = {tilt}); granjam's box is [0, W] x [0, H]")
+    if not (math.isfinite(xlo) and math.isfinite(xhi) and xhi > xlo):
+        raise ValueError(f"{where}: no box: xlo xhi = {xlo!r} {xhi!r}")
+    rows = sections["Atoms"]
+    if len(rows) != n:
+        raise ValueError(f"{where}: the Atoms section has {len(rows)} rows, the header says {n} atoms")
+    widths = {len(r) for r in rows}
+    if style is None:
+        named = comments["Atoms"].split()
+        style = named[0] if named else None
+        if style is None and widths <= {5, 8}:
+            style = "atomic"
+        if style is None and rows:
+            raise ValueError(
+                f"{where}: the Atoms section does not name its style and {sorted(widths)} columns do not tell it; "
+                "pass atom_style='sphere' or 'atomic'"
+            )
+        if style is not None and style not in LAMMPS_STYLES:
+            raise ValueError(f"{where}: atom style {style!r} is not read; granjam reads {LAMMPS_STYLES}")
+    ncol = 7 if style == "sphere" else 5
+    if rows and not widths <= {ncol, ncol + 3}:
+        raise ValueError(
+            f"{where}: atom style {style} has {ncol} columns (or {ncol + 3} with image flags), got {sorted(widths)}"
+        )
+    try:
+        ids = np.array([int(r[0]) for r in rows], dtype=np.int64)
+        types = [r[1] for r in rows]
+        xyz = np.array([[float(v) for v in r[ncol - 3 : ncol]] for r in rows], dtype=np.float64).reshape(n, 3)
+        diameter = np.array([float(r[2]) for r in rows]) if style == "sphere" else None
+        images = np.array([[int(v) for v in r[ncol:]] or [0, 0, 0] for r in rows], dtype=np.int64).reshape(n, 3)
+    except ValueError as exc:
+        raise ValueError(f"{where}: an Atoms row is not numbers: {exc}") from None
+    if len(set(ids.tolist())) != n:
+        raise ValueError(f"{where}: atom IDs repeat in the Atoms section")
+    order = np.argsort(ids, kind="stable")
+    ids, xyz, images = ids[order], xyz[order], images[order]
+    types = [types[i] for i in order]
+    _check_plane(xyz[:, 2], where)
+    _check_one_kind(types, "types", where)
+    _check_size(None if diameter is None else diameter[order], 1.0, "diameter", where)
+    if np.any(images[:, :2] != 0):
+        raise ValueError(f"{where}: image flags in x or y: granjam's walls and base are not periodic")
+    supports = None
+    if "Supports" in sections:
+        supports = _lammps_supports(sections["Supports"], ids, where)
+    title = _TITLE_SCENE.search(lines[0])
+    scene = _scene_of(title.group(1) if title else None, xhi - xlo, where)
+    positions = np.stack([xyz[:, 0] - xlo, xyz[:, 1] - ylo], axis=1)
+    return _packing(positions, supports, scene, where)
+
+
+def _lammps_supports(rows: list[list[str]], ids: np.ndarray, where: str) -> np.ndarray:
+    """The Supports section (``id support1 support2 arch``, disks as atom IDs) as disk
+    indices and the negative codes, in the order of ``ids``."""
+    index = {int(a): i for i, a in enumerate(ids)}
+    out = np.full((len(ids), 2), NONE, dtype=np.int64)
+    seen = np.zeros(len(ids), dtype=bool)
+    for r in rows:
+        try:
+            atom, s1, s2 = int(r[0]), int(r[1]), int(r[2])
+        except (ValueError, IndexError):
+            raise ValueError(
+                f"{where}: a Supports row must be 'id support1 support2 arch', got {' '.join(r)!r}"
+            ) from None
+        if atom not in index or seen[index[atom]]:
+            raise ValueError(f"{where}: the Supports section names atom {atom} twice or an atom that is not in Atoms")
+        for k, s in enumerate((s1, s2)):
+            if s == 0:
+                raise ValueError(
+                    f"{where}: atom {atom} has support 0: a support is an atom ID (>= 1) or a negative code"
+                )
+            if s > 0 and s not in index:
+                raise ValueError(f"{where}: atom {atom} is supported by atom {s}, which is not in Atoms")
+            out[index[atom], k] = index[s] if s > 0 else s
+        seen[index[atom]] = True
+    if not seen.all():
+        raise ValueError(f"{where}: the Supports section has {int(seen.sum())} rows for {len(ids)} atoms")
+    return out

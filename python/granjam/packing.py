@@ -140,6 +140,61 @@ class Packing:
         """
         _core.check_packing(self._positions, self._supports, self._scene.to_dict(), True)
 
+    def to_ase(self, *, arches: bool = True, height: float | None = None):  # -> ase.Atoms
+        """This packing as an ``ase.Atoms`` (:func:`granjam.io.to_ase`: one atom ``X`` per
+        disk at ``(x, y, 0)``, the supports, radii and scene as arrays and info).
+
+        Parameters
+        ----------
+        arches : bool, default True
+            Also set each disk's arch id (``arrays["arch_id"]``).
+        height : float, optional
+            The cell's height; default the top of the highest disk.
+
+        Returns
+        -------
+        ase.Atoms
+            The atoms; :meth:`from_ase` gives this packing back exactly.
+
+        Raises
+        ------
+        ImportError
+            If ASE is not installed (``pip install ase``).
+        """
+        from .io import to_ase
+
+        return to_ase(self, arches=arches, height=height)
+
+    @classmethod
+    def from_ase(cls, atoms: object) -> "Packing":
+        """The packing an ``ase.Atoms`` holds (:func:`granjam.io.from_ase`).
+
+        Parameters
+        ----------
+        atoms : ase.Atoms
+            Atoms of one kind at ``z = 0``, as :meth:`to_ase` makes them or ASE reads
+            them from a granjam file.
+
+        Returns
+        -------
+        Packing
+            The packing, its supports from ``arrays["supports"]`` (all NONE, with a
+            :class:`granjam.io.MissingSupportsWarning`, when there are none).
+
+        Raises
+        ------
+        ImportError
+            If ASE is not installed.
+        TypeError
+            If ``atoms`` is not an ``ase.Atoms``.
+        ValueError
+            If the atoms are no granjam packing (3D, several kinds, diameters other
+            than 1, no box, overlaps).
+        """
+        from .io import from_ase
+
+        return from_ase(atoms)
+
     def is_deposited(self) -> bool:
         """True when :meth:`check_deposited` passes."""
         try:

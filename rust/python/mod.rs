@@ -4,6 +4,7 @@
 //! `python/granjam`.
 
 mod arches;
+mod build_info;
 mod convert;
 mod deposition;
 mod discharge;
@@ -78,6 +79,7 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DepositionStuckError", m.py().get_type::<DepositionStuckError>())?;
     m.add("MAX_MC_LOOPS", crate::rules::MAX_MC_LOOPS)?;
     m.add("MODEL_CHOICES", model::model_choices(m.py())?)?;
+    m.add_function(wrap_pyfunction!(build_info::build_info, m)?)?;
     m.add_function(wrap_pyfunction!(model::default_model, m)?)?;
     m.add_function(wrap_pyfunction!(model::check_model, m)?)?;
     m.add_function(wrap_pyfunction!(scene::default_protocol, m)?)?;

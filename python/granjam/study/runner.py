@@ -17,6 +17,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from .._build import provenance
 from ..progress import progress_bar, show_progress
 from ..threads import get_num_threads, threads_for
 from .executors import run_dask, run_local
@@ -25,7 +26,7 @@ from .manifest import MANIFEST, read_records
 from .results import Study, load
 from .spec import StudySpec
 from .storage import TMP_SUFFIX, StudyFileError, atomic_write
-from .units import git_commit, pending
+from .units import pending
 
 __all__ = ["Study", "load", "run_study"]
 
@@ -112,7 +113,7 @@ def run_study(
     threads_per_task = threads_for(threads_per_task)
     session = {
         "started": _now(), "finished": None, "host": socket.gethostname(), "platform": platform.platform(),
-        "python": sys.version.split()[0], "granjam_version": __version__, "git_commit": git_commit(),
+        "python": sys.version.split()[0], "granjam_version": __version__, **provenance(),
         "executor": "local" if client is None else f"dask {getattr(client.scheduler, 'address', client)}",
         "threads": threads if client is None else threads_per_task,
         "workers": None if client is None else len(client.scheduler_info().get("workers", {})),

@@ -10,15 +10,14 @@ continues each chain from its last checkpoint, bit for bit.
 
 from __future__ import annotations
 
-import functools
 import socket
-import subprocess
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from .._build import provenance
 from ..discharging import discharges
 from ..tapping import run_segments
 from .manifest import batch_unit, check_file, read_records, record_unit, segment_unit, unit_done
@@ -38,15 +37,10 @@ from .storage import (
 __all__ = ["pending", "read_recorded", "run_batch", "run_chain", "run_segment"]
 
 
-@functools.lru_cache(maxsize=1)
 def git_commit() -> str | None:
-    """The commit granjam runs from, when it runs from a git checkout."""
-    here = Path(__file__).resolve().parent
-    try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=5)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return out.stdout.strip() or None if out.returncode == 0 else None
+    """The commit granjam runs from: the work tree's HEAD for an editable install, else
+    the commit stamped into the extension at build time (:func:`granjam._build.provenance`)."""
+    return provenance()["git_commit"]
 
 
 def file_meta(spec: StudySpec) -> dict[str, Any]:
@@ -56,7 +50,7 @@ def file_meta(spec: StudySpec) -> dict[str, Any]:
 
     return {
         "study_key": spec.key, "spec": spec.to_dict(), "model": spec.model.to_dict(), "granjam_version": __version__,
-        "git_commit": git_commit(), "host": socket.gethostname(),
+        **provenance(), "host": socket.gethostname(),
     }  # fmt: skip
 
 
