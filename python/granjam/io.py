@@ -754,10 +754,12 @@ def _xyz_frame(lines: list[str], start: int, path: str, index: int) -> tuple[Pac
     if "pos" not in columns:
         raise ValueError(f"{where}: no pos column in Properties")
 
+    counts = {name: count for name, _, count in props}
+
     def column(name: str, dtype: type) -> np.ndarray | None:
         if name not in columns:
             return None
-        return np.array(columns[name], dtype=dtype).reshape(n, -1)
+        return np.array(columns[name], dtype=dtype).reshape(n, counts[name])
 
     pos = column("pos", np.float64)
     radius, diameter, supports = (
@@ -1153,8 +1155,8 @@ def read_lammps_data(path: str | os.PathLike, *, atom_style: str | None = None) 
     scene is the title line's ``scene=`` JSON, else the closed box of width
     ``xhi - xlo``. Files :func:`write_lammps_data` wrote come back exactly.
     """
-    path = _read_path(path)
     style = None if atom_style is None else _as_style(atom_style)
+    path = _read_path(path)
     where = path
     try:
         with open(path, encoding="utf-8") as f:
