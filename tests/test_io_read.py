@@ -101,7 +101,7 @@ def test_empty_packing_round_trips(tmp_path):
 
 
 def test_files_written_before_the_scene_record_read_as_the_closed_box(packing, tmp_path):
-    """A granjam file without ``scene`` (0.2's writers): the box of its width, no openings."""
+    """A granjam file without ``scene`` (an earlier granjam's writers): the box of its width, no openings."""
     path = tmp_path / "old.xyz"
     gio.write_extxyz(packing, path)
     lines = path.read_text().splitlines()

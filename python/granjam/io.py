@@ -47,7 +47,7 @@ Reading
 A reader gives one :class:`Packing` per frame. What a file does not hold is filled in
 and said:
 
-- no scene record (another program's file, or one granjam wrote before 0.3): the closed
+- no scene record (another program's file, or one an earlier granjam wrote): the closed
   box of the file's width (``Lx``, ``xhi - xlo``, the first cell vector);
 - no supports (a LAMMPS file written without ``supports=True``, another program's
   file): every support is :data:`granjam.NONE` and a :class:`MissingSupportsWarning`
