@@ -44,6 +44,16 @@ def spaced() -> granjam.Packing:
     return granjam.Packing(np.stack([x, np.full(4, 0.5)], axis=1), np.full((4, 2), granjam.BASE), 6.0)
 
 
+def assert_refused(read, path, message: str) -> None:
+    """``read(path)`` is a ValueError matching ``message`` and naming the file (a missing
+    supports warning on the way is expected of foreign files and ignored)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", gio.MissingSupportsWarning)
+        with pytest.raises(ValueError, match=message) as info:
+            read(path)
+    assert path.name in str(info.value)
+
+
 def no_supports(p: granjam.Packing) -> np.ndarray:
     return np.full((len(p), 2), granjam.NONE)
 
@@ -223,10 +233,7 @@ def test_gsd_of_touching_disks_in_float32_explains_the_overlap(packing, tmp_path
     w, h = packing.width, gio.box_height(packing)
     centred = np.c_[packing.positions - [w / 2, h / 2], np.zeros(len(packing))]
     write_frames(tmp_path / "h.gsd", [hoomd_frame(centred, [w, h, 0, 0, 0, 0])])
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", gio.MissingSupportsWarning)
-        with pytest.raises(ValueError, match=r"h\.gsd: frame 0: .*(overlap|outside).*"):
-            gio.read_gsd(tmp_path / "h.gsd")
+    assert_refused(gio.read_gsd, tmp_path / "h.gsd", r"frame 0: .*(overlap|outside).*float32 positions only")
 
 
 def test_gsd_changed_after_granjam_wrote_it(packing, tmp_path):
@@ -289,11 +296,7 @@ def test_broken_extxyz(case, tmp_path):
     comment, rows, message = BROKEN_XYZ[case]
     path = tmp_path / "bad.xyz"
     path.write_text("\n".join(["2", comment, *rows]) + "\n")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", gio.MissingSupportsWarning)
-        with pytest.raises(ValueError, match=message) as info:
-            gio.read_extxyz(path)
-    assert "bad.xyz" in str(info.value)
+    assert_refused(gio.read_extxyz, path, message)
 
 
 @pytest.mark.parametrize(
@@ -351,11 +354,7 @@ def test_broken_lammps(case, tmp_path):
     text, message = BROKEN_LAMMPS[case]
     path = tmp_path / "bad.data"
     path.write_text(text)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", gio.MissingSupportsWarning)
-        with pytest.raises(ValueError, match=message) as info:
-            gio.read_lammps_data(path)
-    assert "bad.data" in str(info.value)
+    assert_refused(gio.read_lammps_data, path, message)
 
 
 def test_lammps_style_from_columns_and_shifted_box(tmp_path):
@@ -394,11 +393,7 @@ def test_broken_gsd(case, tmp_path):
     kwargs, message = BROKEN_GSD[case]
     path = tmp_path / "bad.gsd"
     write_frames(path, [hoomd_frame(**kwargs)])
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", gio.MissingSupportsWarning)
-        with pytest.raises(ValueError, match=message) as info:
-            gio.read_gsd(path)
-    assert "bad.gsd" in str(info.value)
+    assert_refused(gio.read_gsd, path, message)
 
 
 def test_gsd_without_a_box(tmp_path):

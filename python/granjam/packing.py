@@ -179,17 +179,9 @@ class Packing:
         -------
         Packing
             The packing, its supports from ``arrays["supports"]`` (all NONE, with a
-            :class:`granjam.io.MissingSupportsWarning`, when there are none).
-
-        Raises
-        ------
-        ImportError
-            If ASE is not installed.
-        TypeError
-            If ``atoms`` is not an ``ase.Atoms``.
-        ValueError
-            If the atoms are no granjam packing (3D, several kinds, diameters other
-            than 1, no box, overlaps).
+            :class:`granjam.io.MissingSupportsWarning`, when there are none). The
+            errors are :func:`granjam.io.from_ase`'s: ImportError without ASE,
+            ValueError for atoms that are no granjam packing.
         """
         from .io import from_ase
 
