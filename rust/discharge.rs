@@ -1,5 +1,6 @@
 //! Discharge through an opening in the base, and the blocking arch that stops it
-//! (`docs/reference/model.md`, "Discharge"), one at a time or in parallel batches.
+//! (`docs/reference/model.md`, "Discharge"), one at a time or in parallel batches
+//! (whose streams [`crate::streams`] picks).
 
 use crate::arches::find_arches;
 use rayon::prelude::*;
@@ -10,6 +11,7 @@ use crate::interrupt::Interrupt;
 use crate::kernel::{DepositParams, DepositStats, Frames, flow_through_opening};
 use crate::packing::Packing;
 use crate::rng::Rng;
+use crate::streams::BatchStreams;
 use crate::support::Support;
 
 /// An opening of width `aperture` centred at `center` in the base.
@@ -38,6 +40,15 @@ impl Opening {
             )));
         }
         Ok(())
+    }
+
+    /// The words that name this opening in a discharge's stream key
+    /// ([`crate::streams::discharge_stream`]): the exact bits of its width and of its
+    /// centre, the two zeros as one (`-0.0 + 0.0` is `+0.0`). Every field that makes an
+    /// opening what it is enters here; a field added later must too, left out at its
+    /// default value so that the streams of the openings that existed before it hold.
+    pub fn identity(&self) -> [u64; 2] {
+        [(self.aperture + 0.0).to_bits(), (self.center + 0.0).to_bits()]
     }
 
     /// The interval of centres that fall through: `[center - D/2, center + D/2]`.
@@ -174,33 +185,31 @@ pub fn blocking_arch(packing: &Packing, opening: &Opening) -> (Vec<u32>, f64) {
         .unwrap_or((vec![lowest as u32], 0.0))
 }
 
-/// One discharge per (packing, opening) pair, in parallel on `threads` threads. Pair
-/// `k = packing_index * openings.len() + opening_index` draws from
-/// [`Rng::stream`]`(seed, first_stream + k)`; results come back in that order whatever
-/// the threads. A batch that starts at packing `i` of a larger set passes
-/// `first_stream = i * openings.len()` and gets what the whole set's call gives.
+/// One discharge per (packing, opening) pair, in parallel on `threads` threads; pair
+/// `k = packing_index * openings.len() + opening_index` of the result is the discharge
+/// of `packings[packing_index]` through `openings[opening_index]`, whatever the threads.
+/// Each draws from the stream `streams` gives it ([`BatchStreams::rng`]): by identity
+/// (the default scheme), its packing's index in the whole set (`first_packing` +
+/// its index here) and its opening decide it, so a set discharged in batches, or
+/// through more, fewer or reordered openings, gives each pair the same discharge.
 pub fn discharge_all(
     packings: &[Packing],
     openings: &[Opening],
     params: &DepositParams,
-    seed: u64,
-    first_stream: u64,
+    streams: &BatchStreams,
     threads: usize,
     interrupt: &dyn Interrupt,
 ) -> Result<Vec<DischargeResult>> {
     let pairs = packings.len() * openings.len();
+    // Every stream is made before any work, so that an index out of range fails at once.
+    let rngs: Vec<Rng> =
+        (0..pairs).map(|k| streams.rng(k / openings.len(), openings, k % openings.len())).collect::<Result<_>>()?;
     thread_pool(threads)?.install(|| {
-        (0..pairs)
-            .into_par_iter()
-            .map(|k| {
+        rngs.into_par_iter()
+            .enumerate()
+            .map(|(k, mut rng)| {
                 let (p, o) = (k / openings.len(), k % openings.len());
-                discharge(
-                    &packings[p],
-                    &openings[o],
-                    params,
-                    &mut Rng::stream(seed, first_stream + k as u64),
-                    interrupt,
-                )
+                discharge(&packings[p], &openings[o], params, &mut rng, interrupt)
             })
             .collect()
     })
@@ -209,6 +218,7 @@ pub fn discharge_all(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::streams::{DischargeStreams, discharge_stream};
     use crate::{Kernel, Model, NeverInterrupt, Point, deposit, random_initial};
 
     /// The deposition parameters of the plain kernel at step `delta`, the default rules
@@ -228,22 +238,117 @@ mod tests {
     fn recording_snapshots_changes_nothing() {
         let p = deposited(150, 8.0, 4);
         let opening = Opening { aperture: 2.5, center: 4.0 };
-        let params = plain(0.02);
-        let plain = discharge(&p, &opening, &params, &mut Rng::new(1), &NeverInterrupt).unwrap();
-        let mut frames = Frames::every(10);
-        let recorded =
-            discharge_recorded(&p, &opening, &[], &params, &mut Rng::new(1), &NeverInterrupt, Some(&mut frames))
+        for kernel in [Kernel::Plain, Kernel::Fast] {
+            let params = DepositParams { kernel, ..plain(0.02) };
+            let unrecorded = discharge(&p, &opening, &params, &mut Rng::new(1), &NeverInterrupt).unwrap();
+            for every in [1, 10] {
+                let mut frames = Frames::every(every);
+                let recorded = discharge_recorded(
+                    &p,
+                    &opening,
+                    &[],
+                    &params,
+                    &mut Rng::new(1),
+                    &NeverInterrupt,
+                    Some(&mut frames),
+                )
                 .unwrap();
-        assert_eq!(plain, recorded);
-        assert!(frames.positions.len() > 2);
-        assert_eq!(frames.positions[0], p.positions);
-        assert_eq!(*frames.exited.last().unwrap(), plain.exited.len());
-        assert!(frames.exited.windows(2).all(|w| w[0] <= w[1]));
-        let fast = DepositParams { kernel: Kernel::Fast, ..params };
+                assert_eq!(unrecorded, recorded);
+                assert!(frames.positions.len() > 2);
+                assert_eq!(frames.positions[0], p.positions);
+                assert_eq!(*frames.exited.last().unwrap(), unrecorded.exited.len());
+                assert!(frames.exited.windows(2).all(|w| w[0] <= w[1]));
+                // No disk jumps: between two snapshots a disk moves at most one step a
+                // sweep (the fast kernel's lazy disks are shown where their falls are,
+                // not where they were stored), except the last snapshot, taken when
+                // the flow stops.
+                let reach = every as f64 * params.delta * 1.000_001;
+                for w in frames.positions[..frames.positions.len() - 1].windows(2) {
+                    let worst = w[0].iter().zip(&w[1]).map(|(a, b)| (*b - *a).norm()).fold(0.0, f64::max);
+                    assert!(worst <= reach, "{kernel:?} every {every}: a disk moved {worst} > {reach}");
+                }
+            }
+        }
+        let random = DepositParams {
+            rules: crate::Rules { move_order: crate::MoveOrder::RandomPick, ..plain(0.02).rules },
+            ..plain(0.02)
+        };
         let mut frames = Frames::every(10);
         assert!(
-            discharge_recorded(&p, &opening, &[], &fast, &mut Rng::new(1), &NeverInterrupt, Some(&mut frames)).is_err()
+            discharge_recorded(&p, &opening, &[], &random, &mut Rng::new(1), &NeverInterrupt, Some(&mut frames))
+                .is_err()
         );
+    }
+
+    #[test]
+    fn snapshots_show_the_fast_kernel_s_lazy_disks_where_their_falls_are() {
+        // A deposit from a loose placement through an opening: most of it is free
+        // fall, which the fast kernel runs lazily and skips sweeps of.
+        let loose = random_initial(300, 10.0, 0.2, &mut Rng::new(3)).unwrap();
+        let params = DepositParams { kernel: Kernel::Fast, ..plain(0.02) };
+        for every in [1, 7] {
+            let mut frames = Frames::every(every);
+            let mut p = Packing::unsupported(10.0, loose.clone()).unwrap();
+            let (stats, _) = flow_through_opening(
+                &mut p,
+                &params,
+                (4.0, 6.0),
+                &[],
+                &mut Rng::new(1),
+                &NeverInterrupt,
+                Some(&mut frames),
+            )
+            .unwrap();
+            assert!(stats.lazy_falls > 1000 && stats.sweeps < frames.positions.len() as u64 * every, "{stats:?}");
+            let mut unrecorded = Packing::unsupported(10.0, loose.clone()).unwrap();
+            let (same, _) = flow_through_opening(
+                &mut unrecorded,
+                &params,
+                (4.0, 6.0),
+                &[],
+                &mut Rng::new(1),
+                &NeverInterrupt,
+                None,
+            )
+            .unwrap();
+            assert_eq!((same, &unrecorded), (stats, &p));
+            let reach = every as f64 * params.delta * 1.000_001;
+            for w in frames.positions[..frames.positions.len() - 1].windows(2) {
+                let worst = w[0].iter().zip(&w[1]).map(|(a, b)| (*b - *a).norm()).fold(0.0, f64::max);
+                assert!(worst <= reach, "every {every}: a disk moved {worst} > {reach}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_discharge_s_stream_is_its_identity_not_its_place() {
+        let packings: Vec<Packing> = (0..3).map(|s| deposited(150, 8.0, 10 + s)).collect();
+        let four: Vec<Opening> = [2.0, 2.25, 2.5, 2.75].map(|d| Opening { aperture: d, center: 4.0 }).to_vec();
+        let params = DepositParams { kernel: Kernel::Fast, ..plain(0.02) };
+        let streams = BatchStreams { seed: 5, first_packing: 0, scheme: DischargeStreams::ByIdentity };
+        let all = discharge_all(&packings, &four, &params, &streams, 2, &NeverInterrupt).unwrap();
+        // One opening alone, the openings reversed, and the set in two batches.
+        let reversed: Vec<Opening> = four.iter().rev().copied().collect();
+        let back = discharge_all(&packings, &reversed, &params, &streams, 1, &NeverInterrupt).unwrap();
+        for (i, o) in four.iter().enumerate() {
+            let alone = discharge_all(&packings, &[*o], &params, &streams, 1, &NeverInterrupt).unwrap();
+            for p in 0..3 {
+                assert_eq!(alone[p], all[p * 4 + i]);
+                assert_eq!(back[p * 4 + 3 - i], all[p * 4 + i]);
+                // One discharge with its stream is its row.
+                let one = discharge(&packings[p], o, &params, &mut discharge_stream(5, p as u64, o), &NeverInterrupt);
+                assert_eq!(one.unwrap(), all[p * 4 + i]);
+            }
+        }
+        let tail = BatchStreams { first_packing: 1, ..streams };
+        assert_eq!(discharge_all(&packings[1..], &four, &params, &tail, 2, &NeverInterrupt).unwrap(), all[4..]);
+        // The scheme of granjam 0.1: pair k draws from stream first + k.
+        let index = BatchStreams { scheme: DischargeStreams::ByIndex, first_packing: 2, ..streams };
+        let old = discharge_all(&packings[..2], &four[..2], &params, &index, 2, &NeverInterrupt).unwrap();
+        for (k, r) in old.iter().enumerate() {
+            let rng = &mut Rng::stream(5, 4 + k as u64);
+            assert_eq!(*r, discharge(&packings[k / 2], &four[k % 2], &params, rng, &NeverInterrupt).unwrap());
+        }
     }
 
     #[test]

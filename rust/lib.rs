@@ -27,6 +27,7 @@ pub mod protocol;
 pub mod rng;
 pub mod rules;
 pub mod scene;
+pub mod streams;
 pub mod support;
 pub mod tap;
 
@@ -46,5 +47,6 @@ pub use protocol::Protocol;
 pub use rng::Rng;
 pub use rules::{ExitRule, Kernel, McOrder, McStep, MoveOrder, RollArc, SupportLoss};
 pub use scene::Scene;
+pub use streams::{BatchStreams, DischargeStreams, discharge_stream};
 pub use support::Support;
 pub use tap::{TapParams, TapStats, tap};

@@ -5,14 +5,39 @@
 //! The generator is SplitMix64 (Steele, Lea & Flood 2014): a 64-bit state advanced by
 //! the golden-ratio increment and finalised by two xor-shift-multiply rounds. It passes
 //! BigCrush, and its one-line state makes independent streams easy: stream `k` of seed
-//! `s` starts from `mix(s) ^ mix(k + 1)`.
+//! `s` starts from `mix(s) ^ mix(k + 1)`. A stream may also be named by a key, a tuple
+//! of 64-bit words ([`Rng::keyed`]): its number is then [`stream_key`] of the words, so
+//! that what a stream is for (a discharge: its packing and its opening,
+//! `crate::streams`) decides it, not where it stands in a list.
+//!
+//! Two streams overlap only if one starts within the other's draws along the sequence
+//! `state + k · GOLDEN`; for pseudo-random starts (what `mix` makes of distinct numbers)
+//! the chance for two streams of `L` draws each is about `2 L / 2^64`: 1e-13 for two
+//! discharges of a million draws, 1.4e-5 summed over the 1.3e8 pairs of the paper's
+//! 16 000 discharges.
 
 const GOLDEN: u64 = 0x9E37_79B9_7F4A_7C15;
 
+/// The SplitMix64 finaliser: a bijection of the 64-bit words that scrambles every bit.
 fn mix(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
+}
+
+/// The stream number named by `words`: `h = mix(GOLDEN · (len + 1))`, then
+/// `h = mix(h ^ w)` for each word in order.
+///
+/// Two keys of the same length that differ only in their last word get different
+/// numbers (`mix` is a bijection); two that differ earlier collide only if the xor of
+/// their last words equals the xor of two pseudo-random words, a chance of 2⁻⁶⁴ for any
+/// given pair, so that among `K` keys a collision has a chance of about `K² / 2⁶⁵`
+/// (7e-12 for the 16 000 discharges of the paper's protocol, 3e-8 for a million). The
+/// length enters first, so a key is never a prefix of another. The start is no `mix` of a small number: `mix(n) ^ mix(w)`
+/// vanishes for `w = n`, and `mix(0) = 0`.
+pub fn stream_key(words: &[u64]) -> u64 {
+    let start = mix(GOLDEN.wrapping_mul(words.len() as u64 + 1));
+    words.iter().fold(start, |h, &w| mix(h ^ w))
 }
 
 /// A SplitMix64 stream.
@@ -36,6 +61,11 @@ impl Rng {
     /// Independent stream number `stream` of `seed` (used for replicas).
     pub fn stream(seed: u64, stream: u64) -> Self {
         Rng { state: mix(seed) ^ mix(stream.wrapping_add(1)) }
+    }
+
+    /// The stream of `seed` named by the key `words`: stream [`stream_key`]`(words)`.
+    pub fn keyed(seed: u64, words: &[u64]) -> Self {
+        Rng::stream(seed, stream_key(words))
     }
 
     /// The next 64 random bits.
@@ -89,6 +119,25 @@ mod tests {
             let u = rng.uniform();
             assert!((0.0..1.0).contains(&u));
             assert!(rng.below(3) < 3);
+        }
+    }
+
+    #[test]
+    fn stream_keys_are_pinned_and_distinct() {
+        // The numbers keyed streams start from are part of every recorded result: a
+        // change of `stream_key` must fail here, not change results silently.
+        assert_eq!(stream_key(&[]), mix(GOLDEN));
+        assert_eq!(stream_key(&[7]), mix(mix(GOLDEN.wrapping_mul(2)) ^ 7));
+        assert_eq!(Rng::keyed(3, &[1, 2]), Rng::stream(3, mix(mix(mix(GOLDEN.wrapping_mul(3)) ^ 1) ^ 2)));
+        // Order, length and value all count; a zero word is not nothing.
+        let mut keys: Vec<Vec<u64>> = vec![vec![], vec![0], vec![0, 0], vec![0, 0, 0], vec![1, 2], vec![2, 1]];
+        keys.extend((0..64).flat_map(|a| (0..64).map(move |b| vec![a, b])));
+        keys.extend((0..64).map(|a| vec![a]));
+        let mut seen = std::collections::HashMap::new();
+        for k in &keys {
+            if let Some(other) = seen.insert(stream_key(k), k) {
+                assert_eq!(other, k, "two keys, one stream");
+            }
         }
     }
 

@@ -4,6 +4,7 @@ wide openings, parallel batches, bad input."""
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 from test_deposit import assert_valid_deposit
 
@@ -95,6 +96,101 @@ def test_batch_matches_single_discharges_and_threads(packings):
     assert np.all(a.loc[~a["jammed"], "k"] == 0)
 
 
+def test_an_opening_s_results_do_not_depend_on_the_other_openings(packings):
+    # Issue 21: the stream was packing * len(apertures) + i, so listing more openings
+    # moved every result. By identity, the rows of one opening are the same in a call
+    # with it alone, with four, in any order, and in batches.
+    model = Model(delta=0.01)
+    four = [2.0, 2.25, 2.5, 2.75]
+    whole = granjam.discharges(packings, four, seed=5, model=model)
+    for order in (four, four[::-1], [2.5, 2.0, 2.75, 2.25]):
+        other = granjam.discharges(packings, order, seed=5, model=model, threads=2)
+        pd.testing.assert_frame_equal(
+            other.sort_values(["packing", "D"]).reset_index(drop=True),
+            whole.sort_values(["packing", "D"]).reset_index(drop=True),
+        )
+    for d in four:
+        alone = granjam.discharges(packings, [d], seed=5, model=model)
+        pd.testing.assert_frame_equal(alone, whole[whole["D"] == d].reset_index(drop=True))
+    batches = [
+        granjam.discharges(packings[a:b], [2.5, 2.0], seed=5, model=model, first_packing=a).assign(
+            packing=lambda t, a=a: t["packing"] + a
+        )
+        for a, b in [(0, 1), (1, 3)]
+    ]
+    joined = pd.concat(batches).sort_values(["packing", "D"]).reset_index(drop=True)
+    mine = whole[whole["D"].isin([2.0, 2.5])].sort_values(["packing", "D"]).reset_index(drop=True)
+    pd.testing.assert_frame_equal(joined, mine)
+    # A different seed, packing index or opening is another stream.
+    o = granjam.Opening(2.5, 6.0)
+    states = {
+        granjam.discharge_stream(s, i, granjam.Opening(d, c))
+        for s in (0, 1)
+        for i in range(50)
+        for d in four
+        for c in (6.0, 5.5)
+    }
+    assert len(states) == 2 * 50 * 4 * 2
+    assert granjam.discharge_stream(5, 0, o) != granjam.discharge_stream(
+        5, 0, granjam.Opening(np.nextafter(2.5, 3), 6.0)
+    )
+
+
+@pytest.mark.parametrize("kernel", ["plain", "fast"])
+def test_one_discharge_is_its_row_of_a_batch(packings, kernel):
+    model = Model(delta=0.01, kernel=kernel)
+    table = granjam.discharges(packings, [2.0, 2.5], seed=11, model=model, first_packing=2)
+    for i, p in enumerate(packings):
+        for d in (2.0, 2.5):
+            row = table[(table["packing"] == i) & (table["D"] == d)].iloc[0]
+            one = granjam.discharge(p, d, model=model, seed=11, packing_index=2 + i)
+            assert (one.avalanche_size, one.blocking_k, one.moves) == (row["s"], row["k"], row["moves"])
+            assert one.blocking_span == (row["span"] if row["jammed"] else 0.0)
+    # Row 0 of a one-packing call, bit for bit: the same disks leave in the same order.
+    first = granjam.discharges([packings[0]], [2.5], seed=11, model=model)
+    one = granjam.discharge(packings[0], 2.5, model=model, seed=11)
+    assert (one.avalanche_size, one.moves) == (first["s"][0], first["moves"][0])
+    assert (
+        one.exited.tolist()
+        == granjam.discharge(
+            packings[0], 2.5, model=model, stream=granjam.discharge_stream(11, 0, one.opening)
+        ).exited.tolist()
+    )
+
+
+def test_the_by_index_scheme_is_granjam_0_1_s(packings):
+    # Stream (first_packing + packing) * len(openings) + i of the seed, as before
+    # December 2026: what studies recorded then resume with.
+    model = Model(delta=0.01)
+    openings = [granjam.Opening(2.0, 6.0), granjam.Opening(2.5, 6.0)]
+    table = granjam.discharges(packings[1:], openings, seed=4, model=model, first_packing=1, streams="by_index")
+    for i, p in enumerate(packings[1:]):
+        for j, o in enumerate(openings):
+            state = granjam.reference.rng.Rng.stream(4, (1 + i) * 2 + j).state
+            assert state == granjam.discharge_stream(4, 1 + i, o, openings=openings, streams="by_index")
+            one = granjam.discharge(p, opening=o, model=model, stream=state)
+            assert (one.avalanche_size, one.moves) == tuple(table.iloc[2 * i + j][["s", "moves"]])
+    with pytest.raises(ValueError, match="give openings="):
+        granjam.discharge_stream(4, 0, openings[0], streams="by_index")
+    with pytest.raises(ValueError, match="streams must be one of"):
+        granjam.discharges(packings, [2.0], streams="by_position")
+    with pytest.raises(ValueError, match="not both"):
+        granjam.discharge(packings[0], 2.0, seed=1, stream=3)
+
+
+def test_the_reference_names_the_same_streams():
+    # The reference kernel is the specification: its stream of a discharge is the core's.
+    from granjam.reference.rng import discharge_stream as reference_stream
+
+    for seed, i, d, c in [
+        (0, 0, 2.5, 12.39),
+        (2**64 - 1, 2**40, 1e-300, 0.0),
+        (3, 7, 2.75, -0.0),
+        (9, 1, 24.78, 24.78),
+    ]:
+        assert reference_stream(seed, i, d, c).state == granjam.discharge_stream(seed, i, granjam.Opening(d, c))
+
+
 def test_jamming_table(packings):
     ens = granjam.steady_state(
         0.5, n=200, width=8.0, equilibration_taps=2, production_taps=4, save_every=2, seed=1, model=Model(delta=0.02)
@@ -161,8 +257,9 @@ def test_openings_that_free_the_same_first_layer_disks_are_the_same_discharge(ke
     # docs/notebook/rules-study.md, "The opening the first layer leaves": with the base disks at
     # x = 0.5 + 1.043 k, D = 2.0, 2.5 and 2.75 centred at 4.15 all free disks 3 and 4, and
     # every disk that reaches the base between disks 2 and 5 has its centre in all three
-    # intervals: the three are one scene, and with the same random numbers one discharge.
-    # D = 3.2 also frees disks 2 and 5.
+    # intervals: the three are one scene, and with the same random numbers (one stream=;
+    # by identity each opening has a stream of its own) one discharge. D = 3.2 also
+    # frees disks 2 and 5.
     model = Model(delta=0.01, kernel=kernel)
     sizes = []
     for seed in range(3):
@@ -172,7 +269,7 @@ def test_openings_that_free_the_same_first_layer_disks_are_the_same_discharge(ke
         assert o2.gap == pytest.approx(p.positions[5, 0] - p.positions[2, 0] - 1.0)
         assert o2.same_scene(o25) and o2.same_scene(o275) and not o2.same_scene(o32)
         assert o32.freed.tolist() == [2, 3, 4, 5] and (o32.left, o32.right) == (1, 6)
-        d2, d25, d275, d32 = (granjam.discharge(p, d, seed=seed, model=model) for d in (2.0, 2.5, 2.75, 3.2))
+        d2, d25, d275, d32 = (granjam.discharge(p, d, stream=seed, model=model) for d in (2.0, 2.5, 2.75, 3.2))
         for other in (d25, d275):
             assert other.avalanche_size == d2.avalanche_size
             assert np.array_equal(other.exited, d2.exited)

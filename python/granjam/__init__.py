@@ -20,10 +20,12 @@ from .accuracy import ACCURACY_LEVELS, delta_for
 from .arch_analysis import ArchStatistics, arch_statistics, arches, p_arch
 from .deposition import deposit, random_initial
 from .discharging import (
+    DISCHARGE_STREAMS,
     PAPER_APERTURES,
     FirstLayerOpening,
     discharge,
     discharge_repeated,
+    discharge_stream,
     discharges,
     first_layer_opening,
 )
@@ -59,11 +61,13 @@ __all__ = [
     "delta_for",
     "block_means",
     "block_sem",
+    "DISCHARGE_STREAMS",
     "Discharge",
     "FirstLayerOpening",
     "PAPER_APERTURES",
     "discharge",
     "discharge_repeated",
+    "discharge_stream",
     "discharges",
     "first_layer_opening",
     "jamming",

@@ -70,14 +70,8 @@ def find_arches(
 def bulk_window(
     positions: npt.NDArray[np.float64], scene: _SceneDict, margin: float
 ) -> tuple[float, float, float, float] | None: ...
-def discharge(
-    positions: npt.NDArray[np.float64],
-    supports: npt.NDArray[np.int64],
-    scene: _SceneDict,
-    model: _ModelDict,
-    seed: int,
-    remove: list[int] = ...,
-) -> tuple[
+
+_DischargeArrays = tuple[
     npt.NDArray[np.int64],
     npt.NDArray[np.int64],
     npt.NDArray[np.float64],
@@ -86,14 +80,24 @@ def discharge(
     npt.NDArray[np.int64],
     float,
     dict[str, Any],
-]: ...
+]
+
+def discharge(
+    positions: npt.NDArray[np.float64],
+    supports: npt.NDArray[np.int64],
+    scene: _SceneDict,
+    model: _ModelDict,
+    stream: int,
+    remove: list[int] = ...,
+) -> _DischargeArrays: ...
+def discharge_stream(seed: int, packing: int, openings: list[_OpeningDict], opening: int, scheme: str) -> int: ...
 def discharge_batch(
     positions: npt.NDArray[np.float64],
     supports: npt.NDArray[np.int64],
     scene: _SceneDict,
     openings: list[_OpeningDict],
     model: _ModelDict,
-    streams: tuple[int, int],
+    streams: tuple[int, int, str],
     threads: int,
 ) -> tuple[
     npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.int64]
@@ -103,8 +107,6 @@ def discharge_frames(
     supports: npt.NDArray[np.int64],
     scene: _SceneDict,
     model: _ModelDict,
-    seed: int,
+    stream: int,
     every: int,
-) -> tuple[
-    npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.int64]
-]: ...
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], _DischargeArrays]: ...

@@ -1,4 +1,5 @@
-"""Seeing a discharge: snapshots of the flow and a GIF or MP4 of it (matplotlib.animation)."""
+"""Seeing a discharge: snapshots of the flow and a GIF or MP4 of it (matplotlib.animation),
+and the replay of a discharge a study recorded (:func:`replay`)."""
 
 from __future__ import annotations
 
@@ -6,14 +7,17 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from . import _core
-from ._checks import as_count, as_seed
+from ._checks import as_count
+from .discharging import discharge_record, discharge_stream, stream_of
 from .model import Model, as_model
 from .packing import Packing
-from .records import checked_discharge_args
+from .records import Discharge, checked_discharge_args
+from .scene import Opening
 
-__all__ = ["DischargeFrames", "animate_discharge", "discharge_frames"]
+__all__ = ["DischargeFrames", "Replay", "animate_discharge", "discharge_frames", "replay"]
 
 
 @dataclass(eq=False)
@@ -39,6 +43,9 @@ class DischargeFrames:
         The opening.
     every : int
         Sweeps between snapshots.
+    discharge : Discharge
+        The discharge recorded: the same, bit for bit, as :func:`granjam.discharge`
+        with the same arguments.
     """
 
     positions: np.ndarray
@@ -50,6 +57,7 @@ class DischargeFrames:
     aperture: float
     center: float
     every: int
+    discharge: Discharge
 
     def __len__(self) -> int:
         return len(self.positions)
@@ -63,33 +71,187 @@ class DischargeFrames:
 
 def discharge_frames(
     packing: Packing,
-    aperture: float,
+    aperture: float | None = None,
     center: float | None = None,
     model: Model | None = None,
     seed: int = 0,
     *,
     every: int = 20,
+    opening: Opening | None = None,
+    packing_index: int = 0,
+    stream: int | None = None,
 ) -> DischargeFrames:
-    """Discharge ``packing`` as :func:`granjam.discharge` does and keep a snapshot of the
-    positions every ``every`` sweeps.
+    """Discharge ``packing`` as :func:`granjam.discharge` does, with the same arguments
+    and so the same random stream, and keep a snapshot of the positions every ``every``
+    sweeps.
 
-    The snapshots are recorded by the plain kernel with the sweeps move order, whatever
-    ``model.kernel`` says: the fast kernel's lazy disks have no position between their
-    wakes. (The plain kernel's discharge is statistically the fast one's; the final
-    state is exactly ``granjam.discharge(packing, ..., model=model.replace(kernel="plain"))``.)
+    The snapshots are recorded by the model's own kernel (the fast kernel's lazy disks
+    are shown where their falls have brought them), with the sweeps move order (a model
+    with ``move_order="random"`` has no sweeps and is refused). Recording changes
+    nothing: :attr:`DischargeFrames.discharge` is ``granjam.discharge(packing, ...)``
+    bit for bit.
     """
-    placed, _ = checked_discharge_args(packing, aperture, center, ())
-    model = as_model(model).replace(kernel="plain")
+    placed, _ = checked_discharge_args(packing, aperture, center, (), opening)
     every = as_count(every, "every", minimum=1)
-    pos, counts, exited, kept, blocking = _core.discharge_frames(
+    pos, counts, arrays = _core.discharge_frames(
         packing.positions,
         packing.supports,
         packing.scene.with_opening(placed).to_dict(),
-        model.to_dict(),
-        as_seed(seed),
+        as_model(model).to_dict(),
+        stream_of(seed, packing_index, placed, stream),
         every,
     )
-    return DischargeFrames(pos, counts, exited, kept, blocking, packing, placed.width, placed.center, every)
+    d = discharge_record(packing, placed, arrays)
+    return DischargeFrames(
+        pos, counts, d.exited, d.kept, d.blocking_arch, packing, placed.width, placed.center, every, d
+    )
+
+
+@dataclass(eq=False)
+class Replay:
+    """A discharge a study recorded, run again (:func:`replay`).
+
+    Attributes
+    ----------
+    row : int
+        Its row in the study's discharges table (``granjam.load(folder).discharges``).
+    recorded : pandas.Series
+        That row.
+    opening : Opening
+        The opening of the row.
+    streams : str
+        The study's discharge-stream scheme (:data:`granjam.DISCHARGE_STREAMS`).
+    stream : int
+        The state the discharge's stream starts from (:func:`granjam.discharge_stream`).
+    frames : DischargeFrames
+        The replayed discharge and its snapshots.
+    differences : list of str
+        ``column: replayed != recorded`` for every column of the row the replay does not
+        reproduce (``s``, ``jammed``, ``k``, ``span``, ``moves``): empty when it is the
+        recorded discharge.
+    """
+
+    row: int
+    recorded: pd.Series
+    opening: Opening
+    streams: str
+    stream: int
+    frames: DischargeFrames
+    differences: list[str]
+
+    def describe(self) -> str:
+        """One line: which discharge this is and what it gave."""
+        r = self.recorded
+        return (
+            f"row {self.row}: Γ = {r['gamma']:g}, packing {int(r['packing'])}, D = {r['D']:g}, "
+            f"s = {self.frames.discharge.avalanche_size}"
+            + (" as recorded" if not self.differences else f" (the table says {int(r['s'])})")
+            + f" (seed {int(r['seed'])}, streams {self.streams})"
+        )
+
+
+def _find_row(study, row, gamma, index, aperture) -> int:
+    """The row of ``study.discharges`` a replay names: ``row``, or that of packing
+    ``index`` (default 0) at ``gamma`` through the opening of width ``aperture`` (each
+    optional where the study has only one)."""
+    table = study.discharges
+    if row is not None:
+        if gamma is not None or index is not None or aperture is not None:
+            raise ValueError("name the discharge by its row, or by gamma, index and aperture, not both")
+        row = as_count(row, "row")
+        if row >= len(table):
+            raise ValueError(f"row {row}: the study's discharges table has {len(table)} rows")
+        return row
+
+    def one(column: str, value, name: str):
+        values = sorted(set(table[column]))
+        if value is None:
+            if len(values) != 1:
+                raise ValueError(
+                    f"the study has several {name} values ({', '.join(f'{v:g}' for v in values)}): give one"
+                )
+            return values[0]
+        match = [v for v in values if np.isclose(v, value, rtol=1e-9, atol=0.0)]
+        if not match:
+            raise ValueError(f"{name} {value:g} is not in the study (it has {', '.join(f'{v:g}' for v in values)})")
+        return match[0]
+
+    if not len(table):
+        raise ValueError("the study has no discharges yet")
+    g, d = one("gamma", gamma, "gamma"), one("D", aperture, "aperture")
+    index = 0 if index is None else as_count(index, "index")
+    hits = np.flatnonzero((table["gamma"] == g) & (table["D"] == d) & (table["packing"] == index))
+    if len(hits) != 1:
+        at = table[table["gamma"] == g]["packing"]
+        have = f"packings {at.min()}..{at.max()}" if len(at) else "none"
+        raise ValueError(
+            f"the study has {len(hits)} discharges of packing {index} at gamma {g:g} through D = {d:g} ({have} recorded)"
+        )
+    return int(hits[0])
+
+
+def replay(
+    study,
+    row: int | None = None,
+    *,
+    gamma: float | None = None,
+    index: int | None = None,
+    aperture: float | None = None,
+    every: int = 20,
+) -> Replay:
+    """Run again, with its snapshots, the discharge of row ``row`` of a study's
+    discharges table (``granjam.load(folder).discharges``), or that of packing ``index``
+    at ``gamma`` through the opening of width ``aperture``.
+
+    The replay is the study's discharge: the same packing, the study's model (its
+    discharge step and kernel), scene, seed and stream (of the study's scheme,
+    :func:`granjam.discharge_stream`). :attr:`Replay.differences` lists what it does not
+    reproduce of the row (nothing, unless the study was made by other code).
+
+    Parameters
+    ----------
+    study : granjam.study.Study
+        A study read back (:func:`granjam.load`).
+    row : int, optional
+        The row, or else ``gamma``, ``index`` and ``aperture`` (each may be left out
+        where the study has only one value).
+    every : int
+        Sweeps between snapshots.
+    """
+    from .study import Study
+
+    if not isinstance(study, Study):
+        raise TypeError(f"study must be a granjam Study (granjam.load), got {type(study).__name__}")
+    spec = study.spec
+    row = _find_row(study, row, gamma, index, aperture)
+    recorded = study.discharges.iloc[row]
+    openings = [o for o in spec.openings if o.width == recorded["D"]]
+    if len(openings) != 1:
+        raise ValueError(
+            f"row {row}: the study has {len(openings)} openings of width D = {recorded['D']:g} "
+            "(its table records the width only), so the row names no one opening"
+        )
+    at = np.flatnonzero(
+        (study.packings["gamma"] == recorded["gamma"]) & (study.packings["index"] == recorded["packing"])
+    )
+    if len(at) != 1:
+        raise ValueError(f"row {row}: packing {int(recorded['packing'])} at gamma {recorded['gamma']:g} is not saved")
+    packing = study.packing(int(at[0]))
+    seed, index = int(recorded["seed"]), int(recorded["packing"])
+    streams = spec.discharge_streams
+    stream = discharge_stream(seed, index, openings[0], openings=spec.openings, streams=streams)
+    frames = discharge_frames(packing, opening=openings[0], model=spec.model, stream=stream, every=every)
+    d = frames.discharge
+    replayed = {"s": d.avalanche_size, "jammed": d.jammed, "k": d.blocking_k, "moves": d.moves}
+    differences = [
+        f"{name}: {value} != {recorded[name]}" for name, value in replayed.items() if value != recorded[name]
+    ]
+    span = d.blocking_span if d.jammed else np.nan
+    if not (span == recorded["span"] or (np.isnan(span) and np.isnan(recorded["span"]))):
+        differences.append(f"span: {span} != {recorded['span']}")
+    if recorded["discharge_delta"] != spec.model.discharge_step:
+        differences.append(f"discharge_delta: {spec.model.discharge_step} != {recorded['discharge_delta']}")
+    return Replay(row, recorded, openings[0], streams, stream, frames, differences)
 
 
 def animate_discharge(

@@ -7,8 +7,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - Python 3.10
@@ -203,26 +201,63 @@ def _report(args: argparse.Namespace) -> int:
 
 def _animate(args: argparse.Namespace) -> int:
     import granjam
+    from granjam.study import StudyFileError
 
-    model = model_from_args(args)
+    def fail(message: str, code: int = 2) -> int:
+        print(f"granjam animate: error: {message}", file=sys.stderr)
+        return code
+
+    # Everything the command is given is checked before any simulation runs.
+    out = Path(args.out)
+    if out.suffix.lower() not in (".gif", ".mp4"):
+        return fail(f"--out {args.out}: the animation is written as .gif or .mp4")
+    if not out.parent.is_dir():
+        return fail(f"--out {args.out}: there is no folder {out.parent}")
+    if args.every < 1:
+        return fail(f"--every must be >= 1, got {args.every}")
     if args.study:
-        study = granjam.load(args.study)
-        model = study.model if not (args.model or args.set or args.delta is not None) else model
-        rows = study.packings[np.isclose(study.packings["gamma"], args.gamma)] if args.gamma else study.packings
-        if not len(rows):
-            print(f"granjam animate: no packing at gamma {args.gamma} in {args.study}", file=sys.stderr)
-            return 2
-        packing = study.packing(int(rows.index[min(args.index, len(rows) - 1)]))
+        fresh = {"--model": args.model, "--set": args.set, "--delta": args.delta, "--seed": args.seed,
+                 "--n": args.n, "--width": args.width, "--taps": args.taps}  # fmt: skip
+        given = [flag for flag, value in fresh.items() if value is not None]
+        if given:
+            return fail(
+                f"--study replays the study's own discharge (its packing, model and seed); {', '.join(given)} "
+                "make a fresh packing, without --study"
+            )
+        if args.row is not None and (args.gamma, args.index, args.aperture) != (None, None, None):
+            return fail("name the discharge by --row, or by --gamma, --index and --aperture, not both")
+        try:
+            study = granjam.load(args.study)
+            replayed = granjam.animation.replay(
+                study, args.row, gamma=args.gamma, index=args.index, aperture=args.aperture, every=args.every
+            )
+        except (FileNotFoundError, StudyFileError, ValueError) as exc:
+            return fail(f"{args.study}: {exc}")
+        print(replayed.describe())
+        if replayed.differences:
+            return fail(f"the replay is not the recorded discharge: {'; '.join(replayed.differences)}", code=1)
+        frames = replayed.frames
     else:
-        packing = granjam.deposit(
-            granjam.random_initial(args.n, args.width, seed=args.seed), args.width, model, args.seed
-        )
-        for k in range(args.taps):
-            packing = granjam.tap(packing, args.gamma or 1.0, model=model, seed=args.seed + 1 + k)
-    frames = granjam.animation.discharge_frames(packing, args.aperture, model=model, seed=args.seed, every=args.every)
+        if args.row is not None or args.index is not None:
+            return fail("--row and --index name a discharge of a study: give --study")
+        n, width, taps, seed = (
+            400 if args.n is None else args.n, 12.0 if args.width is None else args.width,
+            5 if args.taps is None else args.taps, 0 if args.seed is None else args.seed,
+        )  # fmt: skip
+        model = model_from_args(args)
+        try:
+            packing = granjam.deposit(granjam.random_initial(n, width, seed=seed), width, model, seed)
+            for k in range(taps):
+                packing = granjam.tap(
+                    packing, 1.0 if args.gamma is None else args.gamma, model=model, seed=seed + 1 + k
+                )
+            aperture = 2.5 if args.aperture is None else args.aperture
+            frames = granjam.animation.discharge_frames(packing, aperture, model=model, seed=seed, every=args.every)
+        except (TypeError, ValueError) as exc:
+            return fail(str(exc))
     path = granjam.animation.animate_discharge(frames, args.out, fps=args.fps, window=args.window)
-    s = int(frames.exited_count[-1])
-    print(f"{len(frames)} frames, s = {s}{' (jammed)' if len(frames.blocking_arch) else ''} -> {path}")
+    s = frames.discharge.avalanche_size
+    print(f"{len(frames)} frames, s = {s}{' (jammed)' if frames.discharge.jammed else ''} -> {path}")
     return 0
 
 
@@ -319,22 +354,31 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=fmt,
     )
     ani.add_argument("--out", default="discharge.gif", help="the file to write (.gif, or .mp4 with ffmpeg)")
-    ani.add_argument("--study", default=None, help="take the packing from this study folder (else a fresh one is made)")
     ani.add_argument(
-        "--gamma",
-        type=float,
-        default=None,
-        help="tap intensity Γ: of the study's packing, or of the fresh taps (default 1.0)",
-    )
-    ani.add_argument("--index", type=int, default=0, help="which of the study's packings at that Γ")
-    ani.add_argument("--n", type=int, default=400, help="disks of a fresh packing")
-    ani.add_argument("--width", type=float, default=12.0, help="box width of a fresh packing, in diameters")
-    ani.add_argument("--taps", type=int, default=5, help="taps of a fresh packing before the discharge")
-    ani.add_argument("--aperture", type=float, default=2.5, help="opening width D, in diameters")
+        "--study", default=None,
+        help="replay exactly a discharge of this study folder (its packing, model, seed and stream), named by --row "
+        "or by --gamma, --index and --aperture; the replay is checked against the study's table",
+    )  # fmt: skip
+    ani.add_argument(
+        "--row", type=int, default=None,
+        help="with --study: the row of the study's discharges table (granjam.load(DIR).discharges)",
+    )  # fmt: skip
+    ani.add_argument(
+        "--gamma", type=float, default=None,
+        help="tap intensity Γ: of the study's discharge (needed if it has several), or of the fresh taps (1.0)",
+    )  # fmt: skip
+    ani.add_argument("--index", type=int, default=None, help="with --study: the packing's index at that Γ (0)")
+    ani.add_argument(
+        "--aperture", type=float, default=None,
+        help="opening width D, in diameters: of the study's discharge (needed if it has several), or 2.5",
+    )  # fmt: skip
+    ani.add_argument("--n", type=int, default=None, help="disks of a fresh packing (400)")
+    ani.add_argument("--width", type=float, default=None, help="box width of a fresh packing, in diameters (12)")
+    ani.add_argument("--taps", type=int, default=None, help="taps of a fresh packing before the discharge (5)")
     ani.add_argument("--every", type=int, default=20, help="sweeps between frames")
     ani.add_argument("--fps", type=int, default=15, help="frames per second")
     ani.add_argument("--window", type=float, default=8.0, help="height shown above the base, in diameters")
-    ani.add_argument("--seed", type=int, default=0, help="seed of the packing and the discharge")
+    ani.add_argument("--seed", type=int, default=None, help="seed of a fresh packing and its discharge (0)")
     add_model_options(ani)
     ani.set_defaults(run=_animate)
     mod = sub.add_parser(

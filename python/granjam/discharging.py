@@ -1,6 +1,7 @@
 """Discharge through an opening in the base: one discharge, the repeated protocol, and
-parallel batches (one discharge per packing per opening). The ensembles of the paper's
-protocol, steady states and their discharges, are composed above this, in
+parallel batches (one discharge per packing per opening), each discharge drawing from
+the random stream of its identity (:func:`discharge_stream`). The ensembles of the
+paper's protocol, steady states and their discharges, are composed above this, in
 :mod:`granjam.jamming`."""
 
 from __future__ import annotations
@@ -16,15 +17,17 @@ from ._checks import as_count, as_seed
 from .model import Model, as_model
 from .packing import BASE, Packing
 from .paper import APERTURES as PAPER_APERTURES
-from .records import Discharge, checked_discharge_args, opening_for
+from .records import DISCHARGE_STREAMS, Discharge, as_streams, checked_discharge_args, opening_for
 from .scene import Opening
 from .threads import threads_for
 
 __all__ = [
+    "DISCHARGE_STREAMS",
     "PAPER_APERTURES",
     "Discharge",
     "discharge",
     "discharge_repeated",
+    "discharge_stream",
     "discharges",
     "FirstLayerOpening",
     "first_layer_opening",
@@ -68,8 +71,9 @@ class FirstLayerOpening:
 
     def same_scene(self, other: FirstLayerOpening) -> bool:
         """True when this opening and ``other`` (of the same packing) free the same disks
-        and every landing exits at both. With the same model and seed the two discharges
-        are then the same flow, bit for bit: the same disks leave in the same order and
+        and every landing exits at both. With the same model and random stream (one
+        ``stream=`` for both: by identity, each opening has a stream of its own) the two
+        discharges are then the same flow, bit for bit: the same disks leave in the same order and
         the same packing is left. (The blocking arch is looked for over each opening's
         own interval, so it may still differ.)"""
         return (
@@ -141,6 +145,80 @@ def first_layer_opening(
     )
 
 
+def discharge_stream(
+    seed: int,
+    packing_index: int,
+    opening: Opening,
+    *,
+    openings: Sequence[Opening] | None = None,
+    streams: str = "by_identity",
+) -> int:
+    """The state the random stream of a discharge starts from: that of packing
+    ``packing_index`` of a set through ``opening`` in :func:`discharges`, and in
+    :func:`discharge` and :func:`granjam.animation.discharge_frames` given that
+    packing index (or this state as ``stream=``).
+
+    By identity (``streams="by_identity"``, the default), the seed, the packing's index
+    in its set and the opening's exact width and centre decide it, and nothing else:
+    not the other openings, not their order, not the batch (``rust/streams.rs``; two
+    different discharges share a stream with a chance of about 2⁻⁶⁴). By index
+    (``"by_index"``, the scheme of studies recorded before December 2026), it is stream
+    ``packing_index * len(openings) + i`` of ``seed``, ``i`` being the opening's first
+    place in ``openings``.
+
+    Parameters
+    ----------
+    seed : int
+        The seed of the discharges, in ``[0, 2**64)``.
+    packing_index : int
+        The packing's index in its set (a study's ``packing`` column).
+    opening : Opening
+        The opening, placed (with its centre: :meth:`Opening.placed`).
+    openings : sequence of Opening, optional
+        The openings of the call (needed ``"by_index"``).
+    streams : {"by_identity", "by_index"}
+        The scheme (:data:`DISCHARGE_STREAMS`).
+
+    Returns
+    -------
+    int
+        The stream's state, in ``[0, 2**64)``.
+    """
+    streams = as_streams(streams)
+    if not isinstance(opening, Opening):
+        raise TypeError(f"opening must be a granjam.Opening, got {type(opening).__name__}")
+    if opening.center is None:
+        raise ValueError("the opening has no centre yet; place it in a scene (Opening.placed)")
+    position = 0
+    if streams == "by_index":
+        if openings is None:
+            raise ValueError("streams='by_index' numbers a discharge by its opening's place: give openings=")
+        openings = list(openings)
+        if opening not in openings:
+            raise ValueError(f"{opening} is not among the openings {openings}")
+        position = openings.index(opening)
+    else:
+        openings = [opening]
+    index = as_count(packing_index, "packing_index")
+    if index >= 2**64:
+        raise ValueError(f"packing_index must be < 2**64, got {index}")
+    return _core.discharge_stream(as_seed(seed), index, [o.to_dict() for o in openings], position, streams)
+
+
+def stream_of(seed: int, packing_index: int, placed: Opening, stream: int | None) -> int:
+    """The state a single discharge's stream starts from: ``stream`` when given (then
+    ``seed`` and ``packing_index`` must be left at 0), else packing ``packing_index``'s
+    through ``placed`` by identity (:func:`discharge_stream`)."""
+    if stream is None:
+        return discharge_stream(seed, packing_index, placed)
+    if packing_index != 0 or seed != 0:
+        raise ValueError("give the stream as stream= or as seed= and packing_index=, not both")
+    state = as_count(stream, "stream")
+    if state >= 2**64:
+        raise ValueError(f"stream must be < 2**64, got {state}")
+    return state
+
+
 def discharge(
     packing: Packing,
     aperture: float | None = None,
@@ -150,6 +228,8 @@ def discharge(
     *,
     opening: Opening | None = None,
     remove: object = (),
+    packing_index: int = 0,
+    stream: int | None = None,
 ) -> Discharge:
     """Open an opening in the base under a deposited packing and let it flow until every
     remaining disk is stable (a jam, or nothing left that can reach the opening).
@@ -160,6 +240,11 @@ def discharge(
     (:attr:`Model.exit_rule`); everything else follows the same pseudo-dynamics as
     :func:`granjam.deposit`, at the model's discharge step
     (:attr:`Model.discharge_step`). Only the disks that move cost anything.
+
+    The discharge is, bit for bit, row ``packing_index`` of
+    ``discharges(packings, [opening], seed=seed)`` when ``packing`` is
+    ``packings[packing_index]``, whatever other openings that call lists: its random
+    stream is that of its identity (:func:`discharge_stream`).
 
     Parameters
     ----------
@@ -180,6 +265,13 @@ def discharge(
     remove : array_like of int
         Disks to take out before the flow starts (how :func:`discharge_repeated` breaks a
         blocking arch); they are not counted in the avalanche.
+    packing_index : int
+        The packing's index in its set, which with ``seed`` and the opening names the
+        stream (default 0).
+    stream : int, optional
+        The state the random stream starts from, instead of ``seed`` and
+        ``packing_index`` (:func:`discharge_stream`: a discharge of a study recorded
+        with ``streams="by_index"`` is replayed this way).
 
     Returns
     -------
@@ -197,9 +289,16 @@ def discharge(
         packing.supports,
         packing.scene.with_opening(placed).to_dict(),
         as_model(model).to_dict(),
-        as_seed(seed),
+        stream_of(seed, packing_index, placed, stream),
         remove,
     )
+    return discharge_record(packing, placed, (exited, kept, pos, sup, jammed, blocking, span, info))
+
+
+def discharge_record(packing: Packing, placed: Opening, arrays: tuple) -> Discharge:
+    """The :class:`Discharge` of ``packing`` through ``placed`` from the core's arrays
+    (``_core.discharge``'s result)."""
+    exited, kept, pos, sup, jammed, blocking, span, info = arrays
     return Discharge(
         avalanche_size=len(exited),
         jammed=bool(jammed),
@@ -264,15 +363,23 @@ def discharges(
     *,
     threads: int | None = None,
     first_packing: int = 0,
+    streams: str = "by_identity",
 ) -> pd.DataFrame:
     """One discharge of every packing through every opening (the paper's fresh-deposit
     protocol), run in parallel at the model's discharge step. ``apertures`` are the
     openings' widths, centred at ``center`` (default: the middle of the base), or
-    :class:`granjam.Opening` values. Discharge
-    ``k = packing * len(apertures) + aperture`` uses random stream ``k`` of ``seed``, so
-    results do not depend on the threads. ``first_packing = i`` says the packings are a
-    batch that starts at packing ``i`` of a larger set: their discharges then use the
-    streams the whole set's call would, so a set can be discharged in batches.
+    :class:`granjam.Opening` values.
+
+    Each discharge draws from the random stream of its identity
+    (:func:`discharge_stream`): of ``seed``, the packing's index in its set and the
+    opening, so its result depends neither on the threads nor on which other openings
+    are listed or in what order, and it is :func:`discharge` of that packing with the
+    same ``seed`` and ``packing_index``. ``first_packing = i`` says the packings are a
+    batch that starts at packing ``i`` of a larger set: packing ``j`` of the batch is
+    packing ``i + j`` of the set, so a set can be discharged in batches.
+    ``streams="by_index"`` draws as granjam 0.1 did, pair
+    ``k = (first_packing + packing) * len(apertures) + aperture`` from stream ``k``
+    (what studies recorded before December 2026 need to resume).
 
     Returns
     -------
@@ -298,6 +405,7 @@ def discharges(
     if not openings:
         raise ValueError("discharges needs at least one opening")
     threads = threads_for(threads)
+    streams = as_streams(streams)
     first_packing = as_count(first_packing, "first_packing")
     if first_packing >= 2**32:
         raise ValueError(f"first_packing must be < 2**32, got {first_packing}")
@@ -309,7 +417,7 @@ def discharges(
         scene.to_dict(),
         [o.to_dict() for o in openings],
         as_model(model).to_dict(),
-        (as_seed(seed), first_packing * len(apertures)),
+        (as_seed(seed), first_packing, streams),
         threads,
     )
     P, A = s.shape

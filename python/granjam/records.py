@@ -14,7 +14,23 @@ import pandas as pd
 from .packing import Packing
 from .scene import Opening, Scene, _as_opening
 
-__all__ = ["Discharge", "arch_frame", "checked_discharge_args", "opening_for"]
+__all__ = ["DISCHARGE_STREAMS", "Discharge", "arch_frame", "as_streams", "checked_discharge_args", "opening_for"]
+
+DISCHARGE_STREAMS = ("by_identity", "by_index")
+"""How discharges pick their random streams (``rust/streams.rs``): ``"by_identity"``
+(the default), by the packing's index in its set and the opening's exact width and
+centre, whatever else is listed; ``"by_index"``, by the position ``packing *
+len(openings) + i`` in the lists, the scheme of granjam 0.1 that studies recorded before
+December 2026 drew from, kept so that they resume and replay bit for bit."""
+
+
+def as_streams(value: object) -> str:
+    """A name of :data:`DISCHARGE_STREAMS`, checked."""
+    if not isinstance(value, str):
+        raise TypeError(f"discharge streams must be a string, one of {DISCHARGE_STREAMS}, got {type(value).__name__}")
+    if value not in DISCHARGE_STREAMS:
+        raise ValueError(f"discharge streams must be one of {DISCHARGE_STREAMS}, got {value!r}")
+    return value
 
 
 @dataclass(eq=False)

@@ -484,6 +484,19 @@ impl FreeFall {
         }
     }
 
+    /// The positions at the start of sweep `at` (`t_ref <= at <= wake` of every lazy
+    /// disk): the lazy disks where their falls have brought them, not where they are
+    /// stored. For snapshots of a flow ([`super::Frames`]); the dynamics never needs it.
+    pub(crate) fn positions_at(&self, positions: &[Point], at: u64) -> Vec<Point> {
+        let mut out = positions.to_vec();
+        for (p, f) in out.iter_mut().zip(&self.lazy) {
+            if let Some(f) = f {
+                p.y = f.height(p.y, at, self.delta);
+            }
+        }
+        out
+    }
+
     /// Debug builds: panics unless every lazy disk is at least `G` from every disk that
     /// is not lazy at the start of sweep `now` (the invariant above).
     #[cfg(debug_assertions)]

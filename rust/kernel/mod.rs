@@ -208,9 +208,10 @@ fn top_of(packing: &Packing) -> f64 {
 }
 
 /// Snapshots of a flow, for pictures of it: the positions every `every` sweeps (the
-/// start and the end included), and how many disks had left by then. Recorded by the
-/// plain kernel with the sweeps move order only: the fast kernel's lazy disks have no
-/// position between their wakes.
+/// start and the end included), and how many disks had left by then. Recorded with the
+/// sweeps move order only (the random move order has no sweeps), by either kernel: the
+/// fast kernel's lazy disks are shown where their falls have brought them, and its
+/// skipped sweeps have their snapshots too. Recording changes nothing in the flow.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Frames {
     /// Sweeps between snapshots (>= 1).
@@ -261,10 +262,8 @@ pub fn flow_through_opening(
     interrupt: &dyn Interrupt,
     frames: Option<&mut Frames>,
 ) -> Result<(DepositStats, Vec<u32>)> {
-    if frames.is_some() && (params.kernel != Kernel::Plain || params.rules.move_order != MoveOrder::Sweeps) {
-        return Err(Error::InvalidParameter(
-            "snapshots of a flow are recorded by kernel='plain' with move_order='sweeps' only".into(),
-        ));
+    if frames.is_some() && params.rules.move_order != MoveOrder::Sweeps {
+        return Err(Error::InvalidParameter("snapshots of a flow are recorded with move_order='sweeps' only".into()));
     }
     params.check_scene(packing.width, top_of(packing))?;
     let mut state = Deposition::new(packing, params);

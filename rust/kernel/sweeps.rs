@@ -29,7 +29,17 @@ impl Deposition<'_> {
                 poller.work(1 + sweep.len() as u64)?;
                 if sweep.is_empty() {
                     match ff.next_wake() {
-                        Some(t) => clock = clock.max(t),
+                        Some(t) => {
+                            if let Some(frames) = self.frames.as_mut() {
+                                // The skipped sweeps move only lazy disks; a snapshot
+                                // falls due in them all the same.
+                                let first = (clock / frames.every + 1) * frames.every;
+                                for at in (first..=t).step_by(frames.every as usize) {
+                                    frames.record(&ff.positions_at(&self.packing.positions, at), self.exited.len());
+                                }
+                            }
+                            clock = clock.max(t)
+                        }
                         None => break,
                     }
                 }
@@ -94,7 +104,10 @@ impl Deposition<'_> {
             clock += 1;
             if let Some(frames) = self.frames.as_mut() {
                 if clock % frames.every == 0 {
-                    frames.record(&self.packing.positions, self.exited.len());
+                    match &self.free_fall {
+                        Some(ff) => frames.record(&ff.positions_at(&self.packing.positions, clock), self.exited.len()),
+                        None => frames.record(&self.packing.positions, self.exited.len()),
+                    }
                 }
             }
             // The next sweep: this sweep's disks still unstable and the disks woken

@@ -15,7 +15,7 @@ use super::errors::to_py;
 use super::model::model_from;
 use super::scene::{opening_from, scene_from};
 use crate::kernel::Frames;
-use crate::{Opening, Packing, Rng};
+use crate::{BatchStreams, DischargeStreams, Opening, Packing, Rng};
 
 /// A discharge result as Python values: exited (original indices, exit order), kept
 /// (original indices), final positions, final supports, jammed, blocking (final indices),
@@ -50,23 +50,35 @@ fn packing_and_opening(
 
 /// Opens the one opening of `scene` under the deposited packing of `positions` and
 /// `supports` and lets it flow under `model` (at its discharge step) until every
-/// remaining disk is stable; the disks `remove` are taken out first.
+/// remaining disk is stable; the disks `remove` are taken out first. The random stream
+/// starts from the state `stream` (what [`discharge_stream`] gives).
 #[pyfunction]
-#[pyo3(signature = (positions, supports, scene, model, seed, remove=Vec::new()))]
+#[pyo3(signature = (positions, supports, scene, model, stream, remove=Vec::new()))]
 pub(super) fn discharge<'py>(
     py: Python<'py>,
     positions: PyReadonlyArray2<'py, f64>,
     supports: PyReadonlyArray2<'py, i64>,
     scene: &Bound<'py, PyDict>,
     model: &Bound<'py, PyDict>,
-    seed: u64,
+    stream: u64,
     remove: Vec<u32>,
 ) -> PyResult<DischargeArrays<'py>> {
     let (packing, opening) = packing_and_opening(&positions, &supports, scene)?;
     let params = model_from(model)?.discharge_params().map_err(to_py)?;
     let r = detach_interruptible(py, |interrupt| {
-        crate::discharge::discharge_after_removing(&packing, &opening, &remove, &params, &mut Rng::new(seed), interrupt)
+        crate::discharge::discharge_after_removing(
+            &packing,
+            &opening,
+            &remove,
+            &params,
+            &mut Rng::new(stream),
+            interrupt,
+        )
     })?;
+    discharge_arrays(py, &r)
+}
+
+fn discharge_arrays<'py>(py: Python<'py>, r: &crate::DischargeResult) -> PyResult<DischargeArrays<'py>> {
     Ok((
         indices(py, &r.exited),
         indices(py, &r.kept),
@@ -77,6 +89,23 @@ pub(super) fn discharge<'py>(
         r.blocking_span,
         deposit_info(py, &r.stats)?,
     ))
+}
+
+/// The state the random stream of a batch's discharge starts from: of packing `packing`
+/// (its index in the whole set) through `openings[opening]`, by the scheme `scheme`
+/// ([`DischargeStreams`]'s names), as [`discharge_batch`] draws it.
+#[pyfunction]
+pub(super) fn discharge_stream(
+    seed: u64,
+    packing: u64,
+    openings: Vec<Bound<'_, PyDict>>,
+    opening: usize,
+    scheme: &str,
+) -> PyResult<u64> {
+    let openings: Vec<Opening> = openings.iter().map(opening_from).collect::<PyResult<_>>()?;
+    let streams =
+        BatchStreams { seed, first_packing: packing, scheme: DischargeStreams::parse(scheme).map_err(to_py)? };
+    Ok(streams.rng(0, &openings, opening).map_err(to_py)?.state())
 }
 
 /// Per-discharge arrays of a batch, each of shape (P, A): avalanche size, jammed (0/1),
@@ -92,8 +121,9 @@ type BatchArrays<'py> = (
 /// One discharge per (packing, opening) pair, in parallel, under `model` (at its
 /// discharge step); the packings, (P, N, 2) arrays of positions and supports, stand in
 /// the closed box of `scene`, and each discharge opens one of `openings` (opening dicts,
-/// [`opening_from`]). `streams = (seed, first_stream)`: pair `k` draws from stream
-/// `first_stream + k` of `seed` ([`crate::discharge_all`]).
+/// [`opening_from`]). `streams = (seed, first_packing, scheme)`: the packings are those
+/// of the whole set from `first_packing` on, and each discharge draws the stream
+/// `scheme` gives it ([`BatchStreams`], [`crate::discharge_all`]).
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn discharge_batch<'py>(
@@ -103,7 +133,7 @@ pub(super) fn discharge_batch<'py>(
     scene: &Bound<'py, PyDict>,
     openings: Vec<Bound<'py, PyDict>>,
     model: &Bound<'py, PyDict>,
-    streams: (u64, u64),
+    streams: (u64, u64, String),
     threads: usize,
 ) -> PyResult<BatchArrays<'py>> {
     let mut scene = scene_from(scene)?;
@@ -126,8 +156,10 @@ pub(super) fn discharge_batch<'py>(
         scene.openings = vec![*opening];
         scene.check().map_err(to_py)?;
     }
+    let (seed, first_packing, scheme) = streams;
+    let streams = BatchStreams { seed, first_packing, scheme: DischargeStreams::parse(&scheme).map_err(to_py)? };
     let results = detach_interruptible(py, |interrupt| {
-        crate::discharge_all(&packings, &openings, &params, streams.0, streams.1, threads, interrupt)
+        crate::discharge_all(&packings, &openings, &params, &streams, threads, interrupt)
     })?;
     let shape = (packings.len(), openings.len());
     let take = |f: &dyn Fn(&crate::DischargeResult) -> i64| {
@@ -144,10 +176,12 @@ pub(super) fn discharge_batch<'py>(
     ))
 }
 
-/// Snapshots of one discharge through the one opening of `scene`: positions (F, N, 2) every `every` sweeps (start and end
-/// included; exited disks where they left), how many disks had left at each (F,), the
-/// exit order, and the blocking arch (final indices) with the disks kept. Recorded by
-/// the plain kernel with the sweeps move order ([`crate::kernel::Frames`]).
+/// Snapshots of one discharge through the one opening of `scene`, its random stream
+/// starting from the state `stream`: positions (F, N, 2) every `every` sweeps (start
+/// and end included; exited disks where they left) and how many disks had left at each
+/// (F,), then the discharge itself as [`discharge`] returns it (the same, bit for bit:
+/// recording changes nothing). Either kernel, with the sweeps move order
+/// ([`crate::kernel::Frames`]).
 #[pyfunction]
 pub(super) fn discharge_frames<'py>(
     py: Python<'py>,
@@ -155,7 +189,7 @@ pub(super) fn discharge_frames<'py>(
     supports: PyReadonlyArray2<'py, i64>,
     scene: &Bound<'py, PyDict>,
     model: &Bound<'py, PyDict>,
-    seed: u64,
+    stream: u64,
     every: u64,
 ) -> PyResult<FrameArrays<'py>> {
     let (packing, opening) = packing_and_opening(&positions, &supports, scene)?;
@@ -167,7 +201,7 @@ pub(super) fn discharge_frames<'py>(
             &opening,
             &[],
             &params,
-            &mut Rng::new(seed),
+            &mut Rng::new(stream),
             interrupt,
             Some(&mut frames),
         )?;
@@ -178,17 +212,9 @@ pub(super) fn discharge_frames<'py>(
     Ok((
         Array3::from_shape_vec((frames.positions.len(), n, 2), flat).expect("shape").into_pyarray(py),
         frames.exited.iter().map(|&e| e as i64).collect::<Vec<_>>().into_pyarray(py),
-        indices(py, &r.exited),
-        indices(py, &r.kept),
-        indices(py, &r.blocking),
+        discharge_arrays(py, &r)?,
     ))
 }
 
 /// Snapshots of a discharge as Python values (see [`discharge_frames`]).
-type FrameArrays<'py> = (
-    Bound<'py, PyArray3<f64>>,
-    Bound<'py, PyArray1<i64>>,
-    Bound<'py, PyArray1<i64>>,
-    Bound<'py, PyArray1<i64>>,
-    Bound<'py, PyArray1<i64>>,
-);
+type FrameArrays<'py> = (Bound<'py, PyArray3<f64>>, Bound<'py, PyArray1<i64>>, DischargeArrays<'py>);

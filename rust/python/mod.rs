@@ -93,6 +93,7 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(deposition::bulk_window, m)?)?;
     m.add_function(wrap_pyfunction!(discharge::discharge, m)?)?;
     m.add_function(wrap_pyfunction!(discharge::discharge_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(discharge::discharge_stream, m)?)?;
     m.add_function(wrap_pyfunction!(discharge::discharge_frames, m)?)?;
     Ok(())
 }

@@ -27,7 +27,7 @@ from ..scene import Opening
 from .arch_analysis import find_arches
 from .deposition import deposit_through_opening, plain_model
 from .geometry import Point
-from .rng import Rng
+from .rng import Rng, discharge_stream
 
 __all__ = ["blocking_arch", "discharge", "opening_interval"]
 
@@ -73,6 +73,8 @@ def discharge(
     *,
     opening: Optional[Opening] = None,
     remove: object = (),
+    packing_index: int = 0,
+    stream: Optional[int] = None,
 ) -> Discharge:
     """Open a gap of width ``aperture`` (or ``opening``, or the scene's one opening) under a deposited packing and let it flow until
     every remaining disk is stable, with the pure-Python reference kernel.
@@ -81,7 +83,9 @@ def discharge(
     model, at its discharge step
     (``discharge_after_removing`` in Rust): the disks ``remove`` are taken out first
     (in increasing index, duplicates ignored) and are counted neither in the
-    avalanche nor among the kept disks.
+    avalanche nor among the kept disks. The random stream is that of the discharge's
+    identity (``rng.discharge_stream(seed, packing_index, D, centre)``), or starts from
+    the state ``stream``.
 
     Returns
     -------
@@ -93,7 +97,12 @@ def discharge(
     placed, removed = checked_discharge_args(packing, aperture, center, remove, opening)
     d, c = placed.width, placed.center
     model = plain_model(model)
-    seed = as_seed(seed)
+    if stream is None:
+        rng = discharge_stream(as_seed(seed), as_seed(packing_index), d, c)
+    elif seed != 0 or packing_index != 0:
+        raise ValueError("give the stream as stream= or as seed= and packing_index=, not both")
+    else:
+        rng = Rng(stream)
     packing.check_deposited()
 
     width = packing.width
@@ -105,7 +114,7 @@ def discharge(
         if s[0] == BASE and _contains(interval, x):
             s[0] = s[1] = NONE
     counts, exited = deposit_through_opening(
-        positions, supports, width, model.discharge_step, interval, removed, Rng(seed), model
+        positions, supports, width, model.discharge_step, interval, removed, rng, model
     )
 
     # Re-index the disks left in the box and remap their supports.

@@ -10,9 +10,10 @@ wraps in Rust (``wrapping_add``, ``wrapping_mul``) is masked to 64 bits here.
 
 from __future__ import annotations
 
-from typing import MutableSequence
+import struct
+from typing import MutableSequence, Sequence
 
-__all__ = ["GOLDEN", "MASK64", "Rng", "mix"]
+__all__ = ["GOLDEN", "MASK64", "Rng", "discharge_stream", "mix", "stream_key"]
 
 MASK64 = (1 << 64) - 1
 """Keeps the low 64 bits: Rust's wrapping arithmetic on ``u64``."""
@@ -39,6 +40,33 @@ def _as_u64(value: object, name: str) -> int:
     if not 0 <= value <= MASK64:
         raise ValueError(f"{name} must be an integer in [0, 2**64), got {value}")
     return value
+
+
+def stream_key(words: Sequence[int]) -> int:
+    """The stream number named by a tuple of 64-bit words (``stream_key`` in
+    ``rust/rng.rs``): ``h = mix(GOLDEN * (len + 1))``, then ``h = mix(h ^ w)`` for each
+    word in order."""
+    h = mix((GOLDEN * (len(words) + 1)) & MASK64)
+    for w in words:
+        h = mix(h ^ _as_u64(w, "key word"))
+    return h
+
+
+_DISCHARGE = int.from_bytes(b"dischrge", "little")
+"""The first word of a discharge's key (``DISCHARGE`` in ``rust/streams.rs``)."""
+
+
+def _bits(x: float) -> int:
+    # The two zeros are one value: -0.0 + 0.0 is +0.0.
+    return struct.unpack("<Q", struct.pack("<d", float(x) + 0.0))[0]
+
+
+def discharge_stream(seed: int, packing: int, width: float, center: float) -> "Rng":
+    """The stream of the discharge of packing ``packing`` (its index in its set) through
+    the opening of width ``width`` centred at ``center``, by identity
+    (``discharge_stream`` in ``rust/streams.rs``): stream ``stream_key([DISCHARGE,
+    packing, bits(width), bits(center)])`` of ``seed``."""
+    return Rng.stream(seed, stream_key([_DISCHARGE, packing, _bits(width), _bits(center)]))
 
 
 class Rng:

@@ -16,6 +16,7 @@ from ..model import Model, as_model
 from ..paper import APERTURES, GAMMAS
 from ..protocol import SCALES as PROTOCOL_SCALES
 from ..protocol import Protocol, as_protocol
+from ..records import as_streams
 from ..scene import Opening, Scene, _as_opening, as_scene
 
 __all__ = ["PAPER_GAMMAS", "SCALES", "SCALE_MODELS", "StudySpec"]
@@ -70,6 +71,12 @@ class StudySpec:
         The size of the units of work.
     scale : str
         A label: the named scale the spec was made from (``"custom"`` otherwise).
+    discharge_streams : {"by_identity", "by_index"}
+        How the discharges pick their random streams (:data:`granjam.DISCHARGE_STREAMS`):
+        by identity (the default), or by index as studies recorded before December 2026
+        did. A recorded spec without the field is ``"by_index"`` (:meth:`from_dict`), so
+        that those studies resume bit for bit, or are refused by name, never extended
+        with discharges of the other scheme.
     **fields
         Shorthand for protocol fields (``n=``, ``production_taps=``, ...) and ``width=``
         for the scene's width: they replace those of ``protocol`` and ``scene``.
@@ -83,6 +90,7 @@ class StudySpec:
     segment_taps: int
     discharge_batch: int
     scale: str
+    discharge_streams: str
 
     def __init__(
         self,
@@ -94,6 +102,7 @@ class StudySpec:
         segment_taps: int = 100,
         discharge_batch: int = 50,
         scale: str = "custom",
+        discharge_streams: str = "by_identity",
         *,
         apertures: Iterable[Opening | float] | None = None,
         width: float | None = None,
@@ -134,6 +143,7 @@ class StudySpec:
         if not isinstance(scale, str):
             raise TypeError(f"scale must be a string, got {type(scale).__name__}")
         set_(self, "scale", scale)
+        set_(self, "discharge_streams", as_streams(discharge_streams))
 
     @classmethod
     def at_scale(cls, scale: str, **overrides: Any) -> StudySpec:
@@ -215,7 +225,14 @@ class StudySpec:
         out.update(production_taps=p.production_taps, save_every=p.save_every, replicas=p.replicas, seed=p.seed)
         out.update(initial_packing=p.initial_packing, margin=p.margin, segment_taps=self.segment_taps)
         out.update(discharge_batch=self.discharge_batch, scale=self.scale)
+        out.update(self._streams_field())
         return out
+
+    def _streams_field(self) -> dict[str, str]:
+        """The discharge-stream scheme as recorded: absent for ``"by_index"``, the scheme
+        of every study recorded before the field existed (so their keys hold); present
+        otherwise (so a study of another scheme has another key)."""
+        return {} if self.discharge_streams == "by_index" else {"discharge_streams": self.discharge_streams}
 
     def to_dict(self) -> dict[str, Any]:
         """The spec as plain values: the flat form when it suffices (what every study so far
@@ -228,6 +245,7 @@ class StudySpec:
             "model": self.model.to_dict(), "scene": self.scene.to_dict(), "protocol": self.protocol.to_dict(),
             "gammas": list(self.gammas), "openings": [o.to_dict() for o in self.openings],
             "segment_taps": self.segment_taps, "discharge_batch": self.discharge_batch, "scale": self.scale,
+            **self._streams_field(),
         }  # fmt: skip
 
     @classmethod
@@ -236,6 +254,8 @@ class StudySpec:
         if not isinstance(data, Mapping):
             raise TypeError(f"a study spec is read from a mapping, got {type(data).__name__}")
         data = dict(data)
+        # Recorded before the field existed: the discharges drew their streams by index.
+        data.setdefault("discharge_streams", "by_index")
         data["model"] = Model.from_dict(data.get("model", {}))
         if "scene" in data:
             data["scene"] = Scene.from_dict(data["scene"])
@@ -257,6 +277,7 @@ class StudySpec:
     def differences(self, other: StudySpec) -> list[str]:
         """``field: this != other`` for every field that differs (the model field by field)."""
         a, b = self.to_dict(), other.to_dict()
+        a["discharge_streams"], b["discharge_streams"] = self.discharge_streams, other.discharge_streams
         out = []
         for name in sorted(set(a) | set(b)):
             if name == "model" and name in a and name in b:
@@ -267,4 +288,9 @@ class StudySpec:
                 ]
             elif a.get(name) != b.get(name):
                 out.append(f"{name}: {a.get(name)!r} != {b.get(name)!r}")
+                if name == "discharge_streams":
+                    out[-1] += (
+                        " (the study recorded its discharges with the other stream scheme; "
+                        "to continue it, pass discharge_streams=" + repr(b[name]) + " to StudySpec)"
+                    )
         return out

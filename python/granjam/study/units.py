@@ -164,7 +164,8 @@ def run_batch(
     folder: str | Path, spec: StudySpec | dict, gamma: float, first: int, last: int, threads: int = 1, *_after
 ) -> int:
     """Discharges of packings ``first..last-1`` of ``gamma`` (a Dask task; ``_after``
-    are the chain tasks it waits for). Returns 1 if it ran, 0 if already done."""
+    are the chain tasks it waits for), with the streams of the spec's scheme
+    (:attr:`StudySpec.discharge_streams`). Returns 1 if it ran, 0 if already done."""
     folder, spec = Path(folder), as_spec(spec)
     records = read_records(folder, spec.key)
     unit = batch_unit(gamma, first, last)
@@ -176,7 +177,12 @@ def run_batch(
         raise StudyFileError(f"{folder}: packings {first}..{last - 1} of gamma {gamma:g} are not all saved yet")
     packings = [packing_of(row, spec.scene) for row in rows.itertuples()]
     seed = spec.protocol.seed
-    out = discharges(packings, spec.openings, None, spec.model, seed, threads=threads, first_packing=first)
+    # The packings' indices in the Γ's set, so that each discharge draws its stream
+    # whatever the batch (and, by index, the numbering the whole set's call gives).
+    out = discharges(
+        packings, spec.openings, None, spec.model, seed, threads=threads, first_packing=first,
+        streams=spec.discharge_streams,
+    )  # fmt: skip
     out["packing"] = out["packing"] + first
     out = out.merge(rows[["index", "replica", "tap"]], left_on="packing", right_on="index").drop(columns="index")
     out.insert(0, "gamma", gamma)
