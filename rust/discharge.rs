@@ -258,15 +258,7 @@ mod tests {
                 assert_eq!(frames.positions[0], p.positions);
                 assert_eq!(*frames.exited.last().unwrap(), unrecorded.exited.len());
                 assert!(frames.exited.windows(2).all(|w| w[0] <= w[1]));
-                // No disk jumps: between two snapshots a disk moves at most one step a
-                // sweep (the fast kernel's lazy disks are shown where their falls are,
-                // not where they were stored), except the last snapshot, taken when
-                // the flow stops.
-                let reach = every as f64 * params.delta * 1.000_001;
-                for w in frames.positions[..frames.positions.len() - 1].windows(2) {
-                    let worst = w[0].iter().zip(&w[1]).map(|(a, b)| (*b - *a).norm()).fold(0.0, f64::max);
-                    assert!(worst <= reach, "{kernel:?} every {every}: a disk moved {worst} > {reach}");
-                }
+                assert_no_jumps(&frames, params.delta, &format!("{kernel:?}"));
             }
         }
         let random = DepositParams {
@@ -286,37 +278,31 @@ mod tests {
         // fall, which the fast kernel runs lazily and skips sweeps of.
         let loose = random_initial(300, 10.0, 0.2, &mut Rng::new(3)).unwrap();
         let params = DepositParams { kernel: Kernel::Fast, ..plain(0.02) };
+        let flow = |frames: Option<&mut Frames>| {
+            let mut p = Packing::unsupported(10.0, loose.clone()).unwrap();
+            let interval = (4.0, 6.0);
+            let (stats, _) =
+                flow_through_opening(&mut p, &params, interval, &[], &mut Rng::new(1), &NeverInterrupt, frames)
+                    .unwrap();
+            (stats, p)
+        };
         for every in [1, 7] {
             let mut frames = Frames::every(every);
-            let mut p = Packing::unsupported(10.0, loose.clone()).unwrap();
-            let (stats, _) = flow_through_opening(
-                &mut p,
-                &params,
-                (4.0, 6.0),
-                &[],
-                &mut Rng::new(1),
-                &NeverInterrupt,
-                Some(&mut frames),
-            )
-            .unwrap();
+            let (stats, p) = flow(Some(&mut frames));
             assert!(stats.lazy_falls > 1000 && stats.sweeps < frames.positions.len() as u64 * every, "{stats:?}");
-            let mut unrecorded = Packing::unsupported(10.0, loose.clone()).unwrap();
-            let (same, _) = flow_through_opening(
-                &mut unrecorded,
-                &params,
-                (4.0, 6.0),
-                &[],
-                &mut Rng::new(1),
-                &NeverInterrupt,
-                None,
-            )
-            .unwrap();
-            assert_eq!((same, &unrecorded), (stats, &p));
-            let reach = every as f64 * params.delta * 1.000_001;
-            for w in frames.positions[..frames.positions.len() - 1].windows(2) {
-                let worst = w[0].iter().zip(&w[1]).map(|(a, b)| (*b - *a).norm()).fold(0.0, f64::max);
-                assert!(worst <= reach, "every {every}: a disk moved {worst} > {reach}");
-            }
+            assert_eq!(flow(None), (stats, p));
+            assert_no_jumps(&frames, params.delta, "fast");
+        }
+    }
+
+    /// Between two snapshots (the last excepted: it is taken when the flow stops) no
+    /// disk moves more than one step of `delta` a sweep: the fast kernel's lazy disks are
+    /// shown where their falls are, not where they were stored.
+    fn assert_no_jumps(frames: &Frames, delta: f64, what: &str) {
+        let reach = frames.every as f64 * delta * 1.000_001;
+        for w in frames.positions[..frames.positions.len() - 1].windows(2) {
+            let worst = w[0].iter().zip(&w[1]).map(|(a, b)| (*b - *a).norm()).fold(0.0, f64::max);
+            assert!(worst <= reach, "{what}, every {}: a disk moved {worst} > {reach}", frames.every);
         }
     }
 
