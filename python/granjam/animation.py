@@ -213,10 +213,22 @@ def replay(
     study : granjam.study.Study
         A study read back (:func:`granjam.load`).
     row : int, optional
-        The row, or else ``gamma``, ``index`` and ``aperture`` (each may be left out
-        where the study has only one value).
+        The row (its position in ``study.discharges``, sorted by Γ, packing and D).
+    gamma, index, aperture : optional
+        Instead of ``row``: the Γ, the packing's index at that Γ (default 0) and the
+        opening's width D; Γ and D may be left out where the study has only one.
     every : int
         Sweeps between snapshots.
+
+    Returns
+    -------
+    Replay
+
+    Raises
+    ------
+    ValueError
+        For a row, Γ, packing or D the study does not have (the message lists what it
+        has), or a width two of its openings share (its table records D only).
     """
     from .study import Study
 
