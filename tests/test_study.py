@@ -185,7 +185,7 @@ def test_cli_reproduce_and_report(tmp_path, capsys):
 
     out = tmp_path / "cli"
     args = ["reproduce", "--out", str(out), "--scale", "quick", "--gammas", "0.447", "--apertures", "2.0", "--n", "80",
-            "--width", "8", "--equilibration", "2", "--production", "4", "--save-every", "2", "--quiet"]  # fmt: skip
+            "--width", "8", "--equilibration", "2", "--production", "4", "--save-every", "2"]  # fmt: skip
     assert cli.main(args) == 0
     printed = capsys.readouterr().out
     assert "REDUCED RUN (quick)" in printed and "s_paper" in printed

@@ -1,10 +1,21 @@
-"""The ``granjam`` command line."""
+"""The ``granjam`` command line: one subcommand per task.
+
+Every command first builds its whole job from the options (the model, the scene, the
+protocol, the study) and checks its outputs (files, folders, formats), through the
+library's own values and their ValueError/TypeError messages; only then does it run. A
+user's mistake is one line ``granjam COMMAND: error: ...`` on stderr and exit status 2,
+mapped in one place (:func:`main`); any other exception is a bug of granjam and keeps its
+traceback.
+"""
 
 from __future__ import annotations
 
 import argparse
+import inspect
+import os
 import sys
 import time
+from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +27,60 @@ else:  # pragma: no cover - Python 3.10
 
 REPRODUCE_PRESET = "unac2012"
 """The preset ``granjam reproduce`` runs unless ``--model`` names another (issue 10)."""
+
+DEFAULT_SCALE = "quick"
+"""The scale ``granjam reproduce`` runs unless ``--scale`` or ``--config`` says otherwise:
+minutes, not the paper's hours (issue 21)."""
+
+EXIT_USAGE = 2
+"""A mistake in what was asked (argparse's status for a bad option, and ours)."""
+EXIT_INTERRUPTED = 130
+"""Ctrl-C: 128 + SIGINT, what a shell reports for a command stopped by it."""
+EXIT_CLOSED_PIPE = 141
+"""The reader of stdout went away (``| head``): 128 + SIGPIPE, what a shell reports for a
+command killed by it, so that ``set -o pipefail`` sees the output was cut short."""
+
+DESCRIPTION = """\
+Tapped 2D granular packings and their jamming through a small opening, simulated with
+the Manna-Khakhar pseudo-dynamics as in Unac, Vidales & Pugnaloni (2012).
+
+  granjam reproduce --out study   the paper's study at the quick scale (minutes); rerun to resume
+  granjam report study            its tables (Table 1 side by side) and figures again
+  granjam config > study.toml     the whole study as one commented file (--config study.toml)
+  granjam model > model.toml      the model (rules and steps) as a commented file (--model model.toml)
+  granjam demo                    one deposit: time, packing fraction, a picture
+  granjam animate                 a GIF of one discharge
+
+Lengths are in disk diameters. A mistake in the options is one line
+'granjam COMMAND: error: ...' and exit status 2; Ctrl-C stops with status 130."""
+
+
+# -- the parser: one-line errors, each default said once -------------------------
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its errors in one line (``granjam demo: error: ...``, status 2)
+    rather than the usage followed by the error."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+class _Help(argparse.RawDescriptionHelpFormatter):
+    """Help that says each option's default once: ``(default: X)`` is added to an
+    option whose help does not say its default already, and whose default is a value
+    (not None, not a flag's False)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if "default" in text or default in (None, False, argparse.SUPPRESS) or not action.option_strings:
+            return text
+        shown = " ".join(map(str, default)) if isinstance(default, (list, tuple)) else str(default)
+        return f"{text} (default: {shown.replace('%', '%%')})"
+
+
+# -- values from the options -----------------------------------------------------
 
 
 def parse_setting(text: str) -> tuple[str, object]:
@@ -50,19 +115,23 @@ def parse_step(text: str) -> float | str:
         return text
 
 
-def model_from_args(args: argparse.Namespace):
+def model_from_args(args: argparse.Namespace, base=None):
     """The one model a command runs: ``--model`` (a preset name or a TOML file; default:
-    the command's preset), then each ``--set``, then the ``--delta``/``--discharge-delta``
-    shorthands."""
+    ``base``, else the command's preset), then each ``--set``, then the
+    ``--delta``/``--discharge-delta`` shorthands."""
     from .model import PRESETS, Model
 
-    name = getattr(args, "model", None) or getattr(args, "default_model", "natural")
-    if name in PRESETS:
-        model = Model.preset(name)
-    elif name.endswith(".toml") or Path(name).exists():
-        model = Model.from_toml(Path(name).read_text())
+    name = getattr(args, "model", None)
+    if name is None and base is not None:
+        model = base
     else:
-        raise SystemExit(f"--model takes a preset name {tuple(PRESETS)} or a TOML file, got {name!r}")
+        name = name or getattr(args, "default_model", "natural")
+        if name in PRESETS:
+            model = Model.preset(name)
+        elif name.endswith(".toml") or Path(name).exists():
+            model = Model.from_toml(Path(name).read_text())
+        else:
+            raise SystemExit(f"--model takes a preset name {tuple(PRESETS)} or a TOML file, got {name!r}")
     changes = dict(getattr(args, "set", None) or [])
     for name in ("delta", "discharge_delta"):
         if getattr(args, name, None) is not None:
@@ -71,26 +140,77 @@ def model_from_args(args: argparse.Namespace):
 
 
 def add_model_options(parser: argparse.ArgumentParser, delta: bool = True, default: str = "natural") -> None:
+    """``--model``, ``--set`` (and ``--delta``): what :func:`model_from_args` reads."""
+    from .accuracy import ACCURACY_LEVELS
+
     parser.set_defaults(default_model=default)
     parser.add_argument(
         "--model",
         metavar="PRESET|FILE.toml",
-        help=f"the model (rules and steps): a preset name or a TOML file (default: the {default!r} preset)",
+        help=f"the model (rules and steps): a preset name or a TOML file, as 'granjam model' prints (default: the {default!r} preset)",
     )
     parser.add_argument(
         "--set",
         metavar="KEY=VALUE",
         type=parse_setting,
         action="append",
-        help="change one model field (repeatable), e.g. --set kernel=plain --set mc_loops=40",
+        help="change one model field (repeatable), e.g. --set kernel=plain --set mc_loops=40; 'granjam model' lists the fields and their choices",
     )
     if delta:
         parser.add_argument(
             "--delta",
             type=parse_step,
             default=None,
-            help="the step δ in diameters, or an accuracy level (draft, standard, paper, fine)",
+            help=f"the step δ, in diameters, or an accuracy level ({', '.join(ACCURACY_LEVELS)}) (default: the model's)",
         )
+
+
+def check_output_file(path: str | os.PathLike, formats: Iterable[str], option: str = "--out") -> Path:
+    """A file a command will write, checked before any work: its suffix names one of
+    ``formats``, it is not a folder, and its folder exists and can be written."""
+    out = Path(path)
+    formats = tuple(formats)
+    suffix = out.suffix.lower().lstrip(".")
+    if suffix not in formats:
+        raise ValueError(
+            f"{option} {path}: the suffix names the format, one of {', '.join('.' + f for f in formats)}; "
+            f"got {out.suffix or 'no suffix'}"
+        )
+    if out.is_dir():
+        raise ValueError(f"{option} {path}: a folder, not a file")
+    folder = out.parent
+    if not folder.is_dir():
+        raise ValueError(f"{option} {path}: the folder {folder} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK) or (out.exists() and not os.access(out, os.W_OK)):
+        raise ValueError(f"{option} {path}: cannot be written (permission denied)")
+    return out
+
+
+ANIMATION_FORMATS = ("gif", "mp4")
+"""What :func:`granjam.animation.animate_discharge` writes."""
+
+
+def check_animation_file(path: str | os.PathLike, option: str = "--out") -> Path:
+    """:func:`check_output_file` for an animation: a .gif, or a .mp4 if ffmpeg is there."""
+    out = check_output_file(path, ANIMATION_FORMATS, option)
+    if out.suffix.lower() == ".mp4":
+        from matplotlib import animation
+
+        if not animation.writers.is_available("ffmpeg"):
+            raise ValueError(f"{option} {path}: an .mp4 needs ffmpeg, which is not installed; write a .gif")
+    return out
+
+
+# -- granjam demo ------------------------------------------------------------------
+
+
+def _picture_formats() -> tuple[str, ...]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    return tuple(Figure().canvas.get_supported_filetypes())
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -101,99 +221,264 @@ def _demo(args: argparse.Namespace) -> int:
 
     import granjam
 
+    from ._checks import as_count
+
+    # The whole job, then its output, before any work.
     model = model_from_args(args)
-    positions = granjam.random_initial(args.n, args.width, seed=args.seed)
+    scene = granjam.Scene(args.width)
+    n = as_count(args.n, "--n", minimum=1)
+    out = check_output_file(args.out, _picture_formats())
+    _begin(args)
+    positions = granjam.random_initial(n, scene, seed=args.seed)
     start = time.perf_counter()
-    packing, info = granjam.deposit(positions, args.width, model, seed=args.seed, stats=True)
+    packing, info = granjam.deposit(positions, scene, model, seed=args.seed, stats=True)
     elapsed = time.perf_counter() - start
     packing.check_deposited()
     window = granjam.bulk_window(packing)
     phi = granjam.packing_fraction(packing)
-    print(f"deposited {len(packing)} disks in a box {args.width} wide, {model}: {elapsed:.3f} s")
+    print(f"deposited {len(packing)} disks in a box {scene.width:g} wide, {model}: {elapsed:.3f} s")
     print(f"moves: {info['moves']:,} ({info['falls']:,} falls, {info['rolls']:,} rolls, {info['sweeps']:,} sweeps)")
     print(
         f"packing fraction in the bulk window x=[{window[0]:.2f}, {window[1]:.2f}] y=[{window[2]:.2f}, {window[3]:.2f}]: {phi:.4f}"
     )
     ax = granjam.plots.plot_packing(packing, window=window, legend=True)
     ax.set_title(f"N={len(packing)}, delta={model.delta}, phi={phi:.4f}")
-    ax.figure.savefig(args.out, dpi=150, bbox_inches="tight")
+    ax.figure.savefig(out, dpi=150, bbox_inches="tight")
     plt.close(ax.figure)
-    print(f"picture saved to {args.out}")
+    print(f"picture saved to {out}")
     return 0
+
+
+# -- granjam reproduce and granjam config: one study from the options ---------------
+
+_PROTOCOL_OPTIONS = {
+    # option dest -> Protocol field
+    "n": "n",
+    "equilibration": "equilibration_taps",
+    "production": "production_taps",
+    "save_every": "save_every",
+    "replicas": "replicas",
+    "seed": "seed",
+}
+
+
+def spec_from_args(args: argparse.Namespace):
+    """The study the options describe. The base is ``--config FILE`` (its model, scene,
+    protocol, Γ list and openings) or the named ``--scale`` (default :data:`DEFAULT_SCALE`,
+    with the :data:`REPRODUCE_PRESET` model); every option given explicitly overrides the
+    base, as ``--set`` overrides ``--model``."""
+    from .study import StudySpec
+
+    overrides = {field: getattr(args, dest) for dest, field in _PROTOCOL_OPTIONS.items()}
+    overrides.update(width=args.width, segment_taps=args.segment_taps, discharge_batch=args.discharge_batch)
+    if args.gammas is not None:
+        overrides["gammas"] = tuple(args.gammas)
+    if args.apertures is not None:
+        overrides["openings"] = tuple(args.apertures)
+    overrides = {k: v for k, v in overrides.items() if v is not None}
+    if args.config is None:
+        return StudySpec.at_scale(args.scale or DEFAULT_SCALE, model=model_from_args(args), **overrides)
+    from ._config import read_toml
+    from .model import Model
+
+    data = read_toml(Path(args.config).read_text(), f"study ({args.config})")
+    model = model_from_args(args, base=Model.from_dict(data.get("model", {})))
+    if "openings" in overrides:
+        data.pop("apertures", None)  # the flat form's name for the openings
+    return StudySpec.from_dict({**data, "model": model.to_dict(), **overrides})
+
+
+def add_study_options(parser: argparse.ArgumentParser) -> None:
+    """The options that make a study (``granjam reproduce``, ``granjam config``)."""
+    from . import paper
+    from .study import SCALES, StudySpec
+
+    def per_scale(field: str) -> str:
+        return ", ".join(f"{name} {values[field]}" for name, values in SCALES.items())
+
+    base = parser.add_mutually_exclusive_group()
+    base.add_argument(
+        "--config", metavar="FILE.toml",
+        help="a study file, as 'granjam config' prints: its model, scene, protocol, Γ list and openings; "
+        "every option below given explicitly overrides the file's value",
+    )  # fmt: skip
+    base.add_argument(
+        "--scale", choices=tuple(SCALES),
+        help=f"a named protocol: 'quick' (every Γ of Table 1 in minutes, reduced; the report says so) or 'paper' "
+        f"(1000 + 5000 taps, 500 packings per Γ: about an hour on 2 cores with --cluster local:2); every option "
+        f"below given explicitly overrides it (default: {DEFAULT_SCALE}, unless --config)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--gammas", type=float, nargs="+", metavar="Γ",
+        help=f"tap intensities Γ = sqrt(A - 1), A the tap's expansion factor (dimensionless) "
+        f"(default: the paper's Table 1, {' '.join(map(str, paper.GAMMAS))})",
+    )  # fmt: skip
+    parser.add_argument(
+        "--apertures", type=float, nargs="+", metavar="D",
+        help=f"opening widths D, in diameters, each in the middle of the base "
+        f"(default: the paper's, {' '.join(map(str, paper.APERTURES))})",
+    )  # fmt: skip
+    parser.add_argument("--n", type=int, help=f"disks per packing (default: {paper.PROTOCOL.n}, the paper's)")
+    parser.add_argument("--width", type=float, help=f"box width, in diameters (default: {paper.WIDTH}, the paper's)")
+    add_model_options(parser, default=REPRODUCE_PRESET)
+    parser.add_argument(
+        "--discharge-delta", type=parse_step, metavar="DELTA",
+        help="the step of the discharges, in diameters, or an accuracy level "
+        f"(default: the model's; at the quick scale {SCALES['quick']['discharge_delta']!r} unless the model sets it)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--equilibration", type=int, metavar="TAPS",
+        help=f"taps before saving starts (default: the scale's, {per_scale('equilibration_taps')})",
+    )
+    parser.add_argument(
+        "--production", type=int, metavar="TAPS",
+        help=f"taps of production (default: the scale's, {per_scale('production_taps')})",
+    )
+    parser.add_argument(
+        "--save-every", type=int, metavar="TAPS",
+        help=f"save a packing every this many production taps (default: the scale's, {per_scale('save_every')})",
+    )
+    parser.add_argument(
+        "--replicas", type=int,
+        help=f"independent chains per Γ (default: the scale's, {per_scale('replicas')})",
+    )
+    parser.add_argument(
+        "--seed", type=int, help=f"seed of the chains and the discharges (default: {paper.PROTOCOL.seed})"
+    )
+    defaults = inspect.signature(StudySpec).parameters
+    parser.add_argument(
+        "--segment-taps", type=int, metavar="TAPS",
+        help=f"taps per unit of work, a checkpoint after each (default: {defaults['segment_taps'].default})",
+    )  # fmt: skip
+    parser.add_argument(
+        "--discharge-batch", type=int, metavar="PACKINGS",
+        help=f"packings per unit of discharges (default: {defaults['discharge_batch'].default})",
+    )  # fmt: skip
+
+
+def _print_config(args: argparse.Namespace) -> int:
+    from . import __version__
+
+    spec = spec_from_args(args)
+    header = [
+        f"# A granjam study (granjam {__version__}, study key {spec.key}). Run or resume it with",
+        "#     granjam reproduce --config FILE.toml --out FOLDER",
+        "# where options given explicitly override the file's values. A field left out takes",
+        "# granjam's default (the paper's); lengths are in disk diameters.",
+    ]
+    print(spec.to_toml(header), end="")
+    return 0
+
+
+def _executor(args: argparse.Namespace) -> str:
+    """Where the units will run, with ``--cluster``/``--scheduler`` checked (not yet
+    started or reached)."""
+    if not (args.cluster or args.scheduler):
+        from .threads import get_num_threads, threads_for
+
+        return f"this process, {threads_for(args.threads) or get_num_threads()} thread(s)"
+    if args.cluster and args.scheduler:
+        raise ValueError("give --cluster or --scheduler, not both")
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        raise ValueError("--cluster and --scheduler need Dask: pip install 'granjam[dask]'") from None
+    if args.scheduler:
+        return f"the Dask scheduler {args.scheduler}"
+    kind, _, count = args.cluster.partition(":")
+    if kind != "local" or not count.isdigit() or int(count) < 1:
+        raise ValueError(f"--cluster takes local:N (N worker processes), got {args.cluster!r}")
+    return f"a Dask LocalCluster of {int(count)} worker processes"
 
 
 def _client(args: argparse.Namespace):
     """The Dask client of ``--cluster local:N`` or ``--scheduler ADDRESS`` (or None)."""
     if not (args.cluster or args.scheduler):
         return None, None
-    try:
-        from distributed import Client, LocalCluster
-    except ImportError:
-        raise SystemExit("--cluster and --scheduler need Dask: pip install 'granjam[dask]'") from None
+    from distributed import Client, LocalCluster
+
     if args.scheduler:
         try:
             # A scheduler that does not answer in 10 s is named in one line, not a traceback.
             return Client(args.scheduler, timeout="10s"), None
         except (OSError, TimeoutError, ValueError) as exc:
-            raise SystemExit(f"granjam reproduce: cannot reach the Dask scheduler {args.scheduler!r}: {exc}") from None
-    kind, _, count = args.cluster.partition(":")
-    if kind != "local" or not count.isdigit() or int(count) < 1:
-        raise SystemExit(f"--cluster takes local:N (N worker processes), got {args.cluster!r}")
-    cluster = LocalCluster(n_workers=int(count), threads_per_worker=1, processes=True, dashboard_address=None)
+            raise ValueError(f"cannot reach the Dask scheduler {args.scheduler!r}: {exc}") from None
+    count = int(args.cluster.partition(":")[2])
+    cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True, dashboard_address=None)
     return Client(cluster), cluster
 
 
-def _spec(args: argparse.Namespace):
-    from .study import StudySpec
-
-    overrides = dict(
-        model=model_from_args(args), n=args.n, width=args.width,
-        equilibration_taps=args.equilibration, production_taps=args.production, save_every=args.save_every,
-        replicas=args.replicas, seed=args.seed, segment_taps=args.segment_taps, discharge_batch=args.discharge_batch,
-    )  # fmt: skip
-    if args.gammas is not None:
-        overrides["gammas"] = tuple(args.gammas)
-    if args.apertures is not None:
-        overrides["apertures"] = tuple(args.apertures)
-    return StudySpec.at_scale(args.scale, **overrides)
+def _plan(spec, folder: Path, recorded: int | None, executor: str) -> list[str]:
+    """What a study will do, for ``--dry-run``."""
+    p = spec.protocol
+    presets = f" = preset {' = '.join(spec.model.presets)}" if spec.model.presets else ""
+    per_gamma = p.packings * len(spec.openings)
+    taps = len(spec.gammas) * p.replicas * (p.total_taps + 1)
+    state = "new" if recorded is None else f"resumes: {recorded} of {spec.units()} units recorded"
+    return [
+        f"study {folder} ({state}): {spec.scale} scale, study key {spec.key}",
+        f"  model {spec.model!r}{presets} (key {spec.model.key}), discharges at δ = {spec.model.discharge_step:g}",
+        f"  {len(spec.gammas)} Γ: {' '.join(f'{g:g}' for g in spec.gammas)}",
+        f"  openings D = {' '.join(f'{d:g}' for d in spec.apertures)} in a box {spec.scene.width:g} wide, N = {p.n}",
+        f"  per Γ: {p.replicas} chain(s) of {p.equilibration_taps} + {p.production_taps} taps, a packing every "
+        f"{p.save_every} ({p.packings} packings), {per_gamma} discharges",
+        f"  in all: {taps} deposits and taps, {per_gamma * len(spec.gammas)} discharges, {spec.units()} units "
+        f"(segments of {spec.segment_taps} taps, batches of {spec.discharge_batch} packings)",
+        f"  on {executor}",
+        "dry run: nothing was written",
+    ]
 
 
 def _reproduce(args: argparse.Namespace) -> int:
     from .study import run_study
+    from .study.runner import check_folder
 
-    spec = _spec(args)
+    # The whole job, then its outputs, then where it runs: before any work.
+    spec = spec_from_args(args)
+    folder = Path(args.out)
+    recorded = check_folder(folder, spec)
+    executor = _executor(args)
+    if args.dry_run:
+        print("\n".join(_plan(spec, folder, recorded, executor)))
+        return 0
     if not args.quiet:
+        presets = f" = preset {' = '.join(spec.model.presets)}" if spec.model.presets else ""
         print(
-            f"study {args.out}: {spec.scale} scale, model {spec.model!r}"
-            f"{' = preset ' + ' = '.join(spec.model.presets) if spec.model.presets else ''} (key {spec.model.key}), "
-            f"{spec.units()} units",
+            f"study {folder}: {spec.scale} scale, model {spec.model!r}{presets} (key {spec.model.key}), "
+            f"study key {spec.key}, {spec.units()} units",
             flush=True,
         )
     client, cluster = _client(args)
     start = time.perf_counter()
+    _begin(args)
     try:
-        run_study(args.out, spec, threads=args.threads, client=client, progress=False if args.quiet else None)
+        run_study(
+            folder, spec, threads=args.threads, client=client, progress=False if args.quiet else None,
+            verbose=args.verbose,
+        )  # fmt: skip
     finally:
         if client is not None:
             client.close()
         if cluster is not None:
             cluster.close()
-    if not args.quiet:
-        print(f"done in {time.perf_counter() - start:.0f} s", flush=True)
+    if args.quiet:
+        from . import reproduce
+
+        reproduce.report(folder, formats=tuple(args.formats))
+        return 0
+    print(f"done in {time.perf_counter() - start:.0f} s", flush=True)
     return _report(args)
+
+
+# -- granjam report, animate, model --------------------------------------------------
 
 
 def _report(args: argparse.Namespace) -> int:
     import pandas as pd
 
     from . import reproduce
-    from .study import StudyFileError
 
-    try:
-        tables = reproduce.report(args.out, formats=tuple(getattr(args, "formats", None) or ("png",)))
-    except (FileNotFoundError, StudyFileError) as exc:
-        print(f"granjam report: {exc}", file=sys.stderr)
-        return 2
+    tables = reproduce.report(args.out, formats=tuple(getattr(args, "formats", None) or ("png",)))
     with pd.option_context("display.width", 200, "display.max_columns", 30):
         for name, table in tables.items():
             print(f"\n== {name} ==")
@@ -204,6 +489,7 @@ def _report(args: argparse.Namespace) -> int:
 def _animate(args: argparse.Namespace) -> int:
     import granjam
 
+    check_animation_file(args.out)
     model = model_from_args(args)
     if args.study:
         study = granjam.load(args.study)
@@ -227,36 +513,112 @@ def _animate(args: argparse.Namespace) -> int:
 
 
 def _print_model(args: argparse.Namespace) -> int:
-    print(model_from_args(args).to_toml(), end="")
+    from ._config import value_lines
+
+    model = model_from_args(args)
+    header = [
+        f"# A granjam model (key {model.key}): every rule and numerical choice of the dynamics.",
+        "# Read by --model FILE.toml; a field left out takes its default. Lengths in disk diameters.",
+        "",
+    ]
+    print("\n".join(header + value_lines(model)))
     return 0
 
 
+# -- main: the one place errors become one line ---------------------------------------
+
+
+def _begin(args: argparse.Namespace) -> None:
+    """Mark the start of a command's work. Everything the user gave has been checked by
+    now, so a ValueError or TypeError from here on is a bug of granjam and keeps its
+    traceback; a damaged or locked study and a failing disk stay one line."""
+    args.began = True
+
+
+_UNIT_OPTIONS = {"segment_taps": "segment_taps", "discharge_batch": "discharge_batch", "discharge_delta": "discharge_delta"}
+
+
+def _message(exc: BaseException) -> str:
+    """The exception as one line; a study field the message names whose option has
+    another name (``save_every`` is ``--save-every``) is followed by the option."""
+    if isinstance(exc, OSError) and exc.filename is not None and exc.strerror:
+        text = f"{exc.filename}: {exc.strerror}"
+    else:
+        text = str(exc) or type(exc).__name__
+    options = [
+        f"--{dest.replace('_', '-')}"
+        for dest, field in {**_PROTOCOL_OPTIONS, **_UNIT_OPTIONS}.items()
+        if dest.replace("_", "-") != field and len(field) > 1 and field in text.replace("--", "")
+    ]
+    if options and not any(o in text for o in options):
+        text += f" (options {', '.join(options)})" if len(options) > 1 else f" (option {options[0]})"
+    return " ".join(text.split())  # one line
+
+
+def _closed_pipe() -> int:
+    # The reader of stdout went away (`granjam reproduce ... | head -3`). Pointing stdout at
+    # /dev/null keeps Python's flush at exit from reporting the broken pipe again (the way
+    # the Python documentation gives: "Note on SIGPIPE" in the signal module).
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):  # stdout is not a file (a test's capture)
+        pass
+    return EXIT_CLOSED_PIPE
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run ``granjam ARGS`` and return its exit status: 0, 2 for a user's mistake (one
+    line on stderr), 130 after Ctrl-C, 141 when stdout was closed."""
+    from .study import StudyFileError
+    from .study.runner import StudyInterrupted
+
     args = build_parser().parse_args(argv)
-    return args.run(args)
+    prog = args.command_parser.prog
+    try:
+        status = args.run(args)
+        sys.stdout.flush()  # here, where a closed pipe is caught, not at exit
+        return status
+    except StudyInterrupted as exc:
+        print(f"{prog}: interrupted: {exc}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        return _closed_pipe()
+    except (ValueError, TypeError, OSError) as exc:
+        if getattr(args, "began", False) and not isinstance(exc, (StudyFileError, OSError)):
+            raise
+        print(f"{prog}: error: {_message(exc)}", file=sys.stderr)
+        return EXIT_USAGE
+    except SystemExit as exc:
+        if not isinstance(exc.code, str):
+            raise
+        print(f"{prog}: error: {_message(exc)}", file=sys.stderr)
+        return EXIT_USAGE
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``granjam`` command line: one subcommand per task."""
     from . import __version__, paper
-    from .study import SCALES
 
-    parser = argparse.ArgumentParser(
-        prog="granjam", description=__doc__, formatter_class=argparse.ArgumentDefaultsHelpFormatter
-    )
+    parser = _Parser(prog="granjam", description=DESCRIPTION, formatter_class=_Help)
     parser.add_argument("--version", action="version", version=f"granjam {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True)
-    fmt = argparse.ArgumentDefaultsHelpFormatter
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    fmt = _Help
     demo = sub.add_parser(
         "demo",
         help="deposit disks from a random placement, print time and packing fraction, save a picture",
         formatter_class=fmt,
     )
     demo.add_argument("--n", type=int, default=paper.PROTOCOL.n, help="number of disks")
-    demo.add_argument("--width", type=float, default=paper.WIDTH, help="box width, in disk diameters")
+    demo.add_argument("--width", type=float, default=paper.WIDTH, help="box width, in diameters")
     add_model_options(demo)
     demo.add_argument("--seed", type=int, default=0, help="seed of the random streams")
-    demo.add_argument("--out", default="packing.png", help="where to save the picture")
+    demo.add_argument(
+        "--out", default="packing.png", help="the picture's file; its suffix names the format (.png, .pdf, .svg, ...)"
+    )
     demo.set_defaults(run=_demo)
 
     rep = sub.add_parser(
@@ -265,54 +627,31 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=fmt,
     )
     rep.add_argument("--out", default="granjam-study", help="the study's folder (created, or resumed)")
+    add_study_options(rep)
+    rep.add_argument("--threads", type=int, help="threads of the local executor (default: one per core)")
+    rep.add_argument("--cluster", metavar="local:N", help="run the units on a Dask LocalCluster of N worker processes")
     rep.add_argument(
-        "--scale", choices=tuple(SCALES), default="paper",
-        help="named protocol: 'paper' (1000 + 5000 taps, 500 packings per Γ: hours) or 'quick' (every Γ in minutes, reduced); the options below override it",
-    )  # fmt: skip
-    rep.add_argument(
-        "--gammas",
-        type=float,
-        nargs="+",
-        default=list(paper.GAMMAS),
-        help="tap intensities Γ = sqrt(A - 1) (default: the paper's Table 1)",
+        "--scheduler", metavar="ADDRESS", help="run the units on an existing Dask scheduler (the folder must be shared)"
     )
-    rep.add_argument(
-        "--apertures", type=float, nargs="+", default=list(paper.APERTURES), help="opening widths D, in diameters"
-    )
-    rep.add_argument("--n", type=int, default=paper.PROTOCOL.n, help="number of disks")
-    rep.add_argument("--width", type=float, default=paper.WIDTH, help="box width, in diameters")
-    add_model_options(rep, default=REPRODUCE_PRESET)
-    rep.add_argument(
-        "--discharge-delta",
-        type=parse_step,
-        default=None,
-        help="step of the discharges, in diameters or a level (default: the model's)",
-    )
-    rep.add_argument("--equilibration", type=int, default=None, help="taps before saving (default: the scale's)")
-    rep.add_argument("--production", type=int, default=None, help="production taps (default: the scale's)")
-    rep.add_argument(
-        "--save-every",
-        type=int,
-        default=None,
-        help="save a packing every this many production taps (default: the scale's)",
-    )
-    rep.add_argument("--replicas", type=int, default=None, help="independent chains per Γ (default: the scale's)")
-    rep.add_argument("--seed", type=int, default=0, help="seed of the chains and the discharges")
-    rep.add_argument("--threads", type=int, default=None, help="threads of the local executor (default: one per core)")
-    rep.add_argument("--segment-taps", type=int, default=100, help="taps per unit of work (a checkpoint after each)")
-    rep.add_argument("--discharge-batch", type=int, default=50, help="packings per unit of discharges")
-    rep.add_argument(
-        "--cluster", metavar="local:N", default=None, help="run the units on a Dask LocalCluster of N worker processes"
-    )
-    rep.add_argument(
-        "--scheduler",
-        metavar="ADDRESS",
-        default=None,
-        help="run the units on an existing Dask scheduler (a shared folder)",
-    )
-    rep.add_argument("--quiet", action="store_true", help="no progress bar or messages, only the report")
     rep.add_argument("--formats", nargs="+", default=["png"], choices=["png", "svg", "pdf"], help="figure formats")
+    rep.add_argument(
+        "--dry-run", action="store_true",
+        help="check everything (options, folder, executor) and print the plan (units, taps, discharges); write nothing",
+    )  # fmt: skip
+    talk = rep.add_mutually_exclusive_group()
+    talk.add_argument(
+        "-v", "--verbose", action="store_true",
+        help="print each line of the folder's study.log (a unit done: its time, host and pid; start, resume, stop)",
+    )  # fmt: skip
+    talk.add_argument("--quiet", action="store_true", help="print nothing but errors (the files are written as usual)")
     rep.set_defaults(run=_reproduce)
+    conf = sub.add_parser(
+        "config",
+        help="print a study as a commented TOML file (the default study, or the one the options make)",
+        formatter_class=fmt,
+    )
+    add_study_options(conf)
+    conf.set_defaults(run=_print_config)
     ani = sub.add_parser(
         "animate",
         help="a GIF or MP4 of one discharge: the opening, the bulk arches, the moving disks and the blocking arch",
@@ -339,7 +678,7 @@ def build_parser() -> argparse.ArgumentParser:
     ani.set_defaults(run=_animate)
     mod = sub.add_parser(
         "model",
-        help="print a model as TOML (the defaults, or --model PRESET|FILE with --set changes)",
+        help="print a model as commented TOML (the defaults, or --model PRESET|FILE with --set changes)",
         formatter_class=fmt,
     )
     add_model_options(mod, delta=False)
@@ -347,9 +686,13 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser(
         "report", help="tables and figures of a study folder written by 'reproduce'", formatter_class=fmt
     )
-    r.add_argument("out", help="the study's folder")
+    # The folder is STUDY in the help; its attribute stays `out`, the name reproduce gives it.
+    r.add_argument("out", metavar="STUDY", help="the study's folder")
     r.add_argument("--formats", nargs="+", default=["png"], choices=["png", "svg", "pdf"], help="figure formats")
     r.set_defaults(run=_report)
+    for command in sub.choices.values():
+        # main() names the command in its one-line errors.
+        command.set_defaults(command_parser=command)
     return parser
 
 

@@ -19,15 +19,16 @@ def show_progress(progress: bool | None) -> bool:
 
 
 @contextmanager
-def progress_bar(total: int, unit: str, desc: str, enabled: bool):
-    """A tqdm bar over ``total`` units (rate and time left included), or a stand-in
-    that does nothing when ``enabled`` is false."""
+def progress_bar(total: int, unit: str, desc: str, enabled: bool, initial: int = 0):
+    """A tqdm bar over ``total`` units (rate and time left included), ``initial`` of them
+    done already (a resumed study: shown at once, not at the first update after 0.1 s),
+    or a stand-in that does nothing when ``enabled`` is false."""
     if not enabled:
         yield _NoBar()
         return
     from tqdm.auto import tqdm
 
-    with tqdm(total=total, unit=unit, desc=desc, dynamic_ncols=True, leave=True) as bar:
+    with tqdm(total=total, initial=initial, unit=unit, desc=desc, dynamic_ncols=True, leave=True) as bar:
         yield bar
 
 

@@ -13,8 +13,11 @@ without a shared file to race on.
 
 from __future__ import annotations
 
+import datetime as _dt
 import hashlib
 import json
+import os
+import socket
 import warnings
 from pathlib import Path
 from typing import Any
@@ -55,14 +58,17 @@ def digest(path: Path) -> str:
     return h.hexdigest()
 
 
-def record_unit(folder: Path, unit: str, files: dict[Path, int], key: str) -> None:
+def record_unit(folder: Path, unit: str, files: dict[Path, int], key: str, seconds: float | None = None) -> None:
     """Record that ``unit`` is done: it wrote ``files`` (path -> rows; a checkpoint has
-    one row). Call after the files are written."""
+    one row), in ``seconds`` of wall time. Call after the files are written. The record
+    also names who wrote it (host, pid, time): the study's log is made from them."""
     entries = {
         str(path.relative_to(folder)): {"rows": int(rows), "bytes": path.stat().st_size, "sha256": digest(path)}
         for path, rows in files.items()
     }
-    text = json.dumps({"study_key": key, "unit": unit, "files": entries}, indent=1, sort_keys=True)
+    record = {"study_key": key, "unit": unit, "files": entries, "host": socket.gethostname(), "pid": os.getpid()}
+    record.update(recorded=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="milliseconds"), seconds=seconds)
+    text = json.dumps(record, indent=1, sort_keys=True)
     atomic_write(folder / MANIFEST / f"{unit}.json", lambda tmp: tmp.write_text(text))
 
 

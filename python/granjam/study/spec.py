@@ -56,18 +56,22 @@ class StudySpec:
     Parameters
     ----------
     model : Model, optional
-        The rules (default ``Model()``).
+        The rules and steps (default ``Model()``; ``granjam model`` prints one alone).
     scene : Scene or float, optional
         The box (default: the paper's); its base stays closed in the chains.
     protocol : Protocol, optional
         The taps, saves, replicas and seed (default: the paper's).
     gammas : iterable of float
-        The tap intensities, distinct and > 0 (default: the paper's).
+        The tap intensities Γ = sqrt(A − 1), A the tap's expansion factor
+        (dimensionless), distinct and > 0 (default: the paper's Table 1).
     openings : iterable of Opening or float
-        The openings each packing is discharged through, one at a time (default: the
-        paper's, in the middle of the base). ``apertures=`` is accepted as a synonym.
+        The openings each packing is discharged through, one at a time: widths D in
+        diameters, placed in the middle of the base, or openings with a centre (default:
+        the paper's, D = 2 to 2.75). ``apertures=`` is accepted as a synonym.
     segment_taps, discharge_batch : int
-        The size of the units of work.
+        The size of the units of work: taps per chain segment (a checkpoint of the
+        chain after each) and packings per discharge batch. They change nothing in the
+        results.
     scale : str
         A label: the named scale the spec was made from (``"custom"`` otherwise).
     **fields
@@ -244,6 +248,23 @@ class StudySpec:
         if "openings" in data:
             data["openings"] = tuple(Opening(**o) if isinstance(o, Mapping) else o for o in data["openings"])
         return cls(**data)
+
+    def to_toml(self, header: Iterable[str] = ()) -> str:
+        """The spec as a commented TOML document (``granjam config``; a study folder's
+        ``study.toml``): each field with its meaning, unit and choices (from the
+        docstrings and the core), ``header`` lines first. :meth:`from_toml` reads it back
+        as an equal spec, with the same :attr:`key`."""
+        from .._config import study_toml
+
+        return study_toml(self, header)
+
+    @classmethod
+    def from_toml(cls, text: str) -> StudySpec:
+        """A spec from a TOML document of :meth:`to_dict`'s fields (:meth:`to_toml`);
+        a missing field takes its default."""
+        from .._config import read_toml
+
+        return cls.from_dict(read_toml(text, "study"))
 
     @property
     def key(self) -> str:

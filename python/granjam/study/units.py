@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 import socket
 import subprocess
+import time
 from pathlib import Path
 from typing import Any
 
@@ -103,6 +104,7 @@ def run_segment(folder: Path, spec: StudySpec, gamma: float, replicas: list[int]
     """Taps ``a..b`` of the chains ``replicas`` of ``gamma`` (all standing at tap
     ``a - 1``, or not started for ``a = 0``), in one parallel call; writes each chain's
     series and packings parts, then its checkpoint."""
+    start = time.perf_counter()
     starts = []
     for r in replicas:
         if a == 0:
@@ -143,7 +145,8 @@ def run_segment(folder: Path, spec: StudySpec, gamma: float, replicas: list[int]
         state_path = checkpoint_path(folder, gamma, r, tap)
         write_checkpoint(state_path, tap, positions, supports, rng_state, spec.key)
         files = {series_path: len(mine), packings_path: len(packings), state_path: 1}
-        record_unit(folder, segment_unit(gamma, r, a, b), files, spec.key)
+        # The chains ran side by side: each unit's time is the whole call's.
+        record_unit(folder, segment_unit(gamma, r, a, b), files, spec.key, time.perf_counter() - start)
 
 
 def run_chain(folder: str | Path, spec: StudySpec | dict, gamma: float, replica: int, threads: int = 1) -> int:
@@ -165,6 +168,7 @@ def run_batch(
 ) -> int:
     """Discharges of packings ``first..last-1`` of ``gamma`` (a Dask task; ``_after``
     are the chain tasks it waits for). Returns 1 if it ran, 0 if already done."""
+    start = time.perf_counter()
     folder, spec = Path(folder), as_spec(spec)
     records = read_records(folder, spec.key)
     unit = batch_unit(gamma, first, last)
@@ -184,7 +188,7 @@ def run_batch(
     out["discharge_delta"] = spec.model.discharge_step
     path = batch_path(folder, gamma, first, last)
     write_table(path, "discharges", out, file_meta(spec))
-    record_unit(folder, unit, {path: len(out)}, spec.key)
+    record_unit(folder, unit, {path: len(out)}, spec.key, time.perf_counter() - start)
     return 1
 
 

@@ -1,0 +1,169 @@
+"""Commented TOML of the job's values (``granjam model``, ``granjam config`` and a study
+folder's ``study.toml``).
+
+Every comment comes from a source the code already has, never from a second list: a
+field's meaning and unit from the "Parameters" section of its class's NumPy docstring
+(:func:`field_docs`), and a rule's choices from the core (:data:`granjam.model.CHOICES`).
+Comments change nothing in what the file reads back as: TOML ignores them.
+"""
+
+from __future__ import annotations
+
+import inspect
+import json
+import math
+import re
+import sys
+import textwrap
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+__all__ = ["comment", "field_docs", "read_toml", "study_toml", "toml_line", "toml_literal", "value_lines"]
+
+WIDTH = 88
+"""The width comments are wrapped to."""
+
+_ROLE = re.compile(r":(?:func|class|data|meth|attr|mod):`~?([^`]+)`")
+_LITERAL = re.compile(r"``([^`]+)``")
+
+
+def field_docs(cls: type) -> dict[str, str]:
+    """Each parameter's description in the "Parameters" section of ``cls``'s NumPy
+    docstring, by name, as one paragraph with the reST roles and literals turned into
+    plain text (``a, b : int`` gives both names the same text)."""
+    doc = inspect.cleandoc(cls.__doc__ or "")
+    module = inspect.getmodule(cls)
+    lines = doc.splitlines()
+    try:
+        start = next(i for i in range(len(lines) - 1) if lines[i] == "Parameters" and set(lines[i + 1]) == {"-"})
+    except StopIteration:
+        return {}
+    out: dict[str, str] = {}
+    names: list[str] = []
+    text: list[str] = []
+
+    def close() -> None:
+        for name in names:
+            out[name] = _plain(" ".join(text), module)
+
+    for i in range(start + 2, len(lines)):
+        line = lines[i]
+        if line and not line.startswith(" "):
+            if i + 1 < len(lines) and lines[i + 1] and set(lines[i + 1]) == {"-"}:
+                break  # the next section
+            close()
+            names = [n.strip().lstrip("*") for n in line.partition(" : ")[0].split(",")]
+            text = []
+        elif line.strip():
+            text.append(line.strip())
+    close()
+    return out
+
+
+def _plain(text: str, module: object) -> str:
+    # Roles name what they point to; a literal that names a number of the class's module
+    # (``MAX_MC_LOOPS``) is given its value, so that the file says the bound itself.
+    text = _ROLE.sub(lambda m: m.group(1), text)
+
+    def literal(m: re.Match) -> str:
+        name = m.group(1)
+        value = getattr(module, name, None) if name.isidentifier() else None
+        number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        return f"{name} = {value}" if number else name
+
+    return _LITERAL.sub(literal, text)
+
+
+def comment(text: str, indent: str = "") -> list[str]:
+    """``text`` as ``# `` comment lines wrapped to :data:`WIDTH`."""
+    return [f"{indent}# {line}" for line in textwrap.wrap(text, WIDTH - 2 - len(indent), break_on_hyphens=False)] or [f"{indent}#"]
+
+
+def toml_literal(value: Any) -> str:
+    """A TOML literal of a plain value (number, string, bool, list or mapping of them)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value, ensure_ascii=False)
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return repr(value)
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, Mapping):
+        return "{" + ", ".join(f"{k} = {toml_literal(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, Iterable):
+        return "[" + ", ".join(toml_literal(v) for v in value) + "]"
+    raise TypeError(f"no TOML literal for {type(value).__name__}")
+
+
+def toml_line(name: str, value: Any, doc: str | None, choices: Iterable[str] | None = None) -> list[str]:
+    """One field: its comment (``doc``, then its choices), then ``name = value``; a field
+    that is ``None`` is a commented-out line (TOML has no null: leaving it out is None)."""
+    lines = comment(doc) if doc else []
+    if choices:
+        lines.append(f"# choices: {', '.join(json.dumps(c) for c in choices)}")
+    lines.append(f"# {name} = (not set)" if value is None else f"{name} = {toml_literal(value)}")
+    return lines
+
+
+def value_lines(value: Any, fields: Iterable[str] | None = None) -> list[str]:
+    """The fields of one of the job's values (a :class:`granjam.Model`,
+    :class:`granjam.Protocol` or :class:`granjam.Scene`), each with its comment, a blank
+    line between fields. ``fields`` chooses and orders them (default: all)."""
+    from .model import CHOICES, Model
+
+    docs = field_docs(type(value))
+    data = value.to_dict()
+    out: list[str] = []
+    for name in fields if fields is not None else data:
+        if out:
+            out.append("")
+        choices = CHOICES.get(name) if isinstance(value, Model) else None
+        out += toml_line(name, data[name], docs.get(name), choices)
+    return out
+
+
+def read_toml(text: object, what: str) -> dict[str, Any]:
+    """The mapping of a TOML document; text that is not TOML is a ValueError naming
+    ``what`` it should have been."""
+    if not isinstance(text, str):
+        raise TypeError(f"a TOML {what} is read from text, got {type(text).__name__}")
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"not a TOML {what}: {exc}") from None
+
+
+def study_toml(spec: Any, header: Iterable[str] = ()) -> str:
+    """A :class:`granjam.StudySpec` as a commented TOML document: the Γ list, the
+    openings, the units and the scale label at the top, then the model, the scene and
+    the protocol as tables. Centred openings are written as bare widths, so that an
+    edited ``[scene] width`` keeps them in the middle."""
+    from .study.spec import StudySpec
+
+    docs = field_docs(StudySpec)
+    lines = [*header]
+    middle = spec.scene.width / 2
+    centred = all(o.center == middle for o in spec.openings)
+    openings = [o.width if centred else {"width": o.width, "center": o.center} for o in spec.openings]
+    top = {"gammas": list(spec.gammas), "openings": openings, "segment_taps": spec.segment_taps}
+    top.update(discharge_batch=spec.discharge_batch, scale=spec.scale)
+    said = None
+    for name, value in top.items():
+        doc = docs.get(name)
+        new = doc != said  # segment_taps and discharge_batch share one text: said once
+        lines += ([""] if lines and new else []) + toml_line(name, value, doc if new else None)
+        said = doc
+    for name, fields in (("model", None), ("scene", ["width"]), ("protocol", None)):
+        lines += ["", *comment(docs[name]), f"[{name}]"]
+        lines += value_lines(getattr(spec, name), fields)
+    return "\n".join(lines) + "\n"
