@@ -81,7 +81,9 @@ def _plain(text: str, module: object) -> str:
 
 def comment(text: str, indent: str = "") -> list[str]:
     """``text`` as ``# `` comment lines wrapped to :data:`WIDTH`."""
-    return [f"{indent}# {line}" for line in textwrap.wrap(text, WIDTH - 2 - len(indent), break_on_hyphens=False)] or [f"{indent}#"]
+    return [f"{indent}# {line}" for line in textwrap.wrap(text, WIDTH - 2 - len(indent), break_on_hyphens=False)] or [
+        f"{indent}#"
+    ]
 
 
 def toml_literal(value: Any) -> str:

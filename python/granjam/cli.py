@@ -327,19 +327,26 @@ def add_study_options(parser: argparse.ArgumentParser) -> None:
         f"(default: the model's; at the quick scale {SCALES['quick']['discharge_delta']!r} unless the model sets it)",
     )  # fmt: skip
     parser.add_argument(
-        "--equilibration", type=int, metavar="TAPS",
+        "--equilibration",
+        type=int,
+        metavar="TAPS",
         help=f"taps before saving starts (default: the scale's, {per_scale('equilibration_taps')})",
     )
     parser.add_argument(
-        "--production", type=int, metavar="TAPS",
+        "--production",
+        type=int,
+        metavar="TAPS",
         help=f"taps of production (default: the scale's, {per_scale('production_taps')})",
     )
     parser.add_argument(
-        "--save-every", type=int, metavar="TAPS",
+        "--save-every",
+        type=int,
+        metavar="TAPS",
         help=f"save a packing every this many production taps (default: the scale's, {per_scale('save_every')})",
     )
     parser.add_argument(
-        "--replicas", type=int,
+        "--replicas",
+        type=int,
         help=f"independent chains per Γ (default: the scale's, {per_scale('replicas')})",
     )
     parser.add_argument(
@@ -535,7 +542,7 @@ def _begin(args: argparse.Namespace) -> None:
     args.began = True
 
 
-_UNIT_OPTIONS = {"segment_taps": "segment_taps", "discharge_batch": "discharge_batch", "discharge_delta": "discharge_delta"}
+_UNIT_OPTIONS = {name: name for name in ("segment_taps", "discharge_batch", "discharge_delta")}
 
 
 def _message(exc: BaseException) -> str:
