@@ -14,6 +14,7 @@ import argparse
 import inspect
 import os
 import sys
+import textwrap
 import time
 from collections.abc import Iterable
 from pathlib import Path
@@ -55,6 +56,21 @@ Lengths are in disk diameters. A mistake in the options is one line
 'granjam COMMAND: error: ...' and exit status 2; Ctrl-C stops with status 130."""
 
 
+_STUDY_PRECEDENCE = (
+    "What wins: the --scale (default quick) or the --config file, then every option given explicitly (as --set "
+    "overrides --model)."
+)
+DESCRIPTIONS = {
+    "reproduce": "The paper's study: steady states at each Γ, a discharge of every saved packing through each "
+    "opening, Table 1 and the figures, in the folder --out. Resumable: rerun the same command after Ctrl-C, a "
+    "killed job or a reboot. " + _STUDY_PRECEDENCE + " The folder keeps the study as study.toml and a log of its "
+    "units as study.log.",
+    "config": "Print a study as a commented TOML file: the default study of 'granjam reproduce', or the one the "
+    "options make; 'granjam reproduce --config FILE' reads it. " + _STUDY_PRECEDENCE,
+}
+"""The commands' own descriptions in ``--help`` (the others repeat their one-line help)."""
+
+
 # -- the parser: one-line errors, each default said once -------------------------
 
 
@@ -74,7 +90,7 @@ class _Help(argparse.RawDescriptionHelpFormatter):
     def _get_help_string(self, action: argparse.Action) -> str:
         text = action.help or ""
         default = action.default
-        if "default" in text or default in (None, False, argparse.SUPPRESS) or not action.option_strings:
+        if "default" in text or default is None or default is False or default is argparse.SUPPRESS:
             return text
         shown = " ".join(map(str, default)) if isinstance(default, (list, tuple)) else str(default)
         return f"{text} (default: {shown.replace('%', '%%')})"
@@ -154,7 +170,8 @@ def add_model_options(parser: argparse.ArgumentParser, delta: bool = True, defau
         metavar="KEY=VALUE",
         type=parse_setting,
         action="append",
-        help="change one model field (repeatable), e.g. --set kernel=plain --set mc_loops=40; 'granjam model' lists the fields and their choices",
+        help="change one model field (repeatable), e.g. --set kernel=plain --set mc_loops=40; 'granjam model' lists "
+        "the fields and their choices (default: no change)",
     )
     if delta:
         parser.add_argument(
@@ -300,7 +317,7 @@ def add_study_options(parser: argparse.ArgumentParser) -> None:
     base.add_argument(
         "--config", metavar="FILE.toml",
         help="a study file, as 'granjam config' prints: its model, scene, protocol, Γ list and openings; "
-        "every option below given explicitly overrides the file's value",
+        "every option below given explicitly overrides the file's value (default: none, the --scale)",
     )  # fmt: skip
     base.add_argument(
         "--scale", choices=tuple(SCALES),
@@ -636,10 +653,14 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", default="granjam-study", help="the study's folder (created, or resumed)")
     add_study_options(rep)
     rep.add_argument("--threads", type=int, help="threads of the local executor (default: one per core)")
-    rep.add_argument("--cluster", metavar="local:N", help="run the units on a Dask LocalCluster of N worker processes")
     rep.add_argument(
-        "--scheduler", metavar="ADDRESS", help="run the units on an existing Dask scheduler (the folder must be shared)"
-    )
+        "--cluster", metavar="local:N",
+        help="run the units on a Dask LocalCluster of N worker processes (default: in this process, on --threads)",
+    )  # fmt: skip
+    rep.add_argument(
+        "--scheduler", metavar="ADDRESS",
+        help="run the units on an existing Dask scheduler, whose workers share the folder (default: none)",
+    )  # fmt: skip
     rep.add_argument("--formats", nargs="+", default=["png"], choices=["png", "svg", "pdf"], help="figure formats")
     rep.add_argument(
         "--dry-run", action="store_true",
@@ -697,9 +718,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("out", metavar="STUDY", help="the study's folder")
     r.add_argument("--formats", nargs="+", default=["png"], choices=["png", "svg", "pdf"], help="figure formats")
     r.set_defaults(run=_report)
-    for command in sub.choices.values():
+    for listed in sub._choices_actions:
+        command = sub.choices[listed.dest]
         # main() names the command in its one-line errors.
         command.set_defaults(command_parser=command)
+        text = DESCRIPTIONS.get(listed.dest, listed.help[0].upper() + listed.help[1:] + ".")
+        command.description = command.description or textwrap.fill(text, 88)
     return parser
 
 

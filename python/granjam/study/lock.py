@@ -64,6 +64,26 @@ class FolderLock:
         except (OSError, ValueError):
             return {}
 
+    def _stale(self, other: dict) -> bool:
+        """Whether a lock read from the file was left by a killed run on this host."""
+        pid = other.get("pid")
+        return other.get("host") == self.holder["host"] and isinstance(pid, int) and not _alive(pid)
+
+    def check(self) -> None:
+        """Raise :class:`StudyLockedError` if another live run holds the lock now (a
+        check before the work; :meth:`acquire` is the one that counts). A lock this
+        process holds is not another run's."""
+        other = self._read()
+        ours = other is not None and (other.get("host"), other.get("pid")) == (self.holder["host"], os.getpid())
+        if other is not None and not ours and not self._stale(other):
+            raise self._held(other)
+
+    def _held(self, other: dict) -> StudyLockedError:
+        return StudyLockedError(
+            f"{self.path.parent}: another run is writing this study (host {other.get('host')!r}, pid "
+            f"{other.get('pid')!r}, since {other.get('started', '?')}); wait for it, or remove {self.path} if that run is gone"
+        )
+
     def acquire(self) -> None:
         for _ in range(3):
             if self._create():
@@ -71,8 +91,7 @@ class FolderLock:
             other = self._read()
             if other is None:  # released meanwhile
                 continue
-            host, pid = other.get("host"), other.get("pid")
-            if host == self.holder["host"] and isinstance(pid, int) and not _alive(pid):
+            if self._stale(other):
                 # A killed run's lock: take it over. Renaming it away first means only one
                 # of two runs taking over at once can succeed at the create.
                 stale = self.path.with_name(f"{LOCK}.stale.{os.getpid()}")
@@ -82,10 +101,7 @@ class FolderLock:
                 except FileNotFoundError:
                     pass
                 continue
-            raise StudyLockedError(
-                f"{self.path.parent}: another run is writing this study (host {host!r}, pid {pid!r}, since "
-                f"{other.get('started', '?')}); wait for it, or remove {self.path} if that run is gone"
-            )
+            raise self._held(other)
         raise StudyLockedError(f"{self.path}: could not take the lock (another run keeps taking it)")
 
     def release(self) -> None:

@@ -78,7 +78,8 @@ def check_folder(folder: str | Path, spec: StudySpec) -> int | None:
         If ``folder`` is a file, cannot be created or written, or holds a study with
         other parameters (naming the differences).
     StudyFileError
-        If its record or manifest is damaged, or it holds units of another study.
+        If its record or manifest is damaged, or it holds units of another study;
+        :class:`StudyLockedError` if another run is writing it.
     """
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
@@ -90,6 +91,7 @@ def check_folder(folder: str | Path, spec: StudySpec) -> int | None:
         return None
     if not os.access(folder, os.W_OK | os.X_OK):
         raise ValueError(f"{folder}: this user cannot write in it")
+    FolderLock(folder).check()
     record = _record_of(folder)
     if record is not None:
         other = StudySpec.from_dict(record["spec"])
