@@ -9,14 +9,16 @@ has a time limit. A line whose comment ends in a marker is not run as written:
 - ``ci: dry-run``: checked by the tool's own dry run, because it takes hours, needs a
   cluster, or would install over the running granjam: ``granjam reproduce --dry-run``
   (builds the whole study, checks its folder and executor, prints the plan, writes
-  nothing), ``pip install --dry-run``, ``cargo bench --no-run``, ``pytest
+  nothing), ``pip install --dry-run``, ``cargo test --no-run``, ``pytest
   --collect-only``, ``python SCRIPT --help``;
-- ``ci: .ci/run``: the line is one CI runs itself; checked to be in ``.ci/run``, verbatim.
+- ``ci: .ci/run``: the line is one CI runs itself; checked to be in ``.ci/run``, verbatim;
+- ``ci: skip (why)``: not run, for the reason given.
 
 A ```` ```python ```` block runs as written (``python -c``) unless an HTML comment
 ``<!-- ci: skip (why) -->`` stands on the line before it.
 
-Usage: ``python tools/readme_commands.py [--list] [--keep] [--timeout SECONDS]``.
+Usage: ``python tools/readme_commands.py [--list] [--keep] [--timeout SECONDS]``
+(``--folder DIR --from-line N`` goes on in a kept folder from a given line).
 Prints one line per command with its wall time; stops at the first failure, printing
 its output.
 """
@@ -37,14 +39,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 
-MARKER = re.compile(r"(?:#|;)\s*ci:\s*(dry-run|\.ci/run)\s*$")
+MARKER = re.compile(r"(?:#|;)\s*ci:\s*(dry-run|\.ci/run|skip\b.*)$")
 SKIP = re.compile(r"<!--\s*ci:\s*skip\b.*-->")
 
 DRY_RUNS = {
     # A command's first words -> what makes it a dry run (appended to it).
     ("granjam", "reproduce"): "--dry-run",
     ("pip", "install"): "--dry-run",
-    ("cargo", "bench"): "--no-run",
     ("cargo", "test"): "--no-run",
     ("pytest",): "--collect-only -q",
     ("python",): "--help",
@@ -83,7 +84,7 @@ def commands(readme: str) -> list[Command]:
                 for k, text in enumerate(body):
                     if text.strip() and not text.lstrip().startswith("#"):
                         marker = MARKER.search(text)
-                        mode = marker.group(1) if marker else "run"
+                        mode = marker.group(1).strip() if marker else "run"
                         out.append(Command(text.strip(), start + k + 1, "bash", "skip" if skipped else mode))
         i += 1
     return out
@@ -129,6 +130,8 @@ def main() -> int:
     ap.add_argument("--list", action="store_true", help="print the commands and how each is checked; run nothing")
     ap.add_argument("--keep", action="store_true", help="keep the temporary folder (its path is printed)")
     ap.add_argument("--timeout", type=float, default=900.0, help="seconds each command may take (default: 900)")
+    ap.add_argument("--folder", type=Path, help="run in this folder (one kept by --keep), not in a fresh copy")
+    ap.add_argument("--from-line", type=int, default=0, help="start at the command on this README line")
     args = ap.parse_args()
     found = commands(README.read_text())
     ci_run = (ROOT / ".ci" / "run").read_text().splitlines()
@@ -137,16 +140,21 @@ def main() -> int:
             shown = c.text if c.language == "bash" else f"[python block, {len(c.text.splitlines())} lines]"
             print(f"README.md:{c.line}  {c.mode:8}  {shown}")
         return 0
-    folder = Path(tempfile.mkdtemp(prefix="granjam-readme-"))
-    print(f"README.md's commands, in a fresh copy of the checkout: {folder}", flush=True)
-    fresh_copy(folder)
+    found = [c for c in found if c.line >= args.from_line]
+    if args.folder is None:
+        folder = Path(tempfile.mkdtemp(prefix="granjam-readme-"))
+        print(f"README.md's commands, in a fresh copy of the checkout: {folder}", flush=True)
+        fresh_copy(folder)
+    else:
+        folder, args.keep = args.folder, True
+        print(f"README.md's commands from line {args.from_line}, in {folder}", flush=True)
     env = {**os.environ, "MPLBACKEND": "Agg"}
     total = time.perf_counter()
     try:
         for c in found:
             where = f"README.md:{c.line}"
-            if c.mode == "skip":
-                print(f"{where}  skipped (marked)  {c.text.splitlines()[0][:60]}", flush=True)
+            if c.mode.startswith("skip"):
+                print(f"{where}  {c.mode if c.mode != 'skip' else 'skipped (marked)'}: {c.text.splitlines()[0][:60]}")
                 continue
             if c.mode == ".ci/run":
                 command = strip_comment(c.text)
