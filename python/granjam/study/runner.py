@@ -287,8 +287,11 @@ def run_study(
             recorded = len(list((folder / MANIFEST).glob("*.json")))
             if recorded:
                 # Every recorded unit's files are read and hashed before the run goes on
-                # (a damaged one is run again): on a big study that takes a while.
+                # (a damaged one is run again): on a big study that takes a while, shown
+                # as a step of its own before the bar.
                 log.line(f"checking {recorded} recorded units {who}")
+                if show and not verbose:
+                    print(f"study {folder.name}: checking {recorded} recorded units", file=sys.stderr, flush=True)
             todo = pending(folder, spec)
             done = total - sum(n for _, n in todo)
             log.line(f"{'resume' if recorded else 'start'}: {done} of {total} units done {who}")
