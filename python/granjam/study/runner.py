@@ -42,11 +42,11 @@ class StudyInterrupted(KeyboardInterrupt):
     """Ctrl-C stopped a study; the message says how far it got and how to continue. A
     KeyboardInterrupt, so that code that catches that one still does."""
 
-    def __init__(self, done: int, total: int, folder: Path) -> None:
+    def __init__(self, done: int | None, total: int, folder: Path) -> None:
         self.done, self.total, self.folder = done, total, folder
-        super().__init__(
-            f"{done} of {total} units done, kept in {folder}; run the same command again to continue from there"
-        )
+        # done is None when Ctrl-C came while the recorded units were being checked.
+        where = f"{done} of {total} units done" if done is not None else "while checking the recorded units"
+        super().__init__(f"{where}, kept in {folder}; run the same command again to continue from there")
 
 
 def _now() -> str:
@@ -292,7 +292,11 @@ def run_study(
                 log.line(f"checking {recorded} recorded units {who}")
                 if show and not verbose:
                     print(f"study {folder.name}: checking {recorded} recorded units", file=sys.stderr, flush=True)
-            todo = pending(folder, spec)
+            try:
+                todo = pending(folder, spec)
+            except KeyboardInterrupt:
+                log.line("interrupted while checking the recorded units; the same command continues")
+                raise StudyInterrupted(None, total, folder) from None
             done = total - sum(n for _, n in todo)
             log.line(f"{'resume' if recorded else 'start'}: {done} of {total} units done {who}")
             with progress_bar(total, "unit", f"study {folder.name}", show, initial=done) as bar:
