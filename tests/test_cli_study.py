@@ -121,6 +121,30 @@ def test_study_log_verbose_quiet_and_study_toml(capsys, tmp_path, no_report):
     assert " checking 6 recorded units" in log[-3] and " resume: 6 of 6 units done" in log[-2]
 
 
+def test_a_folder_of_the_old_streams_continues_with_them(capsys, tmp_path, no_report):
+    # A study begun before the streams by identity: the same command continues it with
+    # its recorded scheme, and says so, rather than refusing the folder; a folder that
+    # differs in more than the scheme is still refused, naming the difference.
+    from granjam.study.runner import check_folder
+
+    folder = tmp_path / "old"
+    args = ["reproduce", "--out", str(folder), *TINY]
+    spec = cli.spec_from_args(cli.build_parser().parse_args(args))
+    assert spec.discharge_streams == "by_identity"
+    old = spec.replace(discharge_streams="by_index")
+    granjam.study.run_study(folder, old, progress=False)
+    with pytest.raises(ValueError, match="discharge_streams"):
+        check_folder(folder, spec)
+    recorded = granjam.load(folder).discharges
+    assert cli.main(args) == 0
+    out = capsys.readouterr().out
+    assert f"{folder}: recorded with discharge streams 'by_index'; it continues with them" in out
+    assert f"study key {old.key}" in out
+    assert granjam.load(folder).discharges.equals(recorded)
+    assert cli.main([*args[:-2], "--segment-taps", "2"]) == 2
+    assert "segment_taps" in capsys.readouterr().err
+
+
 def test_help_says_each_default_once_and_names_the_study(capsys):
     parser = cli.build_parser()
     commands = parser._subparsers._group_actions[0].choices

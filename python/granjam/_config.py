@@ -158,7 +158,7 @@ def study_toml(spec: Any, header: Iterable[str] = ()) -> str:
     centred = all(o.center == middle for o in spec.openings)
     openings = [o.width if centred else {"width": o.width, "center": o.center} for o in spec.openings]
     top = {"gammas": list(spec.gammas), "openings": openings, "segment_taps": spec.segment_taps}
-    top.update(discharge_batch=spec.discharge_batch, scale=spec.scale)
+    top.update(discharge_batch=spec.discharge_batch, scale=spec.scale, discharge_streams=spec.discharge_streams)
     said = None
     for name, value in top.items():
         doc = docs.get(name)

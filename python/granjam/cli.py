@@ -451,6 +451,28 @@ def _plan(spec, folder: Path, recorded: int | None, executor: str) -> list[str]:
     ]
 
 
+def _recorded_streams(spec, folder: Path, args: argparse.Namespace):
+    """``spec`` with the discharge-stream scheme of the study recorded in ``folder``, when
+    that study differs from ``spec`` in the scheme only: a folder written before the
+    streams by identity (0.2) continues as it began, bit for bit, when the same command
+    is run again, rather than being refused."""
+    from .study.runner import _record_of
+    from .study.spec import StudySpec
+
+    record = _record_of(folder) if folder.is_dir() else None
+    if record is None:
+        return spec
+    recorded = StudySpec.from_dict(record["spec"]).discharge_streams
+    if recorded == spec.discharge_streams:
+        return spec
+    adopted = spec.replace(discharge_streams=recorded)
+    if StudySpec.from_dict(record["spec"]).key != adopted.key:
+        return spec  # it differs in more than the scheme: check_folder names the differences
+    if not args.quiet:
+        print(f"{folder}: recorded with discharge streams {recorded!r}; it continues with them", flush=True)
+    return adopted
+
+
 def _reproduce(args: argparse.Namespace) -> int:
     from .study import run_study
     from .study.runner import check_folder
@@ -458,6 +480,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     # The whole job, then its outputs, then where it runs: before any work.
     spec = spec_from_args(args)
     folder = Path(args.out)
+    spec = _recorded_streams(spec, folder, args)
     recorded = check_folder(folder, spec)
     executor = _executor(args)
     if args.dry_run:

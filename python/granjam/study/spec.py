@@ -281,10 +281,14 @@ class StudySpec:
     @classmethod
     def from_toml(cls, text: str) -> StudySpec:
         """A spec from a TOML document of :meth:`to_dict`'s fields (:meth:`to_toml`);
-        a missing field takes its default."""
+        a missing field takes its default (``discharge_streams`` too: a study file is
+        written by a user, not recorded by an earlier granjam, so :meth:`from_dict`'s
+        reading of a missing scheme as the old one does not apply)."""
         from .._config import read_toml
 
-        return cls.from_dict(read_toml(text, "study"))
+        data = read_toml(text, "study")
+        data.setdefault("discharge_streams", "by_identity")
+        return cls.from_dict(data)
 
     @property
     def key(self) -> str:
