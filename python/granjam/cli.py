@@ -144,6 +144,7 @@ def _client(args: argparse.Namespace):
 
 
 def _spec(args: argparse.Namespace):
+    from . import paper
     from .study import StudySpec
 
     overrides = dict(
@@ -152,7 +153,7 @@ def _spec(args: argparse.Namespace):
         replicas=args.replicas, seed=args.seed, segment_taps=args.segment_taps, discharge_batch=args.discharge_batch,
     )  # fmt: skip
     if args.gammas is not None:
-        overrides["gammas"] = tuple(args.gammas)
+        overrides["gammas"] = paper.gammas(args.gammas)
     if args.apertures is not None:
         overrides["apertures"] = tuple(args.apertures)
     return StudySpec.at_scale(args.scale, **overrides)
@@ -271,10 +272,9 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     rep.add_argument(
         "--gammas",
-        type=float,
         nargs="+",
         default=list(paper.GAMMAS),
-        help="tap intensities Γ = sqrt(A - 1) (default: the paper's Table 1)",
+        help="tap intensities Γ = sqrt(A - 1), or a named set: 'paper' (Table 1, the default), 'figures' (every Γ of the paper's figures)",
     )
     rep.add_argument(
         "--apertures", type=float, nargs="+", default=list(paper.APERTURES), help="opening widths D, in diameters"

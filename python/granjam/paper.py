@@ -8,6 +8,7 @@ leaves open are the model's (:class:`granjam.Model`, preset ``"unac2012"``).
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from importlib import resources
 
 import pandas as pd
@@ -15,10 +16,40 @@ import pandas as pd
 from .protocol import Protocol
 from .scene import Scene
 
-__all__ = ["APERTURES", "GAMMAS", "PROTOCOL", "SCENE", "WIDTH", "table1"]
+__all__ = [
+    "APERTURES",
+    "DENSE_GAMMAS",
+    "FIGURE_GAMMAS",
+    "FIGURE_POINTS",
+    "GAMMAS",
+    "GAMMA_SETS",
+    "PROTOCOL",
+    "SCENE",
+    "WIDTH",
+    "gammas",
+    "table1",
+]
 
 GAMMAS: tuple[float, ...] = (0.173, 0.224, 0.274, 0.316, 0.447, 0.548, 1.0, 1.414)
 """The tap intensities Γ of the paper's Table 1."""
+
+FIGURE_POINTS: dict[str, float] = {"fig1": 0.39, "fig7": 0.387, "fig8": 0.707}
+"""The Γ at which the paper draws its single-Γ figures: the packings of Fig. 1, n(k) of
+Fig. 7 and n_k(x) of Fig. 8 (none of them a Γ of Table 1)."""
+
+DENSE_GAMMAS: tuple[float, ...] = (0.17, 0.2, 0.25, 0.3, 0.35, 0.42, 0.5, 0.6, 0.8, 0.9, 1.2, 1.7)
+"""A grid from 0.17 to 1.7 that, with Table 1's Γ and :data:`FIGURE_POINTS`, draws φ(Γ),
+the arches and ⟨s⟩(Γ) as curves (the paper's Figs. 2, 3 and 5), dense enough on the
+order–disorder drop (0.3–0.6) to show where it falls. Points within 0.02 of a Γ already
+in the set (0.4, 0.7) are left out."""
+
+FIGURE_GAMMAS: tuple[float, ...] = tuple(sorted({*GAMMAS, *FIGURE_POINTS.values(), *DENSE_GAMMAS}))
+"""Every Γ the paper's figures need, ascending: Table 1's, the single-Γ figures' and the
+dense grid (``granjam reproduce --gammas figures``)."""
+
+GAMMA_SETS: dict[str, tuple[float, ...]] = {"paper": GAMMAS, "figures": FIGURE_GAMMAS}
+"""Named Γ lists for ``granjam reproduce --gammas NAME``: ``paper`` (Table 1) and
+``figures`` (:data:`FIGURE_GAMMAS`)."""
 
 APERTURES: tuple[float, ...] = (2.0, 2.25, 2.5, 2.75)
 """The opening widths D of the paper's Table 1, in diameters."""
@@ -32,6 +63,29 @@ WIDTH: float = SCENE.width
 PROTOCOL: Protocol = Protocol.paper()
 """The paper's protocol: 1500 disks, 10^3 taps of equilibration, 5 × 10^3 of production,
 a packing saved every 10 taps (500 per Γ)."""
+
+
+def gammas(values: Iterable[str | float]) -> tuple[float, ...]:
+    """The Γ list of ``granjam reproduce --gammas``: numbers, or the name of a set
+    (:data:`GAMMA_SETS`) standing for its values, in the order given.
+
+    Raises
+    ------
+    ValueError
+        For a word that is neither a number nor a set's name (naming it and the sets).
+    """
+    out: list[float] = []
+    for value in values:
+        if isinstance(value, str) and value.strip().lower() in GAMMA_SETS:
+            out.extend(GAMMA_SETS[value.strip().lower()])
+            continue
+        try:
+            out.append(float(value))
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"--gammas takes numbers or the name of a set {tuple(GAMMA_SETS)}, got {value!r}"
+            ) from None
+    return tuple(out)
 
 
 def table1() -> pd.DataFrame:
