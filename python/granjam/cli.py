@@ -185,20 +185,17 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    import pandas as pd
-
     from . import reproduce
     from .study import StudyFileError
 
     try:
-        tables = reproduce.report(args.out, formats=tuple(getattr(args, "formats", None) or ("png",)))
+        result = reproduce.report(args.out, formats=tuple(getattr(args, "formats", None) or ("png",)))
     except (FileNotFoundError, StudyFileError) as exc:
         print(f"granjam report: {exc}", file=sys.stderr)
         return 2
-    with pd.option_context("display.width", 200, "display.max_columns", 30):
-        for name, table in tables.items():
-            print(f"\n== {name} ==")
-            print(table.to_string(index=False))
+    print(result.text)
+    if result.html is not None:
+        print(f"report: {result.html} (figures embedded) and {result.markdown}")
     return 0
 
 

@@ -28,6 +28,7 @@ __all__ = [
     "WIDTH",
     "gammas",
     "table1",
+    "table1_cells",
 ]
 
 GAMMAS: tuple[float, ...] = (0.173, 0.224, 0.274, 0.316, 0.447, 0.548, 1.0, 1.414)
@@ -88,11 +89,37 @@ def gammas(values: Iterable[str | float]) -> tuple[float, ...]:
     return tuple(out)
 
 
+def _table1_text() -> pd.DataFrame:
+    with resources.files("granjam").joinpath("data/unac2012_table1.csv").open() as f:
+        return pd.read_csv(f, comment="#", dtype=str)
+
+
 def table1() -> pd.DataFrame:
     """The paper's Table 1 in long form (``gamma``, ``phi``, ``D``, ``s``), from the copy
     shipped in the package (``granjam/data/unac2012_table1.csv``)."""
-    with resources.files("granjam").joinpath("data/unac2012_table1.csv").open() as f:
-        wide = pd.read_csv(f, comment="#")
+    wide = _table1_text().astype(float)
     long = wide.melt(id_vars=["phi", "gamma"], var_name="col", value_name="s")
     long["D"] = long["col"].str.replace("s_D", "").astype(float)
     return long.drop(columns="col")
+
+
+def _resolution(text: str) -> float:
+    """The unit of the last printed digit of a number: 1 for "7", 0.1 for "7.2",
+    0.0001 for "0.8425"."""
+    _, _, decimals = text.strip().partition(".")
+    return 10.0 ** -len(decimals)
+
+
+def table1_cells() -> pd.DataFrame:
+    """The paper's Table 1 cell by cell, in the paper's order (rows grouped by φ, D
+    ascending): ``gamma``, ``phi``, ``phi_resolution``, ``D``, ``s``, ``s_resolution``;
+    a resolution is the unit of the value's last printed digit (the paper gives no
+    errors: a value is known to half of it)."""
+    rows = []
+    for _, row in _table1_text().iterrows():
+        for col in (c for c in row.index if c.startswith("s_D")):
+            rows.append(dict(
+                gamma=float(row["gamma"]), phi=float(row["phi"]), phi_resolution=_resolution(row["phi"]),
+                D=float(col[3:]), s=float(row[col]), s_resolution=_resolution(row[col]),
+            ))  # fmt: skip
+    return pd.DataFrame(rows)

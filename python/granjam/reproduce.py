@@ -3,8 +3,9 @@ opening, and the tables and figures compared with the paper (``granjam reproduce
 ``granjam report``).
 
 The study runs through :mod:`granjam.study` (resumable units, Parquet, provenance, Dask);
-this module turns a finished (or partly finished) study into the paper's Table 1,
-Figs. 1–8 and the comparison with the paper's values, which ship with the package.
+this module turns a finished (or partly finished) study into the paper's Table 1 side by
+side with a verdict, Figs. 1–8 and two more, written beside the study's tables as
+``report.md`` and a self-contained ``report.html`` (:mod:`granjam.report`).
 """
 
 from __future__ import annotations
@@ -12,30 +13,28 @@ from __future__ import annotations
 import warnings
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from . import paper
-from .arch_analysis import arch_statistics, p_arch, size_distribution
-from .discharging import discharge
-from .jamming import mean_avalanche
-from .stats import block_sem
+from .report import document, provenance
+from .report.tables import report_block, study_tables
+from .report.verdict import status, verdict_lines
 from .study import PAPER_GAMMAS, Study, load
+from .study.manifest import MANIFEST
 from .study.storage import StudyFileError, atomic_write
+from .study.units import pending
 
-__all__ = ["PAPER_GAMMAS", "paper_table1", "report", "report_block"]
+__all__ = ["PAPER_GAMMAS", "Report", "paper_table1", "reduced", "report", "report_block", "study_status"]
+
+CSV_TABLES = ("phi", "avalanches", "p_arch", "equilibration", "table1", "cells", "note")
+"""The tables written as CSV beside the study (``table1.csv``: Table 1 side by side, a
+row per Γ; ``cells.csv``: every cell of it judged, a row per cell)."""
 
 
 def paper_table1() -> pd.DataFrame:
     """The paper's Table 1 in long form (``gamma``, ``phi``, ``D``, ``s``):
     :func:`granjam.paper.table1`."""
     return paper.table1()
-
-
-def report_block(packings_per_replica: int) -> int:
-    """The block of the standard errors :func:`report` quotes: ten blocks of successive
-    saved packings per replica (one packing per block below ten packings)."""
-    return max(1, packings_per_replica // 10)
 
 
 def reduced(study: Study) -> str | None:
@@ -53,135 +52,155 @@ def reduced(study: Study) -> str | None:
     )
 
 
-def stamp(study: Study) -> str:
-    """A one-line description of the model and protocol, stamped on every figure."""
-    s = study.spec
-    presets = f" (preset {' = '.join(s.model.presets)})" if s.model.presets else ""
-    return (
-        f"granjam {study.meta['sessions'][-1].get('granjam_version', '?')}  {s.model!r}{presets}  "
-        f"taps {s.protocol.equilibration_taps}+{s.protocol.production_taps}/{s.protocol.save_every} × "
-        f"{s.protocol.replicas}, N={s.protocol.n}, W={s.scene.width:g}"
-    )
+def study_status(study: Study):
+    """How much of ``study`` is recorded (:class:`granjam.report.Status`)."""
+    spec = study.spec
+    units = None
+    if (study.folder / MANIFEST).is_dir():
+        total = spec.units()
+        units = (total - sum(n for _, n in pending(study.folder, spec)), total)
+    return status(spec.gammas, spec.packings_per_gamma, len(spec.openings), study.packings, study.discharges, units)
 
 
-def report(
-    study: Study | str | Path, figures: bool = True, formats: tuple[str, ...] = ("png",)
-) -> dict[str, pd.DataFrame]:
-    """Tables (and figures in the study folder) of a study: φ and arches against Γ, ⟨s⟩
-    against Γ and D, P_arch(D), and Table 1 side by side with the paper.
+class Report(dict):
+    """The report's tables by name (a dict of DataFrames: ``phi``, ``avalanches``,
+    ``p_arch``, ``equilibration``, ``cells``, ``table1`` and, for a reduced or incomplete
+    study, ``note``), with the report itself.
+
+    Attributes
+    ----------
+    text : str
+        The report as Markdown without its figures: what ``granjam report`` prints.
+    files : list of Path
+        Every file written (empty when the folder could not be written).
+    html, markdown : Path or None
+        ``report.html`` and ``report.md``, when written.
+    """
+
+    text: str = ""
+    files: list[Path]
+    html: Path | None = None
+    markdown: Path | None = None
+
+
+def _doc_root() -> Path | None:
+    """The repository checkout granjam runs from, if its notebook pages are there."""
+    root = Path(__file__).resolve().parents[2]
+    return root if (root / "docs" / "notebook").is_dir() else None
+
+
+def report(study: Study | str | Path, figures: bool = True, formats: tuple[str, ...] = ("png",)) -> Report:
+    """The report of a study: Table 1 side by side with the paper and a verdict per
+    table, φ and arches against Γ, ⟨s⟩ against Γ and D, P_arch(D), the drift of φ in
+    production, the figures, the provenance, and REDUCED and INCOMPLETE notes; written
+    into the study's folder as CSV tables, figures (``formats``: ``"png"``, ``"svg"``,
+    ``"pdf"``), ``report.md`` and a self-contained ``report.html`` (figures embedded).
 
     Standard errors are block errors (:func:`report_block`): successive packings of a
-    chain are correlated. ``formats`` chooses the figure files (``"png"``, ``"svg"``,
-    ``"pdf"``). A folder with no study raises FileNotFoundError; a damaged one
-    :class:`granjam.StudyFileError`.
+    chain are correlated. A folder with no study raises FileNotFoundError; a damaged one
+    :class:`granjam.StudyFileError`. A folder that cannot be written still reports: the
+    tables are returned, with a RuntimeWarning.
     """
     study = study if isinstance(study, Study) else load(study)
-    spec, out = study.spec, study.folder
-    block = report_block(spec.saves_per_replica)
-    rows = []
-    for g, prod in study.series[study.series["phase"] == "production"].groupby("gamma"):
-        kept = study.packings[study.packings["gamma"] == g]
-        if not len(kept):
-            continue
-        rows.append(
-            dict(
-                gamma=g, packings=len(kept), block=block, phi=prod["phi"].mean(), phi_sem=block_sem(kept, "phi", block),
-                arches_per_particle=prod["arches_per_particle"].mean(),
-                arches_per_particle_sem=block_sem(kept, "arches_per_particle", block),
-                mean_arch_size=prod["mean_arch_size"].mean(),
-                mean_arch_size_sem=block_sem(kept, "mean_arch_size", block),
-            )
-        )  # fmt: skip
-    phi_table = pd.DataFrame(rows)
-    discharges = study.discharges
-    s_table = mean_avalanche(discharges, block=block) if len(discharges) else pd.DataFrame()
-    paper = paper_table1()
-    comparison = s_table.copy()
-    if len(comparison):
-        comparison = comparison.merge(
-            paper.rename(columns={"s": "s_paper", "phi": "phi_paper"}), on=["gamma", "D"], how="left"
-        )
-        comparison["z"] = (comparison["s_mean"] - comparison["s_paper"]) / comparison["s_sem"]
-    parch = pd.DataFrame(
-        [
-            {"gamma": g, "D": d, "p_arch": p_arch(study.packings_of(g), d)}
-            for g in sorted(study.packings["gamma"].unique())
-            for d in spec.apertures
-        ]
+    out = study.folder
+    tables = study_tables(study)
+    notes = [n for n in (reduced(study), study_status(study).note()) if n]
+    result = Report({k: v for k, v in tables.items()})
+    if notes:
+        result["note"] = pd.DataFrame({"note": notes})
+    doc = document.Document(
+        title=f"granjam report: {out.name}",
+        provenance=provenance.provenance(study),
+        notes=notes,
+        verdicts=verdict_lines(tables["cells"]),
+        cells=tables["cells"],
+        tables=_display_tables(tables),
+        folder=out,
+        doc_root=_doc_root(),
     )
-    result = dict(phi=phi_table, avalanches=comparison, p_arch=parch)
-    note = reduced(study)
-    if note:
-        result["note"] = pd.DataFrame({"note": [note]})
+    result.files = []
     try:
         # Every file is written to a temporary name and renamed: a full disk or a killed
         # run leaves the last good file, never a truncated one.
-        for name, table in result.items():
-            if len(table):
-                atomic_write(out / f"{name}.csv", lambda tmp, t=table: t.to_csv(tmp, index=False))
-        if figures and len(phi_table):
-            _figures(study, phi_table, s_table, parch, paper, formats)
+        for name in CSV_TABLES:
+            table = result.get(name)
+            if table is not None and len(table):
+                path = out / f"{name}.csv"
+                atomic_write(path, lambda tmp, t=table: t.to_csv(tmp, index=False))
+                result.files.append(path)
+        if figures and len(tables["phi"]):
+            from .report.figures import draw_figures
+
+            doc.figures = draw_figures(study, tables, provenance.stamp_lines(study, bool(reduced(study))), formats)
+            doc.notes += [n for f in doc.figures for n in f.notes]
+            result.files += [p for f in doc.figures for p in f.files]
+        result.markdown, result.html = out / "report.md", out / "report.html"
+        doc.files = result.files + [result.markdown, result.html]
+        atomic_write(result.markdown, lambda tmp: tmp.write_text(document.render_markdown(doc), encoding="utf-8"))
+        atomic_write(result.html, lambda tmp: tmp.write_text(document.render_html(doc), encoding="utf-8"))
+        result.files += [result.markdown, result.html]
     except (OSError, StudyFileError) as exc:
         # A read-only study still reports: the tables are returned (and printed by the CLI).
         warnings.warn(f"{out}: the report's files were not written ({exc})", RuntimeWarning, stacklevel=2)
+        result.markdown = result.html = None
+        doc.files = result.files = []
+    result.text = document.render_markdown(doc, figures=False)
     return result
 
 
-def _figures(study: Study, phi_table, s_table, parch, paper, formats) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from . import plots
-
-    out, spec, discharges = study.folder, study.spec, study.discharges
-    label = stamp(study) + ("  [reduced run]" if reduced(study) else "")
-
-    def save(fig, name):
-        # Above the axes, where no tick label or axis label can be under it.
-        fig.text(0.01, 1.0, label, fontsize=5, color="0.4", ha="left", va="bottom", transform=fig.transFigure)
-        for fmt in formats:
-            atomic_write(
-                out / f"{name}.{fmt}", lambda tmp, f=fmt: fig.savefig(tmp, format=f, dpi=130, bbox_inches="tight")
+def _display_tables(tables: dict[str, pd.DataFrame]) -> list[tuple[str, pd.DataFrame, str]]:
+    """The report's other tables, formatted: every Γ of the study, not only Table 1's."""
+    fmt = document.fmt_pm
+    phi = tables["phi"]
+    out = []
+    if len(phi):
+        t = pd.DataFrame({
+            "Γ": [f"{g:g}" for g in phi["gamma"]], "packings": phi["packings"],
+            "φ": [fmt(v, e) for v, e in zip(phi["phi"], phi["phi_sem"])],
+            "arches per particle": [fmt(v, e) for v, e in zip(phi["arches_per_particle"], phi["arches_per_particle_sem"])],
+            "mean arch size (disks)": [fmt(v, e) for v, e in zip(phi["mean_arch_size"], phi["mean_arch_size_sem"])],
+        })  # fmt: skip
+        block = int(phi["block"].iloc[0])
+        out.append(
+            (
+                "φ and arches at every Γ",
+                t,
+                f"Means over every production tap; ± block errors over the saved packings (blocks of {block}).",
             )
-
-    ax = plots.plot_phi_vs_gamma(phi_table, reference=paper[["gamma", "phi"]].drop_duplicates())
-    save(ax.figure, "fig2_phi_vs_gamma")
-    ax = plots.plot_arch_trends(phi_table)
-    save(ax.figure, "fig3_arches_vs_gamma")
-    gammas = np.array(sorted(study.packings["gamma"].unique()))
-    near = float(gammas[np.argmin(np.abs(gammas - 0.39))])
-    # Fig. 1: a steady-state packing near Γ = 0.39 with its arches, and the same packing
-    # after a discharge through D = 2.75 with the blocking arch filled.
-    packing = study.packings_of(near)[-1]
-    d = discharge(packing, 2.75, model=spec.model, seed=0)
-    fig, (a, b) = plt.subplots(1, 2, figsize=(8, 8))
-    plots.plot_packing(packing, ax=a)
-    plots.plot_packing(d.packing, ax=b, highlight=d.blocking_arch)
-    a.set_title(f"Γ = {near:g}: before")
-    b.set_title(f"after D = 2.75: s = {d.avalanche_size}")
-    save(fig, "fig1_packing_before_after")
-    if len(discharges):
-        ds = sorted(discharges["D"].unique())
-        target = min(ds, key=lambda x: abs(x - 2.25))
-        axes = plots.plot_avalanche_distribution(discharges, target)
-        save(axes[0].figure, "fig4_p_of_s")
-        ax = plots.plot_mean_avalanche(s_table, reference=paper)
-        ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # beside the data, not on it
-        save(ax.figure, "fig5_mean_s_vs_gamma")
-        axes = plots.plot_avalanche_and_p_arch(s_table, parch)
-        save(axes[0].figure, "fig6_s_and_p_arch")
-        for target, name in [(0.387, "fig7_n_of_k"), (0.707, "fig8_span_distributions")]:
-            g = float(gammas[np.argmin(np.abs(gammas - target))])
-            bulk = arch_statistics(study.packings_of(g)).arches
-            jammed = discharges[(discharges["gamma"] == g) & discharges["jammed"]]
-            if name == "fig7_n_of_k":
-                ax = plots.plot_arch_size_distribution(size_distribution(bulk["k"]), dict(tuple(jammed.groupby("D"))))
-                ax.set_title(f"Γ = {g:g}")
-                save(ax.figure, name)
-            else:
-                axes = plots.plot_span_distributions(bulk, jammed[np.isclose(jammed["D"], 2.5)])
-                axes[0].figure.suptitle(f"Γ = {g:g}, D = 2.5")
-                save(axes[0].figure, name)
-    plt.close("all")
+        )
+    s = tables["avalanches"]
+    if len(s):
+        wide = s.pivot_table(index="gamma", columns="D", values="s_mean", aggfunc="first")
+        sem = s.pivot_table(index="gamma", columns="D", values="s_sem", aggfunc="first")
+        count = s.groupby("gamma")["discharges"].min()
+        t = pd.DataFrame({"Γ": [f"{g:g}" for g in wide.index]})
+        for d in wide.columns:
+            t[f"⟨s⟩ D = {d:g}"] = [fmt(v, e) for v, e in zip(wide[d], sem[d])]
+        t["discharges per D"] = [int(count[g]) for g in wide.index]
+        out.append(
+            ("⟨s⟩ at every Γ and D", t, "Mean avalanche size in disks; ± block errors over successive packings.")
+        )
+    pa = tables["p_arch"]
+    if len(pa):
+        wide = pa.pivot_table(index="gamma", columns="D", values="p_arch", aggfunc="first")
+        t = pd.DataFrame({"Γ": [f"{g:g}" for g in wide.index]})
+        for d in wide.columns:
+            t[f"P_arch({d:g})"] = [f"{v:.4f}" for v in wide[d]]
+        out.append(
+            ("P_arch(D)", t, "The fraction of bulk structures (arches and single disks) wide enough to block D.")
+        )
+    eq = tables["equilibration"]
+    if len(eq):
+        t = pd.DataFrame({
+            "Γ": [f"{g:g}" for g in eq["gamma"]], "drift of φ": [fmt(v, e) for v, e in zip(eq["drift"], eq["drift_sem"])],
+            "z": [document._z(z) for z in eq["z"]],
+            "equilibrated?": ["–" if not pd.notna(z) else "drifting" if abs(z) > 2 else "yes" for z in eq["z"]],
+        })  # fmt: skip
+        out.append(
+            (
+                "Equilibration",
+                t,
+                "The mean φ of the later half of production minus that of the earlier half (ten runs per chain); beyond 2 errors the chains still drift (Fig. 10).",
+            )
+        )
+    return out

@@ -1,0 +1,288 @@
+"""The report's figures: the paper's Figs. 1–8 at the paper's own Γ where the study has
+them, ⟨s⟩ against φ (Table 1 as a figure) and φ against tap number (equilibration).
+
+Each figure is drawn once and written in the formats asked for, beside the study's
+tables; its PNG is also kept in memory for the self-contained report.html. A figure
+drawn at another Γ than the paper's says so, in its title and in the report.
+"""
+
+from __future__ import annotations
+
+import io
+import textwrap
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .. import paper, plots
+from ..arch_analysis import arch_statistics, size_distribution
+from ..discharging import discharge
+from ..study.storage import atomic_write
+
+__all__ = ["Figure", "draw_figures", "pick_gamma"]
+
+FIG4_APERTURE = 2.25
+"""The opening of the paper's Fig. 4."""
+FIG1_APERTURE = 2.75
+"""The opening of the paper's Fig. 1(b)."""
+FIG8_APERTURE = 2.5
+"""The opening of the paper's Fig. 8."""
+DPI = 130
+
+
+@dataclass
+class Figure:
+    """A figure of the report: its file stem, caption, notes (a Γ or D substituted),
+    the files written and its PNG bytes (for embedding)."""
+
+    name: str
+    caption: str
+    notes: list[str] = field(default_factory=list)
+    files: list[Path] = field(default_factory=list)
+    png: bytes = b""
+
+
+def pick_gamma(available, target: float, what: str) -> tuple[float, str | None]:
+    """The Γ of ``available`` to draw ``what`` at: ``target`` itself if the study has
+    it, else the nearest (in log Γ), with a note saying so and why."""
+    gammas = np.asarray(sorted(available), dtype=float)
+    exact = np.isclose(gammas, target, rtol=0, atol=1e-9)
+    if exact.any():
+        return float(gammas[exact][0]), None
+    near = float(gammas[np.argmin(np.abs(np.log(gammas) - np.log(target)))])
+    return near, (
+        f"{what}: the paper draws it at Γ = {target:g}, which this study does not have; drawn at the "
+        f"nearest Γ of the study, {near:g} (`granjam reproduce --gammas figures` runs the paper's own Γ)"
+    )
+
+
+def _pick_aperture(available, target: float, what: str) -> tuple[float, str | None]:
+    ds = np.asarray(sorted(available), dtype=float)
+    exact = np.isclose(ds, target)
+    if exact.any():
+        return float(ds[exact][0]), None
+    near = float(ds[np.argmin(np.abs(ds - target))])
+    return near, f"{what}: the paper uses D = {target:g}, which this study does not have; drawn at D = {near:g}"
+
+
+def _stamp(fig, lines: list[str]) -> None:
+    """The provenance stamp at the top of the figure, wrapped to its width, in a band
+    that constrained layout leaves free (its ``rect``), so nothing is drawn under it; a
+    suptitle moves down below the band."""
+    width_in, height_in = fig.get_size_inches()
+    chars = max(60, int(width_in * 72 / (7 * 0.62)))
+    text = "\n".join(textwrap.fill(line, chars) for line in lines)
+    band = (text.count("\n") + 1) * 7 * 1.3 / 72 + 0.08  # inches
+    top = 1 - band / height_in
+    fig.get_layout_engine().set(rect=(0, 0, 1, top))
+    fig.text(0.005, 1 - 0.04 / height_in, text, fontsize=7, color="0.3", ha="left", va="top", family="monospace")
+    # The report's figures carry no suptitle (constrained layout would put it in the band).
+
+
+def draw_figures(study, tables: dict[str, pd.DataFrame], stamp: list[str], formats=("png",)) -> list[Figure]:
+    """Draw every figure of ``study``'s report (``tables`` from
+    :func:`granjam.report.study_tables`), write each in ``formats`` into the study's
+    folder, and return them (PNG bytes included)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = study.folder
+    figures: list[Figure] = []
+
+    def save(fig, record: Figure) -> None:
+        _stamp(fig, stamp + [f"{record.name}: {n}" for n in record.notes])
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format="png", dpi=DPI)
+        record.png = buffer.getvalue()
+        for fmt in formats:
+            path = out / f"{record.name}.{fmt}"
+            if fmt == "png":
+                atomic_write(path, lambda tmp: tmp.write_bytes(record.png))
+            else:
+                atomic_write(path, lambda tmp, f=fmt: fig.savefig(tmp, format=f, dpi=DPI))
+            record.files.append(path)
+        plt.close(fig)
+        figures.append(record)
+
+    for draw in (_fig1, _fig2, _fig3, _fig4, _fig5, _fig6, _fig7, _fig8, _fig9, _fig10):
+        made = draw(study, tables)
+        if made is not None:
+            save(*made)
+    return figures
+
+
+def _gammas(study) -> list[float]:
+    return sorted(float(g) for g in study.packings["gamma"].unique())
+
+
+def _fig1(study, tables):
+    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+
+    gammas = _gammas(study)
+    if not gammas:
+        return None
+    spec = study.spec
+    g, note = pick_gamma(gammas, paper.FIGURE_POINTS["fig1"], "Fig. 1")
+    d, d_note = _pick_aperture(spec.apertures, FIG1_APERTURE, "Fig. 1")
+    rows = study.packings[np.isclose(study.packings["gamma"], g)]
+    index = int(rows["index"].max())
+    packing = study.packings_of(g)[-1]
+    opening = next(o for o in spec.openings if np.isclose(o.width, d))
+    seed = spec.protocol.seed
+    result = discharge(packing, opening=opening, model=spec.model, seed=seed)
+    table = study.discharges
+    mine = table[np.isclose(table["gamma"], g) & (table["packing"] == index) & np.isclose(table["D"], d)]
+    same = len(mine) == 1 and int(mine["s"].iloc[0]) == result.avalanche_size
+    fig, (a, b) = plt.subplots(1, 2, figsize=(8, 9.6), layout="constrained")
+    plots.plot_packing(packing, ax=a, opening=opening)
+    plots.plot_packing(result.packing, ax=b, highlight=result.blocking_arch, opening=opening,
+                       highlight_label="the blocking arch", legend=False)  # fmt: skip
+    plots.panel_label(a, f"(a) Γ = {g:g}: before")
+    plots.panel_label(b, f"(b) after D = {d:g} d: s = {result.avalanche_size}")
+    handles = [
+        Line2D([], [], marker="o", ls="", color="0.75", mec="0.3", label="disks (diameter d)"),
+        Line2D([], [], color="red", lw=1.2, label="arches (mutually stable disks)"),
+        Line2D([], [], marker="o", ls="", color="tab:orange", mec="0.3", label="the blocking arch"),
+        Line2D([], [], color="tab:blue", lw=3, label=f"the opening, D = {d:g} d"),
+        Line2D([], [], color="k", lw=1, label="base and walls"),
+    ]
+    fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8)
+    notes = [n for n in (note, d_note) if n]
+    if len(mine) == 1 and not same:
+        notes.append(
+            f"(b) is a discharge of the study's packing {index} with seed {seed}, not the study's own random stream: "
+            f"the study's discharge of this packing through D = {d:g} gave s = {int(mine['s'].iloc[0])}"
+        )
+    caption = (
+        f"Fig. 1. A steady-state packing at Γ = {g:g} (the study's last saved packing, number {index}) before (a) "
+        f"and after (b) a discharge through D = {d:g}; red segments join the disks of each arch, the blocking arch "
+        f"is orange, the opening blue." + (" The discharge is the study's own (same s as its table)." if same else "")
+    )
+    return fig, Figure("fig1_packing_before_after", caption, notes)
+
+
+def _fig2(study, tables):
+    phi = tables["phi"]
+    if not len(phi):
+        return None
+    ref = paper.table1()[["gamma", "phi"]].drop_duplicates()
+    ax = plots.plot_phi_vs_gamma(phi, reference=ref)
+    caption = (
+        f"Fig. 2. φ in the steady state against Γ, {len(phi)} Γ (bulk window; error bars: block errors). "
+        "Open squares: the paper's Table 1, its only values of φ (its Fig. 2 is a picture)."
+    )
+    return ax.figure, Figure("fig2_phi_vs_gamma", caption)
+
+
+def _fig3(study, tables):
+    phi = tables["phi"]
+    if not len(phi):
+        return None
+    ax = plots.plot_arch_trends(phi)
+    caption = "Fig. 3. Arches per particle (red circles) and mean arch size (black squares) against Γ. No values in the paper."
+    return ax.figure, Figure("fig3_arches_vs_gamma", caption)
+
+
+def _fig4(study, tables):
+    d_all = study.discharges
+    if not len(d_all):
+        return None
+    d, d_note = _pick_aperture(d_all["D"].unique(), FIG4_APERTURE, "Fig. 4")
+    available = sorted(d_all["gamma"].unique())
+    table1 = [g for g in available if np.isclose(g, paper.GAMMAS).any()]
+    chosen = table1 or available[:: max(1, len(available) // 8)]
+    axes = plots.plot_avalanche_distribution(d_all, d, gammas=chosen)
+    n = len(d_all[np.isclose(d_all["D"], d)])
+    caption = (
+        f"Fig. 4. Avalanche sizes at D = {d:g} for {len(chosen)} Γ"
+        f"{' (those of Table 1)' if table1 else ''}, {n} discharges in all: (a) p(s) in logarithmic bins, a density "
+        "per unit s, over the whole range observed; (b) the survival function P(S ≥ s). The paper shows p(s) up to "
+        "s = 100 only, as a picture: no values to compare."
+    )
+    return axes[0].figure, Figure("fig4_p_of_s", caption, [x for x in (d_note,) if x])
+
+
+def _fig5(study, tables):
+    s = tables["avalanches"]
+    if not len(s):
+        return None
+    ax = plots.plot_mean_avalanche(s, reference=paper.table1())
+    caption = "Fig. 5. ⟨s⟩ against Γ for each D (block errors). Open squares: the paper's Table 1."
+    return ax.figure, Figure("fig5_mean_s_vs_gamma", caption)
+
+
+def _fig6(study, tables):
+    s = tables["avalanches"]
+    if not len(s):
+        return None
+    axes = plots.plot_avalanche_and_p_arch(s, tables["p_arch"], reference=paper.table1())
+    caption = (
+        "Fig. 6. ⟨s⟩ (black, left axis) and P_arch(D), the fraction of bulk structures wide enough to block D "
+        "(red, right axis), against Γ, one panel per D. Open squares: the paper's ⟨s⟩ (Table 1); the paper gives "
+        "no values of P_arch."
+    )
+    return axes[0].figure, Figure("fig6_s_and_p_arch", caption)
+
+
+def _fig7(study, tables):
+    gammas, d_all = _gammas(study), study.discharges
+    if not gammas or not len(d_all):
+        return None
+    g, note = pick_gamma(gammas, paper.FIGURE_POINTS["fig7"], "Fig. 7")
+    bulk = arch_statistics(study.packings_of(g)).arches
+    jammed = d_all[np.isclose(d_all["gamma"], g) & d_all["jammed"]]
+    ax = plots.plot_arch_size_distribution(size_distribution(bulk["k"]), dict(tuple(jammed.groupby("D"))))
+    caption = (
+        f"Fig. 7. n(k), the distribution of arch sizes, at Γ = {g:g}: bulk arches of the saved packings against k "
+        f"(black), blocking arches of the jammed discharges against k − D (colours). No values in the paper."
+    )
+    return ax.figure, Figure("fig7_n_of_k", caption, [x for x in (note,) if x])
+
+
+def _fig8(study, tables):
+    gammas, d_all = _gammas(study), study.discharges
+    if not gammas or not len(d_all):
+        return None
+    g, note = pick_gamma(gammas, paper.FIGURE_POINTS["fig8"], "Fig. 8")
+    d, d_note = _pick_aperture(d_all["D"].unique(), FIG8_APERTURE, "Fig. 8")
+    bulk = arch_statistics(study.packings_of(g)).arches
+    jammed = d_all[np.isclose(d_all["gamma"], g) & d_all["jammed"] & np.isclose(d_all["D"], d)]
+    axes = plots.plot_span_distributions(
+        bulk, jammed, aperture=d, title=f"Γ = {g:g}; blocking arches at D = {d:g} d ({len(jammed)} jams)"
+    )
+    caption = (
+        f"Fig. 8. n_k(x), the distribution of the horizontal span x of arches of k disks, at Γ = {g:g}: bulk arches "
+        f"(black) and blocking arches at D = {d:g} (red dashed); dotted: x = D − 1. No values in the paper."
+    )
+    return axes[0].figure, Figure("fig8_span_distributions", caption, [x for x in (note, d_note) if x])
+
+
+def _fig9(study, tables):
+    s, phi = tables["avalanches"], tables["phi"]
+    if not len(s) or not len(phi):
+        return None
+    axes = plots.plot_s_vs_phi(phi, s[["gamma", "D", "s_mean", "s_sem"]], reference=paper.table1())
+    caption = (
+        "Fig. 9. ⟨s⟩ against φ, one panel per D (the paper's Table 1, whose rows it orders by φ, drawn as a figure): "
+        "granjam at every Γ of the study (filled circles, block errors of both) and the paper (open squares), "
+        "coloured by Γ. Equal φ reached at different Γ need not give equal ⟨s⟩."
+    )
+    return axes[0].figure, Figure("fig9_s_vs_phi", caption)
+
+
+def _fig10(study, tables):
+    series = study.series
+    if not len(series):
+        return None
+    axes = plots.plot_phi_vs_tap(series, study.spec.protocol.equilibration_taps, drift=tables["equilibration"])
+    caption = (
+        "Fig. 10. φ against tap number at each Γ, every chain (thin: each tap; thick: running mean over a tenth of the "
+        "chain; dashed: the end of equilibration). A panel's title gives the drift of φ over production (later half "
+        "minus earlier half) in its errors, red beyond 2. No values in the paper."
+    )
+    return axes.ravel()[0].figure, Figure("fig10_phi_vs_tap", caption)
