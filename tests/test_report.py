@@ -205,13 +205,17 @@ def test_an_incomplete_study_is_reported_as_incomplete(reported, tmp_path):
     assert "INCOMPLETE" in result["note"]["note"].iloc[-1]
 
 
-def test_granjam_report_prints_the_tables_and_the_reports_path(reported, capsys):
+def test_granjam_report_prints_the_tables_and_the_reports_path(reported, capsys, monkeypatch):
     from granjam import cli
 
-    folder, _ = reported
+    folder, result = reported
+    # The report itself is the fixture's (drawing the figures again would double the
+    # test's time); what is checked here is what the command prints of it.
+    monkeypatch.setattr(granjam.reproduce, "report", lambda out, formats: result)
     assert cli.main(["report", str(folder)]) == 0
     out = capsys.readouterr().out
-    assert "## Table 1 side by side" in out and "| Γ | φ granjam (paper; z)" in out
+    assert out.startswith(result.text)
+    assert "## Table 1 side by side" in out and "| Γ | φ granjam (paper; z)" in out and "## Verdict" in out
     assert f"report: {folder / 'report.html'}" in out
 
 

@@ -188,7 +188,7 @@ def test_cli_reproduce_and_report(tmp_path, capsys):
             "--width", "8", "--equilibration", "2", "--production", "4", "--save-every", "2", "--quiet"]  # fmt: skip
     assert cli.main(args) == 0
     printed = capsys.readouterr().out
-    assert "REDUCED RUN (quick)" in printed and "s_paper" in printed
+    assert "REDUCED RUN (quick)" in printed and "Table 1 side by side" in printed and "report.html" in printed
     meta = json.loads((out / "study.json").read_text())
     assert meta["spec"]["scale"] == "quick" and meta["spec"]["model"]["discharge_delta"] == 0.05
     assert meta["sessions"][0]["command_line"]
