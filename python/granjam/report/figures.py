@@ -229,29 +229,38 @@ def _fig6(study, tables):
     return axes[0].figure, Figure("fig6_s_and_p_arch", caption)
 
 
-def _fig7(study, tables):
+def _arches_at(study, figure: str):
+    """The Γ a figure of arches is drawn at (the paper's, or the nearest), its note, the
+    bulk arches of its saved packings and its jammed discharges; None without data."""
     gammas, d_all = _gammas(study), study.discharges
     if not gammas or not len(d_all):
         return None
-    g, note = pick_gamma(gammas, paper.FIGURE_POINTS["fig7"], "Fig. 7")
+    g, note = pick_gamma(gammas, paper.FIGURE_POINTS[figure], f"Fig. {figure[3:]}")
     bulk = arch_statistics(study.packings_of(g)).arches
     jammed = d_all[np.isclose(d_all["gamma"], g) & d_all["jammed"]]
+    return g, [note] if note else [], bulk, jammed
+
+
+def _fig7(study, tables):
+    found = _arches_at(study, "fig7")
+    if found is None:
+        return None
+    g, notes, bulk, jammed = found
     ax = plots.plot_arch_size_distribution(size_distribution(bulk["k"]), dict(tuple(jammed.groupby("D"))))
     caption = (
         f"Fig. 7. n(k), the distribution of arch sizes, at Γ = {g:g}: bulk arches of the saved packings against k "
         f"(black), blocking arches of the jammed discharges against k − D (colours). No values in the paper."
     )
-    return ax.figure, Figure("fig7_n_of_k", caption, [x for x in (note,) if x])
+    return ax.figure, Figure("fig7_n_of_k", caption, notes)
 
 
 def _fig8(study, tables):
-    gammas, d_all = _gammas(study), study.discharges
-    if not gammas or not len(d_all):
+    found = _arches_at(study, "fig8")
+    if found is None:
         return None
-    g, note = pick_gamma(gammas, paper.FIGURE_POINTS["fig8"], "Fig. 8")
-    d, d_note = _pick_aperture(d_all["D"].unique(), FIG8_APERTURE, "Fig. 8")
-    bulk = arch_statistics(study.packings_of(g)).arches
-    jammed = d_all[np.isclose(d_all["gamma"], g) & d_all["jammed"] & np.isclose(d_all["D"], d)]
+    g, notes, bulk, jammed = found
+    d, d_note = _pick_aperture(study.spec.apertures, FIG8_APERTURE, "Fig. 8")
+    jammed = jammed[np.isclose(jammed["D"], d)]
     axes = plots.plot_span_distributions(
         bulk, jammed, aperture=d, title=f"Γ = {g:g}; blocking arches at D = {d:g} d ({len(jammed)} jams)"
     )
@@ -259,7 +268,7 @@ def _fig8(study, tables):
         f"Fig. 8. n_k(x), the distribution of the horizontal span x of arches of k disks, at Γ = {g:g}: bulk arches "
         f"(black) and blocking arches at D = {d:g} (red dashed); dotted: x = D − 1. No values in the paper."
     )
-    return axes[0].figure, Figure("fig8_span_distributions", caption, [x for x in (note, d_note) if x])
+    return axes[0].figure, Figure("fig8_span_distributions", caption, notes + ([d_note] if d_note else []))
 
 
 def _fig9(study, tables):

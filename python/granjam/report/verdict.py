@@ -296,7 +296,8 @@ def verdict_lines(cells: pd.DataFrame) -> dict[str, str]:
             text += f"; {len(no_error)} without an error to judge by (too few packings: {_cells(no_error)})"
         missing = t[t["status"] == "not in the study"]
         if len(missing):
-            text += f"; {len(missing)} not in the study ({_cells(missing)})"
+            rows = ", ".join(f"{g:g}" for g in missing["gamma"].drop_duplicates())
+            text += f"; {len(missing)} not in the study (Γ = {rows})"
         out[quantity] = text + "."
     return out
 
