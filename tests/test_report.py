@@ -82,7 +82,7 @@ def test_the_gaps_follow_their_rules_not_a_list_of_gammas():
     assert loose["status"] == "differs" and loose["gaps"] == ""
     lines = verdict_lines(cells)
     assert "unexplained by any known gap (Γ = 1.414 (D = 2))" in lines["s"]
-    assert "not in the study" in lines["phi"] and "Γ = 0.548" in lines["phi"]
+    assert "5 not in the study (Γ = 0.224, 0.274, 0.316, 0.548, 1)" in lines["phi"]
     # A short equilibration adds its own gap to the ordered rows only.
     short = synthetic({0.173: 0.874, 1.414: 0.770}, {}, sem_phi=0.0002, equilibration=80)
     assert cell(short, 0.173, "phi")["gaps"] == "E,P"
