@@ -133,7 +133,11 @@ def test_log_binned_density_and_survival():
     p = granjam.plots.log_binned_density(s)
     widths = p["hi"] - p["lo"] + 1
     assert (p["density"] * widths).sum() == pytest.approx(np.mean(s >= 1))  # a density per unit s
-    assert p["hi"].max() == s.max()  # the whole tail
+    assert p["lo"].max() <= s.max() <= p["hi"].max()  # the whole tail
+    widths = np.diff(np.log10(p["lo"].to_numpy()))
+    assert widths[-1] >= 0.5 * np.median(widths)  # the last bin is a whole bin, not a sliver
+    wider = granjam.plots.log_binned_density(s, top=10 * s.max())
+    assert (wider["density"] * (wider["hi"] - wider["lo"] + 1)).sum() == pytest.approx(np.mean(s >= 1))
     x, surv = granjam.plots.survival(s)
     assert surv[0] == 1.0 and x[-1] == s.max() and surv[-1] == pytest.approx(np.mean(s == s.max()))
 

@@ -209,18 +209,21 @@ def plot_arch_trends(table, ax=None):
                  capsize=2, label="mean arch size")  # fmt: skip
     ax2.set_ylabel("mean arch size (disks per arch)")
     handles = ax.get_legend_handles_labels()[0] + ax2.get_legend_handles_labels()[0]
-    ax2.legend(handles, [h.get_label() for h in handles], fontsize=8, loc="upper right")
+    # Lower left: arches are many and large at light taps and few at strong ones.
+    ax2.legend(handles, [h.get_label() for h in handles], fontsize=8, loc="lower left")
     no_paper_values(ax)
     return ax
 
 
-def log_binned_density(s, per_decade: int = 5) -> pd.DataFrame:
+def log_binned_density(s, per_decade: int = 5, top: int | None = None) -> pd.DataFrame:
     """p(s) as a density per unit s in logarithmic bins, over the whole range of s ≥ 1.
 
-    The bins are runs of whole numbers ``[lo, hi]`` whose edges grow by a factor of
-    10^(1/per_decade) (each bin at least one integer wide); the density of a bin is
-    its count over the number of all discharges (s = 0 included) and over the number of
-    integers it holds, so it sums to P(s ≥ 1) and reads as p(s) at every scale.
+    The bins are runs of whole numbers ``[lo, hi]`` whose edges are the integer parts of
+    10^(k/per_decade) (each bin at least one integer wide), up to the first edge above
+    ``top`` (default: the largest s; give several samples the same ``top`` to bin them
+    alike); the density of a bin is its count over the number of all discharges (s = 0
+    included) and over the number of integers it holds, so it sums to P(s ≥ 1) and reads
+    as p(s) at every scale.
 
     Returns
     -------
@@ -231,9 +234,12 @@ def log_binned_density(s, per_decade: int = 5) -> pd.DataFrame:
     s = np.asarray(s, dtype=np.int64)
     if not len(s) or s.max() < 1:
         return pd.DataFrame(columns=["lo", "hi", "s", "count", "density"])
-    top = int(s.max())
-    edges = np.unique(np.floor(np.logspace(0, np.log10(top + 1), max(2, int(np.ceil(np.log10(top + 1) * per_decade)) + 1))).astype(np.int64))  # fmt: skip
-    edges = np.unique(np.append(edges, top + 1))
+    top = int(s.max() if top is None else max(top, s.max()))
+    steps = int(np.ceil(np.log10(top + 1) * per_decade))
+    # floor(10^(steps/per_decade)) >= top + 1: the last bin is a whole bin, not a sliver.
+    edges = np.unique(np.floor(10.0 ** (np.arange(steps + 1) / per_decade)).astype(np.int64))
+    if edges[-1] <= top:
+        edges = np.append(edges, top + 1)
     counts = np.histogram(s, bins=edges)[0]
     lo, hi = edges[:-1], edges[1:] - 1
     out = pd.DataFrame({"lo": lo, "hi": hi, "s": np.sqrt(lo * hi), "count": counts})
@@ -261,9 +267,10 @@ def plot_avalanche_distribution(table, aperture=2.25, axes=None, gammas=None):
         sub = sub[np.isclose(sub["gamma"].to_numpy()[:, None], np.asarray(gammas, dtype=float)[None, :]).any(axis=1)]
     colors = _gamma_colors(sub["gamma"].unique()) if len(sub) else {}
     zeros = 0
+    top = int(sub["s"].max()) if len(sub) else None
     for gamma, g in sub.groupby("gamma"):
         c = colors[float(gamma)]
-        p = log_binned_density(g["s"])
+        p = log_binned_density(g["s"], top=top)  # the same bins for every Γ
         axes[0].plot(p["s"], p["density"], "o-", ms=3, lw=1, color=c, label=f"Γ = {gamma:g} ({len(g)})")
         x, surv = survival(g["s"])
         axes[1].step(x, surv, where="post", color=c, lw=1.2, label=f"Γ = {gamma:g}")
@@ -336,13 +343,16 @@ def plot_avalanche_and_p_arch(summary, p_arch_table, axes=None, reference=None):
     return axes
 
 
-def plot_arch_size_distribution(bulk_nk, blocking_tables, ax=None):
+def plot_arch_size_distribution(bulk_nk, blocking_tables, ax=None, title=None):
     """n(k) of blocking arches for several D against k − D, with bulk arches against k
     (the paper's Fig. 7). ``bulk_nk`` has columns ``k``, ``n_k``; ``blocking_tables`` maps
-    D to a table of jammed discharges with column ``k``. The paper gives no values."""
+    D to a table of jammed discharges with column ``k``; ``title`` labels the panel. The
+    paper gives no values."""
     from .arch_analysis import size_distribution
 
-    ax = _axes(ax)
+    ax = _axes(ax, (6.6, 3.6))
+    if title:
+        panel_label(ax, title)
     ax.plot(bulk_nk["k"], bulk_nk["n_k"], "ko-", ms=4, label="bulk arches (against k)")
     for d, t in sorted(blocking_tables.items()):
         nk = size_distribution(t["k"])
@@ -350,7 +360,7 @@ def plot_arch_size_distribution(bulk_nk, blocking_tables, ax=None):
     ax.set_yscale("log")
     ax.set_xlabel("k − D (k: disks in the arch; D: opening in d)")
     ax.set_ylabel("n(k) (fraction of arches)")
-    ax.legend(fontsize=7, loc="upper right")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))  # beside the curves, not on them
     no_paper_values(ax)
     return ax
 

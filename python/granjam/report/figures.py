@@ -74,7 +74,7 @@ def _stamp(fig, lines: list[str]) -> None:
     width_in, height_in = fig.get_size_inches()
     chars = max(60, int(width_in * 72 / (7 * 0.62)))
     text = "\n".join(textwrap.fill(line, chars) for line in lines)
-    band = (text.count("\n") + 1) * 7 * 1.3 / 72 + 0.08  # inches
+    band = (text.count("\n") + 1) * 7 * 1.45 / 72 + 0.12  # inches: 7 pt lines at 1.2 spacing, and a margin
     top = 1 - band / height_in
     fig.get_layout_engine().set(rect=(0, 0, 1, top))
     fig.text(0.005, 1 - 0.04 / height_in, text, fontsize=7, color="0.3", ha="left", va="top", family="monospace")
@@ -142,6 +142,13 @@ def _fig1(study, tables):
     plots.plot_packing(packing, ax=a, opening=opening)
     plots.plot_packing(result.packing, ax=b, highlight=result.blocking_arch, opening=opening,
                        highlight_label="the blocking arch", legend=False)  # fmt: skip
+    top = max(a.get_ylim()[1], b.get_ylim()[1])
+    for ax in (a, b):
+        # One height for both, and the boxes at the top of their cells: with a fixed
+        # aspect, constrained layout may leave a cell taller than its box, and the
+        # x label must stay above the legend.
+        ax.set_ylim(-0.8, top)
+        ax.set_anchor("N")
     plots.panel_label(a, f"(a) Γ = {g:g}: before")
     plots.panel_label(b, f"(b) after D = {d:g} d: s = {result.avalanche_size}")
     handles = [
@@ -246,7 +253,9 @@ def _fig7(study, tables):
     if found is None:
         return None
     g, notes, bulk, jammed = found
-    ax = plots.plot_arch_size_distribution(size_distribution(bulk["k"]), dict(tuple(jammed.groupby("D"))))
+    ax = plots.plot_arch_size_distribution(
+        size_distribution(bulk["k"]), dict(tuple(jammed.groupby("D"))), title=f"Γ = {g:g}"
+    )
     caption = (
         f"Fig. 7. n(k), the distribution of arch sizes, at Γ = {g:g}: bulk arches of the saved packings against k "
         f"(black), blocking arches of the jammed discharges against k − D (colours). No values in the paper."
