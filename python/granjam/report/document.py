@@ -182,6 +182,9 @@ def _rel(path: Path, folder: Path) -> str:
 
 
 def _size(path: Path) -> str:
+    # The report's own two files are being written: an old copy's size would be wrong.
+    if path.name in ("report.md", "report.html"):
+        return " (this report)"
     return f" ({path.stat().st_size / 1024:.0f} KiB)" if path.is_file() else ""
 
 
