@@ -287,7 +287,9 @@ def spec_from_args(args: argparse.Namespace):
     overrides = {field: getattr(args, dest) for dest, field in _PROTOCOL_OPTIONS.items()}
     overrides.update(width=args.width, segment_taps=args.segment_taps, discharge_batch=args.discharge_batch)
     if args.gammas is not None:
-        overrides["gammas"] = tuple(args.gammas)
+        from . import paper
+
+        overrides["gammas"] = paper.gammas(args.gammas)
     if args.apertures is not None:
         overrides["openings"] = tuple(args.apertures)
     overrides = {k: v for k, v in overrides.items() if v is not None}
@@ -324,8 +326,9 @@ def add_study_options(parser: argparse.ArgumentParser) -> None:
         f"below given explicitly overrides it (default: {DEFAULT_SCALE}, unless --config)",
     )  # fmt: skip
     parser.add_argument(
-        "--gammas", type=float, nargs="+", metavar="Γ",
-        help=f"tap intensities Γ = sqrt(A - 1), A the tap's expansion factor (dimensionless) "
+        "--gammas", nargs="+", metavar="Γ",
+        help=f"tap intensities Γ = sqrt(A - 1), A the tap's expansion factor (dimensionless), or a named set: "
+        f"{', '.join(repr(name) for name in paper.GAMMA_SETS)} ('figures': every Γ of the paper's figures) "
         f"(default: the paper's Table 1, {' '.join(map(str, paper.GAMMAS))})",
     )  # fmt: skip
     parser.add_argument(
@@ -519,15 +522,12 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    import pandas as pd
-
     from . import reproduce
 
-    tables = reproduce.report(args.out, formats=tuple(getattr(args, "formats", None) or ("png",)))
-    with pd.option_context("display.width", 200, "display.max_columns", 30):
-        for name, table in tables.items():
-            print(f"\n== {name} ==")
-            print(table.to_string(index=False))
+    result = reproduce.report(args.out, formats=tuple(getattr(args, "formats", None) or ("png",)))
+    print(result.text)
+    if result.html is not None:
+        print(f"report: {result.html} (figures embedded) and {result.markdown}")
     return 0
 
 
