@@ -149,7 +149,7 @@ def test_granjam_animate_refuses_a_replay_that_differs(study, tmp_path, capsys, 
         (["--row", "1", "--gamma", "1"], "not both"),
         (["--seed", "3"], "--seed make a fresh packing, without --study"),
         (["--set", "kernel=plain"], "--set make a fresh packing"),
-        (["--out", "a.avi"], "--out a.avi: the animation is written as .gif or .mp4"),
+        (["--out", "a.avi"], "--out a.avi: the suffix names the format, one of .gif, .mp4; got .avi"),
     ],
 )
 def test_granjam_animate_study_mistakes_are_one_line(study, tmp_path, capsys, monkeypatch, argv, message):

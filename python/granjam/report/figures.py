@@ -18,7 +18,7 @@ import pandas as pd
 
 from .. import paper, plots
 from ..arch_analysis import arch_statistics, size_distribution
-from ..discharging import discharge
+from ..discharging import discharge, discharge_stream
 from ..study.storage import atomic_write
 
 __all__ = ["Figure", "draw_figures", "pick_gamma"]
@@ -133,10 +133,13 @@ def _fig1(study, tables):
     index = int(rows["index"].max())
     packing = study.packings_of(g)[-1]
     opening = next(o for o in spec.openings if np.isclose(o.width, d))
-    seed = spec.protocol.seed
-    result = discharge(packing, opening=opening, model=spec.model, seed=seed)
     table = study.discharges
     mine = table[np.isclose(table["gamma"], g) & (table["packing"] == index) & np.isclose(table["D"], d)]
+    # The study's own discharge of this packing: its seed and its stream (by the spec's
+    # scheme), so that (b) is the row of the table, not another sample.
+    seed = int(mine["seed"].iloc[0]) if len(mine) == 1 and "seed" in mine else spec.protocol.seed
+    stream = discharge_stream(seed, index, opening, openings=spec.openings, streams=spec.discharge_streams)
+    result = discharge(packing, opening=opening, model=spec.model, stream=stream)
     same = len(mine) == 1 and int(mine["s"].iloc[0]) == result.avalanche_size
     fig, (a, b) = plt.subplots(1, 2, figsize=(8, 9.6), layout="constrained")
     plots.plot_packing(packing, ax=a, opening=opening)
@@ -162,8 +165,9 @@ def _fig1(study, tables):
     notes = [n for n in (note, d_note) if n]
     if len(mine) == 1 and not same:
         notes.append(
-            f"(b) is a discharge of the study's packing {index} with seed {seed}, not the study's own random stream: "
-            f"the study's discharge of this packing through D = {d:g} gave s = {int(mine['s'].iloc[0])}"
+            f"(b) replays the study's discharge of packing {index} through D = {d:g} (seed {seed}, its stream) but "
+            f"gives s = {result.avalanche_size} where the study's table says {int(mine['s'].iloc[0])}: the study was "
+            "recorded by other code"
         )
     caption = (
         f"Fig. 1. A steady-state packing at Γ = {g:g} (the study's last saved packing, number {index}) before (a) "
