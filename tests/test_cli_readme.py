@@ -64,6 +64,8 @@ def test_readme_granjam_commands_run_in_order(tmp_path, monkeypatch, capsys):
             words.append("--dry-run")
         elif words[1] in ("reproduce", "report") and "--dry-run" not in words:
             continue  # the study itself: CI runs it (minutes)
+        elif words[1] == "animate" and "--study" in words:
+            continue  # a replay of that study's discharge: CI runs it after the study
         out = None
         if ">" in words:
             out = Path(words[words.index(">") + 1])

@@ -96,7 +96,12 @@ def no_report(monkeypatch):
     on a loaded machine."""
     import pandas as pd
 
-    monkeypatch.setattr(granjam.reproduce, "report", lambda *a, **k: {"avalanches": pd.DataFrame({"s": [1]})})
+    def report(*args, **kwargs):
+        result = granjam.reproduce.Report({"avalanches": pd.DataFrame({"s": [1]})})
+        result.text = "== avalanches =="
+        return result
+
+    monkeypatch.setattr(granjam.reproduce, "report", report)
 
 
 def test_study_log_verbose_quiet_and_study_toml(capsys, tmp_path, no_report):
