@@ -141,6 +141,7 @@ pub fn discharge_recorded(
     };
     let final_packing = Packing {
         width: state.width,
+        bodies: state.bodies.clone(),
         positions: kept.iter().map(|&i| state.positions[i as usize]).collect(),
         supports: kept.iter().map(|&i| state.supports[i as usize].map(remap)).collect(),
     };

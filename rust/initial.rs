@@ -1,5 +1,6 @@
 //! A loose random placement of disks to deposit from.
 
+use crate::bodies::FixedBodies;
 use crate::error::{Error, Result};
 use crate::grid::CellGrid;
 use crate::interrupt::{Interrupt, NeverInterrupt, Poller};
@@ -29,7 +30,23 @@ pub fn random_initial_interruptible(
     rng: &mut Rng,
     interrupt: &dyn Interrupt,
 ) -> Result<Vec<Point>> {
+    random_initial_among(n, width, &FixedBodies::none(), packing, rng, interrupt)
+}
+
+/// [`random_initial_interruptible`] in a box with fixed `bodies`: an attempt that
+/// overlaps one is rejected too. The height of the placement is the box's (the bodies'
+/// area is not taken out of it), and without bodies the stream and the result are those
+/// of [`random_initial`].
+pub fn random_initial_among(
+    n: usize,
+    width: f64,
+    bodies: &FixedBodies,
+    packing: f64,
+    rng: &mut Rng,
+    interrupt: &dyn Interrupt,
+) -> Result<Vec<Point>> {
     check_width(width)?;
+    bodies.check(width)?;
     if !packing.is_finite() || packing <= 0.0 || packing > MAX_INITIAL_PACKING {
         return Err(Error::InvalidParameter(format!("packing must be in (0, {MAX_INITIAL_PACKING}], got {packing}")));
     }
@@ -56,6 +73,9 @@ pub fn random_initial_interruptible(
         grid.for_each_in(p.x - 1.0, p.x + 1.0, p.y - 1.0, p.y + 1.0, |k| {
             free &= (placed[k as usize] - p).norm_squared() > 1.0;
         });
+        if free && !bodies.is_empty() {
+            free = bodies.overlap(p, 0.0).is_none();
+        }
         if free {
             grid.insert(placed.len() as u32, &p);
             placed.push(p);
@@ -76,6 +96,17 @@ mod tests {
         let err = random_initial(300_000_000, 10.0, 0.35, &mut Rng::new(0)).unwrap_err();
         assert!(matches!(&err, Error::InvalidParameter(m) if m.contains("300000000")), "{err}");
         assert!(random_initial(2, 1e12, 0.35, &mut Rng::new(0)).is_err());
+    }
+
+    #[test]
+    fn no_disk_is_placed_over_an_obstacle() {
+        let bodies = FixedBodies::of_obstacles(vec![crate::Obstacle::new(5.0, 4.0, 2.0)]);
+        let placed = random_initial_among(150, 10.0, &bodies, 0.35, &mut Rng::new(3), &NeverInterrupt).unwrap();
+        assert_eq!(placed.len(), 150);
+        assert!(placed.iter().all(|&p| bodies.overlap(p, 0.0).is_none()));
+        // Without bodies: the placement of `random_initial`.
+        let none = random_initial_among(150, 10.0, &FixedBodies::none(), 0.35, &mut Rng::new(3), &NeverInterrupt);
+        assert_eq!(none.unwrap(), random_initial(150, 10.0, 0.35, &mut Rng::new(3)).unwrap());
     }
 
     #[test]

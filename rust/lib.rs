@@ -3,7 +3,7 @@
 //!
 //! Units: the disk diameter is 1. The box has a flat base at `y = 0` and walls at
 //! `x = 0` and `x = width`; a centre is inside the box when `0.5 <= x <= width - 0.5`
-//! and `y >= 0.5`.
+//! and `y >= 0.5`. A scene may hold fixed circular obstacles ([`FixedBodies`]).
 //!
 //! The core is free of Python: the PyO3 bindings live in [`python`] behind the
 //! `python` cargo feature, so `cargo test` and `cargo bench` need no interpreter.
@@ -11,6 +11,7 @@
 #![warn(missing_docs)]
 
 pub mod arches;
+pub mod bodies;
 pub mod discharge;
 pub mod ensemble;
 pub mod error;
@@ -21,6 +22,7 @@ pub mod interrupt;
 pub mod kernel;
 pub mod math;
 pub mod model;
+pub mod obstacle;
 pub mod packing;
 pub mod packing_fraction;
 pub mod protocol;
@@ -34,13 +36,15 @@ pub mod tap;
 pub mod python;
 
 pub use arches::{Arch, find_arches};
+pub use bodies::FixedBodies;
 pub use discharge::{DischargeResult, Opening, discharge, discharge_all};
 pub use error::{Error, Result};
-pub use initial::{random_initial, random_initial_interruptible};
+pub use initial::{random_initial, random_initial_among, random_initial_interruptible};
 pub use interrupt::{Interrupt, NeverInterrupt, Poller};
 pub use kernel::{DepositParams, DepositStats, Rules, deposit};
 pub use math::{Point, Real, Vector};
 pub use model::Model;
+pub use obstacle::{MAX_OBSTACLE_RADIUS, Obstacle};
 pub use packing::{MAX_DISKS, MAX_WIDTH, Packing};
 pub use protocol::Protocol;
 pub use rng::Rng;

@@ -1,5 +1,6 @@
 //! Disk state: centres, supports, and the invariants of a deposited packing.
 
+use crate::bodies::FixedBodies;
 use crate::error::{Error, Result};
 use crate::geometry::{CONTACT_TOL, ZERO_MOVE};
 use crate::grid::CellGrid;
@@ -7,11 +8,14 @@ use crate::math::Point;
 use crate::support::Support;
 
 /// A configuration of disks in a box: each disk's centre and its first and second
-/// supporting contacts.
+/// supporting contacts, and the fixed bodies of its scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Packing {
     /// Width of the box (walls at `x = 0` and `x = width`).
     pub width: f64,
+    /// The scene's fixed bodies (obstacles), which the disks touch and never overlap;
+    /// none in the paper's box.
+    pub bodies: FixedBodies,
     /// Disk centres.
     pub positions: Vec<Point>,
     /// First and second supporting contact of each disk.
@@ -97,7 +101,27 @@ impl Packing {
     /// supports that name existing disks, other than the disk itself. It need not be
     /// deposited: see [`Packing::check_deposited`].
     pub fn new(width: f64, positions: Vec<Point>, supports: Vec<[Support; 2]>) -> Result<Packing> {
+        Packing::among(width, FixedBodies::none(), positions, supports)
+    }
+
+    /// [`Packing::unsupported`] among the fixed `bodies` (checked, [`FixedBodies::check`]):
+    /// no disk may overlap one by more than [`CONTACT_TOL`].
+    pub fn unsupported_among(width: f64, bodies: FixedBodies, positions: Vec<Point>) -> Result<Packing> {
+        let n = positions.len();
+        Packing::among(width, bodies, positions, vec![[Support::None; 2]; n])
+    }
+
+    /// [`Packing::new`] among the fixed `bodies` (checked, [`FixedBodies::check`]): no
+    /// disk may overlap one by more than [`CONTACT_TOL`], and an obstacle support must
+    /// name one of them.
+    pub fn among(
+        width: f64,
+        bodies: FixedBodies,
+        positions: Vec<Point>,
+        supports: Vec<[Support; 2]>,
+    ) -> Result<Packing> {
         check_width(width)?;
+        bodies.check(width)?;
         if supports.len() != positions.len() {
             return Err(Error::InvalidParameter(format!(
                 "{} positions but {} support pairs",
@@ -106,13 +130,25 @@ impl Packing {
             )));
         }
         check_disk_count(positions.len())?;
-        let packing = Packing { width, positions: clamp_into_box(width, positions), supports };
+        let packing = Packing { width, bodies, positions: clamp_into_box(width, positions), supports };
         packing.check_geometry()?;
         for (i, s) in packing.supports.iter().enumerate() {
             for support in s {
                 if let Support::Disk(j) = support {
                     if *j as usize >= packing.len() || *j as usize == i {
                         return Err(invalid(i, format!("support {j} is not another disk")));
+                    }
+                }
+                if let Support::Obstacle(k) = support {
+                    if *k as usize >= packing.bodies.obstacles.len() {
+                        return Err(invalid(
+                            i,
+                            format!(
+                                "support {} names obstacle {k}, but the scene has {} obstacles",
+                                support.code(),
+                                packing.bodies.obstacles.len()
+                            ),
+                        ));
                     }
                 }
             }
@@ -175,8 +211,20 @@ impl Packing {
             if let Some((j, by)) = overlap {
                 return Err(invalid(i, format!("overlaps disk {j} by {by:.3e} diameters")));
             }
+            if let Some((k, by)) = self.bodies.overlap(*p, CONTACT_TOL) {
+                return Err(invalid(i, format!("overlaps obstacle {k} by {by:.3e} diameters")));
+            }
         }
         Ok(())
+    }
+
+    /// The centre of a round support (a disk or an obstacle).
+    pub fn centre_of(&self, s: Support) -> Option<Point> {
+        match s {
+            Support::Disk(j) => Some(self.positions[j as usize]),
+            Support::Obstacle(k) => Some(self.bodies.obstacle(k).center),
+            _ => None,
+        }
     }
 
     /// Horizontal side of a support relative to disk `i`'s centre (-1, 0, +1), and its
@@ -188,6 +236,10 @@ impl Packing {
                 let q = self.positions[j as usize];
                 (sign(q.x - p.x), ((q - p).norm() - 1.0).abs())
             }
+            Support::Obstacle(k) => {
+                let o = self.bodies.obstacle(k);
+                (sign(o.center.x - p.x), ((o.center - p).norm() - o.contact_distance()).abs())
+            }
             Support::Base => (0.0, (p.y - 0.5).abs()),
             Support::LeftWall => (-1.0, (p.x - 0.5).abs()),
             Support::RightWall => (1.0, (self.width - 0.5 - p.x).abs()),
@@ -197,8 +249,8 @@ impl Packing {
 
     /// The invariants of a deposited packing: [`Packing::check_geometry`], every disk
     /// stable, every recorded support touching its disk within [`CONTACT_TOL`], the base
-    /// only as a sole support, the first support a disk, at least one support a disk
-    /// whose centre is strictly below the disk's own (no disk hangs from supports that
+    /// only as a sole support, the first support a disk or an obstacle, at least one
+    /// support a disk or an obstacle whose centre is strictly below the disk's own (no disk hangs from supports that
     /// are all above or level with it), and two supports on opposite sides of the
     /// centre (or a disk exactly above its first support, with any second contact).
     pub fn check_deposited(&self) -> Result<()> {
@@ -220,10 +272,10 @@ impl Packing {
             if s1 == Support::Base {
                 continue;
             }
-            if s1.disk().is_none() {
-                return Err(invalid(i, format!("first support {s1:?} is not a disk")));
+            if !s1.is_round() {
+                return Err(invalid(i, format!("first support {s1:?} is not a disk or an obstacle")));
             }
-            let below = |s: Support| s.disk().is_some_and(|j| self.positions[j as usize].y < p.y);
+            let below = |s: Support| self.centre_of(s).is_some_and(|c| c.y < p.y);
             if !below(s1) && !below(s2) {
                 return Err(invalid(i, format!("rests on supports {s1:?} and {s2:?}, none of them below its centre")));
             }
@@ -290,7 +342,12 @@ mod tests {
         }
         // The check of a packing built by hand is exact: no centre outside passes it.
         let by_hand =
-            Packing { width: 10.0, positions: vec![Point::new(9.5 + eps, 3.0)], supports: vec![[Support::None; 2]] };
+            Packing {
+                width: 10.0,
+                bodies: FixedBodies::none(),
+                positions: vec![Point::new(9.5 + eps, 3.0)],
+                supports: vec![[Support::None; 2]],
+            };
         assert!(by_hand.check_geometry().is_err());
     }
 

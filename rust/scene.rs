@@ -1,33 +1,43 @@
-//! The scene: the container the disks live in and the openings in its base.
+//! The scene: the container the disks live in, the fixed bodies in it and the openings
+//! in its base.
 //!
-//! Today the container is the paper's box: a flat base at `y = 0` and two vertical walls
-//! at `x = 0` and `x = width`. The openings are the gaps in the base a discharge opens
-//! (`docs/reference/model.md`, "Discharge"). A [`Scene`] is what crosses from Python
-//! (`granjam.Scene`) as one value; the kernels take what they need of it.
+//! The container is the paper's box: a flat base at `y = 0` and two vertical walls at
+//! `x = 0` and `x = width`. In it stand the scene's fixed bodies ([`FixedBodies`]:
+//! circular obstacles today, walls at any angle later). The openings are the gaps in
+//! the base a discharge opens (`docs/reference/model.md`, "Discharge"). A [`Scene`] is
+//! what crosses from Python (`granjam.Scene`) as one value; the kernels take what they
+//! need of it (a [`crate::Packing`] carries the width and the bodies).
 
+use crate::bodies::FixedBodies;
 use crate::discharge::Opening;
 use crate::error::{Error, Result};
-use crate::packing::check_width;
+use crate::math::Point;
+use crate::packing::{Packing, check_width};
+use crate::support::Support;
 
-/// A container and the openings in its base.
+/// A container, the fixed bodies in it and the openings in its base.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
     /// Width of the box, in diameters (walls at `x = 0` and `x = width`).
     pub width: f64,
     /// Openings in the base, left to right, not overlapping.
     pub openings: Vec<Opening>,
+    /// The fixed bodies (obstacles) in the box.
+    pub bodies: FixedBodies,
 }
 
 impl Scene {
     /// The closed box of width `width`.
     pub fn closed_box(width: f64) -> Scene {
-        Scene { width, openings: Vec::new() }
+        Scene { width, openings: Vec::new(), bodies: FixedBodies::none() }
     }
 
-    /// Checks the scene: a valid width, every opening on the base, openings left to
-    /// right and not overlapping.
+    /// Checks the scene: a valid width, the fixed bodies inside the box and apart
+    /// ([`FixedBodies::check`]), every opening on the base, openings left to right and
+    /// not overlapping.
     pub fn check(&self) -> Result<()> {
         check_width(self.width)?;
+        self.bodies.check(self.width)?;
         for opening in &self.openings {
             opening.check(self.width)?;
         }
@@ -41,6 +51,17 @@ impl Scene {
             }
         }
         Ok(())
+    }
+
+    /// A packing of disks at `positions` with `supports` in this scene's box, among its
+    /// fixed bodies ([`Packing::among`]; the openings play no part in a packing).
+    pub fn packing(&self, positions: Vec<Point>, supports: Vec<[Support; 2]>) -> Result<Packing> {
+        Packing::among(self.width, self.bodies.clone(), positions, supports)
+    }
+
+    /// [`Scene::packing`] with no supports.
+    pub fn unsupported(&self, positions: Vec<Point>) -> Result<Packing> {
+        Packing::unsupported_among(self.width, self.bodies.clone(), positions)
     }
 
     /// The scene's one opening; a closed box, or several openings, are an error (a
@@ -67,7 +88,8 @@ mod tests {
 
     #[test]
     fn a_box_with_openings_checks() {
-        let scene = Scene { width: 24.78, openings: vec![opening(2.0, 5.0), opening(2.5, 12.39)] };
+        let scene =
+            Scene { width: 24.78, openings: vec![opening(2.0, 5.0), opening(2.5, 12.39)], bodies: FixedBodies::none() };
         scene.check().unwrap();
         assert!(scene.single_opening().is_err());
         assert!(Scene::closed_box(10.0).single_opening().unwrap_err().to_string().contains("none"));
@@ -76,10 +98,10 @@ mod tests {
     #[test]
     fn overlapping_or_unordered_openings_are_refused() {
         for openings in [vec![opening(2.0, 5.0), opening(2.0, 6.0)], vec![opening(2.0, 12.0), opening(2.0, 5.0)]] {
-            let message = Scene { width: 24.78, openings }.check().unwrap_err().to_string();
+            let message = Scene { openings, ..Scene::closed_box(24.78) }.check().unwrap_err().to_string();
             assert!(message.contains("overlap"), "{message}");
         }
-        assert!(Scene { width: 24.78, openings: vec![opening(2.0, 30.0)] }.check().is_err());
+        assert!(Scene { openings: vec![opening(2.0, 30.0)], ..Scene::closed_box(24.78) }.check().is_err());
         assert!(Scene::closed_box(0.5).check().is_err());
     }
 }

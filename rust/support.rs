@@ -1,10 +1,12 @@
 //! What a disk can rest on.
 
-/// A supporting contact of a disk: another disk, the base, a wall, or nothing.
+/// A supporting contact of a disk: another disk, the base, a wall, a fixed obstacle, or
+/// nothing.
 ///
-/// At the Python boundary a support is one `int64`: a disk index (>= 0) or one of
+/// At the Python boundary a support is one `int64`: a disk index (>= 0), one of
 /// the negative codes [`Support::NONE_CODE`], [`Support::BASE_CODE`],
-/// [`Support::LEFT_WALL_CODE`], [`Support::RIGHT_WALL_CODE`].
+/// [`Support::LEFT_WALL_CODE`], [`Support::RIGHT_WALL_CODE`], or obstacle `k` as
+/// `FIRST_OBSTACLE_CODE − k` (−5, −6, …).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub enum Support {
     /// No support.
@@ -18,6 +20,8 @@ pub enum Support {
     RightWall,
     /// The disk with this index.
     Disk(u32),
+    /// The fixed obstacle with this index in the scene ([`crate::FixedBodies`]).
+    Obstacle(u32),
 }
 
 impl Support {
@@ -29,6 +33,8 @@ impl Support {
     pub const LEFT_WALL_CODE: i64 = -3;
     /// Code of [`Support::RightWall`].
     pub const RIGHT_WALL_CODE: i64 = -4;
+    /// Code of [`Support::Obstacle`]`(0)`; obstacle `k` is `FIRST_OBSTACLE_CODE - k`.
+    pub const FIRST_OBSTACLE_CODE: i64 = -5;
 
     /// The integer code used in arrays.
     pub fn code(self) -> i64 {
@@ -38,11 +44,12 @@ impl Support {
             Support::LeftWall => Self::LEFT_WALL_CODE,
             Support::RightWall => Self::RIGHT_WALL_CODE,
             Support::Disk(j) => j as i64,
+            Support::Obstacle(k) => Self::FIRST_OBSTACLE_CODE - k as i64,
         }
     }
 
-    /// Decodes an array code; `None` for codes that name nothing (a disk index is
-    /// checked against the number of disks by the caller).
+    /// Decodes an array code; `None` for codes that name nothing (a disk or obstacle
+    /// index is checked against the number of disks or obstacles by the caller).
     pub fn from_code(code: i64) -> Option<Support> {
         match code {
             Self::NONE_CODE => Some(Support::None),
@@ -50,6 +57,9 @@ impl Support {
             Self::LEFT_WALL_CODE => Some(Support::LeftWall),
             Self::RIGHT_WALL_CODE => Some(Support::RightWall),
             c if c >= 0 && c <= u32::MAX as i64 => Some(Support::Disk(c as u32)),
+            c if c <= Self::FIRST_OBSTACLE_CODE && Self::FIRST_OBSTACLE_CODE - c <= u32::MAX as i64 => {
+                Some(Support::Obstacle((Self::FIRST_OBSTACLE_CODE - c) as u32))
+            }
             _ => None,
         }
     }
@@ -60,6 +70,19 @@ impl Support {
             Support::Disk(j) => Some(j),
             _ => None,
         }
+    }
+
+    /// The obstacle index, if this support is a fixed obstacle.
+    pub fn obstacle(self) -> Option<u32> {
+        match self {
+            Support::Obstacle(k) => Some(k),
+            _ => None,
+        }
+    }
+
+    /// True for the supports a disk can roll on: a disk or an obstacle (a circle).
+    pub fn is_round(self) -> bool {
+        matches!(self, Support::Disk(_) | Support::Obstacle(_))
     }
 
     /// True unless this is [`Support::None`].

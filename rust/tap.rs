@@ -1,7 +1,9 @@
 //! The tap: a vertical expansion by `A`, Monte Carlo disordering, and a new deposition
 //! (`docs/reference/model.md`, "Tap").
 
+use crate::bodies::FixedBodies;
 use crate::error::{Error, Result};
+use crate::geometry::{Hit, lift_to_contact};
 use crate::grid::CellGrid;
 use crate::interrupt::{Interrupt, Poller};
 use crate::kernel::{DepositParams, DepositStats, deposit};
@@ -65,17 +67,13 @@ pub struct TapStats {
 /// `(s (2 u1 − 1), s (2 u2 − 1))`.
 pub fn tap(packing: &mut Packing, params: &TapParams, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<TapStats> {
     params.check()?;
-    let a = params.amplitude;
-    let base = params.scale_from;
-    for p in &mut packing.positions {
-        p.y = base + a * (p.y - base);
-    }
+    expand(packing, params.amplitude, params.scale_from);
     // The deposition checks δ against the heights it starts from; checking the expanded
     // heights now refuses a δ too fine for them before the Monte Carlo loops, not after.
     let top = packing.positions.iter().map(|p| p.y).fold(0.5, f64::max);
     params.deposit.check_scene(packing.width, top)?;
     let mut stats = TapStats::default();
-    let max_step = a - 1.0;
+    let max_step = params.amplitude - 1.0;
     let width = packing.width;
     let mut grid = CellGrid::new(width, &packing.positions);
     let mut order: Vec<usize> = (0..packing.len()).collect();
@@ -90,7 +88,7 @@ pub fn tap(packing: &mut Packing, params: &TapParams, rng: &mut Rng, interrupt: 
             poller.work(1)?;
             let p = packing.positions[i];
             let q = p + displacement(params.mc_step, max_step, rng);
-            if accept(&packing.positions, &grid, i, q, width) {
+            if accept(&packing.positions, &grid, i, q, width) && clear_of_bodies(&packing.bodies, q) {
                 packing.positions[i] = q;
                 grid.update(i as u32, &q);
                 stats.mc_accepted += 1;
@@ -102,6 +100,61 @@ pub fn tap(packing: &mut Packing, params: &TapParams, rng: &mut Rng, interrupt: 
     packing.supports.iter_mut().for_each(|s| *s = [Support::None; 2]);
     stats.deposit = deposit(packing, &params.deposit, rng, interrupt)?;
     Ok(stats)
+}
+
+/// The expansion: the centre of every disk goes from `y` to `base + a (y − base)`; the
+/// fixed bodies stay. Among fixed bodies the disks are lifted one at a time, the highest
+/// first (ties by index), each straight up towards that height and stopped at its first
+/// contact with an obstacle or a disk already lifted ([`lift_to_contact`], placed at
+/// contact exactly): the disks under an obstacle are held down by it, and no disk ever
+/// overlaps one. Without bodies nothing can stop a lift (the expansion only widens the
+/// vertical gaps), so the literal loop runs: the paper's box keeps its bits.
+fn expand(packing: &mut Packing, a: f64, base: f64) {
+    if packing.bodies.is_empty() {
+        for p in &mut packing.positions {
+            p.y = base + a * (p.y - base);
+        }
+        return;
+    }
+    let positions = &mut packing.positions;
+    let mut order: Vec<usize> = (0..positions.len()).collect();
+    order.sort_by(|&i, &j| positions[j].y.total_cmp(&positions[i].y).then(i.cmp(&j)));
+    let mut grid = CellGrid::new(packing.width, positions);
+    for &i in &order {
+        let p = positions[i];
+        let target = base + a * (p.y - base);
+        let rise = target - p.y;
+        let obstacles = packing.bodies.near(p.x, p.x, p.y, target);
+        let mut candidates = Vec::new();
+        grid.for_each_in(p.x - 1.0, p.x + 1.0, p.y, target + 1.0, |k| {
+            if k as usize != i {
+                candidates.push((k, positions[k as usize]));
+            }
+        });
+        let y = match lift_to_contact(p, rise, obstacles, candidates) {
+            Some(Hit { obstacle: Support::Obstacle(k), .. }) => {
+                let o = packing.bodies.obstacle(k);
+                let (r, dx) = (o.contact_distance(), p.x - o.center.x);
+                o.center.y - (r * r - dx * dx).sqrt()
+            }
+            Some(Hit { obstacle: Support::Disk(k), .. }) => {
+                let q = positions[k as usize];
+                let dx = p.x - q.x;
+                q.y - (1.0 - dx * dx).sqrt()
+            }
+            _ => target,
+        };
+        // Never below where it was (a contact met at rise 0 leaves it there).
+        positions[i].y = y.max(p.y);
+        grid.update(i as u32, &positions[i]);
+    }
+}
+
+/// True when a disk centred at `q` overlaps no fixed body (touching is allowed, as
+/// between disks).
+#[inline]
+fn clear_of_bodies(bodies: &FixedBodies, q: Point) -> bool {
+    bodies.is_empty() || bodies.overlap(q, 0.0).is_none()
 }
 
 /// One Monte Carlo displacement of largest length (or side) `s` (see [`tap`]).

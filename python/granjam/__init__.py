@@ -30,10 +30,10 @@ from .discharging import (
 from .jamming import jamming, mean_avalanche
 from .measures import bulk_window, packing_fraction
 from .model import PRESETS, Model
-from .packing import BASE, LEFT_WALL, NONE, RIGHT_WALL, Packing
+from .packing import BASE, FIRST_OBSTACLE, LEFT_WALL, NONE, RIGHT_WALL, Packing, obstacle_code
 from .protocol import Protocol
 from .records import Discharge
-from .scene import Opening, Scene
+from .scene import Obstacle, Opening, Scene
 from .stats import block_means, block_sem
 from .study import Study, StudyFileError, StudySpec, load, run_study
 from .tapping import Ensemble, steady_state, tap
@@ -51,6 +51,8 @@ __all__ = [
     "study",
     "Model",
     "Opening",
+    "Obstacle",
+    "obstacle_code",
     "PRESETS",
     "Protocol",
     "Scene",
@@ -85,6 +87,7 @@ __all__ = [
     "bulk_window",
     "packing_fraction",
     "RIGHT_WALL",
+    "FIRST_OBSTACLE",
     "deposit",
     "plots",
     "reference",

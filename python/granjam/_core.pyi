@@ -9,6 +9,8 @@ NONE: int
 BASE: int
 LEFT_WALL: int
 RIGHT_WALL: int
+FIRST_OBSTACLE: int
+MAX_OBSTACLE_RADIUS: float
 CONTACT_TOL: float
 ZERO_MOVE: float
 

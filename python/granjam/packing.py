@@ -16,11 +16,29 @@ LEFT_WALL: int = _core.LEFT_WALL
 """Support code: the wall at ``x = 0``."""
 RIGHT_WALL: int = _core.RIGHT_WALL
 """Support code: the wall at ``x = width``."""
+FIRST_OBSTACLE: int = _core.FIRST_OBSTACLE
+"""Support code of the scene's obstacle 0; obstacle ``k`` is ``FIRST_OBSTACLE - k``
+(:func:`obstacle_code`)."""
 
-__all__ = ["NONE", "BASE", "LEFT_WALL", "RIGHT_WALL", "Packing", "as_positions", "as_width"]
+__all__ = [
+    "NONE",
+    "BASE",
+    "LEFT_WALL",
+    "RIGHT_WALL",
+    "FIRST_OBSTACLE",
+    "Packing",
+    "as_positions",
+    "as_width",
+    "obstacle_code",
+]
 
 
-def _as_supports(supports: object, n: int) -> np.ndarray:
+def obstacle_code(k: int) -> int:
+    """The support code of the scene's obstacle ``k`` (``-5 - k``)."""
+    return FIRST_OBSTACLE - int(k)
+
+
+def _as_supports(supports: object, n: int, obstacles: int = 0) -> np.ndarray:
     arr = np.asarray(supports)
     if arr.dtype == object or not np.issubdtype(arr.dtype, np.integer):
         raise TypeError(f"supports must be an integer array, got dtype {arr.dtype}")
@@ -29,12 +47,13 @@ def _as_supports(supports: object, n: int) -> np.ndarray:
             raise ValueError(f"supports must have shape ({n}, 2) to match positions, got {arr.shape}")
         arr = arr.reshape(0, 2)
     arr = np.array(arr, dtype=np.int64, order="C", copy=True)
-    bad = (arr < RIGHT_WALL) | (arr >= n)
+    bad = (arr >= n) | ((arr < RIGHT_WALL) & (arr <= FIRST_OBSTACLE - obstacles))
     if bad.any():
         i = int(np.flatnonzero(bad.any(axis=1))[0])
+        named = f", or an obstacle's {FIRST_OBSTACLE} - k for k in [0, {obstacles})" if obstacles else ""
         raise ValueError(
             f"supports[{i}] = {arr[i].tolist()}: a support is a disk index in [0, {n}) "
-            f"or NONE={NONE}, BASE={BASE}, LEFT_WALL={LEFT_WALL}, RIGHT_WALL={RIGHT_WALL}"
+            f"or NONE={NONE}, BASE={BASE}, LEFT_WALL={LEFT_WALL}, RIGHT_WALL={RIGHT_WALL}{named}"
         )
     return arr
 
@@ -51,8 +70,9 @@ class Packing:
         (``0.5 <= x <= width - 0.5``, ``y >= 0.5``) and no two disks may overlap by more
         than the contact tolerance (1e-9 diameters).
     supports : array_like of int, shape (N, 2)
-        First and second supporting contact of each disk: a disk index, or one of
-        :data:`NONE`, :data:`BASE`, :data:`LEFT_WALL`, :data:`RIGHT_WALL`.
+        First and second supporting contact of each disk: a disk index, one of
+        :data:`NONE`, :data:`BASE`, :data:`LEFT_WALL`, :data:`RIGHT_WALL`, or the
+        scene's obstacle ``k`` as :func:`obstacle_code` ``(k)`` (``-5 - k``).
     scene : Scene or float
         The scene the disks stand in (:class:`granjam.Scene`), or the width of its box
         in diameters (at least 1).
@@ -76,7 +96,7 @@ class Packing:
     def __init__(self, positions: object, supports: object, scene: Scene | float) -> None:
         self._scene = as_scene(scene)
         self._positions = as_positions(positions)
-        self._supports = _as_supports(supports, len(self._positions))
+        self._supports = _as_supports(supports, len(self._positions), len(self._scene.obstacles))
         _core.check_packing(self._positions, self._supports, self._scene.to_dict(), False)
         self._positions.setflags(write=False)
         self._supports.setflags(write=False)

@@ -1,10 +1,11 @@
-"""The scene: the container the disks live in and the openings in its base.
+"""The scene: the container the disks live in, the fixed obstacles in it and the
+openings in its base.
 
 A :class:`Scene` is the third value of a job, beside the :class:`granjam.Model` (the
 rules) and the :class:`granjam.Protocol` (the taps and saves). Today the container is
 the paper's box (a flat base at ``y = 0`` and two vertical walls at ``x = 0`` and
-``x = width``) with any number of :class:`Opening` in the base; a discharge opens one of
-them. ``Scene()`` is the paper's box, 24.78 diameters wide, and a bare width is accepted
+``x = width``), with fixed circular :class:`Obstacle` in it and any number of
+:class:`Opening` in the base; a discharge opens one of them. ``Scene()`` is the paper's box, 24.78 diameters wide, and a bare width is accepted
 wherever a scene is (``granjam.deposit(pos, 24.78)`` is ``deposit(pos, Scene(24.78))``).
 
 A scene is frozen, validated once when it is made, compared and hashed by value, and
@@ -23,7 +24,7 @@ from . import _core
 from ._checks import as_real, as_width
 from ._value import FrozenValue
 
-__all__ = ["Opening", "Scene", "as_scene", "scene_or_width"]
+__all__ = ["Obstacle", "Opening", "Scene", "as_scene", "scene_or_width"]
 
 
 @dataclass(frozen=True)
@@ -89,8 +90,64 @@ def _as_opening(value: object) -> Opening:
 
 
 @dataclass(frozen=True)
+class Obstacle(FrozenValue):
+    """A fixed circular obstacle: an immobile disk of radius ``radius`` centred at
+    ``(x, y)``, which the disks touch at centre distance ``0.5 + radius``, rest and roll
+    on like a disk that never moves (``docs/reference/model.md``, "Obstacles").
+
+    Parameters
+    ----------
+    x, y : float
+        Its centre, in diameters.
+    radius : float
+        Its radius, in diameters of the mobile disks (> 0, at most 64).
+
+    The scene it is put in checks where it stands (inside the box, it may touch a wall
+    or the base, its centre at ``y >= 0.5``, not overlapping another obstacle).
+
+    Examples
+    --------
+    >>> import granjam
+    >>> granjam.Obstacle(12.39, 4.0, 1.0).center
+    (12.39, 4.0)
+    """
+
+    x: float
+    y: float
+    radius: float
+
+    WHAT = "obstacle"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "x", as_real(self.x, "obstacle x"))
+        object.__setattr__(self, "y", as_real(self.y, "obstacle y"))
+        r = as_real(self.radius, "obstacle radius")
+        if r <= 0:
+            raise ValueError(f"an obstacle's radius must be > 0, got {r}")
+        object.__setattr__(self, "radius", r)
+
+    @property
+    def center(self) -> tuple[float, float]:
+        """Its centre ``(x, y)``."""
+        return (self.x, self.y)
+
+
+def _as_obstacle(value: object) -> Obstacle:
+    if isinstance(value, Obstacle):
+        return value
+    if isinstance(value, Mapping):
+        return Obstacle.from_dict(value)
+    if isinstance(value, (tuple, list)) and len(value) == 3:
+        return Obstacle(*value)
+    raise TypeError(
+        f"an obstacle must be a granjam.Obstacle, an (x, y, radius) triple or a mapping, got {type(value).__name__}"
+    )
+
+
+@dataclass(frozen=True)
 class Scene(FrozenValue):
-    """The container and the openings in its base (today: the paper's box).
+    """The container, the fixed obstacles in it and the openings in its base (today:
+    the paper's box).
 
     Parameters
     ----------
@@ -102,6 +159,11 @@ class Scene(FrozenValue):
         centre goes in the middle of the base. A bare number is an opening of that
         width in the middle. A deposit or a tap keeps the base closed; a discharge
         opens the opening it is given, or the scene's one opening.
+    obstacles : iterable of Obstacle (or (x, y, radius) triples)
+        Fixed circular obstacles in the box, in the order their support codes number
+        them (obstacle ``k`` is the support code ``-5 - k``). Without any (the default)
+        the scene is the paper's box and its dict, TOML and key are those of a scene
+        made before obstacles existed.
 
     Examples
     --------
@@ -110,10 +172,13 @@ class Scene(FrozenValue):
     24.78
     >>> granjam.Scene(10.0, openings=[2.5]).openings
     (Opening(width=2.5, center=5.0),)
+    >>> granjam.Scene(10.0, obstacles=[(5.0, 3.0, 1.0)]).obstacles
+    (Obstacle(x=5.0, y=3.0, radius=1.0),)
     """
 
     width: float = 24.78
     openings: tuple[Opening, ...] = field(default=())
+    obstacles: tuple[Obstacle, ...] = field(default=())
 
     WHAT = "scene"
 
@@ -124,6 +189,9 @@ class Scene(FrozenValue):
             raise TypeError(f"openings must be an iterable of openings, got {type(self.openings).__name__}")
         openings = tuple(_as_opening(o).placed(width) for o in self.openings)
         object.__setattr__(self, "openings", openings)
+        if isinstance(self.obstacles, (str, bytes)) or not isinstance(self.obstacles, Iterable):
+            raise TypeError(f"obstacles must be an iterable of obstacles, got {type(self.obstacles).__name__}")
+        object.__setattr__(self, "obstacles", tuple(_as_obstacle(o) for o in self.obstacles))
         # The core holds the rules of a valid scene (width range, openings on the base,
         # left to right and apart); its messages name the problem.
         _core.check_scene(self.to_dict())
@@ -131,13 +199,14 @@ class Scene(FrozenValue):
     # -- copies (replace, dict/JSON/TOML, key: granjam._value.FrozenValue) ----------
 
     def closed(self) -> Scene:
-        """The same container with its base closed (no openings)."""
-        return self if not self.openings else Scene(self.width)
+        """The same container and obstacles with the base closed (no openings)."""
+        return self if not self.openings else Scene(self.width, obstacles=self.obstacles)
 
     def with_opening(self, opening: Opening | float) -> Scene:
-        """The closed container with ``opening`` (an :class:`Opening` or a width, placed
-        in the middle when it has no centre) as its one opening."""
-        return Scene(self.width, (_as_opening(opening),))
+        """The closed container (with its obstacles) with ``opening`` (an
+        :class:`Opening` or a width, placed in the middle when it has no centre) as its
+        one opening."""
+        return Scene(self.width, (_as_opening(opening),), self.obstacles)
 
     @property
     def opening(self) -> Opening:
@@ -151,21 +220,32 @@ class Scene(FrozenValue):
     # -- serialisation ------------------------------------------------------------
 
     def to_dict(self) -> dict[str, Any]:
-        """The fields as plain values (what :meth:`from_dict` reads and the core takes)."""
-        return {"width": self.width, "openings": [o.to_dict() for o in self.openings]}
+        """The fields as plain values (what :meth:`from_dict` reads and the core takes).
+        ``obstacles`` is left out when there is none, so that a scene without obstacles
+        has the dict, and the key, it had before obstacles existed."""
+        out: dict[str, Any] = {"width": self.width, "openings": [o.to_dict() for o in self.openings]}
+        if self.obstacles:
+            out["obstacles"] = [o.to_dict() for o in self.obstacles]
+        return out
 
     def to_toml(self) -> str:
-        """The scene as a TOML document: ``width = W`` and one ``[[openings]]`` table per
-        opening (what :meth:`from_toml` reads)."""
+        """The scene as a TOML document: ``width = W``, one ``[[openings]]`` table per
+        opening and one ``[[obstacles]]`` table per obstacle (what :meth:`from_toml`
+        reads)."""
         lines = [f"width = {self.width!r}"]
         for o in self.openings:
             lines += ["", "[[openings]]", f"width = {o.width!r}", f"center = {o.center!r}"]
+        for b in self.obstacles:
+            lines += ["", "[[obstacles]]", f"x = {b.x!r}", f"y = {b.y!r}", f"radius = {b.radius!r}"]
         return "\n".join(lines) + "\n"
 
     def __repr__(self) -> str:
-        if not self.openings:
-            return f"Scene(width={self.width!r})"
-        return f"Scene(width={self.width!r}, openings={list(self.openings)!r})"
+        parts = [f"width={self.width!r}"]
+        if self.openings:
+            parts.append(f"openings={list(self.openings)!r}")
+        if self.obstacles:
+            parts.append(f"obstacles={list(self.obstacles)!r}")
+        return f"Scene({', '.join(parts)})"
 
 
 def as_scene(scene: object) -> Scene:

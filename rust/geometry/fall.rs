@@ -2,6 +2,7 @@
 
 use super::Hit;
 use crate::math::Point;
+use crate::obstacle::Obstacle;
 use crate::support::Support;
 
 /// The first contact of a disk at `p` falling straight down by at most `max_travel`,
@@ -70,6 +71,23 @@ impl FallSearch {
         }
     }
 
+    /// Takes fixed obstacle `k` into account: as a disk, at the contact distance
+    /// `0.5 + R` instead of 1 (a separate function, so that the disks' arithmetic stays
+    /// as it was, bit for bit).
+    #[inline]
+    pub(crate) fn consider_obstacle(&mut self, k: u32, o: &Obstacle) {
+        let r = o.contact_distance();
+        let dx = self.p.x - o.center.x;
+        let above = self.p.y - o.center.y;
+        if dx.abs() >= r || above <= 0.0 {
+            return;
+        }
+        let travel = (above - (r * r - dx * dx).sqrt()).max(0.0);
+        if travel <= self.max_travel {
+            self.best = Hit::earliest(self.best, Hit { travel, obstacle: Support::Obstacle(k) });
+        }
+    }
+
     /// The first contact among the candidates considered.
     #[inline]
     pub(crate) fn hit(self) -> Option<Hit> {
@@ -117,6 +135,24 @@ mod tests {
         let hit = fall_to_contact(p, 0.1, [(2, q)]).unwrap();
         assert_eq!(hit.travel, 0.0);
         assert_eq!(hit.obstacle, Support::Disk(2));
+    }
+
+    #[test]
+    fn lands_on_an_obstacle_at_its_contact_distance() {
+        let o = Obstacle::new(3.0, 2.0, 2.0);
+        let p = Point::new(4.5, 9.0);
+        let mut search = FallSearch::new(p, 100.0, true);
+        search.consider_obstacle(0, &o);
+        let hit = search.hit().unwrap();
+        assert_eq!(hit.obstacle, Support::Obstacle(0));
+        // At contact: 2.5 from the centre, 1.5 beside it, so 2 above it.
+        assert!((p.y - hit.travel - 4.0).abs() < 1e-15);
+        // Beside it (|dx| >= 2.5) or below its centre: not hit.
+        for q in [Point::new(5.5, 9.0), Point::new(5.6, 1.5)] {
+            let mut search = FallSearch::new(q, 100.0, false);
+            search.consider_obstacle(0, &o);
+            assert!(search.hit().is_none());
+        }
     }
 
     #[test]

@@ -1,27 +1,39 @@
-//! Roll-to-contact: a disk rolling without slipping over its one supporting disk.
+//! Roll-to-contact: a disk rolling without slipping over its one support, a disk or a
+//! fixed obstacle.
 //!
-//! The centre of the rolling disk moves on the circle of radius 1 (one diameter)
-//! about the pivot's centre, so an arc length `δ` of the centre's path is an angle
-//! `δ`. The circle is recomputed from the pivot at every step: a disk never rolls on
-//! a circle of the wrong radius, however its position was rounded.
+//! The centre of the rolling disk moves on the circle of radius `r` about the support's
+//! centre, `r` the contact distance: 1 (one diameter) on a disk, `0.5 + R` on an
+//! obstacle of radius `R`. A step turns the centre by an angle ([`Roll::max_angle`]; the
+//! kernel makes it from δ and the support's radius, `Rules::roll_angle_on`). The circle
+//! is recomputed from the support at every step: a disk never rolls on a circle of the
+//! wrong radius, however its position was rounded.
+//!
+//! On a disk (`r = 1`) every formula is the one of the paper's box, bit for bit: the
+//! general ones differ from it only by products and quotients with `r = 1.0`, which are
+//! exact, and the one that would not be (the contact angle with a neighbour) keeps its
+//! own expression for `r = 1`.
 
 use super::Hit;
 use crate::math::{Point, Vector};
+use crate::obstacle::Obstacle;
 use crate::support::Support;
 use std::f64::consts::PI;
 
 /// One roll step about a pivot.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Roll {
-    /// Centre of the supporting disk.
+    /// Centre of the support rolled on.
     pub pivot: Point,
+    /// Radius of the circle the rolling centre moves on: 1 about a disk, `0.5 + R`
+    /// about an obstacle of radius `R`.
+    pub radius: f64,
     /// Polar angle of the rolling centre about the pivot at the start, in `(0, π)`.
     pub theta0: f64,
     /// `-1.0` rolls clockwise (the disk is right of the pivot and moves right and
     /// down); `+1.0` rolls anticlockwise (left and down).
     pub dir: f64,
-    /// Largest angle of the step: `δ`, cut at the horizontal through the pivot (the
-    /// disk then loses the pivot and falls; it never rolls underneath it).
+    /// Largest angle of the step, cut at the horizontal through the pivot (the disk
+    /// then loses the pivot and falls; it never rolls underneath it).
     pub max_angle: f64,
     /// The rolling centre relative to the pivot at the start (`p − pivot`), whose polar
     /// angle is `theta0`.
@@ -29,27 +41,33 @@ pub struct Roll {
 }
 
 impl Roll {
-    /// A roll step of angle at most `delta` of the disk at `p` about `pivot`, in the
-    /// direction `dir` (see [`Roll::dir`]). `p` must be above the pivot's centre.
-    pub fn new(pivot: Point, p: Point, dir: f64, delta: f64) -> Roll {
+    /// A roll step of angle at most `angle` of the disk at `p` about the disk at
+    /// `pivot`, in the direction `dir` (see [`Roll::dir`]). `p` must be above the
+    /// pivot's centre.
+    pub fn new(pivot: Point, p: Point, dir: f64, angle: f64) -> Roll {
+        Roll::about(pivot, 1.0, p, dir, angle)
+    }
+
+    /// [`Roll::new`] about a support at contact distance `radius` (an obstacle: `0.5 + R`).
+    pub fn about(pivot: Point, radius: f64, p: Point, dir: f64, angle: f64) -> Roll {
         let rel = p - pivot;
         let theta0 = rel.y.atan2(rel.x);
         let to_horizontal = if dir < 0.0 { theta0 } else { PI - theta0 };
-        Roll { pivot, theta0, dir, max_angle: delta.min(to_horizontal).max(0.0), rel }
+        Roll { pivot, radius, theta0, dir, max_angle: angle.min(to_horizontal).max(0.0), rel }
     }
 
     /// A distance from `p` (the rolling centre this step was made from) beyond which no
     /// disk can be touched in this step: the centre moves along an arc of at most
-    /// `max_angle` on the unit circle about the pivot, so it stays within `max_angle` of
-    /// the circle's point at `theta0`, which is `| |p − pivot| − 1 |` from `p`. The
-    /// margin of 1e-6 is far above the round-off of [`roll_to_contact`]'s angles (at
-    /// worst about 1e-8 rad, where `acos` is evaluated near 1). A candidate at this
-    /// distance or more never gives a hit with travel at most `max_angle`, so leaving it
-    /// out changes no result, bit for bit.
+    /// `radius × max_angle` on its circle about the pivot, so it stays within that of the
+    /// circle's point at `theta0`, which is `| |p − pivot| − radius |` from `p`. The
+    /// margin of 1e-6 (times the radius, when above 1) is far above the round-off of
+    /// [`roll_to_contact`]'s angles (at worst about 1e-8 rad, where `acos` is evaluated
+    /// near 1). A candidate at this distance or more never gives a hit with travel at
+    /// most `max_angle`, so leaving it out changes no result, bit for bit.
     pub fn reach(&self, p: Point) -> f64 {
         debug_assert_eq!(p - self.pivot, self.rel);
-        let off = (self.rel.norm() - 1.0).abs();
-        1.0 + self.max_angle + off + 1e-6
+        let off = (self.rel.norm() - self.radius).abs();
+        1.0 + self.radius * self.max_angle + off + 1e-6 * self.radius.max(1.0)
     }
 
     /// True when the step ends on the horizontal through the pivot.
@@ -61,12 +79,46 @@ impl Roll {
     /// The centre after rolling by `angle`.
     pub fn position(&self, angle: f64) -> Point {
         let theta = self.theta0 + self.dir * angle;
-        self.pivot + Vector::new(theta.cos(), theta.sin())
+        self.pivot + Vector::new(self.radius * theta.cos(), self.radius * theta.sin())
     }
 
     /// The centre on the horizontal through the pivot, exactly.
     pub fn horizontal_position(&self) -> Point {
-        Point::new(self.pivot.x - self.dir, self.pivot.y)
+        Point::new(self.pivot.x - self.dir * self.radius, self.pivot.y)
+    }
+
+    /// The angle about the pivot between the rolling centre and a point at the contact
+    /// distance `rk` from a body whose centre is `dist` from the pivot: `cos α =
+    /// (dist² + r² − rk²) / (2 r dist)` (law of cosines), `dist / 2` for two disks
+    /// (`r = rk = 1`), written as before so that the box keeps its bits.
+    #[inline]
+    fn contact_half_angle(&self, dist: f64, rk: f64) -> f64 {
+        let r = self.radius;
+        if r == 1.0 && rk == 1.0 {
+            (0.5 * dist).acos()
+        } else {
+            ((dist * dist + r * r - rk * rk) / (2.0 * r * dist)).clamp(-1.0, 1.0).acos()
+        }
+    }
+
+    /// The travel of this step to a body whose centre is at `d` from the pivot and
+    /// `dist = |d|` away, the rolling centre's circle entering its contact circle over
+    /// the arc `|θ − φ| < alpha` (`φ` the direction of `d`); `None` if it is not
+    /// touched within the step. A disk that already touches the body (or overlaps it by
+    /// round-off) hits it at angle 0 only if the step goes deeper into that arc.
+    #[inline]
+    fn travel_into(&self, d: Vector, alpha: f64) -> Option<f64> {
+        let centre = wrap(self.dir * (d.y.atan2(d.x) - self.theta0));
+        let travel = if centre.abs() < alpha {
+            if centre > 0.0 {
+                0.0 // touching or overlapping by round-off, and moving in
+            } else {
+                return None; // touching and moving away
+            }
+        } else {
+            centre - alpha
+        };
+        (travel >= 0.0 && travel <= self.max_angle).then_some(travel)
     }
 }
 
@@ -84,21 +136,35 @@ fn wrap(a: f64) -> f64 {
 }
 
 /// The first contact of a roll step with a disk among `candidates` or the wall the
-/// disk rolls towards (the box is `width` wide). `candidates` must not contain the
-/// rolling disk or its pivot; a superset of the disks within reach is fine.
+/// disk rolls towards (the box is `width` wide): [`roll_to_contact_among`] with no
+/// obstacle.
+pub fn roll_to_contact(roll: &Roll, width: f64, candidates: impl IntoIterator<Item = (u32, Point)>) -> Option<Hit> {
+    roll_to_contact_among(roll, width, std::iter::empty(), candidates)
+}
+
+/// The first contact of a roll step with a disk among `candidates`, a fixed obstacle
+/// among `obstacles` or the wall the disk rolls towards (the box is `width` wide).
+/// `candidates` must not contain the rolling disk or its pivot, nor `obstacles` the
+/// pivot; a superset of the bodies within reach is fine.
 ///
-/// For a disk `k` the arc of the rolling circle inside `k` (centre distance below 1)
-/// is `|θ - φ| < α` with `φ` the direction of `k` from the pivot and
-/// `cos α = |k - pivot| / 2`. A disk that already touches `k` (or overlaps it by
+/// For a body `k` the arc of the rolling circle inside its contact circle is
+/// `|θ - φ| < α` with `φ` the direction of `k` from the pivot (see
+/// [`Roll::contact_half_angle`]). A disk that already touches `k` (or overlaps it by
 /// round-off) hits it at angle 0 only if the step goes deeper into that arc; a disk
 /// rolling *away* from a neighbour it touches is not stopped by it.
-pub fn roll_to_contact(roll: &Roll, width: f64, candidates: impl IntoIterator<Item = (u32, Point)>) -> Option<Hit> {
+pub fn roll_to_contact_among<'o>(
+    roll: &Roll,
+    width: f64,
+    obstacles: impl IntoIterator<Item = (u32, &'o Obstacle)>,
+    candidates: impl IntoIterator<Item = (u32, Point)>,
+) -> Option<Hit> {
     let mut best = None;
-    // The wall ahead: the rolling centre reaches it where cos θ = c.
+    // The wall ahead: the rolling centre reaches it where cos θ = c (in units of the
+    // circle's radius).
     let (wall, c) = if roll.dir < 0.0 {
-        (Support::RightWall, width - 0.5 - roll.pivot.x)
+        (Support::RightWall, (width - 0.5 - roll.pivot.x) / roll.radius)
     } else {
-        (Support::LeftWall, 0.5 - roll.pivot.x)
+        (Support::LeftWall, (0.5 - roll.pivot.x) / roll.radius)
     };
     // `cos θ0` lies in [−1, 1]: when the wall is farther than the circle reaches
     // (`c > 1` ahead on the right, `c < −1` on the left) the disk is not already there and
@@ -118,36 +184,39 @@ pub fn roll_to_contact(roll: &Roll, width: f64, candidates: impl IntoIterator<It
             best = Hit::earliest(best, Hit { travel, obstacle: wall });
         }
     }
+    for (k, o) in obstacles {
+        let d = o.center - roll.pivot;
+        let dist = d.norm();
+        let rk = o.contact_distance();
+        if dist >= roll.radius + rk || dist <= (roll.radius - rk).abs() {
+            continue;
+        }
+        if let Some(travel) = roll.travel_into(d, roll.contact_half_angle(dist, rk)) {
+            best = Hit::earliest(best, Hit { travel, obstacle: Support::Obstacle(k) });
+        }
+    }
     let rel_norm = roll.rel.norm();
+    // The contact circles of two disks touch where their centres are 1 apart: they meet
+    // the rolling circle for `|r − 1| < dist < r + 1` (`0 < dist < 2` on a disk).
+    let (far, near) = (roll.radius + 1.0, (roll.radius - 1.0).abs());
     for (k, q) in candidates {
         let d = q - roll.pivot;
         let dist = d.norm();
-        if dist >= 2.0 || dist == 0.0 {
+        if dist >= far || dist <= near {
             continue;
         }
         // A disk clearly behind the rolling one (its direction from the pivot less than
         // 90° from the rolling centre's, and more than 1e-9 rad behind it in the
-        // direction of the roll) is never hit: its `centre` below is negative (its
-        // round-off, about 1e-15, is far below the margin), which gives no contact in
-        // either branch. Deciding it from the cross product spares two of the three
+        // direction of the roll) is never hit: its `centre` in `travel_into` is negative
+        // (its round-off, about 1e-15, is far below the margin), which gives no contact
+        // in either branch. Deciding it from the cross product spares two of the three
         // `acos` and `atan2` of half the candidates; the result is the same bit for bit.
         let cross = roll.rel.x * d.y - roll.rel.y * d.x;
         let dot = roll.rel.x * d.x + roll.rel.y * d.y;
         if dot > 0.0 && roll.dir * cross < -1e-9 * rel_norm * dist {
             continue;
         }
-        let alpha = (0.5 * dist).acos();
-        let centre = wrap(roll.dir * (d.y.atan2(d.x) - roll.theta0));
-        let travel = if centre.abs() < alpha {
-            if centre > 0.0 {
-                0.0 // touching or overlapping by round-off, and moving in
-            } else {
-                continue; // touching and moving away
-            }
-        } else {
-            centre - alpha
-        };
-        if travel >= 0.0 && travel <= roll.max_angle {
+        if let Some(travel) = roll.travel_into(d, roll.contact_half_angle(dist, 1.0)) {
             best = Hit::earliest(best, Hit { travel, obstacle: Support::Disk(k) });
         }
     }

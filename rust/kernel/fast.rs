@@ -43,6 +43,7 @@
 
 use std::collections::BTreeMap;
 
+use crate::bodies::FixedBodies;
 use crate::grid::CellGrid;
 use crate::math::Point;
 use crate::support::Support;
@@ -130,6 +131,9 @@ pub(crate) struct FreeFall {
     pub(crate) long_falls: u64,
     /// Scratch: `long_fall[b]` when candidate `b` of the batch starts a long fall.
     long_fall: Vec<bool>,
+    /// The scene's fixed bodies: resting bodies that never move, which a lazy fall
+    /// stops short of as of a resting disk (rule 1; none in the paper's box).
+    bodies: FixedBodies,
 }
 
 /// The lazy disks alone, in the dense cells of the [`CellGrid`] (column `floor(x)`, row
@@ -279,7 +283,7 @@ impl WakeQueue {
 }
 
 impl FreeFall {
-    pub(crate) fn new(n: usize, delta: f64, longest_move: f64) -> FreeFall {
+    pub(crate) fn new(n: usize, delta: f64, longest_move: f64, bodies: FixedBodies) -> FreeFall {
         let max_skip = ((MAX_FALL / delta).floor() as u64).max(MIN_SKIP);
         FreeFall {
             delta,
@@ -304,6 +308,7 @@ impl FreeFall {
             long_count: 0,
             long_falls: 0,
             long_fall: Vec::new(),
+            bodies,
         }
     }
 
@@ -505,6 +510,10 @@ impl FreeFall {
                     );
                 }
             });
+            for (k, o) in self.bodies.obstacles.iter().enumerate() {
+                let gap = (o.center - p).norm() - o.contact_distance();
+                assert!(gap >= self.guard - 1e-9, "sweep {now}: lazy disk {i} at {p:?} is {gap} from obstacle {k}");
+            }
         }
     }
 
@@ -619,13 +628,15 @@ impl FreeFall {
                     verdict = Verdict::Failed;
                 }
             });
+            // The fixed bodies below it are resting bodies: stop `G` short of them.
+            skip = skip.min(sweeps_within(travel_to_fixed_bodies(p, p.y - reach - fall, &self.bodies, guard), delta));
             if skip < MIN_SKIP {
                 verdict = Verdict::Failed;
             }
             // Clear for the longest lazy fall, high up: perhaps clear much further.
             let mut long = false;
             if verdict == Verdict::Open && skip == max_skip && p.y > LONG_FALL_ABOVE {
-                let far = long_fall_sweeps(p, i, positions, lazy, is_stable, grid, reach, guard, delta);
+                let far = long_fall_sweeps(p, i, positions, lazy, is_stable, grid, reach, guard, delta, &self.bodies);
                 if far > max_skip {
                     (skip, long) = (far, true);
                 }
@@ -674,8 +685,9 @@ fn long_fall_sweeps(
     reach: f64,
     guard: f64,
     delta: f64,
+    bodies: &FixedBodies,
 ) -> u64 {
-    let mut travel = p.y - 0.5 - guard;
+    let mut travel = (p.y - 0.5 - guard).min(travel_to_fixed_bodies(p, 0.0, bodies, guard));
     // Every disk in the column below (and up to `reach` above), the far empty cells
     // costing nothing (`CellGrid::for_each_in` goes through the occupied sparse cells).
     grid.for_each_in(p.x - reach, p.x + reach, 0.0, p.y + reach, |k| {
@@ -722,6 +734,17 @@ fn sweeps_within(travel: f64, delta: f64) -> u64 {
     (travel.max(0.0) / delta) as u64
 }
 
+/// How far a disk at `p` falls straight down, at most to the height `down_to`, before it
+/// comes within `guard` (surface to surface) of a fixed body whose contact circle reaches
+/// above `down_to` (0 if it is already; infinite if it meets none).
+fn travel_to_fixed_bodies(p: Point, down_to: f64, bodies: &FixedBodies, guard: f64) -> f64 {
+    let mut travel = f64::INFINITY;
+    for (_, o) in bodies.near(p.x - guard, p.x + guard, down_to - guard, p.y + guard) {
+        travel = travel.min(travel_to_within(p, o.center, o.contact_distance() + guard));
+    }
+    travel
+}
+
 /// How far a disk at `p` falls straight down before its centre comes within `reach` of
 /// `q` (0 if it is already; infinite if it never does).
 fn travel_to_within(p: Point, q: Point, reach: f64) -> f64 {
@@ -763,7 +786,7 @@ mod tests {
         let delta = 0.01;
         let positions = vec![Point::new(2.0, 10.5)];
         let supports = vec![[Support::None; 2]];
-        let mut ff = FreeFall::new(1, delta, delta);
+        let mut ff = FreeFall::new(1, delta, delta, FixedBodies::none());
         let mut sweep = vec![0u32];
         start(&mut ff, &mut sweep, &positions, &supports);
         assert!(sweep.is_empty() && ff.is_lazy(0));
@@ -777,7 +800,7 @@ mod tests {
         // (24 TB, issue 11, F1). The map holds the one wake sweep there is.
         let positions = vec![Point::new(2.0, 10.5)];
         let supports = vec![[Support::None; 2]];
-        let mut ff = FreeFall::new(1, 1e-12, 1e-12);
+        let mut ff = FreeFall::new(1, 1e-12, 1e-12, FixedBodies::none());
         let mut sweep = vec![0u32];
         start(&mut ff, &mut sweep, &positions, &supports);
         assert!(sweep.is_empty() && ff.is_lazy(0));
@@ -809,7 +832,7 @@ mod tests {
         let delta = 0.01;
         let positions = vec![Point::new(2.0, 0.5), Point::new(2.3, 2.0)];
         let supports = vec![[Support::Base, Support::None], [Support::None; 2]];
-        let mut ff = FreeFall::new(2, delta, delta);
+        let mut ff = FreeFall::new(2, delta, delta, FixedBodies::none());
         let mut sweep = vec![1u32];
         start(&mut ff, &mut sweep, &positions, &supports);
         let wake = ff.next_wake().unwrap();
@@ -826,7 +849,7 @@ mod tests {
         // Disk 1 is moving (rolling on disk 2) and within the guard gap of disk 0.
         let positions = vec![Point::new(2.0, 5.0), Point::new(3.01, 5.0), Point::new(3.5, 4.2)];
         let supports = vec![[Support::None; 2], [Support::Disk(2), Support::None], [Support::Base, Support::None]];
-        let mut ff = FreeFall::new(3, delta, delta);
+        let mut ff = FreeFall::new(3, delta, delta, FixedBodies::none());
         let mut sweep = vec![0u32];
         start(&mut ff, &mut sweep, &positions, &supports);
         assert_eq!(sweep, vec![0]);
@@ -835,7 +858,7 @@ mod tests {
         for other in [Point::new(2.0, 6.000001), Point::new(3.000001, 5.0)] {
             let positions = vec![Point::new(2.0, 5.0), other];
             let supports = vec![[Support::None; 2]; 2];
-            let mut ff = FreeFall::new(2, delta, delta);
+            let mut ff = FreeFall::new(2, delta, delta, FixedBodies::none());
             let mut sweep = vec![0u32, 1];
             start(&mut ff, &mut sweep, &positions, &supports);
             assert!(sweep.is_empty());
@@ -844,7 +867,7 @@ mod tests {
         // other keeps stepping too, although its own way down is clear.
         let positions = vec![Point::new(2.0, 1.53), Point::new(3.000001, 1.53), Point::new(2.0, 0.5)];
         let supports = vec![[Support::None; 2], [Support::None; 2], [Support::Base, Support::None]];
-        let mut ff = FreeFall::new(3, delta, delta);
+        let mut ff = FreeFall::new(3, delta, delta, FixedBodies::none());
         let mut sweep = vec![0u32, 1];
         start(&mut ff, &mut sweep, &positions, &supports);
         assert_eq!(sweep, vec![0, 1]);
@@ -855,7 +878,7 @@ mod tests {
         let delta = 0.01;
         let mut positions = vec![Point::new(2.0, 5.0), Point::new(3.000001, 5.0), Point::new(5.0, 5.0)];
         let supports = vec![[Support::None; 2]; 3];
-        let mut ff = FreeFall::new(3, delta, delta);
+        let mut ff = FreeFall::new(3, delta, delta, FixedBodies::none());
         let mut sweep = vec![0u32, 1];
         start(&mut ff, &mut sweep, &positions, &supports);
         let mut grid = CellGrid::new(8.0, &positions);

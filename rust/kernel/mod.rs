@@ -27,6 +27,7 @@ mod sweeps;
 
 pub mod fast;
 
+use crate::bodies::FixedBodies;
 use crate::error::{Error, Result};
 use crate::grid::CellGrid;
 use crate::interrupt::{Interrupt, Poller};
@@ -52,12 +53,36 @@ pub struct Rules {
 }
 
 impl Rules {
-    /// The angle a roll step turns the centre by, for step `delta`.
+    /// The angle a roll step on a disk turns the centre by, for step `delta`.
     pub fn roll_angle(&self, delta: f64) -> f64 {
         match self.roll_arc {
             RollArc::Centre => delta,
             RollArc::Contact => 2.0 * delta,
         }
+    }
+
+    /// The angle a roll step on a fixed obstacle of radius `radius` turns the centre
+    /// by: an arc δ of the centre's path (radius `0.5 + R`), `δ / (0.5 + R)`, or of the
+    /// obstacle's surface, `δ / R`. On a disk (`R = 0.5`) these are
+    /// [`Rules::roll_angle`]'s `δ` and `2δ`.
+    pub fn roll_angle_on(&self, delta: f64, radius: f64) -> f64 {
+        match self.roll_arc {
+            RollArc::Centre => delta / (0.5 + radius),
+            RollArc::Contact => delta / radius,
+        }
+    }
+
+    /// The longest displacement of one move among `bodies`: a fall of δ, a roll step on
+    /// a disk (a chord shorter than its angle, the circle's radius being 1), or on an
+    /// obstacle (at most `(0.5 + R)` times its angle, which never exceeds π). It sets the
+    /// fast kernel's guard gap.
+    pub fn longest_move(&self, delta: f64, bodies: &FixedBodies) -> f64 {
+        let mut longest = delta.max(self.roll_angle(delta));
+        for o in &bodies.obstacles {
+            let r = o.contact_distance();
+            longest = longest.max(r * self.roll_angle_on(delta, o.radius).min(std::f64::consts::PI));
+        }
+        longest
     }
 }
 
@@ -292,8 +317,10 @@ pub fn flow_through_opening(
 struct Deposition<'a> {
     packing: &'a mut Packing,
     delta: f64,
-    /// The angle a roll step turns the centre by ([`Rules::roll_angle`]).
+    /// The angle a roll step on a disk turns the centre by ([`Rules::roll_angle`]).
     roll_angle: f64,
+    /// The angle of a roll step on each obstacle ([`Rules::roll_angle_on`]).
+    obstacle_roll_angles: Vec<f64>,
     rules: Rules,
     cap: u64,
     grid: CellGrid,
@@ -329,10 +356,18 @@ impl<'a> Deposition<'a> {
                 }
             }
         }
+        let obstacle_roll_angles =
+            packing.bodies.obstacles.iter().map(|o| params.rules.roll_angle_on(params.delta, o.radius)).collect();
+        // The guard of the lazy falls is set by the longest move.
+        let free_fall = (params.kernel == Kernel::Fast).then(|| {
+            let longest = params.rules.longest_move(params.delta, &packing.bodies);
+            FreeFall::new(n, params.delta, longest, packing.bodies.clone())
+        });
         Deposition {
             packing,
             delta: params.delta,
             roll_angle: params.rules.roll_angle(params.delta),
+            obstacle_roll_angles,
             rules: params.rules,
             cap: params.move_cap(top),
             grid,
@@ -343,10 +378,7 @@ impl<'a> Deposition<'a> {
             opening: None,
             exited: Vec::new(),
             candidates: Vec::with_capacity(32),
-            // The guard of the lazy falls is set by the longest move: a roll of
-            // `roll_angle` moves the centre a chord shorter than that angle.
-            free_fall: (params.kernel == Kernel::Fast)
-                .then(|| FreeFall::new(n, params.delta, params.delta.max(params.rules.roll_angle(params.delta)))),
+            free_fall,
             moved_in_lockstep: false,
             frames: None,
         }

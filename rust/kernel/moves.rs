@@ -4,8 +4,9 @@
 use super::Deposition;
 use super::fast::FreeFall;
 use crate::error::{Error, Result};
-use crate::geometry::{FallSearch, Roll, ZERO_MOVE, roll_to_contact};
+use crate::geometry::{FallSearch, Roll, ZERO_MOVE, roll_to_contact_among};
 use crate::math::Point;
+use crate::packing::Packing;
 use crate::rng::Rng;
 use crate::rules::{ExitRule, SupportLoss};
 use crate::support::Support;
@@ -21,7 +22,7 @@ impl Deposition<'_> {
         self.moved_in_lockstep = false;
         match self.packing.supports[i][0] {
             Support::None => self.fall(i),
-            Support::Disk(j) => self.roll(i, j as usize, rng),
+            pivot @ (Support::Disk(_) | Support::Obstacle(_)) => self.roll(i, pivot, rng),
             // Not reached: a wall is never left as a sole support (see `lose_support`).
             _ => {
                 self.set_supports(i, Support::None, Support::None);
@@ -53,6 +54,10 @@ impl Deposition<'_> {
                 search.consider(k, positions[k as usize]);
             }
         });
+        // The fixed bodies the fall can meet (none in the paper's box).
+        for (k, o) in self.packing.bodies.near(p.x, p.x, p.y - delta, p.y) {
+            search.consider_obstacle(k, o);
+        }
         let hit = search.hit();
         match hit {
             None if through && p.y - delta <= -0.5 => {
@@ -78,6 +83,11 @@ impl Deposition<'_> {
                             let dx = p.x - q.x;
                             q.y + (1.0 - dx * dx).sqrt()
                         }
+                        Support::Obstacle(k) => {
+                            let o = self.packing.bodies.obstacle(k);
+                            let (r, dx) = (o.contact_distance(), p.x - o.center.x);
+                            o.center.y + (r * r - dx * dx).sqrt()
+                        }
                         _ => 0.5,
                     };
                     self.displace(i, Point::new(p.x, y));
@@ -93,9 +103,19 @@ impl Deposition<'_> {
         }
     }
 
-    pub(super) fn roll(&mut self, i: usize, j: usize, rng: &mut Rng) {
+    /// One roll step of disk `i` on its one support `on`, a disk or a fixed obstacle.
+    pub(super) fn roll(&mut self, i: usize, on: Support, rng: &mut Rng) {
         let p = self.packing.positions[i];
-        let pivot = self.packing.positions[j];
+        // The pivot's centre, the radius of the circle rolled on, the angle of a step,
+        // and the pivot's disk index (never a candidate of its own roll).
+        let (pivot, radius, angle, j) = match on {
+            Support::Obstacle(k) => {
+                let o = self.packing.bodies.obstacle(k);
+                (o.center, o.contact_distance(), self.obstacle_roll_angles[k as usize], usize::MAX)
+            }
+            Support::Disk(j) => (self.packing.positions[j as usize], 1.0, self.roll_angle, j as usize),
+            _ => unreachable!("a roll is made on a disk or an obstacle"),
+        };
         if pivot.y >= p.y {
             // At or below the height of its support's centre: it cannot rest on it.
             self.set_supports(i, Support::None, Support::None);
@@ -112,8 +132,8 @@ impl Deposition<'_> {
         } else {
             1.0
         };
-        let roll = Roll::new(pivot, p, dir, self.roll_angle);
-        let reach = 1.0 + roll.max_angle;
+        let roll = Roll::about(pivot, radius, p, dir, angle);
+        let reach = 1.0 + roll.radius * roll.max_angle;
         // Only the disks that the step can reach are handed to `roll_to_contact`
         // ([`Roll::reach`]); the others give no contact within the step, so the result is
         // the same, without their `acos` and `atan2`.
@@ -132,7 +152,9 @@ impl Deposition<'_> {
             }
         });
         let width = self.packing.width;
-        let hit = roll_to_contact(&roll, width, candidates.iter().copied());
+        let obstacles = self.packing.bodies.near(p.x - near, p.x + near, p.y - near, p.y + near);
+        let obstacles = obstacles.filter(|&(k, _)| on != Support::Obstacle(k));
+        let hit = roll_to_contact_among(&roll, width, obstacles, candidates.iter().copied());
         self.candidates = candidates;
         match hit {
             None if roll.reaches_horizontal() => {
@@ -152,7 +174,7 @@ impl Deposition<'_> {
                         Support::LeftWall | Support::RightWall => {
                             let x = if hit.obstacle == Support::LeftWall { 0.5 } else { width - 0.5 };
                             let c = x - pivot.x;
-                            Point::new(x, pivot.y + (1.0 - c * c).max(0.0).sqrt())
+                            Point::new(x, pivot.y + (radius * radius - c * c).max(0.0).sqrt())
                         }
                         _ => self.clamp_to_box(roll.position(hit.travel)),
                     };
@@ -163,20 +185,21 @@ impl Deposition<'_> {
                 // A disk passing through the opening only blocks the roll, which goes on
                 // once it has moved away.
                 if !self.is_passing_through(hit.obstacle) {
-                    self.second_contact(i, j, dir, hit.obstacle);
+                    self.second_contact(i, on, dir, hit.obstacle);
                 }
             }
         }
     }
 
-    /// The rolling disk `i` on pivot `j`, rolling in direction `dir`, has touched `contact`.
-    pub(super) fn second_contact(&mut self, i: usize, j: usize, dir: f64, contact: Support) {
+    /// The rolling disk `i` on pivot `on` (a disk or an obstacle), rolling in direction
+    /// `dir`, has touched `contact`.
+    pub(super) fn second_contact(&mut self, i: usize, on: Support, dir: f64, contact: Support) {
         let x = self.packing.positions[i].x;
-        let pivot = self.packing.positions[j];
-        let side_of = |s: Support, positions: &[Point]| match s {
+        let pivot = self.packing.centre_of(on).expect("a roll is made on a disk or an obstacle");
+        let side_of = |s: Support, packing: &Packing| match s {
             Support::LeftWall => -1.0,
             Support::RightWall => 1.0,
-            Support::Disk(k) => positions[k as usize].x - x,
+            Support::Disk(_) | Support::Obstacle(_) => packing.centre_of(s).expect("round").x - x,
             _ => 0.0,
         };
         let y = self.packing.positions[i].y;
@@ -185,23 +208,31 @@ impl Deposition<'_> {
         // disk balanced on a pivot between two touching neighbours would roll into one
         // of them forever.
         let side_pivot = if pivot.x == x { dir } else { pivot.x - x };
-        let side_contact = side_of(contact, &self.packing.positions);
+        let side_contact = side_of(contact, self.packing);
         // A contact reached just as the disk comes level with its pivot leaves the pivot
         // beside it, not below: the pair then holds the disk only if the new contact is
         // below its centre (no disk rests on supports that are all above or level).
-        let held_from_below =
-            pivot.y < y || matches!(contact, Support::Disk(k) if self.packing.positions[k as usize].y < y);
+        let held_from_below = pivot.y < y || self.packing.centre_of(contact).is_some_and(|c| c.y < y);
         let opposite = side_pivot * side_contact < 0.0;
         if opposite && held_from_below {
-            self.set_supports(i, Support::Disk(j as u32), contact);
+            self.set_supports(i, on, contact);
             return;
         }
-        // Both contacts on one side: the lower one carries the disk, which rolls on.
+        // Both contacts on one side. Between disks the lower one carries the disk, which
+        // rolls on: a same-side disk a roll moves into lies ahead of it and is lower than
+        // the pivot. With an obstacle of another radius, ahead is not always lower, and
+        // ahead is what matters: the contact stops the roll about the pivot, and the pivot
+        // is behind the roll about the contact, so the contact carries the disk.
         match contact {
-            Support::Disk(k) if self.packing.positions[k as usize].y <= pivot.y => {
-                self.set_supports(i, contact, Support::None)
+            Support::Disk(k) if on.disk().is_some() => {
+                if self.packing.positions[k as usize].y <= pivot.y {
+                    self.set_supports(i, contact, Support::None)
+                } else {
+                    self.set_supports(i, on, Support::None)
+                }
             }
-            _ => self.set_supports(i, Support::Disk(j as u32), Support::None),
+            Support::Disk(_) | Support::Obstacle(_) => self.set_supports(i, contact, Support::None),
+            _ => self.set_supports(i, on, Support::None),
         }
     }
 
@@ -266,8 +297,10 @@ impl Deposition<'_> {
         // A sole support must be a disk strictly below the centre; anything else
         // leaves the disk falling.
         if second == Support::None {
+            let y = self.packing.positions[m].y;
             match first {
-                Support::Disk(k) if self.packing.positions[k as usize].y < self.packing.positions[m].y => {}
+                Support::Disk(k) if self.packing.positions[k as usize].y < y => {}
+                Support::Obstacle(k) if self.packing.bodies.obstacle(k).center.y < y => {}
                 Support::Base => {}
                 _ => first = Support::None,
             }

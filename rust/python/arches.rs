@@ -7,7 +7,6 @@ use pyo3::types::PyDict;
 use super::convert::{points_from, supports_from};
 use super::errors::to_py;
 use super::scene::scene_from;
-use crate::Packing;
 
 /// Flat member indices, offsets and spans of the arches of a packing.
 type ArchArrays<'py> = (Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<f64>>);
@@ -20,8 +19,7 @@ pub(super) fn find_arches<'py>(
     supports: PyReadonlyArray2<'py, i64>,
     scene: &Bound<'py, PyDict>,
 ) -> PyResult<ArchArrays<'py>> {
-    let width = scene_from(scene)?.width;
-    let packing = Packing::new(width, points_from(&positions)?, supports_from(&supports)?).map_err(to_py)?;
+    let packing = scene_from(scene)?.packing(points_from(&positions)?, supports_from(&supports)?).map_err(to_py)?;
     let arches = crate::find_arches(&packing);
     let mut members = Vec::new();
     let mut offsets = vec![0i64];

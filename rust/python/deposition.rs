@@ -9,7 +9,17 @@ use super::detach_interruptible;
 use super::errors::to_py;
 use super::model::model_from;
 use super::scene::scene_from;
-use crate::{DepositStats, Packing, Rng};
+use crate::{DepositStats, Rng, Scene};
+
+/// A ValueError for `what` on a scene with fixed bodies, which it does not handle yet.
+pub(super) fn refuse_bodies(scene: &Scene, what: &str) -> PyResult<()> {
+    if scene.bodies.is_empty() {
+        return Ok(());
+    }
+    Err(pyo3::exceptions::PyValueError::new_err(format!(
+        "{what} of a scene with obstacles is not supported yet (its window does not leave the obstacles out; issue 22)"
+    )))
+}
 
 /// Positions, supports and move counts of a packing produced by the core.
 pub(super) type PackingArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>, Bound<'py, PyDict>);
@@ -24,9 +34,9 @@ pub(super) fn random_initial<'py>(
     seed: u64,
     packing: f64,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let width = scene_from(scene)?.width;
+    let scene = scene_from(scene)?;
     let points = detach_interruptible(py, |interrupt| {
-        crate::random_initial_interruptible(n, width, packing, &mut Rng::new(seed), interrupt)
+        crate::random_initial_among(n, scene.width, &scene.bodies, packing, &mut Rng::new(seed), interrupt)
     })?;
     Ok(points_to_array(py, &points))
 }
@@ -44,12 +54,12 @@ pub(super) fn deposit<'py>(
     seed: u64,
     max_moves_per_disk: Option<u64>,
 ) -> PyResult<PackingArrays<'py>> {
-    let width = scene_from(scene)?.width;
+    let scene = scene_from(scene)?;
     let points = points_from(&positions)?;
     let mut params = model_from(model)?.deposit_params().map_err(to_py)?;
     params.max_moves_per_disk = max_moves_per_disk;
     let (packing, stats) = detach_interruptible(py, |interrupt| {
-        let mut packing = Packing::unsupported(width, points)?;
+        let mut packing = scene.unsupported(points)?;
         let stats = crate::deposit(&mut packing, &params, &mut Rng::new(seed), interrupt)?;
         Ok((packing, stats))
     })?;
@@ -79,11 +89,11 @@ pub(super) fn check_packing(
     scene: &Bound<'_, PyDict>,
     deposited: bool,
 ) -> PyResult<()> {
-    let width = scene_from(scene)?.width;
+    let scene = scene_from(scene)?;
     let points = points_from(&positions)?;
     let supports = supports_from(&supports)?;
     py.detach(|| {
-        let packing = Packing::new(width, points, supports)?;
+        let packing = scene.packing(points, supports)?;
         if deposited { packing.check_deposited() } else { Ok(()) }
     })
     .map_err(to_py)
@@ -109,6 +119,7 @@ pub(super) fn bulk_window(
     scene: &Bound<'_, PyDict>,
     margin: f64,
 ) -> PyResult<Option<(f64, f64, f64, f64)>> {
-    let width = scene_from(scene)?.width;
-    Ok(crate::packing_fraction::bulk_window(&points_from(&positions)?, width, margin))
+    let scene = scene_from(scene)?;
+    refuse_bodies(&scene, "the packing fraction")?;
+    Ok(crate::packing_fraction::bulk_window(&points_from(&positions)?, scene.width, margin))
 }

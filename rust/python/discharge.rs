@@ -44,7 +44,7 @@ fn packing_and_opening(
 ) -> PyResult<(Packing, Opening)> {
     let scene = scene_from(scene)?;
     let opening = scene.single_opening().map_err(to_py)?;
-    let packing = Packing::new(scene.width, points_from(positions)?, supports_from(supports)?).map_err(to_py)?;
+    let packing = scene.packing(points_from(positions)?, supports_from(supports)?).map_err(to_py)?;
     Ok((packing, opening))
 }
 
@@ -110,14 +110,13 @@ pub(super) fn discharge_batch<'py>(
     if !scene.openings.is_empty() {
         return Err(PyValueError::new_err("discharge_batch takes the closed box; its openings are listed apart"));
     }
-    let width = scene.width;
     let (pos, sup) = (positions.as_array(), supports.as_array());
     if pos.shape() != sup.shape() || pos.ndim() != 3 || pos.shape()[2] != 2 {
         return Err(PyValueError::new_err("positions and supports must both have shape (P, N, 2)"));
     }
     let mut packings = Vec::with_capacity(pos.shape()[0]);
     for (p, s) in pos.outer_iter().zip(sup.outer_iter()) {
-        packings.push(Packing::new(width, points_from_view(p)?, supports_from_view(s)?).map_err(to_py)?);
+        packings.push(scene.packing(points_from_view(p)?, supports_from_view(s)?).map_err(to_py)?);
     }
     let params = model_from(model)?.discharge_params().map_err(to_py)?;
     let openings: Vec<Opening> = openings.iter().map(opening_from).collect::<PyResult<_>>()?;

@@ -73,6 +73,8 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("BASE", Support::BASE_CODE)?;
     m.add("LEFT_WALL", Support::LEFT_WALL_CODE)?;
     m.add("RIGHT_WALL", Support::RIGHT_WALL_CODE)?;
+    m.add("FIRST_OBSTACLE", Support::FIRST_OBSTACLE_CODE)?;
+    m.add("MAX_OBSTACLE_RADIUS", crate::MAX_OBSTACLE_RADIUS)?;
     m.add("CONTACT_TOL", crate::geometry::CONTACT_TOL)?;
     m.add("ZERO_MOVE", crate::geometry::ZERO_MOVE)?;
     m.add("DepositionStuckError", m.py().get_type::<DepositionStuckError>())?;

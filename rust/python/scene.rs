@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use super::errors::to_py;
-use crate::{Opening, Protocol, Scene};
+use crate::{FixedBodies, Obstacle, Opening, Protocol, Scene};
 
 fn item<'py>(dict: &Bound<'py, PyDict>, what: &str, key: &str) -> PyResult<Bound<'py, PyAny>> {
     dict.get_item(key)?.ok_or_else(|| PyValueError::new_err(format!("the {what} has no field {key:?}")))
@@ -36,10 +36,27 @@ pub fn opening_from(dict: &Bound<'_, PyDict>) -> PyResult<Opening> {
     Ok(Opening { aperture: value(dict, "opening", "width")?, center: value(dict, "opening", "center")? })
 }
 
-/// The scene described by `dict` (`{"width": W, "openings": [opening, ...]}`), checked
-/// ([`Scene::check`]).
+/// An obstacle dict `{"x": x, "y": y, "radius": R}`, unchecked (the scene checks it).
+pub fn obstacle_from(dict: &Bound<'_, PyDict>) -> PyResult<Obstacle> {
+    only_fields(dict, "obstacle", &["x", "y", "radius"])?;
+    let what = "obstacle";
+    Ok(Obstacle::new(value(dict, what, "x")?, value(dict, what, "y")?, value(dict, what, "radius")?))
+}
+
+/// The scene described by `dict` (`{"width": W, "openings": [opening, ...]}`, and
+/// `"obstacles": [obstacle, ...]` when it has any), checked ([`Scene::check`]).
 pub fn scene_from(dict: &Bound<'_, PyDict>) -> PyResult<Scene> {
-    only_fields(dict, "scene", &["width", "openings"])?;
+    only_fields(dict, "scene", &["width", "openings", "obstacles"])?;
+    let mut obstacles = Vec::new();
+    if let Some(list) = dict.get_item("obstacles")? {
+        let list = list
+            .cast::<PyList>()
+            .map_err(|_| PyTypeError::new_err("scene field obstacles must be a list of obstacle dicts"))?;
+        for o in list.iter() {
+            let o = o.cast::<PyDict>().map_err(|_| PyTypeError::new_err("an obstacle must be a dict"))?;
+            obstacles.push(obstacle_from(o)?);
+        }
+    }
     let openings = item(dict, "scene", "openings")?;
     let openings = openings
         .cast::<PyList>()
@@ -49,7 +66,8 @@ pub fn scene_from(dict: &Bound<'_, PyDict>) -> PyResult<Scene> {
         let o = o.cast::<PyDict>().map_err(|_| PyTypeError::new_err("an opening must be a dict"))?;
         list.push(opening_from(o)?);
     }
-    let scene = Scene { width: value(dict, "scene", "width")?, openings: list };
+    let scene =
+        Scene { width: value(dict, "scene", "width")?, openings: list, bodies: FixedBodies::of_obstacles(obstacles) };
     scene.check().map_err(to_py)?;
     Ok(scene)
 }

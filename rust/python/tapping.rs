@@ -8,7 +8,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::types::PyDict;
 
 use super::convert::{points_from, points_to_array, supports_from, supports_to_array};
-use super::deposition::{PackingArrays, deposit_info};
+use super::deposition::{PackingArrays, deposit_info, refuse_bodies};
 use super::detach_interruptible;
 use super::errors::to_py;
 use super::model::model_from;
@@ -27,11 +27,11 @@ pub(super) fn tap<'py>(
     model: &Bound<'py, PyDict>,
     seed: u64,
 ) -> PyResult<PackingArrays<'py>> {
-    let width = scene_from(scene)?.width;
+    let scene = scene_from(scene)?;
     let points = points_from(&positions)?;
     let params = model_from(model)?.tap_params(amplitude).map_err(to_py)?;
     let (packing, stats) = detach_interruptible(py, |interrupt| {
-        let mut packing = Packing::unsupported(width, points)?;
+        let mut packing = scene.unsupported(points)?;
         let stats = crate::tap(&mut packing, &params, &mut Rng::new(seed), interrupt)?;
         Ok((packing, stats))
     })?;
@@ -64,9 +64,12 @@ fn chain_params(
     protocol: &Bound<'_, PyDict>,
     amplitude: f64,
 ) -> PyResult<ChainParams> {
+    let scene = scene_from(scene)?;
+    // A chain records φ in its bulk window at every tap.
+    refuse_bodies(&scene, "a tapping chain (it records the packing fraction at every tap)")?;
     let params = ChainParams {
         protocol: protocol_from(protocol)?,
-        width: scene_from(scene)?.width,
+        width: scene.width,
         tap: model_from(model)?.tap_params(amplitude).map_err(to_py)?,
     };
     params.check().map_err(to_py)?;

@@ -61,9 +61,9 @@ import numpy as np
 from .._checks import as_count, as_seed
 from .._core import DepositionStuckError
 from ..model import Model, as_model
-from ..packing import BASE, LEFT_WALL, NONE, RIGHT_WALL, Packing, as_positions
+from ..packing import BASE, FIRST_OBSTACLE, LEFT_WALL, NONE, RIGHT_WALL, Packing, as_positions
 from ..scene import Scene, scene_or_width
-from .geometry import ZERO_MOVE, Point, Roll, fall_to_contact, roll_to_contact
+from .geometry import ZERO_MOVE, Obstacles, Point, Roll, fall_to_contact, roll_to_contact
 from .rng import MASK64, Rng
 
 __all__ = [
@@ -72,8 +72,10 @@ __all__ = [
     "deposit",
     "deposit_through_opening",
     "move_cap",
+    "obstacles_of",
     "plain_model",
     "roll_angle",
+    "roll_angle_on",
 ]
 
 DEFAULT_MODEL = Model(kernel="plain")
@@ -93,9 +95,28 @@ def plain_model(model: object) -> Model:
 
 
 def roll_angle(delta: float, roll_arc: str) -> float:
-    """The angle one roll step turns the centre by (``Rules::roll_angle``): ``delta`` for
-    an arc of the centre's path, ``2 delta`` for an arc on the support's surface."""
+    """The angle one roll step on a disk turns the centre by (``Rules::roll_angle``):
+    ``delta`` for an arc of the centre's path, ``2 delta`` for an arc on the support's
+    surface."""
     return delta if roll_arc == "centre" else 2.0 * delta
+
+
+def roll_angle_on(delta: float, radius: float, roll_arc: str) -> float:
+    """The angle one roll step on a fixed obstacle of radius ``radius`` turns the centre
+    by (``Rules::roll_angle_on``): ``delta / (0.5 + R)`` for an arc of the centre's path,
+    ``delta / R`` for an arc on the obstacle's surface."""
+    return delta / (0.5 + radius) if roll_arc == "centre" else delta / radius
+
+
+def obstacles_of(scene: Scene) -> List[Tuple[float, float, float]]:
+    """The scene's obstacles as ``(x, y, R)`` triples, what the kernel takes."""
+    return [(o.x, o.y, o.radius) for o in scene.obstacles]
+
+
+def contact_list(obstacles: Sequence[Tuple[float, float, float]]) -> Obstacles:
+    """Obstacles ``(x, y, R)`` as the geometry takes them: ``(k, centre, 0.5 + R)``
+    (``Obstacle::contact_distance``)."""
+    return [(k, (x, y), 0.5 + radius) for k, (x, y, radius) in enumerate(obstacles)]
 
 
 def move_cap(top: float, delta: float, max_moves_per_disk: Optional[int] = None) -> int:
@@ -138,6 +159,7 @@ class _Deposition:
         delta: float,
         model: Model,
         max_moves_per_disk: Optional[int] = None,
+        obstacles: Sequence[Tuple[float, float, float]] = (),
     ) -> None:
         n = len(positions)
         self.positions = positions
@@ -145,6 +167,10 @@ class _Deposition:
         self.width = width
         self.delta = delta
         self.roll_angle = roll_angle(delta, model.roll_arc)
+        # The scene's fixed obstacles as the geometry takes them, (k, centre, 0.5 + R),
+        # and the angle of a roll step on each (Rules::roll_angle_on).
+        self.obstacles: Obstacles = contact_list(obstacles)
+        self.obstacle_roll_angles = [roll_angle_on(delta, radius, model.roll_arc) for _, _, radius in obstacles]
         self.move_order = model.move_order
         self.support_loss = model.support_loss
         self.exit_rule = model.exit_rule
@@ -263,7 +289,7 @@ class _Deposition:
         first = self.supports[i][0]
         if first == NONE:
             self.fall(i)
-        elif first >= 0:
+        elif first >= 0 or first <= FIRST_OBSTACLE:
             self.roll(i, first, rng)
         else:
             # Not reached: a wall is never left as a sole support (see lose_support).
@@ -280,7 +306,7 @@ class _Deposition:
         # Under exit_rule="fall_through" there is no base over the opening: the disk
         # falls on through it, and leaves once wholly below the base.
         through = self.exit_rule == "fall_through" and self.over_opening(px)
-        hit = fall_to_contact((px, py), self.delta, self.others(i), base=not through)
+        hit = fall_to_contact((px, py), self.delta, self.others(i), base=not through, obstacles=self.obstacles)
         if hit is None and through and py - self.delta <= -0.5:
             self.stats["falls"] += 1
             self.exit(i)
@@ -300,6 +326,10 @@ class _Deposition:
                 qx, qy = self.positions[hit.obstacle]
                 dx = px - qx
                 y = qy + math.sqrt(1.0 - dx * dx)
+            elif hit.obstacle <= FIRST_OBSTACLE:
+                _, (cx, cy), r = self.obstacles[FIRST_OBSTACLE - hit.obstacle]
+                dx = px - cx
+                y = cy + math.sqrt(r * r - dx * dx)
             else:
                 y = 0.5
             self.displace(i, (px, y))
@@ -322,10 +352,25 @@ class _Deposition:
             return 1.0
         return -1.0 if rng.coin() else 1.0
 
-    def roll(self, i: int, j: int, rng: Rng) -> None:
-        """Roll an arc of at most ``delta`` over the supporting disk ``j``."""
+    def centre_of(self, s: int) -> Point:
+        """The centre of a round support: disk ``s >= 0`` or an obstacle."""
+        if s >= 0:
+            return self.positions[s]
+        return self.obstacles[FIRST_OBSTACLE - s][1]
+
+    def roll(self, i: int, on: int, rng: Rng) -> None:
+        """One roll step over the one support ``on``, a disk or a fixed obstacle."""
         p = self.positions[i]
-        pivot = self.positions[j]
+        if on >= 0:
+            pivot, radius, angle = self.positions[on], 1.0, self.roll_angle
+            others = self.others(i, on)
+            obstacles = self.obstacles
+        else:
+            k = FIRST_OBSTACLE - on
+            _, pivot, radius = self.obstacles[k]
+            angle = self.obstacle_roll_angles[k]
+            others = self.others(i)
+            obstacles = [o for o in self.obstacles if o[0] != k]
         if pivot[1] >= p[1]:
             # At or below the height of its support's centre: it cannot rest on it.
             self.set_supports(i, NONE, NONE)
@@ -333,8 +378,8 @@ class _Deposition:
             return
         dx = p[0] - pivot[0]
         direction = self.roll_direction(dx, rng)
-        roll = Roll.start(pivot, p, direction, self.roll_angle)
-        hit = roll_to_contact(roll, self.width, self.others(i, j))
+        roll = Roll.start(pivot, p, direction, angle, radius)
+        hit = roll_to_contact(roll, self.width, others, obstacles)
         if hit is None:
             self.stats["rolls"] += 1
             if roll.reaches_horizontal():
@@ -350,7 +395,7 @@ class _Deposition:
                 # Exactly against the wall, at distance 1 from the pivot.
                 x = 0.5 if hit.obstacle == LEFT_WALL else self.width - 0.5
                 c = x - pivot[0]
-                to = (x, pivot[1] + math.sqrt(max(1.0 - c * c, 0.0)))
+                to = (x, pivot[1] + math.sqrt(max(radius * radius - c * c, 0.0)))
             else:
                 to = self.clamp_to_box(roll.position(hit.travel))
             self.displace(i, to)
@@ -359,11 +404,11 @@ class _Deposition:
         # A disk passing through the opening only blocks the roll, which goes on once
         # it has moved away.
         if not self.is_passing_through(hit.obstacle):
-            self.second_contact(i, j, direction, hit.obstacle)
+            self.second_contact(i, on, direction, hit.obstacle)
 
     def second_contact(self, i: int, j: int, direction: float, contact: int) -> None:
-        """The rolling disk ``i`` on pivot ``j``, rolling in ``direction``, has touched
-        ``contact``.
+        """The rolling disk ``i`` on pivot ``j`` (a disk or an obstacle), rolling in
+        ``direction``, has touched ``contact``.
 
         The contact becomes the second support (the disk is stable) if it lies on the
         other side of the centre from the pivot and at least one of the two is below
@@ -376,19 +421,26 @@ class _Deposition:
         them forever (docs/reference/model.md, "Supports at a second contact").
         """
         x, y = self.positions[i]
-        pivot = self.positions[j]
+        pivot = self.centre_of(j)
         side_pivot = direction if pivot[0] == x else pivot[0] - x
         side_contact = self.side_of(contact, x)
+        round_contact = contact >= 0 or contact <= FIRST_OBSTACLE
         # A contact reached just as the disk comes level with its pivot leaves the
         # pivot beside it, not below: the pair then holds the disk only if the new
         # contact is below its centre (no disk rests on supports all above or level).
-        held_from_below = pivot[1] < y or (contact >= 0 and self.positions[contact][1] < y)
+        held_from_below = pivot[1] < y or (round_contact and self.centre_of(contact)[1] < y)
         opposite = side_pivot * side_contact < 0.0
         if opposite and held_from_below:
             self.set_supports(i, j, contact)
             return
-        # Both contacts on one side: the lower one carries the disk, which rolls on.
-        if contact >= 0 and self.positions[contact][1] <= pivot[1]:
+        # Both contacts on one side: between disks the lower one carries the disk,
+        # which rolls on; with an obstacle the contact (ahead of the roll) does.
+        if contact >= 0 and j >= 0:
+            if self.positions[contact][1] <= pivot[1]:
+                self.set_supports(i, contact, NONE)
+            else:
+                self.set_supports(i, j, NONE)
+        elif round_contact:
             self.set_supports(i, contact, NONE)
         else:
             self.set_supports(i, j, NONE)
@@ -399,8 +451,8 @@ class _Deposition:
             return -1.0
         if s == RIGHT_WALL:
             return 1.0
-        if s >= 0:
-            return self.positions[s][0] - x
+        if s >= 0 or s <= FIRST_OBSTACLE:
+            return self.centre_of(s)[0] - x
         return 0.0
 
     def clamp_to_box(self, p: Point) -> Point:
@@ -460,7 +512,8 @@ class _Deposition:
         # A sole support must be a disk strictly below the centre, or the base;
         # anything else leaves the disk falling.
         if second == NONE:
-            below = first >= 0 and self.positions[first][1] < self.positions[m][1]
+            round_first = first >= 0 or first <= FIRST_OBSTACLE
+            below = round_first and self.centre_of(first)[1] < self.positions[m][1]
             if not (below or first == BASE):
                 first = NONE
         # Any other disk support kept its dependents entry only if it stays a support.
@@ -503,11 +556,13 @@ def run_deposition(
     model: Model,
     *,
     max_moves_per_disk: Optional[int] = None,
+    obstacles: Sequence[Tuple[float, float, float]] = (),
 ) -> Dict[str, int]:
     """Deposit in place (``deposit`` in Rust): move the unstable disks of
-    ``positions``/``supports`` until all are stable, drawing from ``rng``; existing
+    ``positions``/``supports`` until all are stable, among the fixed ``obstacles``
+    (``(x, y, R)`` triples, :func:`obstacles_of`), drawing from ``rng``; existing
     supports are kept. Returns the counts. Arguments are taken as checked."""
-    state = _Deposition(positions, supports, width, delta, model, max_moves_per_disk)
+    state = _Deposition(positions, supports, width, delta, model, max_moves_per_disk, obstacles)
     state.run(rng)
     return state.stats
 
@@ -521,6 +576,7 @@ def deposit_through_opening(
     remove_first: Sequence[int],
     rng: Rng,
     model: Model,
+    obstacles: Sequence[Tuple[float, float, float]] = (),
 ) -> Tuple[Dict[str, int], List[int]]:
     """Deposit in place with a gap ``opening = (lo, hi)`` in the base
     (``deposit_through_opening`` in Rust).
@@ -531,7 +587,7 @@ def deposit_through_opening(
     disks ``remove_first`` are taken out before the dynamics starts, in the given
     order (the disks they held lose them); they are not among the returned exits.
     """
-    state = _Deposition(positions, supports, width, delta, model)
+    state = _Deposition(positions, supports, width, delta, model, obstacles=obstacles)
     state.opening = opening
     for i in remove_first:
         state.exit(i)
@@ -608,7 +664,16 @@ def deposit(
 
     pos: List[Point] = [(x, y) for x, y in array.tolist()]
     sup: List[List[int]] = [[NONE, NONE] for _ in range(n)]
-    counts = run_deposition(pos, sup, width, model.delta, Rng(seed), model, max_moves_per_disk=max_moves_per_disk)
+    counts = run_deposition(
+        pos,
+        sup,
+        width,
+        model.delta,
+        Rng(seed),
+        model,
+        max_moves_per_disk=max_moves_per_disk,
+        obstacles=obstacles_of(scene),
+    )
     packing = to_packing(pos, sup, scene)
     return (packing, dict(counts)) if stats else packing
 

@@ -8,18 +8,20 @@ expression exactly as the Rust code does. Do not "simplify" an expression here (
 ``sqrt(1 - dx*dx)`` into ``sqrt((1 - dx)*(1 + dx))``, or a norm into
 :func:`math.hypot`): the result would be as good, but no longer the same.
 
-Points are ``(x, y)`` tuples of floats. An obstacle is a support code (see
-:mod:`granjam.packing`): a disk index ``>= 0``, or ``BASE``, ``LEFT_WALL``,
-``RIGHT_WALL``.
+Points are ``(x, y)`` tuples of floats. What a move hits is a support code (see
+:mod:`granjam.packing`): a disk index ``>= 0``, ``BASE``, ``LEFT_WALL``,
+``RIGHT_WALL``, or a fixed obstacle's ``FIRST_OBSTACLE - k``. The fixed obstacles are
+handed to the searches as :data:`Obstacles`: ``(k, centre, r)`` with ``r = 0.5 + R``
+the contact distance (``rust/bodies.rs``, ``rust/obstacle.rs``).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Iterable, NamedTuple, Optional, Tuple
+from typing import Iterable, NamedTuple, Optional, Sequence, Tuple
 
-from ..packing import BASE, LEFT_WALL, NONE, RIGHT_WALL
+from ..packing import BASE, FIRST_OBSTACLE, LEFT_WALL, NONE, RIGHT_WALL
 
 __all__ = [
     "CONTACT_TOL",
@@ -32,6 +34,8 @@ __all__ = [
     "touching",
     "norm",
     "fall_to_contact",
+    "lift_to_contact",
+    "Obstacles",
     "Roll",
     "wrap",
     "roll_to_contact",
@@ -42,6 +46,10 @@ Point = Tuple[float, float]
 
 Candidates = Iterable[Tuple[int, Point]]
 """Index and centre of each disk that may be in the way (a superset is fine)."""
+
+Obstacles = Sequence[Tuple[int, Point, float]]
+"""Index, centre and contact distance ``0.5 + R`` of each fixed obstacle that may be
+in the way (a superset is fine)."""
 
 # ---------------------------------------------------------------------------
 # Tolerances (rust/geometry/tolerance.rs)
@@ -89,7 +97,8 @@ class Hit(NamedTuple):
 
 
 def rank(obstacle: int) -> int:
-    """Order of equal-travel ties: base, left wall, right wall, then disks by index.
+    """Order of equal-travel ties: base, left wall, right wall, fixed obstacles by
+    index, then disks by index.
 
     Exact ties happen only in hand-built, symmetric scenes; a fixed rule makes both
     kernels resolve them the same way whatever order the candidates come in, which
@@ -103,7 +112,9 @@ def rank(obstacle: int) -> int:
     if obstacle == RIGHT_WALL:
         return 2
     if obstacle >= 0:
-        return 3 + obstacle
+        return 3 + 2**32 + obstacle
+    if obstacle <= FIRST_OBSTACLE:
+        return 3 + (FIRST_OBSTACLE - obstacle)
     assert obstacle == NONE, obstacle
     return 2**64 - 1
 
@@ -123,7 +134,9 @@ def earliest(best: Optional[Hit], candidate: Hit) -> Hit:
 # ---------------------------------------------------------------------------
 
 
-def fall_to_contact(p: Point, max_travel: float, candidates: Candidates, base: bool = True) -> Optional[Hit]:
+def fall_to_contact(
+    p: Point, max_travel: float, candidates: Candidates, base: bool = True, obstacles: Obstacles = ()
+) -> Optional[Hit]:
     """The first contact of a disk at ``p`` falling straight down by at most
     ``max_travel``, along the whole path (no tunnelling at any step length), against
     the base and the ``candidates``; ``None`` if the path is free.
@@ -133,7 +146,8 @@ def fall_to_contact(p: Point, max_travel: float, candidates: Candidates, base: b
     keeps a disk that has just rolled off its support to the horizontal from landing
     on it again. A disk already in contact (or overlapping by round-off) from above
     is hit at travel 0. With ``base=False`` there is no base under the disk (over the
-    opening of a discharge whose disks fall through it).
+    opening of a discharge whose disks fall through it). A fixed obstacle counts as a
+    disk at its contact distance ``r`` (``FallSearch::consider_obstacle``).
     """
     px, py = p
     best: Optional[Hit] = None
@@ -149,6 +163,38 @@ def fall_to_contact(p: Point, max_travel: float, candidates: Candidates, base: b
         travel = max(above - math.sqrt(1.0 - dx * dx), 0.0)
         if travel <= max_travel:
             best = earliest(best, Hit(travel, j))
+    for k, (cx, cy), r in obstacles:
+        dx = px - cx
+        above = py - cy
+        if abs(dx) >= r or above <= 0.0:
+            continue
+        travel = max(above - math.sqrt(r * r - dx * dx), 0.0)
+        if travel <= max_travel:
+            best = earliest(best, Hit(travel, FIRST_OBSTACLE - k))
+    return best
+
+
+def lift_to_contact(p: Point, max_rise: float, candidates: Candidates, obstacles: Obstacles = ()) -> Optional[Hit]:
+    """The first contact of a disk at ``p`` rising straight up by at most ``max_rise``
+    with a disk or a fixed obstacle (``lift_to_contact`` in Rust, the tap's expansion
+    among obstacles): the mirror image of :func:`fall_to_contact`, without the base."""
+    px, py = p
+    best: Optional[Hit] = None
+
+    def consider(cx: float, cy: float, r: float, code: int) -> None:
+        nonlocal best
+        dx = px - cx
+        below = cy - py
+        if abs(dx) >= r or below <= 0.0:
+            return
+        rise = max(below - math.sqrt(r * r - dx * dx), 0.0)
+        if rise <= max_rise:
+            best = earliest(best, Hit(rise, code))
+
+    for k, (cx, cy), r in obstacles:
+        consider(cx, cy, r, FIRST_OBSTACLE - k)
+    for j, (qx, qy) in candidates:
+        consider(qx, qy, 1.0, j)
     return best
 
 
@@ -160,8 +206,8 @@ def fall_to_contact(p: Point, max_travel: float, candidates: Candidates, base: b
 @dataclass(frozen=True)
 class Roll:
     """One roll step about a pivot: the centre of the rolling disk moves on the
-    circle of radius 1 (one diameter) about the pivot's centre, so an arc length of
-    the centre's path is an angle.
+    circle of radius ``radius`` about the pivot's centre (1 about a disk, ``0.5 + R``
+    about an obstacle), turning by an angle.
 
     Build it with :meth:`Roll.start`; the circle is recomputed from the pivot at
     every step, so a disk never rolls on a circle of the wrong radius, however its
@@ -176,19 +222,21 @@ class Roll:
     """``-1.0`` rolls clockwise (the disk is right of the pivot and moves right and
     down); ``+1.0`` rolls anticlockwise (left and down)."""
     max_angle: float
-    """Largest angle of the step: ``delta``, cut at the horizontal through the pivot
-    (the disk then loses the pivot and falls; it never rolls underneath it)."""
+    """Largest angle of the step, cut at the horizontal through the pivot (the disk
+    then loses the pivot and falls; it never rolls underneath it)."""
+    radius: float = 1.0
+    """Radius of the circle rolled on: 1 about a disk, ``0.5 + R`` about an obstacle."""
 
     @classmethod
-    def start(cls, pivot: Point, p: Point, dir: float, delta: float) -> "Roll":
+    def start(cls, pivot: Point, p: Point, dir: float, delta: float, radius: float = 1.0) -> "Roll":
         """A roll step of angle at most ``delta`` of the disk at ``p`` about ``pivot``
-        in the direction ``dir`` (``Roll::new`` in Rust). ``p`` must be above the
-        pivot's centre."""
+        in the direction ``dir``, on the circle of radius ``radius`` (``Roll::about`` in
+        Rust). ``p`` must be above the pivot's centre."""
         rel_x = p[0] - pivot[0]
         rel_y = p[1] - pivot[1]
         theta0 = math.atan2(rel_y, rel_x)
         to_horizontal = theta0 if dir < 0.0 else math.pi - theta0
-        return cls(pivot, theta0, dir, max(min(delta, to_horizontal), 0.0))
+        return cls(pivot, theta0, dir, max(min(delta, to_horizontal), 0.0), radius)
 
     def _to_horizontal(self) -> float:
         return self.theta0 if self.dir < 0.0 else math.pi - self.theta0
@@ -200,12 +248,21 @@ class Roll:
     def position(self, angle: float) -> Point:
         """The centre after rolling by ``angle``."""
         theta = self.theta0 + self.dir * angle
-        return (self.pivot[0] + math.cos(theta), self.pivot[1] + math.sin(theta))
+        return (self.pivot[0] + self.radius * math.cos(theta), self.pivot[1] + self.radius * math.sin(theta))
 
     def horizontal_position(self) -> Point:
         """The centre on the horizontal through the pivot, exactly (not via cos/sin,
         so the fall that follows sees the pivot exactly level and grazes it)."""
-        return (self.pivot[0] - self.dir, self.pivot[1])
+        return (self.pivot[0] - self.dir * self.radius, self.pivot[1])
+
+    def contact_half_angle(self, dist: float, rk: float) -> float:
+        """The half-width ``α`` of the arc of the rolling circle inside the contact
+        circle (radius ``rk``) of a body ``dist`` from the pivot: ``cos α = (dist² + r²
+        − rk²) / (2 r dist)``, or ``dist / 2`` between two disks, as Rust writes it."""
+        r = self.radius
+        if r == 1.0 and rk == 1.0:
+            return math.acos(0.5 * dist)
+        return math.acos(min(max((dist * dist + r * r - rk * rk) / (2.0 * r * dist), -1.0), 1.0))
 
 
 def wrap(a: float) -> float:
@@ -229,9 +286,9 @@ def _wall_hit(roll: Roll, width: float) -> Optional[Hit]:
     by round-off, past) the wall hits it at once.
     """
     if roll.dir < 0.0:
-        wall, c = RIGHT_WALL, width - 0.5 - roll.pivot[0]
+        wall, c = RIGHT_WALL, (width - 0.5 - roll.pivot[0]) / roll.radius
     else:
-        wall, c = LEFT_WALL, 0.5 - roll.pivot[0]
+        wall, c = LEFT_WALL, (0.5 - roll.pivot[0]) / roll.radius
     cos0 = math.cos(roll.theta0)
     already_there = cos0 >= c if roll.dir < 0.0 else cos0 <= c
     if already_there:
@@ -245,22 +302,24 @@ def _wall_hit(roll: Roll, width: float) -> Optional[Hit]:
     return None
 
 
-def _disk_travel(roll: Roll, q: Point) -> Optional[float]:
-    """Angle the roll travels before touching the disk centred at ``q``, or ``None``
-    if it does not touch it going this way.
+def _disk_travel(roll: Roll, q: Point, rk: float = 1.0) -> Optional[float]:
+    """Angle the roll travels before touching the body centred at ``q`` (a disk, or an
+    obstacle of contact distance ``rk``), or ``None`` if it does not touch it going
+    this way.
 
-    The arc of the rolling circle inside ``q`` (centre distance below 1) is
-    ``|θ - φ| < α``, with ``φ`` the direction of ``q`` from the pivot and
-    ``cos α = |q - pivot| / 2``. A disk that already touches ``q`` (or overlaps it by
-    round-off) hits it at angle 0 only if the step goes deeper into that arc; a disk
-    rolling *away* from a neighbour it touches is not stopped by it.
+    The arc of the rolling circle inside the body's contact circle is
+    ``|θ - φ| < α``, with ``φ`` the direction of ``q`` from the pivot
+    (:meth:`Roll.contact_half_angle`; ``cos α = |q - pivot| / 2`` between disks). A disk
+    that already touches ``q`` (or overlaps it by round-off) hits it at angle 0 only if
+    the step goes deeper into that arc; a disk rolling *away* from a neighbour it
+    touches is not stopped by it.
     """
     dx = q[0] - roll.pivot[0]
     dy = q[1] - roll.pivot[1]
     dist = norm(dx, dy)
-    if dist >= 2.0 or dist == 0.0:
+    if dist >= roll.radius + rk or dist <= abs(roll.radius - rk):
         return None
-    alpha = math.acos(0.5 * dist)
+    alpha = roll.contact_half_angle(dist, rk)
     centre = wrap(roll.dir * (math.atan2(dy, dx) - roll.theta0))
     if abs(centre) < alpha:
         if centre > 0.0:
@@ -269,17 +328,22 @@ def _disk_travel(roll: Roll, q: Point) -> Optional[float]:
     return centre - alpha
 
 
-def roll_to_contact(roll: Roll, width: float, candidates: Candidates) -> Optional[Hit]:
-    """The first contact of a roll step with a disk among ``candidates`` or the wall
-    the disk rolls towards (the box is ``width`` wide); ``None`` if the step is free.
+def roll_to_contact(roll: Roll, width: float, candidates: Candidates, obstacles: Obstacles = ()) -> Optional[Hit]:
+    """The first contact of a roll step with a disk among ``candidates``, a fixed
+    obstacle among ``obstacles`` or the wall the disk rolls towards (the box is
+    ``width`` wide); ``None`` if the step is free.
 
-    ``candidates`` must not contain the rolling disk or its pivot; a superset of the
-    disks within reach is fine.
+    ``candidates`` must not contain the rolling disk or its pivot, nor ``obstacles``
+    the pivot; a superset of the bodies within reach is fine.
     """
     best: Optional[Hit] = None
     wall = _wall_hit(roll, width)
     if wall is not None:
         best = earliest(best, wall)
+    for k, centre, rk in obstacles:
+        travel = _disk_travel(roll, centre, rk)
+        if travel is not None and travel >= 0.0 and travel <= roll.max_angle:
+            best = earliest(best, Hit(travel, FIRST_OBSTACLE - k))
     for k, q in candidates:
         travel = _disk_travel(roll, q)
         if travel is not None and travel >= 0.0 and travel <= roll.max_angle:

@@ -14,16 +14,16 @@ fail the test; this kernel simply tests every disk.
 from __future__ import annotations
 
 import math
-from typing import Dict, List, Optional
+from typing import Dict, List, Optional, Sequence, Tuple
 
 from .._checks import amplitude_of, as_seed
 from ..model import Model
-from ..packing import NONE, Packing
-from .deposition import plain_model, run_deposition, to_packing
-from .geometry import Point
+from ..packing import FIRST_OBSTACLE, NONE, Packing
+from .deposition import contact_list, obstacles_of, plain_model, run_deposition, to_packing
+from .geometry import Obstacles, Point, lift_to_contact, norm
 from .rng import Rng
 
-__all__ = ["tap", "tap_in_place"]
+__all__ = ["expand", "tap", "tap_in_place"]
 
 
 def _accept(positions: List[Point], i: int, q: Point, width: float) -> bool:
@@ -44,6 +44,42 @@ def _accept(positions: List[Point], i: int, q: Point, width: float) -> bool:
         if not dx * dx + dy * dy >= 1.0:
             return False
     return True
+
+
+def _clear_of_obstacles(obstacles: Obstacles, q: Point) -> bool:
+    """True when a disk centred at ``q`` overlaps no obstacle (``clear_of_bodies`` in
+    Rust: ``(0.5 + R) - |q - c| > 0`` is an overlap; touching is allowed)."""
+    for _, (cx, cy), r in obstacles:
+        if r - norm(q[0] - cx, q[1] - cy) > 0.0:
+            return False
+    return True
+
+
+def expand(positions: List[Point], a: float, base: float, obstacles: Obstacles) -> None:
+    """The expansion in place (``expand`` in Rust): ``y -> base + a (y - base)``; among
+    obstacles the disks are lifted one at a time, highest first (ties by index), each
+    stopped at its first contact with an obstacle or a disk already lifted."""
+    if not obstacles:
+        for k, (x, y) in enumerate(positions):
+            positions[k] = (x, base + a * (y - base))
+        return
+    order = sorted(range(len(positions)), key=lambda i: (-positions[i][1], i))
+    for i in order:
+        px, py = positions[i]
+        target = base + a * (py - base)
+        others = [(k, q) for k, q in enumerate(positions) if k != i]
+        hit = lift_to_contact((px, py), target - py, others, obstacles)
+        if hit is None:
+            y = target
+        elif hit.obstacle <= FIRST_OBSTACLE:
+            _, (cx, cy), r = obstacles[FIRST_OBSTACLE - hit.obstacle]
+            dx = px - cx
+            y = cy - math.sqrt(r * r - dx * dx)
+        else:
+            qx, qy = positions[hit.obstacle]
+            dx = px - qx
+            y = qy - math.sqrt(1.0 - dx * dx)
+        positions[i] = (px, max(y, py))
 
 
 def displacement(mc_step: str, s: float, rng: Rng) -> Point:
@@ -67,12 +103,15 @@ def tap_in_place(
     amplitude: float,
     model: Model,
     rng: Rng,
+    obstacles: Sequence[Tuple[float, float, float]] = (),
 ) -> Dict[str, int]:
     """Tap the disks in place (``tap`` in Rust): expand, disorder, clear all
     supports, deposit. Returns the counts of the deposition plus ``mc_accepted`` and
     ``mc_rejected``. Arguments are taken as checked.
 
-    1. Expansion: ``y -> s + A (y - s)`` with ``s = model.scale_from``.
+    1. Expansion: ``y -> s + A (y - s)`` with ``s = model.scale_from``; among the
+       fixed ``obstacles`` (``(x, y, R)`` triples) a lift stopped at contact
+       (:func:`expand`).
     2. Disordering: ``model.mc_loops`` loops; in each, every disk in turn (increasing
        index, or with ``mc_order="shuffled"`` the order of ``rng.shuffle`` applied to
        ``0..N`` afresh each loop) draws a displacement (:func:`displacement`) and moves
@@ -82,9 +121,8 @@ def tap_in_place(
     3. All supports cleared; deposition from the same stream.
     """
     a = amplitude
-    base = model.scale_from
-    for k, (x, y) in enumerate(positions):
-        positions[k] = (x, base + a * (y - base))
+    contacts = contact_list(obstacles)
+    expand(positions, a, model.scale_from, contacts)
     accepted = rejected = 0
     max_step = a - 1.0
     order = list(range(len(positions)))
@@ -96,14 +134,14 @@ def tap_in_place(
             dx, dy = displacement(model.mc_step, max_step, rng)
             px, py = positions[i]
             q = (px + dx, py + dy)
-            if _accept(positions, i, q, width):
+            if _accept(positions, i, q, width) and _clear_of_obstacles(contacts, q):
                 positions[i] = q
                 accepted += 1
             else:
                 rejected += 1
     for s in supports:
         s[0] = s[1] = NONE
-    counts = run_deposition(positions, supports, width, model.delta, rng, model)
+    counts = run_deposition(positions, supports, width, model.delta, rng, model, obstacles=obstacles)
     return dict(counts, mc_accepted=accepted, mc_rejected=rejected)
 
 
@@ -137,5 +175,5 @@ def tap(
     width = packing.width
     positions: List[Point] = [(x, y) for x, y in packing.positions.tolist()]
     supports: List[List[int]] = [[NONE, NONE] for _ in positions]
-    tap_in_place(positions, supports, width, a, model, Rng(seed))
+    tap_in_place(positions, supports, width, a, model, Rng(seed), obstacles_of(packing.scene))
     return to_packing(positions, supports, packing.scene)

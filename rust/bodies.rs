@@ -1,0 +1,128 @@
+//! The fixed bodies of a scene: everything a disk can touch that never moves, other
+//! than the box's base and walls. Today these are circular obstacles; walls at any
+//! angle join here later. The contact geometry asks this one place for the contacts of
+//! a disk with the fixed bodies ([`FixedBodies::near`]), so a new kind of body is added
+//! here and in the geometry it needs, without touching the kernels' searches.
+//!
+//! The bodies are kept out of the cell grid: there are few of them, each of any size,
+//! and a scene without any (the paper's box) pays one empty-list test per move.
+
+use crate::error::{Error, Result};
+use crate::geometry::CONTACT_TOL;
+use crate::math::Point;
+use crate::obstacle::Obstacle;
+
+/// The fixed bodies of a scene.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FixedBodies {
+    /// The circular obstacles; an obstacle's index here is its support code's index
+    /// ([`crate::Support::Obstacle`]).
+    pub obstacles: Vec<Obstacle>,
+}
+
+impl FixedBodies {
+    /// No fixed bodies (the paper's box).
+    pub fn none() -> FixedBodies {
+        FixedBodies::default()
+    }
+
+    /// The bodies of these obstacles.
+    pub fn of_obstacles(obstacles: Vec<Obstacle>) -> FixedBodies {
+        FixedBodies { obstacles }
+    }
+
+    /// True when there is no fixed body.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.obstacles.is_empty()
+    }
+
+    /// Obstacle `k`.
+    #[inline]
+    pub fn obstacle(&self, k: u32) -> &Obstacle {
+        &self.obstacles[k as usize]
+    }
+
+    /// Checks every body against a box `width` wide ([`Obstacle::check`]) and that no
+    /// two obstacles overlap (they may touch: centres at least `R1 + R2` apart, to
+    /// [`CONTACT_TOL`]).
+    pub fn check(&self, width: f64) -> Result<()> {
+        for o in &self.obstacles {
+            o.check(width)?;
+        }
+        for (a, oa) in self.obstacles.iter().enumerate() {
+            for ob in &self.obstacles[a + 1..] {
+                let d = (oa.center - ob.center).norm();
+                if d < oa.radius + ob.radius - CONTACT_TOL {
+                    return Err(Error::InvalidParameter(format!(
+                        "obstacles at ({}, {}) and ({}, {}) overlap (centres {d} apart, radii {} and {}); they may touch, not overlap",
+                        oa.center.x, oa.center.y, ob.center.x, ob.center.y, oa.radius, ob.radius
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The obstacles a disk whose centre stays in `[x0, x1] x [y0, y1]` can touch: those
+    /// whose contact circle (radius `0.5 + R`), widened by [`CONTACT_TOL`], meets that
+    /// rectangle, with their index. A superset of the obstacles within reach: one left
+    /// out is farther than its contact distance plus the tolerance from every point of
+    /// the rectangle, beyond any round-off of the contact tests, so the searches that
+    /// take every obstacle (the reference kernel) find the same contacts.
+    #[inline]
+    pub fn near(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> impl Iterator<Item = (u32, &Obstacle)> {
+        self.obstacles.iter().enumerate().filter_map(move |(k, o)| {
+            let r = o.contact_distance() + CONTACT_TOL;
+            let c = o.center;
+            (c.x + r >= x0 && c.x - r <= x1 && c.y + r >= y0 && c.y - r <= y1).then_some((k as u32, o))
+        })
+    }
+
+    /// The first obstacle a disk centred at `p` overlaps by more than `tolerance`
+    /// (centres closer than `0.5 + R − tolerance`), with the overlap.
+    pub fn overlap(&self, p: Point, tolerance: f64) -> Option<(u32, f64)> {
+        self.near(p.x, p.x, p.y, p.y).find_map(|(k, o)| {
+            let d = (p - o.center).norm();
+            let by = o.contact_distance() - d;
+            (by > tolerance).then_some((k, by))
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn obstacles_are_checked_against_the_box_and_each_other() {
+        let ok = FixedBodies::of_obstacles(vec![Obstacle::new(5.0, 3.0, 1.0), Obstacle::new(7.0, 3.0, 1.0)]);
+        ok.check(10.0).unwrap();
+        // Touching the walls and the base is allowed.
+        FixedBodies::of_obstacles(vec![Obstacle::new(2.0, 2.0, 2.0), Obstacle::new(9.5, 0.5, 0.5)]).check(10.0).unwrap();
+        for (o, why) in [
+            (Obstacle::new(5.0, 3.0, 0.0), "radius"),
+            (Obstacle::new(5.0, 3.0, f64::NAN), "radius"),
+            (Obstacle::new(5.0, 3.0, 65.0), "radius"),
+            (Obstacle::new(0.5, 3.0, 1.0), "inside the box"),
+            (Obstacle::new(9.6, 3.0, 0.5), "inside the box"),
+            (Obstacle::new(5.0, 0.9, 1.0), "below the base"),
+            (Obstacle::new(5.0, 0.3, 0.2), "y >= 0.5"),
+            (Obstacle::new(f64::INFINITY, 3.0, 1.0), "finite"),
+        ] {
+            let message = FixedBodies::of_obstacles(vec![o]).check(10.0).unwrap_err().to_string();
+            assert!(message.contains(why), "{message}");
+        }
+        let overlapping = FixedBodies::of_obstacles(vec![Obstacle::new(5.0, 3.0, 1.0), Obstacle::new(6.9, 3.0, 1.0)]);
+        assert!(overlapping.check(10.0).unwrap_err().to_string().contains("overlap"));
+    }
+
+    #[test]
+    fn overlap_and_nearness() {
+        let bodies = FixedBodies::of_obstacles(vec![Obstacle::new(5.0, 3.0, 1.0)]);
+        assert_eq!(bodies.overlap(Point::new(5.0, 4.5), CONTACT_TOL), None);
+        assert_eq!(bodies.overlap(Point::new(5.0, 4.4), CONTACT_TOL).map(|(k, _)| k), Some(0));
+        assert_eq!(bodies.near(6.6, 7.0, 0.0, 9.0).count(), 0);
+        assert_eq!(bodies.near(6.5, 7.0, 0.0, 9.0).count(), 1);
+    }
+}

@@ -1,0 +1,62 @@
+//! Lift-to-contact: a disk moving straight up, as the tap's expansion moves it in a
+//! scene with fixed bodies (`docs/reference/model.md`, "Tap").
+
+use super::Hit;
+use crate::math::Point;
+use crate::obstacle::Obstacle;
+use crate::support::Support;
+
+/// The first contact of a disk at `p` rising straight up by at most `max_rise`, along
+/// the whole path, with a disk among `candidates` or an obstacle among `obstacles`: the
+/// mirror image of [`super::fall_to_contact`]. A body counts only when its centre is
+/// strictly above `p` and less than the contact distance away horizontally; one already
+/// touching (or overlapping by round-off) from below is hit at rise 0. Ties go by
+/// [`Hit`]'s rank (obstacles by index, then disks by index), so the result does not
+/// depend on the order of the candidates.
+pub fn lift_to_contact<'o>(
+    p: Point,
+    max_rise: f64,
+    obstacles: impl IntoIterator<Item = (u32, &'o Obstacle)>,
+    candidates: impl IntoIterator<Item = (u32, Point)>,
+) -> Option<Hit> {
+    let mut best = None;
+    let mut consider = |centre: Point, r: f64, obstacle: Support| {
+        let dx = p.x - centre.x;
+        let below = centre.y - p.y;
+        if dx.abs() >= r || below <= 0.0 {
+            return;
+        }
+        let rise = (below - (r * r - dx * dx).sqrt()).max(0.0);
+        if rise <= max_rise {
+            best = Hit::earliest(best, Hit { travel: rise, obstacle });
+        }
+    };
+    for (k, o) in obstacles {
+        consider(o.center, o.contact_distance(), Support::Obstacle(k));
+    }
+    for (j, q) in candidates {
+        consider(q, 1.0, Support::Disk(j));
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rises_into_the_lowest_body_above() {
+        let o = Obstacle::new(5.0, 6.0, 1.5);
+        let p = Point::new(5.0, 1.0);
+        let hit = lift_to_contact(p, 10.0, [(0, &o)], [(3, Point::new(5.6, 2.0))]).unwrap();
+        // The disk above is met first: 0.2 above it, at sqrt(1 - 0.36) = 0.8.
+        assert_eq!(hit.obstacle, Support::Disk(3));
+        assert!((hit.travel - 0.2).abs() < 1e-15);
+        let hit = lift_to_contact(p, 10.0, [(0, &o)], []).unwrap();
+        assert_eq!((hit.obstacle, hit.travel), (Support::Obstacle(0), 3.0));
+        assert!(lift_to_contact(p, 2.9, [(0, &o)], []).is_none());
+        // Below it or beside it: never met.
+        assert!(lift_to_contact(Point::new(5.0, 7.0), 10.0, [(0, &o)], []).is_none());
+        assert!(lift_to_contact(Point::new(7.0, 1.0), 10.0, [(0, &o)], []).is_none());
+    }
+}
