@@ -328,6 +328,31 @@ mod tests {
     }
 
     #[test]
+    fn rolls_on_an_obstacle_circle_into_a_disk_or_an_obstacle() {
+        let pivot = Point::new(5.0, 3.0);
+        let r = 2.5;
+        let p = pivot + Vector::new(0.5, (r * r - 0.25f64).sqrt());
+        let roll = Roll::about(pivot, r, p, -1.0, 3.0);
+        assert!(roll.reaches_horizontal());
+        assert_eq!(roll.horizontal_position(), Point::new(7.5, 3.0));
+        assert!(roll_to_contact(&roll, 20.0, []).is_none());
+        let k = Point::new(8.0, 3.5);
+        let hit = roll_to_contact(&roll, 20.0, [(1, k)]).unwrap();
+        assert_eq!(hit.obstacle, Support::Disk(1));
+        let at = roll.position(hit.travel);
+        assert!(((at - pivot).norm() - r).abs() < 1e-14 && ((at - k).norm() - 1.0).abs() < 1e-12);
+        let o = Obstacle::new(8.5, 2.0, 1.0);
+        let hit = roll_to_contact_among(&roll, 20.0, [(0, &o)], []).unwrap();
+        assert_eq!(hit.obstacle, Support::Obstacle(0));
+        let at = roll.position(hit.travel);
+        assert!(((at - o.center).norm() - 1.5).abs() < 1e-12);
+        // The wall ahead, on the larger circle.
+        let hit = roll_to_contact(&roll, 7.5, []).unwrap();
+        assert_eq!(hit.obstacle, Support::RightWall);
+        assert!((roll.position(hit.travel).x - 7.0).abs() < 1e-14);
+    }
+
+    #[test]
     fn free_roll_stops_at_horizontal() {
         let pivot = Point::new(5.0, 0.5);
         let r = roll_from(pivot, pivot + Vector::new(0.6, 0.8), 10.0);

@@ -402,3 +402,25 @@ impl<'a> Deposition<'a> {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Obstacle;
+
+    #[test]
+    fn a_roll_on_an_obstacle_of_a_disk_s_radius_is_a_roll_on_a_disk() {
+        for roll_arc in [RollArc::Centre, RollArc::Contact] {
+            let rules = Rules { roll_arc, ..crate::Model::default().deposit_params().unwrap().rules };
+            for delta in [1e-9, 0.0062, 0.05, 1.0] {
+                assert_eq!(rules.roll_angle_on(delta, 0.5).to_bits(), rules.roll_angle(delta).to_bits());
+            }
+            // The longest move: a fall or a roll on a disk, unless an obstacle's is longer.
+            let none = FixedBodies::none();
+            assert_eq!(rules.longest_move(0.01, &none), rules.roll_angle(0.01).max(0.01));
+            let small = FixedBodies::of_obstacles(vec![Obstacle::new(3.0, 3.0, 0.1)]);
+            let expected = if roll_arc == RollArc::Centre { 0.01 } else { 0.6 * 0.1 };
+            assert!((rules.longest_move(0.01, &small) - expected).abs() < 1e-15);
+        }
+    }
+}

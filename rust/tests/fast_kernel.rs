@@ -2,8 +2,8 @@
 //! packing (debug builds also check the lazy-fall invariant at every sweep).
 
 use granjam::{
-    DepositParams, ExitRule, Kernel, Model, NeverInterrupt, Opening, Packing, Point, Rng, deposit, discharge,
-    random_initial, tap,
+    DepositParams, ExitRule, FixedBodies, Kernel, Model, NeverInterrupt, Obstacle, Opening, Packing, Point, RollArc, Rng,
+    deposit, discharge, random_initial, random_initial_among, tap,
 };
 
 /// The fast kernel at step `delta` (the default model's kernel), the default rules
@@ -39,6 +39,42 @@ fn fast_taps_and_discharges_leave_valid_packings() {
         let r = discharge(&p, &Opening { aperture: 2.5, center: width / 2.0 }, &through, &mut rng, &NeverInterrupt)
             .unwrap();
         r.packing.check_deposited().unwrap();
+    }
+}
+
+#[test]
+fn fast_taps_and_discharges_among_obstacles_keep_the_invariant() {
+    // Obstacles above the opening, in a row, large and small, touching a wall and the
+    // base; both roll arcs (the contact arc on a small obstacle is the longest move, which
+    // sets the guard gap). Debug builds assert the lazy-fall invariant, obstacles
+    // included, at every sweep; every packing is a valid deposit among the obstacles.
+    let width = 12.0;
+    let scenes = [
+        vec![Obstacle::new(6.0, 3.0, 0.5)],
+        vec![Obstacle::new(3.0, 3.0, 0.5), Obstacle::new(6.0, 3.0, 0.5), Obstacle::new(9.0, 3.0, 0.5)],
+        vec![Obstacle::new(6.0, 4.0, 2.0)],
+        vec![Obstacle::new(6.0, 2.0, 0.2)],
+        vec![Obstacle::new(1.0, 3.0, 1.0), Obstacle::new(8.0, 1.0, 1.0)],
+    ];
+    for (s, obstacles) in scenes.into_iter().enumerate() {
+        let bodies = FixedBodies::of_obstacles(obstacles);
+        for (seed, roll_arc) in [(0, RollArc::Centre), (1, RollArc::Contact)] {
+            let model = Model { roll_arc, ..fast_model(0.0062) };
+            let mut rng = Rng::new(seed);
+            let pos = random_initial_among(200, width, &bodies, 0.35, &mut rng, &NeverInterrupt).unwrap();
+            let mut p = Packing::unsupported_among(width, bodies.clone(), pos).unwrap();
+            deposit(&mut p, &model.deposit_params().unwrap(), &mut rng, &NeverInterrupt).unwrap();
+            p.check_deposited().unwrap();
+            for (t, gamma) in [0.173, 0.447, 1.0, 1.414, 2.0].into_iter().enumerate() {
+                let params = model.tap_params(1.0 + gamma * gamma).unwrap();
+                tap(&mut p, &params, &mut rng, &NeverInterrupt).unwrap_or_else(|e| panic!("scene {s} tap {t}: {e}"));
+                p.check_deposited().unwrap_or_else(|e| panic!("scene {s} tap {t} (gamma {gamma}): {e}"));
+            }
+            let opening = Opening { aperture: 2.5, center: width / 2.0 };
+            let r = discharge(&p, &opening, &model.discharge_params().unwrap(), &mut rng, &NeverInterrupt).unwrap();
+            r.packing.check_deposited().unwrap();
+            assert_eq!(r.packing.bodies, bodies);
+        }
     }
 }
 
