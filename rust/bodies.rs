@@ -99,7 +99,9 @@ mod tests {
         let ok = FixedBodies::of_obstacles(vec![Obstacle::new(5.0, 3.0, 1.0), Obstacle::new(7.0, 3.0, 1.0)]);
         ok.check(10.0).unwrap();
         // Touching the walls and the base is allowed.
-        FixedBodies::of_obstacles(vec![Obstacle::new(2.0, 2.0, 2.0), Obstacle::new(9.5, 0.5, 0.5)]).check(10.0).unwrap();
+        FixedBodies::of_obstacles(vec![Obstacle::new(2.0, 2.0, 2.0), Obstacle::new(9.5, 0.5, 0.5)])
+            .check(10.0)
+            .unwrap();
         for (o, why) in [
             (Obstacle::new(5.0, 3.0, 0.0), "radius"),
             (Obstacle::new(5.0, 3.0, f64::NAN), "radius"),

@@ -341,13 +341,12 @@ mod tests {
             assert!(matches!(Packing::unsupported(10.0, vec![outside]), Err(Error::InvalidPacking { disk: 0, .. })));
         }
         // The check of a packing built by hand is exact: no centre outside passes it.
-        let by_hand =
-            Packing {
-                width: 10.0,
-                bodies: FixedBodies::none(),
-                positions: vec![Point::new(9.5 + eps, 3.0)],
-                supports: vec![[Support::None; 2]],
-            };
+        let by_hand = Packing {
+            width: 10.0,
+            bodies: FixedBodies::none(),
+            positions: vec![Point::new(9.5 + eps, 3.0)],
+            supports: vec![[Support::None; 2]],
+        };
         assert!(by_hand.check_geometry().is_err());
     }
 

@@ -16,8 +16,9 @@ from granjam import FIRST_OBSTACLE, Model, Obstacle, Scene, obstacle_code
 from granjam.packing import BASE, LEFT_WALL, NONE, Packing
 
 reference = pytest.importorskip("granjam.reference")
-from granjam.reference import Rng  # noqa: E402
 from reference_agreement import assert_same_arches, assert_same_discharge, assert_same_packing  # noqa: E402
+
+from granjam.reference import Rng  # noqa: E402
 
 PLAIN = Model(delta=0.04, kernel="plain")
 
@@ -308,7 +309,7 @@ def test_no_disk_ever_overlaps_an_obstacle(kernel, gamma):
             p.check_deposited()
             d = discharged = granjam.discharge(p, 2.5, model=model, seed=seed).packing
             discharged.check_deposited()
-            for (x, y, radius) in SCENES[name]:
+            for x, y, radius in SCENES[name]:
                 assert (np.hypot(d.positions[:, 0] - x, d.positions[:, 1] - y) >= 0.5 + radius - 1e-9).all()
 
 

@@ -2,8 +2,8 @@
 //! packing (debug builds also check the lazy-fall invariant at every sweep).
 
 use granjam::{
-    DepositParams, ExitRule, FixedBodies, Kernel, Model, NeverInterrupt, Obstacle, Opening, Packing, Point, RollArc, Rng,
-    deposit, discharge, random_initial, random_initial_among, tap,
+    DepositParams, ExitRule, FixedBodies, Kernel, Model, NeverInterrupt, Obstacle, Opening, Packing, Point, Rng,
+    RollArc, deposit, discharge, random_initial, random_initial_among, tap,
 };
 
 /// The fast kernel at step `delta` (the default model's kernel), the default rules

@@ -105,7 +105,15 @@ def discharge(
         if s[0] == BASE and _contains(interval, x):
             s[0] = s[1] = NONE
     counts, exited = deposit_through_opening(
-        positions, supports, width, model.discharge_step, interval, removed, Rng(seed), model, obstacles_of(packing.scene)
+        positions,
+        supports,
+        width,
+        model.discharge_step,
+        interval,
+        removed,
+        Rng(seed),
+        model,
+        obstacles_of(packing.scene),
     )
 
     # Re-index the disks left in the box and remap their supports.

@@ -164,14 +164,19 @@ def fall_to_contact(
         if travel <= max_travel:
             best = earliest(best, Hit(travel, j))
     for k, (cx, cy), r in obstacles:
-        dx = px - cx
-        above = py - cy
-        if abs(dx) >= r or above <= 0.0:
-            continue
-        travel = max(above - math.sqrt(r * r - dx * dx), 0.0)
-        if travel <= max_travel:
+        travel = _straight_travel(py - cy, px - cx, r)
+        if travel is not None and travel <= max_travel:
             best = earliest(best, Hit(travel, FIRST_OBSTACLE - k))
     return best
+
+
+def _straight_travel(gap: float, dx: float, r: float) -> Optional[float]:
+    """How far a disk moves straight towards a body ``gap`` ahead of it (centre to
+    centre, along the move) and ``dx`` beside it before they are ``r`` apart; ``None``
+    if it passes beside it (``|dx| >= r``) or the body is not ahead (``gap <= 0``)."""
+    if abs(dx) >= r or gap <= 0.0:
+        return None
+    return max(gap - math.sqrt(r * r - dx * dx), 0.0)
 
 
 def lift_to_contact(p: Point, max_rise: float, candidates: Candidates, obstacles: Obstacles = ()) -> Optional[Hit]:
@@ -180,21 +185,11 @@ def lift_to_contact(p: Point, max_rise: float, candidates: Candidates, obstacles
     among obstacles): the mirror image of :func:`fall_to_contact`, without the base."""
     px, py = p
     best: Optional[Hit] = None
-
-    def consider(cx: float, cy: float, r: float, code: int) -> None:
-        nonlocal best
-        dx = px - cx
-        below = cy - py
-        if abs(dx) >= r or below <= 0.0:
-            return
-        rise = max(below - math.sqrt(r * r - dx * dx), 0.0)
-        if rise <= max_rise:
+    bodies = [(cx, cy, r, FIRST_OBSTACLE - k) for k, (cx, cy), r in obstacles]
+    for cx, cy, r, code in bodies + [(qx, qy, 1.0, j) for j, (qx, qy) in candidates]:
+        rise = _straight_travel(cy - py, px - cx, r)
+        if rise is not None and rise <= max_rise:
             best = earliest(best, Hit(rise, code))
-
-    for k, (cx, cy), r in obstacles:
-        consider(cx, cy, r, FIRST_OBSTACLE - k)
-    for j, (qx, qy) in candidates:
-        consider(qx, qy, 1.0, j)
     return best
 
 
