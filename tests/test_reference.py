@@ -113,7 +113,9 @@ def test_exact_tie_goes_to_lower_index_whatever_the_order():
     a = fall_to_contact(p, 10.0, [(5, (0.0, 0.5)), (3, (1.2, 0.5))])
     b = fall_to_contact(p, 10.0, [(3, (1.2, 0.5)), (5, (0.0, 0.5))])
     assert a == b and a.obstacle == 3
-    assert [geometry.rank(s) for s in (BASE, LEFT_WALL, RIGHT_WALL, 0, 7)] == [0, 1, 2, 3, 10]
+    # Base, walls, the fixed obstacles by index (codes -5, -6, ...), then the disks.
+    codes = (BASE, LEFT_WALL, RIGHT_WALL, -5, -6, 0, 7)
+    assert [geometry.rank(s) for s in codes] == [0, 1, 2, 3, 4, 3 + 2**32, 10 + 2**32]
 
 
 def _roll_from(pivot, p, delta):
