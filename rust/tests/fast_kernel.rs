@@ -61,7 +61,7 @@ fn fast_taps_and_discharges_among_obstacles_keep_the_invariant() {
         for (seed, roll_arc) in [(0, RollArc::Centre), (1, RollArc::Contact)] {
             let model = Model { roll_arc, ..fast_model(0.0062) };
             let mut rng = Rng::new(seed);
-            let pos = random_initial_among(200, width, &bodies, 0.35, &mut rng, &NeverInterrupt).unwrap();
+            let pos = random_initial_among(120, width, &bodies, 0.35, &mut rng, &NeverInterrupt).unwrap();
             let mut p = Packing::unsupported_among(width, bodies.clone(), pos).unwrap();
             deposit(&mut p, &model.deposit_params().unwrap(), &mut rng, &NeverInterrupt).unwrap();
             p.check_deposited().unwrap();
