@@ -282,12 +282,13 @@ def plot_avalanche_distribution(table, aperture=2.25, axes=None, gammas=None):
     axes[1].set_yscale("log")
     axes[1].set_xlabel("avalanche size s (disks)")
     axes[1].set_ylabel(r"$P(S \geq s)$ (dimensionless)")
-    zero = f", s = 0 in {zeros}" if zeros else ""
-    for ax, label in zip(axes, (f"(a) p(s), D = {aperture:g} d{zero}", f"(b) P(S ≥ s), D = {aperture:g} d")):
+    for ax, label in zip(axes, (f"(a) p(s), D = {aperture:g} d", f"(b) P(S ≥ s), D = {aperture:g} d")):
         panel_label(ax, label)
         no_paper_values(ax)
     if axes[0].lines:
-        axes[0].legend(fontsize=7, title="Γ (discharges)", title_fontsize=7, loc="lower left")
+        # Log axes have no s = 0: the legend says how many discharges that leaves out.
+        title = "Γ (discharges)" + (f"\n{zeros} with s = 0 not drawn" if zeros else "")
+        axes[0].legend(fontsize=7, title=title, title_fontsize=7, loc="lower left")
     return axes
 
 
