@@ -8,24 +8,28 @@
 use rayon::prelude::*;
 
 use crate::arches::find_arches;
+use crate::bodies::FixedBodies;
 use crate::error::{Error, Result};
-use crate::initial::random_initial_interruptible;
+use crate::initial::random_initial_among;
 use crate::interrupt::Interrupt;
 use crate::kernel::deposit;
 use crate::packing::Packing;
-use crate::packing_fraction::bulk_packing_fraction;
+use crate::packing_fraction::bulk_packing_fraction_among;
 use crate::protocol::Protocol;
 use crate::rng::Rng;
 use crate::tap::{TapParams, tap};
 
-/// One tapping chain: its protocol, its box and its tap.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// One tapping chain: its protocol, its box (with its fixed bodies) and its tap.
+#[derive(Clone, Debug, PartialEq)]
 pub struct ChainParams {
     /// The protocol (disks, taps, saves; its `replicas` and `seed` say which chains
     /// [`run_replicas`] runs).
     pub protocol: Protocol,
     /// Box width.
     pub width: f64,
+    /// The scene's fixed bodies (none in the paper's box): the chain's packings stand
+    /// among them and φ leaves them out of its window.
+    pub bodies: FixedBodies,
     /// The tap.
     pub tap: TapParams,
 }
@@ -34,6 +38,7 @@ impl ChainParams {
     /// Checks the parameters.
     pub fn check(&self) -> Result<()> {
         self.tap.check()?;
+        self.bodies.check(self.width)?;
         self.protocol.check()
     }
 }
@@ -66,7 +71,7 @@ fn record(tap: u32, packing: &Packing, margin: f64, moves: u64) -> TapRecord {
     let arches = find_arches(packing);
     TapRecord {
         tap,
-        phi: bulk_packing_fraction(&packing.positions, packing.width, margin),
+        phi: bulk_packing_fraction_among(&packing.positions, &packing.bodies, packing.width, margin),
         arches: arches.len() as u32,
         arch_disks: arches.iter().map(|a| a.members.len() as u32).sum(),
         moves,
@@ -90,14 +95,15 @@ pub struct ChainState {
 /// state and the record of tap 0.
 pub fn start_chain(params: &ChainParams, mut rng: Rng, interrupt: &dyn Interrupt) -> Result<(ChainState, TapRecord)> {
     params.check()?;
-    let positions = random_initial_interruptible(
+    let positions = random_initial_among(
         params.protocol.n,
         params.width,
+        &params.bodies,
         params.protocol.initial_packing,
         &mut rng,
         interrupt,
     )?;
-    let mut packing = Packing::unsupported(params.width, positions)?;
+    let mut packing = Packing::unsupported_among(params.width, params.bodies.clone(), positions)?;
     let stats = deposit(&mut packing, &params.tap.deposit, &mut rng, interrupt)?;
     let record = record(0, &packing, params.protocol.margin, stats.moves);
     Ok((ChainState { tap: 0, packing, rng }, record))
@@ -226,6 +232,7 @@ mod tests {
                 ..Protocol::default()
             },
             width: 8.0,
+            bodies: FixedBodies::none(),
             tap: Model { delta: 0.02, kernel: Kernel::Plain, mc_loops: 5, ..Model::default() }
                 .tap_params(1.25)
                 .unwrap(),

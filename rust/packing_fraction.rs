@@ -1,30 +1,44 @@
 //! The packing fraction: the exact area of the disk parts inside a window, over the
-//! window's area (not a count of centres).
+//! window's free area (not a count of centres). A scene's fixed obstacles are left out
+//! of the window exactly: their parts inside it are taken off its area
+//! (`docs/reference/model.md`, "Packing fraction with obstacles").
 
+use crate::bodies::FixedBodies;
 use crate::math::Point;
 
 /// Radius of every disk.
 const R: f64 = 0.5;
 
-/// `∫ sqrt(R² - u²) du` from 0 to `u`.
-fn half_chord_integral(u: f64) -> f64 {
-    let u = u.clamp(-R, R);
-    0.5 * (u * (R * R - u * u).max(0.0).sqrt() + R * R * (u / R).asin())
+/// Free area, relative to the window's, below which the obstacles fill a window (the
+/// round-off of the exact areas is a few ulps of the window's area).
+const FILLED: f64 = 1e-12;
+
+/// `∫ sqrt(r² - u²) du` from 0 to `u`.
+fn half_chord_integral(r: f64, u: f64) -> f64 {
+    let u = u.clamp(-r, r);
+    0.5 * (u * (r * r - u * u).max(0.0).sqrt() + r * r * (u / r).asin())
 }
 
 /// Area of the disk of radius 0.5 centred at `c` inside the rectangle
 /// `[x0, x1] x [y0, y1]`, exactly (piecewise closed form of the chord integral).
 pub fn disk_area_in_rect(c: Point, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
-    let (a, b) = (x0.max(c.x - R), x1.min(c.x + R));
-    if a >= b || y0 >= c.y + R || y1 <= c.y - R || y0 >= y1 {
+    circle_area_in_rect(c, R, x0, x1, y0, y1)
+}
+
+/// Area of the disk of radius `r` centred at `c` inside the rectangle
+/// `[x0, x1] x [y0, y1]`, exactly. At `r = 0.5` it does the operations of the
+/// disks' own formula, bit for bit (the paper's box's φ is unchanged).
+pub fn circle_area_in_rect(c: Point, r: f64, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
+    let (a, b) = (x0.max(c.x - r), x1.min(c.x + r));
+    if a >= b || y0 >= c.y + r || y1 <= c.y - r || y0 >= y1 {
         return 0.0;
     }
     // Breakpoints where a window edge meets the circle.
     let mut xs = vec![a, b];
     for y in [y0, y1] {
         let dy = y - c.y;
-        if dy.abs() < R {
-            let h = (R * R - dy * dy).sqrt();
+        if dy.abs() < r {
+            let h = (r * r - dy * dy).sqrt();
             for x in [c.x - h, c.x + h] {
                 if x > a && x < b {
                     xs.push(x);
@@ -35,16 +49,16 @@ pub fn disk_area_in_rect(c: Point, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
     xs.sort_by(f64::total_cmp);
     let mut area = 0.0;
     for w in xs.windows(2) {
-        let (l, r) = (w[0], w[1]);
-        if r <= l {
+        let (l, rt) = (w[0], w[1]);
+        if rt <= l {
             continue;
         }
-        let mid = 0.5 * (l + r) - c.x;
-        let h = (R * R - mid * mid).max(0.0).sqrt();
-        let chord = half_chord_integral(r - c.x) - half_chord_integral(l - c.x);
+        let mid = 0.5 * (l + rt) - c.x;
+        let h = (r * r - mid * mid).max(0.0).sqrt();
+        let chord = half_chord_integral(r, rt - c.x) - half_chord_integral(r, l - c.x);
         // Upper boundary: the window's top or the circle's upper arc.
-        let top = if y1 < c.y + h { y1 * (r - l) } else { c.y * (r - l) + chord };
-        let bottom = if y0 > c.y - h { y0 * (r - l) } else { c.y * (r - l) - chord };
+        let top = if y1 < c.y + h { y1 * (rt - l) } else { c.y * (rt - l) + chord };
+        let bottom = if y0 > c.y - h { y0 * (rt - l) } else { c.y * (rt - l) - chord };
         let top_mid = (y1).min(c.y + h);
         let bottom_mid = (y0).max(c.y - h);
         if top_mid > bottom_mid {
@@ -56,27 +70,59 @@ pub fn disk_area_in_rect(c: Point, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
 
 /// Total disk area inside `[x0, x1] x [y0, y1]` divided by the window's area.
 pub fn packing_fraction(positions: &[Point], x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
+    packing_fraction_among(positions, &FixedBodies::none(), x0, x1, y0, y1)
+}
+
+/// Total disk area inside `[x0, x1] x [y0, y1]` divided by the window's free area: its
+/// area less the parts of the fixed `bodies` inside it (exactly, circle ∩ rectangle;
+/// the obstacles do not overlap one another, so their parts add up). NaN for a window
+/// without area or one the obstacles fill.
+pub fn packing_fraction_among(positions: &[Point], bodies: &FixedBodies, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
     if x1 <= x0 || y1 <= y0 {
         return f64::NAN;
     }
     let area: f64 = positions.iter().map(|&p| disk_area_in_rect(p, x0, x1, y0, y1)).sum();
-    area / ((x1 - x0) * (y1 - y0))
+    let window = (x1 - x0) * (y1 - y0);
+    if bodies.is_empty() {
+        // The paper's box: today's arithmetic, bit for bit.
+        return area / window;
+    }
+    let taken: f64 = bodies.obstacles.iter().map(|o| circle_area_in_rect(o.center, o.radius, x0, x1, y0, y1)).sum();
+    let free = window - taken;
+    // A window inside an obstacle leaves round-off of its area, not a free area.
+    if free <= FILLED * window { f64::NAN } else { area / free }
 }
 
 /// Height of the free surface: the lowest of the highest centres in `floor(width)`
 /// equal columns across the box (so a bulk window never reaches into a dip of the
 /// surface). `None` for an empty packing or when a column is empty.
 pub fn free_surface(positions: &[Point], width: f64) -> Option<f64> {
+    free_surface_among(positions, &FixedBodies::none(), width)
+}
+
+/// [`free_surface`] among fixed `bodies`: an obstacle counts in every column its
+/// outline `[x − R, x + R]` reaches as a centre at `y + R − 0.5`, the centre of a disk
+/// whose top is flush with the obstacle's (so the columns an obstacle covers are not
+/// empty, and a buried obstacle does not lower the surface).
+pub fn free_surface_among(positions: &[Point], bodies: &FixedBodies, width: f64) -> Option<f64> {
     let ncols = (width.floor() as usize).max(1);
+    let column = |x: f64| ((x / width * ncols as f64).max(0.0) as usize).min(ncols - 1);
+    let spans: usize =
+        bodies.obstacles.iter().map(|o| column(o.center.x + o.radius) - column(o.center.x - o.radius) + 1).sum();
     // Fewer disks than columns leave a column empty: no surface, and no allocation of
     // one entry per column of a box much wider than its disks.
-    if positions.len() < ncols {
+    if positions.len() + spans < ncols {
         return None;
     }
     let mut tops = vec![f64::NEG_INFINITY; ncols];
     for p in positions {
         let c = ((p.x / width * ncols as f64) as usize).min(ncols - 1);
         tops[c] = tops[c].max(p.y);
+    }
+    for o in &bodies.obstacles {
+        for top in &mut tops[column(o.center.x - o.radius)..=column(o.center.x + o.radius)] {
+            *top = top.max(o.center.y + o.radius - R);
+        }
     }
     let lowest = tops.iter().copied().fold(f64::INFINITY, f64::min);
     lowest.is_finite().then_some(lowest)
@@ -85,15 +131,32 @@ pub fn free_surface(positions: &[Point], width: f64) -> Option<f64> {
 /// The bulk window `(x0, x1, y0, y1)`: `margin` diameters in from each wall, up from
 /// the base and down from the [`free_surface`]; `None` if it would have no area.
 pub fn bulk_window(positions: &[Point], width: f64, margin: f64) -> Option<(f64, f64, f64, f64)> {
-    let top = free_surface(positions, width)?;
+    bulk_window_among(positions, &FixedBodies::none(), width, margin)
+}
+
+/// [`bulk_window`] with the surface of [`free_surface_among`]; the obstacles inside
+/// it are left out of its area by [`packing_fraction_among`], not by its bounds.
+pub fn bulk_window_among(
+    positions: &[Point],
+    bodies: &FixedBodies,
+    width: f64,
+    margin: f64,
+) -> Option<(f64, f64, f64, f64)> {
+    let top = free_surface_among(positions, bodies, width)?;
     let (x0, x1, y0, y1) = (margin, width - margin, margin, top - margin);
     (x1 > x0 && y1 > y0).then_some((x0, x1, y0, y1))
 }
 
 /// The packing fraction in the [`bulk_window`] (NaN if there is none).
 pub fn bulk_packing_fraction(positions: &[Point], width: f64, margin: f64) -> f64 {
-    match bulk_window(positions, width, margin) {
-        Some((x0, x1, y0, y1)) => packing_fraction(positions, x0, x1, y0, y1),
+    bulk_packing_fraction_among(positions, &FixedBodies::none(), width, margin)
+}
+
+/// The packing fraction in the [`bulk_window_among`], its obstacles left out
+/// ([`packing_fraction_among`]; NaN if there is no window).
+pub fn bulk_packing_fraction_among(positions: &[Point], bodies: &FixedBodies, width: f64, margin: f64) -> f64 {
+    match bulk_window_among(positions, bodies, width, margin) {
+        Some((x0, x1, y0, y1)) => packing_fraction_among(positions, bodies, x0, x1, y0, y1),
         None => f64::NAN,
     }
 }
@@ -146,5 +209,62 @@ mod tests {
         assert!((phi - PI / 4.0).abs() < 1e-14);
         let phi = packing_fraction(&pts, 2.3, 7.1, 3.2, 6.9);
         assert!((phi - PI / 4.0).abs() < 0.03);
+    }
+
+    #[test]
+    fn an_obstacle_inside_the_window_is_taken_off_its_area() {
+        // No disks: φ is 0 over the free area; with one disk, its area over the free area.
+        let bodies = FixedBodies::of_obstacles(vec![crate::Obstacle::new(5.0, 5.0, 2.0)]);
+        let whole = circle_area_in_rect(Point::new(5.0, 5.0), 2.0, 0.0, 10.0, 0.0, 10.0);
+        assert!((whole - PI * 4.0).abs() < 1e-13);
+        let disk = [Point::new(1.0, 1.0)];
+        let phi = packing_fraction_among(&disk, &bodies, 0.0, 10.0, 0.0, 10.0);
+        assert!((phi - (PI / 4.0) / (100.0 - 4.0 * PI)).abs() < 1e-15);
+        assert!(packing_fraction_among(&disk, &bodies, 4.5, 5.5, 4.5, 5.5).is_nan());
+    }
+
+    #[test]
+    fn an_obstacle_cut_by_the_window_edge_leaves_its_segment_out() {
+        // The window's top edge at y = 5.5 cuts an obstacle of radius 2 centred at
+        // (5, 5): the part inside is the disk less the segment above d = 0.5.
+        let (r, d): (f64, f64) = (2.0, 0.5);
+        let segment = r * r * (d / r).acos() - d * (r * r - d * d).sqrt();
+        let inside = PI * r * r - segment;
+        let got = circle_area_in_rect(Point::new(5.0, 5.0), r, 0.0, 10.0, 0.0, 5.5);
+        assert!((got - inside).abs() < 1e-13, "{got} vs {inside}");
+        let bodies = FixedBodies::of_obstacles(vec![crate::Obstacle::new(5.0, 5.0, r)]);
+        let disk = [Point::new(1.0, 1.0)];
+        let phi = packing_fraction_among(&disk, &bodies, 0.0, 10.0, 0.0, 5.5);
+        assert!((phi - (PI / 4.0) / (55.0 - inside)).abs() < 1e-15);
+        // A quarter of it, cut by two edges through its centre.
+        let quarter = circle_area_in_rect(Point::new(5.0, 5.0), r, 5.0, 10.0, 5.0, 10.0);
+        assert!((quarter - PI * r * r / 4.0).abs() < 1e-13);
+    }
+
+    #[test]
+    fn without_obstacles_the_among_forms_are_the_plain_ones_bit_for_bit() {
+        let pts: Vec<Point> = (0..40).map(|i| Point::new(0.5 + (i % 8) as f64, 0.5 + (i / 8) as f64 * 0.9)).collect();
+        let none = FixedBodies::none();
+        assert_eq!(
+            bulk_packing_fraction(&pts, 8.0, 1.0).to_bits(),
+            bulk_packing_fraction_among(&pts, &none, 8.0, 1.0).to_bits()
+        );
+        let c = Point::new(0.3, 0.2);
+        assert_eq!(
+            disk_area_in_rect(c, 0.1, 0.6, -0.2, 0.4).to_bits(),
+            circle_area_in_rect(c, 0.5, 0.1, 0.6, -0.2, 0.4).to_bits()
+        );
+    }
+
+    #[test]
+    fn an_obstacle_fills_the_columns_it_covers_at_its_top() {
+        // Two columns in a box 2 wide: disks only in the left one; the obstacle in the
+        // right one makes a surface at its top less a radius.
+        let pts = [Point::new(0.5, 0.5), Point::new(0.5, 1.5), Point::new(0.5, 2.5)];
+        assert_eq!(free_surface(&pts, 2.0), None);
+        let bodies = FixedBodies::of_obstacles(vec![crate::Obstacle::new(1.6, 1.0, 0.3)]);
+        assert_eq!(free_surface_among(&pts, &bodies, 2.0), Some(1.0 + 0.3 - 0.5));
+        let high = FixedBodies::of_obstacles(vec![crate::Obstacle::new(1.6, 4.0, 0.3)]);
+        assert_eq!(free_surface_among(&pts, &high, 2.0), Some(2.5));
     }
 }

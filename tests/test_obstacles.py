@@ -120,13 +120,87 @@ def test_no_initial_disk_overlaps_an_obstacle():
     )
 
 
-def test_what_obstacles_do_not_support_yet_is_refused():
+def test_the_packing_fraction_leaves_a_whole_obstacle_out_of_its_window():
+    # Two disks and an obstacle of radius 1 wholly inside the window [0, 10] x [0, 8]:
+    # φ is the disks' area over the window's area less the obstacle's.
+    s = Scene(10.0, obstacles=[(5.0, 4.0, 1.0)])
+    p = Packing([[1.0, 0.5], [8.0, 0.5]], np.full((2, 2), NONE), s)
+    phi = granjam.packing_fraction(p, window=(0.0, 10.0, 0.0, 8.0))
+    assert phi == pytest.approx(2 * math.pi / 4 / (80.0 - math.pi), rel=1e-14)
+    bare = Packing(p.positions, p.supports, Scene(10.0))
+    assert granjam.packing_fraction(bare, window=(0.0, 10.0, 0.0, 8.0)) == pytest.approx(2 * math.pi / 4 / 80.0)
+
+
+def test_the_packing_fraction_leaves_out_the_part_of_an_obstacle_the_window_cuts():
+    # The window's top at y = 4.5 cuts the obstacle of radius 1 at (5, 4) 0.5 above its
+    # centre: inside is the disk less the circular segment above that chord.
+    s = Scene(10.0, obstacles=[(5.0, 4.0, 1.0)])
+    p = Packing([[1.0, 0.5]], np.full((1, 2), NONE), s)
+    r, d = 1.0, 0.5
+    segment = r * r * math.acos(d / r) - d * math.sqrt(r * r - d * d)
+    inside = math.pi * r * r - segment
+    phi = granjam.packing_fraction(p, window=(0.0, 10.0, 0.0, 4.5))
+    assert phi == pytest.approx((math.pi / 4) / (45.0 - inside), rel=1e-14)
+    # A window inside the obstacle has no free area: a clear error, not a NaN.
+    with pytest.raises(ValueError, match="no free area"):
+        granjam.packing_fraction(p, window=(4.8, 5.2, 3.8, 4.2))
+
+
+def test_the_free_surface_counts_an_obstacle_at_its_top():
+    # Disks fill every column but the obstacle's; the obstacle fills its own columns
+    # as a disk flush with its top would (y + R - 0.5).
+    s = Scene(4.0, obstacles=[(3.5, 1.0, 0.5)])
+    pos = [[0.5, 0.5], [0.5, 1.5], [1.5, 0.5], [1.5, 1.5], [2.5, 0.5], [2.5, 1.5]]
+    p = Packing(pos, np.full((len(pos), 2), NONE), s)
+    assert granjam.measures.free_surface(p) == 1.0
+    assert math.isnan(granjam.measures.free_surface(Packing(pos, p.supports, Scene(4.0))))
+
+
+@pytest.mark.parametrize("kernel", ["plain", "fast"])
+def test_a_short_steady_state_among_obstacles(kernel):
     s = Scene(10.0, obstacles=[(5.0, 3.0, 1.0)])
-    p = granjam.deposit(granjam.random_initial(40, scene=s, seed=1), s, seed=1)
-    with pytest.raises(ValueError, match="obstacles is not supported yet"):
-        granjam.packing_fraction(p)
-    with pytest.raises(ValueError, match="obstacles is not supported yet"):
-        granjam.steady_state(0.5, scene=s, n=20, equilibration_taps=1, production_taps=2, save_every=1)
+    model = Model(delta=0.04, kernel=kernel)
+    ens = granjam.steady_state(
+        0.5, scene=s, model=model, n=80, equilibration_taps=1, production_taps=2, save_every=1, margin=1.0, seed=3
+    )
+    assert len(ens.packings) == 2
+    for p in ens.packings:
+        assert p.scene == s
+        d = np.hypot(p.positions[:, 0] - 5.0, p.positions[:, 1] - 3.0)
+        assert (d >= 1.5 - 1e-9).all()
+    phi = ens.series["phi"].to_numpy()
+    assert np.isfinite(phi).all() and (phi > 0.5).all() and (phi < 0.92).all()
+    # The recorded φ is the packing fraction of the saved packing, its obstacle left out.
+    last = ens.series[ens.series["tap"] == ens.series["tap"].max()]["phi"].iloc[0]
+    assert last == granjam.packing_fraction(ens.packings[-1], margin=1.0)
+    bare = Packing(ens.packings[-1].positions, np.full((80, 2), NONE), Scene(10.0))
+    assert last > granjam.packing_fraction(bare, margin=1.0)
+
+
+def test_a_chain_among_obstacles_taps_as_the_reference_does():
+    # The chain's plain kernel continues from its state at tap 1 exactly as the
+    # reference's tap from the same positions and random stream.
+    from granjam import _core
+    from granjam.reference.tapping import tap_in_place
+    from granjam._checks import amplitude_of
+
+    s = Scene(10.0, obstacles=[(5.0, 3.0, 1.0)])
+    model = Model(delta=0.04, kernel="plain")
+    protocol = granjam.Protocol(n=40, equilibration_taps=1, production_taps=1, save_every=1, margin=1.0, seed=5)
+    a = amplitude_of(0.7, None)
+    args = (model.to_dict(), s.to_dict(), protocol.to_dict(), a)
+    state = _core.chain_segments(*args, [(0, None)], 1, 1)[4][0]
+    out = _core.chain_segments(*args, [(0, state)], 2, 1)
+    tap, pos, sup, rng = state
+    positions = [tuple(map(float, q)) for q in pos]
+    supports = [list(map(int, q)) for q in sup]
+    ref_rng = reference.Rng(rng)
+    tap_in_place(positions, supports, s.width, a, model, ref_rng, [(o.x, o.y, o.radius) for o in s.obstacles])
+    end = out[4][0]
+    np.testing.assert_allclose(end[1], np.array(positions), atol=1e-9, rtol=0)
+    assert np.array_equal(end[2], np.array(supports)) and end[3] == ref_rng.state
+    ref = Packing(np.array(positions), np.array(supports), s)
+    assert out[3][-1][2] == pytest.approx(granjam.packing_fraction(ref, margin=1.0), abs=1e-12)
 
 
 # ---------------------------------------------------------------------------

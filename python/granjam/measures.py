@@ -14,7 +14,8 @@ DEFAULT_MARGIN = 2.0
 
 def free_surface(packing: Packing) -> float:
     """Height of the free surface: the lowest of the highest centres in ``floor(width)``
-    equal columns across the box (so the window never reaches into a dip of the surface)."""
+    equal columns across the box (so the window never reaches into a dip of the surface).
+    An obstacle counts in every column it reaches as a centre at its top less 0.5."""
     window = _core.bulk_window(packing.positions, packing.scene.to_dict(), 0.0)
     return float("nan") if window is None else window[3]
 
@@ -43,7 +44,8 @@ def packing_fraction(
     packing: Packing, margin: float = DEFAULT_MARGIN, window: tuple[float, float, float, float] | None = None
 ) -> float:
     """Fraction of the bulk window covered by disks, counting the exact area of the disk
-    parts inside it.
+    parts inside it, over the window's free area: its area less the parts of the
+    scene's obstacles inside it (exact circle-rectangle areas).
 
     Parameters
     ----------
@@ -57,6 +59,11 @@ def packing_fraction(
     Returns
     -------
     float
+
+    Raises
+    ------
+    ValueError
+        If the window has no area, or the obstacles fill it.
     """
     if not isinstance(packing, Packing):
         raise TypeError(f"packing must be a Packing, got {type(packing).__name__}")
@@ -65,4 +72,7 @@ def packing_fraction(
     x0, x1, y0, y1 = (as_real(v, "window") for v in window)
     if x1 <= x0 or y1 <= y0:
         raise ValueError(f"window must have x1 > x0 and y1 > y0, got {window}")
-    return _core.packing_fraction(packing.positions, x0, x1, y0, y1)
+    phi = _core.packing_fraction(packing.positions, packing.scene.to_dict(), x0, x1, y0, y1)
+    if phi != phi:
+        raise ValueError(f"the window {window} has no free area: the scene's obstacles fill it")
+    return phi

@@ -11,16 +11,6 @@ use super::model::model_from;
 use super::scene::scene_from;
 use crate::{DepositStats, Rng, Scene};
 
-/// A ValueError for `what` on a scene with fixed bodies, which it does not handle yet.
-pub(super) fn refuse_bodies(scene: &Scene, what: &str) -> PyResult<()> {
-    if scene.bodies.is_empty() {
-        return Ok(());
-    }
-    Err(pyo3::exceptions::PyValueError::new_err(format!(
-        "{what} of a scene with obstacles is not supported yet (its window does not leave the obstacles out; issue 22)"
-    )))
-}
-
 /// Positions, supports and move counts of a packing produced by the core.
 pub(super) type PackingArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>, Bound<'py, PyDict>);
 
@@ -99,17 +89,20 @@ pub(super) fn check_packing(
     .map_err(to_py)
 }
 
-/// Total disk area inside the window `(x0, x1, y0, y1)` over the window's area.
+/// Total disk area inside the window `(x0, x1, y0, y1)` over the window's free area
+/// (its area less the parts of the obstacles of `scene` inside it).
 #[pyfunction]
 pub(super) fn packing_fraction(
     positions: PyReadonlyArray2<'_, f64>,
+    scene: &Bound<'_, PyDict>,
     x0: f64,
     x1: f64,
     y0: f64,
     y1: f64,
 ) -> PyResult<f64> {
     let points = points_from(&positions)?;
-    Ok(crate::packing_fraction::packing_fraction(&points, x0, x1, y0, y1))
+    let scene = scene_from(scene)?;
+    Ok(crate::packing_fraction::packing_fraction_among(&points, &scene.bodies, x0, x1, y0, y1))
 }
 
 /// The bulk window `(x0, x1, y0, y1)` of a packing in `scene`, or None.
@@ -120,6 +113,5 @@ pub(super) fn bulk_window(
     margin: f64,
 ) -> PyResult<Option<(f64, f64, f64, f64)>> {
     let scene = scene_from(scene)?;
-    refuse_bodies(&scene, "the packing fraction")?;
-    Ok(crate::packing_fraction::bulk_window(&points_from(&positions)?, scene.width, margin))
+    Ok(crate::packing_fraction::bulk_window_among(&points_from(&positions)?, &scene.bodies, scene.width, margin))
 }

@@ -8,7 +8,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::types::PyDict;
 
 use super::convert::{points_from, points_to_array, supports_from, supports_to_array};
-use super::deposition::{PackingArrays, deposit_info, refuse_bodies};
+use super::deposition::{PackingArrays, deposit_info};
 use super::detach_interruptible;
 use super::errors::to_py;
 use super::model::model_from;
@@ -65,11 +65,10 @@ fn chain_params(
     amplitude: f64,
 ) -> PyResult<ChainParams> {
     let scene = scene_from(scene)?;
-    // A chain records φ in its bulk window at every tap.
-    refuse_bodies(&scene, "a tapping chain (it records the packing fraction at every tap)")?;
     let params = ChainParams {
         protocol: protocol_from(protocol)?,
         width: scene.width,
+        bodies: scene.bodies,
         tap: model_from(model)?.tap_params(amplitude).map_err(to_py)?,
     };
     params.check().map_err(to_py)?;
@@ -103,8 +102,13 @@ pub(super) fn chain_segments<'py>(
         let state = match state {
             None => None,
             Some((tap, positions, supports, rng)) => {
-                let packing =
-                    Packing::new(params.width, points_from(&positions)?, supports_from(&supports)?).map_err(to_py)?;
+                let packing = Packing::among(
+                    params.width,
+                    params.bodies.clone(),
+                    points_from(&positions)?,
+                    supports_from(&supports)?,
+                )
+                .map_err(to_py)?;
                 if packing.len() != n {
                     return Err(PyValueError::new_err(format!(
                         "the state of replica {replica} has {} disks, the protocol {n}",
