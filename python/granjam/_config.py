@@ -168,4 +168,16 @@ def study_toml(spec: Any, header: Iterable[str] = ()) -> str:
     for name, fields in (("model", None), ("scene", ["width"]), ("protocol", None)):
         lines += ["", *comment(docs[name]), f"[{name}]"]
         lines += value_lines(getattr(spec, name), fields)
+        if name == "scene":
+            lines += obstacle_tables(spec.scene, "scene.obstacles")
     return "\n".join(lines) + "\n"
+
+
+def obstacle_tables(scene: Any, table: str = "obstacles") -> list[str]:
+    """The obstacles of ``scene`` as commented ``[[table]]`` tables (none without them)."""
+    if not scene.obstacles:
+        return []
+    lines = ["", *comment(field_docs(type(scene))["obstacles"])]
+    for b in scene.obstacles:
+        lines += [f"[[{table}]]", f"x = {b.x!r}", f"y = {b.y!r}", f"radius = {b.radius!r}"]
+    return lines
