@@ -64,3 +64,53 @@ def test_a_tiny_obstacle_study_runs_resumes_and_loads(tmp_path):
     # The same study without its obstacle is another study: its folder refuses it.
     with pytest.raises(ValueError, match="scene|obstacle"):
         granjam.run_study(folder, TINY.replace(scene=Scene(8.0)), progress=False)
+
+
+def test_cli_scene_prints_a_scene_that_reproduce_and_config_read(tmp_path, capsys):
+    from granjam.cli import main
+
+    assert main(["scene"]) == 0
+    box = capsys.readouterr().out
+    assert box.startswith("# A granjam scene") and Scene.from_toml(box) == Scene(granjam.paper.WIDTH)
+    assert main(["scene", "--width", "10", "--obstacle", "5", "3", "1", "--obstacle", "2", "6", "0.5"]) == 0
+    text = capsys.readouterr().out
+    scene = Scene.from_toml(text)
+    assert scene == Scene(10.0, obstacles=[(5.0, 3.0, 1.0), (2.0, 6.0, 0.5)])
+    path = tmp_path / "scene.toml"
+    path.write_text(text)
+    assert main(["config", "--scene", str(path), "--n", "60"]) == 0
+    spec = StudySpec.from_toml(capsys.readouterr().out)
+    assert spec.scene == scene and spec.protocol.n == 60
+    # --width overrides the file's width; --config's scene is replaced by the file's.
+    assert main(["config", "--scene", str(path), "--width", "12"]) == 0
+    assert StudySpec.from_toml(capsys.readouterr().out).scene == scene.replace(width=12.0)
+    study = tmp_path / "study.toml"
+    study.write_text(TINY.replace(scene=Scene(9.0)).to_toml())
+    assert main(["config", "--config", str(study), "--scene", str(path)]) == 0
+    assert StudySpec.from_toml(capsys.readouterr().out).scene == scene
+    assert main(["reproduce", "--scene", str(path), "--n", "60", "--dry-run", "--out", str(tmp_path / "s")]) == 0
+    assert "in a box 10 wide with 2 obstacles" in capsys.readouterr().out
+    assert not (tmp_path / "s").exists()
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["scene", "--obstacle", "0", "3", "1"], "must lie inside the box"),
+        (["scene", "--obstacle", "5", "3"], "expected 3 arguments"),
+        (["config", "--scene", "NOWHERE.toml"], "NOWHERE.toml: No such file"),
+        (["config", "--scene", "BAD"], "--scene BAD: not a TOML scene"),
+    ],
+)
+def test_cli_scene_errors_are_one_line(argv, message, tmp_path, capsys, monkeypatch):
+    from granjam.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "BAD").write_text("width = [")
+    try:
+        status = main(argv)
+    except SystemExit as exc:  # argparse's own errors exit from the parser
+        status = exc.code
+    assert status == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1

@@ -292,9 +292,12 @@ def spec_from_args(args: argparse.Namespace):
         overrides["gammas"] = paper.gammas(args.gammas)
     if args.apertures is not None:
         overrides["openings"] = tuple(args.apertures)
+    scene = scene_from_file(args.scene)
+    if scene is not None and scene.openings and args.apertures is None:
+        overrides["openings"] = scene.openings  # the scene file's own openings, one at a time
     overrides = {k: v for k, v in overrides.items() if v is not None}
     if args.config is None:
-        return StudySpec.at_scale(args.scale or DEFAULT_SCALE, model=model_from_args(args), **overrides)
+        return StudySpec.at_scale(args.scale or DEFAULT_SCALE, model=model_from_args(args), scene=scene, **overrides)
     from ._config import read_toml
     from .model import Model
 
@@ -302,7 +305,22 @@ def spec_from_args(args: argparse.Namespace):
     model = model_from_args(args, base=Model.from_dict(data.get("model", {})))
     if "openings" in overrides:
         data.pop("apertures", None)  # the flat form's name for the openings
+    if scene is not None:
+        data.pop("width", None)  # the flat form's width: the --scene file's replaces it
+        overrides["scene"] = scene.to_dict()
     return StudySpec.from_dict({**data, "model": model.to_dict(), **overrides})
+
+
+def scene_from_file(path: str | None):
+    """The scene of a ``--scene FILE.toml`` (as ``granjam scene`` prints), or None."""
+    if path is None:
+        return None
+    from .scene import Scene
+
+    try:
+        return Scene.from_toml(Path(path).read_text())
+    except ValueError as exc:
+        raise ValueError(f"--scene {path}: {exc}") from None
 
 
 def add_study_options(parser: argparse.ArgumentParser) -> None:
@@ -338,6 +356,11 @@ def add_study_options(parser: argparse.ArgumentParser) -> None:
     )  # fmt: skip
     parser.add_argument("--n", type=int, help=f"disks per packing (default: {paper.PROTOCOL.n}, the paper's)")
     parser.add_argument("--width", type=float, help=f"box width, in diameters (default: {paper.WIDTH}, the paper's)")
+    parser.add_argument(
+        "--scene", metavar="FILE.toml",
+        help="a scene file, as 'granjam scene' prints: the box and its obstacles (and openings, used when "
+        "--apertures is not given); --width overrides its width (default: the scale's or --config's scene)",
+    )  # fmt: skip
     add_model_options(parser, default=REPRODUCE_PRESET)
     parser.add_argument(
         "--discharge-delta", type=parse_step, metavar="DELTA",
@@ -444,7 +467,7 @@ def _plan(spec, folder: Path, recorded: int | None, executor: str) -> list[str]:
         f"study {folder} ({state}): {spec.scale} scale, study key {spec.key}",
         f"  model {spec.model!r}{presets} (key {spec.model.key}), discharges at δ = {spec.model.discharge_step:g}",
         f"  {len(spec.gammas)} Γ: {' '.join(f'{g:g}' for g in spec.gammas)}",
-        f"  openings D = {' '.join(f'{d:g}' for d in spec.apertures)} in a box {spec.scene.width:g} wide, N = {p.n}",
+        f"  openings D = {' '.join(f'{d:g}' for d in spec.apertures)} in a box {spec.scene.width:g} wide{_obstacles_said(spec.scene)}, N = {p.n}",
         f"  per Γ: {p.replicas} chain(s) of {p.equilibration_taps} + {p.production_taps} taps, a packing every "
         f"{p.save_every} ({p.packings} packings), {per_gamma} discharges",
         f"  in all: {taps} deposits and taps, {per_gamma * len(spec.gammas)} discharges, {spec.units()} units "
@@ -452,6 +475,11 @@ def _plan(spec, folder: Path, recorded: int | None, executor: str) -> list[str]:
         f"  on {executor}",
         "dry run: nothing was written",
     ]
+
+
+def _obstacles_said(scene) -> str:
+    n = len(scene.obstacles)
+    return f" with {n} obstacle{'s' if n > 1 else ''}" if n else ""
 
 
 def _recorded_streams(spec, folder: Path, args: argparse.Namespace):
@@ -588,6 +616,21 @@ def _animate(args: argparse.Namespace) -> int:
     path = granjam.animation.animate_discharge(frames, args.out, fps=args.fps, window=args.window)
     s = frames.discharge.avalanche_size
     print(f"{len(frames)} frames, s = {s}{' (jammed)' if frames.discharge.jammed else ''} -> {path}")
+    return 0
+
+
+def _print_scene(args: argparse.Namespace) -> int:
+    from . import paper
+    from ._config import obstacle_tables, value_lines
+    from .scene import Scene
+
+    scene = Scene(paper.WIDTH if args.width is None else args.width, obstacles=[tuple(o) for o in args.obstacle or ()])
+    header = [
+        f"# A granjam scene (key {scene.key}): the box and its fixed obstacles.",
+        "# Read by 'granjam reproduce --scene FILE.toml'; lengths in disk diameters.",
+        "",
+    ]
+    print("\n".join(header + value_lines(scene, ["width"]) + obstacle_tables(scene)))
     return 0
 
 
@@ -768,6 +811,17 @@ def build_parser() -> argparse.ArgumentParser:
     ani.add_argument("--seed", type=int, default=None, help="seed of a fresh packing and its discharge (0)")
     add_model_options(ani)
     ani.set_defaults(run=_animate)
+    sce = sub.add_parser(
+        "scene",
+        help="print a scene as commented TOML (the paper's box, with --width and --obstacle changes)",
+        formatter_class=fmt,
+    )
+    sce.add_argument("--width", type=float, help=f"box width, in diameters (default: {paper.WIDTH}, the paper's)")
+    sce.add_argument(
+        "--obstacle", type=float, nargs=3, action="append", metavar=("X", "Y", "R"),
+        help="a fixed circular obstacle of radius R centred at (X, Y), in diameters; repeat for more (default: none)",
+    )  # fmt: skip
+    sce.set_defaults(run=_print_scene)
     mod = sub.add_parser(
         "model",
         help="print a model as commented TOML (the defaults, or --model PRESET|FILE with --set changes)",
