@@ -114,3 +114,50 @@ def test_cli_scene_errors_are_one_line(argv, message, tmp_path, capsys, monkeypa
     assert status == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
+
+
+def _dark_patches(ax) -> list:
+    from matplotlib.collections import PatchCollection
+    from matplotlib.colors import to_rgba
+
+    from granjam.plots import OBSTACLE_COLOR
+
+    dark = np.array(to_rgba(OBSTACLE_COLOR))
+    return [
+        c for c in ax.collections if isinstance(c, PatchCollection) and np.allclose(c.get_facecolor()[0], dark)
+    ]
+
+
+def test_plot_packing_and_the_animation_draw_the_obstacles(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from granjam.animation import animate_discharge, discharge_frames
+    from granjam.plots import plot_packing
+
+    scene = Scene(10.0, obstacles=[(5.0, 3.0, 1.0), (2.0, 6.0, 0.5)])
+    p = granjam.deposit(granjam.random_initial(80, scene=scene, seed=2), scene, seed=2)
+    ax = plot_packing(p, legend=True)
+    (drawn,) = _dark_patches(ax)
+    assert len(drawn.get_paths()) == 2
+    assert "fixed obstacles" in [t.get_text() for t in ax.get_legend().get_texts()]
+    plt.close(ax.figure)
+    bare = plot_packing(granjam.deposit(granjam.random_initial(80, 10.0, seed=2), 10.0, seed=2))
+    assert _dark_patches(bare) == []
+    plt.close(bare.figure)
+    frames = discharge_frames(p, 2.5, model=Model(delta=0.05), seed=1, every=200)
+    drawn_on = []
+    real = granjam.plots.draw_obstacles
+
+    def spy(ax, scene):
+        drawn_on.append(scene)
+        return real(ax, scene)
+
+    granjam.plots.draw_obstacles = spy
+    try:
+        out = animate_discharge(frames, tmp_path / "d.gif", fps=5, dpi=30)
+    finally:
+        granjam.plots.draw_obstacles = real
+    assert out.exists() and drawn_on == [scene]

@@ -277,8 +277,9 @@ def animate_discharge(
     """Write ``frames`` as a GIF (``.gif``, Pillow) or an MP4 (``.mp4``, ffmpeg).
 
     The opening is drawn as a gap in the base, the bulk arches of the initial packing in
-    red in the first frame, disks that move in grey and disks at rest in light grey, and
-    the blocking arch filled in orange in the last frame. ``window`` is the height shown
+    red in the first frame, disks that move in grey and disks at rest in light grey, the
+    blocking arch filled in orange in the last frame, and the scene's fixed obstacles
+    filled dark. ``window`` is the height shown
     above the base (``None``: the whole packing).
     """
     import matplotlib
@@ -290,6 +291,7 @@ def animate_discharge(
     from matplotlib.lines import Line2D
 
     from .arch_analysis import arches
+    from .plots import draw_obstacles
 
     path = Path(path)
     suffix = path.suffix.lower()
@@ -312,6 +314,7 @@ def animate_discharge(
         units="xy", offsets=frames.positions[0], offset_transform=ax.transData, edgecolors="0.3", linewidths=0.3,
     )  # fmt: skip
     ax.add_collection(disks)
+    obstacles = draw_obstacles(ax, frames.packing.scene)
     arch_lines = []
     for members in arches(frames.packing)["members"]:
         xy = frames.positions[0][np.asarray(members)]
@@ -324,6 +327,7 @@ def animate_discharge(
         Line2D([], [], marker="o", ls="", color="0.55", label="moving disks"),
         Line2D([], [], marker="o", ls="", color="0.85", mec="0.3", label="disks at rest"),
         Line2D([], [], marker="o", ls="", color="tab:orange", label="blocking arch (end)"),
+        *([obstacles] if obstacles is not None else []),
     ]
     ax.legend(handles=legend, loc="upper right", fontsize=6, framealpha=0.9)
     blocking = frames.kept[frames.blocking_arch] if len(frames.blocking_arch) else np.array([], dtype=np.int64)

@@ -82,6 +82,24 @@ def _gamma_colors(gammas):
     return {float(g): cmap(0.9 * (np.log(g) - lo) / (hi - lo)) for g in gammas}
 
 
+OBSTACLE_COLOR = "0.15"
+"""Face colour of the fixed obstacles in every drawing: dark, so they read as solid."""
+
+
+def draw_obstacles(ax, scene):
+    """Draw the fixed obstacles of ``scene`` on ``ax`` to scale, filled dark, under the
+    disks; return their legend mark, or None for a scene without any."""
+    if not scene.obstacles:
+        return None
+    from matplotlib.collections import PatchCollection
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Circle
+
+    circles = [Circle((o.x, o.y), o.radius) for o in scene.obstacles]
+    ax.add_collection(PatchCollection(circles, facecolor=OBSTACLE_COLOR, edgecolor="k", linewidth=0.5, zorder=0.9))
+    return Line2D([], [], marker="o", ls="", color=OBSTACLE_COLOR, mec="k", label="fixed obstacles")
+
+
 def plot_packing(
     packing: Packing,
     ax=None,
@@ -93,7 +111,8 @@ def plot_packing(
     opening=None,
     highlight_label: str = "highlighted disks",
 ):
-    """Draw a packing to scale: the disks, the base and the walls.
+    """Draw a packing to scale: the disks, the base, the walls and the scene's fixed
+    obstacles (filled dark).
 
     Parameters
     ----------
@@ -124,6 +143,9 @@ def plot_packing(
         PatchCollection([Circle((x, y), 0.5) for x, y in pos], facecolor=color, edgecolor="0.3", linewidth=0.3)
     )
     marks = [Line2D([], [], marker="o", ls="", color=color, mec="0.3", label="disks (diameter d)")]
+    obstacles = draw_obstacles(ax, packing.scene)
+    if obstacles is not None:
+        marks.append(obstacles)
     if highlight is not None and len(highlight):
         ax.add_collection(
             PatchCollection(
@@ -138,6 +160,7 @@ def plot_packing(
         ax.add_collection(LineCollection(segments, colors="red", linewidths=1.2))
         marks.append(Line2D([], [], color="red", lw=1.2, label="arches (mutually stable disks)"))
     top = float(pos[:, 1].max()) + 1.0 if len(pos) else 1.0
+    top = max([top, *(o.y + o.radius + 0.5 for o in packing.scene.obstacles)])
     w = packing.width
     ax.plot([0, 0], [top, 0], color="k", linewidth=1.0)
     ax.plot([w, w], [0, top], color="k", linewidth=1.0)
