@@ -123,9 +123,7 @@ def _dark_patches(ax) -> list:
     from granjam.plots import OBSTACLE_COLOR
 
     dark = np.array(to_rgba(OBSTACLE_COLOR))
-    return [
-        c for c in ax.collections if isinstance(c, PatchCollection) and np.allclose(c.get_facecolor()[0], dark)
-    ]
+    return [c for c in ax.collections if isinstance(c, PatchCollection) and np.allclose(c.get_facecolor()[0], dark)]
 
 
 def test_plot_packing_and_the_animation_draw_the_obstacles(tmp_path):
@@ -161,3 +159,60 @@ def test_plot_packing_and_the_animation_draw_the_obstacles(tmp_path):
     finally:
         granjam.plots.draw_obstacles = real
     assert out.exists() and drawn_on == [scene]
+
+
+@pytest.fixture(scope="module")
+def among_obstacles():
+    scene = Scene(10.0, openings=[2.0], obstacles=[(5.0, 3.0, 1.0), (2.0, 6.0, 0.5)])
+    return granjam.deposit(granjam.random_initial(70, scene=scene, seed=5), scene, seed=5)
+
+
+def test_gsd_writes_the_obstacles_as_their_own_type_and_reads_them_back(tmp_path, among_obstacles):
+    gsd_hoomd = pytest.importorskip("gsd.hoomd")
+    p = among_obstacles
+    path = tmp_path / "p.gsd"
+    granjam.io.write_gsd([p, p], path)
+    with gsd_hoomd.open(path) as traj:
+        frame = traj[0]
+    n = len(p)
+    assert frame.particles.N == n + 2 and list(frame.particles.types) == ["disk", "obstacle"]
+    assert frame.particles.typeid[n:].tolist() == [1, 1] and frame.particles.diameter[n:].tolist() == [2.0, 1.0]
+    assert frame.log["particles/granjam/supports"][n:].tolist() == [[granjam.NONE] * 2] * 2
+    back = granjam.io.read_gsd(path)
+    assert back == [p, p] and back[0].scene == p.scene
+    # A packing without obstacles: one type, as before.
+    plain = granjam.deposit(granjam.random_initial(30, 10.0, seed=1), 10.0, seed=1)
+    granjam.io.write_gsd(plain, tmp_path / "q.gsd")
+    with gsd_hoomd.open(tmp_path / "q.gsd") as traj:
+        assert list(traj[0].particles.types) == ["disk"] and traj[0].particles.N == len(plain)
+
+
+@pytest.mark.parametrize("style", ["sphere", "atomic"])
+def test_lammps_writes_the_obstacles_as_atom_type_2_and_reads_them_back(tmp_path, among_obstacles, style):
+    p = among_obstacles
+    path = tmp_path / "p.data"
+    granjam.io.write_lammps_data(p, path, supports=True, atom_style=style)
+    text = path.read_text()
+    n = len(p)
+    assert f"{n + 2} atoms" in text and "2 atom types" in text and "2 fixed obstacles" in text.splitlines()[0]
+    rows = [line.split() for line in text.split("Atoms")[1].split("Supports")[0].strip().splitlines()[2:]]
+    assert [r[1] for r in rows[n:]] == ["2", "2"]
+    if style == "sphere":
+        assert [float(r[2]) for r in rows[n:]] == [2.0, 1.0]
+    assert granjam.io.read_lammps_data(path) == p
+    # Obstacle atoms that are not the scene's obstacles are refused, naming the file.
+    moved = text.replace(f"{n + 1} 2", f"{n + 1} 2", 1).replace(" 5.0 3.0 0.0", " 5.5 3.0 0.0")
+    (tmp_path / "moved.data").write_text(moved)
+    with pytest.raises(ValueError, match="moved.data: the file's 2 obstacle particles are not the 2 obstacles"):
+        granjam.io.read_lammps_data(tmp_path / "moved.data")
+
+
+def test_extxyz_and_ase_keep_the_obstacles_in_the_scene(tmp_path, among_obstacles):
+    p = among_obstacles
+    granjam.io.write_extxyz(p, tmp_path / "p.xyz")
+    back = granjam.io.read_extxyz(tmp_path / "p.xyz", frame=0)
+    assert back == p and back.scene.obstacles == p.scene.obstacles
+    ase = pytest.importorskip("ase")
+    atoms = p.to_ase()
+    assert isinstance(atoms, ase.Atoms) and len(atoms) == len(p)  # the disks only; the obstacles are in the scene
+    assert granjam.io.from_ase(atoms) == p and granjam.io.from_ase(atoms).scene == p.scene

@@ -181,8 +181,8 @@ def test_a_chain_among_obstacles_taps_as_the_reference_does():
     # The chain's plain kernel continues from its state at tap 1 exactly as the
     # reference's tap from the same positions and random stream.
     from granjam import _core
-    from granjam.reference.tapping import tap_in_place
     from granjam._checks import amplitude_of
+    from granjam.reference.tapping import tap_in_place
 
     s = Scene(10.0, obstacles=[(5.0, 3.0, 1.0)])
     model = Model(delta=0.04, kernel="plain")

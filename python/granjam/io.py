@@ -40,7 +40,12 @@ Each file also holds the packing's scene (:class:`granjam.Scene`: the box's widt
 openings in its base) as its canonical JSON (:meth:`granjam.Scene.to_json`): the
 ``scene`` key of an extended XYZ frame, the ``granjam/scene`` log chunk of a GSD frame
 (the JSON's bytes, uint8), and ``scene=...`` at the end of a LAMMPS data file's title
-line, which LAMMPS and ASE skip.
+line, which LAMMPS and ASE skip. The scene's fixed obstacles are in that JSON, and GSD and
+LAMMPS files also hold them as particles of their own type after the disks (GSD type
+``"obstacle"``, LAMMPS atom type 2, diameter 2R), so that OVITO or LAMMPS see them; the
+readers take those back into the scene (checked against its JSON), not as disks. Extended
+XYZ keeps them in the JSON only: its species are chemical symbols to ASE, which refuses a
+made-up one, and a real element would misname them.
 
 Reading
 -------
@@ -99,6 +104,11 @@ GSD_TYPE = "disk"
 """The particle type name in GSD files."""
 XYZ_SPECIES = "X"
 """The species of every disk in extended XYZ files (ASE's dummy element, atomic number 0)."""
+GSD_OBSTACLE_TYPE = "obstacle"
+"""The particle type of a scene's fixed obstacles in GSD files (diameter 2R), after the
+disks; the readers take them back into the scene, not as disks."""
+LAMMPS_OBSTACLE_TYPE = "2"
+"""The LAMMPS atom type of a scene's fixed obstacles (diameter 2R), after the disks."""
 GSD_SCENE = "granjam/scene"
 """The GSD log chunk holding the scene's JSON, as uint8 bytes."""
 LAMMPS_STYLES = ("sphere", "atomic")
@@ -346,7 +356,10 @@ def write_gsd(
     - ``configuration.step`` = i, ``configuration.dimensions`` = 2,
       ``configuration.box`` = ``[W, H, 1, 0, 0, 0]`` (HOOMD-blue reads a 2D box's Lz as 0);
     - ``particles.N``, ``particles.types`` = ``["disk"]``, ``particles.typeid`` all 0,
-      ``particles.diameter`` all 1;
+      ``particles.diameter`` all 1; a scene's M fixed obstacles follow the N disks as
+      particles of type ``"obstacle"`` (``types`` = ``["disk", "obstacle"]``, typeid 1,
+      diameter 2R; every per-particle array below has N + M rows, an obstacle's
+      supports NONE and arch id -1), which :func:`read_gsd` takes back into the scene;
     - ``particles.position``: ``(x - W/2, y - H/2, 0)``, HOOMD's box being centred on
       the origin. The schema stores float32, so these carry about 7 significant digits
       (an error below ``2**-24 * max(W, H)``).
@@ -377,29 +390,34 @@ def write_gsd(
 
     out = []
     for i, (p, h) in enumerate(zip(frames, heights)):
-        n, w = len(p), p.width
+        n, w, m = len(p), p.width, len(p.scene.obstacles)
+        # The obstacles follow the disks as particles of their own type (none: the file
+        # of a packing without obstacles is as before).
+        xy = np.concatenate([p.positions, _obstacle_centres(p.scene)])
         frame = gsd.hoomd.Frame()
         frame.configuration.step = i
         frame.configuration.dimensions = 2
         frame.configuration.box = np.array([w, h, 1.0, 0.0, 0.0, 0.0], dtype=np.float32)
-        frame.particles.N = n
-        frame.particles.types = [GSD_TYPE]
-        frame.particles.typeid = np.zeros(n, dtype=np.uint32)
-        frame.particles.diameter = np.ones(n, dtype=np.float32)
-        centred = np.zeros((n, 3), dtype=np.float64)
-        centred[:, 0] = p.positions[:, 0] - 0.5 * w
-        centred[:, 1] = p.positions[:, 1] - 0.5 * h
+        frame.particles.N = n + m
+        frame.particles.types = [GSD_TYPE, GSD_OBSTACLE_TYPE] if m else [GSD_TYPE]
+        frame.particles.typeid = np.concatenate([np.zeros(n), np.ones(m)]).astype(np.uint32)
+        frame.particles.diameter = np.concatenate([np.ones(n), [2 * o.radius for o in p.scene.obstacles]]).astype(
+            np.float32
+        )
+        centred = np.zeros((n + m, 3), dtype=np.float64)
+        centred[:, 0] = xy[:, 0] - 0.5 * w
+        centred[:, 1] = xy[:, 1] - 0.5 * h
         frame.particles.position = centred.astype(np.float32)
         log = {
-            "particles/granjam/position": np.array(p.positions, dtype=np.float64),
-            "particles/granjam/supports": np.array(p.supports, dtype=np.int64),
+            "particles/granjam/position": xy,
+            "particles/granjam/supports": np.concatenate([p.supports, np.full((m, 2), NONE)]).astype(np.int64),
             "granjam/width": np.array([w], dtype=np.float64),
             "granjam/height": np.array([h], dtype=np.float64),
             GSD_SCENE: np.frombuffer(p.scene.to_json().encode("ascii"), dtype=np.uint8).copy(),
         }
         if arches:
             ids = arch_ids(p)
-            log["particles/granjam/arch_id"] = ids
+            log["particles/granjam/arch_id"] = np.concatenate([ids, np.full(m, -1)]).astype(np.int64)
             log["granjam/n_arches"] = np.array([int(ids.max()) + 1 if n else 0], dtype=np.int64)
         frame.log = log
         out.append(frame)
@@ -475,7 +493,11 @@ def write_lammps_data(
 
     with ``id`` = disk index + 1 and granjam's coordinates unchanged (``z = 0``, inside the
     thin z slab a 2D LAMMPS run needs). The title line ends with the scene's JSON
-    (:meth:`granjam.Scene.to_json`); LAMMPS and ASE skip that line. Floats are written
+    (:meth:`granjam.Scene.to_json`); LAMMPS and ASE skip that line. A scene's M fixed
+    obstacles follow the disks as atoms of type 2 (``2 atom types``; IDs N + 1 to N + M,
+    diameter 2R, Supports rows ``-1 -1 -1``), which :func:`read_lammps_data` takes back
+    into the scene; an input script keeps them still (``fix setforce`` or a group left
+    out of the integrator). Floats are written
     in the shortest form that reads back as the same float64. The box boundaries
     (``f f p`` for the walls and base) are set in the input script, not here. With
     ``atom_style="atomic"`` the rows are ``id 1 x y 0.0``. With ``supports=True`` the
@@ -507,13 +529,15 @@ def write_lammps_data(
             raise ValueError(f"density must be > 0, got {rho!r}")
     supports = _as_flag(supports, "supports")
     h = box_height(p, height)
-    n, w = len(p), p.width
+    n, w, obstacles = len(p), p.width, p.scene.obstacles
+    m = len(obstacles)
+    said = f" and {m} fixed obstacles (atom type {LAMMPS_OBSTACLE_TYPE}, diameter 2R)" if m else ""
     lines = [
-        f"granjam packing: {n} disks of diameter 1 in a box of width {_f(w)} (atom_style {style}, dimension 2) "
+        f"granjam packing: {n} disks of diameter 1{said} in a box of width {_f(w)} (atom_style {style}, dimension 2) "
         f"scene={p.scene.to_json()}",
         "",
-        f"{n} atoms",
-        "1 atom types",
+        f"{n + m} atoms",
+        f"{2 if m else 1} atom types",
         "",
         f"0.0 {_f(w)} xlo xhi",
         f"0.0 {_f(h)} ylo yhi",
@@ -524,11 +548,15 @@ def write_lammps_data(
     ]
     sphere = f" 1.0 {_f(rho)}" if style == "sphere" else ""
     lines += [f"{j + 1} 1{sphere} {_f(x)} {_f(y)} 0.0" for j, (x, y) in enumerate(p.positions)]
+    for k, o in enumerate(obstacles):
+        size = f" {_f(2 * o.radius)} {_f(rho)}" if style == "sphere" else ""
+        lines.append(f"{n + k + 1} {LAMMPS_OBSTACLE_TYPE}{size} {_f(o.x)} {_f(o.y)} 0.0")
     if supports:
         sup = np.where(p.supports >= 0, p.supports + 1, p.supports)
         ids = arch_ids(p)
         lines += ["", "Supports", ""]
         lines += [f"{j + 1} {sup[j, 0]} {sup[j, 1]} {ids[j]}" for j in range(n)]
+        lines += [f"{n + k + 1} {NONE} {NONE} -1" for k in range(m)]
     with _atomic(path) as tmp:
         with open(tmp, "w", encoding="ascii", newline="\n") as f:
             f.write("\n".join(lines) + "\n")
@@ -596,6 +624,24 @@ def _check_one_kind(kinds: np.ndarray | list, what: str, where: str) -> None:
     if len(found) > 1:
         raise ValueError(
             f"{where}: {len(found)} kinds of particles ({what} {', '.join(found[:5])}): granjam's disks are one kind"
+        )
+
+
+def _obstacle_centres(scene: Scene) -> np.ndarray:
+    """The centres of the scene's obstacles, (M, 2)."""
+    return np.array([[o.x, o.y] for o in scene.obstacles], dtype=np.float64).reshape(-1, 2)
+
+
+def _check_obstacles(centres: np.ndarray, scene: Scene, where: str, exact: bool) -> None:
+    """The obstacle particles of a file are its scene's obstacles (exactly, or to the
+    float32 of GSD positions when ``exact`` is False)."""
+    want = _obstacle_centres(scene)
+    same = len(centres) == len(want) and (
+        np.array_equal(centres, want) if exact else np.allclose(centres, want, rtol=0, atol=1e-5 * scene.width)
+    )
+    if not same:
+        raise ValueError(
+            f"{where}: the file's {len(centres)} obstacle particles are not the {len(want)} obstacles of its scene"
         )
 
 
@@ -971,8 +1017,10 @@ def _gsd_frame(frame: Any, has_box: bool, path: str, index: int) -> Packing:
     _check_plane(pos32[:, 2], where)
     typeid = np.asarray(parts.typeid).reshape(n)
     types = list(parts.types or [])
-    _check_one_kind([types[t] if t < len(types) else t for t in typeid], "types", where)
-    _check_size(np.asarray(parts.diameter).reshape(n), 1.0, "diameter", where)
+    named = [types[t] if t < len(types) else t for t in typeid]
+    obstacle = np.array([t == GSD_OBSTACLE_TYPE for t in named], dtype=bool).reshape(n)
+    _check_one_kind([t for t, o in zip(named, obstacle) if not o], "types", where)
+    _check_size(np.asarray(parts.diameter).reshape(n)[~obstacle], 1.0, "diameter", where)
     scene_bytes = log.get(GSD_SCENE)
     scene_json = None
     if scene_bytes is not None:
@@ -998,9 +1046,10 @@ def _gsd_frame(frame: Any, has_box: bool, path: str, index: int) -> Packing:
         hint = _FLOAT32_HINT
     supports = log.get("particles/granjam/supports")
     if supports is not None:
-        supports = np.asarray(supports).reshape(n, 2)
+        supports = np.asarray(supports).reshape(n, 2)[~obstacle]
     scene = _scene_of(scene_json, w, where)
-    return _packing(np.ascontiguousarray(xy), supports, scene, where, hint)
+    _check_obstacles(xy[obstacle], scene, where, exact=not hint)
+    return _packing(np.ascontiguousarray(xy[~obstacle]), supports, scene, where, hint)
 
 
 def read_gsd(path: str | os.PathLike, frame: int | None = None) -> list[Packing] | Packing:
@@ -1149,7 +1198,8 @@ def read_lammps_data(path: str | os.PathLike, *, atom_style: str | None = None) 
     -----
     The box is ``xlo xhi`` and ``ylo yhi`` (both required; a tilted box is refused); a
     disk at ``(x, y)`` is at ``(x - xlo, y - ylo)`` in granjam's box, so the base is at
-    ``ylo`` and the walls at ``xlo`` and ``xhi``. Every atom must have z = 0, one type,
+    ``ylo`` and the walls at ``xlo`` and ``xhi``. Every atom must have z = 0, one type
+    (besides the obstacles' type 2 of a scene with obstacles),
     and (``sphere``) diameter 1, and no image flags other than 0 in x and y (the walls
     are not periodic). Other sections (Masses, Velocities, labels...) are ignored. The
     scene is the title line's ``scene=`` JSON, else the closed box of width
@@ -1214,18 +1264,28 @@ def read_lammps_data(path: str | os.PathLike, *, atom_style: str | None = None) 
     if len(set(ids.tolist())) != n:
         raise ValueError(f"{where}: atom IDs repeat in the Atoms section")
     order = np.argsort(ids, kind="stable")
-    ids, xyz, images = ids[order], xyz[order], images[order]
-    types = [types[i] for i in order]
+    title = _TITLE_SCENE.search(lines[0])
+    scene = _scene_of(title.group(1) if title else None, xhi - xlo, where)
+    # A scene with obstacles: its atoms of the obstacles' type go back into the scene.
+    kept = [i for i in order if not (scene.obstacles and types[i] == LAMMPS_OBSTACLE_TYPE)]
+    obstacle_ids = set(ids.tolist()) - {int(ids[i]) for i in kept}
+    _check_obstacles(
+        np.array([xyz[i, :2] - [xlo, ylo] for i in order if int(ids[i]) in obstacle_ids]).reshape(-1, 2),
+        scene,
+        where,
+        exact=True,
+    )
+    ids, xyz, images = ids[kept], xyz[kept], images[kept]
+    types = [types[i] for i in kept]
     _check_plane(xyz[:, 2], where)
     _check_one_kind(types, "types", where)
-    _check_size(None if diameter is None else diameter[order], 1.0, "diameter", where)
+    _check_size(None if diameter is None else diameter[kept], 1.0, "diameter", where)
     if np.any(images[:, :2] != 0):
         raise ValueError(f"{where}: image flags in x or y: granjam's walls and base are not periodic")
     supports = None
     if "Supports" in sections:
-        supports = _lammps_supports(sections["Supports"], ids, where)
-    title = _TITLE_SCENE.search(lines[0])
-    scene = _scene_of(title.group(1) if title else None, xhi - xlo, where)
+        rows = [r for r in sections["Supports"] if not (r and r[0].lstrip("+").isdigit() and int(r[0]) in obstacle_ids)]
+        supports = _lammps_supports(rows, ids, where)
     positions = np.stack([xyz[:, 0] - xlo, xyz[:, 1] - ylo], axis=1)
     return _packing(positions, supports, scene, where)
 
