@@ -303,6 +303,8 @@ def test_reproduce_runs_the_unac2012_preset_unless_told_otherwise():
         model_from_args(build_parser().parse_args(["reproduce", "--out", "x", "--model", "nope"]))
 
 
+# About 10 s alone (120 taps of 1500 disks); over 60 s was seen with five jobs on the 2 cores.
+@pytest.mark.timeout(240)
 def test_unac2012_preset_at_small_scale_agrees_with_its_full_run():
     # The preset's full paper-scale run (docs/notebook/rules-study.md, "Table 1 in full"; chains
     # docs/data/paper_natural, the same bits): at Gamma = 1.0, phi = 0.7531 +- 0.0001 and

@@ -1,0 +1,288 @@
+"""Issue 22, the obstacle study: does a fixed obstacle above the opening reduce clogging
+in the Manna–Khakhar pseudo-dynamics, which has geometry but no pressure and no inertia?
+
+One study folder per obstacle height (and one without an obstacle): the paper's box
+(W = 24.78, N = 1500) with a circular obstacle of radius R = 1 (two disk diameters)
+centred over the opening at gap g between its lowest point and the base, tapped at an
+ordered (Γ = 0.274) and a disordered (Γ = 1.0) intensity, every saved packing
+discharged through D = 2.5 and 3.0. The packings are made in the scene (the obstacle is
+there while the silo is tapped, as in a silo filled around it). ``report`` gives ⟨s⟩
+with block errors, the ratio to the scene without an obstacle, the jam probability per
+disk out, and, replaying a subset of the discharges exactly (the study's streams), where
+the blocking arch stands relative to the obstacle and whether it rests on it.
+
+    python lab/obstacle_study.py run OUT [--threads 2] [--gaps none 1 1.5 2 3 4 6]
+    python lab/obstacle_study.py report OUT --data docs/data/obstacle \\
+        --figure docs/figures/obstacle_mean_s.png [--replays 40]
+
+OUT holds the study folders (``none``, ``g1``, ``g1.5``, ...), each a ``granjam
+reproduce`` folder read with ``granjam.load``; it is not committed (its packings are
+about 5 MB per folder and Γ). ``report`` writes ``summary.csv``, ``arches.csv`` and
+``report.txt`` under ``--data`` and the figure; ``run`` resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+import granjam
+from granjam import FIRST_OBSTACLE, Model, Obstacle, Protocol, Scene
+from granjam.stats import block_sem
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
+from mdtable import markdown
+
+WIDTH = 24.78
+N = 1500
+RADIUS = 1.0
+GAPS = (None, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0)  # g: the obstacle's lowest point above the base
+GAMMAS = (0.274, 1.0)  # ordered (φ ≈ 0.85 in the quick study) and disordered (φ ≈ 0.75)
+APERTURES = (2.5, 3.0)
+PROTOCOL = Protocol(n=N, equilibration_taps=100, production_taps=150, save_every=2, replicas=2, seed=2022)
+# Taps and discharges at the paper's δ: at 0.02 the ordered packings' ⟨s⟩ is biased low by
+# 12-17 % (docs/notebook/performance.md, "The discharge's own step").
+MODEL = Model()
+BLOCK = 5  # packings per block of the block errors (10 taps of a chain)
+
+
+def gap_name(gap: float | None) -> str:
+    return "none" if gap is None else f"g{gap:g}"
+
+
+def scene_of(gap: float | None) -> Scene:
+    if gap is None:
+        return Scene(WIDTH)
+    return Scene(WIDTH, obstacles=[Obstacle(WIDTH / 2, gap + RADIUS, RADIUS)])
+
+
+def spec_of(gap: float | None) -> granjam.StudySpec:
+    return granjam.StudySpec(
+        model=MODEL,
+        scene=scene_of(gap),
+        protocol=PROTOCOL,
+        gammas=GAMMAS,
+        openings=APERTURES,
+        segment_taps=50,
+        discharge_batch=25,
+    )
+
+
+def parse_gaps(words: list[str]) -> list[float | None]:
+    return [None if w == "none" else float(w) for w in words]
+
+
+def cmd_run(args: argparse.Namespace) -> None:
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for gap in parse_gaps(args.gaps):
+        start = time.time()
+        granjam.study.run_study(out / gap_name(gap), spec_of(gap), threads=args.threads, progress=False)
+        print(f"{gap_name(gap)}: done in {time.time() - start:.0f} s", flush=True)
+
+
+def supports_kind(code: int) -> str:
+    if code == granjam.BASE:
+        return "base"
+    if code in (granjam.LEFT_WALL, granjam.RIGHT_WALL):
+        return "wall"
+    if code <= FIRST_OBSTACLE:
+        return "obstacle"
+    return "disk" if code >= 0 else "none"
+
+
+def arch_geometry(study, gap: float | None, replays: int) -> list[dict]:
+    """Replay the first ``replays`` discharges per (Γ, D) exactly and describe the blocking arch."""
+    rows = []
+    table = study.discharges.reset_index(drop=True)
+    for (gamma, d), group in table.groupby(["gamma", "D"]):
+        for row in group.index[:replays]:
+            r = granjam.animation.replay(study, int(row), every=10**9)
+            if r.differences:
+                raise RuntimeError(f"{gap_name(gap)} row {row}: the replay differs: {r.differences}")
+            dis = r.frames.discharge
+            if not dis.jammed:
+                continue
+            p = dis.packing
+            members = dis.blocking_arch
+            y = p.positions[members, 1]
+            codes = p.supports[members].ravel()
+            kinds = {supports_kind(int(c)) for c in codes}
+            if gap is None:
+                where = "no obstacle"
+            elif y.max() < gap:
+                where = "under"  # its centres below the obstacle's lowest point
+            elif y.mean() < gap + RADIUS:
+                where = "beside"  # against the obstacle's lower half
+            else:
+                where = "over"  # on the obstacle's upper half
+            rows.append(
+                {
+                    "gap": np.nan if gap is None else gap,
+                    "gamma": gamma,
+                    "D": d,
+                    "row": int(row),
+                    "s": dis.avalanche_size,
+                    "k": dis.blocking_k,
+                    "span": dis.blocking_span,
+                    "y_mean": float(y.mean()),
+                    "y_top": float(y.max()),
+                    "on_obstacle": "obstacle" in kinds,
+                    "on_base": "base" in kinds,
+                    "where": where,
+                }
+            )
+    return rows
+
+
+def cmd_report(args: argparse.Namespace) -> None:
+    out, data = Path(args.out), Path(args.data)
+    data.mkdir(parents=True, exist_ok=True)
+    summary, geometry = [], []
+    for gap in parse_gaps(args.gaps):
+        folder = out / gap_name(gap)
+        if not (folder / "study.json").exists():
+            print(f"{gap_name(gap)}: not run yet", file=sys.stderr)
+            continue
+        study = granjam.load(folder)
+        if not study.complete:
+            print(f"{gap_name(gap)}: incomplete, left out", file=sys.stderr)
+            continue
+        packings = study.packings
+        for (gamma, d), dis in study.discharges.groupby(["gamma", "D"]):
+            chain = packings[packings["gamma"] == gamma]
+            jams = int(dis["jammed"].sum())
+            summary.append(
+                {
+                    "gap": np.nan if gap is None else gap,
+                    "obstacle_y": np.nan if gap is None else gap + RADIUS,
+                    "gamma": gamma,
+                    "D": d,
+                    "discharges": len(dis),
+                    "phi": chain["phi"].mean(),
+                    "phi_sem": block_sem(chain, "phi", BLOCK),
+                    "mean_s": dis["s"].mean(),
+                    "mean_s_sem": block_sem(dis, "s", BLOCK),
+                    "jammed": jams,
+                    # Jams per disk out: the chance that a disk's passage ends the flow.
+                    "jams_per_disk": jams / dis["s"].sum() if dis["s"].sum() else np.nan,
+                    "mean_k": dis.loc[dis["jammed"], "k"].mean(),
+                    "mean_span": dis.loc[dis["jammed"], "span"].mean(),
+                }
+            )
+        geometry += arch_geometry(study, gap, args.replays)
+        print(f"{gap_name(gap)}: read", file=sys.stderr)
+    table = pd.DataFrame(summary)
+    base = table[table["gap"].isna()].set_index(["gamma", "D"])
+    ratio, ratio_err = [], []
+    for _, r in table.iterrows():
+        ref = base.loc[(r["gamma"], r["D"])] if (r["gamma"], r["D"]) in base.index else None
+        if ref is None:
+            ratio.append(np.nan)
+            ratio_err.append(np.nan)
+            continue
+        q = r["mean_s"] / ref["mean_s"]
+        ratio.append(q)
+        ratio_err.append(q * np.hypot(r["mean_s_sem"] / r["mean_s"], ref["mean_s_sem"] / ref["mean_s"]))
+    table["ratio"] = ratio
+    table["ratio_err"] = ratio_err
+    table.to_csv(data / "summary.csv", index=False, float_format="%.6g")
+    arches = pd.DataFrame(geometry)
+    arches.to_csv(data / "arches.csv", index=False, float_format="%.6g")
+    lines = [report_table(table), "", arch_table(arches)]
+    (data / "report.txt").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    if args.figure:
+        figure(table, Path(args.figure))
+
+
+def report_table(table: pd.DataFrame) -> str:
+    rows = []
+    for _, r in table.sort_values(["gamma", "D", "gap"], na_position="first").iterrows():
+        rows.append(
+            [
+                f"{r['gamma']:g}",
+                f"{r['D']:g}",
+                "none" if np.isnan(r["gap"]) else f"{r['gap']:g}",
+                f"{r['phi']:.4f} ± {r['phi_sem']:.4f}",
+                f"{int(r['discharges'])}",
+                f"{r['mean_s']:.1f} ± {r['mean_s_sem']:.1f}",
+                "1" if np.isnan(r["gap"]) else f"{r['ratio']:.2f} ± {r['ratio_err']:.2f}",
+                f"{1000 * r['jams_per_disk']:.1f}",
+                f"{r['mean_k']:.2f}",
+            ]
+        )
+    head = ["Γ", "D", "gap g", "φ", "discharges", "⟨s⟩", "⟨s⟩ / ⟨s⟩ without", "jams per 1000 disks out", "⟨k⟩ blocking"]
+    return markdown(pd.DataFrame(rows, columns=head), index=False)
+
+
+def arch_table(arches: pd.DataFrame) -> str:
+    if arches.empty:
+        return "(no replays)"
+    rows = []
+    key = arches["gap"].fillna(-1)
+    for (gap, gamma, d), g in arches.groupby([key, "gamma", "D"]):
+        rows.append(
+            [
+                f"{gamma:g}",
+                f"{d:g}",
+                "none" if gap < 0 else f"{gap:g}",
+                f"{len(g)}",
+                f"{100 * g['on_obstacle'].mean():.0f} %",
+                f"{g['y_mean'].mean():.2f}",
+                " / ".join(f"{100 * (g['where'] == w).mean():.0f} %" for w in ("under", "beside", "over")),
+                f"{g['span'].mean():.2f}",
+            ]
+        )
+    head = ["Γ", "D", "gap g", "jams replayed", "arch rests on the obstacle", "arch's mean height", "under / beside / over the obstacle", "⟨span⟩"]
+    return markdown(pd.DataFrame(rows, columns=head), index=False)
+
+
+def figure(table: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharey=True, layout="constrained")
+    for ax, gamma in zip(axes, GAMMAS):
+        for d, marker in zip(APERTURES, "os"):
+            t = table[(table["gamma"] == gamma) & (table["D"] == d)].sort_values("gap")
+            with_ = t[t["gap"].notna()]
+            ax.errorbar(with_["gap"], with_["mean_s"], with_["mean_s_sem"], marker=marker, capsize=3, label=f"D = {d:g}")
+            none = t[t["gap"].isna()]
+            if len(none):
+                ax.axhline(none["mean_s"].iloc[0], ls="--", lw=1, color=ax.lines[-1].get_color())
+        ax.set_yscale("log")
+        ax.set_xlabel("gap g between the obstacle and the base (diameters)")
+        ax.set_title(f"Γ = {gamma:g}")
+    axes[0].set_ylabel("⟨s⟩ (disks)")
+    axes[0].legend(title="dashed: no obstacle", fontsize=8)
+    fig.suptitle(f"A disk obstacle of diameter {2 * RADIUS:g} above the opening (W = {WIDTH}, N = {N})", fontsize=10)
+    fig.savefig(path, dpi=150)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawTextHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run (or resume) the study folders under OUT")
+    run.add_argument("out")
+    run.add_argument("--threads", type=int, default=None)
+    run.add_argument("--gaps", nargs="+", default=[("none" if g is None else f"{g:g}") for g in GAPS])
+    rep = sub.add_parser("report", help="the tables, the replayed arches and the figure")
+    rep.add_argument("out")
+    rep.add_argument("--data", default="docs/data/obstacle")
+    rep.add_argument("--figure", default=None)
+    rep.add_argument("--replays", type=int, default=40, help="discharges replayed per (gap, Γ, D)")
+    rep.add_argument("--gaps", nargs="+", default=[("none" if g is None else f"{g:g}") for g in GAPS])
+    args = parser.parse_args(argv)
+    {"run": cmd_run, "report": cmd_report}[args.command](args)
+
+
+if __name__ == "__main__":
+    main()
