@@ -143,7 +143,7 @@ def arch_geometry(study, gap: float | None, replays: int) -> list[dict]:
 def cmd_report(args: argparse.Namespace) -> None:
     out, data = Path(args.out), Path(args.data)
     data.mkdir(parents=True, exist_ok=True)
-    summary, geometry = [], []
+    summary, geometry, every = [], [], []
     for gap in parse_gaps(args.gaps):
         folder = out / gap_name(gap)
         if not (folder / "study.json").exists():
@@ -154,6 +154,9 @@ def cmd_report(args: argparse.Namespace) -> None:
             print(f"{gap_name(gap)}: incomplete, left out", file=sys.stderr)
             continue
         packings = study.packings
+        kept = study.discharges[["gamma", "D", "packing", "replica", "tap", "s", "jammed", "k", "span"]].copy()
+        kept.insert(0, "gap", np.nan if gap is None else gap)
+        every.append(kept)
         for (gamma, d), dis in study.discharges.groupby(["gamma", "D"]):
             chain = packings[packings["gamma"] == gamma]
             jams = int(dis["jammed"].sum())
@@ -192,13 +195,15 @@ def cmd_report(args: argparse.Namespace) -> None:
     table["ratio"] = ratio
     table["ratio_err"] = ratio_err
     table.to_csv(data / "summary.csv", index=False, float_format="%.6g")
+    discharges = pd.concat(every, ignore_index=True)
+    discharges.to_csv(data / "discharges.csv.gz", index=False, float_format="%.6g")
     arches = pd.DataFrame(geometry)
     arches.to_csv(data / "arches.csv", index=False, float_format="%.6g")
     lines = [report_table(table), "", arch_table(arches)]
     (data / "report.txt").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     if args.figure:
-        figure(table, Path(args.figure))
+        figure(table, discharges, Path(args.figure))
 
 
 def report_table(table: pd.DataFrame) -> str:
@@ -239,36 +244,81 @@ def arch_table(arches: pd.DataFrame) -> str:
                 f"{g['span'].mean():.2f}",
             ]
         )
-    head = ["Γ", "D", "gap g", "jams replayed", "arch rests on the obstacle", "arch's mean height", "under / beside / over the obstacle", "⟨span⟩"]
+    head = [
+        "Γ",
+        "D",
+        "gap g",
+        "jams replayed",
+        "arch rests on the obstacle",
+        "arch's mean height",
+        "under / beside / over the obstacle",
+        "⟨span⟩",
+    ]
     return markdown(pd.DataFrame(rows, columns=head), index=False)
 
 
-def figure(table: pd.DataFrame, path: Path) -> None:
+def figure(table: pd.DataFrame, discharges: pd.DataFrame, path: Path) -> None:
+    """Top: ⟨s⟩ against the gap, per Γ (dashed: no obstacle). Bottom: the survival
+    function P(S ≥ s) at D = 3 for every gap, per Γ."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharey=True, layout="constrained")
-    for ax, gamma in zip(axes, GAMMAS):
+    fig, axes = plt.subplots(2, 2, figsize=(9, 7), layout="constrained")
+    gaps = sorted(discharges["gap"].dropna().unique())
+    colours = plt.cm.viridis(np.linspace(0, 0.9, len(gaps)))
+    for col, gamma in enumerate(GAMMAS):
+        ax = axes[0, col]
         for d, marker in zip(APERTURES, "os"):
             t = table[(table["gamma"] == gamma) & (table["D"] == d)].sort_values("gap")
             with_ = t[t["gap"].notna()]
-            ax.errorbar(with_["gap"], with_["mean_s"], with_["mean_s_sem"], marker=marker, capsize=3, label=f"D = {d:g}")
+            line = ax.errorbar(
+                with_["gap"], with_["mean_s"], with_["mean_s_sem"], marker=marker, capsize=3, label=f"D = {d:g}"
+            )
             none = t[t["gap"].isna()]
             if len(none):
-                ax.axhline(none["mean_s"].iloc[0], ls="--", lw=1, color=ax.lines[-1].get_color())
+                ax.axhline(none["mean_s"].iloc[0], ls="--", lw=1, color=line[0].get_color())
         ax.set_yscale("log")
         ax.set_xlabel("gap g between the obstacle and the base (diameters)")
-        ax.set_title(f"Γ = {gamma:g}")
-    axes[0].set_ylabel("⟨s⟩ (disks)")
-    axes[0].legend(title="dashed: no obstacle", fontsize=8)
-    fig.suptitle(f"A disk obstacle of diameter {2 * RADIUS:g} above the opening (W = {WIDTH}, N = {N})", fontsize=10)
+        ax.set_ylabel("⟨s⟩ (disks)")
+        ax.set_title(f"({'ab'[col]}) ⟨s⟩ against the gap, Γ = {gamma:g}", fontsize=10)
+        ax.legend(title="dashed: no obstacle", fontsize=8, title_fontsize=8)
+        ax = axes[1, col]
+        d = APERTURES[-1]
+        at = discharges[(discharges["gamma"] == gamma) & (discharges["D"] == d)]
+        for gap, colour in [(None, "k"), *zip(gaps, colours)]:
+            s = np.sort((at[at["gap"].isna()] if gap is None else at[at["gap"] == gap])["s"].to_numpy())
+            if not len(s):
+                continue
+            survival = 1.0 - np.arange(len(s)) / len(s)  # over every discharge; s = 0 is off the log axis
+            survival, s = survival[s > 0], s[s > 0]
+            ax.step(
+                s,
+                survival,
+                where="post",
+                color=colour,
+                lw=1.6 if gap is None else 1.0,
+                label="no obstacle" if gap is None else f"g = {gap:g}",
+            )
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("avalanche size s (disks)")
+        ax.set_ylabel("P(S ≥ s)")
+        ax.set_title(f"({'cd'[col]}) survival function at D = {d:g}, Γ = {gamma:g}", fontsize=10)
+        ax.legend(fontsize=7, ncol=2)
+    fig.suptitle(
+        f"A fixed disk obstacle of diameter {2 * RADIUS:g} centred over the opening (W = {WIDTH}, N = {N}; "
+        "granjam's pseudo-dynamics, lab/obstacle_study.py)",
+        fontsize=9,
+    )
     fig.savefig(path, dpi=150)
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawTextHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawTextHelpFormatter
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run (or resume) the study folders under OUT")
     run.add_argument("out")
