@@ -11,7 +11,7 @@ with block errors, the ratio to the scene without an obstacle, the jam probabili
 disk out, and, replaying a subset of the discharges exactly (the study's streams), where
 the blocking arch stands relative to the obstacle and whether it rests on it.
 
-    python lab/obstacle_study.py run OUT [--threads 2] [--gaps none 1 1.5 2 3 4 6]
+    python lab/obstacle_study.py run OUT [--threads 2] [--gaps none 1 1.5 2 3 4 5 6 8]
     python lab/obstacle_study.py report OUT --data docs/data/obstacle \\
         --figure docs/figures/obstacle_mean_s.png [--replays 40]
 
@@ -41,7 +41,7 @@ from mdtable import markdown
 WIDTH = 24.78
 N = 1500
 RADIUS = 1.0
-GAPS = (None, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0)  # g: the obstacle's lowest point above the base
+GAPS = (None, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0)  # g: the obstacle's lowest point above the base
 GAMMAS = (0.274, 1.0)  # ordered (φ ≈ 0.85 in the quick study) and disordered (φ ≈ 0.75)
 APERTURES = (2.5, 3.0)
 PROTOCOL = Protocol(n=N, equilibration_taps=100, production_taps=150, save_every=2, replicas=2, seed=2022)
@@ -172,6 +172,10 @@ def cmd_report(args: argparse.Namespace) -> None:
                     "mean_s": dis["s"].mean(),
                     "mean_s_sem": block_sem(dis, "s", BLOCK),
                     "jammed": jams,
+                    # Not jammed: the flow ran until no disk was left above the opening, so
+                    # s is cut by the N disks of the silo (a lower bound of the avalanche).
+                    "not_jammed": len(dis) - jams,
+                    "max_s": int(dis["s"].max()),
                     # Jams per disk out: the chance that a disk's passage ends the flow.
                     "jams_per_disk": jams / dis["s"].sum() if dis["s"].sum() else np.nan,
                     "mean_k": dis.loc[dis["jammed"], "k"].mean(),
@@ -219,10 +223,24 @@ def report_table(table: pd.DataFrame) -> str:
                 f"{r['mean_s']:.1f} ± {r['mean_s_sem']:.1f}",
                 "1" if np.isnan(r["gap"]) else f"{r['ratio']:.2f} ± {r['ratio_err']:.2f}",
                 f"{1000 * r['jams_per_disk']:.1f}",
+                f"{int(r['max_s'])}",
+                f"{int(r['not_jammed'])}",
                 f"{r['mean_k']:.2f}",
             ]
         )
-    head = ["Γ", "D", "gap g", "φ", "discharges", "⟨s⟩", "⟨s⟩ / ⟨s⟩ without", "jams per 1000 disks out", "⟨k⟩ blocking"]
+    head = [
+        "Γ",
+        "D",
+        "gap g",
+        "φ",
+        "discharges",
+        "⟨s⟩",
+        "⟨s⟩ / ⟨s⟩ without",
+        "jams per 1000 disks out",
+        "largest s",
+        "not jammed",
+        "⟨k⟩ blocking",
+    ]
     return markdown(pd.DataFrame(rows, columns=head), index=False)
 
 
