@@ -48,7 +48,10 @@ PROTOCOL = Protocol(n=N, equilibration_taps=100, production_taps=150, save_every
 # Taps and discharges at the paper's δ: at 0.02 the ordered packings' ⟨s⟩ is biased low by
 # 12-17 % (docs/notebook/performance.md, "The discharge's own step").
 MODEL = Model()
-BLOCK = 5  # packings per block of the block errors (10 taps of a chain)
+# Packings per block of the block errors: 15 (30 taps of a chain, 10 blocks of the 150). In the
+# ordered regime the error still grows with the block (none, Γ = 0.274, D = 2.5: 2.6 for blocks
+# of 1, 3.9 of 5, 4.9 of 15, 5.5 of 25), so there it is a lower bound, low by up to ~20 %.
+BLOCK = 15
 
 
 def gap_name(gap: float | None) -> str:

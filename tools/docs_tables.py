@@ -129,6 +129,58 @@ def read(relative: str) -> pd.DataFrame:
     return pd.read_csv(DATA / relative)
 
 
+# ---------------------------------------------------------------- docs/notebook/scenes.md
+
+
+@table
+def obstacle_mean_s() -> str:
+    """⟨s⟩ against the obstacle's gap, recomputed from every discharge
+    (docs/data/obstacle/discharges.csv.gz, lab/obstacle_study.py), block errors of 15
+    successive packings per chain (lab/obstacle_study.py's BLOCK); the ratio to the scene
+    without an obstacle."""
+    t = pd.read_csv(DATA / "obstacle" / "discharges.csv.gz")
+    t["gap"] = t["gap"].fillna(-1.0)
+    rows = []
+    for (gamma, d), at in t.groupby(["gamma", "D"]):
+        ref = at[at["gap"] < 0]
+        ref_mean, ref_sem = ref["s"].mean(), block_sem(ref, "s", 15)
+        for gap, g in at.groupby("gap"):
+            mean, sem = g["s"].mean(), block_sem(g, "s", 15)
+            if gap < 0:
+                ratio = "1"
+            else:
+                q = mean / ref_mean
+                ratio = f"{q:.2f} ± {q * np.hypot(sem / mean, ref_sem / ref_mean):.2f}"
+            jams = int(g["jammed"].sum())
+            rows.append(
+                [
+                    gam(gamma),
+                    f"{d:g}",
+                    "none" if gap < 0 else f"{gap:g}",
+                    f"{len(g)}",
+                    pm(mean, sem, 1),
+                    ratio,
+                    f"{1000 * jams / g['s'].sum():.0f}",
+                    f"{int(g['s'].max())}",
+                    f"{len(g) - jams}",
+                ]
+            )
+    return markdown(
+        [
+            "Γ",
+            "D",
+            "gap g",
+            "discharges",
+            "⟨s⟩",
+            "⟨s⟩ / ⟨s⟩ without",
+            "jams per 1000 disks out",
+            "largest s",
+            "not jammed (silo ran out)",
+        ],
+        rows,
+    )
+
+
 # ---------------------------------------------------------------- docs/notebook/comparison.md
 
 
