@@ -185,7 +185,14 @@ def cmd_report(args: argparse.Namespace) -> None:
                     "mean_span": dis.loc[dis["jammed"], "span"].mean(),
                 }
             )
-        geometry += arch_geometry(study, gap, args.replays)
+        # The replays are kept in the study's folder, so a report after a new gap replays only it.
+        cache = folder / f"arches_{args.replays}.csv"
+        if cache.exists():
+            geometry += pd.read_csv(cache).to_dict("records")
+        else:
+            replayed = arch_geometry(study, gap, args.replays)
+            pd.DataFrame(replayed).to_csv(cache, index=False)
+            geometry += replayed
         print(f"{gap_name(gap)}: read", file=sys.stderr)
     table = pd.DataFrame(summary)
     base = table[table["gap"].isna()].set_index(["gamma", "D"])
@@ -337,9 +344,7 @@ def figure(table: pd.DataFrame, discharges: pd.DataFrame, path: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawTextHelpFormatter
-    )
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run (or resume) the study folders under OUT")
     run.add_argument("out")

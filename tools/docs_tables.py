@@ -181,6 +181,42 @@ def obstacle_mean_s() -> str:
     )
 
 
+@table
+def obstacle_arches() -> str:
+    """Where the blocking arch stands (docs/data/obstacle/arches.csv: the first 40
+    discharges per gap, Γ and D, replayed exactly by lab/obstacle_study.py), jams only."""
+    t = pd.read_csv(DATA / "obstacle" / "arches.csv")
+    t["gap"] = t["gap"].fillna(-1.0)
+    rows = []
+    for (gamma, d, gap), g in t.groupby(["gamma", "D", "gap"]):
+        where = " / ".join(f"{100 * (g['where'] == w).mean():.0f}" for w in ("under", "beside", "over"))
+        rows.append(
+            [
+                gam(gamma),
+                f"{d:g}",
+                "none" if gap < 0 else f"{gap:g}",
+                f"{len(g)}",
+                f"{g['k'].mean():.1f}",
+                "–" if gap < 0 else f"{100 * g['on_obstacle'].mean():.0f} %",
+                "–" if gap < 0 else where,
+                f"{g['y_mean'].mean():.2f}",
+            ]
+        )
+    return markdown(
+        [
+            "Γ",
+            "D",
+            "gap g",
+            "jams replayed",
+            "⟨k⟩",
+            "arch rests on the obstacle",
+            "under / beside / over the obstacle (%)",
+            "arch's mean height (diameters)",
+        ],
+        rows,
+    )
+
+
 # ---------------------------------------------------------------- docs/notebook/comparison.md
 
 
