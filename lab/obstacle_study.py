@@ -187,7 +187,9 @@ def cmd_report(args: argparse.Namespace) -> None:
             )
         # The replays are kept in the study's folder, so a report after a new gap replays only it.
         cache = folder / f"arches_{args.replays}.csv"
-        if cache.exists():
+        if args.replays == 0:
+            pass
+        elif cache.exists():
             geometry += pd.read_csv(cache).to_dict("records")
         else:
             replayed = arch_geometry(study, gap, args.replays)
