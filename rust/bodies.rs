@@ -1,6 +1,5 @@
 //! The fixed bodies of a scene: everything a disk can touch that never moves, other
-//! than the box's base and walls. Today these are circular obstacles; walls at any
-//! angle join here later. The contact geometry asks this one place for the contacts of
+//! than the box's base and walls: circular obstacles and wall segments at any angle. The contact geometry asks this one place for the contacts of
 //! a disk with the fixed bodies ([`FixedBodies::near`]), so a new kind of body is added
 //! here and in the geometry it needs, without touching the kernels' searches.
 //!
@@ -11,6 +10,7 @@ use crate::error::{Error, Result};
 use crate::geometry::CONTACT_TOL;
 use crate::math::Point;
 use crate::obstacle::Obstacle;
+use crate::wall::Wall;
 
 /// The fixed bodies of a scene.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -18,6 +18,9 @@ pub struct FixedBodies {
     /// The circular obstacles; an obstacle's index here is its support code's index
     /// ([`crate::Support::Obstacle`]).
     pub obstacles: Vec<Obstacle>,
+    /// The wall segments; a wall's index here is its support code's index
+    /// ([`crate::Support::Wall`]).
+    pub walls: Vec<Wall>,
 }
 
 impl FixedBodies {
@@ -28,13 +31,24 @@ impl FixedBodies {
 
     /// The bodies of these obstacles.
     pub fn of_obstacles(obstacles: Vec<Obstacle>) -> FixedBodies {
-        FixedBodies { obstacles }
+        FixedBodies { obstacles, walls: Vec::new() }
+    }
+
+    /// The bodies of these obstacles and walls.
+    pub fn of(obstacles: Vec<Obstacle>, walls: Vec<Wall>) -> FixedBodies {
+        FixedBodies { obstacles, walls }
+    }
+
+    /// Wall `k`.
+    #[inline]
+    pub fn wall(&self, k: u32) -> &Wall {
+        &self.walls[k as usize]
     }
 
     /// True when there is no fixed body.
     #[inline]
     pub fn is_empty(&self) -> bool {
-        self.obstacles.is_empty()
+        self.obstacles.is_empty() && self.walls.is_empty()
     }
 
     /// Obstacle `k`.
@@ -61,7 +75,59 @@ impl FixedBodies {
                 }
             }
         }
+        for w in &self.walls {
+            w.check(width)?;
+        }
+        for (a, wa) in self.walls.iter().enumerate() {
+            for (b, wb) in self.walls.iter().enumerate().skip(a + 1) {
+                if wa.crosses(wb) {
+                    return Err(Error::InvalidParameter(format!(
+                        "walls {a} and {b} cross (from ({}, {}) to ({}, {}) and from ({}, {}) to ({}, {})); walls may meet at their ends only",
+                        wa.a.x, wa.a.y, wa.b.x, wa.b.y, wb.a.x, wb.a.y, wb.b.x, wb.b.y
+                    )));
+                }
+            }
+            for o in &self.obstacles {
+                if wa.distance(o.center) < o.radius - CONTACT_TOL {
+                    return Err(Error::InvalidParameter(format!(
+                        "wall {a} cuts the obstacle at ({}, {}) of radius {}; it may touch it, not overlap it",
+                        o.center.x, o.center.y, o.radius
+                    )));
+                }
+            }
+        }
         Ok(())
+    }
+
+    /// The walls a disk whose centre stays in `[x0, x1] x [y0, y1]` can touch: those
+    /// whose bounding box, widened by `0.5 +` [`CONTACT_TOL`], meets that rectangle,
+    /// with their index (a superset, as [`FixedBodies::near`]).
+    #[inline]
+    pub fn walls_near(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> impl Iterator<Item = (u32, &Wall)> {
+        self.walls.iter().enumerate().filter_map(move |(k, w)| {
+            let r = 0.5 + CONTACT_TOL;
+            let (lx, hx) = (w.a.x.min(w.b.x), w.a.x.max(w.b.x));
+            let (ly, hy) = (w.a.y.min(w.b.y), w.a.y.max(w.b.y));
+            (hx + r >= x0 && lx - r <= x1 && hy + r >= y0 && ly - r <= y1).then_some((k as u32, w))
+        })
+    }
+
+    /// The first wall a disk centred at `p` overlaps by more than `tolerance` (centre
+    /// closer than `0.5 − tolerance` to the segment), with the overlap.
+    pub fn wall_overlap(&self, p: Point, tolerance: f64) -> Option<(u32, f64)> {
+        self.walls_near(p.x, p.x, p.y, p.y).find_map(|(k, w)| {
+            let by = 0.5 - w.distance(p);
+            (by > tolerance).then_some((k, by))
+        })
+    }
+
+    /// True when the straight path of a centre from `p` to `q` crosses a wall's line
+    /// segment (a Monte Carlo move must not jump through a wall: a wall is thin).
+    pub fn path_crosses_a_wall(&self, p: Point, q: Point) -> bool {
+        let orient = |a: Point, b: Point, c: Point| (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+        self.walls_near(p.x.min(q.x), p.x.max(q.x), p.y.min(q.y), p.y.max(q.y)).any(|(_, w)| {
+            orient(w.a, w.b, p) * orient(w.a, w.b, q) <= 0.0 && orient(p, q, w.a) * orient(p, q, w.b) <= 0.0
+        })
     }
 
     /// The obstacles a disk whose centre stays in `[x0, x1] x [y0, y1]` can touch: those

@@ -54,7 +54,8 @@ pub fn random_initial_among(
     check_disk_count(n)?;
     let height = (n as f64 * std::f64::consts::PI / (4.0 * width * packing)).max(1.0);
     let (xs, ys) = (width - 1.0, height - 1.0);
-    let mut grid = CellGrid::empty(width, height, n);
+    let above_walls = bodies.walls.iter().map(|w| w.a.y.max(w.b.y)).reduce(f64::max);
+    let mut grid = CellGrid::empty(width, height + above_walls.unwrap_or(0.0), n);
     let mut placed: Vec<Point> = Vec::with_capacity(n);
     let max_attempts = 10_000 * (n as u64 + 10);
     let mut attempts = 0u64;
@@ -68,13 +69,18 @@ pub fn random_initial_among(
                 placed.len()
             )));
         }
-        let p = Point::new(0.5 + xs * rng.uniform(), 0.5 + ys * rng.uniform());
+        let mut p = Point::new(0.5 + xs * rng.uniform(), 0.5 + ys * rng.uniform());
+        if let Some(above) = above_walls {
+            // Among walls the placement starts above the highest of them, so that no disk
+            // starts under a wall (outside the container it closes).
+            p.y += above;
+        }
         let mut free = true;
         grid.for_each_in(p.x - 1.0, p.x + 1.0, p.y - 1.0, p.y + 1.0, |k| {
             free &= (placed[k as usize] - p).norm_squared() > 1.0;
         });
         if free && !bodies.is_empty() {
-            free = bodies.overlap(p, 0.0).is_none();
+            free = bodies.overlap(p, 0.0).is_none() && bodies.wall_overlap(p, 0.0).is_none();
         }
         if free {
             grid.insert(placed.len() as u32, &p);

@@ -32,6 +32,7 @@ pub mod scene;
 pub mod streams;
 pub mod support;
 pub mod tap;
+pub mod wall;
 
 #[cfg(feature = "python")]
 pub mod python;
@@ -54,3 +55,4 @@ pub use scene::Scene;
 pub use streams::{BatchStreams, DischargeStreams, discharge_stream};
 pub use support::Support;
 pub use tap::{TapParams, TapStats, tap};
+pub use wall::Wall;

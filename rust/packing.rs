@@ -139,6 +139,18 @@ impl Packing {
                         return Err(invalid(i, format!("support {j} is not another disk")));
                     }
                 }
+                if let Support::Wall(k) = support {
+                    if *k as usize >= packing.bodies.walls.len() {
+                        return Err(invalid(
+                            i,
+                            format!(
+                                "support {} names wall {k}, but the scene has {} walls",
+                                support.code(),
+                                packing.bodies.walls.len()
+                            ),
+                        ));
+                    }
+                }
                 if let Support::Obstacle(k) = support {
                     if *k as usize >= packing.bodies.obstacles.len() {
                         return Err(invalid(
@@ -214,8 +226,20 @@ impl Packing {
             if let Some((k, by)) = self.bodies.overlap(*p, CONTACT_TOL) {
                 return Err(invalid(i, format!("overlaps obstacle {k} by {by:.3e} diameters")));
             }
+            if let Some((k, by)) = self.bodies.wall_overlap(*p, CONTACT_TOL) {
+                return Err(invalid(i, format!("overlaps wall {k} by {by:.3e} diameters")));
+            }
         }
         Ok(())
+    }
+
+    /// Where a support touches a disk centred at `p`: a round support's centre, or a
+    /// wall's point nearest to `p` (`None` for the base, the box's walls and none).
+    pub fn support_point(&self, s: Support, p: Point) -> Option<Point> {
+        match s {
+            Support::Wall(k) => Some(self.bodies.wall(k).nearest(p)),
+            _ => self.centre_of(s),
+        }
     }
 
     /// The centre of a round support (a disk or an obstacle).
@@ -239,6 +263,10 @@ impl Packing {
             Support::Obstacle(k) => {
                 let o = self.bodies.obstacle(k);
                 (sign(o.center.x - p.x), ((o.center - p).norm() - o.contact_distance()).abs())
+            }
+            Support::Wall(k) => {
+                let w = self.bodies.wall(k);
+                (sign(w.nearest(p).x - p.x), (w.distance(p) - 0.5).abs())
             }
             Support::Base => (0.0, (p.y - 0.5).abs()),
             Support::LeftWall => (-1.0, (p.x - 0.5).abs()),
@@ -272,10 +300,10 @@ impl Packing {
             if s1 == Support::Base {
                 continue;
             }
-            if !s1.is_round() {
-                return Err(invalid(i, format!("first support {s1:?} is not a disk or an obstacle")));
+            if !s1.is_round() && s1.segment().is_none() {
+                return Err(invalid(i, format!("first support {s1:?} is not a disk, an obstacle or a wall segment")));
             }
-            let below = |s: Support| self.centre_of(s).is_some_and(|c| c.y < p.y);
+            let below = |s: Support| self.support_point(s, p).is_some_and(|c| c.y < p.y);
             if !below(s1) && !below(s2) {
                 return Err(invalid(i, format!("rests on supports {s1:?} and {s2:?}, none of them below its centre")));
             }

@@ -6,7 +6,8 @@
 /// At the Python boundary a support is one `int64`: a disk index (>= 0), one of
 /// the negative codes [`Support::NONE_CODE`], [`Support::BASE_CODE`],
 /// [`Support::LEFT_WALL_CODE`], [`Support::RIGHT_WALL_CODE`], or obstacle `k` as
-/// `FIRST_OBSTACLE_CODE − k` (−5, −6, …).
+/// `FIRST_OBSTACLE_CODE − k` (−5, −6, …), or wall `k` as `FIRST_WALL_CODE − k`
+/// (−2³³, −2³³ − 1, …: a range of its own, below every obstacle code).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub enum Support {
     /// No support.
@@ -22,6 +23,8 @@ pub enum Support {
     Disk(u32),
     /// The fixed obstacle with this index in the scene ([`crate::FixedBodies`]).
     Obstacle(u32),
+    /// The wall segment with this index in the scene ([`crate::FixedBodies`]).
+    Wall(u32),
 }
 
 impl Support {
@@ -35,6 +38,9 @@ impl Support {
     pub const RIGHT_WALL_CODE: i64 = -4;
     /// Code of [`Support::Obstacle`]`(0)`; obstacle `k` is `FIRST_OBSTACLE_CODE - k`.
     pub const FIRST_OBSTACLE_CODE: i64 = -5;
+    /// Code of [`Support::Wall`]`(0)`; wall `k` is `FIRST_WALL_CODE - k`. Obstacle codes
+    /// go down to `−5 − (2³² − 1)`, so the walls' range starts below it, at `−2³³`.
+    pub const FIRST_WALL_CODE: i64 = -(1 << 33);
 
     /// The integer code used in arrays.
     pub fn code(self) -> i64 {
@@ -45,6 +51,7 @@ impl Support {
             Support::RightWall => Self::RIGHT_WALL_CODE,
             Support::Disk(j) => j as i64,
             Support::Obstacle(k) => Self::FIRST_OBSTACLE_CODE - k as i64,
+            Support::Wall(k) => Self::FIRST_WALL_CODE - k as i64,
         }
     }
 
@@ -59,6 +66,9 @@ impl Support {
             c if c >= 0 && c <= u32::MAX as i64 => Some(Support::Disk(c as u32)),
             c if c <= Self::FIRST_OBSTACLE_CODE && Self::FIRST_OBSTACLE_CODE - c <= u32::MAX as i64 => {
                 Some(Support::Obstacle((Self::FIRST_OBSTACLE_CODE - c) as u32))
+            }
+            c if c <= Self::FIRST_WALL_CODE && Self::FIRST_WALL_CODE - c <= u32::MAX as i64 => {
+                Some(Support::Wall((Self::FIRST_WALL_CODE - c) as u32))
             }
             _ => None,
         }
@@ -90,7 +100,15 @@ impl Support {
         self != Support::None
     }
 
-    /// True for the two walls.
+    /// The wall index, if this support is a wall segment.
+    pub fn segment(self) -> Option<u32> {
+        match self {
+            Support::Wall(k) => Some(k),
+            _ => None,
+        }
+    }
+
+    /// True for the two walls of the box.
     pub fn is_wall(self) -> bool {
         matches!(self, Support::LeftWall | Support::RightWall)
     }

@@ -3,7 +3,7 @@
 
 use crate::bodies::FixedBodies;
 use crate::error::{Error, Result};
-use crate::geometry::{Hit, lift_to_contact};
+use crate::geometry::{Hit, lift_to_contact_with};
 use crate::grid::CellGrid;
 use crate::interrupt::{Interrupt, Poller};
 use crate::kernel::{DepositParams, DepositStats, deposit};
@@ -88,7 +88,7 @@ pub fn tap(packing: &mut Packing, params: &TapParams, rng: &mut Rng, interrupt: 
             poller.work(1)?;
             let p = packing.positions[i];
             let q = p + displacement(params.mc_step, max_step, rng);
-            if accept(&packing.positions, &grid, i, q, width) && clear_of_bodies(&packing.bodies, q) {
+            if accept(&packing.positions, &grid, i, q, width) && clear_of_bodies(&packing.bodies, p, q) {
                 packing.positions[i] = q;
                 grid.update(i as u32, &q);
                 stats.mc_accepted += 1;
@@ -105,7 +105,7 @@ pub fn tap(packing: &mut Packing, params: &TapParams, rng: &mut Rng, interrupt: 
 /// The expansion: the centre of every disk goes from `y` to `base + a (y − base)`; the
 /// fixed bodies stay. Among fixed bodies the disks are lifted one at a time, the highest
 /// first (ties by index), each straight up towards that height and stopped at its first
-/// contact with an obstacle or a disk already lifted ([`lift_to_contact`], placed at
+/// contact with an obstacle or a disk already lifted ([`crate::geometry::lift_to_contact`], placed at
 /// contact exactly): the disks under an obstacle are held down by it, and no disk ever
 /// overlaps one. Without bodies nothing can stop a lift (the expansion only widens the
 /// vertical gaps), so the literal loop runs: the paper's box keeps its bits.
@@ -125,13 +125,15 @@ fn expand(packing: &mut Packing, a: f64, base: f64) {
         let target = base + a * (p.y - base);
         let rise = target - p.y;
         let obstacles = packing.bodies.near(p.x, p.x, p.y, target);
+        let walls = packing.bodies.walls_near(p.x, p.x, p.y, target);
         let mut candidates = Vec::new();
         grid.for_each_in(p.x - 1.0, p.x + 1.0, p.y, target + 1.0, |k| {
             if k as usize != i {
                 candidates.push((k, positions[k as usize]));
             }
         });
-        let y = match lift_to_contact(p, rise, obstacles, candidates) {
+        let y = match lift_to_contact_with(p, rise, obstacles, walls, candidates) {
+            Some(Hit { obstacle: Support::Wall(_), travel }) => p.y + travel,
             Some(Hit { obstacle: Support::Obstacle(k), .. }) => {
                 let o = packing.bodies.obstacle(k);
                 let (r, dx) = (o.contact_distance(), p.x - o.center.x);
@@ -153,8 +155,11 @@ fn expand(packing: &mut Packing, a: f64, base: f64) {
 /// True when a disk centred at `q` overlaps no fixed body (touching is allowed, as
 /// between disks).
 #[inline]
-fn clear_of_bodies(bodies: &FixedBodies, q: Point) -> bool {
-    bodies.is_empty() || bodies.overlap(q, 0.0).is_none()
+fn clear_of_bodies(bodies: &FixedBodies, p: Point, q: Point) -> bool {
+    bodies.is_empty()
+        || (bodies.overlap(q, 0.0).is_none()
+            && (bodies.walls.is_empty()
+                || (bodies.wall_overlap(q, 0.0).is_none() && !bodies.path_crosses_a_wall(p, q))))
 }
 
 /// One Monte Carlo displacement of largest length (or side) `s` (see [`tap`]).

@@ -4,6 +4,7 @@ use super::Hit;
 use crate::math::Point;
 use crate::obstacle::Obstacle;
 use crate::support::Support;
+use crate::wall::Wall;
 
 /// The first contact of a disk at `p` falling straight down by at most `max_travel`,
 /// along the whole path (no tunnelling at any step length), against the base and the
@@ -85,6 +86,18 @@ impl FallSearch {
         let travel = (above - (r * r - dx * dx).sqrt()).max(0.0);
         if travel <= self.max_travel {
             self.best = Hit::earliest(self.best, Hit { travel, obstacle: Support::Obstacle(k) });
+        }
+    }
+
+    /// Takes wall `k` into account: the first entry of the straight fall into the
+    /// capsule about the segment ([`Wall::straight_travel`]; its face from above, or an
+    /// end as a point, strictly below the centre).
+    #[inline]
+    pub(crate) fn consider_wall(&mut self, k: u32, w: &Wall) {
+        if let Some(travel) = w.straight_travel(self.p, crate::math::Vector::new(0.0, -1.0)) {
+            if travel <= self.max_travel {
+                self.best = Hit::earliest(self.best, Hit { travel, obstacle: Support::Wall(k) });
+            }
         }
     }
 

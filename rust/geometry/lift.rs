@@ -5,6 +5,7 @@ use super::Hit;
 use crate::math::Point;
 use crate::obstacle::Obstacle;
 use crate::support::Support;
+use crate::wall::Wall;
 
 /// The first contact of a disk at `p` rising straight up by at most `max_rise`, along
 /// the whole path, with a disk among `candidates` or an obstacle among `obstacles`: the
@@ -19,7 +20,27 @@ pub fn lift_to_contact<'o>(
     obstacles: impl IntoIterator<Item = (u32, &'o Obstacle)>,
     candidates: impl IntoIterator<Item = (u32, Point)>,
 ) -> Option<Hit> {
+    lift_to_contact_with(p, max_rise, obstacles, std::iter::empty(), candidates)
+}
+
+/// [`lift_to_contact`] among wall segments too: a wall is met where the straight rise
+/// first enters the capsule about it ([`Wall::straight_travel`]: its face from below,
+/// or an end as a point).
+pub fn lift_to_contact_with<'o>(
+    p: Point,
+    max_rise: f64,
+    obstacles: impl IntoIterator<Item = (u32, &'o Obstacle)>,
+    walls: impl IntoIterator<Item = (u32, &'o Wall)>,
+    candidates: impl IntoIterator<Item = (u32, Point)>,
+) -> Option<Hit> {
     let mut best = None;
+    for (k, w) in walls {
+        if let Some(rise) = w.straight_travel(p, crate::math::Vector::new(0.0, 1.0)) {
+            if rise <= max_rise {
+                best = Hit::earliest(best, Hit { travel: rise, obstacle: Support::Wall(k) });
+            }
+        }
+    }
     let mut consider = |centre: Point, r: f64, obstacle: Support| {
         let dx = p.x - centre.x;
         let below = centre.y - p.y;

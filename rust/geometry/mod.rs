@@ -12,8 +12,8 @@ mod tolerance;
 
 pub(crate) use fall::FallSearch;
 pub use fall::{fall_to_contact, fall_to_contact_over};
-pub use lift::lift_to_contact;
-pub use roll::{Roll, roll_to_contact, roll_to_contact_among};
+pub use lift::{lift_to_contact, lift_to_contact_with};
+pub use roll::{Roll, roll_to_contact, roll_to_contact_among, roll_to_contact_with};
 pub use tolerance::{CONTACT_TOL, ZERO_MOVE, touching};
 
 use crate::support::Support;
@@ -29,8 +29,8 @@ pub struct Hit {
 }
 
 impl Hit {
-    /// Order of equal-travel ties: base, left wall, right wall, obstacles by index, then
-    /// disks by index.
+    /// Order of equal-travel ties: base, left wall, right wall, obstacles by index, wall
+    /// segments by index, then disks by index.
     /// Exact ties happen only in hand-built, symmetric scenes; this rule makes both
     /// kernels resolve them the same way.
     fn rank(&self) -> u64 {
@@ -39,7 +39,8 @@ impl Hit {
             Support::LeftWall => 1,
             Support::RightWall => 2,
             Support::Obstacle(k) => 3 + k as u64,
-            Support::Disk(j) => 3 + (1 << 32) + j as u64,
+            Support::Wall(k) => 3 + (1 << 32) + k as u64,
+            Support::Disk(j) => 3 + (1 << 33) + j as u64,
             Support::None => u64::MAX,
         }
     }

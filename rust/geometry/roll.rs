@@ -17,6 +17,7 @@ use super::Hit;
 use crate::math::{Point, Vector};
 use crate::obstacle::Obstacle;
 use crate::support::Support;
+use crate::wall::Wall;
 use std::f64::consts::PI;
 
 /// One roll step about a pivot.
@@ -122,6 +123,50 @@ impl Roll {
     }
 }
 
+/// The first contact of a roll step with a wall segment (see [`roll_to_contact_with`]).
+#[inline]
+fn roll_to_walls<'o>(roll: &Roll, walls: impl IntoIterator<Item = (u32, &'o Wall)>, pivot_end: Option<u32>) -> Option<Hit> {
+    let mut best = None;
+    let p = roll.pivot + roll.rel;
+    for (k, w) in walls {
+        let own = pivot_end == Some(k);
+        for e in w.ends() {
+            if own && e == roll.pivot {
+                continue;
+            }
+            let d = e - roll.pivot;
+            let dist = d.norm();
+            if dist >= roll.radius + 0.5 || dist <= (roll.radius - 0.5).abs() {
+                continue;
+            }
+            if let Some(travel) = roll.travel_into(d, roll.contact_half_angle(dist, 0.5)) {
+                best = Hit::earliest(best, Hit { travel, obstacle: Support::Wall(k) });
+            }
+        }
+        if own {
+            continue;
+        }
+        // The face on the disk's side: σ s(θ) = σ s(pivot) + r cos(θ − ψ), ψ the direction
+        // of σ n, is below 1/2 where cos(θ − ψ) < c, the arc of half-width acos(−c) about
+        // the direction −σ n.
+        let side = if w.signed(p) >= 0.0 { 1.0 } else { -1.0 };
+        let c = (0.5 - side * w.signed(roll.pivot)) / roll.radius;
+        if c <= -1.0 {
+            continue;
+        }
+        let alpha = (-c).clamp(-1.0, 1.0).acos();
+        let towards = Vector::new(-side * w.normal.x, -side * w.normal.y);
+        if let Some(travel) = roll.travel_into(towards, alpha) {
+            let at = if travel == 0.0 { p } else { roll.position(travel) };
+            let u = w.along_of(at);
+            if u >= 0.0 && u <= w.length {
+                best = Hit::earliest(best, Hit { travel, obstacle: Support::Wall(k) });
+            }
+        }
+    }
+    best
+}
+
 /// Wraps an angle into `(-π, π]`.
 fn wrap(a: f64) -> f64 {
     // `a % 2π` is `a` itself when `|a| < 2π` (always, for a difference of two `atan2`
@@ -158,7 +203,25 @@ pub fn roll_to_contact_among<'o>(
     obstacles: impl IntoIterator<Item = (u32, &'o Obstacle)>,
     candidates: impl IntoIterator<Item = (u32, Point)>,
 ) -> Option<Hit> {
-    let mut best = None;
+    roll_to_contact_with(roll, width, obstacles, std::iter::empty(), None, candidates)
+}
+
+/// [`roll_to_contact_among`] among wall segments too. A wall is met where the rolling
+/// circle first enters the capsule about it: its face on the rolling disk's side (the
+/// half-plane within 1/2 of its line meets the circle in one arc, centred on the
+/// direction opposite the face's normal, taken only where the foot of the contact lies
+/// on the segment) or one of its ends, a point at contact distance 1/2. `pivot_end` is
+/// the wall whose end the disk rolls about, if it does: that end is the pivot, and its
+/// own face is the roll's stop, not a contact (`Deposition::roll`).
+pub fn roll_to_contact_with<'o>(
+    roll: &Roll,
+    width: f64,
+    obstacles: impl IntoIterator<Item = (u32, &'o Obstacle)>,
+    walls: impl IntoIterator<Item = (u32, &'o Wall)>,
+    pivot_end: Option<u32>,
+    candidates: impl IntoIterator<Item = (u32, Point)>,
+) -> Option<Hit> {
+    let mut best = roll_to_walls(roll, walls, pivot_end);
     // The wall ahead: the rolling centre reaches it where cos θ = c (in units of the
     // circle's radius).
     let (wall, c) = if roll.dir < 0.0 {

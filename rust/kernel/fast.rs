@@ -527,6 +527,10 @@ impl FreeFall {
                 let gap = (o.center - p).norm() - o.contact_distance();
                 assert!(gap >= self.guard - 1e-9, "sweep {now}: lazy disk {i} at {p:?} is {gap} from obstacle {k}");
             }
+            for (k, w) in self.bodies.walls.iter().enumerate() {
+                let gap = w.distance(p) - 0.5;
+                assert!(gap >= self.guard - 1e-9, "sweep {now}: lazy disk {i} at {p:?} is {gap} from wall {k}");
+            }
         }
     }
 
@@ -754,6 +758,32 @@ fn travel_to_fixed_bodies(p: Point, down_to: f64, bodies: &FixedBodies, guard: f
     let mut travel = f64::INFINITY;
     for (_, o) in bodies.near(p.x - guard, p.x + guard, down_to - guard, p.y + guard) {
         travel = travel.min(travel_to_within(p, o.center, o.contact_distance() + guard));
+    }
+    for (_, w) in bodies.walls_near(p.x - guard, p.x + guard, down_to - guard, p.y + guard) {
+        travel = travel.min(travel_to_wall_within(p, w, 0.5 + guard));
+    }
+    travel
+}
+
+/// How far a disk at `p` falls straight down before its centre comes within `reach` of
+/// the segment `w` (0 if it is already; infinite if it never does): the first entry of
+/// the fall into the capsule of radius `reach` about it, its face from above (the
+/// parallel at `reach` on the upper side, the foot on the segment) or an end.
+fn travel_to_wall_within(p: Point, w: &crate::wall::Wall, reach: f64) -> f64 {
+    if w.distance(p) <= reach {
+        return 0.0;
+    }
+    let mut travel = f64::INFINITY;
+    for e in w.ends() {
+        travel = travel.min(travel_to_within(p, e, reach));
+    }
+    let s = w.signed(p);
+    if w.inclined() && s > 0.0 {
+        let t = (s - reach) / w.normal.y;
+        let foot = w.along_of(Point::new(p.x, p.y - t));
+        if foot >= 0.0 && foot <= w.length {
+            travel = travel.min(t.max(0.0));
+        }
     }
     travel
 }

@@ -291,6 +291,11 @@ pub fn flow_through_opening(
         return Err(Error::InvalidParameter("snapshots of a flow are recorded with move_order='sweeps' only".into()));
     }
     params.check_scene(packing.width, top_of(packing))?;
+    if !packing.bodies.walls.is_empty() && params.rules.exit_rule == ExitRule::FallThrough {
+        return Err(Error::InvalidParameter(
+            "exit_rule='fall_through' is not supported in a scene with walls (docs/reference/model.md, \"Inclined walls\"); use 'at_base'".into(),
+        ));
+    }
     let mut state = Deposition::new(packing, params);
     state.opening = Some(opening);
     for &i in remove_first {
@@ -362,13 +367,15 @@ impl<'a> Deposition<'a> {
             let longest = params.rules.longest_move(params.delta, &packing.bodies);
             FreeFall::new(n, params.delta, longest, packing.bodies.clone())
         });
+        // A disk may slide the length of every wall on its way down, beyond its fall.
+        let cap = params.move_cap(top + packing.bodies.walls.iter().map(|w| w.length).sum::<f64>());
         Deposition {
             packing,
             delta: params.delta,
             roll_angle: params.rules.roll_angle(params.delta),
             obstacle_roll_angles,
             rules: params.rules,
-            cap: params.move_cap(top),
+            cap,
             grid,
             dependents,
             moves_of: vec![0; n],

@@ -4,8 +4,9 @@
 use super::Deposition;
 use super::fast::FreeFall;
 use crate::error::{Error, Result};
-use crate::geometry::{FallSearch, Roll, ZERO_MOVE, roll_to_contact_among};
+use crate::geometry::{FallSearch, Hit, Roll, ZERO_MOVE, roll_to_contact_with};
 use crate::math::Point;
+use crate::wall::straight_to_circle;
 use crate::packing::Packing;
 use crate::rng::Rng;
 use crate::rules::{ExitRule, SupportLoss};
@@ -23,6 +24,7 @@ impl Deposition<'_> {
         match self.packing.supports[i][0] {
             Support::None => self.fall(i),
             pivot @ (Support::Disk(_) | Support::Obstacle(_)) => self.roll(i, pivot, rng),
+            Support::Wall(k) => self.on_wall(i, k, rng),
             // Not reached: a wall is never left as a sole support (see `lose_support`).
             _ => {
                 self.set_supports(i, Support::None, Support::None);
@@ -58,6 +60,9 @@ impl Deposition<'_> {
         for (k, o) in self.packing.bodies.near(p.x, p.x, p.y - delta, p.y) {
             search.consider_obstacle(k, o);
         }
+        for (k, w) in self.packing.bodies.walls_near(p.x, p.x, p.y - delta, p.y) {
+            search.consider_wall(k, w);
+        }
         let hit = search.hit();
         match hit {
             None if through && p.y - delta <= -0.5 => {
@@ -88,6 +93,8 @@ impl Deposition<'_> {
                             let (r, dx) = (o.contact_distance(), p.x - o.center.x);
                             o.center.y + (r * r - dx * dx).sqrt()
                         }
+                        // Where the straight fall enters the wall's capsule.
+                        Support::Wall(_) => p.y - hit.travel,
                         _ => 0.5,
                     };
                     self.displace(i, Point::new(p.x, y));
@@ -103,18 +110,135 @@ impl Deposition<'_> {
         }
     }
 
+    /// One move of disk `i` whose one support is wall `k`: a slide down its face, or a
+    /// roll over one of its ends (`docs/reference/model.md`, "Inclined walls").
+    fn on_wall(&mut self, i: usize, k: u32, rng: &mut Rng) {
+        let w = *self.packing.bodies.wall(k);
+        let p = self.packing.positions[i];
+        if w.nearest(p).y >= p.y {
+            // The wall does not hold it from below (a vertical face, or an end level with
+            // or above its centre): it falls.
+            self.set_supports(i, Support::None, Support::None);
+            self.fall(i);
+            return;
+        }
+        let u = w.along_of(p);
+        let forward = w.downhill() == w.along;
+        // On the face, away from its ends by more than 1e-9 (a disk placed at an end by
+        // a slide or an end roll is there to round-off, and goes on from the end).
+        const AT_END: f64 = 1e-9;
+        let on_face = if forward { u >= -AT_END && u < w.length - AT_END } else { u > AT_END && u <= w.length + AT_END };
+        if on_face {
+            self.slide(i, k, &w, u, forward);
+        } else {
+            let at_a = if forward { u < -AT_END } else { u <= AT_END };
+            self.roll_on(i, Support::Wall(k), Some((w, at_a, at_a == forward)), rng);
+        }
+    }
+
+    /// One slide step of disk `i` down the face of wall `k` (`u` its position along it):
+    /// its centre moves δ along the parallel to the face at distance 1/2, at most to the
+    /// end, and stops at its first contact on the way.
+    fn slide(&mut self, i: usize, k: u32, w: &crate::wall::Wall, u: f64, forward: bool) {
+        let p = self.packing.positions[i];
+        let d = w.downhill();
+        let to_end = if forward { w.length - u } else { u };
+        let max_t = self.delta.min(to_end);
+        let mut best: Option<Hit> = None;
+        let mut take = |travel: Option<f64>, obstacle: Support| {
+            if let Some(travel) = travel.filter(|&t| t <= max_t) {
+                best = Hit::earliest(best, Hit { travel, obstacle });
+            }
+        };
+        let width = self.packing.width;
+        // The box: its walls ahead and the base.
+        if d.x > 0.0 {
+            take(Some(((width - 0.5 - p.x) / d.x).max(0.0)), Support::RightWall);
+        } else if d.x < 0.0 {
+            take(Some(((0.5 - p.x) / d.x).max(0.0)), Support::LeftWall);
+        }
+        take(Some(((p.y - 0.5) / -d.y).max(0.0)), Support::Base);
+        let end = Point::new(p.x + max_t * d.x, p.y + max_t * d.y);
+        let (x0, x1, y0, y1) = (p.x.min(end.x), p.x.max(end.x), p.y.min(end.y), p.y.max(end.y));
+        let positions = &self.packing.positions;
+        let free_fall = &self.free_fall;
+        self.grid.for_each_in(x0 - 1.0, x1 + 1.0, y0 - 1.0, y1 + 1.0, |j| {
+            if j as usize != i && !is_lazy(free_fall, j) {
+                take(straight_to_circle(p, d, positions[j as usize], 1.0), Support::Disk(j));
+            }
+        });
+        for (m, o) in self.packing.bodies.near(x0, x1, y0, y1) {
+            take(straight_to_circle(p, d, o.center, o.contact_distance()), Support::Obstacle(m));
+        }
+        for (m, other) in self.packing.bodies.walls_near(x0, x1, y0, y1) {
+            if m != k {
+                take(other.straight_travel(p, d), Support::Wall(m));
+            }
+        }
+        let dir = if d.x > 0.0 { -1.0 } else { 1.0 };
+        let along = |t: f64| if forward { u + t } else { u - t };
+        match best {
+            None => {
+                self.stats.rolls += 1;
+                let to = if max_t == to_end { w.on_face(if forward { w.length } else { 0.0 }) } else { w.on_face(along(max_t)) };
+                self.displace(i, self.clamp_to_box(to));
+            }
+            Some(hit) => {
+                // Placed exactly on the face's parallel, and on the box's edge it met.
+                let to = match hit.obstacle {
+                    Support::Base => {
+                        let n = w.normal;
+                        Point::new(w.a.x + (0.5 - n.y * (0.5 - w.a.y)) / n.x, 0.5)
+                    }
+                    Support::LeftWall | Support::RightWall => {
+                        let x = if hit.obstacle == Support::LeftWall { 0.5 } else { width - 0.5 };
+                        let n = w.normal;
+                        Point::new(x, w.a.y + (0.5 - n.x * (x - w.a.x)) / n.y)
+                    }
+                    _ => w.on_face(along(hit.travel)),
+                };
+                let to = self.clamp_to_box(to);
+                if hit.obstacle == Support::Base && self.over_opening(to.x) {
+                    self.stats.rolls += 1;
+                    self.exit(i);
+                    return;
+                }
+                if hit.travel > ZERO_MOVE {
+                    self.stats.rolls += 1;
+                    self.displace(i, to);
+                } else {
+                    self.stats.zero_moves += 1;
+                }
+                if hit.obstacle == Support::Base {
+                    // In the corner of the wall and the base: the base holds it.
+                    self.set_supports(i, Support::Base, Support::None);
+                } else {
+                    self.second_contact(i, Support::Wall(k), dir, hit.obstacle);
+                }
+            }
+        }
+    }
+
     /// One roll step of disk `i` on its one support `on`, a disk or a fixed obstacle.
     pub(super) fn roll(&mut self, i: usize, on: Support, rng: &mut Rng) {
+        self.roll_on(i, on, None, rng)
+    }
+
+    /// One roll step of disk `i` on `on`: a disk, an obstacle, or (with `end = Some((w,
+    /// at_a, uphill))`) an end of the wall `on`, `a` or `b`, the uphill one if `uphill`.
+    fn roll_on(&mut self, i: usize, on: Support, end: Option<(crate::wall::Wall, bool, bool)>, rng: &mut Rng) {
         let p = self.packing.positions[i];
         // The pivot's centre, the radius of the circle rolled on, the angle of a step,
         // and the pivot's disk index (never a candidate of its own roll).
-        let (pivot, radius, angle, j) = match on {
-            Support::Obstacle(k) => {
+        let (pivot, radius, angle, j) = match (on, end) {
+            (Support::Obstacle(k), _) => {
                 let o = self.packing.bodies.obstacle(k);
                 (o.center, o.contact_distance(), self.obstacle_roll_angles[k as usize], usize::MAX)
             }
-            Support::Disk(j) => (self.packing.positions[j as usize], 1.0, self.roll_angle, j as usize),
-            _ => unreachable!("a roll is made on a disk or an obstacle"),
+            (Support::Disk(j), _) => (self.packing.positions[j as usize], 1.0, self.roll_angle, j as usize),
+            // An end is a point: a step is δ of the centre's path, on a circle of radius 1/2.
+            (Support::Wall(_), Some((w, at_a, _))) => (if at_a { w.a } else { w.b }, 0.5, self.delta / 0.5, usize::MAX),
+            _ => unreachable!("a roll is made on a disk, an obstacle or a wall's end"),
         };
         if pivot.y >= p.y {
             // At or below the height of its support's centre: it cannot rest on it.
@@ -132,7 +256,17 @@ impl Deposition<'_> {
         } else {
             1.0
         };
-        let roll = Roll::about(pivot, radius, p, dir, angle);
+        let mut roll = Roll::about(pivot, radius, p, dir, angle);
+        // Over the uphill end of a wall the roll goes onto its face: it stops where the
+        // centre comes onto the face's parallel (and slides from there).
+        let mut onto_face = None;
+        if let Some((w, at_a, true)) = end {
+            let to_face = wrap_angle(dir * (w.normal.y.atan2(w.normal.x) - roll.theta0));
+            if to_face > 0.0 && to_face <= roll.max_angle {
+                roll.max_angle = to_face;
+                onto_face = Some(w.on_face(if at_a { 0.0 } else { w.length }));
+            }
+        }
         let reach = 1.0 + roll.radius * roll.max_angle;
         // Only the disks that the step can reach are handed to `roll_to_contact`
         // ([`Roll::reach`]); the others give no contact within the step, so the result is
@@ -154,9 +288,15 @@ impl Deposition<'_> {
         let width = self.packing.width;
         let obstacles = self.packing.bodies.near(p.x - near, p.x + near, p.y - near, p.y + near);
         let obstacles = obstacles.filter(|&(k, _)| on != Support::Obstacle(k));
-        let hit = roll_to_contact_among(&roll, width, obstacles, candidates.iter().copied());
+        let walls = self.packing.bodies.walls_near(p.x - near, p.x + near, p.y - near, p.y + near);
+        let hit = roll_to_contact_with(&roll, width, obstacles, walls, on.segment(), candidates.iter().copied());
         self.candidates = candidates;
         match hit {
+            None if onto_face.is_some() => {
+                self.stats.rolls += 1;
+                let to = self.clamp_to_box(onto_face.expect("checked"));
+                self.displace(i, to);
+            }
             None if roll.reaches_horizontal() => {
                 self.stats.rolls += 1;
                 self.displace(i, roll.horizontal_position());
@@ -191,18 +331,21 @@ impl Deposition<'_> {
         }
     }
 
-    /// The rolling disk `i` on pivot `on` (a disk or an obstacle), rolling in direction
-    /// `dir`, has touched `contact`.
+    /// The rolling disk `i` on pivot `on` (a disk, an obstacle or a wall), rolling in
+    /// direction `dir`, has touched `contact`.
     pub(super) fn second_contact(&mut self, i: usize, on: Support, dir: f64, contact: Support) {
-        let x = self.packing.positions[i].x;
-        let pivot = self.packing.centre_of(on).expect("a roll is made on a disk or an obstacle");
+        let p = self.packing.positions[i];
+        let x = p.x;
+        let pivot = self.packing.support_point(on, p).expect("a roll is made on a disk, an obstacle or a wall");
         let side_of = |s: Support, packing: &Packing| match s {
             Support::LeftWall => -1.0,
             Support::RightWall => 1.0,
-            Support::Disk(_) | Support::Obstacle(_) => packing.centre_of(s).expect("round").x - x,
+            Support::Disk(_) | Support::Obstacle(_) | Support::Wall(_) => {
+                packing.support_point(s, p).expect("a body").x - x
+            }
             _ => 0.0,
         };
-        let y = self.packing.positions[i].y;
+        let y = p.y;
         // A disk exactly above its pivot rolls the way the coin chose, so the pivot is
         // behind it: a contact that stops the roll is on the other side. Without this a
         // disk balanced on a pivot between two touching neighbours would roll into one
@@ -212,7 +355,7 @@ impl Deposition<'_> {
         // A contact reached just as the disk comes level with its pivot leaves the pivot
         // beside it, not below: the pair then holds the disk only if the new contact is
         // below its centre (no disk rests on supports that are all above or level).
-        let held_from_below = pivot.y < y || self.packing.centre_of(contact).is_some_and(|c| c.y < y);
+        let held_from_below = pivot.y < y || self.packing.support_point(contact, p).is_some_and(|c| c.y < y);
         let opposite = side_pivot * side_contact < 0.0;
         if opposite && held_from_below {
             self.set_supports(i, on, contact);
@@ -231,7 +374,9 @@ impl Deposition<'_> {
                     self.set_supports(i, on, Support::None)
                 }
             }
-            Support::Disk(_) | Support::Obstacle(_) => self.set_supports(i, contact, Support::None),
+            Support::Disk(_) | Support::Obstacle(_) | Support::Wall(_) => {
+                self.set_supports(i, contact, Support::None)
+            }
             _ => self.set_supports(i, on, Support::None),
         }
     }
@@ -301,6 +446,7 @@ impl Deposition<'_> {
             match first {
                 Support::Disk(k) if self.packing.positions[k as usize].y < y => {}
                 Support::Obstacle(k) if self.packing.bodies.obstacle(k).center.y < y => {}
+                Support::Wall(k) if self.packing.bodies.wall(k).nearest(self.packing.positions[m]).y < y => {}
                 Support::Base => {}
                 _ => first = Support::None,
             }
@@ -349,6 +495,19 @@ impl Deposition<'_> {
         }
         self.packing.supports[i] = new;
     }
+}
+
+/// Wraps an angle into `(-π, π]` (as the roll's contact search does).
+#[inline]
+fn wrap_angle(a: f64) -> f64 {
+    use std::f64::consts::PI;
+    let mut a = if a.abs() < 2.0 * PI { a } else { a % (2.0 * PI) };
+    if a <= -PI {
+        a += 2.0 * PI;
+    } else if a > PI {
+        a -= 2.0 * PI;
+    }
+    a
 }
 
 /// True when disk `k` falls lazily: nothing can touch it, and its cell is stale.

@@ -1,0 +1,103 @@
+//! Inclined walls: analytic contacts and valid deposits, taps and discharges in hoppers
+//! (`docs/reference/model.md`, "Inclined walls").
+
+use granjam::{
+    FixedBodies, Kernel, Model, NeverInterrupt, Opening, Packing, Point, Rng, Support, Wall, deposit, discharge,
+    random_initial_among, tap,
+};
+
+fn params(kernel: Kernel, delta: f64) -> granjam::DepositParams {
+    Model { delta, kernel, ..Model::default() }.deposit_params().unwrap()
+}
+
+fn one_disk(width: f64, walls: Vec<Wall>, at: Point, kernel: Kernel) -> Packing {
+    let mut p = Packing::unsupported_among(width, FixedBodies::of(vec![], walls), vec![at]).unwrap();
+    deposit(&mut p, &params(kernel, 0.0062), &mut Rng::new(1), &NeverInterrupt).unwrap();
+    p.check_deposited().unwrap();
+    p
+}
+
+#[test]
+fn a_disk_on_an_incline_rolls_to_the_corner_with_the_base() {
+    for kernel in [Kernel::Plain, Kernel::Fast] {
+        let wall = Wall::new(0.0, 5.0, 5.0, 0.0);
+        let p = one_disk(10.0, vec![wall], Point::new(2.0, 8.0), kernel);
+        let c = p.positions[0];
+        assert_eq!(p.supports[0], [Support::Base, Support::None]);
+        // On the base and 1/2 from the wall: x = 5 + 0.5 tan(22.5°) · ... = 4.5 + 0.5 √2.
+        assert!((c.y - 0.5).abs() < 1e-15, "{c:?}");
+        assert!((c.x - (4.5 + 0.5 * 2f64.sqrt())).abs() < 1e-12, "{c:?}");
+        assert!((wall.distance(c) - 0.5).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn a_disk_in_a_v_rests_at_the_bottom_touching_both_walls() {
+    for (kernel, x) in [(Kernel::Plain, 4.0), (Kernel::Fast, 6.3), (Kernel::Plain, 5.0)] {
+        let walls = vec![Wall::new(2.0, 6.0, 5.0, 1.0), Wall::new(5.0, 1.0, 8.0, 6.0)];
+        let p = one_disk(10.0, walls.clone(), Point::new(x, 9.0), kernel);
+        let c = p.positions[0];
+        let expected = 1.0 + 0.5 * 1.36f64.sqrt() / 0.6;
+        assert!((c.x - 5.0).abs() < 1e-12 && (c.y - expected).abs() < 1e-12, "{c:?}");
+        for w in &walls {
+            assert!((w.distance(c) - 0.5).abs() < 1e-12);
+        }
+        let mut s = p.supports[0];
+        s.sort_by_key(|s| s.code());
+        assert_eq!(s, [Support::Wall(1), Support::Wall(0)]);
+    }
+}
+
+#[test]
+fn a_disk_rolls_over_the_end_of_a_wall_and_falls() {
+    // A short incline in the air: the disk slides to its lower end, rolls over it and
+    // falls to the base below.
+    let wall = Wall::new(2.0, 6.0, 4.0, 4.0);
+    let p = one_disk(10.0, vec![wall], Point::new(2.5, 9.0), Kernel::Plain);
+    let c = p.positions[0];
+    assert_eq!(p.supports[0], [Support::Base, Support::None]);
+    assert!((c.x - 4.5).abs() < 1e-9 && c.y == 0.5, "{c:?}");
+}
+
+/// The two walls of a hopper of `angles` (degrees from the horizontal) whose feet are the
+/// edges of an opening `d` wide in the middle of a box `width` wide.
+fn hopper(width: f64, d: f64, angles: (f64, f64)) -> Vec<Wall> {
+    let (l, r) = (0.5 * (width - d), 0.5 * (width + d));
+    let (tl, tr) = (angles.0.to_radians().tan(), angles.1.to_radians().tan());
+    vec![Wall::new(0.0, l * tl, l, 0.0), Wall::new(r, 0.0, width, (width - r) * tr)]
+}
+
+fn check_valid(p: &Packing) {
+    p.check_deposited().unwrap();
+    for c in &p.positions {
+        for w in &p.bodies.walls {
+            assert!(w.distance(*c) >= 0.5 - 1e-9, "{c:?} overlaps {w:?}");
+        }
+    }
+}
+
+#[test]
+fn deposits_taps_and_discharges_in_hoppers_end_valid() {
+    let width = 12.0;
+    for (case, angles) in [(30.0, 30.0), (45.0, 45.0), (60.0, 60.0), (75.0, 75.0), (45.0, 70.0)].into_iter().enumerate() {
+        let walls = hopper(width, 3.0, angles);
+        let bodies = FixedBodies::of(vec![], walls);
+        for kernel in [Kernel::Plain, Kernel::Fast] {
+            for seed in 0..3u64 {
+                let model = Model { delta: 0.02, kernel, ..Model::default() };
+                let mut rng = Rng::new(seed + 10 * case as u64);
+                let start = random_initial_among(80, width, &bodies, 0.35, &mut rng, &NeverInterrupt).unwrap();
+                let mut p = Packing::unsupported_among(width, bodies.clone(), start).unwrap();
+                deposit(&mut p, &model.deposit_params().unwrap(), &mut rng, &NeverInterrupt).unwrap();
+                check_valid(&p);
+                tap(&mut p, &model.tap_params(1.0 + 0.7 * 0.7).unwrap(), &mut rng, &NeverInterrupt).unwrap();
+                check_valid(&p);
+                let opening = Opening { aperture: 3.0, center: 0.5 * width };
+                let out =
+                    discharge(&p, &opening, &model.discharge_params().unwrap(), &mut rng, &NeverInterrupt).unwrap();
+                assert!(!out.exited.is_empty(), "{angles:?} {kernel:?} {seed}");
+                check_valid(&out.packing);
+            }
+        }
+    }
+}
