@@ -125,8 +125,16 @@ impl FixedBodies {
     /// segment (a Monte Carlo move must not jump through a wall: a wall is thin).
     pub fn path_crosses_a_wall(&self, p: Point, q: Point) -> bool {
         let orient = |a: Point, b: Point, c: Point| (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
-        self.walls_near(p.x.min(q.x), p.x.max(q.x), p.y.min(q.y), p.y.max(q.y)).any(|(_, w)| {
-            orient(w.a, w.b, p) * orient(w.a, w.b, q) <= 0.0 && orient(p, q, w.a) * orient(p, q, w.b) <= 0.0
+        let (x0, x1, y0, y1) = (p.x.min(q.x), p.x.max(q.x), p.y.min(q.y), p.y.max(q.y));
+        self.walls_near(x0, x1, y0, y1).any(|(_, w)| {
+            // The boxes overlap (so that a collinear segment elsewhere on the line is no
+            // crossing), and each segment's ends are not strictly on one side of the other.
+            w.a.x.max(w.b.x) >= x0
+                && w.a.x.min(w.b.x) <= x1
+                && w.a.y.max(w.b.y) >= y0
+                && w.a.y.min(w.b.y) <= y1
+                && orient(w.a, w.b, p) * orient(w.a, w.b, q) <= 0.0
+                && orient(p, q, w.a) * orient(p, q, w.b) <= 0.0
         })
     }
 

@@ -32,10 +32,10 @@ from .discharging import (
 from .jamming import jamming, mean_avalanche
 from .measures import bulk_window, packing_fraction
 from .model import PRESETS, Model
-from .packing import BASE, FIRST_OBSTACLE, LEFT_WALL, NONE, RIGHT_WALL, Packing, obstacle_code
+from .packing import BASE, FIRST_OBSTACLE, FIRST_WALL, LEFT_WALL, NONE, RIGHT_WALL, Packing, obstacle_code, wall_code
 from .protocol import Protocol
 from .records import Discharge
-from .scene import Obstacle, Opening, Scene
+from .scene import Obstacle, Opening, Scene, Wall
 from .stats import block_means, block_sem
 from .study import Study, StudyFileError, StudySpec, load, run_study
 from .tapping import Ensemble, steady_state, tap
@@ -55,9 +55,11 @@ __all__ = [
     "Opening",
     "Obstacle",
     "obstacle_code",
+    "wall_code",
     "PRESETS",
     "Protocol",
     "Scene",
+    "Wall",
     "paper",
     "ACCURACY_LEVELS",
     "delta_for",
@@ -92,6 +94,7 @@ __all__ = [
     "packing_fraction",
     "RIGHT_WALL",
     "FIRST_OBSTACLE",
+    "FIRST_WALL",
     "deposit",
     "plots",
     "reference",

@@ -19,6 +19,9 @@ RIGHT_WALL: int = _core.RIGHT_WALL
 FIRST_OBSTACLE: int = _core.FIRST_OBSTACLE
 """Support code of the scene's obstacle 0; obstacle ``k`` is ``FIRST_OBSTACLE - k``
 (:func:`obstacle_code`)."""
+FIRST_WALL: int = _core.FIRST_WALL
+"""Support code of the scene's wall 0 (``-2**33``); wall ``k`` is ``FIRST_WALL - k``
+(:func:`wall_code`), a range below every obstacle code."""
 
 __all__ = [
     "NONE",
@@ -26,10 +29,12 @@ __all__ = [
     "LEFT_WALL",
     "RIGHT_WALL",
     "FIRST_OBSTACLE",
+    "FIRST_WALL",
     "Packing",
     "as_positions",
     "as_width",
     "obstacle_code",
+    "wall_code",
 ]
 
 
@@ -38,7 +43,12 @@ def obstacle_code(k: int) -> int:
     return FIRST_OBSTACLE - int(k)
 
 
-def _as_supports(supports: object, n: int, obstacles: int = 0) -> np.ndarray:
+def wall_code(k: int) -> int:
+    """The support code of the scene's wall ``k`` (``-2**33 - k``)."""
+    return FIRST_WALL - int(k)
+
+
+def _as_supports(supports: object, n: int, obstacles: int = 0, walls: int = 0) -> np.ndarray:
     arr = np.asarray(supports)
     if arr.dtype == object or not np.issubdtype(arr.dtype, np.integer):
         raise TypeError(f"supports must be an integer array, got dtype {arr.dtype}")
@@ -47,10 +57,12 @@ def _as_supports(supports: object, n: int, obstacles: int = 0) -> np.ndarray:
             raise ValueError(f"supports must have shape ({n}, 2) to match positions, got {arr.shape}")
         arr = arr.reshape(0, 2)
     arr = np.array(arr, dtype=np.int64, order="C", copy=True)
-    bad = (arr >= n) | ((arr < RIGHT_WALL) & (arr <= FIRST_OBSTACLE - obstacles))
+    is_wall = (arr <= FIRST_WALL) & (arr > FIRST_WALL - walls)
+    bad = (arr >= n) | ((arr < RIGHT_WALL) & (arr <= FIRST_OBSTACLE - obstacles) & ~is_wall)
     if bad.any():
         i = int(np.flatnonzero(bad.any(axis=1))[0])
         named = f", or an obstacle's {FIRST_OBSTACLE} - k for k in [0, {obstacles})" if obstacles else ""
+        named += f", or a wall's {FIRST_WALL} - k for k in [0, {walls})" if walls else ""
         raise ValueError(
             f"supports[{i}] = {arr[i].tolist()}: a support is a disk index in [0, {n}) "
             f"or NONE={NONE}, BASE={BASE}, LEFT_WALL={LEFT_WALL}, RIGHT_WALL={RIGHT_WALL}{named}"
@@ -72,7 +84,8 @@ class Packing:
     supports : array_like of int, shape (N, 2)
         First and second supporting contact of each disk: a disk index, one of
         :data:`NONE`, :data:`BASE`, :data:`LEFT_WALL`, :data:`RIGHT_WALL`, or the
-        scene's obstacle ``k`` as :func:`obstacle_code` ``(k)`` (``-5 - k``).
+        scene's obstacle ``k`` as :func:`obstacle_code` ``(k)`` (``-5 - k``), or its
+        wall ``k`` as :func:`wall_code` ``(k)`` (``-2**33 - k``).
     scene : Scene or float
         The scene the disks stand in (:class:`granjam.Scene`), or the width of its box
         in diameters (at least 1).
@@ -96,7 +109,9 @@ class Packing:
     def __init__(self, positions: object, supports: object, scene: Scene | float) -> None:
         self._scene = as_scene(scene)
         self._positions = as_positions(positions)
-        self._supports = _as_supports(supports, len(self._positions), len(self._scene.obstacles))
+        self._supports = _as_supports(
+            supports, len(self._positions), len(self._scene.obstacles), len(self._scene.walls)
+        )
         _core.check_packing(self._positions, self._supports, self._scene.to_dict(), False)
         self._positions.setflags(write=False)
         self._supports.setflags(write=False)

@@ -24,7 +24,7 @@ from . import _core
 from ._checks import as_real, as_width
 from ._value import FrozenValue
 
-__all__ = ["Obstacle", "Opening", "Scene", "as_scene", "scene_or_width"]
+__all__ = ["Obstacle", "Opening", "Scene", "Wall", "as_scene", "scene_or_width"]
 
 
 @dataclass(frozen=True)
@@ -144,6 +144,60 @@ def _as_obstacle(value: object) -> Obstacle:
     )
 
 
+def _as_point(value: object, what: str) -> tuple[float, float]:
+    if isinstance(value, (str, bytes)) or not isinstance(value, Iterable):
+        raise TypeError(f"{what} must be a point (x, y), got {type(value).__name__}")
+    xy = tuple(value)
+    if len(xy) != 2:
+        raise ValueError(f"{what} must be a point (x, y), got {len(xy)} coordinates")
+    return (as_real(xy[0], f"{what} x"), as_real(xy[1], f"{what} y"))
+
+
+@dataclass(frozen=True)
+class Wall(FrozenValue):
+    """A fixed wall segment from ``a`` to ``b`` at any angle (not horizontal), which the
+    disks touch at centre distance 1/2: they land on it, slide down its face and roll
+    over its ends (``docs/reference/model.md``, "Inclined walls").
+
+    Parameters
+    ----------
+    a, b : (float, float)
+        Its two ends, in diameters.
+
+    The scene it is put in checks it (inside the box, its ends on the base or at
+    ``y >= 0.5``, crossing no other wall; walls may meet at their ends).
+
+    Examples
+    --------
+    >>> import granjam
+    >>> granjam.Wall((0.0, 5.0), (5.0, 0.0)).b
+    (5.0, 0.0)
+    """
+
+    a: tuple[float, float]
+    b: tuple[float, float]
+
+    WHAT = "wall"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "a", _as_point(self.a, "wall end a"))
+        object.__setattr__(self, "b", _as_point(self.b, "wall end b"))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ends as ``{"a": [x, y], "b": [x, y]}``."""
+        return {"a": list(self.a), "b": list(self.b)}
+
+
+def _as_wall(value: object) -> Wall:
+    if isinstance(value, Wall):
+        return value
+    if isinstance(value, Mapping):
+        return Wall.from_dict(value)
+    if isinstance(value, (tuple, list)) and len(value) == 2:
+        return Wall(*value)
+    raise TypeError(f"a wall must be a granjam.Wall, an (a, b) pair of points or a mapping, got {type(value).__name__}")
+
+
 @dataclass(frozen=True)
 class Scene(FrozenValue):
     """The container, the fixed obstacles in it and the openings in its base (today:
@@ -164,6 +218,11 @@ class Scene(FrozenValue):
         them (obstacle ``k`` is the support code ``-5 - k``). Without any (the default)
         the scene is the paper's box and its dict, TOML and key are those of a scene
         made before obstacles existed.
+    walls : iterable of Wall (or (a, b) pairs of points)
+        Fixed wall segments at any angle (a hopper's inclined walls:
+        :meth:`hopper`), in the order their support codes number them (wall ``k`` is
+        the support code ``granjam.wall_code(k) = -2**33 - k``). Without any the dict,
+        TOML and key are those of a scene made before walls existed.
 
     Examples
     --------
@@ -179,6 +238,7 @@ class Scene(FrozenValue):
     width: float = 24.78
     openings: tuple[Opening, ...] = field(default=())
     obstacles: tuple[Obstacle, ...] = field(default=())
+    walls: tuple[Wall, ...] = field(default=())
 
     WHAT = "scene"
 
@@ -192,6 +252,9 @@ class Scene(FrozenValue):
         if isinstance(self.obstacles, (str, bytes)) or not isinstance(self.obstacles, Iterable):
             raise TypeError(f"obstacles must be an iterable of obstacles, got {type(self.obstacles).__name__}")
         object.__setattr__(self, "obstacles", tuple(_as_obstacle(o) for o in self.obstacles))
+        if isinstance(self.walls, (str, bytes)) or not isinstance(self.walls, Iterable):
+            raise TypeError(f"walls must be an iterable of walls, got {type(self.walls).__name__}")
+        object.__setattr__(self, "walls", tuple(_as_wall(w) for w in self.walls))
         # The core holds the rules of a valid scene (width range, openings on the base,
         # left to right and apart); its messages name the problem.
         _core.check_scene(self.to_dict())
@@ -200,13 +263,71 @@ class Scene(FrozenValue):
 
     def closed(self) -> Scene:
         """The same container and obstacles with the base closed (no openings)."""
-        return self if not self.openings else Scene(self.width, obstacles=self.obstacles)
+        return self if not self.openings else Scene(self.width, obstacles=self.obstacles, walls=self.walls)
 
     def with_opening(self, opening: Opening | float) -> Scene:
         """The closed container (with its obstacles) with ``opening`` (an
         :class:`Opening` or a width, placed in the middle when it has no centre) as its
         one opening."""
-        return Scene(self.width, (_as_opening(opening),), self.obstacles)
+        return Scene(self.width, (_as_opening(opening),), self.obstacles, self.walls)
+
+    @classmethod
+    def hopper(
+        cls,
+        angle: float | tuple[float, float],
+        opening: float = 2.5,
+        width: float = 24.78,
+        center: float | None = None,
+        obstacles: Iterable[object] = (),
+    ) -> Scene:
+        """A hopper: the box ``width`` wide with an opening ``opening`` wide centred at
+        ``center`` (the middle by default) and two inclined walls at ``angle`` degrees
+        from the horizontal, each from the opening's edge on the base up to the box's
+        wall on its side. ``angle=(left, right)`` is an asymmetric hopper; a side at 90°
+        has no wall (``Scene.hopper(90, ...)`` is the flat silo, the box with its
+        opening). Refused (ValueError) when no disk can reach the opening between the
+        walls' feet: a disk on the base beside a wall of angle θ keeps its centre
+        ``tan(θ/2) / 2`` from the foot, so the opening must be wider than the sum over
+        its two sides.
+
+        Examples
+        --------
+        >>> import granjam
+        >>> s = granjam.Scene.hopper(60, opening=3.0, width=12.0)
+        >>> [w.b for w in s.walls]
+        [(4.5, 0.0), (12.0, 7.794228634059945)]
+        """
+        import math
+
+        pair = angle if isinstance(angle, (tuple, list)) else (angle, angle)
+        if len(pair) != 2:
+            raise ValueError(f"a hopper's angle is one angle or a (left, right) pair, got {angle!r}")
+        left, right = (as_real(a, "hopper angle") for a in pair)
+        for a in (left, right):
+            if not 0.0 < a <= 90.0:
+                raise ValueError(f"a hopper's angles must be in (0, 90] degrees from the horizontal, got {a}")
+        w = as_width(width)
+        placed = Opening(opening, center).placed(w)
+        lo, hi = placed.interval
+        tan_l = 0.0 if left == 90.0 else math.tan(math.radians(left))
+        tan_r = 0.0 if right == 90.0 else math.tan(math.radians(right))
+        room = sum(math.tan(math.radians(a) / 2) / 2 for a in (left, right) if a != 90.0)
+        if placed.width <= room:
+            raise ValueError(
+                f"a hopper of angles {left:g} and {right:g} degrees with an opening {placed.width:g} wide is too "
+                f"narrow for a disk: its centre cannot reach the base between the walls' feet (the opening must be "
+                f"wider than {room:.6g})"
+            )
+        walls = []
+        if left != 90.0:
+            if lo <= 0.0:
+                raise ValueError(f"the opening [{lo:g}, {hi:g}] leaves no room for the hopper's left wall")
+            walls.append(Wall((0.0, lo * tan_l), (lo, 0.0)))
+        if right != 90.0:
+            if hi >= w:
+                raise ValueError(f"the opening [{lo:g}, {hi:g}] leaves no room for the hopper's right wall")
+            walls.append(Wall((hi, 0.0), (w, (w - hi) * tan_r)))
+        return cls(w, (placed,), tuple(obstacles), tuple(walls))
 
     @property
     def opening(self) -> Opening:
@@ -226,6 +347,8 @@ class Scene(FrozenValue):
         out: dict[str, Any] = {"width": self.width, "openings": [o.to_dict() for o in self.openings]}
         if self.obstacles:
             out["obstacles"] = [o.to_dict() for o in self.obstacles]
+        if self.walls:
+            out["walls"] = [w.to_dict() for w in self.walls]
         return out
 
     def to_toml(self) -> str:
@@ -237,6 +360,8 @@ class Scene(FrozenValue):
             lines += ["", "[[openings]]", f"width = {o.width!r}", f"center = {o.center!r}"]
         for b in self.obstacles:
             lines += ["", "[[obstacles]]", f"x = {b.x!r}", f"y = {b.y!r}", f"radius = {b.radius!r}"]
+        for w in self.walls:
+            lines += ["", "[[walls]]", f"a = [{w.a[0]!r}, {w.a[1]!r}]", f"b = [{w.b[0]!r}, {w.b[1]!r}]"]
         return "\n".join(lines) + "\n"
 
     def __repr__(self) -> str:
@@ -245,6 +370,8 @@ class Scene(FrozenValue):
             parts.append(f"openings={list(self.openings)!r}")
         if self.obstacles:
             parts.append(f"obstacles={list(self.obstacles)!r}")
+        if self.walls:
+            parts.append(f"walls={list(self.walls)!r}")
         return f"Scene({', '.join(parts)})"
 
 

@@ -75,6 +75,7 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("LEFT_WALL", Support::LEFT_WALL_CODE)?;
     m.add("RIGHT_WALL", Support::RIGHT_WALL_CODE)?;
     m.add("FIRST_OBSTACLE", Support::FIRST_OBSTACLE_CODE)?;
+    m.add("FIRST_WALL", Support::FIRST_WALL_CODE)?;
     m.add("MAX_OBSTACLE_RADIUS", crate::MAX_OBSTACLE_RADIUS)?;
     m.add("CONTACT_TOL", crate::geometry::CONTACT_TOL)?;
     m.add("ZERO_MOVE", crate::geometry::ZERO_MOVE)?;

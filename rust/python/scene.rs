@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use super::errors::to_py;
-use crate::{FixedBodies, Obstacle, Opening, Protocol, Scene};
+use crate::{FixedBodies, Obstacle, Opening, Protocol, Scene, Wall};
 
 fn item<'py>(dict: &Bound<'py, PyDict>, what: &str, key: &str) -> PyResult<Bound<'py, PyAny>> {
     dict.get_item(key)?.ok_or_else(|| PyValueError::new_err(format!("the {what} has no field {key:?}")))
@@ -43,10 +43,33 @@ pub fn obstacle_from(dict: &Bound<'_, PyDict>) -> PyResult<Obstacle> {
     Ok(Obstacle::new(value(dict, what, "x")?, value(dict, what, "y")?, value(dict, what, "radius")?))
 }
 
+/// A wall dict `{"a": [x, y], "b": [x, y]}`, unchecked (the scene checks it).
+pub fn wall_from(dict: &Bound<'_, PyDict>) -> PyResult<Wall> {
+    only_fields(dict, "wall", &["a", "b"])?;
+    let end = |key: &str| -> PyResult<(f64, f64)> {
+        match value::<Vec<f64>>(dict, "wall", key)?.as_slice() {
+            [x, y] => Ok((*x, *y)),
+            _ => Err(PyValueError::new_err(format!("wall field {key} must be a point (x, y)"))),
+        }
+    };
+    let (a, b) = (end("a")?, end("b")?);
+    Ok(Wall::new(a.0, a.1, b.0, b.1))
+}
+
 /// The scene described by `dict` (`{"width": W, "openings": [opening, ...]}`, and
-/// `"obstacles": [obstacle, ...]` when it has any), checked ([`Scene::check`]).
+/// `"obstacles": [obstacle, ...]` and `"walls": [wall, ...]` when it has any), checked
+/// ([`Scene::check`]).
 pub fn scene_from(dict: &Bound<'_, PyDict>) -> PyResult<Scene> {
-    only_fields(dict, "scene", &["width", "openings", "obstacles"])?;
+    only_fields(dict, "scene", &["width", "openings", "obstacles", "walls"])?;
+    let mut walls = Vec::new();
+    if let Some(list) = dict.get_item("walls")? {
+        let list =
+            list.cast::<PyList>().map_err(|_| PyTypeError::new_err("scene field walls must be a list of wall dicts"))?;
+        for w in list.iter() {
+            let w = w.cast::<PyDict>().map_err(|_| PyTypeError::new_err("a wall must be a dict"))?;
+            walls.push(wall_from(w)?);
+        }
+    }
     let mut obstacles = Vec::new();
     if let Some(list) = dict.get_item("obstacles")? {
         let list = list
@@ -66,8 +89,7 @@ pub fn scene_from(dict: &Bound<'_, PyDict>) -> PyResult<Scene> {
         let o = o.cast::<PyDict>().map_err(|_| PyTypeError::new_err("an opening must be a dict"))?;
         list.push(opening_from(o)?);
     }
-    let scene =
-        Scene { width: value(dict, "scene", "width")?, openings: list, bodies: FixedBodies::of_obstacles(obstacles) };
+    let scene = Scene { width: value(dict, "scene", "width")?, openings: list, bodies: FixedBodies::of(obstacles, walls) };
     scene.check().map_err(to_py)?;
     Ok(scene)
 }

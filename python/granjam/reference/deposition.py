@@ -61,10 +61,11 @@ import numpy as np
 from .._checks import as_count, as_seed
 from .._core import DepositionStuckError
 from ..model import Model, as_model
-from ..packing import BASE, FIRST_OBSTACLE, LEFT_WALL, NONE, RIGHT_WALL, Packing, as_positions
+from ..packing import BASE, FIRST_OBSTACLE, FIRST_WALL, LEFT_WALL, NONE, RIGHT_WALL, Packing, as_positions
 from ..scene import Scene, scene_or_width
-from .geometry import ZERO_MOVE, Obstacles, Point, Roll, fall_to_contact, roll_to_contact
+from .geometry import ZERO_MOVE, Hit, Obstacles, Point, Roll, earliest, fall_to_contact, roll_to_contact, wrap
 from .rng import MASK64, Rng
+from .walls import Wall, straight_to_circle, walls_of
 
 __all__ = [
     "DEFAULT_MODEL",
@@ -76,7 +77,18 @@ __all__ = [
     "plain_model",
     "roll_angle",
     "roll_angle_on",
+    "walls_of",
 ]
+
+
+def is_obstacle(s: int) -> bool:
+    """True for an obstacle's support code (``FIRST_WALL < s <= FIRST_OBSTACLE``)."""
+    return FIRST_WALL < s <= FIRST_OBSTACLE
+
+
+def is_wall(s: int) -> bool:
+    """True for a wall segment's support code (``s <= FIRST_WALL``)."""
+    return s <= FIRST_WALL
 
 DEFAULT_MODEL = Model(kernel="plain")
 """The reference's default model: ``Model()`` with the plain kernel, the only one it runs."""
@@ -160,8 +172,10 @@ class _Deposition:
         model: Model,
         max_moves_per_disk: Optional[int] = None,
         obstacles: Sequence[Tuple[float, float, float]] = (),
+        walls: Sequence[Wall] = (),
     ) -> None:
         n = len(positions)
+        self.walls: List[Wall] = list(walls)
         self.positions = positions
         self.supports = supports
         self.width = width
@@ -175,7 +189,8 @@ class _Deposition:
         self.support_loss = model.support_loss
         self.exit_rule = model.exit_rule
         top = max([0.5] + [p[1] for p in positions])
-        self.cap = move_cap(top, delta, max_moves_per_disk)
+        # A disk may slide the length of every wall on its way down, beyond its fall.
+        self.cap = move_cap(top + sum(w.length for w in self.walls), delta, max_moves_per_disk)
         # dependents[i]: the disks that have disk i as a support, in the order Rust
         # builds and updates them (it decides the order disks are woken in, which the
         # "random" move order sees).
@@ -289,8 +304,10 @@ class _Deposition:
         first = self.supports[i][0]
         if first == NONE:
             self.fall(i)
-        elif first >= 0 or first <= FIRST_OBSTACLE:
+        elif first >= 0 or is_obstacle(first):
             self.roll(i, first, rng)
+        elif is_wall(first):
+            self.on_wall(i, FIRST_WALL - first, rng)
         else:
             # Not reached: a wall is never left as a sole support (see lose_support).
             self.set_supports(i, NONE, NONE)
@@ -306,7 +323,9 @@ class _Deposition:
         # Under exit_rule="fall_through" there is no base over the opening: the disk
         # falls on through it, and leaves once wholly below the base.
         through = self.exit_rule == "fall_through" and self.over_opening(px)
-        hit = fall_to_contact((px, py), self.delta, self.others(i), base=not through, obstacles=self.obstacles)
+        hit = fall_to_contact(
+            (px, py), self.delta, self.others(i), base=not through, obstacles=self.obstacles, walls=self.walls
+        )
         if hit is None and through and py - self.delta <= -0.5:
             self.stats["falls"] += 1
             self.exit(i)
@@ -326,7 +345,10 @@ class _Deposition:
                 qx, qy = self.positions[hit.obstacle]
                 dx = px - qx
                 y = qy + math.sqrt(1.0 - dx * dx)
-            elif hit.obstacle <= FIRST_OBSTACLE:
+            elif is_wall(hit.obstacle):
+                # Where the straight fall enters the wall's capsule.
+                y = py - hit.travel
+            elif is_obstacle(hit.obstacle):
                 _, (cx, cy), r = self.obstacles[FIRST_OBSTACLE - hit.obstacle]
                 dx = px - cx
                 y = cy + math.sqrt(r * r - dx * dx)
@@ -358,13 +380,116 @@ class _Deposition:
             return self.positions[s]
         return self.obstacles[FIRST_OBSTACLE - s][1]
 
-    def roll(self, i: int, on: int, rng: Rng) -> None:
-        """One roll step over the one support ``on``, a disk or a fixed obstacle."""
+    def support_point(self, s: int, p: Point) -> Point:
+        """Where support ``s`` touches a disk at ``p``: a round support's centre, or a
+        wall's point nearest to ``p`` (``Packing::support_point``)."""
+        if is_wall(s):
+            return self.walls[FIRST_WALL - s].nearest(p)
+        return self.centre_of(s)
+
+    # -- walls ---------------------------------------------------------------
+
+    def on_wall(self, i: int, k: int, rng: Rng) -> None:
+        """One move of disk ``i`` whose one support is wall ``k``: a slide down its
+        face, or a roll over one of its ends (``Deposition::on_wall``)."""
+        w = self.walls[k]
         p = self.positions[i]
+        if w.nearest(p)[1] >= p[1]:
+            self.set_supports(i, NONE, NONE)
+            self.fall(i)
+            return
+        u = w.along_of(p)
+        forward = w.along[1] < 0.0
+        at_end = 1e-9
+        if forward:
+            on_face = u >= -at_end and u < w.length - at_end
+        else:
+            on_face = u > at_end and u <= w.length + at_end
+        if on_face:
+            self.slide(i, k, w, u, forward)
+        else:
+            at_a = u < -at_end if forward else u <= at_end
+            self.roll(i, FIRST_WALL - k, rng, end=(w, at_a, at_a == forward))
+
+    def slide(self, i: int, k: int, w: Wall, u: float, forward: bool) -> None:
+        """One slide step of disk ``i`` down the face of wall ``k`` (``Deposition::slide``)."""
+        px, py = p = self.positions[i]
+        dx, dy = d = w.downhill()
+        to_end = w.length - u if forward else u
+        max_t = min(self.delta, to_end)
+        best: Optional[Hit] = None
+
+        def take(travel: Optional[float], obstacle: int) -> None:
+            nonlocal best
+            if travel is not None and travel <= max_t:
+                best = earliest(best, Hit(travel, obstacle))
+
+        width = self.width
+        if dx > 0.0:
+            take(max((width - 0.5 - px) / dx, 0.0), RIGHT_WALL)
+        elif dx < 0.0:
+            take(max((0.5 - px) / dx, 0.0), LEFT_WALL)
+        take(max((py - 0.5) / -dy, 0.0), BASE)
+        for j, q in self.others(i):
+            take(straight_to_circle(p, d, q, 1.0), j)
+        for m, centre, r in self.obstacles:
+            take(straight_to_circle(p, d, centre, r), FIRST_OBSTACLE - m)
+        for m, other in enumerate(self.walls):
+            if m != k:
+                take(other.straight_travel(p, d), FIRST_WALL - m)
+        direction = -1.0 if dx > 0.0 else 1.0
+
+        def along(t: float) -> float:
+            return u + t if forward else u - t
+
+        if best is None:
+            self.stats["rolls"] += 1
+            to = w.on_face(w.length if forward else 0.0) if max_t == to_end else w.on_face(along(max_t))
+            self.displace(i, self.clamp_to_box(to))
+            return
+        hit = best
+        nx, ny = w.normal
+        if hit.obstacle == BASE:
+            to = (w.a[0] + (0.5 - ny * (0.5 - w.a[1])) / nx, 0.5)
+        elif hit.obstacle in (LEFT_WALL, RIGHT_WALL):
+            x = 0.5 if hit.obstacle == LEFT_WALL else width - 0.5
+            to = (x, w.a[1] + (0.5 - nx * (x - w.a[0])) / ny)
+        else:
+            to = w.on_face(along(hit.travel))
+        to = self.clamp_to_box(to)
+        if hit.obstacle == BASE and self.over_opening(to[0]):
+            self.stats["rolls"] += 1
+            self.exit(i)
+            return
+        if hit.travel > ZERO_MOVE:
+            self.stats["rolls"] += 1
+            self.displace(i, to)
+        else:
+            self.stats["zero_moves"] += 1
+        if hit.obstacle == BASE:
+            # In the corner of the wall and the base: the base holds it.
+            self.set_supports(i, BASE, NONE)
+        else:
+            self.second_contact(i, FIRST_WALL - k, direction, hit.obstacle)
+
+    # -- rolls on round supports and wall ends -------------------------------
+
+    def roll(self, i: int, on: int, rng: Rng, end: Optional[Tuple[Wall, bool, bool]] = None) -> None:
+        """One roll step over the one support ``on``, a disk or a fixed obstacle, or
+        (with ``end = (wall, at_a, uphill)``) over an end of the wall ``on``."""
+        p = self.positions[i]
+        pivot_end: Optional[int] = None
         if on >= 0:
             pivot, radius, angle = self.positions[on], 1.0, self.roll_angle
             others = self.others(i, on)
             obstacles = self.obstacles
+        elif is_wall(on):
+            assert end is not None
+            wall, at_a, _ = end
+            pivot, radius, angle = (wall.a if at_a else wall.b), 0.5, self.delta / 0.5
+            others = self.others(i)
+            obstacles = self.obstacles
+            pivot_end = FIRST_WALL - on
         else:
             k = FIRST_OBSTACLE - on
             _, pivot, radius = self.obstacles[k]
@@ -379,7 +504,20 @@ class _Deposition:
         dx = p[0] - pivot[0]
         direction = self.roll_direction(dx, rng)
         roll = Roll.start(pivot, p, direction, angle, radius)
-        hit = roll_to_contact(roll, self.width, others, obstacles)
+        # Over the uphill end of a wall the roll goes onto its face: it stops where the
+        # centre comes onto the face's parallel (and slides from there).
+        onto_face: Optional[Point] = None
+        if end is not None and end[2]:
+            wall, at_a, _ = end
+            to_face = wrap(direction * (math.atan2(wall.normal[1], wall.normal[0]) - roll.theta0))
+            if to_face > 0.0 and to_face <= roll.max_angle:
+                roll = Roll(roll.pivot, roll.theta0, roll.dir, to_face, roll.radius)
+                onto_face = wall.on_face(0.0 if at_a else wall.length)
+        hit = roll_to_contact(roll, self.width, others, obstacles, self.walls, p, pivot_end)
+        if hit is None and onto_face is not None:
+            self.stats["rolls"] += 1
+            self.displace(i, self.clamp_to_box(onto_face))
+            return
         if hit is None:
             self.stats["rolls"] += 1
             if roll.reaches_horizontal():
@@ -420,15 +558,15 @@ class _Deposition:
         disk balanced on a pivot between two touching neighbours rolled into one of
         them forever (docs/reference/model.md, "Supports at a second contact").
         """
-        x, y = self.positions[i]
-        pivot = self.centre_of(j)
+        x, y = p = self.positions[i]
+        pivot = self.support_point(j, p)
         side_pivot = direction if pivot[0] == x else pivot[0] - x
-        side_contact = self.side_of(contact, x)
+        side_contact = self.side_of(contact, p)
         round_contact = contact >= 0 or contact <= FIRST_OBSTACLE
         # A contact reached just as the disk comes level with its pivot leaves the
         # pivot beside it, not below: the pair then holds the disk only if the new
         # contact is below its centre (no disk rests on supports all above or level).
-        held_from_below = pivot[1] < y or (round_contact and self.centre_of(contact)[1] < y)
+        held_from_below = pivot[1] < y or (round_contact and self.support_point(contact, p)[1] < y)
         opposite = side_pivot * side_contact < 0.0
         if opposite and held_from_below:
             self.set_supports(i, j, contact)
@@ -445,14 +583,15 @@ class _Deposition:
         else:
             self.set_supports(i, j, NONE)
 
-    def side_of(self, s: int, x: float) -> float:
-        """Signed horizontal offset of a contact from a centre at ``x`` (walls: ±1)."""
+    def side_of(self, s: int, p: Point) -> float:
+        """Signed horizontal offset of a contact from a centre at ``p`` (the box's
+        walls: ±1)."""
         if s == LEFT_WALL:
             return -1.0
         if s == RIGHT_WALL:
             return 1.0
         if s >= 0 or s <= FIRST_OBSTACLE:
-            return self.centre_of(s)[0] - x
+            return self.support_point(s, p)[0] - p[0]
         return 0.0
 
     def clamp_to_box(self, p: Point) -> Point:
@@ -513,7 +652,7 @@ class _Deposition:
         # anything else leaves the disk falling.
         if second == NONE:
             round_first = first >= 0 or first <= FIRST_OBSTACLE
-            below = round_first and self.centre_of(first)[1] < self.positions[m][1]
+            below = round_first and self.support_point(first, self.positions[m])[1] < self.positions[m][1]
             if not (below or first == BASE):
                 first = NONE
         # Any other disk support kept its dependents entry only if it stays a support.
@@ -557,12 +696,13 @@ def run_deposition(
     *,
     max_moves_per_disk: Optional[int] = None,
     obstacles: Sequence[Tuple[float, float, float]] = (),
+    walls: Sequence[Wall] = (),
 ) -> Dict[str, int]:
     """Deposit in place (``deposit`` in Rust): move the unstable disks of
     ``positions``/``supports`` until all are stable, among the fixed ``obstacles``
     (``(x, y, R)`` triples, :func:`obstacles_of`), drawing from ``rng``; existing
     supports are kept. Returns the counts. Arguments are taken as checked."""
-    state = _Deposition(positions, supports, width, delta, model, max_moves_per_disk, obstacles)
+    state = _Deposition(positions, supports, width, delta, model, max_moves_per_disk, obstacles, walls)
     state.run(rng)
     return state.stats
 
@@ -577,6 +717,7 @@ def deposit_through_opening(
     rng: Rng,
     model: Model,
     obstacles: Sequence[Tuple[float, float, float]] = (),
+    walls: Sequence[Wall] = (),
 ) -> Tuple[Dict[str, int], List[int]]:
     """Deposit in place with a gap ``opening = (lo, hi)`` in the base
     (``deposit_through_opening`` in Rust).
@@ -587,7 +728,12 @@ def deposit_through_opening(
     disks ``remove_first`` are taken out before the dynamics starts, in the given
     order (the disks they held lose them); they are not among the returned exits.
     """
-    state = _Deposition(positions, supports, width, delta, model, obstacles=obstacles)
+    if walls and model.exit_rule == "fall_through":
+        raise ValueError(
+            "exit_rule='fall_through' is not supported in a scene with walls "
+            '(docs/reference/model.md, "Inclined walls"); use \'at_base\''
+        )
+    state = _Deposition(positions, supports, width, delta, model, obstacles=obstacles, walls=walls)
     state.opening = opening
     for i in remove_first:
         state.exit(i)
@@ -673,6 +819,7 @@ def deposit(
         model,
         max_moves_per_disk=max_moves_per_disk,
         obstacles=obstacles_of(scene),
+        walls=walls_of(scene),
     )
     packing = to_packing(pos, sup, scene)
     return (packing, dict(counts)) if stats else packing

@@ -25,7 +25,7 @@ from ..packing import BASE, NONE, Packing
 from ..records import Discharge, checked_discharge_args
 from ..scene import Opening
 from .arch_analysis import find_arches
-from .deposition import deposit_through_opening, obstacles_of, plain_model
+from .deposition import deposit_through_opening, obstacles_of, plain_model, walls_of
 from .geometry import Point
 from .rng import Rng, discharge_stream
 
@@ -114,7 +114,16 @@ def discharge(
         if s[0] == BASE and _contains(interval, x):
             s[0] = s[1] = NONE
     counts, exited = deposit_through_opening(
-        positions, supports, width, model.discharge_step, interval, removed, rng, model, obstacles_of(packing.scene)
+        positions,
+        supports,
+        width,
+        model.discharge_step,
+        interval,
+        removed,
+        rng,
+        model,
+        obstacles_of(packing.scene),
+        walls_of(packing.scene),
     )
 
     # Re-index the disks left in the box and remap their supports.

@@ -21,7 +21,8 @@ import math
 from dataclasses import dataclass
 from typing import Iterable, NamedTuple, Optional, Sequence, Tuple
 
-from ..packing import BASE, FIRST_OBSTACLE, LEFT_WALL, NONE, RIGHT_WALL
+from ..packing import BASE, FIRST_OBSTACLE, FIRST_WALL, LEFT_WALL, NONE, RIGHT_WALL
+from .walls import Wall
 
 __all__ = [
     "CONTACT_TOL",
@@ -98,7 +99,7 @@ class Hit(NamedTuple):
 
 def rank(obstacle: int) -> int:
     """Order of equal-travel ties: base, left wall, right wall, fixed obstacles by
-    index, then disks by index.
+    index, wall segments by index, then disks by index.
 
     Exact ties happen only in hand-built, symmetric scenes; a fixed rule makes both
     kernels resolve them the same way whatever order the candidates come in, which
@@ -112,7 +113,9 @@ def rank(obstacle: int) -> int:
     if obstacle == RIGHT_WALL:
         return 2
     if obstacle >= 0:
-        return 3 + 2**32 + obstacle
+        return 3 + 2**33 + obstacle
+    if obstacle <= FIRST_WALL:
+        return 3 + 2**32 + (FIRST_WALL - obstacle)
     if obstacle <= FIRST_OBSTACLE:
         return 3 + (FIRST_OBSTACLE - obstacle)
     assert obstacle == NONE, obstacle
@@ -135,7 +138,12 @@ def earliest(best: Optional[Hit], candidate: Hit) -> Hit:
 
 
 def fall_to_contact(
-    p: Point, max_travel: float, candidates: Candidates, base: bool = True, obstacles: Obstacles = ()
+    p: Point,
+    max_travel: float,
+    candidates: Candidates,
+    base: bool = True,
+    obstacles: Obstacles = (),
+    walls: Sequence[Wall] = (),
 ) -> Optional[Hit]:
     """The first contact of a disk at ``p`` falling straight down by at most
     ``max_travel``, along the whole path (no tunnelling at any step length), against
@@ -167,6 +175,10 @@ def fall_to_contact(
         travel = _straight_travel(py - cy, px - cx, r)
         if travel is not None and travel <= max_travel:
             best = earliest(best, Hit(travel, FIRST_OBSTACLE - k))
+    for k, w in enumerate(walls):
+        travel = w.straight_travel(p, (0.0, -1.0))
+        if travel is not None and travel <= max_travel:
+            best = earliest(best, Hit(travel, FIRST_WALL - k))
     return best
 
 
@@ -179,12 +191,19 @@ def _straight_travel(gap: float, dx: float, r: float) -> Optional[float]:
     return max(gap - math.sqrt(r * r - dx * dx), 0.0)
 
 
-def lift_to_contact(p: Point, max_rise: float, candidates: Candidates, obstacles: Obstacles = ()) -> Optional[Hit]:
+def lift_to_contact(
+    p: Point, max_rise: float, candidates: Candidates, obstacles: Obstacles = (), walls: Sequence[Wall] = ()
+) -> Optional[Hit]:
     """The first contact of a disk at ``p`` rising straight up by at most ``max_rise``
-    with a disk or a fixed obstacle (``lift_to_contact`` in Rust, the tap's expansion
-    among obstacles): the mirror image of :func:`fall_to_contact`, without the base."""
+    with a disk, a fixed obstacle or a wall (``lift_to_contact_with`` in Rust, the tap's
+    expansion among fixed bodies): the mirror image of :func:`fall_to_contact`, without
+    the base."""
     px, py = p
     best: Optional[Hit] = None
+    for k, w in enumerate(walls):
+        rise = w.straight_travel(p, (0.0, 1.0))
+        if rise is not None and rise <= max_rise:
+            best = earliest(best, Hit(rise, FIRST_WALL - k))
     bodies = [(cx, cy, r, FIRST_OBSTACLE - k) for k, (cx, cy), r in obstacles]
     for cx, cy, r, code in bodies + [(qx, qy, 1.0, j) for j, (qx, qy) in candidates]:
         rise = _straight_travel(cy - py, px - cx, r)
@@ -297,6 +316,53 @@ def _wall_hit(roll: Roll, width: float) -> Optional[Hit]:
     return None
 
 
+def _travel_into(roll: Roll, dx: float, dy: float, alpha: float) -> Optional[float]:
+    """``Roll::travel_into``: the travel into the arc ``|θ − φ| < alpha`` about the
+    direction ``(dx, dy)``, within the step."""
+    centre = wrap(roll.dir * (math.atan2(dy, dx) - roll.theta0))
+    if abs(centre) < alpha:
+        if centre > 0.0:
+            travel = 0.0
+        else:
+            return None
+    else:
+        travel = centre - alpha
+    return travel if (travel >= 0.0 and travel <= roll.max_angle) else None
+
+
+def roll_to_walls(roll: Roll, p: Point, walls: Sequence[Wall], pivot_end: Optional[int] = None) -> Optional[Hit]:
+    """The first contact of a roll step of the disk at ``p`` with a wall (``roll_to_walls``
+    in Rust): an end as a point at contact distance 1/2, or the face on the disk's side
+    (the arc of the rolling circle within 1/2 of the wall's line, taken where the foot
+    of the contact lies on the segment). ``pivot_end`` is the wall whose end the disk
+    rolls about: that end is the pivot, and its face the roll's stop, not a contact."""
+    best: Optional[Hit] = None
+    # As Rust: the rolling centre as pivot + (p - pivot).
+    pp = (roll.pivot[0] + (p[0] - roll.pivot[0]), roll.pivot[1] + (p[1] - roll.pivot[1]))
+    for k, w in enumerate(walls):
+        own = pivot_end == k
+        for e in w.ends():
+            if own and e == roll.pivot:
+                continue
+            travel = _disk_travel(roll, e, 0.5)
+            if travel is not None and travel >= 0.0 and travel <= roll.max_angle:
+                best = earliest(best, Hit(travel, FIRST_WALL - k))
+        if own:
+            continue
+        side = 1.0 if w.signed(pp) >= 0.0 else -1.0
+        c = (0.5 - side * w.signed(roll.pivot)) / roll.radius
+        if c <= -1.0:
+            continue
+        alpha = math.acos(min(max(-c, -1.0), 1.0))
+        travel = _travel_into(roll, -side * w.normal[0], -side * w.normal[1], alpha)
+        if travel is not None:
+            at = pp if travel == 0.0 else roll.position(travel)
+            u = w.along_of(at)
+            if u >= 0.0 and u <= w.length:
+                best = earliest(best, Hit(travel, FIRST_WALL - k))
+    return best
+
+
 def _disk_travel(roll: Roll, q: Point, rk: float = 1.0) -> Optional[float]:
     """Angle the roll travels before touching the body centred at ``q`` (a disk, or an
     obstacle of contact distance ``rk``), or ``None`` if it does not touch it going
@@ -323,15 +389,27 @@ def _disk_travel(roll: Roll, q: Point, rk: float = 1.0) -> Optional[float]:
     return centre - alpha
 
 
-def roll_to_contact(roll: Roll, width: float, candidates: Candidates, obstacles: Obstacles = ()) -> Optional[Hit]:
+def roll_to_contact(
+    roll: Roll,
+    width: float,
+    candidates: Candidates,
+    obstacles: Obstacles = (),
+    walls: Sequence[Wall] = (),
+    p: Optional[Point] = None,
+    pivot_end: Optional[int] = None,
+) -> Optional[Hit]:
     """The first contact of a roll step with a disk among ``candidates``, a fixed
-    obstacle among ``obstacles`` or the wall the disk rolls towards (the box is
+    obstacle among ``obstacles``, a wall segment among ``walls`` (the rolling disk at
+    ``p``; :func:`roll_to_walls`) or the wall the disk rolls towards (the box is
     ``width`` wide); ``None`` if the step is free.
 
     ``candidates`` must not contain the rolling disk or its pivot, nor ``obstacles``
     the pivot; a superset of the bodies within reach is fine.
     """
     best: Optional[Hit] = None
+    if walls:
+        assert p is not None, "a roll among walls needs the rolling centre"
+        best = roll_to_walls(roll, p, walls, pivot_end)
     wall = _wall_hit(roll, width)
     if wall is not None:
         best = earliest(best, wall)

@@ -18,10 +18,11 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 from .._checks import amplitude_of, as_seed
 from ..model import Model
-from ..packing import FIRST_OBSTACLE, NONE, Packing
+from ..packing import FIRST_OBSTACLE, FIRST_WALL, NONE, Packing
 from .deposition import contact_list, obstacles_of, plain_model, run_deposition, to_packing
 from .geometry import Obstacles, Point, lift_to_contact, norm
 from .rng import Rng
+from .walls import Wall, path_crosses_a_wall, wall_overlap, walls_of
 
 __all__ = ["expand", "tap", "tap_in_place"]
 
@@ -55,11 +56,11 @@ def _clear_of_obstacles(obstacles: Obstacles, q: Point) -> bool:
     return True
 
 
-def expand(positions: List[Point], a: float, base: float, obstacles: Obstacles) -> None:
+def expand(positions: List[Point], a: float, base: float, obstacles: Obstacles, walls: Sequence[Wall] = ()) -> None:
     """The expansion in place (``expand`` in Rust): ``y -> base + a (y - base)``; among
-    obstacles the disks are lifted one at a time, highest first (ties by index), each
-    stopped at its first contact with an obstacle or a disk already lifted."""
-    if not obstacles:
+    obstacles and walls the disks are lifted one at a time, highest first (ties by
+    index), each stopped at its first contact with a fixed body or a disk already lifted."""
+    if not obstacles and not walls:
         for k, (x, y) in enumerate(positions):
             positions[k] = (x, base + a * (y - base))
         return
@@ -68,9 +69,11 @@ def expand(positions: List[Point], a: float, base: float, obstacles: Obstacles) 
         px, py = positions[i]
         target = base + a * (py - base)
         others = [(k, q) for k, q in enumerate(positions) if k != i]
-        hit = lift_to_contact((px, py), target - py, others, obstacles)
+        hit = lift_to_contact((px, py), target - py, others, obstacles, walls)
         if hit is None:
             y = target
+        elif hit.obstacle <= FIRST_WALL:
+            y = py + hit.travel
         elif hit.obstacle <= FIRST_OBSTACLE:
             _, (cx, cy), r = obstacles[FIRST_OBSTACLE - hit.obstacle]
             dx = px - cx
@@ -104,6 +107,7 @@ def tap_in_place(
     model: Model,
     rng: Rng,
     obstacles: Sequence[Tuple[float, float, float]] = (),
+    walls: Sequence[Wall] = (),
 ) -> Dict[str, int]:
     """Tap the disks in place (``tap`` in Rust): expand, disorder, clear all
     supports, deposit. Returns the counts of the deposition plus ``mc_accepted`` and
@@ -115,14 +119,15 @@ def tap_in_place(
     2. Disordering: ``model.mc_loops`` loops; in each, every disk in turn (increasing
        index, or with ``mc_order="shuffled"`` the order of ``rng.shuffle`` applied to
        ``0..N`` afresh each loop) draws a displacement (:func:`displacement`) and moves
-       by it unless the new centre overlaps a disk, a wall or the base. Both numbers
+       by it unless the new centre overlaps a disk, a wall, the base, an obstacle or
+       a wall segment, or its straight path crosses a wall segment. Both numbers
        are drawn whether or not the move is accepted, so every loop consumes exactly
        ``2 N`` draws (plus the shuffle's).
     3. All supports cleared; deposition from the same stream.
     """
     a = amplitude
     contacts = contact_list(obstacles)
-    expand(positions, a, model.scale_from, contacts)
+    expand(positions, a, model.scale_from, contacts, walls)
     accepted = rejected = 0
     max_step = a - 1.0
     order = list(range(len(positions)))
@@ -134,14 +139,17 @@ def tap_in_place(
             dx, dy = displacement(model.mc_step, max_step, rng)
             px, py = positions[i]
             q = (px + dx, py + dy)
-            if _accept(positions, i, q, width) and _clear_of_obstacles(contacts, q):
+            clear = _clear_of_obstacles(contacts, q) and (
+                not walls or (not wall_overlap(walls, q) and not path_crosses_a_wall(walls, (px, py), q))
+            )
+            if _accept(positions, i, q, width) and clear:
                 positions[i] = q
                 accepted += 1
             else:
                 rejected += 1
     for s in supports:
         s[0] = s[1] = NONE
-    counts = run_deposition(positions, supports, width, model.delta, rng, model, obstacles=obstacles)
+    counts = run_deposition(positions, supports, width, model.delta, rng, model, obstacles=obstacles, walls=walls)
     return dict(counts, mc_accepted=accepted, mc_rejected=rejected)
 
 
@@ -175,5 +183,5 @@ def tap(
     width = packing.width
     positions: List[Point] = [(x, y) for x, y in packing.positions.tolist()]
     supports: List[List[int]] = [[NONE, NONE] for _ in positions]
-    tap_in_place(positions, supports, width, a, model, Rng(seed), obstacles_of(packing.scene))
+    tap_in_place(positions, supports, width, a, model, Rng(seed), obstacles_of(packing.scene), walls_of(packing.scene))
     return to_packing(positions, supports, packing.scene)
