@@ -99,6 +99,19 @@ impl FixedBodies {
         Ok(())
     }
 
+    /// An error for `what` in a scene with walls: the packing fraction's window is the
+    /// box's bulk window, which a hopper's walls cut, and no rule for it among walls is
+    /// stated yet (`docs/reference/model.md`, "Inclined walls").
+    pub fn refuse_walls_for(&self, what: &str) -> Result<()> {
+        if self.walls.is_empty() {
+            return Ok(());
+        }
+        Err(Error::InvalidParameter(format!(
+            "{what} is not defined in a scene with walls yet: the packing fraction's bulk window would cut the walls \
+             (docs/reference/model.md, \"Inclined walls\"); deposit, tap and discharge the scene directly"
+        )))
+    }
+
     /// The walls a disk whose centre stays in `[x0, x1] x [y0, y1]` can touch: those
     /// whose bounding box, widened by `0.5 +` [`CONTACT_TOL`], meets that rectangle,
     /// with their index (a superset, as [`FixedBodies::near`]).

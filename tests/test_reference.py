@@ -113,9 +113,11 @@ def test_exact_tie_goes_to_lower_index_whatever_the_order():
     a = fall_to_contact(p, 10.0, [(5, (0.0, 0.5)), (3, (1.2, 0.5))])
     b = fall_to_contact(p, 10.0, [(3, (1.2, 0.5)), (5, (0.0, 0.5))])
     assert a == b and a.obstacle == 3
-    # Base, walls, the fixed obstacles by index (codes -5, -6, ...), then the disks.
-    codes = (BASE, LEFT_WALL, RIGHT_WALL, -5, -6, 0, 7)
-    assert [geometry.rank(s) for s in codes] == [0, 1, 2, 3, 4, 3 + 2**32, 10 + 2**32]
+    # Base, walls, the fixed obstacles by index (codes -5, -6, ...), the wall segments by
+    # index (codes -2**33, -2**33 - 1, ...), then the disks.
+    codes = (BASE, LEFT_WALL, RIGHT_WALL, -5, -6, -(2**33), -(2**33) - 1, 0, 7)
+    ranks = [0, 1, 2, 3, 4, 3 + 2**32, 4 + 2**32, 3 + 2**33, 10 + 2**33]
+    assert [geometry.rank(s) for s in codes] == ranks
 
 
 def _roll_from(pivot, p, delta):

@@ -102,6 +102,7 @@ pub(super) fn packing_fraction(
 ) -> PyResult<f64> {
     let points = points_from(&positions)?;
     let scene = scene_from(scene)?;
+    scene.bodies.refuse_walls_for("the packing fraction").map_err(to_py)?;
     Ok(crate::packing_fraction::packing_fraction_among(&points, &scene.bodies, x0, x1, y0, y1))
 }
 
@@ -113,5 +114,6 @@ pub(super) fn bulk_window(
     margin: f64,
 ) -> PyResult<Option<(f64, f64, f64, f64)>> {
     let scene = scene_from(scene)?;
+    scene.bodies.refuse_walls_for("the packing fraction's bulk window").map_err(to_py)?;
     Ok(crate::packing_fraction::bulk_window_among(&points_from(&positions)?, &scene.bodies, scene.width, margin))
 }
