@@ -105,9 +105,9 @@ impl Wall {
 
     /// Checks the wall against a box `width` wide: finite ends, a length of at least
     /// 1e-6, not horizontal (the base is the one horizontal support), inside the box (it
-    /// may touch the walls and the base), ends on the base (`y = 0`) or at `y >= 0.5`
-    /// (a disk rolling over an end lower than that would roll below the base level, as
-    /// on an obstacle smaller than a disk), below [`MAX_WIDTH`].
+    /// may touch the walls and the base), ends on the base (`y = 0`), on a wall of the
+    /// box or at `y >= 0.5` (a disk rolling over an end lower than that would roll below
+    /// the base level, as on an obstacle smaller than a disk), below [`MAX_WIDTH`].
     pub fn check(&self, width: f64) -> Result<()> {
         let (a, b) = (self.a, self.b);
         let bad = |why: String| {
@@ -126,8 +126,10 @@ impl Wall {
             if p.x < 0.0 || p.x > width || p.y < 0.0 {
                 return bad(format!("it must lie inside the box between the walls at 0 and {width}, above the base"));
             }
-            if p.y > 0.0 && p.y < 0.5 {
-                return bad("its ends must be on the base (y = 0) or at y >= 0.5 (a disk rolling over a lower end would go below the base level)".into());
+            // An end on a wall of the box is out of every disk's reach (no centre comes
+            // within 1/2 of it there), so it may stand at any height.
+            if p.y > 0.0 && p.y < 0.5 && p.x != 0.0 && p.x != width {
+                return bad("its ends must be on the base (y = 0), on a wall of the box, or at y >= 0.5 (a disk rolling over a lower end would go below the base level)".into());
             }
             if p.y > MAX_WIDTH {
                 return bad(format!("its ends must be below y = {MAX_WIDTH} (docs/reference/limits.md)"));

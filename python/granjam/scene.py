@@ -165,7 +165,8 @@ class Wall(FrozenValue):
         Its two ends, in diameters.
 
     The scene it is put in checks it (inside the box, its ends on the base or at
-    ``y >= 0.5``, crossing no other wall; walls may meet at their ends).
+    ``y >= 0.5`` or on a wall of the box, crossing no other wall; walls may meet at
+    their ends).
 
     Examples
     --------
