@@ -116,7 +116,7 @@ impl Wall {
         if ![a.x, a.y, b.x, b.y].iter().all(|v| v.is_finite()) {
             return bad("its ends must be finite".into());
         }
-        if !(self.length >= 1e-6) {
+        if self.length.is_nan() || self.length < 1e-6 {
             return bad("its ends must be at least 1e-6 apart".into());
         }
         if a.y == b.y {

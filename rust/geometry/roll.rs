@@ -125,7 +125,11 @@ impl Roll {
 
 /// The first contact of a roll step with a wall segment (see [`roll_to_contact_with`]).
 #[inline]
-fn roll_to_walls<'o>(roll: &Roll, walls: impl IntoIterator<Item = (u32, &'o Wall)>, pivot_end: Option<u32>) -> Option<Hit> {
+fn roll_to_walls<'o>(
+    roll: &Roll,
+    walls: impl IntoIterator<Item = (u32, &'o Wall)>,
+    pivot_end: Option<u32>,
+) -> Option<Hit> {
     let mut best = None;
     let p = roll.pivot + roll.rel;
     for (k, w) in walls {

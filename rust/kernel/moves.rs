@@ -6,11 +6,11 @@ use super::fast::FreeFall;
 use crate::error::{Error, Result};
 use crate::geometry::{FallSearch, Hit, Roll, ZERO_MOVE, roll_to_contact_with};
 use crate::math::Point;
-use crate::wall::straight_to_circle;
 use crate::packing::Packing;
 use crate::rng::Rng;
 use crate::rules::{ExitRule, SupportLoss};
 use crate::support::Support;
+use crate::wall::straight_to_circle;
 
 impl Deposition<'_> {
     pub(super) fn move_disk(&mut self, i: usize, rng: &mut Rng) -> Result<()> {
@@ -127,7 +127,8 @@ impl Deposition<'_> {
         // On the face, away from its ends by more than 1e-9 (a disk placed at an end by
         // a slide or an end roll is there to round-off, and goes on from the end).
         const AT_END: f64 = 1e-9;
-        let on_face = if forward { u >= -AT_END && u < w.length - AT_END } else { u > AT_END && u <= w.length + AT_END };
+        let on_face =
+            if forward { u >= -AT_END && u < w.length - AT_END } else { u > AT_END && u <= w.length + AT_END };
         if on_face {
             self.slide(i, k, &w, u, forward);
         } else {
@@ -180,7 +181,11 @@ impl Deposition<'_> {
         match best {
             None => {
                 self.stats.rolls += 1;
-                let to = if max_t == to_end { w.on_face(if forward { w.length } else { 0.0 }) } else { w.on_face(along(max_t)) };
+                let to = if max_t == to_end {
+                    w.on_face(if forward { w.length } else { 0.0 })
+                } else {
+                    w.on_face(along(max_t))
+                };
                 self.displace(i, self.clamp_to_box(to));
             }
             Some(hit) => {
@@ -374,9 +379,7 @@ impl Deposition<'_> {
                     self.set_supports(i, on, Support::None)
                 }
             }
-            Support::Disk(_) | Support::Obstacle(_) | Support::Wall(_) => {
-                self.set_supports(i, contact, Support::None)
-            }
+            Support::Disk(_) | Support::Obstacle(_) | Support::Wall(_) => self.set_supports(i, contact, Support::None),
             _ => self.set_supports(i, on, Support::None),
         }
     }

@@ -63,8 +63,9 @@ pub fn scene_from(dict: &Bound<'_, PyDict>) -> PyResult<Scene> {
     only_fields(dict, "scene", &["width", "openings", "obstacles", "walls"])?;
     let mut walls = Vec::new();
     if let Some(list) = dict.get_item("walls")? {
-        let list =
-            list.cast::<PyList>().map_err(|_| PyTypeError::new_err("scene field walls must be a list of wall dicts"))?;
+        let list = list
+            .cast::<PyList>()
+            .map_err(|_| PyTypeError::new_err("scene field walls must be a list of wall dicts"))?;
         for w in list.iter() {
             let w = w.cast::<PyDict>().map_err(|_| PyTypeError::new_err("a wall must be a dict"))?;
             walls.push(wall_from(w)?);
@@ -89,7 +90,8 @@ pub fn scene_from(dict: &Bound<'_, PyDict>) -> PyResult<Scene> {
         let o = o.cast::<PyDict>().map_err(|_| PyTypeError::new_err("an opening must be a dict"))?;
         list.push(opening_from(o)?);
     }
-    let scene = Scene { width: value(dict, "scene", "width")?, openings: list, bodies: FixedBodies::of(obstacles, walls) };
+    let scene =
+        Scene { width: value(dict, "scene", "width")?, openings: list, bodies: FixedBodies::of(obstacles, walls) };
     scene.check().map_err(to_py)?;
     Ok(scene)
 }

@@ -79,7 +79,8 @@ fn check_valid(p: &Packing) {
 #[test]
 fn deposits_taps_and_discharges_in_hoppers_end_valid() {
     let width = 12.0;
-    for (case, angles) in [(30.0, 30.0), (45.0, 45.0), (60.0, 60.0), (75.0, 75.0), (45.0, 70.0)].into_iter().enumerate() {
+    for (case, angles) in [(30.0, 30.0), (45.0, 45.0), (60.0, 60.0), (75.0, 75.0), (45.0, 70.0)].into_iter().enumerate()
+    {
         let walls = hopper(width, 3.0, angles);
         let bodies = FixedBodies::of(vec![], walls);
         for kernel in [Kernel::Plain, Kernel::Fast] {
