@@ -175,7 +175,7 @@ def test_a_disk_dropped_on_an_incline_rolls_down_to_the_corner_and_rests_touchin
     # and on the parallel at 1/2, x = 4.5 + sqrt(2)/2.
     s = Scene(10.0, walls=[((0.0, 5.0), (5.0, 0.0))])
     for p in both_kernels([[x, 9.0]], s):
-        (cx, cy), = p.positions
+        ((cx, cy),) = p.positions
         assert p.supports[0].tolist() == [BASE, NONE]
         assert cy == 0.5
         assert cx == pytest.approx(4.5 + math.sqrt(0.5), abs=1e-12)
@@ -189,7 +189,7 @@ def test_a_disk_in_a_v_rests_at_the_bottom_touching_both_walls(x):
     a, apex, b = (2.0, 6.0), (5.0, 1.0), (8.0, 6.0)
     s = Scene(10.0, walls=[(a, apex), (apex, b)])
     for p in both_kernels([[x, 9.0]], s):
-        (cx, cy), = p.positions
+        ((cx, cy),) = p.positions
         assert cx == pytest.approx(5.0, abs=1e-12)
         assert cy == pytest.approx(1.0 + 0.5 * math.sqrt(34) / 3, abs=1e-12)
         assert distance_to_segment((cx, cy), a, apex) == pytest.approx(0.5, abs=1e-12)
@@ -225,7 +225,7 @@ def test_extreme_angles(angle):
     s = Scene(40.0 if angle < 10 else 10.0, walls=[((0.0, h), (4.0, 0.0))])
     x = 1.0 if angle < 10 else 0.6
     for p in both_kernels([[x, h + 3.0]], s):
-        (cx, cy), = p.positions
+        ((cx, cy),) = p.positions
         assert p.supports[0].tolist() == [BASE, NONE] and cy == 0.5
         assert distance_to_segment((cx, cy), (0.0, h), (4.0, 0.0)) == pytest.approx(0.5, abs=1e-12)
     # A pile in a hopper of 89° and one of a few degrees deposits validly.
@@ -278,7 +278,9 @@ def test_the_reference_and_the_plain_kernel_agree_in_hoppers(angle, seed):
         ref = reference.tap(ref, gamma, model=model, seed=10 * seed + k)
         assert_same_packing(rust, ref)
         assert_same_arches(rust, ref)
-    assert_same_discharge(granjam.discharge(rust, model=model, seed=seed), reference.discharge(ref, 2.5, model=model, seed=seed))
+    assert_same_discharge(
+        granjam.discharge(rust, model=model, seed=seed), reference.discharge(ref, 2.5, model=model, seed=seed)
+    )
 
 
 def test_agreement_among_walls_obstacles_and_a_v_under_the_contact_roll_arc():
@@ -301,7 +303,12 @@ def test_an_arch_rests_on_a_wall_and_ends_there():
     # the chain and a blocking arch in a hopper is measured between disk centres.
     s = Scene.hopper(45, opening=3.0, width=10.0)
     for seed in range(3):
-        p = granjam.tap(granjam.deposit(granjam.random_initial(60, scene=s, seed=seed), s, model=PLAIN, seed=seed), 0.5, model=PLAIN, seed=seed)
+        p = granjam.tap(
+            granjam.deposit(granjam.random_initial(60, scene=s, seed=seed), s, model=PLAIN, seed=seed),
+            0.5,
+            model=PLAIN,
+            seed=seed,
+        )
         table = granjam.arches(p)
         on_wall = {i for i, (a, b) in enumerate(p.supports.tolist()) if a <= FIRST_WALL or b <= FIRST_WALL}
         assert on_wall  # some disks rest on the walls
@@ -331,4 +338,37 @@ def test_no_initial_disk_starts_under_a_wall():
         pos = granjam.random_initial(50, scene=s, seed=seed)
         assert (pos[:, 1] > top).all()
     # Without walls, the placement of the box, bit for bit.
-    assert np.array_equal(granjam.random_initial(50, scene=Scene(10.0), seed=3), granjam.random_initial(50, 10.0, seed=3))
+    assert np.array_equal(
+        granjam.random_initial(50, scene=Scene(10.0), seed=3), granjam.random_initial(50, 10.0, seed=3)
+    )
+
+
+def test_cli_scene_prints_a_hopper_that_reads_back(capsys):
+    from granjam.cli import main
+
+    assert main(["scene", "--hopper", "60", "--width", "12", "--opening", "3"]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("# A granjam scene") and "[[walls]]" in text and "[[openings]]" in text
+    assert Scene.from_toml(text) == Scene.hopper(60, opening=3.0, width=12.0)
+    assert main(["scene", "--hopper", "45", "--hopper-right", "70", "--width", "12", "--opening", "3"]) == 0
+    assert Scene.from_toml(capsys.readouterr().out) == Scene.hopper((45, 70), opening=3.0, width=12.0)
+    assert main(["scene", "--hopper", "60", "--opening", "0.2"]) == 2
+    assert "too narrow for a disk" in capsys.readouterr().err
+    assert main(["scene", "--opening", "3"]) == 2
+    assert "--hopper" in capsys.readouterr().err
+
+
+def test_plot_packing_draws_the_walls(tmp_path):
+    pytest.importorskip("matplotlib")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.collections import LineCollection
+
+    s = Scene.hopper(60, opening=3.0, width=12.0)
+    p = granjam.deposit(granjam.random_initial(30, scene=s, seed=0), s, model=PLAIN, seed=0)
+    ax = granjam.plots.plot_packing(p, legend=True, opening=s.opening)
+    drawn = [c for c in ax.collections if isinstance(c, LineCollection) and len(c.get_segments()) == 2]
+    assert any(np.allclose(c.get_segments()[0], [s.walls[0].a, s.walls[0].b]) for c in drawn)
+    assert "walls" in [t.get_text() for t in ax.get_legend().get_texts()]
+    ax.figure.savefig(tmp_path / "hopper.png")

@@ -169,8 +169,28 @@ def study_toml(spec: Any, header: Iterable[str] = ()) -> str:
         lines += ["", *comment(docs[name]), f"[{name}]"]
         lines += value_lines(getattr(spec, name), fields)
         if name == "scene":
-            lines += obstacle_tables(spec.scene, "scene.obstacles")
+            lines += obstacle_tables(spec.scene, "scene.obstacles") + wall_tables(spec.scene, "scene.walls")
     return "\n".join(lines) + "\n"
+
+
+def opening_tables(scene: Any, table: str = "openings") -> list[str]:
+    """The openings of ``scene`` as commented ``[[table]]`` tables (none without them)."""
+    if not scene.openings:
+        return []
+    lines = ["", *comment(field_docs(type(scene))["openings"])]
+    for o in scene.openings:
+        lines += [f"[[{table}]]", f"width = {o.width!r}", f"center = {o.center!r}"]
+    return lines
+
+
+def wall_tables(scene: Any, table: str = "walls") -> list[str]:
+    """The walls of ``scene`` as commented ``[[table]]`` tables (none without them)."""
+    if not scene.walls:
+        return []
+    lines = ["", *comment(field_docs(type(scene))["walls"])]
+    for w in scene.walls:
+        lines += [f"[[{table}]]", f"a = [{w.a[0]!r}, {w.a[1]!r}]", f"b = [{w.b[0]!r}, {w.b[1]!r}]"]
+    return lines
 
 
 def obstacle_tables(scene: Any, table: str = "obstacles") -> list[str]:

@@ -291,7 +291,7 @@ def animate_discharge(
     from matplotlib.lines import Line2D
 
     from .arch_analysis import arches
-    from .plots import draw_obstacles
+    from .plots import draw_obstacles, draw_walls
 
     path = Path(path)
     suffix = path.suffix.lower()
@@ -315,6 +315,7 @@ def animate_discharge(
     )  # fmt: skip
     ax.add_collection(disks)
     obstacles = draw_obstacles(ax, frames.packing.scene)
+    walls = draw_walls(ax, frames.packing.scene)
     arch_lines = []
     for members in arches(frames.packing)["members"]:
         xy = frames.positions[0][np.asarray(members)]
@@ -328,6 +329,7 @@ def animate_discharge(
         Line2D([], [], marker="o", ls="", color="0.85", mec="0.3", label="disks at rest"),
         Line2D([], [], marker="o", ls="", color="tab:orange", label="blocking arch (end)"),
         *([obstacles] if obstacles is not None else []),
+        *([walls] if walls is not None else []),
     ]
     ax.legend(handles=legend, loc="upper right", fontsize=6, framealpha=0.9)
     blocking = frames.kept[frames.blocking_arch] if len(frames.blocking_arch) else np.array([], dtype=np.int64)

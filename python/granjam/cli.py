@@ -621,16 +621,41 @@ def _animate(args: argparse.Namespace) -> int:
 
 def _print_scene(args: argparse.Namespace) -> int:
     from . import paper
-    from ._config import obstacle_tables, value_lines
+    from ._config import obstacle_tables, opening_tables, value_lines, wall_tables
     from .scene import Scene
 
-    scene = Scene(paper.WIDTH if args.width is None else args.width, obstacles=[tuple(o) for o in args.obstacle or ()])
+    def fail(message: str, code: int = 2) -> int:
+        print(f"granjam scene: error: {message}", file=sys.stderr)
+        return code
+
+    width = paper.WIDTH if args.width is None else args.width
+    obstacles = [tuple(o) for o in args.obstacle or ()]
+    if args.hopper is None:
+        if args.hopper_right is not None or args.opening is not None:
+            return fail("--hopper-right and --opening shape a hopper: give --hopper ANGLE too")
+        scene = Scene(width, obstacles=obstacles)
+        what = "the box and its fixed obstacles"
+    else:
+        angle = args.hopper if args.hopper_right is None else (args.hopper, args.hopper_right)
+        try:
+            scene = Scene.hopper(
+                angle, opening=2.5 if args.opening is None else args.opening, width=width, obstacles=obstacles
+            )
+        except (TypeError, ValueError) as exc:
+            return fail(str(exc))
+        what = (
+            f"a hopper of {args.hopper:g}{'' if args.hopper_right is None else f' and {args.hopper_right:g}'} degrees"
+        )
     header = [
-        f"# A granjam scene (key {scene.key}): the box and its fixed obstacles.",
+        f"# A granjam scene (key {scene.key}): {what}.",
         "# Read by 'granjam reproduce --scene FILE.toml'; lengths in disk diameters.",
         "",
     ]
-    print("\n".join(header + value_lines(scene, ["width"]) + obstacle_tables(scene)))
+    print(
+        "\n".join(
+            header + value_lines(scene, ["width"]) + opening_tables(scene) + obstacle_tables(scene) + wall_tables(scene)
+        )
+    )
     return 0
 
 
@@ -813,7 +838,7 @@ def build_parser() -> argparse.ArgumentParser:
     ani.set_defaults(run=_animate)
     sce = sub.add_parser(
         "scene",
-        help="print a scene as commented TOML (the paper's box, with --width and --obstacle changes)",
+        help="print a scene as commented TOML (the paper's box, with --width, --obstacle and --hopper changes)",
         formatter_class=fmt,
     )
     sce.add_argument("--width", type=float, help=f"box width, in diameters (default: {paper.WIDTH}, the paper's)")
@@ -821,6 +846,15 @@ def build_parser() -> argparse.ArgumentParser:
         "--obstacle", type=float, nargs=3, action="append", metavar=("X", "Y", "R"),
         help="a fixed circular obstacle of radius R centred at (X, Y), in diameters; repeat for more (default: none)",
     )  # fmt: skip
+    sce.add_argument(
+        "--hopper", type=float, metavar="ANGLE",
+        help="a hopper: two inclined walls at ANGLE degrees from the horizontal, from the opening's edges up to the "
+        "box's walls (90: the flat silo)",
+    )  # fmt: skip
+    sce.add_argument(
+        "--hopper-right", type=float, metavar="ANGLE", help="the right wall's angle of an asymmetric hopper"
+    )
+    sce.add_argument("--opening", type=float, metavar="D", help="the hopper's opening, in diameters (default: 2.5)")
     sce.set_defaults(run=_print_scene)
     mod = sub.add_parser(
         "model",

@@ -154,7 +154,8 @@ class Packing:
         top = float(self._positions[:, 1].max()) if len(self) else 0.0
         openings = f", openings={list(self._scene.openings)!r}" if self._scene.openings else ""
         obstacles = f", obstacles={len(self._scene.obstacles)}" if self._scene.obstacles else ""
-        return f"Packing(n={len(self)}, width={self._scene.width}{openings}{obstacles}, top={top:.3f})"
+        walls = f", walls={len(self._scene.walls)}" if self._scene.walls else ""
+        return f"Packing(n={len(self)}, width={self._scene.width}{openings}{obstacles}{walls}, top={top:.3f})"
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Packing):

@@ -100,6 +100,22 @@ def draw_obstacles(ax, scene):
     return Line2D([], [], marker="o", ls="", color=OBSTACLE_COLOR, mec="k", label="fixed obstacles")
 
 
+WALL_COLOR = "0.15"
+"""Colour of the scene's wall segments in every drawing (as the obstacles: fixed)."""
+
+
+def draw_walls(ax, scene):
+    """Draw the wall segments of ``scene`` on ``ax`` as thick dark lines; return their
+    legend mark, or None for a scene without any."""
+    if not scene.walls:
+        return None
+    from matplotlib.collections import LineCollection
+    from matplotlib.lines import Line2D
+
+    ax.add_collection(LineCollection([[w.a, w.b] for w in scene.walls], colors=WALL_COLOR, linewidths=2.0, zorder=0.9))
+    return Line2D([], [], color=WALL_COLOR, lw=2.0, label="walls")
+
+
 def plot_packing(
     packing: Packing,
     ax=None,
@@ -111,8 +127,8 @@ def plot_packing(
     opening=None,
     highlight_label: str = "highlighted disks",
 ):
-    """Draw a packing to scale: the disks, the base, the walls and the scene's fixed
-    obstacles (filled dark).
+    """Draw a packing to scale: the disks, the base, the walls, the scene's fixed
+    obstacles (filled dark) and its wall segments (thick dark lines).
 
     Parameters
     ----------
@@ -146,6 +162,9 @@ def plot_packing(
     obstacles = draw_obstacles(ax, packing.scene)
     if obstacles is not None:
         marks.append(obstacles)
+    walls = draw_walls(ax, packing.scene)
+    if walls is not None:
+        marks.append(walls)
     if highlight is not None and len(highlight):
         ax.add_collection(
             PatchCollection(
@@ -161,6 +180,7 @@ def plot_packing(
         marks.append(Line2D([], [], color="red", lw=1.2, label="arches (mutually stable disks)"))
     top = float(pos[:, 1].max()) + 1.0 if len(pos) else 1.0
     top = max([top, *(o.y + o.radius + 0.5 for o in packing.scene.obstacles)])
+    top = max([top, *(max(w.a[1], w.b[1]) + 0.5 for w in packing.scene.walls)])
     w = packing.width
     ax.plot([0, 0], [top, 0], color="k", linewidth=1.0)
     ax.plot([w, w], [0, top], color="k", linewidth=1.0)

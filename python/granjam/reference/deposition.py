@@ -90,6 +90,7 @@ def is_wall(s: int) -> bool:
     """True for a wall segment's support code (``s <= FIRST_WALL``)."""
     return s <= FIRST_WALL
 
+
 DEFAULT_MODEL = Model(kernel="plain")
 """The reference's default model: ``Model()`` with the plain kernel, the only one it runs."""
 
@@ -731,7 +732,7 @@ def deposit_through_opening(
     if walls and model.exit_rule == "fall_through":
         raise ValueError(
             "exit_rule='fall_through' is not supported in a scene with walls "
-            '(docs/reference/model.md, "Inclined walls"); use \'at_base\''
+            "(docs/reference/model.md, \"Inclined walls\"); use 'at_base'"
         )
     state = _Deposition(positions, supports, width, delta, model, obstacles=obstacles, walls=walls)
     state.opening = opening

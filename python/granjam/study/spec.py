@@ -220,7 +220,7 @@ class StudySpec:
         the middle, or a scene with obstacles, which the flat form has no field for): the
         form its key is computed from, so that recorded studies keep their keys."""
         middle = self.scene.width / 2
-        if self.scene.obstacles or any(o.center != middle for o in self.openings):
+        if self.scene.obstacles or self.scene.walls or any(o.center != middle for o in self.openings):
             return None
         out: dict[str, Any] = {"model": self.model.to_dict(), "gammas": list(self.gammas)}
         out["apertures"] = list(self.apertures)
@@ -240,7 +240,7 @@ class StudySpec:
 
     def to_dict(self) -> dict[str, Any]:
         """The spec as plain values: the flat form when it suffices (what every study so far
-        recorded; never for a scene with obstacles), else ``model``, ``scene``, ``protocol``, ``gammas``, ``openings``,
+        recorded; never for a scene with obstacles or walls), else ``model``, ``scene``, ``protocol``, ``gammas``, ``openings``,
         ``segment_taps``, ``discharge_batch``, ``scale``."""
         flat = self._flat()
         if flat is not None:
