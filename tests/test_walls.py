@@ -324,6 +324,10 @@ def test_what_walls_do_not_support_yet_is_refused_by_name():
     with pytest.raises(ValueError, match="scene with walls"):
         granjam.packing_fraction(p)
     with pytest.raises(ValueError, match="scene with walls"):
+        granjam.bulk_window(p)
+    with pytest.raises(ValueError, match="scene with walls"):
+        granjam.measures.free_surface(p)
+    with pytest.raises(ValueError, match="scene with walls"):
         granjam.steady_state(0.5, scene=s, n=20, equilibration_taps=1, production_taps=1, save_every=1)
     with pytest.raises(ValueError, match="fall_through"):
         granjam.discharge(p, model=PLAIN.replace(exit_rule="fall_through"), seed=0)
