@@ -3,7 +3,7 @@
 
 use granjam::{
     DepositParams, ExitRule, FixedBodies, Kernel, Model, NeverInterrupt, Obstacle, Opening, Packing, Point, Rng,
-    RollArc, deposit, discharge, random_initial, random_initial_among, tap,
+    RollArc, Wall, deposit, discharge, random_initial, random_initial_among, tap,
 };
 
 /// The fast kernel at step `delta` (the default model's kernel), the default rules
@@ -39,6 +39,43 @@ fn fast_taps_and_discharges_leave_valid_packings() {
         let r = discharge(&p, &Opening { aperture: 2.5, center: width / 2.0 }, &through, &mut rng, &NeverInterrupt)
             .unwrap();
         r.packing.check_deposited().unwrap();
+    }
+}
+
+#[test]
+fn fast_taps_and_discharges_in_hoppers_keep_the_invariant() {
+    // Hoppers of 30° and 75° and an asymmetric one with an obstacle over the opening, at
+    // Γ up to 2 (Monte Carlo steps longer than a diameter, which must not jump through a
+    // wall). Debug builds assert the lazy-fall invariant, walls included, at every sweep.
+    let width = 12.0;
+    let hopper = |left: f64, right: f64| {
+        let (l, r) = (4.5, 7.5);
+        vec![
+            Wall::new(0.0, l * left.to_radians().tan(), l, 0.0),
+            Wall::new(r, 0.0, width, (width - r) * right.to_radians().tan()),
+        ]
+    };
+    let scenes = [
+        FixedBodies::of(vec![], hopper(30.0, 30.0)),
+        FixedBodies::of(vec![], hopper(75.0, 75.0)),
+        FixedBodies::of(vec![Obstacle::new(6.0, 3.0, 0.5)], hopper(45.0, 70.0)),
+    ];
+    for (s, bodies) in scenes.into_iter().enumerate() {
+        let model = fast_model(0.0062);
+        let mut rng = Rng::new(s as u64);
+        let pos = random_initial_among(100, width, &bodies, 0.35, &mut rng, &NeverInterrupt).unwrap();
+        let mut p = Packing::unsupported_among(width, bodies.clone(), pos).unwrap();
+        deposit(&mut p, &model.deposit_params().unwrap(), &mut rng, &NeverInterrupt).unwrap();
+        p.check_deposited().unwrap();
+        for (t, gamma) in [0.447, 1.0, 2.0].into_iter().enumerate() {
+            let params = model.tap_params(1.0 + gamma * gamma).unwrap();
+            tap(&mut p, &params, &mut rng, &NeverInterrupt).unwrap_or_else(|e| panic!("scene {s} tap {t}: {e}"));
+            p.check_deposited().unwrap_or_else(|e| panic!("scene {s} tap {t} (gamma {gamma}): {e}"));
+        }
+        let opening = Opening { aperture: 3.0, center: width / 2.0 };
+        let r = discharge(&p, &opening, &model.discharge_params().unwrap(), &mut rng, &NeverInterrupt).unwrap();
+        r.packing.check_deposited().unwrap();
+        assert_eq!(r.packing.bodies, bodies);
     }
 }
 
