@@ -6,8 +6,10 @@ Usage: python benchmarks/scenes.py [--n N] [--reps R] [--kernel fast|plain]
 For each scene (the paper's box, a 60° hopper with the same width and its opening at
 D = 2.5, and any others listed in SCENES) a packing of N disks is deposited and tapped
 a few times at Γ = 1.0; then, alternating the scenes repetition by repetition, it times
-one tap at Γ = 1.0 and one discharge at D = 2.5 of the tapped packing, and prints the
-median times and their ratio to the box's.
+one tap at Γ = 1.0 and one discharge at D = 2.5 of the tapped packing (CPU time of the
+process, less disturbed by other work on a shared machine than the wall clock), and
+prints the median times, their ratio to the box's, and a discharge's time per disk out
+(a hopper's avalanches are longer).
 """
 
 from __future__ import annotations
@@ -34,19 +36,19 @@ def main() -> None:
     model = Model(kernel=args.kernel)
     packings = {}
     for name, scene in SCENES.items():
-        p = granjam.deposit(granjam.random_initial(args.n, scene=scene.closed(), seed=1), scene.closed(), model=model)
+        p = granjam.deposit(granjam.random_initial(args.n, scene=scene, seed=1), scene, model=model)
         for k in range(3):
             p = granjam.tap(p, 1.0, model=model, seed=k)
         packings[name] = p
     times: dict[str, dict[str, list[float]]] = {name: {"tap": [], "discharge": [], "s": []} for name in SCENES}
     for rep in range(args.reps):
-        for name, scene in SCENES.items():
-            t = time.perf_counter()
+        for name in SCENES:
+            t = time.process_time()
             tapped = granjam.tap(packings[name], 1.0, model=model, seed=100 + rep)
-            times[name]["tap"].append(time.perf_counter() - t)
-            t = time.perf_counter()
+            times[name]["tap"].append(time.process_time() - t)
+            t = time.process_time()
             out = granjam.discharge(tapped, model=model, seed=rep)
-            times[name]["discharge"].append(time.perf_counter() - t)
+            times[name]["discharge"].append(time.process_time() - t)
             times[name]["s"].append(out.avalanche_size)
     box = next(iter(SCENES))
     print(f"N = {args.n}, kernel {args.kernel}, {args.reps} repetitions, medians (ratio to the {box}):")
@@ -56,7 +58,11 @@ def main() -> None:
         rt = tap / statistics.median(times[box]["tap"])
         rd = dis / statistics.median(times[box]["discharge"])
         s = statistics.mean(times[name]["s"])
-        print(f"  {name:12s} tap Γ=1.0 {tap * 1e3:8.1f} ms ({rt:4.2f})   discharge D=2.5 {dis * 1e3:8.1f} ms ({rd:4.2f}), mean s {s:.1f}")
+        per = sum(times[name]["discharge"]) / max(sum(times[name]["s"]), 1)
+        print(
+            f"  {name:12s} tap Γ=1.0 {tap * 1e3:8.1f} ms ({rt:4.2f})   discharge D=2.5 {dis * 1e3:8.1f} ms ({rd:4.2f}),"
+            f" mean s {s:.1f}, {per * 1e3:.1f} ms per disk out"
+        )
 
 
 if __name__ == "__main__":
