@@ -297,25 +297,28 @@ def test_agreement_among_walls_obstacles_and_a_v_under_the_contact_roll_arc():
     assert_valid(rust)
 
 
-def test_an_arch_rests_on_a_wall_and_ends_there():
-    # Disk 0 rests on the left wall's face and on disk 1, which rests on disk 0 and the
-    # base's disk 2: 0 and 1 are mutually stable only if both are disks, so the wall ends
-    # the chain and a blocking arch in a hopper is measured between disk centres.
+def test_an_arch_may_rest_on_a_wall_which_ends_it():
+    # In hopper deposits some arches end on a disk that rests on a wall and on the arch's
+    # next disk: the wall pairs with no disk, so it ends the chain, and the span is
+    # measured between the end disks' centres, as always.
     s = Scene.hopper(45, opening=3.0, width=10.0)
+    on_walls = 0
     for seed in range(3):
-        p = granjam.tap(
-            granjam.deposit(granjam.random_initial(60, scene=s, seed=seed), s, model=PLAIN, seed=seed),
-            0.5,
-            model=PLAIN,
-            seed=seed,
-        )
+        pos = granjam.random_initial(60, scene=s, seed=seed)
+        p = granjam.tap(granjam.deposit(pos, s, model=PLAIN, seed=seed), 0.5, model=PLAIN, seed=seed)
         table = granjam.arches(p)
-        on_wall = {i for i, (a, b) in enumerate(p.supports.tolist()) if a <= FIRST_WALL or b <= FIRST_WALL}
-        assert on_wall  # some disks rest on the walls
-        for members in table["members"]:
+        for members, span in zip(table["members"], table["span"]):
             xs = p.positions[members, 0]
-            assert (np.diff(xs) > 0).all()
-        assert_same_arches(p, p)
+            assert (np.diff(xs) > 0).all() and span == pytest.approx(xs[-1] - xs[0], abs=1e-12)
+            for end, inner in ((members[0], members[1]), (members[-1], members[-2])):
+                supports = p.supports[end].tolist()
+                if any(code <= FIRST_WALL for code in supports):
+                    assert inner in supports  # the wall and the next disk hold it
+                    on_walls += 1
+        assert_same_arches(
+            p, reference.tap(reference.deposit(pos, s, model=PLAIN, seed=seed), 0.5, model=PLAIN, seed=seed)
+        )
+    assert on_walls > 0
 
 
 def test_what_walls_do_not_support_yet_is_refused_by_name():
