@@ -849,10 +849,13 @@ def build_parser() -> argparse.ArgumentParser:
     sce.add_argument(
         "--hopper", type=float, metavar="ANGLE",
         help="a hopper: two inclined walls at ANGLE degrees from the horizontal, from the opening's edges up to the "
-        "box's walls (90: the flat silo)",
+        "box's walls (90: the flat silo; default: none, the box)",
     )  # fmt: skip
     sce.add_argument(
-        "--hopper-right", type=float, metavar="ANGLE", help="the right wall's angle of an asymmetric hopper"
+        "--hopper-right",
+        type=float,
+        metavar="ANGLE",
+        help="the right wall's angle of an asymmetric hopper (default: --hopper's)",
     )
     sce.add_argument("--opening", type=float, metavar="D", help="the hopper's opening, in diameters (default: 2.5)")
     sce.set_defaults(run=_print_scene)
