@@ -235,11 +235,20 @@ impl Packing {
 
     /// Where a support touches a disk centred at `p`: a round support's centre, or a
     /// wall's point nearest to `p` (`None` for the base, the box's walls and none).
+    #[inline]
     pub fn support_point(&self, s: Support, p: Point) -> Option<Point> {
         match s {
-            Support::Wall(k) => Some(self.bodies.wall(k).nearest(p)),
+            Support::Wall(k) => Some(self.wall_point(k, p)),
             _ => self.centre_of(s),
         }
+    }
+
+    /// Wall `k`'s point nearest to `p`, out of line: the paper's box never asks for it,
+    /// and the code of its rolls stays as small as before walls.
+    #[cold]
+    #[inline(never)]
+    pub fn wall_point(&self, k: u32, p: Point) -> Point {
+        self.bodies.wall(k).nearest(p)
     }
 
     /// The centre of a round support (a disk or an obstacle).

@@ -207,7 +207,7 @@ pub fn roll_to_contact_among<'o>(
     obstacles: impl IntoIterator<Item = (u32, &'o Obstacle)>,
     candidates: impl IntoIterator<Item = (u32, Point)>,
 ) -> Option<Hit> {
-    roll_to_contact_with(roll, width, obstacles, std::iter::empty(), None, candidates)
+    roll_to_box_and_bodies(roll, width, obstacles, candidates, None)
 }
 
 /// [`roll_to_contact_among`] among wall segments too. A wall is met where the rolling
@@ -225,7 +225,20 @@ pub fn roll_to_contact_with<'o>(
     pivot_end: Option<u32>,
     candidates: impl IntoIterator<Item = (u32, Point)>,
 ) -> Option<Hit> {
-    let mut best = roll_to_walls(roll, walls, pivot_end);
+    let walls = roll_to_walls(roll, walls, pivot_end);
+    roll_to_box_and_bodies(roll, width, obstacles, candidates, walls)
+}
+
+/// The search of [`roll_to_contact_among`], from the earliest hit `best` found so far
+/// (a wall's, or none): the wall of the box ahead, the obstacles, the disks.
+#[inline(always)]
+fn roll_to_box_and_bodies<'o>(
+    roll: &Roll,
+    width: f64,
+    obstacles: impl IntoIterator<Item = (u32, &'o Obstacle)>,
+    candidates: impl IntoIterator<Item = (u32, Point)>,
+    mut best: Option<Hit>,
+) -> Option<Hit> {
     // The wall ahead: the rolling centre reaches it where cos θ = c (in units of the
     // circle's radius).
     let (wall, c) = if roll.dir < 0.0 {

@@ -4,7 +4,7 @@
 use super::Deposition;
 use super::fast::FreeFall;
 use crate::error::{Error, Result};
-use crate::geometry::{FallSearch, Hit, Roll, ZERO_MOVE, roll_to_contact_with};
+use crate::geometry::{FallSearch, Hit, Roll, ZERO_MOVE, roll_to_contact_among, roll_to_contact_with};
 use crate::math::Point;
 use crate::packing::Packing;
 use crate::rng::Rng;
@@ -111,7 +111,9 @@ impl Deposition<'_> {
     }
 
     /// One move of disk `i` whose one support is wall `k`: a slide down its face, or a
-    /// roll over one of its ends (`docs/reference/model.md`, "Inclined walls").
+    /// roll over one of its ends (`docs/reference/model.md`, "Inclined walls"). Out of
+    /// line: the paper's box never comes here.
+    #[inline(never)]
     fn on_wall(&mut self, i: usize, k: u32, rng: &mut Rng) {
         let w = *self.packing.bodies.wall(k);
         let p = self.packing.positions[i];
@@ -133,13 +135,14 @@ impl Deposition<'_> {
             self.slide(i, k, &w, u, forward);
         } else {
             let at_a = if forward { u < -AT_END } else { u <= AT_END };
-            self.roll_on(i, Support::Wall(k), Some((w, at_a, at_a == forward)), rng);
+            self.roll_on(i, Support::Wall(k), Some((at_a, at_a == forward)), rng);
         }
     }
 
     /// One slide step of disk `i` down the face of wall `k` (`u` its position along it):
     /// its centre moves δ along the parallel to the face at distance 1/2, at most to the
     /// end, and stops at its first contact on the way.
+    #[inline(never)]
     fn slide(&mut self, i: usize, k: u32, w: &crate::wall::Wall, u: f64, forward: bool) {
         let p = self.packing.positions[i];
         let d = w.downhill();
@@ -229,9 +232,12 @@ impl Deposition<'_> {
         self.roll_on(i, on, None, rng)
     }
 
-    /// One roll step of disk `i` on `on`: a disk, an obstacle, or (with `end = Some((w,
-    /// at_a, uphill))`) an end of the wall `on`, `a` or `b`, the uphill one if `uphill`.
-    fn roll_on(&mut self, i: usize, on: Support, end: Option<(crate::wall::Wall, bool, bool)>, rng: &mut Rng) {
+    /// One roll step of disk `i` on `on`: a disk, an obstacle, or (with `end = Some((at_a,
+    /// uphill))`) an end of the wall `on`, `a` or `b`, the uphill one if `uphill`. Inlined
+    /// into both callers, so that the roll on a disk stays in the move's code, as before
+    /// walls (the paper's box's speed).
+    #[inline(always)]
+    fn roll_on(&mut self, i: usize, on: Support, end: Option<(bool, bool)>, rng: &mut Rng) {
         let p = self.packing.positions[i];
         // The pivot's centre, the radius of the circle rolled on, the angle of a step,
         // and the pivot's disk index (never a candidate of its own roll).
@@ -242,7 +248,10 @@ impl Deposition<'_> {
             }
             (Support::Disk(j), _) => (self.packing.positions[j as usize], 1.0, self.roll_angle, j as usize),
             // An end is a point: a step is δ of the centre's path, on a circle of radius 1/2.
-            (Support::Wall(_), Some((w, at_a, _))) => (if at_a { w.a } else { w.b }, 0.5, self.delta / 0.5, usize::MAX),
+            (Support::Wall(k), Some((at_a, _))) => {
+                let w = self.packing.bodies.wall(k);
+                (if at_a { w.a } else { w.b }, 0.5, self.delta / 0.5, usize::MAX)
+            }
             _ => unreachable!("a roll is made on a disk, an obstacle or a wall's end"),
         };
         if pivot.y >= p.y {
@@ -265,7 +274,8 @@ impl Deposition<'_> {
         // Over the uphill end of a wall the roll goes onto its face: it stops where the
         // centre comes onto the face's parallel (and slides from there).
         let mut onto_face = None;
-        if let Some((w, at_a, true)) = end {
+        if let (Support::Wall(k), Some((at_a, true))) = (on, end) {
+            let w = self.packing.bodies.wall(k);
             let to_face = wrap_angle(dir * (w.normal.y.atan2(w.normal.x) - roll.theta0));
             if to_face > 0.0 && to_face <= roll.max_angle {
                 roll.max_angle = to_face;
@@ -293,8 +303,13 @@ impl Deposition<'_> {
         let width = self.packing.width;
         let obstacles = self.packing.bodies.near(p.x - near, p.x + near, p.y - near, p.y + near);
         let obstacles = obstacles.filter(|&(k, _)| on != Support::Obstacle(k));
-        let walls = self.packing.bodies.walls_near(p.x - near, p.x + near, p.y - near, p.y + near);
-        let hit = roll_to_contact_with(&roll, width, obstacles, walls, on.segment(), candidates.iter().copied());
+        // Without walls, the search of the paper's box (no wall to iterate over).
+        let hit = if self.packing.bodies.walls.is_empty() {
+            roll_to_contact_among(&roll, width, obstacles, candidates.iter().copied())
+        } else {
+            let walls = self.packing.bodies.walls_near(p.x - near, p.x + near, p.y - near, p.y + near);
+            roll_to_contact_with(&roll, width, obstacles, walls, on.segment(), candidates.iter().copied())
+        };
         self.candidates = candidates;
         match hit {
             None if onto_face.is_some() => {
@@ -338,6 +353,7 @@ impl Deposition<'_> {
 
     /// The rolling disk `i` on pivot `on` (a disk, an obstacle or a wall), rolling in
     /// direction `dir`, has touched `contact`.
+    #[inline(always)]
     pub(super) fn second_contact(&mut self, i: usize, on: Support, dir: f64, contact: Support) {
         let p = self.packing.positions[i];
         let x = p.x;
@@ -449,7 +465,7 @@ impl Deposition<'_> {
             match first {
                 Support::Disk(k) if self.packing.positions[k as usize].y < y => {}
                 Support::Obstacle(k) if self.packing.bodies.obstacle(k).center.y < y => {}
-                Support::Wall(k) if self.packing.bodies.wall(k).nearest(self.packing.positions[m]).y < y => {}
+                Support::Wall(k) if self.packing.wall_point(k, self.packing.positions[m]).y < y => {}
                 Support::Base => {}
                 _ => first = Support::None,
             }
