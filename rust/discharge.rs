@@ -60,6 +60,44 @@ impl Opening {
         let (lo, hi) = self.interval();
         x >= lo && x <= hi
     }
+
+    /// Checks openings that are open at once in a box `width` wide: at least one, each
+    /// on the base ([`Opening::check`]), listed left to right and not overlapping (two
+    /// intervals that share even an end are refused: a centre there would belong to
+    /// both, and each exited disk leaves by one opening).
+    pub fn check_all(openings: &[Opening], width: f64) -> Result<()> {
+        if openings.is_empty() {
+            return Err(Error::InvalidParameter("a discharge needs an opening in the base; none was given".into()));
+        }
+        Opening::check_apart(openings, width)
+    }
+
+    /// [`Opening::check_all`] allowing none (a scene's openings: a closed box has none).
+    pub fn check_apart(openings: &[Opening], width: f64) -> Result<()> {
+        for opening in openings {
+            opening.check(width)?;
+        }
+        for pair in openings.windows(2) {
+            let (a, b) = (pair[0].interval(), pair[1].interval());
+            if b.0 <= a.1 {
+                return Err(Error::InvalidParameter(format!(
+                    "openings must be listed left to right and must not overlap: [{}, {}] and [{}, {}]",
+                    a.0, a.1, b.0, b.1
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The blocking arch of one opening of a discharge.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Blocking {
+    /// Indices in the final packing, left to right (empty when nothing is over the
+    /// opening: it is not blocked).
+    pub members: Vec<u32>,
+    /// Horizontal span between the end centres (0 for a single disk or none).
+    pub span: f64,
 }
 
 /// What a discharge produced.
@@ -67,19 +105,33 @@ impl Opening {
 pub struct DischargeResult {
     /// Indices (in the input packing) of the disks that left, in the order they left.
     pub exited: Vec<u32>,
+    /// The opening each disk of [`DischargeResult::exited`] left by: its index in the
+    /// discharge's list of openings (all 0 with one opening).
+    pub exit_openings: Vec<u32>,
+    /// Where each disk of [`DischargeResult::exited`] was when it left (its centre
+    /// over its opening).
+    pub exit_positions: Vec<crate::Point>,
     /// Indices (in the input packing) of the disks left in the box, in increasing order;
     /// disk `k` of [`DischargeResult::packing`] is disk `kept[k]` of the input.
     pub kept: Vec<u32>,
     /// The final packing (re-indexed, supports remapped).
     pub packing: Packing,
-    /// Whether the flow was stopped by a structure over the opening.
+    /// Whether the flow was stopped by a structure over every opening (with one
+    /// opening: over the opening).
     pub jammed: bool,
-    /// The blocking arch, as indices in the final packing, left to right (empty if not
-    /// jammed): the arch containing the lowest disk whose centre is over the opening, or
-    /// that disk alone if it is in no arch.
+    /// The blocking arch, as indices in the final packing, left to right (empty if
+    /// nothing is over an opening): with one opening, the arch containing the lowest
+    /// disk whose centre is over the opening, or that disk alone if it is in no arch;
+    /// with several, the disks of every opening's blocking arch
+    /// ([`DischargeResult::blocking_arches`]), each once, in the openings' order (what
+    /// must be removed to unblock them all).
     pub blocking: Vec<u32>,
-    /// Horizontal span of the blocking arch (0 for a single disk).
+    /// Horizontal span of the blocking arch (0 for a single disk); with several
+    /// openings, the largest of their blocking arches' spans.
     pub blocking_span: f64,
+    /// The blocking arch of each opening, in the order of the openings (one entry with
+    /// one opening, the same as [`DischargeResult::blocking`]).
+    pub blocking_arches: Vec<Blocking>,
     /// The deposition's counts.
     pub stats: DepositStats,
 }
@@ -125,18 +177,41 @@ pub fn discharge_recorded(
     interrupt: &dyn Interrupt,
     frames: Option<&mut Frames>,
 ) -> Result<DischargeResult> {
-    opening.check(packing.width)?;
+    discharge_through(packing, std::slice::from_ref(opening), remove, params, rng, interrupt, frames)
+}
+
+/// Opens every one of `openings` at once (left to right, not overlapping:
+/// [`Opening::check_all`]) under a deposited `packing`, after taking the disks `remove`
+/// out, and lets it flow until every remaining disk is stable: the exit rule at each
+/// opening is the one opening's. With one opening it is [`discharge_recorded`], bit for
+/// bit. The discharge has jammed when every opening is blocked
+/// ([`DischargeResult::blocking_arches`]).
+pub fn discharge_through(
+    packing: &Packing,
+    openings: &[Opening],
+    remove: &[u32],
+    params: &DepositParams,
+    rng: &mut Rng,
+    interrupt: &dyn Interrupt,
+    frames: Option<&mut Frames>,
+) -> Result<DischargeResult> {
+    Opening::check_all(openings, packing.width)?;
     packing.check_deposited()?;
     if let Some(&bad) = remove.iter().find(|&&i| i as usize >= packing.len()) {
         return Err(Error::InvalidParameter(format!("cannot remove disk {bad}: there are {} disks", packing.len())));
     }
     let mut state = packing.clone();
     for (p, s) in state.positions.iter().zip(state.supports.iter_mut()) {
-        if s[0] == Support::Base && opening.contains(p.x) {
+        if s[0] == Support::Base && openings.iter().any(|o| o.contains(p.x)) {
             *s = [Support::None; 2];
         }
     }
-    let (stats, exited) = flow_through_opening(&mut state, params, opening.interval(), remove, rng, interrupt, frames)?;
+    let intervals: Vec<(f64, f64)> = openings.iter().map(Opening::interval).collect();
+    let (stats, exited) = flow_through_opening(&mut state, params, &intervals, remove, rng, interrupt, frames)?;
+    // A disk leaves where it stands over an opening (its last position), and the
+    // openings are apart, so its centre names the one it left by.
+    let exit_positions: Vec<crate::Point> = exited.iter().map(|&i| state.positions[i as usize]).collect();
+    let exit_openings = exit_positions.iter().map(|p| opening_of(openings, p.x)).collect();
     let mut gone = vec![false; state.len()];
     for &i in exited.iter().chain(remove) {
         gone[i as usize] = true;
@@ -156,16 +231,72 @@ pub fn discharge_recorded(
         positions: kept.iter().map(|&i| state.positions[i as usize]).collect(),
         supports: kept.iter().map(|&i| state.supports[i as usize].map(remap)).collect(),
     };
-    let (blocking, blocking_span) = blocking_arch(&final_packing, opening);
+    let blocking_arches: Vec<Blocking> = if openings.len() == 1 {
+        let (members, span) = blocking_arch(&final_packing, &openings[0]);
+        vec![Blocking { members, span }]
+    } else {
+        // The arches are found once for every opening.
+        let arches = find_arches(&final_packing);
+        openings.iter().map(|o| blocking_among(&final_packing, o, &arches)).collect()
+    };
+    let jammed = blocking_arches.iter().all(|b| !b.members.is_empty());
+    let mut blocking: Vec<u32> = Vec::new();
+    for b in &blocking_arches {
+        for &m in &b.members {
+            if !blocking.contains(&m) {
+                blocking.push(m);
+            }
+        }
+    }
+    let blocking_span = blocking_arches.iter().map(|b| b.span).fold(0.0, f64::max);
     Ok(DischargeResult {
         exited,
+        exit_openings,
+        exit_positions,
         kept,
-        jammed: !blocking.is_empty(),
+        jammed,
         blocking,
         blocking_span,
+        blocking_arches,
         packing: final_packing,
         stats,
     })
+}
+
+/// The index of the opening over which a centre at `x` stands (the nearest, should
+/// none contain it: the kernel only lets disks leave over one).
+fn opening_of(openings: &[Opening], x: f64) -> u32 {
+    let distance = |o: &Opening| {
+        let (lo, hi) = o.interval();
+        (lo - x).max(x - hi).max(0.0)
+    };
+    let mut best = 0;
+    for (k, o) in openings.iter().enumerate() {
+        if distance(o) < distance(&openings[best]) {
+            best = k;
+        }
+    }
+    best as u32
+}
+
+/// [`blocking_arch`] with the packing's arches already found.
+fn blocking_among(packing: &Packing, opening: &Opening, arches: &[crate::Arch]) -> Blocking {
+    let Some(lowest) = lowest_over(packing, opening) else {
+        return Blocking { members: Vec::new(), span: 0.0 };
+    };
+    arches
+        .iter()
+        .find(|a| a.members.contains(&lowest))
+        .map(|a| Blocking { members: a.members.clone(), span: a.span })
+        .unwrap_or(Blocking { members: vec![lowest], span: 0.0 })
+}
+
+/// The lowest disk whose centre is over `opening` (ties to the lower index).
+fn lowest_over(packing: &Packing, opening: &Opening) -> Option<u32> {
+    (0..packing.len())
+        .filter(|&i| opening.contains(packing.positions[i].x))
+        .min_by(|&a, &b| packing.positions[a].y.total_cmp(&packing.positions[b].y).then(a.cmp(&b)))
+        .map(|i| i as u32)
 }
 
 /// The blocking arch of a packing at rest over `opening`: the arch containing the lowest
@@ -173,17 +304,14 @@ pub fn discharge_recorded(
 /// Every disk over the opening is held, through its supports, by a structure that spans
 /// the opening, and the lowest one is the structure under which the gap is empty.
 pub fn blocking_arch(packing: &Packing, opening: &Opening) -> (Vec<u32>, f64) {
-    let lowest = (0..packing.len())
-        .filter(|&i| opening.contains(packing.positions[i].x))
-        .min_by(|&a, &b| packing.positions[a].y.total_cmp(&packing.positions[b].y).then(a.cmp(&b)));
-    let Some(lowest) = lowest else {
+    let Some(lowest) = lowest_over(packing, opening) else {
         return (Vec::new(), 0.0);
     };
     find_arches(packing)
         .into_iter()
-        .find(|a| a.members.contains(&(lowest as u32)))
+        .find(|a| a.members.contains(&lowest))
         .map(|a| (a.members, a.span))
-        .unwrap_or((vec![lowest as u32], 0.0))
+        .unwrap_or((vec![lowest], 0.0))
 }
 
 /// One discharge per (packing, opening) pair, in parallel on `threads` threads; pair
@@ -211,6 +339,35 @@ pub fn discharge_all(
             .map(|(k, mut rng)| {
                 let (p, o) = (k / openings.len(), k % openings.len());
                 discharge(&packings[p], &openings[o], params, &mut rng, interrupt)
+            })
+            .collect()
+    })
+}
+
+/// [`discharge_all`] with each item a group of openings open at once (a group of one
+/// is that opening's discharge, bit for bit, stream included): item
+/// `k = packing_index * groups.len() + group_index` of the result is the discharge of
+/// `packings[packing_index]` through every opening of `groups[group_index]`. By
+/// identity a group's stream is [`crate::streams::discharge_stream_through`] of its
+/// openings in order.
+pub fn discharge_groups(
+    packings: &[Packing],
+    groups: &[Vec<Opening>],
+    params: &DepositParams,
+    streams: &BatchStreams,
+    threads: usize,
+    interrupt: &dyn Interrupt,
+) -> Result<Vec<DischargeResult>> {
+    let items = packings.len() * groups.len();
+    let rngs: Vec<Rng> = (0..items)
+        .map(|k| streams.rng_through(k / groups.len(), &groups[k % groups.len()], groups.len(), k % groups.len()))
+        .collect::<Result<_>>()?;
+    thread_pool(threads)?.install(|| {
+        rngs.into_par_iter()
+            .enumerate()
+            .map(|(k, mut rng)| {
+                let (p, g) = (k / groups.len(), k % groups.len());
+                discharge_through(&packings[p], &groups[g], &[], params, &mut rng, interrupt, None)
             })
             .collect()
     })
@@ -281,9 +438,9 @@ mod tests {
         let params = DepositParams { kernel: Kernel::Fast, ..plain(0.02) };
         let flow = |frames: Option<&mut Frames>| {
             let mut p = Packing::unsupported(10.0, loose.clone()).unwrap();
-            let interval = (4.0, 6.0);
+            let interval = [(4.0, 6.0)];
             let (stats, _) =
-                flow_through_opening(&mut p, &params, interval, &[], &mut Rng::new(1), &NeverInterrupt, frames)
+                flow_through_opening(&mut p, &params, &interval, &[], &mut Rng::new(1), &NeverInterrupt, frames)
                     .unwrap();
             (stats, p)
         };
@@ -336,6 +493,82 @@ mod tests {
             let rng = &mut Rng::stream(5, 4 + k as u64);
             assert_eq!(*r, discharge(&packings[k / 2], &four[k % 2], &params, rng, &NeverInterrupt).unwrap());
         }
+    }
+
+    #[test]
+    fn two_openings_drain_their_own_columns_and_jam_when_both_are_blocked() {
+        let p = deposited(400, 16.0, 6);
+        let two = [Opening { aperture: 2.0, center: 4.0 }, Opening { aperture: 2.5, center: 12.0 }];
+        for kernel in [Kernel::Plain, Kernel::Fast] {
+            for exit_rule in [crate::ExitRule::AtBase, crate::ExitRule::FallThrough] {
+                let params = Model { kernel, exit_rule, ..Model::default() }.discharge_params().unwrap();
+                let mut by_opening = [0usize; 2];
+                for seed in 0..6 {
+                    let r =
+                        discharge_through(&p, &two, &[], &params, &mut Rng::new(seed), &NeverInterrupt, None).unwrap();
+                    r.packing.check_deposited().unwrap();
+                    assert_eq!(r.exited.len() + r.packing.len(), p.len());
+                    assert_eq!((r.exit_openings.len(), r.exit_positions.len()), (r.exited.len(), r.exited.len()));
+                    for (&o, q) in r.exit_openings.iter().zip(&r.exit_positions) {
+                        let (lo, hi) = two[o as usize].interval();
+                        assert!(q.x >= lo && q.x <= hi, "{q:?} left by {o}");
+                        by_opening[o as usize] += 1;
+                    }
+                    assert_eq!(r.blocking_arches.len(), 2);
+                    for (b, o) in r.blocking_arches.iter().zip(&two) {
+                        assert_eq!(*b, {
+                            let (members, span) = blocking_arch(&r.packing, o);
+                            Blocking { members, span }
+                        });
+                    }
+                    assert_eq!(r.jammed, r.blocking_arches.iter().all(|b| !b.members.is_empty()));
+                    let spans = r.blocking_arches.iter().map(|b| b.span).fold(0.0, f64::max);
+                    assert_eq!(r.blocking_span, spans);
+                    for b in &r.blocking_arches {
+                        assert!(b.members.iter().all(|m| r.blocking.contains(m)));
+                    }
+                }
+                assert!(by_opening[0] > 0 && by_opening[1] > 0, "{kernel:?} {exit_rule:?}: {by_opening:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_group_of_one_is_the_one_opening_discharge() {
+        let packings: Vec<Packing> = (0..2).map(|s| deposited(150, 8.0, 20 + s)).collect();
+        let one = [Opening { aperture: 2.5, center: 4.0 }];
+        let params = plain(0.02);
+        let streams = BatchStreams { seed: 9, first_packing: 3, scheme: DischargeStreams::ByIdentity };
+        let all = discharge_all(&packings, &one, &params, &streams, 1, &NeverInterrupt).unwrap();
+        let groups = discharge_groups(&packings, &[one.to_vec()], &params, &streams, 2, &NeverInterrupt).unwrap();
+        assert_eq!(all, groups);
+        // A group of two draws the stream of its openings in order.
+        let two = vec![Opening { aperture: 2.0, center: 2.0 }, Opening { aperture: 2.0, center: 6.0 }];
+        let g = discharge_groups(&packings, &[two.clone()], &params, &streams, 1, &NeverInterrupt).unwrap();
+        let rng = &mut crate::streams::discharge_stream_through(9, 4, &two);
+        assert_eq!(g[1], discharge_through(&packings[1], &two, &[], &params, rng, &NeverInterrupt, None).unwrap());
+    }
+
+    #[test]
+    fn openings_open_at_once_must_be_apart_and_on_the_base() {
+        let p = deposited(50, 6.0, 3);
+        let params = plain(0.02);
+        let run = |openings: &[Opening]| {
+            discharge_through(&p, openings, &[], &params, &mut Rng::new(0), &NeverInterrupt, None).map(|_| ())
+        };
+        let o = |aperture, center| Opening { aperture, center };
+        for (openings, words) in [
+            (vec![o(2.0, 2.0), o(2.0, 3.5)], "overlap"),
+            (vec![o(2.0, 2.0), o(2.0, 4.0)], "overlap"),
+            (vec![o(2.0, 5.0), o(1.0, 1.0)], "left to right"),
+            (vec![o(1.0, 1.0), o(2.0, 7.0)], "base"),
+            (vec![], "needs an opening"),
+        ] {
+            let message = run(&openings).unwrap_err().to_string();
+            assert!(message.contains(words), "{openings:?}: {message}");
+        }
+        // At a wall: the interval may pass it.
+        run(&[o(1.5, 0.0), o(1.5, 6.0)]).unwrap();
     }
 
     #[test]

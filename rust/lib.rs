@@ -38,7 +38,9 @@ pub mod python;
 
 pub use arches::{Arch, find_arches};
 pub use bodies::FixedBodies;
-pub use discharge::{DischargeResult, Opening, discharge, discharge_all};
+pub use discharge::{
+    Blocking, DischargeResult, Opening, discharge, discharge_all, discharge_groups, discharge_through,
+};
 pub use error::{Error, Result};
 pub use initial::{random_initial, random_initial_among, random_initial_interruptible};
 pub use interrupt::{Interrupt, NeverInterrupt, Poller};
@@ -51,6 +53,6 @@ pub use protocol::Protocol;
 pub use rng::Rng;
 pub use rules::{ExitRule, Kernel, McOrder, McStep, MoveOrder, RollArc, SupportLoss};
 pub use scene::Scene;
-pub use streams::{BatchStreams, DischargeStreams, discharge_stream};
+pub use streams::{BatchStreams, DischargeStreams, discharge_stream, discharge_stream_through};
 pub use support::Support;
 pub use tap::{TapParams, TapStats, tap};

@@ -38,19 +38,7 @@ impl Scene {
     pub fn check(&self) -> Result<()> {
         check_width(self.width)?;
         self.bodies.check(self.width)?;
-        for opening in &self.openings {
-            opening.check(self.width)?;
-        }
-        for pair in self.openings.windows(2) {
-            let (a, b) = (pair[0].interval(), pair[1].interval());
-            if b.0 <= a.1 {
-                return Err(Error::InvalidParameter(format!(
-                    "openings must be listed left to right and must not overlap: [{}, {}] and [{}, {}]",
-                    a.0, a.1, b.0, b.1
-                )));
-            }
-        }
-        Ok(())
+        Opening::check_apart(&self.openings, self.width)
     }
 
     /// A packing of disks at `positions` with `supports` in this scene's box, among its
@@ -64,17 +52,13 @@ impl Scene {
         Packing::unsupported_among(self.width, self.bodies.clone(), positions)
     }
 
-    /// The scene's one opening; a closed box, or several openings, are an error (a
-    /// discharge through several openings at once is not modelled yet).
-    pub fn single_opening(&self) -> Result<Opening> {
-        match self.openings.as_slice() {
-            [one] => Ok(*one),
-            [] => Err(Error::InvalidParameter("a discharge needs an opening in the base; the scene has none".into())),
-            several => Err(Error::InvalidParameter(format!(
-                "a discharge through {} openings at once is not supported; give one opening",
-                several.len()
-            ))),
+    /// The scene's openings, which a discharge opens all at once; a closed box is an
+    /// error.
+    pub fn discharge_openings(&self) -> Result<&[Opening]> {
+        if self.openings.is_empty() {
+            return Err(Error::InvalidParameter("a discharge needs an opening in the base; the scene has none".into()));
         }
+        Ok(&self.openings)
     }
 }
 
@@ -91,8 +75,8 @@ mod tests {
         let scene =
             Scene { width: 24.78, openings: vec![opening(2.0, 5.0), opening(2.5, 12.39)], bodies: FixedBodies::none() };
         scene.check().unwrap();
-        assert!(scene.single_opening().is_err());
-        assert!(Scene::closed_box(10.0).single_opening().unwrap_err().to_string().contains("none"));
+        assert_eq!(scene.discharge_openings().unwrap().len(), 2);
+        assert!(Scene::closed_box(10.0).discharge_openings().unwrap_err().to_string().contains("none"));
     }
 
     #[test]

@@ -69,6 +69,21 @@ pub fn discharge_stream(seed: u64, packing: u64, opening: &Opening) -> Rng {
     Rng::keyed(seed, &[DISCHARGE, packing, width, center])
 }
 
+/// The stream of the discharge of packing `packing` through every one of `openings` at
+/// once (left to right), by identity: [`Rng::keyed`] of `seed` and the words
+/// `[DISCHARGE, packing]` followed by [`Opening::identity`] of each opening in order.
+/// With one opening it is [`discharge_stream`]: the same words. Keys of different
+/// numbers of openings differ in length, which [`crate::rng::stream_key`] folds in, so
+/// a discharge through two openings never takes a one-opening discharge's key.
+pub fn discharge_stream_through(seed: u64, packing: u64, openings: &[Opening]) -> Rng {
+    let mut words = Vec::with_capacity(2 + 2 * openings.len());
+    words.extend([DISCHARGE, packing]);
+    for o in openings {
+        words.extend(o.identity());
+    }
+    Rng::keyed(seed, &words)
+}
+
 /// The streams of a batch of discharges: of `seed`, by `scheme`, the batch's first
 /// packing being packing `first_packing` of its set (so that a set run in batches
 /// draws what the whole set's call draws).
@@ -90,6 +105,16 @@ impl BatchStreams {
         let Some(o) = openings.get(opening) else {
             return Err(Error::InvalidParameter(format!("opening {opening} of a list of {}", openings.len())));
         };
+        self.rng_through(packing, std::slice::from_ref(o), openings.len(), opening)
+    }
+
+    /// The stream of the discharge of the batch's packing `packing` through `group` (the
+    /// openings open at once), item `item` of a list of `items` (the list's place
+    /// matters by index only). With a group of one, [`BatchStreams::rng`] of its opening.
+    pub fn rng_through(&self, packing: usize, group: &[Opening], items: usize, item: usize) -> Result<Rng> {
+        if item >= items {
+            return Err(Error::InvalidParameter(format!("opening {item} of a list of {items}")));
+        }
         let too_large = || {
             Error::InvalidParameter(format!(
                 "packing {} + {packing} of a batch has no discharge stream: the index passes 2^64",
@@ -98,12 +123,10 @@ impl BatchStreams {
         };
         let index = self.first_packing.checked_add(packing as u64).ok_or_else(too_large)?;
         match self.scheme {
-            DischargeStreams::ByIdentity => Ok(discharge_stream(self.seed, index, o)),
+            DischargeStreams::ByIdentity => Ok(discharge_stream_through(self.seed, index, group)),
             DischargeStreams::ByIndex => {
-                let k = index
-                    .checked_mul(openings.len() as u64)
-                    .and_then(|k| k.checked_add(opening as u64))
-                    .ok_or_else(too_large)?;
+                let k =
+                    index.checked_mul(items as u64).and_then(|k| k.checked_add(item as u64)).ok_or_else(too_large)?;
                 Ok(Rng::stream(self.seed, k))
             }
         }
@@ -125,6 +148,25 @@ mod tests {
         // the key must fail here, not move recorded results.
         let rng = discharge_stream(0, 0, &opening(2.5, 12.39));
         assert_eq!(rng.state(), 0xC6A3_80F9_AAD1_A4A9, "{:#X}", rng.state());
+    }
+
+    #[test]
+    fn a_group_of_one_is_the_one_opening_s_stream_and_order_matters() {
+        let (a, b) = (opening(2.0, 5.0), opening(2.0, 9.0));
+        assert_eq!(discharge_stream_through(3, 7, &[a]), discharge_stream(3, 7, &a));
+        let both = discharge_stream_through(3, 7, &[a, b]);
+        assert_ne!(both, discharge_stream(3, 7, &a));
+        assert_ne!(both, discharge_stream(3, 7, &b));
+        assert_ne!(both, discharge_stream_through(3, 7, &[b, a]));
+        assert_ne!(both, discharge_stream_through(3, 8, &[a, b]));
+        // Pinned, as the one opening's is.
+        let pinned = discharge_stream_through(0, 0, &[opening(2.0, 8.0), opening(2.0, 16.78)]);
+        assert_eq!(pinned.state(), 0x9725_8C91_C2AA_4F6C, "{:#X}", pinned.state());
+        let streams = BatchStreams { seed: 3, first_packing: 7, scheme: DischargeStreams::ByIdentity };
+        assert_eq!(streams.rng_through(0, &[a, b], 4, 2).unwrap(), both);
+        let index = BatchStreams { scheme: DischargeStreams::ByIndex, ..streams };
+        assert_eq!(index.rng_through(1, &[a, b], 4, 2).unwrap(), Rng::stream(3, 8 * 4 + 2));
+        assert!(streams.rng_through(0, &[a, b], 2, 2).is_err());
     }
 
     #[test]

@@ -87,6 +87,9 @@ _DischargeArrays = tuple[
     npt.NDArray[np.int64],
     float,
     dict[str, Any],
+    tuple[
+        npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]
+    ],
 ]
 
 def discharge(
@@ -97,17 +100,23 @@ def discharge(
     stream: int,
     remove: list[int] = ...,
 ) -> _DischargeArrays: ...
-def discharge_stream(seed: int, packing: int, openings: list[_OpeningDict], opening: int, scheme: str) -> int: ...
+def discharge_stream(seed: int, packing: int, groups: list[list[_OpeningDict]], item: int, scheme: str) -> int: ...
 def discharge_batch(
     positions: npt.NDArray[np.float64],
     supports: npt.NDArray[np.int64],
     scene: _SceneDict,
-    openings: list[_OpeningDict],
+    groups: list[list[_OpeningDict]],
     model: _ModelDict,
     streams: tuple[int, int, str],
     threads: int,
 ) -> tuple[
-    npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.int64]
+    npt.NDArray[np.int64],
+    npt.NDArray[np.int64],
+    npt.NDArray[np.int64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.int64],
+    npt.NDArray[np.int64],
+    npt.NDArray[np.int64],
 ]: ...
 def discharge_frames(
     positions: npt.NDArray[np.float64],

@@ -91,7 +91,10 @@ def discharge_frames(
     nothing: :attr:`DischargeFrames.discharge` is ``granjam.discharge(packing, ...)``
     bit for bit.
     """
-    placed, _ = checked_discharge_args(packing, aperture, center, (), opening)
+    group, _ = checked_discharge_args(packing, aperture, center, (), opening)
+    if len(group) != 1:
+        raise ValueError(f"discharge_frames records a discharge through one opening; the scene has {len(group)}")
+    placed = group[0]
     every = as_count(every, "every", minimum=1)
     pos, counts, arrays = _core.discharge_frames(
         packing.positions,
@@ -101,7 +104,7 @@ def discharge_frames(
         stream_of(seed, packing_index, placed, stream),
         every,
     )
-    d = discharge_record(packing, placed, arrays)
+    d = discharge_record(packing, group, arrays)
     return DischargeFrames(
         pos, counts, d.exited, d.kept, d.blocking_arch, packing, placed.width, placed.center, every, d
     )

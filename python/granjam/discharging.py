@@ -17,7 +17,14 @@ from ._checks import as_count, as_seed
 from .model import Model, as_model
 from .packing import BASE, Packing
 from .paper import APERTURES as PAPER_APERTURES
-from .records import DISCHARGE_STREAMS, Discharge, as_streams, checked_discharge_args, opening_for
+from .records import (
+    DISCHARGE_STREAMS,
+    Discharge,
+    as_streams,
+    checked_discharge_args,
+    opening_for,
+    openings_for,
+)
 from .scene import Opening
 from .threads import threads_for
 
@@ -145,12 +152,22 @@ def first_layer_opening(
     )
 
 
+def _as_group(item: object) -> tuple[Opening, ...]:
+    """An item of a call's openings as the group it opens at once: an :class:`Opening`
+    alone, or a tuple or list of them."""
+    if isinstance(item, Opening):
+        return (item,)
+    if isinstance(item, (tuple, list)) and item and all(isinstance(o, Opening) for o in item):
+        return tuple(item)
+    raise TypeError(f"an opening must be a granjam.Opening or a tuple of them (opened at once), got {item!r}")
+
+
 def discharge_stream(
     seed: int,
     packing_index: int,
-    opening: Opening,
+    opening: Opening | Sequence[Opening],
     *,
-    openings: Sequence[Opening] | None = None,
+    openings: Sequence[Opening | Sequence[Opening]] | None = None,
     streams: str = "by_identity",
 ) -> int:
     """The state the random stream of a discharge starts from: that of packing
@@ -161,10 +178,12 @@ def discharge_stream(
     By identity (``streams="by_identity"``, the default), the seed, the packing's index
     in its set and the opening's exact width and centre decide it, and nothing else:
     not the other openings, not their order, not the batch (``rust/streams.rs``; two
-    different discharges share a stream with a chance of about 2⁻⁶⁴). By index
-    (``"by_index"``, the scheme of studies recorded before December 2026), it is stream
-    ``packing_index * len(openings) + i`` of ``seed``, ``i`` being the opening's first
-    place in ``openings``.
+    different discharges share a stream with a chance of about 2⁻⁶⁴). A discharge
+    through several openings at once (``opening`` a tuple of them, left to right) is
+    named by every one's width and centre in order; through one, by that one's alone,
+    as before several could be opened. By index (``"by_index"``, the scheme of studies
+    recorded before December 2026), it is stream ``packing_index * len(openings) + i``
+    of ``seed``, ``i`` being the opening's first place in ``openings``.
 
     Parameters
     ----------
@@ -172,9 +191,10 @@ def discharge_stream(
         The seed of the discharges, in ``[0, 2**64)``.
     packing_index : int
         The packing's index in its set (a study's ``packing`` column).
-    opening : Opening
-        The opening, placed (with its centre: :meth:`Opening.placed`).
-    openings : sequence of Opening, optional
+    opening : Opening or tuple of Opening
+        The opening, placed (with its centre: :meth:`Opening.placed`), or the openings
+        open at once.
+    openings : sequence of Opening (or tuples of them), optional
         The openings of the call (needed ``"by_index"``).
     streams : {"by_identity", "by_index"}
         The scheme (:data:`DISCHARGE_STREAMS`).
@@ -185,30 +205,35 @@ def discharge_stream(
         The stream's state, in ``[0, 2**64)``.
     """
     streams = as_streams(streams)
-    if not isinstance(opening, Opening):
-        raise TypeError(f"opening must be a granjam.Opening, got {type(opening).__name__}")
-    if opening.center is None:
+    if not isinstance(opening, (Opening, tuple, list)):
+        raise TypeError(f"opening must be a granjam.Opening (or a tuple of them), got {type(opening).__name__}")
+    group = _as_group(opening)
+    if any(o.center is None for o in group):
         raise ValueError("the opening has no centre yet; place it in a scene (Opening.placed)")
     position = 0
     if streams == "by_index":
         if openings is None:
             raise ValueError("streams='by_index' numbers a discharge by its opening's place: give openings=")
-        openings = list(openings)
-        if opening not in openings:
-            raise ValueError(f"{opening} is not among the openings {openings}")
-        position = openings.index(opening)
+        items = [_as_group(o) for o in openings]
+        if group not in items:
+            raise ValueError(f"{opening} is not among the openings {list(openings)}")
+        position = items.index(group)
     else:
-        openings = [opening]
+        items = [group]
     index = as_count(packing_index, "packing_index")
     if index >= 2**64:
         raise ValueError(f"packing_index must be < 2**64, got {index}")
-    return _core.discharge_stream(as_seed(seed), index, [o.to_dict() for o in openings], position, streams)
+    dicts = [[o.to_dict() for o in g] for g in items]
+    return _core.discharge_stream(as_seed(seed), index, dicts, position, streams)
 
 
-def stream_of(seed: int, packing_index: int, placed: Opening, stream: int | None) -> int:
+def stream_of(
+    seed: int, packing_index: int, placed: Opening | tuple[Opening, ...], stream: int | None
+) -> int:
     """The state a single discharge's stream starts from: ``stream`` when given (then
     ``seed`` and ``packing_index`` must be left at 0), else packing ``packing_index``'s
-    through ``placed`` by identity (:func:`discharge_stream`)."""
+    through ``placed`` (an opening, or the openings open at once) by identity
+    (:func:`discharge_stream`)."""
     if stream is None:
         return discharge_stream(seed, packing_index, placed)
     if packing_index != 0 or seed != 0:
@@ -227,12 +252,14 @@ def discharge(
     seed: int = 0,
     *,
     opening: Opening | None = None,
+    openings: Sequence[Opening | float] | None = None,
     remove: object = (),
     packing_index: int = 0,
     stream: int | None = None,
 ) -> Discharge:
-    """Open an opening in the base under a deposited packing and let it flow until every
-    remaining disk is stable (a jam, or nothing left that can reach the opening).
+    """Open an opening in the base under a deposited packing (or several at once) and
+    let it flow until every remaining disk is stable (a jam, or nothing left that can
+    reach an opening).
 
     Disks that reach the bottom with their centre inside the opening interval
     ``[center - D/2, center + D/2]`` fall through (even if their surface touches the
@@ -253,7 +280,8 @@ def discharge(
     aperture : float, optional
         Width D of the opening, in diameters (> 0). An opening as wide as the box opens
         the whole base. Shorthand for ``opening=Opening(aperture, center)``; with
-        neither, the packing's scene's one opening is opened.
+        neither (nor ``openings``), every opening of the packing's scene is opened, at
+        once.
     center : float, optional
         Centre of the opening (default: the middle of the base).
     model : Model, optional
@@ -262,6 +290,14 @@ def discharge(
         Seed of the random stream.
     opening : Opening, optional
         The opening (:class:`granjam.Opening`), instead of ``aperture`` and ``center``.
+    openings : sequence of Opening, optional
+        Several openings open at once, instead of ``opening``: left to right, not
+        overlapping, each on the base (a ValueError otherwise). The exit rule holds at
+        each; the discharge records which opening each disk left by
+        (:attr:`Discharge.exit_openings`, :attr:`Discharge.avalanche_by_opening`) and
+        each opening's blocking arch (:attr:`Discharge.blocking_arches`), and it has
+        jammed when every opening is blocked (``docs/reference/model.md``, "Several
+        openings").
     remove : array_like of int
         Disks to take out before the flow starts (how :func:`discharge_repeated` breaks a
         blocking arch); they are not counted in the avalanche.
@@ -280,25 +316,26 @@ def discharge(
     Raises
     ------
     ValueError
-        For a bad opening (D <= 0, NaN, centre off the base) or a packing that is not
-        deposited.
+        For a bad opening (D <= 0, NaN, centre off the base), openings that overlap or
+        are not left to right, or a packing that is not deposited.
     """
-    placed, remove = checked_discharge_args(packing, aperture, center, remove, opening)
-    exited, kept, pos, sup, jammed, blocking, span, info = _core.discharge(
+    placed, remove = checked_discharge_args(packing, aperture, center, remove, opening, openings)
+    arrays = _core.discharge(
         packing.positions,
         packing.supports,
-        packing.scene.with_opening(placed).to_dict(),
+        packing.scene.with_openings(placed).to_dict(),
         as_model(model).to_dict(),
-        stream_of(seed, packing_index, placed, stream),
+        stream_of(seed, packing_index, placed if len(placed) > 1 else placed[0], stream),
         remove,
     )
-    return discharge_record(packing, placed, (exited, kept, pos, sup, jammed, blocking, span, info))
+    return discharge_record(packing, placed, arrays)
 
 
-def discharge_record(packing: Packing, placed: Opening, arrays: tuple) -> Discharge:
-    """The :class:`Discharge` of ``packing`` through ``placed`` from the core's arrays
-    (``_core.discharge``'s result)."""
-    exited, kept, pos, sup, jammed, blocking, span, info = arrays
+def discharge_record(packing: Packing, placed: tuple[Opening, ...], arrays: tuple) -> Discharge:
+    """The :class:`Discharge` of ``packing`` through the openings ``placed`` (open at
+    once) from the core's arrays (``_core.discharge``'s result)."""
+    exited, kept, pos, sup, jammed, blocking, span, info, (by, at, members, offsets, spans) = arrays
+    one = len(placed) == 1
     return Discharge(
         avalanche_size=len(exited),
         jammed=bool(jammed),
@@ -307,9 +344,14 @@ def discharge_record(packing: Packing, placed: Opening, arrays: tuple) -> Discha
         blocking_span=float(span),
         exited=exited,
         kept=kept,
-        aperture=placed.width,
-        center=placed.center,
+        aperture=placed[0].width if one else float("nan"),
+        center=placed[0].center if one else float("nan"),  # type: ignore[arg-type]
         moves=int(info["moves"]),
+        openings=tuple(placed),
+        exit_openings=by,
+        exit_positions=at,
+        blocking_arches=[members[offsets[i] : offsets[i + 1]] for i in range(len(placed))],
+        blocking_spans=spans,
     )
 
 
@@ -356,7 +398,7 @@ def discharge_repeated(
 
 def discharges(
     packings: Sequence[Packing],
-    apertures: Iterable[float | Opening] = PAPER_APERTURES,
+    apertures: Iterable[float | Opening | Sequence[Opening]] = PAPER_APERTURES,
     center: float | None = None,
     model: Model | None = None,
     seed: int = 0,
@@ -368,7 +410,9 @@ def discharges(
     """One discharge of every packing through every opening (the paper's fresh-deposit
     protocol), run in parallel at the model's discharge step. ``apertures`` are the
     openings' widths, centred at ``center`` (default: the middle of the base), or
-    :class:`granjam.Opening` values.
+    :class:`granjam.Opening` values, or groups of openings opened at once (a tuple or
+    list of :class:`granjam.Opening`, left to right, not overlapping: one discharge
+    through all of them, as ``discharge(p, openings=group)``).
 
     Each discharge draws from the random stream of its identity
     (:func:`discharge_stream`): of ``seed``, the packing's index in its set and the
@@ -386,7 +430,14 @@ def discharges(
     pandas.DataFrame
         One row per discharge: ``packing`` (index in ``packings``), ``D``, ``s``
         (avalanche size), ``jammed``, ``k`` and ``span`` of the blocking arch (0 and NaN
-        when not jammed), ``moves``.
+        when not jammed), ``moves``. When some item is a group of several openings the
+        table also has ``item`` (the item's index in ``apertures``), ``openings`` (the
+        item named as ``"D@centre"`` joined by ``"+"``, left to right), and, for
+        ``i`` below the largest group's size, ``s_i`` (disks out by the item's opening
+        ``i``) and ``blocked_i`` (whether it is blocked), -1 past an item's openings;
+        ``D`` is the openings' width when they share one (else NaN), ``jammed`` means
+        every opening of the item is blocked, and ``k`` and ``span`` are those of
+        :attr:`Discharge.blocking_arch` and :attr:`Discharge.blocking_span`.
     """
     packings = list(packings)
     if not packings:
@@ -399,10 +450,15 @@ def discharges(
         raise ValueError("all packings must have the same width, obstacles and number of disks")
     if isinstance(apertures, (str, bytes)) or not isinstance(apertures, Iterable):
         raise TypeError(f"apertures must be an iterable of widths or openings, got {type(apertures).__name__}")
-    openings = [
-        opening_for(scene, opening=d) if isinstance(d, Opening) else opening_for(scene, d, center) for d in apertures
-    ]
-    if not openings:
+    groups: list[tuple[Opening, ...]] = []
+    for d in apertures:
+        if isinstance(d, Opening):
+            groups.append((opening_for(scene, opening=d),))
+        elif isinstance(d, (tuple, list)):
+            groups.append(openings_for(scene, openings=_as_group(d)))
+        else:
+            groups.append((opening_for(scene, d, center),))
+    if not groups:
         raise ValueError("discharges needs at least one opening")
     threads = threads_for(threads)
     streams = as_streams(streams)
@@ -411,24 +467,32 @@ def discharges(
         raise ValueError(f"first_packing must be < 2**32, got {first_packing}")
     pos = np.stack([p.positions for p in packings])
     sup = np.stack([p.supports for p in packings])
-    s, jammed, k, span, moves = _core.discharge_batch(
+    s, jammed, k, span, moves, by_opening, blocked = _core.discharge_batch(
         pos,
         sup,
         scene.to_dict(),
-        [o.to_dict() for o in openings],
+        [[o.to_dict() for o in g] for g in groups],
         as_model(model).to_dict(),
         (as_seed(seed), first_packing, streams),
         threads,
     )
     P, A = s.shape
-    return pd.DataFrame(
-        {
-            "packing": np.repeat(np.arange(P), A),
-            "D": np.tile([o.width for o in openings], P),
-            "s": s.ravel(),
-            "jammed": jammed.ravel().astype(bool),
-            "k": k.ravel(),
-            "span": np.where(jammed.ravel() > 0, span.ravel(), np.nan),
-            "moves": moves.ravel(),
-        }
-    )
+    several = any(len(g) > 1 for g in groups)
+    widths = [g[0].width if len({o.width for o in g}) == 1 else np.nan for g in groups]
+    table: dict[str, object] = {"packing": np.repeat(np.arange(P), A)}
+    if several:
+        table["item"] = np.tile(np.arange(A), P)
+        table["openings"] = np.tile(["+".join(f"{o.width!r}@{o.center!r}" for o in g) for g in groups], P)
+    table |= {
+        "D": np.tile(widths, P),
+        "s": s.ravel(),
+        "jammed": jammed.ravel().astype(bool),
+        "k": k.ravel(),
+        "span": np.where(k.ravel() > 0, span.ravel(), np.nan),
+        "moves": moves.ravel(),
+    }
+    if several:
+        for i in range(by_opening.shape[2]):
+            table[f"s_{i}"] = by_opening[:, :, i].ravel()
+            table[f"blocked_{i}"] = blocked[:, :, i].ravel()
+    return pd.DataFrame(table)

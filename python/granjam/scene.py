@@ -158,7 +158,7 @@ class Scene(FrozenValue):
         Openings in the base, left to right, not overlapping; an opening without a
         centre goes in the middle of the base. A bare number is an opening of that
         width in the middle. A deposit or a tap keeps the base closed; a discharge
-        opens the opening it is given, or the scene's one opening.
+        opens the opening(s) it is given, or else every opening of the scene at once.
     obstacles : iterable of Obstacle (or (x, y, radius) triples)
         Fixed circular obstacles in the box, in the order their support codes number
         them (obstacle ``k`` is the support code ``-5 - k``). Without any (the default)
@@ -208,12 +208,18 @@ class Scene(FrozenValue):
         one opening."""
         return Scene(self.width, (_as_opening(opening),), self.obstacles)
 
+    def with_openings(self, openings: Iterable[Opening | float]) -> Scene:
+        """The closed container (with its obstacles) with ``openings`` (left to right,
+        not overlapping; each placed in the middle when it has no centre) as its
+        openings: what a discharge through them at once opens."""
+        return Scene(self.width, tuple(openings), self.obstacles)
+
     @property
     def opening(self) -> Opening:
         """The scene's one opening (a ValueError if it has none or several)."""
         if len(self.openings) != 1:
             raise ValueError(
-                f"the scene has {len(self.openings)} openings; give the opening to open (a discharge opens one)"
+                f"the scene has {len(self.openings)} openings; give the opening (this call takes one)"
             )
         return self.openings[0]
 

@@ -274,14 +274,16 @@ pub fn deposit_through_opening(
     rng: &mut Rng,
     interrupt: &dyn Interrupt,
 ) -> Result<(DepositStats, Vec<u32>)> {
-    flow_through_opening(packing, params, opening, remove_first, rng, interrupt, None)
+    flow_through_opening(packing, params, &[opening], remove_first, rng, interrupt, None)
 }
 
-/// [`deposit_through_opening`], recording snapshots into `frames` when given.
+/// [`deposit_through_opening`] with the gaps `openings` in the base (disjoint intervals
+/// `[lo, hi]`, all open at once: a disk reaching the bottom with its centre in any of
+/// them leaves), recording snapshots into `frames` when given.
 pub fn flow_through_opening(
     packing: &mut Packing,
     params: &DepositParams,
-    opening: (f64, f64),
+    openings: &[(f64, f64)],
     remove_first: &[u32],
     rng: &mut Rng,
     interrupt: &dyn Interrupt,
@@ -292,7 +294,7 @@ pub fn flow_through_opening(
     }
     params.check_scene(packing.width, top_of(packing))?;
     let mut state = Deposition::new(packing, params);
-    state.opening = Some(opening);
+    state.openings = openings.to_vec();
     for &i in remove_first {
         state.exit(i as usize);
     }
@@ -328,8 +330,8 @@ struct Deposition<'a> {
     moves_of: Vec<u64>,
     woken: Vec<u32>,
     stats: DepositStats,
-    /// The gap in the base, `[lo, hi]` in x, if the scene has one.
-    opening: Option<(f64, f64)>,
+    /// The gaps in the base, `[lo, hi]` in x, disjoint (none in a deposit).
+    openings: Vec<(f64, f64)>,
     /// Disks that fell through the opening, in the order they left.
     exited: Vec<u32>,
     /// Scratch buffer of a roll's contact candidates, reused by every roll.
@@ -374,7 +376,7 @@ impl<'a> Deposition<'a> {
             moves_of: vec![0; n],
             woken: Vec::new(),
             stats: DepositStats::default(),
-            opening: None,
+            openings: Vec::new(),
             exited: Vec::new(),
             candidates: Vec::with_capacity(32),
             free_fall,

@@ -241,7 +241,8 @@ impl Deposition<'_> {
     }
 
     pub(super) fn over_opening(&self, x: f64) -> bool {
-        self.opening.is_some_and(|(lo, hi)| x >= lo && x <= hi)
+        // One opening in the paper's box; a short list when several are open at once.
+        self.openings.iter().any(|&(lo, hi)| x >= lo && x <= hi)
     }
 
     /// True when `s` is a disk falling through the opening (`exit_rule =

@@ -9,7 +9,7 @@ use super::detach_interruptible;
 use super::errors::to_py;
 use super::model::model_from;
 use super::scene::scene_from;
-use crate::{DepositStats, Rng, Scene};
+use crate::{DepositStats, Rng};
 
 /// Positions, supports and move counts of a packing produced by the core.
 pub(super) type PackingArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>, Bound<'py, PyDict>);

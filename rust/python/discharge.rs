@@ -19,7 +19,7 @@ use crate::{BatchStreams, DischargeStreams, Opening, Packing, Rng};
 
 /// A discharge result as Python values: exited (original indices, exit order), kept
 /// (original indices), final positions, final supports, jammed, blocking (final indices),
-/// blocking span, counts.
+/// blocking span, counts, and per opening ([`OpeningArrays`]).
 type DischargeArrays<'py> = (
     Bound<'py, PyArray1<i64>>,
     Bound<'py, PyArray1<i64>>,
@@ -29,26 +29,38 @@ type DischargeArrays<'py> = (
     Bound<'py, PyArray1<i64>>,
     f64,
     Bound<'py, PyDict>,
+    OpeningArrays<'py>,
+);
+
+/// Per opening of a discharge: the opening each exited disk left by and where it was
+/// when it left (both aligned with exited), the blocking arches' members flat (final
+/// indices) with their offsets (one more than the openings), and their spans.
+type OpeningArrays<'py> = (
+    Bound<'py, PyArray1<i64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<i64>>,
+    Bound<'py, PyArray1<i64>>,
+    Bound<'py, PyArray1<f64>>,
 );
 
 pub(super) fn indices<'py>(py: Python<'py>, v: &[u32]) -> Bound<'py, PyArray1<i64>> {
     v.iter().map(|&i| i as i64).collect::<Vec<_>>().into_pyarray(py)
 }
 
-/// The packing of `positions` and `supports` in the box of `scene`, and the scene's one
-/// opening ([`crate::Scene::single_opening`]).
-fn packing_and_opening(
+/// The packing of `positions` and `supports` in the box of `scene`, and the scene's
+/// openings ([`crate::Scene::discharge_openings`]).
+fn packing_and_openings(
     positions: &PyReadonlyArray2<'_, f64>,
     supports: &PyReadonlyArray2<'_, i64>,
     scene: &Bound<'_, PyDict>,
-) -> PyResult<(Packing, Opening)> {
+) -> PyResult<(Packing, Vec<Opening>)> {
     let scene = scene_from(scene)?;
-    let opening = scene.single_opening().map_err(to_py)?;
+    let openings = scene.discharge_openings().map_err(to_py)?.to_vec();
     let packing = scene.packing(points_from(positions)?, supports_from(supports)?).map_err(to_py)?;
-    Ok((packing, opening))
+    Ok((packing, openings))
 }
 
-/// Opens the one opening of `scene` under the deposited packing of `positions` and
+/// Opens every opening of `scene` at once under the deposited packing of `positions` and
 /// `supports` and lets it flow under `model` (at its discharge step) until every
 /// remaining disk is stable; the disks `remove` are taken out first. The random stream
 /// starts from the state `stream` (what [`discharge_stream`] gives).
@@ -63,16 +75,17 @@ pub(super) fn discharge<'py>(
     stream: u64,
     remove: Vec<u32>,
 ) -> PyResult<DischargeArrays<'py>> {
-    let (packing, opening) = packing_and_opening(&positions, &supports, scene)?;
+    let (packing, openings) = packing_and_openings(&positions, &supports, scene)?;
     let params = model_from(model)?.discharge_params().map_err(to_py)?;
     let r = detach_interruptible(py, |interrupt| {
-        crate::discharge::discharge_after_removing(
+        crate::discharge::discharge_through(
             &packing,
-            &opening,
+            &openings,
             &remove,
             &params,
             &mut Rng::new(stream),
             interrupt,
+            None,
         )
     })?;
     discharge_arrays(py, &r)
@@ -88,40 +101,82 @@ fn discharge_arrays<'py>(py: Python<'py>, r: &crate::DischargeResult) -> PyResul
         indices(py, &r.blocking),
         r.blocking_span,
         deposit_info(py, &r.stats)?,
+        opening_arrays(py, r),
     ))
 }
 
+fn opening_arrays<'py>(py: Python<'py>, r: &crate::DischargeResult) -> OpeningArrays<'py> {
+    let mut offsets = vec![0i64];
+    let mut members = Vec::new();
+    for b in &r.blocking_arches {
+        members.extend(b.members.iter().map(|&m| m as i64));
+        offsets.push(members.len() as i64);
+    }
+    (
+        indices(py, &r.exit_openings),
+        points_to_array(py, &r.exit_positions),
+        members.into_pyarray(py),
+        offsets.into_pyarray(py),
+        r.blocking_arches.iter().map(|b| b.span).collect::<Vec<_>>().into_pyarray(py),
+    )
+}
+
+/// The groups of openings of a call: each a list of opening dicts ([`opening_from`]),
+/// open at once, checked against a box `width` wide ([`Opening::check_all`]).
+fn groups_from(groups: &[Vec<Bound<'_, PyDict>>], width: Option<f64>) -> PyResult<Vec<Vec<Opening>>> {
+    let mut out = Vec::with_capacity(groups.len());
+    for group in groups {
+        let openings: Vec<Opening> = group.iter().map(opening_from).collect::<PyResult<_>>()?;
+        if let Some(width) = width {
+            Opening::check_all(&openings, width).map_err(to_py)?;
+        } else if openings.is_empty() {
+            return Err(PyValueError::new_err("a group of openings must hold at least one opening"));
+        }
+        out.push(openings);
+    }
+    Ok(out)
+}
+
 /// The state the random stream of a batch's discharge starts from: of packing `packing`
-/// (its index in the whole set) through `openings[opening]`, by the scheme `scheme`
+/// (its index in the whole set) through the group of openings `groups[item]` (the
+/// openings open at once, each a list of opening dicts), by the scheme `scheme`
 /// ([`DischargeStreams`]'s names), as [`discharge_batch`] draws it.
 #[pyfunction]
 pub(super) fn discharge_stream(
     seed: u64,
     packing: u64,
-    openings: Vec<Bound<'_, PyDict>>,
-    opening: usize,
+    groups: Vec<Vec<Bound<'_, PyDict>>>,
+    item: usize,
     scheme: &str,
 ) -> PyResult<u64> {
-    let openings: Vec<Opening> = openings.iter().map(opening_from).collect::<PyResult<_>>()?;
+    let groups = groups_from(&groups, None)?;
+    let Some(group) = groups.get(item) else {
+        return Err(PyValueError::new_err(format!("opening {item} of a list of {}", groups.len())));
+    };
     let streams =
         BatchStreams { seed, first_packing: packing, scheme: DischargeStreams::parse(scheme).map_err(to_py)? };
-    Ok(streams.rng(0, &openings, opening).map_err(to_py)?.state())
+    Ok(streams.rng_through(0, group, groups.len(), item).map_err(to_py)?.state())
 }
 
 /// Per-discharge arrays of a batch, each of shape (P, A): avalanche size, jammed (0/1),
-/// blocking arch size, blocking arch span, moves.
+/// blocking arch size, blocking arch span, moves; then of shape (P, A, M), M the
+/// largest group: the avalanche by opening and whether each opening is blocked (0/1),
+/// -1 past a group's openings.
 type BatchArrays<'py> = (
     Bound<'py, PyArray2<i64>>,
     Bound<'py, PyArray2<i64>>,
     Bound<'py, PyArray2<i64>>,
     Bound<'py, PyArray2<f64>>,
     Bound<'py, PyArray2<i64>>,
+    Bound<'py, PyArray3<i64>>,
+    Bound<'py, PyArray3<i64>>,
 );
 
-/// One discharge per (packing, opening) pair, in parallel, under `model` (at its
-/// discharge step); the packings, (P, N, 2) arrays of positions and supports, stand in
-/// the closed box of `scene`, and each discharge opens one of `openings` (opening dicts,
-/// [`opening_from`]). `streams = (seed, first_packing, scheme)`: the packings are those
+/// One discharge per (packing, group of openings) pair, in parallel, under `model` (at
+/// its discharge step); the packings, (P, N, 2) arrays of positions and supports, stand
+/// in the closed box of `scene`, and each discharge opens every opening of one of
+/// `groups` at once (lists of opening dicts, [`opening_from`]; a group of one is the
+/// one-opening discharge, bit for bit). `streams = (seed, first_packing, scheme)`: the packings are those
 /// of the whole set from `first_packing` on, and each discharge draws the stream
 /// `scheme` gives it ([`BatchStreams`], [`crate::discharge_all`]).
 #[pyfunction]
@@ -131,12 +186,12 @@ pub(super) fn discharge_batch<'py>(
     positions: PyReadonlyArray3<'py, f64>,
     supports: PyReadonlyArray3<'py, i64>,
     scene: &Bound<'py, PyDict>,
-    openings: Vec<Bound<'py, PyDict>>,
+    groups: Vec<Vec<Bound<'py, PyDict>>>,
     model: &Bound<'py, PyDict>,
     streams: (u64, u64, String),
     threads: usize,
 ) -> PyResult<BatchArrays<'py>> {
-    let mut scene = scene_from(scene)?;
+    let scene = scene_from(scene)?;
     if !scene.openings.is_empty() {
         return Err(PyValueError::new_err("discharge_batch takes the closed box; its openings are listed apart"));
     }
@@ -149,18 +204,21 @@ pub(super) fn discharge_batch<'py>(
         packings.push(scene.packing(points_from_view(p)?, supports_from_view(s)?).map_err(to_py)?);
     }
     let params = model_from(model)?.discharge_params().map_err(to_py)?;
-    let openings: Vec<Opening> = openings.iter().map(opening_from).collect::<PyResult<_>>()?;
-    for opening in &openings {
-        // Each opening is checked as the scene's one opening.
-        scene.openings = vec![*opening];
-        scene.check().map_err(to_py)?;
-    }
+    let groups = groups_from(&groups, Some(scene.width))?;
     let (seed, first_packing, scheme) = streams;
     let streams = BatchStreams { seed, first_packing, scheme: DischargeStreams::parse(&scheme).map_err(to_py)? };
     let results = detach_interruptible(py, |interrupt| {
-        crate::discharge_all(&packings, &openings, &params, &streams, threads, interrupt)
+        crate::discharge_groups(&packings, &groups, &params, &streams, threads, interrupt)
     })?;
-    let shape = (packings.len(), openings.len());
+    let shape = (packings.len(), groups.len());
+    let most = groups.iter().map(Vec::len).max().unwrap_or(0);
+    let by_opening = |f: &dyn Fn(&crate::DischargeResult, usize) -> i64| {
+        let values = results
+            .iter()
+            .flat_map(|r| (0..most).map(move |o| if o < r.blocking_arches.len() { f(r, o) } else { -1 }))
+            .collect();
+        Array3::from_shape_vec((shape.0, shape.1, most), values).expect("shape").into_pyarray(py)
+    };
     let take = |f: &dyn Fn(&crate::DischargeResult) -> i64| {
         Array2::from_shape_vec(shape, results.iter().map(f).collect()).expect("shape").into_pyarray(py)
     };
@@ -172,10 +230,12 @@ pub(super) fn discharge_batch<'py>(
             .expect("shape")
             .into_pyarray(py),
         take(&|r| r.stats.moves as i64),
+        by_opening(&|r, o| r.exit_openings.iter().filter(|&&e| e as usize == o).count() as i64),
+        by_opening(&|r, o| !r.blocking_arches[o].members.is_empty() as i64),
     ))
 }
 
-/// Snapshots of one discharge through the one opening of `scene`, its random stream
+/// Snapshots of one discharge through the openings of `scene` (all at once), its random stream
 /// starting from the state `stream`: positions (F, N, 2) every `every` sweeps (start
 /// and end included; exited disks where they left) and how many disks had left at each
 /// (F,), then the discharge itself as [`discharge`] returns it (the same, bit for bit:
@@ -191,13 +251,13 @@ pub(super) fn discharge_frames<'py>(
     stream: u64,
     every: u64,
 ) -> PyResult<FrameArrays<'py>> {
-    let (packing, opening) = packing_and_opening(&positions, &supports, scene)?;
+    let (packing, openings) = packing_and_openings(&positions, &supports, scene)?;
     let params = model_from(model)?.discharge_params().map_err(to_py)?;
     let (r, frames) = detach_interruptible(py, |interrupt| {
         let mut frames = Frames::every(every);
-        let r = crate::discharge::discharge_recorded(
+        let r = crate::discharge::discharge_through(
             &packing,
-            &opening,
+            &openings,
             &[],
             &params,
             &mut Rng::new(stream),

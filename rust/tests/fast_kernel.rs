@@ -3,7 +3,7 @@
 
 use granjam::{
     DepositParams, ExitRule, FixedBodies, Kernel, Model, NeverInterrupt, Obstacle, Opening, Packing, Point, Rng,
-    RollArc, deposit, discharge, random_initial, random_initial_among, tap,
+    RollArc, deposit, discharge, discharge_through, random_initial, random_initial_among, tap,
 };
 
 /// The fast kernel at step `delta` (the default model's kernel), the default rules
@@ -39,6 +39,13 @@ fn fast_taps_and_discharges_leave_valid_packings() {
         let r = discharge(&p, &Opening { aperture: 2.5, center: width / 2.0 }, &through, &mut rng, &NeverInterrupt)
             .unwrap();
         r.packing.check_deposited().unwrap();
+        // Two openings at once, one at a wall, under both exit rules.
+        let two = [Opening { aperture: 2.0, center: 0.5 }, Opening { aperture: 2.5, center: 7.0 }];
+        for params in [fast(0.0062), through] {
+            let r = discharge_through(&p, &two, &[], &params, &mut rng, &NeverInterrupt, None).unwrap();
+            r.packing.check_deposited().unwrap();
+            assert_eq!(r.exited.len() + r.packing.len(), p.len());
+        }
     }
 }
 

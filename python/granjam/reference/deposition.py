@@ -196,10 +196,10 @@ class _Deposition:
             "sweeps": 0,
             "max_moves_of_a_disk": 0,
         }
-        # The gap [lo, hi] in the base, if the scene has one, and the disks that left
+        # The gaps [lo, hi] in the base (apart; none in a deposit), and the disks that left
         # through it, in order. A disk that left is out of the box: Rust takes it out
         # of its cell list, so it is no obstacle to anyone (in_box[i] is False).
-        self.opening: Optional[Tuple[float, float]] = None
+        self.openings: List[Tuple[float, float]] = []
         self.exited: List[int] = []
         self.in_box = [True] * n
 
@@ -465,11 +465,8 @@ class _Deposition:
     # -- the opening ---------------------------------------------------------
 
     def over_opening(self, x: float) -> bool:
-        """True when a centre at ``x`` is over the gap in the base (ends included)."""
-        if self.opening is None:
-            return False
-        lo, hi = self.opening
-        return x >= lo and x <= hi
+        """True when a centre at ``x`` is over a gap in the base (ends included)."""
+        return any(x >= lo and x <= hi for lo, hi in self.openings)
 
     def is_passing_through(self, s: int) -> bool:
         """True when support code ``s`` is a disk falling through the opening
@@ -572,23 +569,23 @@ def deposit_through_opening(
     supports: List[List[int]],
     width: float,
     delta: float,
-    opening: Tuple[float, float],
+    opening: Union[Tuple[float, float], Sequence[Tuple[float, float]]],
     remove_first: Sequence[int],
     rng: Rng,
     model: Model,
     obstacles: Sequence[Tuple[float, float, float]] = (),
 ) -> Tuple[Dict[str, int], List[int]]:
-    """Deposit in place with a gap ``opening = (lo, hi)`` in the base
-    (``deposit_through_opening`` in Rust).
+    """Deposit in place with a gap ``opening = (lo, hi)`` in the base, or several
+    (a list of such pairs, apart, open at once) (``flow_through_opening`` in Rust).
 
-    A disk that falls onto the base with its centre in ``[lo, hi]`` leaves the box.
+    A disk that falls onto the base with its centre in a gap ``[lo, hi]`` leaves the box.
     Returns the counts and the disks that left, in order; they stay in the lists with
     supports ``[BASE, NONE]`` and their last position (the caller removes them). The
     disks ``remove_first`` are taken out before the dynamics starts, in the given
     order (the disks they held lose them); they are not among the returned exits.
     """
     state = _Deposition(positions, supports, width, delta, model, obstacles=obstacles)
-    state.opening = opening
+    state.openings = [opening] if isinstance(opening, tuple) else list(opening)  # type: ignore[list-item]
     for i in remove_first:
         state.exit(i)
     # As in Rust, only the record of exits is cleared: the disks the removals woke

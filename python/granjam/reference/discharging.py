@@ -27,7 +27,7 @@ from ..scene import Opening
 from .arch_analysis import find_arches
 from .deposition import deposit_through_opening, obstacles_of, plain_model
 from .geometry import Point
-from .rng import Rng, discharge_stream
+from .rng import Rng, discharge_stream_through
 
 __all__ = ["blocking_arch", "discharge", "opening_interval"]
 
@@ -72,6 +72,7 @@ def discharge(
     seed: int = 0,
     *,
     opening: Optional[Opening] = None,
+    openings: Optional[Sequence[Opening]] = None,
     remove: object = (),
     packing_index: int = 0,
     stream: Optional[int] = None,
@@ -94,11 +95,11 @@ def discharge(
         kept disks, final packing (positions to round-off, supports exactly),
         blocking arch and its span, and the number of moves.
     """
-    placed, removed = checked_discharge_args(packing, aperture, center, remove, opening)
-    d, c = placed.width, placed.center
+    placed, removed = checked_discharge_args(packing, aperture, center, remove, opening, openings)
+    pairs = [(o.width, float(o.center)) for o in placed]  # type: ignore[arg-type]
     model = plain_model(model)
     if stream is None:
-        rng = discharge_stream(as_seed(seed), as_seed(packing_index), d, c)
+        rng = discharge_stream_through(as_seed(seed), as_seed(packing_index), pairs)
     elif seed != 0 or packing_index != 0:
         raise ValueError("give the stream as stream= or as seed= and packing_index=, not both")
     else:
@@ -106,16 +107,18 @@ def discharge(
     packing.check_deposited()
 
     width = packing.width
-    interval = opening_interval(d, c)
+    intervals = [opening_interval(d, c) for d, c in pairs]
     positions: List[Point] = [(x, y) for x, y in packing.positions.tolist()]
     supports: List[List[int]] = packing.supports.tolist()
-    # Open the gap: the disks resting on the base over it lose the base.
+    # Open the gaps: the disks resting on the base over one lose the base.
     for (x, _), s in zip(positions, supports):
-        if s[0] == BASE and _contains(interval, x):
+        if s[0] == BASE and any(_contains(interval, x) for interval in intervals):
             s[0] = s[1] = NONE
     counts, exited = deposit_through_opening(
-        positions, supports, width, model.discharge_step, interval, removed, rng, model, obstacles_of(packing.scene)
+        positions, supports, width, model.discharge_step, intervals, removed, rng, model, obstacles_of(packing.scene)
     )
+    # Each disk left where it stood over an opening, and the openings are apart.
+    exit_openings = [_opening_of(intervals, positions[i][0]) for i in exited]
 
     # Re-index the disks left in the box and remap their supports.
     gone = set(exited) | set(removed)
@@ -123,7 +126,12 @@ def discharge(
     new_index = {i: k for k, i in enumerate(kept)}
     final_positions = [positions[i] for i in kept]
     final_supports = [[new_index[s] if s >= 0 else s for s in supports[i]] for i in kept]
-    members, span = blocking_arch(final_positions, final_supports, interval)
+    arches = [blocking_arch(final_positions, final_supports, interval) for interval in intervals]
+    members: List[int] = []
+    for arch, _ in arches:
+        members += [m for m in arch if m not in members]
+    span = max(sp for _, sp in arches)
+    one = len(pairs) == 1
 
     n = len(kept)
     final = Packing(
@@ -133,13 +141,28 @@ def discharge(
     )
     return Discharge(
         avalanche_size=len(exited),
-        jammed=bool(members),
+        jammed=all(arch for arch, _ in arches),
         packing=final,
         blocking_arch=np.array(members, dtype=np.int64),
         blocking_span=float(span),
         exited=np.array(exited, dtype=np.int64),
         kept=np.array(kept, dtype=np.int64),
-        aperture=d,
-        center=c,
+        aperture=pairs[0][0] if one else float("nan"),
+        center=pairs[0][1] if one else float("nan"),
         moves=int(counts["moves"]),
+        openings=tuple(placed),
+        exit_openings=np.array(exit_openings, dtype=np.int64),
+        exit_positions=np.array([positions[i] for i in exited], dtype=np.float64).reshape(len(exited), 2),
+        blocking_arches=[np.array(arch, dtype=np.int64) for arch, _ in arches],
+        blocking_spans=np.array([sp for _, sp in arches], dtype=np.float64),
     )
+
+
+def _opening_of(intervals: Sequence[Tuple[float, float]], x: float) -> int:
+    """The index of the interval a centre at ``x`` stands over (the nearest, should
+    none hold it), as ``opening_of`` in Rust."""
+    best = 0
+    for k, (lo, hi) in enumerate(intervals):
+        if max(lo - x, x - hi, 0.0) < max(intervals[best][0] - x, x - intervals[best][1], 0.0):
+            best = k
+    return best

@@ -11,9 +11,9 @@ wraps in Rust (``wrapping_add``, ``wrapping_mul``) is masked to 64 bits here.
 from __future__ import annotations
 
 import struct
-from typing import MutableSequence, Sequence
+from typing import MutableSequence, Sequence, Tuple
 
-__all__ = ["GOLDEN", "MASK64", "Rng", "discharge_stream", "mix", "stream_key"]
+__all__ = ["GOLDEN", "MASK64", "Rng", "discharge_stream", "discharge_stream_through", "mix", "stream_key"]
 
 MASK64 = (1 << 64) - 1
 """Keeps the low 64 bits: Rust's wrapping arithmetic on ``u64``."""
@@ -67,6 +67,18 @@ def discharge_stream(seed: int, packing: int, width: float, center: float) -> "R
     (``discharge_stream`` in ``rust/streams.rs``): stream ``stream_key([DISCHARGE,
     packing, bits(width), bits(center)])`` of ``seed``."""
     return Rng.stream(seed, stream_key([_DISCHARGE, packing, _bits(width), _bits(center)]))
+
+
+def discharge_stream_through(seed: int, packing: int, openings: Sequence[Tuple[float, float]]) -> "Rng":
+    """The stream of the discharge of packing ``packing`` through every one of
+    ``openings`` (``(width, center)`` pairs, left to right) at once, by identity
+    (``discharge_stream_through`` in ``rust/streams.rs``): stream ``stream_key([DISCHARGE,
+    packing, bits(w1), bits(c1), bits(w2), bits(c2), ...])`` of ``seed``; with one
+    opening, :func:`discharge_stream`."""
+    words = [_DISCHARGE, packing]
+    for width, center in openings:
+        words += [_bits(width), _bits(center)]
+    return Rng.stream(seed, stream_key(words))
 
 
 class Rng:
