@@ -52,7 +52,13 @@ def assert_same_discharge(rust, ref) -> None:
     assert ref.blocking_arch.tolist() == rust.blocking_arch.tolist()
     assert abs(ref.blocking_span - rust.blocking_span) <= 1e-9
     assert ref.moves == rust.moves
-    assert (ref.aperture, ref.center) == (rust.aperture, rust.center)
+    assert ref.openings == rust.openings
+    if len(ref.openings) == 1:
+        assert (ref.aperture, ref.center) == (rust.aperture, rust.center)
+    assert ref.exit_openings.tolist() == rust.exit_openings.tolist()
+    assert np.allclose(ref.exit_positions, rust.exit_positions, atol=1e-9, rtol=0)
+    assert [a.tolist() for a in ref.blocking_arches] == [a.tolist() for a in rust.blocking_arches]
+    assert np.allclose(ref.blocking_spans, rust.blocking_spans, atol=1e-9, rtol=0)
 
 
 @lru_cache(maxsize=None)
