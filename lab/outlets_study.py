@@ -321,11 +321,21 @@ def report(out: Path, data: Path | None, figure_path: Path | None) -> None:
         for column in ("blocked_left", "blocked_right", "shared"):
             two[column] = two[column].fillna(False).astype(bool)
     if jam is not None:
-        texts.append(f"(a) ⟨s⟩ at D = {POSITION_D} against the opening's centre\n\n" + markdown(position_summary(jam), index=False))
+        texts.append(
+            f"(a) ⟨s⟩ at D = {POSITION_D} against the opening's centre\n\n"
+            + markdown(position_summary(jam), index=False)
+        )
     if two is not None:
-        texts.append(f"(b) Two openings of D = {PAIR_D}, centres W/2 ∓ L/2\n\n" + markdown(pairs_summary(two), index=False))
+        texts.append(
+            f"(b) Two openings of D = {PAIR_D}, centres W/2 ∓ L/2\n\n" + markdown(pairs_summary(two), index=False)
+        )
         texts.append("Cost of a discharge (CPU per call, this machine)\n\n" + markdown(cost_summary(two), index=False))
-    missing = [f"{part} Γ = {g:g}" for part in ("position", "pairs") for g in GAMMAS if not (out / f"{part}_g{g:g}.csv").exists()]
+    missing = [
+        f"{part} Γ = {g:g}"
+        for part in ("position", "pairs")
+        for g in GAMMAS
+        if not (out / f"{part}_g{g:g}.csv").exists()
+    ]
     if missing:
         texts.append("INCOMPLETE: missing " + ", ".join(missing))
     text = "\n\n".join(texts) + "\n"

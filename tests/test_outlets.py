@@ -145,7 +145,7 @@ def test_bad_arguments():
         granjam.discharge(packing(), openings=Opening(2.0, 5.0))
     two = granjam.discharge(packing(), openings=[Opening(2.0, 3.0), Opening(2.0, 12.0)])
     with pytest.raises(ValueError, match="2 openings"):
-        two.opening
+        _ = two.opening
     assert np.isnan(two.aperture) and np.isnan(two.center)
     scene = Scene(16.0, openings=[Opening(2.0, 3.0), Opening(2.0, 12.0)])
     with pytest.raises(ValueError, match="one opening"):

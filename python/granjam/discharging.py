@@ -227,9 +227,7 @@ def discharge_stream(
     return _core.discharge_stream(as_seed(seed), index, dicts, position, streams)
 
 
-def stream_of(
-    seed: int, packing_index: int, placed: Opening | tuple[Opening, ...], stream: int | None
-) -> int:
+def stream_of(seed: int, packing_index: int, placed: Opening | tuple[Opening, ...], stream: int | None) -> int:
     """The state a single discharge's stream starts from: ``stream`` when given (then
     ``seed`` and ``packing_index`` must be left at 0), else packing ``packing_index``'s
     through ``placed`` (an opening, or the openings open at once) by identity

@@ -184,7 +184,9 @@ def openings_for(
         return scene.with_openings(placed).openings
     if opening is None and aperture is None and center is None:
         if not scene.openings:
-            raise ValueError("a discharge needs an opening: the scene has 0 openings; give opening=, aperture= or openings=")
+            raise ValueError(
+                "a discharge needs an opening: the scene has 0 openings; give opening=, aperture= or openings="
+            )
         return scene.openings
     return (opening_for(scene, aperture, center, opening),)
 

@@ -218,9 +218,7 @@ class Scene(FrozenValue):
     def opening(self) -> Opening:
         """The scene's one opening (a ValueError if it has none or several)."""
         if len(self.openings) != 1:
-            raise ValueError(
-                f"the scene has {len(self.openings)} openings; give the opening (this call takes one)"
-            )
+            raise ValueError(f"the scene has {len(self.openings)} openings; give the opening (this call takes one)")
         return self.openings[0]
 
     # -- serialisation ------------------------------------------------------------
