@@ -16,8 +16,9 @@ of D = 2.0 at W/2, on the same packings: ⟨s⟩ in total and by opening, whethe
 opening ends blocked, and whether the two end under one shared arch.
 
 The ensembles are tapping chains of ``granjam.steady_state`` (the model's defaults: the
-paper's δ = 0.0062 for taps and discharges): REPLICAS chains of EQUILIBRATION +
-PRODUCTION taps, a packing every SAVE_EVERY taps. Errors are block errors
+paper's δ = 0.0062 for taps and discharges): REPLICAS chains of EQUILIBRATION[Γ] +
+PRODUCTION taps, a packing every SAVE_EVERY taps (1000 + 150 at Γ = 0.274, 100 + 150
+at Γ = 1.0). Errors are block errors
 (``granjam.stats.block_sem``, blocks of BLOCK successive packings of a chain).
 
 ``run`` is resumable: each part and Γ writes its own file in OUT when it finishes, and a
@@ -48,7 +49,11 @@ GAMMAS = (0.274, 1.0)
 N = 1500
 WIDTH = 24.78
 REPLICAS = 2
-EQUILIBRATION = 100
+# Taps before the first saved packing. The ordered ensemble needs the paper's 1000: after
+# 100 taps at Γ = 0.274 φ still rose through the production taps (0.846 → 0.857) and the
+# first layer held 23 disks, not the steady state's 24. The disordered one is steady
+# after 100 (its φ flat from the first saved packing).
+EQUILIBRATION = {0.274: 1000, 1.0: 100}
 PRODUCTION = 150
 SAVE_EVERY = 2
 BLOCK = 5
@@ -74,7 +79,7 @@ def run_chains(out: Path, gamma: float, threads: int) -> None:
         scene=Scene(WIDTH),
         n=N,
         replicas=REPLICAS,
-        equilibration_taps=EQUILIBRATION,
+        equilibration_taps=EQUILIBRATION.get(gamma, 1000),
         production_taps=PRODUCTION,
         save_every=SAVE_EVERY,
         seed=SEED,
@@ -84,6 +89,7 @@ def run_chains(out: Path, gamma: float, threads: int) -> None:
     tmp = path.with_suffix(".tmp.npz")
     np.savez_compressed(
         tmp,
+        equilibration=EQUILIBRATION.get(gamma, 1000),
         positions=np.stack([p.positions for p in ens.packings]),
         supports=np.stack([p.supports for p in ens.packings]),
         replica=ens.saved["replica"].to_numpy(),

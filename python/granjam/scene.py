@@ -5,7 +5,8 @@ A :class:`Scene` is the third value of a job, beside the :class:`granjam.Model` 
 rules) and the :class:`granjam.Protocol` (the taps and saves). Today the container is
 the paper's box (a flat base at ``y = 0`` and two vertical walls at ``x = 0`` and
 ``x = width``), with fixed circular :class:`Obstacle` in it and any number of
-:class:`Opening` in the base; a discharge opens one of them. ``Scene()`` is the paper's box, 24.78 diameters wide, and a bare width is accepted
+:class:`Opening` in the base; a discharge opens the one it is given, or all of them at
+once. ``Scene()`` is the paper's box, 24.78 diameters wide, and a bare width is accepted
 wherever a scene is (``granjam.deposit(pos, 24.78)`` is ``deposit(pos, Scene(24.78))``).
 
 A scene is frozen, validated once when it is made, compared and hashed by value, and
