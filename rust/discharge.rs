@@ -544,7 +544,7 @@ mod tests {
         assert_eq!(all, groups);
         // A group of two draws the stream of its openings in order.
         let two = vec![Opening { aperture: 2.0, center: 2.0 }, Opening { aperture: 2.0, center: 6.0 }];
-        let g = discharge_groups(&packings, &[two.clone()], &params, &streams, 1, &NeverInterrupt).unwrap();
+        let g = discharge_groups(&packings, std::slice::from_ref(&two), &params, &streams, 1, &NeverInterrupt).unwrap();
         let rng = &mut crate::streams::discharge_stream_through(9, 4, &two);
         assert_eq!(g[1], discharge_through(&packings[1], &two, &[], &params, rng, &NeverInterrupt, None).unwrap());
     }
