@@ -182,7 +182,7 @@ def counted_discharge(packing, aperture: float, model, seed: int) -> dict:
 
     scene = packing.scene.with_opening(aperture)  # in the middle of the base
     out = _core.discharge(packing.positions, packing.supports, scene.to_dict(), model.to_dict(), seed)
-    return dict(out[-1])
+    return dict(out[7])  # the counts (the per-opening arrays follow them)
 
 
 def measure_tap(
