@@ -224,6 +224,39 @@ def position_summary(jam: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def layer_summary(jam: pd.DataFrame) -> pd.DataFrame:
+    """⟨s⟩ against the centre for each chain apart, with the disks its first layer holds
+    (a chain whose layer is full, 24 disks, against one with a vacancy)."""
+    rows = []
+    for (gamma, replica), g in jam.groupby(["gamma", "replica"]):
+        row: dict[str, object] = {"Γ": gamma, "chain": replica, "disks on the base": layer_counts(g)}
+        for shift, h in g.groupby("shift"):
+            row[f"{shift:g}"] = pm(h["s"].mean(), sem(h, "s"))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def layer_counts(g: pd.DataFrame) -> str:
+    counts = g.drop_duplicates("packing")["on_base"].value_counts().sort_index()
+    return ", ".join(f"{k}: {v}" for k, v in counts.items())
+
+
+def with_layers(jam: pd.DataFrame, out: Path) -> pd.DataFrame:
+    """``jam`` with ``on_base``, the disks on the base of each packing (from the chains in
+    OUT; NaN where they are not there)."""
+    parts = []
+    for gamma, g in jam.groupby("gamma"):
+        path = chains_path(out, gamma)
+        if path.exists():
+            with np.load(path) as z:
+                on_base = (z["supports"][:, :, 0] == granjam.BASE).sum(axis=1)
+            g = g.assign(on_base=on_base[g["packing"].to_numpy()])
+        else:
+            g = g.assign(on_base=np.nan)
+        parts.append(g)
+    return pd.concat(parts, ignore_index=True)
+
+
 def pairs_summary(pairs: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for gamma, g in pairs.groupby("gamma"):
@@ -327,9 +360,15 @@ def report(out: Path, data: Path | None, figure_path: Path | None) -> None:
         for column in ("blocked_left", "blocked_right", "shared"):
             two[column] = two[column].fillna(False).astype(bool)
     if jam is not None:
+        if "on_base" not in jam:
+            jam = with_layers(jam, out)
         texts.append(
             f"(a) ⟨s⟩ at D = {POSITION_D} against the opening's centre\n\n"
             + markdown(position_summary(jam), index=False)
+        )
+        texts.append(
+            "(a') The same, chain by chain (centre − W/2 in the columns)\n\n"
+            + markdown(layer_summary(jam), index=False)
         )
     if two is not None:
         texts.append(
@@ -348,7 +387,11 @@ def report(out: Path, data: Path | None, figure_path: Path | None) -> None:
     print(text)
     if data is not None:
         data.mkdir(parents=True, exist_ok=True)
-        for p in position + pairs:
+        for p in position:
+            table = pd.read_csv(p)
+            table = table if "on_base" in table else with_layers(table, out)
+            table.to_csv(data / (p.name + ".gz"), index=False)
+        for p in pairs:
             pd.read_csv(p).to_csv(data / (p.name + ".gz"), index=False)
         (data / "report.md").write_text(text)
     if figure_path is not None and jam is not None and two is not None:
