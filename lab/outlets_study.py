@@ -320,7 +320,7 @@ def cost_summary(pairs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def figure(jam: pd.DataFrame, pairs: pd.DataFrame, path: Path) -> None:
+def figure(jam: pd.DataFrame, pairs: pd.DataFrame | None, path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -330,11 +330,18 @@ def figure(jam: pd.DataFrame, pairs: pd.DataFrame, path: Path) -> None:
     for gamma, g in jam.groupby("gamma"):
         cells = [(shift, h["s"].mean(), sem(h, "s")) for shift, h in g.groupby("shift")]
         x, m, e = (np.array(v) for v in zip(*cells))
-        a.errorbar(x, m, e, marker="o", capsize=3, label=f"Γ = {gamma:g}")
+        a.errorbar(x, m, e, marker="o", capsize=3, label=f"Γ = {gamma:g}, both chains")
+        if "on_base" in g:
+            for replica, h in g.groupby("replica"):
+                layer = int(h["on_base"].mode().iloc[0])
+                means = h.groupby("shift")["s"].mean()
+                a.plot(
+                    means.index, means.to_numpy(), ":", label=f"Γ = {gamma:g}, chain {replica} ({layer} on the base)"
+                )
     a.set_xlabel("opening's centre − W/2 (diameters)")
     a.set_ylabel(f"⟨s⟩ at D = {POSITION_D}")
-    a.legend()
-    for gamma, g in pairs.groupby("gamma"):
+    a.legend(fontsize=7)
+    for gamma, g in (pairs if pairs is not None else pd.DataFrame(columns=["gamma"])).groupby("gamma"):
         two = g[g.kind == "two"]
         cells = [(sep, h["s"].mean(), sem(h, "s")) for sep, h in two.groupby("sep")]
         x, m, e = (np.array(v) for v in zip(*cells))
@@ -394,7 +401,7 @@ def report(out: Path, data: Path | None, figure_path: Path | None) -> None:
         for p in pairs:
             pd.read_csv(p).to_csv(data / (p.name + ".gz"), index=False)
         (data / "report.md").write_text(text)
-    if figure_path is not None and jam is not None and two is not None:
+    if figure_path is not None and jam is not None:
         figure(jam, two, figure_path)
 
 
