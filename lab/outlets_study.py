@@ -265,15 +265,15 @@ def pairs_summary(pairs: pd.DataFrame) -> pd.DataFrame:
             {
                 "Γ": gamma,
                 "L": "one opening (W/2)",
-                "⟨s⟩ two": "",
-                "⟨s_left⟩ + ⟨s_right⟩ alone": "",
-                "two − alone, paired": "",
-                "⟨s_left⟩; ⟨s_right⟩ (two)": "",
+                "⟨s⟩ two": "—",
+                "⟨s_left⟩ + ⟨s_right⟩ alone": "—",
+                "two − alone, paired": "—",
+                "⟨s_left⟩; ⟨s_right⟩ (two)": "—",
                 "⟨s⟩ one": pm(one["s"].mean(), sem(one, "s")),
                 "P(both blocked)": f"{one['jammed'].mean():.2f}",
-                "P(L)·P(R) alone": "",
-                "corr(s_left, s_right)": "",
-                "shared arch": "",
+                "P(L)·P(R) alone": "—",
+                "corr(s_left, s_right)": "—",
+                "shared arch": "—",
             }
         )
         for sep, h in g[g.kind != "one"].groupby("sep"):
@@ -294,7 +294,7 @@ def pairs_summary(pairs: pd.DataFrame) -> pd.DataFrame:
                     "two − alone, paired": pm(alone["diff"].mean(), sem(alone, "diff")),
                     "⟨s_left⟩; ⟨s_right⟩ (two)": f"{pm(two['s_left'].mean(), sem(two, 's_left'))}; "
                     f"{pm(two['s_right'].mean(), sem(two, 's_right'))}",
-                    "⟨s⟩ one": "",
+                    "⟨s⟩ one": "—",
                     "P(both blocked)": f"{(two['blocked_left'] & two['blocked_right']).mean():.2f}",
                     "P(L)·P(R) alone": f"{left['jammed'].mean() * right['jammed'].mean():.2f}",
                     "corr(s_left, s_right)": f"{corr:.2f}",
