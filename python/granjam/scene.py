@@ -5,7 +5,8 @@ A :class:`Scene` is the third value of a job, beside the :class:`granjam.Model` 
 rules) and the :class:`granjam.Protocol` (the taps and saves). Today the container is
 the paper's box (a flat base at ``y = 0`` and two vertical walls at ``x = 0`` and
 ``x = width``), with fixed circular :class:`Obstacle` in it and any number of
-:class:`Opening` in the base; a discharge opens one of them. ``Scene()`` is the paper's box, 24.78 diameters wide, and a bare width is accepted
+:class:`Opening` in the base; a discharge opens the one it is given, or all of them at
+once. ``Scene()`` is the paper's box, 24.78 diameters wide, and a bare width is accepted
 wherever a scene is (``granjam.deposit(pos, 24.78)`` is ``deposit(pos, Scene(24.78))``).
 
 A scene is frozen, validated once when it is made, compared and hashed by value, and
@@ -213,7 +214,7 @@ class Scene(FrozenValue):
         Openings in the base, left to right, not overlapping; an opening without a
         centre goes in the middle of the base. A bare number is an opening of that
         width in the middle. A deposit or a tap keeps the base closed; a discharge
-        opens the opening it is given, or the scene's one opening.
+        opens the opening(s) it is given, or else every opening of the scene at once.
     obstacles : iterable of Obstacle (or (x, y, radius) triples)
         Fixed circular obstacles in the box, in the order their support codes number
         them (obstacle ``k`` is the support code ``-5 - k``). Without any (the default)
@@ -330,13 +331,17 @@ class Scene(FrozenValue):
             walls.append(Wall((hi, 0.0), (w, (w - hi) * tan_r)))
         return cls(w, (placed,), tuple(obstacles), tuple(walls))
 
+    def with_openings(self, openings: Iterable[Opening | float]) -> Scene:
+        """The closed container (with its obstacles) with ``openings`` (left to right,
+        not overlapping; each placed in the middle when it has no centre) as its
+        openings: what a discharge through them at once opens."""
+        return Scene(self.width, tuple(openings), self.obstacles)
+
     @property
     def opening(self) -> Opening:
         """The scene's one opening (a ValueError if it has none or several)."""
         if len(self.openings) != 1:
-            raise ValueError(
-                f"the scene has {len(self.openings)} openings; give the opening to open (a discharge opens one)"
-            )
+            raise ValueError(f"the scene has {len(self.openings)} openings; give the opening (this call takes one)")
         return self.openings[0]
 
     # -- serialisation ------------------------------------------------------------
