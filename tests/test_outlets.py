@@ -193,3 +193,19 @@ def test_the_reference_kernel_agrees_on_two_openings(seed, exit_rule):
     ref = reference.discharge(p, openings=openings, model=model, seed=seed + 1)
     assert_same_discharge(rust, ref)
     assert set(rust.exit_openings.tolist()) <= {0, 1}
+
+
+def test_a_hopper_keeps_its_walls_whichever_way_its_opening_is_given():
+    # with_openings once rebuilt the scene without its walls, so a bare discharge of a
+    # hopper was refused ("names wall 0, but the scene has 0 walls").
+    scene = granjam.Scene.hopper(60, opening=2.5)
+    p = granjam.deposit(granjam.random_initial(200, scene, seed=1), scene, seed=1)
+    bare = granjam.discharge(p, seed=2)
+    assert bare.packing.scene == scene and len(bare.packing.scene.walls) == 2
+    for other in (
+        granjam.discharge(p, opening=scene.opening, seed=2),
+        granjam.discharge(p, openings=[scene.opening], seed=2),
+    ):
+        assert other.avalanche_size == bare.avalanche_size and other.moves == bare.moves
+        assert np.array_equal(other.packing.positions, bare.packing.positions)
+    assert scene.with_openings([granjam.Opening(2.0)]).walls == scene.walls

@@ -335,7 +335,7 @@ class Scene(FrozenValue):
         """The closed container (with its obstacles) with ``openings`` (left to right,
         not overlapping; each placed in the middle when it has no centre) as its
         openings: what a discharge through them at once opens."""
-        return Scene(self.width, tuple(openings), self.obstacles)
+        return Scene(self.width, tuple(openings), self.obstacles, self.walls)
 
     @property
     def opening(self) -> Opening:
