@@ -156,7 +156,7 @@ def obstacle_mean_s() -> str:
                 [
                     gam(gamma),
                     f"{d:g}",
-                    "none" if gap < 0 else f"{gap:g}",
+                    "no obstacle" if gap < 0 else f"{gap:g}",
                     f"{len(g)}",
                     pm(mean, sem, 1),
                     ratio,
@@ -194,7 +194,7 @@ def obstacle_arches() -> str:
             [
                 gam(gamma),
                 f"{d:g}",
-                "none" if gap < 0 else f"{gap:g}",
+                "no obstacle" if gap < 0 else f"{gap:g}",
                 f"{len(g)}",
                 f"{g['k'].mean():.1f}",
                 "–" if gap < 0 else f"{100 * g['on_obstacle'].mean():.0f} %",
