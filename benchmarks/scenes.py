@@ -4,7 +4,8 @@ side in one run (the machines are noisy: the ratios are the figures to quote).
 Usage: python benchmarks/scenes.py [--n N] [--reps R] [--kernel fast|plain]
 
 For each scene (the paper's box, a 60° hopper with the same width and its opening at
-D = 2.5, and any others listed in SCENES) a packing of N disks is deposited and tapped
+D = 2.5, an obstacle low and high over the opening, two openings of 2.5 open at once:
+SCENES) a packing of N disks is deposited and tapped
 a few times at Γ = 1.0; then, alternating the scenes repetition by repetition, it times
 one tap at Γ = 1.0 and one discharge at D = 2.5 of the tapped packing (CPU time of the
 process, less disturbed by other work on a shared machine than the wall clock), and
@@ -21,9 +22,15 @@ import time
 import granjam
 from granjam import Model, Scene
 
+_W = granjam.paper.WIDTH
 SCENES = {
-    "paper's box": Scene(granjam.paper.WIDTH, openings=[2.5]),
-    "hopper 60°": Scene.hopper(60, opening=2.5, width=granjam.paper.WIDTH),
+    "paper's box": Scene(_W, openings=[2.5]),
+    "hopper 60°": Scene.hopper(60, opening=2.5, width=_W),
+    # docs/notebook/scenes.md's obstacle, low (gap 1.5) and high (gap 6) over the opening
+    "obstacle g1.5": Scene(_W, openings=[2.5], obstacles=[(_W / 2, 2.5, 1.0)]),
+    "obstacle g6": Scene(_W, openings=[2.5], obstacles=[(_W / 2, 7.0, 1.0)]),
+    # two openings of 2.5 open at once (a bare discharge opens every opening of the scene)
+    "two openings": Scene(_W, openings=[granjam.Opening(2.5, _W / 3), granjam.Opening(2.5, 2 * _W / 3)]),
 }
 
 
@@ -60,7 +67,7 @@ def main() -> None:
         s = statistics.mean(times[name]["s"])
         per = sum(times[name]["discharge"]) / max(sum(times[name]["s"]), 1)
         print(
-            f"  {name:12s} tap Γ=1.0 {tap * 1e3:8.1f} ms ({rt:4.2f})   discharge D=2.5 {dis * 1e3:8.1f} ms ({rd:4.2f}),"
+            f"  {name:13s} tap Γ=1.0 {tap * 1e3:8.1f} ms ({rt:4.2f})   discharge D=2.5 {dis * 1e3:8.1f} ms ({rd:4.2f}),"
             f" mean s {s:.1f}, {per * 1e3:.1f} ms per disk out"
         )
 
