@@ -99,17 +99,58 @@ impl FixedBodies {
         Ok(())
     }
 
-    /// An error for `what` in a scene with walls: the packing fraction's window is the
-    /// box's bulk window, which a hopper's walls cut, and no rule for it among walls is
-    /// stated yet (`docs/reference/model.md`, "Inclined walls").
-    pub fn refuse_walls_for(&self, what: &str) -> Result<()> {
-        if self.walls.is_empty() {
-            return Ok(());
+    /// The regions of the box its walls close off from the container (the parts no disk
+    /// can reach from above), each a triangle: a wall with one end on the base and the
+    /// other on a side of the box cuts off the triangle between it, the base and that
+    /// side (`docs/reference/model.md`, "Packing fraction among walls"). Walls never
+    /// cross, so two such triangles on one side nest or meet at a point; only the
+    /// outermost is kept, and the kept ones never overlap. An error for `what` when the
+    /// walls meet at their ends (a region several walls may close together, which no
+    /// rule finds yet) or an obstacle stands in a cut-off region (its area would be
+    /// taken off twice).
+    pub fn cut_off_regions(&self, width: f64, what: &str) -> Result<Vec<[Point; 3]>> {
+        let refuse = |why: String| {
+            Err(Error::InvalidParameter(format!(
+                "{what} is not defined in this scene with walls: {why} (docs/reference/model.md, \"Packing fraction among walls\")"
+            )))
+        };
+        for (a, wa) in self.walls.iter().enumerate() {
+            for (b, wb) in self.walls.iter().enumerate().skip(a + 1) {
+                if wa.ends().iter().any(|p| wb.ends().contains(p)) {
+                    return refuse(format!(
+                        "walls {a} and {b} meet at an end, and a region closed by several walls is not found yet"
+                    ));
+                }
+            }
         }
-        Err(Error::InvalidParameter(format!(
-            "{what} is not defined in a scene with walls yet: the packing fraction's bulk window would cut the walls \
-             (docs/reference/model.md, \"Inclined walls\"); deposit, tap and discharge the scene directly"
-        )))
+        let mut kept: Vec<[Point; 3]> = Vec::new();
+        for w in &self.walls {
+            let (foot, side) = match (w.a, w.b) {
+                (f, s) | (s, f) if f.y == 0.0 && (s.x == 0.0 || s.x == width) && s.y > 0.0 => (f, s),
+                _ => continue,
+            };
+            let triangle = [foot, side, Point::new(side.x, 0.0)];
+            // Nested on the same side: keep the larger (walls never cross, so it holds the other).
+            let spread = |t: &[Point; 3]| (t[0].x - t[2].x).abs();
+            if let Some(t) = kept.iter_mut().find(|t| t[2].x == side.x) {
+                if spread(&triangle) > spread(t) {
+                    *t = triangle;
+                }
+            } else {
+                kept.push(triangle);
+            }
+        }
+        for t in &kept {
+            for o in &self.obstacles {
+                if in_triangle(o.center, t) {
+                    return refuse(format!(
+                        "the obstacle at ({}, {}) stands in the region a wall closes off",
+                        o.center.x, o.center.y
+                    ));
+                }
+            }
+        }
+        Ok(kept)
     }
 
     /// The walls a disk whose centre stays in `[x0, x1] x [y0, y1]` can touch: those
@@ -214,4 +255,11 @@ mod tests {
         assert_eq!(bodies.near(6.6, 7.0, 0.0, 9.0).count(), 0);
         assert_eq!(bodies.near(6.5, 7.0, 0.0, 9.0).count(), 1);
     }
+}
+
+/// True when `p` is inside the triangle `t` or on its edges.
+fn in_triangle(p: Point, t: &[Point; 3]) -> bool {
+    let cross = |a: Point, b: Point| (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
+    let (d0, d1, d2) = (cross(t[0], t[1]), cross(t[1], t[2]), cross(t[2], t[0]));
+    (d0 >= 0.0 && d1 >= 0.0 && d2 >= 0.0) || (d0 <= 0.0 && d1 <= 0.0 && d2 <= 0.0)
 }

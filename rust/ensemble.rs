@@ -39,7 +39,7 @@ impl ChainParams {
     pub fn check(&self) -> Result<()> {
         self.tap.check()?;
         self.bodies.check(self.width)?;
-        self.bodies.refuse_walls_for("a tapping chain (its φ per tap)")?;
+        self.bodies.cut_off_regions(self.width, "a tapping chain (its φ per tap)")?;
         self.protocol.check()
     }
 }

@@ -70,14 +70,25 @@ pub fn circle_area_in_rect(c: Point, r: f64, x0: f64, x1: f64, y0: f64, y1: f64)
 
 /// Total disk area inside `[x0, x1] x [y0, y1]` divided by the window's area.
 pub fn packing_fraction(positions: &[Point], x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
-    packing_fraction_among(positions, &FixedBodies::none(), x0, x1, y0, y1)
+    packing_fraction_among(positions, &FixedBodies::none(), f64::INFINITY, x0, x1, y0, y1)
 }
 
 /// Total disk area inside `[x0, x1] x [y0, y1]` divided by the window's free area: its
-/// area less the parts of the fixed `bodies` inside it (exactly, circle ∩ rectangle;
-/// the obstacles do not overlap one another, so their parts add up). NaN for a window
-/// without area or one the obstacles fill.
-pub fn packing_fraction_among(positions: &[Point], bodies: &FixedBodies, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
+/// area less the parts of the fixed `bodies` inside it, exactly: each obstacle's circle
+/// ∩ rectangle and each region the walls close off in a box `width` wide
+/// ([`FixedBodies::cut_off_regions`]), polygon ∩ rectangle. The obstacles do not overlap
+/// one another nor stand in a cut-off region, so the parts add up. NaN for a window
+/// without area, one the bodies fill, or walls whose regions are refused (the callers
+/// ask [`FixedBodies::cut_off_regions`] first, for its error).
+pub fn packing_fraction_among(
+    positions: &[Point],
+    bodies: &FixedBodies,
+    width: f64,
+    x0: f64,
+    x1: f64,
+    y0: f64,
+    y1: f64,
+) -> f64 {
     if x1 <= x0 || y1 <= y0 {
         return f64::NAN;
     }
@@ -87,10 +98,65 @@ pub fn packing_fraction_among(positions: &[Point], bodies: &FixedBodies, x0: f64
         // The paper's box: today's arithmetic, bit for bit.
         return area / window;
     }
-    let taken: f64 = bodies.obstacles.iter().map(|o| circle_area_in_rect(o.center, o.radius, x0, x1, y0, y1)).sum();
-    let free = window - taken;
+    let Ok(regions) = bodies.cut_off_regions(width, "the packing fraction") else {
+        return f64::NAN;
+    };
+    let circles: f64 = bodies.obstacles.iter().map(|o| circle_area_in_rect(o.center, o.radius, x0, x1, y0, y1)).sum();
+    let cut: f64 = regions.iter().map(|t| polygon_area_in_rect(t, x0, x1, y0, y1)).sum();
+    // A wall that misses the window takes off 0.0: the box's value bit for bit.
+    let free = window - circles - cut;
     // A window inside an obstacle leaves round-off of its area, not a free area.
     if free <= FILLED * window { f64::NAN } else { area / free }
+}
+
+/// Area of the convex polygon `poly` inside the rectangle `[x0, x1] x [y0, y1]`, exactly
+/// up to round-off: the polygon clipped by the rectangle's four half-planes
+/// (Sutherland–Hodgman), then the shoelace formula. 0 when their bounding boxes do not
+/// overlap with an area (so a wall beside the window takes off exactly nothing).
+pub fn polygon_area_in_rect(poly: &[Point], x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
+    let (lx, hx) = poly.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.x), h.max(p.x)));
+    let (ly, hy) = poly.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.y), h.max(p.y)));
+    if hx <= x0 || lx >= x1 || hy <= y0 || ly >= y1 {
+        return 0.0;
+    }
+    // Each half-plane as (inside test value, the crossing with its edge line).
+    let mut pts: Vec<Point> = poly.to_vec();
+    let edges: [(&dyn Fn(Point) -> f64, bool, f64); 4] = [
+        (&|p: Point| p.x - x0, true, x0),
+        (&|p: Point| x1 - p.x, true, x1),
+        (&|p: Point| p.y - y0, false, y0),
+        (&|p: Point| y1 - p.y, false, y1),
+    ];
+    for (inside, vertical, at) in edges {
+        let mut out = Vec::with_capacity(pts.len() + 2);
+        for i in 0..pts.len() {
+            let (p, q) = (pts[i], pts[(i + 1) % pts.len()]);
+            let (sp, sq) = (inside(p), inside(q));
+            if sp >= 0.0 {
+                out.push(p);
+            }
+            if (sp >= 0.0) != (sq >= 0.0) {
+                // The crossing, put exactly on the edge line.
+                let t = sp / (sp - sq);
+                out.push(if vertical {
+                    Point::new(at, p.y + t * (q.y - p.y))
+                } else {
+                    Point::new(p.x + t * (q.x - p.x), at)
+                });
+            }
+        }
+        pts = out;
+        if pts.len() < 3 {
+            return 0.0;
+        }
+    }
+    let twice: f64 = (0..pts.len())
+        .map(|i| {
+            let (p, q) = (pts[i], pts[(i + 1) % pts.len()]);
+            p.x * q.y - q.x * p.y
+        })
+        .sum();
+    (0.5 * twice).abs()
 }
 
 /// Height of the free surface: the lowest of the highest centres in `floor(width)`
@@ -103,12 +169,22 @@ pub fn free_surface(positions: &[Point], width: f64) -> Option<f64> {
 /// [`free_surface`] among fixed `bodies`: an obstacle counts in every column its
 /// outline `[x − R, x + R]` reaches as a centre at `y + R − 0.5`, the centre of a disk
 /// whose top is flush with the obstacle's (so the columns an obstacle covers are not
-/// empty, and a buried obstacle does not lower the surface).
+/// empty, and a buried obstacle does not lower the surface). A wall counts the same way
+/// in every column its ends' x-range reaches, as a centre at its highest point in that
+/// column less 0.5 (a disk flush with it there).
 pub fn free_surface_among(positions: &[Point], bodies: &FixedBodies, width: f64) -> Option<f64> {
     let ncols = (width.floor() as usize).max(1);
     let column = |x: f64| ((x / width * ncols as f64).max(0.0) as usize).min(ncols - 1);
-    let spans: usize =
-        bodies.obstacles.iter().map(|o| column(o.center.x + o.radius) - column(o.center.x - o.radius) + 1).sum();
+    let wall_x = |w: &crate::wall::Wall| (w.a.x.min(w.b.x), w.a.x.max(w.b.x));
+    let spans: usize = bodies
+        .obstacles
+        .iter()
+        .map(|o| column(o.center.x + o.radius) - column(o.center.x - o.radius) + 1)
+        .chain(bodies.walls.iter().map(|w| {
+            let (l, h) = wall_x(w);
+            column(h) - column(l) + 1
+        }))
+        .sum();
     // Fewer disks than columns leave a column empty: no surface, and no allocation of
     // one entry per column of a box much wider than its disks.
     if positions.len() + spans < ncols {
@@ -122,6 +198,19 @@ pub fn free_surface_among(positions: &[Point], bodies: &FixedBodies, width: f64)
     for o in &bodies.obstacles {
         for top in &mut tops[column(o.center.x - o.radius)..=column(o.center.x + o.radius)] {
             *top = top.max(o.center.y + o.radius - R);
+        }
+    }
+    for w in &bodies.walls {
+        let (l, h) = wall_x(w);
+        let height = |x: f64| {
+            if w.b.x == w.a.x { w.a.y.max(w.b.y) } else { w.a.y + (x - w.a.x) / (w.b.x - w.a.x) * (w.b.y - w.a.y) }
+        };
+        for c in column(l)..=column(h) {
+            // The wall's highest point in the column is at one end of its part there.
+            let (cl, ch) = (width * c as f64 / ncols as f64, width * (c + 1) as f64 / ncols as f64);
+            let (xl, xh) = (l.max(cl), h.min(ch));
+            let highest = height(xl).max(height(xh));
+            tops[c] = tops[c].max(highest - R);
         }
     }
     let lowest = tops.iter().copied().fold(f64::INFINITY, f64::min);
@@ -156,7 +245,7 @@ pub fn bulk_packing_fraction(positions: &[Point], width: f64, margin: f64) -> f6
 /// ([`packing_fraction_among`]; NaN if there is no window).
 pub fn bulk_packing_fraction_among(positions: &[Point], bodies: &FixedBodies, width: f64, margin: f64) -> f64 {
     match bulk_window_among(positions, bodies, width, margin) {
-        Some((x0, x1, y0, y1)) => packing_fraction_among(positions, bodies, x0, x1, y0, y1),
+        Some((x0, x1, y0, y1)) => packing_fraction_among(positions, bodies, width, x0, x1, y0, y1),
         None => f64::NAN,
     }
 }
@@ -218,9 +307,9 @@ mod tests {
         let whole = circle_area_in_rect(Point::new(5.0, 5.0), 2.0, 0.0, 10.0, 0.0, 10.0);
         assert!((whole - PI * 4.0).abs() < 1e-13);
         let disk = [Point::new(1.0, 1.0)];
-        let phi = packing_fraction_among(&disk, &bodies, 0.0, 10.0, 0.0, 10.0);
+        let phi = packing_fraction_among(&disk, &bodies, 10.0, 0.0, 10.0, 0.0, 10.0);
         assert!((phi - (PI / 4.0) / (100.0 - 4.0 * PI)).abs() < 1e-15);
-        assert!(packing_fraction_among(&disk, &bodies, 4.5, 5.5, 4.5, 5.5).is_nan());
+        assert!(packing_fraction_among(&disk, &bodies, 10.0, 4.5, 5.5, 4.5, 5.5).is_nan());
     }
 
     #[test]
@@ -234,7 +323,7 @@ mod tests {
         assert!((got - inside).abs() < 1e-13, "{got} vs {inside}");
         let bodies = FixedBodies::of_obstacles(vec![crate::Obstacle::new(5.0, 5.0, r)]);
         let disk = [Point::new(1.0, 1.0)];
-        let phi = packing_fraction_among(&disk, &bodies, 0.0, 10.0, 0.0, 5.5);
+        let phi = packing_fraction_among(&disk, &bodies, 10.0, 0.0, 10.0, 0.0, 5.5);
         assert!((phi - (PI / 4.0) / (55.0 - inside)).abs() < 1e-15);
         // A quarter of it, cut by two edges through its centre.
         let quarter = circle_area_in_rect(Point::new(5.0, 5.0), r, 5.0, 10.0, 5.0, 10.0);
@@ -266,5 +355,88 @@ mod tests {
         assert_eq!(free_surface_among(&pts, &bodies, 2.0), Some(1.0 + 0.3 - 0.5));
         let high = FixedBodies::of_obstacles(vec![crate::Obstacle::new(1.6, 4.0, 0.3)]);
         assert_eq!(free_surface_among(&pts, &high, 2.0), Some(2.5));
+    }
+}
+
+#[cfg(test)]
+mod wall_tests {
+    use super::*;
+    use crate::wall::Wall;
+    use std::f64::consts::PI;
+
+    /// A 45° hopper in a box 10 wide: walls from (0, 4) to (4, 0) and (6, 0) to (10, 4).
+    fn hopper() -> FixedBodies {
+        FixedBodies::of(vec![], vec![Wall::new(0.0, 4.0, 4.0, 0.0), Wall::new(6.0, 0.0, 10.0, 4.0)])
+    }
+
+    #[test]
+    fn a_hoppers_walls_cut_their_triangles_off_the_window() {
+        // In [1, 9] x [1, 5] each wall cuts off the right triangle of legs 2 and 2
+        // ((1, 1), (3, 1), (1, 3) and (7, 1), (9, 1), (9, 3)): free area 32 − 2 − 2.
+        let bodies = hopper();
+        let regions = bodies.cut_off_regions(10.0, "φ").unwrap();
+        assert_eq!(regions.len(), 2);
+        let cut: Vec<f64> = regions.iter().map(|t| polygon_area_in_rect(t, 1.0, 9.0, 1.0, 5.0)).collect();
+        for c in &cut {
+            assert!((c - 2.0).abs() < 1e-15, "{cut:?}");
+        }
+        let disk = [Point::new(5.0, 3.0)];
+        let phi = packing_fraction_among(&disk, &bodies, 10.0, 1.0, 9.0, 1.0, 5.0);
+        assert!((phi - (PI / 4.0) / 28.0).abs() < 1e-15, "{phi}");
+        // The whole triangles in the whole box: 8 each.
+        let whole: f64 = regions.iter().map(|t| polygon_area_in_rect(t, 0.0, 10.0, 0.0, 10.0)).sum();
+        assert!((whole - 16.0).abs() < 1e-14);
+        // Every point of [0, 2] x [1, 2] is under y = 4 − x: the wall fills the window.
+        assert!(packing_fraction_among(&disk, &bodies, 10.0, 0.0, 2.0, 1.0, 2.0).is_nan());
+        // A window straddling the line: [2, 4] x [0, 2], under the line the triangle
+        // (2, 0), (4, 0), (2, 2) of area 2, so the free area is 4 − 2.
+        let got = packing_fraction_among(&[], &bodies, 10.0, 2.0, 4.0, 0.0, 2.0);
+        assert_eq!(got, 0.0);
+        let t = &regions[0];
+        assert!((polygon_area_in_rect(t, 2.0, 4.0, 0.0, 2.0) - 2.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_wall_that_misses_the_window_leaves_the_boxs_value_bit_for_bit() {
+        let pts: Vec<Point> = (0..40).map(|i| Point::new(0.5 + (i % 8) as f64, 0.5 + (i / 8) as f64 * 0.9)).collect();
+        let bodies = FixedBodies::of(vec![], vec![Wall::new(0.0, 1.0, 0.5, 0.0), Wall::new(8.0, 0.7, 7.6, 0.0)]);
+        for (x0, x1, y0, y1) in [(1.0, 7.0, 1.0, 3.0), (1.3, 6.5, 0.8, 3.4)] {
+            assert_eq!(
+                packing_fraction(&pts, x0, x1, y0, y1).to_bits(),
+                packing_fraction_among(&pts, &bodies, 8.0, x0, x1, y0, y1).to_bits()
+            );
+        }
+        // A floating wall closes nothing: it takes off no area.
+        let floating = FixedBodies::of(vec![], vec![Wall::new(2.0, 1.0, 4.0, 2.0)]);
+        assert_eq!(
+            packing_fraction(&pts, 1.0, 7.0, 1.0, 3.0).to_bits(),
+            packing_fraction_among(&pts, &floating, 8.0, 1.0, 7.0, 1.0, 3.0).to_bits()
+        );
+    }
+
+    #[test]
+    fn nested_walls_keep_the_outer_triangle_and_joined_or_buried_ones_are_refused() {
+        let nested = FixedBodies::of(vec![], vec![Wall::new(0.0, 4.0, 4.0, 0.0), Wall::new(0.0, 1.0, 1.0, 0.0)]);
+        let regions = nested.cut_off_regions(10.0, "φ").unwrap();
+        assert_eq!(regions.len(), 1);
+        assert!((polygon_area_in_rect(&regions[0], 0.0, 10.0, 0.0, 10.0) - 8.0).abs() < 1e-14);
+        let joined = FixedBodies::of(vec![], vec![Wall::new(0.0, 4.0, 2.0, 2.0), Wall::new(2.0, 2.0, 4.0, 0.0)]);
+        let message = joined.cut_off_regions(10.0, "φ").unwrap_err().to_string();
+        assert!(message.contains("walls 0 and 1 meet at an end"), "{message}");
+        let buried = FixedBodies::of(vec![crate::Obstacle::new(1.0, 1.0, 0.3)], vec![Wall::new(0.0, 4.0, 4.0, 0.0)]);
+        let message = buried.cut_off_regions(10.0, "φ").unwrap_err().to_string();
+        assert!(message.contains("obstacle at (1, 1)"), "{message}");
+    }
+
+    #[test]
+    fn a_wall_counts_in_the_columns_it_covers_at_its_highest_point() {
+        // Box 4 wide, 4 columns; disks in columns 1 to 3, the left wall over column 0.
+        let pts = [Point::new(1.5, 2.5), Point::new(2.5, 2.5), Point::new(3.5, 2.5)];
+        let low = FixedBodies::of(vec![], vec![Wall::new(0.0, 1.0, 1.0, 0.0)]);
+        assert_eq!(free_surface(&pts, 4.0), None);
+        assert_eq!(free_surface_among(&pts, &low, 4.0), Some(0.5));
+        // A wall above the pile raises only its own column.
+        let high = FixedBodies::of(vec![], vec![Wall::new(0.0, 6.0, 1.0, 0.0)]);
+        assert_eq!(free_surface_among(&pts, &high, 4.0), Some(2.5));
     }
 }

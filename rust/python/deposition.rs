@@ -102,8 +102,8 @@ pub(super) fn packing_fraction(
 ) -> PyResult<f64> {
     let points = points_from(&positions)?;
     let scene = scene_from(scene)?;
-    scene.bodies.refuse_walls_for("the packing fraction").map_err(to_py)?;
-    Ok(crate::packing_fraction::packing_fraction_among(&points, &scene.bodies, x0, x1, y0, y1))
+    scene.bodies.cut_off_regions(scene.width, "the packing fraction").map_err(to_py)?;
+    Ok(crate::packing_fraction::packing_fraction_among(&points, &scene.bodies, scene.width, x0, x1, y0, y1))
 }
 
 /// The bulk window `(x0, x1, y0, y1)` of a packing in `scene`, or None.
@@ -114,6 +114,6 @@ pub(super) fn bulk_window(
     margin: f64,
 ) -> PyResult<Option<(f64, f64, f64, f64)>> {
     let scene = scene_from(scene)?;
-    scene.bodies.refuse_walls_for("the packing fraction's bulk window").map_err(to_py)?;
+    scene.bodies.cut_off_regions(scene.width, "the packing fraction's bulk window").map_err(to_py)?;
     Ok(crate::packing_fraction::bulk_window_among(&points_from(&positions)?, &scene.bodies, scene.width, margin))
 }
