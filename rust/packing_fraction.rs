@@ -420,7 +420,7 @@ mod wall_tests {
         let regions = nested.cut_off_regions(10.0, "φ").unwrap();
         assert_eq!(regions.len(), 1);
         assert!((polygon_area_in_rect(&regions[0], 0.0, 10.0, 0.0, 10.0) - 8.0).abs() < 1e-14);
-        let joined = FixedBodies::of(vec![], vec![Wall::new(0.0, 4.0, 2.0, 2.0), Wall::new(2.0, 2.0, 4.0, 0.0)]);
+        let joined = FixedBodies::of(vec![], vec![Wall::new(0.0, 4.0, 2.0, 1.0), Wall::new(2.0, 1.0, 4.0, 0.0)]);
         let message = joined.cut_off_regions(10.0, "φ").unwrap_err().to_string();
         assert!(message.contains("walls 0 and 1 meet at an end"), "{message}");
         let buried = FixedBodies::of(vec![crate::Obstacle::new(1.0, 1.0, 0.3)], vec![Wall::new(0.0, 4.0, 4.0, 0.0)]);

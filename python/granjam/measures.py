@@ -45,7 +45,9 @@ def packing_fraction(
 ) -> float:
     """Fraction of the bulk window covered by disks, counting the exact area of the disk
     parts inside it, over the window's free area: its area less the parts of the
-    scene's obstacles inside it (exact circle-rectangle areas).
+    scene's obstacles inside it (exact circle-rectangle areas) and the regions its walls
+    close off from the container (a wall from the base to a side of the box cuts off the
+    triangle under it; exact polygon-rectangle areas).
 
     Parameters
     ----------
@@ -63,7 +65,8 @@ def packing_fraction(
     Raises
     ------
     ValueError
-        If the window has no area, or the obstacles fill it.
+        If the window has no area, or the obstacles or walls fill it, or the walls meet at
+        their ends or close off an obstacle (no rule for those yet).
     """
     if not isinstance(packing, Packing):
         raise TypeError(f"packing must be a Packing, got {type(packing).__name__}")
@@ -74,5 +77,5 @@ def packing_fraction(
         raise ValueError(f"window must have x1 > x0 and y1 > y0, got {window}")
     phi = _core.packing_fraction(packing.positions, packing.scene.to_dict(), x0, x1, y0, y1)
     if phi != phi:
-        raise ValueError(f"the window {window} has no free area: the scene's obstacles fill it")
+        raise ValueError(f"the window {window} has no free area: the scene's obstacles or the regions its walls close off fill it")
     return phi

@@ -1,0 +1,130 @@
+"""φ, tapping chains, steady_state and studies in scenes with walls (a hopper): the
+window's free area leaves out the triangles a hopper's walls close off
+(docs/reference/model.md, "Packing fraction among walls")."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import granjam
+from granjam import Model, Scene, StudySpec, Wall
+from granjam.packing import NONE, Packing
+
+reference = pytest.importorskip("granjam.reference")
+
+HOPPER = Scene.hopper(60, opening=3.0, width=12.0)
+
+
+def test_a_hoppers_window_leaves_out_the_triangles_under_its_walls():
+    # A 45° hopper 10 wide, opening [4, 6]: walls from (0, 4) to (4, 0) and (6, 0) to
+    # (10, 4). In [1, 9] x [1, 5] each cuts off the right triangle of legs 2: area 2.
+    s = Scene.hopper(45, opening=2.0, width=10.0)
+    assert s.walls[0].a[1] == pytest.approx(4.0, abs=1e-12)
+    p = Packing([[5.0, 3.0]], np.full((1, 2), NONE), s)
+    phi = granjam.packing_fraction(p, window=(1.0, 9.0, 1.0, 5.0))
+    assert phi == pytest.approx((math.pi / 4) / (32.0 - 4.0), rel=1e-12)
+    # A window under a wall only has no free area.
+    with pytest.raises(ValueError, match="no free area"):
+        granjam.packing_fraction(p, window=(0.0, 2.0, 1.0, 1.5))
+
+
+def test_a_wall_that_misses_the_window_leaves_the_boxs_value_bit_for_bit():
+    s = Scene(8.0, walls=[Wall((0.0, 1.0), (0.5, 0.0))])
+    pos = np.array([[0.5 + (i % 8), 1.5 + (i // 8) * 1.0] for i in range(40)])
+    p = Packing(pos, np.full((40, 2), NONE), s)
+    box = Packing(pos, p.supports, Scene(8.0))
+    for window in [(1.0, 7.0, 1.0, 3.0), (1.3, 6.5, 1.1, 3.4)]:
+        assert granjam.packing_fraction(p, window=window) == granjam.packing_fraction(box, window=window)
+
+
+def test_walls_meeting_at_an_end_are_still_refused_by_name():
+    s = Scene(10.0, walls=[Wall((0.0, 4.0), (2.0, 1.0)), Wall((2.0, 1.0), (4.0, 0.0))])
+    p = Packing([[6.0, 0.5]], np.full((1, 2), NONE), s)
+    with pytest.raises(ValueError, match="walls 0 and 1 meet at an end"):
+        granjam.packing_fraction(p, window=(5.0, 7.0, 0.0, 1.0))
+
+
+@pytest.mark.parametrize("kernel", ["plain", "fast"])
+def test_a_short_steady_state_in_a_hopper(kernel):
+    model = Model(delta=0.04, kernel=kernel)
+    ens = granjam.steady_state(
+        0.5, scene=HOPPER, model=model, n=120, equilibration_taps=1, production_taps=2, save_every=1, margin=1.0, seed=3
+    )
+    assert len(ens.packings) == 2
+    for p in ens.packings:
+        assert p.scene == HOPPER
+        p.check_deposited()
+        for w in HOPPER.walls:
+            assert all(reference.walls.Wall(w.a, w.b).distance(tuple(q)) >= 0.5 - 1e-9 for q in p.positions)
+    phi = ens.series["phi"].to_numpy()
+    assert np.isfinite(phi).all() and (phi > 0.5).all() and (phi < 0.92).all()
+    last = ens.series[ens.series["tap"] == ens.series["tap"].max()]["phi"].iloc[0]
+    assert last == granjam.packing_fraction(ens.packings[-1], margin=1.0)
+    # Counting the triangles under the walls as free area would lower φ.
+    bare = Packing(ens.packings[-1].positions, np.full((120, 2), NONE), Scene(12.0))
+    window = granjam.bulk_window(ens.packings[-1], margin=1.0)
+    assert last > granjam.packing_fraction(bare, window=window)
+
+
+def test_a_chain_in_a_hopper_taps_as_the_reference_does():
+    from granjam import _core
+    from granjam._checks import amplitude_of
+    from granjam.reference.tapping import tap_in_place
+    from granjam.reference.walls import walls_of
+
+    model = Model(delta=0.04, kernel="plain")
+    protocol = granjam.Protocol(n=60, equilibration_taps=1, production_taps=1, save_every=1, margin=1.0, seed=5)
+    a = amplitude_of(0.7, None)
+    args = (model.to_dict(), HOPPER.to_dict(), protocol.to_dict(), a)
+    state = _core.chain_segments(*args, [(0, None)], 1, 1)[4][0]
+    out = _core.chain_segments(*args, [(0, state)], 2, 1)
+    tap, pos, sup, rng = state
+    positions = [tuple(map(float, q)) for q in pos]
+    supports = [list(map(int, q)) for q in sup]
+    ref_rng = reference.Rng(rng)
+    tap_in_place(positions, supports, HOPPER.width, a, model, ref_rng, [], walls_of(HOPPER))
+    end = out[4][0]
+    np.testing.assert_array_equal(end[1], np.array(positions))
+    np.testing.assert_array_equal(end[2], np.array(supports))
+
+
+TINY = StudySpec(
+    model=Model(delta=0.05),
+    scene=HOPPER,
+    gammas=(0.7,),
+    apertures=(3.0,),
+    n=80,
+    equilibration_taps=1,
+    production_taps=4,
+    save_every=2,
+    replicas=2,
+    seed=4,
+    segment_taps=2,
+    discharge_batch=2,
+)
+
+
+def test_a_tiny_hopper_study_runs_resumes_and_loads(tmp_path):
+    whole = granjam.run_study(tmp_path / "whole", TINY, progress=False)
+    assert whole.complete and len(whole.packings) == 2 * 2 and len(whole.discharges) == 2 * 2
+    assert np.isfinite(whole.series["phi"]).all()
+    for i in range(len(whole.packings)):
+        assert whole.packing(i).scene == TINY.scene
+    loaded = granjam.load(tmp_path / "whole")
+    assert loaded.spec == TINY and loaded.spec.scene.walls == TINY.scene.walls
+    pd.testing.assert_frame_equal(loaded.discharges, whole.discharges)
+    folder = tmp_path / "resumed"
+    granjam.run_study(folder, TINY, progress=False)
+    for part in sorted((folder / "discharges").glob("*.parquet"))[:1]:
+        part.unlink()
+    assert not granjam.load(folder).complete
+    resumed = granjam.run_study(folder, TINY, progress=False)
+    assert resumed.complete
+    pd.testing.assert_frame_equal(resumed.discharges, whole.discharges)
+    pd.testing.assert_frame_equal(resumed.series, whole.series)
+    with pytest.raises(ValueError, match="scene|wall"):
+        granjam.run_study(folder, TINY.replace(scene=Scene(12.0)), progress=False)
