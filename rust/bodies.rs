@@ -218,6 +218,13 @@ impl FixedBodies {
     }
 }
 
+/// True when `p` is inside the triangle `t` or on its edges.
+fn in_triangle(p: Point, t: &[Point; 3]) -> bool {
+    let cross = |a: Point, b: Point| (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
+    let (d0, d1, d2) = (cross(t[0], t[1]), cross(t[1], t[2]), cross(t[2], t[0]));
+    (d0 >= 0.0 && d1 >= 0.0 && d2 >= 0.0) || (d0 <= 0.0 && d1 <= 0.0 && d2 <= 0.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -255,11 +262,4 @@ mod tests {
         assert_eq!(bodies.near(6.6, 7.0, 0.0, 9.0).count(), 0);
         assert_eq!(bodies.near(6.5, 7.0, 0.0, 9.0).count(), 1);
     }
-}
-
-/// True when `p` is inside the triangle `t` or on its edges.
-fn in_triangle(p: Point, t: &[Point; 3]) -> bool {
-    let cross = |a: Point, b: Point| (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
-    let (d0, d1, d2) = (cross(t[0], t[1]), cross(t[1], t[2]), cross(t[2], t[0]));
-    (d0 >= 0.0 && d1 >= 0.0 && d2 >= 0.0) || (d0 <= 0.0 && d1 <= 0.0 && d2 <= 0.0)
 }

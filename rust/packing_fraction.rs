@@ -121,7 +121,8 @@ pub fn polygon_area_in_rect(poly: &[Point], x0: f64, x1: f64, y0: f64, y1: f64) 
     }
     // Each half-plane as (inside test value, the crossing with its edge line).
     let mut pts: Vec<Point> = poly.to_vec();
-    let edges: [(&dyn Fn(Point) -> f64, bool, f64); 4] = [
+    type Inside<'a> = &'a dyn Fn(Point) -> f64;
+    let edges: [(Inside, bool, f64); 4] = [
         (&|p: Point| p.x - x0, true, x0),
         (&|p: Point| x1 - p.x, true, x1),
         (&|p: Point| p.y - y0, false, y0),
@@ -205,12 +206,13 @@ pub fn free_surface_among(positions: &[Point], bodies: &FixedBodies, width: f64)
         let height = |x: f64| {
             if w.b.x == w.a.x { w.a.y.max(w.b.y) } else { w.a.y + (x - w.a.x) / (w.b.x - w.a.x) * (w.b.y - w.a.y) }
         };
-        for c in column(l)..=column(h) {
+        let first = column(l);
+        for (c, top) in tops.iter_mut().enumerate().take(column(h) + 1).skip(first) {
             // The wall's highest point in the column is at one end of its part there.
             let (cl, ch) = (width * c as f64 / ncols as f64, width * (c + 1) as f64 / ncols as f64);
             let (xl, xh) = (l.max(cl), h.min(ch));
             let highest = height(xl).max(height(xh));
-            tops[c] = tops[c].max(highest - R);
+            *top = top.max(highest - R);
         }
     }
     let lowest = tops.iter().copied().fold(f64::INFINITY, f64::min);

@@ -15,7 +15,8 @@ DEFAULT_MARGIN = 2.0
 def free_surface(packing: Packing) -> float:
     """Height of the free surface: the lowest of the highest centres in ``floor(width)``
     equal columns across the box (so the window never reaches into a dip of the surface).
-    An obstacle counts in every column it reaches as a centre at its top less 0.5."""
+    An obstacle counts in every column it reaches as a centre at its top less 0.5, a wall
+    in every column it reaches as a centre at its highest point there less 0.5."""
     window = _core.bulk_window(packing.positions, packing.scene.to_dict(), 0.0)
     return float("nan") if window is None else window[3]
 
@@ -77,5 +78,7 @@ def packing_fraction(
         raise ValueError(f"window must have x1 > x0 and y1 > y0, got {window}")
     phi = _core.packing_fraction(packing.positions, packing.scene.to_dict(), x0, x1, y0, y1)
     if phi != phi:
-        raise ValueError(f"the window {window} has no free area: the scene's obstacles or the regions its walls close off fill it")
+        raise ValueError(
+            f"the window {window} has no free area: the scene's obstacles or the regions its walls close off fill it"
+        )
     return phi
