@@ -128,3 +128,14 @@ def test_a_tiny_hopper_study_runs_resumes_and_loads(tmp_path):
     pd.testing.assert_frame_equal(resumed.series, whole.series)
     with pytest.raises(ValueError, match="scene|wall"):
         granjam.run_study(folder, TINY.replace(scene=Scene(12.0)), progress=False)
+
+
+def test_the_plan_of_a_hopper_study_names_its_walls(tmp_path, capsys):
+    from granjam.cli import main
+
+    assert main(["scene", "--hopper", "60"]) == 0
+    path = tmp_path / "hopper.toml"
+    path.write_text(capsys.readouterr().out)
+    assert main(["reproduce", "--scene", str(path), "--n", "60", "--dry-run", "--out", str(tmp_path / "s")]) == 0
+    assert "in a box 24.78 wide with 2 walls, N = 60" in capsys.readouterr().out
+    assert not (tmp_path / "s").exists()

@@ -467,7 +467,7 @@ def _plan(spec, folder: Path, recorded: int | None, executor: str) -> list[str]:
         f"study {folder} ({state}): {spec.scale} scale, study key {spec.key}",
         f"  model {spec.model!r}{presets} (key {spec.model.key}), discharges at δ = {spec.model.discharge_step:g}",
         f"  {len(spec.gammas)} Γ: {' '.join(f'{g:g}' for g in spec.gammas)}",
-        f"  openings D = {' '.join(f'{d:g}' for d in spec.apertures)} in a box {spec.scene.width:g} wide{_obstacles_said(spec.scene)}, N = {p.n}",
+        f"  openings D = {' '.join(f'{d:g}' for d in spec.apertures)} in a box {spec.scene.width:g} wide{_fixed_bodies_said(spec.scene)}, N = {p.n}",
         f"  per Γ: {p.replicas} chain(s) of {p.equilibration_taps} + {p.production_taps} taps, a packing every "
         f"{p.save_every} ({p.packings} packings), {per_gamma} discharges",
         f"  in all: {taps} deposits and taps, {per_gamma * len(spec.gammas)} discharges, {spec.units()} units "
@@ -477,9 +477,14 @@ def _plan(spec, folder: Path, recorded: int | None, executor: str) -> list[str]:
     ]
 
 
-def _obstacles_said(scene) -> str:
-    n = len(scene.obstacles)
-    return f" with {n} obstacle{'s' if n > 1 else ''}" if n else ""
+def _fixed_bodies_said(scene) -> str:
+    """The scene's fixed bodies as the plan says them: " with 2 walls and 1 obstacle"."""
+    parts = [
+        f"{n} {name}{'s' if n > 1 else ''}"
+        for n, name in ((len(scene.walls), "wall"), (len(scene.obstacles), "obstacle"))
+        if n
+    ]
+    return f" with {' and '.join(parts)}" if parts else ""
 
 
 def _recorded_streams(spec, folder: Path, args: argparse.Namespace):
