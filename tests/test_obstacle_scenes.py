@@ -5,8 +5,8 @@ record the obstacles."""
 from __future__ import annotations
 
 import numpy as np
-import pandas as pd
 import pytest
+from scene_checks import assert_study_runs_resumes_and_loads
 
 import granjam
 from granjam import Model, Scene, StudySpec
@@ -42,28 +42,8 @@ def test_a_spec_with_obstacles_records_the_scene_whole_and_keys_it():
 
 
 def test_a_tiny_obstacle_study_runs_resumes_and_loads(tmp_path):
-    whole = granjam.run_study(tmp_path / "whole", TINY, progress=False)
-    assert whole.complete and len(whole.packings) == 2 * 2 and len(whole.discharges) == 2 * 2
-    assert np.isfinite(whole.series["phi"]).all()
-    for i in range(len(whole.packings)):
-        assert whole.packing(i).scene == TINY.scene
-    # Loaded from its folder: the same scene, the same results.
-    loaded = granjam.load(tmp_path / "whole")
-    assert loaded.spec == TINY and loaded.spec.scene.obstacles == TINY.scene.obstacles
-    pd.testing.assert_frame_equal(loaded.discharges, whole.discharges)
-    # A study that lost a unit of work resumes to the same results.
-    folder = tmp_path / "resumed"
-    granjam.run_study(folder, TINY, progress=False)
-    for part in sorted((folder / "discharges").glob("*.parquet"))[:1]:
-        part.unlink()
-    assert not granjam.load(folder).complete
-    resumed = granjam.run_study(folder, TINY, progress=False)
-    assert resumed.complete
-    pd.testing.assert_frame_equal(resumed.discharges, whole.discharges)
-    pd.testing.assert_frame_equal(resumed.series, whole.series)
     # The same study without its obstacle is another study: its folder refuses it.
-    with pytest.raises(ValueError, match="scene|obstacle"):
-        granjam.run_study(folder, TINY.replace(scene=Scene(8.0)), progress=False)
+    assert_study_runs_resumes_and_loads(tmp_path, TINY, "obstacles", Scene(8.0), "scene|obstacle")
 
 
 def test_cli_scene_prints_a_scene_that_reproduce_and_config_read(tmp_path, capsys):

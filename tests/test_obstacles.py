@@ -17,6 +17,7 @@ from granjam.packing import BASE, LEFT_WALL, NONE, Packing
 
 reference = pytest.importorskip("granjam.reference")
 from reference_agreement import assert_same_arches, assert_same_discharge, assert_same_packing  # noqa: E402
+from scene_checks import chain_tap_and_reference  # noqa: E402
 
 from granjam.reference import Rng  # noqa: E402
 
@@ -180,23 +181,10 @@ def test_a_short_steady_state_among_obstacles(kernel):
 def test_a_chain_among_obstacles_taps_as_the_reference_does():
     # The chain's plain kernel continues from its state at tap 1 exactly as the
     # reference's tap from the same positions and random stream.
-    from granjam import _core
-    from granjam._checks import amplitude_of
-    from granjam.reference.tapping import tap_in_place
-
     s = Scene(10.0, obstacles=[(5.0, 3.0, 1.0)])
-    model = Model(delta=0.04, kernel="plain")
-    protocol = granjam.Protocol(n=40, equilibration_taps=1, production_taps=1, save_every=1, margin=1.0, seed=5)
-    a = amplitude_of(0.7, None)
-    args = (model.to_dict(), s.to_dict(), protocol.to_dict(), a)
-    state = _core.chain_segments(*args, [(0, None)], 1, 1)[4][0]
-    out = _core.chain_segments(*args, [(0, state)], 2, 1)
-    tap, pos, sup, rng = state
-    positions = [tuple(map(float, q)) for q in pos]
-    supports = [list(map(int, q)) for q in sup]
-    ref_rng = reference.Rng(rng)
-    tap_in_place(positions, supports, s.width, a, model, ref_rng, [(o.x, o.y, o.radius) for o in s.obstacles])
-    end = out[4][0]
+    out, end, positions, supports, ref_rng = chain_tap_and_reference(
+        s, 40, ([(o.x, o.y, o.radius) for o in s.obstacles],)
+    )
     np.testing.assert_allclose(end[1], np.array(positions), atol=1e-9, rtol=0)
     assert np.array_equal(end[2], np.array(supports)) and end[3] == ref_rng.state
     ref = Packing(np.array(positions), np.array(supports), s)

@@ -7,8 +7,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pandas as pd
 import pytest
+from scene_checks import assert_study_runs_resumes_and_loads, chain_tap_and_reference
 
 import granjam
 from granjam import Model, Scene, StudySpec, Wall
@@ -71,23 +71,9 @@ def test_a_short_steady_state_in_a_hopper(kernel):
 
 
 def test_a_chain_in_a_hopper_taps_as_the_reference_does():
-    from granjam import _core
-    from granjam._checks import amplitude_of
-    from granjam.reference.tapping import tap_in_place
     from granjam.reference.walls import walls_of
 
-    model = Model(delta=0.04, kernel="plain")
-    protocol = granjam.Protocol(n=60, equilibration_taps=1, production_taps=1, save_every=1, margin=1.0, seed=5)
-    a = amplitude_of(0.7, None)
-    args = (model.to_dict(), HOPPER.to_dict(), protocol.to_dict(), a)
-    state = _core.chain_segments(*args, [(0, None)], 1, 1)[4][0]
-    out = _core.chain_segments(*args, [(0, state)], 2, 1)
-    tap, pos, sup, rng = state
-    positions = [tuple(map(float, q)) for q in pos]
-    supports = [list(map(int, q)) for q in sup]
-    ref_rng = reference.Rng(rng)
-    tap_in_place(positions, supports, HOPPER.width, a, model, ref_rng, [], walls_of(HOPPER))
-    end = out[4][0]
+    _, end, positions, supports, _ = chain_tap_and_reference(HOPPER, 60, ([], walls_of(HOPPER)))
     np.testing.assert_array_equal(end[1], np.array(positions))
     np.testing.assert_array_equal(end[2], np.array(supports))
 
@@ -109,25 +95,7 @@ TINY = StudySpec(
 
 
 def test_a_tiny_hopper_study_runs_resumes_and_loads(tmp_path):
-    whole = granjam.run_study(tmp_path / "whole", TINY, progress=False)
-    assert whole.complete and len(whole.packings) == 2 * 2 and len(whole.discharges) == 2 * 2
-    assert np.isfinite(whole.series["phi"]).all()
-    for i in range(len(whole.packings)):
-        assert whole.packing(i).scene == TINY.scene
-    loaded = granjam.load(tmp_path / "whole")
-    assert loaded.spec == TINY and loaded.spec.scene.walls == TINY.scene.walls
-    pd.testing.assert_frame_equal(loaded.discharges, whole.discharges)
-    folder = tmp_path / "resumed"
-    granjam.run_study(folder, TINY, progress=False)
-    for part in sorted((folder / "discharges").glob("*.parquet"))[:1]:
-        part.unlink()
-    assert not granjam.load(folder).complete
-    resumed = granjam.run_study(folder, TINY, progress=False)
-    assert resumed.complete
-    pd.testing.assert_frame_equal(resumed.discharges, whole.discharges)
-    pd.testing.assert_frame_equal(resumed.series, whole.series)
-    with pytest.raises(ValueError, match="scene|wall"):
-        granjam.run_study(folder, TINY.replace(scene=Scene(12.0)), progress=False)
+    assert_study_runs_resumes_and_loads(tmp_path, TINY, "walls", Scene(12.0), "scene|wall")
 
 
 def test_the_plan_of_a_hopper_study_names_its_walls(tmp_path, capsys):
