@@ -14,6 +14,9 @@ the blocking arch stands relative to the obstacle and whether it rests on it.
     python lab/obstacle_study.py run OUT [--threads 2] [--gaps none 1 1.5 2 3 4 5 6 8]
     python lab/obstacle_study.py report OUT --data docs/data/obstacle \\
         --figure docs/figures/obstacle_mean_s.png [--replays 40]
+    python lab/obstacle_study.py run OUT --ordered      # Γ = 0.274 after 1000 taps
+    python lab/obstacle_study.py report OUT --ordered --data docs/data/obstacle/ordered \\
+        --figure docs/figures/obstacle_ordered.png
 
 OUT holds the study folders (``none``, ``g1``, ``g1.5``, ...), each a ``granjam
 reproduce`` folder read with ``granjam.load``; it is not committed (its packings are
@@ -45,6 +48,11 @@ GAPS = (None, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0)  # g: the obstacle's lowes
 GAMMAS = (0.274, 1.0)  # ordered (φ ≈ 0.85 in the quick study) and disordered (φ ≈ 0.75)
 APERTURES = (2.5, 3.0)
 PROTOCOL = Protocol(n=N, equilibration_taps=100, production_taps=150, save_every=2, replicas=2, seed=2022)
+# The ordered regime again at the paper's 1000 equilibration taps (``--ordered``): 100 taps
+# left the Γ = 0.274 chains still ordering (docs/notebook/scenes.md). Folders ``ordered_<gap>``.
+ORDERED_GAMMAS = (0.274,)
+ORDERED_PROTOCOL = Protocol(n=N, equilibration_taps=1000, production_taps=300, save_every=2, replicas=2, seed=2023)
+ORDERED_GAPS = (None, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0)
 # Taps and discharges at the paper's δ: at 0.02 the ordered packings' ⟨s⟩ is biased low by
 # 12-17 % (docs/notebook/performance.md, "The discharge's own step").
 MODEL = Model()
@@ -64,12 +72,16 @@ def scene_of(gap: float | None) -> Scene:
     return Scene(WIDTH, obstacles=[Obstacle(WIDTH / 2, gap + RADIUS, RADIUS)])
 
 
-def spec_of(gap: float | None) -> granjam.StudySpec:
+def folder_name(gap: float | None, ordered: bool) -> str:
+    return ("ordered_" if ordered else "") + gap_name(gap)
+
+
+def spec_of(gap: float | None, ordered: bool = False) -> granjam.StudySpec:
     return granjam.StudySpec(
         model=MODEL,
         scene=scene_of(gap),
-        protocol=PROTOCOL,
-        gammas=GAMMAS,
+        protocol=ORDERED_PROTOCOL if ordered else PROTOCOL,
+        gammas=ORDERED_GAMMAS if ordered else GAMMAS,
         openings=APERTURES,
         segment_taps=50,
         discharge_batch=25,
@@ -85,8 +97,9 @@ def cmd_run(args: argparse.Namespace) -> None:
     out.mkdir(parents=True, exist_ok=True)
     for gap in parse_gaps(args.gaps):
         start = time.time()
-        granjam.study.run_study(out / gap_name(gap), spec_of(gap), threads=args.threads, progress=False)
-        print(f"{gap_name(gap)}: done in {time.time() - start:.0f} s", flush=True)
+        name = folder_name(gap, args.ordered)
+        granjam.study.run_study(out / name, spec_of(gap, args.ordered), threads=args.threads, progress=False)
+        print(f"{name}: done in {time.time() - start:.0f} s", flush=True)
 
 
 def supports_kind(code: int) -> str:
@@ -148,13 +161,13 @@ def cmd_report(args: argparse.Namespace) -> None:
     data.mkdir(parents=True, exist_ok=True)
     summary, geometry, every = [], [], []
     for gap in parse_gaps(args.gaps):
-        folder = out / gap_name(gap)
+        folder = out / folder_name(gap, args.ordered)
         if not (folder / "study.json").exists():
-            print(f"{gap_name(gap)}: not run yet", file=sys.stderr)
+            print(f"{folder.name}: not run yet", file=sys.stderr)
             continue
         study = granjam.load(folder)
         if not study.complete:
-            print(f"{gap_name(gap)}: incomplete, left out", file=sys.stderr)
+            print(f"{folder.name}: incomplete, left out", file=sys.stderr)
             continue
         packings = study.packings
         kept = study.discharges[["gamma", "D", "packing", "replica", "tap", "s", "jammed", "k", "span"]].copy()
@@ -195,7 +208,7 @@ def cmd_report(args: argparse.Namespace) -> None:
             replayed = arch_geometry(study, gap, args.replays)
             pd.DataFrame(replayed).to_csv(cache, index=False)
             geometry += replayed
-        print(f"{gap_name(gap)}: read", file=sys.stderr)
+        print(f"{folder.name}: read", file=sys.stderr)
     table = pd.DataFrame(summary)
     base = table[table["gap"].isna()].set_index(["gamma", "D"])
     ratio, ratio_err = [], []
@@ -295,10 +308,11 @@ def figure(table: pd.DataFrame, discharges: pd.DataFrame, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, 2, figsize=(9, 7), layout="constrained")
     gaps = sorted(discharges["gap"].dropna().unique())
     colours = plt.cm.viridis(np.linspace(0, 0.9, len(gaps)))
-    for col, gamma in enumerate(GAMMAS):
+    gammas = sorted(table["gamma"].unique())
+    fig, axes = plt.subplots(2, len(gammas), figsize=(4.5 * len(gammas), 7), layout="constrained", squeeze=False)
+    for col, gamma in enumerate(gammas):
         ax = axes[0, col]
         for d, marker in zip(APERTURES, "os"):
             t = table[(table["gamma"] == gamma) & (table["D"] == d)].sort_values("gap")
@@ -351,14 +365,18 @@ def main(argv: list[str] | None = None) -> None:
     run = sub.add_parser("run", help="run (or resume) the study folders under OUT")
     run.add_argument("out")
     run.add_argument("--threads", type=int, default=None)
-    run.add_argument("--gaps", nargs="+", default=[("none" if g is None else f"{g:g}") for g in GAPS])
+    run.add_argument("--gaps", nargs="+", default=None, help="default: every gap of the part")
+    run.add_argument("--ordered", action="store_true", help="the ordered part: Γ = 0.274 after 1000 taps")
     rep = sub.add_parser("report", help="the tables, the replayed arches and the figure")
     rep.add_argument("out")
     rep.add_argument("--data", default="docs/data/obstacle")
     rep.add_argument("--figure", default=None)
     rep.add_argument("--replays", type=int, default=40, help="discharges replayed per (gap, Γ, D)")
-    rep.add_argument("--gaps", nargs="+", default=[("none" if g is None else f"{g:g}") for g in GAPS])
+    rep.add_argument("--gaps", nargs="+", default=None, help="default: every gap of the part")
+    rep.add_argument("--ordered", action="store_true", help="report the ordered part (folders ordered_*)")
     args = parser.parse_args(argv)
+    if args.gaps is None:
+        args.gaps = [("none" if g is None else f"{g:g}") for g in (ORDERED_GAPS if args.ordered else GAPS)]
     {"run": cmd_run, "report": cmd_report}[args.command](args)
 
 

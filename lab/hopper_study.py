@@ -1,0 +1,412 @@
+"""Issue 22, the hopper study: how do the jamming probability and the mean avalanche of
+granjam's pseudo-dynamics depend on the opening D and on a 2D hopper's two wall angles,
+against the experiments of To (Chinese J. Phys. 40, 379, 2002; To, Lai & Pak, Phys. Rev.
+Lett. 86, 71, 2001), and are the blocking arches' spans those of a restricted random walk?
+
+One study folder per (hopper, D): the paper's box (W = 24.78) holding N = 700 disks (To's
+number of metal disks), two inclined walls from the opening's edges up to the box's walls
+(``granjam.Scene.hopper``; angles from the horizontal; ``flat`` is the paper's flat silo,
+no inclined wall), tapped at Γ = 1.0 (disordered packings, the nearest regime to a poured
+hopper) and every saved packing discharged once through the hopper's opening. The jamming
+probability J is the fraction of discharges that stop with disks left above the opening
+(To's J: jams per trial of N disks); ⟨s⟩ comes with block errors. ``report`` also replays
+a subset of the jams exactly (the study's streams) for the blocking arch's horizontal and
+vertical spans, and draws the restricted random walk's spans for the same numbers of disks.
+
+    python lab/hopper_study.py run OUT [--threads 2] [--hoppers flat 30 45 60 75 30,60]
+        [--openings 2 2.5 3 3.5 4 5]
+    python lab/hopper_study.py report OUT --data docs/data/hopper \\
+        --figure docs/figures/hopper_jamming.png [--replays 30]
+
+OUT holds the study folders (``flat_D2.5``, ``30_D3``, ``30,60_D4``, ...), each a
+``granjam reproduce`` folder read with ``granjam.load``; it is not committed. ``run``
+resumes where it stopped, taking the openings from the smallest (the cheapest) up, every
+hopper at one opening before the next, so a partial run is a complete grid of the first
+openings; a hopper none of whose discharges jammed at an opening is not run at the larger
+ones (J = 0 there). ``report`` writes ``summary.csv``, ``discharges.csv.gz``, ``arches.csv`` and
+``report.txt`` under ``--data`` and the figure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+import granjam
+from granjam import Model, Protocol, Scene
+from granjam.stats import block_sem
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
+from mdtable import markdown
+
+WIDTH = 24.78
+N = 700  # To (2002) discharged 700 metal disks per trial
+HOPPERS = ("flat", "30", "45", "60", "75", "30,60")  # angles from the horizontal; 30,60: left 30°, right 60°
+OPENINGS = (2.0, 2.5, 3.0, 3.5, 4.0, 5.0)
+GAMMA = 1.0
+PROTOCOL = Protocol(n=N, equilibration_taps=30, production_taps=100, save_every=1, replicas=2, seed=2002)
+MODEL = Model()
+# Packings per block of the block errors: 10 successive taps of a chain (10 blocks per
+# replica). At Γ = 1.0 successive packings are nearly independent (docs/notebook/scenes.md).
+BLOCK = 10
+
+
+def angles_of(hopper: str) -> tuple[float, float] | None:
+    """``flat`` → None; ``60`` → (60, 60); ``30,60`` → (30, 60)."""
+    if hopper == "flat":
+        return None
+    words = hopper.split(",")
+    if len(words) == 1:
+        return (float(words[0]), float(words[0]))
+    if len(words) == 2:
+        return (float(words[0]), float(words[1]))
+    raise ValueError(f"a hopper is 'flat', one angle or 'LEFT,RIGHT', got {hopper!r}")
+
+
+def cell_name(hopper: str, opening: float) -> str:
+    return f"{hopper}_D{opening:g}"
+
+
+def scene_of(hopper: str, opening: float) -> Scene:
+    angles = angles_of(hopper)
+    if angles is None:
+        return Scene(WIDTH, openings=[opening])
+    return Scene.hopper(angles, opening=opening, width=WIDTH)
+
+
+def spec_of(hopper: str, opening: float) -> granjam.StudySpec:
+    return granjam.StudySpec(
+        model=MODEL,
+        scene=scene_of(hopper, opening),
+        protocol=PROTOCOL,
+        gammas=(GAMMA,),
+        openings=(opening,),
+        segment_taps=65,
+        discharge_batch=50,
+    )
+
+
+def cmd_run(args: argparse.Namespace) -> None:
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    never_jammed: dict[str, float] = {}  # hopper → the smallest opening at which no discharge jammed
+    for opening in sorted(float(d) for d in args.openings):
+        for hopper in args.hoppers:
+            name = cell_name(hopper, opening)
+            if hopper in never_jammed:
+                # J falls with D (To 2002, and every cell measured here): past an opening where
+                # none of the discharges jammed, each would only empty the hopper, at the
+                # study's highest cost per discharge, to give J = 0 again.
+                print(f"{name}: skipped, no discharge jammed at D = {never_jammed[hopper]:g}", flush=True)
+                continue
+            start = time.time()
+            study = granjam.study.run_study(out / name, spec_of(hopper, opening), threads=args.threads, progress=False)
+            print(f"{name}: done in {time.time() - start:.0f} s", flush=True)
+            if not study.discharges["jammed"].any():
+                never_jammed[hopper] = opening
+
+
+def label(hopper: str) -> str:
+    if hopper == "flat":
+        return "flat silo"
+    left, right = angles_of(hopper)
+    return f"{left:g}°" if left == right else f"({left:g}°, {right:g}°)"
+
+
+def arch_shapes(study, hopper: str, replays: int) -> list[dict]:
+    """Replay the first ``replays`` jammed discharges exactly; the blocking arch's spans."""
+    rows = []
+    table = study.discharges.reset_index(drop=True)
+    for row in table.index[table["jammed"].to_numpy()][:replays]:
+        r = granjam.animation.replay(study, int(row), every=10**9)
+        if r.differences:
+            raise RuntimeError(f"{hopper} row {row}: the replay differs: {r.differences}")
+        dis = r.frames.discharge
+        xy = dis.packing.positions[dis.blocking_arch]
+        rows.append(
+            {
+                "hopper": hopper,
+                "D": float(table.loc[row, "D"]),
+                "row": int(row),
+                "k": len(xy),
+                "h_span": float(xy[:, 0].max() - xy[:, 0].min()),
+                "v_span": float(xy[:, 1].max() - xy[:, 1].min()),
+                "y_low": float(xy[:, 1].min()),
+            }
+        )
+    return rows
+
+
+def random_walk(k: int, samples: int = 400_000, seed: int = 7) -> tuple[np.ndarray, np.ndarray]:
+    """The restricted random walk's arches of k disks (our reading of To, Lai & Pak 2001; see
+    docs/notebook/scenes.md): k − 1 bonds of one diameter between successive centres, left to
+    right, at angles drawn uniformly in (−90°, 90°) from the horizontal and taken in
+    decreasing order (a convex arch, the restriction that keeps each disk of it pressed on
+    its two neighbours from above). Returns the horizontal spans (the sum of the cosines)
+    and the vertical ones (the highest centre less the lowest)."""
+    rng = np.random.default_rng(seed + k)
+    theta = -np.sort(-rng.uniform(-np.pi / 2, np.pi / 2, size=(samples, k - 1)), axis=1)
+    heights = np.concatenate([np.zeros((samples, 1)), np.cumsum(np.sin(theta), axis=1)], axis=1)
+    return np.cos(theta).sum(axis=1), heights.max(axis=1) - heights.min(axis=1)
+
+
+TOLERANCE = 0.05  # the window of horizontal span in which the walk's arches are compared
+
+
+def walk_vertical_spans(arches: pd.DataFrame) -> pd.DataFrame:
+    """For every replayed arch, the walk's mean vertical span among its arches of the same k
+    whose horizontal span is within TOLERANCE of this arch's (NaN if fewer than 100 are)."""
+    arches = arches.copy()
+    arches["walk_v_span"] = np.nan
+    arches["walk_samples"] = 0
+    for k, group in arches.groupby("k"):
+        if k < 2:
+            continue
+        h, v = random_walk(int(k))
+        order = np.argsort(h)
+        h, v = h[order], v[order]
+        cumulative = np.concatenate([[0.0], np.cumsum(v)])
+        for index, span in group["h_span"].items():
+            lo, hi = np.searchsorted(h, span - TOLERANCE), np.searchsorted(h, span + TOLERANCE)
+            arches.loc[index, "walk_samples"] = hi - lo
+            if hi - lo >= 100:
+                arches.loc[index, "walk_v_span"] = (cumulative[hi] - cumulative[lo]) / (hi - lo)
+    return arches
+
+
+def cmd_report(args: argparse.Namespace) -> None:
+    out, data = Path(args.out), Path(args.data)
+    data.mkdir(parents=True, exist_ok=True)
+    summary, shapes, every = [], [], []
+    for opening in sorted(float(d) for d in args.openings):
+        for hopper in args.hoppers:
+            folder = out / cell_name(hopper, opening)
+            if not (folder / "study.json").exists():
+                print(f"{folder.name}: not run yet", file=sys.stderr)
+                continue
+            study = granjam.load(folder)
+            if not study.complete:
+                print(f"{folder.name}: incomplete, left out", file=sys.stderr)
+                continue
+            dis = study.discharges.copy()
+            dis["jammed_f"] = dis["jammed"].astype(float)
+            angles = angles_of(hopper) or (np.nan, np.nan)
+            jams = int(dis["jammed"].sum())
+            summary.append(
+                {
+                    "hopper": hopper,
+                    "left": angles[0],
+                    "right": angles[1],
+                    "D": opening,
+                    "discharges": len(dis),
+                    "phi": study.packings["phi"].mean(),
+                    "phi_sem": block_sem(study.packings, "phi", BLOCK),
+                    "J": dis["jammed_f"].mean(),
+                    "J_sem": block_sem(dis, "jammed_f", BLOCK),
+                    "mean_s": dis["s"].mean(),
+                    "mean_s_sem": block_sem(dis, "s", BLOCK),
+                    "jammed": jams,
+                    "max_s": int(dis["s"].max()),
+                    "jams_per_disk": jams / dis["s"].sum() if dis["s"].sum() else np.nan,
+                    "mean_k": dis.loc[dis["jammed"], "k"].mean(),
+                    "mean_span": dis.loc[dis["jammed"], "span"].mean(),
+                }
+            )
+            kept = dis[["D", "packing", "replica", "tap", "s", "jammed", "k", "span"]].copy()
+            kept.insert(0, "hopper", hopper)
+            every.append(kept)
+            cache = folder / f"arch_shapes_{args.replays}.csv"
+            if args.replays and cache.exists():
+                shapes += pd.read_csv(cache, dtype={"hopper": str}).to_dict("records")
+            elif args.replays:
+                replayed = arch_shapes(study, hopper, args.replays)
+                pd.DataFrame(replayed, columns=["hopper", "D", "row", "k", "h_span", "v_span", "y_low"]).to_csv(
+                    cache, index=False
+                )
+                shapes += replayed
+            print(f"{folder.name}: read", file=sys.stderr)
+    table = pd.DataFrame(summary)
+    table.to_csv(data / "summary.csv", index=False, float_format="%.6g")
+    discharges = pd.concat(every, ignore_index=True)
+    discharges.to_csv(data / "discharges.csv.gz", index=False, float_format="%.6g")
+    arches = pd.DataFrame(shapes, columns=["hopper", "D", "row", "k", "h_span", "v_span", "y_low"])
+    arches = walk_vertical_spans(arches)
+    arches.to_csv(data / "arches.csv", index=False, float_format="%.6g")
+    lines = [jamming_table(table), "", asymmetry_table(table), "", span_table(arches)]
+    (data / "report.txt").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    if args.figure:
+        figure(table, arches, Path(args.figure))
+
+
+def jamming_table(table: pd.DataFrame) -> str:
+    rows = []
+    for _, r in table.iterrows():
+        rows.append(
+            [
+                label(r["hopper"]),
+                f"{r['D']:g}",
+                f"{r['phi']:.4f} ± {r['phi_sem']:.4f}",
+                f"{int(r['discharges'])}",
+                f"{r['J']:.3f} ± {r['J_sem']:.3f}",
+                f"{r['mean_s']:.1f} ± {r['mean_s_sem']:.1f}",
+                f"{1000 * r['jams_per_disk']:.2f}",
+                f"{int(r['max_s'])}",
+                f"{r['mean_k']:.2f}" if r["jammed"] else "no jam",
+            ]
+        )
+    head = ["hopper", "D", "φ", "discharges", "J", "⟨s⟩", "jams per 1000 disks out", "largest s", "⟨k⟩ blocking"]
+    return markdown(pd.DataFrame(rows, columns=head), index=False)
+
+
+def asymmetry_table(table: pd.DataFrame) -> str:
+    """Where the asymmetric hopper's J lies between the symmetric hoppers of its two angles:
+    the weight w of its smaller angle, J(φ1, φ2) = w J(φ1) + (1 − w) J(φ2); w > 1/2 is To's
+    finding (J depends more on the smaller angle)."""
+    rows = []
+    by = table.set_index(["hopper", "D"])
+    for hopper in sorted({h for h in table["hopper"] if "," in h}):
+        left, right = angles_of(hopper)
+        small, large = f"{min(left, right):g}", f"{max(left, right):g}"
+        for d in sorted(table.loc[table["hopper"] == hopper, "D"]):
+            if (small, d) not in by.index or (large, d) not in by.index:
+                continue
+            a, j_small, j_large = by.loc[(hopper, d)], by.loc[(small, d)], by.loc[(large, d)]
+            gap = j_small["J"] - j_large["J"]
+            weight = (
+                (a["J"] - j_large["J"]) / gap if abs(gap) > 2 * np.hypot(j_small["J_sem"], j_large["J_sem"]) else np.nan
+            )
+            rows.append(
+                [
+                    label(hopper),
+                    f"{d:g}",
+                    f"{j_small['J']:.3f} ± {j_small['J_sem']:.3f}",
+                    f"{a['J']:.3f} ± {a['J_sem']:.3f}",
+                    f"{j_large['J']:.3f} ± {j_large['J_sem']:.3f}",
+                    "J equal within 2 errors" if np.isnan(weight) else f"{weight:.2f}",
+                ]
+            )
+    head = [
+        "hopper",
+        "D",
+        "J at the smaller angle",
+        "J asymmetric",
+        "J at the larger angle",
+        "weight of the smaller angle",
+    ]
+    return markdown(pd.DataFrame(rows, columns=head), index=False)
+
+
+def span_table(arches: pd.DataFrame) -> str:
+    """The blocking arches' spans per hopper and k, beside the restricted random walk's
+    vertical span for arches of the same k and horizontal spans."""
+    if arches.empty:
+        return "(no replays)"
+    rows = []
+    for (hopper, k), g in arches.groupby(["hopper", "k"], sort=False):
+        if len(g) < 5:
+            continue
+        walk = g["walk_v_span"].dropna()
+        rows.append(
+            [
+                label(hopper),
+                f"{k}",
+                f"{len(g)}",
+                f"{g['h_span'].mean():.2f} ± {g['h_span'].sem():.2f}",
+                f"{g['v_span'].mean():.2f} ± {g['v_span'].sem():.2f}",
+                f"{walk.mean():.2f} ({len(walk)})" if len(walk) else "no walk that flat",
+            ]
+        )
+    head = ["hopper", "k", "arches", "horizontal span", "vertical span", "walk's vertical span (arches compared)"]
+    return markdown(pd.DataFrame(rows, columns=head), index=False)
+
+
+def figure(table: pd.DataFrame, arches: pd.DataFrame, path: Path) -> None:
+    """(a) J against D per hopper; (b) ⟨s⟩ against D; (c) the asymmetric hopper beside its two
+    symmetric ones; (d) the blocking arches' spans against k with the random walk's."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), layout="constrained")
+    symmetric = [h for h in HOPPERS if "," not in h and h in set(table["hopper"])]
+    colours = dict(zip(symmetric, plt.cm.viridis(np.linspace(0, 0.9, len(symmetric)))))
+    for hopper in symmetric:
+        t = table[table["hopper"] == hopper].sort_values("D")
+        c = colours[hopper]
+        axes[0, 0].errorbar(t["D"], t["J"], t["J_sem"], marker="o", capsize=3, color=c, label=label(hopper))
+        axes[0, 1].errorbar(t["D"], t["mean_s"], t["mean_s_sem"], marker="o", capsize=3, color=c, label=label(hopper))
+    axes[0, 0].set_xlabel("opening D (disk diameters)")
+    axes[0, 0].set_ylabel(f"jamming probability J (trials of N = {N})")
+    axes[0, 0].set_title("(a) J against D, symmetric hoppers (angle from the horizontal)", fontsize=10)
+    axes[0, 0].legend(fontsize=8)
+    axes[0, 1].set_yscale("log")
+    axes[0, 1].set_xlabel("opening D (disk diameters)")
+    axes[0, 1].set_ylabel("⟨s⟩ (disks)")
+    axes[0, 1].set_title(f"(b) ⟨s⟩ against D (cut at N = {N} when nothing jams)", fontsize=10)
+    axes[0, 1].legend(fontsize=8)
+    ax = axes[1, 0]
+    for hopper in [h for h in table["hopper"].unique() if "," in h]:
+        left, right = angles_of(hopper)
+        for name, style in ((f"{min(left, right):g}", "--"), (f"{max(left, right):g}", ":"), (hopper, "-")):
+            t = table[table["hopper"] == name].sort_values("D")
+            ax.errorbar(t["D"], t["J"], t["J_sem"], ls=style, marker="o", capsize=3, label=label(name))
+    ax.set_xlabel("opening D (disk diameters)")
+    ax.set_ylabel("J")
+    ax.set_title("(c) the asymmetric hopper between its two angles", fontsize=10)
+    ax.legend(fontsize=8)
+    ax = axes[1, 1]
+    if not arches.empty:
+        for hopper in [h for h in HOPPERS if h in set(arches["hopper"])]:
+            g = arches[arches["hopper"] == hopper].groupby("k")
+            ax.errorbar(
+                g["h_span"].mean(),
+                g["v_span"].mean(),
+                g["v_span"].sem(),
+                ls="none",
+                marker="o",
+                capsize=3,
+                color=colours.get(hopper, "C3"),
+                label=label(hopper),
+            )
+        walk = arches.dropna(subset=["walk_v_span"]).groupby("k")
+        ax.plot(walk["h_span"].mean(), walk["walk_v_span"].mean(), "k--", lw=1, label="restricted random walk")
+    ax.set_xlabel("horizontal span between end centres (diameters), mean per k")
+    ax.set_ylabel("vertical span of the centres (diameters)")
+    ax.set_title("(d) blocking arches' shapes against the random walk's", fontsize=10)
+    ax.legend(fontsize=8)
+    fig.suptitle(
+        f"Hoppers in the paper's box (W = {WIDTH}, N = {N}, Γ = {GAMMA:g}; granjam's pseudo-dynamics, "
+        "lab/hopper_study.py)",
+        fontsize=9,
+    )
+    fig.savefig(path, dpi=150)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run (or resume) the study folders under OUT")
+    run.add_argument("out")
+    run.add_argument("--threads", type=int, default=None)
+    run.add_argument("--hoppers", nargs="+", default=list(HOPPERS))
+    run.add_argument("--openings", nargs="+", default=[f"{d:g}" for d in OPENINGS])
+    rep = sub.add_parser("report", help="the tables, the replayed arches and the figure")
+    rep.add_argument("out")
+    rep.add_argument("--data", default="docs/data/hopper")
+    rep.add_argument("--figure", default=None)
+    rep.add_argument("--replays", type=int, default=30, help="jammed discharges replayed per (hopper, D)")
+    rep.add_argument("--hoppers", nargs="+", default=list(HOPPERS))
+    rep.add_argument("--openings", nargs="+", default=[f"{d:g}" for d in OPENINGS])
+    args = parser.parse_args(argv)
+    {"run": cmd_run, "report": cmd_report}[args.command](args)
+
+
+if __name__ == "__main__":
+    main()
