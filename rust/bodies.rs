@@ -6,6 +6,7 @@
 //! The bodies are kept out of the cell grid: there are few of them, each of any size,
 //! and a scene without any (the paper's box) pays one empty-list test per move.
 
+use crate::discharge::Opening;
 use crate::error::{Error, Result};
 use crate::geometry::CONTACT_TOL;
 use crate::math::Point;
@@ -37,6 +38,34 @@ impl FixedBodies {
     /// The bodies of these obstacles and walls.
     pub fn of(obstacles: Vec<Obstacle>, walls: Vec<Wall>) -> FixedBodies {
         FixedBodies { obstacles, walls }
+    }
+
+    /// Checks `openings` against the walls that stand on the base: an opening may end at
+    /// a wall's foot (a hopper's opening is the gap between its walls' feet), never pass
+    /// under it. Past a foot the base is under the wall, where no disk stands: an opening
+    /// reaching there would be labelled wider than the gap any disk can leave by (a
+    /// hopper of opening 2.5 discharged "through 4" is the same discharge through 2.5).
+    pub fn check_openings(&self, openings: &[Opening]) -> Result<()> {
+        for (k, w) in self.walls.iter().enumerate() {
+            for end in [w.a, w.b] {
+                if end.y != 0.0 {
+                    continue;
+                }
+                if let Some(o) = openings.iter().find(|o| {
+                    let (lo, hi) = o.interval();
+                    lo < end.x && end.x < hi
+                }) {
+                    let (lo, hi) = o.interval();
+                    return Err(Error::InvalidParameter(format!(
+                        "the opening [{lo}, {hi}] passes under wall {k}, whose foot stands on the base at x = {}: \
+                         an opening may end at a wall's foot, not reach under it (a hopper's opening is the gap \
+                         between its walls' feet)",
+                        end.x
+                    )));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Wall `k`.

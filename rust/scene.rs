@@ -34,11 +34,12 @@ impl Scene {
 
     /// Checks the scene: a valid width, the fixed bodies inside the box and apart
     /// ([`FixedBodies::check`]), every opening on the base, openings left to right and
-    /// not overlapping.
+    /// not overlapping, none reaching under a wall's foot ([`FixedBodies::check_openings`]).
     pub fn check(&self) -> Result<()> {
         check_width(self.width)?;
         self.bodies.check(self.width)?;
-        Opening::check_apart(&self.openings, self.width)
+        Opening::check_apart(&self.openings, self.width)?;
+        self.bodies.check_openings(&self.openings)
     }
 
     /// A packing of disks at `positions` with `supports` in this scene's box, among its
@@ -87,5 +88,27 @@ mod tests {
         }
         assert!(Scene { openings: vec![opening(2.0, 30.0)], ..Scene::closed_box(24.78) }.check().is_err());
         assert!(Scene::closed_box(0.5).check().is_err());
+    }
+
+    #[test]
+    fn an_opening_may_end_at_a_walls_foot_not_pass_under_it() {
+        use crate::wall::Wall;
+        // A 60° hopper's two walls, their feet at 11.14 and 13.64: its own opening 2.5.
+        let t = 3f64.sqrt();
+        let walls = vec![Wall::new(0.0, 11.14 * t, 11.14, 0.0), Wall::new(13.64, 0.0, 24.78, 11.14 * t)];
+        let hopper = |openings| Scene { width: 24.78, openings, bodies: FixedBodies::of(Vec::new(), walls.clone()) };
+        hopper(vec![opening(2.5, 12.39)]).check().unwrap();
+        hopper(vec![opening(2.0, 12.39)]).check().unwrap(); // inside the gap: a flat bit each side
+        let message = hopper(vec![opening(4.0, 12.39)]).check().unwrap_err().to_string();
+        assert!(message.contains("passes under wall 0") && message.contains("11.14"), "{message}");
+        let message = hopper(vec![opening(1.0, 13.64)]).check().unwrap_err().to_string();
+        assert!(message.contains("passes under wall 1"), "{message}");
+        // An end above the base is no foot: an opening under it is the scene's business.
+        let leaning = Scene {
+            width: 24.78,
+            openings: vec![opening(2.5, 12.39)],
+            bodies: FixedBodies::of(Vec::new(), vec![Wall::new(12.0, 0.6, 20.0, 8.0)]),
+        };
+        leaning.check().unwrap();
     }
 }

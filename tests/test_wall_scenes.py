@@ -107,3 +107,28 @@ def test_the_plan_of_a_hopper_study_names_its_walls(tmp_path, capsys):
     assert main(["reproduce", "--scene", str(path), "--n", "60", "--dry-run", "--out", str(tmp_path / "s")]) == 0
     assert "in a box 24.78 wide with 2 walls, N = 60" in capsys.readouterr().out
     assert not (tmp_path / "s").exists()
+
+
+def test_an_opening_passing_under_a_hoppers_wall_is_refused_by_name():
+    # HOPPER's walls stand on the base at 4.5 and 7.5: its opening is [4.5, 7.5]. A wider
+    # one would be the same discharge labelled with a width no disk can leave by.
+    with pytest.raises(ValueError, match=r"passes under wall 0, whose foot stands on the base at x = 4\.5"):
+        HOPPER.with_openings([4.0])
+    with pytest.raises(ValueError, match="passes under wall 1"):
+        Scene(12.0, openings=[granjam.Opening(1.0, 7.5)], walls=HOPPER.walls)
+    x = granjam.random_initial(60, HOPPER, seed=3)
+    p = granjam.deposit(x, HOPPER, seed=3)
+    with pytest.raises(ValueError, match="passes under wall"):
+        granjam.discharge(p, 4.0)
+    with pytest.raises(ValueError, match="passes under wall"):
+        granjam.discharges([p], [3.0, 3.5])
+    # The hopper's own opening and a narrower one inside the gap are served.
+    assert granjam.discharge(p, 3.0).avalanche_size >= 0
+    assert granjam.discharge(p, 2.0).avalanche_size >= 0
+
+
+def test_a_hopper_study_discharges_through_the_hoppers_own_opening_by_default():
+    assert StudySpec(scene=HOPPER).openings == HOPPER.openings
+    assert StudySpec(scene=Scene(24.78)).apertures == (2.0, 2.25, 2.5, 2.75)
+    with pytest.raises(ValueError, match="passes under wall"):
+        StudySpec(scene=HOPPER, openings=[4.0])

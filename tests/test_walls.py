@@ -51,7 +51,7 @@ def test_wall_value_round_trips_and_keeps_the_box_key():
     assert Scene.from_dict(s.to_dict()) == s
     assert Scene.from_toml(s.to_toml()) == s
     assert Scene.from_json(s.to_json()) == s
-    assert s.closed().walls == s.walls and s.with_opening(2.5).walls == s.walls
+    assert s.closed().walls == s.walls and s.with_opening(1.5).walls == s.walls
     assert s.key != s.replace(walls=()).key
     assert "[[walls]]" in s.to_toml()
     # Without walls: the dict, TOML and key of a scene made before walls existed.

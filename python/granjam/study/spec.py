@@ -68,7 +68,8 @@ class StudySpec:
     openings : iterable of Opening or float
         The openings each packing is discharged through, one at a time: widths D in
         diameters, placed in the middle of the base, or openings with a centre (default:
-        the paper's, D = 2 to 2.75). ``apertures=`` is accepted as a synonym.
+        the scene's own openings when it has any, as a hopper has, each alone; else the
+        paper's, D = 2 to 2.75). ``apertures=`` is accepted as a synonym.
     segment_taps, discharge_batch : int
         The size of the units of work: taps per chain segment (a checkpoint of the
         chain after each) and packings per discharge batch. They change nothing in the
@@ -133,14 +134,19 @@ class StudySpec:
         set_(self, "gammas", gammas)
         if openings is not None and apertures is not None:
             raise ValueError("give openings= or apertures=, not both")
-        chosen = (
-            APERTURES if openings is None and apertures is None else openings if openings is not None else apertures
-        )
+        if openings is None and apertures is None:
+            # A scene's openings are part of it (a hopper's is the gap between its walls'
+            # feet): the paper's widths would pass under its walls, which the core refuses.
+            chosen = scene.openings or APERTURES
+        else:
+            chosen = openings if openings is not None else apertures
         if isinstance(chosen, (str, bytes)) or not isinstance(chosen, Iterable):
             raise TypeError(f"openings must be an iterable of openings or widths, got {type(chosen).__name__}")
         placed = tuple(_as_opening(o).placed(scene.width) for o in chosen)
         if not placed:
             raise ValueError("a study needs at least one opening")
+        for o in placed:
+            scene.with_opening(o)  # the core's checks against the scene (walls' feet), before any tap
         set_(self, "openings", placed)
         set_(self, "segment_taps", as_count(segment_taps, "segment_taps", minimum=1))
         set_(self, "discharge_batch", as_count(discharge_batch, "discharge_batch", minimum=1))
