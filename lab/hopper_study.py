@@ -6,14 +6,15 @@ Lett. 86, 71, 2001), and are the blocking arches' spans those of a restricted ra
 One study folder per (hopper, D): the paper's box (W = 24.78) holding N = 700 disks (To's
 number of metal disks), two inclined walls from the opening's edges up to the box's walls
 (``granjam.Scene.hopper``; angles from the horizontal; ``flat`` is the paper's flat silo,
-no inclined wall), tapped at Γ = 1.0 (disordered packings, the nearest regime to a poured
+no inclined wall; ``75,90`` is To's sharpest hopper, a 75° wall and the box's own vertical
+wall, the opening against it), tapped at Γ = 1.0 (disordered packings, the nearest regime to a poured
 hopper) and every saved packing discharged once through the hopper's opening. The jamming
 probability J is the fraction of discharges that stop with disks left above the opening
 (To's J: jams per trial of N disks); ⟨s⟩ comes with block errors. ``report`` also replays
 a subset of the jams exactly (the study's streams) for the blocking arch's horizontal and
 vertical spans, and draws the restricted random walk's spans for the same numbers of disks.
 
-    python lab/hopper_study.py run OUT [--threads 2] [--hoppers flat 30 45 60 75 30,60]
+    python lab/hopper_study.py run OUT [--threads 2] [--hoppers flat 30 45 60 75 30,60 75,90]
         [--openings 2 2.5 3 3.5 4 5]
     python lab/hopper_study.py report OUT --data docs/data/hopper \\
         --figure docs/figures/hopper_jamming.png [--replays 30]
@@ -46,7 +47,10 @@ from mdtable import markdown
 
 WIDTH = 24.78
 N = 700  # To (2002) discharged 700 metal disks per trial
-HOPPERS = ("flat", "30", "45", "60", "75", "30,60")  # angles from the horizontal; 30,60: left 30°, right 60°
+# Angles from the horizontal; "30,60": left wall at 30°, right at 60°; "75,90": To's "very
+# sharp" hopper, a 75° wall and a vertical one, which is the box's own wall (the opening
+# against it: a side at 90° has no inclined wall in ``Scene.hopper``).
+HOPPERS = ("flat", "30", "45", "60", "75", "30,60", "75,90")
 OPENINGS = (2.0, 2.5, 3.0, 3.5, 4.0, 5.0)
 GAMMA = 1.0
 PROTOCOL = Protocol(n=N, equilibration_taps=30, production_taps=100, save_every=1, replicas=2, seed=2002)
@@ -76,6 +80,8 @@ def scene_of(hopper: str, opening: float) -> Scene:
     angles = angles_of(hopper)
     if angles is None:
         return Scene(WIDTH, openings=[opening])
+    if angles[1] == 90.0 and angles[0] != 90.0:
+        return Scene.hopper(angles, opening=opening, width=WIDTH, center=WIDTH - opening / 2)
     return Scene.hopper(angles, opening=opening, width=WIDTH)
 
 
@@ -265,9 +271,10 @@ def jamming_table(table: pd.DataFrame) -> str:
 
 
 def asymmetry_table(table: pd.DataFrame) -> str:
-    """Where the asymmetric hopper's J lies between the symmetric hoppers of its two angles:
-    the weight w of its smaller angle, J(φ1, φ2) = w J(φ1) + (1 − w) J(φ2); w > 1/2 is To's
-    finding (J depends more on the smaller angle)."""
+    """Where the asymmetric hopper lies between the symmetric hoppers of its two angles: the
+    weight w of its smaller angle, J(φ1, φ2) = w J(φ1) + (1 − w) J(φ2), and the same in
+    ln ⟨s⟩ (J saturates at 1 for small openings, ⟨s⟩ does not); w > 1/2 is To's finding
+    (J depends more on the smaller angle)."""
     rows = []
     by = table.set_index(["hopper", "D"])
     for hopper in sorted({h for h in table["hopper"] if "," in h}):
@@ -276,30 +283,38 @@ def asymmetry_table(table: pd.DataFrame) -> str:
         for d in sorted(table.loc[table["hopper"] == hopper, "D"]):
             if (small, d) not in by.index or (large, d) not in by.index:
                 continue
-            a, j_small, j_large = by.loc[(hopper, d)], by.loc[(small, d)], by.loc[(large, d)]
-            gap = j_small["J"] - j_large["J"]
-            weight = (
-                (a["J"] - j_large["J"]) / gap if abs(gap) > 2 * np.hypot(j_small["J_sem"], j_large["J_sem"]) else np.nan
-            )
+            cells = (by.loc[(small, d)], by.loc[(hopper, d)], by.loc[(large, d)])
+            j = [(c["J"], c["J_sem"]) for c in cells]
+            ln_s = [(np.log(c["mean_s"]), c["mean_s_sem"] / c["mean_s"]) for c in cells]
             rows.append(
                 [
                     label(hopper),
                     f"{d:g}",
-                    f"{j_small['J']:.3f} ± {j_small['J_sem']:.3f}",
-                    f"{a['J']:.3f} ± {a['J_sem']:.3f}",
-                    f"{j_large['J']:.3f} ± {j_large['J_sem']:.3f}",
-                    "J equal within 2 errors" if np.isnan(weight) else f"{weight:.2f}",
+                    " / ".join(f"{v:.3f}" for v, _ in j),
+                    weight_text(*j),
+                    " / ".join(f"{c['mean_s']:.1f}" for c in cells),
+                    weight_text(*ln_s),
                 ]
             )
     head = [
         "hopper",
         "D",
-        "J at the smaller angle",
-        "J asymmetric",
-        "J at the larger angle",
-        "weight of the smaller angle",
+        "J: smaller angle / asymmetric / larger angle",
+        "weight of the smaller angle in J",
+        "⟨s⟩: smaller / asymmetric / larger",
+        "weight of the smaller angle in ln ⟨s⟩",
     ]
     return markdown(pd.DataFrame(rows, columns=head), index=False)
+
+
+def weight_text(small: tuple, mixed: tuple, large: tuple) -> str:
+    """w in mixed = w·small + (1 − w)·large, each a (value, error), with w's first-order error."""
+    gap = small[0] - large[0]
+    if abs(gap) <= 2 * np.hypot(small[1], large[1]):
+        return "the two angles agree within 2 errors"
+    w = (mixed[0] - large[0]) / gap
+    err = np.sqrt(mixed[1] ** 2 + (w * small[1]) ** 2 + ((1 - w) * large[1]) ** 2) / abs(gap)
+    return f"{w:.2f} ± {err:.2f}"
 
 
 def span_table(arches: pd.DataFrame) -> str:
