@@ -42,25 +42,30 @@ impl FixedBodies {
 
     /// Checks `openings` against the walls that stand on the base: an opening may end at
     /// a wall's foot (a hopper's opening is the gap between its walls' feet), never pass
-    /// under it. Past a foot the base is under the wall, where no disk stands: an opening
-    /// reaching there would be labelled wider than the gap any disk can leave by (a
-    /// hopper of opening 2.5 discharged "through 4" is the same discharge through 2.5).
-    pub fn check_openings(&self, openings: &[Opening]) -> Result<()> {
+    /// under it; and no opening may lie, even in part, on the base a wall closes off (a
+    /// wall from the base to a wall of the box: a hopper's side). There no disk stands: an
+    /// opening reaching there would be labelled wider than the gap any disk can leave by
+    /// (a hopper of opening 2.5 discharged "through 4" is the same discharge through 2.5),
+    /// and one under the wall entirely would give s = 0 for every packing.
+    pub fn check_openings(&self, openings: &[Opening], width: f64) -> Result<()> {
         for (k, w) in self.walls.iter().enumerate() {
-            for end in [w.a, w.b] {
-                if end.y != 0.0 {
+            for (foot, top) in [(w.a, w.b), (w.b, w.a)] {
+                if foot.y != 0.0 {
                     continue;
                 }
-                if let Some(o) = openings.iter().find(|o| {
+                // The base the wall closes off with the box's wall it reaches, if it does.
+                let closed = (top.x == 0.0 || top.x == width).then(|| (foot.x.min(top.x), foot.x.max(top.x)));
+                let bad = openings.iter().find(|o| {
                     let (lo, hi) = o.interval();
-                    lo < end.x && end.x < hi
-                }) {
+                    (lo < foot.x && foot.x < hi) || closed.is_some_and(|(a, b)| lo < b && hi > a)
+                });
+                if let Some(o) = bad {
                     let (lo, hi) = o.interval();
                     return Err(Error::InvalidParameter(format!(
                         "the opening [{lo}, {hi}] passes under wall {k}, whose foot stands on the base at x = {}: \
                          an opening may end at a wall's foot, not reach under it (a hopper's opening is the gap \
                          between its walls' feet)",
-                        end.x
+                        foot.x
                     )));
                 }
             }

@@ -196,7 +196,7 @@ pub fn discharge_through(
     frames: Option<&mut Frames>,
 ) -> Result<DischargeResult> {
     Opening::check_all(openings, packing.width)?;
-    packing.bodies.check_openings(openings)?;
+    packing.bodies.check_openings(openings, packing.width)?;
     packing.check_deposited()?;
     if let Some(&bad) = remove.iter().find(|&&i| i as usize >= packing.len()) {
         return Err(Error::InvalidParameter(format!("cannot remove disk {bad}: there are {} disks", packing.len())));

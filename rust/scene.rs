@@ -39,7 +39,7 @@ impl Scene {
         check_width(self.width)?;
         self.bodies.check(self.width)?;
         Opening::check_apart(&self.openings, self.width)?;
-        self.bodies.check_openings(&self.openings)
+        self.bodies.check_openings(&self.openings, self.width)
     }
 
     /// A packing of disks at `positions` with `supports` in this scene's box, among its
@@ -102,6 +102,11 @@ mod tests {
         let message = hopper(vec![opening(4.0, 12.39)]).check().unwrap_err().to_string();
         assert!(message.contains("passes under wall 0") && message.contains("11.14"), "{message}");
         let message = hopper(vec![opening(1.0, 13.64)]).check().unwrap_err().to_string();
+        assert!(message.contains("passes under wall 1"), "{message}");
+        // Wholly under a side, where no disk stands (every discharge would give s = 0).
+        let message = hopper(vec![opening(2.0, 5.0)]).check().unwrap_err().to_string();
+        assert!(message.contains("passes under wall 0"), "{message}");
+        let message = hopper(vec![opening(2.5, 12.39), opening(2.0, 20.0)]).check().unwrap_err().to_string();
         assert!(message.contains("passes under wall 1"), "{message}");
         // An end above the base is no foot: an opening under it is the scene's business.
         let leaning = Scene {

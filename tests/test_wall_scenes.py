@@ -122,6 +122,11 @@ def test_an_opening_passing_under_a_hoppers_wall_is_refused_by_name():
         granjam.discharge(p, 4.0)
     with pytest.raises(ValueError, match="passes under wall"):
         granjam.discharges([p], [3.0, 3.5])
+    # Wholly under a side (the 75° wall reaching the box's wall): no disk could leave.
+    sharp = Scene.hopper((75, 90), opening=2.0, width=24.78, center=23.78)
+    with pytest.raises(ValueError, match="passes under wall 0, whose foot stands on the base at x = 22.78"):
+        sharp.with_opening(2.0)  # placed in the middle, under the wall
+    assert sharp.with_opening(granjam.Opening(2.0, 23.78)).walls == sharp.walls
     # The hopper's own opening and a narrower one inside the gap are served.
     assert granjam.discharge(p, 3.0).avalanche_size >= 0
     assert granjam.discharge(p, 2.0).avalanche_size >= 0
