@@ -91,7 +91,9 @@ def spec_of(hopper: str, opening: float) -> granjam.StudySpec:
         scene=scene_of(hopper, opening),
         protocol=PROTOCOL,
         gammas=(GAMMA,),
-        openings=(opening,),
+        # The scene's own opening: a hopper's is the gap between its walls' feet, wherever
+        # it sits (against the box's wall in 75,90), never a width placed in the middle.
+        openings=scene_of(hopper, opening).openings,
         segment_taps=65,
         discharge_batch=50,
     )
