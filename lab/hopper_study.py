@@ -325,82 +325,116 @@ def span_table(arches: pd.DataFrame) -> str:
     if arches.empty:
         return "(no replays)"
     rows = []
-    for (hopper, k), g in arches.groupby(["hopper", "k"], sort=False):
+    order = {h: i for i, h in enumerate(HOPPERS)}
+    arches = arches.assign(order=arches["hopper"].map(order)).sort_values(["order", "k"])
+    for (_, k), g in arches.groupby(["order", "k"], sort=False):
         if len(g) < 5:
             continue
-        walk = g["walk_v_span"].dropna()
+        paired = g.dropna(subset=["walk_v_span"])
+        difference = paired["v_span"] - paired["walk_v_span"]
         rows.append(
             [
-                label(hopper),
+                label(g["hopper"].iloc[0]),
                 f"{k}",
                 f"{len(g)}",
                 f"{g['h_span'].mean():.2f} ± {g['h_span'].sem():.2f}",
                 f"{g['v_span'].mean():.2f} ± {g['v_span'].sem():.2f}",
-                f"{walk.mean():.2f} ({len(walk)})" if len(walk) else "no walk that flat",
+                f"{paired['walk_v_span'].mean():.2f} ({len(paired)})" if len(paired) else "no walk that flat",
+                f"{difference.mean():+.2f} ± {difference.sem():.2f}" if len(paired) > 1 else "–",
             ]
         )
-    head = ["hopper", "k", "arches", "horizontal span", "vertical span", "walk's vertical span (arches compared)"]
+    all_paired = arches.dropna(subset=["walk_v_span"])
+    every = all_paired["v_span"] - all_paired["walk_v_span"]
+    rows.append(
+        [
+            "every hopper",
+            "all",
+            f"{len(arches)}",
+            "",
+            "",
+            f"({len(all_paired)})",
+            f"{every.mean():+.2f} ± {every.sem():.2f}",
+        ]
+    )
+    head = [
+        "hopper",
+        "k",
+        "arches",
+        "horizontal span",
+        "vertical span",
+        "walk's vertical span (arches compared)",
+        "granjam − walk (paired)",
+    ]
     return markdown(pd.DataFrame(rows, columns=head), index=False)
 
 
 def figure(table: pd.DataFrame, arches: pd.DataFrame, path: Path) -> None:
     """(a) J against D per hopper; (b) ⟨s⟩ against D; (c) the asymmetric hopper beside its two
-    symmetric ones; (d) the blocking arches' spans against k with the random walk's."""
+    symmetric ones, in ⟨s⟩; (d) each replayed blocking arch's vertical span against the
+    restricted random walk's at its k and horizontal span."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), layout="constrained")
-    symmetric = [h for h in HOPPERS if "," not in h and h in set(table["hopper"])]
+    present = [h for h in HOPPERS if h in set(table["hopper"])]
+    symmetric = [h for h in present if "," not in h]
     colours = dict(zip(symmetric, plt.cm.viridis(np.linspace(0, 0.9, len(symmetric)))))
-    for hopper in symmetric:
+    colours |= {h: f"C{3 + i}" for i, h in enumerate(h for h in present if "," in h)}
+    for hopper in [*symmetric, *(h for h in present if h.endswith(",90"))]:
         t = table[table["hopper"] == hopper].sort_values("D")
-        c = colours[hopper]
-        axes[0, 0].errorbar(t["D"], t["J"], t["J_sem"], marker="o", capsize=3, color=c, label=label(hopper))
-        axes[0, 1].errorbar(t["D"], t["mean_s"], t["mean_s_sem"], marker="o", capsize=3, color=c, label=label(hopper))
+        style = dict(
+            marker="o", capsize=3, color=colours[hopper], label=label(hopper), ls="--" if "," in hopper else "-"
+        )
+        axes[0, 0].errorbar(t["D"], t["J"], t["J_sem"], **style)
+        axes[0, 1].errorbar(t["D"], t["mean_s"], t["mean_s_sem"], **style)
     axes[0, 0].set_xlabel("opening D (disk diameters)")
-    axes[0, 0].set_ylabel(f"jamming probability J (trials of N = {N})")
-    axes[0, 0].set_title("(a) J against D, symmetric hoppers (angle from the horizontal)", fontsize=10)
+    axes[0, 0].set_ylabel(f"jamming probability J (trials of N = {N} disks)")
+    axes[0, 0].set_title("(a) J against D (wall angles from the horizontal)", fontsize=10)
     axes[0, 0].legend(fontsize=8)
     axes[0, 1].set_yscale("log")
     axes[0, 1].set_xlabel("opening D (disk diameters)")
     axes[0, 1].set_ylabel("⟨s⟩ (disks)")
-    axes[0, 1].set_title(f"(b) ⟨s⟩ against D (cut at N = {N} when nothing jams)", fontsize=10)
+    axes[0, 1].set_title(f"(b) ⟨s⟩ against D (s ≤ N = {N}: an empty hopper)", fontsize=10)
     axes[0, 1].legend(fontsize=8)
     ax = axes[1, 0]
-    for hopper in [h for h in table["hopper"].unique() if "," in h]:
+    for hopper in [h for h in present if "," in h and not h.endswith(",90")]:
         left, right = angles_of(hopper)
-        for name, style in ((f"{min(left, right):g}", "--"), (f"{max(left, right):g}", ":"), (hopper, "-")):
+        for name, style in ((f"{min(left, right):g}", "--"), (hopper, "-"), (f"{max(left, right):g}", ":")):
             t = table[table["hopper"] == name].sort_values("D")
-            ax.errorbar(t["D"], t["J"], t["J_sem"], ls=style, marker="o", capsize=3, label=label(name))
+            ax.errorbar(
+                t["D"],
+                t["mean_s"],
+                t["mean_s_sem"],
+                ls=style,
+                marker="o",
+                capsize=3,
+                color=colours.get(name),
+                label=label(name),
+            )
+    ax.set_yscale("log")
     ax.set_xlabel("opening D (disk diameters)")
-    ax.set_ylabel("J")
+    ax.set_ylabel("⟨s⟩ (disks)")
     ax.set_title("(c) the asymmetric hopper between its two angles", fontsize=10)
     ax.legend(fontsize=8)
     ax = axes[1, 1]
-    if not arches.empty:
-        for hopper in [h for h in HOPPERS if h in set(arches["hopper"])]:
-            g = arches[arches["hopper"] == hopper].groupby("k")
-            ax.errorbar(
-                g["h_span"].mean(),
-                g["v_span"].mean(),
-                g["v_span"].sem(),
-                ls="none",
-                marker="o",
-                capsize=3,
-                color=colours.get(hopper, "C3"),
-                label=label(hopper),
+    paired = arches.dropna(subset=["walk_v_span"]) if not arches.empty else arches
+    if len(paired):
+        for hopper in [h for h in HOPPERS if h in set(paired["hopper"])]:
+            g = paired[paired["hopper"] == hopper]
+            ax.scatter(
+                g["walk_v_span"], g["v_span"], s=10, alpha=0.6, color=colours.get(hopper, "C3"), label=label(hopper)
             )
-        walk = arches.dropna(subset=["walk_v_span"]).groupby("k")
-        ax.plot(walk["h_span"].mean(), walk["walk_v_span"].mean(), "k--", lw=1, label="restricted random walk")
-    ax.set_xlabel("horizontal span between end centres (diameters), mean per k")
-    ax.set_ylabel("vertical span of the centres (diameters)")
-    ax.set_title("(d) blocking arches' shapes against the random walk's", fontsize=10)
-    ax.legend(fontsize=8)
+        top = float(max(paired["walk_v_span"].max(), paired["v_span"].max())) * 1.05
+        ax.plot([0, top], [0, top], "k-", lw=0.8, label="equal")
+    ax.set_xlabel("random walk's vertical span, same k and horizontal span (diameters)")
+    ax.set_ylabel("blocking arch's vertical span (diameters)")
+    ax.set_title("(d) the blocking arches' heights against the random walk's", fontsize=10)
+    ax.legend(fontsize=7, ncol=2)
     fig.suptitle(
-        f"Hoppers in the paper's box (W = {WIDTH}, N = {N}, Γ = {GAMMA:g}; granjam's pseudo-dynamics, "
-        "lab/hopper_study.py)",
+        f"Hoppers in the paper's box (W = {WIDTH}, N = {N}, Γ = {GAMMA:g}, {PROTOCOL.replicas * PROTOCOL.production_taps} "
+        "discharges per point; granjam's pseudo-dynamics, lab/hopper_study.py)",
         fontsize=9,
     )
     fig.savefig(path, dpi=150)
