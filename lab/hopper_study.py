@@ -24,7 +24,7 @@ OUT holds the study folders (``flat_D2.5``, ``30_D3``, ``30,60_D4``, ...), each 
 resumes where it stopped, taking the openings from the smallest (the cheapest) up, every
 hopper at one opening before the next, so a partial run is a complete grid of the first
 openings; a hopper none of whose discharges jammed at an opening is not run at the larger
-ones (J = 0 there). ``report`` writes ``summary.csv``, ``discharges.csv.gz``, ``arches.csv`` and
+ones (J = 0 there), and the steep hoppers stop at LARGEST_OPENING. ``report`` writes ``summary.csv``, ``discharges.csv.gz``, ``arches.csv`` and
 ``report.txt`` under ``--data`` and the figure.
 """
 
@@ -52,6 +52,11 @@ N = 700  # To (2002) discharged 700 metal disks per trial
 # against it: a side at 90° has no inclined wall in ``Scene.hopper``).
 HOPPERS = ("flat", "30", "45", "60", "75", "30,60", "75,90")
 OPENINGS = (2.0, 2.5, 3.0, 3.5, 4.0, 5.0)
+# The largest opening run per hopper, where it is not the last of OPENINGS. In the steep
+# hoppers most discharges empty the hopper (s up to N, at D = 2 already) through a tall
+# funnel, at 10-40 times a flat silo's cost per discharge; they stop where the session's
+# compute did (set before their results at these openings were known).
+LARGEST_OPENING = {"75": 4.0, "75,90": 3.0}
 GAMMA = 1.0
 PROTOCOL = Protocol(n=N, equilibration_taps=30, production_taps=100, save_every=1, replicas=2, seed=2002)
 MODEL = Model()
@@ -106,6 +111,9 @@ def cmd_run(args: argparse.Namespace) -> None:
     for opening in sorted(float(d) for d in args.openings):
         for hopper in args.hoppers:
             name = cell_name(hopper, opening)
+            if opening > LARGEST_OPENING.get(hopper, OPENINGS[-1]):
+                print(f"{name}: not in the study (LARGEST_OPENING)", flush=True)
+                continue
             if hopper in never_jammed:
                 # J falls with D (To 2002, and every cell measured here): past an opening where
                 # none of the discharges jammed, each would only empty the hopper, at the
