@@ -21,9 +21,9 @@ vertical spans, and draws the restricted random walk's spans for the same number
 
 OUT holds the study folders (``flat_D2.5``, ``30_D3``, ``30,60_D4``, ...), each a
 ``granjam reproduce`` folder read with ``granjam.load``; it is not committed. ``run``
-resumes where it stopped, taking the openings from the smallest (the cheapest) up, every
-hopper at one opening before the next, so a partial run is a complete grid of the first
-openings; a hopper none of whose discharges jammed at an opening is not run at the larger
+resumes where it stopped, taking the openings in the order given (by default from the
+smallest, the cheapest, up), every hopper at one opening before the next, so a partial run
+is a complete grid of the first openings; a hopper none of whose discharges jammed at an opening is not run at the larger
 ones (J = 0 there), and the steep hoppers stop at LARGEST_OPENING. ``report`` writes ``summary.csv``, ``discharges.csv.gz``, ``arches.csv`` and
 ``report.txt`` under ``--data`` and the figure.
 """
@@ -55,8 +55,8 @@ OPENINGS = (2.0, 2.5, 3.0, 3.5, 4.0, 5.0)
 # The largest opening run per hopper, where it is not the last of OPENINGS. In the steep
 # hoppers most discharges empty the hopper (s up to N, at D = 2 already) through a tall
 # funnel, at 10-40 times a flat silo's cost per discharge; they stop where the session's
-# compute did (set before their results at these openings were known).
-LARGEST_OPENING = {"75": 4.0, "75,90": 3.0}
+# compute did (set after the results at D <= 2.5, before those above).
+LARGEST_OPENING = {"60": 4.0, "75": 4.0, "75,90": 3.0}
 GAMMA = 1.0
 PROTOCOL = Protocol(n=N, equilibration_taps=30, production_taps=100, save_every=1, replicas=2, seed=2002)
 MODEL = Model()
@@ -108,13 +108,13 @@ def cmd_run(args: argparse.Namespace) -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     never_jammed: dict[str, float] = {}  # hopper → the smallest opening at which no discharge jammed
-    for opening in sorted(float(d) for d in args.openings):
+    for opening in (float(d) for d in args.openings):  # in the order given (the default: ascending)
         for hopper in args.hoppers:
             name = cell_name(hopper, opening)
             if opening > LARGEST_OPENING.get(hopper, OPENINGS[-1]):
                 print(f"{name}: not in the study (LARGEST_OPENING)", flush=True)
                 continue
-            if hopper in never_jammed:
+            if hopper in never_jammed and opening > never_jammed[hopper]:
                 # J falls with D (To 2002, and every cell measured here): past an opening where
                 # none of the discharges jammed, each would only empty the hopper, at the
                 # study's highest cost per discharge, to give J = 0 again.
@@ -124,7 +124,7 @@ def cmd_run(args: argparse.Namespace) -> None:
             study = granjam.study.run_study(out / name, spec_of(hopper, opening), threads=args.threads, progress=False)
             print(f"{name}: done in {time.time() - start:.0f} s", flush=True)
             if not study.discharges["jammed"].any():
-                never_jammed[hopper] = opening
+                never_jammed[hopper] = min(opening, never_jammed.get(hopper, opening))
 
 
 def label(hopper: str) -> str:
