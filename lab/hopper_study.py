@@ -436,7 +436,7 @@ def figure(table: pd.DataFrame, arches: pd.DataFrame, path: Path) -> None:
             )
         top = float(max(paired["walk_v_span"].max(), paired["v_span"].max())) * 1.05
         ax.plot([0, top], [0, top], "k-", lw=0.8, label="equal")
-    ax.set_xlabel("random walk's vertical span, same k and horizontal span (diameters)")
+    ax.set_xlabel("walk's vertical span at the arch's k and horizontal span")
     ax.set_ylabel("blocking arch's vertical span (diameters)")
     ax.set_title("(d) the blocking arches' heights against the random walk's", fontsize=10)
     ax.legend(fontsize=7, ncol=2)

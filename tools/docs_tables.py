@@ -181,6 +181,45 @@ def obstacle_mean_s() -> str:
     )
 
 
+_HOPPERS = ("flat", "30", "45", "60", "75", "30,60", "75,90")  # lab/hopper_study.py's HOPPERS
+
+
+def _hopper_label(hopper: str) -> str:
+    if hopper == "flat":
+        return "flat silo"
+    left, _, right = hopper.partition(",")
+    return f"{left}°" if not right else f"({left}°, {right}°)"
+
+
+@table
+def hopper_jamming() -> str:
+    """J (the fraction of discharges that jammed before the N = 700 disks ran out) and ⟨s⟩
+    per hopper and opening, recomputed from every discharge (docs/data/hopper/discharges.csv.gz,
+    lab/hopper_study.py), block errors of 10 successive packings per chain (its BLOCK)."""
+    t = pd.read_csv(DATA / "hopper" / "discharges.csv.gz", dtype={"hopper": str})
+    t["jammed_f"] = t["jammed"].astype(float)
+    rows = []
+    for hopper in [h for h in _HOPPERS if h in set(t["hopper"])]:
+        for d, g in t[t["hopper"] == hopper].groupby("D"):
+            jams = int(g["jammed"].sum())
+            rows.append(
+                [
+                    _hopper_label(hopper),
+                    f"{d:g}",
+                    f"{len(g)}",
+                    pm(g["jammed_f"].mean(), block_sem(g, "jammed_f"), 3) if jams < len(g) else "1",
+                    pm(g["s"].mean(), block_sem(g, "s"), 1),
+                    f"{1000 * jams / g['s'].sum():.1f}" if jams else "0",
+                    f"{int(g['s'].max())}",
+                    f"{g.loc[g['jammed'], 'k'].mean():.2f}" if jams else "–",
+                ]
+            )
+    return markdown(
+        ["hopper", "D", "discharges", "J", "⟨s⟩", "jams per 1000 disks out", "largest s", "⟨k⟩ blocking"],
+        rows,
+    )
+
+
 @table
 def obstacle_arches() -> str:
     """Where the blocking arch stands (docs/data/obstacle/arches.csv: the first 40
