@@ -200,8 +200,22 @@ impl FixedBodies {
     /// take every obstacle (the reference kernel) find the same contacts.
     #[inline]
     pub fn near(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> impl Iterator<Item = (u32, &Obstacle)> {
+        self.near_sized(x0, x1, y0, y1, 0.5)
+    }
+
+    /// [`FixedBodies::near`] for a disk of radius `radius` (contact circles of radius
+    /// `radius + R`).
+    #[inline]
+    pub fn near_sized(
+        &self,
+        x0: f64,
+        x1: f64,
+        y0: f64,
+        y1: f64,
+        radius: f64,
+    ) -> impl Iterator<Item = (u32, &Obstacle)> {
         self.obstacles.iter().enumerate().filter_map(move |(k, o)| {
-            let r = o.contact_distance() + CONTACT_TOL;
+            let r = o.contact_distance_to(radius) + CONTACT_TOL;
             let c = o.center;
             (c.x + r >= x0 && c.x - r <= x1 && c.y + r >= y0 && c.y - r <= y1).then_some((k as u32, o))
         })
@@ -210,9 +224,15 @@ impl FixedBodies {
     /// The first obstacle a disk centred at `p` overlaps by more than `tolerance`
     /// (centres closer than `0.5 + R − tolerance`), with the overlap.
     pub fn overlap(&self, p: Point, tolerance: f64) -> Option<(u32, f64)> {
-        self.near(p.x, p.x, p.y, p.y).find_map(|(k, o)| {
+        self.overlap_sized(p, 0.5, tolerance)
+    }
+
+    /// [`FixedBodies::overlap`] for a disk of radius `radius` (centres closer than
+    /// `radius + R − tolerance`).
+    pub fn overlap_sized(&self, p: Point, radius: f64, tolerance: f64) -> Option<(u32, f64)> {
+        self.near_sized(p.x, p.x, p.y, p.y, radius).find_map(|(k, o)| {
             let d = (p - o.center).norm();
-            let by = o.contact_distance() - d;
+            let by = o.contact_distance_to(radius) - d;
             (by > tolerance).then_some((k, by))
         })
     }

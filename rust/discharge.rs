@@ -230,6 +230,7 @@ pub fn discharge_through(
         bodies: state.bodies.clone(),
         positions: kept.iter().map(|&i| state.positions[i as usize]).collect(),
         supports: kept.iter().map(|&i| state.supports[i as usize].map(remap)).collect(),
+        radii: kept.iter().map(|&i| state.radii[i as usize]).collect(),
     };
     let blocking_arches: Vec<Blocking> = if openings.len() == 1 {
         let (members, span) = blocking_arch(&final_packing, &openings[0]);

@@ -1,6 +1,8 @@
 //! The cell list (spatial hashing) that makes a move cost O(1) in the number of disks.
 //!
-//! Square cells of one diameter, `ceil(width)` columns. Memory follows the disks, not
+//! Square cells of the largest disk's diameter (one diameter for equal disks, the paper's
+//! box), `ceil(width / cell)` columns. A query is a rectangle in lengths, so the cell's
+//! size only sets how many disks a query visits, never which contacts it finds. Memory follows the disks, not
 //! the box (`docs/reference/limits.md`):
 //! - the bottom rows, where the disks of a pile are, are a dense array of cells (one
 //!   index computation per cell visited, the fast path every move takes). It covers the
@@ -21,6 +23,7 @@ use std::hash::{BuildHasherDefault, Hasher};
 
 use crate::math::Point;
 
+/// The cell of equal disks of diameter 1 (the paper's box).
 const CELL: f64 = 1.0;
 
 /// Dense cells allowed per disk (besides [`DENSE_CELLS_MIN`]). Every deposit from a
@@ -69,6 +72,9 @@ impl Hasher for CellHasher {
 /// A grid of cells, each holding the indices of the disks whose centres are in it.
 #[derive(Clone, Debug)]
 pub struct CellGrid {
+    /// `1 / cell`: a coordinate's cell is `floor(x * scale)` (exactly `floor(x)` for
+    /// cells of one diameter, as before radii: `x * 1.0 == x`).
+    scale: f64,
     ncols: u64,
     /// Rows `0..dense_rows` are in `dense`, row-major; the rows above in `sparse`.
     dense_rows: u64,
@@ -80,8 +86,14 @@ pub struct CellGrid {
 impl CellGrid {
     /// A grid for a box `width` wide holding `positions` (disk `i` at `positions[i]`).
     pub fn new(width: f64, positions: &[Point]) -> CellGrid {
+        CellGrid::with_cell(width, positions, CELL)
+    }
+
+    /// [`CellGrid::new`] with square cells of side `cell` (the largest disk's diameter:
+    /// a disk then meets only disks in its own and the 8 neighbouring cells).
+    pub fn with_cell(width: f64, positions: &[Point], cell: f64) -> CellGrid {
         let top = positions.iter().map(|p| p.y).fold(1.0, f64::max);
-        let mut grid = CellGrid::empty(width, top, positions.len());
+        let mut grid = CellGrid::empty_with_cell(width, top, positions.len(), cell);
         for (i, p) in positions.iter().enumerate() {
             grid.insert(i as u32, p);
         }
@@ -91,13 +103,20 @@ impl CellGrid {
     /// An empty grid for disks `0..n` with centres up to height `top` (mostly: a disk
     /// anywhere above is kept too, in the sparse rows).
     pub fn empty(width: f64, top: f64, n: usize) -> CellGrid {
+        CellGrid::empty_with_cell(width, top, n, CELL)
+    }
+
+    /// [`CellGrid::empty`] with square cells of side `cell` (> 0).
+    pub fn empty_with_cell(width: f64, top: f64, n: usize, cell: f64) -> CellGrid {
         // `as` saturates: a width beyond u64 (refused long before, `check_width`) would
         // only put the far right in the last column.
-        let ncols = ((width / CELL).ceil() as u64).max(1);
-        let rows_to_top = (top.max(1.0) / CELL).ceil() + 2.0;
+        let scale = 1.0 / cell;
+        let ncols = ((width * scale).ceil() as u64).max(1);
+        let rows_to_top = (top.max(1.0) * scale).ceil() + 2.0;
         let budget = DENSE_CELLS_PER_DISK.saturating_mul(n).saturating_add(DENSE_CELLS_MIN) as u64;
         let dense_rows = (rows_to_top.min((budget / ncols) as f64)) as u64;
         CellGrid {
+            scale,
             ncols,
             dense_rows,
             dense: vec![Vec::new(); (dense_rows * ncols) as usize],
@@ -112,12 +131,12 @@ impl CellGrid {
     // instructions, issue 13).
     #[inline]
     fn col(&self, x: f64) -> u64 {
-        ((x / CELL) as u64).min(self.ncols - 1)
+        ((x * self.scale) as u64).min(self.ncols - 1)
     }
 
     #[inline]
     fn row(&self, y: f64) -> u64 {
-        (y / CELL) as u64
+        (y * self.scale) as u64
     }
 
     fn cell(&self, p: &Point) -> Cell {

@@ -5,7 +5,7 @@ use crate::error::{Error, Result};
 use crate::grid::CellGrid;
 use crate::interrupt::{Interrupt, NeverInterrupt, Poller};
 use crate::math::Point;
-use crate::packing::{check_disk_count, check_width};
+use crate::packing::{UNIT_RADIUS, check_disk_count, check_radii, check_width, largest_radius};
 use crate::rng::Rng;
 
 /// Largest area fraction accepted: random sequential addition jams near 0.547.
@@ -45,6 +45,25 @@ pub fn random_initial_among(
     rng: &mut Rng,
     interrupt: &dyn Interrupt,
 ) -> Result<Vec<Point>> {
+    random_initial_sized(n, width, bodies, packing, None, rng, interrupt)
+}
+
+/// [`random_initial_among`] of disks of the given `radii` (one per disk, checked by
+/// [`check_radii`]; `None` for equal disks of diameter 1, the same stream and result as
+/// before radii). Disk `i` is placed `i`-th, with its centre uniform over the centres
+/// that keep it inside the box (`r_i <= x <= width − r_i`, `r_i <= y <= height − r_i`);
+/// `height` makes the disks' areas `π r_i²` cover the fraction `packing` of the box up to it
+/// (at least the largest diameter). An attempt closer than `r_i + r_k` to a placed disk
+/// `k` is rejected.
+pub fn random_initial_sized(
+    n: usize,
+    width: f64,
+    bodies: &FixedBodies,
+    packing: f64,
+    radii: Option<&[f64]>,
+    rng: &mut Rng,
+    interrupt: &dyn Interrupt,
+) -> Result<Vec<Point>> {
     check_width(width)?;
     bodies.check(width)?;
     if !packing.is_finite() || packing <= 0.0 || packing > MAX_INITIAL_PACKING {
@@ -52,10 +71,24 @@ pub fn random_initial_among(
     }
     // Before the allocations below, which would abort the process for a huge n.
     check_disk_count(n)?;
-    let height = (n as f64 * std::f64::consts::PI / (4.0 * width * packing)).max(1.0);
-    let (xs, ys) = (width - 1.0, height - 1.0);
+    if let Some(radii) = radii {
+        check_radii(radii, n, width)?;
+        if !bodies.walls.is_empty() && radii.iter().any(|&r| r != UNIT_RADIUS) {
+            return Err(Error::InvalidParameter(
+                "inclined walls take disks of diameter 1 only in this version (radii all 0.5)".into(),
+            ));
+        }
+    }
+    let rmax = radii.map_or(UNIT_RADIUS, largest_radius);
+    let height = match radii {
+        None => (n as f64 * std::f64::consts::PI / (4.0 * width * packing)).max(1.0),
+        Some(radii) => {
+            let area: f64 = radii.iter().map(|&r| std::f64::consts::PI * r * r).sum();
+            (area / (width * packing)).max(2.0 * rmax)
+        }
+    };
     let above_walls = bodies.walls.iter().map(|w| w.a.y.max(w.b.y)).reduce(f64::max);
-    let mut grid = CellGrid::empty(width, height + above_walls.unwrap_or(0.0), n);
+    let mut grid = CellGrid::empty_with_cell(width, height + above_walls.unwrap_or(0.0), n, 2.0 * rmax);
     let mut placed: Vec<Point> = Vec::with_capacity(n);
     let max_attempts = 10_000 * (n as u64 + 10);
     let mut attempts = 0u64;
@@ -69,18 +102,23 @@ pub fn random_initial_among(
                 placed.len()
             )));
         }
-        let mut p = Point::new(0.5 + xs * rng.uniform(), 0.5 + ys * rng.uniform());
+        let r = radii.map_or(UNIT_RADIUS, |radii| radii[placed.len()]);
+        // `width - 2r` is `width - 1.0` for equal disks, bit for bit.
+        let (xs, ys) = (width - 2.0 * r, height - 2.0 * r);
+        let mut p = Point::new(r + xs * rng.uniform(), r + ys * rng.uniform());
         if let Some(above) = above_walls {
             // Among walls the placement starts above the highest of them, so that no disk
             // starts under a wall (outside the container it closes).
             p.y += above;
         }
         let mut free = true;
-        grid.for_each_in(p.x - 1.0, p.x + 1.0, p.y - 1.0, p.y + 1.0, |k| {
-            free &= (placed[k as usize] - p).norm_squared() > 1.0;
+        let reach = r + rmax;
+        grid.for_each_in(p.x - reach, p.x + reach, p.y - reach, p.y + reach, |k| {
+            let d = radii.map_or(1.0, |radii| r + radii[k as usize]);
+            free &= (placed[k as usize] - p).norm_squared() > d * d;
         });
         if free && !bodies.is_empty() {
-            free = bodies.overlap(p, 0.0).is_none() && bodies.wall_overlap(p, 0.0).is_none();
+            free = bodies.overlap_sized(p, r, 0.0).is_none() && bodies.wall_overlap(p, 0.0).is_none();
         }
         if free {
             grid.insert(placed.len() as u32, &p);

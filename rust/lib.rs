@@ -1,7 +1,8 @@
 //! granjam: the Manna–Khakhar pseudo-dynamics of massless, perfectly inelastic,
 //! non-slipping hard disks in a flat-bottomed box (Uñac, Vidales & Pugnaloni).
 //!
-//! Units: the disk diameter is 1. The box has a flat base at `y = 0` and walls at
+//! Units: the disk diameter is 1 (among disks of several sizes, each has its radius,
+//! [`Packing::radii`]; a mixture's small disks have diameter 1). The box has a flat base at `y = 0` and walls at
 //! `x = 0` and `x = width`; a centre is inside the box when `0.5 <= x <= width - 0.5`
 //! and `y >= 0.5`. A scene may hold fixed circular obstacles ([`FixedBodies`]).
 //!
@@ -43,13 +44,13 @@ pub use discharge::{
     Blocking, DischargeResult, Opening, discharge, discharge_all, discharge_groups, discharge_through,
 };
 pub use error::{Error, Result};
-pub use initial::{random_initial, random_initial_among, random_initial_interruptible};
+pub use initial::{random_initial, random_initial_among, random_initial_interruptible, random_initial_sized};
 pub use interrupt::{Interrupt, NeverInterrupt, Poller};
 pub use kernel::{DepositParams, DepositStats, Rules, deposit};
 pub use math::{Point, Real, Vector};
 pub use model::Model;
 pub use obstacle::{MAX_OBSTACLE_RADIUS, Obstacle};
-pub use packing::{MAX_DISKS, MAX_WIDTH, Packing};
+pub use packing::{MAX_DISKS, MAX_SIZE_RATIO, MAX_WIDTH, MIN_DIAMETER, Packing, UNIT_RADIUS};
 pub use protocol::Protocol;
 pub use rng::Rng;
 pub use rules::{ExitRule, Kernel, McOrder, McStep, MoveOrder, RollArc, SupportLoss};

@@ -35,6 +35,14 @@ impl Obstacle {
         0.5 + self.radius
     }
 
+    /// The distance between its centre and the centre of a mobile disk of radius `r`
+    /// touching it: `r + R` (`0.5 + R`, [`Obstacle::contact_distance`], bit for bit, at
+    /// `r = 0.5`).
+    #[inline]
+    pub fn contact_distance_to(&self, r: f64) -> f64 {
+        r + self.radius
+    }
+
     /// Checks the obstacle against a box `width` wide: a finite centre, a radius in
     /// `(0, MAX_OBSTACLE_RADIUS]`, inside the box (it may touch a wall or the base), its
     /// centre no lower than a disk's on the base (`y >= 0.5`, so that no roll on it goes

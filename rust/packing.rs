@@ -7,7 +7,7 @@ use crate::grid::CellGrid;
 use crate::math::Point;
 use crate::support::Support;
 
-/// A configuration of disks in a box: each disk's centre and its first and second
+/// A configuration of disks in a box: each disk's centre, radius and first and second
 /// supporting contacts, and the fixed bodies of its scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Packing {
@@ -20,6 +20,70 @@ pub struct Packing {
     pub positions: Vec<Point>,
     /// First and second supporting contact of each disk.
     pub supports: Vec<[Support; 2]>,
+    /// Radius of each disk: all 0.5 (diameter 1) for equal disks, the paper's box
+    /// (`docs/reference/model.md`, "Disks of several sizes"). Checked by [`check_radii`].
+    pub radii: Vec<f64>,
+}
+
+/// The radius of equal disks, diameter 1: the paper's box.
+pub const UNIT_RADIUS: f64 = 0.5;
+
+/// Largest ratio of the largest to the smallest diameter in a packing. The cell list is
+/// sized to the largest disk, so a move of a small disk visits the 9 cells of the largest
+/// diameter about it, about `ratio²` times the disks a move visits among equal disks: at
+/// 10 a small disk's move visits some 900 disks, two orders of magnitude more than
+/// in the paper's box. Beyond, the cell list cannot serve such a mixture at a useful
+/// cost (a scene with a few very large bodies among small disks is a scene of obstacles:
+/// [`crate::Obstacle`], which are outside the cell list).
+pub const MAX_SIZE_RATIO: f64 = 10.0;
+
+/// Smallest diameter accepted, 1/16 of the length unit. The tolerances are absolute
+/// lengths ([`CONTACT_TOL`] = 1e-9, [`ZERO_MOVE`] = 1e-12), set against round-off of
+/// coordinates of order 1 to [`MAX_WIDTH`]; a disk of 1/16 still has them 6e-8 of its
+/// diameter or less, as equal disks of diameter 1 have them 1e-9.
+pub const MIN_DIAMETER: f64 = 1.0 / 16.0;
+
+/// Checks the radii of `n` disks in a box `width` wide: one per disk, finite, each
+/// diameter at least [`MIN_DIAMETER`] and at most the width, and the largest diameter
+/// at most [`MAX_SIZE_RATIO`] times the smallest.
+pub fn check_radii(radii: &[f64], n: usize, width: f64) -> Result<()> {
+    if radii.len() != n {
+        return Err(Error::InvalidParameter(format!("{n} positions but {} radii", radii.len())));
+    }
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for (i, &r) in radii.iter().enumerate() {
+        if !r.is_finite() || r <= 0.0 {
+            return Err(Error::InvalidParameter(format!("radii[{i}] = {r}: a radius must be finite and > 0")));
+        }
+        if 2.0 * r < MIN_DIAMETER {
+            return Err(Error::InvalidParameter(format!(
+                "radii[{i}] = {r}: a diameter must be at least {MIN_DIAMETER} (the contact tolerance {CONTACT_TOL:e} is an absolute length; docs/reference/model.md, \"Disks of several sizes\")"
+            )));
+        }
+        if 2.0 * r > width {
+            return Err(Error::InvalidParameter(format!(
+                "radii[{i}] = {r}: the disk (diameter {}) is wider than the box ({width})",
+                2.0 * r
+            )));
+        }
+        lo = lo.min(r);
+        hi = hi.max(r);
+    }
+    if n > 0 && hi > MAX_SIZE_RATIO * lo {
+        return Err(Error::InvalidParameter(format!(
+            "size ratio {} (largest diameter {} over smallest {}) is above MAX_SIZE_RATIO = {MAX_SIZE_RATIO}: the cell list is sized to the largest disk, and beyond this ratio a small disk's move visits more than ~{} disks (docs/reference/model.md, \"Disks of several sizes\"); make the largest bodies fixed obstacles, or narrow the size spread",
+            hi / lo,
+            2.0 * hi,
+            2.0 * lo,
+            (9.0 * MAX_SIZE_RATIO * MAX_SIZE_RATIO) as u64
+        )));
+    }
+    Ok(())
+}
+
+/// The largest radius of `radii` ([`UNIT_RADIUS`] when there are none).
+pub fn largest_radius(radii: &[f64]) -> f64 {
+    radii.iter().copied().fold(if radii.is_empty() { UNIT_RADIUS } else { 0.0 }, f64::max)
 }
 
 fn invalid(disk: usize, reason: impl Into<String>) -> Error {
@@ -72,9 +136,9 @@ pub fn check_disk_count(n: usize) -> Result<()> {
 /// (it clamps every roll there; a centre left outside would stay outside, issue 11, F7).
 /// Centres further out are left for [`Packing::check_geometry`] to refuse, and centres
 /// inside are not touched (bit for bit).
-fn clamp_into_box(width: f64, mut positions: Vec<Point>) -> Vec<Point> {
-    let (lo, hi) = (0.5, width - 0.5);
-    for p in &mut positions {
+fn clamp_into_box(width: f64, mut positions: Vec<Point>, radii: &[f64]) -> Vec<Point> {
+    for (p, &r) in positions.iter_mut().zip(radii) {
+        let (lo, hi) = (r, width - r);
         if p.x < lo && p.x >= lo - CONTACT_TOL {
             p.x = lo;
         } else if p.x > hi && p.x <= hi + CONTACT_TOL {
@@ -120,6 +184,22 @@ impl Packing {
         positions: Vec<Point>,
         supports: Vec<[Support; 2]>,
     ) -> Result<Packing> {
+        let n = positions.len();
+        Packing::sized(width, bodies, positions, supports, vec![UNIT_RADIUS; n])
+    }
+
+    /// [`Packing::among`] with a radius per disk ([`check_radii`]): every centre inside
+    /// the box by its own radius, no two disks closer than the sum of their radii (less
+    /// [`CONTACT_TOL`]), none closer to an obstacle than its radius plus the obstacle's.
+    /// Inclined walls take equal disks only in this version: a scene with walls and
+    /// radii other than 0.5 is refused.
+    pub fn sized(
+        width: f64,
+        bodies: FixedBodies,
+        positions: Vec<Point>,
+        supports: Vec<[Support; 2]>,
+        radii: Vec<f64>,
+    ) -> Result<Packing> {
         check_width(width)?;
         bodies.check(width)?;
         if supports.len() != positions.len() {
@@ -130,7 +210,14 @@ impl Packing {
             )));
         }
         check_disk_count(positions.len())?;
-        let packing = Packing { width, bodies, positions: clamp_into_box(width, positions), supports };
+        check_radii(&radii, positions.len(), width)?;
+        if !bodies.walls.is_empty() && radii.iter().any(|&r| r != UNIT_RADIUS) {
+            return Err(Error::InvalidParameter(
+                "inclined walls take disks of diameter 1 only in this version (radii all 0.5); disks of several sizes stand in the box and among obstacles (docs/reference/model.md, \"Disks of several sizes\")".into(),
+            ));
+        }
+        let positions = clamp_into_box(width, positions, &radii);
+        let packing = Packing { width, bodies, positions, supports, radii };
         packing.check_geometry()?;
         for (i, s) in packing.supports.iter().enumerate() {
             for support in s {
@@ -181,6 +268,21 @@ impl Packing {
         self.positions.is_empty()
     }
 
+    /// True when every disk has the radius 0.5 (diameter 1), as in the paper's box.
+    pub fn is_monodisperse(&self) -> bool {
+        self.radii.iter().all(|&r| r == UNIT_RADIUS)
+    }
+
+    /// The largest radius ([`UNIT_RADIUS`] for no disks).
+    pub fn largest_radius(&self) -> f64 {
+        largest_radius(&self.radii)
+    }
+
+    /// The side of the cell list's cells: the largest diameter (1 for equal disks).
+    pub fn cell_size(&self) -> f64 {
+        2.0 * self.largest_radius()
+    }
+
     /// True when disk `i` rests: on the base, or on two supporting contacts.
     pub fn is_stable(&self, i: usize) -> bool {
         let [s1, s2] = self.supports[i];
@@ -191,8 +293,16 @@ impl Packing {
     /// at most [`CONTACT_TOL`] onto the edge, and the dynamics never puts one outside),
     /// no overlap beyond [`CONTACT_TOL`].
     pub fn check_geometry(&self) -> Result<()> {
-        let (lo, hi) = (0.5, self.width - 0.5);
+        if self.radii.len() != self.positions.len() {
+            return Err(Error::InvalidParameter(format!(
+                "{} positions but {} radii",
+                self.positions.len(),
+                self.radii.len()
+            )));
+        }
         for (i, p) in self.positions.iter().enumerate() {
+            let r = self.radii[i];
+            let (lo, hi) = (r, self.width - r);
             if !p.x.is_finite() || !p.y.is_finite() {
                 return Err(invalid(i, format!("position ({}, {}) is not finite", p.x, p.y)));
             }
@@ -200,30 +310,34 @@ impl Packing {
                 return Err(invalid(
                     i,
                     format!(
-                        "centre ({}, {}) is outside the box (0.5 <= x <= {} and y >= 0.5)",
+                        "centre ({}, {}) is outside the box ({r} <= x <= {} and y >= {r}, its radius {r})",
                         p.x,
                         p.y,
-                        self.width - 0.5
+                        self.width - r
                     ),
                 ));
             }
         }
-        let grid = CellGrid::new(self.width, &self.positions);
+        let rmax = self.largest_radius();
+        let grid = CellGrid::with_cell(self.width, &self.positions, self.cell_size());
         for (i, p) in self.positions.iter().enumerate() {
             let mut overlap = None;
-            grid.for_each_in(p.x - 1.0, p.x + 1.0, p.y - 1.0, p.y + 1.0, |j| {
+            let ri = self.radii[i];
+            let reach = ri + rmax;
+            grid.for_each_in(p.x - reach, p.x + reach, p.y - reach, p.y + reach, |j| {
                 let j = j as usize;
                 if j > i && overlap.is_none() {
                     let d = (self.positions[j] - p).norm();
-                    if d < 1.0 - CONTACT_TOL {
-                        overlap = Some((j, 1.0 - d));
+                    let contact = ri + self.radii[j];
+                    if d < contact - CONTACT_TOL {
+                        overlap = Some((j, contact - d));
                     }
                 }
             });
             if let Some((j, by)) = overlap {
                 return Err(invalid(i, format!("overlaps disk {j} by {by:.3e} diameters")));
             }
-            if let Some((k, by)) = self.bodies.overlap(*p, CONTACT_TOL) {
+            if let Some((k, by)) = self.bodies.overlap_sized(*p, ri, CONTACT_TOL) {
                 return Err(invalid(i, format!("overlaps obstacle {k} by {by:.3e} diameters")));
             }
             if let Some((k, by)) = self.bodies.wall_overlap(*p, CONTACT_TOL) {
@@ -264,22 +378,23 @@ impl Packing {
     /// distance from touching.
     fn support_geometry(&self, i: usize, s: Support) -> (f64, f64) {
         let p = self.positions[i];
+        let r = self.radii[i];
         match s {
             Support::Disk(j) => {
                 let q = self.positions[j as usize];
-                (sign(q.x - p.x), ((q - p).norm() - 1.0).abs())
+                (sign(q.x - p.x), ((q - p).norm() - (r + self.radii[j as usize])).abs())
             }
             Support::Obstacle(k) => {
                 let o = self.bodies.obstacle(k);
-                (sign(o.center.x - p.x), ((o.center - p).norm() - o.contact_distance()).abs())
+                (sign(o.center.x - p.x), ((o.center - p).norm() - o.contact_distance_to(r)).abs())
             }
             Support::Wall(k) => {
                 let w = self.bodies.wall(k);
                 (sign(w.nearest(p).x - p.x), (w.distance(p) - 0.5).abs())
             }
-            Support::Base => (0.0, (p.y - 0.5).abs()),
-            Support::LeftWall => (-1.0, (p.x - 0.5).abs()),
-            Support::RightWall => (1.0, (self.width - 0.5 - p.x).abs()),
+            Support::Base => (0.0, (p.y - r).abs()),
+            Support::LeftWall => (-1.0, (p.x - r).abs()),
+            Support::RightWall => (1.0, (self.width - r - p.x).abs()),
             Support::None => (0.0, f64::INFINITY),
         }
     }
@@ -383,6 +498,7 @@ mod tests {
             bodies: FixedBodies::none(),
             positions: vec![Point::new(9.5 + eps, 3.0)],
             supports: vec![[Support::None; 2]],
+            radii: vec![UNIT_RADIUS],
         };
         assert!(by_hand.check_geometry().is_err());
     }

@@ -89,10 +89,30 @@ pub fn packing_fraction_among(
     y0: f64,
     y1: f64,
 ) -> f64 {
+    packing_fraction_sized(positions, None, bodies, width, x0, x1, y0, y1)
+}
+
+/// [`packing_fraction_among`] of disks of the given `radii` (`None`: all 0.5): the
+/// exact area of each disk of radius `r_i` inside the window, its parts cut by the
+/// window's edges included ([`circle_area_in_rect`]).
+#[allow(clippy::too_many_arguments)]
+pub fn packing_fraction_sized(
+    positions: &[Point],
+    radii: Option<&[f64]>,
+    bodies: &FixedBodies,
+    width: f64,
+    x0: f64,
+    x1: f64,
+    y0: f64,
+    y1: f64,
+) -> f64 {
     if x1 <= x0 || y1 <= y0 {
         return f64::NAN;
     }
-    let area: f64 = positions.iter().map(|&p| disk_area_in_rect(p, x0, x1, y0, y1)).sum();
+    let area: f64 = match radii {
+        None => positions.iter().map(|&p| disk_area_in_rect(p, x0, x1, y0, y1)).sum(),
+        Some(radii) => positions.iter().zip(radii).map(|(&p, &r)| circle_area_in_rect(p, r, x0, x1, y0, y1)).sum(),
+    };
     let window = (x1 - x0) * (y1 - y0);
     if bodies.is_empty() {
         // The paper's box: today's arithmetic, bit for bit.

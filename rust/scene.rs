@@ -47,6 +47,22 @@ impl Scene {
         Packing::among(self.width, self.bodies.clone(), positions, supports)
     }
 
+    /// [`Scene::packing`] with a radius per disk ([`Packing::sized`]).
+    pub fn sized_packing(
+        &self,
+        positions: Vec<Point>,
+        supports: Vec<[Support; 2]>,
+        radii: Vec<f64>,
+    ) -> Result<Packing> {
+        Packing::sized(self.width, self.bodies.clone(), positions, supports, radii)
+    }
+
+    /// [`Scene::sized_packing`] with no supports.
+    pub fn unsupported_sized(&self, positions: Vec<Point>, radii: Vec<f64>) -> Result<Packing> {
+        let n = positions.len();
+        self.sized_packing(positions, vec![[Support::None; 2]; n], radii)
+    }
+
     /// [`Scene::packing`] with no supports.
     pub fn unsupported(&self, positions: Vec<Point>) -> Result<Packing> {
         Packing::unsupported_among(self.width, self.bodies.clone(), positions)

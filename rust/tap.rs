@@ -3,7 +3,7 @@
 
 use crate::bodies::FixedBodies;
 use crate::error::{Error, Result};
-use crate::geometry::{Hit, lift_to_contact_with};
+use crate::geometry::{Hit, lift_to_contact_sized};
 use crate::grid::CellGrid;
 use crate::interrupt::{Interrupt, Poller};
 use crate::kernel::{DepositParams, DepositStats, deposit};
@@ -72,10 +72,12 @@ pub fn tap(packing: &mut Packing, params: &TapParams, rng: &mut Rng, interrupt: 
     // heights now refuses a δ too fine for them before the Monte Carlo loops, not after.
     let top = packing.positions.iter().map(|p| p.y).fold(0.5, f64::max);
     params.deposit.check_scene(packing.width, top)?;
+    crate::kernel::check_kernel_sizes(params.deposit.kernel, packing)?;
     let mut stats = TapStats::default();
     let max_step = params.amplitude - 1.0;
     let width = packing.width;
-    let mut grid = CellGrid::new(width, &packing.positions);
+    let mut grid = CellGrid::with_cell(width, &packing.positions, packing.cell_size());
+    let rmax = packing.largest_radius();
     let mut order: Vec<usize> = (0..packing.len()).collect();
     // Polled per displacement, not per loop: one loop over 10^7 disks takes seconds.
     let mut poller = Poller::new(interrupt);
@@ -88,7 +90,10 @@ pub fn tap(packing: &mut Packing, params: &TapParams, rng: &mut Rng, interrupt: 
             poller.work(1)?;
             let p = packing.positions[i];
             let q = p + displacement(params.mc_step, max_step, rng);
-            if accept(&packing.positions, &grid, i, q, width) && clear_of_bodies(&packing.bodies, p, q) {
+            let r = packing.radii[i];
+            if accept(&packing.positions, &packing.radii, rmax, &grid, i, q, width)
+                && clear_of_bodies(&packing.bodies, p, q, r)
+            {
                 packing.positions[i] = q;
                 grid.update(i as u32, &q);
                 stats.mc_accepted += 1;
@@ -116,33 +121,39 @@ fn expand(packing: &mut Packing, a: f64, base: f64) {
         }
         return;
     }
+    let cell = packing.cell_size();
+    let rmax = packing.largest_radius();
+    let radii = &packing.radii;
     let positions = &mut packing.positions;
     let mut order: Vec<usize> = (0..positions.len()).collect();
     order.sort_by(|&i, &j| positions[j].y.total_cmp(&positions[i].y).then(i.cmp(&j)));
-    let mut grid = CellGrid::new(packing.width, positions);
+    let mut grid = CellGrid::with_cell(packing.width, positions, cell);
     for &i in &order {
         let p = positions[i];
+        let ri = radii[i];
+        let reach = ri + rmax;
         let target = base + a * (p.y - base);
         let rise = target - p.y;
-        let obstacles = packing.bodies.near(p.x, p.x, p.y, target);
+        let obstacles = packing.bodies.near_sized(p.x, p.x, p.y, target, ri);
         let walls = packing.bodies.walls_near(p.x, p.x, p.y, target);
         let mut candidates = Vec::new();
-        grid.for_each_in(p.x - 1.0, p.x + 1.0, p.y, target + 1.0, |k| {
+        grid.for_each_in(p.x - reach, p.x + reach, p.y, target + reach, |k| {
             if k as usize != i {
-                candidates.push((k, positions[k as usize]));
+                candidates.push((k, positions[k as usize], radii[k as usize]));
             }
         });
-        let y = match lift_to_contact_with(p, rise, obstacles, walls, candidates) {
+        let y = match lift_to_contact_sized(p, ri, rise, obstacles, walls, candidates) {
             Some(Hit { obstacle: Support::Wall(_), travel }) => p.y + travel,
             Some(Hit { obstacle: Support::Obstacle(k), .. }) => {
                 let o = packing.bodies.obstacle(k);
-                let (r, dx) = (o.contact_distance(), p.x - o.center.x);
+                let (r, dx) = (o.contact_distance_to(ri), p.x - o.center.x);
                 o.center.y - (r * r - dx * dx).sqrt()
             }
             Some(Hit { obstacle: Support::Disk(k), .. }) => {
                 let q = positions[k as usize];
+                let d = ri + radii[k as usize];
                 let dx = p.x - q.x;
-                q.y - (1.0 - dx * dx).sqrt()
+                q.y - (d * d - dx * dx).sqrt()
             }
             _ => target,
         };
@@ -155,9 +166,9 @@ fn expand(packing: &mut Packing, a: f64, base: f64) {
 /// True when a disk centred at `q` overlaps no fixed body (touching is allowed, as
 /// between disks).
 #[inline]
-fn clear_of_bodies(bodies: &FixedBodies, p: Point, q: Point) -> bool {
+fn clear_of_bodies(bodies: &FixedBodies, p: Point, q: Point, r: f64) -> bool {
     bodies.is_empty()
-        || (bodies.overlap(q, 0.0).is_none()
+        || (bodies.overlap_sized(q, r, 0.0).is_none()
             && (bodies.walls.is_empty()
                 || (bodies.wall_overlap(q, 0.0).is_none() && !bodies.path_crosses_a_wall(p, q))))
 }
@@ -175,13 +186,19 @@ fn displacement(step: McStep, s: f64, rng: &mut Rng) -> Vector {
     }
 }
 
-fn accept(positions: &[Point], grid: &CellGrid, i: usize, q: Point, width: f64) -> bool {
-    if q.x < 0.5 || q.x > width - 0.5 || q.y < 0.5 {
+/// True when disk `i` (radius `r_i`) moved to `q` is inside the box (its centre at
+/// least `r_i` from the walls and the base) and no closer than `r_i + r_k` to any other
+/// disk `k` (touching is allowed): `|q − q_k|² >= d * d`, `d * d = 1.0` among equal disks.
+fn accept(positions: &[Point], radii: &[f64], rmax: f64, grid: &CellGrid, i: usize, q: Point, width: f64) -> bool {
+    let r = radii[i];
+    if q.x < r || q.x > width - r || q.y < r {
         return false;
     }
     let mut free = true;
-    grid.for_each_in(q.x - 1.0, q.x + 1.0, q.y - 1.0, q.y + 1.0, |k| {
-        free &= k as usize == i || (positions[k as usize] - q).norm_squared() >= 1.0;
+    let reach = r + rmax;
+    grid.for_each_in(q.x - reach, q.x + reach, q.y - reach, q.y + reach, |k| {
+        let d = r + radii[k as usize];
+        free &= k as usize == i || (positions[k as usize] - q).norm_squared() >= d * d;
     });
     free
 }

@@ -41,6 +41,8 @@ pub fn fall_to_contact_over(
 /// result is the same, bit for bit.
 pub(crate) struct FallSearch {
     p: Point,
+    /// The falling disk's radius (0.5 among equal disks).
+    r: f64,
     max_travel: f64,
     best: Option<Hit>,
 }
@@ -50,23 +52,39 @@ impl FallSearch {
     /// it if `base`.
     #[inline]
     pub(crate) fn new(p: Point, max_travel: f64, base: bool) -> FallSearch {
+        FallSearch::sized(p, 0.5, max_travel, base)
+    }
+
+    /// [`FallSearch::new`] for a disk of radius `r`: it meets the base when its centre
+    /// is `r` above it.
+    #[inline]
+    pub(crate) fn sized(p: Point, r: f64, max_travel: f64, base: bool) -> FallSearch {
         let mut best = None;
-        let to_base = (p.y - 0.5).max(0.0);
+        let to_base = (p.y - r).max(0.0);
         if base && to_base <= max_travel {
             best = Hit::earliest(best, Hit { travel: to_base, obstacle: Support::Base });
         }
-        FallSearch { p, max_travel, best }
+        FallSearch { p, r, max_travel, best }
     }
 
-    /// Takes disk `j` at `q` into account.
+    /// Takes disk `j` at `q` into account, of radius 0.5.
     #[inline]
     pub(crate) fn consider(&mut self, j: u32, q: Point) {
+        self.consider_sized(j, q, 0.5)
+    }
+
+    /// Takes disk `j` at `q` of radius `rj` into account: contact at `d = r + rj` (the
+    /// falling disk's radius first), `d * d` for its square: among equal disks `d = 1.0`
+    /// and `d * d = 1.0` exactly, the paper's formulas bit for bit.
+    #[inline]
+    pub(crate) fn consider_sized(&mut self, j: u32, q: Point, rj: f64) {
+        let d = self.r + rj;
         let dx = self.p.x - q.x;
         let above = self.p.y - q.y;
-        if dx.abs() >= 1.0 || above <= 0.0 {
+        if dx.abs() >= d || above <= 0.0 {
             return;
         }
-        let travel = (above - (1.0 - dx * dx).sqrt()).max(0.0);
+        let travel = (above - (d * d - dx * dx).sqrt()).max(0.0);
         if travel <= self.max_travel {
             self.best = Hit::earliest(self.best, Hit { travel, obstacle: Support::Disk(j) });
         }
@@ -77,7 +95,7 @@ impl FallSearch {
     /// as it was, bit for bit).
     #[inline]
     pub(crate) fn consider_obstacle(&mut self, k: u32, o: &Obstacle) {
-        let r = o.contact_distance();
+        let r = o.contact_distance_to(self.r);
         let dx = self.p.x - o.center.x;
         let above = self.p.y - o.center.y;
         if dx.abs() >= r || above <= 0.0 {

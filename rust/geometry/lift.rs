@@ -33,6 +33,20 @@ pub fn lift_to_contact_with<'o>(
     walls: impl IntoIterator<Item = (u32, &'o Wall)>,
     candidates: impl IntoIterator<Item = (u32, Point)>,
 ) -> Option<Hit> {
+    lift_to_contact_sized(p, 0.5, max_rise, obstacles, walls, candidates.into_iter().map(|(k, q)| (k, q, 0.5)))
+}
+
+/// [`lift_to_contact_with`] of a disk of radius `r` among disks of several sizes: each
+/// candidate is `(index, centre, radius)`, met at `r + radius`, an obstacle at `r + R`
+/// (walls take equal disks only, `r = 0.5`).
+pub fn lift_to_contact_sized<'o>(
+    p: Point,
+    r: f64,
+    max_rise: f64,
+    obstacles: impl IntoIterator<Item = (u32, &'o Obstacle)>,
+    walls: impl IntoIterator<Item = (u32, &'o Wall)>,
+    candidates: impl IntoIterator<Item = (u32, Point, f64)>,
+) -> Option<Hit> {
     let mut best = None;
     for (k, w) in walls {
         if let Some(rise) = w.straight_travel(p, crate::math::Vector::new(0.0, 1.0)) {
@@ -41,22 +55,22 @@ pub fn lift_to_contact_with<'o>(
             }
         }
     }
-    let mut consider = |centre: Point, r: f64, obstacle: Support| {
+    let mut consider = |centre: Point, d: f64, obstacle: Support| {
         let dx = p.x - centre.x;
         let below = centre.y - p.y;
-        if dx.abs() >= r || below <= 0.0 {
+        if dx.abs() >= d || below <= 0.0 {
             return;
         }
-        let rise = (below - (r * r - dx * dx).sqrt()).max(0.0);
+        let rise = (below - (d * d - dx * dx).sqrt()).max(0.0);
         if rise <= max_rise {
             best = Hit::earliest(best, Hit { travel: rise, obstacle });
         }
     };
     for (k, o) in obstacles {
-        consider(o.center, o.contact_distance(), Support::Obstacle(k));
+        consider(o.center, o.contact_distance_to(r), Support::Obstacle(k));
     }
-    for (j, q) in candidates {
-        consider(q, 1.0, Support::Disk(j));
+    for (j, q, rj) in candidates {
+        consider(q, r + rj, Support::Disk(j));
     }
     best
 }

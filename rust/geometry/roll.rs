@@ -39,6 +39,9 @@ pub struct Roll {
     /// The rolling centre relative to the pivot at the start (`p − pivot`), whose polar
     /// angle is `theta0`.
     pub rel: Vector,
+    /// The rolling disk's radius (0.5 among equal disks): it touches a disk of radius
+    /// `r_k` at `own + r_k`, the box's walls and the base at `own`.
+    pub own: f64,
 }
 
 impl Roll {
@@ -51,10 +54,16 @@ impl Roll {
 
     /// [`Roll::new`] about a support at contact distance `radius` (an obstacle: `0.5 + R`).
     pub fn about(pivot: Point, radius: f64, p: Point, dir: f64, angle: f64) -> Roll {
+        Roll::sized(pivot, radius, p, dir, angle, 0.5)
+    }
+
+    /// [`Roll::about`] of a disk of radius `own` (the circle's `radius` is then
+    /// `own + r_j` about a disk of radius `r_j`, `own + R` about an obstacle).
+    pub fn sized(pivot: Point, radius: f64, p: Point, dir: f64, angle: f64, own: f64) -> Roll {
         let rel = p - pivot;
         let theta0 = rel.y.atan2(rel.x);
         let to_horizontal = if dir < 0.0 { theta0 } else { PI - theta0 };
-        Roll { pivot, radius, theta0, dir, max_angle: angle.min(to_horizontal).max(0.0), rel }
+        Roll { pivot, radius, theta0, dir, max_angle: angle.min(to_horizontal).max(0.0), rel, own }
     }
 
     /// A distance from `p` (the rolling centre this step was made from) beyond which no
@@ -66,9 +75,15 @@ impl Roll {
     /// near 1). A candidate at this distance or more never gives a hit with travel at
     /// most `max_angle`, so leaving it out changes no result, bit for bit.
     pub fn reach(&self, p: Point) -> f64 {
+        self.reach_to(p, 1.0)
+    }
+
+    /// [`Roll::reach`] when the largest contact distance with a disk is `contact`
+    /// (`own + r_max`; 1 among equal disks).
+    pub fn reach_to(&self, p: Point, contact: f64) -> f64 {
         debug_assert_eq!(p - self.pivot, self.rel);
         let off = (self.rel.norm() - self.radius).abs();
-        1.0 + self.radius * self.max_angle + off + 1e-6 * self.radius.max(1.0)
+        contact + self.radius * self.max_angle + off + 1e-6 * self.radius.max(1.0)
     }
 
     /// True when the step ends on the horizontal through the pivot.
@@ -207,6 +222,18 @@ pub fn roll_to_contact_among<'o>(
     obstacles: impl IntoIterator<Item = (u32, &'o Obstacle)>,
     candidates: impl IntoIterator<Item = (u32, Point)>,
 ) -> Option<Hit> {
+    roll_to_box_and_bodies(roll, width, obstacles, candidates.into_iter().map(|(k, q)| (k, q, 0.5)), None)
+}
+
+/// [`roll_to_contact_among`] among disks of several sizes: each candidate is `(index,
+/// centre, radius)`, touched at `roll.own + radius`; the base is met where the rolling
+/// centre comes down to `roll.own` (a large disk rolling on a small one on the base).
+pub fn roll_to_contact_sized<'o>(
+    roll: &Roll,
+    width: f64,
+    obstacles: impl IntoIterator<Item = (u32, &'o Obstacle)>,
+    candidates: impl IntoIterator<Item = (u32, Point, f64)>,
+) -> Option<Hit> {
     roll_to_box_and_bodies(roll, width, obstacles, candidates, None)
 }
 
@@ -226,7 +253,7 @@ pub fn roll_to_contact_with<'o>(
     candidates: impl IntoIterator<Item = (u32, Point)>,
 ) -> Option<Hit> {
     let walls = roll_to_walls(roll, walls, pivot_end);
-    roll_to_box_and_bodies(roll, width, obstacles, candidates, walls)
+    roll_to_box_and_bodies(roll, width, obstacles, candidates.into_iter().map(|(k, q)| (k, q, 0.5)), walls)
 }
 
 /// The search of [`roll_to_contact_among`], from the earliest hit `best` found so far
@@ -236,15 +263,16 @@ fn roll_to_box_and_bodies<'o>(
     roll: &Roll,
     width: f64,
     obstacles: impl IntoIterator<Item = (u32, &'o Obstacle)>,
-    candidates: impl IntoIterator<Item = (u32, Point)>,
+    candidates: impl IntoIterator<Item = (u32, Point, f64)>,
     mut best: Option<Hit>,
 ) -> Option<Hit> {
+    let own = roll.own;
     // The wall ahead: the rolling centre reaches it where cos θ = c (in units of the
     // circle's radius).
     let (wall, c) = if roll.dir < 0.0 {
-        (Support::RightWall, (width - 0.5 - roll.pivot.x) / roll.radius)
+        (Support::RightWall, (width - own - roll.pivot.x) / roll.radius)
     } else {
-        (Support::LeftWall, (0.5 - roll.pivot.x) / roll.radius)
+        (Support::LeftWall, (own - roll.pivot.x) / roll.radius)
     };
     // `cos θ0` lies in [−1, 1]: when the wall is farther than the circle reaches
     // (`c > 1` ahead on the right, `c < −1` on the left) the disk is not already there and
@@ -264,10 +292,28 @@ fn roll_to_box_and_bodies<'o>(
             best = Hit::earliest(best, Hit { travel, obstacle: wall });
         }
     }
+    // The base, below the pivot's centre by less than the rolling disk's radius (a disk
+    // larger than its pivot, which stands on the base or low on an obstacle): the
+    // rolling centre comes down to `own` where sin θ = s. Never among equal disks (every
+    // pivot's centre is at least 0.5 up).
+    if own > roll.pivot.y {
+        let s = (own - roll.pivot.y) / roll.radius;
+        let already_there = roll.theta0.sin() <= s;
+        let travel = if already_there {
+            0.0
+        } else if roll.dir < 0.0 {
+            (roll.theta0 - s.asin()).max(0.0)
+        } else {
+            ((PI - s.asin()) - roll.theta0).max(0.0)
+        };
+        if travel <= roll.max_angle {
+            best = Hit::earliest(best, Hit { travel, obstacle: Support::Base });
+        }
+    }
     for (k, o) in obstacles {
         let d = o.center - roll.pivot;
         let dist = d.norm();
-        let rk = o.contact_distance();
+        let rk = o.contact_distance_to(own);
         if dist >= roll.radius + rk || dist <= (roll.radius - rk).abs() {
             continue;
         }
@@ -276,13 +322,14 @@ fn roll_to_box_and_bodies<'o>(
         }
     }
     let rel_norm = roll.rel.norm();
-    // The contact circles of two disks touch where their centres are 1 apart: they meet
-    // the rolling circle for `|r − 1| < dist < r + 1` (`0 < dist < 2` on a disk).
-    let (far, near) = (roll.radius + 1.0, (roll.radius - 1.0).abs());
-    for (k, q) in candidates {
+    // The contact circles of two disks touch where their centres are `rk = own + r_k`
+    // apart (1 among equal disks): they meet the rolling circle for `|r − rk| < dist <
+    // r + rk` (`0 < dist < 2` on a disk of the same size).
+    for (k, q, r_k) in candidates {
+        let rk = own + r_k;
         let d = q - roll.pivot;
         let dist = d.norm();
-        if dist >= far || dist <= near {
+        if dist >= roll.radius + rk || dist <= (roll.radius - rk).abs() {
             continue;
         }
         // A disk clearly behind the rolling one (its direction from the pivot less than
@@ -296,7 +343,7 @@ fn roll_to_box_and_bodies<'o>(
         if dot > 0.0 && roll.dir * cross < -1e-9 * rel_norm * dist {
             continue;
         }
-        if let Some(travel) = roll.travel_into(d, roll.contact_half_angle(dist, 1.0)) {
+        if let Some(travel) = roll.travel_into(d, roll.contact_half_angle(dist, rk)) {
             best = Hit::earliest(best, Hit { travel, obstacle: Support::Disk(k) });
         }
     }

@@ -72,6 +72,19 @@ impl Rules {
         }
     }
 
+    /// The angle a roll step of a disk of radius `own` on a body of radius `radius` (a
+    /// disk or an obstacle) turns the centre by: an arc δ of the centre's path, on the
+    /// circle of radius `own + radius`, `δ / (own + radius)`, or of the support's
+    /// surface, `δ / radius`. Between equal disks (`0.5 + 0.5 = 1`) these are
+    /// [`Rules::roll_angle`]'s `δ` and `2δ`, bit for bit (a quotient by 1 or by 0.5 is
+    /// exact), and on an obstacle [`Rules::roll_angle_on`]'s at `own = 0.5`.
+    pub fn roll_angle_about(&self, delta: f64, own: f64, radius: f64) -> f64 {
+        match self.roll_arc {
+            RollArc::Centre => delta / (own + radius),
+            RollArc::Contact => delta / radius,
+        }
+    }
+
     /// The longest displacement of one move among `bodies`: a fall of δ, a roll step on
     /// a disk (a chord shorter than its angle, the circle's radius being 1), or on an
     /// obstacle (at most `(0.5 + R)` times its angle, which never exceeds π). It sets the
@@ -222,9 +235,22 @@ pub fn deposit(
     interrupt: &dyn Interrupt,
 ) -> Result<DepositStats> {
     params.check_scene(packing.width, top_of(packing))?;
+    check_kernel_sizes(params.kernel, packing)?;
     let mut state = Deposition::new(packing, params);
     state.run(rng, interrupt)?;
     Ok(state.stats)
+}
+
+/// Refuses disks of several sizes to the fast kernel: its guard gaps and its debug
+/// invariant are those of equal disks in this version (`docs/reference/model.md`, "Disks
+/// of several sizes"), and a wrong answer is worse than none.
+pub fn check_kernel_sizes(kernel: Kernel, packing: &Packing) -> Result<()> {
+    if kernel == Kernel::Fast && !packing.is_monodisperse() {
+        return Err(Error::InvalidParameter(
+            "kernel='fast' takes disks of diameter 1 only in this version; disks of several sizes are served by kernel='plain' (docs/reference/model.md, \"Disks of several sizes\")".into(),
+        ));
+    }
+    Ok(())
 }
 
 /// The highest centre of a packing (0.5, the lowest possible, if it is empty).
@@ -293,6 +319,7 @@ pub fn flow_through_opening(
         return Err(Error::InvalidParameter("snapshots of a flow are recorded with move_order='sweeps' only".into()));
     }
     params.check_scene(packing.width, top_of(packing))?;
+    check_kernel_sizes(params.kernel, packing)?;
     if !packing.bodies.walls.is_empty() && params.rules.exit_rule == ExitRule::FallThrough {
         return Err(Error::InvalidParameter(
             "exit_rule='fall_through' is not supported in a scene with walls (docs/reference/model.md, \"Inclined walls\"); use 'at_base'".into(),
@@ -339,8 +366,13 @@ struct Deposition<'a> {
     openings: Vec<(f64, f64)>,
     /// Disks that fell through the opening, in the order they left.
     exited: Vec<u32>,
-    /// Scratch buffer of a roll's contact candidates, reused by every roll.
-    candidates: Vec<(u32, Point)>,
+    /// Scratch buffer of a roll's contact candidates (index, centre, radius), reused by
+    /// every roll.
+    candidates: Vec<(u32, Point, f64)>,
+    /// The largest radius of the packing (0.5 among equal disks).
+    largest_radius: f64,
+    /// Every disk of radius 0.5: the roll angles are the ones computed once.
+    monodisperse: bool,
     /// The fast kernel's lazy falls; `None` for the plain kernel.
     free_fall: Option<FreeFall>,
     /// The last move was a free fall of δ.
@@ -353,7 +385,8 @@ impl<'a> Deposition<'a> {
     fn new(packing: &'a mut Packing, params: &DepositParams) -> Deposition<'a> {
         let n = packing.len();
         let top = top_of(packing);
-        let grid = CellGrid::new(packing.width, &packing.positions);
+        let grid = CellGrid::with_cell(packing.width, &packing.positions, packing.cell_size());
+        let (largest_radius, monodisperse) = (packing.largest_radius(), packing.is_monodisperse());
         let mut dependents = vec![Vec::new(); n];
         for (i, s) in packing.supports.iter().enumerate() {
             for support in s {
@@ -386,6 +419,8 @@ impl<'a> Deposition<'a> {
             openings: Vec::new(),
             exited: Vec::new(),
             candidates: Vec::with_capacity(32),
+            largest_radius,
+            monodisperse,
             free_fall,
             moved_in_lockstep: false,
             frames: None,

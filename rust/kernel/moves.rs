@@ -4,7 +4,7 @@
 use super::Deposition;
 use super::fast::FreeFall;
 use crate::error::{Error, Result};
-use crate::geometry::{FallSearch, Hit, Roll, ZERO_MOVE, roll_to_contact_among, roll_to_contact_with};
+use crate::geometry::{FallSearch, Hit, Roll, ZERO_MOVE, roll_to_contact_sized, roll_to_contact_with};
 use crate::math::Point;
 use crate::packing::Packing;
 use crate::rng::Rng;
@@ -43,21 +43,25 @@ impl Deposition<'_> {
 
     pub(super) fn fall(&mut self, i: usize) {
         let p = self.packing.positions[i];
+        let ri = self.packing.radii[i];
+        // The farthest centre a disk can touch: `ri + r_max` (1 among equal disks).
+        let reach = ri + self.largest_radius;
         let delta = self.delta;
         // Under `exit_rule = "fall_through"` there is no base over the opening: the
         // disk falls on through it.
         let through = self.rules.exit_rule == ExitRule::FallThrough && self.over_opening(p.x);
         let positions = &self.packing.positions;
+        let radii = &self.packing.radii;
         let free_fall = &self.free_fall;
         // `fall_to_contact_over`, fed by the cell search itself: no buffer of candidates.
-        let mut search = FallSearch::new(p, delta, !through);
-        self.grid.for_each_in(p.x - 1.0, p.x + 1.0, p.y - delta - 1.0, p.y, |k| {
+        let mut search = FallSearch::sized(p, ri, delta, !through);
+        self.grid.for_each_in(p.x - reach, p.x + reach, p.y - delta - reach, p.y, |k| {
             if k as usize != i && !is_lazy(free_fall, k) {
-                search.consider(k, positions[k as usize]);
+                search.consider_sized(k, positions[k as usize], radii[k as usize]);
             }
         });
         // The fixed bodies the fall can meet (none in the paper's box).
-        for (k, o) in self.packing.bodies.near(p.x, p.x, p.y - delta, p.y) {
+        for (k, o) in self.packing.bodies.near_sized(p.x, p.x, p.y - delta, p.y, ri) {
             search.consider_obstacle(k, o);
         }
         for (k, w) in self.packing.bodies.walls_near(p.x, p.x, p.y - delta, p.y) {
@@ -65,7 +69,7 @@ impl Deposition<'_> {
         }
         let hit = search.hit();
         match hit {
-            None if through && p.y - delta <= -0.5 => {
+            None if through && p.y - delta <= -ri => {
                 // Wholly below the base: it has left the box.
                 self.stats.falls += 1;
                 self.exit(i);
@@ -85,17 +89,18 @@ impl Deposition<'_> {
                     let y = match hit.obstacle {
                         Support::Disk(j) => {
                             let q = self.packing.positions[j as usize];
+                            let d = ri + self.packing.radii[j as usize];
                             let dx = p.x - q.x;
-                            q.y + (1.0 - dx * dx).sqrt()
+                            q.y + (d * d - dx * dx).sqrt()
                         }
                         Support::Obstacle(k) => {
                             let o = self.packing.bodies.obstacle(k);
-                            let (r, dx) = (o.contact_distance(), p.x - o.center.x);
+                            let (r, dx) = (o.contact_distance_to(ri), p.x - o.center.x);
                             o.center.y + (r * r - dx * dx).sqrt()
                         }
                         // Where the straight fall enters the wall's capsule.
                         Support::Wall(_) => p.y - hit.travel,
-                        _ => 0.5,
+                        _ => ri,
                     };
                     self.displace(i, Point::new(p.x, y));
                 } else {
@@ -239,14 +244,27 @@ impl Deposition<'_> {
     #[inline(always)]
     fn roll_on(&mut self, i: usize, on: Support, end: Option<(bool, bool)>, rng: &mut Rng) {
         let p = self.packing.positions[i];
+        let ri = self.packing.radii[i];
         // The pivot's centre, the radius of the circle rolled on, the angle of a step,
-        // and the pivot's disk index (never a candidate of its own roll).
+        // and the pivot's disk index (never a candidate of its own roll). Among equal
+        // disks the circle's radius is `0.5 + 0.5 = 1.0` and the angles are the ones
+        // computed once; among disks of several sizes they are made for each pair.
         let (pivot, radius, angle, j) = match (on, end) {
             (Support::Obstacle(k), _) => {
                 let o = self.packing.bodies.obstacle(k);
-                (o.center, o.contact_distance(), self.obstacle_roll_angles[k as usize], usize::MAX)
+                let angle = if self.monodisperse {
+                    self.obstacle_roll_angles[k as usize]
+                } else {
+                    self.rules.roll_angle_about(self.delta, ri, o.radius)
+                };
+                (o.center, o.contact_distance_to(ri), angle, usize::MAX)
             }
-            (Support::Disk(j), _) => (self.packing.positions[j as usize], 1.0, self.roll_angle, j as usize),
+            (Support::Disk(j), _) => {
+                let rj = self.packing.radii[j as usize];
+                let angle =
+                    if self.monodisperse { self.roll_angle } else { self.rules.roll_angle_about(self.delta, ri, rj) };
+                (self.packing.positions[j as usize], ri + rj, angle, j as usize)
+            }
             // An end is a point: a step is δ of the centre's path, on a circle of radius 1/2.
             (Support::Wall(k), Some((at_a, _))) => {
                 let w = self.packing.bodies.wall(k);
@@ -270,7 +288,7 @@ impl Deposition<'_> {
         } else {
             1.0
         };
-        let mut roll = Roll::about(pivot, radius, p, dir, angle);
+        let mut roll = Roll::sized(pivot, radius, p, dir, angle, ri);
         // Over the uphill end of a wall the roll goes onto its face: it stops where the
         // centre comes onto the face's parallel (and slides from there).
         let mut onto_face = None;
@@ -282,13 +300,16 @@ impl Deposition<'_> {
                 onto_face = Some(w.on_face(if at_a { 0.0 } else { w.length }));
             }
         }
-        let reach = 1.0 + roll.radius * roll.max_angle;
+        // The farthest centre a disk can touch: `ri + r_max` (1 among equal disks).
+        let contact = ri + self.largest_radius;
+        let reach = contact + roll.radius * roll.max_angle;
         // Only the disks that the step can reach are handed to `roll_to_contact`
         // ([`Roll::reach`]); the others give no contact within the step, so the result is
         // the same, without their `acos` and `atan2`.
-        let near = roll.reach(p);
+        let near = roll.reach_to(p, contact);
         let near2 = near * near;
         let positions = &self.packing.positions;
+        let radii = &self.packing.radii;
         let free_fall = &self.free_fall;
         let mut candidates = std::mem::take(&mut self.candidates);
         candidates.clear();
@@ -296,19 +317,21 @@ impl Deposition<'_> {
             if k as usize != i && k as usize != j && !is_lazy(free_fall, k) {
                 let q = positions[k as usize];
                 if (q - p).norm_squared() < near2 {
-                    candidates.push((k, q));
+                    candidates.push((k, q, radii[k as usize]));
                 }
             }
         });
         let width = self.packing.width;
-        let obstacles = self.packing.bodies.near(p.x - near, p.x + near, p.y - near, p.y + near);
+        let obstacles = self.packing.bodies.near_sized(p.x - near, p.x + near, p.y - near, p.y + near, ri);
         let obstacles = obstacles.filter(|&(k, _)| on != Support::Obstacle(k));
         // Without walls, the search of the paper's box (no wall to iterate over).
         let hit = if self.packing.bodies.walls.is_empty() {
-            roll_to_contact_among(&roll, width, obstacles, candidates.iter().copied())
+            roll_to_contact_sized(&roll, width, obstacles, candidates.iter().copied())
         } else {
+            // Walls take equal disks only (`Packing::sized`).
             let walls = self.packing.bodies.walls_near(p.x - near, p.x + near, p.y - near, p.y + near);
-            roll_to_contact_with(&roll, width, obstacles, walls, on.segment(), candidates.iter().copied())
+            let disks = candidates.iter().map(|&(k, q, _)| (k, q));
+            roll_to_contact_with(&roll, width, obstacles, walls, on.segment(), disks)
         };
         self.candidates = candidates;
         match hit {
@@ -324,19 +347,25 @@ impl Deposition<'_> {
             }
             None => {
                 self.stats.rolls += 1;
-                let to = self.clamp_to_box(roll.position(roll.max_angle));
+                let to = self.clamp_sized(roll.position(roll.max_angle), ri);
                 self.displace(i, to);
             }
             Some(hit) => {
+                if hit.obstacle == Support::Base {
+                    // A disk larger than its pivot rolls down onto the base: placed on it
+                    // exactly (or it leaves, over an opening).
+                    self.roll_onto_base(i, &roll, hit.travel);
+                    return;
+                }
                 if hit.travel > ZERO_MOVE {
                     self.stats.rolls += 1;
                     let to = match hit.obstacle {
                         Support::LeftWall | Support::RightWall => {
-                            let x = if hit.obstacle == Support::LeftWall { 0.5 } else { width - 0.5 };
+                            let x = if hit.obstacle == Support::LeftWall { ri } else { width - ri };
                             let c = x - pivot.x;
                             Point::new(x, pivot.y + (radius * radius - c * c).max(0.0).sqrt())
                         }
-                        _ => self.clamp_to_box(roll.position(hit.travel)),
+                        _ => self.clamp_sized(roll.position(hit.travel), ri),
                     };
                     self.displace(i, to);
                 } else {
@@ -401,7 +430,39 @@ impl Deposition<'_> {
     }
 
     pub(super) fn clamp_to_box(&self, p: Point) -> Point {
-        Point::new(p.x.clamp(0.5, self.packing.width - 0.5), p.y.max(0.5))
+        self.clamp_sized(p, 0.5)
+    }
+
+    /// A centre kept inside the box by the radius `r` (against round-off at the walls
+    /// and the base).
+    #[inline]
+    pub(super) fn clamp_sized(&self, p: Point, r: f64) -> Point {
+        Point::new(p.x.clamp(r, self.packing.width - r), p.y.max(r))
+    }
+
+    /// Disk `i`, rolling by `roll`, meets the base after `travel`: it is put on it
+    /// exactly, at height `r_i`, on the rolling circle, and the base holds it alone; over
+    /// an opening it leaves the box instead (under either exit rule: it has come down to
+    /// the base level there). Out of line: among equal disks no roll meets the base.
+    #[cold]
+    #[inline(never)]
+    fn roll_onto_base(&mut self, i: usize, roll: &Roll, travel: f64) {
+        let ri = self.packing.radii[i];
+        let c = ri - roll.pivot.y;
+        let x = roll.pivot.x - roll.dir * (roll.radius * roll.radius - c * c).max(0.0).sqrt();
+        let to = self.clamp_sized(Point::new(x, ri), ri);
+        if self.over_opening(to.x) {
+            self.stats.rolls += 1;
+            self.exit(i);
+            return;
+        }
+        if travel > ZERO_MOVE {
+            self.stats.rolls += 1;
+            self.displace(i, to);
+        } else {
+            self.stats.zero_moves += 1;
+        }
+        self.set_supports(i, Support::Base, Support::None);
     }
 
     pub(super) fn over_opening(&self, x: f64) -> bool {

@@ -1,10 +1,10 @@
 //! Bindings of the arch finder.
 
-use numpy::{IntoPyArray, PyArray1, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::convert::{points_from, supports_from};
+use super::convert::{packing_in, points_from, radii_from, supports_from};
 use super::errors::to_py;
 use super::scene::scene_from;
 
@@ -13,13 +13,17 @@ type ArchArrays<'py> = (Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<i64>>, Bo
 
 /// Arches of a packing: flat member indices, offsets (len arches + 1) and spans.
 #[pyfunction]
+#[pyo3(signature = (positions, supports, scene, radii=None))]
 pub(super) fn find_arches<'py>(
     py: Python<'py>,
     positions: PyReadonlyArray2<'py, f64>,
     supports: PyReadonlyArray2<'py, i64>,
     scene: &Bound<'py, PyDict>,
+    radii: Option<PyReadonlyArray1<'py, f64>>,
 ) -> PyResult<ArchArrays<'py>> {
-    let packing = scene_from(scene)?.packing(points_from(&positions)?, supports_from(&supports)?).map_err(to_py)?;
+    let scene = scene_from(scene)?;
+    let packing =
+        packing_in(&scene, points_from(&positions)?, supports_from(&supports)?, radii_from(&radii)).map_err(to_py)?;
     let arches = crate::find_arches(&packing);
     let mut members = Vec::new();
     let mut offsets = vec![0i64];

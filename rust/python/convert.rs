@@ -1,11 +1,31 @@
 //! Conversions between numpy arrays and the core's types.
 
 use numpy::ndarray::{Array2, ArrayView2};
-use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-use crate::{Point, Support};
+use crate::{Packing, Point, Scene, Support};
+
+/// The radii a call hands in: one float64 array of shape (N,), or `None` for equal disks
+/// of diameter 1 (the paper's box, whose path then takes no array at all).
+pub fn radii_from(radii: &Option<PyReadonlyArray1<'_, f64>>) -> Option<Vec<f64>> {
+    radii.as_ref().map(|r| r.as_array().iter().copied().collect())
+}
+
+/// A packing of `positions`, `supports` and `radii` (`None`: all 0.5) in `scene`, checked.
+pub fn packing_in(
+    scene: &Scene,
+    positions: Vec<Point>,
+    supports: Vec<[Support; 2]>,
+    radii: Option<Vec<f64>>,
+) -> crate::Result<Packing> {
+    match radii {
+        None => scene.packing(positions, supports),
+        Some(radii) => scene.sized_packing(positions, supports, radii),
+    }
+}
+
 
 /// An (N, 2) float64 array as points.
 pub fn points_from(array: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Point>> {

@@ -1,10 +1,10 @@
 //! Bindings of deposition, packing checks and the packing fraction.
 
-use numpy::{PyArray2, PyReadonlyArray2};
+use numpy::{PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::convert::{points_from, points_to_array, supports_from, supports_to_array};
+use super::convert::{packing_in, points_from, points_to_array, radii_from, supports_from, supports_to_array};
 use super::detach_interruptible;
 use super::errors::to_py;
 use super::model::model_from;
@@ -16,17 +16,20 @@ pub(super) type PackingArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyAr
 
 /// `n` non-overlapping centres placed at random in the box of `scene`.
 #[pyfunction]
-#[pyo3(signature = (n, scene, seed, packing))]
+#[pyo3(signature = (n, scene, seed, packing, radii=None))]
 pub(super) fn random_initial<'py>(
     py: Python<'py>,
     n: usize,
     scene: &Bound<'py, PyDict>,
     seed: u64,
     packing: f64,
+    radii: Option<PyReadonlyArray1<'py, f64>>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let scene = scene_from(scene)?;
+    let radii = radii_from(&radii);
     let points = detach_interruptible(py, |interrupt| {
-        crate::random_initial_among(n, scene.width, &scene.bodies, packing, &mut Rng::new(seed), interrupt)
+        let (w, b) = (scene.width, &scene.bodies);
+        crate::random_initial_sized(n, w, b, packing, radii.as_deref(), &mut Rng::new(seed), interrupt)
     })?;
     Ok(points_to_array(py, &points))
 }
@@ -35,7 +38,7 @@ pub(super) fn random_initial<'py>(
 /// scene dict, [`scene_from`]) under `model` (a model dict, [`model_from`]); returns the
 /// final positions, supports and a dict of move counts.
 #[pyfunction]
-#[pyo3(signature = (positions, scene, model, seed, max_moves_per_disk=None))]
+#[pyo3(signature = (positions, scene, model, seed, max_moves_per_disk=None, radii=None))]
 pub(super) fn deposit<'py>(
     py: Python<'py>,
     positions: PyReadonlyArray2<'py, f64>,
@@ -43,13 +46,16 @@ pub(super) fn deposit<'py>(
     model: &Bound<'py, PyDict>,
     seed: u64,
     max_moves_per_disk: Option<u64>,
+    radii: Option<PyReadonlyArray1<'py, f64>>,
 ) -> PyResult<PackingArrays<'py>> {
     let scene = scene_from(scene)?;
     let points = points_from(&positions)?;
+    let radii = radii_from(&radii);
     let mut params = model_from(model)?.deposit_params().map_err(to_py)?;
     params.max_moves_per_disk = max_moves_per_disk;
     let (packing, stats) = detach_interruptible(py, |interrupt| {
-        let mut packing = scene.unsupported(points)?;
+        let n = points.len();
+        let mut packing = packing_in(&scene, points, vec![[crate::Support::None; 2]; n], radii)?;
         let stats = crate::deposit(&mut packing, &params, &mut Rng::new(seed), interrupt)?;
         Ok((packing, stats))
     })?;
@@ -72,18 +78,21 @@ pub(super) fn deposit_info<'py>(py: Python<'py>, stats: &DepositStats) -> PyResu
 /// Raises ValueError unless the arrays form a valid packing (with `deposited`, a
 /// valid deposit).
 #[pyfunction]
+#[pyo3(signature = (positions, supports, scene, deposited, radii=None))]
 pub(super) fn check_packing(
     py: Python<'_>,
     positions: PyReadonlyArray2<'_, f64>,
     supports: PyReadonlyArray2<'_, i64>,
     scene: &Bound<'_, PyDict>,
     deposited: bool,
+    radii: Option<PyReadonlyArray1<'_, f64>>,
 ) -> PyResult<()> {
     let scene = scene_from(scene)?;
     let points = points_from(&positions)?;
     let supports = supports_from(&supports)?;
+    let radii = radii_from(&radii);
     py.detach(|| {
-        let packing = scene.packing(points, supports)?;
+        let packing = packing_in(&scene, points, supports, radii)?;
         if deposited { packing.check_deposited() } else { Ok(()) }
     })
     .map_err(to_py)
@@ -91,7 +100,10 @@ pub(super) fn check_packing(
 
 /// Total disk area inside the window `(x0, x1, y0, y1)` over the window's free area
 /// (its area less the parts of the obstacles of `scene` inside it).
+/// With `radii` (one per disk), the exact areas of disks of those radii.
 #[pyfunction]
+#[pyo3(signature = (positions, scene, x0, x1, y0, y1, radii=None))]
+#[allow(clippy::too_many_arguments)]
 pub(super) fn packing_fraction(
     positions: PyReadonlyArray2<'_, f64>,
     scene: &Bound<'_, PyDict>,
@@ -99,11 +111,17 @@ pub(super) fn packing_fraction(
     x1: f64,
     y0: f64,
     y1: f64,
+    radii: Option<PyReadonlyArray1<'_, f64>>,
 ) -> PyResult<f64> {
     let points = points_from(&positions)?;
     let scene = scene_from(scene)?;
+    let radii = radii_from(&radii);
+    if let Some(r) = &radii {
+        crate::packing::check_radii(r, points.len(), scene.width).map_err(to_py)?;
+    }
     scene.bodies.cut_off_regions(scene.width, "the packing fraction").map_err(to_py)?;
-    Ok(crate::packing_fraction::packing_fraction_among(&points, &scene.bodies, scene.width, x0, x1, y0, y1))
+    let (w, b) = (scene.width, &scene.bodies);
+    Ok(crate::packing_fraction::packing_fraction_sized(&points, radii.as_deref(), b, w, x0, x1, y0, y1))
 }
 
 /// The bulk window `(x0, x1, y0, y1)` of a packing in `scene`, or None.

@@ -1,13 +1,14 @@
 //! Bindings of the discharge and of parallel discharge batches.
 
 use numpy::ndarray::{Array2, Array3};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2, PyReadonlyArray3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::convert::{
-    points_from, points_from_view, points_to_array, supports_from, supports_from_view, supports_to_array,
+    packing_in, points_from, points_from_view, points_to_array, radii_from, supports_from, supports_from_view,
+    supports_to_array,
 };
 use super::deposition::deposit_info;
 use super::detach_interruptible;
@@ -54,9 +55,19 @@ fn packing_and_openings(
     supports: &PyReadonlyArray2<'_, i64>,
     scene: &Bound<'_, PyDict>,
 ) -> PyResult<(Packing, Vec<Opening>)> {
+    sized_packing_and_openings(positions, supports, scene, None)
+}
+
+/// [`packing_and_openings`] with the disks' `radii` (`None`: all 0.5).
+fn sized_packing_and_openings(
+    positions: &PyReadonlyArray2<'_, f64>,
+    supports: &PyReadonlyArray2<'_, i64>,
+    scene: &Bound<'_, PyDict>,
+    radii: Option<Vec<f64>>,
+) -> PyResult<(Packing, Vec<Opening>)> {
     let scene = scene_from(scene)?;
     let openings = scene.discharge_openings().map_err(to_py)?.to_vec();
-    let packing = scene.packing(points_from(positions)?, supports_from(supports)?).map_err(to_py)?;
+    let packing = packing_in(&scene, points_from(positions)?, supports_from(supports)?, radii).map_err(to_py)?;
     Ok((packing, openings))
 }
 
@@ -65,7 +76,8 @@ fn packing_and_openings(
 /// remaining disk is stable; the disks `remove` are taken out first. The random stream
 /// starts from the state `stream` (what [`discharge_stream`] gives).
 #[pyfunction]
-#[pyo3(signature = (positions, supports, scene, model, stream, remove=Vec::new()))]
+#[pyo3(signature = (positions, supports, scene, model, stream, remove=Vec::new(), radii=None))]
+#[allow(clippy::too_many_arguments)]
 pub(super) fn discharge<'py>(
     py: Python<'py>,
     positions: PyReadonlyArray2<'py, f64>,
@@ -74,8 +86,9 @@ pub(super) fn discharge<'py>(
     model: &Bound<'py, PyDict>,
     stream: u64,
     remove: Vec<u32>,
+    radii: Option<PyReadonlyArray1<'py, f64>>,
 ) -> PyResult<DischargeArrays<'py>> {
-    let (packing, openings) = packing_and_openings(&positions, &supports, scene)?;
+    let (packing, openings) = sized_packing_and_openings(&positions, &supports, scene, radii_from(&radii))?;
     let params = model_from(model)?.discharge_params().map_err(to_py)?;
     let r = detach_interruptible(py, |interrupt| {
         crate::discharge::discharge_through(

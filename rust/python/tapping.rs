@@ -1,13 +1,13 @@
 //! Bindings of the tap and steady-state ensembles.
 
 use numpy::ndarray::{Array2, Array3};
-use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
 use pyo3::exceptions::PyValueError;
 use pyo3::types::PyDict;
 
-use super::convert::{points_from, points_to_array, supports_from, supports_to_array};
+use super::convert::{packing_in, points_from, points_to_array, radii_from, supports_from, supports_to_array};
 use super::deposition::{PackingArrays, deposit_info};
 use super::detach_interruptible;
 use super::errors::to_py;
@@ -18,7 +18,9 @@ use crate::{Packing, Rng};
 
 /// Taps the packing at `positions` in the box of `scene` under `model`: expansion by `amplitude`, Monte
 /// Carlo disordering, deposition; returns positions, supports and counts.
+/// `radii` (one per disk, or `None` for all 0.5) are the disks' radii.
 #[pyfunction]
+#[pyo3(signature = (positions, scene, amplitude, model, seed, radii=None))]
 pub(super) fn tap<'py>(
     py: Python<'py>,
     positions: PyReadonlyArray2<'py, f64>,
@@ -26,12 +28,15 @@ pub(super) fn tap<'py>(
     amplitude: f64,
     model: &Bound<'py, PyDict>,
     seed: u64,
+    radii: Option<PyReadonlyArray1<'py, f64>>,
 ) -> PyResult<PackingArrays<'py>> {
     let scene = scene_from(scene)?;
     let points = points_from(&positions)?;
+    let radii = radii_from(&radii);
     let params = model_from(model)?.tap_params(amplitude).map_err(to_py)?;
     let (packing, stats) = detach_interruptible(py, |interrupt| {
-        let mut packing = scene.unsupported(points)?;
+        let n = points.len();
+        let mut packing = packing_in(&scene, points, vec![[crate::Support::None; 2]; n], radii)?;
         let stats = crate::tap(&mut packing, &params, &mut Rng::new(seed), interrupt)?;
         Ok((packing, stats))
     })?;
