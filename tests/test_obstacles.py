@@ -383,7 +383,7 @@ def test_the_expansion_lifts_disks_below_an_obstacle_only_to_its_contact():
     p = granjam.deposit([[3.0, 0.5]], s, model=PLAIN, seed=0)
     model = PLAIN.replace(mc_loops=0)
     positions = [(3.0, 0.5)]
-    reference.tapping.expand(positions, 5.0, 0.0, reference.deposition.contact_list([(3.0, 2.6, 0.5)]))
+    reference.tapping.expand(positions, 5.0, 0.0, [(3.0, 2.6, 0.5)])
     assert positions == [(3.0, 1.6)]  # 2.6 - 1.0: touching the obstacle from below
     assert_same_packing(granjam.tap(p, 2.0, model=model, seed=0), reference.tap(p, 2.0, model=model, seed=0))
 

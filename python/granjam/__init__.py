@@ -36,6 +36,7 @@ from .packing import BASE, FIRST_OBSTACLE, FIRST_WALL, LEFT_WALL, NONE, RIGHT_WA
 from .protocol import Protocol
 from .records import Discharge
 from .scene import Obstacle, Opening, Scene, Wall
+from .sizes import Bidisperse
 from .stats import block_means, block_sem
 from .study import Study, StudyFileError, StudySpec, load, run_study
 from .tapping import Ensemble, steady_state, tap
@@ -60,6 +61,7 @@ __all__ = [
     "Protocol",
     "Scene",
     "Wall",
+    "Bidisperse",
     "paper",
     "ACCURACY_LEVELS",
     "delta_for",

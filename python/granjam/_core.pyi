@@ -37,25 +37,40 @@ def check_model(model: _ModelDict) -> _ModelDict: ...
 def default_protocol() -> _ProtocolDict: ...
 def check_protocol(protocol: _ProtocolDict) -> None: ...
 def check_scene(scene: _SceneDict) -> None: ...
-def random_initial(n: int, scene: _SceneDict, seed: int, packing: float) -> npt.NDArray[np.float64]: ...
+def random_initial(
+    n: int, scene: _SceneDict, seed: int, packing: float, radii: npt.NDArray[np.float64] | None = None
+) -> npt.NDArray[np.float64]: ...
 def deposit(
     positions: npt.NDArray[np.float64],
     scene: _SceneDict,
     model: _ModelDict,
     seed: int,
     max_moves_per_disk: int | None = None,
+    radii: npt.NDArray[np.float64] | None = None,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], dict[str, Any]]: ...
 def check_packing(
     positions: npt.NDArray[np.float64],
     supports: npt.NDArray[np.int64],
     scene: _SceneDict,
     deposited: bool,
+    radii: npt.NDArray[np.float64] | None = None,
 ) -> None: ...
 def packing_fraction(
-    positions: npt.NDArray[np.float64], scene: _SceneDict, x0: float, x1: float, y0: float, y1: float
+    positions: npt.NDArray[np.float64],
+    scene: _SceneDict,
+    x0: float,
+    x1: float,
+    y0: float,
+    y1: float,
+    radii: npt.NDArray[np.float64] | None = None,
 ) -> float: ...
 def tap(
-    positions: npt.NDArray[np.float64], scene: _SceneDict, amplitude: float, model: _ModelDict, seed: int
+    positions: npt.NDArray[np.float64],
+    scene: _SceneDict,
+    amplitude: float,
+    model: _ModelDict,
+    seed: int,
+    radii: npt.NDArray[np.float64] | None = None,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], dict[str, Any]]: ...
 def chain_segments(
     model: _ModelDict,
@@ -73,7 +88,10 @@ def chain_segments(
     list[tuple[int, npt.NDArray[np.float64], npt.NDArray[np.int64], int]],
 ]: ...
 def find_arches(
-    positions: npt.NDArray[np.float64], supports: npt.NDArray[np.int64], scene: _SceneDict
+    positions: npt.NDArray[np.float64],
+    supports: npt.NDArray[np.int64],
+    scene: _SceneDict,
+    radii: npt.NDArray[np.float64] | None = None,
 ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]]: ...
 def bulk_window(
     positions: npt.NDArray[np.float64], scene: _SceneDict, margin: float
@@ -104,6 +122,7 @@ def discharge(
     model: _ModelDict,
     stream: int,
     remove: list[int] = ...,
+    radii: npt.NDArray[np.float64] | None = None,
 ) -> _DischargeArrays: ...
 def discharge_stream(seed: int, packing: int, groups: list[list[_OpeningDict]], item: int, scheme: str) -> int: ...
 def discharge_batch(

@@ -23,7 +23,7 @@ def _check(packing: object) -> Packing:
 
 
 def _raw(packing: Packing):
-    return _core.find_arches(packing.positions, packing.supports, packing.scene.to_dict())
+    return _core.find_arches(packing.positions, packing.supports, packing.scene.to_dict(), packing._core_radii)
 
 
 def arches(packing: Packing) -> pd.DataFrame:

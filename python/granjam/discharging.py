@@ -325,8 +325,19 @@ def discharge(
         as_model(model).to_dict(),
         stream_of(seed, packing_index, placed if len(placed) > 1 else placed[0], stream),
         remove,
+        packing._core_radii,
     )
     return discharge_record(packing, placed, arrays)
+
+
+def refuse_sizes(packing: Packing, what: str) -> None:
+    """A ValueError for a packing of disks of several sizes handed to ``what``, which
+    takes equal disks only in this version (never a silent wrong answer)."""
+    if packing._core_radii is not None:
+        raise ValueError(
+            f"{what} takes disks of diameter 1 only in this version; discharge a packing of disks of "
+            "several sizes one at a time with granjam.discharge (docs/reference/model.md, \"Disks of several sizes\")"
+        )
 
 
 def discharge_record(packing: Packing, placed: tuple[Opening, ...], arrays: tuple) -> Discharge:
@@ -334,10 +345,11 @@ def discharge_record(packing: Packing, placed: tuple[Opening, ...], arrays: tupl
     once) from the core's arrays (``_core.discharge``'s result)."""
     exited, kept, pos, sup, jammed, blocking, span, info, (by, at, members, offsets, spans) = arrays
     one = len(placed) == 1
+    radii = packing._core_radii
     return Discharge(
         avalanche_size=len(exited),
         jammed=bool(jammed),
-        packing=Packing._trusted(pos, sup, packing.scene),
+        packing=Packing._trusted(pos, sup, packing.scene, None if radii is None else radii[kept]),
         blocking_arch=blocking,
         blocking_span=float(span),
         exited=exited,
@@ -443,6 +455,7 @@ def discharges(
     for p in packings:
         if not isinstance(p, Packing):
             raise TypeError(f"packings must be Packing objects, got {type(p).__name__}")
+        refuse_sizes(p, "discharges")
     scene, n = packings[0].scene.closed(), len(packings[0])
     if any(
         p.width != scene.width or p.scene.obstacles != scene.obstacles or p.scene.walls != scene.walls or len(p) != n

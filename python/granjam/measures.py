@@ -76,7 +76,7 @@ def packing_fraction(
     x0, x1, y0, y1 = (as_real(v, "window") for v in window)
     if x1 <= x0 or y1 <= y0:
         raise ValueError(f"window must have x1 > x0 and y1 > y0, got {window}")
-    phi = _core.packing_fraction(packing.positions, packing.scene.to_dict(), x0, x1, y0, y1)
+    phi = _core.packing_fraction(packing.positions, packing.scene.to_dict(), x0, x1, y0, y1, packing._core_radii)
     if phi != phi:
         raise ValueError(
             f"the window {window} has no free area: the scene's obstacles or the regions its walls close off fill it"

@@ -1,4 +1,4 @@
-"""The :class:`Packing`: disk centres and supporting contacts in a scene (:class:`granjam.Scene`)."""
+"""The :class:`Packing`: disk centres, radii and supporting contacts in a scene (:class:`granjam.Scene`)."""
 
 from __future__ import annotations
 
@@ -33,6 +33,7 @@ __all__ = [
     "Packing",
     "as_positions",
     "as_width",
+    "as_radii",
     "obstacle_code",
     "wall_code",
 ]
@@ -70,8 +71,26 @@ def _as_supports(supports: object, n: int, obstacles: int = 0, walls: int = 0) -
     return arr
 
 
+UNIT_RADIUS = 0.5
+"""The radius of equal disks (diameter 1, the paper's)."""
+
+
+def as_radii(radii: object, n: int) -> np.ndarray:
+    """``radii`` as a C-contiguous float64 array of shape ``(n,)`` (a copy); ``None``
+    gives all :data:`UNIT_RADIUS`. Values are checked by the core (finite, a diameter of at
+    least 1/16, at most the box's width, largest over smallest at most 10)."""
+    if radii is None:
+        return np.full(n, UNIT_RADIUS, dtype=np.float64)
+    arr = np.asarray(radii)
+    if arr.dtype == object or not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
+        raise TypeError(f"radii must be a real array, got dtype {arr.dtype}")
+    if arr.shape != (n,):
+        raise ValueError(f"radii must have shape ({n},) to match positions, got {arr.shape}")
+    return np.array(arr, dtype=np.float64, order="C", copy=True)
+
+
 class Packing:
-    """Disks of diameter 1 in a scene (today a box with a flat base at ``y = 0`` and
+    """Disks in a scene (today a box with a flat base at ``y = 0`` and
     walls at ``x = 0`` and ``x = width``), with each disk's first and second supporting
     contact.
 
@@ -89,6 +108,12 @@ class Packing:
     scene : Scene or float
         The scene the disks stand in (:class:`granjam.Scene`), or the width of its box
         in diameters (at least 1).
+    radii : array_like, shape (N,), optional
+        The radius of each disk; default all 0.5 (diameter 1, the paper's equal disks).
+        A centre must then lie at least its radius inside the box, and two disks no
+        closer than the sum of their radii (``docs/reference/model.md``, "Disks of
+        several sizes": each diameter at least 1/16, the largest at most 10 times the
+        smallest).
 
     Raises
     ------
@@ -104,28 +129,50 @@ class Packing:
     :meth:`check_deposited` to verify the invariants of a deposit.
     """
 
-    __slots__ = ("_positions", "_supports", "_scene")
+    __slots__ = ("_positions", "_supports", "_scene", "_radii", "_equal")
 
-    def __init__(self, positions: object, supports: object, scene: Scene | float) -> None:
+    def __init__(self, positions: object, supports: object, scene: Scene | float, radii: object = None) -> None:
         self._scene = as_scene(scene)
         self._positions = as_positions(positions)
         self._supports = _as_supports(
             supports, len(self._positions), len(self._scene.obstacles), len(self._scene.walls)
         )
-        _core.check_packing(self._positions, self._supports, self._scene.to_dict(), False)
+        self._radii = as_radii(radii, len(self._positions))
+        self._equal = bool(np.all(self._radii == UNIT_RADIUS))
+        _core.check_packing(self._positions, self._supports, self._scene.to_dict(), False, self._core_radii)
         self._positions.setflags(write=False)
         self._supports.setflags(write=False)
+        self._radii.setflags(write=False)
 
     @classmethod
-    def _trusted(cls, positions: np.ndarray, supports: np.ndarray, scene: Scene) -> "Packing":
-        """A packing from arrays the core produced in ``scene`` (no copies, no checks)."""
+    def _trusted(
+        cls, positions: np.ndarray, supports: np.ndarray, scene: Scene, radii: np.ndarray | None = None
+    ) -> "Packing":
+        """A packing from arrays the core produced in ``scene`` (no copies, no checks;
+        ``radii`` None for equal disks of diameter 1)."""
         if not isinstance(scene, Scene):
             raise TypeError(f"scene must be a granjam.Scene, got {type(scene).__name__}")
         self = object.__new__(cls)
+        if radii is None:
+            radii = np.full(len(positions), UNIT_RADIUS, dtype=np.float64)
         positions.setflags(write=False)
         supports.setflags(write=False)
+        radii.setflags(write=False)
         self._positions, self._supports, self._scene = positions, supports, scene
+        self._radii, self._equal = radii, bool(np.all(radii == UNIT_RADIUS))
         return self
+
+    @property
+    def radii(self) -> np.ndarray:
+        """The radius of each disk, a read-only (N,) float64 array (all 0.5 for the
+        paper's equal disks of diameter 1)."""
+        return self._radii
+
+    @property
+    def _core_radii(self) -> np.ndarray | None:
+        """The radii as the core takes them: ``None`` when every disk has radius 0.5
+        (the paper's path, which then takes no array), else :attr:`radii`."""
+        return None if self._equal else self._radii
 
     @property
     def positions(self) -> np.ndarray:
@@ -155,7 +202,10 @@ class Packing:
         openings = f", openings={list(self._scene.openings)!r}" if self._scene.openings else ""
         obstacles = f", obstacles={len(self._scene.obstacles)}" if self._scene.obstacles else ""
         walls = f", walls={len(self._scene.walls)}" if self._scene.walls else ""
-        return f"Packing(n={len(self)}, width={self._scene.width}{openings}{obstacles}{walls}, top={top:.3f})"
+        sizes = "" if self._equal else f", diameters={2 * self._radii.min():g}..{2 * self._radii.max():g}"
+        return (
+            f"Packing(n={len(self)}, width={self._scene.width}{openings}{obstacles}{walls}{sizes}, top={top:.3f})"
+        )
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Packing):
@@ -164,6 +214,7 @@ class Packing:
             self._scene == other._scene
             and np.array_equal(self._positions, other._positions)
             and np.array_equal(self._supports, other._supports)
+            and np.array_equal(self._radii, other._radii)
         )
 
     __hash__ = None  # type: ignore[assignment]
@@ -173,9 +224,10 @@ class Packing:
 
         A deposit has every disk stable (on the base, or on two supports on opposite
         sides of its centre, the first a disk strictly below it), every support touching
-        its disk within 1e-9 diameters, every centre inside the box, and no overlaps.
+        its disk within 1e-9 (at the sum of the radii), every centre inside the box, and
+        no overlaps.
         """
-        _core.check_packing(self._positions, self._supports, self._scene.to_dict(), True)
+        _core.check_packing(self._positions, self._supports, self._scene.to_dict(), True, self._core_radii)
 
     def to_ase(self, *, arches: bool = True, height: float | None = None):  # -> ase.Atoms
         """This packing as an ``ase.Atoms`` (:func:`granjam.io.to_ase`: one atom ``X`` per

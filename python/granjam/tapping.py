@@ -77,8 +77,10 @@ def tap(
         raise TypeError(f"packing must be a Packing, got {type(packing).__name__}")
     a = amplitude_of(gamma, amplitude)
     scene = packing.scene
-    pos, sup, _ = _core.tap(packing.positions, scene.to_dict(), a, as_model(model).to_dict(), as_seed(seed))
-    return Packing._trusted(pos, sup, scene)
+    radii = packing._core_radii
+    model_d, seed = as_model(model).to_dict(), as_seed(seed)
+    pos, sup, _ = _core.tap(packing.positions, scene.to_dict(), a, model_d, seed, radii)
+    return Packing._trusted(pos, sup, scene, None if radii is None else radii.copy())
 
 
 @dataclass(eq=False)

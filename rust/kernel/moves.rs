@@ -471,12 +471,13 @@ impl Deposition<'_> {
     }
 
     /// True when `s` is a disk falling through the opening (`exit_rule =
-    /// "fall_through"`): its centre over the opening and below the base level.
+    /// "fall_through"`): its centre over the opening and below the base level (its
+    /// radius above the base).
     pub(super) fn is_passing_through(&self, s: Support) -> bool {
         match s {
             Support::Disk(k) if self.rules.exit_rule == ExitRule::FallThrough => {
                 let q = self.packing.positions[k as usize];
-                q.y < 0.5 && self.over_opening(q.x)
+                q.y < self.packing.radii[k as usize] && self.over_opening(q.x)
             }
             _ => false,
         }

@@ -77,6 +77,7 @@ __all__ = [
     "plain_model",
     "roll_angle",
     "roll_angle_on",
+    "roll_angle_about",
     "walls_of",
 ]
 
@@ -119,6 +120,13 @@ def roll_angle_on(delta: float, radius: float, roll_arc: str) -> float:
     by (``Rules::roll_angle_on``): ``delta / (0.5 + R)`` for an arc of the centre's path,
     ``delta / R`` for an arc on the obstacle's surface."""
     return delta / (0.5 + radius) if roll_arc == "centre" else delta / radius
+
+
+def roll_angle_about(delta: float, own: float, radius: float, roll_arc: str) -> float:
+    """The angle one roll step of a disk of radius ``own`` on a body of radius ``radius``
+    turns the centre by (``Rules::roll_angle_about``): ``delta / (own + radius)`` for an
+    arc of the centre's path, ``delta / radius`` for an arc on the support's surface."""
+    return delta / (own + radius) if roll_arc == "centre" else delta / radius
 
 
 def obstacles_of(scene: Scene) -> List[Tuple[float, float, float]]:
@@ -174,8 +182,15 @@ class _Deposition:
         max_moves_per_disk: Optional[int] = None,
         obstacles: Sequence[Tuple[float, float, float]] = (),
         walls: Sequence[Wall] = (),
+        radii: Optional[Sequence[float]] = None,
     ) -> None:
         n = len(positions)
+        # The radius of each disk (all 0.5: the paper's equal disks), and whether every
+        # disk has 0.5, when the roll angles are the ones computed once (as Rust).
+        self.radii: List[float] = [0.5] * n if radii is None else [float(r) for r in radii]
+        self.monodisperse = all(r == 0.5 for r in self.radii)
+        self.roll_arc = model.roll_arc
+        self.obstacle_radii = [radius for _, _, radius in obstacles]
         self.walls: List[Wall] = list(walls)
         self.positions = positions
         self.supports = supports
@@ -225,6 +240,13 @@ class _Deposition:
         """A disk rests on the base, or on two supporting contacts."""
         s1, s2 = self.supports[i]
         return s1 == BASE or (s1 != NONE and s2 != NONE)
+
+    def obstacles_for(self, r: float) -> Obstacles:
+        """The obstacles as the geometry takes them for a disk of radius ``r``: ``(k,
+        centre, r + R)`` (``Obstacle::contact_distance_to``; at 0.5 the list made once)."""
+        if r == 0.5:
+            return self.obstacles
+        return [(k, c, r + radius) for (k, c, _), radius in zip(self.obstacles, self.obstacle_radii)]
 
     def others(self, *excluded: int) -> Iterator[Tuple[int, Point]]:
         """Every disk in the box but ``excluded``, as candidates for a contact (the
@@ -321,13 +343,22 @@ class _Deposition:
         the sole support; over the opening, the base is not there and the disk
         leaves the box."""
         px, py = self.positions[i]
+        r = self.radii[i]
+        obstacles = self.obstacles_for(r)
         # Under exit_rule="fall_through" there is no base over the opening: the disk
         # falls on through it, and leaves once wholly below the base.
         through = self.exit_rule == "fall_through" and self.over_opening(px)
         hit = fall_to_contact(
-            (px, py), self.delta, self.others(i), base=not through, obstacles=self.obstacles, walls=self.walls
+            (px, py),
+            self.delta,
+            self.others(i),
+            base=not through,
+            obstacles=obstacles,
+            walls=self.walls,
+            radius=r,
+            radii=self.radii,
         )
-        if hit is None and through and py - self.delta <= -0.5:
+        if hit is None and through and py - self.delta <= -r:
             self.stats["falls"] += 1
             self.exit(i)
             return
@@ -344,17 +375,18 @@ class _Deposition:
             if hit.obstacle >= 0:
                 # Put the disk exactly at contact height, not at py - travel.
                 qx, qy = self.positions[hit.obstacle]
+                d = r + self.radii[hit.obstacle]
                 dx = px - qx
-                y = qy + math.sqrt(1.0 - dx * dx)
+                y = qy + math.sqrt(d * d - dx * dx)
             elif is_wall(hit.obstacle):
                 # Where the straight fall enters the wall's capsule.
                 y = py - hit.travel
             elif is_obstacle(hit.obstacle):
-                _, (cx, cy), r = self.obstacles[FIRST_OBSTACLE - hit.obstacle]
+                _, (cx, cy), rk = obstacles[FIRST_OBSTACLE - hit.obstacle]
                 dx = px - cx
-                y = cy + math.sqrt(r * r - dx * dx)
+                y = cy + math.sqrt(rk * rk - dx * dx)
             else:
-                y = 0.5
+                y = r
             self.displace(i, (px, y))
         else:
             self.stats["zero_moves"] += 1
@@ -479,11 +511,14 @@ class _Deposition:
         """One roll step over the one support ``on``, a disk or a fixed obstacle, or
         (with ``end = (wall, at_a, uphill)``) over an end of the wall ``on``."""
         p = self.positions[i]
+        r = self.radii[i]
         pivot_end: Optional[int] = None
         if on >= 0:
-            pivot, radius, angle = self.positions[on], 1.0, self.roll_angle
+            rj = self.radii[on]
+            angle = self.roll_angle if self.monodisperse else roll_angle_about(self.delta, r, rj, self.roll_arc)
+            pivot, radius = self.positions[on], r + rj
             others = self.others(i, on)
-            obstacles = self.obstacles
+            obstacles = self.obstacles_for(r)
         elif is_wall(on):
             assert end is not None
             wall, at_a, _ = end
@@ -493,10 +528,13 @@ class _Deposition:
             pivot_end = FIRST_WALL - on
         else:
             k = FIRST_OBSTACLE - on
-            _, pivot, radius = self.obstacles[k]
-            angle = self.obstacle_roll_angles[k]
+            _, pivot, radius = self.obstacles_for(r)[k]
+            if self.monodisperse:
+                angle = self.obstacle_roll_angles[k]
+            else:
+                angle = roll_angle_about(self.delta, r, self.obstacle_radii[k], self.roll_arc)
             others = self.others(i)
-            obstacles = [o for o in self.obstacles if o[0] != k]
+            obstacles = [o for o in self.obstacles_for(r) if o[0] != k]
         if pivot[1] >= p[1]:
             # At or below the height of its support's centre: it cannot rest on it.
             self.set_supports(i, NONE, NONE)
@@ -504,7 +542,7 @@ class _Deposition:
             return
         dx = p[0] - pivot[0]
         direction = self.roll_direction(dx, rng)
-        roll = Roll.start(pivot, p, direction, angle, radius)
+        roll = Roll.start(pivot, p, direction, angle, radius, r)
         # Over the uphill end of a wall the roll goes onto its face: it stops where the
         # centre comes onto the face's parallel (and slides from there).
         onto_face: Optional[Point] = None
@@ -512,9 +550,9 @@ class _Deposition:
             wall, at_a, _ = end
             to_face = wrap(direction * (math.atan2(wall.normal[1], wall.normal[0]) - roll.theta0))
             if to_face > 0.0 and to_face <= roll.max_angle:
-                roll = Roll(roll.pivot, roll.theta0, roll.dir, to_face, roll.radius)
+                roll = Roll(roll.pivot, roll.theta0, roll.dir, to_face, roll.radius, roll.own)
                 onto_face = wall.on_face(0.0 if at_a else wall.length)
-        hit = roll_to_contact(roll, self.width, others, obstacles, self.walls, p, pivot_end)
+        hit = roll_to_contact(roll, self.width, others, obstacles, self.walls, p, pivot_end, radii=self.radii)
         if hit is None and onto_face is not None:
             self.stats["rolls"] += 1
             self.displace(i, self.clamp_to_box(onto_face))
@@ -526,17 +564,21 @@ class _Deposition:
                 self.displace(i, roll.horizontal_position())
                 self.set_supports(i, NONE, NONE)
             else:
-                self.displace(i, self.clamp_to_box(roll.position(roll.max_angle)))
+                self.displace(i, self.clamp_to_box(roll.position(roll.max_angle), r))
+            return
+        if hit.obstacle == BASE:
+            # A disk larger than its pivot rolls down onto the base.
+            self.roll_onto_base(i, roll, hit.travel)
             return
         if hit.travel > ZERO_MOVE:
             self.stats["rolls"] += 1
             if hit.obstacle in (LEFT_WALL, RIGHT_WALL):
-                # Exactly against the wall, at distance 1 from the pivot.
-                x = 0.5 if hit.obstacle == LEFT_WALL else self.width - 0.5
+                # Exactly against the wall, at the circle's radius from the pivot.
+                x = r if hit.obstacle == LEFT_WALL else self.width - r
                 c = x - pivot[0]
                 to = (x, pivot[1] + math.sqrt(max(radius * radius - c * c, 0.0)))
             else:
-                to = self.clamp_to_box(roll.position(hit.travel))
+                to = self.clamp_to_box(roll.position(hit.travel), r)
             self.displace(i, to)
         else:
             self.stats["zero_moves"] += 1
@@ -595,12 +637,32 @@ class _Deposition:
             return self.support_point(s, p)[0] - p[0]
         return 0.0
 
-    def clamp_to_box(self, p: Point) -> Point:
-        """Keep a centre inside the box (against round-off at the walls and base)."""
+    def roll_onto_base(self, i: int, roll: Roll, travel: float) -> None:
+        """Disk ``i``, rolling by ``roll``, meets the base after ``travel``
+        (``Deposition::roll_onto_base``): put on it exactly at height ``r_i`` on the
+        rolling circle, the base its sole support; over an opening it leaves instead."""
+        r = self.radii[i]
+        c = r - roll.pivot[1]
+        x = roll.pivot[0] - roll.dir * math.sqrt(max(roll.radius * roll.radius - c * c, 0.0))
+        to = self.clamp_to_box((x, r), r)
+        if self.over_opening(to[0]):
+            self.stats["rolls"] += 1
+            self.exit(i)
+            return
+        if travel > ZERO_MOVE:
+            self.stats["rolls"] += 1
+            self.displace(i, to)
+        else:
+            self.stats["zero_moves"] += 1
+        self.set_supports(i, BASE, NONE)
+
+    def clamp_to_box(self, p: Point, r: float = 0.5) -> Point:
+        """Keep a centre inside the box by the radius ``r`` (against round-off at the
+        walls and base)."""
         x, y = p
-        lo, hi = 0.5, self.width - 0.5
+        lo, hi = r, self.width - r
         x = lo if x < lo else hi if x > hi else x
-        return (x, max(y, 0.5))
+        return (x, max(y, r))
 
     # -- the opening ---------------------------------------------------------
 
@@ -615,7 +677,7 @@ class _Deposition:
         if s < 0 or self.exit_rule != "fall_through":
             return False
         qx, qy = self.positions[s]
-        return qy < 0.5 and self.over_opening(qx)
+        return qy < self.radii[s] and self.over_opening(qx)
 
     def exit(self, i: int) -> None:
         """Disk ``i`` leaves the box through the opening (or is taken out): it is no
@@ -695,12 +757,14 @@ def run_deposition(
     max_moves_per_disk: Optional[int] = None,
     obstacles: Sequence[Tuple[float, float, float]] = (),
     walls: Sequence[Wall] = (),
+    radii: Optional[Sequence[float]] = None,
 ) -> Dict[str, int]:
     """Deposit in place (``deposit`` in Rust): move the unstable disks of
-    ``positions``/``supports`` until all are stable, among the fixed ``obstacles``
-    (``(x, y, R)`` triples, :func:`obstacles_of`), drawing from ``rng``; existing
-    supports are kept. Returns the counts. Arguments are taken as checked."""
-    state = _Deposition(positions, supports, width, delta, model, max_moves_per_disk, obstacles, walls)
+    ``positions``/``supports`` (of radii ``radii``, ``None``: all 0.5) until all are
+    stable, among the fixed ``obstacles`` (``(x, y, R)`` triples, :func:`obstacles_of`),
+    drawing from ``rng``; existing supports are kept. Returns the counts. Arguments are
+    taken as checked."""
+    state = _Deposition(positions, supports, width, delta, model, max_moves_per_disk, obstacles, walls, radii)
     state.run(rng)
     return state.stats
 
@@ -716,6 +780,7 @@ def deposit_through_opening(
     model: Model,
     obstacles: Sequence[Tuple[float, float, float]] = (),
     walls: Sequence[Wall] = (),
+    radii: Optional[Sequence[float]] = None,
 ) -> Tuple[Dict[str, int], List[int]]:
     """Deposit in place with a gap ``opening = (lo, hi)`` in the base, or several
     (a list of such pairs, apart, open at once) (``flow_through_opening`` in Rust).
@@ -731,7 +796,7 @@ def deposit_through_opening(
             "exit_rule='fall_through' is not supported in a scene with walls "
             "(docs/reference/model.md, \"Inclined walls\"); use 'at_base'"
         )
-    state = _Deposition(positions, supports, width, delta, model, obstacles=obstacles, walls=walls)
+    state = _Deposition(positions, supports, width, delta, model, obstacles=obstacles, walls=walls, radii=radii)
     state.openings = [opening] if isinstance(opening, tuple) else list(opening)  # type: ignore[list-item]
     for i in remove_first:
         state.exit(i)
@@ -759,9 +824,10 @@ def deposit(
 
     Parameters
     ----------
-    positions : array_like, shape (N, 2)
+    positions : array_like, shape (N, 2), or Packing
         Starting centres; they must lie inside the box and not overlap. All disks
-        start without supports.
+        start without supports. A :class:`Packing` gives its centres and radii (and
+        its scene, by default).
     scene : Scene or float
         The scene (its box), or the width of the box in diameters (at least 1).
     model : Model, optional
@@ -795,6 +861,11 @@ def deposit(
     DepositionStuckError
         If a disk exceeds the move cap.
     """
+    radii = None
+    if isinstance(positions, Packing):
+        if scene is None and width is None:
+            scene = positions.scene
+        positions, radii = positions.positions, positions._core_radii
     scene = scene_or_width(scene, width)
     width = scene.width
     array = as_positions(positions)
@@ -804,7 +875,7 @@ def deposit(
         max_moves_per_disk = as_count(max_moves_per_disk, "max_moves_per_disk", minimum=1)
     n = len(array)
     # The geometry checks of Packing::unsupported: inside the box, no overlap.
-    Packing(array, np.full((n, 2), NONE, dtype=np.int64), scene)
+    Packing(array, np.full((n, 2), NONE, dtype=np.int64), scene, radii)
 
     pos: List[Point] = [(x, y) for x, y in array.tolist()]
     sup: List[List[int]] = [[NONE, NONE] for _ in range(n)]
@@ -818,16 +889,21 @@ def deposit(
         max_moves_per_disk=max_moves_per_disk,
         obstacles=obstacles_of(scene),
         walls=walls_of(scene),
+        radii=None if radii is None else radii.tolist(),
     )
-    packing = to_packing(pos, sup, scene)
+    packing = to_packing(pos, sup, scene, radii)
     return (packing, dict(counts)) if stats else packing
 
 
-def to_packing(positions: List[Point], supports: List[List[int]], scene: Union[Scene, float]) -> Packing:
-    """A :class:`Packing` of the kernel's lists in ``scene`` (checked like any user packing)."""
+def to_packing(
+    positions: List[Point], supports: List[List[int]], scene: Union[Scene, float], radii: object = None
+) -> Packing:
+    """A :class:`Packing` of the kernel's lists in ``scene`` (checked like any user
+    packing), its disks of ``radii`` (``None``: all 0.5)."""
     n = len(positions)
     return Packing(
         np.array(positions, dtype=np.float64).reshape(n, 2),
         np.array(supports, dtype=np.int64).reshape(n, 2),
         scene,
+        radii,
     )

@@ -125,6 +125,7 @@ def discharge(
         model,
         obstacles_of(packing.scene),
         walls_of(packing.scene),
+        None if packing._core_radii is None else packing.radii.tolist(),
     )
     # Each disk left where it stood over an opening, and the openings are apart.
     exit_openings = [_opening_of(intervals, positions[i][0]) for i in exited]
@@ -147,6 +148,7 @@ def discharge(
         np.array(final_positions, dtype=np.float64).reshape(n, 2),
         np.array(final_supports, dtype=np.int64).reshape(n, 2),
         packing.scene,
+        packing.radii[kept],
     )
     return Discharge(
         avalanche_size=len(exited),

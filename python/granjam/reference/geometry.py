@@ -144,6 +144,8 @@ def fall_to_contact(
     base: bool = True,
     obstacles: Obstacles = (),
     walls: Sequence[Wall] = (),
+    radius: float = 0.5,
+    radii: Optional[Sequence[float]] = None,
 ) -> Optional[Hit]:
     """The first contact of a disk at ``p`` falling straight down by at most
     ``max_travel``, along the whole path (no tunnelling at any step length), against
@@ -156,19 +158,24 @@ def fall_to_contact(
     is hit at travel 0. With ``base=False`` there is no base under the disk (over the
     opening of a discharge whose disks fall through it). A fixed obstacle counts as a
     disk at its contact distance ``r`` (``FallSearch::consider_obstacle``).
+
+    Among disks of several sizes the falling disk has radius ``radius`` and disk ``j``
+    the radius ``radii[j]`` (``None``: all 0.5): contact at ``d = radius + radii[j]``,
+    the base at ``radius`` (``FallSearch::consider_sized``).
     """
     px, py = p
     best: Optional[Hit] = None
-    to_base = max(py - 0.5, 0.0)
+    to_base = max(py - radius, 0.0)
     if base and to_base <= max_travel:
         best = earliest(best, Hit(to_base, BASE))
     for j, (qx, qy) in candidates:
+        d = radius + (0.5 if radii is None else radii[j])
         dx = px - qx
         above = py - qy
-        if abs(dx) >= 1.0 or above <= 0.0:
+        if abs(dx) >= d or above <= 0.0:
             continue
-        # Height above q at which the two disks touch: sqrt(1 - dx^2).
-        travel = max(above - math.sqrt(1.0 - dx * dx), 0.0)
+        # Height above q at which the two disks touch: sqrt(d^2 - dx^2).
+        travel = max(above - math.sqrt(d * d - dx * dx), 0.0)
         if travel <= max_travel:
             best = earliest(best, Hit(travel, j))
     for k, (cx, cy), r in obstacles:
@@ -192,12 +199,18 @@ def _straight_travel(gap: float, dx: float, r: float) -> Optional[float]:
 
 
 def lift_to_contact(
-    p: Point, max_rise: float, candidates: Candidates, obstacles: Obstacles = (), walls: Sequence[Wall] = ()
+    p: Point,
+    max_rise: float,
+    candidates: Candidates,
+    obstacles: Obstacles = (),
+    walls: Sequence[Wall] = (),
+    radius: float = 0.5,
+    radii: Optional[Sequence[float]] = None,
 ) -> Optional[Hit]:
     """The first contact of a disk at ``p`` rising straight up by at most ``max_rise``
-    with a disk, a fixed obstacle or a wall (``lift_to_contact_with`` in Rust, the tap's
+    with a disk, a fixed obstacle or a wall (``lift_to_contact_sized`` in Rust, the tap's
     expansion among fixed bodies): the mirror image of :func:`fall_to_contact`, without
-    the base."""
+    the base (the disk of radius ``radius``, disk ``j`` of ``radii[j]``)."""
     px, py = p
     best: Optional[Hit] = None
     for k, w in enumerate(walls):
@@ -205,7 +218,8 @@ def lift_to_contact(
         if rise is not None and rise <= max_rise:
             best = earliest(best, Hit(rise, FIRST_WALL - k))
     bodies = [(cx, cy, r, FIRST_OBSTACLE - k) for k, (cx, cy), r in obstacles]
-    for cx, cy, r, code in bodies + [(qx, qy, 1.0, j) for j, (qx, qy) in candidates]:
+    disks = [(qx, qy, radius + (0.5 if radii is None else radii[j]), j) for j, (qx, qy) in candidates]
+    for cx, cy, r, code in bodies + disks:
         rise = _straight_travel(cy - py, px - cx, r)
         if rise is not None and rise <= max_rise:
             best = earliest(best, Hit(rise, code))
@@ -239,18 +253,24 @@ class Roll:
     """Largest angle of the step, cut at the horizontal through the pivot (the disk
     then loses the pivot and falls; it never rolls underneath it)."""
     radius: float = 1.0
-    """Radius of the circle rolled on: 1 about a disk, ``0.5 + R`` about an obstacle."""
+    """Radius of the circle rolled on: 1 about a disk, ``0.5 + R`` about an obstacle
+    (``r_i + r_j`` about a disk among disks of several sizes)."""
+    own: float = 0.5
+    """The rolling disk's radius: it touches disk ``k`` at ``own + r_k``, the box's walls
+    and the base at ``own``."""
 
     @classmethod
-    def start(cls, pivot: Point, p: Point, dir: float, delta: float, radius: float = 1.0) -> "Roll":
+    def start(
+        cls, pivot: Point, p: Point, dir: float, delta: float, radius: float = 1.0, own: float = 0.5
+    ) -> "Roll":
         """A roll step of angle at most ``delta`` of the disk at ``p`` about ``pivot``
-        in the direction ``dir``, on the circle of radius ``radius`` (``Roll::about`` in
+        in the direction ``dir``, on the circle of radius ``radius`` (``Roll::sized`` in
         Rust). ``p`` must be above the pivot's centre."""
         rel_x = p[0] - pivot[0]
         rel_y = p[1] - pivot[1]
         theta0 = math.atan2(rel_y, rel_x)
         to_horizontal = theta0 if dir < 0.0 else math.pi - theta0
-        return cls(pivot, theta0, dir, max(min(delta, to_horizontal), 0.0), radius)
+        return cls(pivot, theta0, dir, max(min(delta, to_horizontal), 0.0), radius, own)
 
     def _to_horizontal(self) -> float:
         return self.theta0 if self.dir < 0.0 else math.pi - self.theta0
@@ -300,9 +320,9 @@ def _wall_hit(roll: Roll, width: float) -> Optional[Hit]:
     by round-off, past) the wall hits it at once.
     """
     if roll.dir < 0.0:
-        wall, c = RIGHT_WALL, (width - 0.5 - roll.pivot[0]) / roll.radius
+        wall, c = RIGHT_WALL, (width - roll.own - roll.pivot[0]) / roll.radius
     else:
-        wall, c = LEFT_WALL, (0.5 - roll.pivot[0]) / roll.radius
+        wall, c = LEFT_WALL, (roll.own - roll.pivot[0]) / roll.radius
     cos0 = math.cos(roll.theta0)
     already_there = cos0 >= c if roll.dir < 0.0 else cos0 <= c
     if already_there:
@@ -314,6 +334,22 @@ def _wall_hit(roll: Roll, width: float) -> Optional[Hit]:
     if travel <= roll.max_angle:
         return Hit(travel, wall)
     return None
+
+
+def _base_hit(roll: Roll) -> Optional[Hit]:
+    """Contact with the base, below the pivot's centre by less than the rolling disk's
+    radius (a disk larger than its pivot): the rolling centre comes down to ``own`` where
+    ``sin θ = s``. Never among equal disks (every pivot is at least 0.5 up)."""
+    if not roll.own > roll.pivot[1]:
+        return None
+    s = (roll.own - roll.pivot[1]) / roll.radius
+    if math.sin(roll.theta0) <= s:
+        travel = 0.0
+    elif roll.dir < 0.0:
+        travel = max(roll.theta0 - math.asin(s), 0.0)
+    else:
+        travel = max((math.pi - math.asin(s)) - roll.theta0, 0.0)
+    return Hit(travel, BASE) if travel <= roll.max_angle else None
 
 
 def _travel_into(roll: Roll, dx: float, dy: float, alpha: float) -> Optional[float]:
@@ -397,6 +433,7 @@ def roll_to_contact(
     walls: Sequence[Wall] = (),
     p: Optional[Point] = None,
     pivot_end: Optional[int] = None,
+    radii: Optional[Sequence[float]] = None,
 ) -> Optional[Hit]:
     """The first contact of a roll step with a disk among ``candidates``, a fixed
     obstacle among ``obstacles``, a wall segment among ``walls`` (the rolling disk at
@@ -404,7 +441,9 @@ def roll_to_contact(
     ``width`` wide); ``None`` if the step is free.
 
     ``candidates`` must not contain the rolling disk or its pivot, nor ``obstacles``
-    the pivot; a superset of the bodies within reach is fine.
+    the pivot; a superset of the bodies within reach is fine. Among disks of several
+    sizes disk ``k`` has the radius ``radii[k]`` (``None``: all 0.5) and is touched at
+    ``roll.own + radii[k]``; the base is met as :func:`_base_hit` says.
     """
     best: Optional[Hit] = None
     if walls:
@@ -413,12 +452,15 @@ def roll_to_contact(
     wall = _wall_hit(roll, width)
     if wall is not None:
         best = earliest(best, wall)
+    base = _base_hit(roll)
+    if base is not None:
+        best = earliest(best, base)
     for k, centre, rk in obstacles:
         travel = _disk_travel(roll, centre, rk)
         if travel is not None and travel >= 0.0 and travel <= roll.max_angle:
             best = earliest(best, Hit(travel, FIRST_OBSTACLE - k))
     for k, q in candidates:
-        travel = _disk_travel(roll, q)
+        travel = _disk_travel(roll, q, roll.own + (0.5 if radii is None else radii[k]))
         if travel is not None and travel >= 0.0 and travel <= roll.max_angle:
             best = earliest(best, Hit(travel, k))
     return best

@@ -19,7 +19,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 from .._checks import amplitude_of, as_seed
 from ..model import Model
 from ..packing import FIRST_OBSTACLE, FIRST_WALL, NONE, Packing
-from .deposition import contact_list, obstacles_of, plain_model, run_deposition, to_packing
+from .deposition import obstacles_of, plain_model, run_deposition, to_packing
 from .geometry import Obstacles, Point, lift_to_contact, norm
 from .rng import Rng
 from .walls import Wall, path_crosses_a_wall, wall_overlap, walls_of
@@ -27,61 +27,77 @@ from .walls import Wall, path_crosses_a_wall, wall_overlap, walls_of
 __all__ = ["expand", "tap", "tap_in_place"]
 
 
-def _accept(positions: List[Point], i: int, q: Point, width: float) -> bool:
-    """True when disk ``i`` may move to ``q``: inside the box and no other centre
-    closer than 1 (``accept`` in Rust).
+def _accept(positions: List[Point], radii: Sequence[float], i: int, q: Point, width: float) -> bool:
+    """True when disk ``i`` (radius ``r_i``) may move to ``q``: inside the box by its
+    radius and no other centre closer than ``d = r_i + r_k`` (``accept`` in Rust; 1 among
+    equal disks).
 
-    The distance is compared squared, ``dx*dx + dy*dy >= 1.0``, as nalgebra's
+    The distance is compared squared, ``dx*dx + dy*dy >= d * d``, as nalgebra's
     ``norm_squared`` computes it (no square root, so no extra rounding).
     """
     qx, qy = q
-    if qx < 0.5 or qx > width - 0.5 or qy < 0.5:
+    r = radii[i]
+    if qx < r or qx > width - r or qy < r:
         return False
     for k, (x, y) in enumerate(positions):
         if k == i:
             continue
+        d = r + radii[k]
         dx = x - qx
         dy = y - qy
-        if not dx * dx + dy * dy >= 1.0:
+        if not dx * dx + dy * dy >= d * d:
             return False
     return True
 
 
-def _clear_of_obstacles(obstacles: Obstacles, q: Point) -> bool:
-    """True when a disk centred at ``q`` overlaps no obstacle (``clear_of_bodies`` in
-    Rust: ``(0.5 + R) - |q - c| > 0`` is an overlap; touching is allowed)."""
-    for _, (cx, cy), r in obstacles:
-        if r - norm(q[0] - cx, q[1] - cy) > 0.0:
+def _clear_of_obstacles(obstacles: Sequence[Tuple[float, float, float]], q: Point, r: float) -> bool:
+    """True when a disk of radius ``r`` centred at ``q`` overlaps no obstacle
+    (``clear_of_bodies`` in Rust: ``(r + R) - |q - c| > 0`` is an overlap; touching is
+    allowed)."""
+    for cx, cy, radius in obstacles:
+        if (r + radius) - norm(q[0] - cx, q[1] - cy) > 0.0:
             return False
     return True
 
 
-def expand(positions: List[Point], a: float, base: float, obstacles: Obstacles, walls: Sequence[Wall] = ()) -> None:
+def expand(
+    positions: List[Point],
+    a: float,
+    base: float,
+    obstacles: Sequence[Tuple[float, float, float]],
+    walls: Sequence[Wall] = (),
+    radii: Optional[Sequence[float]] = None,
+) -> None:
     """The expansion in place (``expand`` in Rust): ``y -> base + a (y - base)``; among
-    obstacles and walls the disks are lifted one at a time, highest first (ties by
-    index), each stopped at its first contact with a fixed body or a disk already lifted."""
+    obstacles (``(x, y, R)`` triples) and walls the disks (of ``radii``, ``None``: all
+    0.5) are lifted one at a time, highest first (ties by index), each stopped at its
+    first contact with a fixed body or a disk already lifted."""
     if not obstacles and not walls:
         for k, (x, y) in enumerate(positions):
             positions[k] = (x, base + a * (y - base))
         return
+    sizes = [0.5] * len(positions) if radii is None else radii
     order = sorted(range(len(positions)), key=lambda i: (-positions[i][1], i))
     for i in order:
         px, py = positions[i]
+        r = sizes[i]
+        contacts: Obstacles = [(k, (x, y), r + radius) for k, (x, y, radius) in enumerate(obstacles)]
         target = base + a * (py - base)
         others = [(k, q) for k, q in enumerate(positions) if k != i]
-        hit = lift_to_contact((px, py), target - py, others, obstacles, walls)
+        hit = lift_to_contact((px, py), target - py, others, contacts, walls, radius=r, radii=sizes)
         if hit is None:
             y = target
         elif hit.obstacle <= FIRST_WALL:
             y = py + hit.travel
         elif hit.obstacle <= FIRST_OBSTACLE:
-            _, (cx, cy), r = obstacles[FIRST_OBSTACLE - hit.obstacle]
+            _, (cx, cy), rk = contacts[FIRST_OBSTACLE - hit.obstacle]
             dx = px - cx
-            y = cy - math.sqrt(r * r - dx * dx)
+            y = cy - math.sqrt(rk * rk - dx * dx)
         else:
             qx, qy = positions[hit.obstacle]
+            d = r + sizes[hit.obstacle]
             dx = px - qx
-            y = qy - math.sqrt(1.0 - dx * dx)
+            y = qy - math.sqrt(d * d - dx * dx)
         positions[i] = (px, max(y, py))
 
 
@@ -108,8 +124,9 @@ def tap_in_place(
     rng: Rng,
     obstacles: Sequence[Tuple[float, float, float]] = (),
     walls: Sequence[Wall] = (),
+    radii: Optional[Sequence[float]] = None,
 ) -> Dict[str, int]:
-    """Tap the disks in place (``tap`` in Rust): expand, disorder, clear all
+    """Tap the disks (of ``radii``, ``None``: all 0.5) in place (``tap`` in Rust): expand, disorder, clear all
     supports, deposit. Returns the counts of the deposition plus ``mc_accepted`` and
     ``mc_rejected``. Arguments are taken as checked.
 
@@ -126,8 +143,8 @@ def tap_in_place(
     3. All supports cleared; deposition from the same stream.
     """
     a = amplitude
-    contacts = contact_list(obstacles)
-    expand(positions, a, model.scale_from, contacts, walls)
+    sizes = [0.5] * len(positions) if radii is None else list(radii)
+    expand(positions, a, model.scale_from, obstacles, walls, sizes)
     accepted = rejected = 0
     max_step = a - 1.0
     order = list(range(len(positions)))
@@ -139,17 +156,19 @@ def tap_in_place(
             dx, dy = displacement(model.mc_step, max_step, rng)
             px, py = positions[i]
             q = (px + dx, py + dy)
-            clear = _clear_of_obstacles(contacts, q) and (
+            clear = _clear_of_obstacles(obstacles, q, sizes[i]) and (
                 not walls or (not wall_overlap(walls, q) and not path_crosses_a_wall(walls, (px, py), q))
             )
-            if _accept(positions, i, q, width) and clear:
+            if _accept(positions, sizes, i, q, width) and clear:
                 positions[i] = q
                 accepted += 1
             else:
                 rejected += 1
     for s in supports:
         s[0] = s[1] = NONE
-    counts = run_deposition(positions, supports, width, model.delta, rng, model, obstacles=obstacles, walls=walls)
+    counts = run_deposition(
+        positions, supports, width, model.delta, rng, model, obstacles=obstacles, walls=walls, radii=radii
+    )
     return dict(counts, mc_accepted=accepted, mc_rejected=rejected)
 
 
@@ -183,5 +202,7 @@ def tap(
     width = packing.width
     positions: List[Point] = [(x, y) for x, y in packing.positions.tolist()]
     supports: List[List[int]] = [[NONE, NONE] for _ in positions]
-    tap_in_place(positions, supports, width, a, model, Rng(seed), obstacles_of(packing.scene), walls_of(packing.scene))
-    return to_packing(positions, supports, packing.scene)
+    radii = None if packing._core_radii is None else packing.radii.tolist()
+    scene = packing.scene
+    tap_in_place(positions, supports, width, a, model, Rng(seed), obstacles_of(scene), walls_of(scene), radii)
+    return to_packing(positions, supports, scene, radii)

@@ -1,0 +1,91 @@
+"""Disks of several sizes: the diameters a placement (:func:`granjam.random_initial`) gives
+its disks, as an explicit array or a bidisperse mixture (:class:`Bidisperse`).
+
+The length unit stays the small disk's diameter: a mixture's small disks have diameter 1
+and its large ones ``ratio``, so the paper's lengths (δ, the box's width, an opening's
+aperture) keep their meaning in small diameters. The rules are those of equal disks with
+each contact at the sum of the two radii (``docs/reference/model.md``, "Disks of several
+sizes").
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+__all__ = ["Bidisperse", "diameters_of"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Bidisperse:
+    """A bidisperse mixture: small disks of diameter 1 and large disks of diameter
+    ``ratio``, the large ones a number fraction ``fraction`` of all.
+
+    Of ``n`` disks, ``round(fraction * n)`` (halves rounded up) are large: the disks
+    ``0 .. n_large - 1``, placed first by :func:`granjam.random_initial` (random
+    sequential addition places the large disks while there is room for them; which
+    index a size has plays no other part: a deposition's sweeps shuffle the disks).
+
+    Parameters
+    ----------
+    ratio : float
+        Diameter of the large disks over that of the small ones, ``1 < ratio <= 10``
+        (the limit of the cell list, :data:`granjam.packing.MAX_SIZE_RATIO`).
+    fraction : float
+        Number fraction of large disks, in ``[0, 1]`` (default 0.5: equal numbers).
+
+    Examples
+    --------
+    >>> import granjam
+    >>> start = granjam.random_initial(60, 8.0, seed=1, sizes=granjam.Bidisperse(ratio=1.4))
+    >>> sorted(set((2 * start.radii).tolist()))
+    [1.0, 1.4]
+    """
+
+    ratio: float
+    fraction: float = 0.5
+
+    def __post_init__(self) -> None:
+        for name in ("ratio", "fraction"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+                raise TypeError(f"Bidisperse.{name} must be a real number, got {type(v).__name__}")
+            object.__setattr__(self, name, float(v))
+        if not math.isfinite(self.ratio) or self.ratio <= 1.0 or self.ratio > MAX_SIZE_RATIO:
+            raise ValueError(
+                f"Bidisperse.ratio must be in (1, {MAX_SIZE_RATIO:g}] (the cell list is sized to the largest "
+                f"disk; docs/reference/model.md, \"Disks of several sizes\"), got {self.ratio}"
+            )
+        if not (0.0 <= self.fraction <= 1.0):
+            raise ValueError(f"Bidisperse.fraction must be in [0, 1], got {self.fraction}")
+
+    def large(self, n: int) -> int:
+        """How many of ``n`` disks are large: ``round(fraction * n)``, halves up."""
+        return int(math.floor(self.fraction * n + 0.5))
+
+    def diameters(self, n: int) -> np.ndarray:
+        """The diameters of ``n`` disks: ``ratio`` for the first :meth:`large`, 1 after."""
+        d = np.ones(n, dtype=np.float64)
+        d[: self.large(n)] = self.ratio
+        return d
+
+
+MAX_SIZE_RATIO = 10.0
+"""Largest diameter over smallest a packing may have (``MAX_SIZE_RATIO`` in
+``rust/packing.rs``): the cell list is sized to the largest disk, so beyond it a small
+disk's move visits too many disks."""
+
+
+def diameters_of(sizes: object, n: int) -> np.ndarray:
+    """The diameters ``sizes`` gives ``n`` disks: a :class:`Bidisperse` mixture, or an
+    explicit array of ``n`` diameters (a float64 copy; the core checks its values)."""
+    if isinstance(sizes, Bidisperse):
+        return sizes.diameters(n)
+    arr = np.asarray(sizes)
+    if arr.dtype == object or not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
+        raise TypeError(f"sizes must be a granjam.Bidisperse or an array of diameters, got {type(sizes).__name__}")
+    if arr.shape != (n,):
+        raise ValueError(f"sizes must hold one diameter per disk, shape ({n},), got {arr.shape}")
+    return np.array(arr, dtype=np.float64, copy=True)
