@@ -50,7 +50,8 @@ pub fn random_initial_among(
 
 /// [`random_initial_among`] of disks of the given `radii` (one per disk, checked by
 /// [`check_radii`]; `None` for equal disks of diameter 1, the same stream and result as
-/// before radii). Disk `i` is placed `i`-th, with its centre uniform over the centres
+/// before radii). The disks are placed largest first (ties by index: a large disk finds
+/// no room once the small ones fill the box), each with its centre uniform over the centres
 /// that keep it inside the box (`r_i <= x <= width − r_i`, `r_i <= y <= height − r_i`);
 /// `height` makes the disks' areas `π r_i²` cover the fraction `packing` of the box up to it
 /// (at least the largest diameter). An attempt closer than `r_i + r_k` to a placed disk
@@ -89,6 +90,13 @@ pub fn random_initial_sized(
     };
     let above_walls = bodies.walls.iter().map(|w| w.a.y.max(w.b.y)).reduce(f64::max);
     let mut grid = CellGrid::empty_with_cell(width, height + above_walls.unwrap_or(0.0), n, 2.0 * rmax);
+    // The order of placement: by index for equal disks (the stream of before radii),
+    // largest first among disks of several sizes. `placed[k]` is disk `order[k]`.
+    let mut order: Vec<usize> = (0..n).collect();
+    if let Some(radii) = radii {
+        order.sort_by(|&i, &j| radii[j].total_cmp(&radii[i]));
+    }
+    let radius_of = |k: usize| radii.map_or(UNIT_RADIUS, |radii| radii[order[k]]);
     let mut placed: Vec<Point> = Vec::with_capacity(n);
     let max_attempts = 10_000 * (n as u64 + 10);
     let mut attempts = 0u64;
@@ -102,7 +110,7 @@ pub fn random_initial_sized(
                 placed.len()
             )));
         }
-        let r = radii.map_or(UNIT_RADIUS, |radii| radii[placed.len()]);
+        let r = radius_of(placed.len());
         // `width - 2r` is `width - 1.0` for equal disks, bit for bit.
         let (xs, ys) = (width - 2.0 * r, height - 2.0 * r);
         let mut p = Point::new(r + xs * rng.uniform(), r + ys * rng.uniform());
@@ -114,7 +122,7 @@ pub fn random_initial_sized(
         let mut free = true;
         let reach = r + rmax;
         grid.for_each_in(p.x - reach, p.x + reach, p.y - reach, p.y + reach, |k| {
-            let d = radii.map_or(1.0, |radii| r + radii[k as usize]);
+            let d = if radii.is_some() { r + radius_of(k as usize) } else { 1.0 };
             free &= (placed[k as usize] - p).norm_squared() > d * d;
         });
         if free && !bodies.is_empty() {
@@ -125,7 +133,14 @@ pub fn random_initial_sized(
             placed.push(p);
         }
     }
-    Ok(placed)
+    if radii.is_none() {
+        return Ok(placed);
+    }
+    let mut positions = vec![Point::new(0.0, 0.0); n];
+    for (k, p) in placed.into_iter().enumerate() {
+        positions[order[k]] = p;
+    }
+    Ok(positions)
 }
 
 #[cfg(test)]

@@ -53,10 +53,10 @@ def random_initial(
 
     Disks are placed by random sequential addition (uniform centres, overlapping tries
     rejected) in the scene's box, up to just the height at which they cover the area
-    fraction ``packing`` of it. With ``sizes``, disk ``i`` has its own diameter and is
-    placed ``i``-th, its centre at least its radius inside the box and no closer to a
-    placed disk than the sum of their radii; the height makes the areas ``π r_i²`` cover
-    the fraction ``packing``.
+    fraction ``packing`` of it. With ``sizes``, each disk has its own diameter; the disks
+    are placed largest first (ties by index), each centre at least its radius inside the
+    box and no closer to a placed disk than the sum of their radii; the height makes the
+    areas ``π r_i²`` cover the fraction ``packing``.
 
     Parameters
     ----------

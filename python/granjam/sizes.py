@@ -24,9 +24,9 @@ class Bidisperse:
     ``ratio``, the large ones a number fraction ``fraction`` of all.
 
     Of ``n`` disks, ``round(fraction * n)`` (halves rounded up) are large: the disks
-    ``0 .. n_large - 1``, placed first by :func:`granjam.random_initial` (random
-    sequential addition places the large disks while there is room for them; which
-    index a size has plays no other part: a deposition's sweeps shuffle the disks).
+    ``0 .. n_large - 1`` (which index a size has plays no part in the dynamics: a
+    deposition's sweeps shuffle the disks). :func:`granjam.random_initial` places any
+    sizes largest first, while there is room for them.
 
     Parameters
     ----------
