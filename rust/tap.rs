@@ -6,7 +6,7 @@ use crate::error::{Error, Result};
 use crate::geometry::{Hit, lift_to_contact_sized};
 use crate::grid::CellGrid;
 use crate::interrupt::{Interrupt, Poller};
-use crate::kernel::{DepositParams, DepositStats, deposit};
+use crate::kernel::{DepositParams, DepositStats, Equal, PerDisk, Sizes, deposit, radius_in};
 use crate::math::{Point, Vector};
 use crate::packing::Packing;
 use crate::rng::Rng;
@@ -61,7 +61,8 @@ pub struct TapStats {
 /// Disordering: `mc_loops` loops; in each, every disk in turn (increasing index, or a
 /// fresh permutation drawn with [`Rng::shuffle`] for [`McOrder::Shuffled`]) draws a
 /// displacement from two uniforms `u1, u2` and moves by it unless the new centre
-/// overlaps another disk (centres closer than 1), a wall or the base. With `s = A − 1`:
+/// overlaps another disk (centres closer than `r_i + r_k`, 1 among equal disks), a wall
+/// or the base (closer than `r_i`). The step's length is the same for every disk. With `s = A − 1`:
 /// [`McStep::Length`] moves a length `s u1` in the direction `2π u2`; [`McStep::Area`]
 /// a length `s √u1` in the direction `2π u2`; [`McStep::Axes`] by
 /// `(s (2 u1 − 1), s (2 u2 − 1))`.
@@ -74,10 +75,33 @@ pub fn tap(packing: &mut Packing, params: &TapParams, rng: &mut Rng, interrupt: 
     params.deposit.check_scene(packing.width, top)?;
     crate::kernel::check_kernel_sizes(params.deposit.kernel, packing)?;
     let mut stats = TapStats::default();
-    let max_step = params.amplitude - 1.0;
     let width = packing.width;
     let mut grid = CellGrid::with_cell(width, &packing.positions, packing.cell_size());
     let rmax = packing.largest_radius();
+    // Among equal disks the overlap test takes the constant radius 0.5 (the loop of
+    // before radii, constants folded); among disks of several sizes, each disk's.
+    if packing.is_monodisperse() {
+        disorder::<Equal>(packing, params, rng, interrupt, &mut grid, rmax, &mut stats)?;
+    } else {
+        disorder::<PerDisk>(packing, params, rng, interrupt, &mut grid, rmax, &mut stats)?;
+    }
+    packing.supports.iter_mut().for_each(|s| *s = [Support::None; 2]);
+    stats.deposit = deposit(packing, &params.deposit, rng, interrupt)?;
+    Ok(stats)
+}
+
+/// The Monte Carlo loops of [`tap`], the radii read as `S` says.
+fn disorder<S: Sizes>(
+    packing: &mut Packing,
+    params: &TapParams,
+    rng: &mut Rng,
+    interrupt: &dyn Interrupt,
+    grid: &mut CellGrid,
+    rmax: f64,
+    stats: &mut TapStats,
+) -> Result<()> {
+    let width = packing.width;
+    let max_step = params.amplitude - 1.0;
     let mut order: Vec<usize> = (0..packing.len()).collect();
     // Polled per displacement, not per loop: one loop over 10^7 disks takes seconds.
     let mut poller = Poller::new(interrupt);
@@ -90,8 +114,8 @@ pub fn tap(packing: &mut Packing, params: &TapParams, rng: &mut Rng, interrupt: 
             poller.work(1)?;
             let p = packing.positions[i];
             let q = p + displacement(params.mc_step, max_step, rng);
-            let r = packing.radii[i];
-            if accept(&packing.positions, &packing.radii, rmax, &grid, i, q, width)
+            let r = radius_in::<S>(&packing.radii, i);
+            if accept::<S>(&packing.positions, &packing.radii, rmax, grid, i, q, width)
                 && clear_of_bodies(&packing.bodies, p, q, r)
             {
                 packing.positions[i] = q;
@@ -102,9 +126,7 @@ pub fn tap(packing: &mut Packing, params: &TapParams, rng: &mut Rng, interrupt: 
             }
         }
     }
-    packing.supports.iter_mut().for_each(|s| *s = [Support::None; 2]);
-    stats.deposit = deposit(packing, &params.deposit, rng, interrupt)?;
-    Ok(stats)
+    Ok(())
 }
 
 /// The expansion: the centre of every disk goes from `y` to `base + a (y − base)`; the
@@ -189,15 +211,23 @@ fn displacement(step: McStep, s: f64, rng: &mut Rng) -> Vector {
 /// True when disk `i` (radius `r_i`) moved to `q` is inside the box (its centre at
 /// least `r_i` from the walls and the base) and no closer than `r_i + r_k` to any other
 /// disk `k` (touching is allowed): `|q − q_k|² >= d * d`, `d * d = 1.0` among equal disks.
-fn accept(positions: &[Point], radii: &[f64], rmax: f64, grid: &CellGrid, i: usize, q: Point, width: f64) -> bool {
-    let r = radii[i];
+fn accept<S: Sizes>(
+    positions: &[Point],
+    radii: &[f64],
+    rmax: f64,
+    grid: &CellGrid,
+    i: usize,
+    q: Point,
+    width: f64,
+) -> bool {
+    let r = radius_in::<S>(radii, i);
     if q.x < r || q.x > width - r || q.y < r {
         return false;
     }
     let mut free = true;
-    let reach = r + rmax;
+    let reach = r + if S::EQUAL { crate::packing::UNIT_RADIUS } else { rmax };
     grid.for_each_in(q.x - reach, q.x + reach, q.y - reach, q.y + reach, |k| {
-        let d = r + radii[k as usize];
+        let d = r + radius_in::<S>(radii, k as usize);
         free &= k as usize == i || (positions[k as usize] - q).norm_squared() >= d * d;
     });
     free

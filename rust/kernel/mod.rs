@@ -32,7 +32,7 @@ use crate::error::{Error, Result};
 use crate::grid::CellGrid;
 use crate::interrupt::{Interrupt, Poller};
 use crate::math::Point;
-use crate::packing::Packing;
+use crate::packing::{Packing, UNIT_RADIUS};
 use crate::rng::Rng;
 use crate::rules::{ExitRule, Kernel, MoveOrder, RollArc, SupportLoss, check_kernel_order, check_step};
 use crate::support::Support;
@@ -236,9 +236,46 @@ pub fn deposit(
 ) -> Result<DepositStats> {
     params.check_scene(packing.width, top_of(packing))?;
     check_kernel_sizes(params.kernel, packing)?;
-    let mut state = Deposition::new(packing, params);
+    if packing.is_monodisperse() {
+        deposit_with::<Equal>(packing, params, rng, interrupt)
+    } else {
+        deposit_with::<PerDisk>(packing, params, rng, interrupt)
+    }
+}
+
+fn deposit_with<S: Sizes>(
+    packing: &mut Packing,
+    params: &DepositParams,
+    rng: &mut Rng,
+    interrupt: &dyn Interrupt,
+) -> Result<DepositStats> {
+    let mut state = Deposition::<S>::new(packing, params);
     state.run(rng, interrupt)?;
     Ok(state.stats)
+}
+
+/// How a deposition reads the disks' radii, chosen once per deposition and compiled
+/// into its moves (monomorphised): [`Equal`], every radius the constant 0.5, the paper's
+/// box, whose arithmetic is then that of before radii, constants folded; or [`PerDisk`],
+/// `Packing::radii`. Both compute the same bits for equal disks (the substitution rule,
+/// `docs/reference/model.md`, "Disks of several sizes"); [`Equal`] spares the loads.
+pub(crate) trait Sizes {
+    /// Every disk has the radius 0.5.
+    const EQUAL: bool;
+}
+
+/// Equal disks of diameter 1.
+pub(crate) struct Equal;
+
+impl Sizes for Equal {
+    const EQUAL: bool = true;
+}
+
+/// A radius per disk.
+pub(crate) struct PerDisk;
+
+impl Sizes for PerDisk {
+    const EQUAL: bool = false;
 }
 
 /// Refuses disks of several sizes to the fast kernel: its guard gaps and its debug
@@ -325,7 +362,23 @@ pub fn flow_through_opening(
             "exit_rule='fall_through' is not supported in a scene with walls (docs/reference/model.md, \"Inclined walls\"); use 'at_base'".into(),
         ));
     }
-    let mut state = Deposition::new(packing, params);
+    if packing.is_monodisperse() {
+        flow_with::<Equal>(packing, params, openings, remove_first, rng, interrupt, frames)
+    } else {
+        flow_with::<PerDisk>(packing, params, openings, remove_first, rng, interrupt, frames)
+    }
+}
+
+fn flow_with<S: Sizes>(
+    packing: &mut Packing,
+    params: &DepositParams,
+    openings: &[(f64, f64)],
+    remove_first: &[u32],
+    rng: &mut Rng,
+    interrupt: &dyn Interrupt,
+    frames: Option<&mut Frames>,
+) -> Result<(DepositStats, Vec<u32>)> {
+    let mut state = Deposition::<S>::new(packing, params);
     state.openings = openings.to_vec();
     for &i in remove_first {
         state.exit(i as usize);
@@ -346,8 +399,8 @@ pub fn flow_through_opening(
     Ok((state.stats, std::mem::take(&mut state.exited)))
 }
 
-/// The working state of one deposition.
-struct Deposition<'a> {
+/// The working state of one deposition, its disks' radii read as `S` says.
+struct Deposition<'a, S: Sizes> {
     packing: &'a mut Packing,
     delta: f64,
     /// The angle a roll step on a disk turns the centre by ([`Rules::roll_angle`]).
@@ -371,8 +424,7 @@ struct Deposition<'a> {
     candidates: Vec<(u32, Point, f64)>,
     /// The largest radius of the packing (0.5 among equal disks).
     largest_radius: f64,
-    /// Every disk of radius 0.5: the roll angles are the ones computed once.
-    monodisperse: bool,
+    sizes: std::marker::PhantomData<S>,
     /// The fast kernel's lazy falls; `None` for the plain kernel.
     free_fall: Option<FreeFall>,
     /// The last move was a free fall of δ.
@@ -381,12 +433,12 @@ struct Deposition<'a> {
     frames: Option<Frames>,
 }
 
-impl<'a> Deposition<'a> {
-    fn new(packing: &'a mut Packing, params: &DepositParams) -> Deposition<'a> {
+impl<'a, S: Sizes> Deposition<'a, S> {
+    fn new(packing: &'a mut Packing, params: &DepositParams) -> Deposition<'a, S> {
         let n = packing.len();
         let top = top_of(packing);
         let grid = CellGrid::with_cell(packing.width, &packing.positions, packing.cell_size());
-        let (largest_radius, monodisperse) = (packing.largest_radius(), packing.is_monodisperse());
+        let largest_radius = packing.largest_radius();
         let mut dependents = vec![Vec::new(); n];
         for (i, s) in packing.supports.iter().enumerate() {
             for support in s {
@@ -420,7 +472,7 @@ impl<'a> Deposition<'a> {
             exited: Vec::new(),
             candidates: Vec::with_capacity(32),
             largest_radius,
-            monodisperse,
+            sizes: std::marker::PhantomData,
             free_fall,
             moved_in_lockstep: false,
             frames: None,
@@ -444,6 +496,25 @@ impl<'a> Deposition<'a> {
         self.stats.max_moves_of_a_disk = self.moves_of.iter().copied().max().unwrap_or(0);
         Ok(())
     }
+
+    /// Disk `i`'s radius: the constant 0.5 among equal disks.
+    #[inline(always)]
+    fn radius(&self, i: usize) -> f64 {
+        if S::EQUAL { UNIT_RADIUS } else { self.packing.radii[i] }
+    }
+
+    /// The largest radius: the constant 0.5 among equal disks.
+    #[inline(always)]
+    fn largest(&self) -> f64 {
+        if S::EQUAL { UNIT_RADIUS } else { self.largest_radius }
+    }
+}
+
+/// The radius `radii[k]`, or the constant 0.5 among equal disks (for closures that
+/// borrow the radii beside the positions).
+#[inline(always)]
+pub(crate) fn radius_in<S: Sizes>(radii: &[f64], k: usize) -> f64 {
+    if S::EQUAL { UNIT_RADIUS } else { radii[k] }
 }
 
 #[cfg(test)]

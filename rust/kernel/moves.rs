@@ -1,18 +1,18 @@
 //! The move physics shared by every scheduler: a fall of δ, a roll of one step over the
 //! one support, and the support rules (`docs/reference/model.md`, "Supports").
 
-use super::Deposition;
 use super::fast::FreeFall;
+use super::{Deposition, Sizes, radius_in};
 use crate::error::{Error, Result};
 use crate::geometry::{FallSearch, Hit, Roll, ZERO_MOVE, roll_to_contact_sized, roll_to_contact_with};
 use crate::math::Point;
-use crate::packing::Packing;
+use crate::packing::{Packing, UNIT_RADIUS};
 use crate::rng::Rng;
 use crate::rules::{ExitRule, SupportLoss};
 use crate::support::Support;
 use crate::wall::straight_to_circle;
 
-impl Deposition<'_> {
+impl<S: Sizes> Deposition<'_, S> {
     pub(super) fn move_disk(&mut self, i: usize, rng: &mut Rng) -> Result<()> {
         self.stats.moves += 1;
         self.moves_of[i] += 1;
@@ -43,9 +43,9 @@ impl Deposition<'_> {
 
     pub(super) fn fall(&mut self, i: usize) {
         let p = self.packing.positions[i];
-        let ri = self.packing.radii[i];
+        let ri = self.radius(i);
         // The farthest centre a disk can touch: `ri + r_max` (1 among equal disks).
-        let reach = ri + self.largest_radius;
+        let reach = ri + self.largest();
         let delta = self.delta;
         // Under `exit_rule = "fall_through"` there is no base over the opening: the
         // disk falls on through it.
@@ -57,7 +57,7 @@ impl Deposition<'_> {
         let mut search = FallSearch::sized(p, ri, delta, !through);
         self.grid.for_each_in(p.x - reach, p.x + reach, p.y - delta - reach, p.y, |k| {
             if k as usize != i && !is_lazy(free_fall, k) {
-                search.consider_sized(k, positions[k as usize], radii[k as usize]);
+                search.consider_sized(k, positions[k as usize], radius_in::<S>(radii, k as usize));
             }
         });
         // The fixed bodies the fall can meet (none in the paper's box).
@@ -89,7 +89,7 @@ impl Deposition<'_> {
                     let y = match hit.obstacle {
                         Support::Disk(j) => {
                             let q = self.packing.positions[j as usize];
-                            let d = ri + self.packing.radii[j as usize];
+                            let d = ri + self.radius(j as usize);
                             let dx = p.x - q.x;
                             q.y + (d * d - dx * dx).sqrt()
                         }
@@ -244,7 +244,7 @@ impl Deposition<'_> {
     #[inline(always)]
     fn roll_on(&mut self, i: usize, on: Support, end: Option<(bool, bool)>, rng: &mut Rng) {
         let p = self.packing.positions[i];
-        let ri = self.packing.radii[i];
+        let ri = self.radius(i);
         // The pivot's centre, the radius of the circle rolled on, the angle of a step,
         // and the pivot's disk index (never a candidate of its own roll). Among equal
         // disks the circle's radius is `0.5 + 0.5 = 1.0` and the angles are the ones
@@ -252,7 +252,7 @@ impl Deposition<'_> {
         let (pivot, radius, angle, j) = match (on, end) {
             (Support::Obstacle(k), _) => {
                 let o = self.packing.bodies.obstacle(k);
-                let angle = if self.monodisperse {
+                let angle = if S::EQUAL {
                     self.obstacle_roll_angles[k as usize]
                 } else {
                     self.rules.roll_angle_about(self.delta, ri, o.radius)
@@ -260,9 +260,8 @@ impl Deposition<'_> {
                 (o.center, o.contact_distance_to(ri), angle, usize::MAX)
             }
             (Support::Disk(j), _) => {
-                let rj = self.packing.radii[j as usize];
-                let angle =
-                    if self.monodisperse { self.roll_angle } else { self.rules.roll_angle_about(self.delta, ri, rj) };
+                let rj = self.radius(j as usize);
+                let angle = if S::EQUAL { self.roll_angle } else { self.rules.roll_angle_about(self.delta, ri, rj) };
                 (self.packing.positions[j as usize], ri + rj, angle, j as usize)
             }
             // An end is a point: a step is δ of the centre's path, on a circle of radius 1/2.
@@ -301,7 +300,7 @@ impl Deposition<'_> {
             }
         }
         // The farthest centre a disk can touch: `ri + r_max` (1 among equal disks).
-        let contact = ri + self.largest_radius;
+        let contact = ri + self.largest();
         let reach = contact + roll.radius * roll.max_angle;
         // Only the disks that the step can reach are handed to `roll_to_contact`
         // ([`Roll::reach`]); the others give no contact within the step, so the result is
@@ -317,7 +316,7 @@ impl Deposition<'_> {
             if k as usize != i && k as usize != j && !is_lazy(free_fall, k) {
                 let q = positions[k as usize];
                 if (q - p).norm_squared() < near2 {
-                    candidates.push((k, q, radii[k as usize]));
+                    candidates.push((k, q, radius_in::<S>(radii, k as usize)));
                 }
             }
         });
@@ -326,7 +325,9 @@ impl Deposition<'_> {
         let obstacles = obstacles.filter(|&(k, _)| on != Support::Obstacle(k));
         // Without walls, the search of the paper's box (no wall to iterate over).
         let hit = if self.packing.bodies.walls.is_empty() {
-            roll_to_contact_sized(&roll, width, obstacles, candidates.iter().copied())
+            // Among equal disks the radius 0.5 is a constant here, not a load.
+            let disks = candidates.iter().map(|&(k, q, r)| (k, q, if S::EQUAL { UNIT_RADIUS } else { r }));
+            roll_to_contact_sized(&roll, width, obstacles, disks)
         } else {
             // Walls take equal disks only (`Packing::sized`).
             let walls = self.packing.bodies.walls_near(p.x - near, p.x + near, p.y - near, p.y + near);
@@ -447,7 +448,7 @@ impl Deposition<'_> {
     #[cold]
     #[inline(never)]
     fn roll_onto_base(&mut self, i: usize, roll: &Roll, travel: f64) {
-        let ri = self.packing.radii[i];
+        let ri = self.radius(i);
         let c = ri - roll.pivot.y;
         let x = roll.pivot.x - roll.dir * (roll.radius * roll.radius - c * c).max(0.0).sqrt();
         let to = self.clamp_sized(Point::new(x, ri), ri);
@@ -477,7 +478,7 @@ impl Deposition<'_> {
         match s {
             Support::Disk(k) if self.rules.exit_rule == ExitRule::FallThrough => {
                 let q = self.packing.positions[k as usize];
-                q.y < self.packing.radii[k as usize] && self.over_opening(q.x)
+                q.y < self.radius(k as usize) && self.over_opening(q.x)
             }
             _ => false,
         }

@@ -1,11 +1,11 @@
 //! [`MoveOrder::RandomPick`](crate::MoveOrder::RandomPick): one random unstable disk at a time.
 
-use super::Deposition;
+use super::{Deposition, Sizes};
 use crate::error::Result;
 use crate::interrupt::Poller;
 use crate::rng::Rng;
 
-impl Deposition<'_> {
+impl<S: Sizes> Deposition<'_, S> {
     /// [`MoveOrder::RandomPick`]: the unstable disks are kept in a pool (initially in
     /// increasing index; a disk that becomes stable is swap-removed, a woken disk
     /// appended); each move draws `below(pool size)`.

@@ -1,12 +1,12 @@
 //! [`MoveOrder::Sweeps`](crate::MoveOrder::Sweeps): lockstep sweeps over the unstable
 //! disks, with the fast kernel's lazy falls woven in when it runs.
 
-use super::Deposition;
+use super::{Deposition, Sizes};
 use crate::error::{Error, Result};
 use crate::interrupt::Poller;
 use crate::rng::Rng;
 
-impl Deposition<'_> {
+impl<S: Sizes> Deposition<'_, S> {
     /// [`MoveOrder::Sweeps`]. With the fast kernel, each sweep starts by putting back
     /// the lazy disks due to wake and making lazy the disks that may fall freely for a
     /// while; sweeps in which only lazy disks would move are skipped.

@@ -26,7 +26,6 @@ pub fn packing_in(
     }
 }
 
-
 /// An (N, 2) float64 array as points.
 pub fn points_from(array: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Point>> {
     points_from_view(array.as_array())
