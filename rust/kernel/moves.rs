@@ -417,8 +417,12 @@ impl<S: Sizes> Deposition<'_, S> {
         // the pivot. With an obstacle of another radius, ahead is not always lower, and
         // ahead is what matters: the contact stops the roll about the pivot, and the pivot
         // is behind the roll about the contact, so the contact carries the disk.
+        // Among disks of several sizes the same holds of disks: a contact ahead may lie above
+        // the pivot (a large disk rolling on a large one into a small one below it), and the
+        // lower of the two would hand the disk back to the pivot, which rolls it into the
+        // contact again, forever; so the contact carries it, as an obstacle does.
         match contact {
-            Support::Disk(k) if on.disk().is_some() => {
+            Support::Disk(k) if S::EQUAL && on.disk().is_some() => {
                 if self.packing.positions[k as usize].y <= pivot.y {
                     self.set_supports(i, contact, Support::None)
                 } else {

@@ -614,9 +614,11 @@ class _Deposition:
         if opposite and held_from_below:
             self.set_supports(i, j, contact)
             return
-        # Both contacts on one side: between disks the lower one carries the disk,
+        # Both contacts on one side: between equal disks the lower one carries the disk,
         # which rolls on; with an obstacle the contact (ahead of the roll) does.
-        if contact >= 0 and j >= 0:
+        # Among disks of several sizes the contact (ahead) carries it, a disk as an
+        # obstacle does: a contact ahead may lie above the pivot there.
+        if contact >= 0 and j >= 0 and self.monodisperse:
             if self.positions[contact][1] <= pivot[1]:
                 self.set_supports(i, contact, NONE)
             else:
