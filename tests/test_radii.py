@@ -16,10 +16,10 @@ import pytest
 reference = pytest.importorskip(
     "granjam.reference", reason="granjam.reference needs granjam.packing, which needs the built granjam._core"
 )
+from reference_agreement import assert_same_discharge  # noqa: E402
+
 import granjam  # noqa: E402
 from granjam import BASE, NONE, Bidisperse, Model, Packing, Scene  # noqa: E402
-
-from reference_agreement import assert_same_discharge  # noqa: E402
 
 PLAIN = Model(kernel="plain")
 
@@ -206,7 +206,9 @@ SPREADS = [1.0001, 1.2, 1.4, 2.0, 5.0, 10.0]
 def test_bidisperse_deposits_and_taps_are_valid_on_many_seeds(ratio):
     width = 8.0 if ratio <= 2 else 24.0
     for seed in range(6):
-        start = granjam.random_initial(40, width, seed=seed, sizes=Bidisperse(ratio, fraction=0.5 if ratio < 5 else 0.1))
+        start = granjam.random_initial(
+            40, width, seed=seed, sizes=Bidisperse(ratio, fraction=0.5 if ratio < 5 else 0.1)
+        )
         p = granjam.deposit(start, model=PLAIN, seed=seed)
         p.check_deposited()
         assert np.array_equal(p.radii, start.radii)

@@ -336,7 +336,7 @@ def refuse_sizes(packing: Packing, what: str) -> None:
     if packing._core_radii is not None:
         raise ValueError(
             f"{what} takes disks of diameter 1 only in this version; discharge a packing of disks of "
-            "several sizes one at a time with granjam.discharge (docs/reference/model.md, \"Disks of several sizes\")"
+            'several sizes one at a time with granjam.discharge (docs/reference/model.md, "Disks of several sizes")'
         )
 
 

@@ -203,9 +203,7 @@ class Packing:
         obstacles = f", obstacles={len(self._scene.obstacles)}" if self._scene.obstacles else ""
         walls = f", walls={len(self._scene.walls)}" if self._scene.walls else ""
         sizes = "" if self._equal else f", diameters={2 * self._radii.min():g}..{2 * self._radii.max():g}"
-        return (
-            f"Packing(n={len(self)}, width={self._scene.width}{openings}{obstacles}{walls}{sizes}, top={top:.3f})"
-        )
+        return f"Packing(n={len(self)}, width={self._scene.width}{openings}{obstacles}{walls}{sizes}, top={top:.3f})"
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Packing):

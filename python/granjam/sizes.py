@@ -56,7 +56,7 @@ class Bidisperse:
         if not math.isfinite(self.ratio) or self.ratio <= 1.0 or self.ratio > MAX_SIZE_RATIO:
             raise ValueError(
                 f"Bidisperse.ratio must be in (1, {MAX_SIZE_RATIO:g}] (the cell list is sized to the largest "
-                f"disk; docs/reference/model.md, \"Disks of several sizes\"), got {self.ratio}"
+                f'disk; docs/reference/model.md, "Disks of several sizes"), got {self.ratio}'
             )
         if not (0.0 <= self.fraction <= 1.0):
             raise ValueError(f"Bidisperse.fraction must be in [0, 1], got {self.fraction}")

@@ -260,9 +260,7 @@ class Roll:
     and the base at ``own``."""
 
     @classmethod
-    def start(
-        cls, pivot: Point, p: Point, dir: float, delta: float, radius: float = 1.0, own: float = 0.5
-    ) -> "Roll":
+    def start(cls, pivot: Point, p: Point, dir: float, delta: float, radius: float = 1.0, own: float = 0.5) -> "Roll":
         """A roll step of angle at most ``delta`` of the disk at ``p`` about ``pivot``
         in the direction ``dir``, on the circle of radius ``radius`` (``Roll::sized`` in
         Rust). ``p`` must be above the pivot's centre."""
