@@ -134,13 +134,26 @@ def _check_packing(packing: object, what: str = "packing") -> Packing:
     return packing
 
 
+def _equal_disks(packing: Packing, what: str = "packing") -> Packing:
+    """``packing``, unless its disks have several sizes: the files granjam writes carry
+    disks of diameter 1 only in this version (their radius columns say 0.5), and a file
+    with the wrong radii would be a silent wrong answer."""
+    if packing._core_radii is not None:
+        raise ValueError(
+            f"{what} has disks of several sizes; granjam's files carry disks of diameter 1 only in this "
+            'version (docs/reference/model.md, "Disks of several sizes")'
+        )
+    return packing
+
+
 def _as_frames(packings: object) -> list[Packing]:
-    """A Packing, or an iterable of Packings (at least one), as a list."""
+    """A Packing, or an iterable of Packings (at least one), as a list (of equal disks,
+    :func:`_equal_disks`)."""
     if isinstance(packings, Packing):
-        return [packings]
+        return [_equal_disks(packings)]
     if isinstance(packings, (str, bytes)) or not isinstance(packings, Iterable):
         raise TypeError(f"packing must be a granjam.Packing or a sequence of them, got {type(packings).__name__}")
-    frames = [_check_packing(p, f"packing[{i}]") for i, p in enumerate(packings)]
+    frames = [_equal_disks(_check_packing(p, f"packing[{i}]"), f"packing[{i}]") for i, p in enumerate(packings)]
     if not frames:
         raise ValueError("no packings to write: the sequence is empty")
     return frames
@@ -516,7 +529,7 @@ def write_lammps_data(
 
     :func:`read_lammps_data` reads the file back.
     """
-    p = _check_packing(packing)
+    p = _equal_disks(_check_packing(packing))
     path = _as_path(path)
     style = _as_style(atom_style)
     if density is None:
@@ -927,7 +940,7 @@ def to_ase(packing: Packing, *, arches: bool = True, height: float | None = None
     ValueError
         If ``height`` is below the top of the highest disk.
     """
-    p = _check_packing(packing)
+    p = _equal_disks(_check_packing(packing))
     arches = _as_flag(arches, "arches")
     h = box_height(p, height)
     atoms_type = _ase_atoms()

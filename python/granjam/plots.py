@@ -155,8 +155,14 @@ def plot_packing(
 
     ax = _axes(ax, (5, 8))
     pos = packing.positions
+    radii = packing.radii.tolist()
     ax.add_collection(
-        PatchCollection([Circle((x, y), 0.5) for x, y in pos], facecolor=color, edgecolor="0.3", linewidth=0.3)
+        PatchCollection(
+            [Circle((x, y), r) for (x, y), r in zip(pos.tolist(), radii)],
+            facecolor=color,
+            edgecolor="0.3",
+            linewidth=0.3,
+        )
     )
     marks = [Line2D([], [], marker="o", ls="", color=color, mec="0.3", label="disks (diameter d)")]
     obstacles = draw_obstacles(ax, packing.scene)
@@ -168,7 +174,10 @@ def plot_packing(
     if highlight is not None and len(highlight):
         ax.add_collection(
             PatchCollection(
-                [Circle(tuple(pos[i]), 0.5) for i in highlight], facecolor="tab:orange", edgecolor="0.3", linewidth=0.3
+                [Circle(tuple(pos[i]), radii[i]) for i in highlight],
+                facecolor="tab:orange",
+                edgecolor="0.3",
+                linewidth=0.3,
             )
         )
         marks.append(Line2D([], [], marker="o", ls="", color="tab:orange", mec="0.3", label=highlight_label))
@@ -178,7 +187,7 @@ def plot_packing(
         segments = [pos[m] for m in find_arches(packing)["members"]]
         ax.add_collection(LineCollection(segments, colors="red", linewidths=1.2))
         marks.append(Line2D([], [], color="red", lw=1.2, label="arches (mutually stable disks)"))
-    top = float(pos[:, 1].max()) + 1.0 if len(pos) else 1.0
+    top = float((pos[:, 1] + 2 * packing.radii).max()) if len(pos) else 1.0
     top = max([top, *(o.y + o.radius + 0.5 for o in packing.scene.obstacles)])
     top = max([top, *(max(w.a[1], w.b[1]) + 0.5 for w in packing.scene.walls)])
     w = packing.width
