@@ -138,8 +138,16 @@ fn disorder<S: Sizes>(
 /// vertical gaps), so the literal loop runs: the paper's box keeps its bits.
 fn expand(packing: &mut Packing, a: f64, base: f64) {
     if packing.bodies.is_empty() {
-        for p in &mut packing.positions {
-            p.y = base + a * (p.y - base);
+        if packing.is_monodisperse() {
+            for p in &mut packing.positions {
+                p.y = base + a * (p.y - base);
+            }
+        } else {
+            // A disk smaller than the height the expansion is measured from (radius
+            // below `scale_from = 0.5`) would go below the base: it stays on it.
+            for (p, &r) in packing.positions.iter_mut().zip(&packing.radii) {
+                p.y = (base + a * (p.y - base)).max(r);
+            }
         }
         return;
     }

@@ -242,6 +242,17 @@ def test_a_single_huge_disk_among_small_ones():
     t.check_deposited()
 
 
+def test_scale_from_one_half_keeps_small_disks_on_the_base():
+    # Disks of diameter 0.8 on the base: y -> 0.5 + A (0.4 - 0.5) would be below it.
+    model = PLAIN.replace(scale_from=0.5)
+    sizes = np.where(np.arange(40) % 2 == 0, 0.8, 1.3)
+    p = both(granjam.random_initial(40, 8.0, seed=3, sizes=sizes), model, seed=3)
+    for gamma in (0.5, 1.2):
+        rust, ref = granjam.tap(p, gamma, model=model, seed=4), reference.tap(p, gamma, model=model, seed=4)
+        assert rust == ref
+        rust.check_deposited()
+
+
 # -- the plain kernel against the reference -----------------------------------------
 
 

@@ -73,8 +73,13 @@ def expand(
     0.5) are lifted one at a time, highest first (ties by index), each stopped at its
     first contact with a fixed body or a disk already lifted."""
     if not obstacles and not walls:
-        for k, (x, y) in enumerate(positions):
-            positions[k] = (x, base + a * (y - base))
+        if radii is None or all(r == 0.5 for r in radii):
+            for k, (x, y) in enumerate(positions):
+                positions[k] = (x, base + a * (y - base))
+        else:
+            # A disk smaller than scale_from would go below the base: it stays on it.
+            for k, ((x, y), r) in enumerate(zip(positions, radii)):
+                positions[k] = (x, max(base + a * (y - base), r))
         return
     sizes = [0.5] * len(positions) if radii is None else radii
     order = sorted(range(len(positions)), key=lambda i: (-positions[i][1], i))
