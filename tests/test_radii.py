@@ -184,6 +184,28 @@ def test_a_large_disk_rolls_down_a_small_one_onto_the_base():
     assert p.positions[1].tolist() == pytest.approx([5.0 - math.sqrt(2.0), 1.0], abs=1e-12)
 
 
+def test_a_large_disk_rolls_down_onto_the_base_over_an_opening_and_leaves():
+    # A large disk bridging two small ones; the right one leaves through the opening, and
+    # the large disk rolls down the left one to the base at x = 3 + sqrt(2), over the
+    # opening [4.4, 4.8]: it leaves there, under either exit rule.
+    p = both(unsupported([[3.0, 0.5], [4.6, 0.5], [3.75, 6.0]], [0.5, 0.5, 1.0]))
+    assert p.supports[2].tolist() == [0, 1]
+    for exit_rule in ("at_base", "fall_through"):
+        model = PLAIN.replace(exit_rule=exit_rule)
+        for opening, exits in ((granjam.Opening(0.4, 4.6), [1, 2]), (granjam.Opening(0.3, 4.75), [1])):
+            rust = granjam.discharge(p, opening=opening, model=model)
+            assert_same_discharge(rust, reference.discharge(p, opening=opening, model=model))
+            assert rust.exited.tolist() == exits
+            rust.packing.check_deposited()
+
+
+def test_a_large_disk_rolls_off_a_small_obstacle_onto_the_base():
+    scene = Scene(8.0, obstacles=[(4.0, 0.5, 0.5)])
+    p = both(unsupported([[4.3, 6.0]], [1.0], scene))
+    assert p.positions[0].tolist() == pytest.approx([4.0 + math.sqrt(2.0), 1.0], abs=1e-12)
+    assert p.supports[0].tolist() == [BASE, NONE]
+
+
 def test_walls_and_base_at_the_disk_s_own_radius():
     p = both(unsupported([[1.3, 5.0], [6.6, 5.0]], [1.0, 1.2]))
     assert p.positions.tolist() == [[1.3, 1.0], [6.6, 1.2]]
