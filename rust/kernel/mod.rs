@@ -32,7 +32,7 @@ use crate::error::{Error, Result};
 use crate::grid::CellGrid;
 use crate::interrupt::{Interrupt, Poller};
 use crate::math::Point;
-use crate::packing::Packing;
+use crate::packing::{Packing, UNIT_RADIUS};
 use crate::rng::Rng;
 use crate::rules::{ExitRule, Kernel, MoveOrder, RollArc, SupportLoss, check_kernel_order, check_step};
 use crate::support::Support;
@@ -68,6 +68,19 @@ impl Rules {
     pub fn roll_angle_on(&self, delta: f64, radius: f64) -> f64 {
         match self.roll_arc {
             RollArc::Centre => delta / (0.5 + radius),
+            RollArc::Contact => delta / radius,
+        }
+    }
+
+    /// The angle a roll step of a disk of radius `own` on a body of radius `radius` (a
+    /// disk or an obstacle) turns the centre by: an arc δ of the centre's path, on the
+    /// circle of radius `own + radius`, `δ / (own + radius)`, or of the support's
+    /// surface, `δ / radius`. Between equal disks (`0.5 + 0.5 = 1`) these are
+    /// [`Rules::roll_angle`]'s `δ` and `2δ`, bit for bit (a quotient by 1 or by 0.5 is
+    /// exact), and on an obstacle [`Rules::roll_angle_on`]'s at `own = 0.5`.
+    pub fn roll_angle_about(&self, delta: f64, own: f64, radius: f64) -> f64 {
+        match self.roll_arc {
+            RollArc::Centre => delta / (own + radius),
             RollArc::Contact => delta / radius,
         }
     }
@@ -222,9 +235,59 @@ pub fn deposit(
     interrupt: &dyn Interrupt,
 ) -> Result<DepositStats> {
     params.check_scene(packing.width, top_of(packing))?;
-    let mut state = Deposition::new(packing, params);
+    check_kernel_sizes(params.kernel, packing)?;
+    if packing.is_monodisperse() {
+        deposit_with::<Equal>(packing, params, rng, interrupt)
+    } else {
+        deposit_with::<PerDisk>(packing, params, rng, interrupt)
+    }
+}
+
+fn deposit_with<S: Sizes>(
+    packing: &mut Packing,
+    params: &DepositParams,
+    rng: &mut Rng,
+    interrupt: &dyn Interrupt,
+) -> Result<DepositStats> {
+    let mut state = Deposition::<S>::new(packing, params);
     state.run(rng, interrupt)?;
     Ok(state.stats)
+}
+
+/// How a deposition reads the disks' radii, chosen once per deposition and compiled
+/// into its moves (monomorphised): [`Equal`], every radius the constant 0.5, the paper's
+/// box, whose arithmetic is then that of before radii, constants folded; or [`PerDisk`],
+/// `Packing::radii`. Both compute the same bits for equal disks (the substitution rule,
+/// `docs/reference/model.md`, "Disks of several sizes"); [`Equal`] spares the loads.
+pub(crate) trait Sizes {
+    /// Every disk has the radius 0.5.
+    const EQUAL: bool;
+}
+
+/// Equal disks of diameter 1.
+pub(crate) struct Equal;
+
+impl Sizes for Equal {
+    const EQUAL: bool = true;
+}
+
+/// A radius per disk.
+pub(crate) struct PerDisk;
+
+impl Sizes for PerDisk {
+    const EQUAL: bool = false;
+}
+
+/// Refuses disks of several sizes to the fast kernel: its guard gaps and its debug
+/// invariant are those of equal disks in this version (`docs/reference/model.md`, "Disks
+/// of several sizes"), and a wrong answer is worse than none.
+pub fn check_kernel_sizes(kernel: Kernel, packing: &Packing) -> Result<()> {
+    if kernel == Kernel::Fast && !packing.is_monodisperse() {
+        return Err(Error::InvalidParameter(
+            "kernel='fast' takes disks of diameter 1 only in this version; disks of several sizes are served by kernel='plain' (docs/reference/model.md, \"Disks of several sizes\")".into(),
+        ));
+    }
+    Ok(())
 }
 
 /// The highest centre of a packing (0.5, the lowest possible, if it is empty).
@@ -293,12 +356,29 @@ pub fn flow_through_opening(
         return Err(Error::InvalidParameter("snapshots of a flow are recorded with move_order='sweeps' only".into()));
     }
     params.check_scene(packing.width, top_of(packing))?;
+    check_kernel_sizes(params.kernel, packing)?;
     if !packing.bodies.walls.is_empty() && params.rules.exit_rule == ExitRule::FallThrough {
         return Err(Error::InvalidParameter(
             "exit_rule='fall_through' is not supported in a scene with walls (docs/reference/model.md, \"Inclined walls\"); use 'at_base'".into(),
         ));
     }
-    let mut state = Deposition::new(packing, params);
+    if packing.is_monodisperse() {
+        flow_with::<Equal>(packing, params, openings, remove_first, rng, interrupt, frames)
+    } else {
+        flow_with::<PerDisk>(packing, params, openings, remove_first, rng, interrupt, frames)
+    }
+}
+
+fn flow_with<S: Sizes>(
+    packing: &mut Packing,
+    params: &DepositParams,
+    openings: &[(f64, f64)],
+    remove_first: &[u32],
+    rng: &mut Rng,
+    interrupt: &dyn Interrupt,
+    frames: Option<&mut Frames>,
+) -> Result<(DepositStats, Vec<u32>)> {
+    let mut state = Deposition::<S>::new(packing, params);
     state.openings = openings.to_vec();
     for &i in remove_first {
         state.exit(i as usize);
@@ -319,8 +399,8 @@ pub fn flow_through_opening(
     Ok((state.stats, std::mem::take(&mut state.exited)))
 }
 
-/// The working state of one deposition.
-struct Deposition<'a> {
+/// The working state of one deposition, its disks' radii read as `S` says.
+struct Deposition<'a, S: Sizes> {
     packing: &'a mut Packing,
     delta: f64,
     /// The angle a roll step on a disk turns the centre by ([`Rules::roll_angle`]).
@@ -339,8 +419,12 @@ struct Deposition<'a> {
     openings: Vec<(f64, f64)>,
     /// Disks that fell through the opening, in the order they left.
     exited: Vec<u32>,
-    /// Scratch buffer of a roll's contact candidates, reused by every roll.
-    candidates: Vec<(u32, Point)>,
+    /// Scratch buffer of a roll's contact candidates (index, centre, radius), reused by
+    /// every roll.
+    candidates: Vec<(u32, Point, f64)>,
+    /// The largest radius of the packing (0.5 among equal disks).
+    largest_radius: f64,
+    sizes: std::marker::PhantomData<S>,
     /// The fast kernel's lazy falls; `None` for the plain kernel.
     free_fall: Option<FreeFall>,
     /// The last move was a free fall of δ.
@@ -349,11 +433,12 @@ struct Deposition<'a> {
     frames: Option<Frames>,
 }
 
-impl<'a> Deposition<'a> {
-    fn new(packing: &'a mut Packing, params: &DepositParams) -> Deposition<'a> {
+impl<'a, S: Sizes> Deposition<'a, S> {
+    fn new(packing: &'a mut Packing, params: &DepositParams) -> Deposition<'a, S> {
         let n = packing.len();
         let top = top_of(packing);
-        let grid = CellGrid::new(packing.width, &packing.positions);
+        let grid = CellGrid::with_cell(packing.width, &packing.positions, packing.cell_size());
+        let largest_radius = packing.largest_radius();
         let mut dependents = vec![Vec::new(); n];
         for (i, s) in packing.supports.iter().enumerate() {
             for support in s {
@@ -386,6 +471,8 @@ impl<'a> Deposition<'a> {
             openings: Vec::new(),
             exited: Vec::new(),
             candidates: Vec::with_capacity(32),
+            largest_radius,
+            sizes: std::marker::PhantomData,
             free_fall,
             moved_in_lockstep: false,
             frames: None,
@@ -409,6 +496,25 @@ impl<'a> Deposition<'a> {
         self.stats.max_moves_of_a_disk = self.moves_of.iter().copied().max().unwrap_or(0);
         Ok(())
     }
+
+    /// Disk `i`'s radius: the constant 0.5 among equal disks.
+    #[inline(always)]
+    fn radius(&self, i: usize) -> f64 {
+        if S::EQUAL { UNIT_RADIUS } else { self.packing.radii[i] }
+    }
+
+    /// The largest radius: the constant 0.5 among equal disks.
+    #[inline(always)]
+    fn largest(&self) -> f64 {
+        if S::EQUAL { UNIT_RADIUS } else { self.largest_radius }
+    }
+}
+
+/// The radius `radii[k]`, or the constant 0.5 among equal disks (for closures that
+/// borrow the radii beside the positions).
+#[inline(always)]
+pub(crate) fn radius_in<S: Sizes>(radii: &[f64], k: usize) -> f64 {
+    if S::EQUAL { UNIT_RADIUS } else { radii[k] }
 }
 
 #[cfg(test)]
