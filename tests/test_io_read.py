@@ -262,8 +262,13 @@ BROKEN_XYZ = {
     ),
     "radius": (
         'Lattice="6 0 0 0 3 0 0 0 1" Properties=species:S:1:pos:R:3:radius:R:1',
-        ["X 1 1 0 1.0", "X 3 1 0 1.0"],
-        "radius 1.0",
+        ["X 1 1 0 0.01", "X 3 1 0 0.01"],
+        r"radii\[0\] = 0\.01: a diameter must be at least 0\.0625",
+    ),
+    "radius and diameter": (
+        'Lattice="6 0 0 0 3 0 0 0 1" Properties=species:S:1:pos:R:3:radius:R:1:diameter:R:1',
+        ["X 1 1 0 1.0 2.0", "X 3 1 0 1.0 1.0"],
+        "particle 1 has radius 1.0 but diameter 1.0",
     ),
     "no box": ("Properties=species:S:1:pos:R:3", ["X 0.5 0.5 0", "X 2 0.5 0"], "no box"),
     "tilted": ('Lattice="6 0 0 1 3 0 0 0 1" Properties=species:S:1:pos:R:3', ["X 0.5 0.5 0", "X 2 0.5 0"], "tilted"),
@@ -323,7 +328,7 @@ def lammps_text(
 BROKEN_LAMMPS = {
     "3D": (lammps_text(["1 1 1 1 0.5 0.5 0", "2 1 1 1 2 0.5 0.3"]), "3D particles"),
     "two types": (lammps_text(["1 1 1 1 0.5 0.5 0", "2 2 1 1 2 0.5 0"]), "2 kinds of particles"),
-    "diameter": (lammps_text(["1 1 2 1 1 1 0", "2 1 2 1 3 1 0"]), "diameter 2.0"),
+    "diameter": (lammps_text(["1 1 0.2 1 1 1 0", "2 1 2.2 1 3 1.1 0"]), "size ratio 11"),
     "no box": (lammps_text(["1 1 1 1 0.5 0.5 0", "2 1 1 1 2 0.5 0"], header=("2 atoms", "0 3 ylo yhi")), "no box"),
     "tilted": (
         lammps_text(
@@ -381,8 +386,8 @@ BROKEN_GSD = {
         "2 kinds",
     ),
     "diameter": (
-        dict(positions3=[[-2, -0.5, 0], [1, -0.5, 0]], box=[6, 3, 0, 0, 0, 0], diameter=[2, 2]),
-        "diameter 2.0",
+        dict(positions3=[[-2, -0.5, 0], [1, -0.5, 0]], box=[6, 3, 0, 0, 0, 0], diameter=[0.03, 0.03]),
+        "a diameter must be at least 0.0625",
     ),
     "tilted": (dict(positions3=[[-2.5, -1, 0], [0, -1, 0]], box=[6, 3, 0, 0.5, 0, 0]), "tilted"),
 }

@@ -4,15 +4,15 @@
 
 Each writer has a reader (:func:`read_extxyz`, :func:`read_gsd`, :func:`read_lammps_data`)
 that gives back a :class:`Packing` with its scene and supports. They read granjam's own
-files exactly, and other programs' files of 2D disks of diameter 1 (see "Reading").
+files exactly, and other programs' files of 2D disks (see "Reading").
 
 Coordinates
 -----------
 granjam's box is ``[0, W] x [0, H]``: the flat base is the line ``y = 0``, the walls are the
-lines ``x = 0`` and ``x = W`` (``W`` = :attr:`Packing.width`), every disk has diameter 1,
-and the box is open at the top. No format has an open box, so each file is given a
-height ``H``: by default the top of the highest disk of that packing, ``max(y) + 0.5``
-(1 for a packing without disks), so that frames of a sequence may differ in H; or the
+lines ``x = 0`` and ``x = W`` (``W`` = :attr:`Packing.width`), a disk has diameter 1 (the
+paper's) or the radius :attr:`Packing.radii` gives it, and the box is open at the top. No
+format has an open box, so each file is given a height ``H``: by default the top of the
+highest disk of that packing, ``max(y + r)`` (1 for a packing without disks), so that frames of a sequence may differ in H; or the
 ``height`` you pass, used for every frame (it must reach the top of each).
 
 - extended XYZ and LAMMPS data keep granjam's coordinates as they are, with ``z = 0``:
@@ -62,8 +62,17 @@ and said:
 
 A file that holds no granjam packing is a ValueError naming the file, the frame and the
 reason: a particle off the plane (z not 0) or a 3D frame, more than one kind of particle,
-a diameter other than 1, no box, a tilted box, a disk outside the box or two disks that
-overlap, or text that is not the format at all. Arch ids in a file are not read:
+a radius and a diameter that disagree, sizes the core refuses (a diameter below 1/16, a
+size ratio above 10), no box, a tilted box, a disk outside the box or two disks that
+overlap, or text that is not the format at all.
+
+Sizes: every writer writes each disk's radius or diameter (extended XYZ ``radius`` and
+``diameter``, GSD ``particles.diameter`` with the exact radii logged in
+``particles/granjam/radius`` for disks of several sizes, LAMMPS ``sphere``'s diameter
+column; ``atom_style atomic`` has none and refuses disks of several sizes); the readers
+give the file's radii back exactly. Sizes within the contact tolerance (1e-9) of diameter 1
+read as the paper's equal disks, radius exactly 0.5, so another program's rounding of
+equal disks reads as before. Arch ids in a file are not read:
 :func:`granjam.arches` finds them again from the supports.
 """
 
@@ -165,7 +174,7 @@ def _as_flag(value: object, name: str) -> bool:
 
 def _top(packing: Packing) -> float:
     pos = packing.positions
-    return float(pos[:, 1].max()) + 0.5 if len(pos) else 1.0
+    return float((pos[:, 1] + packing.radii).max()) if len(pos) else 1.0
 
 
 def box_height(packing: Packing, height: float | None = None) -> float:
@@ -175,8 +184,8 @@ def box_height(packing: Packing, height: float | None = None) -> float:
     ----------
     packing : Packing
     height : float, optional
-        The height wanted. Default: the top of the highest disk, ``max(y) + 0.5``
-        (1.0 for a packing without disks).
+        The height wanted. Default: the top of the highest disk, ``max(y + r)``
+        (``max(y) + 0.5`` for equal disks; 1.0 for a packing without disks).
 
     Raises
     ------
@@ -276,7 +285,8 @@ def write_extxyz(
 
     and one line per disk: species ``X`` (ASE's dummy element), ``x y 0.0`` in granjam's
     coordinates (the cell is ``[0, W] x [0, H] x [0, 1]`` with its corner at the origin,
-    open boundaries), radius 0.5, diameter 1.0, the two supports (disk indices or the
+    open boundaries), the radius and diameter (0.5 and 1.0 for the paper's equal disks,
+    else :attr:`Packing.radii` and twice them), the two supports (disk indices or the
     negative codes, as in :attr:`Packing.supports`) and the arch id (:func:`arch_ids`).
     With ``arches=False`` the ``arch_id`` column and ``n_arches`` are left out.
     ``scene`` is the scene's JSON (:meth:`granjam.Scene.to_json`), its quotes escaped.
@@ -310,9 +320,11 @@ def write_extxyz(
             comment += f" n_arches={int(ids.max()) + 1 if len(ids) else 0}"
         lines.append(str(len(p)))
         lines.append(comment)
-        sup = p.supports
+        sup, radii = p.supports, p.radii
         for j, (x, y) in enumerate(p.positions):
-            row = f"{XYZ_SPECIES} {_f(x)} {_f(y)} 0.0 0.5 1.0 {sup[j, 0]} {sup[j, 1]}"
+            r = radii[j]
+            size = "0.5 1.0" if r == 0.5 else f"{_f(r)} {_f(2.0 * r)}"  # equal disks: the file as before
+            row = f"{XYZ_SPECIES} {_f(x)} {_f(y)} 0.0 {size} {sup[j, 0]} {sup[j, 1]}"
             if ids is not None:
                 row += f" {ids[j]}"
             lines.append(row)
@@ -356,7 +368,7 @@ def write_gsd(
     - ``configuration.step`` = i, ``configuration.dimensions`` = 2,
       ``configuration.box`` = ``[W, H, 1, 0, 0, 0]`` (HOOMD-blue reads a 2D box's Lz as 0);
     - ``particles.N``, ``particles.types`` = ``["disk"]``, ``particles.typeid`` all 0,
-      ``particles.diameter`` all 1; a scene's M fixed obstacles follow the N disks as
+      ``particles.diameter`` twice :attr:`Packing.radii` (all 1 for equal disks); a scene's M fixed obstacles follow the N disks as
       particles of type ``"obstacle"`` (``types`` = ``["disk", "obstacle"]``, typeid 1,
       diameter 2R; every per-particle array below has N + M rows, an obstacle's
       supports NONE and arch id -1), which :func:`read_gsd` takes back into the scene;
@@ -368,6 +380,8 @@ def write_gsd(
 
     - ``particles/granjam/position``: (N, 2) float64, the exact granjam coordinates;
     - ``particles/granjam/supports``: (N, 2) int64, as :attr:`Packing.supports`;
+    - ``particles/granjam/radius``: (N,) float64, the exact radii (only for disks of
+      several sizes; an obstacle's row is its radius);
     - ``particles/granjam/arch_id``: (N,) int64, :func:`arch_ids` (only with ``arches``);
     - ``granjam/width`` and ``granjam/height``: (1,) float64, ``W`` and ``H`` as float64
       (the box holds them as float32);
@@ -401,9 +415,9 @@ def write_gsd(
         frame.particles.N = n + m
         frame.particles.types = [GSD_TYPE, GSD_OBSTACLE_TYPE] if m else [GSD_TYPE]
         frame.particles.typeid = np.concatenate([np.zeros(n), np.ones(m)]).astype(np.uint32)
-        frame.particles.diameter = np.concatenate([np.ones(n), [2 * o.radius for o in p.scene.obstacles]]).astype(
-            np.float32
-        )
+        frame.particles.diameter = np.concatenate(
+            [2.0 * p.radii, [2 * o.radius for o in p.scene.obstacles]]
+        ).astype(np.float32)
         centred = np.zeros((n + m, 3), dtype=np.float64)
         centred[:, 0] = xy[:, 0] - 0.5 * w
         centred[:, 1] = xy[:, 1] - 0.5 * h
@@ -415,6 +429,9 @@ def write_gsd(
             "granjam/height": np.array([h], dtype=np.float64),
             GSD_SCENE: np.frombuffer(p.scene.to_json().encode("ascii"), dtype=np.uint8).copy(),
         }
+        if np.any(p.radii != 0.5):
+            # Disks of several sizes: the exact radii (the schema's diameters are float32).
+            log["particles/granjam/radius"] = np.concatenate([p.radii, [o.radius for o in p.scene.obstacles]])
         if arches:
             ids = arch_ids(p)
             log["particles/granjam/arch_id"] = np.concatenate([ids, np.full(m, -1)]).astype(np.int64)
@@ -462,7 +479,7 @@ def write_lammps_data(
     atom_style : {"sphere", "atomic"}, default "sphere"
         ``sphere`` (``id type diameter density x y z``) for granular runs; ``atomic``
         (``id type x y z``) for tools that read no other, such as ASE's ``lammps-data``
-        reader (the diameter 1 is then implied).
+        reader (the diameter 1 is then implied: a packing of several sizes is refused).
 
     Raises
     ------
@@ -488,10 +505,11 @@ def write_lammps_data(
 
         Atoms # sphere
 
-        id 1 1.0 density x y 0.0
+        id 1 d density x y 0.0
         ...
 
-    with ``id`` = disk index + 1 and granjam's coordinates unchanged (``z = 0``, inside the
+    with ``id`` = disk index + 1, ``d`` the disk's diameter (1.0 for the paper's equal disks;
+    the title then says "of diameters a to b") and granjam's coordinates unchanged (``z = 0``, inside the
     thin z slab a 2D LAMMPS run needs). The title line ends with the scene's JSON
     (:meth:`granjam.Scene.to_json`); LAMMPS and ASE skip that line. A scene's M fixed
     obstacles follow the disks as atoms of type 2 (``2 atom types``; IDs N + 1 to N + M,
@@ -532,8 +550,14 @@ def write_lammps_data(
     n, w, obstacles = len(p), p.width, p.scene.obstacles
     m = len(obstacles)
     said = f" and {m} fixed obstacles (atom type {LAMMPS_OBSTACLE_TYPE}, diameter 2R)" if m else ""
+    equal = bool(np.all(p.radii == 0.5))
+    if not equal and style == "atomic":
+        raise ValueError(
+            "atom_style atomic has no diameter column: a packing of disks of several sizes needs atom_style sphere"
+        )
+    sizes = "of diameter 1" if equal else f"of diameters {_f(2 * p.radii.min())} to {_f(2 * p.radii.max())}"
     lines = [
-        f"granjam packing: {n} disks of diameter 1{said} in a box of width {_f(w)} (atom_style {style}, dimension 2) "
+        f"granjam packing: {n} disks {sizes}{said} in a box of width {_f(w)} (atom_style {style}, dimension 2) "
         f"scene={p.scene.to_json()}",
         "",
         f"{n + m} atoms",
@@ -546,8 +570,11 @@ def write_lammps_data(
         f"Atoms # {style}",
         "",
     ]
-    sphere = f" 1.0 {_f(rho)}" if style == "sphere" else ""
-    lines += [f"{j + 1} 1{sphere} {_f(x)} {_f(y)} 0.0" for j, (x, y) in enumerate(p.positions)]
+    if style == "sphere":
+        sizes = [" 1.0" if r == 0.5 else f" {_f(2.0 * r)}" for r in p.radii]
+        lines += [f"{j + 1} 1{d} {_f(rho)} {_f(x)} {_f(y)} 0.0" for j, (d, (x, y)) in enumerate(zip(sizes, p.positions))]
+    else:
+        lines += [f"{j + 1} 1 {_f(x)} {_f(y)} 0.0" for j, (x, y) in enumerate(p.positions)]
     for k, o in enumerate(obstacles):
         size = f" {_f(2 * o.radius)} {_f(rho)}" if style == "sphere" else ""
         lines.append(f"{n + k + 1} {LAMMPS_OBSTACLE_TYPE}{size} {_f(o.x)} {_f(o.y)} 0.0")
@@ -608,15 +635,30 @@ def _check_plane(z: np.ndarray, where: str) -> None:
         )
 
 
-def _check_size(values: np.ndarray | None, expected: float, name: str, where: str) -> None:
-    if values is None:
-        return
-    bad = np.flatnonzero(~(np.abs(np.asarray(values, dtype=np.float64) - expected) <= _TOL))
-    if len(bad):
-        raise ValueError(
-            f"{where}: particle {int(bad[0])} has {name} {float(values[bad[0]])!r}: granjam's disks all have "
-            f"diameter 1 (its unit of length); rescale the file first"
-        )
+def _radii_of(radius: np.ndarray | None, diameter: np.ndarray | None, where: str) -> np.ndarray | None:
+    """The disks' radii a file gives: its radius column, else half its diameters, the two
+    agreeing where both are given; None (the paper's equal disks of diameter 1, radius
+    exactly 0.5) when the file gives neither or every value is within the contact
+    tolerance of it, so that another program's rounding of equal disks reads as before.
+    The core checks the rest (finite, a diameter of at least 1/16, a size ratio of at
+    most 10) and names the problem."""
+    r = None if radius is None else np.asarray(radius, dtype=np.float64).reshape(-1)
+    d = None if diameter is None else np.asarray(diameter, dtype=np.float64).reshape(-1)
+    if r is not None and d is not None:
+        bad = np.flatnonzero(~(np.abs(d - 2.0 * r) <= 2.0 * _TOL))
+        if len(bad):
+            j = int(bad[0])
+            raise ValueError(
+                f"{where}: particle {j} has radius {float(r[j])!r} but diameter {float(d[j])!r}: "
+                "the diameter must be twice the radius"
+            )
+    if r is None:
+        if d is None:
+            return None
+        r = 0.5 * d
+    if np.all(np.abs(r - 0.5) <= _TOL):
+        return None
+    return r
 
 
 def _check_one_kind(kinds: np.ndarray | list, what: str, where: str) -> None:
@@ -645,7 +687,14 @@ def _check_obstacles(centres: np.ndarray, scene: Scene, where: str, exact: bool)
         )
 
 
-def _packing(positions: np.ndarray, supports: np.ndarray | None, scene: Scene, where: str, hint: str = "") -> Packing:
+def _packing(
+    positions: np.ndarray,
+    supports: np.ndarray | None,
+    scene: Scene,
+    where: str,
+    hint: str = "",
+    radii: np.ndarray | None = None,
+) -> Packing:
     """The Packing of a frame read, checked; no supports is a MissingSupportsWarning."""
     if supports is None:
         warnings.warn(
@@ -655,7 +704,7 @@ def _packing(positions: np.ndarray, supports: np.ndarray | None, scene: Scene, w
         )
         supports = np.full((len(positions), 2), NONE, dtype=np.int64)
     try:
-        return Packing(positions, supports, scene)
+        return Packing(positions, supports, scene, radii=radii)
     except (ValueError, TypeError) as exc:
         # The hint is on how rounding in another program's file can cause an overlap.
         said = str(exc)
@@ -696,8 +745,7 @@ def _from_columns(
         raise ValueError(f"{where}: positions must have 3 components (x y z), got shape {pos.shape}")
     _check_plane(pos[:, 2], where)
     _check_one_kind(kinds, "species", where)
-    _check_size(radius, 0.5, "radius", where)
-    _check_size(diameter, 1.0, "diameter", where)
+    radii = _radii_of(radius, diameter, where)
     scene_json = info.get("scene")
     if scene_json is not None and not isinstance(scene_json, str):
         raise ValueError(f"{where}: the scene record must be JSON text, got {type(scene_json).__name__}")
@@ -717,7 +765,7 @@ def _from_columns(
         if supports.shape != (len(pos), 2) or not np.issubdtype(supports.dtype, np.integer):
             raise ValueError(f"{where}: supports must be (N, 2) integers, got {supports.dtype} {supports.shape}")
     scene = _scene_of(scene_json, width, where)
-    return _packing(np.ascontiguousarray(pos[:, :2], dtype=np.float64), supports, scene, where, hint)
+    return _packing(np.ascontiguousarray(pos[:, :2], dtype=np.float64), supports, scene, where, hint, radii)
 
 
 # ----------------------------------------------------------------------------- reading: extended XYZ
@@ -913,7 +961,7 @@ def to_ase(packing: Packing, *, arches: bool = True, height: float | None = None
     -------
     ase.Atoms
         One atom of species ``X`` per disk at ``(x, y, 0)``, cell ``diag(W, H, 1)``, no
-        periodic boundaries; ``arrays`` ``radius`` (0.5), ``diameter`` (1), ``supports``
+        periodic boundaries; ``arrays`` ``radius`` (:attr:`Packing.radii`), ``diameter`` (twice them), ``supports``
         (N, 2) and ``arch_id``; ``info`` ``width``, ``height`` and ``scene`` (JSON).
         ``ase.io.write(f, atoms, format="extxyz")`` writes a file :func:`read_extxyz`
         reads, and :func:`from_ase` gives the packing back exactly.
@@ -935,8 +983,8 @@ def to_ase(packing: Packing, *, arches: bool = True, height: float | None = None
     pos = np.zeros((n, 3))
     pos[:, :2] = p.positions
     atoms = atoms_type(symbols=[XYZ_SPECIES] * n, positions=pos, cell=np.diag([w, h, 1.0]), pbc=False)
-    atoms.new_array("radius", np.full(n, 0.5))
-    atoms.new_array("diameter", np.ones(n))
+    atoms.new_array("radius", np.array(p.radii, dtype=np.float64))
+    atoms.new_array("diameter", 2.0 * p.radii)
     atoms.new_array("supports", np.array(p.supports, dtype=np.int64))
     atoms.info.update(width=w, height=h, scene=p.scene.to_json())
     if arches:
@@ -1020,7 +1068,19 @@ def _gsd_frame(frame: Any, has_box: bool, path: str, index: int) -> Packing:
     named = [types[t] if t < len(types) else t for t in typeid]
     obstacle = np.array([t == GSD_OBSTACLE_TYPE for t in named], dtype=bool).reshape(n)
     _check_one_kind([t for t, o in zip(named, obstacle) if not o], "types", where)
-    _check_size(np.asarray(parts.diameter).reshape(n)[~obstacle], 1.0, "diameter", where)
+    diameters = np.asarray(parts.diameter, dtype=np.float32).reshape(n)
+    exact_radii = log.get("particles/granjam/radius")
+    if exact_radii is not None:
+        exact_radii = np.asarray(exact_radii, dtype=np.float64).reshape(n)
+        # The writer's own arithmetic, as for the positions below.
+        if not np.array_equal((2.0 * exact_radii).astype(np.float32), diameters):
+            raise ValueError(
+                f"{where}: particles.diameter disagrees with the exact radii logged in "
+                "particles/granjam/radius: the file was changed after granjam wrote it"
+            )
+        radii = _radii_of(exact_radii[~obstacle], None, where)
+    else:
+        radii = _radii_of(None, diameters[~obstacle], where)
     scene_bytes = log.get(GSD_SCENE)
     scene_json = None
     if scene_bytes is not None:
@@ -1049,7 +1109,7 @@ def _gsd_frame(frame: Any, has_box: bool, path: str, index: int) -> Packing:
         supports = np.asarray(supports).reshape(n, 2)[~obstacle]
     scene = _scene_of(scene_json, w, where)
     _check_obstacles(xy[obstacle], scene, where, exact=not hint)
-    return _packing(np.ascontiguousarray(xy[~obstacle]), supports, scene, where, hint)
+    return _packing(np.ascontiguousarray(xy[~obstacle]), supports, scene, where, hint, radii)
 
 
 def read_gsd(path: str | os.PathLike, frame: int | None = None) -> list[Packing] | Packing:
@@ -1279,7 +1339,7 @@ def read_lammps_data(path: str | os.PathLike, *, atom_style: str | None = None) 
     types = [types[i] for i in kept]
     _check_plane(xyz[:, 2], where)
     _check_one_kind(types, "types", where)
-    _check_size(None if diameter is None else diameter[kept], 1.0, "diameter", where)
+    radii = _radii_of(None, None if diameter is None else diameter[kept], where)
     if np.any(images[:, :2] != 0):
         raise ValueError(f"{where}: image flags in x or y: granjam's walls and base are not periodic")
     supports = None
@@ -1287,7 +1347,7 @@ def read_lammps_data(path: str | os.PathLike, *, atom_style: str | None = None) 
         rows = [r for r in sections["Supports"] if not (r and r[0].lstrip("+").isdigit() and int(r[0]) in obstacle_ids)]
         supports = _lammps_supports(rows, ids, where)
     positions = np.stack([xyz[:, 0] - xlo, xyz[:, 1] - ylo], axis=1)
-    return _packing(positions, supports, scene, where)
+    return _packing(positions, supports, scene, where, radii=radii)
 
 
 def _lammps_supports(rows: list[list[str]], ids: np.ndarray, where: str) -> np.ndarray:
