@@ -134,11 +134,6 @@ def test_what_takes_equal_disks_only_refuses_several_sizes():
         granjam.tap(packing, 0.5, seed=1)
     with pytest.raises(ValueError, match="one at a time"):
         granjam.discharges([packing], [2.0], model=PLAIN)
-    for write in (granjam.io.write_extxyz, granjam.io.write_lammps_data):
-        with pytest.raises(ValueError, match="several sizes"):
-            write(packing, "/nonexistent/never-written")
-    with pytest.raises(ValueError, match="several sizes"):
-        granjam.io.write_extxyz([packing], "/nonexistent/never-written")
     walls = Scene(8.0, walls=[((0.0, 3.0), (3.0, 1.0))])
     with pytest.raises(ValueError, match="inclined walls"):
         Packing([[6.0, 5.0]], [[NONE, NONE]], walls, [0.7])

@@ -143,26 +143,13 @@ def _check_packing(packing: object, what: str = "packing") -> Packing:
     return packing
 
 
-def _equal_disks(packing: Packing, what: str = "packing") -> Packing:
-    """``packing``, unless its disks have several sizes: the files granjam writes carry
-    disks of diameter 1 only in this version (their radius columns say 0.5), and a file
-    with the wrong radii would be a silent wrong answer."""
-    if packing._core_radii is not None:
-        raise ValueError(
-            f"{what} has disks of several sizes; granjam's files carry disks of diameter 1 only in this "
-            'version (docs/reference/model.md, "Disks of several sizes")'
-        )
-    return packing
-
-
 def _as_frames(packings: object) -> list[Packing]:
-    """A Packing, or an iterable of Packings (at least one), as a list (of equal disks,
-    :func:`_equal_disks`)."""
+    """A Packing, or an iterable of Packings (at least one), as a list."""
     if isinstance(packings, Packing):
-        return [_equal_disks(packings)]
+        return [packings]
     if isinstance(packings, (str, bytes)) or not isinstance(packings, Iterable):
         raise TypeError(f"packing must be a granjam.Packing or a sequence of them, got {type(packings).__name__}")
-    frames = [_equal_disks(_check_packing(p, f"packing[{i}]"), f"packing[{i}]") for i, p in enumerate(packings)]
+    frames = [_check_packing(p, f"packing[{i}]") for i, p in enumerate(packings)]
     if not frames:
         raise ValueError("no packings to write: the sequence is empty")
     return frames
@@ -428,9 +415,9 @@ def write_gsd(
         frame.particles.N = n + m
         frame.particles.types = [GSD_TYPE, GSD_OBSTACLE_TYPE] if m else [GSD_TYPE]
         frame.particles.typeid = np.concatenate([np.zeros(n), np.ones(m)]).astype(np.uint32)
-        frame.particles.diameter = np.concatenate(
-            [2.0 * p.radii, [2 * o.radius for o in p.scene.obstacles]]
-        ).astype(np.float32)
+        frame.particles.diameter = np.concatenate([2.0 * p.radii, [2 * o.radius for o in p.scene.obstacles]]).astype(
+            np.float32
+        )
         centred = np.zeros((n + m, 3), dtype=np.float64)
         centred[:, 0] = xy[:, 0] - 0.5 * w
         centred[:, 1] = xy[:, 1] - 0.5 * h
@@ -547,7 +534,7 @@ def write_lammps_data(
 
     :func:`read_lammps_data` reads the file back.
     """
-    p = _equal_disks(_check_packing(packing))
+    p = _check_packing(packing)
     path = _as_path(path)
     style = _as_style(atom_style)
     if density is None:
@@ -585,7 +572,9 @@ def write_lammps_data(
     ]
     if style == "sphere":
         sizes = [" 1.0" if r == 0.5 else f" {_f(2.0 * r)}" for r in p.radii]
-        lines += [f"{j + 1} 1{d} {_f(rho)} {_f(x)} {_f(y)} 0.0" for j, (d, (x, y)) in enumerate(zip(sizes, p.positions))]
+        lines += [
+            f"{j + 1} 1{d} {_f(rho)} {_f(x)} {_f(y)} 0.0" for j, (d, (x, y)) in enumerate(zip(sizes, p.positions))
+        ]
     else:
         lines += [f"{j + 1} 1 {_f(x)} {_f(y)} 0.0" for j, (x, y) in enumerate(p.positions)]
     for k, o in enumerate(obstacles):
@@ -988,7 +977,7 @@ def to_ase(packing: Packing, *, arches: bool = True, height: float | None = None
     ValueError
         If ``height`` is below the top of the highest disk.
     """
-    p = _equal_disks(_check_packing(packing))
+    p = _check_packing(packing)
     arches = _as_flag(arches, "arches")
     h = box_height(p, height)
     atoms_type = _ase_atoms()
