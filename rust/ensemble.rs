@@ -10,14 +10,15 @@ use rayon::prelude::*;
 use crate::arches::find_arches;
 use crate::bodies::FixedBodies;
 use crate::error::{Error, Result};
-use crate::initial::random_initial_among;
+use crate::initial::random_initial_sized;
 use crate::interrupt::Interrupt;
 use crate::kernel::deposit;
-use crate::packing::Packing;
-use crate::packing_fraction::bulk_packing_fraction_among;
+use crate::packing::{Packing, check_radii};
+use crate::packing_fraction::{bulk_window_among, packing_fraction_sized};
 use crate::protocol::Protocol;
 use crate::rng::Rng;
 use crate::tap::{TapParams, tap};
+use crate::{Point, Support};
 
 /// One tapping chain: its protocol, its box (with its fixed bodies) and its tap.
 #[derive(Clone, Debug, PartialEq)]
@@ -32,6 +33,9 @@ pub struct ChainParams {
     pub bodies: FixedBodies,
     /// The tap.
     pub tap: TapParams,
+    /// The radius of each of the protocol's `n` disks, which every tap keeps, or `None`
+    /// for equal disks of diameter 1 (the paper's box, whose path takes no array at all).
+    pub radii: Option<Vec<f64>>,
 }
 
 impl ChainParams {
@@ -40,7 +44,22 @@ impl ChainParams {
         self.tap.check()?;
         self.bodies.check(self.width)?;
         self.bodies.cut_off_regions(self.width, "a tapping chain (its φ per tap)")?;
-        self.protocol.check()
+        self.protocol.check()?;
+        if let Some(radii) = &self.radii {
+            check_radii(radii, self.protocol.n, self.width)?;
+        }
+        Ok(())
+    }
+}
+
+impl ChainParams {
+    /// A packing of the chain's disks (their radii, [`ChainParams::radii`]) at
+    /// `positions` with `supports`, in the chain's box, checked.
+    pub fn packing(&self, positions: Vec<Point>, supports: Vec<[Support; 2]>) -> Result<Packing> {
+        match &self.radii {
+            None => Packing::among(self.width, self.bodies.clone(), positions, supports),
+            Some(radii) => Packing::sized(self.width, self.bodies.clone(), positions, supports, radii.clone()),
+        }
     }
 }
 
@@ -70,9 +89,17 @@ pub struct ChainResult {
 
 fn record(tap: u32, packing: &Packing, margin: f64, moves: u64) -> TapRecord {
     let arches = find_arches(packing);
+    // φ from the exact areas π r_i² among disks of several sizes; equal disks take
+    // today's arithmetic (`radii` None), bit for bit.
+    let radii = (!packing.is_monodisperse()).then_some(&packing.radii[..]);
+    let (bodies, width) = (&packing.bodies, packing.width);
+    let phi = match bulk_window_among(&packing.positions, bodies, width, margin) {
+        Some((x0, x1, y0, y1)) => packing_fraction_sized(&packing.positions, radii, bodies, width, x0, x1, y0, y1),
+        None => f64::NAN,
+    };
     TapRecord {
         tap,
-        phi: bulk_packing_fraction_among(&packing.positions, &packing.bodies, packing.width, margin),
+        phi,
         arches: arches.len() as u32,
         arch_disks: arches.iter().map(|a| a.members.len() as u32).sum(),
         moves,
@@ -96,15 +123,16 @@ pub struct ChainState {
 /// state and the record of tap 0.
 pub fn start_chain(params: &ChainParams, mut rng: Rng, interrupt: &dyn Interrupt) -> Result<(ChainState, TapRecord)> {
     params.check()?;
-    let positions = random_initial_among(
+    let positions = random_initial_sized(
         params.protocol.n,
         params.width,
         &params.bodies,
         params.protocol.initial_packing,
+        params.radii.as_deref(),
         &mut rng,
         interrupt,
     )?;
-    let mut packing = Packing::unsupported_among(params.width, params.bodies.clone(), positions)?;
+    let mut packing = params.packing(positions, vec![[Support::None; 2]; params.protocol.n])?;
     let stats = deposit(&mut packing, &params.tap.deposit, &mut rng, interrupt)?;
     let record = record(0, &packing, params.protocol.margin, stats.moves);
     Ok((ChainState { tap: 0, packing, rng }, record))
@@ -237,6 +265,7 @@ mod tests {
             tap: Model { delta: 0.02, kernel: Kernel::Plain, mc_loops: 5, ..Model::default() }
                 .tap_params(1.25)
                 .unwrap(),
+            radii: None,
         }
     }
 

@@ -80,6 +80,7 @@ def chain_segments(
     starts: list[tuple[int, tuple[int, npt.NDArray[np.float64], npt.NDArray[np.int64], int] | None]],
     until: int,
     threads: int,
+    radii: npt.NDArray[np.float64] | None = None,
 ) -> tuple[
     npt.NDArray[np.float64],
     npt.NDArray[np.int64],
@@ -133,6 +134,7 @@ def discharge_batch(
     model: _ModelDict,
     streams: tuple[int, int, str],
     threads: int,
+    radii: npt.NDArray[np.float64] | None = None,
 ) -> tuple[
     npt.NDArray[np.int64],
     npt.NDArray[np.int64],
@@ -149,4 +151,5 @@ def discharge_frames(
     model: _ModelDict,
     stream: int,
     every: int,
+    radii: npt.NDArray[np.float64] | None = None,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], _DischargeArrays]: ...

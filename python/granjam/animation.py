@@ -11,7 +11,7 @@ import pandas as pd
 
 from . import _core
 from ._checks import as_count
-from .discharging import discharge_record, discharge_stream, refuse_sizes, stream_of
+from .discharging import discharge_record, discharge_stream, stream_of
 from .model import Model, as_model
 from .packing import Packing
 from .records import Discharge, checked_discharge_args
@@ -92,7 +92,6 @@ def discharge_frames(
     bit for bit.
     """
     group, _ = checked_discharge_args(packing, aperture, center, (), opening)
-    refuse_sizes(packing, "discharge_frames")
     if len(group) != 1:
         raise ValueError(f"discharge_frames records a discharge through one opening; the scene has {len(group)}")
     placed = group[0]
@@ -104,6 +103,7 @@ def discharge_frames(
         as_model(model).to_dict(),
         stream_of(seed, packing_index, placed, stream),
         every,
+        packing._core_radii,
     )
     d = discharge_record(packing, group, arrays)
     return DischargeFrames(

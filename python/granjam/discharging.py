@@ -330,16 +330,6 @@ def discharge(
     return discharge_record(packing, placed, arrays)
 
 
-def refuse_sizes(packing: Packing, what: str) -> None:
-    """A ValueError for a packing of disks of several sizes handed to ``what``, which
-    takes equal disks only in this version (never a silent wrong answer)."""
-    if packing._core_radii is not None:
-        raise ValueError(
-            f"{what} takes disks of diameter 1 only in this version; discharge a packing of disks of "
-            'several sizes one at a time with granjam.discharge (docs/reference/model.md, "Disks of several sizes")'
-        )
-
-
 def discharge_record(packing: Packing, placed: tuple[Opening, ...], arrays: tuple) -> Discharge:
     """The :class:`Discharge` of ``packing`` through the openings ``placed`` (open at
     once) from the core's arrays (``_core.discharge``'s result)."""
@@ -455,7 +445,6 @@ def discharges(
     for p in packings:
         if not isinstance(p, Packing):
             raise TypeError(f"packings must be Packing objects, got {type(p).__name__}")
-        refuse_sizes(p, "discharges")
     scene, n = packings[0].scene.closed(), len(packings[0])
     if any(
         p.width != scene.width or p.scene.obstacles != scene.obstacles or p.scene.walls != scene.walls or len(p) != n
@@ -481,6 +470,10 @@ def discharges(
         raise ValueError(f"first_packing must be < 2**32, got {first_packing}")
     pos = np.stack([p.positions for p in packings])
     sup = np.stack([p.supports for p in packings])
+    # Among disks of several sizes one (P, N) array of radii; equal disks hand in none
+    # (the paper's box keeps its path).
+    sized = any(p._core_radii is not None for p in packings)
+    radii = np.stack([p.radii for p in packings]) if sized else None
     s, jammed, k, span, moves, by_opening, blocked = _core.discharge_batch(
         pos,
         sup,
@@ -489,6 +482,7 @@ def discharges(
         as_model(model).to_dict(),
         (as_seed(seed), first_packing, streams),
         threads,
+        radii,
     )
     P, A = s.shape
     several = any(len(g) > 1 for g in groups)

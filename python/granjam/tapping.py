@@ -22,6 +22,7 @@ from .model import Model, as_model
 from .packing import Packing
 from .protocol import Protocol, protocol_with
 from .scene import Scene, as_scene
+from .sizes import Bidisperse, diameters_of
 from .stats import block_sem
 from .threads import get_num_threads, set_num_threads, threads_for
 
@@ -149,13 +150,15 @@ class Ensemble:
 class Segments:
     """What :func:`run_segments` returns: the saved packings (as arrays), their
     ``(replica, tap)``, the per-tap series rows and each chain's final state
-    ``(tap, positions, supports, rng_state)``, replica by replica in tap order."""
+    ``(tap, positions, supports, rng_state)``, replica by replica in tap order; ``radii``
+    are the chains' disks' radii (``None``: equal disks of diameter 1)."""
 
     saved_positions: np.ndarray
     saved_supports: np.ndarray
     saved_ids: np.ndarray
     series: np.ndarray
     states: list
+    radii: np.ndarray | None = None
 
     def series_table(self, gamma: float, protocol: Protocol) -> pd.DataFrame:
         """The per-tap table of these chains: one row per tap, the columns of a study's
@@ -182,8 +185,8 @@ class Segments:
 
     def packings(self, scene: Scene) -> list[Packing]:
         """The saved packings, in the order of :attr:`saved_ids`."""
-        pos, sup = self.saved_positions, self.saved_supports
-        return [Packing._trusted(pos[i], sup[i], scene) for i in range(len(pos))]
+        pos, sup, r = self.saved_positions, self.saved_supports, self.radii
+        return [Packing._trusted(pos[i], sup[i], scene, None if r is None else r.copy()) for i in range(len(pos))]
 
 
 def run_segments(
@@ -195,12 +198,14 @@ def run_segments(
     threads: int,
     progress: bool | None = None,
     until: int | None = None,
+    radii: np.ndarray | None = None,
 ) -> Segments:
     """Advance the chains ``starts`` (``(replica, state or None)``; ``None`` starts the
     replica's stream of ``protocol.seed`` afresh) at tap intensity ``gamma`` to tap
     ``until`` (default: the protocol's last), in chunks of about a second when a
     progress bar is shown. Chunks continue each chain's random stream, so the result is
-    the same bit for bit however the work is cut."""
+    the same bit for bit however the work is cut. ``radii`` (one per disk) are the
+    chains' disks' radii, kept through every tap (``None``: equal disks of diameter 1)."""
     from .progress import Chunks, progress_bar, show_progress
 
     amplitude = amplitude_of(gamma, None)
@@ -219,7 +224,7 @@ def run_segments(
         while True:
             step = until - done_taps if chunks is None else chunks.next()
             target = done_taps + step
-            out = _core.chain_segments(model_d, scene_d, protocol_d, amplitude, states, target, threads)
+            out = _core.chain_segments(model_d, scene_d, protocol_d, amplitude, states, target, threads, radii)
             parts.append(out[:4])
             states = [(r, s) for (r, _), s in zip(states, out[4])]
             if chunks is not None:
@@ -236,7 +241,7 @@ def run_segments(
     # Chunks come replica-interleaved; order everything replica by replica, in tap order.
     order = np.lexsort((ids[:, 1], ids[:, 0])) if len(ids) else np.arange(0)
     series = series[np.lexsort((series[:, 1], series[:, 0]))] if len(series) else series
-    return Segments(pos[order], sup[order], ids[order], series, [s for _, s in states])
+    return Segments(pos[order], sup[order], ids[order], series, [s for _, s in states], radii)
 
 
 def steady_state(
@@ -249,6 +254,7 @@ def steady_state(
     threads: int | None = None,
     progress: bool | None = None,
     width: float | None = None,
+    sizes: Bidisperse | object = None,
     **protocol_fields: Any,
 ) -> Ensemble:
     """Run independent tapping chains to their steady state and save packings.
@@ -279,6 +285,13 @@ def steady_state(
         nothing in the results.
     width : float, optional
         Shorthand for ``scene=Scene(width)``.
+    sizes : Bidisperse or array_like, optional
+        The disks' diameters, as :func:`granjam.random_initial` takes them: a
+        :class:`granjam.Bidisperse` mixture or ``protocol.n`` diameters (default: equal
+        disks of diameter 1). Every replica starts from a placement of these disks
+        (largest first) and every tap keeps each disk's radius; the saved packings carry
+        their radii and φ counts the exact areas π r_i². The plain kernel only
+        (``kernel='fast'`` takes equal disks only in this version).
     **protocol_fields
         Shorthand for fields of the protocol (``n=60, production_taps=100, seed=3``):
         they replace those of ``protocol``.
@@ -296,9 +309,9 @@ def steady_state(
     scene = as_scene(scene)
     protocol = protocol_with(protocol, protocol_fields)
     model = as_model(model)
-    segments = run_segments(
-        model, scene, protocol, g, [(r, None) for r in range(protocol.replicas)], threads_for(threads), progress
-    )
+    radii = None if sizes is None else 0.5 * diameters_of(sizes, protocol.n)
+    starts: list = [(r, None) for r in range(protocol.replicas)]
+    segments = run_segments(model, scene, protocol, g, starts, threads_for(threads), progress, radii=radii)
     series = segments.series_table(g, protocol)
     missing = int(series["phi"].isna().sum())
     if missing:

@@ -48,17 +48,8 @@ pub(super) fn indices<'py>(py: Python<'py>, v: &[u32]) -> Bound<'py, PyArray1<i6
     v.iter().map(|&i| i as i64).collect::<Vec<_>>().into_pyarray(py)
 }
 
-/// The packing of `positions` and `supports` in the box of `scene`, and the scene's
-/// openings ([`crate::Scene::discharge_openings`]).
-fn packing_and_openings(
-    positions: &PyReadonlyArray2<'_, f64>,
-    supports: &PyReadonlyArray2<'_, i64>,
-    scene: &Bound<'_, PyDict>,
-) -> PyResult<(Packing, Vec<Opening>)> {
-    sized_packing_and_openings(positions, supports, scene, None)
-}
-
-/// [`packing_and_openings`] with the disks' `radii` (`None`: all 0.5).
+/// The packing of `positions`, `supports` and the disks' `radii` (`None`: all 0.5) in
+/// the box of `scene`, and the scene's openings ([`crate::Scene::discharge_openings`]).
 fn sized_packing_and_openings(
     positions: &PyReadonlyArray2<'_, f64>,
     supports: &PyReadonlyArray2<'_, i64>,
@@ -191,8 +182,10 @@ type BatchArrays<'py> = (
 /// `groups` at once (lists of opening dicts, [`opening_from`]; a group of one is the
 /// one-opening discharge, bit for bit). `streams = (seed, first_packing, scheme)`: the packings are those
 /// of the whole set from `first_packing` on, and each discharge draws the stream
-/// `scheme` gives it ([`BatchStreams`], [`crate::discharge_all`]).
+/// `scheme` gives it ([`BatchStreams`], [`crate::discharge_all`]). `radii` (P, N) are
+/// the packings' disks' radii, or `None` when every packing has equal disks.
 #[pyfunction]
+#[pyo3(signature = (positions, supports, scene, groups, model, streams, threads, radii=None))]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn discharge_batch<'py>(
     py: Python<'py>,
@@ -203,6 +196,7 @@ pub(super) fn discharge_batch<'py>(
     model: &Bound<'py, PyDict>,
     streams: (u64, u64, String),
     threads: usize,
+    radii: Option<PyReadonlyArray2<'py, f64>>,
 ) -> PyResult<BatchArrays<'py>> {
     let scene = scene_from(scene)?;
     if !scene.openings.is_empty() {
@@ -212,9 +206,24 @@ pub(super) fn discharge_batch<'py>(
     if pos.shape() != sup.shape() || pos.ndim() != 3 || pos.shape()[2] != 2 {
         return Err(PyValueError::new_err("positions and supports must both have shape (P, N, 2)"));
     }
+    let radii = radii.as_ref().map(|r| r.as_array());
+    if let Some(r) = &radii {
+        if r.shape() != &pos.shape()[..2] {
+            return Err(PyValueError::new_err(format!(
+                "radii must have shape (P, N) = {:?}, got {:?}",
+                &pos.shape()[..2],
+                r.shape()
+            )));
+        }
+    }
     let mut packings = Vec::with_capacity(pos.shape()[0]);
-    for (p, s) in pos.outer_iter().zip(sup.outer_iter()) {
-        packings.push(scene.packing(points_from_view(p)?, supports_from_view(s)?).map_err(to_py)?);
+    for (i, (p, s)) in pos.outer_iter().zip(sup.outer_iter()).enumerate() {
+        let (points, supports) = (points_from_view(p)?, supports_from_view(s)?);
+        let packing = match &radii {
+            None => scene.packing(points, supports),
+            Some(r) => scene.sized_packing(points, supports, r.row(i).to_vec()),
+        };
+        packings.push(packing.map_err(to_py)?);
     }
     let params = model_from(model)?.discharge_params().map_err(to_py)?;
     let groups = groups_from(&groups, Some(scene.width))?;
@@ -253,8 +262,11 @@ pub(super) fn discharge_batch<'py>(
 /// and end included; exited disks where they left) and how many disks had left at each
 /// (F,), then the discharge itself as [`discharge`] returns it (the same, bit for bit:
 /// recording changes nothing). Either kernel, with the sweeps move order
-/// ([`crate::kernel::Frames`]).
+/// ([`crate::kernel::Frames`]). `radii` (one per disk, or `None` for all 0.5) are the
+/// disks' radii.
 #[pyfunction]
+#[pyo3(signature = (positions, supports, scene, model, stream, every, radii=None))]
+#[allow(clippy::too_many_arguments)]
 pub(super) fn discharge_frames<'py>(
     py: Python<'py>,
     positions: PyReadonlyArray2<'py, f64>,
@@ -263,8 +275,9 @@ pub(super) fn discharge_frames<'py>(
     model: &Bound<'py, PyDict>,
     stream: u64,
     every: u64,
+    radii: Option<PyReadonlyArray1<'py, f64>>,
 ) -> PyResult<FrameArrays<'py>> {
-    let (packing, openings) = packing_and_openings(&positions, &supports, scene)?;
+    let (packing, openings) = sized_packing_and_openings(&positions, &supports, scene, radii_from(&radii))?;
     let params = model_from(model)?.discharge_params().map_err(to_py)?;
     let (r, frames) = detach_interruptible(py, |interrupt| {
         let mut frames = Frames::every(every);

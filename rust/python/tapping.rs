@@ -68,6 +68,7 @@ fn chain_params(
     scene: &Bound<'_, PyDict>,
     protocol: &Bound<'_, PyDict>,
     amplitude: f64,
+    radii: Option<Vec<f64>>,
 ) -> PyResult<ChainParams> {
     let scene = scene_from(scene)?;
     let params = ChainParams {
@@ -75,6 +76,7 @@ fn chain_params(
         width: scene.width,
         bodies: scene.bodies,
         tap: model_from(model)?.tap_params(amplitude).map_err(to_py)?,
+        radii,
     };
     params.check().map_err(to_py)?;
     Ok(params)
@@ -84,11 +86,13 @@ fn chain_params(
 /// box of `scene`, as `protocol` describes them, each from its start in `starts`
 /// (`(replica, state)`, with state `None` for the start of replica `replica`'s stream
 /// of the protocol's seed, or `(tap, positions, supports,
-/// rng_state)` to continue a chain) on to tap `until`. Returns saved positions (S, N,
+/// rng_state)` to continue a chain) on to tap `until`; `radii` (one per disk, or `None`
+/// for equal disks) are the chains' disks' radii, kept through every tap. Returns saved positions (S, N,
 /// 2), saved supports (S, N, 2), saved (replica, tap) pairs (S, 2), the series (rows:
 /// replica, tap, phi, arches, arch_disks, moves) and each chain's final state, in the
 /// order of `starts`. Segments continue a chain bit for bit.
 #[pyfunction]
+#[pyo3(signature = (model, scene, protocol, amplitude, starts, until, threads, radii=None))]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn chain_segments<'py>(
     py: Python<'py>,
@@ -99,21 +103,23 @@ pub(super) fn chain_segments<'py>(
     starts: Vec<(u64, Option<StateArgs<'py>>)>,
     until: u32,
     threads: usize,
+    radii: Option<PyReadonlyArray1<'py, f64>>,
 ) -> PyResult<SegmentArrays<'py>> {
-    let params = chain_params(model, scene, protocol, amplitude)?;
+    let params = chain_params(model, scene, protocol, amplitude, radii_from(&radii))?;
     let (n, seed) = (params.protocol.n, params.protocol.seed);
     let mut begin = Vec::with_capacity(starts.len());
     for (replica, state) in starts {
         let state = match state {
             None => None,
             Some((tap, positions, supports, rng)) => {
-                let packing = Packing::among(
-                    params.width,
-                    params.bodies.clone(),
-                    points_from(&positions)?,
-                    supports_from(&supports)?,
-                )
-                .map_err(to_py)?;
+                let (positions, supports) = (points_from(&positions)?, supports_from(&supports)?);
+                if positions.len() != n {
+                    return Err(PyValueError::new_err(format!(
+                        "the state of replica {replica} has {} disks, the protocol {n}",
+                        positions.len()
+                    )));
+                }
+                let packing = params.packing(positions, supports).map_err(to_py)?;
                 if packing.len() != n {
                     return Err(PyValueError::new_err(format!(
                         "the state of replica {replica} has {} disks, the protocol {n}",
