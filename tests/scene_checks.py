@@ -11,13 +11,14 @@ import granjam
 from granjam import Model
 
 
-def chain_tap_and_reference(scene, n, fixed_bodies, gamma=0.7):
+def chain_tap_and_reference(scene, n, fixed_bodies, gamma=0.7, radii=None):
     """The plain kernel's chain continued from its state at tap 1 (``_core.chain_segments``)
     and the reference's tap of the same positions and random stream.
 
     ``fixed_bodies`` are the reference ``tap_in_place``'s trailing arguments (the
     obstacles, then the walls). Returns ``(out, end, positions, supports, ref_rng)``:
     the core's result, its chain state after tap 2, and the reference's lists and Rng.
+    ``radii`` (one per disk, or None) are the chain's disks' radii.
     """
     reference = pytest.importorskip("granjam.reference")
     from granjam import _core
@@ -28,13 +29,14 @@ def chain_tap_and_reference(scene, n, fixed_bodies, gamma=0.7):
     protocol = granjam.Protocol(n=n, equilibration_taps=1, production_taps=1, save_every=1, margin=1.0, seed=5)
     a = amplitude_of(gamma, None)
     args = (model.to_dict(), scene.to_dict(), protocol.to_dict(), a)
-    state = _core.chain_segments(*args, [(0, None)], 1, 1)[4][0]
-    out = _core.chain_segments(*args, [(0, state)], 2, 1)
+    state = _core.chain_segments(*args, [(0, None)], 1, 1, radii)[4][0]
+    out = _core.chain_segments(*args, [(0, state)], 2, 1, radii)
     _, pos, sup, rng = state
     positions = [tuple(map(float, q)) for q in pos]
     supports = [list(map(int, q)) for q in sup]
     ref_rng = reference.Rng(rng)
-    tap_in_place(positions, supports, scene.width, a, model, ref_rng, *fixed_bodies)
+    sized = {} if radii is None else {"radii": list(map(float, radii))}
+    tap_in_place(positions, supports, scene.width, a, model, ref_rng, *fixed_bodies, **sized)
     return out, out[4][0], positions, supports, ref_rng
 
 

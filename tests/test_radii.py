@@ -132,8 +132,10 @@ def test_what_takes_equal_disks_only_refuses_several_sizes():
     packing = granjam.deposit(start, model=PLAIN, seed=1)
     with pytest.raises(ValueError, match="kernel='plain'"):
         granjam.tap(packing, 0.5, seed=1)
-    with pytest.raises(ValueError, match="one at a time"):
-        granjam.discharges([packing], [2.0], model=PLAIN)
+    with pytest.raises(ValueError, match="kernel='plain'"):
+        granjam.discharges([packing], [2.0])  # the fast kernel
+    with pytest.raises(ValueError, match="kernel='plain'"):
+        granjam.steady_state(0.7, n=30, width=8.0, replicas=1, production_taps=2, save_every=1, sizes=Bidisperse(1.4))
     walls = Scene(8.0, walls=[((0.0, 3.0), (3.0, 1.0))])
     with pytest.raises(ValueError, match="inclined walls"):
         Packing([[6.0, 5.0]], [[NONE, NONE]], walls, [0.7])
