@@ -48,7 +48,10 @@ def test_a_batch_of_several_sizes_is_each_packing_s_discharge_bit_for_bit(bidisp
     for (i, item), row in zip(((i, a) for i in range(len(bidisperse_set)) for a in range(3)), one.itertuples()):
         p, group = bidisperse_set[i], groups[item]
         stream = granjam.discharge_stream(
-            4, i, group if len(group) > 1 else group[0], openings=[g if len(g) > 1 else g[0] for g in groups],
+            4,
+            i,
+            group if len(group) > 1 else group[0],
+            openings=[g if len(g) > 1 else g[0] for g in groups],
             streams=streams,
         )
         d = granjam.discharge(p, model=PLAIN, openings=list(group), stream=stream)
