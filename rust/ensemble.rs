@@ -304,6 +304,32 @@ mod tests {
     }
 
     #[test]
+    fn a_chain_of_several_sizes_keeps_each_radius_on_any_threads() {
+        let mut params = small();
+        let radii: Vec<f64> = (0..params.protocol.n).map(|i| if i % 2 == 0 { 0.7 } else { 0.5 }).collect();
+        params.radii = Some(radii.clone());
+        let a = run_replicas(&params, 7, 2, 1, &NeverInterrupt).unwrap();
+        let b = run_replicas(&params, 7, 2, 2, &NeverInterrupt).unwrap();
+        assert_eq!(a, b);
+        assert_ne!(a[0], run_replicas(&small(), 7, 1, 1, &NeverInterrupt).unwrap()[0]);
+        for r in &a {
+            assert!(r.series.iter().all(|t| t.phi > 0.3 && t.phi < 0.95));
+            for (_, p) in &r.saved {
+                assert_eq!(p.radii, radii);
+                p.check_deposited().unwrap();
+            }
+        }
+        // One radius per disk, each one the core can serve.
+        params.radii = Some(vec![0.5; 3]);
+        assert!(params.check().is_err());
+        // The fast kernel refuses several sizes by name.
+        params.radii = Some(radii);
+        params.tap.deposit.kernel = Kernel::Fast;
+        let err = run_replicas(&params, 7, 1, 1, &NeverInterrupt).unwrap_err();
+        assert!(err.to_string().contains("kernel='fast'"), "{err}");
+    }
+
+    #[test]
     fn rejects_bad_save_every() {
         let mut p = small();
         p.protocol.save_every = 5;
