@@ -50,9 +50,7 @@ impl ChainParams {
         }
         Ok(())
     }
-}
 
-impl ChainParams {
     /// A packing of the chain's disks (their radii, [`ChainParams::radii`]) at
     /// `positions` with `supports`, in the chain's box, checked.
     pub fn packing(&self, positions: Vec<Point>, supports: Vec<[Support; 2]>) -> Result<Packing> {
