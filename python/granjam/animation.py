@@ -103,6 +103,7 @@ def discharge_frames(
         as_model(model).to_dict(),
         stream_of(seed, packing_index, placed, stream),
         every,
+        packing._core_radii,
     )
     d = discharge_record(packing, group, arrays)
     return DischargeFrames(

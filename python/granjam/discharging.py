@@ -325,6 +325,7 @@ def discharge(
         as_model(model).to_dict(),
         stream_of(seed, packing_index, placed if len(placed) > 1 else placed[0], stream),
         remove,
+        packing._core_radii,
     )
     return discharge_record(packing, placed, arrays)
 
@@ -334,10 +335,11 @@ def discharge_record(packing: Packing, placed: tuple[Opening, ...], arrays: tupl
     once) from the core's arrays (``_core.discharge``'s result)."""
     exited, kept, pos, sup, jammed, blocking, span, info, (by, at, members, offsets, spans) = arrays
     one = len(placed) == 1
+    radii = packing._core_radii
     return Discharge(
         avalanche_size=len(exited),
         jammed=bool(jammed),
-        packing=Packing._trusted(pos, sup, packing.scene),
+        packing=Packing._trusted(pos, sup, packing.scene, None if radii is None else radii[kept]),
         blocking_arch=blocking,
         blocking_span=float(span),
         exited=exited,
@@ -468,6 +470,10 @@ def discharges(
         raise ValueError(f"first_packing must be < 2**32, got {first_packing}")
     pos = np.stack([p.positions for p in packings])
     sup = np.stack([p.supports for p in packings])
+    # Among disks of several sizes one (P, N) array of radii; equal disks hand in none
+    # (the paper's box keeps its path).
+    sized = any(p._core_radii is not None for p in packings)
+    radii = np.stack([p.radii for p in packings]) if sized else None
     s, jammed, k, span, moves, by_opening, blocked = _core.discharge_batch(
         pos,
         sup,
@@ -476,6 +482,7 @@ def discharges(
         as_model(model).to_dict(),
         (as_seed(seed), first_packing, streams),
         threads,
+        radii,
     )
     P, A = s.shape
     several = any(len(g) > 1 for g in groups)

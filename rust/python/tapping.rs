@@ -1,13 +1,13 @@
 //! Bindings of the tap and steady-state ensembles.
 
 use numpy::ndarray::{Array2, Array3};
-use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
 use pyo3::exceptions::PyValueError;
 use pyo3::types::PyDict;
 
-use super::convert::{points_from, points_to_array, supports_from, supports_to_array};
+use super::convert::{packing_in, points_from, points_to_array, radii_from, supports_from, supports_to_array};
 use super::deposition::{PackingArrays, deposit_info};
 use super::detach_interruptible;
 use super::errors::to_py;
@@ -18,7 +18,9 @@ use crate::{Packing, Rng};
 
 /// Taps the packing at `positions` in the box of `scene` under `model`: expansion by `amplitude`, Monte
 /// Carlo disordering, deposition; returns positions, supports and counts.
+/// `radii` (one per disk, or `None` for all 0.5) are the disks' radii.
 #[pyfunction]
+#[pyo3(signature = (positions, scene, amplitude, model, seed, radii=None))]
 pub(super) fn tap<'py>(
     py: Python<'py>,
     positions: PyReadonlyArray2<'py, f64>,
@@ -26,12 +28,15 @@ pub(super) fn tap<'py>(
     amplitude: f64,
     model: &Bound<'py, PyDict>,
     seed: u64,
+    radii: Option<PyReadonlyArray1<'py, f64>>,
 ) -> PyResult<PackingArrays<'py>> {
     let scene = scene_from(scene)?;
     let points = points_from(&positions)?;
+    let radii = radii_from(&radii);
     let params = model_from(model)?.tap_params(amplitude).map_err(to_py)?;
     let (packing, stats) = detach_interruptible(py, |interrupt| {
-        let mut packing = scene.unsupported(points)?;
+        let n = points.len();
+        let mut packing = packing_in(&scene, points, vec![[crate::Support::None; 2]; n], radii)?;
         let stats = crate::tap(&mut packing, &params, &mut Rng::new(seed), interrupt)?;
         Ok((packing, stats))
     })?;
@@ -63,6 +68,7 @@ fn chain_params(
     scene: &Bound<'_, PyDict>,
     protocol: &Bound<'_, PyDict>,
     amplitude: f64,
+    radii: Option<Vec<f64>>,
 ) -> PyResult<ChainParams> {
     let scene = scene_from(scene)?;
     let params = ChainParams {
@@ -70,6 +76,7 @@ fn chain_params(
         width: scene.width,
         bodies: scene.bodies,
         tap: model_from(model)?.tap_params(amplitude).map_err(to_py)?,
+        radii,
     };
     params.check().map_err(to_py)?;
     Ok(params)
@@ -79,11 +86,13 @@ fn chain_params(
 /// box of `scene`, as `protocol` describes them, each from its start in `starts`
 /// (`(replica, state)`, with state `None` for the start of replica `replica`'s stream
 /// of the protocol's seed, or `(tap, positions, supports,
-/// rng_state)` to continue a chain) on to tap `until`. Returns saved positions (S, N,
+/// rng_state)` to continue a chain) on to tap `until`; `radii` (one per disk, or `None`
+/// for equal disks) are the chains' disks' radii, kept through every tap. Returns saved positions (S, N,
 /// 2), saved supports (S, N, 2), saved (replica, tap) pairs (S, 2), the series (rows:
 /// replica, tap, phi, arches, arch_disks, moves) and each chain's final state, in the
 /// order of `starts`. Segments continue a chain bit for bit.
 #[pyfunction]
+#[pyo3(signature = (model, scene, protocol, amplitude, starts, until, threads, radii=None))]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn chain_segments<'py>(
     py: Python<'py>,
@@ -94,21 +103,23 @@ pub(super) fn chain_segments<'py>(
     starts: Vec<(u64, Option<StateArgs<'py>>)>,
     until: u32,
     threads: usize,
+    radii: Option<PyReadonlyArray1<'py, f64>>,
 ) -> PyResult<SegmentArrays<'py>> {
-    let params = chain_params(model, scene, protocol, amplitude)?;
+    let params = chain_params(model, scene, protocol, amplitude, radii_from(&radii))?;
     let (n, seed) = (params.protocol.n, params.protocol.seed);
     let mut begin = Vec::with_capacity(starts.len());
     for (replica, state) in starts {
         let state = match state {
             None => None,
             Some((tap, positions, supports, rng)) => {
-                let packing = Packing::among(
-                    params.width,
-                    params.bodies.clone(),
-                    points_from(&positions)?,
-                    supports_from(&supports)?,
-                )
-                .map_err(to_py)?;
+                let (positions, supports) = (points_from(&positions)?, supports_from(&supports)?);
+                if positions.len() != n {
+                    return Err(PyValueError::new_err(format!(
+                        "the state of replica {replica} has {} disks, the protocol {n}",
+                        positions.len()
+                    )));
+                }
+                let packing = params.packing(positions, supports).map_err(to_py)?;
                 if packing.len() != n {
                     return Err(PyValueError::new_err(format!(
                         "the state of replica {replica} has {} disks, the protocol {n}",
