@@ -311,7 +311,9 @@ def figure(table: pd.DataFrame, discharges: pd.DataFrame, path: Path) -> None:
     gaps = sorted(discharges["gap"].dropna().unique())
     colours = plt.cm.viridis(np.linspace(0, 0.9, len(gaps)))
     gammas = sorted(table["gamma"].unique())
-    fig, axes = plt.subplots(2, len(gammas), figsize=(4.5 * len(gammas), 7), layout="constrained", squeeze=False)
+    fig, axes = plt.subplots(
+        2, len(gammas), figsize=(max(4.5 * len(gammas), 8.0), 7), layout="constrained", squeeze=False
+    )
     for col, gamma in enumerate(gammas):
         ax = axes[0, col]
         for d, marker in zip(APERTURES, "os"):
@@ -326,7 +328,7 @@ def figure(table: pd.DataFrame, discharges: pd.DataFrame, path: Path) -> None:
         ax.set_yscale("log")
         ax.set_xlabel("gap g between the obstacle and the base (diameters)")
         ax.set_ylabel("⟨s⟩ (disks)")
-        ax.set_title(f"({'ab'[col]}) ⟨s⟩ against the gap, Γ = {gamma:g}", fontsize=10)
+        ax.set_title(f"({chr(97 + col)}) ⟨s⟩ against the gap, Γ = {gamma:g}", fontsize=10)
         ax.legend(title="dashed: no obstacle", fontsize=8, title_fontsize=8)
         ax = axes[1, col]
         d = APERTURES[-1]
@@ -349,7 +351,7 @@ def figure(table: pd.DataFrame, discharges: pd.DataFrame, path: Path) -> None:
         ax.set_yscale("log")
         ax.set_xlabel("avalanche size s (disks)")
         ax.set_ylabel("P(S ≥ s)")
-        ax.set_title(f"({'cd'[col]}) survival function at D = {d:g}, Γ = {gamma:g}", fontsize=10)
+        ax.set_title(f"({chr(97 + len(gammas) + col)}) survival function at D = {d:g}, Γ = {gamma:g}", fontsize=10)
         ax.legend(fontsize=7, ncol=2)
     fig.suptitle(
         f"A fixed disk obstacle of diameter {2 * RADIUS:g} centred over the opening (W = {WIDTH}, N = {N}; "

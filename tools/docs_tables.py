@@ -138,7 +138,18 @@ def obstacle_mean_s() -> str:
     (docs/data/obstacle/discharges.csv.gz, lab/obstacle_study.py), block errors of 15
     successive packings per chain (lab/obstacle_study.py's BLOCK); the ratio to the scene
     without an obstacle."""
-    t = pd.read_csv(DATA / "obstacle" / "discharges.csv.gz")
+    return _obstacle_mean_s(DATA / "obstacle" / "discharges.csv.gz")
+
+
+@table
+def obstacle_ordered_mean_s() -> str:
+    """The same for the ordered part at the paper's 1000 equilibration taps
+    (docs/data/obstacle/ordered/discharges.csv.gz, ``lab/obstacle_study.py run --ordered``)."""
+    return _obstacle_mean_s(DATA / "obstacle" / "ordered" / "discharges.csv.gz")
+
+
+def _obstacle_mean_s(path: Path) -> str:
+    t = pd.read_csv(path)
     t["gap"] = t["gap"].fillna(-1.0)
     rows = []
     for (gamma, d), at in t.groupby(["gamma", "D"]):
