@@ -126,11 +126,13 @@ def value_lines(value: Any, fields: Iterable[str] | None = None) -> list[str]:
     docs = field_docs(type(value))
     data = value.to_dict()
     out: list[str] = []
-    for name in fields if fields is not None else data:
+    # Every field, those a value leaves out of its dict when unset (a protocol's sizes)
+    # as commented-out lines, so that a printed value shows what can be set.
+    for name in fields if fields is not None else value.field_names():
         if out:
             out.append("")
         choices = CHOICES.get(name) if isinstance(value, Model) else None
-        out += toml_line(name, data[name], docs.get(name), choices)
+        out += toml_line(name, data.get(name), docs.get(name), choices)
     return out
 
 

@@ -82,11 +82,13 @@ class FrozenValue:
     def to_toml(self) -> str:
         """The value as a TOML document, one ``field = value`` line per field (a field
         that is ``None`` is left out: TOML has no null)."""
+        from ._config import toml_literal
+
         lines = []
         for name, value in self.to_dict().items():
             if value is None:
                 continue
-            lines.append(f"{name} = {json.dumps(value) if isinstance(value, str) else repr(value)}")
+            lines.append(f"{name} = {toml_literal(value)}")
         return "\n".join(lines) + "\n"
 
     @classmethod

@@ -14,9 +14,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from . import _core
 from ._checks import as_count, as_real, as_seed
 from ._value import FrozenValue
+from .sizes import Bidisperse, as_sizes, sizes_from_dict
 
 __all__ = ["Protocol", "SCALES", "as_protocol", "protocol_with"]
 
@@ -53,6 +56,14 @@ class Protocol(FrozenValue):
         Area fraction of each chain's starting placement, in (0, 0.5].
     margin : float
         Margin of the bulk window of φ (:func:`granjam.bulk_window`), in diameters.
+    sizes : Bidisperse or sequence of float, optional
+        The disks' diameters: a :class:`granjam.Bidisperse` mixture, or ``n`` diameters
+        (kept as a tuple); ``None`` (the default) for the paper's equal disks of diameter
+        1. Each chain starts from a placement of these disks (:func:`granjam.random_initial`,
+        largest first), every tap keeps each disk's radius, and φ counts the exact areas
+        π r_i² (``docs/reference/model.md``, "Disks of several sizes"). Left out of
+        :meth:`to_dict` when ``None``, so the protocols and studies recorded before sizes
+        existed keep their keys.
     """
 
     n: int = _DEFAULTS["n"]
@@ -63,6 +74,7 @@ class Protocol(FrozenValue):
     seed: int = _DEFAULTS["seed"]
     initial_packing: float = _DEFAULTS["initial_packing"]
     margin: float = _DEFAULTS["margin"]
+    sizes: Bidisperse | tuple[float, ...] | None = None
 
     WHAT = "protocol"
 
@@ -78,7 +90,42 @@ class Protocol(FrozenValue):
         for name in ("equilibration_taps", "production_taps", "save_every", "replicas"):
             if getattr(self, name) >= 2**32:
                 raise ValueError(f"{name} must be < 2**32, got {getattr(self, name)}")
-        _core.check_protocol(self.to_dict())
+        _core.check_protocol(self.core_dict())
+        set_(self, "sizes", as_sizes(self.sizes, self.n))
+
+    # -- plain values ---------------------------------------------------------------
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fields as plain values; ``sizes`` only when set (a :class:`Bidisperse` as
+        ``{"ratio", "fraction"}``, diameters as a list), so that a protocol of equal
+        disks has the dict, hence the key, it had before sizes existed."""
+        out = {name: getattr(self, name) for name in self.field_names() if name != "sizes"}
+        if isinstance(self.sizes, Bidisperse):
+            out["sizes"] = {"ratio": self.sizes.ratio, "fraction": self.sizes.fraction}
+        elif self.sizes is not None:
+            out["sizes"] = list(self.sizes)
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Protocol:
+        """A protocol from :meth:`to_dict`'s mapping; missing fields take their defaults."""
+        if isinstance(data, Mapping) and "sizes" in data:
+            data = {**data, "sizes": sizes_from_dict(data["sizes"])}
+        return super().from_dict(data)
+
+    def core_dict(self) -> dict[str, Any]:
+        """The fields the core's protocol has (all but ``sizes``, which reach the core as
+        the chains' radii, :attr:`radii`)."""
+        return {name: getattr(self, name) for name in self.field_names() if name != "sizes"}
+
+    @property
+    def radii(self) -> np.ndarray | None:
+        """The disks' radii (half the diameters :attr:`sizes` gives the ``n`` disks), or
+        ``None`` for equal disks of diameter 1."""
+        if self.sizes is None:
+            return None
+        d = self.sizes.diameters(self.n) if isinstance(self.sizes, Bidisperse) else np.asarray(self.sizes)
+        return 0.5 * np.array(d, dtype=np.float64)
 
     # -- copies and scales --------------------------------------------------------
 
@@ -115,7 +162,7 @@ class Protocol(FrozenValue):
         return "initial" if tap == 0 else "equilibration" if tap <= self.equilibration_taps else "production"
 
     def __repr__(self) -> str:
-        changed = [f"{n}={getattr(self, n)!r}" for n in self.field_names() if getattr(self, n) != _DEFAULTS[n]]
+        changed = [f"{n}={getattr(self, n)!r}" for n in self.field_names() if getattr(self, n) != _DEFAULTS.get(n)]
         return f"Protocol({', '.join(changed)})"
 
 

@@ -12,10 +12,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
-__all__ = ["Bidisperse", "diameters_of"]
+__all__ = ["Bidisperse", "as_sizes", "diameters_of", "sizes_from_dict"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -89,3 +91,41 @@ def diameters_of(sizes: object, n: int) -> np.ndarray:
     if arr.shape != (n,):
         raise ValueError(f"sizes must hold one diameter per disk, shape ({n},), got {arr.shape}")
     return np.array(arr, dtype=np.float64, copy=True)
+
+
+MIN_DIAMETER = 1.0 / 16.0
+"""Smallest diameter a disk may have (``MIN_DIAMETER`` in ``rust/packing.rs``): the
+contact tolerances are absolute lengths."""
+
+
+def as_sizes(sizes: object, n: int) -> Bidisperse | tuple[float, ...] | None:
+    """``sizes`` as a :class:`granjam.Protocol` keeps them: ``None``, a
+    :class:`Bidisperse`, or a tuple of ``n`` diameters, each checked as the core checks
+    a packing's (finite, at least :data:`MIN_DIAMETER`, the largest at most
+    :data:`MAX_SIZE_RATIO` times the smallest); the box's width is checked where the
+    chain meets its scene."""
+    if sizes is None or isinstance(sizes, Bidisperse):
+        return sizes
+    if isinstance(sizes, (str, bytes, Mapping)):
+        raise TypeError(f"sizes must be a granjam.Bidisperse or a sequence of diameters, got {type(sizes).__name__}")
+    d = diameters_of(sizes, n)
+    if not np.all(np.isfinite(d)) or d.min() < MIN_DIAMETER:
+        bad = int(np.flatnonzero(~np.isfinite(d) | (d < MIN_DIAMETER))[0])
+        raise ValueError(f"sizes: the diameter of disk {bad} must be finite and at least 1/16, got {d[bad]}")
+    if d.max() > MAX_SIZE_RATIO * d.min():
+        raise ValueError(
+            f"sizes: the largest diameter ({d.max()}) is more than {MAX_SIZE_RATIO:g} times the smallest "
+            f'({d.min()}); docs/reference/model.md, "Disks of several sizes"'
+        )
+    return tuple(float(v) for v in d)
+
+
+def sizes_from_dict(data: Any) -> Bidisperse | tuple[float, ...] | None:
+    """The sizes of a recorded protocol: ``{"ratio", "fraction"}`` is a
+    :class:`Bidisperse`, a list is diameters (checked by :func:`as_sizes`)."""
+    if isinstance(data, Mapping):
+        unknown = set(data) - {"ratio", "fraction"}
+        if unknown or "ratio" not in data:
+            raise ValueError(f"sizes as a mapping is a bidisperse mixture {{ratio, fraction}}, got keys {sorted(data)}")
+        return Bidisperse(**data)
+    return data

@@ -22,7 +22,7 @@ from .model import Model, as_model
 from .packing import Packing
 from .protocol import Protocol, protocol_with
 from .scene import Scene, as_scene
-from .sizes import Bidisperse, diameters_of
+from .sizes import Bidisperse
 from .stats import block_sem
 from .threads import get_num_threads, set_num_threads, threads_for
 
@@ -215,7 +215,7 @@ def run_segments(
         raise ValueError(f"the chains of one call must stand at the same tap, got taps {sorted(taps)}")
     first = taps.pop() if taps else until
     show = show_progress(progress)
-    model_d, scene_d, protocol_d = model.to_dict(), scene.to_dict(), protocol.to_dict()
+    model_d, scene_d, protocol_d = model.to_dict(), scene.to_dict(), protocol.core_dict()
     parts = []
     states = list(starts)
     done_taps = first
@@ -286,9 +286,10 @@ def steady_state(
     width : float, optional
         Shorthand for ``scene=Scene(width)``.
     sizes : Bidisperse or array_like, optional
-        The disks' diameters, as :func:`granjam.random_initial` takes them: a
-        :class:`granjam.Bidisperse` mixture or ``protocol.n`` diameters (default: equal
-        disks of diameter 1). Every replica starts from a placement of these disks
+        Shorthand for ``protocol.sizes`` (:class:`granjam.Protocol`): the disks'
+        diameters, as :func:`granjam.random_initial` takes them, a
+        :class:`granjam.Bidisperse` mixture or ``protocol.n`` diameters (default: the
+        protocol's, equal disks of diameter 1 unless it sets them). Every replica starts from a placement of these disks
         (largest first) and every tap keeps each disk's radius; the saved packings carry
         their radii and φ counts the exact areas π r_i². The plain kernel only
         (``kernel='fast'`` takes equal disks only in this version).
@@ -309,7 +310,10 @@ def steady_state(
     scene = as_scene(scene)
     protocol = protocol_with(protocol, protocol_fields)
     model = as_model(model)
-    radii = None if sizes is None else 0.5 * diameters_of(sizes, protocol.n)
+    if sizes is not None:
+        # The shorthand for the protocol's own field: the ensemble records what it ran.
+        protocol = protocol.replace(sizes=sizes)
+    radii = protocol.radii
     starts: list = [(r, None) for r in range(protocol.replicas)]
     segments = run_segments(model, scene, protocol, g, starts, threads_for(threads), progress, radii=radii)
     series = segments.series_table(g, protocol)

@@ -228,6 +228,8 @@ class StudySpec:
         middle = self.scene.width / 2
         if self.scene.obstacles or self.scene.walls or any(o.center != middle for o in self.openings):
             return None
+        if self.protocol.sizes is not None:
+            return None  # disks of several sizes: the flat form has no field for them
         out: dict[str, Any] = {"model": self.model.to_dict(), "gammas": list(self.gammas)}
         out["apertures"] = list(self.apertures)
         p = self.protocol
@@ -246,7 +248,7 @@ class StudySpec:
 
     def to_dict(self) -> dict[str, Any]:
         """The spec as plain values: the flat form when it suffices (what every study so far
-        recorded; never for a scene with obstacles or walls), else ``model``, ``scene``, ``protocol``, ``gammas``, ``openings``,
+        recorded; never for a scene with obstacles or walls, or disks of several sizes), else ``model``, ``scene``, ``protocol``, ``gammas``, ``openings``,
         ``segment_taps``, ``discharge_batch``, ``scale``."""
         flat = self._flat()
         if flat is not None:

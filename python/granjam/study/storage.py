@@ -16,7 +16,8 @@ Layout of a study folder (every file is written to a temporary name and renamed)
 
 The packings table holds the coordinates and supports of each saved packing as list
 columns (``positions``: 2N float64 x0, y0, x1, y1, ...; ``supports``: 2N int64 support
-codes, :data:`granjam.NONE` etc.), so a study loads without pickle. Every Parquet file
+codes, :data:`granjam.NONE` etc.; and, among disks of several sizes, ``radii``: N float64),
+so a study loads without pickle. Every Parquet file
 carries the study's key and granjam's version in its schema metadata (``granjam``), and
 is written with page checksums, verified on every read. Temporary files end in
 ``.<pid>.granjam-tmp``; files take the mode the umask gives, as any file the user makes.
@@ -34,6 +35,7 @@ import numpy as np
 import pandas as pd
 
 __all__ = [
+    "OPTIONAL_COLUMNS",
     "SCHEMAS",
     "StudyFileError",
     "atomic_write",
@@ -64,6 +66,11 @@ SCHEMAS: dict[str, dict[str, str]] = {
     },
 }  # fmt: skip
 """The columns of each table and their Arrow types: anything else is refused on load."""
+
+OPTIONAL_COLUMNS: dict[str, dict[str, str]] = {"packings": {"radii": "list<double>"}}
+"""Columns a table has only in some studies: ``radii`` (N float64, each disk's radius) in
+the packings of a study of disks of several sizes (``Protocol.sizes``); a packings table
+without it holds equal disks of diameter 1, as every study recorded before sizes did."""
 
 
 def gamma_name(gamma: float) -> str:
@@ -125,23 +132,26 @@ def atomic_write(path: Path, write) -> None:
         raise
 
 
-def _arrow_schema(table: str, meta: dict[str, Any]):
+def _arrow_schema(table: str, meta: dict[str, Any], optional: tuple[str, ...] = ()):
     import pyarrow as pa
 
     types = {
         "double": pa.float64(), "int64": pa.int64(), "string": pa.string(), "bool": pa.bool_(),
         "list<double>": pa.list_(pa.float64()), "list<int64>": pa.list_(pa.int64()),
     }  # fmt: skip
-    fields = [pa.field(name, types[t]) for name, t in SCHEMAS[table].items()]
+    columns = {**SCHEMAS[table], **{name: OPTIONAL_COLUMNS[table][name] for name in optional}}
+    fields = [pa.field(name, types[t]) for name, t in columns.items()]
     return pa.schema(fields, metadata={"granjam": json.dumps(meta, sort_keys=True)})
 
 
 def write_table(path: Path, table: str, frame: pd.DataFrame, meta: dict[str, Any]) -> None:
-    """Write ``frame`` (the columns of ``SCHEMAS[table]``) to ``path`` atomically."""
+    """Write ``frame`` (the columns of ``SCHEMAS[table]``, and those of
+    :data:`OPTIONAL_COLUMNS` it has) to ``path`` atomically."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    schema = _arrow_schema(table, meta)
+    optional = tuple(name for name in OPTIONAL_COLUMNS.get(table, {}) if name in frame.columns)
+    schema = _arrow_schema(table, meta, optional)
     columns = []
     for f in schema:
         values = frame[f.name]
@@ -163,8 +173,9 @@ def read_table(path: Path, table: str, key: str | None = None) -> pd.DataFrame:
         arrow = pq.read_table(path, page_checksum_verification=True)
     except (pa.ArrowException, OSError) as exc:
         raise StudyFileError(f"{path}: not a readable Parquet file (truncated or corrupt?): {exc}") from None
-    expected = _arrow_schema(table, {})
     got = {f.name: f.type for f in arrow.schema}
+    optional = tuple(name for name in OPTIONAL_COLUMNS.get(table, {}) if name in got)
+    expected = _arrow_schema(table, {}, optional)
     want = {f.name: f.type for f in expected}
     if got != want:
         missing, extra = sorted(set(want) - set(got)), sorted(set(got) - set(want))
@@ -234,7 +245,13 @@ def packing_of(row: Any, scene: Any):
     from ..packing import Packing
     from ..scene import as_scene
 
-    get = row.get if isinstance(row, dict) else lambda k: getattr(row, k)
+    get = row.get if isinstance(row, dict) else lambda k: getattr(row, k, None)
     positions = np.ascontiguousarray(np.asarray(get("positions"), dtype=np.float64).reshape(-1, 2))
     supports = np.ascontiguousarray(np.asarray(get("supports"), dtype=np.int64).reshape(-1, 2))
-    return Packing._trusted(positions, supports, as_scene(scene))
+    radii = get("radii")
+    if radii is None or (isinstance(radii, float) and np.isnan(radii)):
+        return Packing._trusted(positions, supports, as_scene(scene))
+    radii = np.ascontiguousarray(np.asarray(radii, dtype=np.float64))
+    if radii.shape != (len(positions),):
+        raise StudyFileError(f"a packing of {len(positions)} disks with {radii.shape[0]} radii")
+    return Packing._trusted(positions, supports, as_scene(scene), radii)

@@ -110,7 +110,9 @@ def run_segment(folder: Path, spec: StudySpec, gamma: float, replicas: list[int]
                 raise StudyFileError(f"{path}: at tap {state[0]}, expected {a - 1}")
             starts.append((r, state))
     protocol = spec.protocol
-    segments = run_segments(spec.model, spec.scene, protocol, gamma, starts, threads, progress=False, until=b)
+    segments = run_segments(
+        spec.model, spec.scene, protocol, gamma, starts, threads, progress=False, until=b, radii=protocol.radii
+    )
     rows = segments.series_table(gamma, protocol)
     ids = segments.saved_ids
     meta = file_meta(spec)
@@ -133,6 +135,10 @@ def run_segment(folder: Path, spec: StudySpec, gamma: float, replicas: list[int]
                 "supports": list(segments.saved_supports[saved].reshape(len(saved), 2 * n)),
             }
         )  # fmt: skip
+        if protocol.radii is not None:
+            # Every saved packing's radii (the protocol's: each tap keeps them), so that a
+            # packings file is whole without its study's spec.
+            packings["radii"] = [protocol.radii] * len(packings)
         packings_path = part_path(folder, "packings", gamma, r, a, b)
         write_table(packings_path, "packings", packings, meta)
         tap, positions, supports, rng_state = segments.states[k]
