@@ -5,7 +5,7 @@ minimum of φ(Γ), and deposits of equal φ made at different Γ that give diffe
 
 The paper's scene and protocol with two changes: the disks are a bidisperse mixture
 (``granjam.Bidisperse(ratio)``: small disks of diameter 1, the length unit, and large
-ones of diameter ``ratio``, in equal numbers), and each Γ runs 1000 + 3000 taps (300
+ones of diameter ``ratio`` each Γ runs 1000 + 3000 taps (300
 packings, every 10th tap) instead of 1000 + 5000, for the session's compute. Each saved
 packing is discharged once through the paper's openings D = 2, 2.25, 2.5 and 2.75 (in
 small diameters), in the middle of the base. The monodisperse run it is compared with is
@@ -40,7 +40,6 @@ N = 1500
 RATIOS = (1.4, 1.2)
 FAST_FROM = 0.4
 MODEL = Model(discharge_delta="standard")  # the model of docs/data/paper_natural
-EQUILIBRATION, PRODUCTION, SAVE_EVERY = 1000, 3000, 10
 SEED = 2323
 
 
@@ -53,10 +52,7 @@ def kernel_for(gamma: float, override: str | None) -> str:
 
 
 def spec_of(ratio: float, gamma: float, kernel: str) -> granjam.StudySpec:
-    protocol = Protocol(
-        n=N, equilibration_taps=EQUILIBRATION, production_taps=PRODUCTION, save_every=SAVE_EVERY,
-        replicas=1, seed=SEED, sizes=Bidisperse(ratio),
-    )  # fmt: skip
+    protocol = Protocol.paper().replace(n=N, seed=SEED, sizes=Bidisperse(ratio))
     return granjam.StudySpec(
         model=MODEL.replace(kernel=kernel), scene=Scene(WIDTH), protocol=protocol, gammas=(gamma,),
         openings=APERTURES, segment_taps=100, discharge_batch=50,
