@@ -3,10 +3,10 @@ equal disks' crystal, keep the paper's findings — an order–disorder drop of 
 minimum of φ(Γ), and deposits of equal φ made at different Γ that give different ⟨s⟩
 (Table 1's question)?
 
-The paper's scene and protocol with two changes: the disks are a bidisperse mixture
+The paper's scene and protocol with one change: the disks are a bidisperse mixture
 (``granjam.Bidisperse(ratio)``: small disks of diameter 1, the length unit, and large
-ones of diameter ``ratio`` each Γ runs 1000 + 3000 taps (300
-packings, every 10th tap) instead of 1000 + 5000, for the session's compute. Each saved
+ones of diameter ``ratio``, in equal numbers). Each Γ runs the paper's protocol, one
+chain of 1000 + 5000 taps with every 10th production tap saved (500 packings); each saved
 packing is discharged once through the paper's openings D = 2, 2.25, 2.5 and 2.75 (in
 small diameters), in the middle of the base. The monodisperse run it is compared with is
 ``docs/data/paper_natural`` (the paper's full protocol, fast kernel, the same model).
