@@ -33,12 +33,13 @@ def assert_same_packing(rust: Packing, ref: Packing) -> None:
 
 def assert_same_arches(rust: Packing, ref: Packing) -> None:
     a, b = granjam.arches(rust), reference.arches(ref)
-    assert list(a.columns) == list(b.columns) == ["k", "span", "members", "left", "right"]
+    assert list(a.columns) == list(b.columns) == ["k", "span", "members", "left", "right", "reach"]
     assert len(a) == len(b)
     for col in ("k", "left", "right"):
         assert a[col].dtype == b[col].dtype, col
         assert a[col].tolist() == b[col].tolist(), col
     assert np.allclose(a["span"].to_numpy(), b["span"].to_numpy(), atol=1e-9, rtol=0)
+    assert np.allclose(a["reach"].to_numpy(), b["reach"].to_numpy(), atol=1e-9, rtol=0)
     assert [m.tolist() for m in a["members"]] == [m.tolist() for m in b["members"]]
     assert all(m.dtype == np.int64 for m in b["members"])
 

@@ -134,7 +134,9 @@ def test_the_study_equals_the_library_bit_for_bit(study):
 
 def test_a_study_of_several_sizes_cut_otherwise_gives_the_same_tables(study, tmp_path):
     _, done = study
-    other = granjam.run_study(tmp_path / "o", SPEC.replace(segment_taps=8, discharge_batch=5), threads=1, progress=False)
+    other = granjam.run_study(
+        tmp_path / "o", SPEC.replace(segment_taps=8, discharge_batch=5), threads=1, progress=False
+    )
     assert other.packings.drop(columns="radii").equals(done.packings.drop(columns="radii"))
     assert other.discharges.equals(done.discharges)
 

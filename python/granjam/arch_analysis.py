@@ -11,9 +11,17 @@ import pandas as pd
 from . import _core
 from ._checks import as_real
 from .packing import Packing
-from .records import arch_frame
+from .records import arch_frame, arch_reach
 
-__all__ = ["ArchStatistics", "arch_frame", "arch_statistics", "arches", "p_arch", "structure_spans"]
+__all__ = [
+    "ArchStatistics",
+    "arch_frame",
+    "arch_statistics",
+    "arches",
+    "p_arch",
+    "structure_reaches",
+    "structure_spans",
+]
 
 
 def _check(packing: object) -> Packing:
@@ -38,9 +46,12 @@ def arches(packing: Packing) -> pd.DataFrame:
     pandas.DataFrame
         Columns ``k`` (number of disks), ``span`` (horizontal distance between the
         centres of the end disks), ``members`` (disk indices, left to right, as a
-        numpy array), ``left`` and ``right`` (the end disks).
+        numpy array), ``left`` and ``right`` (the end disks), and ``reach``, the widest
+        opening the arch can bridge: its span plus the radii of its end disks (span + 1
+        among equal disks; ``docs/reference/model.md``, "Arches").
     """
-    return arch_frame(*_raw(_check(packing)))
+    packing = _check(packing)
+    return arch_frame(*_raw(packing), packing._core_radii)
 
 
 def structure_spans(packing: Packing) -> np.ndarray:
@@ -51,19 +62,39 @@ def structure_spans(packing: Packing) -> np.ndarray:
     return np.concatenate([spans, np.zeros(singles)])
 
 
+def structure_reaches(packing: Packing) -> np.ndarray:
+    """The reach of every structure of a packing (the widest opening it can bridge): each
+    arch's span plus its end disks' radii, and the diameter of every disk that belongs to
+    no arch."""
+    packing = _check(packing)
+    members, offsets, spans = _raw(packing)
+    radii = packing.radii
+    left, right = members[offsets[:-1]], members[offsets[1:] - 1]
+    alone = np.ones(len(packing), dtype=bool)
+    alone[members] = False
+    return np.concatenate([arch_reach(spans, left, right, radii), 2.0 * radii[alone]])
+
+
 def p_arch(packings: Packing | Iterable[Packing], aperture: float) -> float:
     """Probability that a structure can block an opening of width ``aperture``.
 
     Among the structures of a packing (arches, and single disks with span 0) it is the
     fraction with span ``>= aperture - 1`` (an arch of span x can block an opening
-    x + 1 wide; single disks only openings ``<= 1``), averaged over the packings.
+    x + 1 wide; single disks only openings ``<= 1``), averaged over the packings. Among
+    disks of several sizes it is the fraction whose reach (:func:`structure_reaches`:
+    span plus the end disks' radii, a lone disk's diameter) is ``>= aperture``.
     """
     d = as_real(aperture, "aperture")
     if d <= 0:
         raise ValueError(f"aperture must be > 0, got {d}")
     if isinstance(packings, Packing):
         packings = [packings]
-    fractions = [np.mean(structure_spans(p) >= d - 1.0) for p in packings if len(p)]
+    # Equal disks keep the paper's comparison, span >= D - 1, bit for bit.
+    fractions = [
+        np.mean(structure_spans(p) >= d - 1.0 if p._core_radii is None else structure_reaches(p) >= d)
+        for p in packings
+        if len(p)
+    ]
     if not fractions:
         raise ValueError("p_arch needs at least one non-empty packing")
     return float(np.mean(fractions))

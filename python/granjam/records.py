@@ -18,6 +18,7 @@ __all__ = [
     "DISCHARGE_STREAMS",
     "Discharge",
     "arch_frame",
+    "arch_reach",
     "as_streams",
     "checked_discharge_args",
     "opening_for",
@@ -212,16 +213,33 @@ def checked_discharge_args(
     return placed, [int(i) for i in np.unique(remove)]
 
 
-def arch_frame(members: np.ndarray, offsets: np.ndarray, spans: np.ndarray) -> pd.DataFrame:
+def arch_frame(
+    members: np.ndarray, offsets: np.ndarray, spans: np.ndarray, radii: np.ndarray | None = None
+) -> pd.DataFrame:
     """The table of :func:`granjam.arches` from flat members, offsets and spans (as the
-    core returns them; the reference kernel builds the same arrays)."""
+    core returns them; the reference kernel builds the same arrays), and the disks'
+    ``radii`` (``None``: all 0.5) for each arch's ``reach``."""
     groups = [members[offsets[i] : offsets[i + 1]] for i in range(len(spans))]
+    left = np.array([g[0] for g in groups], dtype=np.int64)
+    right = np.array([g[-1] for g in groups], dtype=np.int64)
     return pd.DataFrame(
         {
             "k": np.diff(offsets).astype(np.int64),
             "span": spans,
             "members": groups,
-            "left": [g[0] for g in groups] if groups else np.array([], dtype=np.int64),
-            "right": [g[-1] for g in groups] if groups else np.array([], dtype=np.int64),
+            "left": left,
+            "right": right,
+            "reach": arch_reach(spans, left, right, radii),
         }
     )
+
+
+def arch_reach(spans: np.ndarray, left: np.ndarray, right: np.ndarray, radii: np.ndarray | None) -> np.ndarray:
+    """The widest opening each arch can bridge: its span plus the radii of its two end
+    disks (``docs/reference/model.md``, "Arches"): the paper's "an arch of span x can jam
+    an opening of width x + d" among disks of several sizes, ``span + 1`` among equal
+    disks."""
+    spans = np.asarray(spans, dtype=np.float64)
+    if radii is None:
+        return spans + 1.0
+    return spans + radii[left] + radii[right]

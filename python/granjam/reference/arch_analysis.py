@@ -79,8 +79,8 @@ def arches(packing: Packing) -> pd.DataFrame:
 
     Same result as :func:`granjam.arches`: columns ``k`` (number of disks), ``span``
     (horizontal distance between the end centres), ``members`` (disk indices left to
-    right, an int64 array), ``left`` and ``right`` (the end disks); rows ordered by
-    the leftmost member's index.
+    right, an int64 array), ``left`` and ``right`` (the end disks), ``reach`` (the span
+    plus the end disks' radii); rows ordered by the leftmost member's index.
     """
     if not isinstance(packing, Packing):
         raise TypeError(f"expected a Packing, got {type(packing).__name__}")
@@ -91,4 +91,4 @@ def arches(packing: Packing) -> pd.DataFrame:
     members = np.array([m for group, _ in found for m in group], dtype=np.int64)
     offsets = np.array([0] + list(np.cumsum([len(group) for group, _ in found], dtype=np.int64)), dtype=np.int64)
     spans = np.array([span for _, span in found], dtype=np.float64)
-    return arch_frame(members, offsets, spans)
+    return arch_frame(members, offsets, spans, packing._core_radii)
