@@ -28,12 +28,21 @@ next. ``report`` writes ``summary.csv`` (φ, arches, ⟨s⟩ per D with block er
 from __future__ import annotations
 
 import argparse
+import sys
 import time
+from itertools import combinations
 from pathlib import Path
+
+import numpy as np
+import pandas as pd
 
 import granjam
 from granjam import Bidisperse, Model, Protocol, Scene
 from granjam.paper import APERTURES, GAMMAS
+from granjam.stats import block_sem
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
+from mdtable import markdown as frame_markdown
 
 WIDTH = 24.78
 N = 1500
@@ -41,6 +50,12 @@ RATIOS = (1.4, 1.2)
 FAST_FROM = 0.4
 MODEL = Model(discharge_delta="standard")  # the model of docs/data/paper_natural
 SEED = 2323
+MONO = Path(__file__).resolve().parents[1] / "docs" / "data" / "paper_natural"
+BLOCK = 50  # packings per block for the errors, as docs/data/paper_natural's tables
+# Two Γ "give deposits of equal φ" when their φ differ by less than this: the paper's
+# Table 1 groups Γ whose φ differ by up to 0.0063 (0.7540 and 0.7603).
+EQUAL_PHI = 0.0065
+PSI6_EVERY = 5  # ψ6 from every 5th saved packing (100 per Γ)
 
 
 def folder_name(ratio: float, gamma: float) -> str:
@@ -71,6 +86,266 @@ def cmd_run(args: argparse.Namespace) -> None:
             print(f"{name}: done in {time.time() - start:.0f} s ({spec.model.kernel} kernel)", flush=True)
 
 
+# -- report ---------------------------------------------------------------------------
+
+
+def psi6(packing: granjam.Packing, margin: float = 2.0) -> float:
+    """⟨|ψ6|⟩ over the bulk disks: ψ6_j = mean over j's neighbours k of exp(6iθ_jk), the
+    neighbours the disks whose surfaces are within 20 % of a contact (|c_j − c_k| <
+    1.2 (r_j + r_k)); the bulk the disks more than ``margin`` from the walls, the base and
+    the highest centre. 1 in a triangular crystal, about 0.3–0.5 in a random packing."""
+    from scipy.spatial import cKDTree
+
+    pos, r = packing.positions, packing.radii
+    tree = cKDTree(pos)
+    pairs = tree.query_pairs(2.4 * r.max(), output_type="ndarray")
+    d = pos[pairs[:, 1]] - pos[pairs[:, 0]]
+    near = np.hypot(d[:, 0], d[:, 1]) < 1.2 * (r[pairs[:, 0]] + r[pairs[:, 1]])
+    pairs, d = pairs[near], d[near]
+    z = np.exp(6j * np.arctan2(d[:, 1], d[:, 0]))
+    n = len(pos)
+    total = np.zeros(n, dtype=complex)
+    count = np.zeros(n)
+    np.add.at(total, pairs[:, 0], z)
+    np.add.at(total, pairs[:, 1], z)  # the opposite bond: angle + π, the same exp(6iθ)
+    np.add.at(count, pairs[:, 0], 1)
+    np.add.at(count, pairs[:, 1], 1)
+    x, y = pos[:, 0], pos[:, 1]
+    bulk = (x > margin) & (x < packing.width - margin) & (y > margin) & (y < y.max() - margin) & (count > 0)
+    return float(np.mean(np.abs(total[bulk] / count[bulk])))
+
+
+def read_point(folder: Path, ratio: float, gamma: float) -> tuple[dict, pd.DataFrame, list[dict]] | None:
+    """The summary row, the discharges and the P_arch rows of one study folder (None when
+    it is not complete)."""
+    if not (folder / "study.json").exists():
+        return None
+    study = granjam.load(folder)
+    if not study.complete:
+        print(f"{folder.name}: incomplete, left out", file=sys.stderr)
+        return None
+    packings = study.packings.sort_values("index").reset_index(drop=True)
+    cache = folder / "structure.csv"  # ψ6 and P_arch per packing: arches of 500 packings
+    if cache.exists():
+        structure = pd.read_csv(cache)
+    else:
+        rows = []
+        for i, p in enumerate(study.packings_of(gamma)):
+            row = {"index": i, **{f"p_arch_{d:g}": granjam.p_arch(p, d) for d in APERTURES}}
+            row["psi6"] = psi6(p) if i % PSI6_EVERY == 0 else np.nan
+            rows.append(row)
+        structure = pd.DataFrame(rows)
+        structure.to_csv(cache, index=False)
+    packings = packings.merge(structure, on="index")
+    row = {"ratio": ratio, "gamma": gamma, "kernel": study.model.kernel, "packings": len(packings)}
+    for col in ("phi", "arches_per_particle", "mean_arch_size"):
+        row[col] = packings[col].mean()
+        row[f"{col}_sem"] = block_sem(packings, col, BLOCK)
+    sampled = packings.dropna(subset=["psi6"])
+    row["psi6"] = sampled["psi6"].mean()
+    row["psi6_sem"] = block_sem(sampled, "psi6", BLOCK // PSI6_EVERY)
+    p_arch = [{"ratio": ratio, "gamma": gamma, "D": d, "p_arch": packings[f"p_arch_{d:g}"].mean()} for d in APERTURES]
+    dis = study.discharges[["gamma", "D", "packing", "replica", "tap", "s", "jammed", "k", "span"]].copy()
+    dis.insert(0, "ratio", ratio)
+    return row, dis, p_arch
+
+
+def read_mono() -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """The monodisperse run (docs/data/paper_natural) in the same form: its packings'
+    summary, its discharges and its P_arch (ψ6 is not there: the run kept no coordinates)."""
+    packings = pd.read_parquet(MONO / "packings_summary.parquet")
+    rows = []
+    for gamma, g in packings.groupby("gamma"):
+        row = {"ratio": 1.0, "gamma": gamma, "kernel": "fast", "packings": len(g)}
+        for col in ("phi", "arches_per_particle", "mean_arch_size"):
+            row[col] = g[col].mean()
+            row[f"{col}_sem"] = block_sem(g, col, BLOCK)
+        row["psi6"] = row["psi6_sem"] = np.nan
+        rows.append(row)
+    dis = pd.read_parquet(MONO / "discharges.parquet")[
+        ["gamma", "D", "packing", "replica", "tap", "s", "jammed", "k", "span"]
+    ]
+    dis.insert(0, "ratio", 1.0)
+    p_arch = pd.read_csv(MONO / "p_arch.csv")
+    p_arch.insert(0, "ratio", 1.0)
+    return pd.DataFrame(rows), dis, p_arch
+
+
+def avalanche_table(discharges: pd.DataFrame) -> pd.DataFrame:
+    rows = []
+    for (ratio, gamma, d), g in discharges.groupby(["ratio", "gamma", "D"]):
+        g = g.assign(jammed_f=g["jammed"].astype(float))
+        rows.append(
+            {
+                "ratio": ratio, "gamma": gamma, "D": d, "discharges": len(g), "s_mean": g["s"].mean(),
+                "s_sem": block_sem(g, "s", BLOCK), "jam_fraction": g["jammed_f"].mean(),
+            }
+        )  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def equal_phi_pairs(summary: pd.DataFrame, avalanches: pd.DataFrame) -> pd.DataFrame:
+    """Every pair of Γ of one mixture whose φ differ by less than EQUAL_PHI, with the
+    difference of ⟨s⟩ at each D in block errors: Table 1's question."""
+    rows = []
+    for ratio, s in summary.groupby("ratio"):
+        for (_, a), (_, b) in combinations(s.sort_values("gamma").iterrows(), 2):
+            dphi = b["phi"] - a["phi"]
+            if abs(dphi) >= EQUAL_PHI:
+                continue
+            for d in APERTURES:
+                sa = avalanches[
+                    (avalanches["ratio"] == ratio) & (avalanches["gamma"] == a["gamma"]) & (avalanches["D"] == d)
+                ]
+                sb = avalanches[
+                    (avalanches["ratio"] == ratio) & (avalanches["gamma"] == b["gamma"]) & (avalanches["D"] == d)
+                ]
+                if sa.empty or sb.empty:
+                    continue
+                sa, sb = sa.iloc[0], sb.iloc[0]
+                rows.append(
+                    {
+                        "ratio": ratio, "gamma_a": a["gamma"], "gamma_b": b["gamma"], "phi_a": a["phi"],
+                        "phi_b": b["phi"], "dphi": dphi, "dphi_z": dphi / np.hypot(a["phi_sem"], b["phi_sem"]),
+                        "D": d, "s_a": sa["s_mean"], "s_b": sb["s_mean"],
+                        "ds_z": (sb["s_mean"] - sa["s_mean"]) / np.hypot(sa["s_sem"], sb["s_sem"]),
+                    }
+                )  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def markdown(head: list[str], rows: list[list[str]]) -> str:
+    return frame_markdown(pd.DataFrame(rows, columns=head), index=False)
+
+
+def pm(v: float, e: float, digits: int) -> str:
+    return f"{v:.{digits}f} ± {e:.{digits}f}" if np.isfinite(e) else f"{v:.{digits}f}"
+
+
+def structure_text(summary: pd.DataFrame) -> str:
+    rows = []
+    for _, r in summary.sort_values(["ratio", "gamma"]).iterrows():
+        rows.append(
+            [
+                "equal disks" if r["ratio"] == 1.0 else f"{r['ratio']:g}", f"{r['gamma']:g}", r["kernel"],
+                pm(r["phi"], r["phi_sem"], 4), pm(r["arches_per_particle"], r["arches_per_particle_sem"], 4),
+                pm(r["mean_arch_size"], r["mean_arch_size_sem"], 3),
+                pm(r["psi6"], r["psi6_sem"], 3) if np.isfinite(r["psi6"]) else "–",
+            ]
+        )  # fmt: skip
+    head = ["size ratio", "Γ", "kernel", "φ", "arches per particle", "mean arch size", "⟨|ψ6|⟩"]
+    return markdown(head, rows)
+
+
+def avalanche_text(avalanches: pd.DataFrame) -> str:
+    rows = []
+    for (ratio, gamma), g in avalanches.sort_values(["ratio", "gamma", "D"]).groupby(["ratio", "gamma"]):
+        cells = [pm(r["s_mean"], r["s_sem"], 1) for _, r in g.iterrows()]
+        rows.append(["equal disks" if ratio == 1.0 else f"{ratio:g}", f"{gamma:g}", *cells])
+    return markdown(["size ratio", "Γ", *[f"⟨s⟩ D = {d:g}" for d in APERTURES]], rows)
+
+
+def pairs_text(pairs: pd.DataFrame) -> str:
+    rows = []
+    for (ratio, ga, gb), g in pairs.groupby(["ratio", "gamma_a", "gamma_b"]):
+        first = g.iloc[0]
+        cells = [f"{r['s_a']:.1f} / {r['s_b']:.1f} ({r['ds_z']:+.1f})" for _, r in g.sort_values("D").iterrows()]
+        rows.append(
+            [
+                "equal disks" if ratio == 1.0 else f"{ratio:g}", f"{ga:g} / {gb:g}",
+                f"{first['phi_a']:.4f} / {first['phi_b']:.4f} ({first['dphi']:+.4f})", *cells,
+            ]
+        )  # fmt: skip
+    head = ["size ratio", "Γ a / b", "φ a / b (Δφ)", *[f"⟨s⟩ a / b (z) D = {d:g}" for d in APERTURES]]
+    return markdown(head, rows)
+
+
+def cmd_report(args: argparse.Namespace) -> None:
+    out, data = Path(args.out), Path(args.data)
+    data.mkdir(parents=True, exist_ok=True)
+    rows, every, p_arch = [], [], []
+    for ratio in (float(r) for r in args.ratios):
+        for gamma in (float(g) for g in args.gammas):
+            got = read_point(out / folder_name(ratio, gamma), ratio, gamma)
+            if got is None:
+                continue
+            rows.append(got[0])
+            every.append(got[1])
+            p_arch += got[2]
+            print(f"{folder_name(ratio, gamma)}: read", file=sys.stderr)
+    mono_summary, mono_dis, mono_p_arch = read_mono()
+    summary = pd.concat([mono_summary, pd.DataFrame(rows)], ignore_index=True)
+    discharges = pd.concat([mono_dis, *every], ignore_index=True)
+    avalanches = avalanche_table(discharges)
+    p_arch_table = pd.concat([mono_p_arch, pd.DataFrame(p_arch)], ignore_index=True)
+    pairs = equal_phi_pairs(summary, avalanches)
+    summary.to_csv(data / "summary.csv", index=False, float_format="%.6g")
+    avalanches.to_csv(data / "avalanches.csv", index=False, float_format="%.6g")
+    p_arch_table.to_csv(data / "p_arch.csv", index=False, float_format="%.6g")
+    pairs.to_csv(data / "equal_phi_pairs.csv", index=False, float_format="%.6g")
+    # The bidisperse discharges only: the monodisperse ones are docs/data/paper_natural's.
+    bid = discharges[discharges["ratio"] != 1.0]
+    bid.to_csv(data / "discharges.csv.gz", index=False, float_format="%.6g")
+    lines = [
+        structure_text(summary),
+        "",
+        avalanche_text(avalanches),
+        "",
+        pairs_text(pairs) if len(pairs) else "(no pairs)",
+    ]
+    (data / "report.txt").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    if args.figure:
+        figure(summary, avalanches, Path(args.figure))
+
+
+STYLE = {1.0: ("k", "o", "equal disks"), 1.2: ("tab:blue", "s", "ratio 1.2"), 1.4: ("tab:red", "^", "ratio 1.4")}
+
+
+def figure(summary: pd.DataFrame, avalanches: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 2, figsize=(9.0, 7.0), constrained_layout=True)
+    (a, b), (c, d) = axes
+    for ratio, s in summary.groupby("ratio"):
+        color, marker, label = STYLE.get(ratio, ("tab:green", "D", f"ratio {ratio:g}"))
+        s = s.sort_values("gamma")
+        a.errorbar(s["gamma"], s["phi"], s["phi_sem"], color=color, marker=marker, ms=4, label=label, capsize=2)
+        b.errorbar(s["gamma"], s["arches_per_particle"], s["arches_per_particle_sem"], color=color, marker=marker,
+                   ms=4, label=label, capsize=2)  # fmt: skip
+        for D, ls in ((2.0, ":"), (2.5, "-")):
+            v = avalanches[(avalanches["ratio"] == ratio) & (avalanches["D"] == D)].sort_values("gamma")
+            c.errorbar(v["gamma"], v["s_mean"], v["s_sem"], color=color, marker=marker, ms=4, ls=ls, capsize=2,
+                       label=f"{label}, D = {D:g}")  # fmt: skip
+            if D == 2.5:
+                m = v.merge(s[["gamma", "phi", "phi_sem"]], on="gamma")
+                d.errorbar(m["phi"], m["s_mean"], m["s_sem"], m["phi_sem"], color=color, marker=marker, ms=4, ls="-",
+                           capsize=2, label=label)  # fmt: skip
+                for _, r in m.iterrows():
+                    d.annotate(f"{r['gamma']:g}", (r["phi"], r["s_mean"]), fontsize=7, color=color,
+                               xytext=(3, 3), textcoords="offset points")  # fmt: skip
+    for ax in (a, b, c):
+        ax.set_xscale("log")
+        ax.set_xlabel(r"$\Gamma$")
+    a.set_ylabel(r"$\phi$")
+    b.set_ylabel("arches per particle")
+    c.set_ylabel(r"$\langle s \rangle$")
+    c.set_yscale("log")
+    d.set_xlabel(r"$\phi$")
+    d.set_ylabel(r"$\langle s \rangle$ at $D = 2.5$")
+    d.set_yscale("log")
+    for ax, letter in zip((a, b, c, d), "abcd"):
+        ax.text(0.02, 0.97, f"({letter})", transform=ax.transAxes, va="top", fontweight="bold")
+    a.legend(fontsize=8, loc="lower right")
+    c.legend(fontsize=7, loc="lower right", ncol=1)
+    d.legend(fontsize=8, loc="upper left", bbox_to_anchor=(0.06, 1.0))
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -80,8 +355,14 @@ def main(argv: list[str] | None = None) -> None:
     run.add_argument("--ratios", nargs="+", default=[f"{r:g}" for r in RATIOS])
     run.add_argument("--gammas", nargs="+", default=[f"{g:g}" for g in GAMMAS])
     run.add_argument("--kernel", choices=("plain", "fast"), default=None, help="one kernel for every Γ")
+    rep = sub.add_parser("report", help="the tables, the equal-φ pairs and the figure")
+    rep.add_argument("out")
+    rep.add_argument("--data", default="docs/data/bidisperse")
+    rep.add_argument("--figure", default=None)
+    rep.add_argument("--ratios", nargs="+", default=[f"{r:g}" for r in RATIOS])
+    rep.add_argument("--gammas", nargs="+", default=[f"{g:g}" for g in GAMMAS])
     args = parser.parse_args(argv)
-    {"run": cmd_run}[args.command](args)
+    {"run": cmd_run, "report": cmd_report}[args.command](args)
 
 
 if __name__ == "__main__":
