@@ -55,7 +55,8 @@ def test_the_study_file_comments_every_field_from_one_source(capsys):
     text = capsys.readouterr().out
     # Every field of the three values and of the spec is there, each under a comment.
     for name in [*Model.field_names(), *granjam.Protocol.field_names(), "width", "gammas", "openings", "scale"]:
-        line = next(i for i, t in enumerate(text.splitlines()) if t.startswith(f"{name} = "))
+        # A field unset by default (the protocol's sizes) is shown commented out.
+        line = next(i for i, t in enumerate(text.splitlines()) if t.startswith((f"{name} = ", f"# {name} = (not set)")))
         assert text.splitlines()[line - 1].startswith("#"), name
     for name, choices in CHOICES.items():  # the core's choices, not a list of the CLI's
         assert f"# choices: {', '.join(f'{c!r}'.replace(chr(39), chr(34)) for c in choices)}\n{name} = " in text

@@ -177,3 +177,39 @@ def test_a_packing_whose_radii_do_not_match_its_disks_is_refused(study):
     row["radii"] = row["radii"][:-1]
     with pytest.raises(StudyFileError, match="40 disks with 39 radii"):
         packing_of(row, Scene(width=7.0))
+
+
+# -- the command line ---------------------------------------------------------------------
+
+TINY_CLI = ["--n", "40", "--width", "7", "--equilibration", "2", "--production", "4", "--save-every", "2",
+            "--gammas", "1", "--apertures", "2", "--set", "kernel=plain", "--set", "delta=0.05"]  # fmt: skip
+
+
+def test_reproduce_bidisperse_runs_a_study_of_that_mixture(tmp_path, capsys):
+    from granjam import cli
+
+    folder = tmp_path / "b"
+    assert cli.main(["reproduce", "--bidisperse", "1.4,0.25", *TINY_CLI, "--out", str(folder), "--quiet"]) == 0
+    study = granjam.load(folder)
+    assert study.spec.protocol.sizes == Bidisperse(1.4, 0.25)
+    np.testing.assert_array_equal(study.packing(0).radii, 0.5 * Bidisperse(1.4, 0.25).diameters(40))
+    # The study file it prints reads back as the same study, sizes and all.
+    assert cli.main(["config", "--bidisperse", "1.4,0.25", *TINY_CLI]) == 0
+    text = capsys.readouterr().out
+    assert "sizes = {ratio = 1.4, fraction = 0.25}" in text
+    (tmp_path / "b.toml").write_text(text)
+    assert cli.main(["config", "--config", str(tmp_path / "b.toml")]) == 0
+    assert capsys.readouterr().out.split("study key ")[1][:16] == study.spec.key
+
+
+@pytest.mark.parametrize(
+    ("value", "words"), [("x", "expected RATIO or RATIO,FRACTION"), ("0.5", "ratio must be in"), ("1.4,2", "fraction")]
+)
+def test_a_bad_bidisperse_option_is_one_line_naming_it(value, words, capsys):
+    from granjam import cli
+
+    with pytest.raises(SystemExit) as exit_:
+        cli.main(["config", "--bidisperse", value])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert "argument --bidisperse" in err and words in err and "Traceback" not in err

@@ -129,6 +129,24 @@ def parse_step(text: str) -> float | str:
         return text
 
 
+def parse_bidisperse(text: str):
+    """``--bidisperse RATIO[,FRACTION]``: a :class:`granjam.Bidisperse` mixture (small
+    disks of diameter 1, large ones of diameter RATIO, FRACTION of them by number)."""
+    from .sizes import Bidisperse
+
+    parts = text.split(",")
+    try:
+        values = [float(v) for v in parts]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected RATIO or RATIO,FRACTION (numbers), got {text!r}") from None
+    if len(values) not in (1, 2):
+        raise argparse.ArgumentTypeError(f"expected RATIO or RATIO,FRACTION, got {text!r}")
+    try:
+        return Bidisperse(*values)
+    except (TypeError, ValueError) as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def model_from_args(args: argparse.Namespace, base=None):
     """The one model a command runs: ``--model`` (a preset name or a TOML file; default:
     ``base``, else the command's preset), then each ``--set``, then the
@@ -286,6 +304,7 @@ def spec_from_args(args: argparse.Namespace):
 
     overrides = {field: getattr(args, dest) for dest, field in _PROTOCOL_OPTIONS.items()}
     overrides.update(width=args.width, segment_taps=args.segment_taps, discharge_batch=args.discharge_batch)
+    overrides["sizes"] = getattr(args, "bidisperse", None)
     if args.gammas is not None:
         from . import paper
 
@@ -356,6 +375,12 @@ def add_study_options(parser: argparse.ArgumentParser) -> None:
     )  # fmt: skip
     parser.add_argument("--n", type=int, help=f"disks per packing (default: {paper.PROTOCOL.n}, the paper's)")
     parser.add_argument("--width", type=float, help=f"box width, in diameters (default: {paper.WIDTH}, the paper's)")
+    parser.add_argument(
+        "--bidisperse", type=parse_bidisperse, metavar="RATIO[,FRACTION]",
+        help="disks of two sizes: small ones of diameter 1 (the length unit) and large ones of diameter RATIO "
+        "(1 < RATIO <= 10), FRACTION of them by number (0.5 when left out); kernel 'plain' serves them "
+        "(default: the paper's equal disks, or --config's sizes)",
+    )  # fmt: skip
     parser.add_argument(
         "--scene", metavar="FILE.toml",
         help="a scene file, as 'granjam scene' prints: the box and its obstacles (and openings, used when "
