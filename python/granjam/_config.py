@@ -157,8 +157,15 @@ def study_toml(spec: Any, header: Iterable[str] = ()) -> str:
     docs = field_docs(StudySpec)
     lines = [*header]
     middle = spec.scene.width / 2
-    centred = all(o.center == middle for o in spec.openings)
-    openings = [o.width if centred else {"width": o.width, "center": o.center} for o in spec.openings]
+    centred = not spec.has_groups and all(o.center == middle for o in spec.openings)
+
+    def item(o: Any) -> Any:
+        # A group of openings opened at once is a list of them.
+        if isinstance(o, tuple):
+            return [{"width": x.width, "center": x.center} for x in o]
+        return o.width if centred else {"width": o.width, "center": o.center}
+
+    openings = [item(o) for o in spec.openings]
     top = {"gammas": list(spec.gammas), "openings": openings, "segment_taps": spec.segment_taps}
     top.update(discharge_batch=spec.discharge_batch, scale=spec.scale, discharge_streams=spec.discharge_streams)
     said = None

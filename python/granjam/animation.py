@@ -241,7 +241,18 @@ def replay(
     spec = study.spec
     row = _find_row(study, row, gamma, index, aperture)
     recorded = study.discharges.iloc[row]
-    openings = [o for o in spec.openings if o.width == recorded["D"]]
+    label = recorded.get("openings")
+    if isinstance(label, str) and "+" in label:
+        raise ValueError(
+            f"row {row}: a discharge through the openings {label} at once; discharge_frames records "
+            "discharges through one opening"
+        )
+    if isinstance(label, str):
+        from .study.spec import item_label
+
+        openings = [o for o in spec.openings if not isinstance(o, tuple) and item_label(o) == label]
+    else:
+        openings = [o for o in spec.openings if not isinstance(o, tuple) and o.width == recorded["D"]]
     if len(openings) != 1:
         raise ValueError(
             f"row {row}: the study has {len(openings)} openings of width D = {recorded['D']:g} "

@@ -132,7 +132,7 @@ def _fig1(study, tables):
     rows = study.packings[np.isclose(study.packings["gamma"], g)]
     index = int(rows["index"].max())
     packing = study.packings_of(g)[-1]
-    opening = next(o for o in spec.openings if np.isclose(o.width, d))
+    opening = next(o for o in spec.openings if not isinstance(o, tuple) and np.isclose(o.width, d))
     table = study.discharges
     mine = table[np.isclose(table["gamma"], g) & (table["packing"] == index) & np.isclose(table["D"], d)]
     # The study's own discharge of this packing: its seed and its stream (by the spec's

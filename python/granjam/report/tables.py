@@ -97,6 +97,10 @@ def study_tables(study) -> dict[str, pd.DataFrame]:
     block = report_block(spec.saves_per_replica)
     phi = phi_table(study.series, study.packings, block)
     discharges = study.discharges
+    if "openings" in discharges.columns:
+        # Items that open several openings at once are no cell of the paper's table: the
+        # report is of the single openings (a group's rows stay in study.discharges).
+        discharges = discharges[~discharges["openings"].str.contains("+", regex=False)]
     s = (
         mean_avalanche(discharges, block=block)
         if len(discharges)
@@ -111,8 +115,9 @@ def study_tables(study) -> dict[str, pd.DataFrame]:
         )
         avalanches["z"] = (avalanches["s_mean"] - avalanches["s_paper"]) / avalanches["s_sem"]
     gammas = sorted(study.packings["gamma"].unique())
+    widths = sorted({o.width for o in spec.openings if not isinstance(o, tuple)})
     parch = pd.DataFrame(
-        [{"gamma": g, "D": d, "p_arch": p_arch(study.packings_of(g), d)} for g in gammas for d in spec.apertures],
+        [{"gamma": g, "D": d, "p_arch": p_arch(study.packings_of(g), d)} for g in gammas for d in widths],
         columns=["gamma", "D", "p_arch"],
     )
     cells = compare_table1(phi, s, paper.table1_cells(), spec.protocol.equilibration_taps)

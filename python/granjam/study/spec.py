@@ -43,6 +43,46 @@ The protocols themselves: :data:`granjam.protocol.SCALES`."""
 _PROTOCOL_FIELDS = tuple(f.name for f in dataclasses.fields(Protocol))
 
 
+def _as_item(item: object, scene: Scene) -> Opening | tuple[Opening, ...]:
+    """One item of a study's openings, placed in ``scene`` and checked against it (the
+    walls' feet, and a group's openings left to right without overlap), before any tap."""
+    if isinstance(item, (tuple, list)):
+        group = tuple(_as_opening(o).placed(scene.width) for o in item)
+        if not group:
+            raise ValueError("a group of openings must hold at least one opening")
+        scene.with_openings(group)  # the core's checks: on the base, ordered, not overlapping
+        return group[0] if len(group) == 1 else group
+    opening = _as_opening(item).placed(scene.width)
+    scene.with_opening(opening)
+    return opening
+
+
+def _item_width(item: Opening | tuple[Opening, ...]) -> float:
+    if isinstance(item, Opening):
+        return item.width
+    widths = {o.width for o in item}
+    return widths.pop() if len(widths) == 1 else float("nan")
+
+
+def _item_dict(item: Opening | tuple[Opening, ...]) -> dict[str, Any] | list[dict[str, Any]]:
+    return item.to_dict() if isinstance(item, Opening) else [o.to_dict() for o in item]
+
+
+def _item_from(data: object) -> object:
+    if isinstance(data, Mapping):
+        return Opening(**data)
+    if isinstance(data, (list, tuple)):
+        return tuple(Opening(**o) if isinstance(o, Mapping) else o for o in data)
+    return data
+
+
+def item_label(item: Opening | tuple[Opening, ...]) -> str:
+    """An item named as the discharges table names it: ``"D@centre"``, joined by ``"+"``
+    for a group, left to right."""
+    group = (item,) if isinstance(item, Opening) else item
+    return "+".join(f"{o.width!r}@{o.center!r}" for o in group)
+
+
 @dataclass(frozen=True, init=False)
 class StudySpec:
     """A study: the model, the scene, the protocol run at each Γ, the openings, and the
@@ -65,11 +105,14 @@ class StudySpec:
     gammas : iterable of float
         The tap intensities Γ = sqrt(A − 1), A the tap's expansion factor
         (dimensionless), distinct and > 0 (default: the paper's Table 1).
-    openings : iterable of Opening or float
-        The openings each packing is discharged through, one at a time: widths D in
-        diameters, placed in the middle of the base, or openings with a centre (default:
-        the scene's own openings when it has any, as a hopper has, each alone; else the
-        paper's, D = 2 to 2.75). ``apertures=`` is accepted as a synonym.
+    openings : iterable of Opening, float or tuple of Opening
+        The items each packing is discharged through, one at a time: widths D in
+        diameters, placed in the middle of the base, openings with a centre, or groups of
+        openings opened at once (a tuple or list of openings, left to right, not
+        overlapping: one discharge through all of them, as ``granjam.discharges`` takes
+        them; a group of one is that opening) (default: the scene's own openings when it
+        has any, as a hopper has, each alone; else the paper's, D = 2 to 2.75).
+        ``apertures=`` is accepted as a synonym.
     segment_taps, discharge_batch : int
         The size of the units of work: taps per chain segment (a checkpoint of the
         chain after each) and packings per discharge batch. They change nothing in the
@@ -91,7 +134,7 @@ class StudySpec:
     scene: Scene
     protocol: Protocol
     gammas: tuple[float, ...]
-    openings: tuple[Opening, ...]
+    openings: tuple[Opening | tuple[Opening, ...], ...]
     segment_taps: int
     discharge_batch: int
     scale: str
@@ -142,11 +185,11 @@ class StudySpec:
             chosen = openings if openings is not None else apertures
         if isinstance(chosen, (str, bytes)) or not isinstance(chosen, Iterable):
             raise TypeError(f"openings must be an iterable of openings or widths, got {type(chosen).__name__}")
-        placed = tuple(_as_opening(o).placed(scene.width) for o in chosen)
+        placed = tuple(_as_item(o, scene) for o in chosen)
         if not placed:
             raise ValueError("a study needs at least one opening")
-        for o in placed:
-            scene.with_opening(o)  # the core's checks against the scene (walls' feet), before any tap
+        if len(set(placed)) != len(placed):
+            raise ValueError(f"the study's openings must be distinct, got {placed}")
         set_(self, "openings", placed)
         set_(self, "segment_taps", as_count(segment_taps, "segment_taps", minimum=1))
         set_(self, "discharge_batch", as_count(discharge_batch, "discharge_batch", minimum=1))
@@ -178,8 +221,15 @@ class StudySpec:
 
     @property
     def apertures(self) -> tuple[float, ...]:
-        """The openings' widths."""
-        return tuple(o.width for o in self.openings)
+        """The openings' widths (of a group: its openings' common width, NaN when they
+        differ)."""
+        return tuple(_item_width(o) for o in self.openings)
+
+    @property
+    def has_groups(self) -> bool:
+        """Whether some item opens several openings at once (the discharges table then has
+        the ``openings``, ``s_by_opening`` and ``blocked_by_opening`` columns)."""
+        return any(isinstance(o, tuple) for o in self.openings)
 
     def __getattr__(self, name: str) -> Any:
         # spec.n, spec.seed, ... read the protocol; spec.width the scene.
@@ -226,7 +276,9 @@ class StudySpec:
         the middle, or a scene with obstacles, which the flat form has no field for): the
         form its key is computed from, so that recorded studies keep their keys."""
         middle = self.scene.width / 2
-        if self.scene.obstacles or self.scene.walls or any(o.center != middle for o in self.openings):
+        if self.has_groups or self.scene.obstacles or self.scene.walls:
+            return None
+        if any(o.center != middle for o in self.openings):  # type: ignore[union-attr]
             return None
         if self.protocol.sizes is not None:
             return None  # disks of several sizes: the flat form has no field for them
@@ -255,7 +307,7 @@ class StudySpec:
             return flat
         return {
             "model": self.model.to_dict(), "scene": self.scene.to_dict(), "protocol": self.protocol.to_dict(),
-            "gammas": list(self.gammas), "openings": [o.to_dict() for o in self.openings],
+            "gammas": list(self.gammas), "openings": [_item_dict(o) for o in self.openings],
             "segment_taps": self.segment_taps, "discharge_batch": self.discharge_batch, "scale": self.scale,
             **self._streams_field(),
         }  # fmt: skip
@@ -274,7 +326,7 @@ class StudySpec:
         if "protocol" in data:
             data["protocol"] = Protocol.from_dict(data["protocol"])
         if "openings" in data:
-            data["openings"] = tuple(Opening(**o) if isinstance(o, Mapping) else o for o in data["openings"])
+            data["openings"] = tuple(_item_from(o) for o in data["openings"])
         return cls(**data)
 
     def to_toml(self, header: Iterable[str] = ()) -> str:

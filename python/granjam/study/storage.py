@@ -67,10 +67,17 @@ SCHEMAS: dict[str, dict[str, str]] = {
 }  # fmt: skip
 """The columns of each table and their Arrow types: anything else is refused on load."""
 
-OPTIONAL_COLUMNS: dict[str, dict[str, str]] = {"packings": {"radii": "list<double>"}}
+OPTIONAL_COLUMNS: dict[str, dict[str, str]] = {
+    "packings": {"radii": "list<double>"},
+    "discharges": {"openings": "string", "s_by_opening": "list<int64>", "blocked_by_opening": "list<bool>"},
+}
 """Columns a table has only in some studies: ``radii`` (N float64, each disk's radius) in
-the packings of a study of disks of several sizes (``Protocol.sizes``); a packings table
-without it holds equal disks of diameter 1, as every study recorded before sizes did."""
+the packings of a study of disks of several sizes (``Protocol.sizes``; a packings table
+without it holds equal disks of diameter 1, as every study recorded before sizes did); and
+in the discharges of a study some of whose items open several openings at once, the
+item's name (``openings``: ``"D@centre"`` joined by ``"+"``, left to right), the disks
+out by each of its openings and whether each is blocked (``D`` is then the openings'
+common width, NaN when they differ; ``jammed`` means every opening is blocked)."""
 
 
 def gamma_name(gamma: float) -> str:
@@ -138,6 +145,7 @@ def _arrow_schema(table: str, meta: dict[str, Any], optional: tuple[str, ...] = 
     types = {
         "double": pa.float64(), "int64": pa.int64(), "string": pa.string(), "bool": pa.bool_(),
         "list<double>": pa.list_(pa.float64()), "list<int64>": pa.list_(pa.int64()),
+        "list<bool>": pa.list_(pa.bool_()),
     }  # fmt: skip
     columns = {**SCHEMAS[table], **{name: OPTIONAL_COLUMNS[table][name] for name in optional}}
     fields = [pa.field(name, types[t]) for name, t in columns.items()]

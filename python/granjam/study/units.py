@@ -188,6 +188,8 @@ def run_batch(
         streams=spec.discharge_streams,
     )  # fmt: skip
     out["packing"] = out["packing"] + first
+    if spec.has_groups:
+        out = _by_opening_lists(out)
     out = out.merge(rows[["index", "replica", "tap"]], left_on="packing", right_on="index").drop(columns="index")
     out.insert(0, "gamma", gamma)
     out["seed"] = seed
@@ -196,6 +198,21 @@ def run_batch(
     write_table(path, "discharges", out, file_meta(spec))
     record_unit(folder, unit, {path: len(out)}, spec.key, time.perf_counter() - start)
     return 1
+
+
+def _by_opening_lists(out: pd.DataFrame) -> pd.DataFrame:
+    """The per-opening columns of :func:`granjam.discharges` for items that open several
+    openings at once (``s_0``, ``blocked_0``, ... padded with -1) as the two list columns
+    of a study's discharges table, each as long as its item's openings, and the item's
+    name (``openings``) kept."""
+    width = len([c for c in out.columns if c.startswith("s_")])
+    counts = out["openings"].str.count(r"\+").to_numpy() + 1
+    s = out[[f"s_{i}" for i in range(width)]].to_numpy()
+    blocked = out[[f"blocked_{i}" for i in range(width)]].to_numpy()
+    out = out.drop(columns=["item", *[f"s_{i}" for i in range(width)], *[f"blocked_{i}" for i in range(width)]])
+    out["s_by_opening"] = [row[:m].astype(np.int64) for row, m in zip(s, counts)]
+    out["blocked_by_opening"] = [row[:m].astype(bool) for row, m in zip(blocked, counts)]
+    return out
 
 
 def pending(folder: Path, spec: StudySpec) -> list[tuple[tuple, int]]:
