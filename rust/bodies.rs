@@ -134,49 +134,31 @@ impl FixedBodies {
     }
 
     /// The regions of the box its walls close off from the container (the parts no disk
-    /// can reach from above), each a triangle: a wall with one end on the base and the
-    /// other on a side of the box cuts off the triangle between it, the base and that
-    /// side (`docs/reference/model.md`, "Packing fraction among walls"). Walls never
-    /// cross, so two such triangles on one side nest or meet at a point; only the
-    /// outermost is kept, and the kept ones never overlap. An error for `what` when the
-    /// walls meet at their ends (a region several walls may close together, which no
-    /// rule finds yet) or an obstacle stands in a cut-off region (its area would be
-    /// taken off twice).
-    pub fn cut_off_regions(&self, width: f64, what: &str) -> Result<Vec<[Point; 3]>> {
+    /// can reach from above; [`crate::closed_regions`]), each a polygon: a wall or a chain
+    /// of walls meeting end to end, both of whose free ends lie on the base or the box's
+    /// sides, closes the region between it and the boundary below it (a hopper's wall,
+    /// the triangle under it; a wedge, its two triangles; a shelf, everything below), a
+    /// loop of walls its inside; of nested regions only the outermost are kept
+    /// (`docs/reference/model.md`, "Packing fraction among walls"). An error for `what`
+    /// when three walls share an end or an obstacle stands in a closed region (its area
+    /// would be taken off twice).
+    pub fn cut_off_regions(&self, width: f64, what: &str) -> Result<Vec<Vec<Point>>> {
         let refuse = |why: String| {
             Err(Error::InvalidParameter(format!(
                 "{what} is not defined in this scene with walls: {why} (docs/reference/model.md, \"Packing fraction among walls\")"
             )))
         };
-        for (a, wa) in self.walls.iter().enumerate() {
-            for (b, wb) in self.walls.iter().enumerate().skip(a + 1) {
-                if wa.ends().iter().any(|p| wb.ends().contains(p)) {
-                    return refuse(format!(
-                        "walls {a} and {b} meet at an end, and a region closed by several walls is not found yet"
-                    ));
-                }
-            }
-        }
-        let mut kept: Vec<[Point; 3]> = Vec::new();
-        for w in &self.walls {
-            let (foot, side) = match (w.a, w.b) {
-                (f, s) | (s, f) if f.y == 0.0 && (s.x == 0.0 || s.x == width) && s.y > 0.0 => (f, s),
-                _ => continue,
-            };
-            let triangle = [foot, side, Point::new(side.x, 0.0)];
-            // Nested on the same side: keep the larger (walls never cross, so it holds the other).
-            let spread = |t: &[Point; 3]| (t[0].x - t[2].x).abs();
-            if let Some(t) = kept.iter_mut().find(|t| t[2].x == side.x) {
-                if spread(&triangle) > spread(t) {
-                    *t = triangle;
-                }
-            } else {
-                kept.push(triangle);
-            }
-        }
-        for t in &kept {
+        let kept = match crate::closed_regions::closed_regions(&self.walls, width) {
+            Ok(kept) => kept,
+            Err(why) => return refuse(why),
+        };
+        for region in &kept {
             for o in &self.obstacles {
-                if in_triangle(o.center, t) {
+                let inside = match region.as_slice() {
+                    [a, b, c] => in_triangle(o.center, &[*a, *b, *c]),
+                    _ => crate::closed_regions::contains(region, o.center),
+                };
+                if inside {
                     return refuse(format!(
                         "the obstacle at ({}, {}) stands in the region a wall closes off",
                         o.center.x, o.center.y

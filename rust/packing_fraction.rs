@@ -437,14 +437,28 @@ mod wall_tests {
     }
 
     #[test]
-    fn nested_walls_keep_the_outer_triangle_and_joined_or_buried_ones_are_refused() {
+    fn nested_walls_keep_the_outer_triangle_chains_close_their_region_and_buried_obstacles_are_refused() {
         let nested = FixedBodies::of(vec![], vec![Wall::new(0.0, 4.0, 4.0, 0.0), Wall::new(0.0, 1.0, 1.0, 0.0)]);
         let regions = nested.cut_off_regions(10.0, "φ").unwrap();
         assert_eq!(regions.len(), 1);
         assert!((polygon_area_in_rect(&regions[0], 0.0, 10.0, 0.0, 10.0) - 8.0).abs() < 1e-14);
+        // Walls meeting end to end close the region under the chain (0, 4), (2, 1), (4, 0):
+        // 5 under the first segment and 1 under the second.
         let joined = FixedBodies::of(vec![], vec![Wall::new(0.0, 4.0, 2.0, 1.0), Wall::new(2.0, 1.0, 4.0, 0.0)]);
-        let message = joined.cut_off_regions(10.0, "φ").unwrap_err().to_string();
-        assert!(message.contains("walls 0 and 1 meet at an end"), "{message}");
+        let regions = joined.cut_off_regions(10.0, "φ").unwrap();
+        assert_eq!(regions.len(), 1);
+        assert!((polygon_area_in_rect(&regions[0], 0.0, 10.0, 0.0, 10.0) - 6.0).abs() < 1e-14);
+        // The concave region clipped by the window [1, 3] x [0, 3]: under y = 4 − 1.5 x for
+        // x in [1, 2] (1.75; the line stays below 3 there) and under y = 1 − (x − 2) / 2
+        // for x in [2, 3] (0.75).
+        let clipped = polygon_area_in_rect(&regions[0], 1.0, 3.0, 0.0, 3.0);
+        assert!((clipped - (1.75 + 0.75)).abs() < 1e-14, "{clipped}");
+        let star = FixedBodies::of(
+            vec![],
+            vec![Wall::new(0.0, 4.0, 3.0, 2.0), Wall::new(3.0, 2.0, 4.0, 0.0), Wall::new(3.0, 2.0, 10.0, 4.0)],
+        );
+        let message = star.cut_off_regions(10.0, "φ").unwrap_err().to_string();
+        assert!(message.contains("at most two walls may share an end"), "{message}");
         let buried = FixedBodies::of(vec![crate::Obstacle::new(1.0, 1.0, 0.3)], vec![Wall::new(0.0, 4.0, 4.0, 0.0)]);
         let message = buried.cut_off_regions(10.0, "φ").unwrap_err().to_string();
         assert!(message.contains("obstacle at (1, 1)"), "{message}");
