@@ -41,11 +41,36 @@ def test_a_wall_that_misses_the_window_leaves_the_boxs_value_bit_for_bit():
         assert granjam.packing_fraction(p, window=window) == granjam.packing_fraction(box, window=window)
 
 
-def test_walls_meeting_at_an_end_are_still_refused_by_name():
+def test_walls_meeting_end_to_end_close_the_region_under_their_chain():
+    # A kinked wall (0, 4), (2, 1), (4, 0) closes x < 4 under it; a window beyond it is the box's.
     s = Scene(10.0, walls=[Wall((0.0, 4.0), (2.0, 1.0)), Wall((2.0, 1.0), (4.0, 0.0))])
     p = Packing([[6.0, 0.5]], np.full((1, 2), NONE), s)
-    with pytest.raises(ValueError, match="walls 0 and 1 meet at an end"):
+    assert granjam.packing_fraction(p, window=(5.0, 7.0, 0.0, 1.0)) == (np.pi / 4) / 2.0
+    # A wedge, its apex on the base at x = 5: in [3, 7] x [0, 4] it closes 2 + 2 of 16.
+    wedge = Scene(10.0, walls=[Wall((0.0, 5.0), (5.0, 0.0)), Wall((5.0, 0.0), (10.0, 5.0))])
+    q = Packing([[5.0, 3.0]], np.full((1, 2), NONE), wedge)
+    assert granjam.packing_fraction(q, window=(3.0, 7.0, 0.0, 4.0)) == pytest.approx((np.pi / 4) / 12.0, rel=1e-14)
+
+
+def test_three_walls_at_one_end_are_refused_by_name():
+    s = Scene(10.0, walls=[Wall((0.0, 4.0), (3.0, 2.0)), Wall((3.0, 2.0), (4.0, 0.0)), Wall((3.0, 2.0), (10.0, 4.0))])
+    p = Packing([[6.0, 0.5]], np.full((1, 2), NONE), s)
+    with pytest.raises(ValueError, match="at most two walls may share an end"):
         granjam.packing_fraction(p, window=(5.0, 7.0, 0.0, 1.0))
+
+
+@pytest.mark.parametrize("kernel", ["plain", "fast"])
+def test_a_wedge_taps_to_valid_packings_with_a_phi(kernel):
+    # Before chains of walls closed their regions, a wedge's chains were refused (no φ).
+    wedge = Scene(10.0, walls=[Wall((0.0, 5.0), (5.0, 0.0)), Wall((5.0, 0.0), (10.0, 5.0))])
+    model = Model(delta=0.04, kernel=kernel)
+    ens = granjam.steady_state(1.0, scene=wedge, model=model, n=100, equilibration_taps=1, production_taps=2,
+                               save_every=1, margin=1.0, seed=2)  # fmt: skip
+    for p in ens.packings:
+        p.check_deposited()
+    phi = ens.series["phi"].to_numpy()
+    assert np.isfinite(phi).all() and (phi > 0.5).all() and (phi < 0.92).all()
+    assert phi[-1] == granjam.packing_fraction(ens.packings[-1], margin=1.0)
 
 
 @pytest.mark.parametrize("kernel", ["plain", "fast"])
