@@ -93,7 +93,7 @@ from . import _core
 from ._checks import as_real
 from .arch_analysis import arches as _arches
 from .packing import NONE, Packing
-from .scene import Scene
+from .scene import Scene, Wall
 
 __all__ = [
     "MissingSupportsWarning",
@@ -116,6 +116,10 @@ XYZ_SPECIES = "X"
 GSD_OBSTACLE_TYPE = "obstacle"
 """The particle type of a scene's fixed obstacles in GSD files (diameter 2R), after the
 disks; the readers take them back into the scene, not as disks."""
+GSD_WALL_TYPE = "wall"
+"""The particle type of a wall's two ends in GSD files (diameter 0: a wall is a segment
+without thickness), after the disks and the obstacles, and the type of the bond that
+joins them (so that OVITO draws the segment); the readers take them back into the scene."""
 LAMMPS_OBSTACLE_TYPE = "2"
 """The LAMMPS atom type of a scene's fixed obstacles (diameter 2R), after the disks."""
 GSD_SCENE = "granjam/scene"
@@ -174,7 +178,11 @@ def _as_flag(value: object, name: str) -> bool:
 
 def _top(packing: Packing) -> float:
     pos = packing.positions
-    return float((pos[:, 1] + packing.radii).max()) if len(pos) else 1.0
+    top = float((pos[:, 1] + packing.radii).max()) if len(pos) else 1.0
+    # A wall's ends are particles of the GSD file: its box reaches the highest (a scene
+    # without walls keeps the top of its disks, and its files are as before).
+    walls = packing.scene.walls
+    return max([top] + [end[1] for wall in walls for end in (wall.a, wall.b)]) if walls else top
 
 
 def box_height(packing: Packing, height: float | None = None) -> float:
@@ -185,21 +193,24 @@ def box_height(packing: Packing, height: float | None = None) -> float:
     packing : Packing
     height : float, optional
         The height wanted. Default: the top of the highest disk, ``max(y + r)``
-        (``max(y) + 0.5`` for equal disks; 1.0 for a packing without disks).
+        (``max(y) + 0.5`` for equal disks; 1.0 for a packing without disks), or the
+        highest end of a wall of the scene where that is higher (a hopper's walls reach
+        up to the box's walls, and the files hold their ends).
 
     Raises
     ------
     TypeError
         If ``packing`` is not a Packing or ``height`` not a real number.
     ValueError
-        If ``height`` is not finite or is below the top of the highest disk.
+        If ``height`` is not finite or is below the top of the highest disk (or wall end).
     """
     top = _top(_check_packing(packing))
     if height is None:
         return top
     h = as_real(height, "height")
     if not h >= top:
-        raise ValueError(f"height must be at least the top of the highest disk, {top!r}, got {h!r}")
+        what = "disk or wall end" if packing.scene.walls else "disk"
+        raise ValueError(f"height must be at least the top of the highest {what}, {top!r}, got {h!r}")
     return h
 
 
@@ -402,39 +413,52 @@ def write_gsd(
     except ImportError as exc:
         raise ImportError("write_gsd needs the gsd package (pip install gsd, or granjam's test extra)") from exc
 
+    # Bonds only in a file with walls, so that the files of scenes without walls are as
+    # before; there every frame names the bond type, even one without walls (gsd writes no
+    # empty list of types once frame 0 has one).
+    bonded = any(p.scene.walls for p in frames)
     out = []
     for i, (p, h) in enumerate(zip(frames, heights)):
-        n, w, m = len(p), p.width, len(p.scene.obstacles)
-        # The obstacles follow the disks as particles of their own type (none: the file
-        # of a packing without obstacles is as before).
-        xy = np.concatenate([p.positions, _obstacle_centres(p.scene)])
+        n, w, m, k = len(p), p.width, len(p.scene.obstacles), 2 * len(p.scene.walls)
+        # The obstacles, then each wall's ends a and b, follow the disks as particles of
+        # their own types (none: the file of a packing without them is as before).
+        xy = np.concatenate([p.positions, _obstacle_centres(p.scene), _wall_ends(p.scene)])
+        types = [GSD_TYPE] + [GSD_OBSTACLE_TYPE] * bool(m) + [GSD_WALL_TYPE] * bool(k)
         frame = gsd.hoomd.Frame()
         frame.configuration.step = i
         frame.configuration.dimensions = 2
         frame.configuration.box = np.array([w, h, 1.0, 0.0, 0.0, 0.0], dtype=np.float32)
-        frame.particles.N = n + m
-        frame.particles.types = [GSD_TYPE, GSD_OBSTACLE_TYPE] if m else [GSD_TYPE]
-        frame.particles.typeid = np.concatenate([np.zeros(n), np.ones(m)]).astype(np.uint32)
-        frame.particles.diameter = np.concatenate([2.0 * p.radii, [2 * o.radius for o in p.scene.obstacles]]).astype(
-            np.float32
-        )
-        centred = np.zeros((n + m, 3), dtype=np.float64)
+        frame.particles.N = n + m + k
+        frame.particles.types = types
+        frame.particles.typeid = np.concatenate([np.zeros(n), np.ones(m), np.full(k, len(types) - 1)]).astype(np.uint32)
+        frame.particles.diameter = np.concatenate(
+            [2.0 * p.radii, [2 * o.radius for o in p.scene.obstacles], np.zeros(k)]
+        ).astype(np.float32)
+        centred = np.zeros((n + m + k, 3), dtype=np.float64)
         centred[:, 0] = xy[:, 0] - 0.5 * w
         centred[:, 1] = xy[:, 1] - 0.5 * h
         frame.particles.position = centred.astype(np.float32)
+        if bonded:
+            # Wall j is bond j, from its end a (particle n + m + 2j) to its end b.
+            frame.bonds.N = k // 2
+            frame.bonds.types = [GSD_WALL_TYPE]
+            frame.bonds.typeid = np.zeros(k // 2, dtype=np.uint32)
+            frame.bonds.group = (n + m + np.arange(k)).reshape(-1, 2).astype(np.uint32)
         log = {
             "particles/granjam/position": xy,
-            "particles/granjam/supports": np.concatenate([p.supports, np.full((m, 2), NONE)]).astype(np.int64),
+            "particles/granjam/supports": np.concatenate([p.supports, np.full((m + k, 2), NONE)]).astype(np.int64),
             "granjam/width": np.array([w], dtype=np.float64),
             "granjam/height": np.array([h], dtype=np.float64),
             GSD_SCENE: np.frombuffer(p.scene.to_json().encode("ascii"), dtype=np.uint8).copy(),
         }
         if np.any(p.radii != 0.5):
             # Disks of several sizes: the exact radii (the schema's diameters are float32).
-            log["particles/granjam/radius"] = np.concatenate([p.radii, [o.radius for o in p.scene.obstacles]])
+            log["particles/granjam/radius"] = np.concatenate(
+                [p.radii, [o.radius for o in p.scene.obstacles], np.zeros(k)]
+            )
         if arches:
             ids = arch_ids(p)
-            log["particles/granjam/arch_id"] = np.concatenate([ids, np.full(m, -1)]).astype(np.int64)
+            log["particles/granjam/arch_id"] = np.concatenate([ids, np.full(m + k, -1)]).astype(np.int64)
             log["granjam/n_arches"] = np.array([int(ids.max()) + 1 if n else 0], dtype=np.int64)
         frame.log = log
         out.append(frame)
@@ -550,6 +574,10 @@ def write_lammps_data(
     n, w, obstacles = len(p), p.width, p.scene.obstacles
     m = len(obstacles)
     said = f" and {m} fixed obstacles (atom type {LAMMPS_OBSTACLE_TYPE}, diameter 2R)" if m else ""
+    # Walls are no atoms (a wall's end atoms would not stop a disk between them, and would
+    # act in a run that loads the file): the title says they are in the scene record.
+    k = len(p.scene.walls)
+    walls = f" with {k} inclined wall{'s' * (k != 1)} (not atoms: see scene=)" if k else ""
     equal = bool(np.all(p.radii == 0.5))
     if not equal and style == "atomic":
         raise ValueError(
@@ -557,7 +585,7 @@ def write_lammps_data(
         )
     sizes = "of diameter 1" if equal else f"of diameters {_f(2 * p.radii.min())} to {_f(2 * p.radii.max())}"
     lines = [
-        f"granjam packing: {n} disks {sizes}{said} in a box of width {_f(w)} (atom_style {style}, dimension 2) "
+        f"granjam packing: {n} disks {sizes}{said} in a box of width {_f(w)}{walls} (atom_style {style}, dimension 2) "
         f"scene={p.scene.to_json()}",
         "",
         f"{n + m} atoms",
@@ -676,6 +704,11 @@ def _obstacle_centres(scene: Scene) -> np.ndarray:
     return np.array([[o.x, o.y] for o in scene.obstacles], dtype=np.float64).reshape(-1, 2)
 
 
+def _wall_ends(scene: Scene) -> np.ndarray:
+    """Each wall's ends a and b in turn, (2K, 2)."""
+    return np.array([end for wall in scene.walls for end in (wall.a, wall.b)], dtype=np.float64).reshape(-1, 2)
+
+
 def _check_obstacles(centres: np.ndarray, scene: Scene, where: str, exact: bool) -> None:
     """The obstacle particles of a file are its scene's obstacles (exactly, or to the
     float32 of GSD positions when ``exact`` is False)."""
@@ -686,6 +719,23 @@ def _check_obstacles(centres: np.ndarray, scene: Scene, where: str, exact: bool)
     if not same:
         raise ValueError(
             f"{where}: the file's {len(centres)} obstacle particles are not the {len(want)} obstacles of its scene"
+        )
+
+
+def _check_walls(ends: np.ndarray, scene: Scene, where: str, tol: float) -> None:
+    """The walls a file holds are its scene's, end a to end b in the same order (exactly,
+    or within ``tol`` for float32 positions); a file holding none keeps its scene's (the
+    walls of a file an earlier granjam wrote are in its scene record only)."""
+    want = np.array([[w.a, w.b] for w in scene.walls], dtype=np.float64).reshape(-1, 2, 2)
+    if not len(ends):
+        return
+    same = len(ends) == len(want) and (
+        np.array_equal(ends, want) if not tol else np.allclose(ends, want, rtol=0, atol=tol)
+    )
+    if not same:
+        raise ValueError(
+            f"{where}: the file's {len(ends)} walls ({GSD_WALL_TYPE!r} particles joined by {GSD_WALL_TYPE!r} bonds) "
+            f"are not the {len(want)} walls of its scene, end a to end b in their order"
         )
 
 
@@ -1069,7 +1119,9 @@ def _gsd_frame(frame: Any, has_box: bool, path: str, index: int) -> Packing:
     types = list(parts.types or [])
     named = [types[t] if t < len(types) else t for t in typeid]
     obstacle = np.array([t == GSD_OBSTACLE_TYPE for t in named], dtype=bool).reshape(n)
-    _check_one_kind([t for t, o in zip(named, obstacle) if not o], "types", where)
+    wall = np.array([t == GSD_WALL_TYPE for t in named], dtype=bool).reshape(n)
+    disk = ~(obstacle | wall)
+    _check_one_kind([t for t, d in zip(named, disk) if d], "types", where)
     diameters = np.asarray(parts.diameter, dtype=np.float32).reshape(n)
     exact_radii = log.get("particles/granjam/radius")
     if exact_radii is not None:
@@ -1080,9 +1132,9 @@ def _gsd_frame(frame: Any, has_box: bool, path: str, index: int) -> Packing:
                 f"{where}: particles.diameter disagrees with the exact radii logged in "
                 "particles/granjam/radius: the file was changed after granjam wrote it"
             )
-        radii = _radii_of(exact_radii[~obstacle], None, where)
+        radii = _radii_of(exact_radii[disk], None, where)
     else:
-        radii = _radii_of(None, diameters[~obstacle], where)
+        radii = _radii_of(None, diameters[disk], where)
     scene_bytes = log.get(GSD_SCENE)
     scene_json = None
     if scene_bytes is not None:
@@ -1108,10 +1160,59 @@ def _gsd_frame(frame: Any, has_box: bool, path: str, index: int) -> Packing:
         hint = _FLOAT32_HINT
     supports = log.get("particles/granjam/supports")
     if supports is not None:
-        supports = np.asarray(supports).reshape(n, 2)[~obstacle]
-    scene = _scene_of(scene_json, w, where)
+        supports = np.asarray(supports).reshape(n, 2)[disk]
+    ends = _gsd_walls(frame.bonds, wall, xy, where)
+    tol = 0.0 if not hint else 1e-5 * max(w, h)  # float32 positions only: to their precision
+    scene = _scene_of(scene_json, w, where) if scene_json is not None else _scene_of_walls(ends, w, tol, where)
     _check_obstacles(xy[obstacle], scene, where, exact=not hint)
-    return _packing(np.ascontiguousarray(xy[~obstacle]), supports, scene, where, hint, radii)
+    _check_walls(ends, scene, where, tol)
+    return _packing(np.ascontiguousarray(xy[disk]), supports, scene, where, hint, radii)
+
+
+def _gsd_walls(bonds: Any, wall: np.ndarray, xy: np.ndarray, where: str) -> np.ndarray:
+    """The walls a GSD frame holds, (K, 2, 2) ends a and b in the order of its bonds of
+    type ``"wall"``: each joins two particles of type ``"wall"``, and each such particle
+    is the end of one of them. Bonds of other types are not granjam's and are ignored."""
+    n_ends = int(wall.sum())
+    nb = int(bonds.N or 0)
+    btypes = list(bonds.types or [])
+    typeid = np.asarray(bonds.typeid if nb else [], dtype=np.int64).reshape(nb)
+    group = np.asarray(bonds.group if nb else [], dtype=np.int64).reshape(nb, 2)
+    rows = [j for j in range(nb) if typeid[j] < len(btypes) and btypes[typeid[j]] == GSD_WALL_TYPE]
+    if n_ends % 2:
+        raise ValueError(f"{where}: {n_ends} particles of type {GSD_WALL_TYPE!r}, an odd number: a wall has two ends")
+    used = np.zeros(len(wall), dtype=np.int64)
+    for j in rows:
+        i0, i1 = (int(v) for v in group[j])
+        if i0 == i1 or not all(0 <= i < len(wall) and wall[i] for i in (i0, i1)):
+            raise ValueError(
+                f"{where}: the {GSD_WALL_TYPE!r} bond {j} joins particles {i0} and {i1}, "
+                f"not two ends of a wall (two particles of type {GSD_WALL_TYPE!r})"
+            )
+        used[[i0, i1]] += 1
+    for i in np.flatnonzero(wall & (used != 1)):
+        raise ValueError(
+            f"{where}: the wall end particle {int(i)} is an end of {int(used[i])} {GSD_WALL_TYPE!r} bonds, "
+            "not of one: each wall's two ends are joined by one bond"
+        )
+    return np.array([[xy[group[j, 0]], xy[group[j, 1]]] for j in rows], dtype=np.float64).reshape(-1, 2, 2)
+
+
+def _scene_of_walls(ends: np.ndarray, width: float, tol: float, where: str) -> Scene:
+    """A file without a scene record: the closed box of its width with the walls it holds
+    (their ends within ``tol`` of the box's walls or base put on them, so that float32
+    positions give back the ends a scene requires there)."""
+    if not len(ends):
+        return _scene_of(None, width, where)
+    ends = ends.copy()
+    if tol:
+        for value, axis in ((0.0, 0), (width, 0), (0.0, 1)):
+            near = np.abs(ends[..., axis] - value) <= tol
+            ends[..., axis][near] = value
+    try:
+        return Scene(width, walls=[Wall(tuple(a), tuple(b)) for a, b in ends])
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"{where}: the file's walls make no granjam scene: {exc}") from None
 
 
 def read_gsd(path: str | os.PathLike, frame: int | None = None) -> list[Packing] | Packing:
