@@ -47,6 +47,16 @@ readers take those back into the scene (checked against its JSON), not as disks.
 XYZ keeps them in the JSON only: its species are chemical symbols to ASE, which refuses a
 made-up one, and a real element would misname them.
 
+The scene's inclined walls are in that JSON too, and GSD files also hold each wall as two
+particles of type ``"wall"`` at its ends a and b (diameter 0: a wall has no thickness),
+after the disks and the obstacles, joined by a bond of type ``"wall"``, so that OVITO
+draws the segment; :func:`read_gsd` takes them back into the scene, checked against its
+JSON (or, in a file without one, builds the scene's walls from them). LAMMPS data and
+extended XYZ keep the walls in the JSON only: ``atom_style sphere`` has no bonds, and
+atoms at a wall's ends would act in a LAMMPS run that loads the file without stopping a
+disk between them; extended XYZ has no segments. A scene without walls writes no bonds,
+so its files are as before. (``docs/reference/io.md``, "Obstacles and walls".)
+
 Reading
 -------
 A reader gives one :class:`Packing` per frame. What a file does not hold is filled in
@@ -64,7 +74,9 @@ A file that holds no granjam packing is a ValueError naming the file, the frame 
 reason: a particle off the plane (z not 0) or a 3D frame, more than one kind of particle,
 a radius and a diameter that disagree, sizes the core refuses (a diameter below 1/16, a
 size ratio above 10), no box, a tilted box, a disk outside the box or two disks that
-overlap, or text that is not the format at all.
+overlap, obstacle or wall particles that are not the scene's, wall ends and bonds that
+make no walls (an odd end, a ``"wall"`` bond not joining two wall ends), or text that is
+not the format at all.
 
 Sizes: every writer writes each disk's radius or diameter (extended XYZ ``radius`` and
 ``diameter``, GSD ``particles.diameter`` with the exact radii logged in
@@ -383,6 +395,12 @@ def write_gsd(
       particles of type ``"obstacle"`` (``types`` = ``["disk", "obstacle"]``, typeid 1,
       diameter 2R; every per-particle array below has N + M rows, an obstacle's
       supports NONE and arch id -1), which :func:`read_gsd` takes back into the scene;
+      a scene's K walls follow as 2K particles of type ``"wall"`` (the last type;
+      diameter 0), wall j's ends a and b at N + M + 2j and N + M + 2j + 1, each row of
+      the log as for an obstacle;
+    - ``bonds`` (only in a file where some frame has walls): ``N`` = K, ``types`` =
+      ``["wall"]``, ``typeid`` all 0, ``group`` row j = (N + M + 2j, N + M + 2j + 1), so
+      that OVITO draws each wall as a segment;
     - ``particles.position``: ``(x - W/2, y - H/2, 0)``, HOOMD's box being centred on
       the origin. The schema stores float32, so these carry about 7 significant digits
       (an error below ``2**-24 * max(W, H)``).
@@ -539,7 +557,10 @@ def write_lammps_data(
     obstacles follow the disks as atoms of type 2 (``2 atom types``; IDs N + 1 to N + M,
     diameter 2R, Supports rows ``-1 -1 -1``), which :func:`read_lammps_data` takes back
     into the scene; an input script keeps them still (``fix setforce`` or a group left
-    out of the integrator). Floats are written
+    out of the integrator). A scene's walls are no atoms (``atom_style sphere`` has no
+    bonds, and atoms at a wall's ends would act in a run without stopping a disk between
+    them): they are in the scene JSON, and the title says "with K inclined walls (not
+    atoms: see scene=)" before the style. Floats are written
     in the shortest form that reads back as the same float64. The box boundaries
     (``f f p`` for the walls and base) are set in the input script, not here. With
     ``atom_style="atomic"`` the rows are ``id 1 x y 0.0``. With ``supports=True`` the
@@ -1249,13 +1270,20 @@ def read_gsd(path: str | os.PathLike, frame: int | None = None) -> list[Packing]
 
     Notes
     -----
-    A frame must be 2D (``configuration.dimensions`` 2, z = 0) with an untilted box, one
-    particle type and diameters 1. Where granjam logged the exact coordinates
+    A frame must be 2D (``configuration.dimensions`` 2, z = 0) with an untilted box and
+    one particle type for its disks (besides ``"obstacle"`` and ``"wall"``). Where granjam logged the exact coordinates
     (``particles/granjam/position``, ``granjam/width``, ``granjam/height``) they are
     read, and checked against the float32 ``particles.position``; otherwise a disk at
     ``(x, y)`` of HOOMD's centred box is at ``(x + Lx/2, y + Ly/2)`` in granjam's, in
     float32 precision. The scene is the ``granjam/scene`` chunk, else the closed box of
-    width ``granjam/width`` or ``Lx``.
+    width ``granjam/width`` or ``Lx``. Particles of type ``"obstacle"`` and ``"wall"``
+    are the scene's obstacles and walls, not disks: wall j is the j-th bond of type
+    ``"wall"``, from its group's first particle (end a) to its second (end b). They must be
+    the scene's (exactly where the float64 coordinates are logged, else to float32
+    precision); a file without a scene record gets the walls it holds (ends within float32
+    precision of the box's walls or base put on them), and one whose record has walls but
+    that holds no wall particles (as granjam wrote before walls were exported) keeps the
+    record's. Bonds of other types are ignored.
     """
     path = _read_path(path)
     frame = _as_frame_index(frame)
