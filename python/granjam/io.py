@@ -432,8 +432,8 @@ def write_gsd(
         raise ImportError("write_gsd needs the gsd package (pip install gsd, or granjam's test extra)") from exc
 
     # Bonds only in a file with walls, so that the files of scenes without walls are as
-    # before; there every frame names the bond type, even one without walls (gsd writes no
-    # empty list of types once frame 0 has one).
+    # before; there every frame names the bond type, even one without walls (gsd fails to
+    # write an empty list of types once frame 0 has one).
     bonded = any(p.scene.walls for p in frames)
     out = []
     for i, (p, h) in enumerate(zip(frames, heights)):
