@@ -47,6 +47,16 @@ readers take those back into the scene (checked against its JSON), not as disks.
 XYZ keeps them in the JSON only: its species are chemical symbols to ASE, which refuses a
 made-up one, and a real element would misname them.
 
+The scene's inclined walls are in that JSON too, and GSD files also hold each wall as two
+particles of type ``"wall"`` at its ends a and b (diameter 0: a wall has no thickness),
+after the disks and the obstacles, joined by a bond of type ``"wall"``, so that OVITO
+draws the segment; :func:`read_gsd` takes them back into the scene, checked against its
+JSON (or, in a file without one, builds the scene's walls from them). LAMMPS data and
+extended XYZ keep the walls in the JSON only: ``atom_style sphere`` has no bonds, and
+atoms at a wall's ends would act in a LAMMPS run that loads the file without stopping a
+disk between them; extended XYZ has no segments. A scene without walls writes no bonds,
+so its files are as before. (``docs/reference/io.md``, "Obstacles and walls".)
+
 Reading
 -------
 A reader gives one :class:`Packing` per frame. What a file does not hold is filled in
@@ -64,7 +74,9 @@ A file that holds no granjam packing is a ValueError naming the file, the frame 
 reason: a particle off the plane (z not 0) or a 3D frame, more than one kind of particle,
 a radius and a diameter that disagree, sizes the core refuses (a diameter below 1/16, a
 size ratio above 10), no box, a tilted box, a disk outside the box or two disks that
-overlap, or text that is not the format at all.
+overlap, obstacle or wall particles that are not the scene's, wall ends and bonds that
+make no walls (an odd end, a ``"wall"`` bond not joining two wall ends), or text that is
+not the format at all.
 
 Sizes: every writer writes each disk's radius or diameter (extended XYZ ``radius`` and
 ``diameter``, GSD ``particles.diameter`` with the exact radii logged in
@@ -93,7 +105,7 @@ from . import _core
 from ._checks import as_real
 from .arch_analysis import arches as _arches
 from .packing import NONE, Packing
-from .scene import Scene
+from .scene import Scene, Wall
 
 __all__ = [
     "MissingSupportsWarning",
@@ -116,6 +128,10 @@ XYZ_SPECIES = "X"
 GSD_OBSTACLE_TYPE = "obstacle"
 """The particle type of a scene's fixed obstacles in GSD files (diameter 2R), after the
 disks; the readers take them back into the scene, not as disks."""
+GSD_WALL_TYPE = "wall"
+"""The particle type of a wall's two ends in GSD files (diameter 0: a wall is a segment
+without thickness), after the disks and the obstacles, and the type of the bond that
+joins them (so that OVITO draws the segment); the readers take them back into the scene."""
 LAMMPS_OBSTACLE_TYPE = "2"
 """The LAMMPS atom type of a scene's fixed obstacles (diameter 2R), after the disks."""
 GSD_SCENE = "granjam/scene"
@@ -174,7 +190,11 @@ def _as_flag(value: object, name: str) -> bool:
 
 def _top(packing: Packing) -> float:
     pos = packing.positions
-    return float((pos[:, 1] + packing.radii).max()) if len(pos) else 1.0
+    top = float((pos[:, 1] + packing.radii).max()) if len(pos) else 1.0
+    # A wall's ends are particles of the GSD file: its box reaches the highest (a scene
+    # without walls keeps the top of its disks, and its files are as before).
+    walls = packing.scene.walls
+    return max([top] + [end[1] for wall in walls for end in (wall.a, wall.b)]) if walls else top
 
 
 def box_height(packing: Packing, height: float | None = None) -> float:
@@ -185,21 +205,24 @@ def box_height(packing: Packing, height: float | None = None) -> float:
     packing : Packing
     height : float, optional
         The height wanted. Default: the top of the highest disk, ``max(y + r)``
-        (``max(y) + 0.5`` for equal disks; 1.0 for a packing without disks).
+        (``max(y) + 0.5`` for equal disks; 1.0 for a packing without disks), or the
+        highest end of a wall of the scene where that is higher (a hopper's walls reach
+        up to the box's walls, and the files hold their ends).
 
     Raises
     ------
     TypeError
         If ``packing`` is not a Packing or ``height`` not a real number.
     ValueError
-        If ``height`` is not finite or is below the top of the highest disk.
+        If ``height`` is not finite or is below the top of the highest disk (or wall end).
     """
     top = _top(_check_packing(packing))
     if height is None:
         return top
     h = as_real(height, "height")
     if not h >= top:
-        raise ValueError(f"height must be at least the top of the highest disk, {top!r}, got {h!r}")
+        what = "disk or wall end" if packing.scene.walls else "disk"
+        raise ValueError(f"height must be at least the top of the highest {what}, {top!r}, got {h!r}")
     return h
 
 
@@ -372,6 +395,12 @@ def write_gsd(
       particles of type ``"obstacle"`` (``types`` = ``["disk", "obstacle"]``, typeid 1,
       diameter 2R; every per-particle array below has N + M rows, an obstacle's
       supports NONE and arch id -1), which :func:`read_gsd` takes back into the scene;
+      a scene's K walls follow as 2K particles of type ``"wall"`` (the last type;
+      diameter 0), wall j's ends a and b at N + M + 2j and N + M + 2j + 1, each row of
+      the log as for an obstacle;
+    - ``bonds`` (only in a file where some frame has walls): ``N`` = K, ``types`` =
+      ``["wall"]``, ``typeid`` all 0, ``group`` row j = (N + M + 2j, N + M + 2j + 1), so
+      that OVITO draws each wall as a segment;
     - ``particles.position``: ``(x - W/2, y - H/2, 0)``, HOOMD's box being centred on
       the origin. The schema stores float32, so these carry about 7 significant digits
       (an error below ``2**-24 * max(W, H)``).
@@ -402,39 +431,52 @@ def write_gsd(
     except ImportError as exc:
         raise ImportError("write_gsd needs the gsd package (pip install gsd, or granjam's test extra)") from exc
 
+    # Bonds only in a file with walls, so that the files of scenes without walls are as
+    # before; there every frame names the bond type, even one without walls (gsd fails to
+    # write an empty list of types once frame 0 has one).
+    bonded = any(p.scene.walls for p in frames)
     out = []
     for i, (p, h) in enumerate(zip(frames, heights)):
-        n, w, m = len(p), p.width, len(p.scene.obstacles)
-        # The obstacles follow the disks as particles of their own type (none: the file
-        # of a packing without obstacles is as before).
-        xy = np.concatenate([p.positions, _obstacle_centres(p.scene)])
+        n, w, m, k = len(p), p.width, len(p.scene.obstacles), 2 * len(p.scene.walls)
+        # The obstacles, then each wall's ends a and b, follow the disks as particles of
+        # their own types (none: the file of a packing without them is as before).
+        xy = np.concatenate([p.positions, _obstacle_centres(p.scene), _wall_ends(p.scene)])
+        types = [GSD_TYPE] + [GSD_OBSTACLE_TYPE] * bool(m) + [GSD_WALL_TYPE] * bool(k)
         frame = gsd.hoomd.Frame()
         frame.configuration.step = i
         frame.configuration.dimensions = 2
         frame.configuration.box = np.array([w, h, 1.0, 0.0, 0.0, 0.0], dtype=np.float32)
-        frame.particles.N = n + m
-        frame.particles.types = [GSD_TYPE, GSD_OBSTACLE_TYPE] if m else [GSD_TYPE]
-        frame.particles.typeid = np.concatenate([np.zeros(n), np.ones(m)]).astype(np.uint32)
-        frame.particles.diameter = np.concatenate([2.0 * p.radii, [2 * o.radius for o in p.scene.obstacles]]).astype(
-            np.float32
-        )
-        centred = np.zeros((n + m, 3), dtype=np.float64)
+        frame.particles.N = n + m + k
+        frame.particles.types = types
+        frame.particles.typeid = np.concatenate([np.zeros(n), np.ones(m), np.full(k, len(types) - 1)]).astype(np.uint32)
+        frame.particles.diameter = np.concatenate(
+            [2.0 * p.radii, [2 * o.radius for o in p.scene.obstacles], np.zeros(k)]
+        ).astype(np.float32)
+        centred = np.zeros((n + m + k, 3), dtype=np.float64)
         centred[:, 0] = xy[:, 0] - 0.5 * w
         centred[:, 1] = xy[:, 1] - 0.5 * h
         frame.particles.position = centred.astype(np.float32)
+        if bonded:
+            # Wall j is bond j, from its end a (particle n + m + 2j) to its end b.
+            frame.bonds.N = k // 2
+            frame.bonds.types = [GSD_WALL_TYPE]
+            frame.bonds.typeid = np.zeros(k // 2, dtype=np.uint32)
+            frame.bonds.group = (n + m + np.arange(k)).reshape(-1, 2).astype(np.uint32)
         log = {
             "particles/granjam/position": xy,
-            "particles/granjam/supports": np.concatenate([p.supports, np.full((m, 2), NONE)]).astype(np.int64),
+            "particles/granjam/supports": np.concatenate([p.supports, np.full((m + k, 2), NONE)]).astype(np.int64),
             "granjam/width": np.array([w], dtype=np.float64),
             "granjam/height": np.array([h], dtype=np.float64),
             GSD_SCENE: np.frombuffer(p.scene.to_json().encode("ascii"), dtype=np.uint8).copy(),
         }
         if np.any(p.radii != 0.5):
             # Disks of several sizes: the exact radii (the schema's diameters are float32).
-            log["particles/granjam/radius"] = np.concatenate([p.radii, [o.radius for o in p.scene.obstacles]])
+            log["particles/granjam/radius"] = np.concatenate(
+                [p.radii, [o.radius for o in p.scene.obstacles], np.zeros(k)]
+            )
         if arches:
             ids = arch_ids(p)
-            log["particles/granjam/arch_id"] = np.concatenate([ids, np.full(m, -1)]).astype(np.int64)
+            log["particles/granjam/arch_id"] = np.concatenate([ids, np.full(m + k, -1)]).astype(np.int64)
             log["granjam/n_arches"] = np.array([int(ids.max()) + 1 if n else 0], dtype=np.int64)
         frame.log = log
         out.append(frame)
@@ -515,7 +557,10 @@ def write_lammps_data(
     obstacles follow the disks as atoms of type 2 (``2 atom types``; IDs N + 1 to N + M,
     diameter 2R, Supports rows ``-1 -1 -1``), which :func:`read_lammps_data` takes back
     into the scene; an input script keeps them still (``fix setforce`` or a group left
-    out of the integrator). Floats are written
+    out of the integrator). A scene's walls are no atoms (``atom_style sphere`` has no
+    bonds, and atoms at a wall's ends would act in a run without stopping a disk between
+    them): they are in the scene JSON, and the title says "with K inclined walls (not
+    atoms: see scene=)" before the style. Floats are written
     in the shortest form that reads back as the same float64. The box boundaries
     (``f f p`` for the walls and base) are set in the input script, not here. With
     ``atom_style="atomic"`` the rows are ``id 1 x y 0.0``. With ``supports=True`` the
@@ -550,6 +595,10 @@ def write_lammps_data(
     n, w, obstacles = len(p), p.width, p.scene.obstacles
     m = len(obstacles)
     said = f" and {m} fixed obstacles (atom type {LAMMPS_OBSTACLE_TYPE}, diameter 2R)" if m else ""
+    # Walls are no atoms (a wall's end atoms would not stop a disk between them, and would
+    # act in a run that loads the file): the title says they are in the scene record.
+    k = len(p.scene.walls)
+    walls = f" with {k} inclined wall{'s' * (k != 1)} (not atoms: see scene=)" if k else ""
     equal = bool(np.all(p.radii == 0.5))
     if not equal and style == "atomic":
         raise ValueError(
@@ -557,7 +606,7 @@ def write_lammps_data(
         )
     sizes = "of diameter 1" if equal else f"of diameters {_f(2 * p.radii.min())} to {_f(2 * p.radii.max())}"
     lines = [
-        f"granjam packing: {n} disks {sizes}{said} in a box of width {_f(w)} (atom_style {style}, dimension 2) "
+        f"granjam packing: {n} disks {sizes}{said} in a box of width {_f(w)}{walls} (atom_style {style}, dimension 2) "
         f"scene={p.scene.to_json()}",
         "",
         f"{n + m} atoms",
@@ -676,6 +725,11 @@ def _obstacle_centres(scene: Scene) -> np.ndarray:
     return np.array([[o.x, o.y] for o in scene.obstacles], dtype=np.float64).reshape(-1, 2)
 
 
+def _wall_ends(scene: Scene) -> np.ndarray:
+    """Each wall's ends a and b in turn, (2K, 2)."""
+    return np.array([end for wall in scene.walls for end in (wall.a, wall.b)], dtype=np.float64).reshape(-1, 2)
+
+
 def _check_obstacles(centres: np.ndarray, scene: Scene, where: str, exact: bool) -> None:
     """The obstacle particles of a file are its scene's obstacles (exactly, or to the
     float32 of GSD positions when ``exact`` is False)."""
@@ -686,6 +740,23 @@ def _check_obstacles(centres: np.ndarray, scene: Scene, where: str, exact: bool)
     if not same:
         raise ValueError(
             f"{where}: the file's {len(centres)} obstacle particles are not the {len(want)} obstacles of its scene"
+        )
+
+
+def _check_walls(ends: np.ndarray, scene: Scene, where: str, tol: float) -> None:
+    """The walls a file holds are its scene's, end a to end b in the same order (exactly,
+    or within ``tol`` for float32 positions); a file holding none keeps its scene's (the
+    walls of a file an earlier granjam wrote are in its scene record only)."""
+    want = np.array([[w.a, w.b] for w in scene.walls], dtype=np.float64).reshape(-1, 2, 2)
+    if not len(ends):
+        return
+    same = len(ends) == len(want) and (
+        np.array_equal(ends, want) if not tol else np.allclose(ends, want, rtol=0, atol=tol)
+    )
+    if not same:
+        raise ValueError(
+            f"{where}: the file's {len(ends)} walls ({GSD_WALL_TYPE!r} particles joined by {GSD_WALL_TYPE!r} bonds) "
+            f"are not the {len(want)} walls of its scene, end a to end b in their order"
         )
 
 
@@ -1069,7 +1140,9 @@ def _gsd_frame(frame: Any, has_box: bool, path: str, index: int) -> Packing:
     types = list(parts.types or [])
     named = [types[t] if t < len(types) else t for t in typeid]
     obstacle = np.array([t == GSD_OBSTACLE_TYPE for t in named], dtype=bool).reshape(n)
-    _check_one_kind([t for t, o in zip(named, obstacle) if not o], "types", where)
+    wall = np.array([t == GSD_WALL_TYPE for t in named], dtype=bool).reshape(n)
+    disk = ~(obstacle | wall)
+    _check_one_kind([t for t, d in zip(named, disk) if d], "types", where)
     diameters = np.asarray(parts.diameter, dtype=np.float32).reshape(n)
     exact_radii = log.get("particles/granjam/radius")
     if exact_radii is not None:
@@ -1080,9 +1153,9 @@ def _gsd_frame(frame: Any, has_box: bool, path: str, index: int) -> Packing:
                 f"{where}: particles.diameter disagrees with the exact radii logged in "
                 "particles/granjam/radius: the file was changed after granjam wrote it"
             )
-        radii = _radii_of(exact_radii[~obstacle], None, where)
+        radii = _radii_of(exact_radii[disk], None, where)
     else:
-        radii = _radii_of(None, diameters[~obstacle], where)
+        radii = _radii_of(None, diameters[disk], where)
     scene_bytes = log.get(GSD_SCENE)
     scene_json = None
     if scene_bytes is not None:
@@ -1108,10 +1181,59 @@ def _gsd_frame(frame: Any, has_box: bool, path: str, index: int) -> Packing:
         hint = _FLOAT32_HINT
     supports = log.get("particles/granjam/supports")
     if supports is not None:
-        supports = np.asarray(supports).reshape(n, 2)[~obstacle]
-    scene = _scene_of(scene_json, w, where)
+        supports = np.asarray(supports).reshape(n, 2)[disk]
+    ends = _gsd_walls(frame.bonds, wall, xy, where)
+    tol = 0.0 if not hint else 1e-5 * max(w, h)  # float32 positions only: to their precision
+    scene = _scene_of(scene_json, w, where) if scene_json is not None else _scene_of_walls(ends, w, tol, where)
     _check_obstacles(xy[obstacle], scene, where, exact=not hint)
-    return _packing(np.ascontiguousarray(xy[~obstacle]), supports, scene, where, hint, radii)
+    _check_walls(ends, scene, where, tol)
+    return _packing(np.ascontiguousarray(xy[disk]), supports, scene, where, hint, radii)
+
+
+def _gsd_walls(bonds: Any, wall: np.ndarray, xy: np.ndarray, where: str) -> np.ndarray:
+    """The walls a GSD frame holds, (K, 2, 2) ends a and b in the order of its bonds of
+    type ``"wall"``: each joins two particles of type ``"wall"``, and each such particle
+    is the end of one of them. Bonds of other types are not granjam's and are ignored."""
+    n_ends = int(wall.sum())
+    nb = int(bonds.N or 0)
+    btypes = list(bonds.types or [])
+    typeid = np.asarray(bonds.typeid if nb else [], dtype=np.int64).reshape(nb)
+    group = np.asarray(bonds.group if nb else [], dtype=np.int64).reshape(nb, 2)
+    rows = [j for j in range(nb) if typeid[j] < len(btypes) and btypes[typeid[j]] == GSD_WALL_TYPE]
+    if n_ends % 2:
+        raise ValueError(f"{where}: {n_ends} particles of type {GSD_WALL_TYPE!r}, an odd number: a wall has two ends")
+    used = np.zeros(len(wall), dtype=np.int64)
+    for j in rows:
+        i0, i1 = (int(v) for v in group[j])
+        if i0 == i1 or not all(0 <= i < len(wall) and wall[i] for i in (i0, i1)):
+            raise ValueError(
+                f"{where}: the {GSD_WALL_TYPE!r} bond {j} joins particles {i0} and {i1}, "
+                f"not two ends of a wall (two particles of type {GSD_WALL_TYPE!r})"
+            )
+        used[[i0, i1]] += 1
+    for i in np.flatnonzero(wall & (used != 1)):
+        raise ValueError(
+            f"{where}: the wall end particle {int(i)} is an end of {int(used[i])} {GSD_WALL_TYPE!r} bonds, "
+            "not of one: each wall's two ends are joined by one bond"
+        )
+    return np.array([[xy[group[j, 0]], xy[group[j, 1]]] for j in rows], dtype=np.float64).reshape(-1, 2, 2)
+
+
+def _scene_of_walls(ends: np.ndarray, width: float, tol: float, where: str) -> Scene:
+    """A file without a scene record: the closed box of its width with the walls it holds
+    (their ends within ``tol`` of the box's walls or base put on them, so that float32
+    positions give back the ends a scene requires there)."""
+    if not len(ends):
+        return _scene_of(None, width, where)
+    ends = ends.copy()
+    if tol:
+        for value, axis in ((0.0, 0), (width, 0), (0.0, 1)):
+            near = np.abs(ends[..., axis] - value) <= tol
+            ends[..., axis][near] = value
+    try:
+        return Scene(width, walls=[Wall(tuple(a), tuple(b)) for a, b in ends])
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"{where}: the file's walls make no granjam scene: {exc}") from None
 
 
 def read_gsd(path: str | os.PathLike, frame: int | None = None) -> list[Packing] | Packing:
@@ -1148,13 +1270,20 @@ def read_gsd(path: str | os.PathLike, frame: int | None = None) -> list[Packing]
 
     Notes
     -----
-    A frame must be 2D (``configuration.dimensions`` 2, z = 0) with an untilted box, one
-    particle type and diameters 1. Where granjam logged the exact coordinates
+    A frame must be 2D (``configuration.dimensions`` 2, z = 0) with an untilted box and
+    one particle type for its disks (besides ``"obstacle"`` and ``"wall"``). Where granjam logged the exact coordinates
     (``particles/granjam/position``, ``granjam/width``, ``granjam/height``) they are
     read, and checked against the float32 ``particles.position``; otherwise a disk at
     ``(x, y)`` of HOOMD's centred box is at ``(x + Lx/2, y + Ly/2)`` in granjam's, in
     float32 precision. The scene is the ``granjam/scene`` chunk, else the closed box of
-    width ``granjam/width`` or ``Lx``.
+    width ``granjam/width`` or ``Lx``. Particles of type ``"obstacle"`` and ``"wall"``
+    are the scene's obstacles and walls, not disks: wall j is the j-th bond of type
+    ``"wall"``, from its group's first particle (end a) to its second (end b). They must be
+    the scene's (exactly where the float64 coordinates are logged, else to float32
+    precision); a file without a scene record gets the walls it holds (ends within float32
+    precision of the box's walls or base put on them), and one whose record has walls but
+    that holds no wall particles (as granjam wrote before walls were exported) keeps the
+    record's. Bonds of other types are ignored.
     """
     path = _read_path(path)
     frame = _as_frame_index(frame)
