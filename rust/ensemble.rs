@@ -320,11 +320,20 @@ mod tests {
         // One radius per disk, each one the core can serve.
         params.radii = Some(vec![0.5; 3]);
         assert!(params.check().is_err());
-        // The fast kernel refuses several sizes by name.
-        params.radii = Some(radii);
+        // The fast kernel serves them too: valid packings keeping each radius, the same on
+        // any threads, and not the plain kernel's bits (another consumption of the stream).
+        params.radii = Some(radii.clone());
         params.tap.deposit.kernel = Kernel::Fast;
-        let err = run_replicas(&params, 7, 1, 1, &NeverInterrupt).unwrap_err();
-        assert!(err.to_string().contains("kernel='fast'"), "{err}");
+        let fast = run_replicas(&params, 7, 2, 1, &NeverInterrupt).unwrap();
+        assert_eq!(fast, run_replicas(&params, 7, 2, 2, &NeverInterrupt).unwrap());
+        assert_ne!(fast, a);
+        for r in &fast {
+            assert!(r.series.iter().all(|t| t.phi > 0.3 && t.phi < 0.95));
+            for (_, p) in &r.saved {
+                assert_eq!(p.radii, radii);
+                p.check_deposited().unwrap();
+            }
+        }
     }
 
     #[test]

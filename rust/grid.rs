@@ -152,6 +152,12 @@ impl CellGrid {
         }
     }
 
+    /// `1 / cell`: a coordinate `v` is in row or column `floor(v * scale())` (1 for
+    /// cells of one diameter).
+    pub fn scale(&self) -> f64 {
+        self.scale
+    }
+
     /// The rows held densely: rows `0..dense_rows()`; the rows above live in a map.
     pub fn dense_rows(&self) -> u64 {
         self.dense_rows

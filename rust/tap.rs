@@ -73,7 +73,6 @@ pub fn tap(packing: &mut Packing, params: &TapParams, rng: &mut Rng, interrupt: 
     // heights now refuses a δ too fine for them before the Monte Carlo loops, not after.
     let top = packing.positions.iter().map(|p| p.y).fold(0.5, f64::max);
     params.deposit.check_scene(packing.width, top)?;
-    crate::kernel::check_kernel_sizes(params.deposit.kernel, packing)?;
     let mut stats = TapStats::default();
     let width = packing.width;
     let mut grid = CellGrid::with_cell(width, &packing.positions, packing.cell_size());

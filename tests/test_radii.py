@@ -125,17 +125,26 @@ def test_bad_sizes_are_refused_by_name():
         Packing([[1.0, 1.0]], [[NONE, NONE]], 8.0, [0.5, 0.5])
 
 
-def test_what_takes_equal_disks_only_refuses_several_sizes():
+def test_the_fast_kernel_serves_several_sizes():
+    # The default kernel: a deposit, a tap, a batched discharge and a chain of a mixture,
+    # each valid and keeping every disk's radius (its statistics: tests/test_fast_kernel.py).
     start = granjam.random_initial(30, 8.0, seed=1, sizes=Bidisperse(1.4))
-    with pytest.raises(ValueError, match="kernel='plain'"):
-        granjam.deposit(start, seed=1)  # the fast kernel, the default
-    packing = granjam.deposit(start, model=PLAIN, seed=1)
-    with pytest.raises(ValueError, match="kernel='plain'"):
-        granjam.tap(packing, 0.5, seed=1)
-    with pytest.raises(ValueError, match="kernel='plain'"):
-        granjam.discharges([packing], [2.0])  # the fast kernel
-    with pytest.raises(ValueError, match="kernel='plain'"):
-        granjam.steady_state(0.7, n=30, width=8.0, replicas=1, production_taps=2, save_every=1, sizes=Bidisperse(1.4))
+    packing, stats = granjam.deposit(start, seed=1, stats=True)
+    packing.check_deposited()
+    assert np.array_equal(packing.radii, start.radii) and stats["lazy_falls"] > 0
+    tapped = granjam.tap(packing, 0.5, seed=1)
+    tapped.check_deposited()
+    assert np.array_equal(tapped.radii, start.radii)
+    assert granjam.discharges([tapped], [2.0])["s"].iloc[0] >= 1
+    chain = dict(n=60, width=8.0, replicas=1, equilibration_taps=2, production_taps=2, save_every=1, margin=1.0)
+    ens = granjam.steady_state(0.7, sizes=Bidisperse(1.4), **chain)
+    assert len(ens.packings) == 2
+    for p in ens.packings:
+        p.check_deposited()
+        assert np.array_equal(2 * p.radii, Bidisperse(1.4).diameters(60))
+
+
+def test_what_takes_equal_disks_only_refuses_several_sizes():
     walls = Scene(8.0, walls=[((0.0, 3.0), (3.0, 1.0))])
     with pytest.raises(ValueError, match="inclined walls"):
         Packing([[6.0, 5.0]], [[NONE, NONE]], walls, [0.7])

@@ -43,15 +43,24 @@
 
 use std::collections::BTreeMap;
 
+use std::marker::PhantomData;
+
+use super::{Sizes, radius_in};
 use crate::bodies::FixedBodies;
 use crate::grid::CellGrid;
 use crate::math::Point;
+use crate::packing::UNIT_RADIUS;
 use crate::support::Support;
 
 /// No lazy fall shorter than this many sweeps: a shorter one costs more than it saves.
 const MIN_SKIP: u64 = 4;
 /// Length of the longest lazy fall, in diameters: it bounds how stale a lazy disk's
 /// cell entry can be, hence the size of every search below.
+///
+/// A length (in small diameters among disks of several sizes), not a number of cells:
+/// every search that may meet a stale entry adds [`FreeFall::staleness`] to its
+/// rectangle, and [`CellGrid::for_each_in`] takes rectangles in lengths, so the
+/// searches stay exact with cells of the largest diameter, whatever it is.
 const MAX_FALL: f64 = 1.0;
 /// Height above which a disk may start a long lazy fall (longer than [`MAX_FALL`]). A
 /// disk below it falls lazily one diameter at a time, as before the long falls existed,
@@ -61,7 +70,10 @@ pub const LONG_FALL_ABOVE: f64 = 1024.0;
 /// A long lazy fall ends this far (in diameters, on top of `G`) above where it may meet
 /// something, and the searches for long fallers reach this much further: it covers the
 /// rounding of `y_ref − k δ` far from the origin (a few ulps of `y_ref`, 1e-4 at 1e12),
-/// and leaves the last diameter of the fall to the ordinary lazy falls.
+/// and leaves the last diameter of the fall to the ordinary lazy falls. A length too (in
+/// small diameters among disks of several sizes): it is added to reaches that are
+/// already `r_i + r_k + G`, so a larger disk only makes the margin relatively smaller,
+/// and it stays far above the rounding it covers.
 const LONG_MARGIN: f64 = 1.0;
 /// After a failed attempt to make a disk lazy, it is not tried again for
 /// `2^min(failures, MAX_BACKOFF_LOG2)` sweeps.
@@ -93,8 +105,17 @@ enum Verdict {
     Failed,
 }
 
-/// The lazy-fall book-keeping of one deposition.
-pub(crate) struct FreeFall {
+/// The lazy-fall book-keeping of one deposition, its disks' radii read as `S` says
+/// (equal disks: the constant 0.5, so every gap and reach below is the arithmetic of
+/// before radii, `0.5 + 0.5 == 1.0` exactly).
+///
+/// Among disks of several sizes every gap is surface to surface, `|c_i − c_k| − r_i −
+/// r_k` (the base: `y − r_i`; an obstacle: `|c_i − c| − r_i − R`), so the guard `G` keeps
+/// its meaning: every move displaces a disk by at most the longest move, whatever its
+/// size ([`super::Rules::longest_move_among`]). A search about disk `i` for disks within
+/// `G` reaches `r_i + r_max + G`: the farthest centre of a disk within `G` of it, and
+/// each candidate `k` found there is then judged at its own `r_i + r_k + G`.
+pub(crate) struct FreeFall<S: Sizes> {
     delta: f64,
     /// Longest lazy fall, in sweeps.
     max_skip: u64,
@@ -121,7 +142,7 @@ pub(crate) struct FreeFall {
     near_pairs: Vec<(u32, u32)>,
     found: Vec<u32>,
     /// The lazy disks by the cell of their (stale) cell-grid entry.
-    cells: LazyCells,
+    cells: LazyCells<S>,
     /// The disks in a long lazy fall, by column (`floor(x)`, grown on demand): their
     /// stale cell entries may be any height above them, so they are searched here.
     long: Vec<Vec<u32>>,
@@ -134,6 +155,10 @@ pub(crate) struct FreeFall {
     /// The scene's fixed bodies: resting bodies that never move, which a lazy fall
     /// stops short of as of a resting disk (rule 1; none in the paper's box).
     bodies: FixedBodies,
+    /// The disks' radii (empty among equal disks, whose radius is the constant 0.5).
+    radii: Vec<f64>,
+    /// The largest radius (0.5 among equal disks).
+    largest_radius: f64,
 }
 
 /// The lazy disks alone, in the dense cells of the [`CellGrid`] (column `floor(x)`, row
@@ -148,34 +173,47 @@ pub(crate) struct FreeFall {
 /// Only the grid's dense rows are mirrored (so this takes at most as much memory as
 /// they do, whatever the heights): a search that reaches above them searches the cell
 /// grid instead ([`LazyCells::covers`]).
-struct LazyCells {
+///
+/// The cells are the grid's: of one diameter among equal disks, of the largest diameter
+/// among disks of several sizes ([`CellGrid::scale`], set with the dense rows).
+struct LazyCells<S: Sizes> {
     /// `cols[c][r]`: the lazy disks of cell (row `r`, column `c`), grown on demand.
     cols: Vec<Vec<Vec<u32>>>,
     /// The grid's dense rows (set before the first disk becomes lazy).
     dense_rows: usize,
+    /// The grid's `1 / cell` (set with `dense_rows`; 1 among equal disks, a constant).
+    scale: f64,
+    sizes: PhantomData<S>,
 }
 
-impl LazyCells {
-    fn new() -> LazyCells {
-        LazyCells { cols: Vec::new(), dense_rows: 0 }
+impl<S: Sizes> LazyCells<S> {
+    fn new() -> LazyCells<S> {
+        LazyCells { cols: Vec::new(), dense_rows: 0, scale: 1.0, sizes: PhantomData }
+    }
+
+    /// A coordinate in cells: the coordinate itself among equal disks (cells of one
+    /// diameter, no multiplication), as [`CellGrid`] does (`x * 1.0 == x`).
+    #[inline(always)]
+    fn scaled(&self, v: f64) -> f64 {
+        if S::EQUAL { v } else { v * self.scale }
     }
 
     /// True when a search up to height `y1` stays within the mirrored rows.
     #[inline]
     fn covers(&self, y1: f64) -> bool {
-        (y1 as usize) < self.dense_rows
+        (self.scaled(y1) as usize) < self.dense_rows
     }
 
     /// The cell of a centre: as [`CellGrid`]'s (`as` truncates and saturates like its
     /// `floor().max(0.0)`; its clamp to the last column never applies to a centre
     /// inside the box).
     #[inline]
-    fn cell(p: Point) -> (usize, usize) {
-        (p.x as usize, p.y as usize)
+    fn cell(&self, p: Point) -> (usize, usize) {
+        (self.scaled(p.x) as usize, self.scaled(p.y) as usize)
     }
 
     fn insert(&mut self, i: u32, p: Point) {
-        let (c, r) = LazyCells::cell(p);
+        let (c, r) = self.cell(p);
         if r >= self.dense_rows {
             return;
         }
@@ -190,7 +228,7 @@ impl LazyCells {
     }
 
     fn remove(&mut self, i: u32, p: Point) {
-        let (c, r) = LazyCells::cell(p);
+        let (c, r) = self.cell(p);
         if r >= self.dense_rows {
             return;
         }
@@ -204,8 +242,8 @@ impl LazyCells {
     #[inline]
     fn for_each_in(&self, x0: f64, x1: f64, y0: f64, y1: f64, mut visit: impl FnMut(u32)) {
         debug_assert!(self.covers(y1));
-        let (c0, c1) = (x0 as usize, x1 as usize);
-        let (r0, r1) = (y0 as usize, y1 as usize);
+        let (c0, c1) = (self.scaled(x0) as usize, self.scaled(x1) as usize);
+        let (r0, r1) = (self.scaled(y0) as usize, self.scaled(y1) as usize);
         if c0 >= self.cols.len() || r0 > r1 {
             return;
         }
@@ -282,9 +320,13 @@ impl WakeQueue {
     }
 }
 
-impl FreeFall {
-    pub(crate) fn new(n: usize, delta: f64, longest_move: f64, bodies: FixedBodies) -> FreeFall {
+impl<S: Sizes> FreeFall<S> {
+    /// The book-keeping of a deposition of `n` disks of radii `radii` (read only among
+    /// disks of several sizes), at step `delta`, whose longest move is `longest_move`.
+    pub(crate) fn new(n: usize, delta: f64, longest_move: f64, bodies: FixedBodies, radii: &[f64]) -> FreeFall<S> {
         let max_skip = ((MAX_FALL / delta).floor() as u64).max(MIN_SKIP);
+        let radii = if S::EQUAL { Vec::new() } else { radii.to_vec() };
+        let largest_radius = if S::EQUAL { UNIT_RADIUS } else { crate::packing::largest_radius(&radii) };
         FreeFall {
             delta,
             max_skip,
@@ -309,7 +351,21 @@ impl FreeFall {
             long_falls: 0,
             long_fall: Vec::new(),
             bodies,
+            radii,
+            largest_radius,
         }
+    }
+
+    /// Disk `k`'s radius: the constant 0.5 among equal disks.
+    #[inline(always)]
+    fn radius(&self, k: usize) -> f64 {
+        radius_in::<S>(&self.radii, k)
+    }
+
+    /// The largest radius: the constant 0.5 among equal disks.
+    #[inline(always)]
+    fn largest(&self) -> f64 {
+        if S::EQUAL { UNIT_RADIUS } else { self.largest_radius }
     }
 
     /// True when disk `i` is falling lazily (the other disks must skip it).
@@ -333,12 +389,15 @@ impl FreeFall {
     }
 
     /// Collects into `self.found` the lazy disks whose centres at the start of sweep
-    /// `at` are within `1 + G` of `p`.
-    fn lazy_near(&mut self, p: Point, at: u64, positions: &[Point], grid: &CellGrid, skip_disk: usize) {
+    /// `at` are within `G` (surface to surface) of a disk of radius `ri` at `p`: closer
+    /// than `ri + r_k + G` to it (`1 + G` among equal disks).
+    fn lazy_near(&mut self, p: Point, ri: f64, at: u64, positions: &[Point], grid: &CellGrid, skip_disk: usize) {
         self.found.clear();
-        let reach = 1.0 + self.guard;
+        let guard = self.guard;
+        // The farthest centre of a disk within `G`: `ri + r_max + G` (`1 + G`).
+        let reach = ri + self.largest() + guard;
         let stale = self.staleness();
-        let (lazy, found) = (&self.lazy, &mut self.found);
+        let (lazy, found, radii) = (&self.lazy, &mut self.found, &self.radii);
         let delta = self.delta;
         let (x0, x1, y0, y1) = (p.x - reach, p.x + reach, p.y - reach, p.y + reach + stale);
         let visit = |k: u32| {
@@ -350,7 +409,8 @@ impl FreeFall {
                 let q = positions[ku];
                 let qy = f.height(q.y, at, delta);
                 let (dx, dy) = (q.x - p.x, qy - p.y);
-                if dx * dx + dy * dy < reach * reach {
+                let near = ri + radius_in::<S>(radii, ku) + guard;
+                if dx * dx + dy * dy < near * near {
                     found.push(k);
                 }
             }
@@ -369,7 +429,8 @@ impl FreeFall {
                 let f = lazy[ku].expect("a long faller is lazy");
                 let q = positions[ku];
                 let (dx, dy) = (q.x - p.x, f.height(q.y, at, delta) - p.y);
-                if ku != skip_disk && dx * dx + dy * dy < far * far {
+                let near = ri + radius_in::<S>(radii, ku) + guard + LONG_MARGIN;
+                if ku != skip_disk && dx * dx + dy * dy < near * near {
                     found.push(k);
                 }
             });
@@ -393,7 +454,7 @@ impl FreeFall {
             return;
         }
         let t = self.now + 1;
-        self.lazy_near(positions[i], t, positions, grid, i);
+        self.lazy_near(positions[i], self.radius(i), t, positions, grid, i);
         for n in 0..self.found.len() {
             let k = self.found[n] as usize;
             self.wake_by(k, t);
@@ -407,7 +468,9 @@ impl FreeFall {
             return;
         }
         let p = positions[i];
-        let reach = 1.0 + self.guard;
+        let (ri, guard) = (self.radius(i), self.guard);
+        // The farthest centre of a disk within `G` of it: `ri + r_max + G` (`1 + G`).
+        let reach = ri + self.largest() + guard;
         let top = p.y + reach + self.max_skip as f64 * self.delta + self.staleness();
         self.found.clear();
         let (lazy, found) = (&self.lazy, &mut self.found);
@@ -426,7 +489,7 @@ impl FreeFall {
             let f = self.lazy[k].expect("found lazy");
             let q = positions[k];
             let y = f.height(q.y, self.now, self.delta);
-            let travel = travel_to_within(Point::new(q.x, y), p, reach);
+            let travel = travel_to_within(Point::new(q.x, y), p, ri + self.radius(k) + guard);
             let t = self.now.saturating_add(sweeps_within(travel, self.delta).max(1));
             self.wake_by(k, t);
         }
@@ -442,7 +505,7 @@ impl FreeFall {
                 let f = self.lazy[k].expect("a long faller is lazy");
                 let q = positions[k];
                 let y = f.height(q.y, self.now, self.delta);
-                let travel = travel_to_within(Point::new(q.x, y), p, far);
+                let travel = travel_to_within(Point::new(q.x, y), p, ri + self.radius(k) + guard + LONG_MARGIN);
                 let t = self.now.saturating_add(sweeps_within(travel, self.delta).max(1));
                 self.wake_by(k, t);
             }
@@ -481,7 +544,7 @@ impl FreeFall {
             grid.update(i, &positions[iu]);
             self.lazy_falls += steps;
             woken(i, steps);
-            self.lazy_near(positions[iu], now, positions, grid, iu);
+            self.lazy_near(positions[iu], self.radius(iu), now, positions, grid, iu);
             for n in 0..self.found.len() {
                 let k = self.found[n] as usize;
                 self.wake_by(k, now);
@@ -502,18 +565,24 @@ impl FreeFall {
         out
     }
 
-    /// Debug builds: panics unless every lazy disk is at least `G` from every disk that
-    /// is not lazy at the start of sweep `now` (the invariant above).
+    /// Debug builds: panics unless every lazy disk is at least `G` (surface to surface)
+    /// from every disk that is not lazy, every fixed body and the base at the start of
+    /// sweep `now` (the invariant above).
     #[cfg(debug_assertions)]
     pub(crate) fn check_invariant(&self, now: u64, positions: &[Point], grid: &CellGrid) {
-        let reach = 1.0 + self.guard;
         for (i, f) in self.lazy.iter().enumerate() {
             let Some(f) = f else { continue };
+            let ri = self.radius(i);
+            // The farthest centre of a disk within `G`; the non-lazy disks' cell entries
+            // are where they are.
+            let reach = ri + self.largest() + self.guard;
             let p = Point::new(positions[i].x, f.height(positions[i].y, now, self.delta));
+            let gap = p.y - ri;
+            assert!(gap >= self.guard - 1e-9, "sweep {now}: lazy disk {i} at {p:?} is {gap} from the base");
             grid.for_each_in(p.x - reach, p.x + reach, p.y - reach, p.y + reach, |k| {
                 let ku = k as usize;
                 if ku != i && self.lazy[ku].is_none() {
-                    let gap = (positions[ku] - p).norm() - 1.0;
+                    let gap = (positions[ku] - p).norm() - ri - self.radius(ku);
                     assert!(
                         gap >= self.guard - 1e-9,
                         "sweep {now}: lazy disk {i} at {p:?} (since {}, wake {}) is {gap} from disk {ku} at {:?}",
@@ -524,11 +593,11 @@ impl FreeFall {
                 }
             });
             for (k, o) in self.bodies.obstacles.iter().enumerate() {
-                let gap = (o.center - p).norm() - o.contact_distance();
+                let gap = (o.center - p).norm() - o.contact_distance_to(ri);
                 assert!(gap >= self.guard - 1e-9, "sweep {now}: lazy disk {i} at {p:?} is {gap} from obstacle {k}");
             }
             for (k, w) in self.bodies.walls.iter().enumerate() {
-                let gap = w.distance(p) - 0.5;
+                let gap = w.distance(p) - ri;
                 assert!(gap >= self.guard - 1e-9, "sweep {now}: lazy disk {i} at {p:?} is {gap} from wall {k}");
             }
         }
@@ -550,10 +619,12 @@ impl FreeFall {
     ) {
         self.now = now;
         self.cells.dense_rows = grid.dense_rows() as usize;
+        self.cells.scale = grid.scale();
         self.batch.clear();
-        let floor_y = 0.5 + self.guard + MIN_SKIP as f64 * self.delta;
         for &i in sweep.iter() {
             let iu = i as usize;
+            // Low enough to come within `G` of the base within `MIN_SKIP` sweeps.
+            let floor_y = self.radius(iu) + self.guard + MIN_SKIP as f64 * self.delta;
             if supports[iu] == [Support::None, Support::None]
                 && self.next_try[iu] <= now
                 && positions[iu].y > floor_y
@@ -600,7 +671,6 @@ impl FreeFall {
     /// Decides every candidate of the batch: `verdict[b]` and, if open, `skip[b]`.
     fn judge_batch(&mut self, positions: &[Point], is_stable: &impl Fn(usize) -> bool, grid: &CellGrid) {
         let (delta, guard, max_skip, now) = (self.delta, self.guard, self.max_skip, self.now);
-        let reach = 1.0 + guard;
         let fall = max_skip as f64 * delta;
         self.verdict.clear();
         self.skip.clear();
@@ -609,11 +679,14 @@ impl FreeFall {
         for b in 0..self.batch.len() {
             let i = self.batch[b] as usize;
             let p = positions[i];
+            let ri = self.radius(i);
+            // The farthest centre of a disk within `G`: `ri + r_max + G` (`1 + G`).
+            let reach = ri + self.largest() + guard;
             // Within `G` of the base before the lazy fall ends: stop short of it.
-            let to_base = p.y - 0.5 - guard;
+            let to_base = p.y - ri - guard;
             let mut skip = max_skip.min(sweeps_within(to_base, delta));
             let mut verdict = Verdict::Open;
-            let (lazy, slot, near_pairs) = (&self.lazy, &self.slot, &mut self.near_pairs);
+            let (lazy, slot, near_pairs, radii) = (&self.lazy, &self.slot, &mut self.near_pairs, &self.radii);
             // Up to `reach` above: a lazy disk has no say here (it falls in lockstep with
             // `i` and is not in the batch), so its stale cell entry need not be reached,
             // and a disk that is not lazy has its entry where it is; none higher than
@@ -628,7 +701,9 @@ impl FreeFall {
                     q.y = f.height(q.y, now, delta);
                 }
                 let (dx, dy) = (q.x - p.x, q.y - p.y);
-                let near = dx * dx + dy * dy < reach * reach;
+                // Within `G` of disk `k`, surface to surface.
+                let within = ri + radius_in::<S>(radii, ku) + guard;
+                let near = dx * dx + dy * dy < within * within;
                 if lazy[ku].is_some() || slot[ku] != NOT_IN_BATCH {
                     // Falls in lockstep with `i`: their gap stays as it is, however
                     // small. A close candidate is recorded in case it stays behind.
@@ -638,7 +713,7 @@ impl FreeFall {
                         near_pairs.push((slot[ku], b as u32));
                     }
                 } else if is_stable(ku) {
-                    let travel = travel_to_within(p, q, reach);
+                    let travel = travel_to_within(p, q, within);
                     skip = skip.min(sweeps_within(travel, delta));
                 } else if near {
                     // A moving disk within `G`.
@@ -646,14 +721,27 @@ impl FreeFall {
                 }
             });
             // The fixed bodies below it are resting bodies: stop `G` short of them.
-            skip = skip.min(sweeps_within(travel_to_fixed_bodies(p, p.y - reach - fall, &self.bodies, guard), delta));
+            skip =
+                skip.min(sweeps_within(travel_to_fixed_bodies(p, ri, p.y - reach - fall, &self.bodies, guard), delta));
             if skip < MIN_SKIP {
                 verdict = Verdict::Failed;
             }
             // Clear for the longest lazy fall, high up: perhaps clear much further.
             let mut long = false;
             if verdict == Verdict::Open && skip == max_skip && p.y > LONG_FALL_ABOVE {
-                let far = long_fall_sweeps(p, i, positions, lazy, is_stable, grid, reach, guard, delta, &self.bodies);
+                let far = long_fall_sweeps::<S>(
+                    p,
+                    i,
+                    positions,
+                    radii,
+                    lazy,
+                    is_stable,
+                    grid,
+                    reach,
+                    guard,
+                    delta,
+                    &self.bodies,
+                );
                 if far > max_skip {
                     (skip, long) = (far, true);
                 }
@@ -686,16 +774,18 @@ impl FreeFall {
     }
 }
 
-/// The sweeps a disk at `p` (disk `i`, high up and with nothing moving within `G`) may
+/// The sweeps a disk at `p` (disk `i`, high up and with nothing moving within `G`; `reach`
+/// its `r_i + r_max + G`) may
 /// fall lazily in one long fall: until a diameter ([`LONG_MARGIN`], plus a rounding
 /// allowance of a few ulps of its height) before its straight fall brings it within `G`
 /// of the base or of a resting disk, at any depth. The disks that move meanwhile are
 /// the concern of rules 2 and 3, as for any lazy fall; the lazy ones fall with it.
 #[allow(clippy::too_many_arguments)]
-fn long_fall_sweeps(
+fn long_fall_sweeps<S: Sizes>(
     p: Point,
     i: usize,
     positions: &[Point],
+    radii: &[f64],
     lazy: &[Option<LazyFall>],
     is_stable: &impl Fn(usize) -> bool,
     grid: &CellGrid,
@@ -704,13 +794,14 @@ fn long_fall_sweeps(
     delta: f64,
     bodies: &FixedBodies,
 ) -> u64 {
-    let mut travel = (p.y - 0.5 - guard).min(travel_to_fixed_bodies(p, 0.0, bodies, guard));
+    let ri = radius_in::<S>(radii, i);
+    let mut travel = (p.y - ri - guard).min(travel_to_fixed_bodies(p, ri, 0.0, bodies, guard));
     // Every disk in the column below (and up to `reach` above), the far empty cells
     // costing nothing (`CellGrid::for_each_in` goes through the occupied sparse cells).
     grid.for_each_in(p.x - reach, p.x + reach, 0.0, p.y + reach, |k| {
         let ku = k as usize;
         if ku != i && lazy[ku].is_none() && is_stable(ku) {
-            travel = travel.min(travel_to_within(p, positions[ku], reach));
+            travel = travel.min(travel_to_within(p, positions[ku], ri + radius_in::<S>(radii, ku) + guard));
         }
     });
     let rounding = p.y * f64::EPSILON * 16.0;
@@ -751,16 +842,17 @@ fn sweeps_within(travel: f64, delta: f64) -> u64 {
     (travel.max(0.0) / delta) as u64
 }
 
-/// How far a disk at `p` falls straight down, at most to the height `down_to`, before it
-/// comes within `guard` (surface to surface) of a fixed body whose contact circle reaches
-/// above `down_to` (0 if it is already; infinite if it meets none).
-fn travel_to_fixed_bodies(p: Point, down_to: f64, bodies: &FixedBodies, guard: f64) -> f64 {
+/// How far a disk of radius `ri` at `p` falls straight down, at most to the height
+/// `down_to`, before it comes within `guard` (surface to surface) of a fixed body whose
+/// contact circle reaches above `down_to` (0 if it is already; infinite if it meets none).
+fn travel_to_fixed_bodies(p: Point, ri: f64, down_to: f64, bodies: &FixedBodies, guard: f64) -> f64 {
     let mut travel = f64::INFINITY;
-    for (_, o) in bodies.near(p.x - guard, p.x + guard, down_to - guard, p.y + guard) {
-        travel = travel.min(travel_to_within(p, o.center, o.contact_distance() + guard));
+    for (_, o) in bodies.near_sized(p.x - guard, p.x + guard, down_to - guard, p.y + guard, ri) {
+        travel = travel.min(travel_to_within(p, o.center, o.contact_distance_to(ri) + guard));
     }
+    // Walls take equal disks only (`Packing::sized`): `ri` is 0.5 there.
     for (_, w) in bodies.walls_near(p.x - guard, p.x + guard, down_to - guard, p.y + guard) {
-        travel = travel.min(travel_to_wall_within(p, w, 0.5 + guard));
+        travel = travel.min(travel_to_wall_within(p, w, ri + guard));
     }
     travel
 }
@@ -808,8 +900,9 @@ fn travel_to_within(p: Point, q: Point, reach: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::kernel::Equal;
 
-    fn start(ff: &mut FreeFall, sweep: &mut Vec<u32>, positions: &[Point], supports: &[[Support; 2]]) {
+    fn start(ff: &mut FreeFall<Equal>, sweep: &mut Vec<u32>, positions: &[Point], supports: &[[Support; 2]]) {
         let grid = CellGrid::new(8.0, positions);
         let stable = |k: usize| supports[k][0] == Support::Base || supports[k][1] != Support::None;
         ff.start_lazy_falls(0, sweep, positions, supports, stable, |_| false, &grid);
@@ -829,7 +922,7 @@ mod tests {
         let delta = 0.01;
         let positions = vec![Point::new(2.0, 10.5)];
         let supports = vec![[Support::None; 2]];
-        let mut ff = FreeFall::new(1, delta, delta, FixedBodies::none());
+        let mut ff = FreeFall::<Equal>::new(1, delta, delta, FixedBodies::none(), &[]);
         let mut sweep = vec![0u32];
         start(&mut ff, &mut sweep, &positions, &supports);
         assert!(sweep.is_empty() && ff.is_lazy(0));
@@ -843,7 +936,7 @@ mod tests {
         // (24 TB, issue 11, F1). The map holds the one wake sweep there is.
         let positions = vec![Point::new(2.0, 10.5)];
         let supports = vec![[Support::None; 2]];
-        let mut ff = FreeFall::new(1, 1e-12, 1e-12, FixedBodies::none());
+        let mut ff = FreeFall::<Equal>::new(1, 1e-12, 1e-12, FixedBodies::none(), &[]);
         let mut sweep = vec![0u32];
         start(&mut ff, &mut sweep, &positions, &supports);
         assert!(sweep.is_empty() && ff.is_lazy(0));
@@ -875,7 +968,7 @@ mod tests {
         let delta = 0.01;
         let positions = vec![Point::new(2.0, 0.5), Point::new(2.3, 2.0)];
         let supports = vec![[Support::Base, Support::None], [Support::None; 2]];
-        let mut ff = FreeFall::new(2, delta, delta, FixedBodies::none());
+        let mut ff = FreeFall::<Equal>::new(2, delta, delta, FixedBodies::none(), &[]);
         let mut sweep = vec![1u32];
         start(&mut ff, &mut sweep, &positions, &supports);
         let wake = ff.next_wake().unwrap();
@@ -892,7 +985,7 @@ mod tests {
         // Disk 1 is moving (rolling on disk 2) and within the guard gap of disk 0.
         let positions = vec![Point::new(2.0, 5.0), Point::new(3.01, 5.0), Point::new(3.5, 4.2)];
         let supports = vec![[Support::None; 2], [Support::Disk(2), Support::None], [Support::Base, Support::None]];
-        let mut ff = FreeFall::new(3, delta, delta, FixedBodies::none());
+        let mut ff = FreeFall::<Equal>::new(3, delta, delta, FixedBodies::none(), &[]);
         let mut sweep = vec![0u32];
         start(&mut ff, &mut sweep, &positions, &supports);
         assert_eq!(sweep, vec![0]);
@@ -901,7 +994,7 @@ mod tests {
         for other in [Point::new(2.0, 6.000001), Point::new(3.000001, 5.0)] {
             let positions = vec![Point::new(2.0, 5.0), other];
             let supports = vec![[Support::None; 2]; 2];
-            let mut ff = FreeFall::new(2, delta, delta, FixedBodies::none());
+            let mut ff = FreeFall::<Equal>::new(2, delta, delta, FixedBodies::none(), &[]);
             let mut sweep = vec![0u32, 1];
             start(&mut ff, &mut sweep, &positions, &supports);
             assert!(sweep.is_empty());
@@ -910,7 +1003,7 @@ mod tests {
         // other keeps stepping too, although its own way down is clear.
         let positions = vec![Point::new(2.0, 1.53), Point::new(3.000001, 1.53), Point::new(2.0, 0.5)];
         let supports = vec![[Support::None; 2], [Support::None; 2], [Support::Base, Support::None]];
-        let mut ff = FreeFall::new(3, delta, delta, FixedBodies::none());
+        let mut ff = FreeFall::<Equal>::new(3, delta, delta, FixedBodies::none(), &[]);
         let mut sweep = vec![0u32, 1];
         start(&mut ff, &mut sweep, &positions, &supports);
         assert_eq!(sweep, vec![0, 1]);
@@ -921,7 +1014,7 @@ mod tests {
         let delta = 0.01;
         let mut positions = vec![Point::new(2.0, 5.0), Point::new(3.000001, 5.0), Point::new(5.0, 5.0)];
         let supports = vec![[Support::None; 2]; 3];
-        let mut ff = FreeFall::new(3, delta, delta, FixedBodies::none());
+        let mut ff = FreeFall::<Equal>::new(3, delta, delta, FixedBodies::none(), &[]);
         let mut sweep = vec![0u32, 1];
         start(&mut ff, &mut sweep, &positions, &supports);
         let mut grid = CellGrid::new(8.0, &positions);

@@ -97,6 +97,27 @@ impl Rules {
         }
         longest
     }
+
+    /// [`Rules::longest_move`] among disks of radii from `smallest` to `largest`: a fall
+    /// of δ; a roll step of disk `i` on disk `j`, a chord shorter than its arc `(r_i +
+    /// r_j) θ`, which is δ for `roll_arc="centre"` (θ = δ / (r_i + r_j)) and `(r_i + r_j) δ
+    /// / r_j` for `"contact"` (θ = δ / r_j), longest for the largest disk on the smallest
+    /// (`(1 + ratio) δ`; 2δ among equal disks); on an obstacle of radius R, at most `(r_i +
+    /// R)` times its angle (at most π), longest for the largest disk. A roll onto the base
+    /// or into a wall ends on the rolling circle within the step, and the tap's Monte
+    /// Carlo moves happen before the deposition. It sets the fast kernel's guard gap.
+    pub fn longest_move_among(&self, delta: f64, bodies: &FixedBodies, smallest: f64, largest: f64) -> f64 {
+        let on_disk = match self.roll_arc {
+            RollArc::Centre => delta,
+            RollArc::Contact => (largest + smallest) * (delta / smallest),
+        };
+        let mut longest = delta.max(on_disk);
+        for o in &bodies.obstacles {
+            let r = o.contact_distance_to(largest);
+            longest = longest.max(r * self.roll_angle_about(delta, largest, o.radius).min(std::f64::consts::PI));
+        }
+        longest
+    }
 }
 
 /// Parameters of a deposition, made from a model ([`crate::Model::deposit_params`],
@@ -235,7 +256,6 @@ pub fn deposit(
     interrupt: &dyn Interrupt,
 ) -> Result<DepositStats> {
     params.check_scene(packing.width, top_of(packing))?;
-    check_kernel_sizes(params.kernel, packing)?;
     if packing.is_monodisperse() {
         deposit_with::<Equal>(packing, params, rng, interrupt)
     } else {
@@ -276,18 +296,6 @@ pub(crate) struct PerDisk;
 
 impl Sizes for PerDisk {
     const EQUAL: bool = false;
-}
-
-/// Refuses disks of several sizes to the fast kernel: its guard gaps and its debug
-/// invariant are those of equal disks in this version (`docs/reference/model.md`, "Disks
-/// of several sizes"), and a wrong answer is worse than none.
-pub fn check_kernel_sizes(kernel: Kernel, packing: &Packing) -> Result<()> {
-    if kernel == Kernel::Fast && !packing.is_monodisperse() {
-        return Err(Error::InvalidParameter(
-            "kernel='fast' takes disks of diameter 1 only in this version; disks of several sizes are served by kernel='plain' (docs/reference/model.md, \"Disks of several sizes\")".into(),
-        ));
-    }
-    Ok(())
 }
 
 /// The highest centre of a packing (0.5, the lowest possible, if it is empty).
@@ -356,7 +364,6 @@ pub fn flow_through_opening(
         return Err(Error::InvalidParameter("snapshots of a flow are recorded with move_order='sweeps' only".into()));
     }
     params.check_scene(packing.width, top_of(packing))?;
-    check_kernel_sizes(params.kernel, packing)?;
     if !packing.bodies.walls.is_empty() && params.rules.exit_rule == ExitRule::FallThrough {
         return Err(Error::InvalidParameter(
             "exit_rule='fall_through' is not supported in a scene with walls (docs/reference/model.md, \"Inclined walls\"); use 'at_base'".into(),
@@ -426,7 +433,7 @@ struct Deposition<'a, S: Sizes> {
     largest_radius: f64,
     sizes: std::marker::PhantomData<S>,
     /// The fast kernel's lazy falls; `None` for the plain kernel.
-    free_fall: Option<FreeFall>,
+    free_fall: Option<FreeFall<S>>,
     /// The last move was a free fall of δ.
     moved_in_lockstep: bool,
     /// Snapshots of the flow, when they are being recorded.
@@ -449,10 +456,16 @@ impl<'a, S: Sizes> Deposition<'a, S> {
         }
         let obstacle_roll_angles =
             packing.bodies.obstacles.iter().map(|o| params.rules.roll_angle_on(params.delta, o.radius)).collect();
-        // The guard of the lazy falls is set by the longest move.
+        // The guard of the lazy falls is set by the longest move (among disks of several
+        // sizes, of the largest disk rolling on the smallest with `roll_arc="contact"`).
         let free_fall = (params.kernel == Kernel::Fast).then(|| {
-            let longest = params.rules.longest_move(params.delta, &packing.bodies);
-            FreeFall::new(n, params.delta, longest, packing.bodies.clone())
+            let longest = if S::EQUAL {
+                params.rules.longest_move(params.delta, &packing.bodies)
+            } else {
+                let smallest = packing.radii.iter().copied().fold(f64::INFINITY, f64::min);
+                params.rules.longest_move_among(params.delta, &packing.bodies, smallest, largest_radius)
+            };
+            FreeFall::new(n, params.delta, longest, packing.bodies.clone(), &packing.radii)
         });
         // A disk may slide the length of every wall on its way down, beyond its fall.
         let cap = params.move_cap(top + packing.bodies.walls.iter().map(|w| w.length).sum::<f64>());

@@ -599,7 +599,7 @@ fn wrap_angle(a: f64) -> f64 {
 
 /// True when disk `k` falls lazily: nothing can touch it, and its cell is stale.
 #[inline]
-fn is_lazy(free_fall: &Option<FreeFall>, k: u32) -> bool {
+fn is_lazy<S: Sizes>(free_fall: &Option<FreeFall<S>>, k: u32) -> bool {
     free_fall.as_ref().is_some_and(|ff| ff.is_lazy(k as usize))
 }
 

@@ -1,9 +1,11 @@
 //! The fast kernel: every deposit, tap and discharge terminates and leaves a valid
-//! packing (debug builds also check the lazy-fall invariant at every sweep).
+//! packing (debug builds also check the lazy-fall invariant at every sweep), among equal
+//! disks and among disks of several sizes.
 
 use granjam::{
     DepositParams, ExitRule, FixedBodies, Kernel, Model, NeverInterrupt, Obstacle, Opening, Packing, Point, Rng,
-    RollArc, Wall, deposit, discharge, discharge_through, random_initial, random_initial_among, tap,
+    RollArc, Support, Wall, deposit, discharge, discharge_through, random_initial, random_initial_among,
+    random_initial_sized, tap,
 };
 
 /// The fast kernel at step `delta` (the default model's kernel), the default rules
@@ -244,5 +246,128 @@ fn long_falls_onto_a_pile_and_among_each_other_keep_the_invariant() {
         let stats = tap(&mut p, &params, &mut rng, &NeverInterrupt).unwrap();
         p.check_deposited().unwrap_or_else(|e| panic!("seed {seed}, tap: {e}"));
         assert!(stats.deposit.long_falls > 0);
+    }
+}
+
+/// `n` disks of radii `radii` placed at random (largest first) in a box `width` wide
+/// among `bodies`, unsupported.
+fn mixture(width: f64, bodies: &FixedBodies, radii: &[f64], rng: &mut Rng) -> Packing {
+    let pos = random_initial_sized(radii.len(), width, bodies, 0.3, Some(radii), rng, &NeverInterrupt).unwrap();
+    Packing::sized(width, bodies.clone(), pos, vec![[Support::None; 2]; radii.len()], radii.to_vec()).unwrap()
+}
+
+/// The radii of the mixtures below: bidisperse at ratios 1.2, 1.4, 3 and 10 (half large,
+/// a tenth at 10, whose large disks fill the box otherwise), and two polydisperse
+/// spreads of diameters, one about the unit (0.6 to 1.8, cells of 1.8) and one below it
+/// (0.3 to 0.9: cells smaller than a unit, which the lazy cells must follow).
+fn mixtures(n: usize, rng: &mut Rng) -> Vec<(String, Vec<f64>)> {
+    let mut out = vec![];
+    for ratio in [1.2, 1.4, 3.0, 10.0] {
+        let large = if ratio >= 10.0 { n / 10 } else { n / 2 };
+        out.push((
+            format!("ratio {ratio}"),
+            (0..n).map(|i| if i % (n / large) == 0 { 0.5 * ratio } else { 0.5 }).collect(),
+        ));
+    }
+    for (lo, hi) in [(0.6, 1.8), (0.3, 0.9)] {
+        out.push((format!("diameters {lo} to {hi}"), (0..n).map(|_| 0.5 * (lo + (hi - lo) * rng.uniform())).collect()));
+    }
+    out
+}
+
+#[test]
+fn fast_taps_and_discharges_of_mixtures_keep_the_invariant() {
+    // Deposits, taps from Γ = 0.173 to 2 and discharges under both exit rules, both roll
+    // arcs (the contact arc of a large disk on a small one is the longest move, (1 +
+    // ratio) δ, which sets the guard gap). Debug builds assert the lazy-fall invariant,
+    // with the radii, at every sweep; every packing is a valid deposit keeping its radii.
+    let width = 14.0;
+    for seed in 0..3u64 {
+        let mut rng = Rng::new(seed);
+        for (name, radii) in mixtures(120, &mut rng) {
+            let roll_arc = if seed == 1 { RollArc::Contact } else { RollArc::Centre };
+            let model = Model { roll_arc, ..fast_model(0.0062) };
+            let mut p = mixture(width, &FixedBodies::none(), &radii, &mut rng);
+            let stats = deposit(&mut p, &model.deposit_params().unwrap(), &mut rng, &NeverInterrupt)
+                .unwrap_or_else(|e| panic!("{name}, seed {seed}: {e}"));
+            p.check_deposited().unwrap_or_else(|e| panic!("{name}, seed {seed}: {e}"));
+            assert!(stats.lazy_falls > stats.falls, "{name}, seed {seed}: {stats:?}");
+            let mut lazy = 0;
+            for (t, gamma) in [0.173, 0.447, 1.0, 2.0, 0.316].into_iter().enumerate() {
+                let params = model.tap_params(1.0 + gamma * gamma).unwrap();
+                let stats = tap(&mut p, &params, &mut rng, &NeverInterrupt)
+                    .unwrap_or_else(|e| panic!("{name}, seed {seed}, tap {t}: {e}"));
+                p.check_deposited().unwrap_or_else(|e| panic!("{name}, seed {seed}, tap {t} (gamma {gamma}): {e}"));
+                assert_eq!(p.radii, radii);
+                lazy += stats.deposit.lazy_falls;
+            }
+            assert!(lazy > 0, "{name}, seed {seed}: no lazy fall in the taps");
+            for exit_rule in [ExitRule::AtBase, ExitRule::FallThrough] {
+                let params = Model { exit_rule, ..model }.discharge_params().unwrap();
+                let opening = Opening { aperture: 3.0, center: width / 2.0 };
+                let r = discharge(&p, &opening, &params, &mut rng, &NeverInterrupt)
+                    .unwrap_or_else(|e| panic!("{name}, seed {seed}, {exit_rule:?}: {e}"));
+                r.packing.check_deposited().unwrap_or_else(|e| panic!("{name}, seed {seed}, {exit_rule:?}: {e}"));
+                let kept: Vec<f64> = r.kept.iter().map(|&k| radii[k as usize]).collect();
+                assert_eq!(r.packing.radii, kept);
+            }
+        }
+    }
+}
+
+#[test]
+fn fast_deposits_of_mixtures_are_valid_on_many_seeds() {
+    // Fresh pours of every mixture on many seeds, in a box and among obstacles, each a
+    // valid deposit (no overlap beyond the tolerance, every disk on the base or on two
+    // supports), with the invariant asserted at every sweep.
+    let width = 10.0;
+    let scenes = [FixedBodies::none(), FixedBodies::of_obstacles(vec![Obstacle::new(5.0, 3.0, 0.8)])];
+    for seed in 0..12u64 {
+        let mut rng = Rng::new(100 + seed);
+        for (name, radii) in mixtures(60, &mut rng) {
+            let bodies = &scenes[seed as usize % 2];
+            let mut p = mixture(width, bodies, &radii, &mut rng);
+            deposit(&mut p, &fast(0.0062), &mut rng, &NeverInterrupt)
+                .unwrap_or_else(|e| panic!("{name}, seed {seed}: {e}"));
+            p.check_deposited().unwrap_or_else(|e| panic!("{name}, seed {seed}: {e}"));
+        }
+    }
+}
+
+#[test]
+fn lazy_falls_of_unequal_disks_stop_a_guard_gap_short() {
+    // A large disk (diameter 3) falling onto a small one at rest, a small one onto a
+    // large one, a large one onto a very small one: each falls lazily, lands at the sum of
+    // the radii and rolls off onto the base; a long fall from high up lands on the base at
+    // its own radius.
+    for (r_low, r_high) in [(0.5, 1.5), (1.5, 0.5), (0.15, 1.5)] {
+        let positions = vec![Point::new(4.0, r_low), Point::new(4.1, 40.0)];
+        let mut p = Packing::sized(
+            8.0,
+            FixedBodies::none(),
+            positions,
+            vec![[Support::Base, Support::None], [Support::None; 2]],
+            vec![r_low, r_high],
+        )
+        .unwrap();
+        let stats = deposit(&mut p, &fast(0.0062), &mut Rng::new(0), &NeverInterrupt).unwrap();
+        assert!(stats.lazy_falls > 0);
+        let q = p.positions[1];
+        assert!(q.x > 4.1 && (q.y - r_high).abs() <= 1e-12, "{r_low}, {r_high}: {q:?}");
+        assert_eq!(p.supports[1], [Support::Base, Support::None]);
+        p.check_deposited().unwrap();
+    }
+    for (r, y) in [(1.5, 5e4), (0.2, 1e9)] {
+        let mut p = Packing::sized(
+            8.0,
+            FixedBodies::none(),
+            vec![Point::new(4.0, y), Point::new(2.0, 0.5)],
+            vec![[Support::None; 2]; 2],
+            vec![r, 0.5],
+        )
+        .unwrap();
+        let stats = deposit(&mut p, &fast(0.0062), &mut Rng::new(0), &NeverInterrupt).unwrap();
+        assert_eq!(stats.long_falls, 1, "{stats:?}");
+        assert!((p.positions[0].y - r).abs() <= 1e-12, "{:?}", p.positions[0]);
     }
 }

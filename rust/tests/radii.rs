@@ -85,11 +85,21 @@ fn radii_are_checked_by_name() {
 }
 
 #[test]
-fn the_fast_kernel_refuses_several_sizes() {
-    let mut p = sized(8.0, vec![Point::new(2.0, 3.0)], vec![0.7]).unwrap();
+fn the_fast_kernel_serves_several_sizes() {
+    // A lone large disk falls lazily onto the base at its own radius; a large disk
+    // bridges two small ones at the height Pythagoras gives, as under the plain kernel.
     let fast = Model { kernel: Kernel::Fast, ..Model::default() }.deposit_params().unwrap();
-    let err = deposit(&mut p, &fast, &mut Rng::new(0), &NeverInterrupt).unwrap_err();
-    assert!(err.to_string().contains("kernel='plain'"), "{err}");
+    let mut p = sized(8.0, vec![Point::new(2.0, 30.0)], vec![0.7]).unwrap();
+    let stats = deposit(&mut p, &fast, &mut Rng::new(0), &NeverInterrupt).unwrap();
+    assert_eq!(p.positions[0], Point::new(2.0, 0.7));
+    assert!(stats.lazy_falls > stats.falls, "{stats:?}");
+    let mut p =
+        sized(8.0, vec![Point::new(2.0, 0.5), Point::new(3.2, 0.5), Point::new(2.55, 25.0)], vec![0.5, 0.5, 0.7])
+            .unwrap();
+    deposit(&mut p, &fast, &mut Rng::new(1), &NeverInterrupt).unwrap();
+    p.check_deposited().unwrap();
+    assert!((p.positions[2].x - 2.6).abs() < 1e-12, "{:?}", p.positions[2]);
+    assert!((p.positions[2].y - (0.5 + 1.08f64.sqrt())).abs() < 1e-12);
 }
 
 #[test]
