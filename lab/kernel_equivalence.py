@@ -7,9 +7,12 @@ Usage:
     python lab/kernel_equivalence.py run --kernel fast  --gammas 0.316 0.447 1.0 --out docs/data/equivalence
     python lab/kernel_equivalence.py compare --out docs/data/equivalence
     python lab/kernel_equivalence.py discharge --gammas 0.316 1.0 --out docs/data/equivalence
+    python lab/kernel_equivalence.py run --kernel plain --ratio 1.4 --gammas 0.316 1.0 --out docs/data/equivalence-bidisperse
 
 `run` and `discharge` take the model as the CLI does (``--model FILE.toml``, ``--set
-key=value``, ``--delta``); ``--kernel`` sets its kernel (`discharge` taps with the fast
+key=value``, ``--delta``); ``--ratio R`` (and ``--fraction F``, default 0.5) runs a
+bidisperse mixture, ``granjam.Bidisperse(R, F)`` (small disks of diameter 1, a fraction F of
+large ones of diameter R), instead of equal disks; ``--kernel`` sets its kernel (`discharge` taps with the fast
 kernel and discharges with each). Every CSV has a ``model_key`` column (the model of the
 packings' taps; `discharge` also ``model_key_plain`` and ``model_key_fast``, the models of
 its discharges), and ``<out>/models.json`` maps each key to ``Model.to_dict()``.
@@ -66,6 +69,7 @@ def steady(gamma: float, args: argparse.Namespace, model: granjam.Model) -> gran
         seed=args.seed,
         model=model,
         threads=args.threads,
+        sizes=granjam.Bidisperse(args.ratio, args.fraction) if args.ratio is not None else None,
     )
 
 
@@ -229,6 +233,10 @@ def main() -> None:
         p.add_argument("--aperture", type=float, default=2.5)
         p.add_argument("--seed", type=int, default=seed)
         p.add_argument("--threads", type=int, default=None, help="threads (default: one per core)")
+        p.add_argument(
+            "--ratio", type=float, default=None, help="size ratio of a bidisperse mixture (default: equal disks)"
+        )
+        p.add_argument("--fraction", type=float, default=0.5, help="number fraction of the large disks (with --ratio)")
         p.add_argument("--out", default="docs/data/equivalence")
     c = sub.add_parser("compare")
     c.add_argument("--out", default="docs/data/equivalence")

@@ -143,3 +143,42 @@ def test_fast_and_plain_kernels_agree_under_the_new_rule_variants(variant):
         assert abs(z) < 3.5, f"{column} under {variant}: fast and plain differ by {z:.1f} standard errors"
     for p in runs["fast"].packings[::5]:
         p.check_deposited()
+
+
+# -- disks of several sizes -------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def bidisperse() -> dict[tuple[str, float], granjam.Ensemble]:
+    mix = granjam.Bidisperse(1.4)
+    return {
+        (kernel, gamma): granjam.steady_state(gamma, **SMALL, sizes=mix, model=Model(delta=0.02, kernel=kernel))
+        for kernel in ("plain", "fast")
+        for gamma in (1.0, 0.5)
+    }
+
+
+@pytest.mark.parametrize("gamma", [1.0, 0.5])
+@pytest.mark.parametrize("column", ["phi", "arches_per_particle", "mean_arch_size"])
+def test_fast_and_plain_kernels_agree_on_a_bidisperse_mixture(bidisperse, column, gamma):
+    # The comparison above on a mixture of ratio 1.4, half large (the full one at N = 1500:
+    # docs/notebook/performance.md, "The fast kernel with disks of several sizes").
+    z = z_score(block_means(bidisperse["plain", gamma], column), block_means(bidisperse["fast", gamma], column))
+    assert abs(z) < 3.0, f"{column} at gamma {gamma}: fast and plain differ by {z:.1f} standard errors"
+
+
+def test_the_bidisperse_comparison_can_tell_two_tap_intensities_apart(bidisperse):
+    for kernel in ("plain", "fast"):
+        z = z_score(block_means(bidisperse[kernel, 0.5], "phi"), block_means(bidisperse[kernel, 1.0], "phi"))
+        assert abs(z) > 6.0, f"{kernel}: z = {z:.1f}"
+
+
+def test_fast_kernel_bidisperse_packings_are_valid_and_keep_their_radii(bidisperse):
+    diameters = granjam.Bidisperse(1.4).diameters(SMALL["n"])
+    for gamma in (1.0, 0.5):
+        for p in bidisperse["fast", gamma].packings[::5]:
+            p.check_deposited()
+            assert np.array_equal(2 * p.radii, diameters)
+    # It skips the free falls: far fewer moves for the same taps.
+    plain = bidisperse["plain", 1.0].series["moves"].sum()
+    assert bidisperse["fast", 1.0].series["moves"].sum() < plain / 2
