@@ -290,8 +290,7 @@ def steady_state(
         :class:`granjam.Bidisperse` mixture or ``protocol.n`` diameters (default: equal
         disks of diameter 1). Every replica starts from a placement of these disks
         (largest first) and every tap keeps each disk's radius; the saved packings carry
-        their radii and φ counts the exact areas π r_i². The plain kernel only
-        (``kernel='fast'`` takes equal disks only in this version).
+        their radii and φ counts the exact areas π r_i². Both kernels serve them.
     **protocol_fields
         Shorthand for fields of the protocol (``n=60, production_taps=100, seed=3``):
         they replace those of ``protocol``.
