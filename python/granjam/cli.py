@@ -378,7 +378,7 @@ def add_study_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--bidisperse", type=parse_bidisperse, metavar="RATIO[,FRACTION]",
         help="disks of two sizes: small ones of diameter 1 (the length unit) and large ones of diameter RATIO "
-        "(1 < RATIO <= 10), FRACTION of them by number (0.5 when left out); kernel 'plain' serves them "
+        "(1 < RATIO <= 10), FRACTION of them by number (0.5 when left out) "
         "(default: the paper's equal disks, or --config's sizes)",
     )  # fmt: skip
     parser.add_argument(
