@@ -6,7 +6,8 @@ minimum of φ(Γ), and deposits of equal φ made at different Γ that give diffe
 The paper's scene and protocol with one change: the disks are a bidisperse mixture
 (``granjam.Bidisperse(ratio)``: small disks of diameter 1, the length unit, and large
 ones of diameter ``ratio``, in equal numbers). Each Γ runs the paper's protocol, one
-chain of 1000 + 5000 taps with every 10th production tap saved (500 packings); each saved
+chain of 1000 + 5000 taps with every 10th production tap saved (500 packings; Γ = 1.0 and
+1.414, 1000 + 2500 taps and 250 packings, PRODUCTION_TAPS); each saved
 packing is discharged once through the paper's openings D = 2, 2.25, 2.5 and 2.75 (in
 small diameters), in the middle of the base. The monodisperse run it is compared with is
 ``docs/data/paper_natural`` (the paper's full protocol, fast kernel, the same model).
@@ -50,6 +51,11 @@ RATIOS = (1.4, 1.2)
 FAST_FROM = 0.4
 MODEL = Model(discharge_delta="standard")  # the model of docs/data/paper_natural
 SEED = 2323
+# The two most expensive Γ (a fast-kernel tap at Γ = 1.414 costs about three times one
+# at 0.447) save 250 packings (1000 + 2500 taps) instead of the paper's 500: the session's
+# compute, stated on the page; their chains are disordered and decorrelate within a few
+# taps, so the block errors stay honest, only larger.
+PRODUCTION_TAPS = {1.0: 2500, 1.414: 2500}
 MONO = Path(__file__).resolve().parents[1] / "docs" / "data" / "paper_natural"
 BLOCK = 50  # packings per block for the errors, as docs/data/paper_natural's tables
 # Two Γ "give deposits of equal φ" when their φ differ by less than this: the paper's
@@ -68,6 +74,8 @@ def kernel_for(gamma: float, override: str | None) -> str:
 
 def spec_of(ratio: float, gamma: float, kernel: str) -> granjam.StudySpec:
     protocol = Protocol.paper().replace(n=N, seed=SEED, sizes=Bidisperse(ratio))
+    if gamma in PRODUCTION_TAPS:
+        protocol = protocol.replace(production_taps=PRODUCTION_TAPS[gamma])
     return granjam.StudySpec(
         model=MODEL.replace(kernel=kernel), scene=Scene(WIDTH), protocol=protocol, gammas=(gamma,),
         openings=APERTURES, segment_taps=100, discharge_batch=50,
