@@ -144,7 +144,10 @@ pub(crate) struct FreeFall<S: Sizes> {
     /// The lazy disks by the cell of their (stale) cell-grid entry.
     cells: LazyCells<S>,
     /// The disks in a long lazy fall, by column (`floor(x)`, grown on demand): their
-    /// stale cell entries may be any height above them, so they are searched here.
+    /// stale cell entries may be any height above them, so they are searched here. The
+    /// columns are one unit wide whatever the cell list's cells (a search takes its
+    /// x-range in lengths, `r_i + r_max + G + LONG_MARGIN` either side), so they serve
+    /// disks of any size.
     long: Vec<Vec<u32>>,
     /// Disks in `long`.
     long_count: usize,
