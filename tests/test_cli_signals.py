@@ -12,6 +12,7 @@ import signal
 import subprocess
 import sys
 import time
+import types
 
 import pytest
 
@@ -24,9 +25,12 @@ ARGS = ["--gammas", "1.0", "--apertures", "2.0", "--n", "100", "--width", "8", "
         "--production", "60", "--save-every", "6", "--replicas", "1", "--segment-taps", "10", "--threads", "1"]  # fmt: skip
 
 # The command line in a process of its own, with the report (tests/test_study.py checks
-# it) left out: its figures would take most of the time limit on a loaded machine.
+# it) left out: its figures would take most of the time limit on a loaded machine. The
+# stand-in has the two fields the command prints (a bare {} made a run that finished
+# before its Ctrl-C crash in cli._report, on a loaded machine).
 RUN = (
-    "import sys, granjam.reproduce as r; r.report = lambda *a, **k: {}; "
+    "import sys, types, granjam.reproduce as r; "
+    "r.report = lambda *a, **k: types.SimpleNamespace(text='', html=None); "
     "from granjam.cli import main; sys.exit(main(sys.argv[1:]))"
 )
 
@@ -65,7 +69,7 @@ def test_ctrl_c_is_one_line_and_the_same_command_continues(tmp_path, monkeypatch
     assert not (folder / ".granjam.lock").exists()
     # The same command continues from there (here in this process, to spare a start of
     # Python under the time limit): no unit is run twice.
-    monkeypatch.setattr(granjam.reproduce, "report", lambda *a, **k: {})
+    monkeypatch.setattr(granjam.reproduce, "report", lambda *a, **k: types.SimpleNamespace(text="", html=None))
     assert cli.main(["reproduce", "--out", str(folder), *ARGS, "--quiet"]) == 0
     log = (folder / "study.log").read_text().splitlines()
     assert any(
