@@ -94,6 +94,68 @@ def cmd_run(args: argparse.Namespace) -> None:
             print(f"{name}: done in {time.time() - start:.0f} s ({spec.model.kernel} kernel)", flush=True)
 
 
+# -- the opening's position ------------------------------------------------------------
+
+# At light taps the disks about the opening do not rearrange over a whole chain (s takes
+# one or two values in 500 discharges), so one chain's ⟨s⟩ through the middle of the base
+# is one sample of that neighbourhood and its block error says nothing of the spread
+# between samples. The opening at POSITIONS (8 centres across the base, no
+# multiple of a diameter), 2.3 apart and symmetric about the middle, each at least 4.3
+# from the box's walls (the middle itself is the study's own), samples other
+# neighbourhoods of the same packings.
+POSITIONS = tuple(WIDTH / 2 + 2.3 * (k + 0.5) for k in range(-4, 4))
+POSITION_OPENINGS = (2.0, 2.5)
+POSITION_EVERY = 10  # every 10th saved packing: 50 (25 at Γ = 1.0 and 1.414) per Γ and position
+
+
+def cmd_positions(args: argparse.Namespace) -> None:
+    """Discharge every POSITION_EVERY-th packing of each complete folder through
+    POSITION_OPENINGS at each of POSITIONS; one CSV per folder (``positions.csv``)."""
+    out = Path(args.out)
+    for gamma in (float(g) for g in args.gammas):
+        for ratio in (float(r) for r in args.ratios):
+            folder = out / folder_name(ratio, gamma)
+            cache = folder / "positions.csv"
+            if cache.exists() or not (folder / "study.json").exists():
+                continue
+            study = granjam.load(folder)
+            if not study.complete:
+                continue
+            start = time.time()
+            packings = study.packings_of(gamma)[::POSITION_EVERY]
+            openings = [granjam.Opening(d, c) for d in POSITION_OPENINGS for c in POSITIONS]
+            table = granjam.discharges(packings, openings, None, study.model, SEED, threads=args.threads)
+            table["center"] = np.tile([o.center for o in openings], len(packings))
+            table["packing"] = table["packing"] * POSITION_EVERY
+            table.insert(0, "gamma", gamma)
+            table.insert(0, "ratio", ratio)
+            table[["ratio", "gamma", "D", "center", "packing", "s", "jammed"]].to_csv(cache, index=False)
+            print(f"{folder.name}: {len(table)} discharges at {len(POSITIONS)} positions in {time.time() - start:.0f} s",
+                  flush=True)  # fmt: skip
+
+
+def position_table(out: Path, ratios, gammas) -> pd.DataFrame:
+    """⟨s⟩ per (ratio, Γ, D): the mean over the positions of each position's ⟨s⟩, with
+    the standard error of the positions' spread (n = 8), and the middle's alone."""
+    rows = []
+    for ratio in ratios:
+        for gamma in gammas:
+            path = out / folder_name(ratio, gamma) / "positions.csv"
+            if not path.exists():
+                continue
+            t = pd.read_csv(path)
+            for d, g in t.groupby("D"):
+                per = g.groupby("center")["s"].mean()
+                rows.append(
+                    {
+                        "ratio": ratio, "gamma": gamma, "D": d, "positions": len(per), "s_mean": per.mean(),
+                        "s_sem": per.std(ddof=1) / np.sqrt(len(per)), "s_min": per.min(), "s_max": per.max(),
+                        "packings": g["packing"].nunique(),
+                    }
+                )  # fmt: skip
+    return pd.DataFrame(rows)
+
+
 # -- report ---------------------------------------------------------------------------
 
 
@@ -192,16 +254,16 @@ def avalanche_table(discharges: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def equal_phi_pairs(summary: pd.DataFrame, avalanches: pd.DataFrame) -> pd.DataFrame:
+def equal_phi_pairs(summary: pd.DataFrame, avalanches: pd.DataFrame, apertures=APERTURES) -> pd.DataFrame:
     """Every pair of Γ of one mixture whose φ differ by less than EQUAL_PHI, with the
-    difference of ⟨s⟩ at each D in block errors: Table 1's question."""
+    difference of ⟨s⟩ at each D in errors (the table's ``s_sem``): Table 1's question."""
     rows = []
     for ratio, s in summary.groupby("ratio"):
         for (_, a), (_, b) in combinations(s.sort_values("gamma").iterrows(), 2):
             dphi = b["phi"] - a["phi"]
             if abs(dphi) >= EQUAL_PHI:
                 continue
-            for d in APERTURES:
+            for d in apertures:
                 sa = avalanches[
                     (avalanches["ratio"] == ratio) & (avalanches["gamma"] == a["gamma"]) & (avalanches["D"] == d)
                 ]
@@ -253,7 +315,7 @@ def avalanche_text(avalanches: pd.DataFrame) -> str:
     return markdown(["size ratio", "Γ", *[f"⟨s⟩ D = {d:g}" for d in APERTURES]], rows)
 
 
-def pairs_text(pairs: pd.DataFrame) -> str:
+def pairs_text(pairs: pd.DataFrame, apertures=APERTURES) -> str:
     rows = []
     for (ratio, ga, gb), g in pairs.groupby(["ratio", "gamma_a", "gamma_b"]):
         first = g.iloc[0]
@@ -264,7 +326,23 @@ def pairs_text(pairs: pd.DataFrame) -> str:
                 f"{first['phi_a']:.4f} / {first['phi_b']:.4f} ({first['dphi']:+.4f})", *cells,
             ]
         )  # fmt: skip
-    head = ["size ratio", "Γ a / b", "φ a / b (Δφ)", *[f"⟨s⟩ a / b (z) D = {d:g}" for d in APERTURES]]
+    head = ["size ratio", "Γ a / b", "φ a / b (Δφ)", *[f"⟨s⟩ a / b (z) D = {d:g}" for d in apertures]]
+    return markdown(head, rows)
+
+
+def positions_text(positions: pd.DataFrame, avalanches: pd.DataFrame) -> str:
+    rows = []
+    for (ratio, gamma), g in positions.sort_values(["ratio", "gamma", "D"]).groupby(["ratio", "gamma"]):
+        cells = []
+        for _, r in g.iterrows():
+            at = (avalanches["ratio"] == ratio) & (avalanches["gamma"] == gamma) & (avalanches["D"] == r["D"])
+            mid = avalanches[at]
+            cells += [pm(r["s_mean"], r["s_sem"], 1), f"{r['s_min']:.1f}–{r['s_max']:.1f}",
+                      f"{mid['s_mean'].iloc[0]:.1f}" if len(mid) else "–"]  # fmt: skip
+        rows.append([f"{ratio:g}", f"{gamma:g}", f"{int(g['packings'].iloc[0])}", *cells])
+    head = ["size ratio", "Γ", "packings"]
+    for d in POSITION_OPENINGS:
+        head += [f"⟨s⟩ over positions D = {d:g}", f"range of the positions' ⟨s⟩ D = {d:g}", f"middle D = {d:g}"]
     return markdown(head, rows)
 
 
@@ -291,6 +369,12 @@ def cmd_report(args: argparse.Namespace) -> None:
     avalanches.to_csv(data / "avalanches.csv", index=False, float_format="%.6g")
     p_arch_table.to_csv(data / "p_arch.csv", index=False, float_format="%.6g")
     pairs.to_csv(data / "equal_phi_pairs.csv", index=False, float_format="%.6g")
+    positions = position_table(out, [float(r) for r in args.ratios], [float(g) for g in args.gammas])
+    position_pairs = pd.DataFrame()
+    if len(positions):
+        positions.to_csv(data / "positions.csv", index=False, float_format="%.6g")
+        position_pairs = equal_phi_pairs(summary[summary["ratio"] != 1.0], positions, POSITION_OPENINGS)
+        position_pairs.to_csv(data / "equal_phi_pairs_positions.csv", index=False, float_format="%.6g")
     # The bidisperse discharges only: the monodisperse ones are docs/data/paper_natural's.
     bid = discharges[discharges["ratio"] != 1.0]
     bid.to_csv(data / "discharges.csv.gz", index=False, float_format="%.6g")
@@ -301,16 +385,19 @@ def cmd_report(args: argparse.Namespace) -> None:
         "",
         pairs_text(pairs) if len(pairs) else "(no pairs)",
     ]
+    if len(positions):
+        lines += ["", positions_text(positions, avalanches), ""]
+        lines += [pairs_text(position_pairs, POSITION_OPENINGS) if len(position_pairs) else "(no pairs)"]
     (data / "report.txt").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     if args.figure:
-        figure(summary, avalanches, Path(args.figure))
+        figure(summary, avalanches, positions, Path(args.figure))
 
 
 STYLE = {1.0: ("k", "o", "equal disks"), 1.2: ("tab:blue", "s", "ratio 1.2"), 1.4: ("tab:red", "^", "ratio 1.4")}
 
 
-def figure(summary: pd.DataFrame, avalanches: pd.DataFrame, path: Path) -> None:
+def figure(summary: pd.DataFrame, avalanches: pd.DataFrame, positions: pd.DataFrame, path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -329,6 +416,11 @@ def figure(summary: pd.DataFrame, avalanches: pd.DataFrame, path: Path) -> None:
             c.errorbar(v["gamma"], v["s_mean"], v["s_sem"], color=color, marker=marker, ms=4, ls=ls, capsize=2,
                        label=f"{label}, D = {D:g}")  # fmt: skip
             if D == 2.5:
+                # ⟨s⟩ against φ: the mixtures' over the opening's positions where measured
+                # (their light taps leave the opening's neighbourhood frozen), the equal
+                # disks' through the middle (docs/data/paper_natural).
+                if ratio != 1.0 and len(positions):
+                    v = positions[(positions["ratio"] == ratio) & (positions["D"] == D)].sort_values("gamma")
                 m = v.merge(s[["gamma", "phi", "phi_sem"]], on="gamma")
                 d.errorbar(m["phi"], m["s_mean"], m["s_sem"], m["phi_sem"], color=color, marker=marker, ms=4, ls="-",
                            capsize=2, label=label)  # fmt: skip
@@ -343,7 +435,7 @@ def figure(summary: pd.DataFrame, avalanches: pd.DataFrame, path: Path) -> None:
     c.set_ylabel(r"$\langle s \rangle$")
     c.set_yscale("log")
     d.set_xlabel(r"$\phi$")
-    d.set_ylabel(r"$\langle s \rangle$ at $D = 2.5$")
+    d.set_ylabel(r"$\langle s \rangle$ at $D = 2.5$ (mixtures: 8 positions)")
     d.set_yscale("log")
     for ax, letter in zip((a, b, c, d), "abcd"):
         ax.text(0.02, 0.97, f"({letter})", transform=ax.transAxes, va="top", fontweight="bold")
@@ -363,6 +455,11 @@ def main(argv: list[str] | None = None) -> None:
     run.add_argument("--ratios", nargs="+", default=[f"{r:g}" for r in RATIOS])
     run.add_argument("--gammas", nargs="+", default=[f"{g:g}" for g in GAMMAS])
     run.add_argument("--kernel", choices=("plain", "fast"), default=None, help="one kernel for every Γ")
+    pos = sub.add_parser("positions", help="discharge a subset of each folder's packings at several positions")
+    pos.add_argument("out")
+    pos.add_argument("--threads", type=int, default=2)
+    pos.add_argument("--ratios", nargs="+", default=[f"{r:g}" for r in RATIOS])
+    pos.add_argument("--gammas", nargs="+", default=[f"{g:g}" for g in GAMMAS])
     rep = sub.add_parser("report", help="the tables, the equal-φ pairs and the figure")
     rep.add_argument("out")
     rep.add_argument("--data", default="docs/data/bidisperse")
@@ -370,7 +467,7 @@ def main(argv: list[str] | None = None) -> None:
     rep.add_argument("--ratios", nargs="+", default=[f"{r:g}" for r in RATIOS])
     rep.add_argument("--gammas", nargs="+", default=[f"{g:g}" for g in GAMMAS])
     args = parser.parse_args(argv)
-    {"run": cmd_run, "report": cmd_report}[args.command](args)
+    {"run": cmd_run, "positions": cmd_positions, "report": cmd_report}[args.command](args)
 
 
 if __name__ == "__main__":
