@@ -174,8 +174,22 @@ impl FixedBodies {
     /// with their index (a superset, as [`FixedBodies::near`]).
     #[inline]
     pub fn walls_near(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> impl Iterator<Item = (u32, &Wall)> {
+        self.walls_near_sized(x0, x1, y0, y1, 0.5)
+    }
+
+    /// [`FixedBodies::walls_near`] for a disk of radius `radius` (bounding boxes widened
+    /// by `radius +` [`CONTACT_TOL`]).
+    #[inline]
+    pub fn walls_near_sized(
+        &self,
+        x0: f64,
+        x1: f64,
+        y0: f64,
+        y1: f64,
+        radius: f64,
+    ) -> impl Iterator<Item = (u32, &Wall)> {
         self.walls.iter().enumerate().filter_map(move |(k, w)| {
-            let r = 0.5 + CONTACT_TOL;
+            let r = radius + CONTACT_TOL;
             let (lx, hx) = (w.a.x.min(w.b.x), w.a.x.max(w.b.x));
             let (ly, hy) = (w.a.y.min(w.b.y), w.a.y.max(w.b.y));
             (hx + r >= x0 && lx - r <= x1 && hy + r >= y0 && ly - r <= y1).then_some((k as u32, w))
@@ -185,10 +199,22 @@ impl FixedBodies {
     /// The first wall a disk centred at `p` overlaps by more than `tolerance` (centre
     /// closer than `0.5 − tolerance` to the segment), with the overlap.
     pub fn wall_overlap(&self, p: Point, tolerance: f64) -> Option<(u32, f64)> {
-        self.walls_near(p.x, p.x, p.y, p.y).find_map(|(k, w)| {
-            let by = 0.5 - w.distance(p);
+        self.wall_overlap_sized(p, 0.5, tolerance)
+    }
+
+    /// [`FixedBodies::wall_overlap`] for a disk of radius `radius` (centre closer than
+    /// `radius − tolerance` to the segment).
+    pub fn wall_overlap_sized(&self, p: Point, radius: f64, tolerance: f64) -> Option<(u32, f64)> {
+        self.walls_near_sized(p.x, p.x, p.y, p.y, radius).find_map(|(k, w)| {
+            let by = radius - w.distance(p);
             (by > tolerance).then_some((k, by))
         })
+    }
+
+    /// Checks the walls' ends against the largest disk's radius `rmax`
+    /// ([`Wall::check_reach`]).
+    pub fn check_reach(&self, width: f64, rmax: f64) -> Result<()> {
+        self.walls.iter().try_for_each(|w| w.check_reach(width, rmax))
     }
 
     /// True when the straight path of a centre from `p` to `q` crosses a wall's line

@@ -74,10 +74,8 @@ pub fn random_initial_sized(
     check_disk_count(n)?;
     if let Some(radii) = radii {
         check_radii(radii, n, width)?;
-        if !bodies.walls.is_empty() && radii.iter().any(|&r| r != UNIT_RADIUS) {
-            return Err(Error::InvalidParameter(
-                "inclined walls take disks of diameter 1 only in this version (radii all 0.5)".into(),
-            ));
+        if !bodies.walls.is_empty() {
+            bodies.check_reach(width, largest_radius(radii))?;
         }
     }
     let rmax = radii.map_or(UNIT_RADIUS, largest_radius);
@@ -126,7 +124,7 @@ pub fn random_initial_sized(
             free &= (placed[k as usize] - p).norm_squared() > d * d;
         });
         if free && !bodies.is_empty() {
-            free = bodies.overlap_sized(p, r, 0.0).is_none() && bodies.wall_overlap(p, 0.0).is_none();
+            free = bodies.overlap_sized(p, r, 0.0).is_none() && bodies.wall_overlap_sized(p, r, 0.0).is_none();
         }
         if free {
             grid.insert(placed.len() as u32, &p);

@@ -191,8 +191,8 @@ impl Packing {
     /// [`Packing::among`] with a radius per disk ([`check_radii`]): every centre inside
     /// the box by its own radius, no two disks closer than the sum of their radii (less
     /// [`CONTACT_TOL`]), none closer to an obstacle than its radius plus the obstacle's.
-    /// Inclined walls take equal disks only in this version: a scene with walls and
-    /// radii other than 0.5 is refused.
+    /// Among inclined walls a wall's end off the base and the box's walls must stand at
+    /// least the largest radius up ([`FixedBodies::check_reach`]).
     pub fn sized(
         width: f64,
         bodies: FixedBodies,
@@ -211,10 +211,8 @@ impl Packing {
         }
         check_disk_count(positions.len())?;
         check_radii(&radii, positions.len(), width)?;
-        if !bodies.walls.is_empty() && radii.iter().any(|&r| r != UNIT_RADIUS) {
-            return Err(Error::InvalidParameter(
-                "inclined walls take disks of diameter 1 only in this version (radii all 0.5); disks of several sizes stand in the box and among obstacles (docs/reference/model.md, \"Disks of several sizes\")".into(),
-            ));
+        if !bodies.walls.is_empty() {
+            bodies.check_reach(width, largest_radius(&radii))?;
         }
         let positions = clamp_into_box(width, positions, &radii);
         let packing = Packing { width, bodies, positions, supports, radii };
@@ -340,7 +338,7 @@ impl Packing {
             if let Some((k, by)) = self.bodies.overlap_sized(*p, ri, CONTACT_TOL) {
                 return Err(invalid(i, format!("overlaps obstacle {k} by {by:.3e} diameters")));
             }
-            if let Some((k, by)) = self.bodies.wall_overlap(*p, CONTACT_TOL) {
+            if let Some((k, by)) = self.bodies.wall_overlap_sized(*p, ri, CONTACT_TOL) {
                 return Err(invalid(i, format!("overlaps wall {k} by {by:.3e} diameters")));
             }
         }
@@ -390,7 +388,7 @@ impl Packing {
             }
             Support::Wall(k) => {
                 let w = self.bodies.wall(k);
-                (sign(w.nearest(p).x - p.x), (w.distance(p) - 0.5).abs())
+                (sign(w.nearest(p).x - p.x), (w.distance(p) - r).abs())
             }
             Support::Base => (0.0, (p.y - r).abs()),
             Support::LeftWall => (-1.0, (p.x - r).abs()),

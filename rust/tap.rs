@@ -164,7 +164,7 @@ fn expand(packing: &mut Packing, a: f64, base: f64) {
         let target = base + a * (p.y - base);
         let rise = target - p.y;
         let obstacles = packing.bodies.near_sized(p.x, p.x, p.y, target, ri);
-        let walls = packing.bodies.walls_near(p.x, p.x, p.y, target);
+        let walls = packing.bodies.walls_near_sized(p.x, p.x, p.y, target, ri);
         let mut candidates = Vec::new();
         grid.for_each_in(p.x - reach, p.x + reach, p.y, target + reach, |k| {
             if k as usize != i {
@@ -192,14 +192,15 @@ fn expand(packing: &mut Packing, a: f64, base: f64) {
     }
 }
 
-/// True when a disk centred at `q` overlaps no fixed body (touching is allowed, as
-/// between disks).
+/// True when a disk of radius `r` centred at `q` overlaps no fixed body (touching is
+/// allowed, as between disks): an obstacle closer than `r + R`, a wall closer than `r`,
+/// or a straight path from `p` that crosses a wall.
 #[inline]
 fn clear_of_bodies(bodies: &FixedBodies, p: Point, q: Point, r: f64) -> bool {
     bodies.is_empty()
         || (bodies.overlap_sized(q, r, 0.0).is_none()
             && (bodies.walls.is_empty()
-                || (bodies.wall_overlap(q, 0.0).is_none() && !bodies.path_crosses_a_wall(p, q))))
+                || (bodies.wall_overlap_sized(q, r, 0.0).is_none() && !bodies.path_crosses_a_wall(p, q))))
 }
 
 /// One Monte Carlo displacement of largest length (or side) `s` (see [`tap`]).

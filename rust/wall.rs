@@ -81,7 +81,14 @@ impl Wall {
     /// The centre on the upper face's parallel at distance 1/2, at position `u` along it.
     #[inline]
     pub fn on_face(&self, u: f64) -> Point {
-        Point::new(self.a.x + u * self.along.x + 0.5 * self.normal.x, self.a.y + u * self.along.y + 0.5 * self.normal.y)
+        self.on_face_at(u, 0.5)
+    }
+
+    /// The centre of a disk of radius `r` on the upper face's parallel at distance `r`,
+    /// at position `u` along it (at `r = 0.5` the operations of [`Wall::on_face`]).
+    #[inline]
+    pub fn on_face_at(&self, u: f64, r: f64) -> Point {
+        Point::new(self.a.x + u * self.along.x + r * self.normal.x, self.a.y + u * self.along.y + r * self.normal.y)
     }
 
     /// The downhill unit vector along the wall (`along` or its opposite; the wall is
@@ -138,6 +145,25 @@ impl Wall {
         Ok(())
     }
 
+    /// Checks the wall's ends against the largest disk's radius `rmax` of a packing (the
+    /// scene's check, [`Wall::check`], is made for disks of diameter 1): an end off the
+    /// base and off the box's walls must stand at `y >= rmax`. A disk of radius `r` rolls
+    /// over an end on the circle of radius `r` about it, down to the horizontal through
+    /// it: below `y = r` that is below the base level, where no rule stops a roll (the
+    /// reason of [`Wall::check`], read with the disk's own radius). Nothing to check for
+    /// `rmax <= 0.5`, which the scene's check covers.
+    pub fn check_reach(&self, width: f64, rmax: f64) -> Result<()> {
+        for p in [self.a, self.b] {
+            if p.y > 0.0 && p.y < rmax && p.x != 0.0 && p.x != width {
+                return Err(Error::InvalidParameter(format!(
+                    "wall from ({}, {}) to ({}, {}): its end at y = {} is below the largest disk's radius {rmax}; among these disks an end must be on the base (y = 0), on a wall of the box, or at y >= {rmax} (a disk rolling over a lower end would go below the base level; docs/reference/model.md, \"Inclined walls\")",
+                    self.a.x, self.a.y, self.b.x, self.b.y, p.y
+                )));
+            }
+        }
+        Ok(())
+    }
+
     /// True when the segments `self` and `other` cross or overlap (share more than an
     /// end): a shared end (a corner) is allowed.
     pub fn crosses(&self, other: &Wall) -> bool {
@@ -169,25 +195,33 @@ impl Wall {
     /// the foot inside the segment; the ends as points ([`straight_to_circle`]).
     #[inline]
     pub fn straight_travel(&self, p: Point, d: Vector) -> Option<f64> {
-        let mut best = self.face_travel(p, d);
+        self.straight_travel_sized(p, d, 0.5)
+    }
+
+    /// [`Wall::straight_travel`] of a disk of radius `r`: the capsule of radius `r` about
+    /// the segment (the face's parallels at `±r`, the circles of radius `r` about the
+    /// ends). At `r = 0.5` the operations of the disks of diameter 1, bit for bit.
+    #[inline]
+    pub fn straight_travel_sized(&self, p: Point, d: Vector, r: f64) -> Option<f64> {
+        let mut best = self.face_travel(p, d, r);
         for e in self.ends() {
-            if let Some(t) = straight_to_circle(p, d, e, 0.5) {
+            if let Some(t) = straight_to_circle(p, d, e, r) {
                 best = Some(best.map_or(t, |b: f64| b.min(t)));
             }
         }
         best
     }
 
-    /// The face part of [`Wall::straight_travel`].
+    /// The face part of [`Wall::straight_travel_sized`].
     #[inline]
-    fn face_travel(&self, p: Point, d: Vector) -> Option<f64> {
+    fn face_travel(&self, p: Point, d: Vector, r: f64) -> Option<f64> {
         let s0 = self.signed(p);
         let side = if s0 >= 0.0 { 1.0 } else { -1.0 };
         let rate = side * (self.normal.x * d.x + self.normal.y * d.y);
         if rate >= 0.0 {
             return None; // parallel or moving away from the face on its side
         }
-        let gap = side * s0 - 0.5;
+        let gap = side * s0 - r;
         let t = if gap <= 0.0 { 0.0 } else { gap / -rate };
         let u = self.along_of(Point::new(p.x + t * d.x, p.y + t * d.y));
         (u >= 0.0 && u <= self.length).then_some(t)

@@ -144,10 +144,12 @@ def test_the_fast_kernel_serves_several_sizes():
         assert np.array_equal(2 * p.radii, Bidisperse(1.4).diameters(60))
 
 
-def test_what_takes_equal_disks_only_refuses_several_sizes():
-    walls = Scene(8.0, walls=[((0.0, 3.0), (3.0, 1.0))])
-    with pytest.raises(ValueError, match="inclined walls"):
+def test_among_walls_a_wall_end_below_the_largest_radius_is_refused():
+    # Among walls an end off the base and the box's walls must stand the largest radius up.
+    walls = Scene(8.0, walls=[((0.0, 3.0), (3.0, 0.6))])
+    with pytest.raises(ValueError, match="below the largest disk's radius 0.7"):
         Packing([[6.0, 5.0]], [[NONE, NONE]], walls, [0.7])
+    Packing([[6.0, 5.0]], [[NONE, NONE]], walls, [0.6])
 
 
 # -- analytic contacts --------------------------------------------------------------

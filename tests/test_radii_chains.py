@@ -172,6 +172,6 @@ def test_bad_sizes_of_a_chain_are_refused_by_name():
         granjam.steady_state(0.7, model=PLAIN, width=8.0, sizes=np.ones(3), **SMALL)
     with pytest.raises(ValueError, match="wider than the box"):
         granjam.steady_state(0.7, model=PLAIN, width=8.0, sizes=[1.0] * 49 + [9.0], **SMALL)
-    walls = Scene(8.0, walls=[((0.0, 3.0), (3.0, 1.0))])
-    with pytest.raises(ValueError, match="inclined walls"):
+    walls = Scene(8.0, walls=[((0.0, 3.0), (3.0, 0.6))])
+    with pytest.raises(ValueError, match="below the largest disk's radius 0.7"):
         granjam.steady_state(0.7, model=PLAIN, scene=walls, sizes=Bidisperse(1.4), **SMALL)

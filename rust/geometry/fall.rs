@@ -108,11 +108,12 @@ impl FallSearch {
     }
 
     /// Takes wall `k` into account: the first entry of the straight fall into the
-    /// capsule about the segment ([`Wall::straight_travel`]; its face from above, or an
-    /// end as a point, strictly below the centre).
+    /// capsule of the falling disk's radius about the segment
+    /// ([`Wall::straight_travel_sized`]; its face from above, or an end as a point,
+    /// strictly below the centre).
     #[inline]
     pub(crate) fn consider_wall(&mut self, k: u32, w: &Wall) {
-        if let Some(travel) = w.straight_travel(self.p, crate::math::Vector::new(0.0, -1.0)) {
+        if let Some(travel) = w.straight_travel_sized(self.p, crate::math::Vector::new(0.0, -1.0), self.r) {
             if travel <= self.max_travel {
                 self.best = Hit::earliest(self.best, Hit { travel, obstacle: Support::Wall(k) });
             }

@@ -37,8 +37,8 @@ pub fn lift_to_contact_with<'o>(
 }
 
 /// [`lift_to_contact_with`] of a disk of radius `r` among disks of several sizes: each
-/// candidate is `(index, centre, radius)`, met at `r + radius`, an obstacle at `r + R`
-/// (walls take equal disks only, `r = 0.5`).
+/// candidate is `(index, centre, radius)`, met at `r + radius`, an obstacle at `r + R`,
+/// a wall at `r` ([`Wall::straight_travel_sized`]).
 pub fn lift_to_contact_sized<'o>(
     p: Point,
     r: f64,
@@ -49,7 +49,7 @@ pub fn lift_to_contact_sized<'o>(
 ) -> Option<Hit> {
     let mut best = None;
     for (k, w) in walls {
-        if let Some(rise) = w.straight_travel(p, crate::math::Vector::new(0.0, 1.0)) {
+        if let Some(rise) = w.straight_travel_sized(p, crate::math::Vector::new(0.0, 1.0), r) {
             if rise <= max_rise {
                 best = Hit::earliest(best, Hit { travel: rise, obstacle: Support::Wall(k) });
             }

@@ -147,6 +147,9 @@ fn roll_to_walls<'o>(
 ) -> Option<Hit> {
     let mut best = None;
     let p = roll.pivot + roll.rel;
+    // The rolling disk touches a wall's end and its face at its own radius (0.5 among
+    // equal disks, the operations of before radii).
+    let own_radius = roll.own;
     for (k, w) in walls {
         let own = pivot_end == Some(k);
         for e in w.ends() {
@@ -155,10 +158,10 @@ fn roll_to_walls<'o>(
             }
             let d = e - roll.pivot;
             let dist = d.norm();
-            if dist >= roll.radius + 0.5 || dist <= (roll.radius - 0.5).abs() {
+            if dist >= roll.radius + own_radius || dist <= (roll.radius - own_radius).abs() {
                 continue;
             }
-            if let Some(travel) = roll.travel_into(d, roll.contact_half_angle(dist, 0.5)) {
+            if let Some(travel) = roll.travel_into(d, roll.contact_half_angle(dist, own_radius)) {
                 best = Hit::earliest(best, Hit { travel, obstacle: Support::Wall(k) });
             }
         }
@@ -166,10 +169,10 @@ fn roll_to_walls<'o>(
             continue;
         }
         // The face on the disk's side: σ s(θ) = σ s(pivot) + r cos(θ − ψ), ψ the direction
-        // of σ n, is below 1/2 where cos(θ − ψ) < c, the arc of half-width acos(−c) about
-        // the direction −σ n.
+        // of σ n, is below the disk's radius ρ (1/2 among equal disks) where
+        // cos(θ − ψ) < c, the arc of half-width acos(−c) about the direction −σ n.
         let side = if w.signed(p) >= 0.0 { 1.0 } else { -1.0 };
-        let c = (0.5 - side * w.signed(roll.pivot)) / roll.radius;
+        let c = (own_radius - side * w.signed(roll.pivot)) / roll.radius;
         if c <= -1.0 {
             continue;
         }
@@ -238,8 +241,8 @@ pub fn roll_to_contact_sized<'o>(
 }
 
 /// [`roll_to_contact_among`] among wall segments too. A wall is met where the rolling
-/// circle first enters the capsule about it: its face on the rolling disk's side (the
-/// half-plane within 1/2 of its line meets the circle in one arc, centred on the
+/// circle first enters the capsule about it (of the rolling disk's radius, 1/2 here):
+/// its face on the rolling disk's side (the half-plane within 1/2 of its line meets the circle in one arc, centred on the
 /// direction opposite the face's normal, taken only where the foot of the contact lies
 /// on the segment) or one of its ends, a point at contact distance 1/2. `pivot_end` is
 /// the wall whose end the disk rolls about, if it does: that end is the pivot, and its
@@ -252,8 +255,29 @@ pub fn roll_to_contact_with<'o>(
     pivot_end: Option<u32>,
     candidates: impl IntoIterator<Item = (u32, Point)>,
 ) -> Option<Hit> {
+    roll_to_contact_with_sized(
+        roll,
+        width,
+        obstacles,
+        walls,
+        pivot_end,
+        candidates.into_iter().map(|(k, q)| (k, q, 0.5)),
+    )
+}
+
+/// [`roll_to_contact_with`] among disks of several sizes: each candidate is `(index,
+/// centre, radius)`, touched at `roll.own + radius`; the walls' capsules are of radius
+/// `roll.own` (the rolling disk's), as the base and the box's walls are met at it.
+pub fn roll_to_contact_with_sized<'o>(
+    roll: &Roll,
+    width: f64,
+    obstacles: impl IntoIterator<Item = (u32, &'o Obstacle)>,
+    walls: impl IntoIterator<Item = (u32, &'o Wall)>,
+    pivot_end: Option<u32>,
+    candidates: impl IntoIterator<Item = (u32, Point, f64)>,
+) -> Option<Hit> {
     let walls = roll_to_walls(roll, walls, pivot_end);
-    roll_to_box_and_bodies(roll, width, obstacles, candidates.into_iter().map(|(k, q)| (k, q, 0.5)), walls)
+    roll_to_box_and_bodies(roll, width, obstacles, candidates, walls)
 }
 
 /// The search of [`roll_to_contact_among`], from the earliest hit `best` found so far

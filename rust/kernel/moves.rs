@@ -4,7 +4,7 @@
 use super::fast::FreeFall;
 use super::{Deposition, Sizes, radius_in};
 use crate::error::{Error, Result};
-use crate::geometry::{FallSearch, Hit, Roll, ZERO_MOVE, roll_to_contact_sized, roll_to_contact_with};
+use crate::geometry::{FallSearch, Hit, Roll, ZERO_MOVE, roll_to_contact_sized, roll_to_contact_with_sized};
 use crate::math::Point;
 use crate::packing::{Packing, UNIT_RADIUS};
 use crate::rng::Rng;
@@ -64,7 +64,7 @@ impl<S: Sizes> Deposition<'_, S> {
         for (k, o) in self.packing.bodies.near_sized(p.x, p.x, p.y - delta, p.y, ri) {
             search.consider_obstacle(k, o);
         }
-        for (k, w) in self.packing.bodies.walls_near(p.x, p.x, p.y - delta, p.y) {
+        for (k, w) in self.packing.bodies.walls_near_sized(p.x, p.x, p.y - delta, p.y, ri) {
             search.consider_wall(k, w);
         }
         let hit = search.hit();
@@ -145,11 +145,14 @@ impl<S: Sizes> Deposition<'_, S> {
     }
 
     /// One slide step of disk `i` down the face of wall `k` (`u` its position along it):
-    /// its centre moves δ along the parallel to the face at distance 1/2, at most to the
-    /// end, and stops at its first contact on the way.
+    /// its centre moves δ along the parallel to the face at distance `r_i` (1/2 among
+    /// equal disks), at most to the end, and stops at its first contact on the way.
     #[inline(never)]
     fn slide(&mut self, i: usize, k: u32, w: &crate::wall::Wall, u: f64, forward: bool) {
         let p = self.packing.positions[i];
+        let ri = self.radius(i);
+        // The farthest centre a disk can touch: `r_i + r_max` (1 among equal disks).
+        let reach = ri + self.largest();
         let d = w.downhill();
         let to_end = if forward { w.length - u } else { u };
         let max_t = self.delta.min(to_end);
@@ -162,26 +165,28 @@ impl<S: Sizes> Deposition<'_, S> {
         let width = self.packing.width;
         // The box: its walls ahead and the base.
         if d.x > 0.0 {
-            take(Some(((width - 0.5 - p.x) / d.x).max(0.0)), Support::RightWall);
+            take(Some(((width - ri - p.x) / d.x).max(0.0)), Support::RightWall);
         } else if d.x < 0.0 {
-            take(Some(((0.5 - p.x) / d.x).max(0.0)), Support::LeftWall);
+            take(Some(((ri - p.x) / d.x).max(0.0)), Support::LeftWall);
         }
-        take(Some(((p.y - 0.5) / -d.y).max(0.0)), Support::Base);
+        take(Some(((p.y - ri) / -d.y).max(0.0)), Support::Base);
         let end = Point::new(p.x + max_t * d.x, p.y + max_t * d.y);
         let (x0, x1, y0, y1) = (p.x.min(end.x), p.x.max(end.x), p.y.min(end.y), p.y.max(end.y));
         let positions = &self.packing.positions;
+        let radii = &self.packing.radii;
         let free_fall = &self.free_fall;
-        self.grid.for_each_in(x0 - 1.0, x1 + 1.0, y0 - 1.0, y1 + 1.0, |j| {
+        self.grid.for_each_in(x0 - reach, x1 + reach, y0 - reach, y1 + reach, |j| {
             if j as usize != i && !is_lazy(free_fall, j) {
-                take(straight_to_circle(p, d, positions[j as usize], 1.0), Support::Disk(j));
+                let d_ij = ri + radius_in::<S>(radii, j as usize);
+                take(straight_to_circle(p, d, positions[j as usize], d_ij), Support::Disk(j));
             }
         });
-        for (m, o) in self.packing.bodies.near(x0, x1, y0, y1) {
-            take(straight_to_circle(p, d, o.center, o.contact_distance()), Support::Obstacle(m));
+        for (m, o) in self.packing.bodies.near_sized(x0, x1, y0, y1, ri) {
+            take(straight_to_circle(p, d, o.center, o.contact_distance_to(ri)), Support::Obstacle(m));
         }
-        for (m, other) in self.packing.bodies.walls_near(x0, x1, y0, y1) {
+        for (m, other) in self.packing.bodies.walls_near_sized(x0, x1, y0, y1, ri) {
             if m != k {
-                take(other.straight_travel(p, d), Support::Wall(m));
+                take(other.straight_travel_sized(p, d, ri), Support::Wall(m));
             }
         }
         let dir = if d.x > 0.0 { -1.0 } else { 1.0 };
@@ -190,27 +195,28 @@ impl<S: Sizes> Deposition<'_, S> {
             None => {
                 self.stats.rolls += 1;
                 let to = if max_t == to_end {
-                    w.on_face(if forward { w.length } else { 0.0 })
+                    w.on_face_at(if forward { w.length } else { 0.0 }, ri)
                 } else {
-                    w.on_face(along(max_t))
+                    w.on_face_at(along(max_t), ri)
                 };
-                self.displace(i, self.clamp_to_box(to));
+                self.displace(i, self.clamp_sized(to, ri));
             }
             Some(hit) => {
-                // Placed exactly on the face's parallel, and on the box's edge it met.
+                // Placed exactly on the face's parallel at `r_i`, and on the box's edge it
+                // met (at `y = r_i`, `x = r_i` or `W − r_i`).
                 let to = match hit.obstacle {
                     Support::Base => {
                         let n = w.normal;
-                        Point::new(w.a.x + (0.5 - n.y * (0.5 - w.a.y)) / n.x, 0.5)
+                        Point::new(w.a.x + (ri - n.y * (ri - w.a.y)) / n.x, ri)
                     }
                     Support::LeftWall | Support::RightWall => {
-                        let x = if hit.obstacle == Support::LeftWall { 0.5 } else { width - 0.5 };
+                        let x = if hit.obstacle == Support::LeftWall { ri } else { width - ri };
                         let n = w.normal;
-                        Point::new(x, w.a.y + (0.5 - n.x * (x - w.a.x)) / n.y)
+                        Point::new(x, w.a.y + (ri - n.x * (x - w.a.x)) / n.y)
                     }
-                    _ => w.on_face(along(hit.travel)),
+                    _ => w.on_face_at(along(hit.travel), ri),
                 };
-                let to = self.clamp_to_box(to);
+                let to = self.clamp_sized(to, ri);
                 if hit.obstacle == Support::Base && self.over_opening(to.x) {
                     self.stats.rolls += 1;
                     self.exit(i);
@@ -264,10 +270,11 @@ impl<S: Sizes> Deposition<'_, S> {
                 let angle = if S::EQUAL { self.roll_angle } else { self.rules.roll_angle_about(self.delta, ri, rj) };
                 (self.packing.positions[j as usize], ri + rj, angle, j as usize)
             }
-            // An end is a point: a step is δ of the centre's path, on a circle of radius 1/2.
+            // An end is a point: a step is δ of the centre's path, on the circle of the
+            // disk's radius about it (1/2 among equal disks: an angle 2δ).
             (Support::Wall(k), Some((at_a, _))) => {
                 let w = self.packing.bodies.wall(k);
-                (if at_a { w.a } else { w.b }, 0.5, self.delta / 0.5, usize::MAX)
+                (if at_a { w.a } else { w.b }, ri, self.delta / ri, usize::MAX)
             }
             _ => unreachable!("a roll is made on a disk, an obstacle or a wall's end"),
         };
@@ -296,7 +303,7 @@ impl<S: Sizes> Deposition<'_, S> {
             let to_face = wrap_angle(dir * (w.normal.y.atan2(w.normal.x) - roll.theta0));
             if to_face > 0.0 && to_face <= roll.max_angle {
                 roll.max_angle = to_face;
-                onto_face = Some(w.on_face(if at_a { 0.0 } else { w.length }));
+                onto_face = Some(w.on_face_at(if at_a { 0.0 } else { w.length }, ri));
             }
         }
         // The farthest centre a disk can touch: `ri + r_max` (1 among equal disks).
@@ -329,16 +336,16 @@ impl<S: Sizes> Deposition<'_, S> {
             let disks = candidates.iter().map(|&(k, q, r)| (k, q, if S::EQUAL { UNIT_RADIUS } else { r }));
             roll_to_contact_sized(&roll, width, obstacles, disks)
         } else {
-            // Walls take equal disks only (`Packing::sized`).
-            let walls = self.packing.bodies.walls_near(p.x - near, p.x + near, p.y - near, p.y + near);
-            let disks = candidates.iter().map(|&(k, q, _)| (k, q));
-            roll_to_contact_with(&roll, width, obstacles, walls, on.segment(), disks)
+            // The walls' capsules of the rolling disk's radius `roll.own`.
+            let walls = self.packing.bodies.walls_near_sized(p.x - near, p.x + near, p.y - near, p.y + near, ri);
+            let disks = candidates.iter().map(|&(k, q, r)| (k, q, if S::EQUAL { UNIT_RADIUS } else { r }));
+            roll_to_contact_with_sized(&roll, width, obstacles, walls, on.segment(), disks)
         };
         self.candidates = candidates;
         match hit {
             None if onto_face.is_some() => {
                 self.stats.rolls += 1;
-                let to = self.clamp_to_box(onto_face.expect("checked"));
+                let to = self.clamp_sized(onto_face.expect("checked"), ri);
                 self.displace(i, to);
             }
             None if roll.reaches_horizontal() => {
@@ -432,10 +439,6 @@ impl<S: Sizes> Deposition<'_, S> {
             Support::Disk(_) | Support::Obstacle(_) | Support::Wall(_) => self.set_supports(i, contact, Support::None),
             _ => self.set_supports(i, on, Support::None),
         }
-    }
-
-    pub(super) fn clamp_to_box(&self, p: Point) -> Point {
-        self.clamp_sized(p, 0.5)
     }
 
     /// A centre kept inside the box by the radius `r` (against round-off at the walls

@@ -445,8 +445,10 @@ class _Deposition:
             self.roll(i, FIRST_WALL - k, rng, end=(w, at_a, at_a == forward))
 
     def slide(self, i: int, k: int, w: Wall, u: float, forward: bool) -> None:
-        """One slide step of disk ``i`` down the face of wall ``k`` (``Deposition::slide``)."""
+        """One slide step of disk ``i`` down the face of wall ``k`` (``Deposition::slide``):
+        its centre on the face's parallel at its radius ``r_i``."""
         px, py = p = self.positions[i]
+        ri = self.radii[i]
         dx, dy = d = w.downhill()
         to_end = w.length - u if forward else u
         max_t = min(self.delta, to_end)
@@ -459,17 +461,17 @@ class _Deposition:
 
         width = self.width
         if dx > 0.0:
-            take(max((width - 0.5 - px) / dx, 0.0), RIGHT_WALL)
+            take(max((width - ri - px) / dx, 0.0), RIGHT_WALL)
         elif dx < 0.0:
-            take(max((0.5 - px) / dx, 0.0), LEFT_WALL)
-        take(max((py - 0.5) / -dy, 0.0), BASE)
+            take(max((ri - px) / dx, 0.0), LEFT_WALL)
+        take(max((py - ri) / -dy, 0.0), BASE)
         for j, q in self.others(i):
-            take(straight_to_circle(p, d, q, 1.0), j)
-        for m, centre, r in self.obstacles:
+            take(straight_to_circle(p, d, q, ri + self.radii[j]), j)
+        for m, centre, r in self.obstacles_for(ri):
             take(straight_to_circle(p, d, centre, r), FIRST_OBSTACLE - m)
         for m, other in enumerate(self.walls):
             if m != k:
-                take(other.straight_travel(p, d), FIRST_WALL - m)
+                take(other.straight_travel(p, d, ri), FIRST_WALL - m)
         direction = -1.0 if dx > 0.0 else 1.0
 
         def along(t: float) -> float:
@@ -477,19 +479,19 @@ class _Deposition:
 
         if best is None:
             self.stats["rolls"] += 1
-            to = w.on_face(w.length if forward else 0.0) if max_t == to_end else w.on_face(along(max_t))
-            self.displace(i, self.clamp_to_box(to))
+            to = w.on_face(w.length if forward else 0.0, ri) if max_t == to_end else w.on_face(along(max_t), ri)
+            self.displace(i, self.clamp_to_box(to, ri))
             return
         hit = best
         nx, ny = w.normal
         if hit.obstacle == BASE:
-            to = (w.a[0] + (0.5 - ny * (0.5 - w.a[1])) / nx, 0.5)
+            to = (w.a[0] + (ri - ny * (ri - w.a[1])) / nx, ri)
         elif hit.obstacle in (LEFT_WALL, RIGHT_WALL):
-            x = 0.5 if hit.obstacle == LEFT_WALL else width - 0.5
-            to = (x, w.a[1] + (0.5 - nx * (x - w.a[0])) / ny)
+            x = ri if hit.obstacle == LEFT_WALL else width - ri
+            to = (x, w.a[1] + (ri - nx * (x - w.a[0])) / ny)
         else:
-            to = w.on_face(along(hit.travel))
-        to = self.clamp_to_box(to)
+            to = w.on_face(along(hit.travel), ri)
+        to = self.clamp_to_box(to, ri)
         if hit.obstacle == BASE and self.over_opening(to[0]):
             self.stats["rolls"] += 1
             self.exit(i)
@@ -522,9 +524,10 @@ class _Deposition:
         elif is_wall(on):
             assert end is not None
             wall, at_a, _ = end
-            pivot, radius, angle = (wall.a if at_a else wall.b), 0.5, self.delta / 0.5
+            # An end is a point: the circle of the disk's radius about it, δ of its path.
+            pivot, radius, angle = (wall.a if at_a else wall.b), r, self.delta / r
             others = self.others(i)
-            obstacles = self.obstacles
+            obstacles = self.obstacles_for(r)
             pivot_end = FIRST_WALL - on
         else:
             k = FIRST_OBSTACLE - on
@@ -551,11 +554,11 @@ class _Deposition:
             to_face = wrap(direction * (math.atan2(wall.normal[1], wall.normal[0]) - roll.theta0))
             if to_face > 0.0 and to_face <= roll.max_angle:
                 roll = Roll(roll.pivot, roll.theta0, roll.dir, to_face, roll.radius, roll.own)
-                onto_face = wall.on_face(0.0 if at_a else wall.length)
+                onto_face = wall.on_face(0.0 if at_a else wall.length, r)
         hit = roll_to_contact(roll, self.width, others, obstacles, self.walls, p, pivot_end, radii=self.radii)
         if hit is None and onto_face is not None:
             self.stats["rolls"] += 1
-            self.displace(i, self.clamp_to_box(onto_face))
+            self.displace(i, self.clamp_to_box(onto_face, r))
             return
         if hit is None:
             self.stats["rolls"] += 1

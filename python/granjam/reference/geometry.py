@@ -183,7 +183,7 @@ def fall_to_contact(
         if travel is not None and travel <= max_travel:
             best = earliest(best, Hit(travel, FIRST_OBSTACLE - k))
     for k, w in enumerate(walls):
-        travel = w.straight_travel(p, (0.0, -1.0))
+        travel = w.straight_travel(p, (0.0, -1.0), radius)
         if travel is not None and travel <= max_travel:
             best = earliest(best, Hit(travel, FIRST_WALL - k))
     return best
@@ -214,7 +214,7 @@ def lift_to_contact(
     px, py = p
     best: Optional[Hit] = None
     for k, w in enumerate(walls):
-        rise = w.straight_travel(p, (0.0, 1.0))
+        rise = w.straight_travel(p, (0.0, 1.0), radius)
         if rise is not None and rise <= max_rise:
             best = earliest(best, Hit(rise, FIRST_WALL - k))
     bodies = [(cx, cy, r, FIRST_OBSTACLE - k) for k, (cx, cy), r in obstacles]
@@ -366,9 +366,10 @@ def _travel_into(roll: Roll, dx: float, dy: float, alpha: float) -> Optional[flo
 
 def roll_to_walls(roll: Roll, p: Point, walls: Sequence[Wall], pivot_end: Optional[int] = None) -> Optional[Hit]:
     """The first contact of a roll step of the disk at ``p`` with a wall (``roll_to_walls``
-    in Rust): an end as a point at contact distance 1/2, or the face on the disk's side
-    (the arc of the rolling circle within 1/2 of the wall's line, taken where the foot
-    of the contact lies on the segment). ``pivot_end`` is the wall whose end the disk
+    in Rust): an end as a point at contact distance ``roll.own`` (the rolling disk's
+    radius, 1/2 among equal disks), or the face on the disk's side (the arc of the
+    rolling circle within ``roll.own`` of the wall's line, taken where the foot of the
+    contact lies on the segment). ``pivot_end`` is the wall whose end the disk
     rolls about: that end is the pivot, and its face the roll's stop, not a contact."""
     best: Optional[Hit] = None
     # As Rust: the rolling centre as pivot + (p - pivot).
@@ -378,13 +379,13 @@ def roll_to_walls(roll: Roll, p: Point, walls: Sequence[Wall], pivot_end: Option
         for e in w.ends():
             if own and e == roll.pivot:
                 continue
-            travel = _disk_travel(roll, e, 0.5)
+            travel = _disk_travel(roll, e, roll.own)
             if travel is not None and travel >= 0.0 and travel <= roll.max_angle:
                 best = earliest(best, Hit(travel, FIRST_WALL - k))
         if own:
             continue
         side = 1.0 if w.signed(pp) >= 0.0 else -1.0
-        c = (0.5 - side * w.signed(roll.pivot)) / roll.radius
+        c = (roll.own - side * w.signed(roll.pivot)) / roll.radius
         if c <= -1.0:
             continue
         alpha = math.acos(min(max(-c, -1.0), 1.0))

@@ -162,7 +162,7 @@ def tap_in_place(
             px, py = positions[i]
             q = (px + dx, py + dy)
             clear = _clear_of_obstacles(obstacles, q, sizes[i]) and (
-                not walls or (not wall_overlap(walls, q) and not path_crosses_a_wall(walls, (px, py), q))
+                not walls or (not wall_overlap(walls, q, sizes[i]) and not path_crosses_a_wall(walls, (px, py), q))
             )
             if _accept(positions, sizes, i, q, width) and clear:
                 positions[i] = q

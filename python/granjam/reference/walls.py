@@ -1,8 +1,8 @@
 """Wall segments at any angle: a line-by-line mirror of ``rust/wall.rs``.
 
-A disk touches a wall at centre distance 1/2: the centres that touch it form a capsule,
-the band of half-width 1/2 about the segment (its *face*) and the half-disks about its
-two ends, each a support like a point. Every expression is written as Rust writes it
+A disk of radius r touches a wall at centre distance r (1/2 for the paper's disks): the
+centres that touch it form a capsule, the band of half-width r about the segment (its
+*face*) and the half-disks of radius r about its two ends, each a support like a point. Every expression is written as Rust writes it
 (see :mod:`granjam.reference.geometry`): the unit vectors are made once, from the ends,
 by the same operations, so both kernels take the same decisions bit for bit.
 """
@@ -66,11 +66,12 @@ class Wall:
         dy = p[1] - qy
         return math.sqrt(dx * dx + dy * dy)
 
-    def on_face(self, u: float) -> Point:
-        """The centre on the upper face's parallel at distance 1/2, at ``u`` along it."""
+    def on_face(self, u: float, r: float = 0.5) -> Point:
+        """The centre of a disk of radius ``r`` on the upper face's parallel at distance
+        ``r``, at ``u`` along it (``Wall::on_face_at``)."""
         return (
-            self.a[0] + u * self.along[0] + 0.5 * self.normal[0],
-            self.a[1] + u * self.along[1] + 0.5 * self.normal[1],
+            self.a[0] + u * self.along[0] + r * self.normal[0],
+            self.a[1] + u * self.along[1] + r * self.normal[1],
         )
 
     def downhill(self) -> Point:
@@ -83,23 +84,24 @@ class Wall:
         """The two ends."""
         return (self.a, self.b)
 
-    def straight_travel(self, p: Point, d: Point) -> Optional[float]:
-        """How far a disk at ``p`` moves along the unit vector ``d`` before it touches
-        the segment (face or end), if it does (``Wall::straight_travel``)."""
-        best = self._face_travel(p, d)
+    def straight_travel(self, p: Point, d: Point, r: float = 0.5) -> Optional[float]:
+        """How far a disk of radius ``r`` at ``p`` moves along the unit vector ``d``
+        before it touches the segment (face or end), if it does
+        (``Wall::straight_travel_sized``: the capsule of radius ``r``)."""
+        best = self._face_travel(p, d, r)
         for e in self.ends():
-            t = straight_to_circle(p, d, e, 0.5)
+            t = straight_to_circle(p, d, e, r)
             if t is not None:
                 best = t if best is None else min(best, t)
         return best
 
-    def _face_travel(self, p: Point, d: Point) -> Optional[float]:
+    def _face_travel(self, p: Point, d: Point, r: float) -> Optional[float]:
         s0 = self.signed(p)
         side = 1.0 if s0 >= 0.0 else -1.0
         rate = side * (self.normal[0] * d[0] + self.normal[1] * d[1])
         if rate >= 0.0:
             return None
-        gap = side * s0 - 0.5
+        gap = side * s0 - r
         t = 0.0 if gap <= 0.0 else gap / -rate
         u = self.along_of((p[0] + t * d[0], p[1] + t * d[1]))
         return t if (u >= 0.0 and u <= self.length) else None
@@ -129,9 +131,10 @@ def walls_of(scene: object) -> List[Wall]:
     return [Wall(w.a, w.b) for w in walls]
 
 
-def wall_overlap(walls: Sequence[Wall], p: Point) -> bool:
-    """True when a disk centred at ``p`` overlaps a wall (``wall_overlap(p, 0.0)``)."""
-    return any(0.5 - w.distance(p) > 0.0 for w in walls)
+def wall_overlap(walls: Sequence[Wall], p: Point, r: float = 0.5) -> bool:
+    """True when a disk of radius ``r`` centred at ``p`` overlaps a wall
+    (``wall_overlap_sized(p, r, 0.0)``)."""
+    return any(r - w.distance(p) > 0.0 for w in walls)
 
 
 def path_crosses_a_wall(walls: Sequence[Wall], p: Point, q: Point) -> bool:
