@@ -1,8 +1,10 @@
 //! A fixed wall segment at any angle: a straight segment from `a` to `b` that the disks
-//! touch at centre distance 1/2 (`docs/reference/model.md`, "Inclined walls").
+//! touch at centre distance 1/2, a disk of radius `r` at `r` (`docs/reference/model.md`,
+//! "Inclined walls").
 //!
 //! The set of centres that touch it is a capsule: the band of half-width 1/2 about the
-//! segment and the two half-disks of radius 1/2 about its ends. A disk touches the
+//! segment and the two half-disks of radius 1/2 about its ends (`r` for a disk of radius
+//! `r`: the `_sized` and `_at` forms, which at `r = 0.5` do the same operations). A disk touches the
 //! segment's interior (its *face*) or one of its ends, which is a support like a point
 //! (an obstacle of radius 0). Every formula here is evaluated the same way by the
 //! reference kernel (`granjam.reference.walls`), so both take the same decisions bit for
@@ -278,6 +280,38 @@ mod tests {
         assert!((9.0 - t - 4.5).abs() < 1e-14);
         // Below the wall it falls away from it.
         assert!(w.straight_travel(Point::new(1.0, 1.0), down).is_none());
+    }
+
+    #[test]
+    fn a_disk_of_radius_r_meets_the_capsule_of_radius_r() {
+        let w = Wall::new(0.0, 4.0, 4.0, 0.0);
+        let down = Vector::new(0.0, -1.0);
+        for r in [0.25, 0.5, 0.7, 1.5] {
+            let t = w.straight_travel_sized(Point::new(2.0, 9.0), down, r).unwrap();
+            assert!((w.signed(Point::new(2.0, 9.0 - t)) - r).abs() < 1e-14, "{r}");
+            // Beside the upper end it meets the end at distance r, straight above it.
+            let t = w.straight_travel_sized(Point::new(0.0, 9.0), down, r).unwrap();
+            assert!((9.0 - t - (4.0 + r)).abs() < 1e-14, "{r}");
+            let c = w.on_face_at(1.0, r);
+            assert!((w.signed(c) - r).abs() < 1e-15 && (w.along_of(c) - 1.0).abs() < 1e-15);
+        }
+        // At r = 0.5 the sized forms are the disks of diameter 1, bit for bit.
+        for x in [0.3, 1.7, 2.0, 3.9] {
+            let p = Point::new(x, 7.0);
+            assert_eq!(w.straight_travel_sized(p, down, 0.5), w.straight_travel(p, down));
+        }
+        assert_eq!(w.on_face_at(1.3, 0.5), w.on_face(1.3));
+    }
+
+    #[test]
+    fn an_end_below_the_largest_radius_is_refused() {
+        let w = Wall::new(0.0, 4.0, 4.0, 0.6);
+        w.check(10.0).unwrap();
+        w.check_reach(10.0, 0.6).unwrap();
+        let message = w.check_reach(10.0, 0.7).unwrap_err().to_string();
+        assert!(message.contains("below the largest disk's radius 0.7"), "{message}");
+        // On the base or on a wall of the box, an end is out of reach at any radius.
+        Wall::new(0.0, 0.2, 4.0, 0.0).check_reach(10.0, 3.0).unwrap();
     }
 
     #[test]
