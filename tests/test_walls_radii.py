@@ -299,3 +299,61 @@ def test_the_reference_agrees_among_walls_obstacles_and_a_v_with_a_polydisperse_
     assert_same_packing(rust, ref)
     assert np.array_equal(rust.positions, ref.positions)
     assert_valid(rust)
+
+
+# -- chains, steady states and studies of mixtures in a hopper ------------------------
+
+HOPPER = Scene.hopper(60, opening=3.0, width=12.0)
+
+
+def test_a_chain_of_a_mixture_in_a_hopper_taps_as_the_reference_does():
+    from scene_checks import chain_tap_and_reference
+
+    from granjam.reference.walls import walls_of
+
+    radii = 0.5 * Bidisperse(1.4).diameters(60)
+    _, end, positions, supports, _ = chain_tap_and_reference(HOPPER, 60, ([], walls_of(HOPPER)), radii=radii)
+    np.testing.assert_array_equal(end[1], np.array(positions))
+    np.testing.assert_array_equal(end[2], np.array(supports))
+
+
+def test_a_short_steady_state_of_a_mixture_in_a_hopper():
+    ens = granjam.steady_state(
+        0.7,
+        scene=HOPPER,
+        model=COARSE,
+        n=80,
+        sizes=Bidisperse(1.4),
+        equilibration_taps=1,
+        production_taps=2,
+        save_every=1,
+        margin=1.0,
+        seed=3,
+    )
+    radii = 0.5 * Bidisperse(1.4).diameters(80)
+    assert len(ens.packings) == 2
+    for p in ens.packings:
+        assert p.scene == HOPPER and np.array_equal(p.radii, radii)
+        assert_valid(p)
+    last = ens.series[ens.series["tap"] == ens.series["tap"].max()]["phi"].iloc[0]
+    assert np.isfinite(last) and last == granjam.packing_fraction(ens.packings[-1], margin=1.0)
+
+
+def test_a_tiny_hopper_study_of_a_mixture_runs_and_loads(tmp_path):
+    spec = granjam.StudySpec(
+        model=Model(kernel="plain", delta=0.05, mc_loops=5),
+        scene=HOPPER,
+        protocol=granjam.Protocol(
+            n=50, equilibration_taps=1, production_taps=4, save_every=2, replicas=1, seed=5, sizes=Bidisperse(1.4)
+        ),
+        gammas=(0.7,),
+        segment_taps=2,
+        discharge_batch=2,
+    )
+    study = granjam.run_study(tmp_path / "s", spec, progress=False)
+    assert study.complete and len(study.packings) == 2 and len(study.discharges) == 2
+    loaded = granjam.load(tmp_path / "s")
+    for i in range(2):
+        p = loaded.packing(i)
+        assert p.scene.walls == HOPPER.walls and np.array_equal(p.radii, 0.5 * Bidisperse(1.4).diameters(50))
+        assert_valid(p)
