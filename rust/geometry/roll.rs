@@ -241,10 +241,11 @@ pub fn roll_to_contact_sized<'o>(
 }
 
 /// [`roll_to_contact_among`] among wall segments too. A wall is met where the rolling
-/// circle first enters the capsule about it (of the rolling disk's radius, 1/2 here):
-/// its face on the rolling disk's side (the half-plane within 1/2 of its line meets the circle in one arc, centred on the
-/// direction opposite the face's normal, taken only where the foot of the contact lies
-/// on the segment) or one of its ends, a point at contact distance 1/2. `pivot_end` is
+/// circle first enters the capsule about it, of the rolling disk's radius (1/2 here; see
+/// [`roll_to_contact_with_sized`]): its face on the rolling disk's side (the half-plane
+/// within 1/2 of its line meets the circle in one arc, centred on the direction opposite
+/// the face's normal, taken only where the foot of the contact lies on the segment) or
+/// one of its ends, a point at contact distance 1/2. `pivot_end` is
 /// the wall whose end the disk rolls about, if it does: that end is the pivot, and its
 /// own face is the roll's stop, not a contact (`Deposition::roll`).
 pub fn roll_to_contact_with<'o>(
