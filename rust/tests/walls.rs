@@ -102,3 +102,84 @@ fn deposits_taps_and_discharges_in_hoppers_end_valid() {
         }
     }
 }
+
+/// Disk 0 of radius `r` (with a second, resting disk of radius 1 far away on the base,
+/// so that the packing has several sizes and takes their path) deposited by the plain kernel.
+fn sized_disk(width: f64, walls: Vec<Wall>, at: Point, r: f64) -> Packing {
+    let positions = vec![at, Point::new(width - 1.0, 1.0)];
+    let supports = vec![[Support::None; 2], [Support::Base, Support::None]];
+    let bodies = FixedBodies::of(vec![], walls);
+    let mut p = Packing::sized(width, bodies, positions, supports, vec![r, 1.0]).unwrap();
+    deposit(&mut p, &params(Kernel::Plain, 0.0062), &mut Rng::new(1), &NeverInterrupt).unwrap();
+    p.check_deposited().unwrap();
+    p
+}
+
+#[test]
+fn a_disk_of_any_radius_touches_walls_at_its_own_radius() {
+    for r in [0.35, 0.7, 1.5] {
+        // The corner of a 45° incline and the base: y = r, (x + r − 5) / √2 = r.
+        let wall = Wall::new(0.0, 5.0, 5.0, 0.0);
+        let c = sized_disk(12.0, vec![wall], Point::new(2.0, 8.0), r).positions[0];
+        assert_eq!(c.y, r, "{r}");
+        assert!((c.x - (5.0 - r + r * 2f64.sqrt())).abs() < 1e-12, "{r} {c:?}");
+        assert!((wall.distance(c) - r).abs() < 1e-12);
+        // A 45° V with its apex at (5, 2): on the bisector, r √2 above the apex.
+        let walls = vec![Wall::new(1.0, 6.0, 5.0, 2.0), Wall::new(5.0, 2.0, 9.0, 6.0)];
+        let p = sized_disk(12.0, walls.clone(), Point::new(4.0, 9.0), r);
+        let c = p.positions[0];
+        assert!((c.x - 5.0).abs() < 1e-12 && (c.y - (2.0 + r * 2f64.sqrt())).abs() < 1e-12, "{r} {c:?}");
+        for w in &walls {
+            assert!((w.distance(c) - r).abs() < 1e-12);
+        }
+        // Over a wall's lower end on the circle of radius r, then straight down.
+        let c = sized_disk(12.0, vec![Wall::new(2.0, 6.0, 4.0, 4.0)], Point::new(2.5, 9.0), r).positions[0];
+        assert!((c.x - (4.0 + r)).abs() < 1e-9 && c.y == r, "{r} {c:?}");
+    }
+}
+
+#[test]
+fn a_wall_end_below_the_largest_radius_is_refused() {
+    let bodies = FixedBodies::of(vec![], vec![Wall::new(0.0, 3.0, 3.0, 0.6)]);
+    let sized =
+        |r: f64| Packing::sized(8.0, bodies.clone(), vec![Point::new(6.0, 5.0)], vec![[Support::None; 2]], vec![r]);
+    assert!(sized(0.6).is_ok());
+    let message = sized(0.7).unwrap_err().to_string();
+    assert!(message.contains("below the largest disk's radius 0.7"), "{message}");
+}
+
+#[test]
+fn mixtures_deposit_tap_and_discharge_in_hoppers_into_valid_packings() {
+    let width = 12.0;
+    for (case, angles) in [(30.0, 30.0), (60.0, 60.0), (30.0, 60.0)].into_iter().enumerate() {
+        let bodies = FixedBodies::of(vec![], hopper(width, 3.0, angles));
+        for ratio in [1.2, 1.4, 3.0] {
+            let radii: Vec<f64> = (0..70).map(|k| if k % 2 == 0 { 0.5 } else { 0.5 * ratio }).collect();
+            for seed in 0..2u64 {
+                let model = Model { delta: 0.02, kernel: Kernel::Plain, ..Model::default() };
+                let mut rng = Rng::new(seed + 10 * case as u64);
+                let start =
+                    granjam::random_initial_sized(70, width, &bodies, 0.35, Some(&radii), &mut rng, &NeverInterrupt)
+                        .unwrap();
+                let supports = vec![[Support::None; 2]; 70];
+                let mut p = Packing::sized(width, bodies.clone(), start, supports, radii.clone()).unwrap();
+                let valid = |p: &Packing| {
+                    p.check_deposited().unwrap();
+                    for (c, r) in p.positions.iter().zip(&p.radii) {
+                        for w in &p.bodies.walls {
+                            assert!(w.distance(*c) >= r - 1e-9, "{c:?} of radius {r} overlaps {w:?}");
+                        }
+                    }
+                };
+                deposit(&mut p, &model.deposit_params().unwrap(), &mut rng, &NeverInterrupt).unwrap();
+                valid(&p);
+                tap(&mut p, &model.tap_params(1.0 + 0.7 * 0.7).unwrap(), &mut rng, &NeverInterrupt).unwrap();
+                valid(&p);
+                let opening = Opening { aperture: 3.0, center: 0.5 * width };
+                let out =
+                    discharge(&p, &opening, &model.discharge_params().unwrap(), &mut rng, &NeverInterrupt).unwrap();
+                valid(&out.packing);
+            }
+        }
+    }
+}
