@@ -1,8 +1,10 @@
 //! A fixed wall segment at any angle: a straight segment from `a` to `b` that the disks
-//! touch at centre distance 1/2 (`docs/reference/model.md`, "Inclined walls").
+//! touch at centre distance 1/2, a disk of radius `r` at `r` (`docs/reference/model.md`,
+//! "Inclined walls").
 //!
 //! The set of centres that touch it is a capsule: the band of half-width 1/2 about the
-//! segment and the two half-disks of radius 1/2 about its ends. A disk touches the
+//! segment and the two half-disks of radius 1/2 about its ends (`r` for a disk of radius
+//! `r`: the `_sized` and `_at` forms, which at `r = 0.5` do the same operations). A disk touches the
 //! segment's interior (its *face*) or one of its ends, which is a support like a point
 //! (an obstacle of radius 0). Every formula here is evaluated the same way by the
 //! reference kernel (`granjam.reference.walls`), so both take the same decisions bit for
@@ -81,7 +83,14 @@ impl Wall {
     /// The centre on the upper face's parallel at distance 1/2, at position `u` along it.
     #[inline]
     pub fn on_face(&self, u: f64) -> Point {
-        Point::new(self.a.x + u * self.along.x + 0.5 * self.normal.x, self.a.y + u * self.along.y + 0.5 * self.normal.y)
+        self.on_face_at(u, 0.5)
+    }
+
+    /// The centre of a disk of radius `r` on the upper face's parallel at distance `r`,
+    /// at position `u` along it (at `r = 0.5` the operations of [`Wall::on_face`]).
+    #[inline]
+    pub fn on_face_at(&self, u: f64, r: f64) -> Point {
+        Point::new(self.a.x + u * self.along.x + r * self.normal.x, self.a.y + u * self.along.y + r * self.normal.y)
     }
 
     /// The downhill unit vector along the wall (`along` or its opposite; the wall is
@@ -138,6 +147,25 @@ impl Wall {
         Ok(())
     }
 
+    /// Checks the wall's ends against the largest disk's radius `rmax` of a packing (the
+    /// scene's check, [`Wall::check`], is made for disks of diameter 1): an end off the
+    /// base and off the box's walls must stand at `y >= rmax`. A disk of radius `r` rolls
+    /// over an end on the circle of radius `r` about it, down to the horizontal through
+    /// it: below `y = r` that is below the base level, where no rule stops a roll (the
+    /// reason of [`Wall::check`], read with the disk's own radius). Nothing to check for
+    /// `rmax <= 0.5`, which the scene's check covers.
+    pub fn check_reach(&self, width: f64, rmax: f64) -> Result<()> {
+        for p in [self.a, self.b] {
+            if p.y > 0.0 && p.y < rmax && p.x != 0.0 && p.x != width {
+                return Err(Error::InvalidParameter(format!(
+                    "wall from ({}, {}) to ({}, {}): its end at y = {} is below the largest disk's radius {rmax}; among these disks an end must be on the base (y = 0), on a wall of the box, or at y >= {rmax} (a disk rolling over a lower end would go below the base level; docs/reference/model.md, \"Inclined walls\")",
+                    self.a.x, self.a.y, self.b.x, self.b.y, p.y
+                )));
+            }
+        }
+        Ok(())
+    }
+
     /// True when the segments `self` and `other` cross or overlap (share more than an
     /// end): a shared end (a corner) is allowed.
     pub fn crosses(&self, other: &Wall) -> bool {
@@ -169,25 +197,33 @@ impl Wall {
     /// the foot inside the segment; the ends as points ([`straight_to_circle`]).
     #[inline]
     pub fn straight_travel(&self, p: Point, d: Vector) -> Option<f64> {
-        let mut best = self.face_travel(p, d);
+        self.straight_travel_sized(p, d, 0.5)
+    }
+
+    /// [`Wall::straight_travel`] of a disk of radius `r`: the capsule of radius `r` about
+    /// the segment (the face's parallels at `±r`, the circles of radius `r` about the
+    /// ends). At `r = 0.5` the operations of the disks of diameter 1, bit for bit.
+    #[inline]
+    pub fn straight_travel_sized(&self, p: Point, d: Vector, r: f64) -> Option<f64> {
+        let mut best = self.face_travel(p, d, r);
         for e in self.ends() {
-            if let Some(t) = straight_to_circle(p, d, e, 0.5) {
+            if let Some(t) = straight_to_circle(p, d, e, r) {
                 best = Some(best.map_or(t, |b: f64| b.min(t)));
             }
         }
         best
     }
 
-    /// The face part of [`Wall::straight_travel`].
+    /// The face part of [`Wall::straight_travel_sized`].
     #[inline]
-    fn face_travel(&self, p: Point, d: Vector) -> Option<f64> {
+    fn face_travel(&self, p: Point, d: Vector, r: f64) -> Option<f64> {
         let s0 = self.signed(p);
         let side = if s0 >= 0.0 { 1.0 } else { -1.0 };
         let rate = side * (self.normal.x * d.x + self.normal.y * d.y);
         if rate >= 0.0 {
             return None; // parallel or moving away from the face on its side
         }
-        let gap = side * s0 - 0.5;
+        let gap = side * s0 - r;
         let t = if gap <= 0.0 { 0.0 } else { gap / -rate };
         let u = self.along_of(Point::new(p.x + t * d.x, p.y + t * d.y));
         (u >= 0.0 && u <= self.length).then_some(t)
@@ -244,6 +280,38 @@ mod tests {
         assert!((9.0 - t - 4.5).abs() < 1e-14);
         // Below the wall it falls away from it.
         assert!(w.straight_travel(Point::new(1.0, 1.0), down).is_none());
+    }
+
+    #[test]
+    fn a_disk_of_radius_r_meets_the_capsule_of_radius_r() {
+        let w = Wall::new(0.0, 4.0, 4.0, 0.0);
+        let down = Vector::new(0.0, -1.0);
+        for r in [0.25, 0.5, 0.7, 1.5] {
+            let t = w.straight_travel_sized(Point::new(2.0, 9.0), down, r).unwrap();
+            assert!((w.signed(Point::new(2.0, 9.0 - t)) - r).abs() < 1e-14, "{r}");
+            // Beside the upper end it meets the end at distance r, straight above it.
+            let t = w.straight_travel_sized(Point::new(0.0, 9.0), down, r).unwrap();
+            assert!((9.0 - t - (4.0 + r)).abs() < 1e-14, "{r}");
+            let c = w.on_face_at(1.0, r);
+            assert!((w.signed(c) - r).abs() < 1e-15 && (w.along_of(c) - 1.0).abs() < 1e-15);
+        }
+        // At r = 0.5 the sized forms are the disks of diameter 1, bit for bit.
+        for x in [0.3, 1.7, 2.0, 3.9] {
+            let p = Point::new(x, 7.0);
+            assert_eq!(w.straight_travel_sized(p, down, 0.5), w.straight_travel(p, down));
+        }
+        assert_eq!(w.on_face_at(1.3, 0.5), w.on_face(1.3));
+    }
+
+    #[test]
+    fn an_end_below_the_largest_radius_is_refused() {
+        let w = Wall::new(0.0, 4.0, 4.0, 0.6);
+        w.check(10.0).unwrap();
+        w.check_reach(10.0, 0.6).unwrap();
+        let message = w.check_reach(10.0, 0.7).unwrap_err().to_string();
+        assert!(message.contains("below the largest disk's radius 0.7"), "{message}");
+        // On the base or on a wall of the box, an end is out of reach at any radius.
+        Wall::new(0.0, 0.2, 4.0, 0.0).check_reach(10.0, 3.0).unwrap();
     }
 
     #[test]
