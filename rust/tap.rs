@@ -68,7 +68,6 @@ pub struct TapStats {
 /// `(s (2 u1 − 1), s (2 u2 − 1))`.
 pub fn tap(packing: &mut Packing, params: &TapParams, rng: &mut Rng, interrupt: &dyn Interrupt) -> Result<TapStats> {
     params.check()?;
-    crate::kernel::check_kernel_among_walls(params.deposit.kernel, packing)?;
     expand(packing, params.amplitude, params.scale_from);
     // The deposition checks δ against the heights it starts from; checking the expanded
     // heights now refuses a δ too fine for them before the Monte Carlo loops, not after.

@@ -93,21 +93,23 @@ def test_packings_are_checked_against_the_walls_at_each_disk_s_radius():
         Packing([on_face, [8.0, 0.5]], [[wall_code(0), 1], [BASE, NONE]], s, [0.6, 0.5]).check_deposited()
 
 
-def test_the_fast_kernel_refuses_several_sizes_among_walls_by_name():
-    # Its search for the walls a lazy fall can meet is made for radius 1/2 (model.md).
+def test_the_fast_kernel_serves_several_sizes_among_walls():
+    # Its lazy falls' search for the walls they may meet reaches each disk's own capsule
+    # (rust/tests/fast_kernel.rs asserts the invariant there in a debug build).
     s = Scene.hopper(60, opening=3.0, width=12.0)
-    start = granjam.random_initial(30, s, seed=1, sizes=Bidisperse(1.4))
+    start = granjam.random_initial(60, s, seed=1, sizes=Bidisperse(1.4))
     fast = Model(kernel="fast")
-    with pytest.raises(ValueError, match="kernel='plain'"):
-        granjam.deposit(start, model=fast, seed=1)
-    p = granjam.deposit(start, model=COARSE, seed=1)
-    with pytest.raises(ValueError, match="among inclined walls"):
-        granjam.tap(p, 0.5, model=fast, seed=1)
-    with pytest.raises(ValueError, match="among inclined walls"):
-        granjam.discharge(p, model=fast, seed=1)
-    # Equal disks among walls, and mixtures in the box, still take the fast kernel.
-    granjam.deposit(granjam.random_initial(30, scene=s, seed=1), s, model=fast, seed=1).check_deposited()
-    granjam.deposit(granjam.random_initial(30, 12.0, seed=1, sizes=Bidisperse(1.4)), model=fast, seed=1)
+    p = granjam.deposit(start, model=fast, seed=1)
+    p.check_deposited()
+    for seed, gamma in enumerate((0.447, 1.0, 2.0)):
+        p = granjam.tap(p, gamma, model=fast, seed=seed)
+        p.check_deposited()
+        np.testing.assert_array_equal(p.radii, start.radii)
+        for w in s.walls:
+            gaps = [reference.walls.Wall(w.a, w.b).distance(tuple(q)) - r for q, r in zip(p.positions, p.radii)]
+            assert min(gaps) >= -1e-9
+    d = granjam.discharge(p, model=fast, seed=1)
+    d.packing.check_deposited()
 
 
 # -- analytic contacts --------------------------------------------------------------

@@ -853,8 +853,9 @@ fn travel_to_fixed_bodies(p: Point, ri: f64, down_to: f64, bodies: &FixedBodies,
     for (_, o) in bodies.near_sized(p.x - guard, p.x + guard, down_to - guard, p.y + guard, ri) {
         travel = travel.min(travel_to_within(p, o.center, o.contact_distance_to(ri) + guard));
     }
-    // Walls take equal disks only (`Packing::sized`): `ri` is 0.5 there.
-    for (_, w) in bodies.walls_near(p.x - guard, p.x + guard, down_to - guard, p.y + guard) {
+    // The walls whose capsule of radius `ri` may come within `guard` (for `ri` = 0.5 the
+    // search of equal disks, `walls_near`, bit for bit).
+    for (_, w) in bodies.walls_near_sized(p.x - guard, p.x + guard, down_to - guard, p.y + guard, ri) {
         travel = travel.min(travel_to_wall_within(p, w, ri + guard));
     }
     travel

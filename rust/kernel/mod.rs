@@ -256,25 +256,11 @@ pub fn deposit(
     interrupt: &dyn Interrupt,
 ) -> Result<DepositStats> {
     params.check_scene(packing.width, top_of(packing))?;
-    check_kernel_among_walls(params.kernel, packing)?;
     if packing.is_monodisperse() {
         deposit_with::<Equal>(packing, params, rng, interrupt)
     } else {
         deposit_with::<PerDisk>(packing, params, rng, interrupt)
     }
-}
-
-/// Refuses disks of several sizes among inclined walls to the fast kernel: its search for
-/// the walls a lazy fall can meet (`travel_to_fixed_bodies`) is widened for disks of
-/// radius 0.5, and a larger disk could pass within its guard of a wall it left out
-/// (`docs/reference/model.md`, "Disks of several sizes"). The plain kernel serves them.
-pub fn check_kernel_among_walls(kernel: Kernel, packing: &Packing) -> Result<()> {
-    if kernel == Kernel::Fast && !packing.bodies.walls.is_empty() && !packing.is_monodisperse() {
-        return Err(Error::InvalidParameter(
-            "kernel='fast' takes disks of diameter 1 only among inclined walls in this version; disks of several sizes among walls are served by kernel='plain' (docs/reference/model.md, \"Disks of several sizes\")".into(),
-        ));
-    }
-    Ok(())
 }
 
 fn deposit_with<S: Sizes>(
@@ -378,7 +364,6 @@ pub fn flow_through_opening(
         return Err(Error::InvalidParameter("snapshots of a flow are recorded with move_order='sweeps' only".into()));
     }
     params.check_scene(packing.width, top_of(packing))?;
-    check_kernel_among_walls(params.kernel, packing)?;
     if !packing.bodies.walls.is_empty() && params.rules.exit_rule == ExitRule::FallThrough {
         return Err(Error::InvalidParameter(
             "exit_rule='fall_through' is not supported in a scene with walls (docs/reference/model.md, \"Inclined walls\"); use 'at_base'".into(),

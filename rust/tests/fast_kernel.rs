@@ -276,6 +276,47 @@ fn mixtures(n: usize, rng: &mut Rng) -> Vec<(String, Vec<f64>)> {
 }
 
 #[test]
+fn fast_taps_and_discharges_of_mixtures_in_hoppers_keep_the_invariant() {
+    // Mixtures among inclined walls: a lazy fall's search for the walls it may meet reaches
+    // the capsule of each disk's own radius. Hoppers of 30° and 60° and an asymmetric one,
+    // ratios 1.4 and 3, taps up to Γ = 2; debug builds assert the invariant, walls and
+    // radii included, at every sweep.
+    let width = 14.0;
+    let hopper = |left: f64, right: f64| {
+        let (l, r) = (5.0, 9.0);
+        vec![
+            Wall::new(0.0, l * left.to_radians().tan(), l, 0.0),
+            Wall::new(r, 0.0, width, (width - r) * right.to_radians().tan()),
+        ]
+    };
+    for (s, (left, right)) in [(30.0, 30.0), (60.0, 60.0), (30.0, 60.0)].into_iter().enumerate() {
+        let bodies = FixedBodies::of(vec![], hopper(left, right));
+        for (ratio, seed) in [(1.4, 0u64), (3.0, 1u64)] {
+            let mut rng = Rng::new(seed + 10 * s as u64);
+            let n = 100;
+            let radii: Vec<f64> = (0..n).map(|i| if i % 2 == 0 { 0.5 * ratio } else { 0.5 }).collect();
+            let model = fast_model(0.0062);
+            let mut p = mixture(width, &bodies, &radii, &mut rng);
+            let name = format!("hopper ({left}, {right}), ratio {ratio}");
+            let stats = deposit(&mut p, &model.deposit_params().unwrap(), &mut rng, &NeverInterrupt)
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            p.check_deposited().unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert!(stats.lazy_falls > 0, "{name}: {stats:?}");
+            for (t, gamma) in [0.447, 1.0, 2.0].into_iter().enumerate() {
+                let params = model.tap_params(1.0 + gamma * gamma).unwrap();
+                tap(&mut p, &params, &mut rng, &NeverInterrupt).unwrap_or_else(|e| panic!("{name}, tap {t}: {e}"));
+                p.check_deposited().unwrap_or_else(|e| panic!("{name}, tap {t} (gamma {gamma}): {e}"));
+                assert_eq!(p.radii, radii);
+            }
+            let opening = Opening { aperture: 4.0, center: 7.0 };
+            let r = discharge(&p, &opening, &model.discharge_params().unwrap(), &mut rng, &NeverInterrupt)
+                .unwrap_or_else(|e| panic!("{name}, discharge: {e}"));
+            r.packing.check_deposited().unwrap_or_else(|e| panic!("{name}, discharge: {e}"));
+        }
+    }
+}
+
+#[test]
 fn fast_taps_and_discharges_of_mixtures_keep_the_invariant() {
     // Deposits, taps from Γ = 0.173 to 2 and discharges under both exit rules, both roll
     // arcs (the contact arc of a large disk on a small one is the longest move, (1 +
