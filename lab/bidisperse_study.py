@@ -144,6 +144,13 @@ def position_table(out: Path, ratios, gammas) -> pd.DataFrame:
             if not path.exists():
                 continue
             t = pd.read_csv(path)
+            centres = sorted(t["center"].unique())
+            if not np.allclose(centres, sorted(POSITIONS)) or t["packing"].nunique() * POSITION_EVERY != len(
+                granjam.load(path.parent).packings
+            ):
+                raise ValueError(
+                    f"{path}: made with other positions or another subset; remove it and rerun 'positions'"
+                )
             for d, g in t.groupby("D"):
                 per = g.groupby("center")["s"].mean()
                 rows.append(
