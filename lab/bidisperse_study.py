@@ -163,6 +163,30 @@ def position_table(out: Path, ratios, gammas) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+# -- the equal disks' order -------------------------------------------------------------
+
+MONO_ORDER_GAMMAS = (0.173, 0.274, 0.447, 1.0)
+
+
+def cmd_mono_order(args: argparse.Namespace) -> None:
+    """⟨|ψ6|⟩ of equal disks for comparison (docs/data/paper_natural kept no coordinates):
+    at each of MONO_ORDER_GAMMAS one chain of the paper's box, 1000 + 100 taps, every 10th
+    saved (10 packings), the fast kernel; writes ``mono_order.csv`` under ``--data``."""
+    rows = []
+    for gamma in MONO_ORDER_GAMMAS:
+        start = time.time()
+        protocol = Protocol.paper().replace(production_taps=100, seed=SEED)
+        ens = granjam.steady_state(gamma, protocol=protocol, scene=Scene(WIDTH), model=MODEL, threads=1)
+        values = [psi6(p) for p in ens.packings]
+        phis = [granjam.packing_fraction(p) for p in ens.packings]
+        rows.append({"gamma": gamma, "packings": len(values), "psi6": np.mean(values), "psi6_sd": np.std(values, ddof=1),
+                     "phi": np.mean(phis)})  # fmt: skip
+        print(f"equal disks, Γ = {gamma:g}: ⟨|ψ6|⟩ {np.mean(values):.3f} in {time.time() - start:.0f} s", flush=True)
+    data = Path(args.data)
+    data.mkdir(parents=True, exist_ok=True)
+    pd.DataFrame(rows).to_csv(data / "mono_order.csv", index=False, float_format="%.6g")
+
+
 # -- report ---------------------------------------------------------------------------
 
 
@@ -467,6 +491,8 @@ def main(argv: list[str] | None = None) -> None:
     pos.add_argument("--threads", type=int, default=2)
     pos.add_argument("--ratios", nargs="+", default=[f"{r:g}" for r in RATIOS])
     pos.add_argument("--gammas", nargs="+", default=[f"{g:g}" for g in GAMMAS])
+    mono = sub.add_parser("mono-order", help="⟨|ψ6|⟩ of short equal-disk chains, for comparison")
+    mono.add_argument("--data", default="docs/data/bidisperse")
     rep = sub.add_parser("report", help="the tables, the equal-φ pairs and the figure")
     rep.add_argument("out")
     rep.add_argument("--data", default="docs/data/bidisperse")
@@ -474,7 +500,8 @@ def main(argv: list[str] | None = None) -> None:
     rep.add_argument("--ratios", nargs="+", default=[f"{r:g}" for r in RATIOS])
     rep.add_argument("--gammas", nargs="+", default=[f"{g:g}" for g in GAMMAS])
     args = parser.parse_args(argv)
-    {"run": cmd_run, "positions": cmd_positions, "report": cmd_report}[args.command](args)
+    commands = {"run": cmd_run, "positions": cmd_positions, "mono-order": cmd_mono_order, "report": cmd_report}
+    commands[args.command](args)
 
 
 if __name__ == "__main__":
