@@ -433,6 +433,7 @@ def figure(summary: pd.DataFrame, avalanches: pd.DataFrame, positions: pd.DataFr
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FixedLocator, FormatStrFormatter, NullFormatter
 
     fig, axes = plt.subplots(2, 2, figsize=(9.0, 7.0), constrained_layout=True)
     (a, b), (c, d) = axes
@@ -461,18 +462,26 @@ def figure(summary: pd.DataFrame, avalanches: pd.DataFrame, positions: pd.DataFr
     for ax in (a, b, c):
         ax.set_xscale("log")
         ax.set_xlabel(r"$\Gamma$")
+        ax.xaxis.set_major_locator(FixedLocator([0.2, 0.3, 0.5, 0.7, 1.0, 1.4]))
+        ax.xaxis.set_major_formatter(FormatStrFormatter("%g"))
+        ax.xaxis.set_minor_formatter(NullFormatter())
     a.set_ylabel(r"$\phi$")
     b.set_ylabel("arches per particle")
     c.set_ylabel(r"$\langle s \rangle$")
     c.set_yscale("log")
+    c.set_title("through the middle of the base", fontsize=9)
     d.set_xlabel(r"$\phi$")
     d.set_ylabel(r"$\langle s \rangle$ at $D = 2.5$ (mixtures: 8 positions)")
     d.set_yscale("log")
+    for ax in (c, d):
+        ax.yaxis.set_major_locator(FixedLocator([2, 3, 5, 10, 20, 30, 50, 100]))
+        ax.yaxis.set_major_formatter(FormatStrFormatter("%g"))
+        ax.yaxis.set_minor_formatter(NullFormatter())
     for ax, letter in zip((a, b, c, d), "abcd"):
-        ax.text(0.02, 0.97, f"({letter})", transform=ax.transAxes, va="top", fontweight="bold")
+        ax.set_title(f"({letter})", loc="left", fontweight="bold")
     a.legend(fontsize=8, loc="lower right")
     c.legend(fontsize=7, loc="lower right", ncol=1)
-    d.legend(fontsize=8, loc="upper left", bbox_to_anchor=(0.06, 1.0))
+    d.legend(fontsize=8, loc="lower left")
     fig.savefig(path, dpi=150)
     plt.close(fig)
 
