@@ -17,11 +17,16 @@ with ``granjam.load``; OUT is not committed. The kernel: ``plain`` for Γ below
 ``FAST_FROM`` (there a tap costs about what the fast kernel's does, and the plain kernel
 is the reference kernel's bits), ``fast`` from it on (``--kernel`` overrides). ``run``
 resumes where it stopped, taking Γ in the order given and every ratio at one Γ before the
-next. ``report`` writes ``summary.csv`` (φ, arches, ⟨s⟩ per D with block errors),
-``discharges.csv.gz``, ``series.csv.gz``, ``p_arch.csv`` and ``report.txt`` under
-``--data``, and the figure.
+next. ``positions`` discharges a subset of each folder's packings at 8 positions across
+the base (POSITIONS); ``mono-order`` measures ⟨|ψ6|⟩ of short equal-disk chains.
+``report`` writes ``summary.csv`` (φ, arches, ⟨|ψ6|⟩ with block errors), ``avalanches.csv``
+(⟨s⟩ per D through the middle), ``positions.csv`` (⟨s⟩ over the positions),
+``equal_phi_pairs.csv`` and ``equal_phi_pairs_positions.csv`` (Table 1's question),
+``p_arch.csv``, ``discharges.csv.gz`` and ``report.txt`` under ``--data``, and the figure.
 
     python lab/bidisperse_study.py run OUT [--ratios 1.4 1.2] [--gammas 0.173 ...] [--threads 1]
+    python lab/bidisperse_study.py positions OUT [--threads 2]
+    python lab/bidisperse_study.py mono-order --data docs/data/bidisperse
     python lab/bidisperse_study.py report OUT --data docs/data/bidisperse \\
         --figure docs/figures/bidisperse.png
 """
@@ -479,7 +484,7 @@ def figure(summary: pd.DataFrame, avalanches: pd.DataFrame, positions: pd.DataFr
         ax.yaxis.set_minor_formatter(NullFormatter())
     for ax, letter in zip((a, b, c, d), "abcd"):
         ax.set_title(f"({letter})", loc="left", fontweight="bold")
-    a.legend(fontsize=8, loc="lower right")
+    a.legend(fontsize=8, loc="upper right")
     c.legend(fontsize=7, loc="lower right", ncol=1)
     d.legend(fontsize=8, loc="lower left")
     fig.savefig(path, dpi=150)
