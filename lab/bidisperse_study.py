@@ -232,8 +232,16 @@ def read_point(folder: Path, ratio: float, gamma: float) -> tuple[dict, pd.DataF
         return None
     packings = study.packings.sort_values("index").reset_index(drop=True)
     cache = folder / "structure.csv"  # ψ6 and P_arch per packing: arches of 500 packings
+    columns = ["index", *[f"p_arch_{d:g}" for d in APERTURES], "psi6"]
     if cache.exists():
         structure = pd.read_csv(cache)
+        measured = structure["psi6"].notna().to_numpy() if "psi6" in structure else None
+        if (
+            list(structure.columns) != columns
+            or structure["index"].tolist() != list(range(len(packings)))
+            or not np.array_equal(measured, np.arange(len(packings)) % PSI6_EVERY == 0)
+        ):
+            raise ValueError(f"{cache}: made for other packings, openings or PSI6_EVERY; remove it and rerun 'report'")
     else:
         rows = []
         for i, p in enumerate(study.packings_of(gamma)):

@@ -26,13 +26,18 @@ def z_score(a: np.ndarray, b: np.ndarray) -> float:
     return float((a.mean() - b.mean()) / sem)
 
 
-@pytest.fixture(scope="module")
-def ensembles() -> dict[tuple[str, float], granjam.Ensemble]:
+def both_kernels(sizes=None) -> dict[tuple[str, float], granjam.Ensemble]:
+    """SMALL's ensembles of both kernels at Γ = 1.0 and 0.5, of the disks ``sizes`` gives."""
     return {
-        (kernel, gamma): granjam.steady_state(gamma, **SMALL, model=Model(delta=0.02, kernel=kernel))
+        (kernel, gamma): granjam.steady_state(gamma, **SMALL, sizes=sizes, model=Model(delta=0.02, kernel=kernel))
         for kernel in ("plain", "fast")
         for gamma in (1.0, 0.5)
     }
+
+
+@pytest.fixture(scope="module")
+def ensembles() -> dict[tuple[str, float], granjam.Ensemble]:
+    return both_kernels()
 
 
 @pytest.mark.parametrize("gamma", [1.0, 0.5])
@@ -150,12 +155,7 @@ def test_fast_and_plain_kernels_agree_under_the_new_rule_variants(variant):
 
 @pytest.fixture(scope="module")
 def bidisperse() -> dict[tuple[str, float], granjam.Ensemble]:
-    mix = granjam.Bidisperse(1.4)
-    return {
-        (kernel, gamma): granjam.steady_state(gamma, **SMALL, sizes=mix, model=Model(delta=0.02, kernel=kernel))
-        for kernel in ("plain", "fast")
-        for gamma in (1.0, 0.5)
-    }
+    return both_kernels(granjam.Bidisperse(1.4))
 
 
 @pytest.mark.parametrize("gamma", [1.0, 0.5])
