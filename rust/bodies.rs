@@ -1,16 +1,20 @@
 //! The fixed bodies of a scene: everything a disk can touch that never moves, other
-//! than the box's base and walls: circular obstacles and wall segments at any angle. The contact geometry asks this one place for the contacts of
-//! a disk with the fixed bodies ([`FixedBodies::near`]), so a new kind of body is added
-//! here and in the geometry it needs, without touching the kernels' searches.
+//! than the box's base and walls: circular obstacles and wall segments at any angle.
+//! The scene describes them by kind (their checks, their support codes, the regions they
+//! close off); the moves see them as one list of contact primitives
+//! ([`FixedBodies::parts`], [`crate::contact`]), so a new kind of body is a new way of
+//! making primitives, without touching the kernels' searches.
 //!
 //! The bodies are kept out of the cell grid: there are few of them, each of any size,
 //! and a scene without any (the paper's box) pays one empty-list test per move.
 
+use crate::contact::{Circle, Primitive, Shape};
 use crate::error::{Error, Result};
 use crate::geometry::CONTACT_TOL;
 use crate::math::Point;
 use crate::obstacle::Obstacle;
 use crate::opening::Opening;
+use crate::support::Support;
 use crate::wall::Wall;
 
 /// The most walls a scene may hold. Every contact search scans the walls' bounding
@@ -38,15 +42,17 @@ pub fn check_counts(obstacles: usize, walls: usize) -> Result<()> {
     Ok(())
 }
 
-/// The fixed bodies of a scene.
+/// The fixed bodies of a scene, by kind, and the contact primitives they are made of.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FixedBodies {
     /// The circular obstacles; an obstacle's index here is its support code's index
     /// ([`crate::Support::Obstacle`]).
-    pub obstacles: Vec<Obstacle>,
+    obstacles: Vec<Obstacle>,
     /// The wall segments; a wall's index here is its support code's index
     /// ([`crate::Support::Wall`]).
-    pub walls: Vec<Wall>,
+    walls: Vec<Wall>,
+    /// The contact primitives, in the order of [`FixedBodies::parts`].
+    parts: Vec<Primitive>,
 }
 
 impl FixedBodies {
@@ -57,12 +63,91 @@ impl FixedBodies {
 
     /// The bodies of these obstacles.
     pub fn of_obstacles(obstacles: Vec<Obstacle>) -> FixedBodies {
-        FixedBodies { obstacles, walls: Vec::new() }
+        FixedBodies::of(obstacles, Vec::new())
     }
 
-    /// The bodies of these obstacles and walls.
+    /// The bodies of these obstacles and walls, and their primitives: each obstacle a
+    /// circle, then each wall its face and its two ends (points), in index order.
     pub fn of(obstacles: Vec<Obstacle>, walls: Vec<Wall>) -> FixedBodies {
-        FixedBodies { obstacles, walls }
+        let mut parts = Vec::with_capacity(obstacles.len() + 3 * walls.len());
+        for (k, o) in obstacles.iter().enumerate() {
+            let circle = Circle { center: o.center, radius: o.radius };
+            parts.push(Primitive { shape: Shape::Circle(circle), owner: Support::Obstacle(k as u32) });
+        }
+        for (k, w) in walls.iter().enumerate() {
+            let owner = Support::Wall(k as u32);
+            parts.push(Primitive { shape: Shape::Face(*w), owner });
+            for end in w.ends() {
+                parts.push(Primitive { shape: Shape::Circle(Circle { center: end, radius: 0.0 }), owner });
+            }
+        }
+        FixedBodies { obstacles, walls, parts }
+    }
+
+    /// The circular obstacles, in the order of their support codes.
+    #[inline]
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+
+    /// The wall segments, in the order of their support codes.
+    #[inline]
+    pub fn walls(&self) -> &[Wall] {
+        &self.walls
+    }
+
+    /// The contact primitives every move queries: obstacle `k` is part `k`; wall `k`'s
+    /// face, end `a` and end `b` follow all obstacles, as parts [`FixedBodies::wall_part`]
+    /// `(k)`, `+ 1` and `+ 2`. A part's index breaks exact ties between parts of one
+    /// owner ([`crate::geometry::Hit`]).
+    #[inline]
+    pub fn parts(&self) -> &[Primitive] {
+        &self.parts
+    }
+
+    /// The part of obstacle `k`: its circle.
+    #[inline]
+    pub fn obstacle_part(&self, k: u32) -> u32 {
+        k
+    }
+
+    /// The first part of wall `k`: its face (its ends are the next two).
+    #[inline]
+    pub fn wall_part(&self, k: u32) -> u32 {
+        self.obstacles.len() as u32 + 3 * k
+    }
+
+    /// The parts a disk of radius `radius` whose centre stays in `[x0, x1] x [y0, y1]`
+    /// can touch, with their index: a superset ([`Primitive::near`]).
+    #[inline]
+    pub fn parts_near(
+        &self,
+        x0: f64,
+        x1: f64,
+        y0: f64,
+        y1: f64,
+        radius: f64,
+    ) -> impl Iterator<Item = (u32, &Primitive)> {
+        self.parts
+            .iter()
+            .enumerate()
+            .filter_map(move |(k, part)| part.near(x0, x1, y0, y1, radius).then_some((k as u32, part)))
+    }
+
+    /// The first part a disk of radius `radius` centred at `p` overlaps by more than
+    /// `tolerance`, with its owner and the overlap.
+    pub fn overlap(&self, p: Point, radius: f64, tolerance: f64) -> Option<(Support, f64)> {
+        self.parts_near(p.x, p.x, p.y, p.y, radius).find_map(|(_, part)| {
+            let by = -part.gap(p, radius);
+            (by > tolerance).then_some((part.owner, by))
+        })
+    }
+
+    /// True when the straight path of a centre from `p` to `q` crosses a face (a Monte
+    /// Carlo move must not jump through a wall: a wall is thin).
+    pub fn path_crosses_a_face(&self, p: Point, q: Point) -> bool {
+        let (x0, x1, y0, y1) = (p.x.min(q.x), p.x.max(q.x), p.y.min(q.y), p.y.max(q.y));
+        self.parts_near(x0, x1, y0, y1, 0.5).any(|(_, part)| part.crossed_by(p, q))
     }
 
     /// Checks `openings` against the walls that stand on the base: an opening may end at
@@ -196,76 +281,10 @@ impl FixedBodies {
         Ok(kept)
     }
 
-    /// The walls a disk of radius `radius` whose centre stays in `[x0, x1] x [y0, y1]`
-    /// can touch: those whose bounding box, widened by `radius +` [`CONTACT_TOL`], meets
-    /// that rectangle, with their index (a superset, as [`FixedBodies::near`]).
-    #[inline]
-    pub fn walls_near(&self, x0: f64, x1: f64, y0: f64, y1: f64, radius: f64) -> impl Iterator<Item = (u32, &Wall)> {
-        self.walls.iter().enumerate().filter_map(move |(k, w)| {
-            let r = radius + CONTACT_TOL;
-            let (lx, hx) = (w.a.x.min(w.b.x), w.a.x.max(w.b.x));
-            let (ly, hy) = (w.a.y.min(w.b.y), w.a.y.max(w.b.y));
-            (hx + r >= x0 && lx - r <= x1 && hy + r >= y0 && ly - r <= y1).then_some((k as u32, w))
-        })
-    }
-
-    /// The first wall a disk of radius `radius` centred at `p` overlaps by more than
-    /// `tolerance` (centre closer than `radius − tolerance` to the segment), with the
-    /// overlap.
-    pub fn wall_overlap(&self, p: Point, radius: f64, tolerance: f64) -> Option<(u32, f64)> {
-        self.walls_near(p.x, p.x, p.y, p.y, radius).find_map(|(k, w)| {
-            let by = radius - w.distance(p);
-            (by > tolerance).then_some((k, by))
-        })
-    }
-
     /// Checks the walls' ends against the largest disk's radius `rmax`
     /// ([`Wall::check_reach`]).
     pub fn check_reach(&self, width: f64, rmax: f64) -> Result<()> {
         self.walls.iter().try_for_each(|w| w.check_reach(width, rmax))
-    }
-
-    /// True when the straight path of a centre from `p` to `q` crosses a wall's line
-    /// segment (a Monte Carlo move must not jump through a wall: a wall is thin).
-    pub fn path_crosses_a_wall(&self, p: Point, q: Point) -> bool {
-        let orient = |a: Point, b: Point, c: Point| (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
-        let (x0, x1, y0, y1) = (p.x.min(q.x), p.x.max(q.x), p.y.min(q.y), p.y.max(q.y));
-        self.walls_near(x0, x1, y0, y1, 0.5).any(|(_, w)| {
-            // The boxes overlap (so that a collinear segment elsewhere on the line is no
-            // crossing), and each segment's ends are not strictly on one side of the other.
-            w.a.x.max(w.b.x) >= x0
-                && w.a.x.min(w.b.x) <= x1
-                && w.a.y.max(w.b.y) >= y0
-                && w.a.y.min(w.b.y) <= y1
-                && orient(w.a, w.b, p) * orient(w.a, w.b, q) <= 0.0
-                && orient(p, q, w.a) * orient(p, q, w.b) <= 0.0
-        })
-    }
-
-    /// The obstacles a disk of radius `radius` whose centre stays in `[x0, x1] x [y0,
-    /// y1]` can touch: those whose contact circle (radius `radius + R`), widened by
-    /// [`CONTACT_TOL`], meets that rectangle, with their index. A superset of the
-    /// obstacles within reach: one left out is farther than its contact distance plus the
-    /// tolerance from every point of the rectangle, beyond any round-off of the contact
-    /// tests, so the searches that take every obstacle (the reference kernel) find the
-    /// same contacts.
-    #[inline]
-    pub fn near(&self, x0: f64, x1: f64, y0: f64, y1: f64, radius: f64) -> impl Iterator<Item = (u32, &Obstacle)> {
-        self.obstacles.iter().enumerate().filter_map(move |(k, o)| {
-            let r = o.contact_distance(radius) + CONTACT_TOL;
-            let c = o.center;
-            (c.x + r >= x0 && c.x - r <= x1 && c.y + r >= y0 && c.y - r <= y1).then_some((k as u32, o))
-        })
-    }
-
-    /// The first obstacle a disk of radius `radius` centred at `p` overlaps by more than
-    /// `tolerance` (centres closer than `radius + R − tolerance`), with the overlap.
-    pub fn overlap(&self, p: Point, radius: f64, tolerance: f64) -> Option<(u32, f64)> {
-        self.near(p.x, p.x, p.y, p.y, radius).find_map(|(k, o)| {
-            let d = (p - o.center).norm();
-            let by = o.contact_distance(radius) - d;
-            (by > tolerance).then_some((k, by))
-        })
     }
 }
 
@@ -327,8 +346,31 @@ mod tests {
     fn overlap_and_nearness() {
         let bodies = FixedBodies::of_obstacles(vec![Obstacle::new(5.0, 3.0, 1.0)]);
         assert_eq!(bodies.overlap(Point::new(5.0, 4.5), 0.5, CONTACT_TOL), None);
-        assert_eq!(bodies.overlap(Point::new(5.0, 4.4), 0.5, CONTACT_TOL).map(|(k, _)| k), Some(0));
-        assert_eq!(bodies.near(6.6, 7.0, 0.0, 9.0, 0.5).count(), 0);
-        assert_eq!(bodies.near(6.5, 7.0, 0.0, 9.0, 0.5).count(), 1);
+        assert_eq!(bodies.overlap(Point::new(5.0, 4.4), 0.5, CONTACT_TOL).map(|(k, _)| k), Some(Support::Obstacle(0)));
+        assert_eq!(bodies.parts_near(6.6, 7.0, 0.0, 9.0, 0.5).count(), 0);
+        assert_eq!(bodies.parts_near(6.5, 7.0, 0.0, 9.0, 0.5).count(), 1);
+    }
+
+    #[test]
+    fn an_obstacle_is_one_circle_and_a_wall_its_face_and_two_points() {
+        let w = Wall::new(1.0, 5.0, 4.0, 2.0);
+        let bodies = FixedBodies::of(vec![Obstacle::new(7.0, 3.0, 1.0), Obstacle::new(9.0, 6.0, 0.5)], vec![w]);
+        let parts = bodies.parts();
+        assert_eq!(parts.len(), 2 + 3);
+        assert_eq!(parts[bodies.obstacle_part(1) as usize].owner, Support::Obstacle(1));
+        let face = bodies.wall_part(0) as usize;
+        assert_eq!(face, 2);
+        assert!(matches!(parts[face].shape, Shape::Face(f) if f == w));
+        for (k, end) in [(face + 1, w.a), (face + 2, w.b)] {
+            assert_eq!(parts[k].owner, Support::Wall(0));
+            assert_eq!(parts[k].shape, Shape::Circle(Circle { center: end, radius: 0.0 }));
+        }
+        // The overlap names the owner, a wall's end as the wall.
+        let (owner, by) = bodies.overlap(Point::new(0.8, 5.2), 0.5, CONTACT_TOL).unwrap();
+        assert_eq!(owner, Support::Wall(0));
+        assert!((by - (0.5 - 0.08f64.sqrt())).abs() < 1e-15);
+        // A Monte Carlo path through the face is refused, one beside it is not.
+        assert!(bodies.path_crosses_a_face(Point::new(2.0, 2.0), Point::new(3.0, 5.0)));
+        assert!(!bodies.path_crosses_a_face(Point::new(5.0, 5.0), Point::new(6.0, 6.0)));
     }
 }

@@ -41,7 +41,7 @@ pub fn random_initial(
     check_disk_count(n)?;
     if let Some(radii) = radii {
         check_radii(radii, n, width)?;
-        if !bodies.walls.is_empty() {
+        if !bodies.walls().is_empty() {
             bodies.check_reach(width, largest_radius(radii))?;
         }
     }
@@ -53,7 +53,7 @@ pub fn random_initial(
             (area / (width * packing)).max(2.0 * rmax)
         }
     };
-    let above_walls = bodies.walls.iter().map(|w| w.a.y.max(w.b.y)).reduce(f64::max);
+    let above_walls = bodies.walls().iter().map(|w| w.a.y.max(w.b.y)).reduce(f64::max);
     let mut grid = CellGrid::empty_with_cell(width, height + above_walls.unwrap_or(0.0), n, 2.0 * rmax);
     // The order of placement: by index for equal disks (the stream of before radii),
     // largest first among disks of several sizes. `placed[k]` is disk `order[k]`.
@@ -91,7 +91,7 @@ pub fn random_initial(
             free &= (placed[k as usize] - p).norm_squared() > d * d;
         });
         if free && !bodies.is_empty() {
-            free = bodies.overlap(p, r, 0.0).is_none() && bodies.wall_overlap(p, r, 0.0).is_none();
+            free = bodies.overlap(p, r, 0.0).is_none();
         }
         if free {
             grid.insert(placed.len() as u32, &p);

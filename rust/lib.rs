@@ -16,6 +16,7 @@
 pub mod arches;
 pub mod bodies;
 pub(crate) mod closed_regions;
+pub mod contact;
 pub mod discharge;
 pub mod ensemble;
 pub mod error;

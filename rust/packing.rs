@@ -173,7 +173,7 @@ impl Packing {
         }
         check_disk_count(positions.len())?;
         check_radii(&radii, positions.len(), width)?;
-        if !bodies.walls.is_empty() {
+        if !bodies.walls().is_empty() {
             bodies.check_reach(width, largest_radius(&radii))?;
         }
         let positions = clamp_into_box(width, positions, &radii);
@@ -187,25 +187,25 @@ impl Packing {
                     }
                 }
                 if let Support::Wall(k) = support {
-                    if *k as usize >= packing.bodies.walls.len() {
+                    if *k as usize >= packing.bodies.walls().len() {
                         return Err(invalid(
                             i,
                             format!(
                                 "support {} names wall {k}, but the scene has {} walls",
                                 support.code(),
-                                packing.bodies.walls.len()
+                                packing.bodies.walls().len()
                             ),
                         ));
                     }
                 }
                 if let Support::Obstacle(k) = support {
-                    if *k as usize >= packing.bodies.obstacles.len() {
+                    if *k as usize >= packing.bodies.obstacles().len() {
                         return Err(invalid(
                             i,
                             format!(
                                 "support {} names obstacle {k}, but the scene has {} obstacles",
                                 support.code(),
-                                packing.bodies.obstacles.len()
+                                packing.bodies.obstacles().len()
                             ),
                         ));
                     }
@@ -297,11 +297,13 @@ impl Packing {
             if let Some((j, by)) = overlap {
                 return Err(invalid(i, format!("overlaps disk {j} by {by:.3e} diameters")));
             }
-            if let Some((k, by)) = self.bodies.overlap(*p, ri, CONTACT_TOL) {
-                return Err(invalid(i, format!("overlaps obstacle {k} by {by:.3e} diameters")));
-            }
-            if let Some((k, by)) = self.bodies.wall_overlap(*p, ri, CONTACT_TOL) {
-                return Err(invalid(i, format!("overlaps wall {k} by {by:.3e} diameters")));
+            if let Some((owner, by)) = self.bodies.overlap(*p, ri, CONTACT_TOL) {
+                let body = match owner {
+                    Support::Obstacle(k) => format!("obstacle {k}"),
+                    Support::Wall(k) => format!("wall {k}"),
+                    other => format!("{other:?}"),
+                };
+                return Err(invalid(i, format!("overlaps {body} by {by:.3e} diameters")));
             }
         }
         Ok(())

@@ -99,7 +99,7 @@ pub fn packing_fraction(
     let Ok(regions) = bodies.cut_off_regions(width, "the packing fraction") else {
         return f64::NAN;
     };
-    let circles: f64 = bodies.obstacles.iter().map(|o| circle_area_in_rect(o.center, o.radius, x0, x1, y0, y1)).sum();
+    let circles: f64 = bodies.obstacles().iter().map(|o| circle_area_in_rect(o.center, o.radius, x0, x1, y0, y1)).sum();
     let cut: f64 = regions.iter().map(|t| polygon_area_in_rect(t, x0, x1, y0, y1)).sum();
     // A wall that misses the window takes off 0.0: the box's value bit for bit.
     let free = window - circles - cut;
@@ -173,10 +173,10 @@ pub fn free_surface(positions: &[Point], bodies: &FixedBodies, width: f64) -> Op
     let column = |x: f64| ((x / width * ncols as f64).max(0.0) as usize).min(ncols - 1);
     let wall_x = |w: &crate::wall::Wall| (w.a.x.min(w.b.x), w.a.x.max(w.b.x));
     let spans: usize = bodies
-        .obstacles
+        .obstacles()
         .iter()
         .map(|o| column(o.center.x + o.radius) - column(o.center.x - o.radius) + 1)
-        .chain(bodies.walls.iter().map(|w| {
+        .chain(bodies.walls().iter().map(|w| {
             let (l, h) = wall_x(w);
             column(h) - column(l) + 1
         }))
@@ -191,12 +191,12 @@ pub fn free_surface(positions: &[Point], bodies: &FixedBodies, width: f64) -> Op
         let c = ((p.x / width * ncols as f64) as usize).min(ncols - 1);
         tops[c] = tops[c].max(p.y);
     }
-    for o in &bodies.obstacles {
+    for o in bodies.obstacles() {
         for top in &mut tops[column(o.center.x - o.radius)..=column(o.center.x + o.radius)] {
             *top = top.max(o.center.y + o.radius - R);
         }
     }
-    for w in &bodies.walls {
+    for w in bodies.walls() {
         let (l, h) = wall_x(w);
         let height = |x: f64| {
             if w.b.x == w.a.x { w.a.y.max(w.b.y) } else { w.a.y + (x - w.a.x) / (w.b.x - w.a.x) * (w.b.y - w.a.y) }

@@ -163,28 +163,23 @@ fn expand(packing: &mut Packing, a: f64, base: f64) {
         let reach = ri + rmax;
         let target = base + a * (p.y - base);
         let rise = target - p.y;
-        let obstacles = packing.bodies.near(p.x, p.x, p.y, target, ri);
-        let walls = packing.bodies.walls_near(p.x, p.x, p.y, target, ri);
+        let parts = packing.bodies.parts_near(p.x, p.x, p.y, target, ri);
         let mut candidates = Vec::new();
         grid.for_each_in(p.x - reach, p.x + reach, p.y, target + reach, |k| {
             if k as usize != i {
                 candidates.push((k, positions[k as usize], radii[k as usize]));
             }
         });
-        let y = match lift_to_contact(p, ri, rise, obstacles, walls, candidates) {
-            Some(Hit { obstacle: Support::Wall(_), travel }) => p.y + travel,
-            Some(Hit { obstacle: Support::Obstacle(k), .. }) => {
-                let o = packing.bodies.obstacle(k);
-                let (r, dx) = (o.contact_distance(ri), p.x - o.center.x);
-                o.center.y - (r * r - dx * dx).sqrt()
-            }
+        let y = match lift_to_contact(p, ri, rise, parts, candidates) {
             Some(Hit { obstacle: Support::Disk(k), .. }) => {
                 let q = positions[k as usize];
                 let d = ri + radii[k as usize];
                 let dx = p.x - q.x;
                 q.y - (d * d - dx * dx).sqrt()
             }
-            _ => target,
+            // A fixed body's primitive stops it at its contact exactly.
+            Some(hit) => packing.bodies.parts()[hit.part as usize].landing_after_lift(p, ri, hit.travel),
+            None => target,
         };
         // Never below where it was (a contact met at rise 0 leaves it there).
         positions[i].y = y.max(p.y);
@@ -197,10 +192,7 @@ fn expand(packing: &mut Packing, a: f64, base: f64) {
 /// or a straight path from `p` that crosses a wall.
 #[inline]
 fn clear_of_bodies(bodies: &FixedBodies, p: Point, q: Point, r: f64) -> bool {
-    bodies.is_empty()
-        || (bodies.overlap(q, r, 0.0).is_none()
-            && (bodies.walls.is_empty()
-                || (bodies.wall_overlap(q, r, 0.0).is_none() && !bodies.path_crosses_a_wall(p, q))))
+    bodies.is_empty() || (bodies.overlap(q, r, 0.0).is_none() && !bodies.path_crosses_a_face(p, q))
 }
 
 /// One Monte Carlo displacement of largest length (or side) `s` (see [`tap`]).

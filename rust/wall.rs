@@ -201,21 +201,6 @@ impl Wall {
         }
         best
     }
-
-    /// The face part of [`Wall::straight_travel`].
-    #[inline]
-    fn face_travel(&self, p: Point, d: Vector, r: f64) -> Option<f64> {
-        let s0 = self.signed(p);
-        let side = if s0 >= 0.0 { 1.0 } else { -1.0 };
-        let rate = side * (self.normal.x * d.x + self.normal.y * d.y);
-        if rate >= 0.0 {
-            return None; // parallel or moving away from the face on its side
-        }
-        let gap = side * s0 - r;
-        let t = if gap <= 0.0 { 0.0 } else { gap / -rate };
-        let u = self.along_of(Point::new(p.x + t * d.x, p.y + t * d.y));
-        (u >= 0.0 && u <= self.length).then_some(t)
-    }
 }
 
 /// How far a disk at `p` moves along the unit vector `d` before its centre is `r` from

@@ -1,10 +1,9 @@
 //! Fall-to-contact: a disk moving straight down.
 
 use super::Hit;
+use crate::contact::Primitive;
 use crate::math::Point;
-use crate::obstacle::Obstacle;
 use crate::support::Support;
-use crate::wall::Wall;
 
 /// The first contact of a disk of radius `r` at `p` falling straight down by at most
 /// `max_travel`, along the whole path (no tunnelling at any step length), against the
@@ -51,7 +50,7 @@ impl FallSearch {
         let mut best = None;
         let to_base = (p.y - r).max(0.0);
         if base && to_base <= max_travel {
-            best = Hit::earliest(best, Hit { travel: to_base, obstacle: Support::Base });
+            best = Hit::earliest(best, Hit::new(to_base, Support::Base));
         }
         FallSearch { p, r, max_travel, best }
     }
@@ -69,36 +68,17 @@ impl FallSearch {
         }
         let travel = (above - (d * d - dx * dx).sqrt()).max(0.0);
         if travel <= self.max_travel {
-            self.best = Hit::earliest(self.best, Hit { travel, obstacle: Support::Disk(j) });
+            self.best = Hit::earliest(self.best, Hit::new(travel, Support::Disk(j)));
         }
     }
 
-    /// Takes fixed obstacle `k` into account: as a disk, at the contact distance
-    /// `0.5 + R` instead of 1 (a separate function, so that the disks' arithmetic stays
-    /// as it was, bit for bit).
+    /// Takes contact primitive `k` into account ([`Primitive::fall`]): a fixed body's
+    /// circle, face or end.
     #[inline]
-    pub(crate) fn consider_obstacle(&mut self, k: u32, o: &Obstacle) {
-        let r = o.contact_distance(self.r);
-        let dx = self.p.x - o.center.x;
-        let above = self.p.y - o.center.y;
-        if dx.abs() >= r || above <= 0.0 {
-            return;
-        }
-        let travel = (above - (r * r - dx * dx).sqrt()).max(0.0);
-        if travel <= self.max_travel {
-            self.best = Hit::earliest(self.best, Hit { travel, obstacle: Support::Obstacle(k) });
-        }
-    }
-
-    /// Takes wall `k` into account: the first entry of the straight fall into the
-    /// capsule of the falling disk's radius about the segment
-    /// ([`Wall::straight_travel`]; its face from above, or an end as a point,
-    /// strictly below the centre).
-    #[inline]
-    pub(crate) fn consider_wall(&mut self, k: u32, w: &Wall) {
-        if let Some(travel) = w.straight_travel(self.p, crate::math::Vector::new(0.0, -1.0), self.r) {
+    pub(crate) fn consider_part(&mut self, k: u32, part: &Primitive) {
+        if let Some(travel) = part.fall(self.p, self.r) {
             if travel <= self.max_travel {
-                self.best = Hit::earliest(self.best, Hit { travel, obstacle: Support::Wall(k) });
+                self.best = Hit::earliest(self.best, Hit { travel, obstacle: part.owner, part: k });
             }
         }
     }
@@ -159,10 +139,11 @@ mod tests {
 
     #[test]
     fn lands_on_an_obstacle_at_its_contact_distance() {
-        let o = Obstacle::new(3.0, 2.0, 2.0);
+        let bodies = crate::FixedBodies::of_obstacles(vec![crate::Obstacle::new(3.0, 2.0, 2.0)]);
+        let o = &bodies.parts()[0];
         let p = Point::new(4.5, 9.0);
         let mut search = FallSearch::new(p, 0.5, 100.0, true);
-        search.consider_obstacle(0, &o);
+        search.consider_part(0, o);
         let hit = search.hit().unwrap();
         assert_eq!(hit.obstacle, Support::Obstacle(0));
         // At contact: 2.5 from the centre, 1.5 beside it, so 2 above it.
@@ -170,7 +151,7 @@ mod tests {
         // Beside it (|dx| >= 2.5) or below its centre: not hit.
         for q in [Point::new(5.5, 9.0), Point::new(5.6, 1.5)] {
             let mut search = FallSearch::new(q, 0.5, 100.0, false);
-            search.consider_obstacle(0, &o);
+            search.consider_part(0, o);
             assert!(search.hit().is_none());
         }
     }

@@ -8,13 +8,12 @@
 mod fall;
 mod lift;
 mod roll;
-mod tolerance;
 
+pub use crate::contact::{CONTACT_TOL, Roll, ZERO_MOVE, touching};
 pub(crate) use fall::FallSearch;
 pub use fall::fall_to_contact;
 pub use lift::lift_to_contact;
-pub use roll::{Roll, roll_to_contact};
-pub use tolerance::{CONTACT_TOL, ZERO_MOVE, touching};
+pub use roll::roll_to_contact;
 
 use crate::support::Support;
 
@@ -26,14 +25,30 @@ pub struct Hit {
     pub travel: f64,
     /// What is touched.
     pub obstacle: Support,
+    /// The contact primitive touched, for a fixed body ([`crate::FixedBodies::parts`]);
+    /// [`Hit::NO_PART`] for a disk, the base and the box's walls.
+    pub part: u32,
 }
 
 impl Hit {
+    /// The [`Hit::part`] of a contact with no primitive.
+    pub const NO_PART: u32 = u32::MAX;
+
+    /// A contact with `obstacle` (a disk, the base or a wall of the box) after `travel`.
+    #[inline]
+    pub fn new(travel: f64, obstacle: Support) -> Hit {
+        Hit { travel, obstacle, part: Hit::NO_PART }
+    }
+
     /// Order of equal-travel ties: base, left wall, right wall, obstacles by index, wall
-    /// segments by index, then disks by index.
+    /// segments by index, then disks by index; between parts of one body, by part.
     /// Exact ties happen only in hand-built, symmetric scenes; this rule makes both
     /// kernels resolve them the same way.
-    fn rank(&self) -> u64 {
+    fn rank(&self) -> (u64, u32) {
+        (self.owner_rank(), self.part)
+    }
+
+    fn owner_rank(&self) -> u64 {
         match self.obstacle {
             Support::Base => 0,
             Support::LeftWall => 1,

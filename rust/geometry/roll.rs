@@ -14,223 +14,34 @@
 //! own expression for `r = 1`.
 
 use super::Hit;
-use crate::math::{Point, Vector};
-use crate::obstacle::Obstacle;
+use crate::contact::{Primitive, Roll};
+use crate::math::Point;
 use crate::support::Support;
-use crate::wall::Wall;
 use std::f64::consts::PI;
 
-/// One roll step about a pivot.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Roll {
-    /// Centre of the support rolled on.
-    pub pivot: Point,
-    /// Radius of the circle the rolling centre moves on: 1 about a disk, `0.5 + R`
-    /// about an obstacle of radius `R`.
-    pub radius: f64,
-    /// Polar angle of the rolling centre about the pivot at the start, in `(0, π)`.
-    pub theta0: f64,
-    /// `-1.0` rolls clockwise (the disk is right of the pivot and moves right and
-    /// down); `+1.0` rolls anticlockwise (left and down).
-    pub dir: f64,
-    /// Largest angle of the step, cut at the horizontal through the pivot (the disk
-    /// then loses the pivot and falls; it never rolls underneath it).
-    pub max_angle: f64,
-    /// The rolling centre relative to the pivot at the start (`p − pivot`), whose polar
-    /// angle is `theta0`.
-    pub rel: Vector,
-    /// The rolling disk's radius (0.5 among equal disks): it touches a disk of radius
-    /// `r_k` at `own + r_k`, the box's walls and the base at `own`.
-    pub own: f64,
-}
-
-impl Roll {
-    /// A roll step of angle at most `angle` of the disk of radius `own` at `p` about the
-    /// support at `pivot`, at contact distance `radius` from it (`own + r_j` about a disk
-    /// of radius `r_j`: 1 among equal disks; `own + R` about an obstacle), in the
-    /// direction `dir` (see [`Roll::dir`]). `p` must be above the pivot's centre.
-    pub fn new(pivot: Point, radius: f64, p: Point, dir: f64, angle: f64, own: f64) -> Roll {
-        let rel = p - pivot;
-        let theta0 = rel.y.atan2(rel.x);
-        let to_horizontal = if dir < 0.0 { theta0 } else { PI - theta0 };
-        Roll { pivot, radius, theta0, dir, max_angle: angle.min(to_horizontal).max(0.0), rel, own }
-    }
-
-    /// A distance from `p` (the rolling centre this step was made from) beyond which no
-    /// disk can be touched in this step: the centre moves along an arc of at most
-    /// `radius × max_angle` on its circle about the pivot, so it stays within that of the
-    /// circle's point at `theta0`, which is `| |p − pivot| − radius |` from `p`. The
-    /// margin of 1e-6 (times the radius, when above 1) is far above the round-off of
-    /// [`roll_to_contact`]'s angles (at worst about 1e-8 rad, where `acos` is evaluated
-    /// near 1). A candidate at this distance or more never gives a hit with travel at
-    /// most `max_angle`, so leaving it out changes no result, bit for bit. `contact` is
-    /// the largest contact distance with a disk (`own + r_max`; 1 among equal disks).
-    pub fn reach(&self, p: Point, contact: f64) -> f64 {
-        debug_assert_eq!(p - self.pivot, self.rel);
-        let off = (self.rel.norm() - self.radius).abs();
-        contact + self.radius * self.max_angle + off + 1e-6 * self.radius.max(1.0)
-    }
-
-    /// True when the step ends on the horizontal through the pivot.
-    pub fn reaches_horizontal(&self) -> bool {
-        let to_horizontal = if self.dir < 0.0 { self.theta0 } else { PI - self.theta0 };
-        self.max_angle >= to_horizontal
-    }
-
-    /// The centre after rolling by `angle`.
-    pub fn position(&self, angle: f64) -> Point {
-        let theta = self.theta0 + self.dir * angle;
-        self.pivot + Vector::new(self.radius * theta.cos(), self.radius * theta.sin())
-    }
-
-    /// The centre on the horizontal through the pivot, exactly.
-    pub fn horizontal_position(&self) -> Point {
-        Point::new(self.pivot.x - self.dir * self.radius, self.pivot.y)
-    }
-
-    /// The angle about the pivot between the rolling centre and a point at the contact
-    /// distance `rk` from a body whose centre is `dist` from the pivot: `cos α =
-    /// (dist² + r² − rk²) / (2 r dist)` (law of cosines), `dist / 2` for two disks
-    /// (`r = rk = 1`), written as before so that the box keeps its bits.
-    #[inline]
-    fn contact_half_angle(&self, dist: f64, rk: f64) -> f64 {
-        let r = self.radius;
-        if r == 1.0 && rk == 1.0 {
-            (0.5 * dist).acos()
-        } else {
-            ((dist * dist + r * r - rk * rk) / (2.0 * r * dist)).clamp(-1.0, 1.0).acos()
-        }
-    }
-
-    /// The travel of this step to a body whose centre is at `d` from the pivot and
-    /// `dist = |d|` away, the rolling centre's circle entering its contact circle over
-    /// the arc `|θ − φ| < alpha` (`φ` the direction of `d`); `None` if it is not
-    /// touched within the step. A disk that already touches the body (or overlaps it by
-    /// round-off) hits it at angle 0 only if the step goes deeper into that arc.
-    #[inline]
-    fn travel_into(&self, d: Vector, alpha: f64) -> Option<f64> {
-        let centre = wrap(self.dir * (d.y.atan2(d.x) - self.theta0));
-        let travel = if centre.abs() < alpha {
-            if centre > 0.0 {
-                0.0 // touching or overlapping by round-off, and moving in
-            } else {
-                return None; // touching and moving away
-            }
-        } else {
-            centre - alpha
-        };
-        (travel >= 0.0 && travel <= self.max_angle).then_some(travel)
-    }
-}
-
-/// The first contact of a roll step with a wall segment (see [`roll_to_contact`]).
-#[inline]
-fn roll_to_walls<'o>(
-    roll: &Roll,
-    walls: impl IntoIterator<Item = (u32, &'o Wall)>,
-    pivot_end: Option<u32>,
-) -> Option<Hit> {
-    let mut best = None;
-    let p = roll.pivot + roll.rel;
-    // The rolling disk touches a wall's end and its face at its own radius (0.5 among
-    // equal disks, the operations of before radii).
-    let own_radius = roll.own;
-    for (k, w) in walls {
-        let own = pivot_end == Some(k);
-        for e in w.ends() {
-            if own && e == roll.pivot {
-                continue;
-            }
-            let d = e - roll.pivot;
-            let dist = d.norm();
-            if dist >= roll.radius + own_radius || dist <= (roll.radius - own_radius).abs() {
-                continue;
-            }
-            if let Some(travel) = roll.travel_into(d, roll.contact_half_angle(dist, own_radius)) {
-                best = Hit::earliest(best, Hit { travel, obstacle: Support::Wall(k) });
-            }
-        }
-        if own {
-            continue;
-        }
-        // The face on the disk's side: σ s(θ) = σ s(pivot) + r cos(θ − ψ), ψ the direction
-        // of σ n, is below the disk's radius ρ (1/2 among equal disks) where
-        // cos(θ − ψ) < c, the arc of half-width acos(−c) about the direction −σ n.
-        let side = if w.signed(p) >= 0.0 { 1.0 } else { -1.0 };
-        let c = (own_radius - side * w.signed(roll.pivot)) / roll.radius;
-        if c <= -1.0 {
-            continue;
-        }
-        let alpha = (-c).clamp(-1.0, 1.0).acos();
-        let towards = Vector::new(-side * w.normal.x, -side * w.normal.y);
-        if let Some(travel) = roll.travel_into(towards, alpha) {
-            let at = if travel == 0.0 { p } else { roll.position(travel) };
-            let u = w.along_of(at);
-            if u >= 0.0 && u <= w.length {
-                best = Hit::earliest(best, Hit { travel, obstacle: Support::Wall(k) });
-            }
-        }
-    }
-    best
-}
-
-/// Wraps an angle into `(-π, π]`.
-fn wrap(a: f64) -> f64 {
-    // `a % 2π` is `a` itself when `|a| < 2π` (always, for a difference of two `atan2`
-    // values, but at exactly ±2π): the `fmod` call is made only when it can change `a`.
-    let mut a = if a.abs() < 2.0 * PI { a } else { a % (2.0 * PI) };
-    if a <= -PI {
-        a += 2.0 * PI;
-    } else if a > PI {
-        a -= 2.0 * PI;
-    }
-    a
-}
-
 /// The first contact of a roll step with a disk among `candidates` (index, centre and
-/// radius of each, touched at `roll.own + radius`), a fixed obstacle among `obstacles`,
-/// a wall segment among `walls`, the base (where the rolling centre comes down to
+/// radius of each, touched at `roll.own + radius`), a contact primitive among `parts`
+/// (index and primitive: an obstacle's circle, a wall's face or end;
+/// [`crate::contact::Primitive::roll`]), the base (where the rolling centre comes down to
 /// `roll.own`: a large disk rolling on a small one on the base) or the box's wall the
 /// disk rolls towards (the box is `width` wide). `candidates` must not contain the
-/// rolling disk or its pivot, nor `obstacles` the pivot; a superset of the bodies
-/// within reach is fine.
+/// rolling disk or its pivot, nor `parts` the pivot's own primitives (the circle rolled
+/// on; about a wall's end, that end and the wall's face, whose parallel is the roll's
+/// stop, `Deposition::roll_on`); a superset of the bodies within reach is fine.
 ///
 /// For a body `k` the arc of the rolling circle inside its contact circle is
 /// `|θ - φ| < α` with `φ` the direction of `k` from the pivot (see
 /// [`Roll::contact_half_angle`]). A disk that already touches `k` (or overlaps it by
 /// round-off) hits it at angle 0 only if the step goes deeper into that arc; a disk
 /// rolling *away* from a neighbour it touches is not stopped by it.
-///
-/// A wall is met where the rolling circle first enters the capsule of radius
-/// `roll.own` about it: its face on the rolling disk's side (the half-plane within
-/// `roll.own` of its line meets the circle in one arc, centred on the direction opposite
-/// the face's normal, taken only where the foot of the contact lies on the segment) or
-/// one of its ends, a point at contact distance `roll.own`. `pivot_end` is the wall
-/// whose end the disk rolls about, if it does: that end is the pivot, and its own face
-/// is the roll's stop, not a contact (`Deposition::roll`).
 #[inline(always)]
 pub fn roll_to_contact<'o>(
     roll: &Roll,
     width: f64,
-    obstacles: impl IntoIterator<Item = (u32, &'o Obstacle)>,
-    walls: impl IntoIterator<Item = (u32, &'o Wall)>,
-    pivot_end: Option<u32>,
+    parts: impl IntoIterator<Item = (u32, &'o Primitive)>,
     candidates: impl IntoIterator<Item = (u32, Point, f64)>,
 ) -> Option<Hit> {
-    let walls = roll_to_walls(roll, walls, pivot_end);
-    roll_to_box_and_bodies(roll, width, obstacles, candidates, walls)
-}
-
-/// The search of [`roll_to_contact`], from the earliest hit `best` found so far
-/// (a wall's, or none): the wall of the box ahead, the obstacles, the disks.
-#[inline(always)]
-fn roll_to_box_and_bodies<'o>(
-    roll: &Roll,
-    width: f64,
-    obstacles: impl IntoIterator<Item = (u32, &'o Obstacle)>,
-    candidates: impl IntoIterator<Item = (u32, Point, f64)>,
-    mut best: Option<Hit>,
-) -> Option<Hit> {
+    let mut best = None;
     let own = roll.own;
     // The wall ahead: the rolling centre reaches it where cos θ = c (in units of the
     // circle's radius).
@@ -254,7 +65,7 @@ fn roll_to_box_and_bodies<'o>(
             None // beyond the reach of this circle
         };
         if let Some(travel) = wall_travel.filter(|&t| t <= roll.max_angle) {
-            best = Hit::earliest(best, Hit { travel, obstacle: wall });
+            best = Hit::earliest(best, Hit::new(travel, wall));
         }
     }
     // The base, below the pivot's centre by less than the rolling disk's radius (a disk
@@ -272,18 +83,12 @@ fn roll_to_box_and_bodies<'o>(
             ((PI - s.asin()) - roll.theta0).max(0.0)
         };
         if travel <= roll.max_angle {
-            best = Hit::earliest(best, Hit { travel, obstacle: Support::Base });
+            best = Hit::earliest(best, Hit::new(travel, Support::Base));
         }
     }
-    for (k, o) in obstacles {
-        let d = o.center - roll.pivot;
-        let dist = d.norm();
-        let rk = o.contact_distance(own);
-        if dist >= roll.radius + rk || dist <= (roll.radius - rk).abs() {
-            continue;
-        }
-        if let Some(travel) = roll.travel_into(d, roll.contact_half_angle(dist, rk)) {
-            best = Hit::earliest(best, Hit { travel, obstacle: Support::Obstacle(k) });
+    for (k, part) in parts {
+        if let Some(travel) = part.roll(roll) {
+            best = Hit::earliest(best, Hit { travel, obstacle: part.owner, part: k });
         }
     }
     let rel_norm = roll.rel.norm();
@@ -309,7 +114,7 @@ fn roll_to_box_and_bodies<'o>(
             continue;
         }
         if let Some(travel) = roll.travel_into(d, roll.contact_half_angle(dist, rk)) {
-            best = Hit::earliest(best, Hit { travel, obstacle: Support::Disk(k) });
+            best = Hit::earliest(best, Hit::new(travel, Support::Disk(k)));
         }
     }
     best
@@ -318,6 +123,7 @@ fn roll_to_box_and_bodies<'o>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::Vector;
     use std::iter::empty;
 
     /// Equal disks (radius 0.5) as the candidates of the one radius-taking form.
@@ -355,7 +161,7 @@ mod tests {
             None
         };
         if let Some(travel) = wall_travel.filter(|&t| t <= roll.max_angle) {
-            best = Hit::earliest(best, Hit { travel, obstacle: wall });
+            best = Hit::earliest(best, Hit::new(travel, wall));
         }
         for &(k, q) in candidates {
             let d = q - roll.pivot;
@@ -375,7 +181,7 @@ mod tests {
                 centre - alpha
             };
             if travel >= 0.0 && travel <= roll.max_angle {
-                best = Hit::earliest(best, Hit { travel, obstacle: Support::Disk(k) });
+                best = Hit::earliest(best, Hit::new(travel, Support::Disk(k)));
             }
         }
         best
@@ -412,7 +218,7 @@ mod tests {
             let old = roll_to_contact_unfiltered(&roll, width, &candidates);
             let near = roll.reach(p, 1.0);
             let kept = candidates.iter().copied().filter(|&(_, q)| (q - p).norm_squared() < near * near);
-            let new = roll_to_contact(&roll, width, empty(), empty(), None, equal(kept));
+            let new = roll_to_contact(&roll, width, empty(), equal(kept));
             assert_eq!(old.map(|h| (h.travel.to_bits(), h.obstacle)), new.map(|h| (h.travel.to_bits(), h.obstacle)));
             hits += usize::from(old.is_some());
         }
@@ -433,19 +239,19 @@ mod tests {
         let roll = Roll::new(pivot, r, p, -1.0, 3.0, 0.5);
         assert!(roll.reaches_horizontal());
         assert_eq!(roll.horizontal_position(), Point::new(7.5, 3.0));
-        assert!(roll_to_contact(&roll, 20.0, empty(), empty(), None, equal([])).is_none());
+        assert!(roll_to_contact(&roll, 20.0, empty(), equal([])).is_none());
         let k = Point::new(8.0, 3.5);
-        let hit = roll_to_contact(&roll, 20.0, empty(), empty(), None, equal([(1, k)])).unwrap();
+        let hit = roll_to_contact(&roll, 20.0, empty(), equal([(1, k)])).unwrap();
         assert_eq!(hit.obstacle, Support::Disk(1));
         let at = roll.position(hit.travel);
         assert!(((at - pivot).norm() - r).abs() < 1e-14 && ((at - k).norm() - 1.0).abs() < 1e-12);
-        let o = Obstacle::new(8.5, 2.0, 1.0);
-        let hit = roll_to_contact(&roll, 20.0, [(0, &o)], empty(), None, equal([])).unwrap();
+        let o = crate::FixedBodies::of_obstacles(vec![crate::Obstacle::new(8.5, 2.0, 1.0)]);
+        let hit = roll_to_contact(&roll, 20.0, o.parts_near(0.0, 20.0, 0.0, 20.0, 0.5), equal([])).unwrap();
         assert_eq!(hit.obstacle, Support::Obstacle(0));
         let at = roll.position(hit.travel);
-        assert!(((at - o.center).norm() - 1.5).abs() < 1e-12);
+        assert!(((at - o.obstacle(0).center).norm() - 1.5).abs() < 1e-12);
         // The wall ahead, on the larger circle.
-        let hit = roll_to_contact(&roll, 7.5, empty(), empty(), None, equal([])).unwrap();
+        let hit = roll_to_contact(&roll, 7.5, empty(), equal([])).unwrap();
         assert_eq!(hit.obstacle, Support::RightWall);
         assert!((roll.position(hit.travel).x - 7.0).abs() < 1e-14);
     }
@@ -455,7 +261,7 @@ mod tests {
         let pivot = Point::new(5.0, 0.5);
         let r = roll_from(pivot, pivot + Vector::new(0.6, 0.8), 10.0);
         assert!(r.reaches_horizontal());
-        assert!(roll_to_contact(&r, 20.0, empty(), empty(), None, equal([])).is_none());
+        assert!(roll_to_contact(&r, 20.0, empty(), equal([])).is_none());
         assert_eq!(r.horizontal_position(), Point::new(6.0, 0.5));
     }
 
@@ -464,7 +270,7 @@ mod tests {
         let pivot = Point::new(5.0, 0.5);
         let k = Point::new(6.2, 0.5);
         let r = roll_from(pivot, pivot + Vector::new(0.1, 0.995_f64.sqrt()), 3.0);
-        let hit = roll_to_contact(&r, 20.0, empty(), empty(), None, equal([(1, k)])).unwrap();
+        let hit = roll_to_contact(&r, 20.0, empty(), equal([(1, k)])).unwrap();
         assert_eq!(hit.obstacle, Support::Disk(1));
         let at = r.position(hit.travel);
         assert!(((at - k).norm() - 1.0).abs() < 1e-14);
@@ -478,7 +284,7 @@ mod tests {
         let p = pivot + Vector::new(0.2, (1.0f64 - 0.04).sqrt());
         let k = p + Vector::new(-0.8, 0.6);
         let r = roll_from(pivot, p, 0.1);
-        assert!(roll_to_contact(&r, 20.0, empty(), empty(), None, equal([(1, k)])).is_none());
+        assert!(roll_to_contact(&r, 20.0, empty(), equal([(1, k)])).is_none());
     }
 
     #[test]
@@ -487,7 +293,7 @@ mod tests {
         let p = pivot + Vector::new(0.2, (1.0f64 - 0.04).sqrt());
         let k = p + Vector::new(0.8, -0.6 + 1e-16);
         let r = roll_from(pivot, p, 0.1);
-        let hit = roll_to_contact(&r, 20.0, empty(), empty(), None, equal([(1, k)])).unwrap();
+        let hit = roll_to_contact(&r, 20.0, empty(), equal([(1, k)])).unwrap();
         assert_eq!(hit.travel, 0.0);
     }
 
@@ -499,7 +305,7 @@ mod tests {
         let theta = (width - 0.5 - pivot.x).acos();
         let p = pivot + Vector::new(theta.cos() + 1e-17, theta.sin());
         let r = roll_from(pivot, p, 0.1);
-        let hit = roll_to_contact(&r, width, empty(), empty(), None, equal([])).unwrap();
+        let hit = roll_to_contact(&r, width, empty(), equal([])).unwrap();
         assert_eq!(hit.obstacle, Support::RightWall);
         assert!(hit.travel < 1e-15);
     }
@@ -510,7 +316,7 @@ mod tests {
         let pivot = Point::new(1.7, 0.5);
         let p = pivot + Vector::new(0.3, (1.0f64 - 0.09).sqrt());
         let r = roll_from(pivot, p, 2.0);
-        let hit = roll_to_contact(&r, width, empty(), empty(), None, equal([])).unwrap();
+        let hit = roll_to_contact(&r, width, empty(), equal([])).unwrap();
         assert_eq!(hit.obstacle, Support::RightWall);
         let at = r.position(hit.travel);
         assert!((at.x - 2.5).abs() < 1e-14);

@@ -47,6 +47,7 @@ use std::marker::PhantomData;
 
 use super::{Sizes, radius_in};
 use crate::bodies::FixedBodies;
+use crate::contact::travel_to_within;
 use crate::grid::CellGrid;
 use crate::math::Point;
 use crate::packing::UNIT_RADIUS;
@@ -595,13 +596,9 @@ impl<S: Sizes> FreeFall<S> {
                     );
                 }
             });
-            for (k, o) in self.bodies.obstacles.iter().enumerate() {
-                let gap = (o.center - p).norm() - o.contact_distance(ri);
-                assert!(gap >= self.guard - 1e-9, "sweep {now}: lazy disk {i} at {p:?} is {gap} from obstacle {k}");
-            }
-            for (k, w) in self.bodies.walls.iter().enumerate() {
-                let gap = w.distance(p) - ri;
-                assert!(gap >= self.guard - 1e-9, "sweep {now}: lazy disk {i} at {p:?} is {gap} from wall {k}");
+            for part in self.bodies.parts() {
+                let gap = part.gap(p, ri);
+                assert!(gap >= self.guard - 1e-9, "sweep {now}: lazy disk {i} at {p:?} is {gap} from {:?}", part.owner);
             }
         }
     }
@@ -847,58 +844,14 @@ fn sweeps_within(travel: f64, delta: f64) -> u64 {
 
 /// How far a disk of radius `ri` at `p` falls straight down, at most to the height
 /// `down_to`, before it comes within `guard` (surface to surface) of a fixed body whose
-/// contact circle reaches above `down_to` (0 if it is already; infinite if it meets none).
+/// contact region reaches above `down_to` (0 if it is already; infinite if it meets none):
+/// the least of the primitives' guard travels ([`crate::contact::Primitive::guard_travel`]).
 fn travel_to_fixed_bodies(p: Point, ri: f64, down_to: f64, bodies: &FixedBodies, guard: f64) -> f64 {
     let mut travel = f64::INFINITY;
-    for (_, o) in bodies.near(p.x - guard, p.x + guard, down_to - guard, p.y + guard, ri) {
-        travel = travel.min(travel_to_within(p, o.center, o.contact_distance(ri) + guard));
-    }
-    // The walls whose capsule of radius `ri` may come within `guard` (for `ri` = 0.5 the
-    // search of equal disks, `walls_near`, bit for bit).
-    for (_, w) in bodies.walls_near(p.x - guard, p.x + guard, down_to - guard, p.y + guard, ri) {
-        travel = travel.min(travel_to_wall_within(p, w, ri + guard));
+    for (_, part) in bodies.parts_near(p.x - guard, p.x + guard, down_to - guard, p.y + guard, ri) {
+        travel = travel.min(part.guard_travel(p, ri, guard));
     }
     travel
-}
-
-/// How far a disk at `p` falls straight down before its centre comes within `reach` of
-/// the segment `w` (0 if it is already; infinite if it never does): the first entry of
-/// the fall into the capsule of radius `reach` about it, its face from above (the
-/// parallel at `reach` on the upper side, the foot on the segment) or an end.
-fn travel_to_wall_within(p: Point, w: &crate::wall::Wall, reach: f64) -> f64 {
-    if w.distance(p) <= reach {
-        return 0.0;
-    }
-    let mut travel = f64::INFINITY;
-    for e in w.ends() {
-        travel = travel.min(travel_to_within(p, e, reach));
-    }
-    let s = w.signed(p);
-    if w.inclined() && s > 0.0 {
-        let t = (s - reach) / w.normal.y;
-        let foot = w.along_of(Point::new(p.x, p.y - t));
-        if foot >= 0.0 && foot <= w.length {
-            travel = travel.min(t.max(0.0));
-        }
-    }
-    travel
-}
-
-/// How far a disk at `p` falls straight down before its centre comes within `reach` of
-/// `q` (0 if it is already; infinite if it never does).
-fn travel_to_within(p: Point, q: Point, reach: f64) -> f64 {
-    let dx = p.x - q.x;
-    if dx.abs() >= reach {
-        return f64::INFINITY;
-    }
-    let above = p.y - q.y;
-    let h = (reach * reach - dx * dx).sqrt();
-    if above + h <= 0.0 {
-        // Already below and out of reach: falling only takes it further away.
-        f64::INFINITY
-    } else {
-        (above - h).max(0.0)
-    }
 }
 
 #[cfg(test)]

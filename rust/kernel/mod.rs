@@ -91,7 +91,7 @@ impl Rules {
     /// fast kernel's guard gap.
     pub fn longest_move(&self, delta: f64, bodies: &FixedBodies) -> f64 {
         let mut longest = delta.max(self.roll_angle(delta));
-        for o in &bodies.obstacles {
+        for o in bodies.obstacles() {
             let r = o.contact_distance(0.5);
             longest = longest.max(r * self.roll_angle_on(delta, o.radius).min(std::f64::consts::PI));
         }
@@ -112,7 +112,7 @@ impl Rules {
             RollArc::Contact => (largest + smallest) * (delta / smallest),
         };
         let mut longest = delta.max(on_disk);
-        for o in &bodies.obstacles {
+        for o in bodies.obstacles() {
             let r = o.contact_distance(largest);
             longest = longest.max(r * self.roll_angle_about(delta, largest, o.radius).min(std::f64::consts::PI));
         }
@@ -364,7 +364,7 @@ pub fn flow_through_opening(
         return Err(Error::InvalidParameter("snapshots of a flow are recorded with move_order='sweeps' only".into()));
     }
     params.check_scene(packing.width, top_of(packing))?;
-    if !packing.bodies.walls.is_empty() && params.rules.exit_rule == ExitRule::FallThrough {
+    if !packing.bodies.walls().is_empty() && params.rules.exit_rule == ExitRule::FallThrough {
         return Err(Error::InvalidParameter(
             "exit_rule='fall_through' is not supported in a scene with walls (docs/reference/model.md, \"Inclined walls\"); use 'at_base'".into(),
         ));
@@ -455,7 +455,7 @@ impl<'a, S: Sizes> Deposition<'a, S> {
             }
         }
         let obstacle_roll_angles =
-            packing.bodies.obstacles.iter().map(|o| params.rules.roll_angle_on(params.delta, o.radius)).collect();
+            packing.bodies.obstacles().iter().map(|o| params.rules.roll_angle_on(params.delta, o.radius)).collect();
         // The guard of the lazy falls is set by the longest move (among disks of several
         // sizes, of the largest disk rolling on the smallest with `roll_arc="contact"`).
         let free_fall = (params.kernel == Kernel::Fast).then(|| {
@@ -468,7 +468,7 @@ impl<'a, S: Sizes> Deposition<'a, S> {
             FreeFall::new(n, params.delta, longest, packing.bodies.clone(), &packing.radii)
         });
         // A disk may slide the length of every wall on its way down, beyond its fall.
-        let cap = params.move_cap(top + packing.bodies.walls.iter().map(|w| w.length).sum::<f64>());
+        let cap = params.move_cap(top + packing.bodies.walls().iter().map(|w| w.length).sum::<f64>());
         Deposition {
             packing,
             delta: params.delta,

@@ -3,6 +3,7 @@
 
 use super::fast::FreeFall;
 use super::{Deposition, Sizes, radius_in};
+use crate::contact::wrap;
 use crate::error::{Error, Result};
 use crate::geometry::{FallSearch, Hit, Roll, ZERO_MOVE, roll_to_contact};
 use crate::math::Point;
@@ -60,12 +61,9 @@ impl<S: Sizes> Deposition<'_, S> {
                 search.consider(k, positions[k as usize], radius_in::<S>(radii, k as usize));
             }
         });
-        // The fixed bodies the fall can meet (none in the paper's box).
-        for (k, o) in self.packing.bodies.near(p.x, p.x, p.y - delta, p.y, ri) {
-            search.consider_obstacle(k, o);
-        }
-        for (k, w) in self.packing.bodies.walls_near(p.x, p.x, p.y - delta, p.y, ri) {
-            search.consider_wall(k, w);
+        // The fixed bodies' primitives the fall can meet (none in the paper's box).
+        for (k, part) in self.packing.bodies.parts_near(p.x, p.x, p.y - delta, p.y, ri) {
+            search.consider_part(k, part);
         }
         let hit = search.hit();
         match hit {
@@ -93,14 +91,9 @@ impl<S: Sizes> Deposition<'_, S> {
                             let dx = p.x - q.x;
                             q.y + (d * d - dx * dx).sqrt()
                         }
-                        Support::Obstacle(k) => {
-                            let o = self.packing.bodies.obstacle(k);
-                            let (r, dx) = (o.contact_distance(ri), p.x - o.center.x);
-                            o.center.y + (r * r - dx * dx).sqrt()
-                        }
-                        // Where the straight fall enters the wall's capsule.
-                        Support::Wall(_) => p.y - hit.travel,
-                        _ => ri,
+                        Support::Base => ri,
+                        // A fixed body's primitive places it on its contact exactly.
+                        _ => self.packing.bodies.parts()[hit.part as usize].landing_after_fall(p, ri, hit.travel),
                     };
                     self.displace(i, Point::new(p.x, y));
                 } else {
@@ -157,19 +150,19 @@ impl<S: Sizes> Deposition<'_, S> {
         let to_end = if forward { w.length - u } else { u };
         let max_t = self.delta.min(to_end);
         let mut best: Option<Hit> = None;
-        let mut take = |travel: Option<f64>, obstacle: Support| {
+        let mut take = |travel: Option<f64>, obstacle: Support, part: u32| {
             if let Some(travel) = travel.filter(|&t| t <= max_t) {
-                best = Hit::earliest(best, Hit { travel, obstacle });
+                best = Hit::earliest(best, Hit { travel, obstacle, part });
             }
         };
         let width = self.packing.width;
         // The box: its walls ahead and the base.
         if d.x > 0.0 {
-            take(Some(((width - ri - p.x) / d.x).max(0.0)), Support::RightWall);
+            take(Some(((width - ri - p.x) / d.x).max(0.0)), Support::RightWall, Hit::NO_PART);
         } else if d.x < 0.0 {
-            take(Some(((ri - p.x) / d.x).max(0.0)), Support::LeftWall);
+            take(Some(((ri - p.x) / d.x).max(0.0)), Support::LeftWall, Hit::NO_PART);
         }
-        take(Some(((p.y - ri) / -d.y).max(0.0)), Support::Base);
+        take(Some(((p.y - ri) / -d.y).max(0.0)), Support::Base, Hit::NO_PART);
         let end = Point::new(p.x + max_t * d.x, p.y + max_t * d.y);
         let (x0, x1, y0, y1) = (p.x.min(end.x), p.x.max(end.x), p.y.min(end.y), p.y.max(end.y));
         let positions = &self.packing.positions;
@@ -178,15 +171,14 @@ impl<S: Sizes> Deposition<'_, S> {
         self.grid.for_each_in(x0 - reach, x1 + reach, y0 - reach, y1 + reach, |j| {
             if j as usize != i && !is_lazy(free_fall, j) {
                 let d_ij = ri + radius_in::<S>(radii, j as usize);
-                take(straight_to_circle(p, d, positions[j as usize], d_ij), Support::Disk(j));
+                take(straight_to_circle(p, d, positions[j as usize], d_ij), Support::Disk(j), Hit::NO_PART);
             }
         });
-        for (m, o) in self.packing.bodies.near(x0, x1, y0, y1, ri) {
-            take(straight_to_circle(p, d, o.center, o.contact_distance(ri)), Support::Obstacle(m));
-        }
-        for (m, other) in self.packing.bodies.walls_near(x0, x1, y0, y1, ri) {
-            if m != k {
-                take(other.straight_travel(p, d, ri), Support::Wall(m));
+        // The primitives ahead, but wall `k`'s own: its face is slid on, its ends are
+        // where the slide ends.
+        for (m, part) in self.packing.bodies.parts_near(x0, x1, y0, y1, ri) {
+            if part.owner != Support::Wall(k) {
+                take(part.ray(p, d, ri), part.owner, m);
             }
         }
         let dir = if d.x > 0.0 { -1.0 } else { 1.0 };
@@ -300,7 +292,7 @@ impl<S: Sizes> Deposition<'_, S> {
         let mut onto_face = None;
         if let (Support::Wall(k), Some((at_a, true))) = (on, end) {
             let w = self.packing.bodies.wall(k);
-            let to_face = wrap_angle(dir * (w.normal.y.atan2(w.normal.x) - roll.theta0));
+            let to_face = wrap(dir * (w.normal.y.atan2(w.normal.x) - roll.theta0));
             if to_face > 0.0 && to_face <= roll.max_angle {
                 roll.max_angle = to_face;
                 onto_face = Some(w.on_face(if at_a { 0.0 } else { w.length }, ri));
@@ -328,19 +320,22 @@ impl<S: Sizes> Deposition<'_, S> {
             }
         });
         let width = self.packing.width;
-        let obstacles = self.packing.bodies.near(p.x - near, p.x + near, p.y - near, p.y + near, ri);
-        let obstacles = obstacles.filter(|&(k, _)| on != Support::Obstacle(k));
-        // Without walls, the search of the paper's box (no wall to iterate over).
-        let hit = if self.packing.bodies.walls.is_empty() {
-            // Among equal disks the radius 0.5 is a constant here, not a load.
-            let disks = candidates.iter().map(|&(k, q, r)| (k, q, if S::EQUAL { UNIT_RADIUS } else { r }));
-            roll_to_contact(&roll, width, obstacles, std::iter::empty(), None, disks)
-        } else {
-            // The walls' capsules of the rolling disk's radius `roll.own`.
-            let walls = self.packing.bodies.walls_near(p.x - near, p.x + near, p.y - near, p.y + near, ri);
-            let disks = candidates.iter().map(|&(k, q, r)| (k, q, if S::EQUAL { UNIT_RADIUS } else { r }));
-            roll_to_contact(&roll, width, obstacles, walls, on.segment(), disks)
+        // The primitives in reach, but the pivot's own: the circle rolled on; about a
+        // wall's end, that end and the wall's face (whose parallel is the roll's stop).
+        let bodies = &self.packing.bodies;
+        let (skip_a, skip_b) = match (on, end) {
+            (Support::Obstacle(k), _) => (bodies.obstacle_part(k), Hit::NO_PART),
+            (Support::Wall(k), Some((at_a, _))) => {
+                let face = bodies.wall_part(k);
+                (face, if at_a { face + 1 } else { face + 2 })
+            }
+            _ => (Hit::NO_PART, Hit::NO_PART),
         };
+        let parts = bodies.parts_near(p.x - near, p.x + near, p.y - near, p.y + near, ri);
+        let parts = parts.filter(|&(m, _)| m != skip_a && m != skip_b);
+        // Among equal disks the radius 0.5 is a constant here, not a load.
+        let disks = candidates.iter().map(|&(k, q, r)| (k, q, if S::EQUAL { UNIT_RADIUS } else { r }));
+        let hit = roll_to_contact(&roll, width, parts, disks);
         self.candidates = candidates;
         match hit {
             None if onto_face.is_some() => {
@@ -585,19 +580,6 @@ impl<S: Sizes> Deposition<'_, S> {
         }
         self.packing.supports[i] = new;
     }
-}
-
-/// Wraps an angle into `(-π, π]` (as the roll's contact search does).
-#[inline]
-fn wrap_angle(a: f64) -> f64 {
-    use std::f64::consts::PI;
-    let mut a = if a.abs() < 2.0 * PI { a } else { a % (2.0 * PI) };
-    if a <= -PI {
-        a += 2.0 * PI;
-    } else if a > PI {
-        a -= 2.0 * PI;
-    }
-    a
 }
 
 /// True when disk `k` falls lazily: nothing can touch it, and its cell is stale.

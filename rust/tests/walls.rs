@@ -70,7 +70,7 @@ fn hopper(width: f64, d: f64, angles: (f64, f64)) -> Vec<Wall> {
 fn check_valid(p: &Packing) {
     p.check_deposited().unwrap();
     for c in &p.positions {
-        for w in &p.bodies.walls {
+        for w in p.bodies.walls() {
             assert!(w.distance(*c) >= 0.5 - 1e-9, "{c:?} overlaps {w:?}");
         }
     }
@@ -173,7 +173,7 @@ fn mixtures_deposit_tap_and_discharge_in_hoppers_into_valid_packings() {
                 let valid = |p: &Packing| {
                     p.check_deposited().unwrap();
                     for (c, r) in p.positions.iter().zip(&p.radii) {
-                        for w in &p.bodies.walls {
+                        for w in p.bodies.walls() {
                             assert!(w.distance(*c) >= r - 1e-9, "{c:?} of radius {r} overlaps {w:?}");
                         }
                     }
