@@ -50,6 +50,20 @@ def scenes() -> dict[str, tuple[Scene, object]]:
             Scene(12.0, walls=[((0.0, 4.0), (4.0, 3.0)), ((7.0, 3.0), (8.5, 5.0)), ((8.5, 5.0), (10.0, 3.0))]),
             220,
         ),
+        # Short inclined walls with free ends in the flow, as pegs: falls, rolls and
+        # lifts onto the walls' ends.
+        "pegs": (
+            Scene(
+                12.0,
+                walls=[
+                    ((2.0, 3.0), (3.0, 2.5)),
+                    ((6.5, 2.5), (5.5, 3.0)),
+                    ((9.0, 3.5), (10.0, 3.0)),
+                    ((4.0, 6.0), (5.0, 5.4)),
+                ],
+            ),
+            200,
+        ),
         "hopper45_bidisperse": (Scene.hopper(45, opening=3.5, width=12.0), bi),
         "obstacle_bidisperse": (Scene(10.0, obstacles=[(5.0, 3.0, 1.2)]), bi),
     }
