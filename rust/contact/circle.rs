@@ -1,7 +1,7 @@
 //! The circle primitive: an obstacle of radius `R`, or a point (`R = 0`, a wall's end).
 
 use super::Roll;
-use crate::math::{Point, Vector};
+use crate::math::Point;
 
 /// A fixed circle of radius `radius` (0 for a point) centred at `center`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -22,16 +22,12 @@ impl Circle {
 
     /// The first contact of a straight fall of the disk of radius `r` at `p`: the disk
     /// counts when its centre is strictly above the circle's and less than the contact
-    /// distance away horizontally (the formula of a fall onto a disk).
-    ///
-    /// A point (a wall's end) still takes the general ray, as walls did before they were
-    /// made of primitives: the two formulas round differently, and the one coordinated
-    /// change of bits that settles it is issue 31's second step.
+    /// distance away horizontally (the formula of a fall onto a disk). A point (a wall's
+    /// end) is a circle like any other: before walls were made of primitives it took the
+    /// general ray (`straight_to_circle`), which rounds differently (the one change of
+    /// bits of issue 31, `CHANGELOG.md`).
     #[inline]
     pub fn fall(&self, p: Point, r: f64) -> Option<f64> {
-        if self.radius == 0.0 {
-            return crate::wall::straight_to_circle(p, Vector::new(0.0, -1.0), self.center, r);
-        }
         let d = self.contact_distance(r);
         let dx = p.x - self.center.x;
         let above = p.y - self.center.y;
@@ -44,10 +40,7 @@ impl Circle {
     /// The height of the centre after a fall of `travel` onto the circle: on its
     /// contact circle, exactly above the circle's centre by `sqrt(d² − dx²)`.
     #[inline]
-    pub fn landing_after_fall(&self, p: Point, r: f64, travel: f64) -> f64 {
-        if self.radius == 0.0 {
-            return p.y - travel;
-        }
+    pub fn landing_after_fall(&self, p: Point, r: f64) -> f64 {
         let (d, dx) = (self.contact_distance(r), p.x - self.center.x);
         self.center.y + (d * d - dx * dx).sqrt()
     }
@@ -55,9 +48,6 @@ impl Circle {
     /// The first contact of a straight rise: the mirror image of [`Circle::fall`].
     #[inline]
     pub fn lift(&self, p: Point, r: f64) -> Option<f64> {
-        if self.radius == 0.0 {
-            return crate::wall::straight_to_circle(p, Vector::new(0.0, 1.0), self.center, r);
-        }
         let d = self.contact_distance(r);
         let dx = p.x - self.center.x;
         let below = self.center.y - p.y;
@@ -69,10 +59,7 @@ impl Circle {
 
     /// The height of the centre after a rise of `travel` into the circle.
     #[inline]
-    pub fn landing_after_lift(&self, p: Point, r: f64, travel: f64) -> f64 {
-        if self.radius == 0.0 {
-            return p.y + travel;
-        }
+    pub fn landing_after_lift(&self, p: Point, r: f64) -> f64 {
         let (d, dx) = (self.contact_distance(r), p.x - self.center.x);
         self.center.y - (d * d - dx * dx).sqrt()
     }

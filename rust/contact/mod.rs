@@ -96,7 +96,7 @@ impl Primitive {
     #[inline]
     pub fn landing_after_fall(&self, p: Point, r: f64, travel: f64) -> f64 {
         match &self.shape {
-            Shape::Circle(c) => c.landing_after_fall(p, r, travel),
+            Shape::Circle(c) => c.landing_after_fall(p, r),
             Shape::Face(_) => p.y - travel,
         }
     }
@@ -116,7 +116,7 @@ impl Primitive {
     #[inline]
     pub fn landing_after_lift(&self, p: Point, r: f64, travel: f64) -> f64 {
         match &self.shape {
-            Shape::Circle(c) => c.landing_after_lift(p, r, travel),
+            Shape::Circle(c) => c.landing_after_lift(p, r),
             Shape::Face(_) => p.y + travel,
         }
     }
