@@ -6,6 +6,9 @@ It mirrors the Rust core file for file, written for reading rather than speed:
   same draws in the same order as ``rust/rng.rs``;
 - :mod:`granjam.reference.geometry` — where a falling or rolling disk first touches
   something (``rust/geometry/``), with the same formulas evaluated in the same order;
+- :mod:`granjam.reference.contact` — the fixed bodies as one list of contact primitives
+  (an obstacle a circle, a wall its face and its two ends), each answering the query of
+  a move, asked in one loop per move (``rust/contact/``);
 - :mod:`granjam.reference.deposition` — the Manna–Khakhar moves, move orders and
   support rules, and the flow through an opening (``rust/kernel/``,
   ``rust/model.rs``), with a hook to watch a deposition move by move

@@ -53,6 +53,7 @@ that falls onto the base with its centre in the gap leaves the box instead of la
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Dict, Iterator, List, Optional, Sequence, Tuple, Union
 
@@ -63,7 +64,8 @@ from .._core import DepositionStuckError
 from ..model import Model, as_model
 from ..packing import BASE, FIRST_OBSTACLE, FIRST_WALL, LEFT_WALL, NONE, RIGHT_WALL, Packing, as_positions
 from ..scene import Scene, scene_or_width
-from .geometry import ZERO_MOVE, Hit, Obstacles, Point, Roll, earliest, fall_to_contact, roll_to_contact, wrap
+from .contact import Circle, Face, Primitive, owner_table, primitives
+from .geometry import NO_PART, ZERO_MOVE, Hit, Point, Roll, earliest, fall_to_contact, roll_to_contact, wrap
 from .rng import MASK64, Rng
 from .walls import Wall, straight_to_circle, walls_of
 
@@ -133,12 +135,6 @@ def roll_angle_about(delta: float, own: float, radius: float, roll_arc: str) -> 
 def obstacles_of(scene: Scene) -> List[Tuple[float, float, float]]:
     """The scene's obstacles as ``(x, y, R)`` triples, what the kernel takes."""
     return [(o.x, o.y, o.radius) for o in scene.obstacles]
-
-
-def contact_list(obstacles: Sequence[Tuple[float, float, float]]) -> Obstacles:
-    """Obstacles ``(x, y, R)`` as the geometry takes them: ``(k, centre, 0.5 + R)``
-    (``Obstacle::contact_distance``)."""
-    return [(k, (x, y), 0.5 + radius) for k, (x, y, radius) in enumerate(obstacles)]
 
 
 def move_cap(top: float, delta: float, max_moves_per_disk: Optional[int] = None) -> int:
@@ -223,23 +219,22 @@ class _Deposition:
         self.radii: List[float] = [0.5] * n if radii is None else [float(r) for r in radii]
         self.monodisperse = all(r == 0.5 for r in self.radii)
         self.roll_arc = model.roll_arc
-        self.obstacle_radii = [radius for _, _, radius in obstacles]
-        self.walls: List[Wall] = list(walls)
+        # The fixed bodies as one list of contact primitives, each with its index (what
+        # every move queries), and the first primitive of each by its support code.
+        self.parts: List[Tuple[int, Primitive]] = list(enumerate(primitives(obstacles, walls)))
+        self.part_of = owner_table([part for _, part in self.parts])
         self.positions = positions
         self.supports = supports
         self.width = width
         self.delta = delta
         self.roll_angle = roll_angle(delta, model.roll_arc)
-        # The scene's fixed obstacles as the geometry takes them, (k, centre, 0.5 + R),
-        # and the angle of a roll step on each (Rules::roll_angle_on).
-        self.obstacles: Obstacles = contact_list(obstacles)
-        self.obstacle_roll_angles = [roll_angle_on(delta, radius, model.roll_arc) for _, _, radius in obstacles]
         self.move_order = model.move_order
         self.support_loss = model.support_loss
         self.exit_rule = model.exit_rule
         top = max([0.5] + [p[1] for p in positions])
         # A disk may slide the length of every wall on its way down, beyond its fall.
-        self.cap = move_cap(top + sum(w.length for w in self.walls), delta, max_moves_per_disk)
+        slides = sum(part.wall.length for _, part in self.parts if isinstance(part, Face))
+        self.cap = move_cap(top + slides, delta, max_moves_per_disk)
         # dependents[i]: the disks that have disk i as a support, in the order Rust
         # builds and updates them (it decides the order disks are woken in, which the
         # "random" move order sees).
@@ -274,12 +269,14 @@ class _Deposition:
         s1, s2 = self.supports[i]
         return s1 == BASE or (s1 != NONE and s2 != NONE)
 
-    def obstacles_for(self, r: float) -> Obstacles:
-        """The obstacles as the geometry takes them for a disk of radius ``r``: ``(k,
-        centre, r + R)`` (``Obstacle::contact_distance``; at 0.5 the list made once)."""
-        if r == 0.5:
-            return self.obstacles
-        return [(k, c, r + radius) for (k, c, _), radius in zip(self.obstacles, self.obstacle_radii)]
+    def part(self, s: int) -> Primitive:
+        """The first contact primitive of the fixed body of support code ``s``: an
+        obstacle's circle, a wall's face."""
+        return self.parts[self.part_of[s]][1]
+
+    def parts_but(self, *skipped: int) -> List[Tuple[int, Primitive]]:
+        """The contact primitives with their index, but those of index ``skipped``."""
+        return [(m, part) for m, part in self.parts if m not in skipped]
 
     def others(self, *excluded: int) -> Iterator[Tuple[int, Point]]:
         """Every disk in the box but ``excluded``, as candidates for a contact (the
@@ -377,7 +374,6 @@ class _Deposition:
         leaves the box."""
         px, py = self.positions[i]
         r = self.radii[i]
-        obstacles = self.obstacles_for(r)
         # Under exit_rule="fall_through" there is no base over the opening: the disk
         # falls on through it, and leaves once wholly below the base.
         through = self.exit_rule == "fall_through" and self.over_opening(px)
@@ -386,8 +382,7 @@ class _Deposition:
             self.delta,
             self.others(i),
             base=not through,
-            obstacles=obstacles,
-            walls=self.walls,
+            parts=self.parts,
             radius=r,
             radii=self.radii,
         )
@@ -411,13 +406,9 @@ class _Deposition:
                 d = r + self.radii[hit.obstacle]
                 dx = px - qx
                 y = qy + math.sqrt(d * d - dx * dx)
-            elif is_wall(hit.obstacle):
-                # Where the straight fall enters the wall's capsule.
-                y = py - hit.travel
-            elif is_obstacle(hit.obstacle):
-                _, (cx, cy), rk = obstacles[FIRST_OBSTACLE - hit.obstacle]
-                dx = px - cx
-                y = cy + math.sqrt(rk * rk - dx * dx)
+            elif hit.part != NO_PART:
+                # A fixed body's primitive places it on its contact exactly.
+                y = self.parts[hit.part][1].landing_after_fall((px, py), r, hit.travel)
             else:
                 y = r
             self.displace(i, (px, y))
@@ -442,25 +433,20 @@ class _Deposition:
             self.trace.coin_tossed(self.stats["sweeps"])
         return -1.0 if rng.coin() else 1.0
 
-    def centre_of(self, s: int) -> Point:
-        """The centre of a round support: disk ``s >= 0`` or an obstacle."""
+    def support_point(self, s: int, p: Point) -> Point:
+        """Where support ``s`` touches a disk at ``p``: a disk's centre, or its fixed
+        body's primitive's support point (an obstacle's centre, a wall's point nearest to
+        ``p``; ``Packing::support_point``)."""
         if s >= 0:
             return self.positions[s]
-        return self.obstacles[FIRST_OBSTACLE - s][1]
-
-    def support_point(self, s: int, p: Point) -> Point:
-        """Where support ``s`` touches a disk at ``p``: a round support's centre, or a
-        wall's point nearest to ``p`` (``Packing::support_point``)."""
-        if is_wall(s):
-            return self.walls[FIRST_WALL - s].nearest(p)
-        return self.centre_of(s)
+        return self.part(s).support_point(p)
 
     # -- walls ---------------------------------------------------------------
 
     def on_wall(self, i: int, k: int, rng: Rng) -> None:
         """One move of disk ``i`` whose one support is wall ``k``: a slide down its
         face, or a roll over one of its ends (``Deposition::on_wall``)."""
-        w = self.walls[k]
+        w = self.wall(k)
         p = self.positions[i]
         if w.nearest(p)[1] >= p[1]:
             self.set_supports(i, NONE, NONE)
@@ -479,6 +465,12 @@ class _Deposition:
             at_a = u < -at_end if forward else u <= at_end
             self.roll(i, FIRST_WALL - k, rng, end=(w, at_a, at_a == forward))
 
+    def wall(self, k: int) -> Wall:
+        """The segment of wall ``k``: its face's geometry."""
+        face = self.part(FIRST_WALL - k)
+        assert isinstance(face, Face)
+        return face.wall
+
     def slide(self, i: int, k: int, w: Wall, u: float, forward: bool) -> None:
         """One slide step of disk ``i`` down the face of wall ``k`` (``Deposition::slide``):
         its centre on the face's parallel at its radius ``r_i``."""
@@ -489,10 +481,10 @@ class _Deposition:
         max_t = min(self.delta, to_end)
         best: Optional[Hit] = None
 
-        def take(travel: Optional[float], obstacle: int) -> None:
+        def take(travel: Optional[float], obstacle: int, part: int = NO_PART) -> None:
             nonlocal best
             if travel is not None and travel <= max_t:
-                best = earliest(best, Hit(travel, obstacle))
+                best = earliest(best, Hit(travel, obstacle, part))
 
         width = self.width
         if dx > 0.0:
@@ -502,11 +494,11 @@ class _Deposition:
         take(max((py - ri) / -dy, 0.0), BASE)
         for j, q in self.others(i):
             take(straight_to_circle(p, d, q, ri + self.radii[j]), j)
-        for m, centre, r in self.obstacles_for(ri):
-            take(straight_to_circle(p, d, centre, r), FIRST_OBSTACLE - m)
-        for m, other in enumerate(self.walls):
-            if m != k:
-                take(other.straight_travel(p, d, ri), FIRST_WALL - m)
+        # The primitives ahead, but wall k's own: its face is slid on, its ends are where
+        # the slide ends.
+        for m, part in self.parts:
+            if part.owner != FIRST_WALL - k:
+                take(part.ray(p, d, ri), part.owner, m)
         direction = -1.0 if dx > 0.0 else 1.0
 
         def along(t: float) -> float:
@@ -549,30 +541,32 @@ class _Deposition:
         (with ``end = (wall, at_a, uphill)``) over an end of the wall ``on``."""
         p = self.positions[i]
         r = self.radii[i]
-        pivot_end: Optional[int] = None
+        # The primitives the roll can meet: all but the pivot's own, the circle rolled on;
+        # about a wall's end, that end and the wall's face (whose parallel is the stop).
+        parts = self.parts
         if on >= 0:
             rj = self.radii[on]
             angle = self.roll_angle if self.monodisperse else roll_angle_about(self.delta, r, rj, self.roll_arc)
             pivot, radius = self.positions[on], r + rj
             others = self.others(i, on)
-            obstacles = self.obstacles_for(r)
         elif is_wall(on):
             assert end is not None
             wall, at_a, _ = end
             # An end is a point: the circle of the disk's radius about it, δ of its path.
             pivot, radius, angle = (wall.a if at_a else wall.b), r, self.delta / r
             others = self.others(i)
-            obstacles = self.obstacles_for(r)
-            pivot_end = FIRST_WALL - on
+            face = self.part_of[on]
+            parts = self.parts_but(face, face + 1 if at_a else face + 2)
         else:
-            k = FIRST_OBSTACLE - on
-            _, pivot, radius = self.obstacles_for(r)[k]
+            circle = self.part(on)
+            assert isinstance(circle, Circle)
+            pivot, radius = circle.center, circle.contact_distance(r)
             if self.monodisperse:
-                angle = self.obstacle_roll_angles[k]
+                angle = roll_angle_on(self.delta, circle.radius, self.roll_arc)
             else:
-                angle = roll_angle_about(self.delta, r, self.obstacle_radii[k], self.roll_arc)
+                angle = roll_angle_about(self.delta, r, circle.radius, self.roll_arc)
             others = self.others(i)
-            obstacles = [o for o in self.obstacles_for(r) if o[0] != k]
+            parts = self.parts_but(self.part_of[on])
         if pivot[1] >= p[1]:
             # At or below the height of its support's centre: it cannot rest on it.
             self.set_supports(i, NONE, NONE)
@@ -588,9 +582,9 @@ class _Deposition:
             wall, at_a, _ = end
             to_face = wrap(direction * (math.atan2(wall.normal[1], wall.normal[0]) - roll.theta0))
             if to_face > 0.0 and to_face <= roll.max_angle:
-                roll = Roll(roll.pivot, roll.theta0, roll.dir, to_face, roll.radius, roll.own)
+                roll = dataclasses.replace(roll, max_angle=to_face)
                 onto_face = wall.on_face(0.0 if at_a else wall.length, r)
-        hit = roll_to_contact(roll, self.width, others, obstacles, self.walls, p, pivot_end, radii=self.radii)
+        hit = roll_to_contact(roll, self.width, others, parts, radii=self.radii)
         if hit is None and onto_face is not None:
             self.stats["rolls"] += 1
             self.displace(i, self.clamp_to_box(onto_face, r))

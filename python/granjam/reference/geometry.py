@@ -10,19 +10,21 @@ expression exactly as the Rust code does. Do not "simplify" an expression here (
 
 Points are ``(x, y)`` tuples of floats. What a move hits is a support code (see
 :mod:`granjam.packing`): a disk index ``>= 0``, ``BASE``, ``LEFT_WALL``,
-``RIGHT_WALL``, or a fixed obstacle's ``FIRST_OBSTACLE - k``. The fixed obstacles are
-handed to the searches as :data:`Obstacles`: ``(k, centre, r)`` with ``r = 0.5 + R``
-the contact distance (``rust/bodies.rs``, ``rust/obstacle.rs``).
+``RIGHT_WALL``, a fixed obstacle's ``FIRST_OBSTACLE - k`` or a wall's ``FIRST_WALL - k``.
+The fixed bodies are handed to the searches as one list of contact primitives
+(:data:`Parts`, :mod:`granjam.reference.contact`), each asked its own query in one loop.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Iterable, NamedTuple, Optional, Sequence, Tuple
+from typing import TYPE_CHECKING, Iterable, NamedTuple, Optional, Sequence, Tuple
 
 from ..packing import BASE, FIRST_OBSTACLE, FIRST_WALL, LEFT_WALL, NONE, RIGHT_WALL
-from .walls import Wall
+
+if TYPE_CHECKING:  # contact.py builds on this module's Roll and travel helpers
+    from .contact import Primitive
 
 __all__ = [
     "CONTACT_TOL",
@@ -36,7 +38,8 @@ __all__ = [
     "norm",
     "fall_to_contact",
     "lift_to_contact",
-    "Obstacles",
+    "NO_PART",
+    "Parts",
     "Roll",
     "wrap",
     "roll_to_contact",
@@ -48,9 +51,12 @@ Point = Tuple[float, float]
 Candidates = Iterable[Tuple[int, Point]]
 """Index and centre of each disk that may be in the way (a superset is fine)."""
 
-Obstacles = Sequence[Tuple[int, Point, float]]
-"""Index, centre and contact distance ``0.5 + R`` of each fixed obstacle that may be
-in the way (a superset is fine)."""
+Parts = Iterable[Tuple[int, "Primitive"]]
+"""Index (in the scene's list, :func:`granjam.reference.contact.primitives`) and contact
+primitive of each fixed body's part that may be in the way (a superset is fine)."""
+
+NO_PART = -1
+"""The :attr:`Hit.part` of a contact with no primitive: a disk, the base or a box's wall."""
 
 # ---------------------------------------------------------------------------
 # Tolerances (rust/geometry/tolerance.rs)
@@ -95,6 +101,10 @@ class Hit(NamedTuple):
     the arc length of the centre's path, whose radius is 1) for rolls."""
     obstacle: int
     """What is touched, as a support code."""
+    part: int = NO_PART
+    """The contact primitive touched (its index in the scene's list), for a fixed body;
+    :data:`NO_PART` otherwise. It places the disk after the move
+    (``landing_after_fall``) and breaks exact ties between the parts of one body."""
 
 
 def rank(obstacle: int) -> int:
@@ -123,10 +133,14 @@ def rank(obstacle: int) -> int:
 
 
 def earliest(best: Optional[Hit], candidate: Hit) -> Hit:
-    """Keeps the earlier of two hits: less travel, then lower :func:`rank`."""
+    """Keeps the earlier of two hits: less travel, then lower :func:`rank`, then (between
+    the parts of one body) lower part."""
     if best is not None and (
         best.travel < candidate.travel
-        or (best.travel == candidate.travel and rank(best.obstacle) <= rank(candidate.obstacle))
+        or (
+            best.travel == candidate.travel
+            and (rank(best.obstacle), best.part) <= (rank(candidate.obstacle), candidate.part)
+        )
     ):
         return best
     return candidate
@@ -142,8 +156,7 @@ def fall_to_contact(
     max_travel: float,
     candidates: Candidates,
     base: bool = True,
-    obstacles: Obstacles = (),
-    walls: Sequence[Wall] = (),
+    parts: Parts = (),
     radius: float = 0.5,
     radii: Optional[Sequence[float]] = None,
 ) -> Optional[Hit]:
@@ -156,8 +169,9 @@ def fall_to_contact(
     keeps a disk that has just rolled off its support to the horizontal from landing
     on it again. A disk already in contact (or overlapping by round-off) from above
     is hit at travel 0. With ``base=False`` there is no base under the disk (over the
-    opening of a discharge whose disks fall through it). A fixed obstacle counts as a
-    disk at its contact distance ``r`` (``FallSearch::consider_obstacle``).
+    opening of a discharge whose disks fall through it). A fixed body's part counts as
+    its primitive says (:meth:`Circle.fall <granjam.reference.contact.Circle.fall>`,
+    ``FallSearch::consider_part``).
 
     Among disks of several sizes the falling disk has radius ``radius`` and disk ``j``
     the radius ``radii[j]`` (``None``: all 0.5): contact at ``d = radius + radii[j]``,
@@ -178,14 +192,10 @@ def fall_to_contact(
         travel = max(above - math.sqrt(d * d - dx * dx), 0.0)
         if travel <= max_travel:
             best = earliest(best, Hit(travel, j))
-    for k, (cx, cy), r in obstacles:
-        travel = _straight_travel(py - cy, px - cx, r)
+    for m, part in parts:
+        travel = part.fall(p, radius)
         if travel is not None and travel <= max_travel:
-            best = earliest(best, Hit(travel, FIRST_OBSTACLE - k))
-    for k, w in enumerate(walls):
-        travel = w.straight_travel(p, (0.0, -1.0), radius)
-        if travel is not None and travel <= max_travel:
-            best = earliest(best, Hit(travel, FIRST_WALL - k))
+            best = earliest(best, Hit(travel, part.owner, m))
     return best
 
 
@@ -202,27 +212,24 @@ def lift_to_contact(
     p: Point,
     max_rise: float,
     candidates: Candidates,
-    obstacles: Obstacles = (),
-    walls: Sequence[Wall] = (),
+    parts: Parts = (),
     radius: float = 0.5,
     radii: Optional[Sequence[float]] = None,
 ) -> Optional[Hit]:
     """The first contact of a disk at ``p`` rising straight up by at most ``max_rise``
-    with a disk, a fixed obstacle or a wall (``lift_to_contact`` in Rust, the tap's
-    expansion among fixed bodies): the mirror image of :func:`fall_to_contact`, without
-    the base (the disk of radius ``radius``, disk ``j`` of ``radii[j]``)."""
+    with a disk or a fixed body's part (``lift_to_contact`` in Rust, the tap's expansion
+    among fixed bodies): the mirror image of :func:`fall_to_contact`, without the base
+    (the disk of radius ``radius``, disk ``j`` of ``radii[j]``)."""
     px, py = p
     best: Optional[Hit] = None
-    for k, w in enumerate(walls):
-        rise = w.straight_travel(p, (0.0, 1.0), radius)
+    for m, part in parts:
+        rise = part.lift(p, radius)
         if rise is not None and rise <= max_rise:
-            best = earliest(best, Hit(rise, FIRST_WALL - k))
-    bodies = [(cx, cy, r, FIRST_OBSTACLE - k) for k, (cx, cy), r in obstacles]
-    disks = [(qx, qy, radius + (0.5 if radii is None else radii[j]), j) for j, (qx, qy) in candidates]
-    for cx, cy, r, code in bodies + disks:
-        rise = _straight_travel(cy - py, px - cx, r)
+            best = earliest(best, Hit(rise, part.owner, m))
+    for j, (qx, qy) in candidates:
+        rise = _straight_travel(qy - py, px - qx, radius + (0.5 if radii is None else radii[j]))
         if rise is not None and rise <= max_rise:
-            best = earliest(best, Hit(rise, code))
+            best = earliest(best, Hit(rise, j))
     return best
 
 
@@ -258,6 +265,10 @@ class Roll:
     own: float = 0.5
     """The rolling disk's radius: it touches disk ``k`` at ``own + r_k``, the box's walls
     and the base at ``own``."""
+    rel: Optional[Point] = None
+    """The rolling centre relative to the pivot at the start (``p − pivot``), whose polar
+    angle is ``theta0`` (set by :meth:`start`): a face's roll query takes the rolling
+    centre as ``pivot + rel``."""
 
     @classmethod
     def start(cls, pivot: Point, p: Point, dir: float, delta: float, radius: float = 1.0, own: float = 0.5) -> "Roll":
@@ -268,7 +279,7 @@ class Roll:
         rel_y = p[1] - pivot[1]
         theta0 = math.atan2(rel_y, rel_x)
         to_horizontal = theta0 if dir < 0.0 else math.pi - theta0
-        return cls(pivot, theta0, dir, max(min(delta, to_horizontal), 0.0), radius, own)
+        return cls(pivot, theta0, dir, max(min(delta, to_horizontal), 0.0), radius, own, (rel_x, rel_y))
 
     def _to_horizontal(self) -> float:
         return self.theta0 if self.dir < 0.0 else math.pi - self.theta0
@@ -364,44 +375,10 @@ def _travel_into(roll: Roll, dx: float, dy: float, alpha: float) -> Optional[flo
     return travel if (travel >= 0.0 and travel <= roll.max_angle) else None
 
 
-def roll_to_walls(roll: Roll, p: Point, walls: Sequence[Wall], pivot_end: Optional[int] = None) -> Optional[Hit]:
-    """The first contact of a roll step of the disk at ``p`` with a wall (``roll_to_walls``
-    in Rust): an end as a point at contact distance ``roll.own`` (the rolling disk's
-    radius, 1/2 among equal disks), or the face on the disk's side (the arc of the
-    rolling circle within ``roll.own`` of the wall's line, taken where the foot of the
-    contact lies on the segment). ``pivot_end`` is the wall whose end the disk
-    rolls about: that end is the pivot, and its face the roll's stop, not a contact."""
-    best: Optional[Hit] = None
-    # As Rust: the rolling centre as pivot + (p - pivot).
-    pp = (roll.pivot[0] + (p[0] - roll.pivot[0]), roll.pivot[1] + (p[1] - roll.pivot[1]))
-    for k, w in enumerate(walls):
-        own = pivot_end == k
-        for e in w.ends():
-            if own and e == roll.pivot:
-                continue
-            travel = _disk_travel(roll, e, roll.own)
-            if travel is not None and travel >= 0.0 and travel <= roll.max_angle:
-                best = earliest(best, Hit(travel, FIRST_WALL - k))
-        if own:
-            continue
-        side = 1.0 if w.signed(pp) >= 0.0 else -1.0
-        c = (roll.own - side * w.signed(roll.pivot)) / roll.radius
-        if c <= -1.0:
-            continue
-        alpha = math.acos(min(max(-c, -1.0), 1.0))
-        travel = _travel_into(roll, -side * w.normal[0], -side * w.normal[1], alpha)
-        if travel is not None:
-            at = pp if travel == 0.0 else roll.position(travel)
-            u = w.along_of(at)
-            if u >= 0.0 and u <= w.length:
-                best = earliest(best, Hit(travel, FIRST_WALL - k))
-    return best
-
-
 def _disk_travel(roll: Roll, q: Point, rk: float = 1.0) -> Optional[float]:
-    """Angle the roll travels before touching the body centred at ``q`` (a disk, or an
-    obstacle of contact distance ``rk``), or ``None`` if it does not touch it going
-    this way.
+    """Angle the roll travels before touching the disk centred at ``q`` (at contact
+    distance ``rk``), or ``None`` if it does not touch it going this way (a fixed
+    circle's is :meth:`Circle.roll <granjam.reference.contact.Circle.roll>`).
 
     The arc of the rolling circle inside the body's contact circle is
     ``|θ - φ| < α``, with ``φ`` the direction of ``q`` from the pivot
@@ -428,36 +405,31 @@ def roll_to_contact(
     roll: Roll,
     width: float,
     candidates: Candidates,
-    obstacles: Obstacles = (),
-    walls: Sequence[Wall] = (),
-    p: Optional[Point] = None,
-    pivot_end: Optional[int] = None,
+    parts: Parts = (),
     radii: Optional[Sequence[float]] = None,
 ) -> Optional[Hit]:
-    """The first contact of a roll step with a disk among ``candidates``, a fixed
-    obstacle among ``obstacles``, a wall segment among ``walls`` (the rolling disk at
-    ``p``; :func:`roll_to_walls`) or the wall the disk rolls towards (the box is
-    ``width`` wide); ``None`` if the step is free.
+    """The first contact of a roll step with a disk among ``candidates``, a fixed body's
+    part among ``parts`` (:meth:`Circle.roll <granjam.reference.contact.Circle.roll>`,
+    :meth:`Face.roll <granjam.reference.contact.Face.roll>`) or the wall the disk rolls
+    towards (the box is ``width`` wide); ``None`` if the step is free.
 
-    ``candidates`` must not contain the rolling disk or its pivot, nor ``obstacles``
-    the pivot; a superset of the bodies within reach is fine. Among disks of several
-    sizes disk ``k`` has the radius ``radii[k]`` (``None``: all 0.5) and is touched at
-    ``roll.own + radii[k]``; the base is met as :func:`_base_hit` says.
+    ``candidates`` must not contain the rolling disk or its pivot, nor ``parts`` the
+    pivot's own (the circle rolled on; about a wall's end, that end and the wall's face);
+    a superset of the bodies within reach is fine. Among disks of several sizes disk
+    ``k`` has the radius ``radii[k]`` (``None``: all 0.5) and is touched at ``roll.own +
+    radii[k]``; the base is met as :func:`_base_hit` says.
     """
     best: Optional[Hit] = None
-    if walls:
-        assert p is not None, "a roll among walls needs the rolling centre"
-        best = roll_to_walls(roll, p, walls, pivot_end)
+    for m, part in parts:
+        travel = part.roll(roll)
+        if travel is not None:
+            best = earliest(best, Hit(travel, part.owner, m))
     wall = _wall_hit(roll, width)
     if wall is not None:
         best = earliest(best, wall)
     base = _base_hit(roll)
     if base is not None:
         best = earliest(best, base)
-    for k, centre, rk in obstacles:
-        travel = _disk_travel(roll, centre, rk)
-        if travel is not None and travel >= 0.0 and travel <= roll.max_angle:
-            best = earliest(best, Hit(travel, FIRST_OBSTACLE - k))
     for k, q in candidates:
         travel = _disk_travel(roll, q, roll.own + (0.5 if radii is None else radii[k]))
         if travel is not None and travel >= 0.0 and travel <= roll.max_angle:

@@ -8,7 +8,9 @@ core does, so the reference must do it too to reach the same packing.
 The Monte Carlo overlap test asks Rust's cell list for the disks near the trial
 centre and rejects the move if any other disk's centre is closer than 1. Every disk
 left out by the cell list is at least one diameter away in x or in y, so it cannot
-fail the test; this kernel simply tests every disk.
+fail the test; this kernel simply tests every disk. The fixed bodies are one list of
+contact primitives (:mod:`granjam.reference.contact`), asked in one loop each time: the
+lift's first contact, and the trial centre's gap and path.
 """
 
 from __future__ import annotations
@@ -18,11 +20,12 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 from .._checks import amplitude_of, as_seed
 from ..model import Model
-from ..packing import FIRST_OBSTACLE, FIRST_WALL, NONE, Packing
+from ..packing import NONE, Packing
+from .contact import Primitive, primitives
 from .deposition import obstacles_of, plain_model, run_deposition, to_packing
-from .geometry import Obstacles, Point, lift_to_contact, norm
+from .geometry import NO_PART, Point, lift_to_contact
 from .rng import Rng
-from .walls import Wall, path_crosses_a_wall, wall_overlap, walls_of
+from .walls import Wall, walls_of
 
 __all__ = ["expand", "tap", "tap_in_place"]
 
@@ -50,14 +53,11 @@ def _accept(positions: List[Point], radii: Sequence[float], i: int, q: Point, wi
     return True
 
 
-def _clear_of_obstacles(obstacles: Sequence[Tuple[float, float, float]], q: Point, r: float) -> bool:
-    """True when a disk of radius ``r`` centred at ``q`` overlaps no obstacle
-    (``clear_of_bodies`` in Rust: ``(r + R) - |q - c| > 0`` is an overlap; touching is
-    allowed)."""
-    for cx, cy, radius in obstacles:
-        if (r + radius) - norm(q[0] - cx, q[1] - cy) > 0.0:
-            return False
-    return True
+def _clear_of_bodies(parts: Sequence[Primitive], p: Point, q: Point, r: float) -> bool:
+    """True when a disk of radius ``r`` moving from ``p`` to ``q`` overlaps no fixed body's
+    primitive at ``q`` (a negative gap is an overlap; touching is allowed) and its straight
+    path crosses no face (``clear_of_bodies`` in Rust)."""
+    return not any(part.gap(q, r) < 0.0 or part.crossed_by(p, q) for part in parts)
 
 
 def expand(
@@ -72,7 +72,14 @@ def expand(
     obstacles (``(x, y, R)`` triples) and walls the disks (of ``radii``, ``None``: all
     0.5) are lifted one at a time, highest first (ties by index), each stopped at its
     first contact with a fixed body or a disk already lifted."""
-    if not obstacles and not walls:
+    _expand(positions, a, base, primitives(obstacles, walls), radii)
+
+
+def _expand(
+    positions: List[Point], a: float, base: float, parts: Sequence[Primitive], radii: Optional[Sequence[float]]
+) -> None:
+    """:func:`expand` among the fixed bodies' contact primitives ``parts``."""
+    if not parts:
         if radii is None or all(r == 0.5 for r in radii):
             for k, (x, y) in enumerate(positions):
                 positions[k] = (x, base + a * (y - base))
@@ -86,18 +93,14 @@ def expand(
     for i in order:
         px, py = positions[i]
         r = sizes[i]
-        contacts: Obstacles = [(k, (x, y), r + radius) for k, (x, y, radius) in enumerate(obstacles)]
         target = base + a * (py - base)
         others = [(k, q) for k, q in enumerate(positions) if k != i]
-        hit = lift_to_contact((px, py), target - py, others, contacts, walls, radius=r, radii=sizes)
+        hit = lift_to_contact((px, py), target - py, others, enumerate(parts), radius=r, radii=sizes)
         if hit is None:
             y = target
-        elif hit.obstacle <= FIRST_WALL:
-            y = py + hit.travel
-        elif hit.obstacle <= FIRST_OBSTACLE:
-            _, (cx, cy), rk = contacts[FIRST_OBSTACLE - hit.obstacle]
-            dx = px - cx
-            y = cy - math.sqrt(rk * rk - dx * dx)
+        elif hit.part != NO_PART:
+            # A fixed body's primitive stops it at its contact exactly.
+            y = parts[hit.part].landing_after_lift((px, py), r, hit.travel)
         else:
             qx, qy = positions[hit.obstacle]
             d = r + sizes[hit.obstacle]
@@ -149,7 +152,8 @@ def tap_in_place(
     """
     a = amplitude
     sizes = [0.5] * len(positions) if radii is None else list(radii)
-    expand(positions, a, model.scale_from, obstacles, walls, sizes)
+    parts = primitives(obstacles, walls)
+    _expand(positions, a, model.scale_from, parts, sizes)
     accepted = rejected = 0
     max_step = a - 1.0
     order = list(range(len(positions)))
@@ -161,10 +165,7 @@ def tap_in_place(
             dx, dy = displacement(model.mc_step, max_step, rng)
             px, py = positions[i]
             q = (px + dx, py + dy)
-            clear = _clear_of_obstacles(obstacles, q, sizes[i]) and (
-                not walls or (not wall_overlap(walls, q, sizes[i]) and not path_crosses_a_wall(walls, (px, py), q))
-            )
-            if _accept(positions, sizes, i, q, width) and clear:
+            if _accept(positions, sizes, i, q, width) and _clear_of_bodies(parts, (px, py), q, sizes[i]):
                 positions[i] = q
                 accepted += 1
             else:
