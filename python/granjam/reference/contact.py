@@ -9,9 +9,9 @@ A scene's fixed bodies are one list of primitives (:func:`primitives`), each wit
   :class:`~granjam.reference.walls.Wall`'s).
 
 An obstacle is one circle; a wall is its face and its two ends. Every move asks each
-primitive the one question it needs (:meth:`fall`, :meth:`lift`, :meth:`ray` for a slide,
-:meth:`roll` for a roll step, :meth:`gap` and :meth:`crossed_by` for the tap's Monte Carlo
-test) in one loop over the list, and keeps the earliest hit by
+primitive the one question it needs (``fall``, ``lift``, ``ray`` for a slide, ``roll`` for
+a roll step, ``gap`` and ``crossed_by`` for the tap's Monte Carlo test) in one loop over
+the list, and keeps the earliest hit by
 :func:`granjam.reference.geometry.earliest`; the rules that depend on the kind of support
 (a disk whose only support is a face slides on it, one on a circle rolls on it) are the
 kernel's, by the owner's code. The box's base and walls are not primitives: they keep the
@@ -20,7 +20,7 @@ exact formulas of the paper's box.
 Every query is the formula the moves used before the bodies became primitives, written
 as Rust writes it (see :mod:`granjam.reference.geometry`), so both kernels take the same
 decisions bit for bit. This kernel asks every primitive (a brute-force search); Rust first
-filters them by :meth:`near`, a superset, which the agreement of the two kernels tests.
+filters them by ``near``, a superset, which the agreement of the two kernels tests.
 """
 
 from __future__ import annotations

@@ -193,9 +193,9 @@ def fall_to_contact(
         if travel <= max_travel:
             best = earliest(best, Hit(travel, j))
     for m, part in parts:
-        travel = part.fall(p, radius)
-        if travel is not None and travel <= max_travel:
-            best = earliest(best, Hit(travel, part.owner, m))
+        fall = part.fall(p, radius)
+        if fall is not None and fall <= max_travel:
+            best = earliest(best, Hit(fall, part.owner, m))
     return best
 
 
