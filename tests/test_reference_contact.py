@@ -98,19 +98,21 @@ def test_a_point_is_a_circle_of_radius_zero_touched_at_the_disks_radius():
     assert Circle((5.0, 0.5), 0.0, WALL).roll(Roll.start((5.0, 0.5), (5.3, 0.9), -1.0, 1.0, radius=0.5)) is None
 
 
-def test_a_fall_onto_a_point_keeps_the_general_ray_and_onto_an_obstacle_the_vertical_formula():
-    # The two formulas round differently (here in the last bit); each kind keeps its own
-    # until one coordinated change of all kernels settles it (issue 31, item 2).
+def test_a_fall_onto_a_point_takes_the_formula_of_a_fall_onto_an_obstacle():
+    # Issue 31, item 2: a wall's end falls as onto an obstacle of radius 0 (the vertical
+    # formula, placed on the contact circle), not by the general ray it took before; the
+    # two round differently, here in the last bit, so the case tells them apart.
     p, c = (4.707, 8.024), (5.0, 2.0)
     point = Circle(c, 0.0, WALL)
     ray = straight_to_circle(p, (0.0, -1.0), c, 0.5)
     vertical = _straight_travel(p[1] - c[1], p[0] - c[0], 0.5)
-    assert ray != vertical  # the case tells the two apart
-    assert point.fall(p, 0.5) == ray
-    assert point.landing_after_fall(p, 0.5, ray) == p[1] - ray
+    assert ray != vertical
+    assert point.fall(p, 0.5) == vertical
+    assert point.landing_after_fall(p, 0.5, vertical) == c[1] + math.sqrt(0.25 - (p[0] - c[0]) ** 2)
     obstacle = Circle(c, 0.25, OBSTACLE)
     assert obstacle.fall(p, 0.25) == vertical
-    assert obstacle.landing_after_fall(p, 0.25, vertical) == c[1] + math.sqrt(0.25 - (p[0] - c[0]) ** 2)
+    lift = point.lift((p[0], -p[1]), 0.5)
+    assert lift == _straight_travel(c[1] + p[1], p[0] - c[0], 0.5)
 
 
 def test_the_gap_is_surface_to_surface_negative_on_overlap():

@@ -67,25 +67,20 @@ class Circle:
         cx, cy = self.center
         return cx + reach >= x0 and cx - reach <= x1 and cy + reach >= y0 and cy - reach <= y1
 
-    # The fall and the lift onto a point (a wall's end) take the general ray and place the
-    # disk at p.y -/+ travel, onto an obstacle the vertical formula of a fall onto a disk:
-    # the two round differently. Both are kept as the kernels had them, for the bits; they
-    # are to be settled in one coordinated change of all kernels (issue 31, item 2).
+    # A point (a wall's end) is a circle like any other: the fall and the lift onto it take
+    # the vertical formula of a fall onto a disk and place the disk on the contact circle.
+    # Before issue 31 (item 2) a wall's end took the general ray and placed the disk at
+    # p.y -/+ travel, which rounds differently: the one coordinated change of all kernels.
 
     def fall(self, p: Point, r: float) -> Optional[float]:
         """How far a disk of radius ``r`` at ``p`` falls straight down before it touches
         the circle (0 if it touches or overlaps it from above), if it does: only when the
         circle's centre is strictly below ``p`` and less than ``r + R`` beside it."""
-        if self.radius == 0.0:
-            return straight_to_circle(p, DOWN, self.center, r)
         return _straight_travel(p[1] - self.center[1], p[0] - self.center[0], self.contact_distance(r))
 
     def landing_after_fall(self, p: Point, r: float, travel: float) -> float:
         """The height of the centre after a fall of ``travel`` onto the circle: on its
-        contact circle exactly, ``sqrt(d² − dx²)`` above its centre (``p.y − travel`` onto
-        a point)."""
-        if self.radius == 0.0:
-            return p[1] - travel
+        contact circle exactly, ``sqrt(d² − dx²)`` above its centre."""
         d = self.contact_distance(r)
         dx = p[0] - self.center[0]
         return self.center[1] + math.sqrt(d * d - dx * dx)
@@ -93,14 +88,10 @@ class Circle:
     def lift(self, p: Point, r: float) -> Optional[float]:
         """How far a disk of radius ``r`` at ``p`` rises straight up before it touches the
         circle: the mirror image of :meth:`fall`."""
-        if self.radius == 0.0:
-            return straight_to_circle(p, UP, self.center, r)
         return _straight_travel(self.center[1] - p[1], p[0] - self.center[0], self.contact_distance(r))
 
     def landing_after_lift(self, p: Point, r: float, travel: float) -> float:
         """The height of the centre after a rise of ``travel`` into the circle."""
-        if self.radius == 0.0:
-            return p[1] + travel
         d = self.contact_distance(r)
         dx = p[0] - self.center[0]
         return self.center[1] - math.sqrt(d * d - dx * dx)
