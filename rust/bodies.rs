@@ -14,6 +14,7 @@ use crate::geometry::CONTACT_TOL;
 use crate::math::Point;
 use crate::obstacle::Obstacle;
 use crate::opening::Opening;
+use crate::polygon::Polygon;
 use crate::support::Support;
 use crate::wall::Wall;
 
@@ -24,6 +25,11 @@ use crate::wall::Wall;
 /// takes tens of milliseconds; beyond it a scene is refused before any work
 /// (`docs/reference/limits.md`, "Fixed bodies").
 pub const MAX_WALLS: usize = 4096;
+
+/// How far inside a face, along it, the foot of a disk's contact must be for the disk to
+/// be on the face rather than at its end (a disk put at an end by a step is there to
+/// round-off; `docs/reference/model.md`, "Inclined walls").
+pub const AT_END: f64 = 1e-9;
 
 /// The most obstacles a scene may hold, for the reasons of [`MAX_WALLS`].
 pub const MAX_OBSTACLES: usize = 4096;
@@ -48,9 +54,13 @@ pub struct FixedBodies {
     /// The circular obstacles; an obstacle's index here is its support code's index
     /// ([`crate::Support::Obstacle`]).
     obstacles: Vec<Obstacle>,
-    /// The wall segments; a wall's index here is its support code's index
-    /// ([`crate::Support::Wall`]).
+    /// The wall segments: the scene's walls, then each polygon's faces in order; a
+    /// segment's index here is its support code's index ([`crate::Support::Wall`]).
     walls: Vec<Wall>,
+    /// How many of `walls` are the scene's own walls (the others are polygons' faces).
+    scene_walls: usize,
+    /// The polygons, whose faces follow the scene's walls in `walls`.
+    polygons: Vec<Polygon>,
     /// The contact primitives, in the order of [`FixedBodies::parts`].
     parts: Vec<Primitive>,
 }
@@ -66,9 +76,22 @@ impl FixedBodies {
         FixedBodies::of(obstacles, Vec::new())
     }
 
-    /// The bodies of these obstacles and walls, and their primitives: each obstacle a
-    /// circle, then each wall its face and its two ends (points), in index order.
+    /// The bodies of these obstacles and walls (no polygon).
     pub fn of(obstacles: Vec<Obstacle>, walls: Vec<Wall>) -> FixedBodies {
+        FixedBodies::with_polygons(obstacles, walls, Vec::new())
+    }
+
+    /// The bodies of these obstacles, walls and polygons, and their primitives: each
+    /// obstacle a circle, then each wall, the scene's and then the polygons' faces in
+    /// order, its face and its two ends (points), in index order. A polygon's face `j`
+    /// is the segment after the scene's walls and the faces of the polygons before it:
+    /// a support code of a wall ([`FixedBodies::polygon_faces`]).
+    pub fn with_polygons(obstacles: Vec<Obstacle>, scene_walls: Vec<Wall>, polygons: Vec<Polygon>) -> FixedBodies {
+        let n = scene_walls.len();
+        let mut walls = scene_walls;
+        for polygon in &polygons {
+            walls.extend_from_slice(&polygon.faces);
+        }
         let mut parts = Vec::with_capacity(obstacles.len() + 3 * walls.len());
         for (k, o) in obstacles.iter().enumerate() {
             let circle = Circle { center: o.center, radius: o.radius };
@@ -81,7 +104,41 @@ impl FixedBodies {
                 parts.push(Primitive { shape: Shape::Circle(Circle { center: end, radius: 0.0 }), owner });
             }
         }
-        FixedBodies { obstacles, walls, parts }
+        FixedBodies { obstacles, walls, scene_walls: n, polygons, parts }
+    }
+
+    /// The polygons, in the order they were given.
+    #[inline]
+    pub fn polygons(&self) -> &[Polygon] {
+        &self.polygons
+    }
+
+    /// The scene's own walls (the first of [`FixedBodies::walls`]).
+    #[inline]
+    pub fn scene_walls(&self) -> &[Wall] {
+        &self.walls[..self.scene_walls]
+    }
+
+    /// The indices in [`FixedBodies::walls`] of polygon `m`'s faces (face `j` of the
+    /// polygon is the range's `j`-th).
+    pub fn polygon_faces(&self, m: usize) -> std::ops::Range<usize> {
+        let start = self.scene_walls + self.polygons[..m].iter().map(|p| p.faces.len()).sum::<usize>();
+        start..start + self.polygons[m].faces.len()
+    }
+
+    /// True when wall `k` (a polygon's face: the scene's walls are never horizontal)
+    /// holds a disk centred at `p` alone: a horizontal face below the centre with the
+    /// foot of the contact on it, its ends included, as the base holds a disk
+    /// (`docs/reference/model.md`, "Polygonal obstacles"). Beyond an end the disk rolls
+    /// over the end, away from the face.
+    #[inline]
+    pub fn holds_alone(&self, k: u32, p: Point) -> bool {
+        let w = &self.walls[k as usize];
+        if w.a.y != w.b.y || p.y <= w.a.y {
+            return false;
+        }
+        let u = w.along_of(p);
+        (0.0..=w.length).contains(&u)
     }
 
     /// The circular obstacles, in the order of their support codes.
@@ -172,12 +229,30 @@ impl FixedBodies {
                 if let Some(o) = bad {
                     let (lo, hi) = o.interval();
                     return Err(Error::InvalidParameter(format!(
-                        "the opening [{lo}, {hi}] passes under wall {k}, whose foot stands on the base at x = {}: \
+                        "the opening [{lo}, {hi}] passes under {}, whose foot stands on the base at x = {}: \
                          an opening may end at a wall's foot, not reach under it (a hopper's opening is the gap \
                          between its walls' feet)",
+                        self.segment_name(k),
                         foot.x
                     )));
                 }
+            }
+        }
+        // A polygon lying on the base closes the base under it.
+        for (m, polygon) in self.polygons.iter().enumerate() {
+            let on_base: Vec<f64> = polygon.vertices.iter().filter(|p| p.y == 0.0).map(|p| p.x).collect();
+            if on_base.len() < 2 {
+                continue;
+            }
+            let (a, b) = on_base.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
+            if let Some(o) = openings.iter().find(|o| {
+                let (lo, hi) = o.interval();
+                lo < b && hi > a
+            }) {
+                let (lo, hi) = o.interval();
+                return Err(Error::InvalidParameter(format!(
+                    "the opening [{lo}, {hi}] lies under polygon {m}, which stands on the base from x = {a} to {b}"
+                )));
             }
         }
         Ok(())
@@ -206,7 +281,7 @@ impl FixedBodies {
     /// [`CONTACT_TOL`]); first that there are at most [`MAX_WALLS`] walls and
     /// [`MAX_OBSTACLES`] obstacles ([`check_counts`]), which bounds the pairs compared.
     pub fn check(&self, width: f64) -> Result<()> {
-        check_counts(self.obstacles.len(), self.walls.len())?;
+        check_counts(self.obstacles.len() + self.polygons.len(), self.walls.len())?;
         for o in &self.obstacles {
             o.check(width)?;
         }
@@ -221,28 +296,76 @@ impl FixedBodies {
                 }
             }
         }
-        for w in &self.walls {
+        for w in self.scene_walls() {
             w.check(width)?;
         }
+        for (m, polygon) in self.polygons.iter().enumerate() {
+            polygon.check(width).map_err(|e| Error::InvalidParameter(format!("polygon {m}: {e}")))?;
+        }
+        let own = |a: usize, b: usize| {
+            (0..self.polygons.len()).any(|m| {
+                let faces = self.polygon_faces(m);
+                faces.contains(&a) && faces.contains(&b)
+            })
+        };
         for (a, wa) in self.walls.iter().enumerate() {
             for (b, wb) in self.walls.iter().enumerate().skip(a + 1) {
-                if wa.crosses(wb) {
+                // A polygon's own faces are checked by `Polygon::check` (they meet at
+                // their shared vertices, which is no crossing).
+                if !own(a, b) && wa.crosses(wb) {
                     return Err(Error::InvalidParameter(format!(
-                        "walls {a} and {b} cross (from ({}, {}) to ({}, {}) and from ({}, {}) to ({}, {})); walls may meet at their ends only",
-                        wa.a.x, wa.a.y, wa.b.x, wa.b.y, wb.a.x, wb.a.y, wb.b.x, wb.b.y
+                        "{} and {} cross (from ({}, {}) to ({}, {}) and from ({}, {}) to ({}, {})); walls and polygons may meet at their ends only",
+                        self.segment_name(a),
+                        self.segment_name(b),
+                        wa.a.x,
+                        wa.a.y,
+                        wa.b.x,
+                        wa.b.y,
+                        wb.a.x,
+                        wb.a.y,
+                        wb.b.x,
+                        wb.b.y
                     )));
                 }
             }
             for o in &self.obstacles {
                 if wa.distance(o.center) < o.radius - CONTACT_TOL {
                     return Err(Error::InvalidParameter(format!(
-                        "wall {a} cuts the obstacle at ({}, {}) of radius {}; it may touch it, not overlap it",
-                        o.center.x, o.center.y, o.radius
+                        "{} cuts the obstacle at ({}, {}) of radius {}; it may touch it, not overlap it",
+                        self.segment_name(a),
+                        o.center.x,
+                        o.center.y,
+                        o.radius
                     )));
                 }
             }
         }
+        // Nothing inside a polygon: an obstacle, a wall, another polygon (none crosses
+        // its faces, so one point of each tells).
+        for (m, polygon) in self.polygons.iter().enumerate() {
+            let inside = |p: Point| polygon.contains(p) && polygon.distance(p) > 0.0;
+            let held =
+                self.obstacles.iter().map(|o| o.center).chain(self.scene_walls().iter().map(|w| w.a)).chain(
+                    self.polygons.iter().enumerate().filter(|&(n, _)| n != m).map(|(_, other)| other.vertices[0]),
+                );
+            if let Some(p) = held.into_iter().find(|&p| inside(p)) {
+                return Err(Error::InvalidParameter(format!(
+                    "polygon {m} encloses a body at ({}, {}): no obstacle, wall or polygon may stand inside a polygon",
+                    p.x, p.y
+                )));
+            }
+        }
         Ok(())
+    }
+
+    /// How the checks name segment `k`: "wall k" for the scene's own, "polygon m's face
+    /// j" for a polygon's.
+    fn segment_name(&self, k: usize) -> String {
+        if k < self.scene_walls {
+            return format!("wall {k}");
+        }
+        let m = (0..self.polygons.len()).find(|&m| self.polygon_faces(m).contains(&k)).expect("a polygon's face");
+        format!("polygon {m}'s face {}", k - self.polygon_faces(m).start)
     }
 
     /// The regions of the box its walls close off from the container (the parts no disk

@@ -246,7 +246,20 @@ impl Packing {
     /// True when disk `i` rests: on the base, or on two supporting contacts.
     pub fn is_stable(&self, i: usize) -> bool {
         let [s1, s2] = self.supports[i];
-        s1 == Support::Base || (s1.is_some() && s2.is_some())
+        s1 == Support::Base
+            || (s1.is_some() && s2.is_some())
+            || (s2 == Support::None && self.rests_on_a_flat_face(s1, i))
+    }
+
+    /// True when `s` is a horizontal face (a polygon's) holding disk `i` alone, as the
+    /// base does ([`FixedBodies::holds_alone`]). Out of line: the paper's box never asks
+    /// (a sole support there is a disk, never a wall).
+    #[inline]
+    fn rests_on_a_flat_face(&self, s: Support, i: usize) -> bool {
+        match s {
+            Support::Wall(k) => self.bodies.holds_alone(k, self.positions[i]),
+            _ => false,
+        }
     }
 
     /// Finite centres inside the box (exactly: the constructors move a centre outside by
@@ -383,7 +396,7 @@ impl Packing {
                     return Err(invalid(i, format!("support {s:?} does not touch it")));
                 }
             }
-            if s1 == Support::Base {
+            if s1 == Support::Base || (s2 == Support::None && self.rests_on_a_flat_face(s1, i)) {
                 continue;
             }
             if !s1.is_round() && s1.segment().is_none() {

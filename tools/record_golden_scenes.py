@@ -64,6 +64,21 @@ def scenes() -> dict[str, tuple[Scene, object]]:
             ),
             200,
         ),
+        # Polygons: a flat plate and a triangle pointing up over the opening, a concave
+        # insert given clockwise, one standing on the base against a wall.
+        "polygons": (
+            Scene(
+                12.0,
+                openings=[2.5],
+                obstacles=[
+                    granjam.Polygon([(4.5, 3.0), (7.5, 3.0), (7.5, 3.4), (4.5, 3.4)]),
+                    granjam.Polygon([(8.5, 5.0), (10.5, 5.0), (9.5, 6.5)]),
+                    granjam.Polygon([(1.0, 5.0), (3.0, 6.0), (5.0, 5.0), (5.0, 7.0), (1.0, 7.0)][::-1]),
+                    granjam.Polygon([(0.0, 0.0), (2.5, 0.0), (2.5, 1.5), (0.0, 2.5)]),
+                ],
+            ),
+            200,
+        ),
         "hopper45_bidisperse": (Scene.hopper(45, opening=3.5, width=12.0), bi),
         "obstacle_bidisperse": (Scene(10.0, obstacles=[(5.0, 3.0, 1.2)]), bi),
     }

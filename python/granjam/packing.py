@@ -135,7 +135,7 @@ class Packing:
         self._scene = as_scene(scene)
         self._positions = as_positions(positions)
         self._supports = _as_supports(
-            supports, len(self._positions), len(self._scene.obstacles), len(self._scene.walls)
+            supports, len(self._positions), len(self._scene.obstacles), len(self._scene.segments)
         )
         self._radii = as_radii(radii, len(self._positions))
         self._equal = bool(np.all(self._radii == UNIT_RADIUS))
@@ -202,6 +202,7 @@ class Packing:
         openings = f", openings={list(self._scene.openings)!r}" if self._scene.openings else ""
         obstacles = f", obstacles={len(self._scene.obstacles)}" if self._scene.obstacles else ""
         walls = f", walls={len(self._scene.walls)}" if self._scene.walls else ""
+        walls += f", polygons={len(self._scene.polygons)}" if self._scene.polygons else ""
         sizes = "" if self._equal else f", diameters={2 * self._radii.min():g}..{2 * self._radii.max():g}"
         return f"Packing(n={len(self)}, width={self._scene.width}{openings}{obstacles}{walls}{sizes}, top={top:.3f})"
 

@@ -234,7 +234,91 @@ def _as_wall(value: object) -> Wall:
     raise TypeError(f"a wall must be a granjam.Wall, an (a, b) pair of points or a mapping, got {type(value).__name__}")
 
 
-_BODY_LIMITS = {"walls": _core.MAX_WALLS, "obstacles": _core.MAX_OBSTACLES}
+@dataclass(frozen=True)
+class Polygon(FrozenValue):
+    """A fixed polygonal obstacle or insert: a simple polygon, convex or not, its vertices
+    in either orientation. Disks land on its faces, slide down the inclined ones, rest on
+    the horizontal ones (as on the base: a flat plate, the top of an insert) and roll over
+    its vertices (``docs/reference/model.md``, "Polygonal obstacles").
+
+    Parameters
+    ----------
+    vertices : iterable of (float, float)
+        Its vertices in order, in diameters (3 to ``granjam.MAX_POLYGON_VERTICES``); the
+        last joins the first.
+
+    Notes
+    -----
+    A polygon goes wherever an obstacle goes: ``Scene(obstacles=[...])`` takes it beside
+    circular obstacles and keeps it in :attr:`Scene.polygons` (the circles keep their
+    support codes, ``obstacle_code(k)`` by their order among circles). To the kernels it
+    is a closed chain of wall segments after the scene's walls: face ``j`` of polygon
+    ``m`` is the support code :meth:`Scene.face_code` ``(m, j)``. The scene checks it:
+    simple (no two faces cross or touch but at a shared vertex), with an area, inside the
+    box (it may touch the base and the box's walls), its vertices on the base, on a wall
+    of the box or at ``y >= 0.5``, crossing no wall, obstacle or other polygon and
+    enclosing none, leaving a gap of at least one diameter to a wall of the box, and not
+    lying over an opening.
+
+    Examples
+    --------
+    >>> import granjam
+    >>> plate = granjam.Polygon([(10.0, 3.0), (14.0, 3.0), (14.0, 3.5), (10.0, 3.5)])
+    >>> len(plate.vertices)
+    4
+    >>> granjam.Scene(24.78, obstacles=[plate]).polygons == (plate,)
+    True
+    """
+
+    vertices: tuple[tuple[float, float], ...]
+
+    WHAT = "polygon"
+
+    def __post_init__(self) -> None:
+        if isinstance(self.vertices, (str, bytes)) or not isinstance(self.vertices, Iterable):
+            raise TypeError(
+                f"a polygon's vertices must be an iterable of points (x, y), got {type(self.vertices).__name__}"
+            )
+        limit = _core.MAX_POLYGON_VERTICES
+        taken = tuple(itertools.islice(self.vertices, limit + 1))
+        if len(taken) > limit:
+            raise ValueError(f"a polygon has at most {limit} vertices, got more")
+        if len(taken) < 3:
+            raise ValueError(f"a polygon has at least 3 vertices, got {len(taken)}")
+        object.__setattr__(self, "vertices", tuple(_as_point(v, f"polygon vertex {i}") for i, v in enumerate(taken)))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The vertices as ``{"vertices": [[x, y], ...]}``."""
+        return {"vertices": [list(v) for v in self.vertices]}
+
+    @property
+    def faces(self) -> tuple[Wall, ...]:
+        """Its faces as wall segments, face ``j`` from vertex ``j`` to vertex ``j + 1``
+        (the last back to the first): what the kernels touch."""
+        n = len(self.vertices)
+        return tuple(Wall(self.vertices[j], self.vertices[(j + 1) % n]) for j in range(n))
+
+    @property
+    def area(self) -> float:
+        """Its area (the shoelace formula)."""
+        v = self.vertices
+        n = len(v)
+        return abs(sum(v[j][0] * v[(j + 1) % n][1] - v[(j + 1) % n][0] * v[j][1] for j in range(n))) / 2
+
+
+def _as_polygon(value: object) -> Polygon:
+    if isinstance(value, Polygon):
+        return value
+    if isinstance(value, Mapping):
+        return Polygon.from_dict(value)
+    raise TypeError(f"a polygon must be a granjam.Polygon or a mapping with vertices, got {type(value).__name__}")
+
+
+def _is_polygon(value: object) -> bool:
+    return isinstance(value, Polygon) or (isinstance(value, Mapping) and "vertices" in value)
+
+
+_BODY_LIMITS = {"walls": _core.MAX_WALLS, "obstacles": _core.MAX_OBSTACLES, "polygons": _core.MAX_OBSTACLES}
 """The most walls and obstacles a scene holds (the core's ``MAX_WALLS``, ``MAX_OBSTACLES``:
 every move scans them one by one; docs/reference/limits.md, "Fixed bodies")."""
 
@@ -297,6 +381,7 @@ class Scene(FrozenValue):
     openings: tuple[Opening, ...] = field(default=())
     obstacles: tuple[Obstacle, ...] = field(default=())
     walls: tuple[Wall, ...] = field(default=())
+    polygons: tuple[Polygon, ...] = field(default=())
 
     WHAT = "scene"
 
@@ -309,7 +394,14 @@ class Scene(FrozenValue):
         object.__setattr__(self, "openings", openings)
         if isinstance(self.obstacles, (str, bytes)) or not isinstance(self.obstacles, Iterable):
             raise TypeError(f"obstacles must be an iterable of obstacles, got {type(self.obstacles).__name__}")
-        object.__setattr__(self, "obstacles", tuple(_as_obstacle(o) for o in _bounded(self.obstacles, "obstacles")))
+        given = _bounded(self.obstacles, "obstacles")
+        # Polygons given among the obstacles are kept with the polygons (after those
+        # given as polygons=); the circles keep their order, and so their support codes.
+        object.__setattr__(self, "obstacles", tuple(_as_obstacle(o) for o in given if not _is_polygon(o)))
+        if isinstance(self.polygons, (str, bytes)) or not isinstance(self.polygons, Iterable):
+            raise TypeError(f"polygons must be an iterable of polygons, got {type(self.polygons).__name__}")
+        polygons = (*_bounded(self.polygons, "polygons"), *(o for o in given if _is_polygon(o)))
+        object.__setattr__(self, "polygons", tuple(_as_polygon(p) for p in _bounded(polygons, "polygons")))
         if isinstance(self.walls, (str, bytes)) or not isinstance(self.walls, Iterable):
             raise TypeError(f"walls must be an iterable of walls, got {type(self.walls).__name__}")
         object.__setattr__(self, "walls", tuple(_as_wall(w) for w in _bounded(self.walls, "walls")))
@@ -321,13 +413,17 @@ class Scene(FrozenValue):
 
     def closed(self) -> Scene:
         """The same container and obstacles with the base closed (no openings)."""
-        return self if not self.openings else Scene(self.width, obstacles=self.obstacles, walls=self.walls)
+        return (
+            self
+            if not self.openings
+            else Scene(self.width, obstacles=self.obstacles, walls=self.walls, polygons=self.polygons)
+        )
 
     def with_opening(self, opening: Opening | float) -> Scene:
         """The closed container (with its obstacles) with ``opening`` (an
         :class:`Opening` or a width, placed in the middle when it has no centre) as its
         one opening."""
-        return Scene(self.width, (_as_opening(opening),), self.obstacles, self.walls)
+        return Scene(self.width, (_as_opening(opening),), self.obstacles, self.walls, self.polygons)
 
     @classmethod
     def hopper(
@@ -391,7 +487,7 @@ class Scene(FrozenValue):
         """The closed container (with its obstacles) with ``openings`` (left to right,
         not overlapping; each placed in the middle when it has no centre) as its
         openings: what a discharge through them at once opens."""
-        return Scene(self.width, tuple(openings), self.obstacles, self.walls)
+        return Scene(self.width, tuple(openings), self.obstacles, self.walls, self.polygons)
 
     @property
     def opening(self) -> Opening:
@@ -411,6 +507,8 @@ class Scene(FrozenValue):
             out["obstacles"] = [o.to_dict() for o in self.obstacles]
         if self.walls:
             out["walls"] = [w.to_dict() for w in self.walls]
+        if self.polygons:
+            out["polygons"] = [p.to_dict() for p in self.polygons]
         return out
 
     def to_toml(self) -> str:
@@ -424,6 +522,8 @@ class Scene(FrozenValue):
             lines += ["", "[[obstacles]]", f"x = {b.x!r}", f"y = {b.y!r}", f"radius = {b.radius!r}"]
         for w in self.walls:
             lines += ["", "[[walls]]", f"a = [{w.a[0]!r}, {w.a[1]!r}]", f"b = [{w.b[0]!r}, {w.b[1]!r}]"]
+        for p in self.polygons:
+            lines += ["", "[[polygons]]", "vertices = [" + ", ".join(f"[{x!r}, {y!r}]" for x, y in p.vertices) + "]"]
         return "\n".join(lines) + "\n"
 
     def __repr__(self) -> str:
@@ -434,7 +534,26 @@ class Scene(FrozenValue):
             parts.append(f"obstacles={list(self.obstacles)!r}")
         if self.walls:
             parts.append(f"walls={list(self.walls)!r}")
+        if self.polygons:
+            parts.append(f"polygons={list(self.polygons)!r}")
         return f"Scene({', '.join(parts)})"
+
+    @property
+    def segments(self) -> tuple[Wall, ...]:
+        """Every wall segment the kernels touch: the scene's walls, then each polygon's
+        faces in order (:attr:`Polygon.faces`). Segment ``k`` is the support code
+        ``granjam.wall_code(k)``."""
+        return (*self.walls, *(f for p in self.polygons for f in p.faces))
+
+    def face_code(self, polygon: int, face: int) -> int:
+        """The support code of face ``face`` of polygon ``polygon`` (``wall_code`` of its
+        place among :attr:`segments`)."""
+        from .packing import wall_code
+
+        m, j = int(polygon), int(face)
+        if not 0 <= m < len(self.polygons) or not 0 <= j < len(self.polygons[m].vertices):
+            raise ValueError(f"the scene has no face {j} of polygon {m}")
+        return wall_code(len(self.walls) + sum(len(p.vertices) for p in self.polygons[:m]) + j)
 
 
 def as_scene(scene: object) -> Scene:

@@ -2,7 +2,7 @@
 //! centre is `r` from the segment's line with the foot of the contact on the segment
 //! (its ends are [`super::Circle`]s of radius 0 of their own).
 
-use super::Roll;
+use super::{Roll, wrap};
 use crate::math::{Point, Vector};
 use crate::wall::Wall;
 
@@ -40,10 +40,26 @@ impl Wall {
         }
         let alpha = (-c).clamp(-1.0, 1.0).acos();
         let towards = Vector::new(-side * self.normal.x, -side * self.normal.y);
-        let travel = roll.travel_into(towards, alpha)?;
-        let at = if travel == 0.0 { p } else { roll.position(travel) };
-        let u = self.along_of(at);
-        (u >= 0.0 && u <= self.length).then_some(travel)
+        let band = roll.travel_into(towards, alpha).filter(|&travel| {
+            let at = if travel == 0.0 { p } else { roll.position(travel) };
+            let u = self.along_of(at);
+            u >= 0.0 && u <= self.length
+        });
+        if roll.pivot != self.a && roll.pivot != self.b {
+            return band;
+        }
+        // About one of the face's own ends (a vertex it shares with the body rolled on: a
+        // polygon's, the apex of two walls): the rolling circle only touches the face's
+        // parallel, where the centre comes onto the face's normal through that end, and
+        // enters the face's capsule there; the band's arc above sees that point as a
+        // tangent and misses it (the disk would roll on into the face).
+        let normal = Vector::new(side * self.normal.x, side * self.normal.y);
+        let onto = wrap(roll.dir * (normal.y.atan2(normal.x) - roll.theta0));
+        let onto = (onto > 0.0 && onto <= roll.max_angle).then_some(onto);
+        match (band, onto) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
     }
 
     /// How far a disk at `p` falls straight down before its centre comes within `reach`

@@ -27,7 +27,7 @@ mod tolerance;
 pub use circle::Circle;
 pub use roll::Roll;
 pub(crate) use roll::wrap;
-pub use tolerance::{CONTACT_TOL, ZERO_MOVE, touching};
+pub use tolerance::{CONTACT_TOL, LEVEL_TOL, ZERO_MOVE, touching};
 
 use crate::math::{Point, Vector};
 use crate::support::Support;

@@ -23,6 +23,14 @@ pub const CONTACT_TOL: f64 = 1e-9;
 /// other forever.
 pub const ZERO_MOVE: f64 = 1e-12;
 
+/// A wall's face or end holds a disk from below only when its point nearest the disk's
+/// centre is more than this below the centre: one level with it to round-off (a few
+/// float spacings) does not, as a disk level with a falling one is grazed, not hit.
+/// Without it a disk beside a polygon's corner, level with it to one spacing, is handed
+/// from the corner's vertical face (which would hold it by that spacing) to the
+/// horizontal one meeting it there and back, forever.
+pub const LEVEL_TOL: f64 = 1e-12;
+
 /// True when two disk centres are in contact within [`CONTACT_TOL`].
 pub fn touching(a: &Point, b: &Point) -> bool {
     ((a - b).norm() - 1.0).abs() <= CONTACT_TOL

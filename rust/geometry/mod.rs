@@ -9,7 +9,7 @@ mod fall;
 mod lift;
 mod roll;
 
-pub use crate::contact::{CONTACT_TOL, Roll, ZERO_MOVE, touching};
+pub use crate::contact::{CONTACT_TOL, LEVEL_TOL, Roll, ZERO_MOVE, touching};
 pub(crate) use fall::FallSearch;
 pub use fall::fall_to_contact;
 pub use lift::lift_to_contact;

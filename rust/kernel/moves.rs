@@ -3,9 +3,10 @@
 
 use super::fast::FreeFall;
 use super::{Deposition, Sizes, radius_in};
+use crate::bodies::AT_END;
 use crate::contact::wrap;
 use crate::error::{Error, Result};
-use crate::geometry::{FallSearch, Hit, Roll, ZERO_MOVE, roll_to_contact};
+use crate::geometry::{CONTACT_TOL, FallSearch, Hit, LEVEL_TOL, Roll, ZERO_MOVE, roll_to_contact};
 use crate::math::Point;
 use crate::packing::{Packing, UNIT_RADIUS};
 use crate::rng::Rng;
@@ -115,18 +116,39 @@ impl<S: Sizes> Deposition<'_, S> {
     fn on_wall(&mut self, i: usize, k: u32, rng: &mut Rng) {
         let w = *self.packing.bodies.wall(k);
         let p = self.packing.positions[i];
-        if w.nearest(p).y >= p.y {
-            // The wall does not hold it from below (a vertical face, or an end level with
-            // or above its centre): it falls.
+        if w.nearest(p).y >= p.y - LEVEL_TOL {
+            // The face does not hold it from below (a vertical face, or an end level with
+            // or above its centre, to round-off: `LEVEL_TOL`). An end below its centre
+            // that it touches does (a disk beside a vertical face at its lower end, put
+            // there to round-off): it rolls over that end, away from the face (a fall would
+            // meet that end at once, and the two rules would hand the disk to each other
+            // forever). Otherwise it falls.
+            let ri = self.radius(i);
+            let touching = |e: Point| e.y < p.y - LEVEL_TOL && (p - e).norm() <= ri + CONTACT_TOL;
+            if touching(w.a) || touching(w.b) {
+                self.roll_on(i, Support::Wall(k), Some((touching(w.a), false)), rng);
+                return;
+            }
             self.set_supports(i, Support::None, Support::None);
             self.fall(i);
             return;
         }
         let u = w.along_of(p);
+        if w.a.y == w.b.y {
+            // A horizontal face (a polygon's): on it the disk rests
+            // (`FixedBodies::holds_alone`, which `Packing::is_stable` asks, so it is not
+            // moved again); beyond an end it rolls over the end, away from the face.
+            if self.packing.bodies.holds_alone(k, p) {
+                self.stats.zero_moves += 1;
+                self.set_supports(i, Support::Wall(k), Support::None);
+            } else {
+                self.roll_on(i, Support::Wall(k), Some((u < 0.0, false)), rng);
+            }
+            return;
+        }
         let forward = w.downhill() == w.along;
         // On the face, away from its ends by more than 1e-9 (a disk placed at an end by
         // a slide or an end roll is there to round-off, and goes on from the end).
-        const AT_END: f64 = 1e-9;
         let on_face =
             if forward { u >= -AT_END && u < w.length - AT_END } else { u > AT_END && u <= w.length + AT_END };
         if on_face {

@@ -79,6 +79,7 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_OBSTACLE_RADIUS", crate::MAX_OBSTACLE_RADIUS)?;
     m.add("MAX_WALLS", crate::MAX_WALLS)?;
     m.add("MAX_OBSTACLES", crate::MAX_OBSTACLES)?;
+    m.add("MAX_POLYGON_VERTICES", crate::MAX_POLYGON_VERTICES)?;
     m.add("CONTACT_TOL", crate::geometry::CONTACT_TOL)?;
     m.add("ZERO_MOVE", crate::geometry::ZERO_MOVE)?;
     m.add("DepositionStuckError", m.py().get_type::<DepositionStuckError>())?;

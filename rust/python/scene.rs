@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use super::errors::to_py;
-use crate::{FixedBodies, Obstacle, Opening, Protocol, Scene, Wall};
+use crate::{FixedBodies, Obstacle, Opening, Polygon, Protocol, Scene, Wall};
 
 fn item<'py>(dict: &Bound<'py, PyDict>, what: &str, key: &str) -> PyResult<Bound<'py, PyAny>> {
     dict.get_item(key)?.ok_or_else(|| PyValueError::new_err(format!("the {what} has no field {key:?}")))
@@ -56,11 +56,38 @@ pub fn wall_from(dict: &Bound<'_, PyDict>) -> PyResult<Wall> {
     Ok(Wall::new(a.0, a.1, b.0, b.1))
 }
 
+/// A polygon dict `{"vertices": [[x, y], ...]}`, unchecked (the scene checks it). The
+/// count is bounded before the vertices are converted.
+pub fn polygon_from(dict: &Bound<'_, PyDict>) -> PyResult<Polygon> {
+    only_fields(dict, "polygon", &["vertices"])?;
+    let list = item(dict, "polygon", "vertices")?;
+    let list = list
+        .cast::<PyList>()
+        .map_err(|_| PyTypeError::new_err("polygon field vertices must be a list of points (x, y)"))?;
+    if list.len() > crate::MAX_POLYGON_VERTICES {
+        return Err(PyValueError::new_err(format!(
+            "a polygon has at most {} vertices, got {}",
+            crate::MAX_POLYGON_VERTICES,
+            list.len()
+        )));
+    }
+    let mut vertices = Vec::with_capacity(list.len());
+    for v in list.iter() {
+        let v: Vec<f64> =
+            v.extract().map_err(|_| PyTypeError::new_err("a polygon's vertex must be a point (x, y) of floats"))?;
+        match v.as_slice() {
+            [x, y] => vertices.push(crate::Point::new(*x, *y)),
+            _ => return Err(PyValueError::new_err("a polygon's vertex must be a point (x, y)")),
+        }
+    }
+    Ok(Polygon::new(vertices))
+}
+
 /// The scene described by `dict` (`{"width": W, "openings": [opening, ...]}`, and
 /// `"obstacles": [obstacle, ...]` and `"walls": [wall, ...]` when it has any), checked
 /// ([`Scene::check`]).
 pub fn scene_from(dict: &Bound<'_, PyDict>) -> PyResult<Scene> {
-    only_fields(dict, "scene", &["width", "openings", "obstacles", "walls"])?;
+    only_fields(dict, "scene", &["width", "openings", "obstacles", "walls", "polygons"])?;
     // The counts first, before any body is converted: a list of a million walls is
     // refused at once, not after converting them all (FixedBodies::check checks again).
     let count = |key: &str| -> PyResult<usize> {
@@ -69,7 +96,7 @@ pub fn scene_from(dict: &Bound<'_, PyDict>) -> PyResult<Scene> {
             None => 0,
         })
     };
-    crate::bodies::check_counts(count("obstacles")?, count("walls")?).map_err(to_py)?;
+    crate::bodies::check_counts(count("obstacles")? + count("polygons")?, count("walls")?).map_err(to_py)?;
     let mut walls = Vec::new();
     if let Some(list) = dict.get_item("walls")? {
         let list = list
@@ -90,6 +117,16 @@ pub fn scene_from(dict: &Bound<'_, PyDict>) -> PyResult<Scene> {
             obstacles.push(obstacle_from(o)?);
         }
     }
+    let mut polygons = Vec::new();
+    if let Some(list) = dict.get_item("polygons")? {
+        let list = list
+            .cast::<PyList>()
+            .map_err(|_| PyTypeError::new_err("scene field polygons must be a list of polygon dicts"))?;
+        for p in list.iter() {
+            let p = p.cast::<PyDict>().map_err(|_| PyTypeError::new_err("a polygon must be a dict"))?;
+            polygons.push(polygon_from(p)?);
+        }
+    }
     let openings = item(dict, "scene", "openings")?;
     let openings = openings
         .cast::<PyList>()
@@ -99,8 +136,11 @@ pub fn scene_from(dict: &Bound<'_, PyDict>) -> PyResult<Scene> {
         let o = o.cast::<PyDict>().map_err(|_| PyTypeError::new_err("an opening must be a dict"))?;
         list.push(opening_from(o)?);
     }
-    let scene =
-        Scene { width: value(dict, "scene", "width")?, openings: list, bodies: FixedBodies::of(obstacles, walls) };
+    let scene = Scene {
+        width: value(dict, "scene", "width")?,
+        openings: list,
+        bodies: FixedBodies::with_polygons(obstacles, walls, polygons),
+    };
     scene.check().map_err(to_py)?;
     Ok(scene)
 }

@@ -29,7 +29,7 @@ import math
 from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 from ..packing import FIRST_OBSTACLE, FIRST_WALL
-from .geometry import CONTACT_TOL, Point, Roll, _straight_travel, _travel_into, norm
+from .geometry import CONTACT_TOL, Point, Roll, _straight_travel, _travel_into, norm, wrap
 from .walls import Wall, straight_to_circle, walls_of
 
 __all__ = ["Circle", "Face", "Primitive", "owner_table", "primitives", "primitives_of"]
@@ -200,12 +200,22 @@ class Face:
         if c <= -1.0:
             return None
         alpha = math.acos(min(max(-c, -1.0), 1.0))
-        travel = _travel_into(roll, -side * w.normal[0], -side * w.normal[1], alpha)
-        if travel is None:
-            return None
-        at = p if travel == 0.0 else roll.position(travel)
-        u = w.along_of(at)
-        return travel if (u >= 0.0 and u <= w.length) else None
+        band = _travel_into(roll, -side * w.normal[0], -side * w.normal[1], alpha)
+        if band is not None:
+            at = p if band == 0.0 else roll.position(band)
+            u = w.along_of(at)
+            band = band if (u >= 0.0 and u <= w.length) else None
+        if roll.pivot != w.a and roll.pivot != w.b:
+            return band
+        # About one of the face's own ends (a vertex shared with the body rolled on): the
+        # rolling circle meets the face's parallel only where the centre comes onto the
+        # face's normal through that end; the band's arc sees it as a tangent.
+        nx, ny = side * w.normal[0], side * w.normal[1]
+        onto = wrap(roll.dir * (math.atan2(ny, nx) - roll.theta0))
+        crossing = onto if (onto > 0.0 and onto <= roll.max_angle) else None
+        if band is None:
+            return crossing
+        return band if crossing is None else min(band, crossing)
 
     def gap(self, p: Point, r: float) -> float:
         """The gap between a disk of radius ``r`` centred at ``p`` and the segment, surface

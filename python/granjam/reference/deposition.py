@@ -65,9 +65,22 @@ from ..model import Model, as_model
 from ..packing import BASE, FIRST_OBSTACLE, FIRST_WALL, LEFT_WALL, NONE, RIGHT_WALL, Packing, as_positions
 from ..scene import Scene, scene_or_width
 from .contact import Circle, Face, Primitive, owner_table, primitives
-from .geometry import NO_PART, ZERO_MOVE, Hit, Point, Roll, earliest, fall_to_contact, roll_to_contact, wrap
+from .geometry import (
+    CONTACT_TOL,
+    LEVEL_TOL,
+    NO_PART,
+    ZERO_MOVE,
+    Hit,
+    Point,
+    Roll,
+    earliest,
+    fall_to_contact,
+    norm,
+    roll_to_contact,
+    wrap,
+)
 from .rng import MASK64, Rng
-from .walls import Wall, straight_to_circle, walls_of
+from .walls import Wall, holds_alone, straight_to_circle, walls_of
 
 __all__ = [
     "DEFAULT_MODEL",
@@ -267,7 +280,10 @@ class _Deposition:
     def is_stable(self, i: int) -> bool:
         """A disk rests on the base, or on two supporting contacts."""
         s1, s2 = self.supports[i]
-        return s1 == BASE or (s1 != NONE and s2 != NONE)
+        if s1 == BASE or (s1 != NONE and s2 != NONE):
+            return True
+        # A horizontal face (a polygon's) holds a disk alone, as the base does.
+        return s2 == NONE and is_wall(s1) and holds_alone(self.wall(FIRST_WALL - s1), self.positions[i])
 
     def part(self, s: int) -> Primitive:
         """The first contact primitive of the fixed body of support code ``s``: an
@@ -448,11 +464,30 @@ class _Deposition:
         face, or a roll over one of its ends (``Deposition::on_wall``)."""
         w = self.wall(k)
         p = self.positions[i]
-        if w.nearest(p)[1] >= p[1]:
+        if w.nearest(p)[1] >= p[1] - LEVEL_TOL:
+            # Not held from below (to round-off: LEVEL_TOL). An end below the centre that
+            # the disk touches holds it (a disk beside a vertical face at its lower end):
+            # it rolls over it, away from the face.
+            r = self.radii[i]
+
+            def touching(e: Point) -> bool:
+                return e[1] < p[1] - LEVEL_TOL and norm(p[0] - e[0], p[1] - e[1]) <= r + CONTACT_TOL
+
+            if touching(w.a) or touching(w.b):
+                self.roll(i, FIRST_WALL - k, rng, end=(w, touching(w.a), False))
+                return
             self.set_supports(i, NONE, NONE)
             self.fall(i)
             return
         u = w.along_of(p)
+        if w.a[1] == w.b[1]:
+            # A horizontal face (a polygon's): on it the disk rests; beyond an end it
+            # rolls over the end, away from the face.
+            if holds_alone(w, p):
+                self.set_supports(i, FIRST_WALL - k, NONE)
+            else:
+                self.roll(i, FIRST_WALL - k, rng, end=(w, u < 0.0, False))
+            return
         forward = w.along[1] < 0.0
         at_end = 1e-9
         if forward:

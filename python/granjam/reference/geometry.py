@@ -28,6 +28,7 @@ if TYPE_CHECKING:  # contact.py builds on this module's Roll and travel helpers
 
 __all__ = [
     "CONTACT_TOL",
+    "LEVEL_TOL",
     "ZERO_MOVE",
     "Point",
     "Candidates",
@@ -73,6 +74,11 @@ ZERO_MOVE = 1e-12
 not displaced, so the disks it supports keep it as their support. Without it a
 round-off move of 1e-16 would wake every dependent, and two disks could wake each
 other forever."""
+
+
+LEVEL_TOL = 1e-12
+"""A wall's face or end holds a disk from below only when its point nearest the centre is
+more than this below it (``LEVEL_TOL`` in ``rust/contact/tolerance.rs``)."""
 
 
 def norm(dx: float, dy: float) -> float:

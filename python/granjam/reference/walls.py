@@ -17,7 +17,7 @@ from typing import List, Optional, Sequence, Tuple
 
 Point = Tuple[float, float]
 
-__all__ = ["Wall", "straight_to_circle", "walls_of"]
+__all__ = ["Wall", "holds_alone", "straight_to_circle", "walls_of"]
 
 
 class Wall:
@@ -107,6 +107,17 @@ def straight_to_circle(p: Point, d: Point, q: Point, r: float) -> Optional[float
 
 
 def walls_of(scene: object) -> List[Wall]:
-    """The scene's walls as the kernel takes them."""
-    walls: Sequence = getattr(scene, "walls", ())
+    """The scene's wall segments as the kernel takes them: its walls, then each polygon's
+    faces in order (``Scene.segments``; ``FixedBodies::with_polygons``)."""
+    walls: Sequence = getattr(scene, "segments", None) or getattr(scene, "walls", ())
     return [Wall(w.a, w.b) for w in walls]
+
+
+def holds_alone(w: Wall, p: Point) -> bool:
+    """True when the horizontal face ``w`` (a polygon's) holds a disk centred at ``p``
+    alone: below the centre, the foot of the contact on it, ends included
+    (``FixedBodies::holds_alone``)."""
+    if w.a[1] != w.b[1] or p[1] <= w.a[1]:
+        return False
+    u = w.along_of(p)
+    return 0.0 <= u <= w.length
