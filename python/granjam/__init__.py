@@ -16,7 +16,7 @@ except _PackageNotFoundError:  # pragma: no cover - running from a source tree w
     __version__ = "0+unknown"
 
 from . import animation, io, paper, plots, reference, reproduce, study
-from ._core import MAX_POLYGON_VERTICES, DepositionStuckError
+from ._core import DepositionStuckError
 from .accuracy import ACCURACY_LEVELS, delta_for
 from .arch_analysis import ArchStatistics, arch_statistics, arches, p_arch
 from .deposition import deposit, random_initial
@@ -36,7 +36,7 @@ from .model import PRESETS, Model
 from .packing import BASE, FIRST_OBSTACLE, FIRST_WALL, LEFT_WALL, NONE, RIGHT_WALL, Packing, obstacle_code, wall_code
 from .protocol import Protocol
 from .records import Discharge
-from .scene import Obstacle, Opening, Polygon, Scene, Wall
+from .scene import MAX_POLYGON_VERTICES, Obstacle, Opening, Polygon, Scene, Wall
 from .sizes import Bidisperse
 from .stats import block_means, block_sem
 from .study import Study, StudyFileError, StudySpec, load, run_study

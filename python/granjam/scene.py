@@ -27,7 +27,7 @@ from . import _core
 from ._checks import as_real, as_width
 from ._value import FrozenValue
 
-__all__ = ["Obstacle", "Opening", "Scene", "Wall", "as_scene", "scene_or_width"]
+__all__ = ["MAX_POLYGON_VERTICES", "Obstacle", "Opening", "Polygon", "Scene", "Wall", "as_scene", "scene_or_width"]
 
 
 @dataclass(frozen=True)
@@ -234,6 +234,11 @@ def _as_wall(value: object) -> Wall:
     raise TypeError(f"a wall must be a granjam.Wall, an (a, b) pair of points or a mapping, got {type(value).__name__}")
 
 
+MAX_POLYGON_VERTICES: int = _core.MAX_POLYGON_VERTICES
+"""The most vertices a :class:`Polygon` may have (every move scans its faces and vertices,
+as a wall's)."""
+
+
 @dataclass(frozen=True)
 class Polygon(FrozenValue):
     """A fixed polygonal obstacle or insert: a simple polygon, convex or not, its vertices
@@ -279,7 +284,7 @@ class Polygon(FrozenValue):
             raise TypeError(
                 f"a polygon's vertices must be an iterable of points (x, y), got {type(self.vertices).__name__}"
             )
-        limit = _core.MAX_POLYGON_VERTICES
+        limit = MAX_POLYGON_VERTICES
         taken = tuple(itertools.islice(self.vertices, limit + 1))
         if len(taken) > limit:
             raise ValueError(f"a polygon has at most {limit} vertices, got more")
@@ -353,9 +358,11 @@ class Scene(FrozenValue):
         centre goes in the middle of the base. A bare number is an opening of that
         width in the middle. A deposit or a tap keeps the base closed; a discharge
         opens the opening(s) it is given, or else every opening of the scene at once.
-    obstacles : iterable of Obstacle (or (x, y, radius) triples)
+    obstacles : iterable of Obstacle (or (x, y, radius) triples) or Polygon
         Fixed circular obstacles in the box, in the order their support codes number
-        them (obstacle ``k`` is the support code ``-5 - k``). Without any (the default)
+        them (obstacle ``k`` is the support code ``-5 - k``); a :class:`Polygon` among
+        them is kept in ``polygons`` (after those given there), so the circles keep their
+        codes by their order among circles. Without any (the default)
         the scene is the paper's box and its dict, TOML and key are those of a scene
         made before obstacles existed.
     walls : iterable of Wall (or (a, b) pairs of points)
@@ -365,6 +372,12 @@ class Scene(FrozenValue):
         TOML and key are those of a scene made before walls existed. At most 4096
         walls and 4096 obstacles (every move scans them one by one:
         docs/reference/limits.md, "Fixed bodies").
+    polygons : iterable of Polygon (or mappings with ``vertices``)
+        Fixed polygonal obstacles and inserts. To the kernels each is a closed chain of
+        wall segments after the walls (:attr:`segments`; face ``j`` of polygon ``m`` is
+        the support code :meth:`face_code` ``(m, j)``); their faces count among the 4096
+        walls. Without any the dict, TOML and key are those of a scene made before
+        polygons existed.
 
     Examples
     --------

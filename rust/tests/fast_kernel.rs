@@ -4,7 +4,7 @@
 
 use granjam::{
     DepositParams, DischargeOptions, ExitRule, FixedBodies, Kernel, Model, NeverInterrupt, Obstacle, Opening, Packing,
-    Point, Rng, RollArc, Support, Wall, deposit, discharge, random_initial, tap,
+    Point, Polygon, Rng, RollArc, Support, Wall, deposit, discharge, random_initial, tap,
 };
 
 /// The fast kernel at step `delta` (the default model's kernel), the default rules
@@ -105,6 +105,51 @@ fn fast_taps_and_discharges_in_hoppers_keep_the_invariant() {
         .unwrap();
         r.packing.check_deposited().unwrap();
         assert_eq!(r.packing.bodies, bodies);
+    }
+}
+
+#[test]
+fn fast_taps_and_discharges_among_polygons_keep_the_invariant() {
+    // A flat plate and a triangle over the opening, a concave insert given clockwise and
+    // one standing on the base against a wall, at Γ up to 2; equal disks and a ratio-1.4
+    // mixture. Debug builds assert the lazy-fall invariant, the polygons' faces included.
+    let width = 12.0;
+    let poly = |v: &[(f64, f64)]| Polygon::new(v.iter().map(|&(x, y)| Point::new(x, y)).collect());
+    let polygons = vec![
+        poly(&[(4.5, 3.0), (7.5, 3.0), (7.5, 3.4), (4.5, 3.4)]),
+        poly(&[(8.5, 5.0), (10.5, 5.0), (9.5, 6.5)]),
+        poly(&[(5.0, 7.0), (5.0, 5.0), (3.0, 6.0), (1.0, 5.0), (1.0, 7.0)]),
+        poly(&[(0.0, 0.0), (2.5, 0.0), (2.5, 1.5), (0.0, 2.5)]),
+    ];
+    let bodies = FixedBodies::with_polygons(vec![], vec![], polygons);
+    bodies.check(width).unwrap();
+    for (s, radii) in [None, Some(1.4)].into_iter().enumerate() {
+        let model = fast_model(0.0062);
+        let mut rng = Rng::new(40 + s as u64);
+        let radii: Option<Vec<f64>> =
+            radii.map(|ratio| (0..100).map(|k| if k % 2 == 0 { 0.5 } else { 0.5 * ratio }).collect());
+        let pos = random_initial(100, width, &bodies, 0.35, radii.as_deref(), &mut rng, &NeverInterrupt).unwrap();
+        let mut p = Packing::new(width, bodies.clone(), pos, None, radii).unwrap();
+        deposit(&mut p, &model.deposit_params().unwrap(), &mut rng, &NeverInterrupt).unwrap();
+        p.check_deposited().unwrap();
+        let on_faces = p.supports.iter().flatten().filter(|s| matches!(s, Support::Wall(_))).count();
+        assert!(on_faces > 0, "no disk rests on a polygon");
+        for (t, gamma) in [0.447, 2.0].into_iter().enumerate() {
+            let params = model.tap_params(1.0 + gamma * gamma).unwrap();
+            tap(&mut p, &params, &mut rng, &NeverInterrupt).unwrap_or_else(|e| panic!("case {s} tap {t}: {e}"));
+            p.check_deposited().unwrap_or_else(|e| panic!("case {s} tap {t} (gamma {gamma}): {e}"));
+        }
+        let opening = Opening { aperture: 2.5, center: width / 2.0 };
+        let r = discharge(
+            &p,
+            &[opening],
+            &model.discharge_params().unwrap(),
+            &mut rng,
+            &NeverInterrupt,
+            DischargeOptions::default(),
+        )
+        .unwrap();
+        r.packing.check_deposited().unwrap();
     }
 }
 
