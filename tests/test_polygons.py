@@ -127,6 +127,28 @@ def test_a_disk_in_a_notch_rests_against_its_two_faces():
     assert p.positions[0] == pytest.approx([4.0, 5.0 + 0.5 / math.cos(math.atan(0.5))], abs=1e-9)
 
 
+@pytest.mark.parametrize("kernel", ["plain", "fast"])
+def test_a_disk_dropped_over_an_apex_of_two_faces_comes_off_it(kernel):
+    # A roof of two walls meeting at an apex (a polygon's corner behaves the same): a disk
+    # that rolls over the apex stops on the other face's normal through it, then slides
+    # down that face, tangent to the shared vertex. Round-off alone decided whether the
+    # slide "moved into" the other wall's end there, handing the disk back and forth
+    # until the move cap in 241 of 847 drops (slopes 0.5 to 1.6) before the shared vertex
+    # was left out of the slide's contacts.
+    stuck = 0
+    for slope in (0.85, 1.0, 1.1):
+        scene = Scene(12.0, walls=[((8.5, 5 - slope), (9.5, 5.0)), ((9.5, 5.0), (10.5, 5 - slope))])
+        for x in np.linspace(9.05, 9.95, 7):
+            try:
+                p = granjam.deposit([[x, 8.0]], scene, Model(delta=0.05, kernel=kernel), max_moves_per_disk=3000)
+            except granjam.DepositionStuckError:
+                stuck += 1
+                continue
+            p.check_deposited()
+            assert p.supports[0, 0] == granjam.BASE
+    assert stuck == 0
+
+
 @pytest.mark.parametrize("name", sorted(SCENES))
 @pytest.mark.parametrize("kernel", ["plain", "fast"])
 def test_every_packing_among_polygons_is_valid(name, kernel):

@@ -173,6 +173,13 @@ impl Primitive {
         }
     }
 
+    /// True when this primitive is a point (a circle of radius 0) at `q`: a wall's end
+    /// there, or a polygon's vertex.
+    #[inline]
+    pub fn is_point_at(&self, q: Point) -> bool {
+        matches!(self.shape, Shape::Circle(c) if c.radius == 0.0 && c.center == q)
+    }
+
     /// True when the straight path of a centre from `p` to `q` crosses this primitive (a
     /// face: a Monte Carlo move must not jump through a thin wall; a circle is never
     /// jumped through, its overlap is tested at `q`).

@@ -196,10 +196,12 @@ impl<S: Sizes> Deposition<'_, S> {
                 take(straight_to_circle(p, d, positions[j as usize], d_ij), Support::Disk(j), Hit::NO_PART);
             }
         });
-        // The primitives ahead, but wall `k`'s own: its face is slid on, its ends are
-        // where the slide ends.
+        // The primitives ahead, but wall `k`'s own (its face is slid on, its ends are
+        // where the slide ends) and any other end at one of its ends (a vertex it shares
+        // with another wall or face: the same point, which the slide leaves along its
+        // tangent, where round-off alone would decide whether it "moves in").
         for (m, part) in self.packing.bodies.parts_near(x0, x1, y0, y1, ri) {
-            if part.owner != Support::Wall(k) {
+            if part.owner != Support::Wall(k) && !part.is_point_at(w.a) && !part.is_point_at(w.b) {
                 take(part.ray(p, d, ri), part.owner, m);
             }
         }

@@ -114,6 +114,10 @@ class Circle:
             return None
         return _travel_into(roll, dx, dy, roll.contact_half_angle(dist, rk))
 
+    def is_point_at(self, q: Point) -> bool:
+        """True when the circle is a point (radius 0) at ``q``: a wall's end there."""
+        return self.radius == 0.0 and self.center == q
+
     def gap(self, p: Point, r: float) -> float:
         """The gap between a disk of radius ``r`` centred at ``p`` and the circle, surface
         to surface (negative when they overlap)."""
@@ -216,6 +220,10 @@ class Face:
         if band is None:
             return crossing
         return band if crossing is None else min(band, crossing)
+
+    def is_point_at(self, q: Point) -> bool:
+        """A face is never a point."""
+        return False
 
     def gap(self, p: Point, r: float) -> float:
         """The gap between a disk of radius ``r`` centred at ``p`` and the segment, surface

@@ -531,8 +531,10 @@ class _Deposition:
             take(straight_to_circle(p, d, q, ri + self.radii[j]), j)
         # The primitives ahead, but wall k's own: its face is slid on, its ends are where
         # the slide ends.
+        # Not wall k's own parts, nor another end at one of its ends (a shared vertex,
+        # which the slide leaves along its tangent: Deposition::slide).
         for m, part in self.parts:
-            if part.owner != FIRST_WALL - k:
+            if part.owner != FIRST_WALL - k and not part.is_point_at(w.a) and not part.is_point_at(w.b):
                 take(part.ray(p, d, ri), part.owner, m)
         direction = -1.0 if dx > 0.0 else 1.0
 

@@ -60,7 +60,7 @@ NO_PART = -1
 """The :attr:`Hit.part` of a contact with no primitive: a disk, the base or a box's wall."""
 
 # ---------------------------------------------------------------------------
-# Tolerances (rust/geometry/tolerance.rs)
+# Tolerances (rust/contact/tolerance.rs)
 # ---------------------------------------------------------------------------
 
 CONTACT_TOL = 1e-9
