@@ -61,8 +61,12 @@ draws the segment; :func:`read_gsd` takes them back into the scene, checked agai
 JSON (or, in a file without one, builds the scene's walls from them). LAMMPS data and
 extended XYZ keep the walls in the JSON only: ``atom_style sphere`` has no bonds, and
 atoms at a wall's ends would act in a LAMMPS run that loads the file without stopping a
-disk between them; extended XYZ has no segments. A scene without walls writes no bonds,
-so its files are as before. (``docs/reference/io.md``, "Obstacles and walls".)
+disk between them; extended XYZ has no segments. A scene's polygons are in that JSON,
+and GSD files hold their faces the same way, as walls after the scene's walls (in the
+order of :attr:`granjam.Scene.segments`, so that bond k is the body of support code
+``granjam.wall_code(k)``), checked against the record on reading; LAMMPS data and extended
+XYZ keep them in the JSON only. A scene without walls or polygons writes no bonds, so its
+files are as before. (``docs/reference/io.md``, "Obstacles and walls".)
 
 Reading
 -------

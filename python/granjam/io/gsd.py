@@ -91,12 +91,14 @@ def write_gsd(
       particles of type ``"obstacle"`` (``types`` = ``["disk", "obstacle"]``, typeid 1,
       diameter 2R; every per-particle array below has N + M rows, an obstacle's
       supports NONE and arch id -1), which :func:`read_gsd` takes back into the scene;
-      a scene's K walls follow as 2K particles of type ``"wall"`` (the last type;
-      diameter 0), wall j's ends a and b at N + M + 2j and N + M + 2j + 1, each row of
-      the log as for an obstacle;
-    - ``bonds`` (only in a file where some frame has walls): ``N`` = K, ``types`` =
+      a scene's K segments (its walls, then each polygon's faces: :attr:`Scene.segments`)
+      follow as 2K particles of type ``"wall"`` (the last type; diameter 0), segment j's
+      ends a and b at N + M + 2j and N + M + 2j + 1, each row of the log as for an
+      obstacle;
+    - ``bonds`` (only in a file where some frame has walls or polygons): ``N`` = K, ``types`` =
       ``["wall"]``, ``typeid`` all 0, ``group`` row j = (N + M + 2j, N + M + 2j + 1), so
-      that OVITO draws each wall as a segment;
+      that OVITO draws each wall and each polygon's outline (bond j is the body of support
+      code ``granjam.wall_code(j)``);
     - ``particles.position``: ``(x - W/2, y - H/2, 0)``, HOOMD's box being centred on
       the origin. The schema stores float32, so these carry about 7 significant digits
       (an error below ``2**-24 * max(W, H)``).
@@ -129,13 +131,15 @@ def write_gsd(
     except ImportError as exc:
         raise ImportError("write_gsd needs the gsd package (pip install gsd, or granjam's test extra)") from exc
 
-    # Bonds only in a file with walls, so that the files of scenes without walls are as
-    # before; there every frame names the bond type, even one without walls (gsd fails to
-    # write an empty list of types once frame 0 has one).
-    bonded = any(p.scene.walls for p in frames)
+    # Bonds only in a file with walls or polygons (whose faces are written as walls, in
+    # the order of Scene.segments: bond k is the body of support code wall_code(k)), so
+    # that the files of scenes without them are as before; there every frame names the
+    # bond type, even one without walls (gsd fails to write an empty list of types once
+    # frame 0 has one).
+    bonded = any(p.scene.segments for p in frames)
     out = []
     for i, (p, h) in enumerate(zip(frames, heights)):
-        n, w, m, k = len(p), p.width, len(p.scene.obstacles), 2 * len(p.scene.walls)
+        n, w, m, k = len(p), p.width, len(p.scene.obstacles), 2 * len(p.scene.segments)
         # The obstacles, then each wall's ends a and b, follow the disks as particles of
         # their own types (none: the file of a packing without them is as before).
         xy = np.concatenate([p.positions, _obstacle_centres(p.scene), _wall_ends(p.scene)])
@@ -634,10 +638,11 @@ def _gsd_walls(bonds: Any, wall: np.ndarray, xy: np.ndarray, where: str) -> np.n
 
 
 def _check_walls(ends: np.ndarray, scene: Scene, where: str, tol: float) -> None:
-    """The walls a file holds are its scene's, end a to end b in the same order (exactly,
-    or within ``tol`` for float32 positions); a file holding none keeps its scene's (the
-    walls of a file an earlier granjam wrote are in its scene record only)."""
-    want = np.array([[w.a, w.b] for w in scene.walls], dtype=np.float64).reshape(-1, 2, 2)
+    """The walls a file holds are its scene's segments (its walls, then its polygons'
+    faces), end a to end b in the same order (exactly, or within ``tol`` for float32
+    positions); a file holding none keeps its scene's (the walls of a file an earlier
+    granjam wrote are in its scene record only)."""
+    want = np.array([[w.a, w.b] for w in scene.segments], dtype=np.float64).reshape(-1, 2, 2)
     if not len(ends):
         return
     same = len(ends) == len(want) and (
@@ -646,7 +651,8 @@ def _check_walls(ends: np.ndarray, scene: Scene, where: str, tol: float) -> None
     if not same:
         raise ValueError(
             f"{where}: the file's {len(ends)} walls ({GSD_WALL_TYPE!r} particles joined by {GSD_WALL_TYPE!r} bonds) "
-            f"are not the {len(want)} walls of its scene, end a to end b in their order"
+            f"are not the {len(want)} walls of its scene (its walls, then its polygons' faces), end a to end b in "
+            "their order"
         )
 
 
@@ -710,8 +716,9 @@ def read_gsd(path: str | os.PathLike, frame: int | None = None) -> list[Packing]
     width ``granjam/width`` or ``Lx``. Particles of type ``"obstacle"`` and ``"wall"``
     are the scene's obstacles and walls, not disks: wall j is the j-th bond of type
     ``"wall"``, from its group's first particle (end a) to its second (end b). They must be
-    the scene's (exactly where the float64 coordinates are logged, else to float32
-    precision); a file without a scene record gets the walls it holds (ends within float32
+    the scene's segments, its walls then its polygons' faces (exactly where the float64
+    coordinates are logged, else to float32 precision); a file without a scene record
+    gets the walls it holds, as walls (ends within float32
     precision of the box's walls or base put on them), and one whose record has walls but
     that holds no wall particles (as granjam wrote before walls were exported) keeps the
     record's. Bonds of other types are ignored.

@@ -121,7 +121,9 @@ def write_lammps_data(
     out of the integrator). A scene's walls are no atoms (``atom_style sphere`` has no
     bonds, and atoms at a wall's ends would act in a run without stopping a disk between
     them): they are in the scene JSON, and the title says "with K inclined walls (not
-    atoms: see scene=)" before the style. Floats are written
+    atoms: see scene=)" before the style; so are a scene's polygons (their faces are
+    segments), the title saying "with P polygons (not atoms: see scene=)" ("and P
+    polygons" after the walls). Floats are written
     in the shortest form that reads back as the same float64. The box boundaries
     (``f f p`` for the walls and base) are set in the input script, not here. With
     ``atom_style="atomic"`` the rows are ``id 1 x y 0.0``. With ``supports=True`` the
@@ -161,6 +163,9 @@ def write_lammps_data(
     # act in a run that loads the file): the title says they are in the scene record.
     k = len(p.scene.walls)
     walls = f" with {k} inclined wall{'s' * (k != 1)} (not atoms: see scene=)" if k else ""
+    # Polygons neither: their faces are segments, as the walls.
+    q = len(p.scene.polygons)
+    walls += f" {'and' if k else 'with'} {q} polygon{'s' * (q != 1)} (not atoms: see scene=)" if q else ""
     equal = bool(np.all(p.radii == 0.5))
     if not equal and style == "atomic":
         raise ValueError(
@@ -245,6 +250,7 @@ _TITLE_FACTS = {
     "obstacles": re.compile(r" and (\S+) fixed obstacles \(atom type"),
     "width": re.compile(r" in a box of width (\S+?)(?: with | \(atom_style)"),
     "walls": re.compile(r" with (\S+) inclined walls? \(not atoms"),
+    "polygons": re.compile(r" (?:with|and) (\S+) polygons? \(not atoms"),
     "style": re.compile(r"\(atom_style (\S+), dimension 2\)"),
 }
 
@@ -458,19 +464,20 @@ def read_lammps_data(path: str | os.PathLike, *, atom_style: str | None = None) 
 
 
 def _check_title(title: str, packing: Packing, style: str, where: str) -> None:
-    """What a granjam title states (the number of disks, obstacles and walls, the width,
+    """What a granjam title states (the number of disks, obstacles, walls and polygons, the width,
     the atom style) is what the file holds."""
     held = {
         "disks": str(len(packing)),
         "obstacles": str(len(packing.scene.obstacles)),
         "width": _f(packing.width),
         "walls": str(len(packing.scene.walls)),
+        "polygons": str(len(packing.scene.polygons)),
         "style": style,
     }
     for fact, pattern in _TITLE_FACTS.items():
         m = pattern.search(title)
         said = m.group(1) if m else None
-        if said is None and fact in ("obstacles", "walls"):
+        if said is None and fact in ("obstacles", "walls", "polygons"):
             said = "0"  # the title names them only when there are some
         if said is not None and said != held[fact]:
             raise ValueError(

@@ -143,8 +143,9 @@ def _obstacle_centres(scene: Scene) -> np.ndarray:
 
 
 def _wall_ends(scene: Scene) -> np.ndarray:
-    """Each wall's ends a and b in turn, (2K, 2)."""
-    return np.array([end for wall in scene.walls for end in (wall.a, wall.b)], dtype=np.float64).reshape(-1, 2)
+    """Each segment's ends a and b in turn, (2K, 2): the scene's walls, then its polygons'
+    faces (:attr:`Scene.segments`, segment k the support code ``wall_code(k)``)."""
+    return np.array([end for wall in scene.segments for end in (wall.a, wall.b)], dtype=np.float64).reshape(-1, 2)
 
 
 def _check_obstacles(centres: np.ndarray, scene: Scene, where: str, exact: bool) -> None:
@@ -187,9 +188,10 @@ def _packing(
 def _top(packing: Packing) -> float:
     pos = packing.positions
     top = float((pos[:, 1] + packing.radii).max()) if len(pos) else 1.0
-    # A wall's ends are particles of the GSD file: its box reaches the highest (a scene
-    # without walls keeps the top of its disks, and its files are as before).
-    walls = packing.scene.walls
+    # A wall's ends (and a polygon's vertices, its faces' ends) are particles of the GSD
+    # file: its box reaches the highest (a scene without them keeps the top of its disks,
+    # and its files are as before).
+    walls = packing.scene.segments
     return max([top] + [end[1] for wall in walls for end in (wall.a, wall.b)]) if walls else top
 
 
@@ -202,8 +204,8 @@ def box_height(packing: Packing, height: float | None = None) -> float:
     height : float, optional
         The height wanted. Default: the top of the highest disk, ``max(y + r)``
         (``max(y) + 0.5`` for equal disks; 1.0 for a packing without disks), or the
-        highest end of a wall of the scene where that is higher (a hopper's walls reach
-        up to the box's walls, and the files hold their ends).
+        highest end of a wall or vertex of a polygon of the scene where that is higher (a
+        hopper's walls reach up to the box's walls, and the files hold their ends).
 
     Raises
     ------
@@ -217,7 +219,13 @@ def box_height(packing: Packing, height: float | None = None) -> float:
         return top
     h = as_real(height, "height")
     if not h >= top:
-        what = "disk or wall end" if packing.scene.walls else "disk"
+        what = (
+            "disk or wall end"
+            if packing.scene.walls
+            else "disk or polygon vertex"
+            if packing.scene.polygons
+            else "disk"
+        )
         raise ValueError(f"height must be at least the top of the highest {what}, {top!r}, got {h!r}")
     return h
 
