@@ -288,6 +288,7 @@ def study_toml(spec: Any, header: Iterable[str] = ()) -> str:
         lines += value_lines(getattr(spec, name), fields)
         if name == "scene":
             lines += obstacle_tables(spec.scene, "scene.obstacles") + wall_tables(spec.scene, "scene.walls")
+            lines += polygon_tables(spec.scene, "scene.polygons")
     return "\n".join(lines) + "\n"
 
 
@@ -318,4 +319,15 @@ def obstacle_tables(scene: Any, table: str = "obstacles") -> list[str]:
     lines = ["", *comment(field_docs(type(scene))["obstacles"])]
     for b in scene.obstacles:
         lines += [f"[[{table}]]", f"x = {b.x!r}", f"y = {b.y!r}", f"radius = {b.radius!r}"]
+    return lines
+
+
+def polygon_tables(scene: Any, table: str = "polygons") -> list[str]:
+    """The polygons of ``scene`` as commented ``[[table]]`` tables, each its ``vertices``
+    (none without them)."""
+    if not scene.polygons:
+        return []
+    lines = ["", *comment(field_docs(type(scene))["polygons"])]
+    for p in scene.polygons:
+        lines += [f"[[{table}]]", "vertices = [" + ", ".join(f"[{x!r}, {y!r}]" for x, y in p.vertices) + "]"]
     return lines

@@ -293,8 +293,8 @@ def animate_discharge(
 
     The opening is drawn as a gap in the base, the bulk arches of the initial packing in
     red in the first frame, disks that move in grey and disks at rest in light grey, the
-    blocking arch filled in orange in the last frame, and the scene's fixed obstacles
-    filled dark. ``window`` is the height shown
+    blocking arch filled in orange in the last frame, and the scene's fixed obstacles and
+    polygons filled dark, its walls as thick dark lines. ``window`` is the height shown
     above the base (``None``: the whole packing).
     """
     import matplotlib
@@ -306,14 +306,18 @@ def animate_discharge(
     from matplotlib.lines import Line2D
 
     from .arch_analysis import arches
-    from .plots import draw_obstacles, draw_walls
+    from .plots import draw_obstacles, draw_polygons, draw_walls, fixed_top
 
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in (".gif", ".mp4"):
         raise ValueError(f"the animation is written as .gif or .mp4, got {path.name!r}")
     width = frames.packing.width
-    top = window if window is not None else float(frames.positions[0][:, 1].max()) + 1.0
+    scene = frames.packing.scene
+    if window is not None:
+        top = window
+    else:  # the whole packing, and the fixed bodies where they stand higher
+        top = max(float(frames.positions[0][:, 1].max()) + 1.0, fixed_top(scene) + 0.5)
     fig, ax = plt.subplots(figsize=(6, 6 * top / width if window is None else 6 * top / min(width, 2 * top)))
     lo, hi = frames.center - frames.aperture / 2, frames.center + frames.aperture / 2
     ax.plot([0, lo], [0, 0], "k-", lw=2)
@@ -331,6 +335,7 @@ def animate_discharge(
     ax.add_collection(disks)
     obstacles = draw_obstacles(ax, frames.packing.scene)
     walls = draw_walls(ax, frames.packing.scene)
+    polygons = draw_polygons(ax, scene)
     arch_lines = []
     for members in arches(frames.packing)["members"]:
         xy = frames.positions[0][np.asarray(members)]
@@ -345,6 +350,7 @@ def animate_discharge(
         Line2D([], [], marker="o", ls="", color="tab:orange", label="blocking arch (end)"),
         *([obstacles] if obstacles is not None else []),
         *([walls] if walls is not None else []),
+        *([polygons] if polygons is not None else []),
     ]
     ax.legend(handles=legend, loc="upper right", fontsize=6, framealpha=0.9)
     blocking = frames.kept[frames.blocking_arch] if len(frames.blocking_arch) else np.array([], dtype=np.int64)

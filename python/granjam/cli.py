@@ -526,10 +526,15 @@ def _plan(spec, folder: Path, recorded: int | None, executor: str) -> list[str]:
 
 
 def _fixed_bodies_said(scene) -> str:
-    """The scene's fixed bodies as the plan says them: " with 2 walls and 1 obstacle"."""
+    """The scene's fixed bodies as the plan says them: " with 2 walls and 1 obstacle" (and
+    its polygons: " and 1 polygon")."""
     parts = [
         f"{n} {name}{'s' if n > 1 else ''}"
-        for n, name in ((len(scene.walls), "wall"), (len(scene.obstacles), "obstacle"))
+        for n, name in (
+            (len(scene.walls), "wall"),
+            (len(scene.obstacles), "obstacle"),
+            (len(scene.polygons), "polygon"),
+        )
         if n
     ]
     return f" with {' and '.join(parts)}" if parts else ""
@@ -707,7 +712,7 @@ def _animate(args: argparse.Namespace) -> int:
 
 def _print_scene(args: argparse.Namespace) -> int:
     from . import paper
-    from ._config import obstacle_tables, opening_tables, value_lines, wall_tables
+    from ._config import obstacle_tables, opening_tables, polygon_tables, value_lines, wall_tables
     from .scene import Scene
 
     def fail(message: str, code: int = 2) -> int:
@@ -715,7 +720,8 @@ def _print_scene(args: argparse.Namespace) -> int:
         return code
 
     width = paper.WIDTH if args.width is None else args.width
-    obstacles = [tuple(o) for o in args.obstacle or ()]
+    obstacles: list[object] = [tuple(o) for o in args.obstacle or ()]
+    obstacles += [_polygon_option(numbers) for numbers in args.polygon or ()]
     if args.hopper is None:
         if args.hopper_right is not None or args.opening is not None:
             return fail("--hopper-right and --opening shape a hopper: give --hopper ANGLE too")
@@ -739,10 +745,42 @@ def _print_scene(args: argparse.Namespace) -> int:
     ]
     print(
         "\n".join(
-            header + value_lines(scene, ["width"]) + opening_tables(scene) + obstacle_tables(scene) + wall_tables(scene)
+            header
+            + value_lines(scene, ["width"])
+            + opening_tables(scene)
+            + obstacle_tables(scene)
+            + wall_tables(scene)
+            + polygon_tables(scene)
         )
     )
     return 0
+
+
+def _polygon_option(numbers: list[str]):
+    """The :class:`granjam.Polygon` of one ``--polygon X1 Y1 X2 Y2 ...``: the numbers
+    taken in pairs as its vertices, in order. A ValueError names the option and what is
+    wrong (a word that is no number, an odd count, fewer than three vertices); the
+    polygon's own checks (and the scene's) name the rest."""
+    from .scene import Polygon
+
+    said = " ".join(numbers)
+    said = said if len(said) <= 60 else said[:57] + "..."
+    values = []
+    for i, text in enumerate(numbers):
+        try:
+            values.append(float(text))
+        except ValueError:
+            axis = "xy"[i % 2]
+            raise ValueError(
+                f"--polygon {said}: {text[:20]!r} is not a number (the {axis} of vertex {i // 2})"
+            ) from None
+    if len(values) % 2:
+        raise ValueError(
+            f"--polygon {said}: {len(values)} numbers, an odd count: a polygon is its vertices X1 Y1 X2 Y2 ... in pairs"
+        )
+    if len(values) < 6:
+        raise ValueError(f"--polygon {said}: {len(values) // 2} vertices, and a polygon has at least 3")
+    return Polygon(list(zip(values[::2], values[1::2])))
 
 
 def _print_model(args: argparse.Namespace) -> int:
@@ -916,13 +954,19 @@ def build_parser() -> argparse.ArgumentParser:
     ani.set_defaults(run=_animate)
     sce = sub.add_parser(
         "scene",
-        help="print a scene as commented TOML (the paper's box, with --width, --obstacle and --hopper changes)",
+        help="print a scene as commented TOML (the paper's box, with --width, --obstacle, --polygon and --hopper "
+        "changes)",
         formatter_class=fmt,
     )
     sce.add_argument("--width", type=float, help=f"box width, in diameters (default: {paper.WIDTH}, the paper's)")
     sce.add_argument(
         "--obstacle", type=float, nargs=3, action="append", metavar=("X", "Y", "R"),
         help="a fixed circular obstacle of radius R centred at (X, Y), in diameters; repeat for more (default: none)",
+    )  # fmt: skip
+    sce.add_argument(
+        "--polygon", nargs="+", action="append", metavar=("X1 Y1 X2 Y2 X3 Y3", "X Y"),
+        help="a fixed polygonal obstacle or insert: its vertices X1 Y1 X2 Y2 X3 Y3 ... in order (at least 3, "
+        "convex or not, either orientation), in diameters; repeat for more (default: none)",
     )  # fmt: skip
     sce.add_argument(
         "--hopper", type=float, metavar="ANGLE",

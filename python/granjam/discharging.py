@@ -446,11 +446,10 @@ def discharges(
         if not isinstance(p, Packing):
             raise TypeError(f"packings must be Packing objects, got {type(p).__name__}")
     scene, n = packings[0].scene.closed(), len(packings[0])
-    if any(
-        p.width != scene.width or p.scene.obstacles != scene.obstacles or p.scene.walls != scene.walls or len(p) != n
-        for p in packings
-    ):
-        raise ValueError("all packings must have the same width, obstacles, walls and number of disks")
+    # The discharges run in the first packing's scene: every packing must be in it (its
+    # fixed bodies, polygons included; the openings are the discharge's own).
+    if any(p.scene.closed() != scene or len(p) != n for p in packings):
+        raise ValueError("all packings must have the same width, obstacles, walls, polygons and number of disks")
     if isinstance(apertures, (str, bytes)) or not isinstance(apertures, Iterable):
         raise TypeError(f"apertures must be an iterable of widths or openings, got {type(apertures).__name__}")
     groups: list[tuple[Opening, ...]] = []

@@ -137,6 +137,35 @@ def draw_walls(ax, scene):
     return Line2D([], [], color=WALL_COLOR, lw=2.0, label="walls")
 
 
+def draw_polygons(ax, scene):
+    """Draw the polygonal obstacles of ``scene`` on ``ax`` to scale, filled dark as the
+    circular ones, under the disks; return their legend mark, or None for a scene without
+    any."""
+    if not scene.polygons:
+        return None
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Patch
+    from matplotlib.patches import Polygon as PolygonPatch
+
+    patches = [PolygonPatch(p.vertices, closed=True) for p in scene.polygons]
+    ax.add_collection(PatchCollection(patches, facecolor=OBSTACLE_COLOR, edgecolor="k", linewidth=0.5, zorder=0.9))
+    return Patch(facecolor=OBSTACLE_COLOR, edgecolor="k", label="fixed polygons")
+
+
+def fixed_top(scene) -> float:
+    """The height of the highest point of the fixed bodies of ``scene`` (an obstacle's
+    top, a wall's higher end, a polygon's highest vertex), 0 without any: what a drawing
+    of the scene must reach."""
+    return max(
+        [
+            0.0,
+            *(o.y + o.radius for o in scene.obstacles),
+            *(max(w.a[1], w.b[1]) for w in scene.walls),
+            *(y for p in scene.polygons for _, y in p.vertices),
+        ]
+    )
+
+
 def plot_packing(
     packing: Packing,
     ax=None,
@@ -192,6 +221,9 @@ def plot_packing(
     walls = draw_walls(ax, packing.scene)
     if walls is not None:
         marks.append(walls)
+    polygons = draw_polygons(ax, packing.scene)
+    if polygons is not None:
+        marks.append(polygons)
     if highlight is not None and len(highlight):
         ax.add_collection(
             PatchCollection(
@@ -209,8 +241,8 @@ def plot_packing(
         ax.add_collection(LineCollection(segments, colors="red", linewidths=1.2))
         marks.append(Line2D([], [], color="red", lw=1.2, label="arches (mutually stable disks)"))
     top = float((pos[:, 1] + 2 * packing.radii).max()) if len(pos) else 1.0
-    top = max([top, *(o.y + o.radius + 0.5 for o in packing.scene.obstacles)])
-    top = max([top, *(max(w.a[1], w.b[1]) + 0.5 for w in packing.scene.walls)])
+    if packing.scene.obstacles or packing.scene.walls or packing.scene.polygons:
+        top = max(top, fixed_top(packing.scene) + 0.5)
     w = packing.width
     ax.plot([0, 0], [top, 0], color="k", linewidth=1.0)
     ax.plot([w, w], [0, top], color="k", linewidth=1.0)

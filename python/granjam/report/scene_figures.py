@@ -1,4 +1,4 @@
-"""The report's drawing of the study's scene: the box, its walls and obstacles to scale,
+"""The report's drawing of the study's scene: the box, its walls, obstacles and polygons to scale,
 and every opening the study discharges through, so that a reader sees the study the
 tables are of before reading them (:func:`draw_scene_figure`)."""
 
@@ -19,8 +19,9 @@ NAME = "fig0_scene"
 
 def draw_scene_figure(spec, folder: Path, stamp: list[str], formats=("png",), style: str = "study"):
     """Draw the scene of ``spec`` (a :class:`granjam.StudySpec`) empty: the box's sides
-    and base, its walls and obstacles (as every drawing of a packing draws them,
-    :func:`granjam.plots.draw_walls`, :func:`granjam.plots.draw_obstacles`) and each
+    and base, its walls, obstacles and polygons (as every drawing of a packing draws them,
+    :func:`granjam.plots.draw_walls`, :func:`granjam.plots.draw_obstacles`,
+    :func:`granjam.plots.draw_polygons`) and each
     opening of the study in blue; write it into ``folder`` in ``formats`` with the
     provenance ``stamp`` in the figure ``style`` of every other figure
     (:func:`granjam.report.figures.write_figure`), and return it as a
@@ -39,11 +40,10 @@ def draw_scene_figure(spec, folder: Path, stamp: list[str], formats=("png",), st
 def _draw(spec, folder: Path, stamp: list[str], formats, style: str, plt, Line2D):
     scene = spec.scene
     w = scene.width
-    top = max([w * 0.6, *(o.y + o.radius + 1.0 for o in scene.obstacles),
-               *(max(x.a[1], x.b[1]) + 1.0 for x in scene.walls)])  # fmt: skip
+    top = max(w * 0.6, plots.fixed_top(scene) + 1.0)
     fig, ax = plt.subplots(figsize=(6, max(2.5, min(8.0, 6 * top / w)) + 0.8), layout="constrained")
     marks = []
-    for mark in (plots.draw_walls(ax, scene), plots.draw_obstacles(ax, scene)):
+    for mark in (plots.draw_walls(ax, scene), plots.draw_obstacles(ax, scene), plots.draw_polygons(ax, scene)):
         if mark is not None:
             marks.append(mark)
     ax.plot([0, 0], [top, 0], color="k", lw=1.0)

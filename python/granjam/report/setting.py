@@ -1,4 +1,4 @@
-"""What study a report reads: its scene (walls, obstacles, openings), its disks' sizes and
+"""What study a report reads: its scene (walls, obstacles, polygons, openings), its disks' sizes and
 its protocol, in words; and whether it is the paper's setting, the only one Table 1 has
 values for.
 
@@ -42,10 +42,11 @@ def _point(p) -> str:
 
 def describe_scene(scene) -> list[str]:
     """The scene in words, one item per body: the box, each wall (its ends and angle from
-    the horizontal), each obstacle (centre and radius). The openings are the study's
+    the horizontal), each obstacle (centre and radius), each polygon (its vertices, or
+    their span when it has many, and its area). The openings are the study's
     (:func:`describe_openings`): a study's scene keeps its base closed."""
     out = [f"a box {scene.width:g} d wide with a flat base" + (" (the paper's width)" if _paper_width(scene) else "")]
-    if not scene.walls and not scene.obstacles:
+    if not scene.walls and not scene.obstacles and not scene.polygons:
         out[0] += ", no walls but its two sides, no obstacles"
     elif scene.walls and all(_hopper_wall(w, scene.width) for w in scene.walls):
         angles = " and ".join(f"{_angle(w):.4g}°" for w in scene.walls)
@@ -59,7 +60,22 @@ def describe_scene(scene) -> list[str]:
             f"obstacle {i}: a fixed disk of radius {o.radius:g} d centred at ({o.x:g}, {o.y:g}) "
             f"(its lowest point {o.y - o.radius:.4g} d above the base)"
         )
+    for i, p in enumerate(scene.polygons):
+        xs, ys = [x for x, _ in p.vertices], [y for _, y in p.vertices]
+        where = (
+            "vertices " + ", ".join(_point(v) for v in p.vertices)
+            if len(p.vertices) <= _LISTED_VERTICES
+            else f"x from {min(xs):.4g} to {max(xs):.4g}, y from {min(ys):.4g} to {max(ys):.4g}"
+        )
+        out.append(
+            f"polygon {i}: a fixed polygonal obstacle of {len(p.vertices)} vertices ({where}), area {p.area:.4g} d² "
+            f"(its lowest point {min(ys):.4g} d above the base)"
+        )
     return out
+
+
+_LISTED_VERTICES = 8
+"""The most vertices a polygon's description lists one by one (beyond, their span)."""
 
 
 def describe_openings(spec) -> str:
@@ -102,8 +118,8 @@ def _equal_unit_disks(sizes) -> bool:
 
 def not_paper_setting(spec) -> list[str]:
     """How ``spec`` (a :class:`granjam.StudySpec`) leaves the paper's setting, one phrase
-    per difference; empty when it is the paper's setting (its box 24.78 d wide, no walls
-    or obstacles, 1500 equal disks of diameter 1, every opening alone in the middle of the
+    per difference; empty when it is the paper's setting (its box 24.78 d wide, no walls,
+    obstacles or polygons, 1500 equal disks of diameter 1, every opening alone in the middle of the
     base), the only study Table 1 has values for. The taps, the Γ list, the widths D and
     the model do not leave the setting: a shorter protocol is a reduced run of it, and
     the Γ and D the paper lacks are cells "not in the study"."""
@@ -116,6 +132,9 @@ def not_paper_setting(spec) -> list[str]:
         out.append(f"{hopper}{len(scene.walls)} inclined wall{'s' if len(scene.walls) > 1 else ''} (the paper: none)")
     if scene.obstacles:
         out.append(f"{len(scene.obstacles)} obstacle{'s' if len(scene.obstacles) > 1 else ''} (the paper: none)")
+    if scene.polygons:
+        k = len(scene.polygons)
+        out.append(f"{k} polygonal obstacle{'s' if k > 1 else ''} (the paper: none)")
     if not _equal_unit_disks(p.sizes):
         out.append(f"{describe_sizes(p.sizes, p.n)} (the paper: equal disks)")
     if p.n != paper.PROTOCOL.n:

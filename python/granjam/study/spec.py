@@ -346,10 +346,10 @@ class StudySpec:
     def _flat(self) -> dict[str, Any] | None:
         """The spec in the flat form studies were recorded in before the scene and the
         protocol became values (December 2026), or None when it needs more (openings off
-        the middle, or a scene with obstacles, which the flat form has no field for): the
+        the middle, or a scene with obstacles, walls or polygons, which the flat form has no field for): the
         form its key is computed from, so that recorded studies keep their keys."""
         middle = self.scene.width / 2
-        if self.has_groups or self.scene.obstacles or self.scene.walls:
+        if self.has_groups or self.scene.obstacles or self.scene.walls or self.scene.polygons:
             return None
         if any(o.center != middle for o in self.openings):  # type: ignore[union-attr]
             return None
@@ -373,7 +373,7 @@ class StudySpec:
 
     def to_dict(self) -> dict[str, Any]:
         """The spec as plain values: the flat form when it suffices (what every study so far
-        recorded; never for a scene with obstacles or walls, or disks of several sizes), else ``model``, ``scene``, ``protocol``, ``gammas``, ``openings``,
+        recorded; never for a scene with obstacles, walls or polygons, or disks of several sizes), else ``model``, ``scene``, ``protocol``, ``gammas``, ``openings``,
         ``segment_taps``, ``discharge_batch``, ``scale``."""
         flat = self._flat()
         if flat is not None:
