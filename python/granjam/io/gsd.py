@@ -718,10 +718,10 @@ def read_gsd(path: str | os.PathLike, frame: int | None = None) -> list[Packing]
     ``"wall"``, from its group's first particle (end a) to its second (end b). They must be
     the scene's segments, its walls then its polygons' faces (exactly where the float64
     coordinates are logged, else to float32 precision); a file without a scene record
-    gets the walls it holds, as walls (ends within float32
-    precision of the box's walls or base put on them), and one whose record has walls but
-    that holds no wall particles (as granjam wrote before walls were exported) keeps the
-    record's. Bonds of other types are ignored.
+    gets the segments it holds as walls (ends within float32 precision of the box's walls
+    or base put on them), and one whose record has walls or polygons but that holds no
+    wall particles (as granjam wrote before walls were exported) keeps the record's. Bonds
+    of other types are ignored.
 
     The file is read by granjam itself, not by ``gsd`` (which is needed only to write): its
     index is checked against the file's size before any chunk is read, a quantity a frame
