@@ -174,3 +174,24 @@ def test_the_checksum_covers_the_polygons(among, tmp_path):
     path.write_text(moved)
     with pytest.raises(ValueError, match="the file was damaged"):
         gio.read_extxyz(path)
+
+
+def test_a_file_whose_support_names_a_face_past_the_scenes_is_refused(among, tmp_path):
+    # The faces count among the segments a support may name: wall_code(8), the diamond's
+    # last face, is read; wall_code(9) names no segment of the scene's nine.
+    path = tmp_path / "p.data"
+    gio.write_lammps_data(among, path, supports=True)
+    lines = path.read_text().splitlines()
+    lines[0] = re.sub(r" checksum=sha256:[0-9a-f]{64}", "", lines[0])  # edited on purpose: unverified
+    row = lines.index("Supports") + 2
+    for code, ok in ((FIRST_WALL - 8, True), (FIRST_WALL - 9, False)):
+        edited = list(lines)
+        edited[row] = f"1 {code} -1 -1"
+        path.write_text("\n".join(edited) + "\n")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", gio.UnverifiedFileWarning)
+            if ok:
+                assert gio.read_lammps_data(path).supports[0, 0] == code
+            else:
+                with pytest.raises(ValueError, match=r"or a wall's -8589934592 - k for k in \[0, 9\)"):
+                    gio.read_lammps_data(path)
