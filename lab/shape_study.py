@@ -212,7 +212,11 @@ def figure(table: pd.DataFrame, path: Path) -> None:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(
+        description=__doc__.splitlines()[0],
+        epilog="Run as python lab/shape_study.py run OUT, then report OUT --data docs/data/shapes "
+        "--figure docs/figures/shapes_hazard.png (see the module's docstring).",
+    )
     sub = ap.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run (or resume) the studies")
     run.add_argument("out")
