@@ -248,13 +248,14 @@ impl Packing {
         let [s1, s2] = self.supports[i];
         s1 == Support::Base
             || (s1.is_some() && s2.is_some())
-            || (s2 == Support::None && self.rests_on_a_flat_face(s1, i))
+            || (matches!(s1, Support::Wall(_)) && s2 == Support::None && self.rests_on_a_flat_face(s1, i))
     }
 
     /// True when `s` is a horizontal face (a polygon's) holding disk `i` alone, as the
     /// base does ([`FixedBodies::holds_alone`]). Out of line: the paper's box never asks
     /// (a sole support there is a disk, never a wall).
-    #[inline]
+    #[cold]
+    #[inline(never)]
     fn rests_on_a_flat_face(&self, s: Support, i: usize) -> bool {
         match s {
             Support::Wall(k) => self.bodies.holds_alone(k, self.positions[i]),
