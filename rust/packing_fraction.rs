@@ -13,54 +13,7 @@ const R: f64 = 0.5;
 /// round-off of the exact areas is a few ulps of the window's area).
 const FILLED: f64 = 1e-12;
 
-/// `∫ sqrt(r² - u²) du` from 0 to `u`.
-fn half_chord_integral(r: f64, u: f64) -> f64 {
-    let u = u.clamp(-r, r);
-    0.5 * (u * (r * r - u * u).max(0.0).sqrt() + r * r * (u / r).asin())
-}
-
-/// Area of the disk of radius `r` centred at `c` inside the rectangle
-/// `[x0, x1] x [y0, y1]`, exactly. At `r = 0.5` it does the operations of the
-/// disks' own formula, bit for bit (the paper's box's φ is unchanged).
-pub fn circle_area_in_rect(c: Point, r: f64, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
-    let (a, b) = (x0.max(c.x - r), x1.min(c.x + r));
-    if a >= b || y0 >= c.y + r || y1 <= c.y - r || y0 >= y1 {
-        return 0.0;
-    }
-    // Breakpoints where a window edge meets the circle.
-    let mut xs = vec![a, b];
-    for y in [y0, y1] {
-        let dy = y - c.y;
-        if dy.abs() < r {
-            let h = (r * r - dy * dy).sqrt();
-            for x in [c.x - h, c.x + h] {
-                if x > a && x < b {
-                    xs.push(x);
-                }
-            }
-        }
-    }
-    xs.sort_by(f64::total_cmp);
-    let mut area = 0.0;
-    for w in xs.windows(2) {
-        let (l, rt) = (w[0], w[1]);
-        if rt <= l {
-            continue;
-        }
-        let mid = 0.5 * (l + rt) - c.x;
-        let h = (r * r - mid * mid).max(0.0).sqrt();
-        let chord = half_chord_integral(r, rt - c.x) - half_chord_integral(r, l - c.x);
-        // Upper boundary: the window's top or the circle's upper arc.
-        let top = if y1 < c.y + h { y1 * (rt - l) } else { c.y * (rt - l) + chord };
-        let bottom = if y0 > c.y - h { y0 * (rt - l) } else { c.y * (rt - l) - chord };
-        let top_mid = (y1).min(c.y + h);
-        let bottom_mid = (y0).max(c.y - h);
-        if top_mid > bottom_mid {
-            area += top - bottom;
-        }
-    }
-    area.max(0.0)
-}
+pub use crate::contact::circle_area_in_rect;
 
 /// Total disk area inside `[x0, x1] x [y0, y1]` divided by the window's free area: its
 /// area less the parts of the fixed `bodies` inside it, exactly: each obstacle's circle
@@ -99,7 +52,9 @@ pub fn packing_fraction(
     let Ok(regions) = bodies.cut_off_regions(width, "the packing fraction") else {
         return f64::NAN;
     };
-    let circles: f64 = bodies.obstacles().iter().map(|o| circle_area_in_rect(o.center, o.radius, x0, x1, y0, y1)).sum();
+    // The area each primitive cuts from the window: an obstacle's circle its part inside;
+    // a face and a point none (what faces enclose is in the regions below).
+    let circles: f64 = bodies.parts().iter().map(|part| part.area_in_rect(x0, x1, y0, y1)).sum();
     let cut: f64 = regions.iter().map(|t| polygon_area_in_rect(t, x0, x1, y0, y1)).sum();
     // A wall that misses the window takes off 0.0: the box's value bit for bit.
     let free = window - circles - cut;

@@ -24,7 +24,7 @@ mod face;
 mod roll;
 mod tolerance;
 
-pub use circle::Circle;
+pub use circle::{Circle, circle_area_in_rect};
 pub use roll::Roll;
 pub(crate) use roll::wrap;
 pub use tolerance::{CONTACT_TOL, LEVEL_TOL, ZERO_MOVE, touching};
@@ -170,6 +170,18 @@ impl Primitive {
         match &self.shape {
             Shape::Circle(c) => travel_to_within(p, c.center, c.contact_distance(r) + guard),
             Shape::Face(w) => w.face_guard_travel(p, r + guard),
+        }
+    }
+
+    /// The area this primitive cuts from the rectangle `[x0, x1] x [y0, y1]`, exactly up
+    /// to round-off: a circle's part inside it ([`circle_area_in_rect`]);
+    /// 0 for a point and a face (a face has no area; the regions faces close off are
+    /// [`crate::FixedBodies::cut_off_regions`]).
+    #[inline]
+    pub fn area_in_rect(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
+        match &self.shape {
+            Shape::Circle(c) if c.radius > 0.0 => circle_area_in_rect(c.center, c.radius, x0, x1, y0, y1),
+            _ => 0.0,
         }
     }
 
