@@ -122,7 +122,7 @@ fn close_along_boundary(mut chain: Vec<Point>, width: f64) -> Option<Vec<Point>>
 }
 
 /// Twice the signed area of a polygon (shoelace): > 0 counterclockwise.
-fn twice_area(poly: &[Point]) -> f64 {
+pub(crate) fn twice_area(poly: &[Point]) -> f64 {
     (0..poly.len())
         .map(|i| {
             let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);

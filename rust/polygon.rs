@@ -10,6 +10,7 @@
 //! horizontal face holds a disk alone ([`crate::FixedBodies::holds_alone`]). Its inside
 //! is a loop of walls, which the packing fraction leaves out (`closed_regions`).
 
+use crate::closed_regions::twice_area;
 use crate::error::{Error, Result};
 use crate::limits::MAX_WIDTH;
 use crate::math::Point;
@@ -160,16 +161,6 @@ fn segments_meet(a: Point, b: Point, c: Point, d: Point) -> bool {
         return true;
     }
     (d1 == 0.0 && on(c, d, a)) || (d2 == 0.0 && on(c, d, b)) || (d3 == 0.0 && on(a, b, c)) || (d4 == 0.0 && on(a, b, d))
-}
-
-/// Twice the signed area (shoelace): > 0 counterclockwise.
-fn twice_area(poly: &[Point]) -> f64 {
-    (0..poly.len())
-        .map(|i| {
-            let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
-            p.x * q.y - q.x * p.y
-        })
-        .sum()
 }
 
 #[cfg(test)]

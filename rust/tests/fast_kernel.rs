@@ -63,6 +63,29 @@ fn fast_taps_and_discharges_leave_valid_packings() {
     }
 }
 
+/// Taps `p` at each of `gammas` and discharges it once through `opening`, checking the
+/// packing after each (debug builds assert the lazy-fall invariant at every sweep);
+/// `case` names it in a failure. Returns the discharged packing.
+fn taps_and_a_discharge(
+    p: &mut Packing,
+    model: &Model,
+    gammas: &[f64],
+    opening: Opening,
+    rng: &mut Rng,
+    case: &str,
+) -> Packing {
+    for (t, &gamma) in gammas.iter().enumerate() {
+        let params = model.tap_params(1.0 + gamma * gamma).unwrap();
+        tap(p, &params, rng, &NeverInterrupt).unwrap_or_else(|e| panic!("{case} tap {t}: {e}"));
+        p.check_deposited().unwrap_or_else(|e| panic!("{case} tap {t} (gamma {gamma}): {e}"));
+    }
+    let r =
+        discharge(p, &[opening], &model.discharge_params().unwrap(), rng, &NeverInterrupt, DischargeOptions::default())
+            .unwrap();
+    r.packing.check_deposited().unwrap_or_else(|e| panic!("{case} discharge: {e}"));
+    r.packing
+}
+
 #[test]
 fn fast_taps_and_discharges_in_hoppers_keep_the_invariant() {
     // Hoppers of 30° and 75° and an asymmetric one with an obstacle over the opening, at
@@ -88,23 +111,9 @@ fn fast_taps_and_discharges_in_hoppers_keep_the_invariant() {
         let mut p = Packing::new(width, bodies.clone(), pos, None, None).unwrap();
         deposit(&mut p, &model.deposit_params().unwrap(), &mut rng, &NeverInterrupt).unwrap();
         p.check_deposited().unwrap();
-        for (t, gamma) in [0.447, 1.0, 2.0].into_iter().enumerate() {
-            let params = model.tap_params(1.0 + gamma * gamma).unwrap();
-            tap(&mut p, &params, &mut rng, &NeverInterrupt).unwrap_or_else(|e| panic!("scene {s} tap {t}: {e}"));
-            p.check_deposited().unwrap_or_else(|e| panic!("scene {s} tap {t} (gamma {gamma}): {e}"));
-        }
         let opening = Opening { aperture: 3.0, center: width / 2.0 };
-        let r = discharge(
-            &p,
-            &[opening],
-            &model.discharge_params().unwrap(),
-            &mut rng,
-            &NeverInterrupt,
-            DischargeOptions::default(),
-        )
-        .unwrap();
-        r.packing.check_deposited().unwrap();
-        assert_eq!(r.packing.bodies, bodies);
+        let out = taps_and_a_discharge(&mut p, &model, &[0.447, 1.0, 2.0], opening, &mut rng, &format!("scene {s}"));
+        assert_eq!(out.bodies, bodies);
     }
 }
 
@@ -134,22 +143,8 @@ fn fast_taps_and_discharges_among_polygons_keep_the_invariant() {
         p.check_deposited().unwrap();
         let on_faces = p.supports.iter().flatten().filter(|s| matches!(s, Support::Wall(_))).count();
         assert!(on_faces > 0, "no disk rests on a polygon");
-        for (t, gamma) in [0.447, 2.0].into_iter().enumerate() {
-            let params = model.tap_params(1.0 + gamma * gamma).unwrap();
-            tap(&mut p, &params, &mut rng, &NeverInterrupt).unwrap_or_else(|e| panic!("case {s} tap {t}: {e}"));
-            p.check_deposited().unwrap_or_else(|e| panic!("case {s} tap {t} (gamma {gamma}): {e}"));
-        }
         let opening = Opening { aperture: 2.5, center: width / 2.0 };
-        let r = discharge(
-            &p,
-            &[opening],
-            &model.discharge_params().unwrap(),
-            &mut rng,
-            &NeverInterrupt,
-            DischargeOptions::default(),
-        )
-        .unwrap();
-        r.packing.check_deposited().unwrap();
+        taps_and_a_discharge(&mut p, &model, &[0.447, 2.0], opening, &mut rng, &format!("case {s}"));
     }
 }
 
