@@ -7,7 +7,9 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::interrupt::Interrupt;
-use crate::kernel::{DepositParams, DepositStats, Frames, flow_through_opening};
+#[cfg(test)]
+use crate::kernel::flow_through_opening;
+use crate::kernel::{DepositParams, DepositStats, Frames, flow_through_opening_timed};
 use crate::math::Point;
 use crate::packing::Packing;
 use crate::rng::Rng;
@@ -61,6 +63,13 @@ pub struct DischargeResult {
     pub blocking_arches: Vec<Blocking>,
     /// The deposition's counts.
     pub stats: DepositStats,
+    /// Aligned with [`DischargeResult::exited`]: the sweeps elapsed when each disk left
+    /// (1 for the first sweep; the fast kernel's skipped sweeps counted, so the model's
+    /// time of an exit is this × δ). All 0 under the random move order (no sweeps).
+    pub exit_sweeps: Vec<u64>,
+    /// Sweeps elapsed until every disk was at rest, skipped ones counted (0 under the
+    /// random move order).
+    pub elapsed_sweeps: u64,
 }
 
 /// What a discharge does besides letting the packing flow through its openings, as one
@@ -110,7 +119,8 @@ pub fn discharge(
         }
     }
     let intervals: Vec<(f64, f64)> = openings.iter().map(Opening::interval).collect();
-    let (stats, exited) = flow_through_opening(&mut state, params, &intervals, remove, rng, interrupt, frames)?;
+    let flow = flow_through_opening_timed(&mut state, params, &intervals, remove, rng, interrupt, frames)?;
+    let (stats, exited, exit_sweeps, elapsed_sweeps) = (flow.stats, flow.exited, flow.exit_sweeps, flow.elapsed_sweeps);
     // A disk leaves where it stands over an opening (its last position), and the
     // openings are apart, so its centre names the one it left by.
     let exit_positions: Vec<Point> = exited.iter().map(|&i| state.positions[i as usize]).collect();
@@ -164,6 +174,8 @@ pub fn discharge(
         blocking_arches,
         packing: final_packing,
         stats,
+        exit_sweeps,
+        elapsed_sweeps,
     })
 }
 

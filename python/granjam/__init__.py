@@ -30,6 +30,7 @@ from .discharging import (
     discharges,
     first_layer_opening,
 )
+from .flowing import Flow, flow
 from .jamming import jamming, mean_avalanche
 from .measures import bulk_window, packing_fraction
 from .model import PRESETS, Model
@@ -77,6 +78,8 @@ __all__ = [
     "discharge_stream",
     "discharges",
     "first_layer_opening",
+    "Flow",
+    "flow",
     "jamming",
     "mean_avalanche",
     "ArchStatistics",

@@ -155,3 +155,11 @@ def discharge_frames(
     every: int,
     radii: npt.NDArray[np.float64] | None = None,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], _DischargeArrays]: ...
+def settle(
+    positions: npt.NDArray[np.float64],
+    supports: npt.NDArray[np.int64],
+    scene: _SceneDict,
+    model: _ModelDict,
+    stream: int,
+    radii: npt.NDArray[np.float64] | None = None,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], dict[str, Any]]: ...

@@ -366,13 +366,19 @@ def discharge_repeated(
     opening: Opening | None = None,
     break_with: str = "arch",
 ) -> list[Discharge]:
-    """The repeated protocol of most experiments: after each jam, break the blocking arch
-    and let the flow go on from the same packing, up to ``avalanches`` avalanches or
+    """The repeated protocol of a silo that empties: after each jam, break the blocking
+    arch and let the flow go on from the same packing, up to ``avalanches`` avalanches or
     until the flow no longer jams.
 
     ``break_with="arch"`` removes every disk of the blocking arch; ``"lowest"`` removes
     only its lowest disk (as Manna & Herrmann do). Removed disks are not counted in any
     avalanche. Avalanche ``i`` uses seed stream ``seed + i``.
+
+    It is a flow (:func:`granjam.flow`) with ``unjam="remove"`` and ``refill="none"``,
+    run by the same engine, keeping its own streams (seed ``seed + i``, packing index 0:
+    the discharges it has always given) and returning every discharge; a flow draws
+    avalanche ``i`` from packing index ``i`` of ``seed`` instead, so that two seeds never
+    share an avalanche's stream.
     """
     if break_with not in ("arch", "lowest"):
         raise ValueError(f"break_with must be 'arch' or 'lowest', got {break_with!r}")
@@ -381,19 +387,12 @@ def discharge_repeated(
     if not isinstance(packing, Packing):
         raise TypeError(f"packing must be a Packing, got {type(packing).__name__}")
     placed = opening_for(packing.scene, aperture, center, opening)
-    out: list[Discharge] = []
-    current, remove = packing, np.array([], dtype=np.int64)
-    for i in range(avalanches):
-        r = discharge(current, model=model, seed=seed + i, opening=placed, remove=remove)
-        out.append(r)
-        if not r.jammed:
-            break
-        arch = r.blocking_arch
-        if break_with == "lowest":
-            arch = arch[[int(np.argmin(r.packing.positions[arch, 1]))]]
-        remove = arch
-        current = r.packing
-    return out
+    seed = as_seed(seed)
+    if avalanches and seed + avalanches - 1 >= 2**64:
+        raise ValueError(f"seed + avalanches - 1 must be < 2**64, got {seed + avalanches - 1}")
+    from .flowing import repeated
+
+    return repeated(packing, placed, model, seed, avalanches, break_with)
 
 
 def discharges(

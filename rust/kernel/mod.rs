@@ -360,6 +360,40 @@ pub fn flow_through_opening(
     interrupt: &dyn Interrupt,
     frames: Option<&mut Frames>,
 ) -> Result<(DepositStats, Vec<u32>)> {
+    flow_through_opening_timed(packing, params, openings, remove_first, rng, interrupt, frames)
+        .map(|flow| (flow.stats, flow.exited))
+}
+
+/// What [`flow_through_opening_timed`] returns: the counts, the disks that left in
+/// order, and when.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct TimedFlow {
+    /// The deposition's counts.
+    pub stats: DepositStats,
+    /// The disks that left, in the order they left.
+    pub exited: Vec<u32>,
+    /// Aligned with `exited`: the sweeps elapsed when each left (1 for the first sweep),
+    /// the fast kernel's skipped sweeps counted, so that both kernels keep one clock
+    /// (the model's time is sweeps × δ). All 0 under the random move order, which has
+    /// no sweeps.
+    pub exit_sweeps: Vec<u64>,
+    /// Sweeps elapsed until every disk was at rest, skipped ones counted (0 under the
+    /// random move order).
+    pub elapsed_sweeps: u64,
+}
+
+/// [`flow_through_opening`], also telling at which sweep each disk left
+/// ([`TimedFlow`]; a flow of avalanches records it, `granjam.flow`). Recording the
+/// times changes nothing in the flow.
+pub fn flow_through_opening_timed(
+    packing: &mut Packing,
+    params: &DepositParams,
+    openings: &[(f64, f64)],
+    remove_first: &[u32],
+    rng: &mut Rng,
+    interrupt: &dyn Interrupt,
+    frames: Option<&mut Frames>,
+) -> Result<TimedFlow> {
     if frames.is_some() && params.rules.move_order != MoveOrder::Sweeps {
         return Err(Error::InvalidParameter("snapshots of a flow are recorded with move_order='sweeps' only".into()));
     }
@@ -384,7 +418,7 @@ fn flow_with<S: Sizes>(
     rng: &mut Rng,
     interrupt: &dyn Interrupt,
     frames: Option<&mut Frames>,
-) -> Result<(DepositStats, Vec<u32>)> {
+) -> Result<TimedFlow> {
     let mut state = Deposition::<S>::new(packing, params);
     state.openings = openings.to_vec();
     for &i in remove_first {
@@ -403,7 +437,10 @@ fn flow_with<S: Sizes>(
         *out = f;
     }
     outcome?;
-    Ok((state.stats, std::mem::take(&mut state.exited)))
+    let exited = std::mem::take(&mut state.exited);
+    let mut exit_sweeps = std::mem::take(&mut state.exit_sweeps);
+    exit_sweeps.resize(exited.len(), state.elapsed_sweeps);
+    Ok(TimedFlow { stats: state.stats, exited, exit_sweeps, elapsed_sweeps: state.elapsed_sweeps })
 }
 
 /// The working state of one deposition, its disks' radii read as `S` says.
@@ -438,6 +475,11 @@ struct Deposition<'a, S: Sizes> {
     moved_in_lockstep: bool,
     /// Snapshots of the flow, when they are being recorded.
     frames: Option<Frames>,
+    /// Aligned with `exited` (filled at the end of each sweep): the sweeps elapsed when
+    /// each disk left, skipped sweeps counted.
+    exit_sweeps: Vec<u64>,
+    /// Sweeps elapsed when the run ended, skipped sweeps counted.
+    elapsed_sweeps: u64,
 }
 
 impl<'a, S: Sizes> Deposition<'a, S> {
@@ -489,6 +531,8 @@ impl<'a, S: Sizes> Deposition<'a, S> {
             free_fall,
             moved_in_lockstep: false,
             frames: None,
+            exit_sweeps: Vec::new(),
+            elapsed_sweeps: 0,
         }
     }
 

@@ -102,6 +102,8 @@ impl<S: Sizes> Deposition<'_, S> {
                 }
             }
             clock += 1;
+            // The disks that left in this sweep left at its clock (a flow's exit times).
+            self.exit_sweeps.resize(self.exited.len(), clock);
             if let Some(frames) = self.frames.as_mut() {
                 if clock % frames.every == 0 {
                     match &self.free_fall {
@@ -132,6 +134,7 @@ impl<S: Sizes> Deposition<'_, S> {
                 queued[i as usize] = false;
             }
         }
+        self.elapsed_sweeps = clock;
         Ok(())
     }
 }

@@ -95,6 +95,10 @@ pub(super) fn discharge<'py>(
 }
 
 fn discharge_arrays<'py>(py: Python<'py>, r: &crate::DischargeResult) -> PyResult<DischargeArrays<'py>> {
+    let info = deposit_info(py, &r.stats)?;
+    // When each disk left, and when the flow stopped (a flow of avalanches' clock).
+    info.set_item("exit_sweeps", r.exit_sweeps.iter().map(|&t| t as i64).collect::<Vec<_>>().into_pyarray(py))?;
+    info.set_item("elapsed_sweeps", r.elapsed_sweeps)?;
     Ok((
         indices(py, &r.exited),
         indices(py, &r.kept),
@@ -103,7 +107,7 @@ fn discharge_arrays<'py>(py: Python<'py>, r: &crate::DischargeResult) -> PyResul
         r.jammed,
         indices(py, &r.blocking),
         r.blocking_span,
-        deposit_info(py, &r.stats)?,
+        info,
         opening_arrays(py, r),
     ))
 }
@@ -298,3 +302,30 @@ pub(super) fn discharge_frames<'py>(
 
 /// Snapshots of a discharge as Python values (see [`discharge_frames`]).
 type FrameArrays<'py> = (Bound<'py, PyArray3<f64>>, Bound<'py, PyArray1<i64>>, DischargeArrays<'py>);
+
+/// Deposits the packing of `positions` and `supports` in the closed box of `scene` (its
+/// openings, if any, are ignored: the base is whole) under `model` at its discharge step,
+/// keeping every support given: only the disks left unstable (no support, or one that
+/// does not hold them) move, under the model's own rules. The random stream starts from
+/// the state `stream`. A flow of avalanches drops the disks it puts back into the silo
+/// this way, and lets a blasted region deposit again (`granjam.flow`). Returns the
+/// positions, supports and the move counts.
+#[pyfunction]
+#[pyo3(signature = (positions, supports, scene, model, stream, radii=None))]
+pub(super) fn settle<'py>(
+    py: Python<'py>,
+    positions: PyReadonlyArray2<'py, f64>,
+    supports: PyReadonlyArray2<'py, i64>,
+    scene: &Bound<'py, PyDict>,
+    model: &Bound<'py, PyDict>,
+    stream: u64,
+    radii: Option<PyReadonlyArray1<'py, f64>>,
+) -> PyResult<super::deposition::PackingArrays<'py>> {
+    let scene = scene_from(scene)?;
+    let mut packing =
+        packing_in(&scene, points_from(&positions)?, supports_from(&supports)?, radii_from(&radii)).map_err(to_py)?;
+    let params = model_from(model)?.discharge_params().map_err(to_py)?;
+    let stats =
+        detach_interruptible(py, |interrupt| crate::deposit(&mut packing, &params, &mut Rng::new(stream), interrupt))?;
+    Ok((points_to_array(py, &packing.positions), supports_to_array(py, &packing.supports), deposit_info(py, &stats)?))
+}

@@ -102,5 +102,6 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(discharge::discharge_batch, m)?)?;
     m.add_function(wrap_pyfunction!(discharge::discharge_stream, m)?)?;
     m.add_function(wrap_pyfunction!(discharge::discharge_frames, m)?)?;
+    m.add_function(wrap_pyfunction!(discharge::settle, m)?)?;
     Ok(())
 }

@@ -1,0 +1,652 @@
+"""Sequences of avalanches, the experiments' protocol (issue 32): open the outlet, let the
+silo flow until it jams, put the disks out back in (or not), break the jam and flow on.
+
+:func:`flow` runs one sequence and returns a :class:`Flow`; :func:`granjam.discharge_repeated`
+is the same engine with no refill. The rules (what ends an avalanche, how a jam is broken,
+how disks are put back, which random stream each step draws) are written down in
+``docs/reference/model.md``, "Avalanche sequences".
+"""
+
+from __future__ import annotations
+
+import numbers
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from . import _core
+from ._checks import as_count, as_real, as_seed
+from .model import Model, as_model
+from .packing import BASE, NONE, Packing
+from .records import Discharge, arch_reach, openings_for
+from .reference.rng import Rng, stream_key
+from .scene import Opening, Scene
+
+__all__ = ["REFILL_RULES", "REMOVE_CHOICES", "UNJAM_RULES", "Flow", "flow", "mser_truncation"]
+
+UNJAM_RULES = ("remove", "blast", "tap")
+"""How a flow breaks a jam (``docs/reference/model.md``, "Avalanche sequences")."""
+
+REFILL_RULES = ("none", "recirculate")
+"""What a flow does with the disks that left: nothing (a silo that empties), or put them
+back above the free surface between avalanches."""
+
+REMOVE_CHOICES = ("over_opening", "lowest", "arch")
+"""Which disks ``unjam="remove"`` takes out: the lowest disk over the opening (the disk
+the blocking arch is named by, default), the arch's lowest disk, or the whole arch (the
+last two are :func:`granjam.discharge_repeated`'s ``break_with="lowest"`` and ``"arch"``)."""
+
+ENDED = ("jammed", "ran_out")
+"""How an avalanche ends: in a blocking arch over every opening, or with nothing left
+over an opening that can reach it (the silo ran out; the avalanche is censored)."""
+
+# The first words of the keys of a flow's streams besides its discharges
+# (``granjam.reference.rng.stream_key``): each names what its stream is for, so that no
+# two purposes share a stream.
+_REFILL = int.from_bytes(b"refill\0\0", "little")
+_BLAST = int.from_bytes(b"blast\0\0\0", "little")
+_TAP = int.from_bytes(b"flowtap\0", "little")
+
+MSER_BATCH = 5
+"""Avalanches per batch of the transient rule (MSER-5, :func:`mser_truncation`)."""
+
+
+def flow_stream(seed: int, purpose: int, avalanche: int) -> Rng:
+    """The stream of a flow's step other than a discharge: stream
+    ``stream_key([purpose, avalanche])`` of ``seed`` (the SplitMix64 stream of
+    ``rust/rng.rs``, drawn here in Python)."""
+    return Rng.stream(seed, stream_key([purpose, avalanche]))
+
+
+def mser_truncation(values: object, batch: int = MSER_BATCH) -> int:
+    """The transient of a sequence by the marginal standard error rule (White, 1997;
+    MSER-5 with ``batch=5``): the values are averaged in batches of ``batch``, and the
+    number ``d`` of leading batches dropped is the one that minimises
+    ``sum_{j >= d} (z_j - mean(z_{d:}))**2 / (m - d)**2`` (m batches), ``d`` searched in
+    the first half only (a minimum beyond it says the sequence is too short to tell).
+    Returns the number of values to drop, ``batch * d`` (0 with fewer than two batches).
+
+    Parameters
+    ----------
+    values : array_like
+        The sequence, in order (a flow's avalanche sizes).
+    batch : int
+        Values per batch (>= 1).
+
+    Returns
+    -------
+    int
+    """
+    batch = as_count(batch, "batch", minimum=1)
+    x = np.asarray(values, dtype=np.float64)
+    m = len(x) // batch
+    if m < 2:
+        return 0
+    z = x[: m * batch].reshape(m, batch).mean(axis=1)
+    best, best_d = np.inf, 0
+    for d in range(m // 2 + 1):
+        tail = z[d:]
+        score = float(((tail - tail.mean()) ** 2).sum()) / len(tail) ** 2
+        if score < best:
+            best, best_d = score, d
+    return batch * best_d
+
+
+@dataclass(frozen=True, eq=False)
+class Flow:
+    """One sequence of avalanches (:func:`flow`).
+
+    Attributes
+    ----------
+    avalanches : pandas.DataFrame
+        One row per avalanche, in order: ``avalanche`` (its index), ``s`` (disks out),
+        ``sweeps`` (sweeps until every disk was at rest, the fast kernel's skipped
+        sweeps counted; -1 under ``move_order="random"``, which has no sweeps), ``time``
+        (``sweeps`` × the discharge step δ, the model's time: a disk falls δ a sweep),
+        ``last_exit`` (the sweep its last disk left at; 0 when none left), ``inside``
+        (disks in the silo as it started, after the unjam's removals), ``removed`` (disks
+        the unjam took out just before it), ``ended`` (``"jammed"`` or ``"ran_out"``),
+        ``k``, ``span``, ``reach`` and ``members`` of the blocking arch (members as disk
+        labels, left to right; 0, NaN, NaN and empty when it ran out), ``opening`` (the
+        index of the opening its last disk left by, -1 when none left), ``moves``; with
+        several openings also ``s_i`` (disks out by opening ``i``).
+    exits : pandas.DataFrame
+        Every disk out, in order: ``avalanche``, ``disk`` (its label), ``sweep`` (the
+        sweep of its avalanche it left at), ``opening``, ``x`` (where its centre was).
+    packing : Packing
+        The silo after the last avalanche: jammed (or run out), refilled under
+        ``refill="recirculate"``, not yet unjammed: the packing the next avalanche
+        would start from.
+    labels : numpy.ndarray
+        The label of each disk of ``packing``: its index in the packing the flow started
+        from. A disk put back keeps its label.
+    model : Model
+    scene : Scene
+        The scene with the flow's openings.
+    settings : dict
+        Every argument of the call that made it, as plain values.
+    stopped : str
+        Why the flow stopped: ``"avalanches"``, ``"disks"`` (the limits) or
+        ``"ran_out"`` (the silo ran out with no refill).
+    transient : int
+        Avalanches at the start read as the transient (:func:`mser_truncation` of ``s``
+        under recirculation; 0 without, where the silo empties and nothing is steady).
+    """
+
+    avalanches: pd.DataFrame
+    exits: pd.DataFrame
+    packing: Packing
+    labels: np.ndarray
+    model: Model
+    scene: Scene
+    settings: dict[str, Any] = field(default_factory=dict)
+    stopped: str = "avalanches"
+    transient: int = 0
+
+    @property
+    def steady(self) -> pd.DataFrame:
+        """The avalanches after the transient."""
+        return self.avalanches.iloc[self.transient :]
+
+    def mean_avalanche(self, block: int = 10) -> tuple[float, float]:
+        """⟨s⟩ over the avalanches after the transient and its block standard error
+        (blocks of ``block`` successive avalanches; NaN with fewer than two blocks).
+        Run-outs are included as they are (censored: see :func:`granjam.stats.hazard`)."""
+        block = as_count(block, "block", minimum=1)
+        s = self.steady["s"].to_numpy(dtype=np.float64)
+        m = len(s) // block
+        sem = float(s[: m * block].reshape(m, block).mean(axis=1).std(ddof=1) / np.sqrt(m)) if m > 1 else np.nan
+        return (float(s.mean()) if len(s) else np.nan), sem
+
+    def __repr__(self) -> str:
+        t = self.avalanches
+        return (
+            f"Flow({len(t)} avalanches, {int(t['s'].sum()) if len(t) else 0} disks out, "
+            f"unjam={self.settings.get('unjam')!r}, refill={self.settings.get('refill')!r}, "
+            f"stopped={self.stopped!r}, transient={self.transient})"
+        )
+
+
+def _choice(value: object, name: str, choices: tuple[str, ...]) -> str:
+    if not isinstance(value, str):
+        raise TypeError(f"{name} must be a string, one of {choices}, got {type(value).__name__}")
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {choices}, got {value!r}")
+    return value
+
+
+def _limit(value: object, name: str) -> int | None:
+    return None if value is None else as_count(value, name, minimum=1)
+
+
+def _openings_of(packing: Packing, opening: object) -> tuple[Opening, ...]:
+    """The openings a flow opens at once: the scene's, one (an :class:`Opening` or a
+    width, centred), or a list of openings."""
+    if opening is None:
+        return openings_for(packing.scene)
+    if isinstance(opening, Opening):
+        return openings_for(packing.scene, opening=opening)
+    if isinstance(opening, numbers.Real) and not isinstance(opening, bool):
+        return openings_for(packing.scene, aperture=opening)
+    if isinstance(opening, (list, tuple)):
+        return openings_for(packing.scene, openings=opening)
+    raise TypeError(
+        f"opening must be a granjam.Opening, a width, a list of openings or None, got {type(opening).__name__}"
+    )
+
+
+@dataclass
+class _Step:
+    """One avalanche as the engine yields it: the discharge, the labels of the packing it
+    started from, when each disk left and how many the unjam took out before it."""
+
+    index: int
+    discharge: Discharge
+    start_labels: np.ndarray
+    removed_labels: np.ndarray
+    exit_sweeps: np.ndarray
+    sweeps: int
+
+
+def _discharge(
+    packing: Packing, placed: tuple[Opening, ...], model: Model, stream: int, remove: np.ndarray
+) -> tuple[Discharge, np.ndarray, int]:
+    """One discharge through ``placed`` from the stream state ``stream`` (as
+    :func:`granjam.discharge` runs it), with when each disk left and the sweeps until
+    rest."""
+    from .discharging import discharge_record
+
+    arrays = _core.discharge(
+        packing.positions,
+        packing.supports,
+        packing.scene.with_openings(placed).to_dict(),
+        model.to_dict(),
+        stream,
+        [int(i) for i in np.unique(remove)],
+        packing._core_radii,
+    )
+    info = arrays[7]
+    return discharge_record(packing, placed, arrays), np.asarray(info["exit_sweeps"]), int(info["elapsed_sweeps"])
+
+
+def _settled(packing: Packing, positions: np.ndarray, supports: np.ndarray, radii, model: Model, rng: Rng) -> Packing:
+    """The packing of ``positions`` and ``supports`` deposited in the closed box, every
+    given support kept (``_core.settle``), from the stream ``rng`` where it stands."""
+    scene = packing.scene
+    pos, sup, _ = _core.settle(positions, supports, scene.closed().to_dict(), model.to_dict(), rng.state, radii)
+    return Packing._trusted(pos, sup, scene, None if radii is None else np.array(radii, dtype=np.float64))
+
+
+def _top(packing: Packing) -> float:
+    """The highest point of the silo's contents: of a disk, an obstacle or a wall."""
+    scene = packing.scene
+    heights = [0.0]
+    if len(packing):
+        heights.append(float((packing.positions[:, 1] + packing.radii).max()))
+    heights += [o.y + o.radius for o in scene.obstacles]
+    heights += [max(w.a[1], w.b[1]) for w in scene.walls]
+    return max(heights)
+
+
+def _refilled(packing: Packing, radii_back: np.ndarray, model: Model, rng: Rng) -> Packing:
+    """``packing`` with disks of radii ``radii_back`` put back: disk k at a height
+    ``top + 0.5 + r_k + 2 r_max k`` (one above the other, so none overlaps; ``top`` the
+    highest point of the contents) and at ``x = r_k + (W - 2 r_k) u_k``, ``u_k`` the
+    k-th uniform of ``rng``; then the closed box deposited, the disks already in it
+    keeping their supports (only the new ones, with none, move)."""
+    m = len(radii_back)
+    if m == 0:
+        return packing
+    width = packing.width
+    top = _top(packing)
+    r_max = float(radii_back.max())
+    new = np.empty((m, 2))
+    for k, r in enumerate(radii_back):
+        new[k] = (r + (width - 2 * r) * rng.uniform(), top + 0.5 + r + 2 * r_max * k)
+    positions = np.vstack([packing.positions, new])
+    supports = np.vstack([packing.supports, np.full((m, 2), NONE, dtype=np.int64)])
+    radii = (
+        None
+        if packing._core_radii is None and np.all(radii_back == 0.5)
+        else np.concatenate([packing.radii, radii_back])
+    )
+    return _settled(packing, positions, supports, radii, model, rng)
+
+
+def _blasted(
+    packing: Packing, placed: tuple[Opening, ...], model: Model, rng: Rng, radius: float, strength: float
+) -> tuple[Packing, int]:
+    """The air jet: each disk whose centre is within ``radius`` of an opening's centre on
+    the base is lifted with probability ``strength`` (one uniform of ``rng`` per disk of
+    the region, in increasing index, lifted when it is below ``strength``); the lifted
+    disks, in an order shuffled by ``rng``, fall back into the jet's column: disk k is put
+    at ``x = c + radius (2 u - 1)`` (``c`` the centre of the opening it was nearest,
+    clipped into the box) and at the refill's heights above the free surface
+    (:func:`_refilled`). Every disk that rested on a lifted one loses its supports, and
+    the closed box is deposited again (the disks set moving wake those they held).
+    Returns the packing, its disks in the input's order, and how many were lifted."""
+    pos, radii, width = packing.positions, packing.radii, packing.width
+    centres = np.array([o.center for o in placed])
+    distance = np.hypot(pos[:, 0][:, None] - centres[None, :], pos[:, 1][:, None])
+    region = np.flatnonzero(distance.min(axis=1) <= radius)
+    lifted = np.array([i for i in region if rng.uniform() < strength], dtype=np.int64)
+    if not len(lifted):
+        return packing, 0
+    order = list(lifted)
+    rng.shuffle(order)
+    supports = packing.supports.copy()
+    supports[np.isin(supports, lifted).any(axis=1)] = NONE
+    supports[lifted] = NONE
+    new = pos.copy()
+    # The lifted disks are above every other disk, as the refill puts them: the highest
+    # point of the rest, then one above the other.
+    rest = np.setdiff1d(np.arange(len(pos)), lifted)
+    top = _top(
+        Packing._trusted(
+            pos[rest],
+            packing.supports[rest],
+            packing.scene,
+            packing._core_radii[rest] if packing._core_radii is not None else None,
+        )
+    )
+    r_max = float(radii[lifted].max())
+    for k, i in enumerate(order):
+        r = radii[i]
+        c = centres[int(np.argmin(distance[i]))]
+        x = min(max(c + radius * (2.0 * rng.uniform() - 1.0), r), width - r)
+        new[i] = (x, top + 0.5 + r + 2 * r_max * k)
+    return _settled(packing, new, supports, packing._core_radii, model, rng), len(lifted)
+
+
+def _unjam_disks(d: Discharge, placed: tuple[Opening, ...], remove: str) -> np.ndarray:
+    """The disks (indices in ``d.packing``) ``unjam="remove"`` takes out of a jammed
+    discharge: per blocked opening, the lowest disk over it (the disk its blocking arch
+    is named by), or the arch's lowest disk, or the whole arch."""
+    pos = d.packing.positions
+    if remove == "arch":
+        return np.asarray(d.blocking_arch, dtype=np.int64)
+    if remove == "lowest":
+        arch = d.blocking_arch
+        return arch[[int(np.argmin(pos[arch, 1]))]]
+    out = []
+    for o, arch in zip(placed, d.blocking_arches):
+        if not len(arch):
+            continue
+        lo, hi = o.interval
+        over = np.flatnonzero((pos[:, 0] >= lo) & (pos[:, 0] <= hi))
+        # Lowest, ties to the lower index (the core's rule, rust/discharge.rs lowest_over).
+        out.append(int(over[np.lexsort((over, pos[over, 1]))[0]]))
+    return np.unique(np.array(out, dtype=np.int64))
+
+
+def _verify(d: Discharge, placed: tuple[Opening, ...]) -> None:
+    """Raise unless the discharge ended at rest in a valid packing with no disk resting
+    on the base over an opening, and, where it jammed, with a blocking arch over every
+    opening that holds the lowest disk over it."""
+    d.packing.check_deposited()
+    pos, sup = d.packing.positions, d.packing.supports
+    for o, arch in zip(placed, d.blocking_arches):
+        lo, hi = o.interval
+        over = (pos[:, 0] >= lo) & (pos[:, 0] <= hi)
+        if np.any(over & (sup[:, 0] == BASE)):
+            raise RuntimeError(f"a disk rests on the base over the opening {o}: the flow did not run to its end")
+        if over.any() != bool(len(arch)):
+            raise RuntimeError(f"the blocking arch over {o} does not match the disks over it")
+        if len(arch):
+            lowest = np.flatnonzero(over)[np.argmin(pos[over, 1])]
+            if pos[lowest, 1] != pos[arch, 1][np.isin(arch, np.flatnonzero(over))].min():
+                raise RuntimeError(f"the blocking arch over {o} does not hold the lowest disk over it")
+    if d.jammed != all(len(a) for a in d.blocking_arches):
+        raise RuntimeError("jammed does not say that every opening is blocked")
+
+
+def _avalanches(
+    packing: Packing,
+    placed: tuple[Opening, ...],
+    model: Model,
+    seed: int,
+    *,
+    unjam: str,
+    refill: str,
+    remove: str,
+    stream_of: Callable[[int], int],
+    blast: tuple[float, float],
+    gamma: float,
+    limit: int | None,
+    disks: int | None,
+    state: dict[str, Any],
+) -> Iterator[_Step]:
+    """The engine: yields each avalanche in turn; ``state`` holds, when it returns, the
+    packing the next avalanche would start from (``"packing"``, ``"labels"``) and why it
+    stopped (``"stopped"``)."""
+    from .tapping import tap
+
+    labels = np.arange(len(packing), dtype=np.int64)
+    radius_of = packing.radii.copy()
+    current, to_remove = packing, np.zeros(0, dtype=np.int64)
+    out_total, i = 0, 0
+    state.update(packing=current, labels=labels, stopped="avalanches")
+    while limit is None or i < limit:
+        d, exit_sweeps, sweeps = _discharge(current, placed, model, stream_of(i), to_remove)
+        _verify(d, placed)
+        removed_labels = labels[to_remove]
+        yield _Step(i, d, labels, removed_labels, exit_sweeps, sweeps)
+        out_total += d.avalanche_size
+        back = np.concatenate([removed_labels, labels[d.exited]])
+        labels, current = labels[d.kept], d.packing
+        if refill == "recirculate":
+            current = _refilled(current, radius_of[back], model, flow_stream(seed, _REFILL, i))
+            labels = np.concatenate([labels, back])
+        state.update(packing=current, labels=labels)
+        i += 1
+        if disks is not None and out_total >= disks:
+            state["stopped"] = "disks"
+            return
+        if limit is not None and i >= limit:
+            return
+        to_remove = np.zeros(0, dtype=np.int64)
+        if not d.jammed:
+            if refill == "none":
+                state["stopped"] = "ran_out"
+                return
+            continue  # refilled: the outlet is open, nothing to break
+        if unjam == "remove":
+            to_remove = _unjam_disks(d, placed, remove)
+        elif unjam == "blast":
+            current, _ = _blasted(current, placed, model, flow_stream(seed, _BLAST, i - 1), *blast)
+            # The lifted disks keep their places in the packing: the labels hold.
+        else:
+            current = tap(current, gamma, model=model, seed=flow_stream(seed, _TAP, i - 1).state)
+            # The tap clears every support and deposits the silo again: its disks keep
+            # their order, so the labels hold.
+        if unjam != "remove":
+            current.check_deposited()
+        state["packing"] = current
+
+
+def flow(
+    packing: Packing,
+    opening: Opening | float | Sequence[Opening] | None = None,
+    *,
+    unjam: str = "remove",
+    refill: str = "recirculate",
+    avalanches: int | None = None,
+    disks: int | None = None,
+    model: Model | None = None,
+    seed: int = 0,
+    remove: str = "over_opening",
+    blast_radius: float | None = None,
+    blast_strength: float = 1.0,
+    gamma: float = 1.0,
+    progress: Callable[[int, int], None] | None = None,
+) -> Flow:
+    """A sequence of avalanches through an opening: let the silo flow until it jams, put
+    the disks out back in (``refill``), break the jam (``unjam``) and flow on, until
+    ``avalanches`` avalanches or ``disks`` disks out (the avalanche that reaches it
+    ends first), or until a silo that is not refilled runs out.
+
+    Avalanche ``i`` is the discharge of the silo as it stands, drawing the stream of
+    packing index ``i`` through the openings (:func:`granjam.discharge_stream`), so the
+    first avalanche is ``granjam.discharge(packing, opening=..., model=model,
+    seed=seed)`` exactly. The refill and the unjam after avalanche ``i`` draw streams of
+    their own (``docs/reference/model.md``, "Avalanche sequences"). Nothing runs in
+    parallel: the same call gives the same flow bit for bit on any number of threads.
+
+    Parameters
+    ----------
+    packing : Packing
+        The deposited silo to start from (a fresh or tapped deposit).
+    opening : Opening, float, list of Opening, or None
+        The opening (a width: centred), several at once, or ``None``: the scene's.
+    unjam : {"remove", "blast", "tap"}
+        How a jam is broken: ``"remove"`` takes out disks of the blocking arch (which:
+        ``remove``) as the flow resumes; ``"blast"``, the air jet, displaces the disks
+        within ``blast_radius`` of the opening's centre at random (a local tap) and lets
+        them deposit again; ``"tap"`` taps the whole silo at ``gamma``
+        (:func:`granjam.tap`). The last two deposit the closed box, then the outlet
+        reopens.
+    refill : {"recirculate", "none"}
+        ``"recirculate"``: after each avalanche, its disks out (and those the unjam
+        took out before it) are dropped back above the free surface at random
+        horizontal positions and deposited in the closed box, before the jam is broken:
+        the silo holds N disks at every jam. ``"none"``: a silo that empties.
+    avalanches, disks : int, optional
+        Stop after this many avalanches, or once this many disks are out (at least one
+        of the two).
+    model : Model, optional
+        The rules (default ``Model()``); the flow runs at its discharge step.
+    seed : int
+        The seed of every stream of the flow.
+    remove : {"over_opening", "lowest", "arch"}
+        With ``unjam="remove"``: the lowest disk over the opening (default; per blocked
+        opening), the blocking arch's lowest disk, or the whole arch.
+    blast_radius : float, optional
+        With ``unjam="blast"``: the region, disks whose centre is within this distance
+        of an opening's centre on the base (default: the opening's width).
+    blast_strength : float
+        With ``unjam="blast"``: the probability that the jet lifts each disk of the
+        region, in (0, 1] (default 1: every one).
+    gamma : float
+        With ``unjam="tap"``: the tap's Γ (> 0).
+    progress : callable, optional
+        Called as ``progress(avalanches_done, disks_out)`` after each avalanche (the
+        CLI's bar).
+
+    Returns
+    -------
+    Flow
+
+    Raises
+    ------
+    TypeError, ValueError
+        For a bad argument, named.
+    KeyboardInterrupt
+        On Ctrl-C, within a second (the core polls; so does the loop between avalanches).
+    """
+    if not isinstance(packing, Packing):
+        raise TypeError(f"packing must be a Packing, got {type(packing).__name__}")
+    unjam = _choice(unjam, "unjam", UNJAM_RULES)
+    refill = _choice(refill, "refill", REFILL_RULES)
+    remove = _choice(remove, "remove", REMOVE_CHOICES)
+    limit, disks = _limit(avalanches, "avalanches"), _limit(disks, "disks")
+    if limit is None and disks is None:
+        raise ValueError("flow needs a stop: give avalanches= or disks= (or both)")
+    model = as_model(model)
+    seed = as_seed(seed)
+    placed = _openings_of(packing, opening)
+    radius = float(min(o.width for o in placed)) if blast_radius is None else as_real(blast_radius, "blast_radius")
+    if radius <= 0:
+        raise ValueError(f"blast_radius must be > 0, got {radius}")
+    strength = as_real(blast_strength, "blast_strength")
+    if not 0 < strength <= 1:
+        raise ValueError(f"blast_strength must be in (0, 1], got {strength}")
+    gamma = as_real(gamma, "gamma")
+    if gamma <= 0:
+        raise ValueError(f"gamma must be > 0, got {gamma}")
+    if progress is not None and not callable(progress):
+        raise TypeError(f"progress must be callable, got {type(progress).__name__}")
+    packing.check_deposited()
+    from .discharging import discharge_stream
+
+    group: Opening | tuple[Opening, ...] = placed[0] if len(placed) == 1 else placed
+    state: dict[str, Any] = {}
+    rows: list[dict[str, Any]] = []
+    exits: list[pd.DataFrame] = []
+    delta = model.discharge_step
+    random_order = model.move_order == "random"
+    done = 0
+    for step in _avalanches(
+        packing,
+        placed,
+        model,
+        seed,
+        unjam=unjam,
+        refill=refill,
+        remove=remove,
+        stream_of=lambda i: discharge_stream(seed, i, group),
+        blast=(radius, strength),
+        gamma=gamma,
+        limit=limit,
+        disks=disks,
+        state=state,
+    ):
+        d = step.discharge
+        final_labels = step.start_labels[d.kept]
+        members = final_labels[d.blocking_arch]
+        reach = np.nan
+        if len(d.blocking_arch):
+            ends = d.blocking_arch[[0]], d.blocking_arch[[-1]]
+            reach = float(arch_reach(np.array([d.blocking_span]), *ends, d.packing._core_radii)[0])
+        sweeps = -1 if random_order else step.sweeps
+        row: dict[str, Any] = {
+            "avalanche": step.index,
+            "s": d.avalanche_size,
+            "sweeps": sweeps,
+            "time": np.nan if random_order else sweeps * delta,
+            "last_exit": int(step.exit_sweeps[-1]) if d.avalanche_size and not random_order else 0,
+            "inside": len(step.start_labels) - len(step.removed_labels),
+            "removed": len(step.removed_labels),
+            "ended": "jammed" if d.jammed else "ran_out",
+            "k": len(d.blocking_arch),
+            "span": d.blocking_span if len(d.blocking_arch) else np.nan,
+            "reach": reach,
+            "members": members,
+            "opening": int(d.exit_openings[-1]) if d.avalanche_size else -1,
+            "moves": d.moves,
+        }
+        if len(placed) > 1:
+            for j, n in enumerate(d.avalanche_by_opening):
+                row[f"s_{j}"] = int(n)
+        rows.append(row)
+        exits.append(
+            pd.DataFrame(
+                {
+                    "avalanche": np.full(d.avalanche_size, step.index, dtype=np.int64),
+                    "disk": step.start_labels[d.exited],
+                    "sweep": np.full(d.avalanche_size, -1, dtype=np.int64)
+                    if random_order
+                    else step.exit_sweeps.astype(np.int64),
+                    "opening": d.exit_openings.astype(np.int64),
+                    "x": d.exit_positions[:, 0],
+                }
+            )
+        )
+        done += d.avalanche_size
+        if progress is not None:
+            progress(len(rows), done)
+    table = pd.DataFrame(rows)
+    transient = mser_truncation(table["s"]) if refill == "recirculate" and len(table) else 0
+    settings = {
+        "openings": [o.to_dict() for o in placed],
+        "unjam": unjam,
+        "refill": refill,
+        "avalanches": limit,
+        "disks": disks,
+        "seed": seed,
+        "remove": remove,
+        "blast_radius": radius,
+        "blast_strength": strength,
+        "gamma": gamma,
+        "n": len(packing),
+    }
+    return Flow(
+        avalanches=table,
+        exits=pd.concat(exits, ignore_index=True) if exits else pd.DataFrame(),
+        packing=state["packing"],
+        labels=state["labels"],
+        model=model,
+        scene=packing.scene.with_openings(placed),
+        settings=settings,
+        stopped=state["stopped"],
+        transient=transient,
+    )
+
+
+def repeated(
+    packing: Packing, placed: Opening, model: Model, seed: int, avalanches: int, break_with: str
+) -> list[Discharge]:
+    """:func:`granjam.discharge_repeated` as a flow: ``unjam="remove"`` (the whole arch
+    or its lowest disk), no refill, avalanche ``i`` from the stream of seed ``seed + i``
+    and packing index 0 (the streams it has always drawn)."""
+    from .discharging import discharge_stream
+
+    state: dict[str, Any] = {}
+    steps = _avalanches(
+        packing,
+        (placed,),
+        model,
+        seed,
+        unjam="remove",
+        refill="none",
+        remove=break_with,
+        stream_of=lambda i: discharge_stream(seed + i, 0, placed),
+        blast=(1.0, 1.0),
+        gamma=1.0,
+        limit=avalanches,
+        disks=None,
+        state=state,
+    )
+    return [step.discharge for step in steps]
