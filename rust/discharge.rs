@@ -363,6 +363,34 @@ mod tests {
     }
 
     #[test]
+    fn exit_sweeps_are_the_sweeps_the_snapshots_see_the_disks_leave_at() {
+        // A snapshot every sweep counts the disks out by then: disk k of the exit order
+        // left at the first sweep whose snapshot counts more than k.
+        let p = deposited(300, 10.0, 7);
+        let opening = Opening { aperture: 3.0, center: 5.0 };
+        for kernel in [Kernel::Plain, Kernel::Fast] {
+            let params = DepositParams { kernel, ..plain(0.02) };
+            let mut frames = Frames::every(1);
+            let options = DischargeOptions { frames: Some(&mut frames), ..DischargeOptions::default() };
+            let r = discharge(&p, &[opening], &params, &mut Rng::new(3), &NeverInterrupt, options).unwrap();
+            assert!(r.exited.len() > 3, "{kernel:?}: {}", r.exited.len());
+            assert_eq!(r.exit_sweeps.len(), r.exited.len());
+            for (k, &t) in r.exit_sweeps.iter().enumerate() {
+                let seen = frames.exited.iter().position(|&out| out > k).unwrap() as u64;
+                assert_eq!(t, seen, "{kernel:?}: disk {k} of the exit order");
+            }
+            assert!(r.exit_sweeps.windows(2).all(|w| w[0] <= w[1]));
+            assert!(*r.exit_sweeps.last().unwrap() <= r.elapsed_sweeps);
+            // Every sweep is counted, the fast kernel's skipped ones too: a snapshot at
+            // sweeps 0, 1, ..., the last, and one more when the flow stops.
+            assert_eq!(r.elapsed_sweeps, frames.positions.len() as u64 - 2);
+            if kernel == Kernel::Plain {
+                assert_eq!(r.elapsed_sweeps, r.stats.sweeps);
+            }
+        }
+    }
+
+    #[test]
     fn snapshots_show_the_fast_kernel_s_lazy_disks_where_their_falls_are() {
         // A deposit from a loose placement through an opening: most of it is free
         // fall, which the fast kernel runs lazily and skips sweeps of.

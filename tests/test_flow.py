@@ -272,3 +272,20 @@ def test_a_long_recirculating_sequence_stays_steady():
         return x[: m * 10].reshape(m, 10).mean(axis=1).std(ddof=1) / np.sqrt(m)
 
     assert abs(a.mean() - b.mean()) < 3 * np.hypot(sem(a), sem(b))
+
+
+def test_a_blast_always_lifts_the_keystone_so_a_flow_never_stalls(silo):
+    """The jet is aimed at the jam, not at a fixed place: a region about the opening's
+    centre could be left empty under a dome of disks spanning more than it, and every
+    later blast would then lift nothing (a flow stalled at s = 0; seen at N = 300, D = 3)."""
+    opening = Opening(3.0).placed(silo.width)
+    f = granjam.flow(silo, opening, unjam="blast", avalanches=40, model=MODEL, seed=5)
+    assert (f.avalanches["s"].iloc[20:] > 0).sum() >= 5
+    d = granjam.discharge(silo, opening=opening, model=MODEL, seed=7)
+    lo, hi = opening.interval
+    x, y = d.packing.positions.T
+    over = np.flatnonzero((x >= lo) & (x <= hi))
+    keystone = over[np.argmin(y[over])]
+    blasted, lifted = flowing._blasted(d.packing, (opening,), MODEL, Rng(1), 1.0, 1.0)
+    blasted.check_deposited()
+    assert lifted >= 1 and blasted.positions[keystone, 1] > y[keystone]

@@ -279,18 +279,28 @@ def _refilled(packing: Packing, radii_back: np.ndarray, model: Model, rng: Rng) 
 def _blasted(
     packing: Packing, placed: tuple[Opening, ...], model: Model, rng: Rng, radius: float, strength: float
 ) -> tuple[Packing, int]:
-    """The air jet: each disk whose centre is within ``radius`` of an opening's centre on
-    the base is lifted with probability ``strength`` (one uniform of ``rng`` per disk of
-    the region, in increasing index, lifted when it is below ``strength``); the lifted
-    disks, in an order shuffled by ``rng``, fall back into the jet's column: disk k is put
-    at ``x = c + radius (2 u - 1)`` (``c`` the centre of the opening it was nearest,
-    clipped into the box) and at the refill's heights above the free surface
-    (:func:`_refilled`). Every disk that rested on a lifted one loses its supports, and
-    the closed box is deposited again (the disks set moving wake those they held).
-    Returns the packing, its disks in the input's order, and how many were lifted."""
+    """The air jet, from below through each blocked opening: each disk whose centre is
+    within ``radius`` of the opening's keystone (the lowest disk over it, which names its
+    blocking arch; the keystone included) is lifted with probability ``strength`` (one
+    uniform of ``rng`` per disk of the region, in increasing index, lifted when it is
+    below ``strength``); the lifted disks, in an order shuffled by ``rng``, fall back into
+    the jet's column: disk k is put at ``x = c + radius (2 u - 1)`` (``c`` the centre of
+    the opening whose keystone it was nearest, clipped into the box) and at the refill's
+    heights above the free surface (:func:`_refilled`). Every disk that rested on a
+    lifted one loses its supports, and the closed box is deposited again (the disks set
+    moving wake those they held). Returns the packing, its disks in the input's order,
+    and how many were lifted."""
     pos, radii, width = packing.positions, packing.radii, packing.width
-    centres = np.array([o.center for o in placed])
-    distance = np.hypot(pos[:, 0][:, None] - centres[None, :], pos[:, 1][:, None])
+    keystones, centres = [], []
+    for o in placed:
+        lo, hi = o.interval
+        over = np.flatnonzero((pos[:, 0] >= lo) & (pos[:, 0] <= hi))
+        if len(over):
+            keystones.append(int(over[np.lexsort((over, pos[over, 1]))[0]]))
+            centres.append(o.center)
+    if not keystones:
+        return packing, 0
+    distance = np.linalg.norm(pos[:, None, :] - pos[keystones][None, :, :], axis=2)
     region = np.flatnonzero(distance.min(axis=1) <= radius)
     lifted = np.array([i for i in region if rng.uniform() < strength], dtype=np.int64)
     if not len(lifted):
@@ -485,7 +495,7 @@ def flow(
         opening), the blocking arch's lowest disk, or the whole arch.
     blast_radius : float, optional
         With ``unjam="blast"``: the region, disks whose centre is within this distance
-        of an opening's centre on the base (default: the opening's width).
+        of the lowest disk over a blocked opening (default: the opening's width).
     blast_strength : float
         With ``unjam="blast"``: the probability that the jet lifts each disk of the
         region, in (0, 1] (default 1: every one).
