@@ -57,6 +57,7 @@ the Manna-Khakhar pseudo-dynamics as in Unac, Vidales & Pugnaloni (2012).
   granjam model > model.toml      the model (rules and steps) as a commented file (--model model.toml)
   granjam demo                    one deposit: time, packing fraction, a picture
   granjam animate                 a GIF of one discharge
+  granjam flow                    one sequence of avalanches (flow, jam, unjam, flow on)
 
 Lengths are in disk diameters. A mistake in the options is one line
 'granjam COMMAND: error: ...' and exit status 2; Ctrl-C stops with status 130."""
@@ -213,6 +214,112 @@ def _demo(args: argparse.Namespace) -> int:
     plt.close(ax.figure)
     print(f"picture saved to {out}")
     return 0
+
+
+# -- granjam flow: one sequence of avalanches ----------------------------------------
+
+FLOW_TABLE_FORMATS = ("csv", "parquet")
+"""What ``granjam flow --out`` writes: the avalanches' table."""
+
+
+def _flow(args: argparse.Namespace) -> int:
+    import granjam
+
+    from ._checks import as_count
+    from .flowing import REFILL_RULES, UNJAM_RULES, checked_flow_arguments
+    from .progress import progress_bar, show_progress
+
+    # The whole job, then its output, before any work.
+    model = model_from_args(args)
+    scene = scene_from_file(args.scene)
+    if scene is None:
+        scene = granjam.Scene(10.0 if args.width is None else args.width)
+    elif args.width is not None:
+        raise ValueError("give the box's width as --width or in the --scene file, not both")
+    if args.aperture is None and not scene.openings:
+        args.aperture = 3.0
+    n = as_count(args.n, "--n", minimum=1)
+    taps = as_count(args.taps, "--taps")
+    if args.unjam not in UNJAM_RULES or args.refill not in REFILL_RULES:  # argparse's choices say it first
+        raise ValueError(f"--unjam must be one of {UNJAM_RULES} and --refill one of {REFILL_RULES}")
+    for name in ("avalanches", "disks"):
+        value = getattr(args, name)
+        if value is not None:
+            as_count(value, f"--{name}", minimum=1)
+    if args.avalanches is None and args.disks is None:
+        args.avalanches = 100
+    out = None if args.out is None else check_output_file(args.out, FLOW_TABLE_FORMATS)
+    options = dict(
+        unjam=args.unjam,
+        refill=args.refill,
+        avalanches=args.avalanches,
+        disks=args.disks,
+        model=model,
+        seed=args.seed,
+        remove=args.remove,
+        blast_radius=args.blast_radius,
+        blast_strength=args.blast_strength,
+        gamma=args.gamma,
+    )
+    try:
+        checked_flow_arguments(scene, args.aperture, **options)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(_flow_option_named(str(exc))) from None
+    _begin(args)
+    start = time.process_time()
+    packing = granjam.deposit(granjam.random_initial(n, scene, seed=args.seed), scene, model, seed=args.seed)
+    for t in range(taps):
+        packing = granjam.tap(packing, args.tap_gamma, model=model, seed=args.seed + 1 + t)
+    total, unit = (args.avalanches, "avalanche") if args.avalanches is not None else (args.disks, "disk")
+    bar_shown = False if args.quiet else (True if args.progress else show_progress(None))
+    with progress_bar(total, unit, "flow", bar_shown) as bar:
+        done = [0, 0]
+
+        def advance(avalanches: int, disks: int) -> None:
+            step = avalanches - done[0] if unit == "avalanche" else min(disks, total) - done[1]
+            bar.update(step)
+            done[:] = [avalanches, min(disks, total)]
+
+        f = granjam.flow(packing, args.aperture, **options, progress=advance)
+    cpu = time.process_time() - start
+    mean, sem = f.mean_avalanche(block=max(1, min(20, len(f.steady) // 5)))
+    if not args.quiet:
+        print(f"{f}")
+        print(
+            f"<s> after the transient ({f.transient} avalanches): {mean:.2f} +- {sem:.2f} (block error); "
+            f"{int((f.avalanches['ended'] == 'ran_out').sum())} ran out; {cpu:.1f} s CPU"
+        )
+    if out is not None:
+        table = f.avalanches.copy()
+        if out.suffix.lower() == ".csv":
+            table["members"] = [" ".join(map(str, m)) for m in table["members"]]
+            table.to_csv(out, index=False)
+        else:
+            table["members"] = [list(map(int, m)) for m in table["members"]]
+            table.to_parquet(out, index=False)
+        if not args.quiet:
+            print(f"avalanches written to {out}")
+    return 0
+
+
+_FLOW_OPTIONS = {
+    "unjam": "--unjam",
+    "refill": "--refill",
+    "remove": "--remove",
+    "blast_radius": "--blast-radius",
+    "blast_strength": "--blast-strength",
+    "gamma": "--gamma",
+    "aperture": "--aperture",
+    "seed": "--seed",
+}
+
+
+def _flow_option_named(message: str) -> str:
+    """A flow's message with its argument named as the command's option."""
+    for name, option in _FLOW_OPTIONS.items():
+        if message.startswith(name + " "):
+            return option + message[len(name) :]
+    return message
 
 
 # -- granjam reproduce and granjam config: one study from the options ---------------
@@ -944,6 +1051,50 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_model_options(mod, delta=False)
     mod.set_defaults(run=_print_model)
+    flo = sub.add_parser(
+        "flow",
+        help="one sequence of avalanches: flow until a jam, put the disks back, break the jam, flow on "
+        "(granjam.flow); a progress bar, the avalanches' table as CSV or Parquet",
+        formatter_class=fmt,
+    )
+    flo.add_argument("--n", type=int, default=300, help="disks in the silo")
+    flo.add_argument("--width", type=float, default=None, help="box width, in diameters (default: 10, or --scene's)")
+    flo.add_argument("--scene", default=None, help="the scene as TOML ('granjam scene' prints one; default: the box)")
+    flo.add_argument(
+        "--aperture", type=float, default=None,
+        help="opening width D, centred (default: the --scene's openings, else 3)",
+    )  # fmt: skip
+    flo.add_argument("--unjam", choices=["remove", "blast", "tap"], default="remove", help="how a jam is broken")
+    flo.add_argument(
+        "--refill", choices=["recirculate", "none"], default="recirculate",
+        help="put the disks out back above the free surface between avalanches, or let the silo empty",
+    )  # fmt: skip
+    flo.add_argument("--avalanches", type=int, default=None, help="stop after this many (default: 100)")
+    flo.add_argument("--disks", type=int, default=None, help="stop once this many disks are out (default: none)")
+    flo.add_argument(
+        "--remove", choices=["over_opening", "lowest", "arch"], default="over_opening",
+        help="with --unjam remove: the lowest disk over the opening, the arch's lowest disk, or the whole arch",
+    )  # fmt: skip
+    flo.add_argument(
+        "--blast-radius", type=float, default=None,
+        help="with --unjam blast: the jet's region about the lowest disk over the opening (default: D)",
+    )  # fmt: skip
+    flo.add_argument(
+        "--blast-strength", type=float, default=1.0,
+        help="with --unjam blast: the probability that the jet lifts each disk of its region",
+    )  # fmt: skip
+    flo.add_argument("--gamma", type=float, default=1.0, help="with --unjam tap: the tap's Γ")
+    flo.add_argument("--taps", type=int, default=0, help="taps of the fresh deposit before the flow")
+    flo.add_argument("--tap-gamma", type=float, default=1.0, help="Γ of those taps")
+    add_model_options(flo)
+    flo.add_argument("--seed", type=int, default=0, help="seed of the deposit and of every stream of the flow")
+    flo.add_argument("--out", default=None, help="write the avalanches' table here (.csv or .parquet; default: none)")
+    flo.add_argument(
+        "--progress", action="store_true",
+        help="draw the progress bar even when stderr is not a terminal (default: on a terminal only)",
+    )  # fmt: skip
+    flo.add_argument("--quiet", action="store_true", help="print nothing but errors, draw no bar")
+    flo.set_defaults(run=_flow)
     r = sub.add_parser(
         "report", help="tables and figures of a study folder written by 'reproduce'", formatter_class=fmt
     )

@@ -182,17 +182,17 @@ def _limit(value: object, name: str) -> int | None:
     return None if value is None else as_count(value, name, minimum=1)
 
 
-def _openings_of(packing: Packing, opening: object) -> tuple[Opening, ...]:
+def _openings_of(scene: Scene, opening: object) -> tuple[Opening, ...]:
     """The openings a flow opens at once: the scene's, one (an :class:`Opening` or a
     width, centred), or a list of openings."""
     if opening is None:
-        return openings_for(packing.scene)
+        return openings_for(scene)
     if isinstance(opening, Opening):
-        return openings_for(packing.scene, opening=opening)
+        return openings_for(scene, opening=opening)
     if isinstance(opening, numbers.Real) and not isinstance(opening, bool):
-        return openings_for(packing.scene, aperture=opening)
+        return openings_for(scene, aperture=opening)
     if isinstance(opening, (list, tuple)):
-        return openings_for(packing.scene, openings=opening)
+        return openings_for(scene, openings=opening)
     raise TypeError(
         f"opening must be a granjam.Opening, a width, a list of openings or None, got {type(opening).__name__}"
     )
@@ -437,6 +437,50 @@ def _avalanches(
         state["packing"] = current
 
 
+def checked_flow_arguments(
+    scene: Scene,
+    opening: object = None,
+    *,
+    unjam: object = "remove",
+    refill: object = "recirculate",
+    avalanches: object = None,
+    disks: object = None,
+    model: object = None,
+    seed: object = 0,
+    remove: object = "over_opening",
+    blast_radius: object = None,
+    blast_strength: object = 1.0,
+    gamma: object = 1.0,
+) -> dict[str, Any]:
+    """The arguments of :func:`flow` for a silo in ``scene``, checked (a TypeError or
+    ValueError naming the argument) and in their final form: ``openings`` placed, the
+    blast's radius defaulted, the model made. The command line checks its options with it
+    before it makes the silo."""
+    limit, disks = _limit(avalanches, "avalanches"), _limit(disks, "disks")
+    checked: dict[str, Any] = {
+        "unjam": _choice(unjam, "unjam", UNJAM_RULES),
+        "refill": _choice(refill, "refill", REFILL_RULES),
+        "remove": _choice(remove, "remove", REMOVE_CHOICES),
+        "avalanches": limit,
+        "disks": disks,
+    }
+    if limit is None and disks is None:
+        raise ValueError("flow needs a stop: give avalanches= or disks= (or both)")
+    checked["model"] = as_model(model)
+    checked["seed"] = as_seed(seed)
+    placed = _openings_of(scene, opening)
+    radius = float(min(o.width for o in placed)) if blast_radius is None else as_real(blast_radius, "blast_radius")
+    if radius <= 0:
+        raise ValueError(f"blast_radius must be > 0, got {radius}")
+    strength = as_real(blast_strength, "blast_strength")
+    if not 0 < strength <= 1:
+        raise ValueError(f"blast_strength must be in (0, 1], got {strength}")
+    gamma = as_real(gamma, "gamma")
+    if gamma <= 0:
+        raise ValueError(f"gamma must be > 0, got {gamma}")
+    return checked | {"openings": placed, "blast_radius": radius, "blast_strength": strength, "gamma": gamma}
+
+
 def flow(
     packing: Packing,
     opening: Opening | float | Sequence[Opening] | None = None,
@@ -518,24 +562,24 @@ def flow(
     """
     if not isinstance(packing, Packing):
         raise TypeError(f"packing must be a Packing, got {type(packing).__name__}")
-    unjam = _choice(unjam, "unjam", UNJAM_RULES)
-    refill = _choice(refill, "refill", REFILL_RULES)
-    remove = _choice(remove, "remove", REMOVE_CHOICES)
-    limit, disks = _limit(avalanches, "avalanches"), _limit(disks, "disks")
-    if limit is None and disks is None:
-        raise ValueError("flow needs a stop: give avalanches= or disks= (or both)")
-    model = as_model(model)
-    seed = as_seed(seed)
-    placed = _openings_of(packing, opening)
-    radius = float(min(o.width for o in placed)) if blast_radius is None else as_real(blast_radius, "blast_radius")
-    if radius <= 0:
-        raise ValueError(f"blast_radius must be > 0, got {radius}")
-    strength = as_real(blast_strength, "blast_strength")
-    if not 0 < strength <= 1:
-        raise ValueError(f"blast_strength must be in (0, 1], got {strength}")
-    gamma = as_real(gamma, "gamma")
-    if gamma <= 0:
-        raise ValueError(f"gamma must be > 0, got {gamma}")
+    a = checked_flow_arguments(
+        packing.scene,
+        opening,
+        unjam=unjam,
+        refill=refill,
+        avalanches=avalanches,
+        disks=disks,
+        model=model,
+        seed=seed,
+        remove=remove,
+        blast_radius=blast_radius,
+        blast_strength=blast_strength,
+        gamma=gamma,
+    )
+    unjam, refill, remove, limit, disks = a["unjam"], a["refill"], a["remove"], a["avalanches"], a["disks"]
+    model, seed, placed, radius, strength, gamma = (
+        a["model"], a["seed"], a["openings"], a["blast_radius"], a["blast_strength"], a["gamma"]
+    )  # fmt: skip
     if progress is not None and not callable(progress):
         raise TypeError(f"progress must be callable, got {type(progress).__name__}")
     packing.check_deposited()
