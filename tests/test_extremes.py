@@ -322,6 +322,12 @@ LONG_CALLS = {
         "p = granjam.deposit(granjam.random_initial(100, 10.0, seed=1), 10.0)",
         "granjam.discharges([p] * 4, [3.0], model=granjam.Model(delta=1e-5, kernel='plain'), threads=1)",
     ),
+    # A sequence of avalanches (issue 32): discharges, refills and taps in the core, the
+    # loop between them in Python; each must answer, and so must the loop.
+    "flow": (
+        "p = granjam.deposit(granjam.random_initial(200, 8.0, seed=1), 8.0)",
+        "granjam.flow(p, 3.0, unjam='tap', avalanches=10**6, model=granjam.Model(delta=0.02))",
+    ),
 }
 
 

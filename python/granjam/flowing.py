@@ -86,13 +86,15 @@ def mser_truncation(values: object, batch: int = MSER_BATCH) -> int:
     if m < 2:
         return 0
     z = x[: m * batch].reshape(m, batch).mean(axis=1)
-    best, best_d = np.inf, 0
-    for d in range(m // 2 + 1):
-        tail = z[d:]
-        score = float(((tail - tail.mean()) ** 2).sum()) / len(tail) ** 2
-        if score < best:
-            best, best_d = score, d
-    return batch * best_d
+    # Each tail's sum of squared deviations from its own sums (O(m), not O(m²): a
+    # sequence of a million avalanches is 200 000 batches), about the overall mean so
+    # that the subtraction loses no precision.
+    z = z - z.mean()
+    count = np.arange(m, 0, -1, dtype=np.float64)
+    total = np.cumsum(z[::-1])[::-1]
+    squares = np.cumsum((z * z)[::-1])[::-1]
+    score = (squares - total * total / count) / count**2
+    return batch * int(np.argmin(score[: m // 2 + 1]))
 
 
 @dataclass(frozen=True, eq=False)
