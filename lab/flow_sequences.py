@@ -24,7 +24,17 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
 
 
-def run(out: Path, n: int, width: float, aperture: float, avalanches: int, rules: list[str], seed: int) -> None:
+def run(
+    out: Path,
+    n: int,
+    width: float,
+    aperture: float,
+    avalanches: int,
+    rules: list[str],
+    seed: int,
+    blast_radius: float | None = None,
+    tag: str = "",
+) -> None:
     import granjam
 
     out.mkdir(parents=True, exist_ok=True)
@@ -34,14 +44,18 @@ def run(out: Path, n: int, width: float, aperture: float, avalanches: int, rules
     rows = []
     for rule in rules:
         start = time.process_time()
-        f = granjam.flow(packing, aperture, unjam=rule, avalanches=avalanches, model=model, seed=seed + 2)
+        f = granjam.flow(
+            packing, aperture, unjam=rule, avalanches=avalanches, model=model, seed=seed + 2, blast_radius=blast_radius
+        )
         cpu = time.process_time() - start
         t = f.avalanches.drop(columns=["members"])
-        t.to_csv(out / f"{rule}.csv", index=False)
+        t.to_csv(out / f"{rule}{tag}.csv", index=False)
         mean, sem = f.mean_avalanche(block=20)
         rows.append(
             {
+                "label": rule + tag,
                 "unjam": rule,
+                "blast_radius": f.settings["blast_radius"] if rule == "blast" else float("nan"),
                 "n": n,
                 "width": width,
                 "D": aperture,
@@ -60,7 +74,32 @@ def run(out: Path, n: int, width: float, aperture: float, avalanches: int, rules
             }
         )
         print(f"{rule}: {f}, <s> = {mean:.2f} ± {sem:.2f}, {cpu:.1f} s CPU", flush=True)
-    pd.DataFrame(rows).to_csv(out / "summary.csv", index=False)
+    # The summary keeps the rows of earlier runs under other labels.
+    summary = pd.DataFrame(rows)
+    if (out / "summary.csv").exists():
+        before = pd.read_csv(out / "summary.csv")
+        summary = pd.concat([before[~before["label"].isin(summary["label"])], summary], ignore_index=True)
+    summary.to_csv(out / "summary.csv", index=False)
+
+
+def fresh(out: Path, n: int, width: float, aperture: float, packings: int, seed: int) -> None:
+    """The paper's protocol in the same silo, for comparison: one discharge of each of
+    ``packings`` packings saved every 2 taps of a steady state at Γ = 1 (20 taps first)."""
+    import granjam
+
+    out.mkdir(parents=True, exist_ok=True)
+    ens = granjam.steady_state(
+        1.0, n=n, width=width, equilibration_taps=20, production_taps=2 * packings, save_every=2, replicas=1,
+        seed=seed, progress=False,
+    )  # fmt: skip
+    table = granjam.discharges(ens.packings, [aperture], seed=seed + 1)
+    table.to_csv(out / "fresh.csv", index=False)
+    s = table["s"].to_numpy(float)
+    m = len(s) // 10
+    sem = s[: m * 10].reshape(m, 10).mean(axis=1).std(ddof=1) / np.sqrt(m)
+    print(
+        f"fresh deposits (Γ = 1): {len(s)} discharges, <s> = {s.mean():.2f} ± {sem:.2f}, ran out {(~table['jammed']).sum()}"
+    )
 
 
 def report(out: Path) -> None:
@@ -69,12 +108,14 @@ def report(out: Path) -> None:
     t = pd.read_csv(out / "summary.csv")
     rows = [
         [
-            r.unjam,
+            r.label,
+            f"{r.n}",
             f"{r.avalanches}",
             f"{r.transient}",
             f"{r.mean_s:.1f} ± {r.sem_s:.1f}",
             f"{r.median_s:.0f}",
             f"{r.zero_s}",
+            f"{r.ran_out}",
             f"{r.lag1_corr:.2f}",
             f"{r.mean_time:.1f}",
             f"{r.cpu_ms_per_avalanche:.0f}",
@@ -82,7 +123,7 @@ def report(out: Path) -> None:
         ]
         for r in t.itertuples()
     ]
-    header = ["unjam", "avalanches", "transient", "⟨s⟩ ± block sem", "median s", "s = 0", "lag-1 corr.",
+    header = ["unjam", "N", "avalanches", "transient", "⟨s⟩ ± block sem", "median s", "s = 0", "ran out", "lag-1 corr.",
               "⟨time⟩ (δ·sweeps)", "CPU ms / avalanche", "CPU ms / disk out"]  # fmt: skip
     print(markdown(pd.DataFrame(rows, columns=header), index=False))
 
@@ -98,11 +139,25 @@ def main(argv: list[str] | None = None) -> None:
     r.add_argument("--avalanches", type=int, default=400)
     r.add_argument("--rules", nargs="+", default=["remove", "blast", "tap"])
     r.add_argument("--seed", type=int, default=1)
+    r.add_argument("--blast-radius", type=float, default=None, help="the blast's region (default: the library's)")
+    r.add_argument("--tag", default="", help="appended to each rule's file name and label (a second run of a rule)")
+    fr = sub.add_parser("fresh", help="one discharge per packing of a steady state at Γ = 1, in the same silo")
+    fr.add_argument("out", type=Path)
+    fr.add_argument("--n", type=int, default=600)
+    fr.add_argument("--width", type=float, default=10.0)
+    fr.add_argument("--aperture", type=float, default=3.0)
+    fr.add_argument("--packings", type=int, default=200)
+    fr.add_argument("--seed", type=int, default=1)
     p = sub.add_parser("report", help="print the summary as a Markdown table")
     p.add_argument("out", type=Path)
     args = parser.parse_args(argv)
     if args.command == "run":
-        run(args.out, args.n, args.width, args.aperture, args.avalanches, args.rules, args.seed)
+        run(
+            args.out, args.n, args.width, args.aperture, args.avalanches, args.rules, args.seed, args.blast_radius,
+            args.tag,
+        )  # fmt: skip
+    elif args.command == "fresh":
+        fresh(args.out, args.n, args.width, args.aperture, args.packings, args.seed)
     else:
         report(args.out)
 

@@ -236,7 +236,11 @@ def test_the_transient_rule():
 def test_a_flow_records_what_made_it(silo, flows):
     f = flows["blast"]
     assert f.model == MODEL and f.scene.openings == (Opening(3.0, 4.0),)
-    assert f.settings["unjam"] == "blast" and f.settings["blast_radius"] == 3.0 and f.settings["n"] == len(silo)
+    assert (
+        f.settings["unjam"] == "blast"
+        and f.settings["blast_radius"] == flowing.BLAST_RADIUS
+        and f.settings["n"] == len(silo)
+    )
     assert set(f.avalanches.columns) >= {"s", "sweeps", "time", "inside", "ended", "k", "span", "reach", "members"}
     jammed = f.avalanches[f.avalanches["ended"] == "jammed"]
     assert (jammed["reach"] == jammed["span"] + 1.0).all() and (jammed["k"] > 0).all()

@@ -1077,7 +1077,7 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     flo.add_argument(
         "--blast-radius", type=float, default=None,
-        help="with --unjam blast: the jet's region about the lowest disk over the opening (default: D)",
+        help="with --unjam blast: the jet's region about the lowest disk over the opening (default: 1.5)",
     )  # fmt: skip
     flo.add_argument(
         "--blast-strength", type=float, default=1.0,

@@ -25,7 +25,7 @@ from .records import Discharge, arch_reach, openings_for
 from .reference.rng import Rng, stream_key
 from .scene import Opening, Scene
 
-__all__ = ["REFILL_RULES", "REMOVE_CHOICES", "UNJAM_RULES", "Flow", "flow", "mser_truncation"]
+__all__ = ["BLAST_RADIUS", "REFILL_RULES", "REMOVE_CHOICES", "UNJAM_RULES", "Flow", "flow", "mser_truncation"]
 
 UNJAM_RULES = ("remove", "blast", "tap")
 """How a flow breaks a jam (``docs/reference/model.md``, "Avalanche sequences")."""
@@ -49,6 +49,14 @@ over an opening that can reach it (the silo ran out; the avalanche is censored).
 _REFILL = int.from_bytes(b"refill\0\0", "little")
 _BLAST = int.from_bytes(b"blast\0\0\0", "little")
 _TAP = int.from_bytes(b"flowtap\0", "little")
+
+BLAST_RADIUS = 1.5
+"""The default region of ``unjam="blast"``: the disks within 1.5 diameters of the
+keystone (the lowest disk over the opening), i.e. the keystone, the disks touching it and
+the nearest beyond. Measured (N = 600, W = 10, D = 3, 120 avalanches,
+``docs/notebook/sequences.md``): ⟨s⟩ = 24 ± 2 at 1.0, 48 ± 10 at 1.5, and at 2.0 the
+silo drains to its side piles in half the avalanches; a region of radius D (3) drains it
+in 9 of 10."""
 
 MSER_BATCH = 5
 """Avalanches per batch of the transient rule (MSER-5, :func:`mser_truncation`)."""
@@ -471,7 +479,7 @@ def checked_flow_arguments(
     checked["model"] = as_model(model)
     checked["seed"] = as_seed(seed)
     placed = _openings_of(scene, opening)
-    radius = float(min(o.width for o in placed)) if blast_radius is None else as_real(blast_radius, "blast_radius")
+    radius = BLAST_RADIUS if blast_radius is None else as_real(blast_radius, "blast_radius")
     if radius <= 0:
         raise ValueError(f"blast_radius must be > 0, got {radius}")
     strength = as_real(blast_strength, "blast_strength")
@@ -519,9 +527,10 @@ def flow(
         The opening (a width: centred), several at once, or ``None``: the scene's.
     unjam : {"remove", "blast", "tap"}
         How a jam is broken: ``"remove"`` takes out disks of the blocking arch (which:
-        ``remove``) as the flow resumes; ``"blast"``, the air jet, displaces the disks
-        within ``blast_radius`` of the opening's centre at random (a local tap) and lets
-        them deposit again; ``"tap"`` taps the whole silo at ``gamma``
+        ``remove``) as the flow resumes; ``"blast"``, the air jet, lifts the disks within
+        ``blast_radius`` of the lowest disk over the opening (the blocking arch's
+        keystone) out of the pile and lets them fall back at random into the jet's
+        column, the disks they held falling into the hole they leave; ``"tap"`` taps the whole silo at ``gamma``
         (:func:`granjam.tap`). The last two deposit the closed box, then the outlet
         reopens.
     refill : {"recirculate", "none"}
@@ -541,7 +550,9 @@ def flow(
         opening), the blocking arch's lowest disk, or the whole arch.
     blast_radius : float, optional
         With ``unjam="blast"``: the region, disks whose centre is within this distance
-        of the lowest disk over a blocked opening (default: the opening's width).
+        of the lowest disk over a blocked opening, in diameters (default
+        :data:`BLAST_RADIUS`: the keystone, the disks touching it and the nearest
+        beyond; the flow's ⟨s⟩ grows steeply with it, ``docs/notebook/sequences.md``).
     blast_strength : float
         With ``unjam="blast"``: the probability that the jet lifts each disk of the
         region, in (0, 1] (default 1: every one).
