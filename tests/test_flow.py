@@ -261,21 +261,26 @@ def test_two_openings_flow_and_count_by_opening():
 @pytest.mark.validation
 @pytest.mark.timeout(900)
 def test_a_long_recirculating_sequence_stays_steady():
-    """200 avalanches of a 300-disk silo under remove + recirculate: N kept, every
-    avalanche jammed, and the first and second halves' mean sizes within three combined
-    block errors (the sequence is steady after its transient)."""
-    p = granjam.deposit(granjam.random_initial(300, 10.0, seed=4), 10.0, MODEL, seed=4)
-    f = granjam.flow(p, 3.0, avalanches=200, model=MODEL, seed=11)
+    """300 avalanches of a 600-disk silo at the default model (δ = 0.0062), D = 3, under
+    remove + recirculate (about 30 s): N kept at every jam, every avalanche jammed
+    or run out, and after the transient the first and second halves' mean sizes within
+    three combined block errors (the sequence is steady)."""
+    model = Model()
+    p = granjam.deposit(granjam.random_initial(600, 10.0, seed=4), 10.0, model, seed=4)
+    f = granjam.flow(p, 3.0, avalanches=300, model=model, seed=11)
+    a = f.avalanches
+    assert len(f.packing) == 600 and (a["inside"] + a["removed"] == 600).all()
+    assert set(a["ended"]) <= {"jammed", "ran_out"} and (a.loc[a["ended"] == "jammed", "k"] > 0).all()
     t = f.steady
-    assert len(f.packing) == 300 and (f.avalanches["inside"] + f.avalanches["removed"] == 300).all()
+    assert len(t) >= 150
     half = len(t) // 2
-    a, b = t["s"].iloc[:half].to_numpy(float), t["s"].iloc[half:].to_numpy(float)
+    first, second = t["s"].iloc[:half].to_numpy(float), t["s"].iloc[half:].to_numpy(float)
 
     def sem(x):
         m = len(x) // 10
         return x[: m * 10].reshape(m, 10).mean(axis=1).std(ddof=1) / np.sqrt(m)
 
-    assert abs(a.mean() - b.mean()) < 3 * np.hypot(sem(a), sem(b))
+    assert abs(first.mean() - second.mean()) < 3 * np.hypot(sem(first), sem(second))
 
 
 def test_a_blast_always_lifts_the_keystone_so_a_flow_never_stalls(silo):
