@@ -115,7 +115,7 @@ def test_every_avalanche_ends_in_a_blocking_arch_and_every_unjam_in_a_valid_pack
     opening = Opening(3.0).placed(silo.width)
     state: dict = {}
     steps = flowing._avalanches(
-        silo,
+        flowing._Start.fresh(silo),
         (opening,),
         MODEL,
         4,
@@ -219,6 +219,30 @@ def test_the_same_flow_on_any_number_of_threads(silo, flows):
     # Another seed, another flow.
     other = granjam.flow(silo, 3.0, unjam="tap", avalanches=12, model=MODEL, seed=6)
     assert not other.avalanches["s"].equals(flows["tap"].avalanches["s"])
+
+
+@pytest.mark.parametrize("unjam", UNJAMS)
+def test_a_flow_resumed_from_its_last_packing_is_the_flow_run_at_once(silo, flows, unjam):
+    whole = flows[unjam]
+    part = granjam.flow(silo, 3.0, unjam=unjam, avalanches=5, model=MODEL, seed=5)
+    for resumed in (part.resume(avalanches=12), part.resume(avalanches=8).resume(avalanches=12)):
+        pd.testing.assert_frame_equal(resumed.avalanches, whole.avalanches)
+        pd.testing.assert_frame_equal(resumed.exits, whole.exits)
+        assert resumed.packing == whole.packing and np.array_equal(resumed.labels, whole.labels)
+        assert (resumed.transient, resumed.stopped) == (whole.transient, whole.stopped)
+    # A stop on disks out, and a silo that empties.
+    by_disks = granjam.flow(silo, 3.0, unjam=unjam, disks=60, model=MODEL, seed=5)
+    assert granjam.flow(silo, 3.0, unjam=unjam, disks=25, model=MODEL, seed=5).resume(disks=60).packing == (
+        by_disks.packing
+    )
+    empties = granjam.flow(silo, 3.0, unjam=unjam, refill="none", avalanches=200, model=MODEL, seed=5)
+    again = granjam.flow(silo, 3.0, unjam=unjam, refill="none", avalanches=3, model=MODEL, seed=5).resume(200)
+    pd.testing.assert_frame_equal(again.avalanches, empties.avalanches)
+    assert empties.resume(300).avalanches.equals(empties.avalanches)  # ran out: nothing more
+    with pytest.raises(ValueError, match="avalanches must be >="):
+        whole.resume(avalanches=3)
+    with pytest.raises(ValueError, match="stop"):
+        whole.resume()
 
 
 def test_the_transient_rule():

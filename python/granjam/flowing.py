@@ -171,6 +171,34 @@ class Flow:
         sem = float(s[: m * block].reshape(m, block).mean(axis=1).std(ddof=1) / np.sqrt(m)) if m > 1 else np.nan
         return (float(s.mean()) if len(s) else np.nan), sem
 
+    def resume(
+        self,
+        avalanches: int | None = None,
+        disks: int | None = None,
+        progress: Callable[[int, int], None] | None = None,
+    ) -> Flow:
+        """This flow carried on, with the same settings, to ``avalanches`` avalanches or
+        ``disks`` disks out in all (new totals; at least one, and not below what it
+        holds): the flow :func:`flow` would have made with those stops, bit for bit (its
+        avalanches, exits, packing and labels), from this flow's last packing, the jam
+        its last avalanche ended in broken first. A sequence can so be run in parts
+        (a checkpoint is this value)."""
+        limit, disks = _limit(avalanches, "avalanches"), _limit(disks, "disks")
+        if limit is None and disks is None:
+            raise ValueError("resume needs a stop: give avalanches= or disks= (or both)")
+        done = len(self.avalanches)
+        if limit is not None and limit < done:
+            raise ValueError(f"avalanches must be >= the {done} this flow holds, got {limit}")
+        if progress is not None and not callable(progress):
+            raise TypeError(f"progress must be callable, got {type(progress).__name__}")
+        radius_of = np.full(self.settings["n"], np.nan)
+        radius_of[self.labels] = self.packing.radii
+        out_total = int(self.avalanches["s"].sum()) if done else 0
+        jammed = bool(done) and self.avalanches["ended"].iloc[-1] == "jammed"
+        start = _Start(done, self.packing, self.labels, radius_of, out_total, jammed)
+        settings = self.settings | {"avalanches": limit, "disks": disks}
+        return _run(start, self.scene, self.model, settings, progress, self)
+
     def __repr__(self) -> str:
         t = self.avalanches
         return (
@@ -301,13 +329,8 @@ def _blasted(
     moving wake those they held). Returns the packing, its disks in the input's order,
     and how many were lifted."""
     pos, radii, width = packing.positions, packing.radii, packing.width
-    keystones, centres = [], []
-    for o in placed:
-        lo, hi = o.interval
-        over = np.flatnonzero((pos[:, 0] >= lo) & (pos[:, 0] <= hi))
-        if len(over):
-            keystones.append(int(over[np.lexsort((over, pos[over, 1]))[0]]))
-            centres.append(o.center)
+    keystones = _keystones(packing, placed)
+    centres = [o.center for o in placed if _keystones(packing, (o,))]
     if not keystones:
         return packing, 0
     distance = np.linalg.norm(pos[:, None, :] - pos[keystones][None, :, :], axis=2)
@@ -341,25 +364,41 @@ def _blasted(
     return _settled(packing, new, supports, packing._core_radii, model, rng), len(lifted)
 
 
-def _unjam_disks(d: Discharge, placed: tuple[Opening, ...], remove: str) -> np.ndarray:
-    """The disks (indices in ``d.packing``) ``unjam="remove"`` takes out of a jammed
-    discharge: per blocked opening, the lowest disk over it (the disk its blocking arch
-    is named by), or the arch's lowest disk, or the whole arch."""
-    pos = d.packing.positions
-    if remove == "arch":
-        return np.asarray(d.blocking_arch, dtype=np.int64)
-    if remove == "lowest":
-        arch = d.blocking_arch
-        return arch[[int(np.argmin(pos[arch, 1]))]]
+def _keystones(packing: Packing, placed: tuple[Opening, ...]) -> list[int]:
+    """Per opening with a disk over it, the lowest disk over it (ties to the lower index:
+    the core's rule, ``lowest_over`` in ``rust/discharge.rs``), the disk its blocking arch
+    is named by."""
+    x, y = packing.positions[:, 0], packing.positions[:, 1]
     out = []
-    for o, arch in zip(placed, d.blocking_arches):
-        if not len(arch):
-            continue
+    for o in placed:
         lo, hi = o.interval
-        over = np.flatnonzero((pos[:, 0] >= lo) & (pos[:, 0] <= hi))
-        # Lowest, ties to the lower index (the core's rule, rust/discharge.rs lowest_over).
-        out.append(int(over[np.lexsort((over, pos[over, 1]))[0]]))
-    return np.unique(np.array(out, dtype=np.int64))
+        over = np.flatnonzero((x >= lo) & (x <= hi))
+        if len(over):
+            out.append(int(over[np.lexsort((over, y[over]))[0]]))
+    return out
+
+
+def _unjam_disks(packing: Packing, placed: tuple[Opening, ...], remove: str) -> np.ndarray:
+    """The disks (indices in ``packing``, a jammed silo, refilled or not) ``unjam="remove"``
+    takes out: per blocked opening, the lowest disk over it (the disk its blocking arch is
+    named by), or the lowest disk of the blocking arches, or the whole arches (each disk
+    once, in the openings' order, as the core lists them). Found from the packing alone,
+    so that a flow resumed from its last packing breaks the jam as it would have: the
+    disks put back stand above the arch, which holds the gap under it empty."""
+    keystones = _keystones(packing, placed)
+    if remove == "over_opening":
+        return np.unique(np.array(keystones, dtype=np.int64))
+    from .arch_analysis import arches
+
+    groups = [np.asarray(m, dtype=np.int64) for m in arches(packing)["members"]]
+    union: list[int] = []
+    for k in keystones:
+        arch = next((g for g in groups if k in g), np.array([k], dtype=np.int64))
+        union += [int(m) for m in arch if m not in union]
+    arch = np.array(union, dtype=np.int64)
+    if remove == "arch":
+        return arch
+    return arch[[int(np.argmin(packing.positions[arch, 1]))]]
 
 
 def _verify(d: Discharge, placed: tuple[Opening, ...]) -> None:
@@ -383,8 +422,26 @@ def _verify(d: Discharge, placed: tuple[Opening, ...]) -> None:
         raise RuntimeError("jammed does not say that every opening is blocked")
 
 
+@dataclass
+class _Start:
+    """Where the engine starts: avalanche ``index``, the silo ``packing`` with its disks'
+    ``labels``, the radius of every label, the disks out so far, and whether the last
+    avalanche jammed (so that the jam is broken first)."""
+
+    index: int
+    packing: Packing
+    labels: np.ndarray
+    radius_of: np.ndarray
+    out_total: int = 0
+    jammed: bool = False
+
+    @classmethod
+    def fresh(cls, packing: Packing) -> _Start:
+        return cls(0, packing, np.arange(len(packing), dtype=np.int64), packing.radii.copy())
+
+
 def _avalanches(
-    packing: Packing,
+    start: _Start,
     placed: tuple[Opening, ...],
     model: Model,
     seed: int,
@@ -400,16 +457,34 @@ def _avalanches(
     state: dict[str, Any],
 ) -> Iterator[_Step]:
     """The engine: yields each avalanche in turn; ``state`` holds, when it returns, the
-    packing the next avalanche would start from (``"packing"``, ``"labels"``) and why it
-    stopped (``"stopped"``)."""
+    packing the next avalanche would start from (``"packing"``, ``"labels"``), why it
+    stopped (``"stopped"``) and whether the last avalanche jammed (``"jammed"``)."""
     from .tapping import tap
 
-    labels = np.arange(len(packing), dtype=np.int64)
-    radius_of = packing.radii.copy()
-    current, to_remove = packing, np.zeros(0, dtype=np.int64)
-    out_total, i = 0, 0
-    state.update(packing=current, labels=labels, stopped="avalanches")
+    i, current, labels, radius_of = start.index, start.packing, start.labels, start.radius_of
+    out_total, jammed = start.out_total, start.jammed
+    state.update(packing=current, labels=labels, stopped="avalanches", jammed=jammed)
+    if disks is not None and out_total >= disks:
+        state["stopped"] = "disks"
+        return
+    if i and not jammed and refill == "none":
+        state["stopped"] = "ran_out"
+        return
     while limit is None or i < limit:
+        to_remove = np.zeros(0, dtype=np.int64)
+        if jammed:
+            # Break the last avalanche's jam (its streams are avalanche i - 1's).
+            if unjam == "remove":
+                to_remove = _unjam_disks(current, placed, remove)
+            elif unjam == "blast":
+                current, _ = _blasted(current, placed, model, flow_stream(seed, _BLAST, i - 1), *blast)
+                # The lifted disks keep their places in the packing: the labels hold.
+            else:
+                current = tap(current, gamma, model=model, seed=flow_stream(seed, _TAP, i - 1).state)
+                # The tap clears every support and deposits the silo again: its disks
+                # keep their order, so the labels hold.
+            if unjam != "remove":
+                current.check_deposited()
         d, exit_sweeps, sweeps = _discharge(current, placed, model, stream_of(i), to_remove)
         _verify(d, placed)
         removed_labels = labels[to_remove]
@@ -420,31 +495,16 @@ def _avalanches(
         if refill == "recirculate":
             current = _refilled(current, radius_of[back], model, flow_stream(seed, _REFILL, i))
             labels = np.concatenate([labels, back])
-        state.update(packing=current, labels=labels)
+        jammed = d.jammed
+        state.update(packing=current, labels=labels, jammed=jammed)
         i += 1
         if disks is not None and out_total >= disks:
             state["stopped"] = "disks"
             return
-        if limit is not None and i >= limit:
+        if not jammed and refill == "none":
+            state["stopped"] = "ran_out"
             return
-        to_remove = np.zeros(0, dtype=np.int64)
-        if not d.jammed:
-            if refill == "none":
-                state["stopped"] = "ran_out"
-                return
-            continue  # refilled: the outlet is open, nothing to break
-        if unjam == "remove":
-            to_remove = _unjam_disks(d, placed, remove)
-        elif unjam == "blast":
-            current, _ = _blasted(current, placed, model, flow_stream(seed, _BLAST, i - 1), *blast)
-            # The lifted disks keep their places in the packing: the labels hold.
-        else:
-            current = tap(current, gamma, model=model, seed=flow_stream(seed, _TAP, i - 1).state)
-            # The tap clears every support and deposits the silo again: its disks keep
-            # their order, so the labels hold.
-        if unjam != "remove":
-            current.check_deposited()
-        state["packing"] = current
+        # Refilled after a run-out, the outlet is open and nothing is to be broken.
 
 
 def checked_flow_arguments(
@@ -596,28 +656,56 @@ def flow(
     if progress is not None and not callable(progress):
         raise TypeError(f"progress must be callable, got {type(progress).__name__}")
     packing.check_deposited()
+    settings = {
+        "openings": [o.to_dict() for o in placed],
+        "unjam": unjam,
+        "refill": refill,
+        "avalanches": limit,
+        "disks": disks,
+        "seed": seed,
+        "remove": remove,
+        "blast_radius": radius,
+        "blast_strength": strength,
+        "gamma": gamma,
+        "n": len(packing),
+    }
+    return _run(_Start.fresh(packing), packing.scene.with_openings(placed), model, settings, progress, None)
+
+
+def _run(
+    start: _Start,
+    scene: Scene,
+    model: Model,
+    settings: dict[str, Any],
+    progress: Callable[[int, int], None] | None,
+    previous: Flow | None,
+) -> Flow:
+    """Run the engine from ``start`` with the checked ``settings`` and make the
+    :class:`Flow`, ``previous``'s avalanches first when it is resumed."""
     from .discharging import discharge_stream
 
+    placed = scene.openings
+    seed = settings["seed"]
     group: Opening | tuple[Opening, ...] = placed[0] if len(placed) == 1 else placed
     state: dict[str, Any] = {}
-    rows: list[dict[str, Any]] = []
-    exits: list[pd.DataFrame] = []
+    rows: list[dict[str, Any]] = [] if previous is None else previous.avalanches.to_dict("records")
+    exits: list[pd.DataFrame] = [] if previous is None else [previous.exits]
     delta = model.discharge_step
     random_order = model.move_order == "random"
-    done = 0
+    done = start.out_total
     for step in _avalanches(
-        packing,
+        start,
         placed,
         model,
         seed,
-        unjam=unjam,
-        refill=refill,
-        remove=remove,
+        unjam=settings["unjam"],
+        refill=settings["refill"],
+        remove=settings["remove"],
         stream_of=lambda i: discharge_stream(seed, i, group),
-        blast=(radius, strength),
-        gamma=gamma,
-        limit=limit,
-        disks=disks,
+        blast=(settings["blast_radius"], settings["blast_strength"]),
+        gamma=settings["gamma"],
+        limit=settings["avalanches"],
+        disks=settings["disks"],
         state=state,
     ):
         d = step.discharge
@@ -665,30 +753,30 @@ def flow(
         if progress is not None:
             progress(len(rows), done)
     table = pd.DataFrame(rows)
-    transient = mser_truncation(table["s"]) if refill == "recirculate" and len(table) else 0
-    settings = {
-        "openings": [o.to_dict() for o in placed],
-        "unjam": unjam,
-        "refill": refill,
-        "avalanches": limit,
-        "disks": disks,
-        "seed": seed,
-        "remove": remove,
-        "blast_radius": radius,
-        "blast_strength": strength,
-        "gamma": gamma,
-        "n": len(packing),
-    }
+    transient = mser_truncation(table["s"]) if settings["refill"] == "recirculate" and len(table) else 0
+    exits = [e for e in exits if len(e)]
     return Flow(
         avalanches=table,
-        exits=pd.concat(exits, ignore_index=True) if exits else pd.DataFrame(),
+        exits=pd.concat(exits, ignore_index=True) if exits else _no_exits(),
         packing=state["packing"],
         labels=state["labels"],
         model=model,
-        scene=packing.scene.with_openings(placed),
+        scene=scene,
         settings=settings,
         stopped=state["stopped"],
         transient=transient,
+    )
+
+
+def _no_exits() -> pd.DataFrame:
+    return pd.DataFrame(
+        {
+            "avalanche": np.zeros(0, dtype=np.int64),
+            "disk": np.zeros(0, dtype=np.int64),
+            "sweep": np.zeros(0, dtype=np.int64),
+            "opening": np.zeros(0, dtype=np.int64),
+            "x": np.zeros(0),
+        }
     )
 
 
@@ -702,7 +790,7 @@ def repeated(
 
     state: dict[str, Any] = {}
     steps = _avalanches(
-        packing,
+        _Start.fresh(packing),
         (placed,),
         model,
         seed,
