@@ -245,6 +245,21 @@ def test_a_flow_resumed_from_its_last_packing_is_the_flow_run_at_once(silo, flow
         whole.resume()
 
 
+def test_the_hazard_and_the_survival_of_a_flow(silo):
+    f = granjam.flow(silo, 3.0, refill="none", avalanches=500, model=MODEL, seed=2)
+    t = f.steady
+    jams = int((t["ended"] == "jammed").sum())
+    # One bin over every k: jams over trials, a run-out at risk up to s - 1.
+    one = f.hazard([0, 10**6]).iloc[0]
+    trials = int(t["s"].sum()) + jams  # s + 1 trials a jam, s a run-out
+    assert (one["jams"], one["trials"]) == (jams, trials) and one["hazard"] == jams / trials
+    km = f.survival()
+    assert km["survival"].is_monotonic_decreasing and 0 < km["survival"].iloc[0] <= 1
+    assert km["jams"].sum() == jams
+    with pytest.raises(ValueError, match="block"):
+        f.hazard([0, 10], block=0)
+
+
 def test_the_transient_rule():
     rng = np.random.default_rng(1)
     noise = rng.exponential(10.0, 400)

@@ -171,6 +171,27 @@ class Flow:
         sem = float(s[: m * block].reshape(m, block).mean(axis=1).std(ddof=1) / np.sqrt(m)) if m > 1 else np.nan
         return (float(s.mean()) if len(s) else np.nan), sem
 
+    def hazard(self, edges: Sequence[int], block: int = 10) -> pd.DataFrame:
+        """The jam probability per disk out against the disks out since the restart,
+        over the avalanches after the transient (:func:`granjam.stats.hazard`; a run-out
+        censored). Successive avalanches may be correlated: the error is the
+        cluster-robust one over blocks of ``block`` successive avalanches (or the
+        binomial one, whichever is larger)."""
+        from .stats import hazard
+
+        block = as_count(block, "block", minimum=1)
+        t = self.steady
+        groups = np.arange(len(t)) // block
+        return hazard(t["s"].to_numpy(), (t["ended"] == "jammed").to_numpy(), edges, groups=groups)
+
+    def survival(self) -> pd.DataFrame:
+        """The Kaplan–Meier survival function P(S > k) of the avalanches after the
+        transient, run-outs censored (:func:`granjam.stats.kaplan_meier`)."""
+        from .stats import kaplan_meier
+
+        t = self.steady
+        return kaplan_meier(t["s"].to_numpy(), (t["ended"] == "jammed").to_numpy())
+
     def resume(
         self,
         avalanches: int | None = None,
