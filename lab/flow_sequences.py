@@ -102,6 +102,39 @@ def fresh(out: Path, n: int, width: float, aperture: float, packings: int, seed:
     )
 
 
+def gaps(out: Path, n: int, width: float, aperture: float, avalanches: int, seeds: list[int]) -> None:
+    """Under remove the disks on the base beside the opening never move: the opening the
+    first layer leaves is the silo's for the whole sequence. One silo per seed (deposited,
+    tapped once at Γ = 1), its first layer's gap, and ⟨s⟩ of a remove + recirculate
+    sequence from it; the gap checked unchanged at the end."""
+    import granjam
+
+    out.mkdir(parents=True, exist_ok=True)
+    model = granjam.Model()
+    rows = []
+    for seed in seeds:
+        packing = granjam.deposit(granjam.random_initial(n, width, seed=seed), width, model, seed=seed)
+        packing = granjam.tap(packing, gamma=1.0, model=model, seed=seed + 1)
+        first = granjam.first_layer_opening(packing, aperture)
+        f = granjam.flow(packing, aperture, unjam="remove", avalanches=avalanches, model=model, seed=seed + 2)
+        last = granjam.first_layer_opening(f.packing, aperture)
+        mean, sem = f.mean_avalanche(block=10)
+        rows.append(
+            {
+                "seed": seed,
+                "n": n,
+                "gap": first.gap,
+                "gap_at_end": last.gap,
+                "transient": f.transient,
+                "mean_s": mean,
+                "sem_s": sem,
+                "ran_out": int((f.steady["ended"] == "ran_out").sum()),
+            }
+        )
+        print(f"seed {seed}: gap {first.gap:.3f} (end {last.gap:.3f}), <s> = {mean:.1f} ± {sem:.1f}", flush=True)
+    pd.DataFrame(rows).to_csv(out / f"gaps_n{n}.csv", index=False)
+
+
 def report(out: Path) -> None:
     from mdtable import markdown
 
@@ -148,6 +181,13 @@ def main(argv: list[str] | None = None) -> None:
     fr.add_argument("--aperture", type=float, default=3.0)
     fr.add_argument("--packings", type=int, default=200)
     fr.add_argument("--seed", type=int, default=1)
+    g = sub.add_parser("gaps", help="the first layer's gap beside the opening against <s> under remove, per silo")
+    g.add_argument("out", type=Path)
+    g.add_argument("--n", type=int, default=300)
+    g.add_argument("--width", type=float, default=10.0)
+    g.add_argument("--aperture", type=float, default=3.0)
+    g.add_argument("--avalanches", type=int, default=150)
+    g.add_argument("--seeds", type=int, nargs="+", default=list(range(1, 9)))
     p = sub.add_parser("report", help="print the summary as a Markdown table")
     p.add_argument("out", type=Path)
     args = parser.parse_args(argv)
@@ -156,6 +196,8 @@ def main(argv: list[str] | None = None) -> None:
             args.out, args.n, args.width, args.aperture, args.avalanches, args.rules, args.seed, args.blast_radius,
             args.tag,
         )  # fmt: skip
+    elif args.command == "gaps":
+        gaps(args.out, args.n, args.width, args.aperture, args.avalanches, args.seeds)
     elif args.command == "fresh":
         fresh(args.out, args.n, args.width, args.aperture, args.packings, args.seed)
     else:
