@@ -260,6 +260,21 @@ def test_the_hazard_and_the_survival_of_a_flow(silo):
         f.hazard([0, 10], block=0)
 
 
+def test_under_remove_the_disks_on_the_base_beside_the_opening_never_move(silo, flows):
+    """What makes a remove sequence its silo's (docs/notebook/sequences.md): a disk at rest
+    on the base outside the opening is moved by neither the flow, nor the removal, nor
+    the refill. A tap moves them."""
+    lo, hi = Opening(3.0).placed(silo.width).interval
+    x = silo.positions[:, 0]
+    beside = np.flatnonzero((silo.supports[:, 0] == granjam.BASE) & ((x < lo) | (x > hi)))
+    assert len(beside) >= 4
+    for unjam, still in (("remove", True), ("tap", False)):
+        f = flows[unjam]
+        where = {int(label): k for k, label in enumerate(f.labels)}
+        now = f.packing.positions[[where[int(i)] for i in beside]]
+        assert np.array_equal(now, silo.positions[beside]) == still, unjam
+
+
 def test_the_transient_rule():
     rng = np.random.default_rng(1)
     noise = rng.exponential(10.0, 400)
