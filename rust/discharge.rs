@@ -7,7 +7,9 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::interrupt::Interrupt;
-use crate::kernel::{DepositParams, DepositStats, Frames, flow_through_opening};
+#[cfg(test)]
+use crate::kernel::flow_through_opening;
+use crate::kernel::{DepositParams, DepositStats, Frames, flow_through_opening_timed};
 use crate::math::Point;
 use crate::packing::Packing;
 use crate::rng::Rng;
@@ -61,6 +63,13 @@ pub struct DischargeResult {
     pub blocking_arches: Vec<Blocking>,
     /// The deposition's counts.
     pub stats: DepositStats,
+    /// Aligned with [`DischargeResult::exited`]: the sweeps elapsed when each disk left
+    /// (1 for the first sweep; the fast kernel's skipped sweeps counted, so the model's
+    /// time of an exit is this × δ). All 0 under the random move order (no sweeps).
+    pub exit_sweeps: Vec<u64>,
+    /// Sweeps elapsed until every disk was at rest, skipped ones counted (0 under the
+    /// random move order).
+    pub elapsed_sweeps: u64,
 }
 
 /// What a discharge does besides letting the packing flow through its openings, as one
@@ -110,7 +119,8 @@ pub fn discharge(
         }
     }
     let intervals: Vec<(f64, f64)> = openings.iter().map(Opening::interval).collect();
-    let (stats, exited) = flow_through_opening(&mut state, params, &intervals, remove, rng, interrupt, frames)?;
+    let flow = flow_through_opening_timed(&mut state, params, &intervals, remove, rng, interrupt, frames)?;
+    let (stats, exited, exit_sweeps, elapsed_sweeps) = (flow.stats, flow.exited, flow.exit_sweeps, flow.elapsed_sweeps);
     // A disk leaves where it stands over an opening (its last position), and the
     // openings are apart, so its centre names the one it left by.
     let exit_positions: Vec<Point> = exited.iter().map(|&i| state.positions[i as usize]).collect();
@@ -164,6 +174,8 @@ pub fn discharge(
         blocking_arches,
         packing: final_packing,
         stats,
+        exit_sweeps,
+        elapsed_sweeps,
     })
 }
 
@@ -348,6 +360,34 @@ mod tests {
             )
             .is_err()
         );
+    }
+
+    #[test]
+    fn exit_sweeps_are_the_sweeps_the_snapshots_see_the_disks_leave_at() {
+        // A snapshot every sweep counts the disks out by then: disk k of the exit order
+        // left at the first sweep whose snapshot counts more than k.
+        let p = deposited(300, 10.0, 7);
+        let opening = Opening { aperture: 3.0, center: 5.0 };
+        for kernel in [Kernel::Plain, Kernel::Fast] {
+            let params = DepositParams { kernel, ..plain(0.02) };
+            let mut frames = Frames::every(1);
+            let options = DischargeOptions { frames: Some(&mut frames), ..DischargeOptions::default() };
+            let r = discharge(&p, &[opening], &params, &mut Rng::new(3), &NeverInterrupt, options).unwrap();
+            assert!(r.exited.len() > 3, "{kernel:?}: {}", r.exited.len());
+            assert_eq!(r.exit_sweeps.len(), r.exited.len());
+            for (k, &t) in r.exit_sweeps.iter().enumerate() {
+                let seen = frames.exited.iter().position(|&out| out > k).unwrap() as u64;
+                assert_eq!(t, seen, "{kernel:?}: disk {k} of the exit order");
+            }
+            assert!(r.exit_sweeps.windows(2).all(|w| w[0] <= w[1]));
+            assert!(*r.exit_sweeps.last().unwrap() <= r.elapsed_sweeps);
+            // Every sweep is counted, the fast kernel's skipped ones too: a snapshot at
+            // sweeps 0, 1, ..., the last, and one more when the flow stops.
+            assert_eq!(r.elapsed_sweeps, frames.positions.len() as u64 - 2);
+            if kernel == Kernel::Plain {
+                assert_eq!(r.elapsed_sweeps, r.stats.sweeps);
+            }
+        }
     }
 
     #[test]
