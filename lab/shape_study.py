@@ -119,6 +119,7 @@ def rows_of(dis: pd.DataFrame, shape: str, gap: float, d: float) -> dict:
         "D": d,
         "discharges": len(dis),
         "jammed": int(jammed.sum()),
+        "median_s": float(np.median(s)),
         "mean_s": float(s.mean()),
         "mean_s_err": error_of(dis),
         "hazard_first30": float(h["hazard"].iloc[0]),
@@ -169,18 +170,28 @@ def cmd_report(args: argparse.Namespace) -> None:
         "(granjam.stats.hazard), first 30 disks and beyond (entering: discharges that reached 30).",
         "",
     ]
-    show = table.assign(
-        **{
-            "⟨s⟩": [f"{m:.2f} ± {e:.2f}" for m, e in zip(table["mean_s"], table["mean_s_err"])],
-            "ratio to box": [f"{r:.3f} ± {e:.3f}" for r, e in zip(table["ratio"], table["ratio_err"])],
-            "hazard k<30": [f"{h:.3f} ± {e:.3f}" for h, e in zip(table["hazard_first30"], table["hazard_first30_err"])],
-            "hazard k≥30": [
-                "—" if not np.isfinite(h) else f"{h:.4f} ± {e:.4f}"
-                for h, e in zip(table["hazard_beyond30"], table["hazard_beyond30_err"])
+
+    def per_1000(h: float, e: float) -> str:
+        return "–" if not np.isfinite(h) else f"{1000 * h:.3g} ± {1000 * e:.2g}"
+
+    show = pd.DataFrame(
+        {
+            "D": table["D"],
+            "gap g": ["–" if not np.isfinite(g) else f"{g:g}" for g in table["gap"]],
+            "shape": table["shape"].replace({"none": "no obstacle"}),
+            "median s": table["median_s"],
+            "⟨s⟩": [f"{m:.3g} ± {e:.2g}" for m, e in zip(table["mean_s"], table["mean_s_err"])],
+            "⟨s⟩ / ⟨s⟩ without": [f"{r:.3g} ± {e:.2g}" for r, e in zip(table["ratio"], table["ratio_err"])],
+            "jams per 1000 disks, k < 30": [
+                per_1000(h, e) for h, e in zip(table["hazard_first30"], table["hazard_first30_err"])
+            ],
+            "jams per 1000 disks, k ≥ 30 (reached 30)": [
+                f"{per_1000(h, e)} ({n})" if n else "– (0)"
+                for h, e, n in zip(table["hazard_beyond30"], table["hazard_beyond30_err"], table["entering_30"])
             ],
         }
-    )[["D", "gap", "shape", "⟨s⟩", "ratio to box", "hazard k<30", "hazard k≥30", "entering_30"]]
-    lines.append(markdown(show.fillna("—")))
+    )
+    lines.append(markdown(show, index=False))
     (data / "report.txt").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     if args.figure:
@@ -198,13 +209,13 @@ def figure(table: pd.DataFrame, path: Path) -> None:
     for ax, d in zip(axes, APERTURES):
         at = table[table["D"] == d]
         box = at[at["shape"] == "none"].iloc[0]
-        ax.axhline(box["hazard_first30"], color="k", lw=1, label="no obstacle")
+        ax.axhline(1000 * box["hazard_first30"], color="k", lw=1, label="no obstacle")
         for shape, (marker, colour) in style.items():
             c = at[at["shape"] == shape]
-            ax.errorbar(c["gap"], c["hazard_first30"], c["hazard_first30_err"], marker=marker, color=colour,
-                        capsize=3, label=shape)  # fmt: skip
+            ax.errorbar(c["gap"], 1000 * c["hazard_first30"], 1000 * c["hazard_first30_err"], marker=marker,
+                        color=colour, capsize=3, label=shape)  # fmt: skip
         ax.set_xlabel("gap g (obstacle's lowest point above the base)")
-        ax.set_ylabel("jams per disk out, first 30 disks")
+        ax.set_ylabel("jams per 1000 disks out, first 30 disks")
         ax.set_title(f"D = {d:g}")
         ax.legend(fontsize=8)
     path.parent.mkdir(parents=True, exist_ok=True)
