@@ -154,16 +154,18 @@ def test_a_folder_of_the_old_streams_continues_with_them(capsys, tmp_path, no_re
 def test_help_says_each_default_once_and_names_the_study(capsys):
     parser = cli.build_parser()
     commands = parser._subparsers._group_actions[0].choices
-    assert set(commands) == {"demo", "reproduce", "config", "animate", "model", "report", "scene", "verify"}
+    assert set(commands) == {"demo", "reproduce", "config", "animate", "model", "report", "scene", "verify", "flow"}
     for name, command in commands.items():
         for action in command._actions:
             if isinstance(action, argparse._HelpAction) or not action.option_strings:
                 continue
             text = cli._Help("granjam")._get_help_string(action) % vars(action)
             flag = action.nargs == 0
-            # Each option of these commands says its default once (animate's: at most once).
+            # Each option of these commands says its default once (animate's and flow's, whose
+            # progress flag says when the bar is drawn by default: at most once).
             said = 0 if flag else 1
-            assert text.count("default") == said or name == "animate" and text.count("default") <= 1, (name, text)
+            lenient = name in ("animate", "flow") and text.count("default") <= 1
+            assert text.count("default") == said or lenient, (name, text)
             assert "(default: None)" not in text
     with pytest.raises(SystemExit):
         cli.main(["reproduce", "--help"])
