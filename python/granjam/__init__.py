@@ -40,7 +40,7 @@ from .records import Discharge
 from .scene import MAX_POLYGON_VERTICES, Obstacle, Opening, Polygon, Scene, Wall
 from .sizes import Bidisperse
 from .stats import block_means, block_sem
-from .study import Study, StudyFileError, StudySpec, load, run_study
+from .study import FlowSpec, Study, StudyFileError, StudySpec, load, run_study
 from .tapping import Ensemble, steady_state, tap
 from .threads import get_num_threads, set_num_threads
 
@@ -81,6 +81,7 @@ __all__ = [
     "discharges",
     "first_layer_opening",
     "Flow",
+    "FlowSpec",
     "flow",
     "jamming",
     "mean_avalanche",

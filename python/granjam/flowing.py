@@ -670,27 +670,53 @@ def flow(
         blast_strength=blast_strength,
         gamma=gamma,
     )
-    unjam, refill, remove, limit, disks = a["unjam"], a["refill"], a["remove"], a["avalanches"], a["disks"]
-    model, seed, placed, radius, strength, gamma = (
-        a["model"], a["seed"], a["openings"], a["blast_radius"], a["blast_strength"], a["gamma"]
-    )  # fmt: skip
     if progress is not None and not callable(progress):
         raise TypeError(f"progress must be callable, got {type(progress).__name__}")
     packing.check_deposited()
-    settings = {
-        "openings": [o.to_dict() for o in placed],
-        "unjam": unjam,
-        "refill": refill,
-        "avalanches": limit,
-        "disks": disks,
-        "seed": seed,
-        "remove": remove,
-        "blast_radius": radius,
-        "blast_strength": strength,
-        "gamma": gamma,
-        "n": len(packing),
-    }
-    return _run(_Start.fresh(packing), packing.scene.with_openings(placed), model, settings, progress, None)
+    settings = _settings(a, len(packing))
+    return _run(_Start.fresh(packing), packing.scene.with_openings(a["openings"]), a["model"], settings, progress, None)
+
+
+def _settings(checked: dict[str, Any], n: int) -> dict[str, Any]:
+    """A flow's ``settings`` from :func:`checked_flow_arguments`' answer, for a silo of
+    ``n`` disks."""
+    names = ("unjam", "refill", "avalanches", "disks", "seed", "remove", "blast_radius", "blast_strength", "gamma")
+    return {"openings": [o.to_dict() for o in checked["openings"]], **{k: checked[k] for k in names}, "n": n}
+
+
+def flow_from(
+    packing: Packing,
+    labels: np.ndarray,
+    avalanche: int,
+    out_total: int,
+    jammed: bool,
+    opening: Opening | Sequence[Opening],
+    *,
+    n: int,
+    avalanches: int,
+    model: Model,
+    seed: int,
+    **rules: Any,
+) -> Flow:
+    """Avalanches ``avalanche..avalanches-1`` of the flow ``flow(start, opening,
+    avalanches=avalanches, model=model, seed=seed, **rules)`` of a silo of ``n`` disks,
+    from where it stood after avalanche ``avalanche - 1``: the silo ``packing`` (jammed,
+    refilled, not yet unjammed) with its disks' ``labels``, ``out_total`` disks out so
+    far, and whether that avalanche jammed. The engine needs nothing else (each step's
+    streams are named by the seed and the avalanche's index), so the avalanches are
+    those of the whole flow, bit for bit (:meth:`Flow.resume` from a checkpoint on
+    disk). The :class:`Flow` holds only the new avalanches and exits (its ``transient``
+    is of those alone)."""
+    a = checked_flow_arguments(packing.scene, opening, avalanches=avalanches, model=model, seed=seed, **rules)
+    avalanche = as_count(avalanche, "avalanche")
+    labels = np.asarray(labels, dtype=np.int64)
+    if labels.shape != (len(packing),) or (len(labels) and (labels.min() < 0 or labels.max() >= n)):
+        raise ValueError(f"labels must be one label in [0, {n}) per disk of the packing")
+    radius_of = np.full(n, np.nan)
+    radius_of[labels] = packing.radii
+    start = _Start(avalanche, packing, labels, radius_of, as_count(out_total, "out_total"), bool(jammed))
+    scene = packing.scene.with_openings(a["openings"])
+    return _run(start, scene, a["model"], _settings(a, n), None, None)
 
 
 def _run(

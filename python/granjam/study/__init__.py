@@ -5,6 +5,7 @@ process or on Dask workers (:mod:`granjam.study.executors`), stored as Parquet w
 provenance (:mod:`granjam.study.storage`) and read back (:mod:`granjam.study.results`);
 :func:`verify` checks a folder and rebuilds a lost manifest (:mod:`granjam.study.verification`)."""
 
+from .flows import FlowSpec, sequence_seed
 from .results import Study, load
 from .runner import run_study
 from .spec import PAPER_GAMMAS, SCALE_MODELS, SCALES, StudySpec
@@ -12,6 +13,7 @@ from .storage import StudyFileError, packing_of, read_tables
 from .verification import FolderCheck, verify
 
 __all__ = [
+    "FlowSpec",
     "FolderCheck",
     "PAPER_GAMMAS",
     "SCALES",
@@ -23,5 +25,6 @@ __all__ = [
     "packing_of",
     "read_tables",
     "run_study",
+    "sequence_seed",
     "verify",
 ]

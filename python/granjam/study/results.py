@@ -12,7 +12,7 @@ import pandas as pd
 
 from ..packing import Packing
 from .manifest import MANIFEST, read_records
-from .spec import StudySpec
+from .spec import StudySpec, item_label
 from .storage import SCHEMAS, StudyFileError, packing_of, read_tables, rerun_command
 from .units import pending, read_recorded
 
@@ -100,6 +100,18 @@ class Study:
         One row per discharge: ``gamma``, ``D``, ``packing`` (index), ``replica``,
         ``tap``, ``seed``, ``s``, ``jammed``, ``k``, ``span``, ``moves``,
         ``discharge_delta``.
+    avalanches : pandas.DataFrame
+        With :attr:`flows`, one row per avalanche of every flow sequence, in order:
+        ``gamma``, ``D``, ``item`` (the opening, ``"D@centre"``), ``packing`` (the index of
+        the packing that started it), ``replica``, ``tap``, ``seed`` (the sequence's,
+        :func:`granjam.study.flows.sequence_seed`), the columns of
+        :attr:`granjam.Flow.avalanches` (``avalanche``, ``s``, ``sweeps``, ``time``,
+        ``last_exit``, ``inside``, ``removed``, ``ended``, ``k``, ``span``, ``reach``,
+        ``members``, ``opening``, ``moves``; ``s_by_opening`` for a group of openings),
+        ``discharge_delta`` and ``unit`` (the unit of work that wrote it). Empty without
+        flows.
+    flows : FlowSpec or None
+        The flows' settings (:attr:`StudySpec.flows`).
     """
 
     def __init__(
@@ -111,6 +123,7 @@ class Study:
         series: pd.DataFrame,
         discharges: pd.DataFrame,
         legacy: bool = False,
+        avalanches: pd.DataFrame | None = None,
     ):
         self.folder = folder
         self._legacy = legacy
@@ -120,6 +133,17 @@ class Study:
         self.packings = self._packings.drop(columns=["positions", "supports"])
         self.series = series.sort_values(["gamma", "replica", "tap"]).reset_index(drop=True)
         self.discharges = discharges.sort_values(["gamma", "packing", "D"]).reset_index(drop=True)
+        if avalanches is None or not len(avalanches):
+            avalanches = pd.DataFrame(columns=list(SCHEMAS["avalanches"]))
+        else:
+            order = {label: j for j, label in enumerate(item_label(o) for o in spec.openings)}
+            avalanches = avalanches.assign(_item=avalanches["item"].map(order))
+            avalanches = avalanches.sort_values(["gamma", "_item", "packing", "avalanche"]).drop(columns="_item")
+        self.avalanches = avalanches.reset_index(drop=True)
+
+    @property
+    def flows(self):
+        return self.spec.flows
 
     @property
     def model(self):
@@ -193,7 +217,7 @@ def load(folder: str | Path) -> Study:
     listed = {rel for r in records.values() for rel in r["files"]}
     stray = sorted(
         str(p.relative_to(folder))
-        for sub in ("series", "packings", "discharges", "checkpoints")
+        for sub in ("series", "packings", "discharges", "checkpoints", "avalanches", "flows")
         for p in (folder / sub).glob("*")
         if p.is_file() and not p.name.startswith(".") and str(p.relative_to(folder)) not in listed
     )
@@ -204,4 +228,6 @@ def load(folder: str | Path) -> Study:
             UserWarning,
             stacklevel=2,
         )
-    return Study(folder, spec, meta, tables["packings"], tables["series"], tables["discharges"])
+    return Study(
+        folder, spec, meta, tables["packings"], tables["series"], tables["discharges"], avalanches=tables["avalanches"]
+    )

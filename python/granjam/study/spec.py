@@ -19,6 +19,7 @@ from ..protocol import SCALES as PROTOCOL_SCALES
 from ..protocol import Protocol, as_protocol
 from ..records import as_streams
 from ..scene import Opening, Scene, _as_opening, as_scene
+from .flows import FlowSpec, as_flows
 
 __all__ = ["PAPER_GAMMAS", "SCALES", "SCALE_MODELS", "StudySpec"]
 
@@ -162,6 +163,11 @@ class StudySpec:
         did. A recorded spec without the field is ``"by_index"`` (:meth:`from_dict`), so
         that those studies resume bit for bit, or are refused by name, never extended
         with discharges of the other scheme.
+    flows : FlowSpec, optional
+        Flow sequences (:func:`granjam.flow`) from the saved packings, per Γ and per
+        opening (:class:`granjam.FlowSpec`: which packings start one, the unjam and refill
+        rules, the avalanches of each); none by default. A spec without flows has the
+        dict, TOML and key it had before flows existed.
     **fields
         Shorthand for protocol fields (``n=``, ``production_taps=``, ...) and ``width=``
         for the scene's width: they replace those of ``protocol`` and ``scene``.
@@ -176,6 +182,7 @@ class StudySpec:
     discharge_batch: int
     scale: str
     discharge_streams: str
+    flows: FlowSpec | None
 
     def __init__(
         self,
@@ -188,6 +195,7 @@ class StudySpec:
         discharge_batch: int = 50,
         scale: str = "custom",
         discharge_streams: str = "by_identity",
+        flows: FlowSpec | Mapping[str, Any] | None = None,
         *,
         apertures: Iterable[Opening | float] | None = None,
         width: float | None = None,
@@ -236,6 +244,7 @@ class StudySpec:
         set_(self, "discharge_batch", as_count(discharge_batch, "discharge_batch", minimum=1))
         set_(self, "scale", check_label(scale, "scale"))
         set_(self, "discharge_streams", as_streams(discharge_streams))
+        set_(self, "flows", as_flows(flows))
 
     @classmethod
     def at_scale(cls, scale: str, **overrides: Any) -> StudySpec:
@@ -337,9 +346,20 @@ class StudySpec:
         p = self.packings_per_gamma
         return [(a, min(a + self.discharge_batch, p)) for a in range(0, p, self.discharge_batch)]
 
+    def sequences(self) -> list[tuple[int, int]]:
+        """The flow sequences of each Γ as ``(item, packing)``: the index of the opening
+        (item) in :attr:`openings` and of the packing that starts it (none without
+        :attr:`flows`)."""
+        if self.flows is None:
+            return []
+        starts = self.flows.starts(self.packings_per_gamma)
+        return [(j, i) for j in range(len(self.openings)) for i in starts]
+
     def units(self) -> int:
-        """Units of work: every segment of every chain and every discharge batch."""
-        return len(self.gammas) * (self.protocol.replicas * len(self.segments()) + len(self.batches()))
+        """Units of work: every segment of every chain, every discharge batch, and every
+        segment of every flow sequence."""
+        flows = len(self.sequences()) * len(self.flows.segments()) if self.flows is not None else 0
+        return len(self.gammas) * (self.protocol.replicas * len(self.segments()) + len(self.batches()) + flows)
 
     # -- identity ----------------------------------------------------------------
 
@@ -363,7 +383,13 @@ class StudySpec:
         out.update(initial_packing=p.initial_packing, margin=p.margin, segment_taps=self.segment_taps)
         out.update(discharge_batch=self.discharge_batch, scale=self.scale)
         out.update(self._streams_field())
+        out.update(self._flows_field())
         return out
+
+    def _flows_field(self) -> dict[str, Any]:
+        """The flows as recorded: absent without them, so that every spec of before flows
+        keeps its dict and key."""
+        return {} if self.flows is None else {"flows": self.flows.to_dict()}
 
     def _streams_field(self) -> dict[str, str]:
         """The discharge-stream scheme as recorded: absent for ``"by_index"``, the scheme
@@ -382,7 +408,7 @@ class StudySpec:
             "model": self.model.to_dict(), "scene": self.scene.to_dict(), "protocol": self.protocol.to_dict(),
             "gammas": list(self.gammas), "openings": [_item_dict(o) for o in self.openings],
             "segment_taps": self.segment_taps, "discharge_batch": self.discharge_batch, "scale": self.scale,
-            **self._streams_field(),
+            **self._streams_field(), **self._flows_field(),
         }  # fmt: skip
 
     @classmethod

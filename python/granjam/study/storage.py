@@ -13,6 +13,11 @@ Layout of a study folder (every file is written to a temporary name and renamed)
     series/g<Γ>_r<R>_t<a>-<b>.parquet      one row per tap a..b of the chain
     packings/g<Γ>_r<R>_t<a>-<b>.parquet    one row per packing saved in taps a..b
     discharges/g<Γ>_p<i>-<j>.parquet       one row per discharge of packings i..j-1
+    avalanches/g<Γ>_f<j>_p<i>_a<a>-<b>.parquet   avalanches a..b-1 of the flow sequence from
+                                    packing i of Γ through opening (item) j (a study with flows)
+    flows/g<Γ>_f<j>_p<i>_a<a>-<b>.npz       where that sequence stands after avalanche b-1:
+                                    avalanche (the next one's index), positions, supports,
+                                    radii, labels, out_total, jammed, study_key
 
 The packings table holds the coordinates and supports of each saved packing as list
 columns (``positions``: 2N float64 x0, y0, x1, y1, ...; ``supports``: 2N int64 support
@@ -39,14 +44,19 @@ __all__ = [
     "SCHEMAS",
     "StudyFileError",
     "atomic_write",
+    "avalanches_path",
     "batch_path",
     "checkpoint_path",
+    "flow_checkpoint_path",
+    "flow_unit",
     "packing_of",
     "part_path",
     "read_checkpoint",
+    "read_flow_checkpoint",
     "read_table",
     "read_tables",
     "write_checkpoint",
+    "write_flow_checkpoint",
     "write_table",
 ]
 
@@ -64,12 +74,20 @@ SCHEMAS: dict[str, dict[str, str]] = {
         "gamma": "double", "D": "double", "packing": "int64", "replica": "int64", "tap": "int64", "seed": "int64",
         "s": "int64", "jammed": "bool", "k": "int64", "span": "double", "moves": "int64", "discharge_delta": "double",
     },
+    "avalanches": {
+        "gamma": "double", "D": "double", "item": "string", "packing": "int64", "replica": "int64", "tap": "int64",
+        "seed": "int64", "avalanche": "int64", "s": "int64", "sweeps": "int64", "time": "double",
+        "last_exit": "int64", "inside": "int64", "removed": "int64", "ended": "string", "k": "int64",
+        "span": "double", "reach": "double", "members": "list<int64>", "opening": "int64", "moves": "int64",
+        "discharge_delta": "double", "unit": "string",
+    },
 }  # fmt: skip
 """The columns of each table and their Arrow types: anything else is refused on load."""
 
 OPTIONAL_COLUMNS: dict[str, dict[str, str]] = {
     "packings": {"radii": "list<double>"},
     "discharges": {"openings": "string", "s_by_opening": "list<int64>", "blocked_by_opening": "list<bool>"},
+    "avalanches": {"s_by_opening": "list<int64>"},
 }
 """Columns a table has only in some studies: ``radii`` (N float64, each disk's radius) in
 the packings of a study of disks of several sizes (``Protocol.sizes``; a packings table
@@ -77,7 +95,8 @@ without it holds equal disks of diameter 1, as every study recorded before sizes
 in the discharges of a study some of whose items open several openings at once, the
 item's name (``openings``: ``"D@centre"`` joined by ``"+"``, left to right), the disks
 out by each of its openings and whether each is blocked (``D`` is then the openings'
-common width, NaN when they differ; ``jammed`` means every opening is blocked)."""
+common width, NaN when they differ; ``jammed`` means every opening is blocked); and in
+the avalanches of a study of such items, the disks out of each avalanche by each opening."""
 
 
 def gamma_name(gamma: float) -> str:
@@ -102,6 +121,22 @@ def part_path(folder: Path, table: str, gamma: float, replica: int, a: int, b: i
 def batch_path(folder: Path, gamma: float, first: int, last: int) -> Path:
     """The discharges of packings ``first..last-1`` of ``gamma``."""
     return folder / "discharges" / f"{gamma_name(gamma)}_p{first}-{last}.parquet"
+
+
+def flow_unit(gamma: float, item: int, packing: int, a: int, b: int) -> str:
+    """The name of the unit of avalanches ``a..b-1`` of the flow sequence from packing
+    ``packing`` of ``gamma`` through the study's opening (item) ``item``."""
+    return f"{gamma_name(gamma)}_f{item}_p{packing}_a{a}-{b}"
+
+
+def avalanches_path(folder: Path, gamma: float, item: int, packing: int, a: int, b: int) -> Path:
+    """The avalanches of one segment of a flow sequence (:func:`flow_unit`)."""
+    return folder / "avalanches" / f"{flow_unit(gamma, item, packing, a, b)}.parquet"
+
+
+def flow_checkpoint_path(folder: Path, gamma: float, item: int, packing: int, a: int, b: int) -> Path:
+    """Where a flow sequence stands after the segment ``a..b-1`` (:func:`flow_unit`)."""
+    return folder / "flows" / f"{flow_unit(gamma, item, packing, a, b)}.npz"
 
 
 class StudyFileError(ValueError):
@@ -256,8 +291,59 @@ def read_checkpoint(path: Path, key: str | None = None) -> tuple[int, np.ndarray
         raise StudyFileError(f"{path}: not a readable chain checkpoint ({type(exc).__name__}: {exc})") from None
 
 
+FLOW_STATE = ("avalanche", "positions", "supports", "radii", "labels", "out_total", "jammed")
+"""What a flow checkpoint holds (besides the study's key): the index of the next
+avalanche, the silo (positions, supports, radii: empty for disks of diameter 1), each
+disk's label, the disks out so far and whether the last avalanche jammed."""
+
+
+def write_flow_checkpoint(path: Path, state: dict[str, Any], key: str) -> None:
+    """Where a flow sequence stands (:data:`FLOW_STATE`), as plain arrays with the study's
+    key, written atomically."""
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as f:
+            np.savez(
+                f, avalanche=np.int64(state["avalanche"]), positions=state["positions"], supports=state["supports"],
+                radii=np.zeros(0) if state["radii"] is None else state["radii"], labels=state["labels"],
+                out_total=np.int64(state["out_total"]), jammed=np.bool_(state["jammed"]), study_key=np.array(key),
+            )  # fmt: skip
+
+    atomic_write(path, write)
+
+
+def read_flow_checkpoint(path: Path, key: str | None = None) -> dict[str, Any]:
+    """A flow checkpoint's :data:`FLOW_STATE` (``radii`` None for disks of diameter 1). A
+    damaged file, a foreign one or one of another study (``key``) is a
+    :class:`StudyFileError` naming it."""
+    try:
+        with open(path, "rb") as f, np.load(f, allow_pickle=False) as data:
+            if key is not None and str(data["study_key"]) != key:
+                raise StudyFileError(
+                    f"{path}: a flow checkpoint of another study (key {str(data['study_key'])!r}, this study {key!r})"
+                )
+            radii = np.ascontiguousarray(data["radii"], dtype=np.float64)
+            state = {
+                "avalanche": int(data["avalanche"]),
+                "positions": np.ascontiguousarray(data["positions"], dtype=np.float64).reshape(-1, 2),
+                "supports": np.ascontiguousarray(data["supports"], dtype=np.int64).reshape(-1, 2),
+                "radii": radii if len(radii) else None,
+                "labels": np.ascontiguousarray(data["labels"], dtype=np.int64),
+                "out_total": int(data["out_total"]),
+                "jammed": bool(data["jammed"]),
+            }
+    except StudyFileError:
+        raise
+    except Exception as exc:  # zipfile.BadZipFile, a CRC error, EOFError, KeyError, ValueError, OSError
+        raise StudyFileError(f"{path}: not a readable flow checkpoint ({type(exc).__name__}: {exc})") from None
+    n = len(state["positions"])
+    if len(state["labels"]) != n or (state["radii"] is not None and len(state["radii"]) != n):
+        raise StudyFileError(f"{path}: a flow checkpoint of {n} disks with {len(state['labels'])} labels")
+    return state
+
+
 def read_tables(folder: Path, table: str, key: str | None = None, gamma: float | None = None) -> pd.DataFrame:
-    """Every file of ``table`` (``"series"``, ``"packings"`` or ``"discharges"``) in a
+    """Every file of ``table`` (``"series"``, ``"packings"``, ``"discharges"`` or ``"avalanches"``) in a
     study folder, concatenated (of one Γ with ``gamma``); each file is checked as
     :func:`read_table` checks it. The public reader for tools that need the raw tables
     (coordinates included); :func:`granjam.load` is the usual way in."""

@@ -25,17 +25,22 @@ from .manifest import batch_unit, check_file, read_records, record_unit, segment
 from .spec import StudySpec
 from .storage import (
     StudyFileError,
+    avalanches_path,
     batch_path,
     checkpoint_path,
+    flow_checkpoint_path,
+    flow_unit,
     packing_of,
     part_path,
     read_checkpoint,
+    read_flow_checkpoint,
     read_table,
     write_checkpoint,
+    write_flow_checkpoint,
     write_table,
 )
 
-__all__ = ["pending", "read_recorded", "run_batch", "run_chain", "run_segment"]
+__all__ = ["pending", "read_recorded", "run_batch", "run_chain", "run_flow_segment", "run_segment", "run_sequence"]
 
 
 def git_commit() -> str | None:
@@ -218,6 +223,95 @@ def _by_opening_lists(out: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+def run_flow_segment(
+    folder: str | Path, spec: StudySpec | dict, gamma: float, item: int, packing: int, a: int, b: int
+) -> int:
+    """Avalanches ``a..b-1`` of the flow sequence from packing ``packing`` of ``gamma``
+    through the study's opening ``item`` (:attr:`StudySpec.flows`), from the saved
+    packing (``a = 0``) or from the checkpoint of the segment before; writes its
+    avalanches and its checkpoint, then its record. Returns 1 if it ran, 0 if already
+    done."""
+    from ..flowing import flow_from
+    from .flows import sequence_seed
+    from .spec import item_label
+
+    start = time.perf_counter()
+    folder, spec = Path(folder), as_spec(spec)
+    flows = spec.flows
+    if flows is None:
+        raise ValueError("this study has no flows")
+    records = read_records(folder, spec.key)
+    unit = flow_unit(gamma, item, packing, a, b)
+    if unit_done(folder, records, unit):
+        return 0
+    table, _ = read_recorded(folder, spec, records, "packings", gamma)
+    row = table[table["index"] == packing]
+    if len(row) != 1:
+        raise StudyFileError(f"{folder}: packing {packing} of gamma {gamma:g} is not saved yet")
+    first = next(row.itertuples())
+    opening = spec.openings[item]
+    seed = sequence_seed(spec.protocol.seed, gamma, packing, opening)
+    n = spec.protocol.n
+    if a == 0:
+        silo = packing_of(first, spec.scene)
+        labels, out_total, jammed = np.arange(n, dtype=np.int64), 0, False
+    else:
+        before = next(s for s in flows.segments() if s[1] == a)
+        path = flow_checkpoint_path(folder, gamma, item, packing, *before)
+        state = read_flow_checkpoint(path, spec.key)
+        if state["avalanche"] != a:
+            raise StudyFileError(f"{path}: at avalanche {state['avalanche']}, expected {a}")
+        silo = packing_of(state, spec.scene)
+        labels, out_total, jammed = state["labels"], state["out_total"], state["jammed"]
+    done = flow_from(
+        silo, labels, a, out_total, jammed, opening, n=n, avalanches=b, model=spec.model, seed=seed,
+        **flows.flow_arguments(),
+    )  # fmt: skip
+    out = done.avalanches.copy()
+    if len(out) == 0:
+        # A silo that is not refilled ran out in a segment before: this one holds no
+        # avalanche (its file and checkpoint say so, so that the sequence is whole).
+        from .storage import OPTIONAL_COLUMNS, SCHEMAS
+
+        columns = [*SCHEMAS["avalanches"], *(OPTIONAL_COLUMNS["avalanches"] if isinstance(opening, tuple) else ())]
+        out = pd.DataFrame({c: np.zeros(0, dtype=object) for c in columns})
+    out["members"] = [np.asarray(m, dtype=np.int64) for m in out["members"]]
+    by_opening = sorted(c for c in out.columns if c.startswith("s_"))
+    if isinstance(opening, tuple):
+        out["s_by_opening"] = [np.asarray(v, dtype=np.int64) for v in out[by_opening].to_numpy().tolist()]
+    out = out.drop(columns=by_opening)
+    values = {
+        "gamma": gamma, "D": spec.apertures[item], "item": item_label(opening), "packing": packing,
+        "replica": int(first.replica), "tap": int(first.tap), "seed": seed,
+        "discharge_delta": spec.model.discharge_step, "unit": unit,
+    }  # fmt: skip
+    for name, value in values.items():
+        out[name] = value
+    path = avalanches_path(folder, gamma, item, packing, a, b)
+    write_table(path, "avalanches", out, file_meta(spec))
+    ended = done.packing
+    # The next segment starts at avalanche b, even where a silo that is not refilled ran
+    # out before it: the engine then runs none, and the segment says so.
+    state = {
+        "avalanche": b, "positions": ended.positions, "supports": ended.supports,
+        "radii": ended._core_radii, "labels": done.labels,
+        "out_total": out_total + int(done.avalanches["s"].sum() if len(done.avalanches) else 0),
+        "jammed": jammed if not len(done.avalanches) else done.avalanches["ended"].iloc[-1] == "jammed",
+    }  # fmt: skip
+    checkpoint = flow_checkpoint_path(folder, gamma, item, packing, a, b)
+    write_flow_checkpoint(checkpoint, state, spec.key)
+    record_unit(folder, unit, {path: len(out), checkpoint: 1}, spec.key, time.perf_counter() - start)
+    return 1
+
+
+def run_sequence(folder: str | Path, spec: StudySpec | dict, gamma: float, item: int, packing: int, *_after) -> int:
+    """Every segment the flow sequence from packing ``packing`` of ``gamma`` through
+    opening ``item`` still lacks, in order (a Dask task; ``_after`` are the tasks it
+    waits for). Returns the number of segments run."""
+    folder, spec = Path(folder), as_spec(spec)
+    return sum(run_flow_segment(folder, spec, gamma, item, packing, a, b) for a, b in spec.flows.segments())
+
+
 def pending(folder: Path, spec: StudySpec) -> list[tuple[tuple, int]]:
     """The units not done yet (no record, or a file of theirs missing or damaged), as
     (what, count)."""
@@ -231,4 +325,9 @@ def pending(folder: Path, spec: StudySpec) -> list[tuple[tuple, int]]:
         for a, b in spec.batches():
             if not unit_done(folder, records, batch_unit(g, a, b)):
                 out.append((("batch", g, a, b), 1))
+        for j, i in spec.sequences():
+            segments = spec.flows.segments()
+            left = sum(1 for a, b in segments if not unit_done(folder, records, flow_unit(g, j, i, a, b)))
+            if left:
+                out.append((("flow", g, j, i), left))
     return out
