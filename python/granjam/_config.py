@@ -27,6 +27,7 @@ __all__ = [
     "MAX_TOML_DEPTH",
     "comment",
     "field_docs",
+    "flow_lines",
     "load_toml",
     "read_toml",
     "refuse_empty_study",
@@ -289,7 +290,23 @@ def study_toml(spec: Any, header: Iterable[str] = ()) -> str:
         if name == "scene":
             lines += obstacle_tables(spec.scene, "scene.obstacles") + wall_tables(spec.scene, "scene.walls")
             lines += polygon_tables(spec.scene, "scene.polygons")
+    if spec.flows is not None:
+        lines += ["", *comment(docs["flows"]), "[flows]", *flow_lines(spec.flows)]
     return "\n".join(lines) + "\n"
+
+
+def flow_lines(flows: Any) -> list[str]:
+    """The fields of a :class:`granjam.FlowSpec` (a study's ``[flows]`` table), each with
+    its comment and, for the rules, their choices (the flow's own lists)."""
+    from .flowing import REFILL_RULES, REMOVE_CHOICES, UNJAM_RULES
+
+    choices = {"unjam": UNJAM_RULES, "refill": REFILL_RULES, "remove": REMOVE_CHOICES}
+    docs = field_docs(type(flows))
+    data = flows.to_dict()
+    out: list[str] = []
+    for name in flows.field_names():
+        out += ([""] if out else []) + toml_line(name, data[name], docs.get(name), choices.get(name))
+    return out
 
 
 def opening_tables(scene: Any, table: str = "openings") -> list[str]:

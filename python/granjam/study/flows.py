@@ -78,7 +78,7 @@ class FlowSpec:
         "arch".
     blast_radius : float
         With unjam = "blast", the region, in diameters, of the air jet around the
-        keystone (> 0; default BLAST_RADIUS).
+        keystone (> 0; default ``BLAST_RADIUS``).
     blast_strength : float
         With unjam = "blast", the probability that the jet lifts each disk of the region,
         in (0, 1].

@@ -15,7 +15,10 @@ files can still prove of themselves is enough to rebuild a record for a unit:
   protocol saves in those taps (their indices, seed, N disks each), each agreeing with
   the series row of its tap; its checkpoint the chain after the segment's last tap; a
   discharge batch one row per packing of the batch and opening, of that Γ, each with the
-  chain and tap its packing index stands for, the study's seed and discharge step.
+  chain and tap its packing index stands for, the study's seed and discharge step; a
+  segment of a flow sequence its avalanches in order from the segment's first (all of
+  them, unless a silo that is not refilled ran out), of that Γ, opening, packing (its
+  chain and tap) and sequence seed, and its checkpoint the flow at the segment's end.
 
 A unit whose files prove all this gets its record back (marked ``rebuilt``); a unit
 whose files are missing, damaged or wrong is named with the reason and left without a
@@ -44,10 +47,14 @@ from .spec import StudySpec
 from .storage import (
     StudyFileError,
     atomic_write,
+    avalanches_path,
     batch_path,
     checkpoint_path,
+    flow_checkpoint_path,
+    flow_unit,
     part_path,
     read_checkpoint,
+    read_flow_checkpoint,
     read_table,
 )
 
@@ -268,6 +275,46 @@ def _prove_batch(folder: Path, spec: StudySpec, gamma: float, first: int, last: 
     return {path: len(frame)}
 
 
+def _prove_flow(
+    folder: Path, spec: StudySpec, gamma: float, item: int, packing: int, a: int, b: int
+) -> dict[Path, int]:
+    """The avalanches and checkpoint of segment ``a..b-1`` of a flow sequence and their
+    rows, if they prove what they are (else :class:`_Unproven`)."""
+    from .flows import sequence_seed
+    from .spec import item_label
+
+    p, opening = spec.protocol, spec.openings[item]
+    path = avalanches_path(folder, gamma, item, packing, a, b)
+    state_path = flow_checkpoint_path(folder, gamma, item, packing, a, b)
+    frame = _read(path, "avalanches", spec.key)
+    rows = len(frame)
+    _expect(frame["avalanche"].tolist() == list(range(a, a + rows)) and rows <= b - a, path,
+            f"not the avalanches {a}..{b - 1} in order")  # fmt: skip
+    ran_out = spec.flows.refill == "none" and (rows == 0 or frame["ended"].iloc[-1] == "ran_out")
+    _expect(
+        rows == b - a or ran_out, path, f"{rows} avalanches, its segment has {b - a} (and the silo did not run out)"
+    )
+    saves = p.saves_per_replica
+    _expect(
+        (frame["gamma"] == gamma).all() and (frame["item"] == item_label(opening)).all()
+        and (frame["packing"] == packing).all() and (frame["replica"] == packing // saves).all()
+        and (frame["tap"] == p.equilibration_taps + (packing % saves + 1) * p.save_every).all(),
+        path,
+        f"rows of another Γ, opening or packing than Γ = {gamma:g}, {item_label(opening)}, packing {packing}",
+    )  # fmt: skip
+    seed = sequence_seed(p.seed, gamma, packing, opening)
+    _expect((frame["seed"] == seed).all(), path, f"a seed other than the sequence's {seed}")
+    _expect((frame["unit"] == flow_unit(gamma, item, packing, a, b)).all(), path, "rows of another unit")
+    _expect((frame["discharge_delta"] == spec.model.discharge_step).all(), path, "another discharge step")
+    try:
+        state = read_flow_checkpoint(state_path, spec.key)
+    except StudyFileError as exc:
+        raise _Unproven(str(exc)) from None
+    _expect(state["avalanche"] == b, state_path, f"the flow at avalanche {state['avalanche']}, its segment ends at {b}")
+    _expect(len(state["labels"]) <= p.n and (state["labels"] < p.n).all(), state_path, f"not a flow of {p.n} disks")
+    return {path: rows, state_path: 1}
+
+
 def _unit_files(folder: Path, spec: StudySpec) -> dict[str, tuple[list[Path], Any]]:
     """Every unit of the study: its files and how to prove them."""
     out = {}
@@ -288,6 +335,12 @@ def _unit_files(folder: Path, spec: StudySpec) -> dict[str, tuple[list[Path], An
                 [batch_path(folder, g, a, b)],
                 lambda g=g, a=a, b=b: _prove_batch(folder, spec, g, a, b),
             )
+        for j, i in spec.sequences():
+            for a, b in spec.flows.segments():
+                out[flow_unit(g, j, i, a, b)] = (
+                    [avalanches_path(folder, g, j, i, a, b), flow_checkpoint_path(folder, g, j, i, a, b)],
+                    lambda g=g, j=j, i=i, a=a, b=b: _prove_flow(folder, spec, g, j, i, a, b),
+                )
     return out
 
 
@@ -435,7 +488,7 @@ def _check(folder: Path, spec: StudySpec, check: FolderCheck, repair: bool) -> N
             )
     check.rebuilt = sorted(proven)
     known = {str(f.relative_to(folder)) for files, _ in units.values() for f in files}
-    for sub in ("series", "packings", "discharges", "checkpoints"):
+    for sub in ("series", "packings", "discharges", "checkpoints", "avalanches", "flows"):
         for path in sorted((folder / sub).glob("*")):
             relative = str(path.relative_to(folder))
             if path.is_file() and not path.name.startswith(".") and relative not in known:
