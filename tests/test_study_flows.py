@@ -1,0 +1,176 @@
+"""Flow sequences as an item of a study (issue 32, item 4): FlowSpec, the avalanches table
+with the study's manifest, resumable mid-sequence after SIGKILL, the [flows] TOML table."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import granjam
+from granjam import FlowSpec, Model, Opening, StudySpec
+from granjam.study import sequence_seed, verify
+
+BASE = dict(
+    model=Model(delta=0.05),
+    gammas=(1.0,),
+    apertures=(2.5,),
+    n=100,
+    width=8.0,
+    equilibration_taps=2,
+    production_taps=4,
+    save_every=2,
+    replicas=1,
+    seed=3,
+    segment_taps=4,
+)
+FLOWS = FlowSpec(avalanches=6, segment=2)
+SPEC = StudySpec(**BASE, flows=FLOWS)
+
+
+@pytest.fixture(scope="module")
+def whole(tmp_path_factory):
+    return granjam.run_study(tmp_path_factory.mktemp("flows") / "whole", SPEC, progress=False, threads=1)
+
+
+def test_a_spec_without_flows_keeps_its_dict_toml_and_key():
+    # test_study.py's TINY: its key as every granjam before flows computed it.
+    tiny = StudySpec(
+        model=Model(delta=0.05), gammas=(0.5, 1.0), apertures=(2.0, 2.5), n=100, width=8.0, equilibration_taps=5,
+        production_taps=10, save_every=2, replicas=2, seed=3, segment_taps=4, discharge_batch=3,
+    )  # fmt: skip
+    assert tiny.flows is None and "flows" not in tiny.to_dict() and "flows" not in tiny.to_toml()
+    assert tiny.key == "f6ca6f090483ff1e"
+    assert StudySpec(**BASE).key != SPEC.key
+
+
+def test_flowspec_is_a_checked_value_with_its_own_dict_and_key():
+    f = FlowSpec(avalanches=10, every=3, segment=4, unjam="blast", blast_radius=2.0)
+    assert FlowSpec.from_dict(f.to_dict()) == f and f.key == FlowSpec.from_dict(f.to_dict()).key
+    assert f.segments() == [(0, 4), (4, 8), (8, 10)] and f.starts(8) == [0, 3, 6]
+    assert FlowSpec(avalanches=5).segment == 5 and FlowSpec(avalanches=5).blast_radius == granjam.flowing.BLAST_RADIUS
+    assert f.key != f.replace(every=2).key
+    with pytest.raises(ValueError, match="flows.unjam"):
+        FlowSpec(avalanches=3, unjam="jet")
+    with pytest.raises(ValueError, match="flows.avalanches"):
+        FlowSpec(avalanches=0)
+    with pytest.raises(TypeError, match="flows.every"):
+        FlowSpec(avalanches=3, every=1.5)
+    with pytest.raises(ValueError, match="flows.blast_strength"):
+        FlowSpec(avalanches=3, blast_strength=0)
+    with pytest.raises(ValueError, match=r"unknown flows field\(s\) \['avalanche'\]"):
+        StudySpec(**BASE, flows={"avalanche": 3})
+    with pytest.raises(TypeError, match="flows must be"):
+        StudySpec(**BASE, flows=3)
+
+
+def test_the_study_toml_has_a_flows_table_that_reads_back():
+    spec = SPEC.replace(flows=FlowSpec(avalanches=7, every=2, unjam="tap", gamma=0.5, refill="none"))
+    text = spec.to_toml()
+    assert "\n[flows]\n" in text and 'unjam = "tap"' in text and "# choices: \"remove\", \"blast\", \"tap\"" in text
+    back = StudySpec.from_toml(text)
+    assert back == spec and back.key == spec.key and back.flows.gamma == 0.5
+    with pytest.raises(ValueError, match=r"unknown flows field\(s\) \['avalanche'\]"):
+        StudySpec.from_toml(text.replace("avalanches = 7", "avalanche = 7"))
+
+
+def test_sequence_seeds_are_by_identity():
+    a, b = Opening(2.5, 4.0), Opening(3.0, 4.0)
+    seeds = {sequence_seed(3, g, i, o) for g in (0.5, 1.0) for i in (0, 1) for o in (a, b, (a,))}
+    # A group of one opening is that opening; everything else differs.
+    assert len(seeds) == 8
+    assert sequence_seed(3, 1.0, 1, a) == sequence_seed(3, 1.0, 1, Opening(2.5, 4.0)) < 2**63
+    assert sequence_seed(4, 1.0, 1, a) != sequence_seed(3, 1.0, 1, a)
+
+
+def test_a_study_runs_the_flows_granjam_flow_gives(whole):
+    t = whole.avalanches
+    assert whole.flows == FLOWS and whole.complete
+    # 6 taps in segments of 4: 2 chain segments; 1 discharge batch; 2 sequences of 3 segments.
+    assert SPEC.units() == 2 + 1 + 2 * 3 and len(SPEC.sequences()) == 2
+    assert len(t) == 2 * 6 and sorted(t["unit"].unique()) == sorted(
+        f"g1_f0_p{i}_a{a}-{b}" for i in (0, 1) for a, b in FLOWS.segments()
+    )
+    for i, packing in enumerate(whole.packings_of(1.0)):
+        opening = SPEC.openings[0]
+        seed = sequence_seed(SPEC.protocol.seed, 1.0, i, opening)
+        alone = granjam.flow(packing, opening, avalanches=6, model=SPEC.model, seed=seed).avalanches
+        mine = t[t["packing"] == i].reset_index(drop=True)
+        assert (mine["seed"] == seed).all() and (mine["item"] == "2.5@4.0").all()
+        for column in alone.columns:
+            if column == "members":
+                assert all(np.array_equal(x, y) for x, y in zip(mine[column], alone[column]))
+            else:
+                np.testing.assert_array_equal(mine[column].to_numpy(), alone[column].to_numpy(), err_msg=column)
+
+
+def test_the_cut_into_segments_changes_no_avalanche(tmp_path, whole):
+    one = granjam.run_study(tmp_path / "one", SPEC.replace(flows=FLOWS.replace(segment=6)), progress=False, threads=1)
+    a, b = one.avalanches.drop(columns="unit"), whole.avalanches.drop(columns="unit")
+    pd.testing.assert_frame_equal(a, b)
+
+
+def test_a_damaged_avalanches_file_is_refused_by_name_and_rebuilt(tmp_path, whole):
+    folder = tmp_path / "s"
+    granjam.run_study(folder, SPEC, progress=False, threads=1)
+    part = sorted((folder / "avalanches").glob("*.parquet"))[1]
+    data = bytearray(part.read_bytes())
+    data[len(data) // 3] ^= 0xFF
+    part.write_bytes(bytes(data))
+    with pytest.raises(granjam.StudyFileError, match=part.name):
+        granjam.load(folder)
+    assert any(part.name in p for p in verify(folder).problems)
+    # A lost checkpoint of the segment before: that unit is run again first.
+    checkpoint = sorted((folder / "flows").glob("*.npz"))[0]
+    checkpoint.unlink()
+    rebuilt = granjam.run_study(folder, SPEC, progress=False, threads=1)
+    pd.testing.assert_frame_equal(rebuilt.avalanches, whole.avalanches)
+
+
+def test_a_silo_that_runs_out_leaves_empty_segments_and_a_sound_study(tmp_path):
+    # 60 disks through D = 3 with no refill: the first avalanche empties the silo.
+    spec = StudySpec(**{**BASE, "n": 60, "apertures": (3.0,), "production_taps": 2},
+                     flows=FlowSpec(avalanches=20, segment=5, refill="none", remove="arch"))  # fmt: skip
+    study = granjam.run_study(tmp_path / "s", spec, progress=False, threads=1)
+    assert study.complete and verify(tmp_path / "s").sound
+    t = study.avalanches
+    assert len(t) >= 1 and t["ended"].iloc[-1] == "ran_out" and t["avalanche"].tolist() == list(range(len(t)))
+
+
+def test_a_study_killed_mid_sequence_resumes_bit_for_bit(tmp_path, whole):
+    # The child SIGKILLs itself right after the second flow checkpoint lands: sequence 0
+    # stands after avalanche 3 of 6 (its segments 0-2 and 2-4 done), sequence 1 not begun.
+    folder = tmp_path / "killed"
+    script = textwrap.dedent(
+        f"""
+        import json, os, signal
+        import granjam
+
+        replace, landed = os.replace, []
+
+        def replace_then_die(src, dst, *args, **kwargs):
+            replace(src, dst, *args, **kwargs)
+            if str(dst).endswith(".npz") and "/flows/" in str(dst):
+                landed.append(dst)
+                if len(landed) == 2:
+                    os.kill(os.getpid(), signal.SIGKILL)
+
+        os.replace = replace_then_die
+        spec = granjam.StudySpec.from_dict(json.loads({json.dumps(json.dumps(SPEC.to_dict()))}))
+        granjam.run_study({str(folder)!r}, spec, progress=False, threads=1)
+        """
+    )
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == -signal.SIGKILL, f"not killed at the second flow checkpoint: {proc.stderr[-2000:]}"
+    assert sorted(p.name for p in (folder / "flows").glob("*.npz")) == ["g1_f0_p0_a0-2.npz", "g1_f0_p0_a2-4.npz"]
+    # The second segment's record was never written: its unit runs again from the first's checkpoint.
+    assert not (folder / "manifest" / "g1_f0_p0_a2-4.json").exists()
+    resumed = granjam.run_study(folder, SPEC, progress=False, threads=1)
+    pd.testing.assert_frame_equal(resumed.avalanches, whole.avalanches)
+    assert len(resumed.meta["sessions"]) == 2 and json.loads((folder / "study.json").read_text())["spec"]["flows"]
