@@ -174,3 +174,12 @@ def test_a_study_killed_mid_sequence_resumes_bit_for_bit(tmp_path, whole):
     resumed = granjam.run_study(folder, SPEC, progress=False, threads=1)
     pd.testing.assert_frame_equal(resumed.avalanches, whole.avalanches)
     assert len(resumed.meta["sessions"]) == 2 and json.loads((folder / "study.json").read_text())["spec"]["flows"]
+
+
+def test_dask_runs_the_sequences_as_independent_tasks_to_the_same_table(tmp_path, whole):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            b = granjam.run_study(tmp_path / "dask", SPEC, client=client, progress=False)
+    assert b.complete and b.meta["sessions"][-1]["executor"].startswith("dask")
+    pd.testing.assert_frame_equal(b.avalanches, whole.avalanches)
