@@ -73,7 +73,7 @@ def test_flowspec_is_a_checked_value_with_its_own_dict_and_key():
 def test_the_study_toml_has_a_flows_table_that_reads_back():
     spec = SPEC.replace(flows=FlowSpec(avalanches=7, every=2, unjam="tap", gamma=0.5, refill="none"))
     text = spec.to_toml()
-    assert "\n[flows]\n" in text and 'unjam = "tap"' in text and "# choices: \"remove\", \"blast\", \"tap\"" in text
+    assert "\n[flows]\n" in text and 'unjam = "tap"' in text and '# choices: "remove", "blast", "tap"' in text
     back = StudySpec.from_toml(text)
     assert back == spec and back.key == spec.key and back.flows.gamma == 0.5
     with pytest.raises(ValueError, match=r"unknown flows field\(s\) \['avalanche'\]"):
