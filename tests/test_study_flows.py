@@ -183,3 +183,33 @@ def test_dask_runs_the_sequences_as_independent_tasks_to_the_same_table(tmp_path
             b = granjam.run_study(tmp_path / "dask", SPEC, client=client, progress=False)
     assert b.complete and b.meta["sessions"][-1]["executor"].startswith("dask")
     pd.testing.assert_frame_equal(b.avalanches, whole.avalanches)
+
+
+def test_the_flow_table_counts_jams_per_disk_at_risk_with_run_outs_censored():
+    from granjam.report.tables import flow_table
+
+    # Sequence 0: s = 3, 1 (jammed); sequence 1: s = 4 (jammed), 2 (ran out). At risk:
+    # (3 + 1) + (1 + 1) + (4 + 1) + 2 = 13 disks, 3 jams.
+    t = pd.DataFrame({
+        "gamma": 1.0, "D": 2.5, "item": "2.5@4.0", "packing": [0, 0, 5, 5], "avalanche": [0, 1, 0, 1],
+        "s": [3, 1, 4, 2], "ended": ["jammed", "jammed", "jammed", "ran_out"],
+    })  # fmt: skip
+    row = flow_table(t, "none").iloc[0]
+    assert (row["sequences"], row["avalanches"], row["steady"], row["ran_out"]) == (2, 4, 4, 1)
+    assert row["s_mean"] == 2.5 and (row["jams"], row["trials"]) == (3, 13) and row["hazard"] == 3 / 13
+    # Under recirculation each sequence's transient is dropped (MSER-5): 20 avalanches of
+    # 50 then 40 of 2 keep only the steady 2s.
+    s = [50] * 20 + [2] * 40
+    long = pd.DataFrame({"gamma": 1.0, "D": 2.5, "item": "2.5@4.0", "packing": 0, "avalanche": range(60), "s": s,
+                         "ended": "jammed"})  # fmt: skip
+    row = flow_table(long, "recirculate").iloc[0]
+    assert row["steady"] == 40 and row["s_mean"] == 2.0 and row["s_sem"] == 0.0
+
+
+def test_the_report_lists_the_flows_per_cell(whole):
+    from granjam.reproduce import report
+
+    r = report(whole.folder, figures=False)
+    flows = r["flows"]
+    assert len(flows) == 1 and flows["avalanches"].iloc[0] == 12 and (whole.folder / "flows.csv").is_file()
+    assert "## Flow sequences at every Γ and opening" in r.text and "2.5@4.0" in r.text

@@ -40,7 +40,7 @@ __all__ = [
     "write_report",
 ]
 
-CSV_TABLES = ("phi", "avalanches", "hazard", "p_arch", "equilibration", "table1", "cells", "note")
+CSV_TABLES = ("phi", "avalanches", "hazard", "p_arch", "equilibration", "table1", "cells", "flows", "note")
 """The tables written as CSV beside the study (``hazard.csv``: the jam probability per
 disk against the disks out; for a study in the paper's setting only, ``table1.csv``:
 Table 1 side by side, a row per Γ, and ``cells.csv``: every cell of it judged, a row
@@ -253,6 +253,25 @@ def _display_tables(tables: dict[str, pd.DataFrame]) -> list[tuple[str, pd.DataF
     hz = tables.get("hazard")
     if hz is not None and len(hz):
         out.append(_hazard_display(s, hz))
+    flows = tables.get("flows")
+    if flows is not None and len(flows):
+        t = pd.DataFrame({
+            "Γ": [f"{g:g}" for g in flows["gamma"]], "opening": flows["item"], "sequences": flows["sequences"],
+            "avalanches (steady)": [f"{a} ({b})" for a, b in zip(flows["avalanches"], flows["steady"])],
+            "⟨s⟩": [fmt(v, e) for v, e in zip(flows["s_mean"], flows["s_sem"])],
+            "jam probability per disk": [fmt(v, e) for v, e in zip(flows["hazard"], flows["hazard_err"])],
+            "ran out": flows["ran_out"],
+        })  # fmt: skip
+        out.append(
+            (
+                "Flow sequences at every Γ and opening",
+                t,
+                "The steady avalanches of the study's flow sequences (each sequence's transient dropped by the "
+                "MSER-5 rule under recirculation); ⟨s⟩ with block errors over 10 successive avalanches; the jam "
+                "probability per disk out over the whole avalanche, run-outs censored, with the cluster-robust error "
+                "over the same blocks.",
+            )
+        )
     pa = tables["p_arch"]
     if len(pa):
         wide = pa.pivot_table(index="gamma", columns="D", values="p_arch", aggfunc="first")

@@ -17,6 +17,7 @@ from .verdict import compare_table1
 
 __all__ = [
     "equilibration_drift",
+    "flow_table",
     "hazard_table",
     "phi_table",
     "report_block",
@@ -145,11 +146,79 @@ def hazard_table(discharges: pd.DataFrame, edges=HAZARD_EDGES) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=columns)
 
 
+FLOW_BLOCK = 10
+"""Successive avalanches of a sequence per block of the flow table's errors (as
+:meth:`granjam.Flow.mean_avalanche`)."""
+
+FLOW_COLUMNS = [
+    "gamma", "D", "item", "sequences", "avalanches", "steady", "s_mean", "s_sem", "ran_out", "jams", "trials",
+    "hazard", "hazard_err",
+]  # fmt: skip
+
+
+def flow_table(avalanches: pd.DataFrame, refill: str) -> pd.DataFrame:
+    """The flow sequences of a study per Γ and opening (item): ⟨s⟩ and the jam
+    probability per disk out (the hazard over the whole avalanche) of the steady
+    avalanches.
+
+    Under ``refill="recirculate"`` each sequence's transient is dropped by the MSER-5
+    rule (:func:`granjam.flowing.mser_truncation`, as :attr:`granjam.Flow.transient`);
+    with no refill nothing is steady and every avalanche is kept. ``s_sem`` is the block
+    error over blocks of :data:`FLOW_BLOCK` successive avalanches of a sequence (NaN
+    with fewer than two blocks). The hazard is :func:`granjam.stats.hazard` over the whole
+    range (jams over the disks at risk, an avalanche that ran out censored), its error
+    the cluster-robust one over the same blocks (or the binomial one, whichever is
+    larger).
+
+    Returns
+    -------
+    DataFrame
+        ``gamma``, ``D``, ``item``, ``sequences``, ``avalanches`` (all), ``steady`` (after
+        the transients), ``s_mean``, ``s_sem``, ``ran_out`` (steady avalanches that ran
+        out), ``jams``, ``trials``, ``hazard``, ``hazard_err``.
+    """
+    from ..flowing import mser_truncation
+    from ..stats import hazard
+
+    rows = []
+    if not len(avalanches):
+        return pd.DataFrame(columns=FLOW_COLUMNS)
+    for (g, item), cell in avalanches.groupby(["gamma", "item"], sort=False):
+        steady, groups, blocks, offset = [], [], [], 0
+        for _, sequence in cell.groupby("packing", sort=True):
+            sequence = sequence.sort_values("avalanche")
+            drop = mser_truncation(sequence["s"]) if refill == "recirculate" else 0
+            kept = sequence.iloc[drop:]
+            steady.append(kept)
+            # One group per block of successive avalanches, none shared by two sequences.
+            labels = offset + np.arange(len(kept)) // FLOW_BLOCK
+            offset += len(kept) // FLOW_BLOCK + 1
+            groups.append(labels)
+            x = kept["s"].to_numpy(dtype=np.float64)
+            m = len(x) // FLOW_BLOCK
+            blocks += list(x[: m * FLOW_BLOCK].reshape(m, FLOW_BLOCK).mean(axis=1))
+        kept = pd.concat(steady)
+        s = kept["s"].to_numpy(dtype=np.int64)
+        jammed = (kept["ended"] == "jammed").to_numpy()
+        h = hazard(s, jammed, [0, int(s.max()) + 2], groups=np.concatenate(groups)).iloc[0] if len(s) else None
+        rows.append({
+            "gamma": g, "D": float(cell["D"].iloc[0]), "item": item, "sequences": cell["packing"].nunique(),
+            "avalanches": len(cell), "steady": len(kept), "s_mean": float(s.mean()) if len(s) else np.nan,
+            "s_sem": float(np.std(blocks, ddof=1) / np.sqrt(len(blocks))) if len(blocks) > 1 else np.nan,
+            "ran_out": int((~jammed).sum()), "jams": int(h["jams"]) if h is not None else 0,
+            "trials": int(h["trials"]) if h is not None else 0,
+            "hazard": float(h["hazard"]) if h is not None else np.nan,
+            "hazard_err": float(h["hazard_err"]) if h is not None else np.nan,
+        })  # fmt: skip
+    return pd.DataFrame(rows, columns=FLOW_COLUMNS)
+
+
 def study_tables(study) -> dict[str, pd.DataFrame]:
     """Every table of the report of ``study`` (a :class:`granjam.Study`): ``phi``,
     ``avalanches``, ``hazard``, ``p_arch``, ``equilibration``
-    (:func:`equilibration_drift`) and, for a study in the paper's setting, ``cells``
-    and ``table1`` (:func:`tables_of`)."""
+    (:func:`equilibration_drift`), for a study in the paper's setting, ``cells``
+    and ``table1`` (:func:`tables_of`), and for a study with flows, ``flows``
+    (:func:`flow_table`)."""
     spec = study.spec
     block = report_block(spec.saves_per_replica)
     phi = phi_table(study.series, study.packings, block)
@@ -159,7 +228,10 @@ def study_tables(study) -> dict[str, pd.DataFrame]:
         [{"gamma": g, "D": d, "p_arch": p_arch(study.packings_of(g), d)} for g in gammas for d in widths],
         columns=["gamma", "D", "p_arch"],
     )
-    return tables_of(spec, phi, study.discharges, p_arch=parch, equilibration=equilibration_drift(study.series))
+    out = tables_of(spec, phi, study.discharges, p_arch=parch, equilibration=equilibration_drift(study.series))
+    if spec.flows is not None:
+        out["flows"] = flow_table(study.avalanches, spec.flows.refill)
+    return out
 
 
 def tables_of(spec, phi: pd.DataFrame, discharges: pd.DataFrame, p_arch=None, equilibration=None) -> dict:
