@@ -213,3 +213,61 @@ def test_the_report_lists_the_flows_per_cell(whole):
     flows = r["flows"]
     assert len(flows) == 1 and flows["avalanches"].iloc[0] == 12 and (whole.folder / "flows.csv").is_file()
     assert "## Flow sequences at every Γ and opening" in r.text and "2.5@4.0" in r.text
+
+
+def _alone(study, spec, item=0, packing=0):
+    """The flow granjam.flow gives for one sequence of ``study``."""
+    opening = spec.openings[item]
+    seed = sequence_seed(spec.protocol.seed, 1.0, packing, opening)
+    group = list(opening) if isinstance(opening, tuple) else opening
+    f = spec.flows
+    return granjam.flow(
+        study.packings_of(1.0)[packing], group, avalanches=f.avalanches, model=spec.model, seed=seed,
+        **f.flow_arguments(),
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("unjam", ["blast", "tap"])
+def test_every_unjam_rule_runs_in_a_study_as_granjam_flow_runs_it(tmp_path, unjam):
+    spec = SPEC.replace(flows=FlowSpec(avalanches=4, segment=2, every=2, unjam=unjam, gamma=0.5))
+    study = granjam.run_study(tmp_path / "s", spec, progress=False, threads=1)
+    alone = _alone(study, spec).avalanches
+    assert study.avalanches["s"].tolist() == alone["s"].tolist() and len(alone) == 4
+    assert study.avalanches["moves"].tolist() == alone["moves"].tolist()
+
+
+def test_a_group_of_openings_flows_with_its_disks_out_by_opening(tmp_path):
+    spec = StudySpec(**{**BASE, "width": 10.0, "apertures": None, "production_taps": 2},
+                     openings=[(Opening(2.0, 3.0), Opening(2.0, 7.0))], flows=FlowSpec(avalanches=4, segment=2))  # fmt: skip
+    study = granjam.run_study(tmp_path / "s", spec, progress=False, threads=1)
+    alone = _alone(study, spec).avalanches
+    t = study.avalanches
+    assert (t["item"] == "2.0@3.0+2.0@7.0").all() and t["s"].tolist() == alone["s"].tolist()
+    assert [list(v) for v in t["s_by_opening"]] == alone[["s_0", "s_1"]].to_numpy().tolist()
+
+
+def test_a_folder_of_other_flows_is_refused_naming_them(tmp_path, whole):
+    with pytest.raises(ValueError, match=r"flows.avalanches: 7 != 6\)"):
+        granjam.run_study(whole.folder, SPEC.replace(flows=FLOWS.replace(avalanches=7)), progress=False)
+    with pytest.raises(ValueError, match=r"flows: None != \{'avalanches': 6"):
+        granjam.run_study(whole.folder, StudySpec(**BASE), progress=False)
+
+
+def test_verify_rebuilds_the_records_of_flow_segments_from_their_files(tmp_path, whole):
+    import shutil
+
+    folder = tmp_path / "copy"
+    shutil.copytree(whole.folder, folder)
+    shutil.rmtree(folder / "manifest")
+    check = verify(folder, repair=True)
+    assert check.sound and {u for u in check.rebuilt if "_f0_" in u} == {
+        f"g1_f0_p{i}_a{a}-{b}" for i in (0, 1) for a, b in FLOWS.segments()
+    }
+    pd.testing.assert_frame_equal(granjam.load(folder).avalanches, whole.avalanches)
+    # A segment's avalanches moved under another segment's name prove nothing.
+    shutil.rmtree(folder / "manifest")
+    (folder / "avalanches" / "g1_f0_p0_a2-4.parquet").write_bytes(
+        (folder / "avalanches" / "g1_f0_p0_a0-2.parquet").read_bytes()
+    )
+    check = verify(folder)
+    assert any("g1_f0_p0_a2-4.parquet: not the avalanches 2..3 in order" in p for p in check.problems)

@@ -463,16 +463,15 @@ class StudySpec:
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def differences(self, other: StudySpec) -> list[str]:
-        """``field: this != other`` for every field that differs (the model field by field)."""
+        """``field: this != other`` for every field that differs (the model and the flows
+        field by field)."""
         a, b = self.to_dict(), other.to_dict()
         a["discharge_streams"], b["discharge_streams"] = self.discharge_streams, other.discharge_streams
         out = []
         for name in sorted(set(a) | set(b)):
-            if name == "model" and name in a and name in b:
+            if name in ("model", "flows") and name in a and name in b:
                 out += [
-                    f"model.{k}: {a['model'][k]!r} != {b['model'][k]!r}"
-                    for k in a["model"]
-                    if a["model"][k] != b["model"].get(k)
+                    f"{name}.{k}: {a[name][k]!r} != {b[name].get(k)!r}" for k in a[name] if a[name][k] != b[name].get(k)
                 ]
             elif a.get(name) != b.get(name):
                 out.append(f"{name}: {a.get(name)!r} != {b.get(name)!r}")
