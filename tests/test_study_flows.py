@@ -271,3 +271,14 @@ def test_verify_rebuilds_the_records_of_flow_segments_from_their_files(tmp_path,
     )
     check = verify(folder)
     assert any("g1_f0_p0_a2-4.parquet: not the avalanches 2..3 in order" in p for p in check.problems)
+
+
+def test_granjam_reproduce_reads_the_flows_of_a_study_file(tmp_path, capsys):
+    from granjam import cli
+
+    path = tmp_path / "s.toml"
+    path.write_text(SPEC.to_toml())
+    assert cli.main(["reproduce", "--config", str(path), "--out", str(tmp_path / "s"), "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert f"study key {SPEC.key}" in out and "flows per Γ: 2 sequence(s) of 6 avalanches" in out
+    assert "9 units" in out

@@ -618,6 +618,16 @@ def _plan(spec, folder: Path, recorded: int | None, executor: str) -> list[str]:
     per_gamma = p.packings * len(spec.openings)
     taps = len(spec.gammas) * p.replicas * (p.total_taps + 1)
     state = "new" if recorded is None else f"resumes: {recorded} of {spec.units()} units recorded"
+    flows = spec.flows
+    said_flows = (
+        []
+        if flows is None
+        else [
+            f"  flows per Γ: {len(spec.sequences())} sequence(s) of {flows.avalanches} avalanches (from "
+            + ("every packing" if flows.every == 1 else f"packings 0, {flows.every}, {2 * flows.every}, ...")
+            + f", through each opening), unjam = {flows.unjam}, refill = {flows.refill}, segments of {flows.segment}"
+        ]
+    )
     return [
         f"study {folder} ({state}): {spec.described_scale} scale, study key {spec.key}",
         f"  model {spec.model!r}{presets} (key {spec.model.key}), discharges at δ = {spec.model.discharge_step:g}",
@@ -625,6 +635,7 @@ def _plan(spec, folder: Path, recorded: int | None, executor: str) -> list[str]:
         f"  openings D = {' '.join(f'{d:g}' for d in spec.apertures)} in a box {spec.scene.width:g} wide{_fixed_bodies_said(spec.scene)}, N = {p.n}",
         f"  per Γ: {p.replicas} chain(s) of {p.equilibration_taps} + {p.production_taps} taps, a packing every "
         f"{p.save_every} ({p.packings} packings), {per_gamma} discharges",
+        *said_flows,
         f"  in all: {taps} deposits and taps, {per_gamma * len(spec.gammas)} discharges, {spec.units()} units "
         f"(segments of {spec.segment_taps} taps, batches of {spec.discharge_batch} packings)",
         f"  on {executor}",
