@@ -282,3 +282,106 @@ def test_granjam_reproduce_reads_the_flows_of_a_study_file(tmp_path, capsys):
     out = capsys.readouterr().out
     assert f"study key {SPEC.key}" in out and "flows per Γ: 2 sequence(s) of 6 avalanches" in out
     assert "9 units" in out
+
+
+# -- faults in the flows' files, and kills anywhere ------------------------------------
+
+KINDS = ("delete", "truncate", "flip")
+
+
+def _damaged_then_rebuilt(whole, tmp_path, relative: str, kind: str, at: float = 0.5) -> str:
+    """Damage one flow file of a copy of ``whole``; the copy is refused naming a file of it,
+    or read as incomplete, never read as complete and different; a rerun (after the file
+    named is removed, as a user would) rebuilds the same avalanches. Returns the outcome."""
+    import shutil
+
+    folder = tmp_path / f"{kind}_{at}_{relative.replace('/', '_')}"
+    shutil.copytree(whole.folder, folder)
+    target = folder / relative
+    data = target.read_bytes()
+    if kind == "delete":
+        target.unlink()
+    elif kind == "truncate":
+        target.write_bytes(data[: int(len(data) * at)])
+    else:
+        flipped = bytearray(data)
+        flipped[int(len(data) * at)] ^= 0x10
+        target.write_bytes(bytes(flipped))
+    try:
+        study = granjam.load(folder)
+    except granjam.StudyFileError as exc:
+        named = folder / str(exc).split(": ", 1)[0]
+        assert named.is_relative_to(folder) and named.exists(), f"{kind} {relative}: {exc}"
+        named.unlink()
+        outcome = "refused"
+    else:
+        # A checkpoint is read only to go on: a damaged one leaves the study incomplete.
+        assert not study.complete, f"{kind} {relative}: read as complete"
+        outcome = "incomplete"
+    rebuilt = granjam.run_study(folder, SPEC, progress=False, threads=1)
+    assert rebuilt.complete, f"{kind} {relative}: not rebuilt"
+    pd.testing.assert_frame_equal(rebuilt.avalanches, whole.avalanches)
+    return outcome
+
+
+def test_damaged_flow_files_are_refused_or_incomplete_and_rebuilt(tmp_path, whole):
+    cases = [
+        ("avalanches/g1_f0_p1_a2-4.parquet", "truncate"),
+        ("avalanches/g1_f0_p0_a0-2.parquet", "flip"),
+        ("flows/g1_f0_p0_a2-4.npz", "flip"),
+        ("flows/g1_f0_p1_a0-2.npz", "delete"),
+    ]
+    outcomes = [_damaged_then_rebuilt(whole, tmp_path, rel, kind) for rel, kind in cases]
+    assert outcomes[0] == "refused" and outcomes[3] == "incomplete"
+
+
+@pytest.mark.validation
+@pytest.mark.timeout(1800)
+def test_every_damage_to_every_flow_file_is_caught_and_rebuilt(tmp_path, whole):
+    files = sorted(
+        str(p.relative_to(whole.folder)) for sub in ("avalanches", "flows") for p in (whole.folder / sub).glob("*")
+    )
+    outcomes = [
+        _damaged_then_rebuilt(whole, tmp_path, rel, kind, at) for rel in files for kind in KINDS for at in (0.1, 0.7)
+    ]
+    print(f"\n{len(outcomes)} damages: {outcomes.count('refused')} refused, {outcomes.count('incomplete')} incomplete")
+
+
+@pytest.mark.validation
+@pytest.mark.timeout(1800)
+def test_kills_at_random_points_of_a_flow_study_resume_bit_for_bit(tmp_path, whole):
+    import random
+
+    def child(folder, kill_at):
+        script = textwrap.dedent(
+            f"""
+            import json, os, signal
+            import granjam
+            calls = 0
+            def counted(real):
+                def call(*args, **kwargs):
+                    global calls
+                    calls += 1
+                    if calls == {kill_at}:
+                        os.kill(os.getpid(), signal.SIGKILL)
+                    return real(*args, **kwargs)
+                return call
+            for name in ("open", "write", "chmod", "replace"):
+                setattr(os, name, counted(getattr(os, name)))
+            spec = granjam.StudySpec.from_dict(json.loads({json.dumps(json.dumps(SPEC.to_dict()))}))
+            granjam.run_study({str(folder)!r}, spec, progress=False, threads=1)
+            print(calls)
+            """
+        )
+        return subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+
+    counting = child(tmp_path / "counted", 0)
+    assert counting.returncode == 0, counting.stderr
+    calls = int(counting.stdout.split()[-1])
+    points = sorted(random.Random(5).sample(range(1, calls + 1), 16))
+    for k in points:
+        folder = tmp_path / f"k{k}"
+        assert child(folder, k).returncode == -signal.SIGKILL
+        resumed = granjam.run_study(folder, SPEC, progress=False, threads=1)
+        pd.testing.assert_frame_equal(resumed.avalanches, whole.avalanches)
+    print(f"\nkilled at file system calls {points} of {calls}: every one resumed bit for bit")
