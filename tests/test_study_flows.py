@@ -91,7 +91,7 @@ def test_sequence_seeds_are_by_identity():
 
 def test_a_study_runs_the_flows_granjam_flow_gives(whole):
     t = whole.avalanches
-    assert whole.flows == FLOWS and whole.complete
+    assert whole.flows == FLOWS and whole.complete and "avalanches=12," in repr(whole)
     # 6 taps in segments of 4: 2 chain segments; 1 discharge batch; 2 sequences of 3 segments.
     assert SPEC.units() == 2 + 1 + 2 * 3 and len(SPEC.sequences()) == 2
     assert len(t) == 2 * 6 and sorted(t["unit"].unique()) == sorted(

@@ -173,7 +173,9 @@ class Study:
     def __repr__(self) -> str:
         return (
             f"Study({str(self.folder)!r}, gammas={list(self.spec.gammas)}, packings={len(self.packings)}, "
-            f"discharges={len(self.discharges)}, complete={self.complete}, model={self.spec.model!r})"
+            f"discharges={len(self.discharges)}, "
+            + (f"avalanches={len(self.avalanches)}, " if self.flows is not None else "")
+            + f"complete={self.complete}, model={self.spec.model!r})"
         )
 
 
