@@ -385,3 +385,14 @@ def test_kills_at_random_points_of_a_flow_study_resume_bit_for_bit(tmp_path, who
         resumed = granjam.run_study(folder, SPEC, progress=False, threads=1)
         pd.testing.assert_frame_equal(resumed.avalanches, whole.avalanches)
     print(f"\nkilled at file system calls {points} of {calls}: every one resumed bit for bit")
+
+
+def test_a_sequence_of_a_study_is_run_again_bit_for_bit(whole):
+    again = whole.sequence(1.0, 1)
+    mine = whole.avalanches[whole.avalanches["packing"] == 1].reset_index(drop=True)
+    assert again.avalanches["s"].tolist() == mine["s"].tolist() and len(again.exits) == mine["s"].sum()
+    assert again.avalanches["moves"].tolist() == mine["moves"].tolist()
+    with pytest.raises(ValueError, match=r"from packings \[0, 1\] through items 0..0"):
+        whole.sequence(1.0, 2)
+    with pytest.raises(ValueError, match="gamma must be one of"):
+        whole.sequence(0.5, 0)

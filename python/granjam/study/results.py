@@ -143,7 +143,45 @@ class Study:
 
     @property
     def flows(self):
+        """The flows' settings (:attr:`StudySpec.flows`; None without)."""
         return self.spec.flows
+
+    def sequence(self, gamma: float, packing: int, item: int = 0):
+        """The flow sequence of the study from packing ``packing`` (its index in the Γ's
+        set) of ``gamma`` through opening ``item`` (its index in the spec's openings), run
+        again: the :class:`granjam.Flow` whose avalanches are the study's rows of it, bit
+        for bit, with what the table does not keep (every disk out, the final silo).
+
+        Raises
+        ------
+        ValueError
+            If the study has no flows, or no such sequence (naming what it has).
+        """
+        from ..flowing import flow
+        from .flows import sequence_seed
+
+        spec = self.spec
+        if spec.flows is None:
+            raise ValueError(f"{self.folder}: this study has no flows")
+        if gamma not in spec.gammas:
+            raise ValueError(f"gamma must be one of the study's {list(spec.gammas)}, got {gamma!r}")
+        if (item, packing) not in spec.sequences():
+            raise ValueError(
+                f"no flow sequence from packing {packing!r} through item {item!r}: the study starts one from packings "
+                f"{spec.flows.starts(spec.packings_per_gamma)} through items 0..{len(spec.openings) - 1}"
+            )
+        rows = self._packings[(self._packings["gamma"] == gamma) & (self._packings["index"] == packing)]
+        if len(rows) != 1:
+            raise ValueError(
+                f"{self.folder}: packing {packing} of gamma {gamma:g} is not saved (the study is incomplete)"
+            )
+        opening = spec.openings[item]
+        return flow(
+            packing_of(next(rows.itertuples()), spec.scene),
+            list(opening) if isinstance(opening, tuple) else opening,
+            avalanches=spec.flows.avalanches, model=spec.model,
+            seed=sequence_seed(spec.protocol.seed, gamma, packing, opening), **spec.flows.flow_arguments(),
+        )  # fmt: skip
 
     @property
     def model(self):
