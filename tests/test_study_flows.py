@@ -103,6 +103,8 @@ def test_a_study_runs_the_flows_granjam_flow_gives(whole):
         alone = granjam.flow(packing, opening, avalanches=6, model=SPEC.model, seed=seed).avalanches
         mine = t[t["packing"] == i].reset_index(drop=True)
         assert (mine["seed"] == seed).all() and (mine["item"] == "2.5@4.0").all()
+        saved = whole.packings[whole.packings["index"] == i].iloc[0]
+        assert (mine["replica"] == saved["replica"]).all() and (mine["tap"] == saved["tap"]).all()
         for column in alone.columns:
             if column == "members":
                 assert all(np.array_equal(x, y) for x, y in zip(mine[column], alone[column]))
@@ -229,11 +231,18 @@ def _alone(study, spec, item=0, packing=0):
 
 @pytest.mark.parametrize("unjam", ["blast", "tap"])
 def test_every_unjam_rule_runs_in_a_study_as_granjam_flow_runs_it(tmp_path, unjam):
-    spec = SPEC.replace(flows=FlowSpec(avalanches=4, segment=2, every=2, unjam=unjam, gamma=0.5))
+    # Two chains of two packings each: the sequences start from packings 0 and 2 (chain 1).
+    spec = SPEC.replace(flows=FlowSpec(avalanches=4, segment=2, every=2, unjam=unjam, gamma=0.5), replicas=2)
     study = granjam.run_study(tmp_path / "s", spec, progress=False, threads=1)
-    alone = _alone(study, spec).avalanches
-    assert study.avalanches["s"].tolist() == alone["s"].tolist() and len(alone) == 4
-    assert study.avalanches["moves"].tolist() == alone["moves"].tolist()
+    t = study.avalanches
+    for i in (0, 2):
+        alone = _alone(study, spec, packing=i).avalanches
+        mine = t[t["packing"] == i]
+        assert mine["s"].tolist() == alone["s"].tolist() and len(alone) == 4
+        assert mine["moves"].tolist() == alone["moves"].tolist()
+        saved = study.packings[study.packings["index"] == i].iloc[0]
+        assert (mine["replica"] == saved["replica"]).all() and (mine["tap"] == saved["tap"]).all()
+    assert sorted(t["replica"].unique()) == [0, 1]
 
 
 def test_a_group_of_openings_flows_with_its_disks_out_by_opening(tmp_path):

@@ -244,16 +244,21 @@ def run_flow_segment(
     unit = flow_unit(gamma, item, packing, a, b)
     if unit_done(folder, records, unit):
         return 0
-    table, _ = read_recorded(folder, spec, records, "packings", gamma)
-    row = table[table["index"] == packing]
-    if len(row) != 1:
-        raise StudyFileError(f"{folder}: packing {packing} of gamma {gamma:g} is not saved yet")
-    first = next(row.itertuples())
+    p = spec.protocol
+    # The chain and tap the packing's index stands for (as the packings table numbers them).
+    replica, tap = divmod(packing, p.saves_per_replica)
+    tap = p.equilibration_taps + (tap + 1) * p.save_every
     opening = spec.openings[item]
-    seed = sequence_seed(spec.protocol.seed, gamma, packing, opening)
-    n = spec.protocol.n
+    seed = sequence_seed(p.seed, gamma, packing, opening)
+    n = p.n
     if a == 0:
-        silo = packing_of(first, spec.scene)
+        # Only the packings file of the chain segment that saved it is read (and checked).
+        held = next(segment_unit(gamma, replica, sa, sb) for sa, sb in spec.segments() if sa <= tap <= sb)
+        table, _ = read_recorded(folder, spec, {held: records[held]} if held in records else {}, "packings", gamma)
+        row = table[table["index"] == packing]
+        if len(row) != 1:
+            raise StudyFileError(f"{folder}: packing {packing} of gamma {gamma:g} is not saved yet")
+        silo = packing_of(next(row.itertuples()), spec.scene)
         labels, out_total, jammed = np.arange(n, dtype=np.int64), 0, False
     else:
         before = next(s for s in flows.segments() if s[1] == a)
@@ -282,7 +287,7 @@ def run_flow_segment(
     out = out.drop(columns=by_opening)
     values = {
         "gamma": gamma, "D": spec.apertures[item], "item": item_label(opening), "packing": packing,
-        "replica": int(first.replica), "tap": int(first.tap), "seed": seed,
+        "replica": replica, "tap": tap, "seed": seed,
         "discharge_delta": spec.model.discharge_step, "unit": unit,
     }  # fmt: skip
     for name, value in values.items():
