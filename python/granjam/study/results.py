@@ -12,7 +12,7 @@ import pandas as pd
 
 from ..packing import Packing
 from .manifest import MANIFEST, read_records
-from .spec import StudySpec
+from .spec import StudySpec, item_label
 from .storage import SCHEMAS, StudyFileError, packing_of, read_tables, rerun_command
 from .units import pending, read_recorded
 
@@ -100,6 +100,18 @@ class Study:
         One row per discharge: ``gamma``, ``D``, ``packing`` (index), ``replica``,
         ``tap``, ``seed``, ``s``, ``jammed``, ``k``, ``span``, ``moves``,
         ``discharge_delta``.
+    avalanches : pandas.DataFrame
+        With :attr:`flows`, one row per avalanche of every flow sequence, in order:
+        ``gamma``, ``D``, ``item`` (the opening, ``"D@centre"``), ``packing`` (the index of
+        the packing that started it), ``replica``, ``tap``, ``seed`` (the sequence's,
+        :func:`granjam.study.flows.sequence_seed`), the columns of
+        :attr:`granjam.Flow.avalanches` (``avalanche``, ``s``, ``sweeps``, ``time``,
+        ``last_exit``, ``inside``, ``removed``, ``ended``, ``k``, ``span``, ``reach``,
+        ``members``, ``opening``, ``moves``; ``s_by_opening`` for a group of openings),
+        ``discharge_delta`` and ``unit`` (the unit of work that wrote it). Empty without
+        flows.
+    flows : FlowSpec or None
+        The flows' settings (:attr:`StudySpec.flows`).
     """
 
     def __init__(
@@ -111,6 +123,7 @@ class Study:
         series: pd.DataFrame,
         discharges: pd.DataFrame,
         legacy: bool = False,
+        avalanches: pd.DataFrame | None = None,
     ):
         self.folder = folder
         self._legacy = legacy
@@ -120,6 +133,55 @@ class Study:
         self.packings = self._packings.drop(columns=["positions", "supports"])
         self.series = series.sort_values(["gamma", "replica", "tap"]).reset_index(drop=True)
         self.discharges = discharges.sort_values(["gamma", "packing", "D"]).reset_index(drop=True)
+        if avalanches is None or not len(avalanches):
+            avalanches = pd.DataFrame(columns=list(SCHEMAS["avalanches"]))
+        else:
+            order = {label: j for j, label in enumerate(item_label(o) for o in spec.openings)}
+            avalanches = avalanches.assign(_item=avalanches["item"].map(order))
+            avalanches = avalanches.sort_values(["gamma", "_item", "packing", "avalanche"]).drop(columns="_item")
+        self.avalanches = avalanches.reset_index(drop=True)
+
+    @property
+    def flows(self):
+        """The flows' settings (:attr:`StudySpec.flows`; None without)."""
+        return self.spec.flows
+
+    def sequence(self, gamma: float, packing: int, item: int = 0):
+        """The flow sequence of the study from packing ``packing`` (its index in the Γ's
+        set) of ``gamma`` through opening ``item`` (its index in the spec's openings), run
+        again: the :class:`granjam.Flow` whose avalanches are the study's rows of it, bit
+        for bit, with what the table does not keep (every disk out, the final silo).
+
+        Raises
+        ------
+        ValueError
+            If the study has no flows, or no such sequence (naming what it has).
+        """
+        from ..flowing import flow
+        from .flows import sequence_seed
+
+        spec = self.spec
+        if spec.flows is None:
+            raise ValueError(f"{self.folder}: this study has no flows")
+        if gamma not in spec.gammas:
+            raise ValueError(f"gamma must be one of the study's {list(spec.gammas)}, got {gamma!r}")
+        if (item, packing) not in spec.sequences():
+            raise ValueError(
+                f"no flow sequence from packing {packing!r} through item {item!r}: the study starts one from packings "
+                f"{spec.flows.starts(spec.packings_per_gamma)} through items 0..{len(spec.openings) - 1}"
+            )
+        rows = self._packings[(self._packings["gamma"] == gamma) & (self._packings["index"] == packing)]
+        if len(rows) != 1:
+            raise ValueError(
+                f"{self.folder}: packing {packing} of gamma {gamma:g} is not saved (the study is incomplete)"
+            )
+        opening = spec.openings[item]
+        return flow(
+            packing_of(next(rows.itertuples()), spec.scene),
+            list(opening) if isinstance(opening, tuple) else opening,
+            avalanches=spec.flows.avalanches, model=spec.model,
+            seed=sequence_seed(spec.protocol.seed, gamma, packing, opening), **spec.flows.flow_arguments(),
+        )  # fmt: skip
 
     @property
     def model(self):
@@ -149,7 +211,9 @@ class Study:
     def __repr__(self) -> str:
         return (
             f"Study({str(self.folder)!r}, gammas={list(self.spec.gammas)}, packings={len(self.packings)}, "
-            f"discharges={len(self.discharges)}, complete={self.complete}, model={self.spec.model!r})"
+            f"discharges={len(self.discharges)}, "
+            + (f"avalanches={len(self.avalanches)}, " if self.flows is not None else "")
+            + f"complete={self.complete}, model={self.spec.model!r})"
         )
 
 
@@ -193,7 +257,7 @@ def load(folder: str | Path) -> Study:
     listed = {rel for r in records.values() for rel in r["files"]}
     stray = sorted(
         str(p.relative_to(folder))
-        for sub in ("series", "packings", "discharges", "checkpoints")
+        for sub in ("series", "packings", "discharges", "checkpoints", "avalanches", "flows")
         for p in (folder / sub).glob("*")
         if p.is_file() and not p.name.startswith(".") and str(p.relative_to(folder)) not in listed
     )
@@ -204,4 +268,6 @@ def load(folder: str | Path) -> Study:
             UserWarning,
             stacklevel=2,
         )
-    return Study(folder, spec, meta, tables["packings"], tables["series"], tables["discharges"])
+    return Study(
+        folder, spec, meta, tables["packings"], tables["series"], tables["discharges"], avalanches=tables["avalanches"]
+    )
