@@ -259,8 +259,9 @@ def _openings_of(scene: Scene, opening: object) -> tuple[Opening, ...]:
 
 @dataclass
 class _Step:
-    """One avalanche as the engine yields it: the discharge, the labels of the packing it
-    started from, when each disk left and how many the unjam took out before it."""
+    """One avalanche as the engine yields it: the discharge, the packing it started from
+    (after the unjam) and its labels, the disks the unjam took out as it started (indices
+    in that packing), when each disk left and the sweeps until rest."""
 
     index: int
     discharge: Discharge
@@ -268,6 +269,8 @@ class _Step:
     removed_labels: np.ndarray
     exit_sweeps: np.ndarray
     sweeps: int
+    start: Packing
+    removed: np.ndarray
 
 
 def _discharge(
@@ -509,7 +512,7 @@ def _avalanches(
         d, exit_sweeps, sweeps = _discharge(current, placed, model, stream_of(i), to_remove)
         _verify(d, placed)
         removed_labels = labels[to_remove]
-        yield _Step(i, d, labels, removed_labels, exit_sweeps, sweeps)
+        yield _Step(i, d, labels, removed_labels, exit_sweeps, sweeps, current, np.unique(to_remove))
         out_total += d.avalanche_size
         back = np.concatenate([removed_labels, labels[d.exited]])
         labels, current = labels[d.kept], d.packing
@@ -719,28 +722,25 @@ def flow_from(
     return _run(start, scene, a["model"], _settings(a, n), None, None)
 
 
-def _run(
+def _steps(
     start: _Start,
     scene: Scene,
     model: Model,
     settings: dict[str, Any],
-    progress: Callable[[int, int], None] | None,
-    previous: Flow | None,
-) -> Flow:
-    """Run the engine from ``start`` with the checked ``settings`` and make the
-    :class:`Flow`, ``previous``'s avalanches first when it is resumed."""
+    limit: int | None,
+    disks: int | None,
+    state: dict[str, Any],
+) -> Iterator[_Step]:
+    """The engine (:func:`_avalanches`) of a flow of the checked ``settings`` through the
+    openings of ``scene``, from ``start``, to the stops ``limit`` and ``disks``: what
+    :func:`flow` runs, and what a replay of one avalanche runs again
+    (:func:`granjam.animation.replay_avalanche`)."""
     from .discharging import discharge_stream
 
     placed = scene.openings
     seed = settings["seed"]
     group: Opening | tuple[Opening, ...] = placed[0] if len(placed) == 1 else placed
-    state: dict[str, Any] = {}
-    rows: list[dict[str, Any]] = [] if previous is None else previous.avalanches.to_dict("records")
-    exits: list[pd.DataFrame] = [] if previous is None else [previous.exits]
-    delta = model.discharge_step
-    random_order = model.move_order == "random"
-    done = start.out_total
-    for step in _avalanches(
+    return _avalanches(
         start,
         placed,
         model,
@@ -751,10 +751,30 @@ def _run(
         stream_of=lambda i: discharge_stream(seed, i, group),
         blast=(settings["blast_radius"], settings["blast_strength"]),
         gamma=settings["gamma"],
-        limit=settings["avalanches"],
-        disks=settings["disks"],
+        limit=limit,
+        disks=disks,
         state=state,
-    ):
+    )
+
+
+def _run(
+    start: _Start,
+    scene: Scene,
+    model: Model,
+    settings: dict[str, Any],
+    progress: Callable[[int, int], None] | None,
+    previous: Flow | None,
+) -> Flow:
+    """Run the engine from ``start`` with the checked ``settings`` and make the
+    :class:`Flow`, ``previous``'s avalanches first when it is resumed."""
+    placed = scene.openings
+    state: dict[str, Any] = {}
+    rows: list[dict[str, Any]] = [] if previous is None else previous.avalanches.to_dict("records")
+    exits: list[pd.DataFrame] = [] if previous is None else [previous.exits]
+    delta = model.discharge_step
+    random_order = model.move_order == "random"
+    done = start.out_total
+    for step in _steps(start, scene, model, settings, settings["avalanches"], settings["disks"], state):
         d = step.discharge
         final_labels = step.start_labels[d.kept]
         members = final_labels[d.blocking_arch]
