@@ -1,5 +1,6 @@
 """Seeing a discharge: snapshots of the flow and a GIF or MP4 of it (matplotlib.animation),
-and the replay of a discharge a study recorded (:func:`replay`)."""
+the replay of a discharge a study recorded (:func:`replay`), and of one avalanche of a
+flow sequence, a :class:`granjam.Flow`'s or a study's (:func:`replay_avalanche`)."""
 
 from __future__ import annotations
 
@@ -17,7 +18,15 @@ from .packing import Packing
 from .records import Discharge, checked_discharge_args
 from .scene import Opening
 
-__all__ = ["DischargeFrames", "Replay", "animate_discharge", "discharge_frames", "replay"]
+__all__ = [
+    "AvalancheReplay",
+    "DischargeFrames",
+    "Replay",
+    "animate_discharge",
+    "discharge_frames",
+    "replay",
+    "replay_avalanche",
+]
 
 
 @dataclass(eq=False)
@@ -279,6 +288,312 @@ def replay(
     if recorded["discharge_delta"] != spec.model.discharge_step:
         differences.append(f"discharge_delta: {spec.model.discharge_step} != {recorded['discharge_delta']}")
     return Replay(row, recorded, openings[0], streams, stream, frames, differences)
+
+
+@dataclass(eq=False)
+class AvalancheReplay:
+    """One avalanche of a flow sequence run again with its snapshots
+    (:func:`replay_avalanche`).
+
+    Attributes
+    ----------
+    avalanche : int
+        Its index in the sequence.
+    recorded : pandas.Series
+        Its row of the flow's avalanches table (:attr:`granjam.Flow.avalanches`, or the
+        study's ``avalanches``).
+    recorded_exits : pandas.DataFrame or None
+        The flow's exits of it (:attr:`granjam.Flow.exits`); None for a study, whose
+        table does not keep the disks out.
+    discharge : Discharge
+        The avalanche as the sequence runs it (of ``start``, ``removed`` taken out first).
+    start : Packing
+        The silo as the avalanche started (after the unjam; with ``unjam="remove"``,
+        the disks it takes out still in it).
+    labels : numpy.ndarray
+        The label of each disk of ``start`` (its index in the silo the sequence started
+        from; :attr:`granjam.Flow.labels`).
+    removed : numpy.ndarray
+        The labels of the disks ``unjam="remove"`` took out as the avalanche started.
+    frames : DischargeFrames or None
+        The avalanche's snapshots, recorded by the core from ``start`` and the
+        avalanche's stream; its discharge is checked against ``discharge``. None for an
+        avalanche that starts by taking disks out (``unjam="remove"`` after a jam): the
+        core's ``discharge_frames`` takes no disks to remove, and a packing with them
+        taken out and the disks they held unsupported is not a packing it accepts.
+    after : Packing
+        The silo the next avalanche starts from (jammed, refilled, not yet unjammed).
+    after_labels : numpy.ndarray
+        The labels of ``after``'s disks.
+    differences : list of str
+        ``what: replayed != recorded`` for everything the replay does not reproduce: the
+        row's ``s``, ``ended``, ``k``, ``span``, ``members``, ``moves``, ``sweeps``,
+        ``inside``, ``removed`` and ``opening``; the exits' disks, sweeps and positions
+        in order; the flow's final silo and labels when it is the flow's last
+        avalanche; and ``frames:`` where the recorded snapshots' discharge is not the
+        sequence's own. Empty when it is the flow's avalanche, exactly.
+    """
+
+    avalanche: int
+    recorded: pd.Series
+    recorded_exits: pd.DataFrame | None
+    discharge: Discharge
+    start: Packing
+    labels: np.ndarray
+    removed: np.ndarray
+    frames: DischargeFrames | None
+    after: Packing
+    after_labels: np.ndarray
+    differences: list[str]
+
+    def describe(self) -> str:
+        """One line: which avalanche this is and what it gave."""
+        d = self.discharge
+        return (
+            f"avalanche {self.avalanche}: s = {d.avalanche_size}, "
+            + ("jammed" if d.jammed else "ran out")
+            + f", {len(self.removed)} disk(s) taken out first"
+            + (" as recorded" if not self.differences else f" (the table says s = {int(self.recorded['s'])})")
+        )
+
+
+def _same_discharge(frames: Discharge, exact: Discharge) -> list[str]:
+    """How the snapshots' discharge differs from the sequence's own."""
+    out = []
+    pairs = {
+        "exited": (frames.exited, exact.exited),
+        "kept": (frames.kept, exact.kept),
+        "positions": (frames.packing.positions, exact.packing.positions),
+        "supports": (frames.packing.supports, exact.packing.supports),
+        "blocking_arch": (frames.blocking_arch, exact.blocking_arch),
+    }
+    for name, (a, b) in pairs.items():
+        if not (np.shape(a) == np.shape(b) and np.array_equal(a, b)):
+            out.append(f"frames: the snapshots' discharge has other {name} than the sequence's")
+    if frames.moves != exact.moves:
+        out.append(f"frames: moves {frames.moves} != {exact.moves}")
+    return out
+
+
+def _avalanche_differences(step, row: pd.Series, exits: pd.DataFrame | None, random_order: bool) -> list[str]:
+    """What of avalanche ``step`` (the engine's) differs from its recorded ``row`` and
+    ``exits`` (as :func:`granjam.flow` writes them)."""
+    d = step.discharge
+    members = step.start_labels[d.kept][d.blocking_arch]
+    replayed = {
+        "s": d.avalanche_size,
+        "ended": "jammed" if d.jammed else "ran_out",
+        "k": len(d.blocking_arch),
+        "moves": d.moves,
+        "inside": len(step.start_labels) - len(step.removed_labels),
+        "removed": len(step.removed_labels),
+        "opening": int(d.exit_openings[-1]) if d.avalanche_size else -1,
+    }
+    if not random_order:
+        replayed["sweeps"] = step.sweeps
+    out = [f"{name}: {value} != {row[name]}" for name, value in replayed.items() if value != row[name]]
+    span = d.blocking_span if len(d.blocking_arch) else np.nan
+    if not (span == row["span"] or (np.isnan(span) and np.isnan(row["span"]))):
+        out.append(f"span: {span} != {row['span']}")
+    recorded_members = np.asarray(row["members"], dtype=np.int64)
+    if not np.array_equal(members, recorded_members):
+        out.append(f"members: {members.tolist()} != {recorded_members.tolist()}")
+    if exits is not None:
+        disks = step.start_labels[d.exited]
+        if not np.array_equal(disks, exits["disk"].to_numpy()):
+            out.append(f"exits: disks {disks.tolist()} != {exits['disk'].tolist()}")
+        if not np.array_equal(d.exit_positions[:, 0], exits["x"].to_numpy()):
+            out.append("exits: x differs")
+        if not random_order and not np.array_equal(step.exit_sweeps, exits["sweep"].to_numpy()):
+            out.append("exits: sweeps differ")
+    return out
+
+
+def _study_sequence(study, gamma, packing, item, avalanche):
+    """What a replay of avalanche ``avalanche`` of a study's sequence needs: where the
+    engine starts (the checkpoint of the segment before the avalanche's, or the saved
+    packing), the scene, the flow's settings, the recorded row."""
+    from .flowing import _settings, _Start, checked_flow_arguments
+    from .study import Study
+    from .study.flows import sequence_seed
+    from .study.spec import item_label
+    from .study.storage import flow_checkpoint_path, packing_of, read_flow_checkpoint
+
+    if not isinstance(study, Study):
+        raise TypeError(f"the source must be a granjam.Flow or a Study (granjam.load), got {type(study).__name__}")
+    spec = study.spec
+    if spec.flows is None:
+        raise ValueError(f"{study.folder}: this study has no flows")
+    if gamma is None:
+        if len(spec.gammas) != 1:
+            raise ValueError(f"the study has several gamma values ({list(spec.gammas)}): give one")
+        gamma = spec.gammas[0]
+    matches = [g for g in spec.gammas if np.isclose(g, gamma, rtol=1e-9, atol=0.0)]
+    if not matches:
+        raise ValueError(f"gamma must be one of the study's {list(spec.gammas)}, got {gamma!r}")
+    gamma = matches[0]
+    packing = 0 if packing is None else as_count(packing, "packing")
+    item = 0 if item is None else as_count(item, "item")
+    if (item, packing) not in spec.sequences():
+        raise ValueError(
+            f"no flow sequence from packing {packing} through item {item}: the study starts one from packings "
+            f"{spec.flows.starts(spec.packings_per_gamma)} through items 0..{len(spec.openings) - 1}"
+        )
+    if avalanche >= spec.flows.avalanches:
+        raise ValueError(f"avalanche {avalanche}: the study's sequences have {spec.flows.avalanches} avalanches")
+    opening = spec.openings[item]
+    table = study.avalanches
+    hit = table[
+        (table["gamma"] == gamma)
+        & (table["item"] == item_label(opening))
+        & (table["packing"] == packing)
+        & (table["avalanche"] == avalanche)
+    ]
+    if len(hit) != 1:
+        raise ValueError(
+            f"avalanche {avalanche} of the sequence from packing {packing} of gamma {gamma:g} through item {item} is "
+            "not in the study's avalanches table (the study is incomplete, or its silo ran out before)"
+        )
+    seed = sequence_seed(spec.protocol.seed, gamma, packing, opening)
+    group = list(opening) if isinstance(opening, tuple) else opening
+    checked = checked_flow_arguments(
+        spec.scene, group, avalanches=spec.flows.avalanches, model=spec.model, seed=seed,
+        **spec.flows.flow_arguments(),
+    )  # fmt: skip
+    n = spec.protocol.n
+    settings = _settings(checked, n)
+    scene = spec.scene.with_openings(checked["openings"])
+    a = next(a for a, b in spec.flows.segments() if a <= avalanche < b)
+    before = next((s for s in spec.flows.segments() if s[1] == a), None)
+    path = None if before is None else flow_checkpoint_path(study.folder, gamma, item, packing, *before)
+    if path is not None and path.exists():
+        # The segment's own start, as the study ran it (bit for bit the same as from
+        # the packing: the segments change nothing in the avalanches).
+        state = read_flow_checkpoint(path, spec.key)
+        silo = packing_of(state, spec.scene)
+        radius_of = np.full(n, np.nan)
+        radius_of[state["labels"]] = silo.radii
+        start = _Start(state["avalanche"], silo, state["labels"], radius_of, state["out_total"], state["jammed"])
+    else:
+        at = np.flatnonzero((study.packings["gamma"] == gamma) & (study.packings["index"] == packing))
+        if len(at) != 1:
+            raise ValueError(f"{study.folder}: packing {packing} of gamma {gamma:g} is not saved")
+        start = _Start.fresh(study.packing(int(at[0])))
+    return start, scene, spec.model, settings, hit.iloc[0], None
+
+
+def replay_avalanche(
+    source,
+    avalanche: int,
+    *,
+    start: Packing | None = None,
+    gamma: float | None = None,
+    packing: int | None = None,
+    item: int | None = None,
+    every: int = 20,
+) -> AvalancheReplay:
+    """Run again, with its snapshots, avalanche ``avalanche`` of a flow sequence: of a
+    :class:`granjam.Flow` (``start``: the packing it started from) or of a study's
+    sequence from packing ``packing`` of ``gamma`` through opening ``item``
+    (:meth:`granjam.study.Study.sequence`).
+
+    The sequence is run again up to the avalanche by the flow's own engine (a study's
+    from the checkpoint of the segment before), and the avalanche's discharge is
+    recorded from the same silo and stream. :attr:`AvalancheReplay.differences` lists
+    what it does not reproduce of the flow's records: its s, arch, moves and sweeps,
+    the exits in order (a Flow's), the final silo (where it is the flow's last
+    avalanche), and the snapshots' discharge against the sequence's.
+
+    Parameters
+    ----------
+    source : Flow or granjam.study.Study
+        The flow (:func:`granjam.flow`, holding its avalanches from 0) or the study
+        (:func:`granjam.load`).
+    avalanche : int
+        The avalanche's index in the sequence (one the flow's table holds).
+    start : Packing
+        With a Flow: the packing it started from (a Flow does not keep it).
+    gamma, packing, item : optional
+        With a study: the Γ (may be left out where the study has one), the index of the
+        packing that starts the sequence at that Γ (default 0) and of the opening (item)
+        in the spec's openings (default 0).
+    every : int
+        Sweeps between snapshots.
+
+    Returns
+    -------
+    AvalancheReplay
+
+    Raises
+    ------
+    TypeError, ValueError
+        For a bad source or argument; an avalanche the flow does not hold (named, with
+        how many it holds); a flow through several openings at once (the snapshots are
+        of discharges through one opening).
+    """
+    from .flowing import Flow, _Start, _steps
+
+    if isinstance(avalanche, bool) or not isinstance(avalanche, (int, np.integer)):
+        raise TypeError(f"avalanche must be an int, got {type(avalanche).__name__}")
+    avalanche = int(avalanche)
+    if avalanche < 0:
+        raise ValueError(f"avalanche must be >= 0, got {avalanche}")
+    every = as_count(every, "every", minimum=1)
+    if isinstance(source, Flow):
+        if (gamma, packing, item) != (None, None, None):
+            raise ValueError("gamma, packing and item name a study's sequence; a Flow is replayed from start=")
+        if not isinstance(start, Packing):
+            raise TypeError(
+                f"start must be the Packing the flow started from (a Flow does not keep it), got {type(start).__name__}"
+            )
+        table = source.avalanches
+        held = table["avalanche"].to_numpy() if len(table) else np.zeros(0, dtype=np.int64)
+        if not len(held) or held[0] != 0:
+            raise ValueError("the flow does not hold its avalanches from 0 (a resumed part): replay the whole flow")
+        if avalanche >= len(held):
+            raise ValueError(f"avalanche {avalanche}: the flow has {len(held)} avalanches (0..{len(held) - 1})")
+        if len(start) != source.settings["n"]:
+            raise ValueError(f"start has {len(start)} disks; the flow started from {source.settings['n']}")
+        engine = _Start.fresh(start), source.scene, source.model, source.settings
+        row = table.iloc[avalanche]
+        exits = source.exits[source.exits["avalanche"] == avalanche].reset_index(drop=True)
+    else:
+        if start is not None:
+            raise ValueError("start= is the packing a Flow started from; a study's sequence starts from its own")
+        *engine, row, exits = _study_sequence(source, gamma, packing, item, avalanche)
+    begin, scene, model, settings = engine
+    placed = scene.openings
+    if len(placed) != 1:
+        raise ValueError(
+            f"the flow opens {len(placed)} openings at once; the snapshots are of discharges through one opening"
+        )
+    state: dict = {}
+    step = None
+    for each in _steps(begin, scene, model, settings, avalanche + 1, None, state):
+        step = each  # only the last is kept: a silo per avalanche would pile up
+    if step is None or step.index != avalanche:
+        raise ValueError(f"avalanche {avalanche}: the sequence ended before it (its silo ran out)")
+    differences = _avalanche_differences(step, row, exits, model.move_order == "random")
+    frames = None
+    if not len(step.removed):
+        from .discharging import discharge_stream
+
+        stream = discharge_stream(settings["seed"], avalanche, placed[0])
+        frames = discharge_frames(step.start, opening=placed[0], model=model, stream=stream, every=every)
+        differences += _same_discharge(frames.discharge, step.discharge)
+    if isinstance(source, Flow) and avalanche == len(source.avalanches) - 1:
+        after = state["packing"]
+        if not (
+            np.array_equal(after.positions, source.packing.positions)
+            and np.array_equal(after.supports, source.packing.supports)
+        ):
+            differences.append("packing: the silo after it is not the flow's final packing")
+        if not np.array_equal(state["labels"], source.labels):
+            differences.append("labels: the labels after it are not the flow's")
+    return AvalancheReplay(
+        avalanche, row, exits, step.discharge, step.start, step.start_labels, step.removed_labels, frames,
+        state["packing"], state["labels"], differences,
+    )  # fmt: skip
 
 
 def animate_discharge(
