@@ -328,9 +328,10 @@ class AvalancheReplay:
     differences : list of str
         ``what: replayed != recorded`` for everything the replay does not reproduce: the
         row's ``s``, ``ended``, ``k``, ``span``, ``members``, ``moves``, ``sweeps``,
-        ``inside``, ``removed`` and ``opening``; the exits' disks, sweeps and positions
-        in order; the flow's final silo and labels when it is the flow's last
-        avalanche; and ``frames:`` where the recorded snapshots' discharge is not the
+        ``inside``, ``removed`` and ``opening``; a Flow's exits (disks, sweeps and
+        positions, in order); the silo and labels after it, against a Flow's final ones
+        where it is the flow's last avalanche and a study's checkpoint where it ends a
+        segment; and ``frames:`` where the recorded snapshots' discharge is not the
         sequence's own. Empty when it is the flow's avalanche, exactly.
     """
 
@@ -414,7 +415,7 @@ def _study_sequence(study, gamma, packing, item, avalanche):
     engine starts (the checkpoint of the segment before the avalanche's, or the saved
     packing), the scene, the flow's settings, the recorded row."""
     from .flowing import _settings, _Start, checked_flow_arguments
-    from .study import Study
+    from .study import Study, StudyFileError
     from .study.flows import sequence_seed
     from .study.spec import item_label
     from .study.storage import flow_checkpoint_path, packing_of, read_flow_checkpoint
@@ -470,6 +471,8 @@ def _study_sequence(study, gamma, packing, item, avalanche):
         # The segment's own start, as the study ran it (bit for bit the same as from
         # the packing: the segments change nothing in the avalanches).
         state = read_flow_checkpoint(path, spec.key)
+        if state["avalanche"] != a:
+            raise StudyFileError(f"{path}: at avalanche {state['avalanche']}, expected {a}")
         silo = packing_of(state, spec.scene)
         radius_of = np.full(n, np.nan)
         radius_of[state["labels"]] = silo.radii
@@ -479,7 +482,9 @@ def _study_sequence(study, gamma, packing, item, avalanche):
         if len(at) != 1:
             raise ValueError(f"{study.folder}: packing {packing} of gamma {gamma:g} is not saved")
         start = _Start.fresh(study.packing(int(at[0])))
-    return start, scene, spec.model, settings, hit.iloc[0], None
+    b = next(b for a, b in spec.flows.segments() if a <= avalanche < b)
+    after = flow_checkpoint_path(study.folder, gamma, item, packing, a, b) if avalanche == b - 1 else None
+    return start, scene, spec.model, settings, hit.iloc[0], None, after
 
 
 def replay_avalanche(
@@ -555,12 +560,13 @@ def replay_avalanche(
         if len(start) != source.settings["n"]:
             raise ValueError(f"start has {len(start)} disks; the flow started from {source.settings['n']}")
         engine = _Start.fresh(start), source.scene, source.model, source.settings
+        checkpoint = None
         row = table.iloc[avalanche]
         exits = source.exits[source.exits["avalanche"] == avalanche].reset_index(drop=True)
     else:
         if start is not None:
             raise ValueError("start= is the packing a Flow started from; a study's sequence starts from its own")
-        *engine, row, exits = _study_sequence(source, gamma, packing, item, avalanche)
+        *engine, row, exits, checkpoint = _study_sequence(source, gamma, packing, item, avalanche)
     begin, scene, model, settings = engine
     placed = scene.openings
     if len(placed) != 1:
@@ -590,6 +596,16 @@ def replay_avalanche(
             differences.append("packing: the silo after it is not the flow's final packing")
         if not np.array_equal(state["labels"], source.labels):
             differences.append("labels: the labels after it are not the flow's")
+    if checkpoint is not None and checkpoint.exists():
+        from .study.storage import read_flow_checkpoint
+
+        saved = read_flow_checkpoint(checkpoint, source.spec.key)
+        if not (
+            np.array_equal(state["packing"].positions, saved["positions"])
+            and np.array_equal(state["packing"].supports, saved["supports"])
+            and np.array_equal(state["labels"], saved["labels"])
+        ):
+            differences.append(f"packing: the silo after it is not the study's checkpoint {checkpoint.name}")
     return AvalancheReplay(
         avalanche, row, exits, step.discharge, step.start, step.start_labels, step.removed_labels, frames,
         state["packing"], state["labels"], differences,

@@ -789,6 +789,8 @@ def _animate(args: argparse.Namespace) -> int:
                 f"--study replays the study's own discharge (its packing, model and seed); {', '.join(given)} "
                 "make a fresh packing, without --study"
             )
+        if args.flow is not None or args.avalanche is not None:
+            return _animate_avalanche(args, fail)
         if args.row is not None and (args.gamma, args.index, args.aperture) != (None, None, None):
             return fail("name the discharge by --row, or by --gamma, --index and --aperture, not both")
         try:
@@ -806,6 +808,8 @@ def _animate(args: argparse.Namespace) -> int:
     else:
         if args.row is not None or args.index is not None:
             return fail("--row and --index name a discharge of a study: give --study")
+        if args.flow is not None or args.avalanche is not None:
+            return fail("--flow and --avalanche name an avalanche of a study's flow sequence: give --study")
         n, width, taps, seed = (
             400 if args.n is None else args.n, 12.0 if args.width is None else args.width,
             5 if args.taps is None else args.taps, 0 if args.seed is None else args.seed,
@@ -826,6 +830,53 @@ def _animate(args: argparse.Namespace) -> int:
     s = frames.discharge.avalanche_size
     print(f"{len(frames)} frames, s = {s}{' (jammed)' if frames.discharge.jammed else ''} -> {path}")
     return 0
+
+
+def _animate_avalanche(args: argparse.Namespace, fail) -> int:
+    """``granjam animate --study DIR --flow GAMMA PACKING ITEM --avalanche I``: one
+    avalanche of a study's flow sequence, replayed and checked against the study's table
+    (:func:`granjam.animation.replay_avalanche`)."""
+    import granjam
+    from granjam.study import StudyFileError
+
+    if args.flow is None or args.avalanche is None:
+        return fail("an avalanche of a flow sequence is named by --flow GAMMA PACKING ITEM and --avalanche I, both")
+    given = [flag for flag, value in (("--row", args.row), ("--gamma", args.gamma), ("--index", args.index),
+                                      ("--aperture", args.aperture)) if value is not None]  # fmt: skip
+    if given:
+        return fail(f"{', '.join(given)} name a discharge of the study; --flow names the sequence, not both")
+    gamma, packing, item = args.flow
+    try:
+        packing, item = _whole(packing, "--flow PACKING"), _whole(item, "--flow ITEM")
+        replayed = granjam.animation.replay_avalanche(
+            granjam.load(args.study), args.avalanche, gamma=float(gamma), packing=packing, item=item, every=args.every
+        )
+    except (FileNotFoundError, StudyFileError, TypeError, ValueError) as exc:
+        return fail(f"{args.study}: {exc}")
+    _begin(args)
+    print(replayed.describe())
+    if replayed.differences:
+        return fail(f"the replay is not the recorded avalanche: {'; '.join(replayed.differences)}", code=1)
+    if replayed.frames is None:
+        return fail(
+            f"avalanche {args.avalanche} starts by taking {len(replayed.removed)} disk(s) out (unjam = 'remove'): "
+            "the core records no snapshots of such a discharge yet (its replay above is checked)",
+            code=1,
+        )
+    frames = replayed.frames
+    path = granjam.animation.animate_discharge(frames, args.out, fps=args.fps, window=args.window)
+    s = frames.discharge.avalanche_size
+    print(f"{len(frames)} frames, s = {s}{' (jammed)' if frames.discharge.jammed else ''} -> {path}")
+    return 0
+
+
+def _whole(text: str, name: str) -> int:
+    """A whole number of the command line, or a ValueError naming the option."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise ValueError(f"{name} must be a whole number, got {text!r}") from None
+    return value
 
 
 def _print_scene(args: argparse.Namespace) -> int:
@@ -1061,6 +1112,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--aperture", type=float, default=None,
         help="opening width D, in diameters: of the study's discharge (needed if it has several), or 2.5",
     )  # fmt: skip
+    ani.add_argument(
+        "--flow", nargs=3, metavar=("GAMMA", "PACKING", "ITEM"), default=None,
+        help="with --study and --avalanche: the flow sequence of the study from packing PACKING (its index at Γ) of "
+        "GAMMA through opening ITEM (its index in the study's openings); its avalanche is replayed exactly and "
+        "checked against the study's avalanches table",
+    )  # fmt: skip
+    ani.add_argument("--avalanche", type=int, default=None, help="with --flow: the avalanche's index in the sequence")
     ani.add_argument("--n", type=int, default=None, help="disks of a fresh packing (400)")
     ani.add_argument("--width", type=float, default=None, help="box width of a fresh packing, in diameters (12)")
     ani.add_argument("--taps", type=int, default=None, help="taps of a fresh packing before the discharge (5)")
