@@ -149,3 +149,24 @@ def test_a_study_replay_checks_the_silo_after_it_against_the_segment_s_checkpoin
     assert replay_avalanche(copy, 3).differences == [
         f"packing: the silo after it is not the study's checkpoint {path.name}"
     ]
+
+
+def test_an_avalanche_through_two_openings_at_once_is_replayed_and_drawn(tmp_path):
+    p = granjam.deposit(granjam.random_initial(160, 12, seed=2), 12, MODEL, seed=2)
+    pair = [granjam.Opening(2.5, 3.5), granjam.Opening(2.5, 8.5)]
+    f = granjam.flow(p, pair, unjam="blast", avalanches=3, model=MODEL, seed=4)
+    for i in range(3):
+        r = replay_avalanche(f, i, start=p, every=50)
+        assert r.differences == [], (i, r.differences)
+        assert (
+            r.frames.openings == tuple(pair) and r.frames.discharge.avalanche_by_opening.sum() == f.avalanches["s"][i]
+        )
+    out = granjam.animation.animate_discharge(r.frames, tmp_path / "two.gif", window=5.0)
+    assert out.stat().st_size > 0
+
+
+def test_a_random_move_order_flow_is_checked_without_snapshots(silo):
+    model = MODEL.replace(move_order="random", kernel="plain")
+    f = granjam.flow(silo, 2.5, unjam="tap", avalanches=2, model=model, seed=3)
+    r = replay_avalanche(f, 1, start=silo)
+    assert r.differences == [] and r.frames is None and r.discharge.avalanche_size == f.avalanches["s"][1]

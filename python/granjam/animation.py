@@ -55,6 +55,9 @@ class DischargeFrames:
     discharge : Discharge
         The discharge recorded: the same, bit for bit, as :func:`granjam.discharge`
         with the same arguments.
+    openings : tuple of Opening
+        Every opening open at once (``aperture`` and ``center`` are the first's): one,
+        but for an avalanche of a flow through several (:func:`replay_avalanche`).
     """
 
     positions: np.ndarray
@@ -67,6 +70,7 @@ class DischargeFrames:
     center: float
     every: int
     discharge: Discharge
+    openings: tuple[Opening, ...] = ()
 
     def __len__(self) -> int:
         return len(self.positions)
@@ -116,7 +120,27 @@ def discharge_frames(
     )
     d = discharge_record(packing, group, arrays)
     return DischargeFrames(
-        pos, counts, d.exited, d.kept, d.blocking_arch, packing, placed.width, placed.center, every, d
+        pos, counts, d.exited, d.kept, d.blocking_arch, packing, placed.width, placed.center, every, d, group
+    )
+
+
+def _group_frames(packing: Packing, placed: tuple[Opening, ...], model: Model, stream: int, every: int):
+    """:func:`discharge_frames` through the openings ``placed`` open at once, from the
+    stream state ``stream`` (the core records them as it discharges through them)."""
+    pos, counts, arrays = _core.discharge_frames(
+        packing.positions,
+        packing.supports,
+        packing.scene.with_openings(placed).to_dict(),
+        model.to_dict(),
+        stream,
+        every,
+        packing._core_radii,
+    )
+    d = discharge_record(packing, placed, arrays)
+    # The blocking arch drawn is every opening's, as indices into kept.
+    arch = np.unique(np.concatenate([np.asarray(a, dtype=np.int64) for a in d.blocking_arches]))
+    return DischargeFrames(
+        pos, counts, d.exited, d.kept, arch, packing, placed[0].width, placed[0].center, every, d, placed
     )
 
 
@@ -320,7 +344,8 @@ class AvalancheReplay:
         avalanche's stream; its discharge is checked against ``discharge``. None for an
         avalanche that starts by taking disks out (``unjam="remove"`` after a jam): the
         core's ``discharge_frames`` takes no disks to remove, and a packing with them
-        taken out and the disks they held unsupported is not a packing it accepts.
+        taken out and the disks they held unsupported is not a packing it accepts. None
+        too under ``move_order="random"``, which has no sweeps to snapshot.
     after : Packing
         The silo the next avalanche starts from (jammed, refilled, not yet unjammed).
     after_labels : numpy.ndarray
@@ -533,8 +558,7 @@ def replay_avalanche(
     ------
     TypeError, ValueError
         For a bad source or argument; an avalanche the flow does not hold (named, with
-        how many it holds); a flow through several openings at once (the snapshots are
-        of discharges through one opening).
+        how many it holds).
     """
     from .flowing import Flow, _Start, _steps
 
@@ -569,10 +593,6 @@ def replay_avalanche(
         *engine, row, exits, checkpoint = _study_sequence(source, gamma, packing, item, avalanche)
     begin, scene, model, settings = engine
     placed = scene.openings
-    if len(placed) != 1:
-        raise ValueError(
-            f"the flow opens {len(placed)} openings at once; the snapshots are of discharges through one opening"
-        )
     state: dict = {}
     step = None
     for each in _steps(begin, scene, model, settings, avalanche + 1, None, state):
@@ -581,11 +601,11 @@ def replay_avalanche(
         raise ValueError(f"avalanche {avalanche}: the sequence ended before it (its silo ran out)")
     differences = _avalanche_differences(step, row, exits, model.move_order == "random")
     frames = None
-    if not len(step.removed):
+    if not len(step.removed) and model.move_order != "random":
         from .discharging import discharge_stream
 
-        stream = discharge_stream(settings["seed"], avalanche, placed[0])
-        frames = discharge_frames(step.start, opening=placed[0], model=model, stream=stream, every=every)
+        stream = discharge_stream(settings["seed"], avalanche, placed[0] if len(placed) == 1 else placed)
+        frames = _group_frames(step.start, placed, model, stream, every)
         differences += _same_discharge(frames.discharge, step.discharge)
     if isinstance(source, Flow) and avalanche == len(source.avalanches) - 1:
         after = state["packing"]
@@ -650,9 +670,14 @@ def animate_discharge(
     else:  # the whole packing, and the fixed bodies where they stand higher
         top = max(float(frames.positions[0][:, 1].max()) + 1.0, fixed_top(scene) + 0.5)
     fig, ax = plt.subplots(figsize=(6, 6 * top / width if window is None else 6 * top / min(width, 2 * top)))
-    lo, hi = frames.center - frames.aperture / 2, frames.center + frames.aperture / 2
-    ax.plot([0, lo], [0, 0], "k-", lw=2)
-    ax.plot([hi, width], [0, 0], "k-", lw=2)
+    gaps = sorted((o.center - o.width / 2, o.center + o.width / 2) for o in frames.openings) or [
+        (frames.center - frames.aperture / 2, frames.center + frames.aperture / 2)
+    ]
+    shown = sorted(frames.openings, key=lambda o: o.center)
+    widths = ", ".join(f"{o.width:g}" for o in shown) if shown else f"{frames.aperture:g}"
+    ends = [0.0, *(x for gap in gaps for x in gap), width]
+    for lo, hi in zip(ends[::2], ends[1::2]):  # the base between the gaps
+        ax.plot([lo, hi], [0, 0], "k-", lw=2)
     ax.plot([0, 0, width, width], [top, 0, 0, top], "k-", lw=1)
     ax.set_xlim(-0.5, width + 0.5)
     ax.set_ylim(-1.5, top)
@@ -674,7 +699,7 @@ def animate_discharge(
         arch_lines.append(line)
     title = ax.set_title("")
     legend = [
-        Line2D([], [], color="k", lw=2, label=f"base, opening D = {frames.aperture:g}"),
+        Line2D([], [], color="k", lw=2, label=f"base, opening{'s' if len(shown) > 1 else ''} D = {widths}"),
         Line2D([], [], color="tab:red", lw=1, label="bulk arches (start)"),
         Line2D([], [], marker="o", ls="", color="0.55", label="moving disks"),
         Line2D([], [], marker="o", ls="", color="0.85", mec="0.3", label="disks at rest"),
