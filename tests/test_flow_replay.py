@@ -110,6 +110,8 @@ def test_granjam_animate_writes_an_avalanche_of_a_study_s_flow(study, tmp_path, 
     assert "--row name a discharge" in capsys.readouterr().err
     assert cli.main([*args[:4], "1.0", "x", "0", "--avalanche", "1", "--out", str(out)]) == 2
     assert "--flow PACKING must be a whole number" in capsys.readouterr().err
+    assert cli.main(["animate", "--flow", "1.0", "0", "0", "--avalanche", "1", "--out", str(out)]) == 2
+    assert "give --study" in capsys.readouterr().err
 
 
 def test_the_silos_of_a_replayed_avalanche_export_to_gsd_and_back(silo, tmp_path):

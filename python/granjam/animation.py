@@ -120,7 +120,7 @@ def discharge_frames(
     )
     d = discharge_record(packing, group, arrays)
     return DischargeFrames(
-        pos, counts, d.exited, d.kept, d.blocking_arch, packing, placed.width, placed.center, every, d, group
+        pos, counts, d.exited, d.kept, d.blocking_arch, packing, placed.width, placed.center, every, d, tuple(group)
     )
 
 
