@@ -31,10 +31,8 @@ def test_each_avalanche_of_a_recirculating_flow_is_replayed_as_recorded(silo, ru
         assert np.array_equal(r.labels[r.discharge.exited], exits["disk"].to_numpy())
         assert np.array_equal(r.labels[r.discharge.kept][r.discharge.blocking_arch], row["members"])
         assert len(r.removed) == row["removed"]
-        if len(r.removed):
-            assert r.frames is None
-        else:
-            assert r.frames.discharge.avalanche_size == row["s"] and len(r.frames) > 1
+        # After a removal too: the core takes the disks out first, as the sequence did.
+        assert r.frames.discharge.avalanche_size == row["s"] and len(r.frames) > 1
     # The last avalanche leaves the flow's final silo, refilled, with its labels.
     assert np.array_equal(r.after.positions, f.packing.positions) and np.array_equal(r.after_labels, f.labels)
     assert len(r.after) == len(silo)
@@ -124,15 +122,13 @@ def test_the_silos_of_a_replayed_avalanche_export_to_gsd_and_back(silo, tmp_path
         assert np.array_equal(read.positions, written.positions) and np.array_equal(read.supports, written.supports)
 
 
-def test_granjam_animate_says_why_an_avalanche_after_a_removal_has_no_frames(tmp_path, capsys):
+def test_granjam_animate_draws_an_avalanche_after_a_removal(tmp_path, capsys):
     spec = SPEC.replace(flows=FlowSpec(avalanches=2, unjam="remove"))
     folder = granjam.run_study(tmp_path / "s", spec, progress=False, threads=1).folder
     args = ["animate", "--study", str(folder), "--flow", "1.0", "0", "0", "--out", str(tmp_path / "a.gif")]
-    assert cli.main([*args, "--avalanche", "1"]) == 1
+    assert cli.main([*args, "--avalanche", "1", "--every", "200"]) == 0
     captured = capsys.readouterr()
-    assert "as recorded" in captured.out and "starts by taking 1 disk(s) out" in captured.err
-    assert not (tmp_path / "a.gif").exists()
-    assert cli.main([*args, "--avalanche", "0", "--every", "200"]) == 0
+    assert "as recorded" in captured.out and (tmp_path / "a.gif").stat().st_size > 0
 
 
 def test_a_study_replay_checks_the_silo_after_it_against_the_segment_s_checkpoint(study, tmp_path):

@@ -1,5 +1,6 @@
 """Type stubs of the Rust extension ``granjam._core`` (hand-written; keep in sync with rust/python/)."""
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -155,6 +156,7 @@ def discharge_frames(
     stream: int,
     every: int,
     radii: npt.NDArray[np.float64] | None = None,
+    remove: Sequence[int] = ...,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], _DischargeArrays]: ...
 def settle(
     positions: npt.NDArray[np.float64],

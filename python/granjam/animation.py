@@ -124,9 +124,12 @@ def discharge_frames(
     )
 
 
-def _group_frames(packing: Packing, placed: tuple[Opening, ...], model: Model, stream: int, every: int):
+def _group_frames(
+    packing: Packing, placed: tuple[Opening, ...], model: Model, stream: int, every: int, remove: object = ()
+):
     """:func:`discharge_frames` through the openings ``placed`` open at once, from the
-    stream state ``stream`` (the core records them as it discharges through them)."""
+    stream state ``stream``, the disks ``remove`` (indices, in the order the discharge
+    takes them out) taken out first (the core records them as it discharges)."""
     pos, counts, arrays = _core.discharge_frames(
         packing.positions,
         packing.supports,
@@ -135,6 +138,7 @@ def _group_frames(packing: Packing, placed: tuple[Opening, ...], model: Model, s
         stream,
         every,
         packing._core_radii,
+        [int(i) for i in np.asarray(remove, dtype=np.int64)],
     )
     d = discharge_record(packing, placed, arrays)
     # The blocking arch drawn is every opening's, as indices into kept.
@@ -341,11 +345,10 @@ class AvalancheReplay:
         The labels of the disks ``unjam="remove"`` took out as the avalanche started.
     frames : DischargeFrames or None
         The avalanche's snapshots, recorded by the core from ``start`` and the
-        avalanche's stream; its discharge is checked against ``discharge``. None for an
-        avalanche that starts by taking disks out (``unjam="remove"`` after a jam): the
-        core's ``discharge_frames`` takes no disks to remove, and a packing with them
-        taken out and the disks they held unsupported is not a packing it accepts. None
-        too under ``move_order="random"``, which has no sweeps to snapshot.
+        avalanche's stream (with ``unjam="remove"``, the disks ``removed`` taken out
+        first, as the sequence takes them); its discharge is checked against
+        ``discharge``. None under ``move_order="random"``, which has no sweeps to
+        snapshot.
     after : Packing
         The silo the next avalanche starts from (jammed, refilled, not yet unjammed).
     after_labels : numpy.ndarray
@@ -601,11 +604,11 @@ def replay_avalanche(
         raise ValueError(f"avalanche {avalanche}: the sequence ended before it (its silo ran out)")
     differences = _avalanche_differences(step, row, exits, model.move_order == "random")
     frames = None
-    if not len(step.removed) and model.move_order != "random":
+    if model.move_order != "random":
         from .discharging import discharge_stream
 
         stream = discharge_stream(settings["seed"], avalanche, placed[0] if len(placed) == 1 else placed)
-        frames = _group_frames(step.start, placed, model, stream, every)
+        frames = _group_frames(step.start, placed, model, stream, every, step.removed)
         differences += _same_discharge(frames.discharge, step.discharge)
     if isinstance(source, Flow) and avalanche == len(source.avalanches) - 1:
         after = state["packing"]

@@ -859,8 +859,8 @@ def _animate_avalanche(args: argparse.Namespace, fail) -> int:
         return fail(f"the replay is not the recorded avalanche: {'; '.join(replayed.differences)}", code=1)
     if replayed.frames is None:
         return fail(
-            f"avalanche {args.avalanche} starts by taking {len(replayed.removed)} disk(s) out (unjam = 'remove'): "
-            "the core records no snapshots of such a discharge yet (its replay above is checked)",
+            f"avalanche {args.avalanche}: the study's model moves disks in random order, which has no sweeps to "
+            "snapshot (its replay above is checked)",
             code=1,
         )
     frames = replayed.frames

@@ -512,7 +512,8 @@ def _avalanches(
         d, exit_sweeps, sweeps = _discharge(current, placed, model, stream_of(i), to_remove)
         _verify(d, placed)
         removed_labels = labels[to_remove]
-        yield _Step(i, d, labels, removed_labels, exit_sweeps, sweeps, current, np.unique(to_remove))
+        # The disks taken out in the order the discharge took them (a replay takes them so).
+        yield _Step(i, d, labels, removed_labels, exit_sweeps, sweeps, current, to_remove)
         out_total += d.avalanche_size
         back = np.concatenate([removed_labels, labels[d.exited]])
         labels, current = labels[d.kept], d.packing

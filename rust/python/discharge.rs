@@ -263,9 +263,10 @@ pub(super) fn discharge_batch<'py>(
 /// (F,), then the discharge itself as [`discharge`] returns it (the same, bit for bit:
 /// recording changes nothing). Either kernel, with the sweeps move order
 /// ([`crate::kernel::Frames`]). `radii` (one per disk, or `None` for all 0.5) are the
-/// disks' radii.
+/// disks' radii; the disks `remove` are taken out first, as [`discharge`] takes them (a
+/// flow's avalanche after `unjam="remove"`: the frames start with them gone).
 #[pyfunction]
-#[pyo3(signature = (positions, supports, scene, model, stream, every, radii=None))]
+#[pyo3(signature = (positions, supports, scene, model, stream, every, radii=None, remove=Vec::new()))]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn discharge_frames<'py>(
     py: Python<'py>,
@@ -276,6 +277,7 @@ pub(super) fn discharge_frames<'py>(
     stream: u64,
     every: u64,
     radii: Option<PyReadonlyArray1<'py, f64>>,
+    remove: Vec<u32>,
 ) -> PyResult<FrameArrays<'py>> {
     let (packing, openings) = sized_packing_and_openings(&positions, &supports, scene, radii_from(&radii))?;
     let params = model_from(model)?.discharge_params().map_err(to_py)?;
@@ -287,7 +289,7 @@ pub(super) fn discharge_frames<'py>(
             &params,
             &mut Rng::new(stream),
             interrupt,
-            DischargeOptions { frames: Some(&mut frames), ..DischargeOptions::default() },
+            DischargeOptions { frames: Some(&mut frames), remove: &remove },
         )?;
         Ok((r, frames))
     })?;
