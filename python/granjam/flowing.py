@@ -192,6 +192,77 @@ class Flow:
         t = self.steady
         return kaplan_meier(t["s"].to_numpy(), (t["ended"] == "jammed").to_numpy())
 
+    def pdf(self, bins_per_decade: int = 5) -> pd.DataFrame:
+        """p(s) of the avalanches after the transient in logarithmic bins, s = 0 in a bin
+        of its own and the run-outs counted apart (:func:`granjam.stats.log_binned_pdf`)."""
+        from .stats import log_binned_pdf
+
+        t = self.steady
+        return log_binned_pdf(t["s"].to_numpy(), (t["ended"] == "jammed").to_numpy(), bins_per_decade)
+
+    def correlation(self, lags: Sequence[int] = (1, 2, 5), block: int = 10) -> pd.DataFrame:
+        """The autocorrelation of the sizes of successive avalanches after the transient
+        at each lag (:func:`granjam.stats.lag_correlation`, errors over blocks of
+        ``block`` successive avalanches, as :meth:`hazard`'s). A run-out enters with its
+        censored s."""
+        from .stats import lag_correlation
+
+        return lag_correlation(self.steady["s"].to_numpy(), lags, block=block)
+
+    def rate(self, interval: str = "exits", block: int = 10) -> tuple[pd.DataFrame, float, float]:
+        """The flow rate, disks out per unit of the model's time (a disk falls δ, the
+        discharge step, a sweep), of the avalanches after the transient
+        (:func:`granjam.stats.flow_rate`; the overall rate's error is the cluster-robust
+        one over blocks of ``block`` successive avalanches).
+
+        Parameters
+        ----------
+        interval : str
+            What each avalanche's rate is over: ``"exits"`` (default), its s − 1 disks
+            after the first over the time from its first exit to its last, the rate of
+            the flow itself, the restart (the arch's fall after an unjam) and the arrest
+            left out (an avalanche of fewer than two disks has none); ``"opening"``, its
+            s disks over the time from the opening to its last exit (``last_exit``);
+            ``"whole"``, its s over its whole ``time``, until every disk was at rest.
+        block : int
+            Successive avalanches per block of the error.
+
+        Returns
+        -------
+        (pandas.DataFrame, float, float)
+            As :func:`granjam.stats.flow_rate`, with the ``avalanche`` of each row.
+        """
+        from .stats import flow_rate
+
+        _choice(interval, "interval", ("exits", "opening", "whole"))
+        block = as_count(block, "block", minimum=1)
+        if self.model.move_order == "random":
+            raise ValueError('rate needs sweeps: a flow under move_order="random" has no time')
+        t = self.steady
+        delta = self.model.discharge_step
+        s = t["s"].to_numpy(dtype=np.float64)
+        if interval == "exits":
+            e = self.exits[self.exits["avalanche"].isin(t["avalanche"])]
+            span = e.groupby("avalanche")["sweep"].agg(["min", "max"]).reindex(t["avalanche"])
+            disks = np.where(s >= 2, s - 1, 0.0)
+            duration = np.where(s >= 2, (span["max"] - span["min"]).to_numpy(dtype=np.float64) * delta, 0.0)
+        elif interval == "opening":
+            disks, duration = s, t["last_exit"].to_numpy(dtype=np.float64) * delta
+        else:
+            disks, duration = s, t["time"].to_numpy(dtype=np.float64)
+        table, overall, err = flow_rate(disks, duration, groups=np.arange(len(t)) // block)
+        table.insert(0, "avalanche", t["avalanche"].to_numpy())
+        return table, overall, err
+
+    def tail_test(self, xmin: float | None = None):
+        """Exponential or power-law tail of p(s) after the transient, the jammed
+        avalanches of at least one disk (:func:`granjam.stats.tail_test`; needs the
+        ``powerlaw`` package, ``pip install granjam[flows]``)."""
+        from .stats import tail_test
+
+        t = self.steady
+        return tail_test(t["s"].to_numpy(), xmin, jammed=(t["ended"] == "jammed").to_numpy())
+
     def resume(
         self,
         avalanches: int | None = None,

@@ -261,6 +261,12 @@ def _display_tables(tables: dict[str, pd.DataFrame]) -> list[tuple[str, pd.DataF
             "⟨s⟩": [fmt(v, e) for v, e in zip(flows["s_mean"], flows["s_sem"])],
             "jam probability per disk": [fmt(v, e) for v, e in zip(flows["hazard"], flows["hazard_err"])],
             "ran out": flows["ran_out"],
+            "median s (survival)": [f"{v:g}" if pd.notna(v) else "–" for v in flows["s_median"]],
+            "lag-1 corr.": [fmt(v, e) for v, e in zip(flows["lag1"], flows["lag1_err"])],
+            "tail R (p)": [
+                f"{r:.2f} ({p:.2g})" if pd.notna(r) else "–" for r, p in zip(flows["tail_R"], flows["tail_p"])
+            ],
+            "tail": flows["tail"],
         })  # fmt: skip
         out.append(
             (
@@ -269,7 +275,11 @@ def _display_tables(tables: dict[str, pd.DataFrame]) -> list[tuple[str, pd.DataF
                 "The steady avalanches of the study's flow sequences (each sequence's transient dropped by the "
                 "MSER-5 rule under recirculation); ⟨s⟩ with block errors over 10 successive avalanches; the jam "
                 "probability per disk out over the whole avalanche, run-outs censored, with the cluster-robust error "
-                "over the same blocks.",
+                "over the same blocks; the median of the Kaplan–Meier survival P(S > k) (run-outs censored); the "
+                "lag-1 correlation of successive avalanches within each sequence, with the error over the same "
+                "blocks (1/√pairs for independent avalanches is in flows.csv, lag1_white_err); the likelihood-ratio "
+                "test of a power-law against an exponential tail (Clauset, Shalizi & Newman, by the powerlaw "
+                "package): R > 0 favours the power law, R < 0 the exponential, believed when p < 0.1 (tail).",
             )
         )
     pa = tables["p_arch"]

@@ -533,12 +533,15 @@ def tail_test(s, xmin=None, jammed=None) -> TailTest:
         )
     if len(np.unique(x)) < 2:
         raise ValueError(f"tail_test needs avalanches of more than one size, got only s = {x[0]}")
-    # powerlaw 2.0 warns about its own use of a deprecated attribute of its own (and its
-    # likelihoods take logs of zeros at the tail's edge): warnings about the package, not
-    # about the data, which would otherwise fail every caller that makes warnings errors.
+    # powerlaw 2.0 warns about its own use of a deprecated attribute of its own, its
+    # likelihoods take logs of zeros at the tail's edge, and its fits start scipy's
+    # optimiser from a guess outside its own bounds (which scipy moves inside): warnings
+    # about the package, not about the data, which would otherwise fail every caller that
+    # makes warnings errors.
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)
         warnings.simplefilter("ignore", RuntimeWarning)
+        warnings.filterwarnings("ignore", message="Initial guess is not within the specified bounds")
         fit = powerlaw.Fit(x.astype(np.float64), discrete=True, xmin=None if xmin is None else float(xmin), verbose=0)
         R, p = fit.distribution_compare("power_law", "exponential", normalized_ratio=True)
         tail = int(np.sum(x >= fit.xmin))

@@ -152,8 +152,25 @@ FLOW_BLOCK = 10
 
 FLOW_COLUMNS = [
     "gamma", "D", "item", "sequences", "avalanches", "steady", "s_mean", "s_sem", "ran_out", "jams", "trials",
-    "hazard", "hazard_err",
+    "hazard", "hazard_err", "s_median", "lag1", "lag1_err", "lag1_white_err", "tail_R", "tail_p", "tail_xmin",
+    "tail_n", "tail",
 ]  # fmt: skip
+
+
+def _tail_of(s: np.ndarray, jammed: np.ndarray) -> dict:
+    """The tail test's columns of a cell of :func:`flow_table`: NaN, with ``tail`` saying
+    why, when there are too few avalanches or no ``powerlaw`` package."""
+    from ..stats import TAIL_MINIMUM, tail_test
+
+    nan = {"tail_R": np.nan, "tail_p": np.nan, "tail_xmin": np.nan, "tail_n": 0}
+    if int(np.sum(jammed & (s >= 1))) < TAIL_MINIMUM or len(np.unique(s[jammed & (s >= 1)])) < 2:
+        return nan | {"tail": f"too few (< {TAIL_MINIMUM} jammed with s >= 1)"}
+    try:
+        result = tail_test(s, jammed=jammed)
+    except ImportError:
+        return nan | {"tail": "no powerlaw package (pip install 'granjam[flows]')"}
+    return {"tail_R": result.R, "tail_p": result.p, "tail_xmin": result.xmin, "tail_n": result.n_tail,
+            "tail": result.preferred()}  # fmt: skip
 
 
 def flow_table(avalanches: pd.DataFrame, refill: str) -> pd.DataFrame:
@@ -168,28 +185,39 @@ def flow_table(avalanches: pd.DataFrame, refill: str) -> pd.DataFrame:
     with fewer than two blocks). The hazard is :func:`granjam.stats.hazard` over the whole
     range (jams over the disks at risk, an avalanche that ran out censored), its error
     the cluster-robust one over the same blocks (or the binomial one, whichever is
-    larger).
+    larger). The survival's median is the Kaplan–Meier one
+    (:func:`granjam.stats.kaplan_meier_median`, run-outs censored; NaN when the curve
+    stays above one half). The lag-1 correlation of successive avalanches is
+    :func:`granjam.stats.lag_correlation` within each sequence (never across two), its
+    error over the same blocks, beside the error of independent avalanches. The tail
+    test is :func:`granjam.stats.tail_test` over the cell's jammed steady avalanches of
+    at least one disk, the sequences pooled.
 
     Returns
     -------
     DataFrame
         ``gamma``, ``D``, ``item``, ``sequences``, ``avalanches`` (all), ``steady`` (after
         the transients), ``s_mean``, ``s_sem``, ``ran_out`` (steady avalanches that ran
-        out), ``jams``, ``trials``, ``hazard``, ``hazard_err``.
+        out), ``jams``, ``trials``, ``hazard``, ``hazard_err``, ``s_median`` (of the
+        survival), ``lag1``, ``lag1_err``, ``lag1_white_err``, ``tail_R``, ``tail_p``,
+        ``tail_xmin``, ``tail_n`` (avalanches in the tail) and ``tail`` (which law the test
+        prefers at p < 0.1, ``"neither"``, or why there is no test: too few avalanches, or
+        no ``powerlaw`` package).
     """
     from ..flowing import mser_truncation
-    from ..stats import hazard
+    from ..stats import hazard, kaplan_meier_median, lag_correlation
 
     rows = []
     if not len(avalanches):
         return pd.DataFrame(columns=FLOW_COLUMNS)
     for (g, item), cell in avalanches.groupby(["gamma", "item"], sort=False):
-        steady, groups, blocks, offset = [], [], [], 0
-        for _, sequence in cell.groupby("packing", sort=True):
+        steady, groups, blocks, offset, sequences = [], [], [], 0, []
+        for number, (_, sequence) in enumerate(cell.groupby("packing", sort=True)):
             sequence = sequence.sort_values("avalanche")
             drop = mser_truncation(sequence["s"]) if refill == "recirculate" else 0
             kept = sequence.iloc[drop:]
             steady.append(kept)
+            sequences.append(np.full(len(kept), number))
             # One group per block of successive avalanches, none shared by two sequences.
             labels = offset + np.arange(len(kept)) // FLOW_BLOCK
             offset += len(kept) // FLOW_BLOCK + 1
@@ -201,6 +229,15 @@ def flow_table(avalanches: pd.DataFrame, refill: str) -> pd.DataFrame:
         s = kept["s"].to_numpy(dtype=np.int64)
         jammed = (kept["ended"] == "jammed").to_numpy()
         h = hazard(s, jammed, [0, int(s.max()) + 2], groups=np.concatenate(groups)).iloc[0] if len(s) else None
+        lag1 = (
+            lag_correlation(s, lags=(1,), groups=np.concatenate(sequences), block=FLOW_BLOCK).iloc[0]
+            if len(s)
+            else {"correlation": np.nan, "correlation_err": np.nan, "white_err": np.nan}
+        )
+        extra = {
+            "s_median": kaplan_meier_median(s, jammed) if len(s) and jammed.any() else np.nan,
+            "lag1": lag1["correlation"], "lag1_err": lag1["correlation_err"], "lag1_white_err": lag1["white_err"],
+        } | _tail_of(s, jammed)  # fmt: skip
         rows.append({
             "gamma": g, "D": float(cell["D"].iloc[0]), "item": item, "sequences": cell["packing"].nunique(),
             "avalanches": len(cell), "steady": len(kept), "s_mean": float(s.mean()) if len(s) else np.nan,
@@ -209,7 +246,7 @@ def flow_table(avalanches: pd.DataFrame, refill: str) -> pd.DataFrame:
             "trials": int(h["trials"]) if h is not None else 0,
             "hazard": float(h["hazard"]) if h is not None else np.nan,
             "hazard_err": float(h["hazard_err"]) if h is not None else np.nan,
-        })  # fmt: skip
+        } | extra)  # fmt: skip
     return pd.DataFrame(rows, columns=FLOW_COLUMNS)
 
 
