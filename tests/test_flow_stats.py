@@ -6,6 +6,7 @@ and the Flow methods over the steady avalanches."""
 from __future__ import annotations
 
 import builtins
+import importlib.util
 
 import numpy as np
 import pandas as pd
@@ -13,6 +14,8 @@ import pytest
 
 import granjam
 from granjam import stats
+
+HAS_POWERLAW = importlib.util.find_spec("powerlaw") is not None
 
 
 def geometric_sizes(rate: float, n: int, seed: int) -> np.ndarray:
@@ -252,7 +255,7 @@ def test_flow_methods_are_the_stats_of_the_steady_avalanches(small_flow):
     assert np.isclose(opening, s.sum() / (steady["last_exit"].sum() * f.model.discharge_step))
     with pytest.raises(ValueError, match="interval must be one of"):
         f.rate("sweeps")
-    if pytest.importorskip("powerlaw"):
+    if HAS_POWERLAW:
         assert f.tail_test() == stats.tail_test(s, jammed=jammed)
 
 
@@ -277,7 +280,7 @@ def test_the_flow_table_has_the_survival_correlation_and_tail_test_per_cell():
     # Lag 1 within each sequence: the two means (about 20 and 120) are not a correlation.
     c = stats.lag_correlation(s, lags=1, groups=np.repeat([0, 1], 300), block=10).iloc[0]
     assert row["lag1"] == c["correlation"] and row["lag1_err"] == c["correlation_err"] and abs(row["lag1"]) < 0.2
-    if pytest.importorskip("powerlaw"):
+    if HAS_POWERLAW:
         test = stats.tail_test(s, jammed=jammed)
         assert (row["tail_R"], row["tail_p"], row["tail_n"]) == (test.R, test.p, test.n_tail)
         assert row["tail"] == test.preferred()

@@ -216,7 +216,7 @@ def test_the_report_lists_the_flows_per_cell(whole):
     assert len(flows) == 1 and flows["avalanches"].iloc[0] == 12 and (whole.folder / "flows.csv").is_file()
     assert "## Flow sequences at every Γ and opening" in r.text and "2.5@4.0" in r.text
     # The hazard, the survival's median, the lag-1 correlation and the tail test per cell
-    # (12 avalanches: too few for a tail test, and the table says so).
+    # (the tail test over 12 avalanches can tell neither law, but it is there).
     row = flows.iloc[0]
     steady = []
     for _, sequence in whole.avalanches.groupby("packing"):
@@ -227,7 +227,13 @@ def test_the_report_lists_the_flows_per_cell(whole):
     assert row["s_median"] == granjam.stats.kaplan_meier_median(s, jammed) and np.isfinite(row["hazard"])
     groups = np.concatenate([np.full(len(q), i) for i, q in enumerate(steady)])
     assert np.isclose(row["lag1"], granjam.stats.lag_correlation(s, 1, groups=groups)["correlation"].iloc[0])
-    assert {"tail_R", "tail_p", "tail"} <= set(flows.columns) and row["tail"].startswith("too few")
+    assert {"tail_R", "tail_p", "tail"} <= set(flows.columns)
+    try:
+        tail = granjam.stats.tail_test(s, jammed=jammed)
+    except ImportError:
+        assert np.isnan(row["tail_R"]) and "powerlaw" in row["tail"]
+    else:
+        assert (row["tail_R"], row["tail_p"], row["tail"]) == (tail.R, tail.p, tail.preferred())
     for header in ("median s (survival)", "lag-1 corr.", "tail R (p)", "jam probability per disk"):
         assert header in r.text
 

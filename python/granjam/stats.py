@@ -460,6 +460,10 @@ class TailTest:
         The avalanches in the tail (s >= xmin).
     n : int
         The avalanches the test saw (jammed, at least one disk).
+    notes : tuple of str
+        What the ``powerlaw`` package said of its fits (e.g. a parameter fitted at the
+        edge of its range: the law fits badly, or the tail is too short to tell); empty
+        when it said nothing.
     """
 
     R: float
@@ -469,6 +473,7 @@ class TailTest:
     lambda_: float
     n_tail: int
     n: int
+    notes: tuple[str, ...] = ()
 
     def preferred(self, significance: float = 0.1) -> str:
         """``"power_law"`` or ``"exponential"`` when ``p < significance`` (the sign of
@@ -537,15 +542,22 @@ def tail_test(s, xmin=None, jammed=None) -> TailTest:
     # likelihoods take logs of zeros at the tail's edge, and its fits start scipy's
     # optimiser from a guess outside its own bounds (which scipy moves inside): warnings
     # about the package, not about the data, which would otherwise fail every caller that
-    # makes warnings errors.
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)
-        warnings.simplefilter("ignore", RuntimeWarning)
-        warnings.filterwarnings("ignore", message="Initial guess is not within the specified bounds")
+    # makes warnings errors. What it says of the fit itself (a parameter at the edge of
+    # its range) is kept in ``notes``.
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         fit = powerlaw.Fit(x.astype(np.float64), discrete=True, xmin=None if xmin is None else float(xmin), verbose=0)
         R, p = fit.distribution_compare("power_law", "exponential", normalized_ratio=True)
-        tail = int(np.sum(x >= fit.xmin))
-        return TailTest(
-            R=float(R), p=float(p), xmin=float(fit.xmin), alpha=float(fit.power_law.alpha),
-            lambda_=float(fit.exponential.Lambda), n_tail=tail, n=len(x),
-        )  # fmt: skip
+        alpha, rate = float(fit.power_law.alpha), float(fit.exponential.Lambda)
+    notes = []
+    for w in caught:
+        text = str(w.message)
+        if issubclass(w.category, (DeprecationWarning, RuntimeWarning)) or text.startswith("Initial guess is not"):
+            continue
+        if text not in notes:
+            notes.append(text)
+    tail = int(np.sum(x >= fit.xmin))
+    return TailTest(
+        R=float(R), p=float(p), xmin=float(fit.xmin), alpha=alpha, lambda_=rate, n_tail=tail, n=len(x),
+        notes=tuple(notes),
+    )  # fmt: skip

@@ -170,7 +170,7 @@ def _tail_of(s: np.ndarray, jammed: np.ndarray) -> dict:
     except ImportError:
         return nan | {"tail": "no powerlaw package (pip install 'granjam[flows]')"}
     return {"tail_R": result.R, "tail_p": result.p, "tail_xmin": result.xmin, "tail_n": result.n_tail,
-            "tail": result.preferred()}  # fmt: skip
+            "tail": result.preferred() + "".join(f" ({note})" for note in result.notes)}  # fmt: skip
 
 
 def flow_table(avalanches: pd.DataFrame, refill: str) -> pd.DataFrame:
