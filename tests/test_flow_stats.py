@@ -168,7 +168,11 @@ def test_exponential_samples_prefer_the_exponential_and_recover_its_rate():
     result = stats.tail_test(geometric_sizes(0.05, 3000, seed=11))
     assert result.R < 0 and result.p < 0.01 and result.preferred() == "exponential"
     assert abs(result.lambda_ - 0.05) < 0.01 and result.n == np.sum(geometric_sizes(0.05, 3000, seed=11) >= 1)
-    assert result.n_tail <= result.n and result.xmin >= 1
+    assert result.n_tail <= result.n and result.xmin >= 1 and result.notes == ()
+    # A tail of mean 200 disks: powerlaw flags any rate below 0.01 as at the edge of its
+    # range, a false alarm the result leaves out.
+    wide = stats.tail_test(geometric_sizes(0.005, 2000, seed=14), xmin=1)
+    assert wide.preferred() == "exponential" and abs(wide.lambda_ - 0.005) < 0.0005 and wide.notes == ()
 
 
 def test_pareto_samples_prefer_the_power_law_and_recover_its_exponent():

@@ -543,7 +543,10 @@ def tail_test(s, xmin=None, jammed=None) -> TailTest:
     # optimiser from a guess outside its own bounds (which scipy moves inside): warnings
     # about the package, not about the data, which would otherwise fail every caller that
     # makes warnings errors. What it says of the fit itself (a parameter at the edge of
-    # its range) is kept in ``notes``.
+    # its range) is kept in ``notes``, but for one false alarm: it flags every fitted
+    # parameter within an absolute 0.01 of its bound, so every exponential of λ < 0.01
+    # (a tail of mean above 100 disks, the avalanches of a wide outlet; its own source
+    # says as much in a TODO); the flag is kept where λ < 1e-4, a mean beyond any silo.
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         fit = powerlaw.Fit(x.astype(np.float64), discrete=True, xmin=None if xmin is None else float(xmin), verbose=0)
@@ -554,6 +557,11 @@ def tail_test(s, xmin=None, jammed=None) -> TailTest:
         text = str(w.message)
         if issubclass(w.category, (DeprecationWarning, RuntimeWarning)) or text.startswith("Initial guess is not"):
             continue
+        if text.startswith("Fitted parameters are very close to the edge") and text.endswith(
+            "distribution exponential; consider changing these ranges."
+        ):
+            if rate >= 1e-4:
+                continue
         if text not in notes:
             notes.append(text)
     tail = int(np.sum(x >= fit.xmin))
