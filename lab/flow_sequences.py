@@ -4,6 +4,7 @@ recirculation, at one opening.
 
     python lab/flow_sequences.py run docs/data/flow_sequences --avalanches 400
     python lab/flow_sequences.py report docs/data/flow_sequences
+    python lab/flow_sequences.py stats docs/data/flow_sequences   # granjam.stats (needs powerlaw)
 
 ``run`` deposits one silo (N disks, a box W wide, the default model), taps it once at
 Γ = 1 and runs one flow per rule from it, writing each flow's avalanche table
@@ -161,6 +162,39 @@ def report(out: Path) -> None:
     print(markdown(pd.DataFrame(rows, columns=header), index=False))
 
 
+def stats_report(out: Path, delta: float) -> None:
+    """The statistics of each committed sequence's steady part (its transient cut by
+    MSER-5, as ``Flow.steady``) by ``granjam.stats``: the survival's median, the lag 1,
+    2 and 5 correlations (errors over blocks of 10 avalanches), the flow rate from the
+    opening to the last exit (the tables keep no exits, so not ``Flow.rate``'s default
+    from the first exit), the tail test, and the avalanches of s = 0 (p(s)'s bin of its
+    own). Needs the ``powerlaw`` package."""
+    from mdtable import markdown
+
+    from granjam import stats
+    from granjam.flowing import mser_truncation
+
+    rows = []
+    for r in pd.read_csv(out / "summary.csv").itertuples():
+        t = pd.read_csv(out / f"{r.label}.csv")
+        t = t.iloc[mser_truncation(t["s"]) :]
+        s, jammed = t["s"].to_numpy(), (t["ended"] == "jammed").to_numpy()
+        lag = stats.lag_correlation(s, lags=(1, 2, 5), block=10)
+        _, rate, rate_err = stats.flow_rate(s, t["last_exit"] * delta, groups=np.arange(len(t)) // 10)
+        tail = stats.tail_test(s, jammed=jammed)
+        median = stats.kaplan_meier_median(s, jammed)
+        rows.append(
+            [r.label, f"{r.n}", f"{len(t)}", f"{int((~jammed).sum())}", "–" if np.isnan(median) else f"{median:g}"]
+            + [f"{c.correlation:+.2f} ± {c.correlation_err:.2f}" for c in lag.itertuples()]
+            + [f"{rate:.2f} ± {rate_err:.2f}", f"{tail.R:+.2f}", f"{tail.p:.2g}", f"{tail.xmin:g}", f"{tail.n_tail}",
+               tail.preferred() + "".join(f" ({note})" for note in tail.notes),
+               f"{int(stats.log_binned_pdf(s, jammed)['count'].iloc[0])}"]
+        )  # fmt: skip
+    header = ["unjam", "N", "steady", "ran out", "median s (KM)", "r(1)", "r(2)", "r(5)", "rate (disks / time)",
+              "tail R", "tail p", "xmin", "n tail", "tail", "s = 0"]  # fmt: skip
+    print(markdown(pd.DataFrame(rows, columns=header), index=False))
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -190,6 +224,9 @@ def main(argv: list[str] | None = None) -> None:
     g.add_argument("--seeds", type=int, nargs="+", default=list(range(1, 9)))
     p = sub.add_parser("report", help="print the summary as a Markdown table")
     p.add_argument("out", type=Path)
+    st = sub.add_parser("stats", help="granjam.stats on each committed sequence's steady part (needs powerlaw)")
+    st.add_argument("out", type=Path)
+    st.add_argument("--delta", type=float, default=0.0062, help="the discharge step the runs used (default model's)")
     args = parser.parse_args(argv)
     if args.command == "run":
         run(
@@ -200,6 +237,8 @@ def main(argv: list[str] | None = None) -> None:
         gaps(args.out, args.n, args.width, args.aperture, args.avalanches, args.seeds)
     elif args.command == "fresh":
         fresh(args.out, args.n, args.width, args.aperture, args.packings, args.seed)
+    elif args.command == "stats":
+        stats_report(args.out, args.delta)
     else:
         report(args.out)
 
