@@ -139,6 +139,8 @@ def _load_stats():
 
     spec = importlib.util.spec_from_file_location("granjam_stats", ROOT / "python" / "granjam" / "stats.py")
     module = importlib.util.module_from_spec(spec)
+    # Registered before it runs: its dataclasses (TailTest) look their module up by name.
+    sys.modules.setdefault(spec.name, module)
     spec.loader.exec_module(module)
     return module
 

@@ -23,13 +23,12 @@ of exponential and power-law tails (:func:`tail_test`, which needs the optional
 from __future__ import annotations
 
 import numbers
+import operator
 import warnings
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-
-from ._checks import as_count
 
 __all__ = [
     "TAIL_MINIMUM",
@@ -45,6 +44,21 @@ __all__ = [
     "log_binned_pdf",
     "tail_test",
 ]
+
+
+def as_count(value: object, name: str, minimum: int = 0) -> int:
+    """An integer >= minimum (bool is not one), as ``granjam._checks.as_count``: this module
+    imports nothing of granjam, so that ``tools/docs_tables.py`` can load it as a file with
+    numpy and pandas alone."""
+    if isinstance(value, bool):
+        raise TypeError(f"{name} must be an integer, got bool")
+    try:
+        value = operator.index(value)
+    except TypeError:
+        raise TypeError(f"{name} must be an integer, got {type(value).__name__}") from None
+    if value < minimum:
+        raise ValueError(f"{name} must be >= {minimum}, got {value}")
+    return value
 
 
 def block_means(table: pd.DataFrame, column: str, block: int) -> np.ndarray:
