@@ -12,7 +12,7 @@ from __future__ import annotations
 import numbers
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -24,6 +24,9 @@ from .packing import BASE, NONE, Packing
 from .records import Discharge, arch_reach, openings_for
 from .reference.rng import Rng, stream_key
 from .scene import Opening, Scene
+
+if TYPE_CHECKING:
+    from .stats import TailTest
 
 __all__ = ["BLAST_RADIUS", "REFILL_RULES", "REMOVE_CHOICES", "UNJAM_RULES", "Flow", "flow", "mser_truncation"]
 
@@ -254,7 +257,7 @@ class Flow:
         table.insert(0, "avalanche", t["avalanche"].to_numpy())
         return table, overall, err
 
-    def tail_test(self, xmin: float | None = None):
+    def tail_test(self, xmin: float | None = None) -> TailTest:
         """Exponential or power-law tail of p(s) after the transient, the jammed
         avalanches of at least one disk (:func:`granjam.stats.tail_test`; needs the
         ``powerlaw`` package, ``pip install granjam[flows]``)."""
