@@ -288,6 +288,11 @@ def test_the_flow_table_has_the_survival_correlation_and_tail_test_per_cell():
         test = stats.tail_test(s, jammed=jammed)
         assert (row["tail_R"], row["tail_p"], row["tail_n"]) == (test.R, test.p, test.n_tail)
         assert row["tail"] == test.preferred()
+    # The flow rate needs the model's step: s over last_exit sweeps × δ, the sequences' blocks.
+    assert np.isnan(row["rate"])
+    timed = _avalanches_table([3, 5, 1, 2]).assign(last_exit=[30, 40, 10, 20])
+    row_timed = flow_table(timed, "none", delta=0.1).iloc[0]
+    assert np.isclose(row_timed["rate"], 11 / 10.0)
     # Too few for a tail test: NaN, and the table says why.
     few = flow_table(_avalanches_table([3, 5, 1, 2]), "none").iloc[0]
     assert np.isnan(few["tail_R"]) and few["tail"].startswith("too few") and few["s_median"] == 2

@@ -234,7 +234,8 @@ def test_the_report_lists_the_flows_per_cell(whole):
         assert np.isnan(row["tail_R"]) and "powerlaw" in row["tail"]
     else:
         assert (row["tail_R"], row["tail_p"], row["tail"]) == (tail.R, tail.p, tail.preferred())
-    for header in ("median s (survival)", "lag-1 corr.", "tail R (p)", "jam probability per disk"):
+    assert np.isclose(row["rate"], s.sum() / (kept["last_exit"].sum() * SPEC.model.discharge_step))
+    for header in ("median s (survival)", "lag-1 corr.", "tail R (p)", "jam probability per disk", "flow rate"):
         assert header in r.text
 
 

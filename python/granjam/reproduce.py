@@ -267,6 +267,7 @@ def _display_tables(tables: dict[str, pd.DataFrame]) -> list[tuple[str, pd.DataF
                 f"{r:.2f} ({p:.2g})" if pd.notna(r) else "–" for r, p in zip(flows["tail_R"], flows["tail_p"])
             ],
             "tail": flows["tail"],
+            "flow rate": [fmt(v, e) for v, e in zip(flows["rate"], flows["rate_err"])],
         })  # fmt: skip
         out.append(
             (
@@ -279,7 +280,9 @@ def _display_tables(tables: dict[str, pd.DataFrame]) -> list[tuple[str, pd.DataF
                 "lag-1 correlation of successive avalanches within each sequence, with the error over the same "
                 "blocks (1/√pairs for independent avalanches is in flows.csv, lag1_white_err); the likelihood-ratio "
                 "test of a power-law against an exponential tail (Clauset, Shalizi & Newman, by the powerlaw "
-                "package): R > 0 favours the power law, R < 0 the exponential, believed when p < 0.1 (tail).",
+                "package): R > 0 favours the power law, R < 0 the exponential, believed when p < 0.1 (tail); the flow "
+                "rate in disks per unit of the model's time (a disk falls δ a sweep), from the opening to the last "
+                "exit of each avalanche, with the error over the same blocks.",
             )
         )
     pa = tables["p_arch"]

@@ -153,7 +153,7 @@ FLOW_BLOCK = 10
 FLOW_COLUMNS = [
     "gamma", "D", "item", "sequences", "avalanches", "steady", "s_mean", "s_sem", "ran_out", "jams", "trials",
     "hazard", "hazard_err", "s_median", "lag1", "lag1_err", "lag1_white_err", "tail_R", "tail_p", "tail_xmin",
-    "tail_n", "tail",
+    "tail_n", "tail", "rate", "rate_err",
 ]  # fmt: skip
 
 
@@ -173,7 +173,7 @@ def _tail_of(s: np.ndarray, jammed: np.ndarray) -> dict:
             "tail": result.preferred() + "".join(f" ({note})" for note in result.notes)}  # fmt: skip
 
 
-def flow_table(avalanches: pd.DataFrame, refill: str) -> pd.DataFrame:
+def flow_table(avalanches: pd.DataFrame, refill: str, delta: float | None = None) -> pd.DataFrame:
     """The flow sequences of a study per Γ and opening (item): ⟨s⟩ and the jam
     probability per disk out (the hazard over the whole avalanche) of the steady
     avalanches.
@@ -191,7 +191,11 @@ def flow_table(avalanches: pd.DataFrame, refill: str) -> pd.DataFrame:
     :func:`granjam.stats.lag_correlation` within each sequence (never across two), its
     error over the same blocks, beside the error of independent avalanches. The tail
     test is :func:`granjam.stats.tail_test` over the cell's jammed steady avalanches of
-    at least one disk, the sequences pooled.
+    at least one disk, the sequences pooled. With ``delta`` (the model's discharge step,
+    a disk falling ``delta`` a sweep) the flow rate is :func:`granjam.stats.flow_rate` of
+    the steady avalanches, each avalanche's s over the time from the opening to its last
+    exit (``last_exit`` sweeps; the study keeps no exits, so not :meth:`granjam.Flow.rate`'s
+    default from the first exit), its error over the same blocks; NaN without.
 
     Returns
     -------
@@ -200,12 +204,13 @@ def flow_table(avalanches: pd.DataFrame, refill: str) -> pd.DataFrame:
         the transients), ``s_mean``, ``s_sem``, ``ran_out`` (steady avalanches that ran
         out), ``jams``, ``trials``, ``hazard``, ``hazard_err``, ``s_median`` (of the
         survival), ``lag1``, ``lag1_err``, ``lag1_white_err``, ``tail_R``, ``tail_p``,
-        ``tail_xmin``, ``tail_n`` (avalanches in the tail) and ``tail`` (which law the test
+        ``tail_xmin``, ``tail_n`` (avalanches in the tail), ``tail`` (which law the test
         prefers at p < 0.1, ``"neither"``, or why there is no test: too few avalanches, or
-        no ``powerlaw`` package).
+        no ``powerlaw`` package), ``rate`` and ``rate_err`` (disks per unit of the model's
+        time).
     """
     from ..flowing import mser_truncation
-    from ..stats import hazard, kaplan_meier_median, lag_correlation
+    from ..stats import flow_rate, hazard, kaplan_meier_median, lag_correlation
 
     rows = []
     if not len(avalanches):
@@ -238,6 +243,11 @@ def flow_table(avalanches: pd.DataFrame, refill: str) -> pd.DataFrame:
             "s_median": kaplan_meier_median(s, jammed) if len(s) and jammed.any() else np.nan,
             "lag1": lag1["correlation"], "lag1_err": lag1["correlation_err"], "lag1_white_err": lag1["white_err"],
         } | _tail_of(s, jammed)  # fmt: skip
+        rate, rate_err = np.nan, np.nan
+        if delta is not None and len(s) and "last_exit" in kept.columns:
+            duration = kept["last_exit"].to_numpy(dtype=np.float64) * delta
+            _, rate, rate_err = flow_rate(s, duration, groups=np.concatenate(groups))
+        extra |= {"rate": rate, "rate_err": rate_err}
         rows.append({
             "gamma": g, "D": float(cell["D"].iloc[0]), "item": item, "sequences": cell["packing"].nunique(),
             "avalanches": len(cell), "steady": len(kept), "s_mean": float(s.mean()) if len(s) else np.nan,
@@ -267,7 +277,9 @@ def study_tables(study) -> dict[str, pd.DataFrame]:
     )
     out = tables_of(spec, phi, study.discharges, p_arch=parch, equilibration=equilibration_drift(study.series))
     if spec.flows is not None:
-        out["flows"] = flow_table(study.avalanches, spec.flows.refill)
+        # A flow under move_order="random" has no sweeps, so no time and no rate.
+        delta = None if spec.model.move_order == "random" else spec.model.discharge_step
+        out["flows"] = flow_table(study.avalanches, spec.flows.refill, delta)
     return out
 
 
