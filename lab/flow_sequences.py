@@ -195,6 +195,25 @@ def stats_report(out: Path, delta: float) -> None:
     print(markdown(pd.DataFrame(rows, columns=header), index=False))
 
 
+def cost_report(out: Path) -> None:
+    """The cost per disk out along each committed sequence (issue 32, item 7): the core's
+    moves per disk out in each quarter of the sequence (avalanches with s > 0), the moves
+    being what the CPU time follows (98 % of it is the discharges) and, unlike it, the
+    same on any machine and load."""
+    from mdtable import markdown
+
+    rows = []
+    for r in pd.read_csv(out / "summary.csv").itertuples():
+        t = pd.read_csv(out / f"{r.label}.csv")
+        t = t[t["s"] > 0].reset_index(drop=True)
+        n = len(t)
+        quarters = [t.iloc[k * n // 4 : (k + 1) * n // 4] for k in range(4)]
+        per_disk = [q["moves"].sum() / q["s"].sum() for q in quarters]
+        rows.append([r.label, f"{r.n}", f"{n}", *(f"{v:,.0f}" for v in per_disk), f"{per_disk[3] / per_disk[1]:.2f}"])
+    header = ["unjam", "N", "avalanches (s > 0)", "moves / disk out, 1st quarter", "2nd", "3rd", "4th", "4th / 2nd"]
+    print(markdown(pd.DataFrame(rows, columns=header), index=False))
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -227,7 +246,12 @@ def main(argv: list[str] | None = None) -> None:
     st = sub.add_parser("stats", help="granjam.stats on each committed sequence's steady part (needs powerlaw)")
     st.add_argument("out", type=Path)
     st.add_argument("--delta", type=float, default=0.0062, help="the discharge step the runs used (default model's)")
+    c = sub.add_parser("cost", help="moves per disk out in each quarter of each committed sequence")
+    c.add_argument("out", type=Path)
     args = parser.parse_args(argv)
+    if args.command == "cost":
+        cost_report(args.out)
+        return
     if args.command == "run":
         run(
             args.out, args.n, args.width, args.aperture, args.avalanches, args.rules, args.seed, args.blast_radius,
