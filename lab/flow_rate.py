@@ -115,7 +115,9 @@ def cmd_report(args: argparse.Namespace) -> None:
                 {
                     "D": summary["D"],
                     "avalanches rated": summary["count"],
-                    "s ≥ 0.8 N (drained)": [int((~table.loc[table["D"] == d, "s"].lt(0.8 * N)).sum()) for d in summary["D"]],
+                    "s ≥ 0.8 N (drained)": [
+                        int((~table.loc[table["D"] == d, "s"].lt(0.8 * N)).sum()) for d in summary["D"]
+                    ],
                     "median s": [float(table.loc[table["D"] == d, "s"].median()) for d in summary["D"]],
                     "Q (disks per unit time)": [f"{m:.3f} ± {e:.3f}" for m, e in zip(summary["mean"], summary["err"])],
                 }
