@@ -24,9 +24,10 @@ completed, with its CPU seconds) is skipped, and a cell cut off mid-way resumes
     python lab/delta_gate.py tables --data docs/data/delta_gate     # from the committed data alone
 
 OUT is not committed (the packings). ``report`` writes ``packings.csv.gz``,
-``discharges.csv.gz`` and ``cells.csv`` (one row per chain: its CPU seconds) under
-``--data``, then, like ``tables``, ``measures.csv`` (per Γ and δ), ``gate.csv`` (the
-extrapolation per Γ and measure) and ``report.txt``.
+``discharges.csv.gz``, ``series.csv.gz`` (φ after every tap) and ``cells.csv`` (one row
+per chain: its CPU seconds) under ``--data``, then, like ``tables``, ``measures.csv`` (per
+Γ and δ), ``gate.csv`` (the extrapolation per Γ and measure), ``equilibration.csv`` (φ
+over windows of taps) and ``report.txt``.
 """
 
 from __future__ import annotations
@@ -53,10 +54,12 @@ DELTAS = (0.0062, 0.003, 0.0015)
 GAMMAS = (1.0, 0.447)
 OPENINGS = (2.0, 2.5, 3.0)
 # Taps before the first saved packing, per Γ. At Γ = 1.0 the steady state is reached in a
-# few taps (docs/notebook/scenes.md); the ordered regime needs long equilibration: 200 taps
-# as in the step-length scan of docs/notebook/performance.md (lab/trade_study.py delta);
-# Γ = 0.316 at the paper's 1000.
-EQUILIBRATION = {1.0: 30, 0.447: 200, 0.316: 1000}
+# few taps (docs/notebook/scenes.md). The ordered regime needs long equilibration: after
+# the 200 taps of the step-length scan (docs/notebook/performance.md, lab/trade_study.py
+# delta) a first chain per δ at Γ = 0.447 was still ordering (φ 0.798, 0.794 and 0.820 at
+# δ = 0.0062, 0.003, 0.0015 over its next 80 taps, 2026-12-24), so the ordered Γ take the
+# paper's 1000.
+EQUILIBRATION = {1.0: 30, 0.447: 1000, 0.316: 1000}
 # Saved packings per chain and the taps between them: at Γ = 1.0 successive packings are
 # nearly independent; in the ordered regime every second one is kept (a tap there is cheap
 # beside the three discharges of a saved packing).
@@ -66,6 +69,7 @@ SEED = 33_000
 BLOCK = 10  # packings per block of the block errors
 HAZARD_SPLIT = 30  # the hazard is measured over the first HAZARD_SPLIT disks out
 FIT_AT = 0.0062  # the drift is the fitted value here minus the intercept
+EQUILIBRATION_WINDOWS = (0, 30, 100, 300, 600, 1000, 1100)  # taps: φ per window, whether chains settled
 
 
 def cell_name(gamma: float, delta: float, chain: int) -> str:
@@ -115,7 +119,7 @@ def cmd_run(args: argparse.Namespace) -> None:
 def cmd_report(args: argparse.Namespace) -> None:
     out, data = Path(args.out), Path(args.data)
     data.mkdir(parents=True, exist_ok=True)
-    packings, discharges, cells = [], [], []
+    packings, discharges, series, cells = [], [], [], []
     for marker in sorted(out.glob("*/cell.json")):
         info = json.loads(marker.read_text())
         study = granjam.load(marker.parent)
@@ -123,12 +127,14 @@ def cmd_report(args: argparse.Namespace) -> None:
         p = study.packings[["tap", "phi", "arches_per_particle", "mean_arch_size"]].assign(**tag)
         d = study.discharges[["D", "tap", "s", "jammed", "k", "moves"]].assign(**tag)
         packings.append(p)
+        series.append(study.series[["tap", "phi"]].assign(**tag))
         discharges.append(d)
         cells.append({**info, "packings": len(p), "discharges": len(d), "disks_out": int(d["s"].sum())})
     if not cells:
         raise SystemExit(f"{out}: no cell done yet")
     pd.concat(packings, ignore_index=True).to_csv(data / "packings.csv.gz", index=False, float_format="%.7g")
     pd.concat(discharges, ignore_index=True).to_csv(data / "discharges.csv.gz", index=False, float_format="%.7g")
+    pd.concat(series, ignore_index=True).to_csv(data / "series.csv.gz", index=False, float_format="%.7g")
     pd.DataFrame(cells).to_csv(data / "cells.csv", index=False, float_format="%.6g")
     cmd_tables(args)
 
@@ -257,6 +263,19 @@ def gate_text(gate: pd.DataFrame, cells: pd.DataFrame | None) -> str:
     return text
 
 
+def equilibration_of(series: pd.DataFrame) -> pd.DataFrame:
+    """φ of every tap (equilibration and production) averaged over windows of taps
+    (EQUILIBRATION_WINDOWS) and over the chains, with the standard error of the chains'
+    window means: whether a chain had settled before its first saved packing."""
+    labels = [f"taps {a}–{b - 1}" for a, b in zip(EQUILIBRATION_WINDOWS[:-1], EQUILIBRATION_WINDOWS[1:])]
+    window = pd.cut(series["tap"], EQUILIBRATION_WINDOWS, right=False, labels=labels)
+    per_chain = series.groupby(["gamma", "delta", "chain", window], observed=True)["phi"].mean().reset_index()
+    table = per_chain.groupby(["gamma", "delta", "tap"], observed=True)["phi"].agg(["mean", "sem", "size"])
+    table = table.reset_index().rename(columns={"tap": "taps", "mean": "phi", "sem": "phi_sem", "size": "chains"})
+    table["taps"] = table["taps"].astype(str)
+    return table
+
+
 def cmd_tables(args: argparse.Namespace) -> None:
     data = Path(args.data)
     packings = pd.read_csv(data / "packings.csv.gz")
@@ -267,6 +286,17 @@ def cmd_tables(args: argparse.Namespace) -> None:
     gate = gate_of(measures)
     gate.to_csv(data / "gate.csv", index=False, float_format="%.7g")
     text = gate_text(gate, cells)
+    if (data / "series.csv.gz").exists():
+        settle = equilibration_of(pd.read_csv(data / "series.csv.gz"))
+        settle.to_csv(data / "equilibration.csv", index=False, float_format="%.7g")
+        wide = settle.assign(phi=[pm(v, e, 4) for v, e in zip(settle["phi"], settle["phi_sem"])])
+        wide = wide.pivot(index=["gamma", "delta"], columns="taps", values="phi")
+        order = [f"taps {a}–{b - 1}" for a, b in zip(EQUILIBRATION_WINDOWS[:-1], EQUILIBRATION_WINDOWS[1:])]
+        wide = wide[[c for c in order if c in wide.columns]].fillna("").reset_index()
+        text += "\nφ over windows of taps (mean of the chains ± their standard error):\n\n" + markdown(
+            wide, index=False
+        )
+        text += "\n"
     (data / "report.txt").write_text(text)
     print(text)
 
