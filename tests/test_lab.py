@@ -121,3 +121,18 @@ def test_the_readme_indexes_every_script():
     assert sorted(n for n in listed if "/" not in n) == sorted(NAMES)
     for archived in (n for n in listed if n.startswith("archive/")):
         assert (LAB / f"{archived}.py").exists(), archived
+
+
+def test_delta_gate_fit_recovers_a_line_and_its_intercept_error(lab_path):
+    # The gate's extrapolation δ → 0 is the intercept of a weighted line; on points exactly
+    # on a line it is that line (χ² = 0), and with equal errors σ its error is the textbook
+    # σ √(Σx² / (n Σx² − (Σx)²)).
+    import delta_gate
+    import numpy as np
+
+    x = np.array([0.0062, 0.003, 0.0015])
+    fit = delta_gate.weighted_line(x, 0.754 - 0.2 * x, np.full(3, 0.001))
+    assert fit["a"] == pytest.approx(0.754) and fit["b"] == pytest.approx(-0.2)
+    assert fit["chi2"] == pytest.approx(0.0, abs=1e-12) and fit["dof"] == 1
+    expected = 0.001 * np.sqrt((x**2).sum() / (3 * (x**2).sum() - x.sum() ** 2))
+    assert fit["a_err"] == pytest.approx(expected)
