@@ -259,6 +259,7 @@ def gate_text(gate: pd.DataFrame, cells: pd.DataFrame | None) -> str:
             chains=("chain", "size"), packings=("packings", "sum"), discharges=("discharges", "sum"),
             disks_out=("disks_out", "sum"), cpu_s=("cpu_s", "sum"),
         ).reset_index()  # fmt: skip
+        cost["cpu_s"] = cost["cpu_s"].round().astype(int)
         text += "\n\n" + markdown(cost, index=False) + f"\n\ntotal CPU: {cells['cpu_s'].sum():.0f} s\n"
     return text
 
