@@ -142,12 +142,6 @@ impl Polygon {
         }
         None
     }
-
-    /// True when the polygon crosses the segment `w` or touches it other than at a
-    /// vertex of the polygon lying on it (an insert may stand against a wall).
-    pub fn crosses(&self, w: &Wall) -> bool {
-        self.faces.iter().any(|f| w.crosses(f))
-    }
 }
 
 /// True when the closed segments `ab` and `cd` have a point in common.

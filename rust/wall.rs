@@ -4,10 +4,10 @@
 //!
 //! The set of centres that touch it is a capsule: the band of half-width 1/2 about the
 //! segment and the two half-disks of radius 1/2 about its ends (`r` for a disk of radius
-//! `r`: the radius taken by [`Wall::straight_travel`] and [`Wall::on_face`], which at
-//! `r = 0.5` do the operations of equal disks). A disk touches the
-//! segment's interior (its *face*) or one of its ends, which is a support like a point
-//! (an obstacle of radius 0). Every formula here is evaluated the same way by the
+//! `r`: the radius taken by [`Wall::face_travel`] and [`Wall::on_face`], which at
+//! `r = 0.5` do the operations of equal disks). A disk touches the segment's interior (its
+//! *face*, the primitive of `crate::contact::face`) or one of its ends, a point (a circle
+//! of radius 0 among the contact primitives). Every formula here is evaluated the same way by the
 //! reference kernel (`granjam.reference.walls`), so both take the same decisions bit for
 //! bit: the unit vectors are made once, from the endpoints, by the same operations.
 
@@ -184,23 +184,6 @@ impl Wall {
         };
         inside(other, self.a) || inside(other, self.b) || inside(self, other.a) || inside(self, other.b)
     }
-
-    /// How far a disk of radius `r` at `p` moves along the unit vector `d` before it
-    /// touches the segment (face or end; 0 if it already touches or overlaps it and moves
-    /// in), if it does: the first entry of the straight path into the capsule of radius
-    /// `r` about the segment. The face is entered where the signed distance comes to `±r`
-    /// on the disk's side with the foot inside the segment; the ends as points
-    /// ([`straight_to_circle`]).
-    #[inline]
-    pub fn straight_travel(&self, p: Point, d: Vector, r: f64) -> Option<f64> {
-        let mut best = self.face_travel(p, d, r);
-        for e in self.ends() {
-            if let Some(t) = straight_to_circle(p, d, e, r) {
-                best = Some(best.map_or(t, |b: f64| b.min(t)));
-            }
-        }
-        best
-    }
 }
 
 /// How far a disk at `p` moves along the unit vector `d` before its centre is `r` from
@@ -240,30 +223,35 @@ mod tests {
         assert!((q.x - 2.0).abs() < 1e-15 && (q.y - 2.0).abs() < 1e-15);
     }
 
+    /// The first contact of a straight fall with the wall's capsule of radius `r`: the
+    /// earliest of its primitives' (its face and its two ends).
+    fn fall_onto(w: &Wall, p: Point, r: f64) -> Option<f64> {
+        let bodies = crate::FixedBodies::of(Vec::new(), vec![*w]);
+        bodies.parts().iter().filter_map(|part| part.fall(p, r)).reduce(f64::min)
+    }
+
     #[test]
     fn a_fall_meets_the_face_or_an_end() {
         let w = Wall::new(0.0, 4.0, 4.0, 0.0);
-        let down = Vector::new(0.0, -1.0);
         // Over the face: it stops 1/2 from the line.
-        let t = w.straight_travel(Point::new(2.0, 9.0), down, 0.5).unwrap();
+        let t = fall_onto(&w, Point::new(2.0, 9.0), 0.5).unwrap();
         let at = Point::new(2.0, 9.0 - t);
         assert!((w.signed(at) - 0.5).abs() < 1e-14);
         // Beside the upper end: it meets the end as a point.
-        let t = w.straight_travel(Point::new(-0.0, 9.0), down, 0.5).unwrap();
+        let t = fall_onto(&w, Point::new(-0.0, 9.0), 0.5).unwrap();
         assert!((9.0 - t - 4.5).abs() < 1e-14);
         // Below the wall it falls away from it.
-        assert!(w.straight_travel(Point::new(1.0, 1.0), down, 0.5).is_none());
+        assert!(fall_onto(&w, Point::new(1.0, 1.0), 0.5).is_none());
     }
 
     #[test]
     fn a_disk_of_radius_r_meets_the_capsule_of_radius_r() {
         let w = Wall::new(0.0, 4.0, 4.0, 0.0);
-        let down = Vector::new(0.0, -1.0);
         for r in [0.25, 0.5, 0.7, 1.5] {
-            let t = w.straight_travel(Point::new(2.0, 9.0), down, r).unwrap();
+            let t = fall_onto(&w, Point::new(2.0, 9.0), r).unwrap();
             assert!((w.signed(Point::new(2.0, 9.0 - t)) - r).abs() < 1e-14, "{r}");
             // Beside the upper end it meets the end at distance r, straight above it.
-            let t = w.straight_travel(Point::new(0.0, 9.0), down, r).unwrap();
+            let t = fall_onto(&w, Point::new(0.0, 9.0), r).unwrap();
             assert!((9.0 - t - (4.0 + r)).abs() < 1e-14, "{r}");
             let c = w.on_face(1.0, r);
             assert!((w.signed(c) - r).abs() < 1e-15 && (w.along_of(c) - 1.0).abs() < 1e-15);

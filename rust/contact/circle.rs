@@ -66,7 +66,7 @@ impl Circle {
 
     /// The angle of a roll step to the circle: the rolling centre's circle enters the
     /// contact circle (radius `roll.own + R`) over an arc about the circle's direction
-    /// from the pivot ([`Roll::travel_into`]); never for circles out of its reach.
+    /// from the pivot (`Roll::travel_into`); never for circles out of its reach.
     #[inline]
     pub fn roll(&self, roll: &Roll) -> Option<f64> {
         let d = self.center - roll.pivot;

@@ -152,16 +152,6 @@ impl Primitive {
         }
     }
 
-    /// Where this primitive touches a disk centred at `p`: a circle's centre, a face's
-    /// point nearest to `p`.
-    #[inline]
-    pub fn support_point(&self, p: Point) -> Point {
-        match &self.shape {
-            Shape::Circle(c) => c.center,
-            Shape::Face(w) => w.nearest(p),
-        }
-    }
-
     /// How far a disk of radius `r` at `p` falls straight down before its centre comes
     /// within `r + guard` of this primitive's contact region (0 if it already is;
     /// infinite if it never does): the fast kernel's guard against the fixed bodies.
@@ -277,7 +267,6 @@ mod tests {
         let y = e.landing_after_fall(p, 0.5, t);
         assert!((y - (3.0 + 0.4)).abs() < 1e-14);
         assert!(e.gap(Point::new(2.3, y), 0.5).abs() < 1e-14);
-        assert_eq!(e.support_point(p), Point::new(2.0, 3.0));
     }
 
     #[test]

@@ -47,7 +47,7 @@ impl Roll {
     /// `radius × max_angle` on its circle about the pivot, so it stays within that of the
     /// circle's point at `theta0`, which is `| |p − pivot| − radius |` from `p`. The
     /// margin of 1e-6 (times the radius, when above 1) is far above the round-off of
-    /// [`roll_to_contact`]'s angles (at worst about 1e-8 rad, where `acos` is evaluated
+    /// [`crate::geometry::roll_to_contact`]'s angles (at worst about 1e-8 rad, where `acos` is evaluated
     /// near 1). A candidate at this distance or more never gives a hit with travel at
     /// most `max_angle`, so leaving it out changes no result, bit for bit. `contact` is
     /// the largest contact distance with a disk (`own + r_max`; 1 among equal disks).
