@@ -107,6 +107,15 @@ impl FixedBodies {
         FixedBodies { obstacles, walls, scene_walls: n, polygons, parts }
     }
 
+    /// The highest point of the fixed bodies (an obstacle's top, a wall's or a
+    /// polygon's highest vertex; `-inf` with none): the level above which a disk can
+    /// be put anywhere across the box without meeting one.
+    pub fn highest_point(&self) -> f64 {
+        let obstacles = self.obstacles.iter().map(|o| o.center.y + o.radius);
+        let walls = self.walls.iter().map(|w| w.a.y.max(w.b.y));
+        obstacles.chain(walls).fold(f64::NEG_INFINITY, f64::max)
+    }
+
     /// The polygons, in the order they were given.
     #[inline]
     pub fn polygons(&self) -> &[Polygon] {

@@ -9,7 +9,7 @@ use crate::error::{Error, Result};
 use crate::interrupt::Interrupt;
 #[cfg(test)]
 use crate::kernel::flow_through_opening;
-use crate::kernel::{DepositParams, DepositStats, Frames, flow_through_opening_timed};
+use crate::kernel::{DepositParams, DepositStats, FlowOptions, Frames, Recirculation, flow_through_opening_timed};
 use crate::math::Point;
 use crate::packing::Packing;
 use crate::rng::Rng;
@@ -70,6 +70,10 @@ pub struct DischargeResult {
     /// Sweeps elapsed until every disk was at rest, skipped ones counted (0 under the
     /// random move order).
     pub elapsed_sweeps: u64,
+    /// Under [`DischargeOptions::recirculation`], the openings closed after
+    /// [`Recirculation::stop_after`] disks out: the flow ended at rest, not jammed, and
+    /// no blocking arch is named.
+    pub stopped: bool,
 }
 
 /// What a discharge does besides letting the packing flow through its openings, as one
@@ -85,6 +89,11 @@ pub struct DischargeOptions<'a> {
     /// Where to record snapshots of the flow ([`Frames`]: plain or fast kernel, sweeps
     /// move order; the result is the same as without). None by default.
     pub frames: Option<&'a mut Frames>,
+    /// Put every disk out back in above the free surface while the silo flows
+    /// ([`Recirculation`]): the disks out stay in the packing under their indices (a
+    /// disk may leave several times), and so do the disks removed first. None by
+    /// default.
+    pub recirculation: Option<Recirculation>,
 }
 
 /// Opens every one of `openings` at once (left to right, not overlapping:
@@ -105,7 +114,7 @@ pub fn discharge(
     interrupt: &dyn Interrupt,
     options: DischargeOptions<'_>,
 ) -> Result<DischargeResult> {
-    let DischargeOptions { remove, frames } = options;
+    let DischargeOptions { remove, frames, recirculation } = options;
     Opening::check_all(openings, packing.width)?;
     packing.bodies.check_openings(openings, packing.width)?;
     packing.check_deposited()?;
@@ -119,15 +128,18 @@ pub fn discharge(
         }
     }
     let intervals: Vec<(f64, f64)> = openings.iter().map(Opening::interval).collect();
-    let flow = flow_through_opening_timed(&mut state, params, &intervals, remove, rng, interrupt, frames)?;
+    let flow_options = FlowOptions { remove_first: remove, frames, recirculation };
+    let flow = flow_through_opening_timed(&mut state, params, &intervals, rng, interrupt, flow_options)?;
     let (stats, exited, exit_sweeps, elapsed_sweeps) = (flow.stats, flow.exited, flow.exit_sweeps, flow.elapsed_sweeps);
-    // A disk leaves where it stands over an opening (its last position), and the
-    // openings are apart, so its centre names the one it left by.
-    let exit_positions: Vec<Point> = exited.iter().map(|&i| state.positions[i as usize]).collect();
+    // A disk leaves where it stands over an opening, and the openings are apart, so its
+    // centre names the one it left by.
+    let exit_positions: Vec<Point> = flow.exit_positions;
     let exit_openings = exit_positions.iter().map(|p| opening_of(openings, p.x)).collect();
     let mut gone = vec![false; state.len()];
-    for &i in exited.iter().chain(remove) {
-        gone[i as usize] = true;
+    if recirculation.is_none() {
+        for &i in exited.iter().chain(remove) {
+            gone[i as usize] = true;
+        }
     }
     let kept: Vec<u32> = (0..state.len() as u32).filter(|&i| !gone[i as usize]).collect();
     let mut new_index = vec![u32::MAX; state.len()];
@@ -145,7 +157,10 @@ pub fn discharge(
         supports: kept.iter().map(|&i| state.supports[i as usize].map(remap)).collect(),
         radii: kept.iter().map(|&i| state.radii[i as usize]).collect(),
     };
-    let blocking_arches: Vec<Blocking> = if openings.len() == 1 {
+    let blocking_arches: Vec<Blocking> = if flow.stopped {
+        // Closed, not blocked: nothing over an opening is an arch that stopped it.
+        openings.iter().map(|_| Blocking { members: Vec::new(), span: 0.0 }).collect()
+    } else if openings.len() == 1 {
         let (members, span) = blocking_arch(&final_packing, &openings[0]);
         vec![Blocking { members, span }]
     } else {
@@ -153,7 +168,7 @@ pub fn discharge(
         let arches = find_arches(&final_packing);
         openings.iter().map(|o| blocking_among(&final_packing, o, &arches)).collect()
     };
-    let jammed = blocking_arches.iter().all(|b| !b.members.is_empty());
+    let jammed = !flow.stopped && blocking_arches.iter().all(|b| !b.members.is_empty());
     let mut blocking: Vec<u32> = Vec::new();
     for b in &blocking_arches {
         for &m in &b.members {
@@ -176,6 +191,7 @@ pub fn discharge(
         stats,
         exit_sweeps,
         elapsed_sweeps,
+        stopped: flow.stopped,
     })
 }
 

@@ -52,7 +52,7 @@ pub use discharge::{Blocking, DischargeOptions, DischargeResult, discharge, disc
 pub use error::{Error, Result};
 pub use initial::random_initial;
 pub use interrupt::{Interrupt, NeverInterrupt, Poller};
-pub use kernel::{DepositParams, DepositStats, Rules, deposit};
+pub use kernel::{DepositParams, DepositStats, Recirculation, Rules, deposit};
 pub use limits::{MAX_DISKS, MAX_WIDTH};
 pub use math::{Point, Real, Vector};
 pub use model::Model;

@@ -128,6 +128,8 @@ def discharge(
     stream: int,
     remove: list[int] = ...,
     radii: npt.NDArray[np.float64] | None = None,
+    recirculate: int | None = None,
+    stop_after: int | None = None,
 ) -> _DischargeArrays: ...
 def discharge_stream(seed: int, packing: int, groups: list[list[_OpeningDict]], item: int, scheme: str) -> int: ...
 def discharge_batch(

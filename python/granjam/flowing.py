@@ -33,18 +33,24 @@ __all__ = ["BLAST_RADIUS", "REFILL_RULES", "REMOVE_CHOICES", "UNJAM_RULES", "Flo
 UNJAM_RULES = ("remove", "blast", "tap")
 """How a flow breaks a jam (``docs/reference/model.md``, "Avalanche sequences")."""
 
-REFILL_RULES = ("none", "recirculate")
-"""What a flow does with the disks that left: nothing (a silo that empties), or put them
-back above the free surface between avalanches."""
+REFILL_RULES = ("none", "recirculate", "continuous")
+"""What a flow does with the disks that left: nothing (a silo that empties), put them
+back above the free surface between avalanches, or put each back the moment it leaves,
+while the silo flows (``docs/reference/model.md``, "Avalanche sequences")."""
+
+RECIRCULATING = ("recirculate", "continuous")
+"""The refills that keep the silo's N disks: its sequences have a steady state."""
 
 REMOVE_CHOICES = ("over_opening", "lowest", "arch")
 """Which disks ``unjam="remove"`` takes out: the lowest disk over the opening (the disk
 the blocking arch is named by, default), the arch's lowest disk, or the whole arch (the
 last two are :func:`granjam.discharge_repeated`'s ``break_with="lowest"`` and ``"arch"``)."""
 
-ENDED = ("jammed", "ran_out")
-"""How an avalanche ends: in a blocking arch over every opening, or with nothing left
-over an opening that can reach it (the silo ran out; the avalanche is censored)."""
+ENDED = ("jammed", "ran_out", "stopped")
+"""How an avalanche ends: in a blocking arch over every opening, with nothing left
+over an opening that can reach it (the silo ran out; the avalanche is censored), or,
+under ``refill="continuous"``, with the openings closed at the flow's ``disks`` (the
+avalanche is censored)."""
 
 # The first words of the keys of a flow's streams besides its discharges
 # (``granjam.reference.rng.stream_key``): each names what its stream is for, so that no
@@ -52,6 +58,7 @@ over an opening that can reach it (the silo ran out; the avalanche is censored).
 _REFILL = int.from_bytes(b"refill\0\0", "little")
 _BLAST = int.from_bytes(b"blast\0\0\0", "little")
 _TAP = int.from_bytes(b"flowtap\0", "little")
+_RECIRCULATE = int.from_bytes(b"recirc\0\0", "little")
 
 BLAST_RADIUS = 1.5
 """The default region of ``unjam="blast"``: the disks within 1.5 diameters of the
@@ -345,14 +352,24 @@ class _Step:
     sweeps: int
     start: Packing
     removed: np.ndarray
+    stopped: bool = False
+    """The openings closed at the flow's last disk out (``refill="continuous"``)."""
 
 
 def _discharge(
-    packing: Packing, placed: tuple[Opening, ...], model: Model, stream: int, remove: np.ndarray
-) -> tuple[Discharge, np.ndarray, int]:
+    packing: Packing,
+    placed: tuple[Opening, ...],
+    model: Model,
+    stream: int,
+    remove: np.ndarray,
+    recirculate: int | None = None,
+    stop_after: int | None = None,
+) -> tuple[Discharge, np.ndarray, int, bool]:
     """One discharge through ``placed`` from the stream state ``stream`` (as
-    :func:`granjam.discharge` runs it), with when each disk left and the sweeps until
-    rest."""
+    :func:`granjam.discharge` runs it), with when each disk left, the sweeps until rest
+    and whether its openings closed after ``stop_after`` disks out. With ``recirculate``
+    (the state of a stream), each disk out comes back above the free surface at once
+    (``refill="continuous"``)."""
     from .discharging import discharge_record
 
     arrays = _core.discharge(
@@ -363,9 +380,12 @@ def _discharge(
         stream,
         [int(i) for i in np.unique(remove)],
         packing._core_radii,
+        recirculate,
+        stop_after,
     )
     info = arrays[7]
-    return discharge_record(packing, placed, arrays), np.asarray(info["exit_sweeps"]), int(info["elapsed_sweeps"])
+    record = discharge_record(packing, placed, arrays)
+    return record, np.asarray(info["exit_sweeps"]), int(info["elapsed_sweeps"]), bool(info["stopped"])
 
 
 def _settled(packing: Packing, positions: np.ndarray, supports: np.ndarray, radii, model: Model, rng: Rng) -> Packing:
@@ -499,11 +519,16 @@ def _unjam_disks(packing: Packing, placed: tuple[Opening, ...], remove: str) -> 
     return arch[[int(np.argmin(packing.positions[arch, 1]))]]
 
 
-def _verify(d: Discharge, placed: tuple[Opening, ...]) -> None:
+def _verify(d: Discharge, placed: tuple[Opening, ...], stopped: bool = False) -> None:
     """Raise unless the discharge ended at rest in a valid packing with no disk resting
     on the base over an opening, and, where it jammed, with a blocking arch over every
-    opening that holds the lowest disk over it."""
+    opening that holds the lowest disk over it; or, ``stopped`` (its openings closed),
+    at rest in the closed box, neither jammed nor naming an arch."""
     d.packing.check_deposited()
+    if stopped:
+        if d.jammed or any(len(a) for a in d.blocking_arches):
+            raise RuntimeError("a flow stopped by closing its openings is not jammed")
+        return
     pos, sup = d.packing.positions, d.packing.supports
     for o, arch in zip(placed, d.blocking_arches):
         lo, hi = o.interval
@@ -583,13 +608,25 @@ def _avalanches(
                 # keep their order, so the labels hold.
             if unjam != "remove":
                 current.check_deposited()
-        d, exit_sweeps, sweeps = _discharge(current, placed, model, stream_of(i), to_remove)
-        _verify(d, placed)
+        continuous = refill == "continuous"
+        d, exit_sweeps, sweeps, stopped = _discharge(
+            current,
+            placed,
+            model,
+            stream_of(i),
+            to_remove,
+            # Each disk out comes back while the silo flows, from a stream of its own;
+            # the openings close at the flow's last disk out.
+            recirculate=flow_stream(seed, _RECIRCULATE, i).state if continuous else None,
+            stop_after=disks - out_total if continuous and disks is not None else None,
+        )
+        _verify(d, placed, stopped)
         removed_labels = labels[to_remove]
         # The disks taken out in the order the discharge took them (a replay takes them so).
-        yield _Step(i, d, labels, removed_labels, exit_sweeps, sweeps, current, to_remove)
+        yield _Step(i, d, labels, removed_labels, exit_sweeps, sweeps, current, to_remove, stopped)
         out_total += d.avalanche_size
         back = np.concatenate([removed_labels, labels[d.exited]])
+        # Under "continuous" every disk is still in (d.kept is all of them, in order).
         labels, current = labels[d.kept], d.packing
         if refill == "recirculate":
             current = _refilled(current, radius_of[back], model, flow_stream(seed, _REFILL, i))
@@ -635,6 +672,11 @@ def checked_flow_arguments(
     }
     if limit is None and disks is None:
         raise ValueError("flow needs a stop: give avalanches= or disks= (or both)")
+    if checked["refill"] == "continuous" and disks is None:
+        raise ValueError(
+            "refill='continuous' needs disks=: a silo refilled while it flows may never jam at a wide opening, "
+            "and its flow stops (the openings close) once that many disks are out"
+        )
     checked["model"] = as_model(model)
     checked["seed"] = as_seed(seed)
     placed = _openings_of(scene, opening)
@@ -847,6 +889,7 @@ def _run(
     rows: list[dict[str, Any]] = [] if previous is None else previous.avalanches.to_dict("records")
     exits: list[pd.DataFrame] = [] if previous is None else [previous.exits]
     delta = model.discharge_step
+    continuous = settings["refill"] == "continuous"
     random_order = model.move_order == "random"
     done = start.out_total
     for step in _steps(start, scene, model, settings, settings["avalanches"], settings["disks"], state):
@@ -864,9 +907,10 @@ def _run(
             "sweeps": sweeps,
             "time": np.nan if random_order else sweeps * delta,
             "last_exit": int(step.exit_sweeps[-1]) if d.avalanche_size and not random_order else 0,
-            "inside": len(step.start_labels) - len(step.removed_labels),
+            # Under "continuous" the disks removed are back above the pile at once.
+            "inside": len(step.start_labels) - (0 if continuous else len(step.removed_labels)),
             "removed": len(step.removed_labels),
-            "ended": "jammed" if d.jammed else "ran_out",
+            "ended": "stopped" if step.stopped else "jammed" if d.jammed else "ran_out",
             "k": len(d.blocking_arch),
             "span": d.blocking_span if len(d.blocking_arch) else np.nan,
             "reach": reach,
@@ -895,7 +939,7 @@ def _run(
         if progress is not None:
             progress(len(rows), done)
     table = pd.DataFrame(rows)
-    transient = mser_truncation(table["s"]) if settings["refill"] == "recirculate" and len(table) else 0
+    transient = mser_truncation(table["s"]) if settings["refill"] in RECIRCULATING and len(table) else 0
     exits = [e for e in exits if len(e)]
     return Flow(
         avalanches=table,

@@ -378,6 +378,13 @@ impl<S: Sizes> FreeFall<S> {
         self.is_lazy[i]
     }
 
+    /// The true height at the start of the current sweep of disk `k` stored at height
+    /// `stored` (a lazy disk is stored where its lazy fall started).
+    #[inline]
+    pub(crate) fn height_now(&self, k: usize, stored: f64) -> f64 {
+        self.lazy[k].map_or(stored, |f| f.height(stored, self.now, self.delta))
+    }
+
     /// The earliest wake sweep of the lazy disks, if any disk is lazy.
     pub(crate) fn next_wake(&mut self) -> Option<u64> {
         if self.lazy_count == 0 {

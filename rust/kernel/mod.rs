@@ -23,6 +23,7 @@
 
 mod moves;
 mod random;
+mod recirculation;
 mod sweeps;
 
 pub mod fast;
@@ -37,6 +38,8 @@ use crate::rng::Rng;
 use crate::rules::{ExitRule, Kernel, MoveOrder, RollArc, SupportLoss, check_kernel_order, check_step};
 use crate::support::Support;
 use fast::FreeFall;
+pub use recirculation::Recirculation;
+use recirculation::Reinsertion;
 
 /// The open rule choices of the deposition (fields of [`crate::Model`], which makes
 /// them: [`crate::Model::deposit_params`]).
@@ -360,13 +363,13 @@ pub fn flow_through_opening(
     interrupt: &dyn Interrupt,
     frames: Option<&mut Frames>,
 ) -> Result<(DepositStats, Vec<u32>)> {
-    flow_through_opening_timed(packing, params, openings, remove_first, rng, interrupt, frames)
-        .map(|flow| (flow.stats, flow.exited))
+    let options = FlowOptions { remove_first, frames, recirculation: None };
+    flow_through_opening_timed(packing, params, openings, rng, interrupt, options).map(|flow| (flow.stats, flow.exited))
 }
 
 /// What [`flow_through_opening_timed`] returns: the counts, the disks that left in
 /// order, and when.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct TimedFlow {
     /// The deposition's counts.
     pub stats: DepositStats,
@@ -380,6 +383,25 @@ pub struct TimedFlow {
     /// Sweeps elapsed until every disk was at rest, skipped ones counted (0 under the
     /// random move order).
     pub elapsed_sweeps: u64,
+    /// Aligned with `exited`: where each disk was when it left (its centre over its
+    /// opening).
+    pub exit_positions: Vec<Point>,
+    /// The openings closed after [`Recirculation::stop_after`] disks out: the flow
+    /// ended at rest, not by a jam.
+    pub stopped: bool,
+}
+
+/// What a flow does besides letting the packing flow through its openings, as one value
+/// whose default removes nothing, records nothing and puts nothing back.
+#[derive(Debug, Default)]
+pub struct FlowOptions<'a> {
+    /// Disks taken out before the dynamics starts (the disks they held lose them); not
+    /// among the exits (with a recirculation, they come back at once, as the exits do).
+    pub remove_first: &'a [u32],
+    /// Where to record snapshots of the flow.
+    pub frames: Option<&'a mut Frames>,
+    /// Put every disk out back in while the flow runs ([`Recirculation`]).
+    pub recirculation: Option<Recirculation>,
 }
 
 /// [`flow_through_opening`], also telling at which sweep each disk left
@@ -389,12 +411,11 @@ pub fn flow_through_opening_timed(
     packing: &mut Packing,
     params: &DepositParams,
     openings: &[(f64, f64)],
-    remove_first: &[u32],
     rng: &mut Rng,
     interrupt: &dyn Interrupt,
-    frames: Option<&mut Frames>,
+    options: FlowOptions<'_>,
 ) -> Result<TimedFlow> {
-    if frames.is_some() && params.rules.move_order != MoveOrder::Sweeps {
+    if options.frames.is_some() && params.rules.move_order != MoveOrder::Sweeps {
         return Err(Error::InvalidParameter("snapshots of a flow are recorded with move_order='sweeps' only".into()));
     }
     params.check_scene(packing.width, top_of(packing))?;
@@ -403,10 +424,19 @@ pub fn flow_through_opening_timed(
             "exit_rule='fall_through' is not supported in a scene with walls (docs/reference/model.md, \"Inclined walls\"); use 'at_base'".into(),
         ));
     }
+    if options.recirculation.is_some() && params.rules.exit_rule == ExitRule::FallThrough {
+        // Closing the openings would leave the disks passing through them in the base.
+        return Err(Error::InvalidParameter(
+            "continuous recirculation needs exit_rule='at_base' (a disk under 'fall_through' is below the base as it leaves)".into(),
+        ));
+    }
+    if options.recirculation.is_some_and(|r| r.stop_after == Some(0)) {
+        return Err(Error::InvalidParameter("a recirculation's stop_after must be >= 1 disk out".into()));
+    }
     if packing.is_monodisperse() {
-        flow_with::<Equal>(packing, params, openings, remove_first, rng, interrupt, frames)
+        flow_with::<Equal>(packing, params, openings, rng, interrupt, options)
     } else {
-        flow_with::<PerDisk>(packing, params, openings, remove_first, rng, interrupt, frames)
+        flow_with::<PerDisk>(packing, params, openings, rng, interrupt, options)
     }
 }
 
@@ -414,17 +444,28 @@ fn flow_with<S: Sizes>(
     packing: &mut Packing,
     params: &DepositParams,
     openings: &[(f64, f64)],
-    remove_first: &[u32],
     rng: &mut Rng,
     interrupt: &dyn Interrupt,
-    frames: Option<&mut Frames>,
+    options: FlowOptions<'_>,
 ) -> Result<TimedFlow> {
+    let FlowOptions { remove_first, frames, recirculation } = options;
+    let highest = packing
+        .positions
+        .iter()
+        .zip(0..)
+        .map(|(p, k)| p.y + radius_in::<S>(&packing.radii, k))
+        .fold(packing.bodies.highest_point(), f64::max);
     let mut state = Deposition::<S>::new(packing, params);
     state.openings = openings.to_vec();
+    state.reinsertion = recirculation.map(|r| Reinsertion::new(&r, highest));
     for &i in remove_first {
         state.exit(i as usize);
     }
     state.exited.clear();
+    state.exit_positions.clear();
+    if let (Some(r), Some(rc)) = (state.reinsertion.as_mut(), recirculation.as_ref()) {
+        r.arm(rc);
+    }
     // The recording is owned by the state while it runs and handed back after.
     let mut owned = frames.as_ref().map(|f| Frames::every(f.every));
     if let Some(f) = owned.as_mut() {
@@ -440,7 +481,16 @@ fn flow_with<S: Sizes>(
     let exited = std::mem::take(&mut state.exited);
     let mut exit_sweeps = std::mem::take(&mut state.exit_sweeps);
     exit_sweeps.resize(exited.len(), state.elapsed_sweeps);
-    Ok(TimedFlow { stats: state.stats, exited, exit_sweeps, elapsed_sweeps: state.elapsed_sweeps })
+    let exit_positions = std::mem::take(&mut state.exit_positions);
+    let stopped = state.reinsertion.as_ref().is_some_and(|r| r.closed);
+    Ok(TimedFlow {
+        stats: state.stats,
+        exited,
+        exit_sweeps,
+        elapsed_sweeps: state.elapsed_sweeps,
+        exit_positions,
+        stopped,
+    })
 }
 
 /// The working state of one deposition, its disks' radii read as `S` says.
@@ -480,6 +530,10 @@ struct Deposition<'a, S: Sizes> {
     exit_sweeps: Vec<u64>,
     /// Sweeps elapsed when the run ended, skipped sweeps counted.
     elapsed_sweeps: u64,
+    /// Aligned with `exited`: where each disk was when it left.
+    exit_positions: Vec<Point>,
+    /// Continuous recirculation, when the flow puts its disks out back in.
+    reinsertion: Option<Reinsertion>,
 }
 
 impl<'a, S: Sizes> Deposition<'a, S> {
@@ -533,6 +587,8 @@ impl<'a, S: Sizes> Deposition<'a, S> {
             frames: None,
             exit_sweeps: Vec::new(),
             elapsed_sweeps: 0,
+            exit_positions: Vec::new(),
+            reinsertion: None,
         }
     }
 

@@ -511,7 +511,16 @@ impl<S: Sizes> Deposition<'_, S> {
     }
 
     /// Disk `i` leaves the box through the opening: the disks it supported lose it.
+    /// Under continuous recirculation it comes back above the free surface at once
+    /// ([`super::recirculation`]).
     pub(super) fn exit(&mut self, i: usize) {
+        self.exit_positions.push(self.packing.positions[i]);
+        if self.reinsertion.as_ref().is_some_and(|r| !r.closed) {
+            self.release_dependents(i);
+            self.exited.push(i as u32);
+            self.reinsert(i);
+            return;
+        }
         self.grid.remove(i as u32);
         self.release_dependents(i);
         // Marked as resting on the base: never moved again.

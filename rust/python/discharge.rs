@@ -65,9 +65,12 @@ fn sized_packing_and_openings(
 /// Opens every opening of `scene` at once under the deposited packing of `positions` and
 /// `supports` and lets it flow under `model` (at its discharge step) until every
 /// remaining disk is stable; the disks `remove` are taken out first. The random stream
-/// starts from the state `stream` (what [`discharge_stream`] gives).
+/// starts from the state `stream` (what [`discharge_stream`] gives). With `recirculate`
+/// (a seed), every disk out is put back above the free surface while the silo flows
+/// ([`crate::kernel::Recirculation`]), and the openings close after `stop_after` disks
+/// out.
 #[pyfunction]
-#[pyo3(signature = (positions, supports, scene, model, stream, remove=Vec::new(), radii=None))]
+#[pyo3(signature = (positions, supports, scene, model, stream, remove=Vec::new(), radii=None, recirculate=None, stop_after=None))]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn discharge<'py>(
     py: Python<'py>,
@@ -78,9 +81,17 @@ pub(super) fn discharge<'py>(
     stream: u64,
     remove: Vec<u32>,
     radii: Option<PyReadonlyArray1<'py, f64>>,
+    recirculate: Option<u64>,
+    stop_after: Option<u64>,
 ) -> PyResult<DischargeArrays<'py>> {
     let (packing, openings) = sized_packing_and_openings(&positions, &supports, scene, radii_from(&radii))?;
     let params = model_from(model)?.discharge_params().map_err(to_py)?;
+    if stop_after.is_some() && recirculate.is_none() {
+        return Err(PyValueError::new_err(
+            "stop_after needs recirculate (a seed): only a recirculating flow may never jam",
+        ));
+    }
+    let recirculation = recirculate.map(|seed| crate::kernel::Recirculation { seed, stop_after });
     let r = detach_interruptible(py, |interrupt| {
         crate::discharge::discharge(
             &packing,
@@ -88,7 +99,7 @@ pub(super) fn discharge<'py>(
             &params,
             &mut Rng::new(stream),
             interrupt,
-            DischargeOptions { remove: &remove, ..DischargeOptions::default() },
+            DischargeOptions { remove: &remove, recirculation, ..DischargeOptions::default() },
         )
     })?;
     discharge_arrays(py, &r)
@@ -99,6 +110,7 @@ fn discharge_arrays<'py>(py: Python<'py>, r: &crate::DischargeResult) -> PyResul
     // When each disk left, and when the flow stopped (a flow of avalanches' clock).
     info.set_item("exit_sweeps", r.exit_sweeps.iter().map(|&t| t as i64).collect::<Vec<_>>().into_pyarray(py))?;
     info.set_item("elapsed_sweeps", r.elapsed_sweeps)?;
+    info.set_item("stopped", r.stopped)?;
     Ok((
         indices(py, &r.exited),
         indices(py, &r.kept),
@@ -289,7 +301,7 @@ pub(super) fn discharge_frames<'py>(
             &params,
             &mut Rng::new(stream),
             interrupt,
-            DischargeOptions { frames: Some(&mut frames), remove: &remove },
+            DischargeOptions { frames: Some(&mut frames), remove: &remove, ..DischargeOptions::default() },
         )?;
         Ok((r, frames))
     })?;

@@ -1,0 +1,119 @@
+"""p(s) in the paper's box under each unjamming rule (issue 32, item 6, "the paper's open
+question"): sequences of avalanches with recirculation at D = 2, 2.5 and 3, in many silos.
+
+    python lab/ps_study.py run OUT [--workers 2 --worker K]   # resumable, unit by unit
+    python lab/ps_study.py report OUT                          # the tables of the page
+    (docs/notebook/sequences.md, "The paper's open question")
+
+A unit is one silo's sequence in one cell (D, unjam rule). Silo ``j`` is
+``granjam.random_initial(1500, 24.78, seed=1000 + j)`` deposited with the default model and
+tapped ``TAPS`` times at Γ = 1 (the same silo in every cell, so the cells compare on the
+same fillings); its sequence is ``granjam.flow(silo, D, unjam=rule, refill="recirculate",
+avalanches=A[D], seed=…)`` with the seed named by (silo, D, rule). Each unit writes its
+avalanche table (``units/D<D>_<rule>_s<j>.csv``, written whole or not at all) and a line of
+``costs.csv`` (CPU seconds). Units run silo by silo across the cells, so a part of the run
+covers every cell. Nothing here is part of the library.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+WIDTH = 24.78
+N = 1500
+TAPS = 100
+APERTURES = (2.0, 2.5, 3.0)
+RULES = ("remove", "blast", "tap")
+AVALANCHES = {2.0: 1000, 2.5: 300, 3.0: 100}
+"""Avalanches per silo in each cell: sized so that every cell costs about the same
+(a D = 3 avalanche costs about 15 times a D = 2 one, measured 2026-12-24)."""
+SILOS = 10
+
+
+def units(silos: int):
+    for j in range(silos):
+        for d in APERTURES:
+            for rule in RULES:
+                yield j, d, rule
+
+
+def unit_name(j: int, d: float, rule: str) -> str:
+    return f"D{d:g}_{rule}_s{j}"
+
+
+def silo(j: int):
+    import granjam
+
+    model = granjam.Model()
+    p = granjam.deposit(granjam.random_initial(N, WIDTH, seed=1000 + j), WIDTH, model, seed=1000 + j)
+    for k in range(TAPS):
+        p = granjam.tap(p, gamma=1.0, model=model, seed=(1000 + j) * 1000 + k)
+    return p, model
+
+
+def run(out: Path, silos: int, workers: int, worker: int) -> None:
+    import granjam
+
+    (out / "units").mkdir(parents=True, exist_ok=True)
+    cache: dict[int, object] = {}
+    for n, (j, d, rule) in enumerate(units(silos)):
+        if n % workers != worker:
+            continue
+        path = out / "units" / f"{unit_name(j, d, rule)}.csv"
+        if path.exists():
+            continue
+        if j not in cache:
+            cache.clear()
+            cache[j] = silo(j)
+        p, model = cache[j]
+        seed = int(j * 100 + APERTURES.index(d) * 10 + RULES.index(rule))
+        start = time.process_time()
+        f = granjam.flow(p, d, unjam=rule, refill="recirculate", avalanches=AVALANCHES[d], model=model, seed=seed)
+        cpu = time.process_time() - start
+        t = f.avalanches.drop(columns=["members"])
+        t.insert(0, "silo", j)
+        t.insert(1, "D", d)
+        t.insert(2, "unjam", rule)
+        t.insert(3, "flow_seed", seed)
+        tmp = path.with_suffix(".tmp")
+        t.to_csv(tmp, index=False)
+        os.replace(tmp, path)
+        with open(out / "costs.csv", "a") as c:
+            c.write(f"{unit_name(j, d, rule)},{j},{d},{rule},{len(t)},{int(t['s'].sum())},{cpu:.3f}\n")
+        print(f"{unit_name(j, d, rule)}: {len(t)} avalanches, <s> {t['s'].mean():.1f}, {cpu:.0f} s", flush=True)
+
+
+def load(out: Path) -> pd.DataFrame:
+    files = sorted((out / "units").glob("*.csv"))
+    return pd.concat([pd.read_csv(f) for f in files], ignore_index=True)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run")
+    r.add_argument("out", type=Path)
+    r.add_argument("--silos", type=int, default=SILOS)
+    r.add_argument("--workers", type=int, default=1)
+    r.add_argument("--worker", type=int, default=0)
+    rep = sub.add_parser("report")
+    rep.add_argument("out", type=Path)
+    a = ap.parse_args()
+    if a.cmd == "run":
+        run(a.out, a.silos, a.workers, a.worker)
+    else:
+        report(a.out)
+
+
+def report(out: Path) -> None:
+    raise SystemExit("report: written once the data is in")
+
+
+if __name__ == "__main__":
+    main()
