@@ -128,8 +128,8 @@ class Flow:
         (``sweeps`` × the discharge step δ, the model's time: a disk falls δ a sweep),
         ``last_exit`` (the sweep its last disk left at; 0 when none left), ``inside``
         (disks in the silo as it started, after the unjam's removals), ``removed`` (disks
-        the unjam took out just before it), ``ended`` (``"jammed"`` or ``"ran_out"``),
-        ``k``, ``span``, ``reach`` and ``members`` of the blocking arch (members as disk
+        the unjam took out just before it), ``ended`` (``"jammed"``, ``"ran_out"`` or,
+        under ``refill="continuous"``, ``"stopped"``), ``k``, ``span``, ``reach`` and ``members`` of the blocking arch (members as disk
         labels, left to right; 0, NaN, NaN and empty when it ran out), ``opening`` (the
         index of the opening its last disk left by, -1 when none left), ``moves``; with
         several openings also ``s_i`` (disks out by opening ``i``).
@@ -284,13 +284,25 @@ class Flow:
         holds): the flow :func:`flow` would have made with those stops, bit for bit (its
         avalanches, exits, packing and labels), from this flow's last packing, the jam
         its last avalanche ended in broken first. A sequence can so be run in parts
-        (a checkpoint is this value)."""
+        (a checkpoint is this value). Under ``refill="continuous"`` only a flow that
+        stopped on its avalanches resumes: one stopped at its disks closed its openings
+        there, which the longer flow would not have done."""
         limit, disks = _limit(avalanches, "avalanches"), _limit(disks, "disks")
         if limit is None and disks is None:
             raise ValueError("resume needs a stop: give avalanches= or disks= (or both)")
         done = len(self.avalanches)
         if limit is not None and limit < done:
             raise ValueError(f"avalanches must be >= the {done} this flow holds, got {limit}")
+        if self.settings.get("refill") == "continuous":
+            if disks is None:
+                raise ValueError("resume of a refill='continuous' flow needs disks= (as flow does)")
+            if done and self.avalanches["ended"].iloc[-1] == "stopped":
+                # Its openings closed at the old stop: the one call with the new stop
+                # would have flowed on through it, so no resume can give that flow.
+                raise ValueError(
+                    "this refill='continuous' flow stopped by closing its openings at its disks; "
+                    "a flow to more disks is a new call (flow(..., disks=...)), not a resume"
+                )
         if progress is not None and not callable(progress):
             raise TypeError(f"progress must be callable, got {type(progress).__name__}")
         radius_of = np.full(self.settings["n"], np.nan)
@@ -734,11 +746,15 @@ def flow(
         column, the disks they held falling into the hole they leave; ``"tap"`` taps the whole silo at ``gamma``
         (:func:`granjam.tap`). The last two deposit the closed box, then the outlet
         reopens.
-    refill : {"recirculate", "none"}
+    refill : {"recirculate", "continuous", "none"}
         ``"recirculate"``: after each avalanche, its disks out (and those the unjam
         took out before it) are dropped back above the free surface at random
         horizontal positions and deposited in the closed box, before the jam is broken:
-        the silo holds N disks at every jam. ``"none"``: a silo that empties.
+        the silo holds N disks at every jam. ``"continuous"``: each disk out is put back
+        above the free surface the moment it leaves, while the silo flows (N at every
+        moment: steady flow at any opening); needs ``disks``, at which the openings
+        close and the last avalanche ends ``"stopped"``. ``"none"``: a silo that
+        empties.
     avalanches, disks : int, optional
         Stop after this many avalanches, or once this many disks are out (at least one
         of the two).
