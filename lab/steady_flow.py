@@ -1,0 +1,175 @@
+"""Steady flow with continuous recirculation (issue 32, item 6): the flow rate against
+the opening (does the pseudo-dynamics follow Beverloo's 2D law Q ∝ (D − k)^{3/2}?) and
+⟨s⟩ against D from 1.5 to 6 (exponential in D², or a divergence?), in the paper's box.
+
+    python lab/steady_flow.py run OUT [--workers 2 --worker K]   # resumable, unit by unit
+    python lab/steady_flow.py report OUT
+
+Silo j is ``granjam.random_initial(1500, 24.78, seed=2000 + j)`` deposited with the
+default model (fast kernel, δ = 0.0062) and tapped TAPS times at Γ = 1. A unit is one
+silo's flow at one opening: ``granjam.flow(silo, D, unjam="blast", refill="continuous",
+disks=DISKS, avalanches=AVALANCHES, seed=…)``: every disk out is put back above the free
+surface the moment it leaves (model.md, "Avalanche sequences"), a jam is broken by the
+air jet (the experiments' unjamming, which resamples the outlet's neighbourhood) and the
+flow goes on until DISKS disks are out (the last avalanche then ends "stopped",
+censored) or AVALANCHES avalanches. Each unit writes its avalanches
+(``units/D<D>_s<j>_avalanches.csv``) and its exits (``units/D<D>_s<j>_exits.csv``),
+each whole or not at all, and a line of ``costs.csv``.
+
+The rate: within an avalanche, the time between successive exits (sweeps × δ, the
+model's time, a disk falling δ a sweep); Q is the exits over the summed gaps, in blocks
+of BLOCK successive exits after the first TRANSIENT disks out (the tapped start drains
+faster, measured: 3.8 then 2.3 disks per unit time at D = 5 in a box 8 wide), with the
+standard error over blocks. The gap from an avalanche's opening to its first exit, and
+the time between avalanches, are not flow. Nothing here is part of the library.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
+
+WIDTH = 24.78
+N = 1500
+TAPS = 100
+OPENINGS = (1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 5.0, 6.0, 8.0)
+SILOS = 2
+DISKS = 5000
+AVALANCHES = 1500
+TRANSIENT = 500
+BLOCK = 250
+
+
+def units(silos: int):
+    for j in range(silos):
+        for d in OPENINGS:
+            yield j, d
+
+
+def silo(j: int):
+    import granjam
+
+    model = granjam.Model()
+    p = granjam.deposit(granjam.random_initial(N, WIDTH, seed=2000 + j), WIDTH, model, seed=2000 + j)
+    for k in range(TAPS):
+        p = granjam.tap(p, gamma=1.0, model=model, seed=(2000 + j) * 1000 + k)
+    return p, model
+
+
+def _write(frame: pd.DataFrame, path: Path) -> None:
+    tmp = path.with_suffix(".tmp")
+    frame.to_csv(tmp, index=False)
+    os.replace(tmp, path)
+
+
+def run(out: Path, silos: int, workers: int, worker: int, openings: tuple[float, ...]) -> None:
+    import granjam
+
+    (out / "units").mkdir(parents=True, exist_ok=True)
+    cache: dict[int, object] = {}
+    for n, (j, d) in enumerate(units(silos)):
+        if n % workers != worker or d not in openings:
+            continue
+        stem = out / "units" / f"D{d:g}_s{j}"
+        if Path(f"{stem}_exits.csv").exists():
+            continue
+        if j not in cache:
+            cache.clear()
+            cache[j] = silo(j)
+        p, model = cache[j]
+        seed = 1000 * j + OPENINGS.index(d)
+        start = time.process_time()
+        f = granjam.flow(
+            p, d, unjam="blast", refill="continuous", disks=DISKS, avalanches=AVALANCHES, model=model, seed=seed
+        )
+        cpu = time.process_time() - start
+        t = f.avalanches.drop(columns=["members"])
+        for frame in (t, f.exits):
+            frame.insert(0, "silo", j)
+            frame.insert(1, "D", d)
+        _write(t, Path(f"{stem}_avalanches.csv"))
+        _write(f.exits, Path(f"{stem}_exits.csv"))
+        with open(out / "costs.csv", "a") as c:
+            c.write(f"D{d:g}_s{j},{j},{d},{len(t)},{int(t['s'].sum())},{cpu:.3f}\n")
+        print(f"D{d:g}_s{j}: {f}, {cpu:.0f} s", flush=True)
+
+
+def rates(exits: pd.DataFrame, delta: float) -> np.ndarray:
+    """The flow rate of each block of BLOCK successive exits after the first TRANSIENT:
+    the exits over the summed gaps between successive exits of the same avalanche."""
+    e = exits.iloc[TRANSIENT:]
+    same = e["avalanche"].to_numpy()[1:] == e["avalanche"].to_numpy()[:-1]
+    gaps = np.diff(e["sweep"].to_numpy()) * delta
+    gaps = np.where(same, gaps, np.nan)
+    out = []
+    for k in range(0, len(gaps) - BLOCK + 1, BLOCK):
+        g = gaps[k : k + BLOCK]
+        g = g[~np.isnan(g)]
+        if len(g) >= BLOCK // 2 and g.sum() > 0:
+            out.append(len(g) / g.sum())
+    return np.array(out)
+
+
+def report(out: Path) -> None:
+    import granjam
+    from mdtable import markdown
+
+    delta = granjam.Model().discharge_step
+    rows = []
+    for d in OPENINGS:
+        av = [pd.read_csv(f) for f in sorted((out / "units").glob(f"D{d:g}_s*_avalanches.csv"))]
+        ex = [pd.read_csv(f) for f in sorted((out / "units").glob(f"D{d:g}_s*_exits.csv"))]
+        if not av:
+            continue
+        q = np.concatenate([rates(e, delta) for e in ex])
+        t = pd.concat(av, ignore_index=True)
+        jammed = t["ended"] == "jammed"
+        steady = pd.concat([a.iloc[granjam.flowing.mser_truncation(a["s"]) :] for a in av], ignore_index=True)
+        sj = steady["ended"] == "jammed"
+        # ⟨s⟩ with the stopped last avalanche censored: the mean of a memoryless size is
+        # the disks out over the jams (the exponential's censored estimate).
+        s_cens = steady["s"].sum() / max(int(sj.sum()), 1)
+        rows.append(
+            {
+                "D": d,
+                "silos": len(av),
+                "avalanches": len(t),
+                "jams": int(jammed.sum()),
+                "disks out": int(t["s"].sum()),
+                "Q": f"{q.mean():.3f} ± {q.std(ddof=1) / np.sqrt(len(q)):.3f}" if len(q) > 1 else "–",
+                "blocks": len(q),
+                "<s> (jammed, steady)": f"{steady.loc[sj, 's'].mean():.1f}" if sj.any() else "–",
+                "disks out / jams (steady)": f"{s_cens:.1f}",
+            }
+        )
+    print(markdown(pd.DataFrame(rows), index=False))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run")
+    r.add_argument("out", type=Path)
+    r.add_argument("--silos", type=int, default=SILOS)
+    r.add_argument("--workers", type=int, default=1)
+    r.add_argument("--worker", type=int, default=0)
+    r.add_argument("--openings", type=float, nargs="*", default=list(OPENINGS))
+    rep = sub.add_parser("report")
+    rep.add_argument("out", type=Path)
+    a = ap.parse_args()
+    if a.cmd == "run":
+        run(a.out, a.silos, a.workers, a.worker, tuple(a.openings))
+    else:
+        report(a.out)
+
+
+if __name__ == "__main__":
+    main()
