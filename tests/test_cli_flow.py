@@ -65,3 +65,24 @@ def test_mistakes_are_one_line_naming_the_option(options, words, capsys, tmp_pat
     assert status == 2
     err = capsys.readouterr().err
     assert err.startswith("granjam flow: error:") and words in err and len(err.strip().split("\n")) == 1
+
+
+def test_a_continuous_flow_from_the_command_line_is_the_library_s(tmp_path, capsys):
+    out = tmp_path / "avalanches.csv"
+    options = ["--refill", "continuous", "--disks", "120", "--aperture", "3", "--progress", "--out", str(out)]
+    assert cli.main([*SMALL, *options]) == 0
+    captured = capsys.readouterr()
+    assert "refill='continuous'" in captured.out and "1 stopped" in captured.out and "120/120" in captured.err
+    model = granjam.Model(delta=0.02)
+    p = granjam.deposit(granjam.random_initial(150, 8.0, seed=3), 8.0, model, seed=3)
+    f = granjam.flow(p, 3.0, refill="continuous", disks=120, model=model, seed=3)
+    table = pd.read_csv(out)
+    assert table["s"].tolist() == f.avalanches["s"].tolist() and table["ended"].iloc[-1] == "stopped"
+
+
+def test_a_continuous_flow_without_disks_is_refused_naming_disks(capsys):
+    assert cli.main([*SMALL, "--refill", "continuous", "--avalanches", "5"]) == 2
+    err = capsys.readouterr().err
+    assert (
+        err.startswith("granjam flow: error: --refill continuous needs --disks N") and len(err.strip().split("\n")) == 1
+    )

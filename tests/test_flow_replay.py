@@ -168,3 +168,48 @@ def test_a_random_move_order_flow_is_checked_without_snapshots(silo):
     f = granjam.flow(silo, 2.5, unjam="tap", avalanches=2, model=model, seed=3)
     r = replay_avalanche(f, 1, start=silo)
     assert r.differences == [] and r.frames is None and r.discharge.avalanche_size == f.avalanches["s"][1]
+
+
+# -- refill="continuous": every disk out back at once, the openings closed at the disks --
+
+
+@pytest.mark.parametrize("unjam", ["remove", "blast", "tap"])
+def test_each_avalanche_of_a_continuous_flow_is_replayed_as_recorded(unjam):
+    p = granjam.deposit(granjam.random_initial(80, 8, seed=1), 8, MODEL, seed=1)
+    f = granjam.flow(p, 3.0, refill="continuous", unjam=unjam, disks=150, model=MODEL, seed=3)
+    last = len(f.avalanches) - 1
+    assert f.avalanches["ended"].iloc[last] == "stopped" and f.avalanches["s"].sum() == 150
+    for i in range(last + 1):
+        r = replay_avalanche(f, i, start=p, every=50)
+        assert r.differences == [], (i, r.differences)
+        # The snapshots are the core's recirculating discharge: every disk in, at every frame.
+        frames = r.frames
+        assert frames.recirculating and frames.present(len(frames) - 1).all() and len(frames) > 1
+        assert frames.discharge.avalanche_size == f.avalanches["s"][i] and len(frames.discharge.kept) == 80
+        assert np.array_equal(frames.positions[-1], r.discharge.packing.positions)
+        assert r.stopped == (i == last) and ("stopped" in r.describe()) == (i == last)
+    assert np.array_equal(r.after.positions, f.packing.positions) and np.array_equal(r.after_labels, f.labels)
+
+
+CONTINUOUS_SPEC = StudySpec(
+    model=MODEL, gammas=(1.0,), apertures=(3.0,), n=80, width=8.0, equilibration_taps=2, production_taps=4,
+    save_every=2, replicas=1, seed=3, segment_taps=4,
+    flows=FlowSpec(avalanches=12, segment=3, refill="continuous", disks=120),
+)  # fmt: skip
+
+
+def test_granjam_animate_replays_and_draws_a_continuous_study_s_stopped_avalanche(tmp_path, capsys):
+    study = granjam.run_study(tmp_path / "s", CONTINUOUS_SPEC, progress=False, threads=1)
+    sequence = study.avalanches.query("packing == 1")
+    stop = int(sequence["avalanche"].iloc[-1])
+    assert sequence["ended"].iloc[-1] == "stopped" and stop >= 3  # replayed from a segment's checkpoint
+    for i in (0, stop):
+        r = replay_avalanche(study, i, packing=1, every=100)
+        assert r.differences == [] and r.frames.recirculating and r.stopped == (i == stop), r.differences
+    with pytest.raises(ValueError, match=f"avalanche {stop + 1} of the sequence from packing 1"):
+        replay_avalanche(study, stop + 1, packing=1)
+    out = tmp_path / "a.gif"
+    args = ["animate", "--study", str(study.folder), "--flow", "1.0", "1", "0", "--every", "200", "--out", str(out)]
+    assert cli.main([*args, "--avalanche", str(stop)]) == 0
+    printed = capsys.readouterr().out
+    assert "stopped (the openings closed" in printed and "as recorded" in printed and out.stat().st_size > 0

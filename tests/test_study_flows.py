@@ -427,3 +427,141 @@ def test_a_sequence_of_a_study_is_run_again_bit_for_bit(whole):
         whole.sequence(1.0, 2)
     with pytest.raises(ValueError, match="gamma must be one of"):
         whole.sequence(0.5, 0)
+
+
+# -- continuous recirculation: sequences stopped at their disks out --------------------
+
+CONTINUOUS_BASE = {**BASE, "n": 80, "apertures": (3.0,)}
+CONTINUOUS = FlowSpec(avalanches=12, segment=3, refill="continuous", disks=120)
+CONTINUOUS_SPEC = StudySpec(**CONTINUOUS_BASE, flows=CONTINUOUS)
+
+
+@pytest.fixture(scope="module")
+def continuous(tmp_path_factory):
+    return granjam.run_study(tmp_path_factory.mktemp("continuous") / "s", CONTINUOUS_SPEC, progress=False, threads=1)
+
+
+def test_disks_is_recorded_only_when_set_so_every_spec_before_keeps_its_key():
+    # The keys of FLOWS and SPEC as granjam computed them before FlowSpec had disks.
+    assert FLOWS.disks is None and "disks" not in FLOWS.to_dict()
+    assert FLOWS.key == "3ad9dcd992440f14" and SPEC.key == "26e4b6be2176d993"
+    assert "# disks = (not set)" in SPEC.to_toml() and StudySpec.from_toml(SPEC.to_toml()).key == SPEC.key
+    stopped = FLOWS.replace(disks=50)
+    assert stopped.to_dict()["disks"] == 50 and FlowSpec.from_dict(stopped.to_dict()) == stopped
+    assert stopped.key != FLOWS.key and stopped.flow_arguments()["disks"] == 50
+    # A stop in disks out with any refill; required with "continuous", refused by name without.
+    assert FlowSpec(avalanches=3, refill="none", disks=10).disks == 10
+    with pytest.raises(ValueError, match=r"flows.disks is required with flows.refill = \"continuous\""):
+        FlowSpec(avalanches=3, refill="continuous")
+    with pytest.raises(ValueError, match="flows.disks is required"):
+        StudySpec(**BASE, flows={"avalanches": 3, "refill": "continuous"})
+    with pytest.raises(ValueError, match="flows.disks must be >= 1"):
+        FlowSpec(avalanches=3, disks=0)
+    with pytest.raises(TypeError, match="flows.disks"):
+        FlowSpec(avalanches=3, disks=2.5)
+    # A folder's flows with and without a stop differ by name, whichever side has it.
+    assert SPEC.differences(SPEC.replace(flows=stopped)) == ["flows.disks: None != 50"]
+    assert SPEC.replace(flows=stopped).differences(SPEC) == ["flows.disks: 50 != None"]
+
+
+def test_the_study_toml_s_flows_table_accepts_disks():
+    text = CONTINUOUS_SPEC.to_toml()
+    assert "\ndisks = 120\n" in text and '\nrefill = "continuous"\n' in text
+    assert '# choices: "none", "recirculate", "continuous"' in text
+    back = StudySpec.from_toml(text)
+    assert back == CONTINUOUS_SPEC and back.key == CONTINUOUS_SPEC.key and back.flows.disks == 120
+    with pytest.raises(ValueError, match="flows.disks is required"):
+        StudySpec.from_toml(text.replace("\ndisks = 120\n", "\n"))
+
+
+def test_a_continuous_study_runs_the_flows_granjam_flow_gives_stopped_at_their_disks(continuous):
+    t = continuous.avalanches
+    assert continuous.complete and verify(continuous.folder).sound
+    for i, packing in enumerate(continuous.packings_of(1.0)):
+        seed = sequence_seed(CONTINUOUS_SPEC.protocol.seed, 1.0, i, CONTINUOUS_SPEC.openings[0])
+        alone = granjam.flow(
+            packing, 3.0, refill="continuous", disks=120, avalanches=12, model=CONTINUOUS_SPEC.model, seed=seed
+        ).avalanches
+        mine = t[t["packing"] == i].reset_index(drop=True)
+        assert len(mine) == len(alone) < 12 and mine["ended"].iloc[-1] == "stopped" and mine["s"].sum() == 120
+        assert (mine["inside"] == 80).all() and (mine["ended"].iloc[:-1] == "jammed").all()
+        for column in alone.columns:
+            if column == "members":
+                assert all(np.array_equal(x, y) for x, y in zip(mine[column], alone[column]))
+            else:
+                np.testing.assert_array_equal(mine[column].to_numpy(), alone[column].to_numpy(), err_msg=column)
+        # The segments after the stop are there, empty, and their checkpoints say so.
+        from granjam.study.storage import avalanches_path, flow_checkpoint_path, read_flow_checkpoint
+
+        for a, b in CONTINUOUS.segments():
+            part = pd.read_parquet(avalanches_path(continuous.folder, 1.0, 0, i, a, b))
+            assert len(part) == (mine["avalanche"].between(a, b - 1)).sum()
+            state = read_flow_checkpoint(flow_checkpoint_path(continuous.folder, 1.0, 0, i, a, b), CONTINUOUS_SPEC.key)
+            assert state["avalanche"] == b and sorted(state["labels"]) == list(range(80))
+            if a > mine["avalanche"].iloc[-1]:
+                assert len(part) == 0 and state["out_total"] == 120 and not state["jammed"]
+    # A sequence that stops inside a later segment leaves that segment short: the test's
+    # silos stop in segments 0 and 1 (as measured on 2026-12-24; a change there changes this).
+    assert sorted(t.groupby("packing")["avalanche"].max() // CONTINUOUS.segment) == [0, 1]
+
+
+def test_a_continuous_study_s_cut_into_segments_changes_no_avalanche(tmp_path, continuous):
+    whole = CONTINUOUS_SPEC.replace(flows=CONTINUOUS.replace(segment=12))
+    one = granjam.run_study(tmp_path / "one", whole, progress=False, threads=1)
+    pd.testing.assert_frame_equal(one.avalanches.drop(columns="unit"), continuous.avalanches.drop(columns="unit"))
+    again = continuous.sequence(1.0, 1)
+    assert again.avalanches["s"].tolist() == continuous.avalanches.query("packing == 1")["s"].tolist()
+    assert again.stopped == "disks"
+
+
+def test_short_segments_are_proved_by_the_stop_and_refused_without_it(tmp_path, continuous):
+    import shutil
+
+    from granjam.study.storage import flow_checkpoint_path, read_flow_checkpoint, write_flow_checkpoint
+
+    folder = tmp_path / "copy"
+    shutil.copytree(continuous.folder, folder)
+    shutil.rmtree(folder / "manifest")
+    # Proved from their files alone, the short and empty segments of the stopped sequences are sound.
+    check = verify(folder, repair=True)
+    assert check.sound and {u for u in check.rebuilt if "_f0_" in u} == {
+        f"g1_f0_p{i}_a{a}-{b}" for i in (0, 1) for a, b in CONTINUOUS.segments()
+    }
+    pd.testing.assert_frame_equal(granjam.load(folder).avalanches, continuous.avalanches)
+    shutil.rmtree(folder / "manifest")
+    # The checkpoint after the empty segment claims fewer disks out than the stop.
+    path = flow_checkpoint_path(folder, 1.0, 0, 0, 9, 12)
+    state = read_flow_checkpoint(path, CONTINUOUS_SPEC.key)
+    write_flow_checkpoint(path, {**state, "out_total": 119}, CONTINUOUS_SPEC.key)
+    check = verify(folder)
+    assert any("g1_f0_p0_a9-12.parquet: 0 avalanches, its segment has 3" in p for p in check.problems), check.problems
+
+
+def test_a_continuous_study_killed_mid_sequence_resumes_bit_for_bit(tmp_path, continuous):
+    # The child SIGKILLs itself right after the checkpoint of sequence 1's first segment
+    # lands: the sequence stands after avalanche 2, before its stop.
+    folder = tmp_path / "killed"
+    script = textwrap.dedent(
+        f"""
+        import json, os, signal
+        import granjam
+
+        replace = os.replace
+
+        def replace_then_die(src, dst, *args, **kwargs):
+            replace(src, dst, *args, **kwargs)
+            if str(dst).endswith("/flows/g1_f0_p1_a0-3.npz"):
+                os.kill(os.getpid(), signal.SIGKILL)
+
+        os.replace = replace_then_die
+        spec = granjam.StudySpec.from_dict(json.loads({json.dumps(json.dumps(CONTINUOUS_SPEC.to_dict()))}))
+        granjam.run_study({str(folder)!r}, spec, progress=False, threads=1)
+        """
+    )
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == -signal.SIGKILL, f"not killed at the checkpoint: {proc.stderr[-2000:]}"
+    assert not (folder / "manifest" / "g1_f0_p1_a0-3.json").exists()
+    assert continuous.avalanches.query("packing == 1")["avalanche"].max() >= 3  # it was mid-sequence
+    resumed = granjam.run_study(folder, CONTINUOUS_SPEC, progress=False, threads=1)
+    pd.testing.assert_frame_equal(resumed.avalanches, continuous.avalanches)
+    assert json.loads((folder / "study.json").read_text())["spec"]["flows"]["disks"] == 120

@@ -304,8 +304,9 @@ def flow_lines(flows: Any) -> list[str]:
     docs = field_docs(type(flows))
     data = flows.to_dict()
     out: list[str] = []
+    # A field recorded only when set (disks) is a commented-out line when it is not.
     for name in flows.field_names():
-        out += ([""] if out else []) + toml_line(name, data[name], docs.get(name), choices.get(name))
+        out += ([""] if out else []) + toml_line(name, data.get(name), docs.get(name), choices.get(name))
     return out
 
 

@@ -159,6 +159,8 @@ def discharge_frames(
     every: int,
     radii: npt.NDArray[np.float64] | None = None,
     remove: Sequence[int] = ...,
+    recirculate: int | None = None,
+    stop_after: int | None = None,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], _DischargeArrays]: ...
 def settle(
     positions: npt.NDArray[np.float64],

@@ -37,12 +37,13 @@ class DischargeFrames:
     ----------
     positions : numpy.ndarray
         (F, N, 2) centres of every disk of the input packing at each snapshot; a disk
-        that has left stays where it left.
+        that has left stays where it left (but for ``recirculating``).
     exited_count : numpy.ndarray
         (F,) how many disks had left at each snapshot: the first ``exited_count[f]`` of
-        ``exited`` are gone in frame ``f``.
+        ``exited`` are gone in frame ``f`` (but for ``recirculating``).
     exited : numpy.ndarray
-        Input indices of the disks that left, in order.
+        Input indices of the disks that left, in order (under ``recirculating``, a disk
+        as often as it left).
     kept, blocking_arch : numpy.ndarray
         Input indices of the disks left, and the blocking arch as indices into ``kept``
         (empty if the flow did not jam).
@@ -58,6 +59,10 @@ class DischargeFrames:
     openings : tuple of Opening
         Every opening open at once (``aperture`` and ``center`` are the first's): one,
         but for an avalanche of a flow through several (:func:`replay_avalanche`).
+    recirculating : bool
+        Every disk out was put back above the free surface at once (an avalanche of a
+        flow under ``refill="continuous"``, :func:`replay_avalanche`): no disk is ever
+        gone, each is shown where it is.
     """
 
     positions: np.ndarray
@@ -71,6 +76,7 @@ class DischargeFrames:
     every: int
     discharge: Discharge
     openings: tuple[Opening, ...] = ()
+    recirculating: bool = False
 
     def __len__(self) -> int:
         return len(self.positions)
@@ -78,7 +84,8 @@ class DischargeFrames:
     def present(self, frame: int) -> np.ndarray:
         """A boolean mask of the disks still in the box at ``frame``."""
         mask = np.ones(len(self.packing), dtype=bool)
-        mask[self.exited[: self.exited_count[frame]]] = False
+        if not self.recirculating:
+            mask[self.exited[: self.exited_count[frame]]] = False
         return mask
 
 
@@ -125,11 +132,20 @@ def discharge_frames(
 
 
 def _group_frames(
-    packing: Packing, placed: tuple[Opening, ...], model: Model, stream: int, every: int, remove: object = ()
+    packing: Packing,
+    placed: tuple[Opening, ...],
+    model: Model,
+    stream: int,
+    every: int,
+    remove: object = (),
+    recirculation: tuple[int | None, int | None] = (None, None),
 ):
     """:func:`discharge_frames` through the openings ``placed`` open at once, from the
     stream state ``stream``, the disks ``remove`` (indices, in the order the discharge
-    takes them out) taken out first (the core records them as it discharges)."""
+    takes them out) taken out first (the core records them as it discharges); with
+    ``recirculation`` (the ``recirculate`` stream state and ``stop_after`` of an
+    avalanche under ``refill="continuous"``), each disk out put back at once, as the
+    flow's discharge puts it."""
     pos, counts, arrays = _core.discharge_frames(
         packing.positions,
         packing.supports,
@@ -139,13 +155,15 @@ def _group_frames(
         every,
         packing._core_radii,
         [int(i) for i in np.asarray(remove, dtype=np.int64)],
+        *recirculation,
     )
     d = discharge_record(packing, placed, arrays)
     # The blocking arch drawn is every opening's, as indices into kept.
     arch = np.unique(np.concatenate([np.asarray(a, dtype=np.int64) for a in d.blocking_arches]))
     return DischargeFrames(
-        pos, counts, d.exited, d.kept, arch, packing, placed[0].width, placed[0].center, every, d, placed
-    )
+        pos, counts, d.exited, d.kept, arch, packing, placed[0].width, placed[0].center, every, d, placed,
+        recirculating=recirculation[0] is not None,
+    )  # fmt: skip
 
 
 @dataclass(eq=False)
@@ -361,6 +379,9 @@ class AvalancheReplay:
         where it is the flow's last avalanche and a study's checkpoint where it ends a
         segment; and ``frames:`` where the recorded snapshots' discharge is not the
         sequence's own. Empty when it is the flow's avalanche, exactly.
+    stopped : bool
+        The avalanche ended with the openings closed at the flow's ``disks`` out
+        (``refill="continuous"``), neither jammed nor run out.
     """
 
     avalanche: int
@@ -374,13 +395,20 @@ class AvalancheReplay:
     after: Packing
     after_labels: np.ndarray
     differences: list[str]
+    stopped: bool = False
 
     def describe(self) -> str:
         """One line: which avalanche this is and what it gave."""
         d = self.discharge
         return (
             f"avalanche {self.avalanche}: s = {d.avalanche_size}, "
-            + ("jammed" if d.jammed else "ran out")
+            + (
+                "stopped (the openings closed at the flow's disks out)"
+                if self.stopped
+                else "jammed"
+                if d.jammed
+                else "ran out"
+            )
             + f", {len(self.removed)} disk(s) taken out first"
             + (" as recorded" if not self.differences else f" (the table says s = {int(self.recorded['s'])})")
         )
@@ -409,12 +437,14 @@ def _avalanche_differences(step, row: pd.Series, exits: pd.DataFrame | None, ran
     ``exits`` (as :func:`granjam.flow` writes them)."""
     d = step.discharge
     members = step.start_labels[d.kept][d.blocking_arch]
+    # Under refill="continuous" (its discharge recirculated) the disks removed are back at once.
+    continuous = step.recirculation[0] is not None
     replayed = {
         "s": d.avalanche_size,
-        "ended": "jammed" if d.jammed else "ran_out",
+        "ended": "stopped" if step.stopped else "jammed" if d.jammed else "ran_out",
         "k": len(d.blocking_arch),
         "moves": d.moves,
-        "inside": len(step.start_labels) - len(step.removed_labels),
+        "inside": len(step.start_labels) - (0 if continuous else len(step.removed_labels)),
         "removed": len(step.removed_labels),
         "opening": int(d.exit_openings[-1]) if d.avalanche_size else -1,
     }
@@ -598,7 +628,8 @@ def replay_avalanche(
     placed = scene.openings
     state: dict = {}
     step = None
-    for each in _steps(begin, scene, model, settings, avalanche + 1, None, state):
+    # The flow's own stops: under refill="continuous" its disks set when the openings close.
+    for each in _steps(begin, scene, model, settings, avalanche + 1, settings["disks"], state):
         step = each  # only the last is kept: a silo per avalanche would pile up
     if step is None or step.index != avalanche:
         raise ValueError(f"avalanche {avalanche}: the sequence ended before it (its silo ran out)")
@@ -608,7 +639,7 @@ def replay_avalanche(
         from .discharging import discharge_stream
 
         stream = discharge_stream(settings["seed"], avalanche, placed[0] if len(placed) == 1 else placed)
-        frames = _group_frames(step.start, placed, model, stream, every, step.removed)
+        frames = _group_frames(step.start, placed, model, stream, every, step.removed, step.recirculation)
         differences += _same_discharge(frames.discharge, step.discharge)
     if isinstance(source, Flow) and avalanche == len(source.avalanches) - 1:
         after = state["packing"]
@@ -631,7 +662,7 @@ def replay_avalanche(
             differences.append(f"packing: the silo after it is not the study's checkpoint {checkpoint.name}")
     return AvalancheReplay(
         avalanche, row, exits, step.discharge, step.start, step.start_labels, step.removed_labels, frames,
-        state["packing"], state["labels"], differences,
+        state["packing"], state["labels"], differences, step.stopped,
     )  # fmt: skip
 
 

@@ -246,6 +246,11 @@ def _flow(args: argparse.Namespace) -> int:
         value = getattr(args, name)
         if value is not None:
             as_count(value, f"--{name}", minimum=1)
+    if args.refill == "continuous" and args.disks is None:
+        raise ValueError(
+            "--refill continuous needs --disks N: a silo refilled while it flows may never jam at a wide opening, "
+            "and its flow stops (the openings close) once N disks are out"
+        )
     if args.avalanches is None and args.disks is None:
         args.avalanches = 100
     out = None if args.out is None else check_output_file(args.out, FLOW_TABLE_FORMATS)
@@ -287,7 +292,9 @@ def _flow(args: argparse.Namespace) -> int:
         print(f"{f}")
         print(
             f"<s> after the transient ({f.transient} avalanches): {mean:.2f} +- {sem:.2f} (block error); "
-            f"{int((f.avalanches['ended'] == 'ran_out').sum())} ran out; {cpu:.1f} s CPU"
+            f"{int((f.avalanches['ended'] == 'ran_out').sum())} ran out"
+            + (f", {int((f.avalanches['ended'] == 'stopped').sum())} stopped" if args.refill == "continuous" else "")
+            + f"; {cpu:.1f} s CPU"
         )
     if out is not None:
         table = f.avalanches.copy()
@@ -626,6 +633,7 @@ def _plan(spec, folder: Path, recorded: int | None, executor: str) -> list[str]:
             f"  flows per Γ: {len(spec.sequences())} sequence(s) of {flows.avalanches} avalanches (from "
             + ("every packing" if flows.every == 1 else f"packings 0, {flows.every}, {2 * flows.every}, ...")
             + f", through each opening), unjam = {flows.unjam}, refill = {flows.refill}, segments of {flows.segment}"
+            + ("" if flows.disks is None else f", each stopped at {flows.disks} disks out")
         ]
     )
     return [
@@ -1179,11 +1187,17 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     flo.add_argument("--unjam", choices=["remove", "blast", "tap"], default="remove", help="how a jam is broken")
     flo.add_argument(
-        "--refill", choices=["recirculate", "none"], default="recirculate",
-        help="put the disks out back above the free surface between avalanches, or let the silo empty",
+        "--refill", choices=["recirculate", "continuous", "none"], default="recirculate",
+        help="put the disks out back above the free surface between avalanches, or each the moment it leaves "
+        "while the silo flows (continuous: needs --disks), or let the silo empty",
     )  # fmt: skip
-    flo.add_argument("--avalanches", type=int, default=None, help="stop after this many (default: 100)")
-    flo.add_argument("--disks", type=int, default=None, help="stop once this many disks are out (default: none)")
+    flo.add_argument(
+        "--avalanches", type=int, default=None, help="stop after this many (default: 100, or none with --disks)"
+    )
+    flo.add_argument(
+        "--disks", type=int, default=None,
+        help="stop once this many disks are out (with --refill continuous the openings close at it; default: none)",
+    )  # fmt: skip
     flo.add_argument(
         "--remove", choices=["over_opening", "lowest", "arch"], default="over_opening",
         help="with --unjam remove: the lowest disk over the opening, the arch's lowest disk, or the whole arch",

@@ -354,6 +354,9 @@ class _Step:
     removed: np.ndarray
     stopped: bool = False
     """The openings closed at the flow's last disk out (``refill="continuous"``)."""
+    recirculation: tuple[int | None, int | None] = (None, None)
+    """The ``recirculate`` stream state and ``stop_after`` the discharge ran with (a
+    replay runs it so)."""
 
 
 def _discharge(
@@ -609,21 +612,17 @@ def _avalanches(
             if unjam != "remove":
                 current.check_deposited()
         continuous = refill == "continuous"
-        d, exit_sweeps, sweeps, stopped = _discharge(
-            current,
-            placed,
-            model,
-            stream_of(i),
-            to_remove,
-            # Each disk out comes back while the silo flows, from a stream of its own;
-            # the openings close at the flow's last disk out.
-            recirculate=flow_stream(seed, _RECIRCULATE, i).state if continuous else None,
-            stop_after=disks - out_total if continuous and disks is not None else None,
+        # Each disk out comes back while the silo flows, from a stream of its own; the
+        # openings close at the flow's last disk out.
+        recirculation = (
+            flow_stream(seed, _RECIRCULATE, i).state if continuous else None,
+            disks - out_total if continuous and disks is not None else None,
         )
+        d, exit_sweeps, sweeps, stopped = _discharge(current, placed, model, stream_of(i), to_remove, *recirculation)
         _verify(d, placed, stopped)
         removed_labels = labels[to_remove]
         # The disks taken out in the order the discharge took them (a replay takes them so).
-        yield _Step(i, d, labels, removed_labels, exit_sweeps, sweeps, current, to_remove, stopped)
+        yield _Step(i, d, labels, removed_labels, exit_sweeps, sweeps, current, to_remove, stopped, recirculation)
         out_total += d.avalanche_size
         back = np.concatenate([removed_labels, labels[d.exited]])
         # Under "continuous" every disk is still in (d.kept is all of them, in order).

@@ -86,12 +86,7 @@ pub(super) fn discharge<'py>(
 ) -> PyResult<DischargeArrays<'py>> {
     let (packing, openings) = sized_packing_and_openings(&positions, &supports, scene, radii_from(&radii))?;
     let params = model_from(model)?.discharge_params().map_err(to_py)?;
-    if stop_after.is_some() && recirculate.is_none() {
-        return Err(PyValueError::new_err(
-            "stop_after needs recirculate (a seed): only a recirculating flow may never jam",
-        ));
-    }
-    let recirculation = recirculate.map(|seed| crate::kernel::Recirculation { seed, stop_after });
+    let recirculation = recirculation_from(recirculate, stop_after)?;
     let r = detach_interruptible(py, |interrupt| {
         crate::discharge::discharge(
             &packing,
@@ -103,6 +98,19 @@ pub(super) fn discharge<'py>(
         )
     })?;
     discharge_arrays(py, &r)
+}
+
+/// The recirculation of a discharge's `recirculate` (a seed) and `stop_after`, checked.
+fn recirculation_from(
+    recirculate: Option<u64>,
+    stop_after: Option<u64>,
+) -> PyResult<Option<crate::kernel::Recirculation>> {
+    if stop_after.is_some() && recirculate.is_none() {
+        return Err(PyValueError::new_err(
+            "stop_after needs recirculate (a seed): only a recirculating flow may never jam",
+        ));
+    }
+    Ok(recirculate.map(|seed| crate::kernel::Recirculation { seed, stop_after }))
 }
 
 fn discharge_arrays<'py>(py: Python<'py>, r: &crate::DischargeResult) -> PyResult<DischargeArrays<'py>> {
@@ -276,9 +284,13 @@ pub(super) fn discharge_batch<'py>(
 /// recording changes nothing). Either kernel, with the sweeps move order
 /// ([`crate::kernel::Frames`]). `radii` (one per disk, or `None` for all 0.5) are the
 /// disks' radii; the disks `remove` are taken out first, as [`discharge`] takes them (a
-/// flow's avalanche after `unjam="remove"`: the frames start with them gone).
+/// flow's avalanche after `unjam="remove"`: the frames start with them gone). With
+/// `recirculate` (a seed) and `stop_after`, every disk out is put back above the free
+/// surface while the silo flows and the openings close after `stop_after` disks out, as
+/// [`discharge`] does (a flow's avalanche under `refill="continuous"`: a disk out is
+/// where it came back, not where it left).
 #[pyfunction]
-#[pyo3(signature = (positions, supports, scene, model, stream, every, radii=None, remove=Vec::new()))]
+#[pyo3(signature = (positions, supports, scene, model, stream, every, radii=None, remove=Vec::new(), recirculate=None, stop_after=None))]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn discharge_frames<'py>(
     py: Python<'py>,
@@ -290,9 +302,12 @@ pub(super) fn discharge_frames<'py>(
     every: u64,
     radii: Option<PyReadonlyArray1<'py, f64>>,
     remove: Vec<u32>,
+    recirculate: Option<u64>,
+    stop_after: Option<u64>,
 ) -> PyResult<FrameArrays<'py>> {
     let (packing, openings) = sized_packing_and_openings(&positions, &supports, scene, radii_from(&radii))?;
     let params = model_from(model)?.discharge_params().map_err(to_py)?;
+    let recirculation = recirculation_from(recirculate, stop_after)?;
     let (r, frames) = detach_interruptible(py, |interrupt| {
         let mut frames = Frames::every(every);
         let r = crate::discharge::discharge(
@@ -301,7 +316,7 @@ pub(super) fn discharge_frames<'py>(
             &params,
             &mut Rng::new(stream),
             interrupt,
-            DischargeOptions { frames: Some(&mut frames), remove: &remove, ..DischargeOptions::default() },
+            DischargeOptions { frames: Some(&mut frames), remove: &remove, recirculation },
         )?;
         Ok((r, frames))
     })?;

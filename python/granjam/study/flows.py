@@ -9,7 +9,9 @@ each a unit of work: its avalanches (a Parquet file ``avalanches/<unit>.parquet`
 where the flow stands after it (``flows/<unit>.npz``: the silo, its disks' labels, the
 avalanches done, the disks out, whether the last avalanche jammed), from which the next
 segment goes on bit for bit, as :meth:`granjam.Flow.resume` does. The cut changes
-nothing in the avalanches.
+nothing in the avalanches. A sequence with a stop in disks out (``disks``; required
+with ``refill="continuous"``) that reaches it, or a silo not refilled that runs out,
+leaves the segments after it empty (their files and checkpoints say so).
 
 The seed of each sequence (:func:`sequence_seed`) is drawn from the study's seed by the
 identity of what the sequence is (its Γ, its packing's index, its openings' widths and
@@ -60,6 +62,13 @@ class FlowSpec:
     ----------
     avalanches : int
         Avalanches per sequence (>= 1).
+    disks : int, optional
+        Stop each sequence once this many disks are out (>= 1; the avalanche that
+        reaches it ends first, and under refill = "continuous" the openings close at it,
+        the avalanche ending "stopped"). Required with refill = "continuous", whose silo
+        may never jam at a wide opening; default: no stop but ``avalanches``. A sequence
+        that stops before its last segment leaves the segments after it empty, their
+        files saying so. Recorded in the spec only when set.
     every : int
         Every ``every``-th saved packing of each Γ starts a sequence through each of the
         study's openings: packing indices 0, every, 2 every, ... of the Γ's set (>= 1;
@@ -71,8 +80,9 @@ class FlowSpec:
     unjam : str
         How a jam is broken (granjam.flow): "remove", "blast" or "tap".
     refill : str
-        What is done with the disks out: "recirculate" (put back above the free surface)
-        or "none" (a silo that empties).
+        What is done with the disks out: "recirculate" (put back above the free surface
+        between avalanches), "continuous" (put back the moment each leaves, while the
+        silo flows; needs ``disks``) or "none" (a silo that empties).
     remove : str
         With unjam = "remove", which disks are taken out: "over_opening", "lowest" or
         "arch".
@@ -87,6 +97,7 @@ class FlowSpec:
     """
 
     avalanches: int
+    disks: int | None
     every: int
     segment: int
     unjam: str
@@ -107,14 +118,21 @@ class FlowSpec:
         blast_radius: float | None = None,
         blast_strength: float = 1.0,
         gamma: float = 1.0,
+        disks: int | None = None,
     ) -> None:
         set_ = object.__setattr__
         avalanches = as_count(avalanches, "flows.avalanches", minimum=1)
         set_(self, "avalanches", avalanches)
+        set_(self, "disks", None if disks is None else as_count(disks, "flows.disks", minimum=1))
         set_(self, "every", as_count(every, "flows.every", minimum=1))
         set_(self, "segment", avalanches if segment is None else as_count(segment, "flows.segment", minimum=1))
         set_(self, "unjam", _choice(unjam, "flows.unjam", UNJAM_RULES))
         set_(self, "refill", _choice(refill, "flows.refill", REFILL_RULES))
+        if self.refill == "continuous" and self.disks is None:
+            raise ValueError(
+                'flows.disks is required with flows.refill = "continuous": a silo refilled while it flows may never '
+                "jam at a wide opening; its sequences stop (the openings close) once that many disks are out"
+            )
         set_(self, "remove", _choice(remove, "flows.remove", REMOVE_CHOICES))
         # The default radius is written as its value, so that the spec (and its key)
         # says the region the sequences ran with.
@@ -136,8 +154,12 @@ class FlowSpec:
         return tuple(f.name for f in fields(cls))
 
     def to_dict(self) -> dict[str, Any]:
-        """The flows as plain values, every field (the defaults too)."""
-        return {name: getattr(self, name) for name in self.field_names()}
+        """The flows as plain values, every field (the defaults too) but ``disks``, which
+        is there only when set: so every spec recorded before it keeps its dict and key."""
+        out = {name: getattr(self, name) for name in self.field_names()}
+        if out["disks"] is None:
+            del out["disks"]
+        return out
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> FlowSpec:
@@ -171,10 +193,11 @@ class FlowSpec:
 
     def flow_arguments(self) -> dict[str, Any]:
         """The keyword arguments of :func:`granjam.flow` besides the opening, the model,
-        the seed and the stop."""
+        the seed and ``avalanches`` (which a segment sets to its own end): the rules and
+        the stop in disks out."""
         return {
             "unjam": self.unjam, "refill": self.refill, "remove": self.remove, "blast_radius": self.blast_radius,
-            "blast_strength": self.blast_strength, "gamma": self.gamma,
+            "blast_strength": self.blast_strength, "gamma": self.gamma, "disks": self.disks,
         }  # fmt: skip
 
 

@@ -470,8 +470,12 @@ class StudySpec:
         out = []
         for name in sorted(set(a) | set(b)):
             if name in ("model", "flows") and name in a and name in b:
+                # Either side's fields: a field recorded only when set (flows.disks) may be on one side alone.
+                keys = [*a[name], *(k for k in b[name] if k not in a[name])]
                 out += [
-                    f"{name}.{k}: {a[name][k]!r} != {b[name].get(k)!r}" for k in a[name] if a[name][k] != b[name].get(k)
+                    f"{name}.{k}: {a[name].get(k)!r} != {b[name].get(k)!r}"
+                    for k in keys
+                    if a[name].get(k) != b[name].get(k)
                 ]
             elif a.get(name) != b.get(name):
                 out.append(f"{name}: {a.get(name)!r} != {b.get(name)!r}")

@@ -274,8 +274,9 @@ def run_flow_segment(
     )  # fmt: skip
     out = done.avalanches.copy()
     if len(out) == 0:
-        # A silo that is not refilled ran out in a segment before: this one holds no
-        # avalanche (its file and checkpoint say so, so that the sequence is whole).
+        # A silo that is not refilled ran out in a segment before, or the sequence reached
+        # its disks (flows.disks): this one holds no avalanche (its file and checkpoint
+        # say so, so that the sequence is whole).
         from .storage import OPTIONAL_COLUMNS, SCHEMAS
 
         columns = [*SCHEMAS["avalanches"], *(OPTIONAL_COLUMNS["avalanches"] if isinstance(opening, tuple) else ())]
@@ -296,7 +297,8 @@ def run_flow_segment(
     write_table(path, "avalanches", out, file_meta(spec))
     ended = done.packing
     # The next segment starts at avalanche b, even where a silo that is not refilled ran
-    # out before it: the engine then runs none, and the segment says so.
+    # out before it or the sequence reached its disks: the engine then runs none, and
+    # the segment says so.
     state = {
         "avalanche": b, "positions": ended.positions, "supports": ended.supports,
         "radii": ended._core_radii, "labels": done.labels,

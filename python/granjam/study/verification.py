@@ -290,10 +290,6 @@ def _prove_flow(
     rows = len(frame)
     _expect(frame["avalanche"].tolist() == list(range(a, a + rows)) and rows <= b - a, path,
             f"not the avalanches {a}..{b - 1} in order")  # fmt: skip
-    ran_out = spec.flows.refill == "none" and (rows == 0 or frame["ended"].iloc[-1] == "ran_out")
-    _expect(
-        rows == b - a or ran_out, path, f"{rows} avalanches, its segment has {b - a} (and the silo did not run out)"
-    )
     saves = p.saves_per_replica
     _expect(
         (frame["gamma"] == gamma).all() and (frame["item"] == item_label(opening)).all()
@@ -310,6 +306,14 @@ def _prove_flow(
         state = read_flow_checkpoint(state_path, spec.key)
     except StudyFileError as exc:
         raise _Unproven(str(exc)) from None
+    # A short segment: a silo not refilled ran out, or the sequence reached its disks out.
+    ran_out = spec.flows.refill == "none" and (rows == 0 or frame["ended"].iloc[-1] == "ran_out")
+    stopped = spec.flows.disks is not None and state["out_total"] >= spec.flows.disks
+    _expect(
+        rows == b - a or ran_out or stopped,
+        path,
+        f"{rows} avalanches, its segment has {b - a} (and the silo did not run out, nor reach its disks)",
+    )
     _expect(state["avalanche"] == b, state_path, f"the flow at avalanche {state['avalanche']}, its segment ends at {b}")
     _expect(len(state["labels"]) <= p.n and (state["labels"] < p.n).all(), state_path, f"not a flow of {p.n} disks")
     return {path: rows, state_path: 1}
