@@ -166,8 +166,8 @@ class StudySpec:
     flows : FlowSpec, optional
         Flow sequences (:func:`granjam.flow`) from the saved packings, per Γ and per
         opening (:class:`granjam.FlowSpec`: which packings start one, the unjam and refill
-        rules, the avalanches of each); none by default. A spec without flows has the
-        dict, TOML and key it had before flows existed.
+        rules, the avalanches of each and their stop in disks out); none by default. A
+        spec without flows has the dict, TOML and key it had before flows existed.
     **fields
         Shorthand for protocol fields (``n=``, ``production_taps=``, ...) and ``width=``
         for the scene's width: they replace those of ``protocol`` and ``scene``.
