@@ -464,7 +464,9 @@ def test_disks_is_recorded_only_when_set_so_every_spec_before_keeps_its_key():
     assert SPEC.replace(flows=stopped).differences(SPEC) == ["flows.disks: 50 != None"]
 
 
-def test_the_study_toml_s_flows_table_accepts_disks():
+def test_the_study_toml_s_flows_table_accepts_disks(tmp_path, capsys):
+    from granjam import cli
+
     text = CONTINUOUS_SPEC.to_toml()
     assert "\ndisks = 120\n" in text and '\nrefill = "continuous"\n' in text
     assert '# choices: "none", "recirculate", "continuous"' in text
@@ -472,6 +474,10 @@ def test_the_study_toml_s_flows_table_accepts_disks():
     assert back == CONTINUOUS_SPEC and back.key == CONTINUOUS_SPEC.key and back.flows.disks == 120
     with pytest.raises(ValueError, match="flows.disks is required"):
         StudySpec.from_toml(text.replace("\ndisks = 120\n", "\n"))
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    assert cli.main(["reproduce", "--config", str(path), "--out", str(tmp_path / "s"), "--dry-run"]) == 0
+    assert "refill = continuous, segments of 3, each stopped at 120 disks out" in capsys.readouterr().out
 
 
 def test_a_continuous_study_runs_the_flows_granjam_flow_gives_stopped_at_their_disks(continuous):
