@@ -20,6 +20,7 @@ import pandas as pd
 
 from . import paper
 from .report import document, provenance
+from .report.flows import flow_displays
 from .report.setting import not_paper_setting, study_lines
 from .report.tables import report_block, study_tables
 from .report.verdict import answer_line, status, verdict_lines
@@ -40,11 +41,15 @@ __all__ = [
     "write_report",
 ]
 
-CSV_TABLES = ("phi", "avalanches", "hazard", "p_arch", "equilibration", "table1", "cells", "flows", "note")
+CSV_TABLES = ("phi", "avalanches", "hazard", "p_arch", "equilibration", "table1", "cells", "flows", "flow_hazard",
+              "flow_survival", "flow_pdf", "flow_tails", "note")  # fmt: skip
 """The tables written as CSV beside the study (``hazard.csv``: the jam probability per
 disk against the disks out; for a study in the paper's setting only, ``table1.csv``:
 Table 1 side by side, a row per Γ, and ``cells.csv``: every cell of it judged, a row
-per cell)."""
+per cell; for a study with flows, ``flows.csv`` and the hazard in bins, the
+Kaplan–Meier survival, p(s) in logarithmic bins and the tail test of its steady
+avalanches per Γ and opening, ``flow_hazard.csv``, ``flow_survival.csv``,
+``flow_pdf.csv`` and ``flow_tails.csv``: :mod:`granjam.report.flows`)."""
 
 
 def paper_table1() -> pd.DataFrame:
@@ -86,8 +91,9 @@ def study_status(study: Study):
 class Report(dict):
     """The report's tables by name (a dict of DataFrames: ``phi``, ``avalanches``,
     ``hazard``, ``p_arch``, ``equilibration``; ``cells`` and ``table1`` for a study in the
-    paper's setting only; ``note`` for a reduced or incomplete study), with the report
-    itself.
+    paper's setting only; ``flows``, ``flow_hazard``, ``flow_survival``, ``flow_pdf`` and
+    ``flow_tails`` for a study with flows; ``note`` for a reduced or incomplete study),
+    with the report itself.
 
     Attributes
     ----------
@@ -285,6 +291,7 @@ def _display_tables(tables: dict[str, pd.DataFrame]) -> list[tuple[str, pd.DataF
                 "exit of each avalanche, with the error over the same blocks.",
             )
         )
+        out += flow_displays(tables)
     pa = tables["p_arch"]
     if len(pa):
         wide = pa.pivot_table(index="gamma", columns="D", values="p_arch", aggfunc="first")

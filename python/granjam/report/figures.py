@@ -1,5 +1,6 @@
 """The report's figures: the paper's Figs. 1–8 at the paper's own Γ where the study has
-them, ⟨s⟩ against φ (Table 1 as a figure) and φ against tap number (equilibration).
+them, ⟨s⟩ against φ (Table 1 as a figure), φ against tap number (equilibration) and, for
+a study with flows, the hazard, survival and p(s) of its steady avalanches.
 
 Each figure is drawn once and written in the formats asked for, beside the study's
 tables; its PNG is also kept in memory for the self-contained report.html. A figure
@@ -184,7 +185,7 @@ def draw_figures(
     style = check_style(style)
     figures: list[Figure] = []
     with matplotlib.rc_context(PAPER_RC if style == "paper" else {}):
-        for draw in (_fig1, _fig2, _fig3, _fig4, _fig5, _fig6, _fig7, _fig8, _fig9, _fig10):
+        for draw in (_fig1, _fig2, _fig3, _fig4, _fig5, _fig6, _fig7, _fig8, _fig9, _fig10, _flow_figure):
             made = draw(study, tables)
             if made is not None:
                 figures.append(write_figure(*made, study.folder, stamp, formats, style))
@@ -448,3 +449,79 @@ def _fig10(study, tables):
         "minus earlier half) in its errors, red beyond 2. No values in the paper."
     )
     return axes.ravel()[0].figure, Figure("fig10_phi_vs_tap", caption)
+
+
+FLOW_FIGURE = "flow_hazard_survival"
+"""The file stem of the flow figure (:func:`_flow_figure`)."""
+
+
+def _flow_figure(study, tables):
+    """The flow sequences' steady avalanches, one curve per Γ and opening: (a) the hazard
+    against the disks out since the restart, (b) the Kaplan–Meier survival, (c) p(s) in
+    logarithmic bins (:mod:`granjam.report.flows`). The x axes are logarithmic above one
+    disk and linear below (symlog), so that the bin of k = 0 (a jam at once) and the
+    avalanches of no disk are drawn; the y axes logarithmic, where a zero is not drawn."""
+    hazard, survival, pdf = (tables.get(name) for name in ("flow_hazard", "flow_survival", "flow_pdf"))
+    if hazard is None or not len(hazard):
+        return None
+    import matplotlib.pyplot as plt
+
+    cells = list(dict.fromkeys(zip(hazard["gamma"], hazard["item"])))
+    styles = plots._distinct_colors(range(len(cells)))
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.3), layout="constrained")
+    zeros = {"hazard": 0}
+    drawn: dict[int, list[float]] = {0: [], 2: []}  # the values drawn on the log axes of (a) and (c)
+    for number, (g, item) in enumerate(cells):
+        color, marker = styles[float(number)]
+        label = f"Γ = {g:g}, {item}"
+        h = hazard[(hazard["gamma"] == g) & (hazard["item"] == item)]
+        # Each bin at the geometric middle of its least and largest k (0 for [0, 1)).
+        middle = np.sqrt(h["k_from"].to_numpy(dtype=float) * (h["k_to"].to_numpy(dtype=float) - 1))
+        shown = h["hazard"].to_numpy() > 0
+        zeros["hazard"] += int((~shown).sum())
+        drawn[0] += list(h["hazard"][shown])
+        axes[0].errorbar(middle[shown], h["hazard"][shown], yerr=h["hazard_err"][shown], marker=marker, ms=3.5,
+                         lw=1, elinewidth=0.7, capsize=1.5, color=color, label=label)  # fmt: skip
+        km = survival[(survival["gamma"] == g) & (survival["item"] == item)] if survival is not None else None
+        if km is not None and len(km):
+            # P(S > k) is 1 before the first jam and steps down at each k with a jam.
+            k = np.r_[0, km["k"].to_numpy(dtype=float)]
+            p = np.r_[1.0, km["survival"].to_numpy(dtype=float)]
+            kept = p > 0
+            axes[1].step(k[kept], p[kept], where="post", color=color, lw=1.2, label=label)
+        d = pdf[(pdf["gamma"] == g) & (pdf["item"] == item)] if pdf is not None else None
+        if d is not None and len(d):
+            counted = d["count"].to_numpy() > 0
+            drawn[2] += list(d["pdf"][counted])
+            axes[2].errorbar(d["s_mid"][counted], d["pdf"][counted], yerr=d["pdf_err"][counted], marker=marker,
+                             ms=3.5, lw=1, elinewidth=0.7, capsize=1.5, color=color, label=label)  # fmt: skip
+    for ax in axes:
+        ax.set_xscale("symlog", linthresh=1.0, linscale=0.5)
+        ax.set_yscale("log")
+        ax.set_xlim(left=0)
+    for panel, values in drawn.items():
+        # An error bar that reaches zero would stretch a log axis down to its floor: the
+        # axis is set by the values, and such a bar runs off its bottom (as it should).
+        if values:
+            axes[panel].set_ylim(min(values) / 3, max(values) * 3)
+    axes[0].set_xlabel("disks out since the restart, k")
+    axes[0].set_ylabel("jam probability per disk out (hazard)")
+    axes[1].set_xlabel("disks out, k")
+    axes[1].set_ylabel(r"$P(S > k)$ (Kaplan–Meier)")
+    axes[2].set_xlabel("avalanche size s (disks)")
+    axes[2].set_ylabel("p(s) (per disk of s; log bins)")
+    for ax, text in zip(axes, ("(a) hazard in bins of k", "(b) survival", "(c) p(s)")):
+        plots.panel_label(ax, text)
+        plots.no_paper_values(ax)
+    axes[0].legend(fontsize=7, title="steady avalanches", title_fontsize=7, loc="best")
+    caption = (
+        "The flow sequences' steady avalanches (each sequence's transient dropped by MSER-5 under recirculation), "
+        f"one curve per Γ and opening ({len(cells)}): (a) the jam probability per disk out against the disks out "
+        "since the restart, in bins of 1, 2, 5 a decade (error bars: the larger of the cluster-robust error over "
+        "blocks of 10 successive avalanches and the binomial one; "
+        f"{zeros['hazard']} bin(s) with no jam not drawn on the log axis, their bounds in the report's table); flat "
+        "is an exponential p(s), a slope of −1 a power law; (b) the Kaplan–Meier survival P(S > k), avalanches that ran out or were stopped censored "
+        "(a curve ends where it reaches 0, not drawn on the log axis); (c) p(s) in logarithmic bins, 5 a decade, of "
+        "the jammed avalanches (error bars: √count). x axes logarithmic above 1, linear below (k = 0, s = 0 drawn)."
+    )
+    return fig, Figure(FLOW_FIGURE, caption)

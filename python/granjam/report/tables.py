@@ -1,7 +1,8 @@
 """The report's tables, computed from a study: φ and the arches per Γ, ⟨s⟩ per Γ and D,
 the hazard (jam probability per disk against the disks already out), P_arch(D), the
-drift of φ in production, and, for a study in the paper's setting only, Table 1 side by
-side with the paper."""
+drift of φ in production, for a study in the paper's setting only, Table 1 side by
+side with the paper, and for a study with flows the flow tables
+(:mod:`granjam.report.flows`)."""
 
 from __future__ import annotations
 
@@ -12,12 +13,16 @@ from .. import paper
 from ..arch_analysis import p_arch
 from ..jamming import mean_avalanche
 from ..stats import block_sem
+from .flows import FLOW_BLOCK, FLOW_COLUMNS, flow_table, flow_tables
 from .setting import not_paper_setting
 from .verdict import compare_table1
 
 __all__ = [
+    "FLOW_BLOCK",
+    "FLOW_COLUMNS",
     "equilibration_drift",
     "flow_table",
+    "flow_tables",
     "hazard_table",
     "phi_table",
     "report_block",
@@ -146,126 +151,13 @@ def hazard_table(discharges: pd.DataFrame, edges=HAZARD_EDGES) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=columns)
 
 
-FLOW_BLOCK = 10
-"""Successive avalanches of a sequence per block of the flow table's errors (as
-:meth:`granjam.Flow.mean_avalanche`)."""
-
-FLOW_COLUMNS = [
-    "gamma", "D", "item", "sequences", "avalanches", "steady", "s_mean", "s_sem", "ran_out", "jams", "trials",
-    "hazard", "hazard_err", "s_median", "lag1", "lag1_err", "lag1_white_err", "tail_R", "tail_p", "tail_xmin",
-    "tail_n", "tail", "rate", "rate_err",
-]  # fmt: skip
-
-
-def _tail_of(s: np.ndarray, jammed: np.ndarray) -> dict:
-    """The tail test's columns of a cell of :func:`flow_table`: NaN, with ``tail`` saying
-    why, when there are too few avalanches or no ``powerlaw`` package."""
-    from ..stats import TAIL_MINIMUM, tail_test
-
-    nan = {"tail_R": np.nan, "tail_p": np.nan, "tail_xmin": np.nan, "tail_n": 0}
-    if int(np.sum(jammed & (s >= 1))) < TAIL_MINIMUM or len(np.unique(s[jammed & (s >= 1)])) < 2:
-        return nan | {"tail": f"too few (< {TAIL_MINIMUM} jammed with s >= 1)"}
-    try:
-        result = tail_test(s, jammed=jammed)
-    except ImportError:
-        return nan | {"tail": "no powerlaw package (pip install 'granjam[flows]')"}
-    return {"tail_R": result.R, "tail_p": result.p, "tail_xmin": result.xmin, "tail_n": result.n_tail,
-            "tail": result.preferred() + "".join(f" ({note})" for note in result.notes)}  # fmt: skip
-
-
-def flow_table(avalanches: pd.DataFrame, refill: str, delta: float | None = None) -> pd.DataFrame:
-    """The flow sequences of a study per Γ and opening (item): ⟨s⟩ and the jam
-    probability per disk out (the hazard over the whole avalanche) of the steady
-    avalanches.
-
-    Under ``refill="recirculate"`` each sequence's transient is dropped by the MSER-5
-    rule (:func:`granjam.flowing.mser_truncation`, as :attr:`granjam.Flow.transient`);
-    with no refill nothing is steady and every avalanche is kept. ``s_sem`` is the block
-    error over blocks of :data:`FLOW_BLOCK` successive avalanches of a sequence (NaN
-    with fewer than two blocks). The hazard is :func:`granjam.stats.hazard` over the whole
-    range (jams over the disks at risk, an avalanche that ran out censored), its error
-    the cluster-robust one over the same blocks (or the binomial one, whichever is
-    larger). The survival's median is the Kaplan–Meier one
-    (:func:`granjam.stats.kaplan_meier_median`, run-outs censored; NaN when the curve
-    stays above one half). The lag-1 correlation of successive avalanches is
-    :func:`granjam.stats.lag_correlation` within each sequence (never across two), its
-    error over the same blocks, beside the error of independent avalanches. The tail
-    test is :func:`granjam.stats.tail_test` over the cell's jammed steady avalanches of
-    at least one disk, the sequences pooled. With ``delta`` (the model's discharge step,
-    a disk falling ``delta`` a sweep) the flow rate is :func:`granjam.stats.flow_rate` of
-    the steady avalanches, each avalanche's s over the time from the opening to its last
-    exit (``last_exit`` sweeps; the study keeps no exits, so not :meth:`granjam.Flow.rate`'s
-    default from the first exit), its error over the same blocks; NaN without.
-
-    Returns
-    -------
-    DataFrame
-        ``gamma``, ``D``, ``item``, ``sequences``, ``avalanches`` (all), ``steady`` (after
-        the transients), ``s_mean``, ``s_sem``, ``ran_out`` (steady avalanches that ran
-        out), ``jams``, ``trials``, ``hazard``, ``hazard_err``, ``s_median`` (of the
-        survival), ``lag1``, ``lag1_err``, ``lag1_white_err``, ``tail_R``, ``tail_p``,
-        ``tail_xmin``, ``tail_n`` (avalanches in the tail), ``tail`` (which law the test
-        prefers at p < 0.1, ``"neither"``, or why there is no test: too few avalanches, or
-        no ``powerlaw`` package), ``rate`` and ``rate_err`` (disks per unit of the model's
-        time).
-    """
-    from ..flowing import mser_truncation
-    from ..stats import flow_rate, hazard, kaplan_meier_median, lag_correlation
-
-    rows = []
-    if not len(avalanches):
-        return pd.DataFrame(columns=FLOW_COLUMNS)
-    for (g, item), cell in avalanches.groupby(["gamma", "item"], sort=False):
-        steady, groups, blocks, offset, sequences = [], [], [], 0, []
-        for number, (_, sequence) in enumerate(cell.groupby("packing", sort=True)):
-            sequence = sequence.sort_values("avalanche")
-            drop = mser_truncation(sequence["s"]) if refill == "recirculate" else 0
-            kept = sequence.iloc[drop:]
-            steady.append(kept)
-            sequences.append(np.full(len(kept), number))
-            # One group per block of successive avalanches, none shared by two sequences.
-            labels = offset + np.arange(len(kept)) // FLOW_BLOCK
-            offset += len(kept) // FLOW_BLOCK + 1
-            groups.append(labels)
-            x = kept["s"].to_numpy(dtype=np.float64)
-            m = len(x) // FLOW_BLOCK
-            blocks += list(x[: m * FLOW_BLOCK].reshape(m, FLOW_BLOCK).mean(axis=1))
-        kept = pd.concat(steady)
-        s = kept["s"].to_numpy(dtype=np.int64)
-        jammed = (kept["ended"] == "jammed").to_numpy()
-        h = hazard(s, jammed, [0, int(s.max()) + 2], groups=np.concatenate(groups)).iloc[0] if len(s) else None
-        lag1 = (
-            lag_correlation(s, lags=(1,), groups=np.concatenate(sequences), block=FLOW_BLOCK).iloc[0]
-            if len(s)
-            else {"correlation": np.nan, "correlation_err": np.nan, "white_err": np.nan}
-        )
-        extra = {
-            "s_median": kaplan_meier_median(s, jammed) if len(s) and jammed.any() else np.nan,
-            "lag1": lag1["correlation"], "lag1_err": lag1["correlation_err"], "lag1_white_err": lag1["white_err"],
-        } | _tail_of(s, jammed)  # fmt: skip
-        rate, rate_err = np.nan, np.nan
-        if delta is not None and len(s) and "last_exit" in kept.columns:
-            duration = kept["last_exit"].to_numpy(dtype=np.float64) * delta
-            _, rate, rate_err = flow_rate(s, duration, groups=np.concatenate(groups))
-        extra |= {"rate": rate, "rate_err": rate_err}
-        rows.append({
-            "gamma": g, "D": float(cell["D"].iloc[0]), "item": item, "sequences": cell["packing"].nunique(),
-            "avalanches": len(cell), "steady": len(kept), "s_mean": float(s.mean()) if len(s) else np.nan,
-            "s_sem": float(np.std(blocks, ddof=1) / np.sqrt(len(blocks))) if len(blocks) > 1 else np.nan,
-            "ran_out": int((~jammed).sum()), "jams": int(h["jams"]) if h is not None else 0,
-            "trials": int(h["trials"]) if h is not None else 0,
-            "hazard": float(h["hazard"]) if h is not None else np.nan,
-            "hazard_err": float(h["hazard_err"]) if h is not None else np.nan,
-        } | extra)  # fmt: skip
-    return pd.DataFrame(rows, columns=FLOW_COLUMNS)
-
-
 def study_tables(study) -> dict[str, pd.DataFrame]:
     """Every table of the report of ``study`` (a :class:`granjam.Study`): ``phi``,
     ``avalanches``, ``hazard``, ``p_arch``, ``equilibration``
     (:func:`equilibration_drift`), for a study in the paper's setting, ``cells``
-    and ``table1`` (:func:`tables_of`), and for a study with flows, ``flows``
-    (:func:`flow_table`)."""
+    and ``table1`` (:func:`tables_of`), and for a study with flows, ``flows``,
+    ``flow_hazard``, ``flow_survival``, ``flow_pdf`` and ``flow_tails``
+    (:func:`granjam.report.flows.flow_tables`)."""
     spec = study.spec
     block = report_block(spec.saves_per_replica)
     phi = phi_table(study.series, study.packings, block)
@@ -279,7 +171,7 @@ def study_tables(study) -> dict[str, pd.DataFrame]:
     if spec.flows is not None:
         # A flow under move_order="random" has no sweeps, so no time and no rate.
         delta = None if spec.model.move_order == "random" else spec.model.discharge_step
-        out["flows"] = flow_table(study.avalanches, spec.flows.refill, delta)
+        out |= flow_tables(study.avalanches, spec.flows.refill, delta)
     return out
 
 
