@@ -120,6 +120,10 @@ def test_the_hazard_and_survival_are_those_of_flow_hazard_of_the_same_avalanches
         np.testing.assert_array_equal(mine[["jams", "trials", "entering"]].to_numpy(), pooled)
         # The survival is Kaplan–Meier of the pooled steady avalanches of the Flows.
         s, jammed = map(np.concatenate, zip(*map(_steady, flows)))
+        # The pooled errors: blocks of 10 successive avalanches, none across two sequences.
+        blocks = np.concatenate([1000 * i + np.arange(len(f.steady)) // 10 for i, f in enumerate(flows)])
+        both = granjam.stats.hazard(s, jammed, edges, groups=blocks)
+        np.testing.assert_allclose(mine["hazard_err"], both["hazard_err"][both["trials"] > 0], rtol=1e-12)
         km = reported["flow_survival"][reported["flow_survival"]["item"] == item].drop(columns=["gamma", "D", "item"])
         pd.testing.assert_frame_equal(km.reset_index(drop=True), granjam.stats.kaplan_meier(s, jammed))
     # The check has teeth: some transient dropped, some avalanche censored.
