@@ -210,3 +210,16 @@ def test_one_figure_of_hazard_and_survival_with_the_reports_provenance(study, re
     assert STAMP[0] in (tmp_path / "flow_hazard_survival.svg").read_text(encoding="utf-8")
     # A study without flows has no such figure.
     assert figures._flow_figure(study, {k: v for k, v in reported.items() if not k.startswith("flow")}) is None
+
+
+def test_the_figure_of_many_cells_has_a_colour_each_and_its_legend_below(study, tmp_path):
+    # Twelve cells (more than the ten qualitative colours): one table of many openings.
+    parts = [
+        study.avalanches.assign(item=f"{2 + i / 4:g}@4", D=2 + i / 4) for i in range(12)
+    ]  # the same avalanches under twelve names: the drawing, not the data, is under test
+    t = flow_tables(pd.concat(parts, ignore_index=True), "recirculate", tails=False)
+    fig, record = figures._flow_figure(study, t)
+    survival = fig.axes[1].lines
+    assert len(survival) == 12 and len({line.get_color() for line in survival}) == 12
+    assert fig.axes[0].get_legend() is None and len(fig.legends) == 1
+    figures.write_figure(fig, record, tmp_path, STAMP, ("png",))

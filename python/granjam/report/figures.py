@@ -467,12 +467,14 @@ def _flow_figure(study, tables):
     import matplotlib.pyplot as plt
 
     cells = list(dict.fromkeys(zip(hazard["gamma"], hazard["item"])))
-    styles = plots._distinct_colors(range(len(cells)))
+    # A colour and a marker per cell, keyed 1, 2, ...: beyond ten the map is over the
+    # keys' logarithm, which has no 0.
+    styles = plots._distinct_colors(range(1, len(cells) + 1))
     fig, axes = plt.subplots(1, 3, figsize=(13, 4.3), layout="constrained")
     zeros = {"hazard": 0}
     drawn: dict[int, list[float]] = {0: [], 2: []}  # the values drawn on the log axes of (a) and (c)
     for number, (g, item) in enumerate(cells):
-        color, marker = styles[float(number)]
+        color, marker = styles[float(number + 1)]
         label = f"Γ = {g:g}, {item}"
         h = hazard[(hazard["gamma"] == g) & (hazard["item"] == item)]
         # Each bin at the geometric middle of its least and largest k (0 for [0, 1)).
@@ -513,7 +515,11 @@ def _flow_figure(study, tables):
     for ax, text in zip(axes, ("(a) hazard in bins of k", "(b) survival", "(c) p(s)")):
         plots.panel_label(ax, text)
         plots.no_paper_values(ax)
-    axes[0].legend(fontsize=7, title="steady avalanches", title_fontsize=7, loc="best")
+    if len(cells) <= 4:
+        axes[0].legend(fontsize=7, title="steady avalanches", title_fontsize=7, loc="best")
+    else:  # many curves: the legend below the panels, where it hides none
+        handles, labels = axes[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncol=min(6, len(cells)), fontsize=7)
     caption = (
         "The flow sequences' steady avalanches (each sequence's transient dropped by MSER-5 under recirculation), "
         f"one curve per Γ and opening ({len(cells)}): (a) the jam probability per disk out against the disks out "
