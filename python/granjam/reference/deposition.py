@@ -86,8 +86,12 @@ __all__ = [
     "DEFAULT_MODEL",
     "DepositionStuckError",
     "DepositionTrace",
+    "Reinsertion",
+    "TimedFlow",
     "deposit",
     "deposit_through_opening",
+    "flow_through_opening_timed",
+    "highest_point",
     "move_cap",
     "obstacles_of",
     "plain_model",
@@ -197,6 +201,27 @@ class DepositionTrace:
         roll's only draw from the random stream), in sweep ``sweep``."""
 
 
+@dataclasses.dataclass
+class Reinsertion:
+    """The working state of a continuous recirculation during one flow (``Reinsertion``
+    in ``rust/kernel/recirculation.rs``): every disk out comes back at once above the
+    free surface (:meth:`_Deposition.reinsert`).
+
+    ``entry`` is the entry level, the highest point of the contents when the flow
+    started (of a disk, an obstacle, a wall or a polygon) plus 0.5; ``rng`` the
+    recirculation's own stream (``Rng(seed)``), one uniform per disk out, so that the
+    dynamics' stream is the same as without. ``stop_after``: the openings close once
+    that many disks are out (``None``: only a jam ends the flow; it is ``None`` too
+    while the disks removed first come back, which are not counted); ``closed``: they
+    have closed.
+    """
+
+    rng: Rng
+    entry: float
+    stop_after: Optional[int] = None
+    closed: bool = False
+
+
 def _as_trace(trace: object) -> Optional[DepositionTrace]:
     if trace is not None and not isinstance(trace, DepositionTrace):
         raise TypeError(f"trace must be a granjam.reference.DepositionTrace or None, got {type(trace).__name__}")
@@ -274,6 +299,13 @@ class _Deposition:
         self.openings: List[Tuple[float, float]] = []
         self.exited: List[int] = []
         self.in_box = [True] * n
+        # Aligned with `exited`: where each disk was as it left, and the sweep it left in
+        # (the sweeps done when the sweep it left in ended; 0 under "random").
+        self.exit_positions: List[Point] = []
+        self.exit_sweeps: List[int] = []
+        self.elapsed_sweeps = 0
+        # Continuous recirculation, when the flow puts its disks out back in.
+        self.reinsertion: Optional[Reinsertion] = None
 
     # -- state ---------------------------------------------------------------
 
@@ -315,6 +347,7 @@ class _Deposition:
         """Sweep until no disk is unstable (``run_sweeps``, the default move order)."""
         n = len(self.positions)
         sweep = [i for i in range(n) if not self.is_stable(i)]
+        clock = 0
         while sweep:
             self.stats["sweeps"] += 1
             rng.shuffle(sweep)
@@ -323,11 +356,15 @@ class _Deposition:
                 # check: no move of another disk makes a disk stable).
                 if not self.is_stable(i):
                     self.move_disk(i, rng)
+            clock += 1
+            # The disks that left in this sweep left at its clock (a flow's exit times).
+            self.exit_sweeps += [clock] * (len(self.exited) - len(self.exit_sweeps))
             # The next sweep: this sweep's disks still unstable and the disks woken
             # meanwhile, each once, in increasing index.
             following = {i for i in sweep + self.woken if not self.is_stable(i)}
             self.woken.clear()
             sweep = sorted(following)
+        self.elapsed_sweeps = clock
 
     def run_random_picks(self, rng: Rng) -> None:
         """One uniformly drawn unstable disk at a time (``run_random_picks``).
@@ -753,13 +790,59 @@ class _Deposition:
     def exit(self, i: int) -> None:
         """Disk ``i`` leaves the box through the opening (or is taken out): it is no
         longer an obstacle, the disks it supported lose it, and it is marked as
-        resting on the base so that it is never moved again."""
+        resting on the base so that it is never moved again. Under continuous
+        recirculation (:class:`Reinsertion`, until the openings close) it loses its
+        dependents and comes back above the free surface at once instead."""
+        self.exit_positions.append(self.positions[i])
+        if self.reinsertion is not None and not self.reinsertion.closed:
+            dependents, self.dependents[i] = self.dependents[i], []
+            for m in dependents:
+                self.lose_support(m, i)
+            self.exited.append(i)
+            self.reinsert(i)
+            return
         self.in_box[i] = False
         dependents, self.dependents[i] = self.dependents[i], []
         for m in dependents:
             self.lose_support(m, i)
         self.set_supports(i, BASE, NONE)
         self.exited.append(i)
+
+    def reinsert(self, i: int) -> None:
+        """Disk ``i`` has just left and lost its dependents (it is in ``exited``): it
+        comes back above the free surface with no support and joins the next sweep;
+        after the last disk out allowed, the openings close (``Deposition::reinsert``).
+
+        Its centre enters at ``x = r_i + (W - 2 r_i) u``, ``u`` the next uniform of the
+        recirculation's own stream, and ``y = entry + r_i``. Every other disk ``k`` it
+        would overlap there (``|x_k - x| < r_i + r_k`` and ``y_k + r_i + r_k > y``: one
+        still falling from an earlier return) raises it to its contact height over
+        ``k``; if any does, the centre goes half a diameter above the highest such
+        contact (``y = max(y, raised + 0.5)``)."""
+        r = self.reinsertion
+        assert r is not None
+        ri = self.radii[i]
+        x = ri + (self.width - 2.0 * ri) * r.rng.uniform()
+        y = r.entry + ri
+        raised = -math.inf
+        for k, (qx, qy) in enumerate(self.positions):
+            if k == i:
+                continue
+            d = ri + self.radii[k]
+            dx = abs(qx - x)
+            if dx < d and qy + d > y:
+                raised = max(raised, qy + math.sqrt(d * d - dx * dx))
+        if raised > -math.inf:
+            # Strictly above the contact: half a diameter of air.
+            y = max(y, raised + 0.5)
+        self.positions[i] = (x, y)
+        self.set_supports(i, NONE, NONE)
+        # A new journey: the cap on moves counts from here.
+        self.moves_of[i] = 0
+        self.woken.append(i)
+        if r.stop_after is not None and len(self.exited) >= r.stop_after:
+            r.closed = True
+            self.openings.clear()
 
     # -- supports ------------------------------------------------------------
 
@@ -844,6 +927,104 @@ def run_deposition(
     return state.stats
 
 
+@dataclasses.dataclass
+class TimedFlow:
+    """What :func:`flow_through_opening_timed` returns (``TimedFlow`` in Rust): the
+    counts, the disks that left in order, where and at which sweep each left, the sweeps
+    until rest, and whether the openings closed after ``stop_after`` disks out."""
+
+    stats: Dict[str, int]
+    exited: List[int]
+    exit_positions: List[Point]
+    exit_sweeps: List[int]
+    elapsed_sweeps: int
+    stopped: bool
+
+
+def highest_point(
+    positions: Sequence[Point],
+    radii: Optional[Sequence[float]],
+    obstacles: Sequence[Tuple[float, float, float]],
+    walls: Sequence[Wall],
+) -> float:
+    """The highest point of a silo's contents (the ``highest`` of ``flow_with``): a
+    disk's top, an obstacle's top, a wall's (or a polygon face's) higher end;
+    ``-inf`` for an empty box."""
+    bodies = [y + radius for _, y, radius in obstacles] + [max(w.a[1], w.b[1]) for w in walls]
+    highest = max(bodies, default=-math.inf)
+    for k, (_, y) in enumerate(positions):
+        highest = max(highest, y + (0.5 if radii is None else radii[k]))
+    return highest
+
+
+def flow_through_opening_timed(
+    positions: List[Point],
+    supports: List[List[int]],
+    width: float,
+    delta: float,
+    openings: Sequence[Tuple[float, float]],
+    remove_first: Sequence[int],
+    rng: Rng,
+    model: Model,
+    obstacles: Sequence[Tuple[float, float, float]] = (),
+    walls: Sequence[Wall] = (),
+    radii: Optional[Sequence[float]] = None,
+    *,
+    recirculate: Optional[int] = None,
+    stop_after: Optional[int] = None,
+) -> TimedFlow:
+    """:func:`deposit_through_opening` through the gaps ``openings`` (``(lo, hi)`` pairs,
+    apart), also telling where and when each disk left (``flow_through_opening_timed``
+    in Rust), and with continuous recirculation when ``recirculate`` (a seed) is given.
+
+    Under recirculation every disk out, and every disk of ``remove_first``, comes back
+    at once above the free surface (:meth:`_Deposition.reinsert`), drawn from
+    ``Rng(recirculate)``; the entry level is fixed at the start, from the contents'
+    highest point (:func:`highest_point`). Once ``stop_after`` disks are out (the disks
+    removed first not counted), the openings close: no disk leaves any more and a disk
+    reaching the base over one rests on it. The disks out stay in the lists under their
+    indices, where they came back to. Arguments are taken as checked.
+    """
+    if walls and model.exit_rule == "fall_through":
+        raise ValueError(
+            "exit_rule='fall_through' is not supported in a scene with walls "
+            "(docs/reference/model.md, \"Inclined walls\"); use 'at_base'"
+        )
+    if recirculate is not None and model.exit_rule == "fall_through":
+        # Closing the openings would leave the disks passing through them in the base.
+        raise ValueError(
+            "continuous recirculation needs exit_rule='at_base' "
+            "(a disk under 'fall_through' is below the base as it leaves)"
+        )
+    if recirculate is not None and stop_after == 0:
+        raise ValueError("a recirculation's stop_after must be >= 1 disk out")
+    highest = highest_point(positions, radii, obstacles, walls)
+    state = _Deposition(positions, supports, width, delta, model, obstacles=obstacles, walls=walls, radii=radii)
+    state.openings = list(openings)
+    if recirculate is not None:
+        state.reinsertion = Reinsertion(Rng(recirculate), highest + 0.5)
+    for i in remove_first:
+        state.exit(i)
+    # As in Rust, only the record of exits is cleared: the disks the removals woke
+    # (and, under recirculation, the removed disks put back) stay in `woken` and join
+    # the first sweep's follow-up (or the first pick's).
+    state.exited.clear()
+    state.exit_positions.clear()
+    if state.reinsertion is not None:
+        # From now on the disks out count towards the stop.
+        state.reinsertion.stop_after = stop_after
+    state.run(rng)
+    exit_sweeps = state.exit_sweeps + [state.elapsed_sweeps] * (len(state.exited) - len(state.exit_sweeps))
+    return TimedFlow(
+        stats=state.stats,
+        exited=state.exited,
+        exit_positions=state.exit_positions,
+        exit_sweeps=exit_sweeps,
+        elapsed_sweeps=state.elapsed_sweeps,
+        stopped=state.reinsertion is not None and state.reinsertion.closed,
+    )
+
+
 def deposit_through_opening(
     positions: List[Point],
     supports: List[List[int]],
@@ -866,20 +1047,11 @@ def deposit_through_opening(
     disks ``remove_first`` are taken out before the dynamics starts, in the given
     order (the disks they held lose them); they are not among the returned exits.
     """
-    if walls and model.exit_rule == "fall_through":
-        raise ValueError(
-            "exit_rule='fall_through' is not supported in a scene with walls "
-            "(docs/reference/model.md, \"Inclined walls\"); use 'at_base'"
-        )
-    state = _Deposition(positions, supports, width, delta, model, obstacles=obstacles, walls=walls, radii=radii)
-    state.openings = [opening] if isinstance(opening, tuple) else list(opening)  # type: ignore[list-item]
-    for i in remove_first:
-        state.exit(i)
-    # As in Rust, only the record of exits is cleared: the disks the removals woke
-    # stay in `woken` and join the first sweep's follow-up (or the first pick's).
-    state.exited.clear()
-    state.run(rng)
-    return state.stats, state.exited
+    openings = [opening] if isinstance(opening, tuple) else list(opening)  # type: ignore[list-item]
+    flow = flow_through_opening_timed(
+        positions, supports, width, delta, openings, remove_first, rng, model, obstacles, walls, radii
+    )
+    return flow.stats, flow.exited
 
 
 def deposit(

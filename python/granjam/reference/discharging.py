@@ -15,17 +15,17 @@ is the arch containing that disk, or the disk alone if it is in no arch.
 
 from __future__ import annotations
 
-from typing import List, Optional, Sequence, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from .._checks import as_seed
+from .._checks import as_count, as_seed
 from ..model import Model
 from ..packing import BASE, NONE, Packing
 from ..records import Discharge, checked_discharge_args
 from ..scene import Opening
 from .arch_analysis import find_arches
-from .deposition import deposit_through_opening, obstacles_of, plain_model, walls_of
+from .deposition import flow_through_opening_timed, obstacles_of, plain_model, walls_of
 from .geometry import Point
 from .rng import Rng, discharge_stream_through
 
@@ -76,7 +76,10 @@ def discharge(
     remove: object = (),
     packing_index: int = 0,
     stream: Optional[int] = None,
-) -> Discharge:
+    recirculate: Optional[int] = None,
+    stop_after: Optional[int] = None,
+    info: bool = False,
+) -> Union[Discharge, Tuple[Discharge, Dict[str, object]]]:
     """Open a gap of width ``aperture`` (or ``opening``, or the scene's one opening) under a deposited packing and let it flow until
     every remaining disk is stable, with the pure-Python reference kernel.
 
@@ -88,12 +91,26 @@ def discharge(
     identity (``rng.discharge_stream(seed, packing_index, D, centre)``), or starts from
     the state ``stream``.
 
+    With ``recirculate`` (a seed), continuous recirculation
+    (``_core.discharge(..., recirculate=, stop_after=)``, ``rust/kernel/recirculation.rs``):
+    every disk out, and every disk of ``remove``, comes back at once above the free
+    surface, drawn from ``Rng(recirculate)``, and nothing is gone: ``kept`` is every
+    index and the final packing keeps the indices (a disk may leave several times).
+    After ``stop_after`` disks out (an integer >= 1, only with ``recirculate``) the
+    openings close: the flow ends at rest, not jammed, and names no blocking arch.
+
     Returns
     -------
     Discharge
         The same as the core's for the same arguments: avalanche size, exit order,
         kept disks, final packing (positions to round-off, supports exactly),
         blocking arch and its span, and the number of moves.
+    dict
+        With ``info=True``, also the core's ``info`` dict: the counts of
+        :func:`granjam.reference.deposit` (``stats=True``), ``exit_sweeps`` (the sweep
+        each disk left in, an int64 array aligned with ``exited``; 0 under
+        ``move_order="random"``), ``elapsed_sweeps`` and ``stopped`` (the openings
+        closed after ``stop_after`` disks out).
     """
     placed, removed = checked_discharge_args(packing, aperture, center, remove, opening, openings)
     pairs = [(o.width, float(o.center)) for o in placed]  # type: ignore[arg-type]
@@ -105,6 +122,16 @@ def discharge(
     else:
         rng = Rng(stream)
     packing.check_deposited()
+    if recirculate is not None:
+        recirculate = as_count(recirculate, "recirculate")
+        if recirculate >= 2**64:
+            raise ValueError(f"recirculate must be a seed < 2**64, got {recirculate}")
+    if stop_after is not None:
+        if recirculate is None:
+            raise ValueError("stop_after needs recirculate (a seed): only a recirculating flow may never jam")
+        stop_after = as_count(stop_after, "stop_after")
+    if not isinstance(info, bool):
+        raise TypeError(f"info must be a bool, got {type(info).__name__}")
 
     width = packing.width
     intervals = [opening_interval(d, c) for d, c in pairs]
@@ -114,7 +141,7 @@ def discharge(
     for (x, _), s in zip(positions, supports):
         if s[0] == BASE and any(_contains(interval, x) for interval in intervals):
             s[0] = s[1] = NONE
-    counts, exited = deposit_through_opening(
+    flow = flow_through_opening_timed(
         positions,
         supports,
         width,
@@ -126,17 +153,25 @@ def discharge(
         obstacles_of(packing.scene),
         walls_of(packing.scene),
         None if packing._core_radii is None else packing.radii.tolist(),
+        recirculate=recirculate,
+        stop_after=stop_after,
     )
+    exited = flow.exited
     # Each disk left where it stood over an opening, and the openings are apart.
-    exit_openings = [_opening_of(intervals, positions[i][0]) for i in exited]
+    exit_openings = [_opening_of(intervals, x) for x, _ in flow.exit_positions]
 
-    # Re-index the disks left in the box and remap their supports.
-    gone = set(exited) | set(removed)
+    # Re-index the disks left in the box and remap their supports (under recirculation
+    # every disk is still in, under its index).
+    gone = set() if recirculate is not None else set(exited) | set(removed)
     kept = [i for i in range(len(positions)) if i not in gone]
     new_index = {i: k for k, i in enumerate(kept)}
     final_positions = [positions[i] for i in kept]
     final_supports = [[new_index[s] if s >= 0 else s for s in supports[i]] for i in kept]
-    arches = [blocking_arch(final_positions, final_supports, interval) for interval in intervals]
+    if flow.stopped:
+        # Closed, not blocked: nothing over an opening is an arch that stopped it.
+        arches: List[Tuple[List[int], float]] = [([], 0.0) for _ in intervals]
+    else:
+        arches = [blocking_arch(final_positions, final_supports, interval) for interval in intervals]
     members: List[int] = []
     for arch, _ in arches:
         members += [m for m in arch if m not in members]
@@ -150,9 +185,9 @@ def discharge(
         packing.scene,
         packing.radii[kept],
     )
-    return Discharge(
+    record = Discharge(
         avalanche_size=len(exited),
-        jammed=all(arch for arch, _ in arches),
+        jammed=not flow.stopped and all(arch for arch, _ in arches),
         packing=final,
         blocking_arch=np.array(members, dtype=np.int64),
         blocking_span=float(span),
@@ -160,13 +195,22 @@ def discharge(
         kept=np.array(kept, dtype=np.int64),
         aperture=pairs[0][0] if one else float("nan"),
         center=pairs[0][1] if one else float("nan"),
-        moves=int(counts["moves"]),
+        moves=int(flow.stats["moves"]),
         openings=tuple(placed),
         exit_openings=np.array(exit_openings, dtype=np.int64),
-        exit_positions=np.array([positions[i] for i in exited], dtype=np.float64).reshape(len(exited), 2),
+        exit_positions=np.array(flow.exit_positions, dtype=np.float64).reshape(len(exited), 2),
         blocking_arches=[np.array(arch, dtype=np.int64) for arch, _ in arches],
         blocking_spans=np.array([sp for _, sp in arches], dtype=np.float64),
     )
+    if not info:
+        return record
+    details: Dict[str, object] = dict(flow.stats)
+    details.update(
+        exit_sweeps=np.array(flow.exit_sweeps, dtype=np.int64),
+        elapsed_sweeps=flow.elapsed_sweeps,
+        stopped=flow.stopped,
+    )
+    return record, details
 
 
 def _opening_of(intervals: Sequence[Tuple[float, float]], x: float) -> int:
