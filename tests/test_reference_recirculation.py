@@ -25,7 +25,7 @@ from granjam import Bidisperse, Model, Opening, Polygon, Scene, _core  # noqa: E
 from granjam.discharging import discharge_record  # noqa: E402
 from granjam.packing import Packing  # noqa: E402
 
-PLAIN = Model(delta=0.03, kernel="plain")
+PLAIN = Model(delta=0.05, kernel="plain")
 TRIANGLE = Polygon([(5.5, 5.0), (6.5, 5.0), (6.0, 5.8)])
 # A spike whose tip stands above the packing: the returns' entry is set by it.
 SPIKE = Polygon([(5.5, 5.0), (6.5, 5.0), (6.0, 9.0)])
@@ -116,10 +116,10 @@ def test_the_box_jammed_and_stopped(seed):
 
 
 def test_a_jam_after_disks_came_back():
-    # At D = 3 in this silo the flow jams after more disks out than it holds: the
-    # returns' fall and the jam among them agree too.
+    # At D = 3.25 in this silo the flow jams after some disks left twice: the returns'
+    # fall and the jam among them agree too.
     packing = silo(60, 8.0, 2)
-    d, info = assert_same_flow(packing, Opening(3.0, 4.0), PLAIN, 3, 9, None)
+    d, info = assert_same_flow(packing, Opening(3.25, 4.0), PLAIN, 3, 1, None)
     assert d.jammed and not info["stopped"] and left_twice(d)
 
 
@@ -223,7 +223,7 @@ def test_the_reference_refuses_what_the_core_refuses():
 
 
 @pytest.mark.validation
-@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("seed", range(10))
 def test_many_seeds_in_every_scene(seed):
     stop = 120
     box = silo(100, 8.0, 100 + seed)

@@ -21,7 +21,11 @@ the plain kernel, the only one the reference runs (default :data:`DEFAULT_MODEL`
 - :mod:`granjam.reference.arch_analysis` — chains of mutually stable disks
   (``rust/arches.rs``);
 - :mod:`granjam.reference.discharging` — discharge through an opening in the base and
-  the blocking arch (``rust/discharge.rs``).
+  the blocking arch (``rust/discharge.rs``); with ``recirculate=`` (a seed) every disk
+  out comes back at once above the free surface and the openings close after
+  ``stop_after`` disks out, the continuous recirculation of ``rust/kernel/recirculation.rs``
+  (:class:`granjam.reference.deposition.Reinsertion`), bit for bit the plain
+  kernel's (``tests/test_reference_recirculation.py``).
 
 Because every floating-point operation is the same IEEE operation as in Rust (plain
 Python floats and :mod:`math`, which call the same libm), :func:`deposit`,
