@@ -7,8 +7,8 @@ same flow bit for bit: positions (``==`` on the float64 arrays, not to a toleran
 supports, the disks out in order, where and at which sweep each left, the counts, the
 blocking arch, and whether the openings closed. The cases are the box (an opening that
 jams and a wide one stopped by ``stop_after``), a hopper, an obstacle over the opening,
-a polygon, a 1.4 mixture, disks removed first, and the random move order; more seeds are
-run under ``-m validation``."""
+a polygon, a 1.4 mixture, disks removed first, two openings and the random move order;
+more seeds are run under ``-m validation``."""
 
 from __future__ import annotations
 
@@ -41,11 +41,13 @@ def silo(n: int, scene: Scene | float, seed: int, model: Model = PLAIN, sizes: o
 
 def core_flow(packing: Packing, opening: Opening, model: Model, stream: int, recirculate, stop_after, remove=()):
     """The plain kernel's recirculating discharge (``_core.discharge`` with
-    ``recirculate=``) as a :class:`granjam.Discharge` and the core's info dict."""
+    ``recirculate=``) as a :class:`granjam.Discharge` and the core's info dict;
+    ``opening`` may be a tuple of openings, open at once."""
+    placed = opening if isinstance(opening, tuple) else (opening,)
     arrays = _core.discharge(
         packing.positions,
         packing.supports,
-        packing.scene.with_openings((opening,)).to_dict(),
+        packing.scene.with_openings(placed).to_dict(),
         model.to_dict(),
         stream,
         sorted(set(remove)),
@@ -53,13 +55,13 @@ def core_flow(packing: Packing, opening: Opening, model: Model, stream: int, rec
         recirculate,
         stop_after,
     )
-    return discharge_record(packing, (opening,), arrays), arrays[7]
+    return discharge_record(packing, placed, arrays), arrays[7]
 
 
 def reference_flow(packing: Packing, opening: Opening, model: Model, stream: int, recirculate, stop_after, remove=()):
     return reference.discharge(
         packing,
-        opening=opening,
+        openings=opening if isinstance(opening, tuple) else (opening,),
         model=model,
         stream=stream,
         remove=list(remove),
@@ -189,6 +191,16 @@ def test_breaking_the_blocking_arch_and_flowing_on():
     d, _ = assert_same_flow(jam.packing, Opening(2.0, 4.0), PLAIN, 10, 2, 30, remove=arch)
     # The arch's disks are still in, elsewhere.
     assert any(not np.array_equal(d.packing.positions[i], jam.packing.positions[i]) for i in arch)
+
+
+@pytest.mark.parametrize("aperture", [3.5, 4.0])
+def test_two_openings(aperture):
+    # At D = 3.5 both openings jam after 43 disks out; at D = 4 the flow is stopped.
+    packing = silo(60, 10.0, 0)
+    openings = (Opening(aperture, 2.5), Opening(aperture, 7.5))
+    d, info = assert_same_flow(packing, openings, PLAIN, 4, 2, 60)
+    assert sorted(set(d.exit_openings.tolist())) == [0, 1]
+    assert info["stopped"] == (aperture == 4.0)
 
 
 # ---------------------------------------------------------------------------
