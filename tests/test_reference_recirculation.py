@@ -181,6 +181,10 @@ def test_disks_removed_first_come_back_uncounted():
     d, info = assert_same_flow(packing, Opening(4.5, 4.0), PLAIN, 9, 1, 40, remove=lowest)
     assert info["stopped"] and d.avalanche_size == 40
     assert all(d.packing.positions[i, 1] > packing.positions[i, 1] for i in lowest if i not in d.exited)
+    # More disks removed than the stop allows out: the openings close only after the
+    # flow's own three.
+    d, info = assert_same_flow(packing, Opening(4.5, 4.0), PLAIN, 9, 1, 3, remove=lowest)
+    assert info["stopped"] and d.avalanche_size == 3
 
 
 def test_breaking_the_blocking_arch_and_flowing_on():
