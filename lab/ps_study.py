@@ -19,11 +19,14 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
 
 WIDTH = 24.78
 N = 1500
@@ -90,7 +93,7 @@ def run(out: Path, silos: int, workers: int, worker: int) -> None:
 
 
 def load(out: Path) -> pd.DataFrame:
-    files = sorted((out / "units").glob("*.csv"))
+    files = sorted((out / "units").glob("*.csv*"))
     return pd.concat([pd.read_csv(f) for f in files], ignore_index=True)
 
 
@@ -111,8 +114,84 @@ def main() -> None:
         report(a.out)
 
 
+HAZARD_EDGES = (0, 3, 10, 30, 100, 10**9)
+
+
+def steady(t: pd.DataFrame) -> pd.DataFrame:
+    """Each silo's avalanches after its own MSER-5 transient, the silos stacked."""
+    from granjam.flowing import mser_truncation
+
+    parts = [g.iloc[mser_truncation(g["s"]) :] for _, g in t.groupby("silo", sort=True)]
+    return pd.concat(parts, ignore_index=True)
+
+
+def cell_rows(t: pd.DataFrame) -> dict:
+    """One cell's answers from its silos' steady avalanches."""
+    from granjam.stats import hazard, lag_correlation, tail_test
+
+    st = steady(t)
+    jammed = (st["ended"] == "jammed").to_numpy()
+    means = st.groupby("silo")["s"].mean()
+    row = {
+        "avalanches": len(t),
+        "steady": len(st),
+        "silos": int(st["silo"].nunique()),
+        "ran out": int((~jammed).sum()),
+        "<s>": float(st["s"].mean()),
+        # Between silos: each silo's mean one value (the fillings differ, the
+        # avalanches of one silo are not independent of its filling).
+        "<s> err (silos)": float(means.std(ddof=1) / np.sqrt(len(means))) if len(means) > 1 else np.nan,
+        "silo means min-max": f"{means.min():.1f}–{means.max():.1f}",
+        "s = 0": int((st["s"] == 0).sum()),
+    }
+    corr = lag_correlation(st["s"].to_numpy(), lags=(1,), groups=st["silo"].to_numpy())
+    row["r(1)"] = float(corr["correlation"].iloc[0])
+    row["r(1) err"] = float(corr["correlation_err"].iloc[0])
+    h = hazard(st["s"].to_numpy(), jammed, HAZARD_EDGES, groups=(st["silo"] * 10**6 + st.index // 10).to_numpy())
+    # Jams per 1000 disks at risk in each bin of the disks out since the restart.
+    for _, b in h.iterrows():
+        key = f"h[{int(b['k_from'])},"
+        row[key] = f"{1000 * b['hazard']:.0f} ± {1000 * b['hazard_err']:.0f}" if b["trials"] else "–"
+    # The tail test, pooled over the silos and silo by silo: a mixture of exponentials of
+    # different means (silos of different first layers) has a heavier tail than any one.
+    try:
+        pooled = tail_test(st["s"].to_numpy(), jammed=jammed)
+        row["pooled R"], row["pooled p"], row["pooled xmin"] = pooled.R, pooled.p, pooled.xmin
+        row["pooled verdict"] = pooled.preferred()
+    except ValueError as e:
+        row["pooled verdict"] = f"no test ({e})"
+    verdicts = []
+    for _, g in st.groupby("silo"):
+        try:
+            verdicts.append(tail_test(g["s"].to_numpy(), jammed=(g["ended"] == "jammed").to_numpy()).preferred())
+        except ValueError:
+            verdicts.append("no test")
+    row["per silo (exp/pl/neither/no test)"] = "/".join(
+        str(verdicts.count(v)) for v in ("exponential", "power_law", "neither", "no test")
+    )
+    return row
+
+
 def report(out: Path) -> None:
-    raise SystemExit("report: written once the data is in")
+    from mdtable import markdown
+
+    t = load(out)
+    rows = []
+    for d in APERTURES:
+        for rule in RULES:
+            cell = t[(t["D"] == d) & (t["unjam"] == rule)]
+            if len(cell):
+                rows.append({"D": d, "unjam": rule, **cell_rows(cell)})
+    frame = pd.DataFrame(rows)
+    frame.to_csv(out / "summary.csv", index=False)
+    print(markdown(frame, index=False, floatfmt=".3g"))
+    costs = pd.read_csv(out / "costs.csv", names=["unit", "silo", "D", "unjam", "avalanches", "disks", "cpu_s"])
+    c = costs.groupby(["D", "unjam"])[["avalanches", "disks", "cpu_s"]].sum()
+    c["ms per avalanche"] = 1000 * c["cpu_s"] / c["avalanches"]
+    c["ms per disk out"] = 1000 * c["cpu_s"] / c["disks"].clip(lower=1)
+    c["CPU-h per 10^4 avalanches"] = c["ms per avalanche"] * 10**4 / 3.6e6
+    print()
+    print(markdown(c.round(2)))
 
 
 if __name__ == "__main__":

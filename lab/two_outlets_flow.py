@@ -1,0 +1,205 @@
+"""Two outlets in steady flow (issue 32, item 6): how often does a flowing outlet free its
+jammed neighbour, against their separation (Kunte, Doshi & Orpe, Phys. Rev. E 90,
+020201, 2014: intermittent flow through one orifice lets the adjacent jammed one
+resume; the combined avalanche grows by about an order of magnitude with the
+inter-orifice distance)?
+
+    python lab/two_outlets_flow.py run OUT [--workers 2 --worker K]   # resumable
+    python lab/two_outlets_flow.py report OUT [--data docs/data/two_outlets_flow]
+
+The paper's box (W = 24.78, N = 1500), one silo (random_initial seed 4000, deposited,
+tapped TAPS times at Γ = 1, default model), and two openings of width D = 2.5 centred at
+W/2 ∓ L/2 for each centre-to-centre separation L (an edge-to-edge gap L − D), or one
+opening alone. A unit is one flow: ``granjam.flow(silo, openings, unjam="tap",
+refill="continuous", disks=DISKS, avalanches=AVALANCHES, seed=…)``: an avalanche runs
+while either opening flows and ends when both are blocked; each jam of the pair is
+broken by a tap of the silo (Γ = 1), every disk out is put back at once.
+
+The observable. The core knows only that an avalanche ended with both openings blocked;
+an opening that blocks while its neighbour flows is seen in its exits: a **pause**, a
+time longer than TAU without an exit at that opening while the avalanche goes on (TAU =
+10 times the single opening's mean time between exits in steady flow, measured in the
+run of one opening). A pause that ends with an exit at that opening before the
+avalanche ends is a jam **freed** by the flow next to it; one that lasts to the
+avalanche's end is a jam that held. P(freed) = freed / pauses. A pause of one opening
+alone (no neighbour to free it) is the rule's false alarm: a slow trickle. Nothing here
+is part of the library.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
+
+WIDTH = 24.78
+N = 1500
+TAPS = 30
+APERTURE = 2.5
+SEPARATIONS = (None, 3.0, 3.5, 4.0, 5.0, 6.0, 8.0, 12.0)
+"""Centre-to-centre separations (None: one opening alone). At L = 3 the openings' edges
+are half a diameter apart: no disk can rest on the base between them."""
+DISKS = 6000
+AVALANCHES = 1500
+TAU_FACTOR = 10.0
+
+
+def label(sep: float | None) -> str:
+    return "single" if sep is None else f"L{sep:g}"
+
+
+def openings(sep: float | None):
+    from granjam import Opening
+
+    if sep is None:
+        return [Opening(APERTURE, WIDTH / 2)]
+    return [Opening(APERTURE, WIDTH / 2 - sep / 2), Opening(APERTURE, WIDTH / 2 + sep / 2)]
+
+
+def silo():
+    import granjam
+
+    model = granjam.Model()
+    p = granjam.deposit(granjam.random_initial(N, WIDTH, seed=4000), WIDTH, model, seed=4000)
+    for k in range(TAPS):
+        p = granjam.tap(p, gamma=1.0, model=model, seed=4_000_000 + k)
+    return p, model
+
+
+def run(out: Path, workers: int, worker: int) -> None:
+    import granjam
+
+    (out / "units").mkdir(parents=True, exist_ok=True)
+    made = None
+    for n, sep in enumerate(SEPARATIONS):
+        if n % workers != worker:
+            continue
+        stem = out / "units" / label(sep)
+        if Path(f"{stem}_exits.csv").exists():
+            continue
+        if made is None:
+            made = silo()
+        p, model = made
+        start = time.process_time()
+        f = granjam.flow(
+            p,
+            openings(sep),
+            unjam="tap",
+            refill="continuous",
+            disks=DISKS,
+            avalanches=AVALANCHES,
+            model=model,
+            seed=n,
+        )
+        cpu = time.process_time() - start
+        t = f.avalanches.drop(columns=["members"])
+        for frame, path in ((t, f"{stem}_avalanches.csv"), (f.exits, f"{stem}_exits.csv")):
+            frame.insert(0, "L", np.nan if sep is None else sep)
+            tmp = Path(path).with_suffix(".tmp")
+            frame.to_csv(tmp, index=False)
+            os.replace(tmp, path)
+        with open(out / "costs.csv", "a") as c:
+            c.write(f"{label(sep)},{len(t)},{int(t['s'].sum())},{cpu:.3f}\n")
+        print(f"{label(sep)}: {f}, {cpu:.0f} s", flush=True)
+
+
+def pauses(exits: pd.DataFrame, avalanches: pd.DataFrame, delta: float, tau: float, n_openings: int) -> pd.DataFrame:
+    """Every pause longer than ``tau`` (model time) at each opening within an avalanche
+    that goes on: its start, and whether that opening flowed again before the
+    avalanche's end (freed)."""
+    rows = []
+    end_of = dict(zip(avalanches["avalanche"], avalanches["last_exit"]))
+    for a, e in exits.groupby("avalanche"):
+        last = end_of[a]
+        for j in range(n_openings):
+            sw = e.loc[e["opening"] == j, "sweep"].to_numpy()
+            if len(sw) == 0:
+                continue
+            gaps = np.diff(sw) * delta
+            for k in np.flatnonzero(gaps > tau):
+                rows.append({"avalanche": a, "opening": j, "at": sw[k], "length": gaps[k], "freed": True})
+            # The last exit at j: if the avalanche went on for longer than tau after
+            # it, the opening blocked and stayed blocked.
+            if (last - sw[-1]) * delta > tau:
+                rows.append(
+                    {"avalanche": a, "opening": j, "at": sw[-1], "length": (last - sw[-1]) * delta, "freed": False}
+                )
+    return pd.DataFrame(rows, columns=["avalanche", "opening", "at", "length", "freed"])
+
+
+def report(out: Path, data: Path | None) -> None:
+    import granjam
+    from granjam.flowing import mser_truncation
+    from mdtable import markdown
+
+    delta = granjam.Model().discharge_step
+    single = out / "units" / "single_exits.csv"
+    if not single.exists():
+        raise SystemExit("report needs the single opening's run first")
+    e1 = pd.read_csv(single)
+    same = e1["avalanche"].to_numpy()[1:] == e1["avalanche"].to_numpy()[:-1]
+    mean_gap = float((np.diff(e1["sweep"].to_numpy())[same]).mean() * delta)
+    tau = TAU_FACTOR * mean_gap
+    rows = []
+    for sep in SEPARATIONS:
+        stem = out / "units" / label(sep)
+        if not Path(f"{stem}_exits.csv").exists():
+            continue
+        t = pd.read_csv(f"{stem}_avalanches.csv")
+        e = pd.read_csv(f"{stem}_exits.csv")
+        cut = mser_truncation(t["s"])
+        t, e = t.iloc[cut:], e[e["avalanche"] >= cut]
+        pz = pauses(e, t, delta, tau, 1 if sep is None else 2)
+        jammed = t["ended"] == "jammed"
+        freed = int(pz["freed"].sum()) if len(pz) else 0
+        n_p = len(pz)
+        p_free = freed / n_p if n_p else np.nan
+        err = np.sqrt(p_free * (1 - p_free) / n_p) if n_p else np.nan
+        rows.append(
+            {
+                "L": "one opening" if sep is None else sep,
+                "edge gap": "–" if sep is None else sep - APERTURE,
+                "steady avalanches": len(t),
+                "jams": int(jammed.sum()),
+                "disks out": int(t["s"].sum()),
+                "<s> (both)": f"{t['s'].sum() / max(int(jammed.sum()), 1):.1f}",
+                "pauses > tau": n_p,
+                "freed": freed,
+                "P(freed)": "–" if not n_p else f"{p_free:.2f} ± {err:.2f}",
+                "pauses per 1000 disks": f"{1000 * n_p / max(int(t['s'].sum()), 1):.2f}",
+            }
+        )
+    print(f"tau = {tau:.2f} (10 x the single opening's mean time between exits, {mean_gap:.3f})")
+    frame = pd.DataFrame(rows)
+    print(markdown(frame, index=False))
+    if data is not None:
+        data.mkdir(parents=True, exist_ok=True)
+        frame.to_csv(data / "summary.csv", index=False)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run")
+    r.add_argument("out", type=Path)
+    r.add_argument("--workers", type=int, default=1)
+    r.add_argument("--worker", type=int, default=0)
+    rep = sub.add_parser("report")
+    rep.add_argument("out", type=Path)
+    rep.add_argument("--data", type=Path)
+    a = ap.parse_args()
+    if a.cmd == "run":
+        run(a.out, a.workers, a.worker)
+    else:
+        report(a.out, a.data)
+
+
+if __name__ == "__main__":
+    main()
