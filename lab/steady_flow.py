@@ -119,8 +119,9 @@ def rates(exits: pd.DataFrame, delta: float) -> np.ndarray:
 
 
 def report(out: Path) -> None:
-    import granjam
     from mdtable import markdown
+
+    import granjam
 
     delta = granjam.Model().discharge_step
     rows = []

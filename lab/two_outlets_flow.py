@@ -135,9 +135,10 @@ def pauses(exits: pd.DataFrame, avalanches: pd.DataFrame, delta: float, tau: flo
 
 
 def report(out: Path, data: Path | None) -> None:
+    from mdtable import markdown
+
     import granjam
     from granjam.flowing import mser_truncation
-    from mdtable import markdown
 
     delta = granjam.Model().discharge_step
     single = out / "units" / "single_exits.csv"
