@@ -89,6 +89,12 @@ def run(out: Path, silos: int, workers: int, worker: int) -> None:
         os.replace(tmp, path)
         with open(out / "costs.csv", "a") as c:
             c.write(f"{unit_name(j, d, rule)},{j},{d},{rule},{len(t)},{int(t['s'].sum())},{cpu:.3f}\n")
+        # The opening the first layer leaves beside the outlet (the disks at rest on the
+        # base never move under the flow, so it sets the flow: docs/notebook/sequences.md),
+        # in the silo the flow started from and in the one it ended with.
+        gaps = (granjam.first_layer_opening(p, d).gap, granjam.first_layer_opening(f.packing, d).gap)
+        with open(out / "gaps.csv", "a") as c:
+            c.write(f"{unit_name(j, d, rule)},{gaps[0]:.6f},{gaps[1]:.6f}\n")
         print(f"{unit_name(j, d, rule)}: {len(t)} avalanches, <s> {t['s'].mean():.1f}, {cpu:.0f} s", flush=True)
 
 

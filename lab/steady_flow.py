@@ -99,6 +99,12 @@ def run(out: Path, silos: int, workers: int, worker: int, openings: tuple[float,
         _write(f.exits, Path(f"{stem}_exits.csv"))
         with open(out / "costs.csv", "a") as c:
             c.write(f"D{d:g}_s{j},{j},{d},{len(t)},{int(t['s'].sum())},{cpu:.3f}\n")
+        # The opening the first layer leaves beside the outlet (the disks at rest on the
+        # base never move under the flow, so it sets the flow: docs/notebook/sequences.md),
+        # in the silo the flow started from and in the one it ended with.
+        gaps = (granjam.first_layer_opening(p, d).gap, granjam.first_layer_opening(f.packing, d).gap)
+        with open(out / "gaps.csv", "a") as c:
+            c.write(f"D{d:g}_s{j},{gaps[0]:.6f},{gaps[1]:.6f}\n")
         print(f"D{d:g}_s{j}: {f}, {cpu:.0f} s", flush=True)
 
 
@@ -126,8 +132,8 @@ def report(out: Path) -> None:
     delta = granjam.Model().discharge_step
     rows = []
     for d in OPENINGS:
-        av = [pd.read_csv(f) for f in sorted((out / "units").glob(f"D{d:g}_s*_avalanches.csv"))]
-        ex = [pd.read_csv(f) for f in sorted((out / "units").glob(f"D{d:g}_s*_exits.csv"))]
+        av = [pd.read_csv(f) for f in sorted((out / "units").glob(f"D{d:g}_s*_avalanches.csv*"))]
+        ex = [pd.read_csv(f) for f in sorted((out / "units").glob(f"D{d:g}_s*_exits.csv*"))]
         if not av:
             continue
         q = np.concatenate([rates(e, delta) for e in ex])
