@@ -60,13 +60,19 @@ def silo(j: int):
     return p, model
 
 
-def run(out: Path, silos: int, workers: int, worker: int) -> None:
+def run(
+    out: Path, silos: int, workers: int, worker: int, apertures: tuple[float, ...] = APERTURES, reverse: bool = False
+) -> None:
     import granjam
 
     (out / "units").mkdir(parents=True, exist_ok=True)
     cache: dict[int, object] = {}
-    for n, (j, d, rule) in enumerate(units(silos)):
-        if n % workers != worker:
+    todo = list(enumerate(units(silos)))
+    # A worker of the cheap cells alone can run the silos from the last one back, so
+    # that it meets the round-robin workers only at the end (a unit both ran is written
+    # whole by each, the same bits: the flow is deterministic).
+    for n, (j, d, rule) in reversed(todo) if reverse else todo:
+        if n % workers != worker or d not in apertures:
             continue
         path = out / "units" / f"{unit_name(j, d, rule)}.csv"
         if path.exists():
@@ -111,11 +117,13 @@ def main() -> None:
     r.add_argument("--silos", type=int, default=SILOS)
     r.add_argument("--workers", type=int, default=1)
     r.add_argument("--worker", type=int, default=0)
+    r.add_argument("--apertures", type=float, nargs="*", default=list(APERTURES))
+    r.add_argument("--reverse", action="store_true", help="the silos from the last one back")
     rep = sub.add_parser("report")
     rep.add_argument("out", type=Path)
     a = ap.parse_args()
     if a.cmd == "run":
-        run(a.out, a.silos, a.workers, a.worker)
+        run(a.out, a.silos, a.workers, a.worker, tuple(a.apertures), a.reverse)
     else:
         report(a.out)
 
@@ -178,6 +186,52 @@ def cell_rows(t: pd.DataFrame) -> dict:
     return row
 
 
+def start_gaps(out: Path, silos: list[int]) -> pd.DataFrame:
+    """The opening the first layer of each silo leaves at each D, from the silo itself
+    (made again: deposited and tapped as the run makes it; cached in
+    ``start_gaps.csv``)."""
+    import granjam
+
+    path = out / "start_gaps.csv"
+    known = pd.read_csv(path) if path.exists() else pd.DataFrame(columns=["silo", "D", "gap"])
+    rows = []
+    for j in silos:
+        if (known["silo"] == j).any():
+            continue
+        p, _ = silo(j)
+        rows += [{"silo": j, "D": d, "gap": granjam.first_layer_opening(p, d).gap} for d in APERTURES]
+    if rows:
+        known = pd.concat([known, pd.DataFrame(rows)], ignore_index=True)
+        known.to_csv(path, index=False)
+    return known
+
+
+def by_silo(out: Path, t: pd.DataFrame) -> pd.DataFrame:
+    """Each silo's steady ⟨s⟩ in each cell beside the gap its first layer leaves: at the
+    start (every unit) and at the end (the units run since the gaps were recorded)."""
+    gaps = start_gaps(out, sorted(t["silo"].unique()))
+    end = out / "gaps.csv"
+    ends = (
+        pd.read_csv(end, names=["unit", "gap_start", "gap_end"]).set_index("unit")["gap_end"]
+        if end.exists()
+        else pd.Series(dtype=float)
+    )
+    rows = []
+    for (d, rule, j), g in t.groupby(["D", "unjam", "silo"]):
+        st = steady(g)
+        rows.append(
+            {
+                "D": d,
+                "unjam": rule,
+                "silo": j,
+                "<s>": float(st["s"].mean()),
+                "gap at start": float(gaps[(gaps["silo"] == j) & (gaps["D"] == d)]["gap"].iloc[0]),
+                "gap at end": float(ends.get(unit_name(j, d, rule), np.nan)),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
 def report(out: Path) -> None:
     from mdtable import markdown
 
@@ -191,6 +245,15 @@ def report(out: Path) -> None:
     frame = pd.DataFrame(rows)
     frame.to_csv(out / "summary.csv", index=False)
     print(markdown(frame, index=False, floatfmt=".3g"))
+    silos = by_silo(out, t)
+    silos.to_csv(out / "by_silo.csv", index=False)
+    print()
+    # How much of the spread between silos the first layer's gap explains: the rank
+    # correlation of each silo's ⟨s⟩ with its gap at the start, per cell.
+    corr = silos.groupby(["D", "unjam"]).apply(
+        lambda g: g["<s>"].rank().corr(g["gap at start"].rank()) if len(g) > 2 else np.nan, include_groups=False
+    )
+    print(markdown(corr.rename("Spearman(<s>, gap at start)").reset_index(), index=False, floatfmt=".2f"))
     costs = pd.read_csv(out / "costs.csv", names=["unit", "silo", "D", "unjam", "avalanches", "disks", "cpu_s"])
     c = costs.groupby(["D", "unjam"])[["avalanches", "disks", "cpu_s"]].sum()
     c["ms per avalanche"] = 1000 * c["cpu_s"] / c["avalanches"]
