@@ -108,6 +108,25 @@ def run(out: Path, silos: int, workers: int, worker: int, openings: tuple[float,
         print(f"D{d:g}_s{j}: {f}, {cpu:.0f} s", flush=True)
 
 
+def start_gaps(out: Path, silos: list[int]) -> pd.DataFrame:
+    """The opening the first layer of each silo leaves at each D, from the silo itself
+    (made again as the run makes it; cached in ``start_gaps.csv``)."""
+    import granjam
+
+    path = out / "start_gaps.csv"
+    known = pd.read_csv(path) if path.exists() else pd.DataFrame(columns=["silo", "D", "gap"])
+    rows = []
+    for j in silos:
+        if (known["silo"] == j).any():
+            continue
+        p, _ = silo(j)
+        rows += [{"silo": j, "D": d, "gap": granjam.first_layer_opening(p, d).gap} for d in OPENINGS]
+    if rows:
+        known = pd.concat([known, pd.DataFrame(rows)], ignore_index=True)
+        known.to_csv(path, index=False)
+    return known
+
+
 def rates(exits: pd.DataFrame, delta: float) -> np.ndarray:
     """The flow rate of each block of BLOCK successive exits after the first TRANSIENT:
     the exits over the summed gaps between successive exits of the same avalanche."""
@@ -130,6 +149,10 @@ def report(out: Path) -> None:
     import granjam
 
     delta = granjam.Model().discharge_step
+    units = sorted((out / "units").glob("D*_s*_avalanches.csv*"))
+    gaps = start_gaps(out, sorted({int(u.name.split("_s")[1].split("_")[0]) for u in units}))
+    end = out / "gaps.csv"
+    ends = pd.read_csv(end, names=["unit", "gap_start", "gap_end"]) if end.exists() else None
     rows = []
     for d in OPENINGS:
         av = [pd.read_csv(f) for f in sorted((out / "units").glob(f"D{d:g}_s*_avalanches.csv*"))]
@@ -152,12 +175,35 @@ def report(out: Path) -> None:
                 "jams": int(jammed.sum()),
                 "disks out": int(t["s"].sum()),
                 "Q": f"{q.mean():.3f} ± {q.std(ddof=1) / np.sqrt(len(q)):.3f}" if len(q) > 1 else "–",
+                "q": q.mean() if len(q) else np.nan,
+                "q_err": q.std(ddof=1) / np.sqrt(len(q)) if len(q) > 1 else np.nan,
                 "blocks": len(q),
+                "gap at start": ", ".join(f"{g:.2f}" for g in gaps[gaps["D"] == d]["gap"]),
+                "gap at end": ", ".join(
+                    f"{g:.2f}"
+                    for g in ([] if ends is None else ends[ends["unit"].str.startswith(f"D{d:g}_s")]["gap_end"])
+                ),
                 "<s> (jammed, steady)": f"{steady.loc[sj, 's'].mean():.1f}" if sj.any() else "–",
                 "disks out / jams (steady)": f"{s_cens:.1f}",
             }
         )
-    print(markdown(pd.DataFrame(rows), index=False))
+    frame = pd.DataFrame(rows)
+    print(markdown(frame.drop(columns=["q", "q_err"]), index=False))
+    # Beverloo's 2D law Q = C (D − k)^{3/2} against a free exponent and the exponent 1 of
+    # disks that move at unit speed (a flux of density × speed × width), weighted least
+    # squares of ln Q against ln(D − k) over a grid of k (lab/flow_rate.py's fit), on the
+    # openings with at least two blocks.
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from flow_rate import fit
+
+    f = frame[frame["blocks"] >= 2]
+    d, q, e = f["D"].to_numpy(float), f["q"].to_numpy(float), f["q_err"].to_numpy(float)
+    print()
+    for name, exponent in (("free", None), ("Beverloo 3/2", 1.5), ("unit speed 1", 1.0)):
+        k, a, chi2 = fit(d, q, e, exponent)
+        dof = len(d) - (3 if exponent is None else 2)
+        print(f"{name}: exponent {a:.3f}, k = {k:.3f}, chi2 = {chi2:.1f} ({dof} degrees of freedom)")
+    frame.to_csv(out / "summary.csv", index=False)
 
 
 def main() -> None:

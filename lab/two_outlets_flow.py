@@ -141,20 +141,20 @@ def report(out: Path, data: Path | None) -> None:
     from granjam.flowing import mser_truncation
 
     delta = granjam.Model().discharge_step
-    single = out / "units" / "single_exits.csv"
-    if not single.exists():
+    single = sorted((out / "units").glob("single_exits.csv*"))
+    if not single:
         raise SystemExit("report needs the single opening's run first")
-    e1 = pd.read_csv(single)
+    e1 = pd.read_csv(single[0])
     same = e1["avalanche"].to_numpy()[1:] == e1["avalanche"].to_numpy()[:-1]
     mean_gap = float((np.diff(e1["sweep"].to_numpy())[same]).mean() * delta)
     tau = TAU_FACTOR * mean_gap
     rows = []
     for sep in SEPARATIONS:
-        stem = out / "units" / label(sep)
-        if not Path(f"{stem}_exits.csv").exists():
+        found = sorted((out / "units").glob(f"{label(sep)}_exits.csv*"))
+        if not found:
             continue
-        t = pd.read_csv(f"{stem}_avalanches.csv")
-        e = pd.read_csv(f"{stem}_exits.csv")
+        t = pd.read_csv(sorted((out / "units").glob(f"{label(sep)}_avalanches.csv*"))[0])
+        e = pd.read_csv(found[0])
         cut = mser_truncation(t["s"])
         t, e = t.iloc[cut:], e[e["avalanche"] >= cut]
         pz = pauses(e, t, delta, tau, 1 if sep is None else 2)
@@ -170,14 +170,29 @@ def report(out: Path, data: Path | None) -> None:
                 "steady avalanches": len(t),
                 "jams": int(jammed.sum()),
                 "disks out": int(t["s"].sum()),
-                "<s> (both)": f"{t['s'].sum() / max(int(jammed.sum()), 1):.1f}",
+                # Disks out over jams, and the error of an exponential size's mean.
+                "<s> (both)": f"{t['s'].sum() / max(int(jammed.sum()), 1):.1f} ± "
+                f"{t['s'].sum() / max(int(jammed.sum()), 1) / np.sqrt(max(int(jammed.sum()), 1)):.1f}",
                 "pauses > tau": n_p,
                 "freed": freed,
-                "P(freed)": "–" if not n_p else f"{p_free:.2f} ± {err:.2f}",
+                # No freed pause: the 95 % upper bound of a binomial proportion (3 / n).
+                "P(freed)": "–"
+                if not n_p
+                else f"{p_free:.3f} ± {err:.3f}"
+                if freed
+                else f"0 (< {3 / n_p:.3f} at 95 %)",
+                # Two outlets that did not act on each other would each give the
+                # single opening's avalanches: their sum until both are blocked.
                 "pauses per 1000 disks": f"{1000 * n_p / max(int(t['s'].sum()), 1):.2f}",
             }
         )
     print(f"tau = {tau:.2f} (10 x the single opening's mean time between exits, {mean_gap:.3f})")
+    every = pd.concat([pd.read_csv(f) for f in sorted((out / "units").glob("L*_avalanches.csv*"))])
+    print(
+        f"all separations: {int(sum(r['freed'] for r in rows if r['L'] != 'one opening'))} freed of "
+        f"{int(sum(r['pauses > tau'] for r in rows if r['L'] != 'one opening'))} pauses; "
+        f"{len(every)} avalanches of two openings"
+    )
     frame = pd.DataFrame(rows)
     print(markdown(frame, index=False))
     if data is not None:
