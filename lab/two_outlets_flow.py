@@ -195,6 +195,37 @@ def report(out: Path, data: Path | None) -> None:
     )
     frame = pd.DataFrame(rows)
     print(markdown(frame, index=False))
+    # The rule's threshold: a short pause is a fluctuation of the flow as often at one
+    # opening alone (which has no neighbour to free it) as at two, so the freed pauses
+    # per 1000 disks at two openings are compared with the one opening's pauses.
+    sens = []
+    for factor in (3.0, 5.0, TAU_FACTOR, 20.0):
+        counts = {"pauses": 0, "freed": 0, "disks": 0}
+        for sep in SEPARATIONS[1:]:
+            t = pd.read_csv(sorted((out / "units").glob(f"{label(sep)}_avalanches.csv*"))[0])
+            e = pd.read_csv(sorted((out / "units").glob(f"{label(sep)}_exits.csv*"))[0])
+            cut = mser_truncation(t["s"])
+            t, e = t.iloc[cut:], e[e["avalanche"] >= cut]
+            pz = pauses(e, t, delta, factor * mean_gap, 2)
+            counts["pauses"] += len(pz)
+            counts["freed"] += int(pz["freed"].sum())
+            counts["disks"] += int(t["s"].sum())
+        t1 = pd.read_csv(sorted((out / "units").glob("single_avalanches.csv*"))[0])
+        cut = mser_truncation(t1["s"])
+        p1 = pauses(e1[e1["avalanche"] >= cut], t1.iloc[cut:], delta, factor * mean_gap, 1)
+        sens.append(
+            {
+                "tau / mean gap": factor,
+                "two openings: pauses": counts["pauses"],
+                "freed": counts["freed"],
+                "freed per 1000 disks": round(1000 * counts["freed"] / counts["disks"], 2),
+                "one opening: pauses per 1000 disks (all resumed)": round(
+                    1000 * len(p1) / max(int(t1.iloc[cut:]["s"].sum()), 1), 2
+                ),
+            }
+        )
+    print()
+    print(markdown(pd.DataFrame(sens), index=False))
     if data is not None:
         data.mkdir(parents=True, exist_ok=True)
         frame.to_csv(data / "summary.csv", index=False)
