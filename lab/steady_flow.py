@@ -70,7 +70,10 @@ def _write(frame: pd.DataFrame, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def run(out: Path, silos: int, workers: int, worker: int, openings: tuple[float, ...]) -> None:
+def run(out: Path, silos: int, workers: int, worker: int, openings: tuple[float, ...], regap: bool = False) -> None:
+    """Run every unit not yet written; with ``regap``, also run again (the same flow,
+    bit for bit: the seeds name it) every unit written before the gaps were recorded,
+    to record them, checking that its avalanches are the ones on disk."""
     import granjam
 
     (out / "units").mkdir(parents=True, exist_ok=True)
@@ -79,7 +82,10 @@ def run(out: Path, silos: int, workers: int, worker: int, openings: tuple[float,
         if n % workers != worker or d not in openings:
             continue
         stem = out / "units" / f"D{d:g}_s{j}"
-        if Path(f"{stem}_exits.csv").exists():
+        name = f"D{d:g}_s{j}"
+        recorded = out / "gaps.csv"
+        has_gap = recorded.exists() and any(line.startswith(name + ",") for line in recorded.read_text().splitlines())
+        if Path(f"{stem}_exits.csv").exists() and (has_gap or not regap):
             continue
         if j not in cache:
             cache.clear()
@@ -95,6 +101,11 @@ def run(out: Path, silos: int, workers: int, worker: int, openings: tuple[float,
         for frame in (t, f.exits):
             frame.insert(0, "silo", j)
             frame.insert(1, "D", d)
+        if Path(f"{stem}_exits.csv").exists():
+            # Run again for its gaps: it must be the flow on disk.
+            before = pd.read_csv(f"{stem}_avalanches.csv")
+            if not np.array_equal(before["s"].to_numpy(), t["s"].to_numpy()):
+                raise RuntimeError(f"{name}: run again, the flow differs from the one on disk")
         _write(t, Path(f"{stem}_avalanches.csv"))
         _write(f.exits, Path(f"{stem}_exits.csv"))
         with open(out / "costs.csv", "a") as c:
@@ -215,11 +226,12 @@ def main() -> None:
     r.add_argument("--workers", type=int, default=1)
     r.add_argument("--worker", type=int, default=0)
     r.add_argument("--openings", type=float, nargs="*", default=list(OPENINGS))
+    r.add_argument("--regap", action="store_true", help="run again the units without gaps, to record them")
     rep = sub.add_parser("report")
     rep.add_argument("out", type=Path)
     a = ap.parse_args()
     if a.cmd == "run":
-        run(a.out, a.silos, a.workers, a.worker, tuple(a.openings))
+        run(a.out, a.silos, a.workers, a.worker, tuple(a.openings), a.regap)
     else:
         report(a.out)
 
