@@ -51,15 +51,23 @@ AVALANCHES = 1500
 EDGES = (0, 10, 30, 100, 300, 10**9)
 
 
-def cells():
-    """(R, g) per cell, R = 0 for the box without an obstacle; the box and R = 1 first."""
-    out = [(0.0, 0.0)] + [(1.0, g) for g in GAPS[1.0]]
-    out += [(r, g) for r in (0.5, 2.0) for g in GAPS[r]]
-    return out
+EXTRAS = [(1.0, 10.0, 0), (1.0, 14.0, 0), (0.0, 0.0, 1), (1.0, 8.0, 1), (1.0, 12.0, 1), (1.0, 6.0, 1)]
+"""Cells added after the first results (R, g, silo): the heights about the lowest hazard,
+and a second silo (filled from another seed) of the box and of three heights, after the
+lowest hazard came from one cell of 7 avalanches (R = 1, g = 12, D = 3)."""
 
 
-def cell_name(r: float, g: float, d: float) -> str:
-    return f"D{d:g}_none" if r == 0 else f"D{d:g}_R{r:g}_g{g:g}"
+def cells(extras: bool = True):
+    """(R, g, silo) per cell, R = 0 for the box without an obstacle; the box and R = 1
+    first, the extras last (so that every earlier unit keeps its index, its seed)."""
+    out = [(0.0, 0.0, 0)] + [(1.0, g, 0) for g in GAPS[1.0]]
+    out += [(r, g, 0) for r in (0.5, 2.0) for g in GAPS[r]]
+    return out + (EXTRAS if extras else [])
+
+
+def cell_name(r: float, g: float, d: float, j: int = 0) -> str:
+    base = f"D{d:g}_none" if r == 0 else f"D{d:g}_R{r:g}_g{g:g}"
+    return base if j == 0 else f"{base}_s{j}"
 
 
 def scene(r: float, g: float):
@@ -68,30 +76,32 @@ def scene(r: float, g: float):
     return Scene(WIDTH) if r == 0 else Scene(WIDTH, obstacles=[Obstacle(WIDTH / 2, g + r, r)])
 
 
-def silo(r: float, g: float):
+def silo(r: float, g: float, j: int = 0):
+    """Silo ``j`` of the cell: filled from seed 3000 + j around the obstacle, tapped."""
     import granjam
 
     model = granjam.Model()
     sc = scene(r, g)
-    p = granjam.deposit(granjam.random_initial(N, sc, seed=3000), sc, model, seed=3000)
+    p = granjam.deposit(granjam.random_initial(N, sc, seed=3000 + j), sc, model, seed=3000 + j)
     for k in range(TAPS):
-        p = granjam.tap(p, gamma=1.0, model=model, seed=3_000_000 + k)
+        p = granjam.tap(p, gamma=1.0, model=model, seed=(3000 + j) * 1000 + k)
     return p, model
 
 
-def run(out: Path, workers: int, worker: int) -> None:
+def run(out: Path, workers: int, worker: int, only_extras: bool = False) -> None:
     import granjam
 
     (out / "units").mkdir(parents=True, exist_ok=True)
-    units = [(r, g, d) for (r, g) in cells() for d in APERTURES]
-    for n, (r, g, d) in enumerate(units):
-        if n % workers != worker:
+    units = [(r, g, j, d) for (r, g, j) in cells() for d in APERTURES]
+    first_extra = len(cells(extras=False)) * len(APERTURES)
+    for n, (r, g, j, d) in enumerate(units):
+        if n % workers != worker or (only_extras and n < first_extra):
             continue
-        name = cell_name(r, g, d)
+        name = cell_name(r, g, d, j)
         path = out / "units" / f"{name}.csv"
         if path.exists():
             continue
-        p, model = silo(r, g)
+        p, model = silo(r, g, j)
         start = time.process_time()
         f = granjam.flow(
             p, d, unjam="tap", refill="continuous", disks=DISKS, avalanches=AVALANCHES, model=model, seed=n
@@ -102,6 +112,11 @@ def run(out: Path, workers: int, worker: int) -> None:
         t.insert(1, "g", g)
         t.insert(2, "D", d)
         t.insert(3, "transient", f.transient)
+        t.insert(4, "silo", j)
+        # The opening the first layer leaves (docs/notebook/sequences.md), in the silo
+        # the flow started from and the one it ended with.
+        t.insert(5, "gap_start", granjam.first_layer_opening(p, d).gap)
+        t.insert(6, "gap_end", granjam.first_layer_opening(f.packing, d).gap)
         tmp = path.with_suffix(".tmp")
         t.to_csv(tmp, index=False)
         os.replace(tmp, path)
@@ -114,9 +129,9 @@ def summary(out: Path) -> pd.DataFrame:
     from granjam.stats import hazard
 
     rows = []
-    for r, g in cells():
+    for r, g, j in cells():
         for d in APERTURES:
-            path = out / "units" / f"{cell_name(r, g, d)}.csv"
+            path = out / "units" / f"{cell_name(r, g, d, j)}.csv"
             if not path.exists():
                 continue
             t = pd.read_csv(path)
@@ -128,6 +143,9 @@ def summary(out: Path) -> pd.DataFrame:
                 "R": r,
                 "g": g,
                 "D": d,
+                "silo": j,
+                "gap start": float(t["gap_start"].iloc[0]) if "gap_start" in t else np.nan,
+                "gap end": float(t["gap_end"].iloc[0]) if "gap_end" in t else np.nan,
                 "avalanches": len(t),
                 "steady": len(steady),
                 "disks out": disks,
@@ -149,7 +167,12 @@ def report(out: Path, data: Path | None) -> None:
     from mdtable import markdown
 
     s = summary(out)
-    box = {d: s[(s.R == 0) & (s.D == d)]["per 1000"].iloc[0] for d in APERTURES if ((s.R == 0) & (s.D == d)).any()}
+    # The box's own rate, from its first silo.
+    box = {
+        d: s[(s.R == 0) & (s.D == d) & (s.silo == 0)]["per 1000"].iloc[0]
+        for d in APERTURES
+        if ((s.R == 0) & (s.D == d) & (s.silo == 0)).any()
+    }
     s["ratio to box"] = [row["per 1000"] / box.get(row["D"], np.nan) for _, row in s.iterrows()]
     print(markdown(s, index=False, floatfmt=".3g"))
     if data is not None:
@@ -164,12 +187,13 @@ def main() -> None:
     r.add_argument("out", type=Path)
     r.add_argument("--workers", type=int, default=1)
     r.add_argument("--worker", type=int, default=0)
+    r.add_argument("--extras", action="store_true", help="only the cells added after the first results")
     rep = sub.add_parser("report")
     rep.add_argument("out", type=Path)
     rep.add_argument("--data", type=Path)
     a = ap.parse_args()
     if a.cmd == "run":
-        run(a.out, a.workers, a.worker)
+        run(a.out, a.workers, a.worker, a.extras)
     else:
         report(a.out, a.data)
 
