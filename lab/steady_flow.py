@@ -70,7 +70,17 @@ def _write(frame: pd.DataFrame, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def run(out: Path, silos: int, workers: int, worker: int, openings: tuple[float, ...], regap: bool = False) -> None:
+def run(
+    out: Path,
+    silos: int,
+    workers: int,
+    worker: int,
+    openings: tuple[float, ...],
+    regap: bool = False,
+    first_silo: int = 0,
+    disks: int = DISKS,
+    avalanches: int = AVALANCHES,
+) -> None:
     """Run every unit not yet written; with ``regap``, also run again (the same flow,
     bit for bit: the seeds name it) every unit written before the gaps were recorded,
     to record them, checking that its avalanches are the ones on disk."""
@@ -79,7 +89,7 @@ def run(out: Path, silos: int, workers: int, worker: int, openings: tuple[float,
     (out / "units").mkdir(parents=True, exist_ok=True)
     cache: dict[int, object] = {}
     for n, (j, d) in enumerate(units(silos)):
-        if n % workers != worker or d not in openings:
+        if n % workers != worker or d not in openings or j < first_silo:
             continue
         stem = out / "units" / f"D{d:g}_s{j}"
         name = f"D{d:g}_s{j}"
@@ -94,7 +104,7 @@ def run(out: Path, silos: int, workers: int, worker: int, openings: tuple[float,
         seed = 1000 * j + OPENINGS.index(d)
         start = time.process_time()
         f = granjam.flow(
-            p, d, unjam="blast", refill="continuous", disks=DISKS, avalanches=AVALANCHES, model=model, seed=seed
+            p, d, unjam="blast", refill="continuous", disks=disks, avalanches=avalanches, model=model, seed=seed
         )
         cpu = time.process_time() - start
         t = f.avalanches.drop(columns=["members"])
@@ -170,7 +180,12 @@ def report(out: Path) -> None:
         ex = [pd.read_csv(f) for f in sorted((out / "units").glob(f"D{d:g}_s*_exits.csv*"))]
         if not av:
             continue
-        q = np.concatenate([rates(e, delta) for e in ex])
+        per_silo = [rates(e, delta) for e in ex]
+        q = np.concatenate(per_silo)
+        # Between silos: the rate differs from silo to silo by more than its blocks
+        # within one flow do, so the error of Q is the larger of the two.
+        silo_means = [r.mean() for r in per_silo if len(r)]
+        between = np.std(silo_means, ddof=1) / np.sqrt(len(silo_means)) if len(silo_means) > 1 else 0.0
         t = pd.concat(av, ignore_index=True)
         jammed = t["ended"] == "jammed"
         steady = pd.concat([a.iloc[granjam.flowing.mser_truncation(a["s"]) :] for a in av], ignore_index=True)
@@ -178,6 +193,15 @@ def report(out: Path) -> None:
         # ⟨s⟩ with the stopped last avalanche censored: the mean of a memoryless size is
         # the disks out over the jams (the exponential's censored estimate).
         s_cens = steady["s"].sum() / max(int(sj.sum()), 1)
+        # Silo by silo (each its own transient cut), and the error of the pooled value:
+        # the larger of an exponential mean's (⟨s⟩ / √jams) and the silos' spread.
+        by_silo = []
+        for a in av:
+            st = a.iloc[granjam.flowing.mser_truncation(a["s"]) :]
+            by_silo.append(st["s"].sum() / max(int((st["ended"] == "jammed").sum()), 1))
+        s_err = s_cens / np.sqrt(max(int(sj.sum()), 1))
+        if len(by_silo) > 1:
+            s_err = max(s_err, np.std(by_silo, ddof=1) / np.sqrt(len(by_silo)))
         rows.append(
             {
                 "D": d,
@@ -185,9 +209,10 @@ def report(out: Path) -> None:
                 "avalanches": len(t),
                 "jams": int(jammed.sum()),
                 "disks out": int(t["s"].sum()),
-                "Q": f"{q.mean():.3f} ± {q.std(ddof=1) / np.sqrt(len(q)):.3f}" if len(q) > 1 else "–",
+                "Q": f"{q.mean():.3f} ± {max(q.std(ddof=1) / np.sqrt(len(q)), between):.3f}" if len(q) > 1 else "–",
+                "Q by silo": ", ".join(f"{m:.2f}" for m in silo_means),
                 "q": q.mean() if len(q) else np.nan,
-                "q_err": q.std(ddof=1) / np.sqrt(len(q)) if len(q) > 1 else np.nan,
+                "q_err": max(q.std(ddof=1) / np.sqrt(len(q)), between) if len(q) > 1 else np.nan,
                 "blocks": len(q),
                 "gap at start": ", ".join(f"{g:.2f}" for g in gaps[gaps["D"] == d]["gap"]),
                 "gap at end": ", ".join(
@@ -195,11 +220,29 @@ def report(out: Path) -> None:
                     for g in ([] if ends is None else ends[ends["unit"].str.startswith(f"D{d:g}_s")]["gap_end"])
                 ),
                 "<s> (jammed, steady)": f"{steady.loc[sj, 's'].mean():.1f}" if sj.any() else "–",
-                "disks out / jams (steady)": f"{s_cens:.1f}",
+                "disks out / jams (steady)": f"{s_cens:.1f} ± {s_err:.1f}"
+                if sj.any()
+                else f"> {s_cens / 3:.0f} (95 %)",
+                "by silo": ", ".join(f"{v:.1f}" for v in by_silo),
+                "s_mean": s_cens if sj.any() else np.nan,
+                "s_err": s_err if sj.any() else np.nan,
             }
         )
     frame = pd.DataFrame(rows)
-    print(markdown(frame.drop(columns=["q", "q_err"]), index=False))
+    print(markdown(frame.drop(columns=["q", "q_err", "s_mean", "s_err"]), index=False))
+    # ⟨s⟩ against D: ln⟨s⟩ = a + C D² (exponential in D², Janda et al.'s and To's form),
+    # weighted least squares over the openings with jams.
+    j = frame.dropna(subset=["s_mean"])
+    j = j[j["s_mean"] > 0]
+    x, y, w = j["D"].to_numpy(float) ** 2, np.log(j["s_mean"].to_numpy(float)), (j["s_mean"] / j["s_err"]) ** 2
+    if len(j) >= 3:
+        c, a = np.polyfit(x, y, 1, w=np.sqrt(w.to_numpy(float)))
+        chi2 = float(np.sum(w * (y - a - c * x) ** 2))
+        print()
+        print(
+            f"ln<s> = {a:.3f} + {c:.3f} D^2 (D = {j['D'].min():g} to {j['D'].max():g}): chi2 = {chi2:.1f} "
+            f"({len(j) - 2} dof); at D = 5 it gives <s> = {np.exp(a + 25 * c):.0f}"
+        )
     # Beverloo's 2D law Q = C (D − k)^{3/2} against a free exponent and the exponent 1 of
     # disks that move at unit speed (a flux of density × speed × width), weighted least
     # squares of ln Q against ln(D − k) over a grid of k (lab/flow_rate.py's fit), on the
@@ -215,6 +258,37 @@ def report(out: Path) -> None:
         dof = len(d) - (3 if exponent is None else 2)
         print(f"{name}: exponent {a:.3f}, k = {k:.3f}, chi2 = {chi2:.1f} ({dof} degrees of freedom)")
     frame.to_csv(out / "summary.csv", index=False)
+    # Unit by unit against the opening the flow's first layer left at its end: in the
+    # pseudo-dynamics the disks at rest on the base beside the outlet never move, so the
+    # width the flow has is the smaller of D and that gap.
+    per_unit = []
+    if ends is not None:
+        for _, e in ends.iterrows():
+            d, j = float(e["unit"].split("_s")[0][1:]), int(e["unit"].split("_s")[1])
+            exits = pd.read_csv(sorted((out / "units").glob(f"{e['unit']}_exits.csv*"))[0])
+            q = rates(exits, delta)
+            if len(q) >= 2:
+                per_unit.append(
+                    {
+                        "D": d,
+                        "silo": j,
+                        "gap at end": e["gap_end"],
+                        "width": min(d, e["gap_end"]),
+                        "q": q.mean(),
+                        "q_err": q.std(ddof=1) / np.sqrt(len(q)),
+                    }
+                )
+    if per_unit:
+        u = pd.DataFrame(per_unit).sort_values(["D", "silo"])
+        u.to_csv(out / "per_unit.csv", index=False)
+        print()
+        print(markdown(u.round(3), index=False))
+        w, q, e = u["width"].to_numpy(), u["q"].to_numpy(), u["q_err"].to_numpy()
+        print()
+        for name, exponent in (("free", None), ("Beverloo 3/2", 1.5), ("unit speed 1", 1.0)):
+            k, a, chi2 = fit(w, q, e, exponent)
+            dof = len(w) - (3 if exponent is None else 2)
+            print(f"against the width: {name}: exponent {a:.3f}, k = {k:.3f}, chi2 = {chi2:.1f} ({dof} dof)")
 
 
 def main() -> None:
@@ -227,11 +301,14 @@ def main() -> None:
     r.add_argument("--worker", type=int, default=0)
     r.add_argument("--openings", type=float, nargs="*", default=list(OPENINGS))
     r.add_argument("--regap", action="store_true", help="run again the units without gaps, to record them")
+    r.add_argument("--first-silo", type=int, default=0)
+    r.add_argument("--disks", type=int, default=DISKS, help="each flow's stop (the units record it)")
+    r.add_argument("--avalanches", type=int, default=AVALANCHES)
     rep = sub.add_parser("report")
     rep.add_argument("out", type=Path)
     a = ap.parse_args()
     if a.cmd == "run":
-        run(a.out, a.silos, a.workers, a.worker, tuple(a.openings), a.regap)
+        run(a.out, a.silos, a.workers, a.worker, tuple(a.openings), a.regap, a.first_silo, a.disks, a.avalanches)
     else:
         report(a.out)
 
