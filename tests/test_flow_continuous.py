@@ -95,3 +95,22 @@ def test_refusals_name_the_argument(silo):
         stopped.resume(avalanches=5)
     with pytest.raises(ValueError, match="at_base"):
         granjam.flow(silo, 3.0, refill="continuous", disks=10, model=MODEL.replace(exit_rule="fall_through"))
+
+
+def test_the_same_continuous_flow_on_any_number_of_threads(silo):
+    args = dict(unjam="tap", refill="continuous", disks=300, avalanches=20, model=MODEL, seed=8)
+    before = granjam.get_num_threads()
+    try:
+        flows = []
+        for threads in (1, 2):
+            granjam.set_num_threads(threads)
+            flows.append(granjam.flow(silo, 3.0, **args))
+    finally:
+        granjam.set_num_threads(before)
+    a, b = flows
+    pd.testing.assert_frame_equal(a.avalanches, b.avalanches)
+    pd.testing.assert_frame_equal(a.exits, b.exits)
+    assert a.packing == b.packing
+    # Another seed, another flow: the recirculation's stream is the flow's.
+    other = granjam.flow(silo, 3.0, **(args | {"seed": 9}))
+    assert not other.exits["x"].equals(a.exits["x"])
