@@ -131,10 +131,10 @@ def summary(out: Path) -> pd.DataFrame:
     rows = []
     for r, g, j in cells():
         for d in APERTURES:
-            path = out / "units" / f"{cell_name(r, g, d, j)}.csv"
-            if not path.exists():
+            found = sorted((out / "units").glob(f"{cell_name(r, g, d, j)}.csv*"))
+            if not found:
                 continue
-            t = pd.read_csv(path)
+            t = pd.read_csv(found[0])
             steady = t.iloc[int(t["transient"].iloc[0]) :]
             jammed = (steady["ended"] == "jammed").to_numpy()
             jams, disks = int(jammed.sum()), int(steady["s"].sum())
