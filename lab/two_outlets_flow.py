@@ -47,6 +47,7 @@ SEPARATIONS = (None, 3.0, 3.5, 4.0, 5.0, 6.0, 8.0, 12.0)
 """Centre-to-centre separations (None: one opening alone). At L = 3 the openings' edges
 are half a diameter apart: no disk can rest on the base between them."""
 DISKS = 6000
+BLAST_ONE_DISKS = 3000
 AVALANCHES = 1500
 TAU_FACTOR = 10.0
 
@@ -73,30 +74,35 @@ def silo():
     return p, model
 
 
-def run(out: Path, workers: int, worker: int) -> None:
+def run(out: Path, workers: int, worker: int, blast_one: bool = False) -> None:
+    """The flows of every separation; with ``blast_one``, the variant in which each jam
+    is broken by the air jet at the left opening only (``unjam_only=0``), so that the
+    right one flows again only if the flow beside it frees it (units ``blast0_L<L>``;
+    BLAST_ONE_DISKS disks out each)."""
     import granjam
 
     (out / "units").mkdir(parents=True, exist_ok=True)
     made = None
     for n, sep in enumerate(SEPARATIONS):
-        if n % workers != worker:
+        if n % workers != worker or (blast_one and sep is None):
             continue
-        stem = out / "units" / label(sep)
+        stem = out / "units" / (f"blast0_{label(sep)}" if blast_one else label(sep))
         if Path(f"{stem}_exits.csv").exists():
             continue
         if made is None:
             made = silo()
         p, model = made
         start = time.process_time()
+        rule = {"unjam": "blast", "unjam_only": 0} if blast_one else {"unjam": "tap"}
         f = granjam.flow(
             p,
             openings(sep),
-            unjam="tap",
             refill="continuous",
-            disks=DISKS,
+            disks=BLAST_ONE_DISKS if blast_one else DISKS,
             avalanches=AVALANCHES,
             model=model,
             seed=n,
+            **rule,
         )
         cpu = time.process_time() - start
         t = f.avalanches.drop(columns=["members"])
@@ -106,7 +112,7 @@ def run(out: Path, workers: int, worker: int) -> None:
             frame.to_csv(tmp, index=False)
             os.replace(tmp, path)
         with open(out / "costs.csv", "a") as c:
-            c.write(f"{label(sep)},{len(t)},{int(t['s'].sum())},{cpu:.3f}\n")
+            c.write(f"{stem.name},{len(t)},{int(t['s'].sum())},{cpu:.3f}\n")
         print(f"{label(sep)}: {f}, {cpu:.0f} s", flush=True)
 
 
@@ -226,6 +232,29 @@ def report(out: Path, data: Path | None) -> None:
         )
     print()
     print(markdown(pd.DataFrame(sens), index=False))
+    # The variant: the jam broken at the left opening only. After the first avalanche
+    # the right opening starts every avalanche blocked; it lets disks out in an
+    # avalanche only if the flow at the left frees it.
+    variant = []
+    for sep in SEPARATIONS[1:]:
+        found = sorted((out / "units").glob(f"blast0_{label(sep)}_avalanches.csv*"))
+        if not found:
+            continue
+        t = pd.read_csv(found[0]).iloc[1:]
+        freed = int((t["s_1"] > 0).sum())
+        variant.append(
+            {
+                "L": sep,
+                "avalanches after the first": len(t),
+                "left opening's disks out": int(t["s_0"].sum()),
+                "avalanches in which the right one flowed": freed,
+                "fraction": f"{freed / len(t):.3f}" if freed else f"0 (< {3 / max(len(t), 1):.3f} at 95 %)",
+                "right opening's disks out": int(t["s_1"].sum()),
+            }
+        )
+    if variant:
+        print()
+        print(markdown(pd.DataFrame(variant), index=False))
     if data is not None:
         data.mkdir(parents=True, exist_ok=True)
         frame.to_csv(data / "summary.csv", index=False)
@@ -238,12 +267,13 @@ def main() -> None:
     r.add_argument("out", type=Path)
     r.add_argument("--workers", type=int, default=1)
     r.add_argument("--worker", type=int, default=0)
+    r.add_argument("--blast-one", action="store_true", help="the air jet at the left opening only")
     rep = sub.add_parser("report")
     rep.add_argument("out", type=Path)
     rep.add_argument("--data", type=Path)
     a = ap.parse_args()
     if a.cmd == "run":
-        run(a.out, a.workers, a.worker)
+        run(a.out, a.workers, a.worker, a.blast_one)
     else:
         report(a.out, a.data)
 

@@ -114,3 +114,39 @@ def test_the_same_continuous_flow_on_any_number_of_threads(silo):
     # Another seed, another flow: the recirculation's stream is the flow's.
     other = granjam.flow(silo, 3.0, **(args | {"seed": 9}))
     assert not other.exits["x"].equals(a.exits["x"])
+
+
+def test_a_jam_broken_at_one_opening_only_leaves_the_other_blocked():
+    # Two openings far apart in a wide box: the air jet at opening 0 only. Opening 1's
+    # blocking arch stands through every later avalanche unless the flow at 0 frees
+    # it, which far apart it cannot reach: opening 1 lets nothing out after the first jam.
+    p = granjam.deposit(granjam.random_initial(300, 16.0, seed=3), 16.0, MODEL, seed=3)
+    openings = [Opening(3.0, 4.0), Opening(3.0, 12.0)]
+    args = dict(unjam="blast", refill="continuous", disks=2000, avalanches=8, model=MODEL, seed=2)
+    one = granjam.flow(p, openings, unjam_only=0, **args)
+    both = granjam.flow(p, openings, **args)
+    t = one.avalanches
+    assert (t["ended"].iloc[:-1] == "jammed").all() and len(t) >= 3
+    assert (t["s_1"].iloc[1:] == 0).all(), t[["s_0", "s_1"]]
+    assert (t["s_0"].iloc[1:] > 0).any()
+    assert both.avalanches["s_1"].iloc[1:].sum() > 0
+    assert one.settings["unjam_only"] == 0 and "unjam_only" not in both.settings
+    # A resume keeps the rule.
+    part = granjam.flow(p, openings, unjam_only=0, **(args | {"avalanches": 3}))
+    pd.testing.assert_frame_equal(part.resume(avalanches=8, disks=2000).avalanches, t)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "exc", "match"),
+    [
+        ({"unjam_only": 2}, ValueError, "unjam_only"),
+        ({"unjam_only": -1}, ValueError, "unjam_only"),
+        ({"unjam_only": 1.0}, TypeError, "unjam_only"),
+        ({"unjam_only": True}, TypeError, "unjam_only"),
+        ({"unjam_only": 0, "unjam": "tap"}, ValueError, "whole silo"),
+    ],
+)
+def test_unjam_only_is_checked(silo, kwargs, exc, match):
+    openings = [Opening(2.5, 2.0), Opening(2.5, 6.0)]
+    with pytest.raises(exc, match=match):
+        granjam.flow(silo, openings, **({"unjam": "blast", "avalanches": 2} | kwargs))

@@ -593,6 +593,7 @@ def _avalanches(
     limit: int | None,
     disks: int | None,
     state: dict[str, Any],
+    unjam_only: int | None = None,
 ) -> Iterator[_Step]:
     """The engine: yields each avalanche in turn; ``state`` holds, when it returns, the
     packing the next avalanche would start from (``"packing"``, ``"labels"``), why it
@@ -611,11 +612,13 @@ def _avalanches(
     while limit is None or i < limit:
         to_remove = np.zeros(0, dtype=np.int64)
         if jammed:
-            # Break the last avalanche's jam (its streams are avalanche i - 1's).
+            # Break the last avalanche's jam (its streams are avalanche i - 1's), at
+            # every blocked opening or at the one ``unjam_only`` names.
+            broken = placed if unjam_only is None else (placed[unjam_only],)
             if unjam == "remove":
-                to_remove = _unjam_disks(current, placed, remove)
+                to_remove = _unjam_disks(current, broken, remove)
             elif unjam == "blast":
-                current, _ = _blasted(current, placed, model, flow_stream(seed, _BLAST, i - 1), *blast)
+                current, _ = _blasted(current, broken, model, flow_stream(seed, _BLAST, i - 1), *blast)
                 # The lifted disks keep their places in the packing: the labels hold.
             else:
                 current = tap(current, gamma, model=model, seed=flow_stream(seed, _TAP, i - 1).state)
@@ -668,6 +671,7 @@ def checked_flow_arguments(
     blast_radius: object = None,
     blast_strength: object = 1.0,
     gamma: object = 1.0,
+    unjam_only: object = None,
 ) -> dict[str, Any]:
     """The arguments of :func:`flow` for a silo in ``scene``, checked (a TypeError or
     ValueError naming the argument) and in their final form: ``openings`` placed, the
@@ -700,6 +704,17 @@ def checked_flow_arguments(
     gamma = as_real(gamma, "gamma")
     if gamma <= 0:
         raise ValueError(f"gamma must be > 0, got {gamma}")
+    if unjam_only is not None:
+        if isinstance(unjam_only, bool) or not isinstance(unjam_only, numbers.Integral):
+            raise TypeError(f"unjam_only must be an int (an opening's index) or None, got {type(unjam_only).__name__}")
+        if not 0 <= int(unjam_only) < len(placed):
+            raise ValueError(
+                f"unjam_only must be the index of one of the flow's {len(placed)} opening(s), got {unjam_only}"
+            )
+        if checked["unjam"] == "tap":
+            raise ValueError("unjam_only needs unjam='remove' or 'blast': a tap shakes the whole silo")
+        unjam_only = int(unjam_only)
+    checked["unjam_only"] = unjam_only
     return checked | {"openings": placed, "blast_radius": radius, "blast_strength": strength, "gamma": gamma}
 
 
@@ -717,6 +732,7 @@ def flow(
     blast_radius: float | None = None,
     blast_strength: float = 1.0,
     gamma: float = 1.0,
+    unjam_only: int | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> Flow:
     """A sequence of avalanches through an opening: let the silo flow until it jams, put
@@ -774,6 +790,11 @@ def flow(
         region, in (0, 1] (default 1: every one).
     gamma : float
         With ``unjam="tap"``: the tap's Γ (> 0).
+    unjam_only : int, optional
+        With several openings and ``unjam="remove"`` or ``"blast"``: break the jam at
+        the opening of this index only (the others stay as the jam left them, and flow
+        again only if the flow beside them frees them: the two-outlet experiments'
+        question). Default: every blocked opening.
     progress : callable, optional
         Called as ``progress(avalanches_done, disks_out)`` after each avalanche (the
         CLI's bar).
@@ -804,6 +825,7 @@ def flow(
         blast_radius=blast_radius,
         blast_strength=blast_strength,
         gamma=gamma,
+        unjam_only=unjam_only,
     )
     if progress is not None and not callable(progress):
         raise TypeError(f"progress must be callable, got {type(progress).__name__}")
@@ -816,7 +838,8 @@ def _settings(checked: dict[str, Any], n: int) -> dict[str, Any]:
     """A flow's ``settings`` from :func:`checked_flow_arguments`' answer, for a silo of
     ``n`` disks."""
     names = ("unjam", "refill", "avalanches", "disks", "seed", "remove", "blast_radius", "blast_strength", "gamma")
-    return {"openings": [o.to_dict() for o in checked["openings"]], **{k: checked[k] for k in names}, "n": n}
+    extra = {} if checked.get("unjam_only") is None else {"unjam_only": checked["unjam_only"]}
+    return {"openings": [o.to_dict() for o in checked["openings"]], **{k: checked[k] for k in names}, **extra, "n": n}
 
 
 def flow_from(
@@ -883,6 +906,8 @@ def _steps(
         stream_of=lambda i: discharge_stream(seed, i, group),
         blast=(settings["blast_radius"], settings["blast_strength"]),
         gamma=settings["gamma"],
+        # Absent from the settings of flows made before it existed: every opening.
+        unjam_only=settings.get("unjam_only"),
         limit=limit,
         disks=disks,
         state=state,
