@@ -241,14 +241,24 @@ def report(out: Path, data: Path | None) -> None:
         if not found:
             continue
         t = pd.read_csv(found[0]).iloc[1:]
-        freed = int((t["s_1"] > 0).sum())
+        e = pd.read_csv(sorted((out / "units").glob(f"blast0_{label(sep)}_exits.csv*"))[0])
+        flowed = t.loc[t["s_1"] > 0, "avalanche"]
+        # When the right opening's first disk left: in the first sweep, it was a disk
+        # the unjam's closed-box deposit had laid on the base over it (the jet's disks
+        # settle with every opening closed), not a disk the flow beside it freed.
+        first = e[(e["opening"] == 1) & e["avalanche"].isin(flowed)].groupby("avalanche")["sweep"].min()
+        at_once, later = int((first <= 1).sum()), int((first > 1).sum())
         variant.append(
             {
                 "L": sep,
                 "avalanches after the first": len(t),
                 "left opening's disks out": int(t["s_0"].sum()),
-                "avalanches in which the right one flowed": freed,
-                "fraction": f"{freed / len(t):.3f}" if freed else f"0 (< {3 / max(len(t), 1):.3f} at 95 %)",
+                "right one flowed": len(flowed),
+                "from the first sweep": at_once,
+                "freed later, by the flow": later,
+                "freed by the flow, fraction": f"{later / len(t):.3f}"
+                if later
+                else f"0 (< {3 / max(len(t), 1):.3f} at 95 %)",
                 "right opening's disks out": int(t["s_1"].sum()),
             }
         )
