@@ -212,7 +212,10 @@ def by_silo(out: Path, t: pd.DataFrame) -> pd.DataFrame:
     gaps = start_gaps(out, sorted(t["silo"].unique()))
     end = out / "gaps.csv"
     ends = (
-        pd.read_csv(end, names=["unit", "gap_start", "gap_end"]).set_index("unit")["gap_end"]
+        # A unit two workers both ran is there twice, with the same gaps: the last kept.
+        pd.read_csv(end, names=["unit", "gap_start", "gap_end"])
+        .drop_duplicates("unit", keep="last")
+        .set_index("unit")["gap_end"]
         if end.exists()
         else pd.Series(dtype=float)
     )
@@ -248,13 +251,27 @@ def report(out: Path) -> None:
     silos = by_silo(out, t)
     silos.to_csv(out / "by_silo.csv", index=False)
     print()
+
     # How much of the spread between silos the first layer's gap explains: the rank
     # correlation of each silo's ⟨s⟩ with its gap at the start, per cell.
+    def spearman(g: pd.DataFrame, column: str) -> float:
+        g = g.dropna(subset=[column])
+        return g["<s>"].rank().corr(g[column].rank()) if len(g) > 2 else np.nan
+
     corr = silos.groupby(["D", "unjam"]).apply(
-        lambda g: g["<s>"].rank().corr(g["gap at start"].rank()) if len(g) > 2 else np.nan, include_groups=False
+        lambda g: pd.Series(
+            {
+                "Spearman(<s>, gap at start)": spearman(g, "gap at start"),
+                "Spearman(<s>, gap at end)": spearman(g, "gap at end"),
+                "silos with a gap at end": int(g["gap at end"].notna().sum()),
+            }
+        ),
+        include_groups=False,
     )
-    print(markdown(corr.rename("Spearman(<s>, gap at start)").reset_index(), index=False, floatfmt=".2f"))
+    print(markdown(corr.reset_index(), index=False, floatfmt=".2f"))
     costs = pd.read_csv(out / "costs.csv", names=["unit", "silo", "D", "unjam", "avalanches", "disks", "cpu_s"])
+    # A unit two workers both ran (the same flow, bit for bit) is counted once.
+    costs = costs.drop_duplicates("unit", keep="last")
     c = costs.groupby(["D", "unjam"])[["avalanches", "disks", "cpu_s"]].sum()
     c["ms per avalanche"] = 1000 * c["cpu_s"] / c["avalanches"]
     c["ms per disk out"] = 1000 * c["cpu_s"] / c["disks"].clip(lower=1)
