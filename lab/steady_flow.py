@@ -130,22 +130,10 @@ def run(
 
 
 def start_gaps(out: Path, silos: list[int]) -> pd.DataFrame:
-    """The opening the first layer of each silo leaves at each D, from the silo itself
-    (made again as the run makes it; cached in ``start_gaps.csv``)."""
-    import granjam
+    """The opening the first layer of each silo leaves at each D (``tools/first_layer.py``)."""
+    from first_layer import start_gaps as gaps
 
-    path = out / "start_gaps.csv"
-    known = pd.read_csv(path) if path.exists() else pd.DataFrame(columns=["silo", "D", "gap"])
-    rows = []
-    for j in silos:
-        if (known["silo"] == j).any():
-            continue
-        p, _ = silo(j)
-        rows += [{"silo": j, "D": d, "gap": granjam.first_layer_opening(p, d).gap} for d in OPENINGS]
-    if rows:
-        known = pd.concat([known, pd.DataFrame(rows)], ignore_index=True)
-        known.to_csv(path, index=False)
-    return known
+    return gaps(out, silos, silo, OPENINGS)
 
 
 def rates(exits: pd.DataFrame, delta: float) -> np.ndarray:
