@@ -190,7 +190,7 @@ def start_gaps(out: Path, silos: list[int]) -> pd.DataFrame:
     """The opening the first layer of each silo leaves at each D (``tools/first_layer.py``)."""
     from first_layer import start_gaps as gaps
 
-    return gaps(out, silos, silo, APERTURES)
+    return gaps(out, silos, silo, APERTURES, recipe=f"N={N}, W={WIDTH}, taps={TAPS}")
 
 
 def by_silo(out: Path, t: pd.DataFrame) -> pd.DataFrame:

@@ -133,7 +133,7 @@ def start_gaps(out: Path, silos: list[int]) -> pd.DataFrame:
     """The opening the first layer of each silo leaves at each D (``tools/first_layer.py``)."""
     from first_layer import start_gaps as gaps
 
-    return gaps(out, silos, silo, OPENINGS)
+    return gaps(out, silos, silo, OPENINGS, recipe=f"N={N}, W={WIDTH}, taps={TAPS}")
 
 
 def rates(exits: pd.DataFrame, delta: float) -> np.ndarray:
