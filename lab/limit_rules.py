@@ -58,7 +58,6 @@ import json
 import math
 import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -92,20 +91,23 @@ class ZenoError(RuntimeError):
     """Events piled up at one instant, or too many events (the dynamics has no next event)."""
 
 
-@dataclass
 class Disk:
-    """One disk's state: its motion since ``t0`` and its contacts (the first one its support)."""
+    """One disk's state: its motion since ``t0`` and its contacts (the first one its support).
 
-    p0: np.ndarray
-    t0: float = 0.0
-    status: int = FALL
-    contacts: list = field(default_factory=list)
-    q0: np.ndarray | None = None  # RIDE: the support's centre at t0
-    angle0: float = 0.0  # ROLL, REL: the centre's angle about the support at t0
-    side: float = 1.0  # ROLL, REL, TWO: +1 anticlockwise about the support, -1 clockwise
-    branch: float = 1.0  # TWO: which of the two points touching both contacts
-    kind: int = ROLL  # TWO: its free motion on its support (ROLL, RIDE, REL or SLIDE)
-    track: list = field(default_factory=list)  # SLIDE: its integration steps since t0
+    (A plain class, not a dataclass: ``tests/test_lab.py`` loads the lab's scripts without
+    registering them as modules, which a dataclass's annotations need.)"""
+
+    def __init__(self, p0: np.ndarray) -> None:
+        self.p0 = p0
+        self.t0 = 0.0
+        self.status = FALL
+        self.contacts: list = []  # the first one its support
+        self.q0: np.ndarray | None = None  # RIDE: the support's centre at t0
+        self.angle0 = 0.0  # ROLL, REL, SLIDE: the centre's angle about the support at t0
+        self.side = 1.0  # ROLL, REL, SLIDE, TWO: +1 anticlockwise about the support, -1 clockwise
+        self.branch = 1.0  # TWO: which of the two points touching both contacts
+        self.kind = ROLL  # TWO: its free motion on its support (ROLL, RIDE, REL or SLIDE)
+        self.track: list = []  # SLIDE: its integration steps since t0
 
 
 def unit(v: np.ndarray) -> np.ndarray:
