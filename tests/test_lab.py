@@ -136,3 +136,71 @@ def test_delta_gate_fit_recovers_a_line_and_its_intercept_error(lab_path):
     assert fit["chi2"] == pytest.approx(0.0, abs=1e-12) and fit["dof"] == 1
     expected = 0.001 * np.sqrt((x**2).sum() / (3 * (x**2).sum() - x.sum() ** 2))
     assert fit["a_err"] == pytest.approx(expected)
+
+
+def test_delta_gate_n_of_k_measures_are_counts_per_particle(lab_path):
+    # n(k) enters the gate as arches of k disks per particle, per packing, with the same
+    # errors as the other packing measures; data without the counts (the box's first run)
+    # give no n(k) rows, and a scene built for one opening (the hopper) gives its packing
+    # measures per opening.
+    import delta_gate
+    import pandas as pd
+
+    rows = []
+    for chain in range(2):
+        for tap in range(20):
+            counts = {"nk2": 10 + chain, "nk3": 4, "nk4": 2, "nk5": 1, "nk6plus": tap % 2}
+            rows.append({"gamma": 1.0, "delta": 0.0062, "chain": chain, "tap": tap, "phi": 0.75,
+                         "arches_per_particle": 0.2, "mean_arch_size": 2.2, "disks": 100, **counts})  # fmt: skip
+    packings = pd.DataFrame(rows)
+    discharges = pd.DataFrame(columns=["gamma", "delta", "chain", "tap", "D", "s", "jammed"])
+    m = delta_gate.measures_of(packings, discharges).set_index("measure")
+    assert m.loc["nk2_pp", "value"] == pytest.approx(0.105) and m.loc["nk6plus_pp", "value"] == pytest.approx(0.005)
+    # The two chains differ by 0.01 in n(2) per particle: between-chain error 0.005.
+    assert m.loc["nk2_pp", "err"] == pytest.approx(0.005)
+    old = delta_gate.measures_of(packings.drop(columns=list(delta_gate.NK_COLUMNS)), discharges)
+    assert set(old["measure"]) == {"phi", "arches_per_particle", "mean_arch_size"}
+    hopper = delta_gate.measures_of(packings.assign(made_for_D=2.5), discharges)
+    assert {"phi_D2.5", "nk3_pp_D2.5"} <= set(hopper["measure"])
+    assert delta_gate.label_of("nk6plus_pp_D2.5") == ("n(6+) per particle (D = 2.5 scene)", 4)
+
+
+def test_delta_gate_scenes_run_and_report_n_of_k(lab_path, tmp_path, monkeypatch):
+    # A tiny cell of each new scene (a few disks, two packings) runs in the scene its study
+    # defines and is reported with its arch counts; the box keeps the first run's names.
+    import delta_gate
+    import pandas as pd
+
+    monkeypatch.setattr(delta_gate, "PACKINGS", 2)
+    monkeypatch.setattr(delta_gate, "EQUILIBRATION", {1.0: 1})
+    for scene in ("hopper", "obstacle", "mix14"):
+        monkeypatch.setitem(delta_gate.SCENE_N, scene, 40)
+    assert delta_gate.cell_name(1.0, 0.0062, 3) == "g1_d0.0062_c3"
+    assert delta_gate.parse_scene("box:7") == ("box", 7)
+    with pytest.raises(ValueError, match="--scene"):
+        delta_gate.parse_scene("silo")
+    out = tmp_path / "out"
+    for scene in ("hopper", "obstacle", "mix14"):
+        delta_gate.run_cell(out, scene, 1.0, 0.0062, 0)
+        study = granjam.load(next((out / delta_gate.cell_name(1.0, 0.0062, 0, scene)).glob("**/study.json")).parent)
+        if scene == "hopper":
+            assert len(study.spec.scene.walls) == 2
+        elif scene == "obstacle":
+            assert study.spec.scene.obstacles[0].radius == 1.0
+        else:
+            assert study.spec.protocol.sizes == granjam.Bidisperse(1.4)
+    args = type("Args", (), {})()
+    for scene in ("hopper", "obstacle", "mix14"):
+        args.out, args.scene, args.data = str(out), scene, str(tmp_path / scene)
+        delta_gate.cmd_report(args)
+        packings = pd.read_csv(tmp_path / scene / "packings.csv.gz")
+        cells = pd.read_csv(tmp_path / scene / "cells.csv")
+        assert list(cells["scene"]) == [scene]
+        assert set(delta_gate.NK_COLUMNS) <= set(packings.columns) and (packings["disks"] == 40).all()
+        # The counts are those of the saved packings' arches.
+        total = packings[list(delta_gate.NK_COLUMNS)].sum(axis=1)
+        assert (total == packings["arches_per_particle"] * 40).all()
+        made_for = sorted(packings["made_for_D"].dropna().unique())
+        assert made_for == ([2.0, 2.5, 3.0] if scene == "hopper" else [])
+        discharges = pd.read_csv(tmp_path / scene / "discharges.csv.gz")
+        assert sorted(discharges["D"].unique()) == [2.0, 2.5, 3.0]
