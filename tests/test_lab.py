@@ -204,3 +204,9 @@ def test_delta_gate_scenes_run_and_report_n_of_k(lab_path, tmp_path, monkeypatch
         assert made_for == ([2.0, 2.5, 3.0] if scene == "hopper" else [])
         discharges = pd.read_csv(tmp_path / scene / "discharges.csv.gz")
         assert sorted(discharges["D"].unique()) == [2.0, 2.5, 3.0]
+    # A report into a folder whose cells.csv lists cells OUT does not hold (the box's first
+    # run, whose packings are gone) would drop them: refused.
+    cells = pd.read_csv(tmp_path / "mix14" / "cells.csv")
+    pd.concat([cells, cells.assign(chain=5)]).to_csv(tmp_path / "mix14" / "cells.csv", index=False)
+    with pytest.raises(SystemExit, match="would drop them"):
+        delta_gate.cmd_report(args)
