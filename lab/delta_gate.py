@@ -417,7 +417,9 @@ LABELS = {
     f"hazard{HAZARD_SPLIT}_D2": (f"hazard, k < {HAZARD_SPLIT}, D = 2", 4),
     f"hazard{HAZARD_SPLIT}_D2.5": (f"hazard, k < {HAZARD_SPLIT}, D = 2.5", 4),
     f"hazard{HAZARD_SPLIT}_D3": (f"hazard, k < {HAZARD_SPLIT}, D = 3", 4),
-    **{f"nk{k}_pp": (f"n({k}) per particle", 4) for k in NK_SIZES}, f"nk{NK_TOP}plus_pp": (f"n({NK_TOP}+) per particle", 4),
+    # n(k) per particle falls about fivefold per k: digits enough for its errors.
+    **{f"nk{k}_pp": (f"n({k}) per particle", 4 if k < 4 else 5) for k in NK_SIZES},
+    f"nk{NK_TOP}plus_pp": (f"n({NK_TOP}+) per particle", 6),
 }  # fmt: skip
 
 
