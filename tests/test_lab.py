@@ -162,7 +162,7 @@ def test_delta_gate_n_of_k_measures_are_counts_per_particle(lab_path):
     assert set(old["measure"]) == {"phi", "arches_per_particle", "mean_arch_size"}
     hopper = delta_gate.measures_of(packings.assign(made_for_D=2.5), discharges)
     assert {"phi_D2.5", "nk3_pp_D2.5"} <= set(hopper["measure"])
-    assert delta_gate.label_of("nk6plus_pp_D2.5") == ("n(6+) per particle (D = 2.5 scene)", 4)
+    assert delta_gate.label_of("nk6plus_pp_D2.5") == ("n(6+) per particle (D = 2.5 scene)", 6)
 
 
 def test_delta_gate_scenes_run_and_report_n_of_k(lab_path, tmp_path, monkeypatch):
