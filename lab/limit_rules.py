@@ -948,9 +948,31 @@ def cmd_report(args) -> None:
     data = Path(args.data)
     data.mkdir(parents=True, exist_ok=True)
     frame.to_csv(data / "summary.csv", index=False, float_format="%.6g")
-    text = markdown(frame.round(3).fillna(""), index=False)
-    (data / "report.txt").write_text(text + "\n")
-    print(text)
+    text = markdown(frame.round(3).astype(object).where(frame.notna(), ""), index=False)
+    compact = compact_table(frame)
+    (data / "report.txt").write_text(compact + "\n\n" + text + "\n")
+    print(compact + "\n\n" + text)
+
+
+def compact_table(frame: pd.DataFrame) -> str:
+    """Per scene: the stepped kernel's far fractions (δ = 0.0062 and the other seed at δ =
+    0.000625) and moves per disk at δ = 0.0062, then per rule the far fraction, starred where
+    the run did not close, and events per disk."""
+    rows = []
+    for scene, group in frame.groupby("scene", sort=False):
+        by = group.set_index("rule")
+        disks = int(group["disks"].iloc[0])
+        row = {"scene": scene, "disks": disks}
+        row["stepped δ=0.0062"] = f"{by.loc['stepped δ=0.0062 s0', 'far']:.2f}"
+        row["stepped, other seed"] = f"{by.loc['stepped δ=0.000625 s1', 'far']:.2f}"
+        row["stepped moves/disk"] = f"{by.loc['stepped δ=0.0062 s0', 'events'] / disks:.0f}"
+        for rule in RULES:
+            if rule in by.index:
+                far, closed = by.loc[rule, "far"], bool(by.loc[rule, "closed"])
+                row[rule] = f"{far:.2f}" + ("" if closed else "*")
+                row[f"{rule} events/disk"] = f"{by.loc[rule, 'events'] / disks:.1f}" if closed else "-"
+        rows.append(row)
+    return markdown(pd.DataFrame(rows), index=False)
 
 
 def main() -> None:
