@@ -61,6 +61,7 @@ import granjam
 from granjam import Bidisperse, Model, Protocol, Scene
 from granjam.arch_analysis import arches
 from granjam.stats import hazard
+from granjam.study.runner import check_folder
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -185,11 +186,16 @@ def parse_scene(word: str) -> tuple[str, int]:
 def run_cell(out: Path, scene: str, gamma: float, delta: float, chain: int) -> float:
     """Run one cell (all its studies) unless done; its CPU seconds (0 when it was done)."""
     folder = out / cell_name(gamma, delta, chain, scene)
+    studies = studies_of(scene, gamma, delta, chain)
     if (folder / "cell.json").exists():
+        # A done cell is skipped only if it holds these studies: a changed protocol is refused
+        # by name (run_study's own check, which the skip would otherwise bypass).
+        for sub, spec, _ in studies:
+            check_folder(folder / sub if sub else folder, spec)
         return 0.0
     cpu, wall = time.process_time(), time.time()
     subfolders = []
-    for sub, spec, _ in studies_of(scene, gamma, delta, chain):
+    for sub, spec, _ in studies:
         study = granjam.study.run_study(folder / sub if sub else folder, spec, threads=1, progress=False)
         if not study.complete:
             raise RuntimeError(f"{folder.name}/{sub}: run_study returned an incomplete study")

@@ -210,3 +210,30 @@ def test_delta_gate_scenes_run_and_report_n_of_k(lab_path, tmp_path, monkeypatch
     pd.concat([cells, cells.assign(chain=5)]).to_csv(tmp_path / "mix14" / "cells.csv", index=False)
     with pytest.raises(SystemExit, match="would drop them"):
         delta_gate.cmd_report(args)
+
+
+def test_delta_gate_refuses_a_done_cell_of_another_protocol(lab_path, tmp_path, monkeypatch):
+    # A cell with its cell.json is skipped on a rerun, but only if it holds the studies the
+    # run would make: a changed protocol is refused by name, not silently kept.
+    import dataclasses
+
+    import delta_gate
+
+    original = delta_gate.studies_of
+
+    def tiny(taps):
+        def studies(scene, gamma, delta, chain):
+            return [
+                (sub, dataclasses.replace(spec, protocol=spec.protocol.replace(
+                    n=40, equilibration_taps=1, production_taps=taps, save_every=1)), d)
+                for sub, spec, d in original(scene, gamma, delta, chain)
+            ]  # fmt: skip
+
+        return studies
+
+    monkeypatch.setattr(delta_gate, "studies_of", tiny(2))
+    delta_gate.run_cell(tmp_path, "box", 1.0, 0.0062, 0)
+    assert delta_gate.run_cell(tmp_path, "box", 1.0, 0.0062, 0) == 0.0  # done: skipped
+    monkeypatch.setattr(delta_gate, "studies_of", tiny(3))
+    with pytest.raises(ValueError, match="other parameters"):
+        delta_gate.run_cell(tmp_path, "box", 1.0, 0.0062, 0)
