@@ -123,8 +123,8 @@ class LimitPour:
         The starting centres (no overlaps, every centre at least 0.5 above the base).
     width : float
         The box's width.
-    rider : {"rigid", "relative"}
-        How a disk whose only support moves away moves.
+    rider : {"rigid", "relative", "fall", "mean"}
+        How a disk whose only contact moves away from it moves (the module's docstring).
     follow : bool
         Whether a disk whose free motion carries it into a second contact that moves keeps
         touching both (the projected flow); without it that contact is lost at once and
@@ -822,6 +822,16 @@ class LimitPour:
 # --- the screening ---------------------------------------------------------------------------
 
 
+def engine_fingerprint() -> str:
+    """A hash of the prototype's source (everything above the screening): each run records
+    it, and the report refuses a run made by another version, so a changed rule never leaves
+    an old run in the tables unseen (``run`` skips the files it finds)."""
+    import hashlib
+
+    text = Path(__file__).read_text(encoding="utf-8")
+    return hashlib.sha256(text.split("# --- the screening")[0].encode()).hexdigest()[:16]
+
+
 def scenes() -> dict:
     """The starting centres and widths of ``lab/limit_probe.py``'s scenes that a prototype in
     Python can run (up to 300 disks)."""
@@ -877,7 +887,7 @@ def cmd_run(args) -> None:
             pour = LimitPour(
                 start, width, **options, max_events=EVENTS_PER_DISK * len(start) + 2000, cpu_budget=args.budget
             )
-            info = {"rule": rule}
+            info = {"rule": rule, "engine": engine_fingerprint()}
             try:
                 pour.run()
                 info["problems"] = pour.check()
@@ -899,6 +909,7 @@ def cmd_report(args) -> None:
     (ended at rest, valid, within its events), its events, the far fraction against the stepped
     packing at δ = 0.000625 (seed 0), the CPU, and where the moving disks spent their time."""
     out = Path(args.out)
+    engine = engine_fingerprint()
     rows = []
     for name in scenes():
         ref_path = out / f"{name}_stepped_d0.000625_s0.csv"
@@ -926,6 +937,11 @@ def cmd_report(args) -> None:
             if not path.exists():
                 continue
             info = json.loads(path.with_suffix(".json").read_text())
+            if info.get("engine") != engine:
+                raise SystemExit(
+                    f"{path.name} was run by another version of the prototype (engine {info.get('engine')}, "
+                    f"now {engine}): delete it and run again"
+                )
             moving = sum(info["disk_time"].values()) or math.nan
             share = {k: v / moving for k, v in info["disk_time"].items()}
             rows.append(
