@@ -855,28 +855,32 @@ RULES = {
 }
 
 
-def cmd_run(args) -> None:
+def run_stepped(out: Path, name: str, start: np.ndarray, width: float, seeds: int) -> None:
+    """The plain kernel's packings of a scene at each δ of ``STEPPED`` and each seed, one CSV
+    (and its moves, sweeps and CPU) per (δ, seed); the files found are kept (the plain kernel
+    is deterministic). ``lab/limit_flow.py`` compares with the same files."""
     import granjam
 
+    for delta in STEPPED:
+        for seed in range(seeds):
+            path = out / f"{name}_stepped_d{delta:g}_s{seed}.csv"
+            if path.exists():
+                continue
+            c0 = time.process_time()
+            p, stats = granjam.deposit(start, width, granjam.Model(kernel="plain", delta=delta), seed=seed, stats=True)
+            pd.DataFrame(p.positions, columns=["x", "y"]).to_csv(path, index=False)
+            info = {"cpu_s": time.process_time() - c0, "moves": int(stats["moves"]), "sweeps": int(stats["sweeps"])}
+            path.with_suffix(".json").write_text(json.dumps(info))
+            print(f"{path.name}: {time.process_time() - c0:.1f} s", flush=True)
+
+
+def cmd_run(args) -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for name, (start, width) in scenes().items():
         if args.scenes and name not in args.scenes:
             continue
-        for delta in STEPPED:
-            for seed in range(args.seeds):
-                path = out / f"{name}_stepped_d{delta:g}_s{seed}.csv"
-                if path.exists():
-                    continue
-                c0 = time.process_time()
-                p, stats = granjam.deposit(
-                    start, width, granjam.Model(kernel="plain", delta=delta), seed=seed, stats=True
-                )
-                frame = pd.DataFrame(p.positions, columns=["x", "y"])
-                frame.to_csv(path, index=False)
-                info = {"cpu_s": time.process_time() - c0, "moves": int(stats["moves"]), "sweeps": int(stats["sweeps"])}
-                path.with_suffix(".json").write_text(json.dumps(info))
-                print(f"{path.name}: {time.process_time() - c0:.1f} s", flush=True)
+        run_stepped(out, name, start, width, args.seeds)
         for rule, options in RULES.items():
             if args.rules and rule not in args.rules:
                 continue

@@ -1,0 +1,106 @@
+"""The projected unit-speed flow of issue 33's rule screening (``lab/limit_flow.py``): analytic
+times and places, convergence in its step, the small scenes it reproduces and the pour it
+does not (``docs/notebook/delta-limit.md``, "The projected flow per cluster")."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import granjam
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "lab"))
+import limit_flow  # noqa: E402
+from limit_flow import VARIANTS, FlowPour, far_fraction  # noqa: E402
+
+STACK3 = np.array([[2.0, 1.5], [2.35, 2.6], [2.8, 3.7]])
+COLUMN10 = np.array([[3.0 + 0.3 * np.sin(1.7 * i), 1.0 + 1.05 * i] for i in range(10)])
+
+
+def test_a_lone_disk_lands_after_its_height_of_model_time():
+    pour = FlowPour([[3.0, 7.25]], 10.0, h=0.01).run()
+    assert pour.closed and pour.check() == []
+    assert pour.x[0] == pytest.approx([3.0, 0.5], abs=1e-12)
+    assert pour.t == pytest.approx(6.75, abs=1e-9)
+
+
+def test_a_disk_landing_off_centre_rolls_at_unit_speed_down_its_pivot_to_the_base():
+    # Disk 1 lands on disk 0 at dx = 0.3, then rolls down the unit circle about it: the time
+    # is the fall plus the angle, each to within a step.
+    h = 0.001
+    pour = FlowPour([[2.0, 0.5], [2.3, 3.0]], 10.0, h=h).run()
+    assert pour.closed and pour.check() == []
+    assert pour.x[1] == pytest.approx([3.0, 0.5], abs=1e-6)
+    landing = 3.0 - (0.5 + math.sqrt(0.91))
+    assert pour.t == pytest.approx(landing + math.atan2(math.sqrt(0.91), 0.3), abs=2 * h)
+    assert not pour.jammed.any()
+
+
+@pytest.mark.parametrize("start, width", [(STACK3, 5.0), (COLUMN10, 6.0)], ids=["stack3", "column10"])
+@pytest.mark.parametrize("variant", ["symmetric", "lower-first"])
+def test_the_flow_ends_where_the_stepped_kernels_end_on_the_leaning_stack_and_column(start, width, variant):
+    # Riders on rolling disks, the case the pairwise rules split on: only the projected fall
+    # reproduced them there (tests/test_limit_rules.py); the flow per cluster does too.
+    stepped = granjam.deposit(start, width, granjam.Model(kernel="plain", delta=0.000625), seed=0).positions
+    pour = FlowPour(start, width, h=0.005, **VARIANTS[variant]).run()
+    assert pour.closed and pour.check() == []
+    assert np.abs(pour.x - stepped).max() < 1e-4
+
+
+@pytest.mark.parametrize("variant", list(VARIANTS))
+def test_every_variant_closes_valid_and_converges_in_its_step(variant):
+    start = granjam.random_initial(30, 6.0, seed=3)
+    coarse = FlowPour(start, 6.0, h=0.01, **VARIANTS[variant]).run()
+    fine = FlowPour(start, 6.0, h=0.005, **VARIANTS[variant]).run()
+    for pour in (coarse, fine):
+        assert pour.closed and pour.check() == []
+        assert pour.max_overlap < 1e-9
+    # No disk ends elsewhere when the step halves: the flow has a limit on this pour.
+    assert far_fraction(coarse.x, fine.x) == 0.0
+    assert np.abs(coarse.x - fine.x).max() < 0.05
+
+
+def test_the_symmetric_flow_packs_a_pour_of_60_denser_than_the_stepped_kernels():
+    # The screen's headline (docs/data/limit_flow): the flow has a limit, but not the stepped
+    # kernels' one. Most disks end elsewhere and the pile is lower.
+    start, width = granjam.random_initial(60, 8.0, seed=11), 8.0
+    stepped = granjam.deposit(start, width, granjam.Model(kernel="plain", delta=0.0062), seed=0).positions
+    pour = FlowPour(start, width, h=0.01).run()
+    assert pour.closed and pour.check() == []
+    assert far_fraction(stepped, pour.x) > 0.5
+    assert pour.x[:, 1].mean() < stepped[:, 1].mean() - 0.2
+
+
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        (dict(h=0.0), "h must be positive"),
+        (dict(h=-0.01), "h must be positive"),
+        (dict(h=0.01, coupling="heaviest-first"), "coupling must be one of"),
+        (dict(h=0.01, hold="never"), "hold must be one of"),
+    ],
+)
+def test_bad_options_are_refused_by_name(options, message):
+    with pytest.raises(ValueError, match=message):
+        FlowPour(STACK3, 5.0, **options)
+
+
+def test_starting_centres_of_the_wrong_shape_are_refused():
+    with pytest.raises(ValueError, match="start must be an"):
+        FlowPour([1.0, 2.0, 3.0], 5.0, h=0.01)
+
+
+def test_the_report_refuses_a_run_of_another_version(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    stepped = granjam.deposit(STACK3, 5.0, granjam.Model(kernel="plain", delta=0.0062), seed=0).positions
+    np.savetxt(out / "stack3_stepped_d0.000625_s0.csv", stepped, delimiter=",", header="x,y", comments="")
+    np.savetxt(out / "stack3_symmetric_h0.02.csv", stepped, delimiter=",", header="x,y", comments="")
+    (out / "stack3_symmetric_h0.02.json").write_text('{"engine": "0000000000000000"}')
+    args = type("Args", (), dict(out=str(out), data=str(tmp_path / "data")))
+    with pytest.raises(SystemExit, match="another version of the prototype"):
+        limit_flow.cmd_report(args)
