@@ -458,17 +458,24 @@ def far_fraction(a: np.ndarray, b: np.ndarray, far: float = 0.1) -> float:
     return float(np.mean(np.hypot(*(a - b).T) > far))
 
 
+CONTACT_GAP = 1e-3  # two disks this close count as in contact in the report's z (both models)
+
+
 def measures(p: np.ndarray, width: float) -> dict:
     """The statistics a packing is judged by when its disks' places are one outcome of many:
-    the mean height of the centres and φ in the bulk window (``granjam.packing_fraction``)."""
+    the mean height of the centres, φ in the bulk window (``granjam.packing_fraction``) and z,
+    the disk–disk contacts per disk (gaps below ``CONTACT_GAP``)."""
     import granjam
+    from granjam import _core
 
-    packing = granjam.Packing(p, np.full((len(p), 2), granjam.NONE), width)
-    try:
-        phi = granjam.packing_fraction(packing)
-    except ValueError:  # too small a pile for a bulk window
-        phi = math.nan
-    return {"mean_y": float(p[:, 1].mean()), "phi": phi}
+    # granjam.Packing refuses the O(h²) overlaps the catch-up scheme leaves (2.6e-4 at h =
+    # 0.01), so φ is taken from the core's functions that granjam.packing_fraction calls, in
+    # the same bulk window (2 diameters in); on the stepped packings the two agree (tests).
+    scene = granjam.Scene(width).to_dict()
+    window = _core.bulk_window(np.ascontiguousarray(p), scene, 2.0)
+    phi = math.nan if window is None else _core.packing_fraction(np.ascontiguousarray(p), scene, *window, None)
+    pairs = cKDTree(p).query_pairs(1.0 + CONTACT_GAP, output_type="ndarray")
+    return {"mean_y": float(p[:, 1].mean()), "phi": phi, "z": 2.0 * len(pairs) / len(p)}
 
 
 def cmd_report(args) -> None:
@@ -538,6 +545,9 @@ def variant_rows(out: Path, name: str, width: float, variant: str, reference: di
                 phi=own["phi"],
                 phi_minus_stepped=own["phi"] - reference["phi"],
                 stepped_phi_spread=reference["spread"]["phi"],
+                z=own["z"],
+                z_minus_stepped=own["z"] - reference["z"],
+                stepped_z_spread=reference["spread"]["z"],
                 jammed=info["jammed"],
                 max_overlap=info["max_overlap"],
                 steps=info["steps"],
@@ -547,6 +557,11 @@ def variant_rows(out: Path, name: str, width: float, variant: str, reference: di
             )
         )
     return rows
+
+
+def signed(value: float, form: str = "{:+.3f}") -> str:
+    """A table cell: blank where a measure has no value (φ in a pile too small for a window)."""
+    return "" if math.isnan(value) else form.format(value)
 
 
 def compact_table(frame: pd.DataFrame) -> str:
@@ -568,8 +583,10 @@ def compact_table(frame: pd.DataFrame) -> str:
                 "far vs 2h": f"{coarser['far_finer']:.2f}" if coarser is not None else "",
                 "mean y − stepped": f"{finest['mean_y_minus_stepped']:+.3f}",
                 "stepped spread": f"{finest['stepped_mean_y_spread']:.3f}",
-                "φ − stepped": f"{finest['phi_minus_stepped']:+.3f}",
-                "stepped φ spread": f"{finest['stepped_phi_spread']:.3f}",
+                "φ − stepped": signed(finest["phi_minus_stepped"]),
+                "stepped φ spread": signed(finest["stepped_phi_spread"], "{:.3f}"),
+                "z − stepped": signed(finest["z_minus_stepped"], "{:+.2f}"),
+                "stepped z spread": signed(finest["stepped_z_spread"], "{:.2f}"),
                 "jammed": int(finest["jammed"]),
             }
         )

@@ -104,3 +104,13 @@ def test_the_report_refuses_a_run_of_another_version(tmp_path):
     args = type("Args", (), dict(out=str(out), data=str(tmp_path / "data")))
     with pytest.raises(SystemExit, match="another version of the prototype"):
         limit_flow.cmd_report(args)
+
+
+def test_the_reports_phi_is_granjams_on_a_valid_packing():
+    # The report measures φ through the core (the flow's O(h²) overlaps are refused by
+    # granjam.Packing); on a valid packing it must be granjam.packing_fraction's.
+    packing = granjam.deposit(granjam.random_initial(200, 12.0, seed=5), 12.0, granjam.Model(delta=0.01), seed=0)
+    measured = limit_flow.measures(packing.positions, 12.0)
+    assert measured["phi"] == granjam.packing_fraction(packing)
+    assert measured["mean_y"] == pytest.approx(packing.positions[:, 1].mean())
+    assert math.isnan(limit_flow.measures(packing.positions[:3], 12.0)["phi"])  # no bulk window
