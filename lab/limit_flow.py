@@ -141,6 +141,7 @@ class FlowPour:
             "falling_disk_steps": 0,
             "symmetric_fallbacks": 0,
             "held_on_moving_disk_steps": 0,
+            "replanned_steps": 0,
         }
         self.max_overlap = 0.0
 
@@ -190,11 +191,46 @@ class FlowPour:
         return (c + (math.cos(angle), math.sin(angle)) - p) / self.h, j
 
     def step(self) -> bool:
-        """One catch-up step; False when every disk is at rest."""
-        h, x = self.h, self.x
+        """One catch-up step; False when every disk is at rest.
+
+        The constraints cover the pairs within ``speed`` h of each other, ``REACH`` at first.
+        Two disks farther apart can meet within the step only if one moves faster than half
+        of that, which a projection can ask of a disk in a wedge: the step is then planned
+        again with the reach its fastest disk needs, so no pair is ever left out."""
         if self.rest.all():
             return False
-        reach = REACH * h + touch(h)
+        speed = REACH
+        while True:
+            counts, coin = dict(self.counts), self.rng.bit_generator.state
+            plan = self.plan(speed * self.h + touch(self.h))
+            if plan is None:
+                return False
+            movers, lone_disks, v, clusters = plan
+            fastest = max((math.hypot(*v[i]) for i in movers), default=1.0)
+            if 2.0 * max(fastest, 1.0) <= speed:
+                break
+            self.counts, self.rng.bit_generator.state = counts, coin  # planned again: counted, tossed once
+            self.counts["replanned_steps"] += 1
+            speed = max(speed + 1.0, 2.0 * fastest + 1.0)  # growing: the replanning ends
+        for members in clusters.values():
+            if all(math.hypot(*v[i]) < JAM for i in members):
+                self.rest[members] = True
+                self.jammed[members] = True
+        x, h = self.x, self.h
+        x[lone_disks, 1] -= h
+        for i in movers:
+            if not self.rest[i]:
+                x[i] += h * v[i]
+        self.t += h
+        self.steps += 1
+        return True
+
+    def plan(self, reach: float):
+        """The step's velocities, from the pairs within ``reach``: the moving disks near
+        something, the lone fallers, the velocities of the former and the clusters; None if
+        every disk is at rest. Only the disks found at rest are marked (which planning again
+        finds again); nothing moves."""
+        h, x = self.h, self.x
         # Every pair of disks within reach (at least one moving), each disk's list sorted by
         # index: the contacts and the constraints are read from it.
         pairs = cKDTree(x).query_pairs(1.0 + reach, output_type="ndarray")
@@ -228,8 +264,7 @@ class FlowPour:
                     self.rest[i] = changed = True
         movers = [int(i) for i in movers if not self.rest[i]]
         if not movers and not len(lone_disks):
-            return False
-        x[lone_disks, 1] -= h
+            return None
         self.counts["falling_disk_steps"] += len(lone_disks)
         u, pivot = {}, {}
         for i in movers:
@@ -276,15 +311,7 @@ class FlowPour:
                 self.project(members, cons, u, v)
             elif cons:
                 self.project_lower_first(members, cons, u, v)
-            if all(math.hypot(*v[i]) < JAM for i in members):
-                self.rest[members] = True
-                self.jammed[members] = True
-        for i in movers:
-            if not self.rest[i]:
-                x[i] += h * v[i]
-        self.t += h
-        self.steps += 1
-        return True
+        return movers, lone_disks, v, clusters
 
     def contacts_row(self, i: int, row: list) -> list:
         """Disk ``i``'s touching bodies (``row``: its (disk, distance) pairs within reach): disks

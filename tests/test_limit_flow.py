@@ -114,3 +114,15 @@ def test_the_reports_phi_is_granjams_on_a_valid_packing():
     assert measured["phi"] == granjam.packing_fraction(packing)
     assert measured["mean_y"] == pytest.approx(packing.positions[:, 1].mean())
     assert math.isnan(limit_flow.measures(packing.positions[:3], 12.0)["phi"])  # no bulk window
+
+
+def test_a_step_is_planned_again_when_a_disk_outruns_its_reach(monkeypatch):
+    # With a reach of half a step's fall, a disk falling onto another from farther away is
+    # left out of its constraints and ends inside it (an overlap of 3.6e-3 here without the
+    # replanning, checked); each such step is planned again with the reach its fastest disk
+    # needs.
+    monkeypatch.setattr(limit_flow, "REACH", 0.5)
+    pour = FlowPour(granjam.random_initial(30, 6.0, seed=3), 6.0, h=0.01, coupling="lower-first").run()
+    assert pour.counts["replanned_steps"] > 0
+    assert pour.closed and pour.check() == []
+    assert pour.max_overlap < 1e-9
