@@ -70,7 +70,7 @@ JAM = 1e-9  # a cluster whose every speed is below this is jammed
 BELOW = 1e-12  # a disk strictly below another: its centre lower by more than this
 EXACT = 1e-9  # a pivot this close to exactly below counts as behind (the stepped rule)
 WALL_LEFT, WALL_RIGHT = -2, -3
-COUPLINGS = ("symmetric", "lower-first")
+COUPLINGS = ("symmetric", "lower-first", "frozen")
 HOLDS = ("at-rest", "any")
 
 
@@ -96,7 +96,10 @@ class FlowPour:
         another); ``"lower-first"``, the disks in order of height (ties by index), each
         projected on its contacts at rest and on the velocities already taken by the moving
         disks below it, never on those above it (a disk never pushes its supports: the
-        stepped rule that a disk moving into another is the one stopped).
+        stepped rule that a disk moving into another is the one stopped); ``"frozen"``,
+        each disk projected on every body near it as if they stood still (the stepped
+        kernels' own reading: a move sees the others where they are, so two disks moving
+        into each other both stop, and none pushes another).
     hold : {"at-rest", "any"}
         Which two contacts on opposite sides hold a disk still: only contacts at rest (it
         is then at rest for good), or any (the stepped kernels' rule: a disk is stable on
@@ -142,6 +145,7 @@ class FlowPour:
             "symmetric_fallbacks": 0,
             "held_on_moving_disk_steps": 0,
             "replanned_steps": 0,
+            "stalled_disk_steps": 0,
         }
         self.max_overlap = 0.0
 
@@ -279,7 +283,8 @@ class FlowPour:
                 a = parent[a]
             return a
 
-        constraints = []  # (i, j or fixed-body code, normal from j to i, gap)
+        constraints = []  # (i, j or None for a body at rest, normal from j to i, gap)
+        self.keep_on_pivot: set = set()
         for i in movers:
             for j, d in dist_of[i]:
                 if j in index and j < i:
@@ -289,7 +294,9 @@ class FlowPour:
                 if j == pivot[i]:
                     # A roller rolls on its pivot: it keeps touching it (the opposite inequality
                     # too), so a roll stopped by a second contact ends touching both.
-                    constraints.append((i, None, -n, 1.0 - d))
+                    keep = -n
+                    self.keep_on_pivot.add(id(keep))  # the constraints of this step, by their normal
+                    constraints.append((i, None, keep, 1.0 - d))
                 if j in index:
                     parent[find(index[i])] = find(index[j])
             if x[i, 0] - 0.5 < reach:
@@ -309,6 +316,8 @@ class FlowPour:
             cons = by_cluster.get(root, [])
             if cons and self.coupling == "symmetric":
                 self.project(members, cons, u, v)
+            elif cons and self.coupling == "frozen":
+                self.project_frozen(members, cons, u, v)
             elif cons:
                 self.project_lower_first(members, cons, u, v)
         return movers, lone_disks, v, clusters
@@ -358,6 +367,26 @@ class FlowPour:
         for i in members:
             v[i] = u[i] + z[2 * k[i] : 2 * k[i] + 2]
         return True
+
+    def project_frozen(self, members: list, cons: list, u: dict, v: dict) -> None:
+        """``coupling="frozen"``: each disk takes the nearest velocity to its wanted one that
+        keeps it out of every body near it, the others held where they are."""
+        own: dict = {i: [] for i in members}
+        for a, j, n, gap in cons:
+            # Two moving disks each take half of the gap between them (both move at once).
+            share = gap if j is None or gap <= 0.0 else 0.5 * gap
+            own[a].append((a, None, n, share))
+            if j is not None:
+                own[j].append((j, None, -n, share))
+        for i in members:
+            if not own[i] or self.project([i], own[i], u, v, strict=False):
+                continue
+            # No move keeps it out of everything near it while on its pivot (two bodies closing
+            # on it from both sides): it may leave the pivot; if even that fails it waits.
+            loose = [c for c in own[i] if id(c[2]) not in self.keep_on_pivot]
+            if not self.project([i], loose, u, v, strict=False):
+                v[i] = np.zeros(2)
+                self.counts["stalled_disk_steps"] += 1
 
     def project_lower_first(self, members: list, cons: list, u: dict, v: dict) -> None:
         """``coupling="lower-first"``: each disk, lowest first, takes the nearest velocity to its
@@ -443,12 +472,14 @@ def scenes() -> dict:
     return {**lab_module("limit_rules").scenes(), "pour1500": probe["pour1500"]}
 
 
-STEPS = (0.02, 0.01, 0.005, 0.0025)
+STEPS = (0.02, 0.01, 0.005, 0.0025, 0.00125)
 VARIANTS = {
     "symmetric": dict(coupling="symmetric", hold="at-rest"),
     "lower-first": dict(coupling="lower-first", hold="at-rest"),
     "symmetric-hold-any": dict(coupling="symmetric", hold="any"),
     "lower-first-hold-any": dict(coupling="lower-first", hold="any"),
+    "frozen": dict(coupling="frozen", hold="at-rest"),
+    "frozen-hold-any": dict(coupling="frozen", hold="any"),
 }
 STEPPED = (0.0062, 0.003, 0.0015, 0.000625)  # lab/limit_rules.py's, whose run_stepped makes them
 

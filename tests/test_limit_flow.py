@@ -126,3 +126,15 @@ def test_a_step_is_planned_again_when_a_disk_outruns_its_reach(monkeypatch):
     assert pour.counts["replanned_steps"] > 0
     assert pour.closed and pour.check() == []
     assert pour.max_overlap < 1e-9
+
+
+def test_the_frozen_reading_with_the_stepped_hold_is_the_closest_on_the_pour_of_60():
+    # Each disk projected on the others where they stand, and held by any two contacts on
+    # opposite sides (the stepped kernels' reading of a move): 4 or 5 of the 60 disks end
+    # elsewhere and φ is within the stepped kernel's own spread (docs/data/limit_flow).
+    start, width = granjam.random_initial(60, 8.0, seed=11), 8.0
+    stepped = granjam.deposit(start, width, granjam.Model(kernel="plain", delta=0.000625), seed=0).positions
+    pour = FlowPour(start, width, h=0.005, **VARIANTS["frozen-hold-any"]).run()
+    assert pour.closed and pour.check() == []
+    assert far_fraction(stepped, pour.x) < 0.15
+    assert abs(limit_flow.measures(pour.x, width)["phi"] - limit_flow.measures(stepped, width)["phi"]) < 0.005
