@@ -618,8 +618,8 @@ def variant_rows(out: Path, name: str, width: float, variant: str, reference: di
 
 
 def signed(value: float, form: str = "{:+.3f}") -> str:
-    """A table cell: blank where a measure has no value (φ in a pile too small for a window)."""
-    return "" if math.isnan(value) else form.format(value)
+    """A table cell: a dash where a measure has no value (φ in a pile too small for a window)."""
+    return "–" if math.isnan(value) else form.format(value)
 
 
 def compact_table(frame: pd.DataFrame) -> str:
@@ -638,7 +638,7 @@ def compact_table(frame: pd.DataFrame) -> str:
                 "variant": variant,
                 "finest h": f"{finest['h']:g}",
                 "far vs stepped": f"{finest['far_stepped']:.2f}" + ("" if finest["closed"] else "*"),
-                "far vs 2h": f"{coarser['far_finer']:.2f}" if coarser is not None else "",
+                "far vs 2h": f"{coarser['far_finer']:.2f}" if coarser is not None else "–",
                 "mean y − stepped": f"{finest['mean_y_minus_stepped']:+.3f}",
                 "stepped spread": f"{finest['stepped_mean_y_spread']:.3f}",
                 "φ − stepped": signed(finest["phi_minus_stepped"]),
