@@ -513,7 +513,8 @@ def cmd_run(args) -> None:
 
 
 def far_fraction(a: np.ndarray, b: np.ndarray, far: float = 0.1) -> float:
-    return float(np.mean(np.hypot(*(a - b).T) > far))
+    """The fraction of disks more than ``far`` apart in two packings (``lab/limit_rules.py``'s)."""
+    return lab_module("limit_rules").far_fraction(a, b, far)
 
 
 CONTACT_GAP = 1e-3  # two disks this close count as in contact in the report's z (both models)
