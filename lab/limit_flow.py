@@ -652,6 +652,72 @@ def compact_table(frame: pd.DataFrame) -> str:
     return markdown(pd.DataFrame(rows), index=False)
 
 
+def shake(x: np.ndarray, width: float, gamma: float, rng: np.random.Generator, loops: int = 20) -> np.ndarray:
+    """A tap's expansion and disordering, as ``granjam.tap`` does them with the default
+    ``Model`` (``docs/reference/model.md``, "Tap"): every height scaled by A = 1 + Γ², then
+    ``loops`` loops in which every disk in turn, by index, draws a step of length uniform in
+    (0, A − 1) in a uniform direction and takes it unless it would overlap a disk, a wall or
+    the base. In Python, so that the stepped kernels and the flows are tapped alike before
+    their depositions."""
+    amplitude = 1.0 + gamma * gamma
+    x = x.copy()
+    x[:, 1] *= amplitude
+    for _ in range(loops):
+        for i in range(len(x)):
+            u1, u2 = rng.random(2)
+            step = (amplitude - 1.0) * u1
+            new = x[i] + step * np.array([math.cos(2 * math.pi * u2), math.sin(2 * math.pi * u2)])
+            if new[1] < 0.5 or new[0] < 0.5 or new[0] > width - 0.5:
+                continue
+            d2 = np.sum((x - new) ** 2, axis=1)
+            d2[i] = np.inf
+            if d2.min() >= 1.0:
+                x[i] = new
+    return x
+
+
+TAP_RULES = {
+    "stepped-0.0062": ("stepped", 0.0062),
+    "stepped-0.0015": ("stepped", 0.0015),
+    "frozen-hold-any-0.005": ("frozen-hold-any", 0.005),
+    "lower-first-0.01": ("lower-first", 0.01),
+}
+
+
+def cmd_taps(args) -> None:
+    """A chain of taps of one scene at Γ, each deposition by one rule (the plain kernel at a
+    δ, or a flow at a step), φ after every tap: does a flow's bias in a pour carry over to the
+    steady state? One CSV per rule; a chain found is extended to ``--taps``."""
+    import granjam
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    start, width = scenes()[args.scene]
+    for rule in args.rules:
+        kind, step = TAP_RULES[rule]
+        path = out / f"taps_{args.scene}_g{args.gamma:g}_{rule}.csv"
+        rows = pd.read_csv(path).to_dict("records") if path.exists() else []
+        x = np.array(start, dtype=float)
+        if rows:
+            x = np.load(path.with_suffix(".npy"))
+        while len(rows) < args.taps + 1:
+            tap = len(rows)
+            c0 = time.process_time()
+            if tap > 0:
+                x = shake(x, width, args.gamma, np.random.default_rng([args.seed, tap]))
+            if kind == "stepped":
+                x = granjam.deposit(x, width, granjam.Model(kernel="plain", delta=step), seed=args.seed + tap).positions
+                problems, engine = [], "plain kernel"
+            else:
+                pour = FlowPour(x, width, step, **VARIANTS[kind]).run()
+                x, problems, engine = pour.x.copy(), pour.check(), engine_fingerprint()
+            rows.append({"tap": tap, **measures(x, width), "cpu_s": time.process_time() - c0,
+                         "problems": "; ".join(problems), "engine": engine})  # fmt: skip
+            pd.DataFrame(rows).to_csv(path, index=False)
+            np.save(path.with_suffix(".npy"), x)
+            print(f"{path.name} tap {tap}: φ {rows[-1]['phi']:.4f} {time.process_time() - c0:.1f} s", flush=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="command", required=True)
@@ -664,8 +730,15 @@ def main() -> None:
     report = sub.add_parser("report")
     report.add_argument("out")
     report.add_argument("--data", default="docs/data/limit_flow")
+    taps = sub.add_parser("taps")
+    taps.add_argument("out")
+    taps.add_argument("--scene", default="pour300")
+    taps.add_argument("--gamma", type=float, default=1.0)
+    taps.add_argument("--taps", type=int, default=60)
+    taps.add_argument("--seed", type=int, default=0)
+    taps.add_argument("--rules", nargs="*", default=list(TAP_RULES), choices=list(TAP_RULES))
     args = ap.parse_args()
-    {"run": cmd_run, "report": cmd_report}[args.command](args)
+    {"run": cmd_run, "report": cmd_report, "taps": cmd_taps}[args.command](args)
 
 
 if __name__ == "__main__":
