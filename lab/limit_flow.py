@@ -695,7 +695,7 @@ def cmd_taps(args) -> None:
     start, width = scenes()[args.scene]
     for rule in args.rules:
         kind, step = TAP_RULES[rule]
-        path = out / f"taps_{args.scene}_g{args.gamma:g}_{rule}.csv"
+        path = out / f"taps_{args.scene}_g{args.gamma:g}_{rule}_s{args.seed}.csv"
         rows = pd.read_csv(path).to_dict("records") if path.exists() else []
         x = np.array(start, dtype=float)
         if rows:
