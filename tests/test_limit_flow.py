@@ -138,3 +138,15 @@ def test_the_frozen_reading_with_the_stepped_hold_is_the_closest_on_the_pour_of_
     assert pour.closed and pour.check() == []
     assert far_fraction(stepped, pour.x) < 0.15
     assert abs(limit_flow.measures(pour.x, width)["phi"] - limit_flow.measures(stepped, width)["phi"]) < 0.005
+
+
+def test_the_tap_scales_heights_then_disorders_without_overlaps():
+    packing = granjam.deposit(granjam.random_initial(80, 8.0, seed=2), 8.0, granjam.Model(delta=0.01), seed=0)
+    x = packing.positions
+    expanded = limit_flow.shake(x, 8.0, gamma=1.0, rng=np.random.default_rng(0), loops=0)
+    assert np.array_equal(expanded[:, 0], x[:, 0]) and np.allclose(expanded[:, 1], 2.0 * x[:, 1])
+    shaken = limit_flow.shake(x, 8.0, gamma=1.0, rng=np.random.default_rng(0))
+    gaps = np.hypot(*(shaken[:, None, :] - shaken[None, :, :]).transpose(2, 0, 1)) + 9 * np.eye(len(x))
+    assert gaps.min() >= 1.0 and (shaken[:, 1] >= 0.5).all()
+    assert ((shaken[:, 0] >= 0.5) & (shaken[:, 0] <= 7.5)).all()
+    assert np.abs(shaken - expanded).max() > 0.5  # 20 loops of steps up to A - 1 = 1 moved them
