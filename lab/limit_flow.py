@@ -718,6 +718,51 @@ def cmd_taps(args) -> None:
             print(f"{path.name} tap {tap}: φ {rows[-1]['phi']:.4f} {time.process_time() - c0:.1f} s", flush=True)
 
 
+EQUILIBRATION_TAPS = 10  # taps left out at the start of a chain at Γ = 1.0 (φ settles in a few)
+
+
+def cmd_taps_report(args) -> None:
+    """Per rule: the chains, the taps measured, φ over the taps after ``EQUILIBRATION_TAPS``
+    (the mean of the chains' means), and its error, the larger of the block error (blocks of
+    10 taps, combined over the chains) and the between-chain error."""
+    import granjam
+
+    rows = []
+    for rule in TAP_RULES:
+        chains = sorted(Path(args.out).glob(f"taps_{args.scene}_g{args.gamma:g}_{rule}_s*.csv"))
+        means, sems, taps = [], [], 0
+        for path in chains:
+            frame = pd.read_csv(path)
+            if frame["problems"].astype(str).replace("nan", "").str.len().any():
+                raise SystemExit(f"{path.name}: a deposition ended invalid ({frame['problems'].dropna().iloc[0]})")
+            steady = frame[frame["tap"] >= EQUILIBRATION_TAPS]
+            means.append(steady["phi"].mean())
+            sems.append(granjam.block_sem(steady.assign(replica=0), "phi", 10))
+            taps += len(steady)
+        if not means:
+            continue
+        block = math.sqrt(sum(e * e for e in sems)) / len(sems)
+        between = float(np.std(means, ddof=1) / math.sqrt(len(means))) if len(means) > 1 else math.nan
+        rows.append(
+            {
+                "rule": rule,
+                "chains": len(means),
+                "taps": taps,
+                "phi": float(np.mean(means)),
+                "phi_err": max(block, between if not math.isnan(between) else 0.0),
+                "block_err": block,
+                "between_err": between,
+            }  # fmt: skip
+        )
+    frame = pd.DataFrame(rows)
+    data = Path(args.data)
+    data.mkdir(parents=True, exist_ok=True)
+    frame.to_csv(data / "taps.csv", index=False, float_format="%.6g")
+    text = markdown(frame.round(5).astype(object).where(frame.notna(), "–"), index=False)
+    (data / "taps.txt").write_text(text + "\n")
+    print(text)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="command", required=True)
@@ -737,8 +782,13 @@ def main() -> None:
     taps.add_argument("--taps", type=int, default=60)
     taps.add_argument("--seed", type=int, default=0)
     taps.add_argument("--rules", nargs="*", default=list(TAP_RULES), choices=list(TAP_RULES))
+    taps_report = sub.add_parser("taps-report")
+    taps_report.add_argument("out")
+    taps_report.add_argument("--scene", default="pour300")
+    taps_report.add_argument("--gamma", type=float, default=1.0)
+    taps_report.add_argument("--data", default="docs/data/limit_flow")
     args = ap.parse_args()
-    {"run": cmd_run, "report": cmd_report, "taps": cmd_taps}[args.command](args)
+    {"run": cmd_run, "report": cmd_report, "taps": cmd_taps, "taps-report": cmd_taps_report}[args.command](args)
 
 
 if __name__ == "__main__":
