@@ -150,3 +150,24 @@ def test_the_tap_scales_heights_then_disorders_without_overlaps():
     assert gaps.min() >= 1.0 and (shaken[:, 1] >= 0.5).all()
     assert ((shaken[:, 0] >= 0.5) & (shaken[:, 0] <= 7.5)).all()
     assert np.abs(shaken - expanded).max() > 0.5  # 20 loops of steps up to A - 1 = 1 moved them
+
+
+def test_a_chain_of_taps_is_extended_where_it_stopped(tmp_path):
+    def taps(n):
+        args = type(
+            "Args", (), dict(out=str(tmp_path), scene="pour60", gamma=1.0, taps=n, seed=0, rules=["stepped-0.0062"])
+        )
+        limit_flow.cmd_taps(args)
+        return np.genfromtxt(tmp_path / "taps_pour60_g1_stepped-0.0062_s0.csv", delimiter=",", names=True)
+
+    first = taps(2)
+    assert len(first) == 3 and np.isfinite(first["phi"]).all()
+    extended = taps(4)
+    assert len(extended) == 5
+    assert np.array_equal(extended["phi"][:3], first["phi"])
+    # The same chain run whole ends in the same place: the taps' streams are per tap.
+    whole = tmp_path / "whole"
+    args = type("Args", (), dict(out=str(whole), scene="pour60", gamma=1.0, taps=4, seed=0, rules=["stepped-0.0062"]))
+    limit_flow.cmd_taps(args)
+    again = np.genfromtxt(whole / "taps_pour60_g1_stepped-0.0062_s0.csv", delimiter=",", names=True)
+    assert np.array_equal(again["phi"], extended["phi"])
