@@ -684,6 +684,17 @@ TAP_RULES = {
 }
 
 
+def check_chain_engine(path: Path, frame: pd.DataFrame, kind: str) -> None:
+    """Refuses a chain of taps with a deposition by another version of the prototype (a chain
+    is extended where it stopped, so a changed rule would otherwise join it unseen)."""
+    expected = "plain kernel" if kind == "stepped" else engine_fingerprint()
+    found = set(frame["engine"].astype(str))
+    if found != {expected}:
+        raise SystemExit(
+            f"{path.name} holds depositions by {sorted(found)}, not {expected}: delete it (and its .npy) and run again"
+        )
+
+
 def cmd_taps(args) -> None:
     """A chain of taps of one scene at Γ, each deposition by one rule (the plain kernel at a
     δ, or a flow at a step), φ after every tap: does a flow's bias in a pour carry over to the
@@ -699,6 +710,7 @@ def cmd_taps(args) -> None:
         rows = pd.read_csv(path).to_dict("records") if path.exists() else []
         x = np.array(start, dtype=float)
         if rows:
+            check_chain_engine(path, pd.DataFrame(rows), kind)
             x = np.load(path.with_suffix(".npy"))
         while len(rows) < args.taps + 1:
             tap = len(rows)
@@ -733,6 +745,7 @@ def cmd_taps_report(args) -> None:
         means, sems, taps = [], [], 0
         for path in chains:
             frame = pd.read_csv(path)
+            check_chain_engine(path, frame, TAP_RULES[rule][0])
             if frame["problems"].astype(str).replace("nan", "").str.len().any():
                 raise SystemExit(f"{path.name}: a deposition ended invalid ({frame['problems'].dropna().iloc[0]})")
             steady = frame[frame["tap"] >= EQUILIBRATION_TAPS]

@@ -171,3 +171,11 @@ def test_a_chain_of_taps_is_extended_where_it_stopped(tmp_path):
     limit_flow.cmd_taps(args)
     again = np.genfromtxt(whole / "taps_pour60_g1_stepped-0.0062_s0.csv", delimiter=",", names=True)
     assert np.array_equal(again["phi"], extended["phi"])
+
+
+def test_a_chain_of_taps_by_another_version_is_refused(tmp_path):
+    chain = tmp_path / "taps_pour300_g1_frozen-hold-any-0.005_s0.csv"
+    chain.write_text("tap,mean_y,phi,z,cpu_s,problems,engine\n0,10.0,0.75,3.0,1.0,,0000000000000000\n")
+    args = type("Args", (), dict(out=str(tmp_path), scene="pour300", gamma=1.0, data=str(tmp_path / "data")))
+    with pytest.raises(SystemExit, match="holds depositions by"):
+        limit_flow.cmd_taps_report(args)
