@@ -174,8 +174,11 @@ def run_case(out: Path, name: str, job) -> None:
     record["cpu_s"] = round(time.process_time() - start, 1)
     path.write_text(json.dumps(record, indent=1) + "\n")
     ceiling = record["moves"] / max(1, sum(record[c] for c in COUPLED))
-    print(f"{name}: {record['moves']} moves, ceiling {ceiling:.2f}, same as granjam: {record['same']}, "
-          f"{record['cpu_s']} CPU-s", flush=True)
+    print(
+        f"{name}: {record['moves']} moves, ceiling {ceiling:.2f}, same as granjam: {record['same']}, "
+        f"{record['cpu_s']} CPU-s",
+        flush=True,
+    )
 
 
 def cmd_run(args: argparse.Namespace) -> None:
@@ -194,23 +197,39 @@ def cmd_run(args: argparse.Namespace) -> None:
             seed = 1000 + p
             tag = f"g{gamma:g}_d{args.delta:g}_p{p}"
 
-            def tap_job(packing=packing, seed=seed, gamma=gamma):
+            def tap_job(packing=packing, seed=seed, gamma=gamma, p=p):
                 with Classifier(args.delta) as c:
                     mine = ref_tapping.tap(packing, gamma, model=model, seed=seed)
                 theirs = granjam.tap(packing, gamma, model=model, seed=seed)
-                return dict(c.counts, moves=sum(c.counts.values()), same=same_packing(mine, theirs),
-                            case="tap", gamma=gamma, delta=args.delta, packing=p, disks_out=0)
+                return dict(
+                    c.counts,
+                    moves=sum(c.counts.values()),
+                    same=same_packing(mine, theirs),
+                    case="tap",
+                    gamma=gamma,
+                    delta=args.delta,
+                    packing=p,
+                    disks_out=0,
+                )
 
             run_case(out, f"tap_{tag}", tap_job)
             for d in OPENINGS:
-                def discharge_job(packing=packing, seed=seed, d=d, gamma=gamma):
+
+                def discharge_job(packing=packing, seed=seed, d=d, gamma=gamma, p=p):
                     with Classifier(args.delta) as c:
                         mine = ref_discharging.discharge(packing, d, model=model, seed=seed)
                     theirs = granjam.discharge(packing, d, model=model, seed=seed)
                     same = mine.size == theirs.size and same_packing(mine.packing, theirs.packing)
-                    return dict(c.counts, moves=sum(c.counts.values()), same=bool(same),
-                                case=f"discharge D={d:g}", gamma=gamma, delta=args.delta, packing=p,
-                                disks_out=int(mine.size))
+                    return dict(
+                        c.counts,
+                        moves=sum(c.counts.values()),
+                        same=bool(same),
+                        case=f"discharge D={d:g}",
+                        gamma=gamma,
+                        delta=args.delta,
+                        packing=p,
+                        disks_out=int(mine.size),
+                    )
 
                 run_case(out, f"discharge_D{d:g}_{tag}", discharge_job)
 
@@ -232,8 +251,14 @@ def cmd_report(args: argparse.Namespace) -> None:
     coupled = table[list(COUPLED)].sum(axis=1)
     lines = []
     for k, row in table.iterrows():
-        line = {"case": row["case"], "Γ": f"{row['gamma']:g}", "δ": f"{row['delta']:g}", "runs": int(row["runs"]),
-                "moves": int(row["moves"]), "disks out": int(row["disks_out"]) if row["disks_out"] else "–"}
+        line = {
+            "case": row["case"],
+            "Γ": f"{row['gamma']:g}",
+            "δ": f"{row['delta']:g}",
+            "runs": int(row["runs"]),
+            "moves": int(row["moves"]),
+            "disks out": int(row["disks_out"]) if row["disks_out"] else "–",
+        }
         for c in CLASSES:
             line[c] = f"{shares.loc[k, c]:.3f}"
         line["coupled"] = f"{coupled[k] / row['moves']:.3f}"
