@@ -31,7 +31,7 @@ supports) with two instruments patched onto its deposition (in this process only
     of its own).
   The last three are the coupled moves; the ceiling is all moves over them.
 
-    python lab/event_share.py run OUT [--delta 0.0062] [--packings 2]
+    python lab/event_share.py run OUT [--delta 0.0062] [--packings 2] [--gammas 1.0]
     python lab/event_share.py report OUT --data docs/data/event_share
 
 The cases: a tap (the reference's expansion, disordering and deposition) and the discharges
@@ -160,6 +160,25 @@ class Classifier:
                         yield k, state.positions[k]
 
 
+class ShakenPositions:
+    """While active, keeps the centres a reference tap deposits from (after its expansion
+    and disordering), so the fast kernel can deposit the same start."""
+
+    def __enter__(self) -> ShakenPositions:
+        self._saved = ref_tapping.run_deposition
+        self.positions = None
+
+        def keep(positions, *args, **kwargs):
+            self.positions = [list(p) for p in positions]
+            return self._saved(positions, *args, **kwargs)
+
+        ref_tapping.run_deposition = keep
+        return self
+
+    def __exit__(self, *exc) -> None:
+        ref_tapping.run_deposition = self._saved
+
+
 def same_packing(a: granjam.Packing, b: granjam.Packing) -> bool:
     """Bit for bit: centres and supports."""
     return bool((a.positions == b.positions).all() and (a.supports == b.supports).all())
@@ -185,11 +204,14 @@ def cmd_run(args: argparse.Namespace) -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     model = Model(kernel="plain", delta=args.delta)
+    fast_model = Model(kernel="fast", delta=args.delta)
     studies = dict(STUDIES)
     for item in args.study or ():
         g, folder = item.split("=", 1)
         studies[float(g)] = folder
     for gamma, folder in studies.items():
+        if args.gammas and gamma not in args.gammas:
+            continue
         study = granjam.study.load(folder)
         packings = study.packings_of(gamma)
         for p in range(args.packings):
@@ -198,18 +220,23 @@ def cmd_run(args: argparse.Namespace) -> None:
             tag = f"g{gamma:g}_d{args.delta:g}_p{p}"
 
             def tap_job(packing=packing, seed=seed, gamma=gamma, p=p):
-                with Classifier(args.delta) as c:
+                with Classifier(args.delta) as c, ShakenPositions() as shaken:
                     mine = ref_tapping.tap(packing, gamma, model=model, seed=seed)
                 theirs = granjam.tap(packing, gamma, model=model, seed=seed)
+                # The fast kernel's cost of the same deposition (its own path: the same
+                # statistics, not the same bits).
+                _, fast = granjam.deposit(shaken.positions, packing.scene, model=fast_model, seed=seed, stats=True)
                 return dict(
                     c.counts,
                     moves=sum(c.counts.values()),
+                    fast_moves=int(fast["moves"]),
                     same=same_packing(mine, theirs),
                     case="tap",
                     gamma=gamma,
                     delta=args.delta,
                     packing=p,
                     disks_out=0,
+                    fast_disks_out=0,
                 )
 
             run_case(out, f"tap_{tag}", tap_job)
@@ -219,16 +246,19 @@ def cmd_run(args: argparse.Namespace) -> None:
                     with Classifier(args.delta) as c:
                         mine = ref_discharging.discharge(packing, d, model=model, seed=seed)
                     theirs = granjam.discharge(packing, d, model=model, seed=seed)
-                    same = mine.size == theirs.size and same_packing(mine.packing, theirs.packing)
+                    same = mine.avalanche_size == theirs.avalanche_size and same_packing(mine.packing, theirs.packing)
+                    fast = granjam.discharge(packing, d, model=fast_model, seed=seed)
                     return dict(
                         c.counts,
                         moves=sum(c.counts.values()),
+                        fast_moves=int(fast.moves),
+                        fast_disks_out=int(fast.avalanche_size),
                         same=bool(same),
                         case=f"discharge D={d:g}",
                         gamma=gamma,
                         delta=args.delta,
                         packing=p,
-                        disks_out=int(mine.size),
+                        disks_out=int(mine.avalanche_size),
                     )
 
                 run_case(out, f"discharge_D{d:g}_{tag}", discharge_job)
@@ -244,7 +274,7 @@ def cmd_report(args: argparse.Namespace) -> None:
         bad = frame.loc[~frame["same"], ["case", "gamma", "delta", "packing"]]
         raise SystemExit(f"cases whose path differs from granjam's (the instruments changed it):\n{bad}")
     grouped = frame.groupby(["case", "gamma", "delta"], sort=True)
-    table = grouped[list(CLASSES) + ["moves", "disks_out", "cpu_s"]].sum()
+    table = grouped[list(CLASSES) + ["moves", "fast_moves", "disks_out", "fast_disks_out", "cpu_s"]].sum()
     table["runs"] = grouped.size()
     table = table.reset_index()
     shares = table[list(CLASSES)].div(table["moves"], axis=0)
@@ -262,16 +292,27 @@ def cmd_report(args: argparse.Namespace) -> None:
         for c in CLASSES:
             line[c] = f"{shares.loc[k, c]:.3f}"
         line["coupled"] = f"{coupled[k] / row['moves']:.3f}"
-        line["ceiling"] = f"{row['moves'] / coupled[k]:.2f}"
+        line["ceiling (plain)"] = f"{row['moves'] / coupled[k]:.2f}"
+        line["fast moves"] = int(row["fast_moves"])
+        # A discharge by the fast kernel takes its own path: another avalanche. Its cost is
+        # compared per disk out (a tap's, per tap).
+        if row["disks_out"]:
+            fast_cost = row["fast_moves"] / row["fast_disks_out"] * row["disks_out"]
+        else:
+            fast_cost = row["fast_moves"]
+        line["ceiling (fast)"] = f"{fast_cost / coupled[k]:.2f}"
         lines.append(line)
     data = Path(args.data)
     data.mkdir(parents=True, exist_ok=True)
     frame.to_csv(data / "cases.csv", index=False)
     text = (
         "Moves of the stepped (plain) kernel by class, as shares of all moves; 'coupled' is the\n"
-        "share of coupled-fall + coupled-roll + pivot-roll, 'ceiling' all moves over the coupled\n"
-        "ones (the most an event kernel stepping the coupled motion at δ could save).\n\n"
-        + markdown(pd.DataFrame(lines))
+        "share of coupled-fall + coupled-roll + pivot-roll; 'ceiling (plain)' all moves over the\n"
+        "coupled ones, the most an event kernel stepping the coupled motion at δ could save\n"
+        "against the plain kernel; 'fast moves' the fast kernel's moves on the same start (its\n"
+        "lazy falls not counted: they cost nothing a step; a discharge by it is another\n"
+        "avalanche, so its cost is taken per disk out), 'ceiling (fast)' that cost over the\n"
+        "coupled moves, the same bound against the fast kernel.\n\n" + markdown(pd.DataFrame(lines), index=False)
     )
     (data / "report.txt").write_text(text)
     print(text)
@@ -284,6 +325,7 @@ def main() -> None:
     run.add_argument("out")
     run.add_argument("--delta", type=float, default=0.0062)
     run.add_argument("--packings", type=int, default=2, help="saved packings per Γ, each tapped and discharged")
+    run.add_argument("--gammas", type=float, nargs="*", help="only these Γ (default: every study's)")
     run.add_argument("--study", nargs="*", metavar="G=FOLDER", help="the study holding the saved packings at Γ = G")
     report = sub.add_parser("report", help="the shares and the ceiling, from OUT's cases")
     report.add_argument("out")
