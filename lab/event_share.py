@@ -192,6 +192,9 @@ def run_case(out: Path, name: str, job) -> None:
     record = job()
     record["cpu_s"] = round(time.process_time() - start, 1)
     path.write_text(json.dumps(record, indent=1) + "\n")
+    if record["case"] == "costs":
+        print(f"{name}: {record['cpu_s']} CPU-s", flush=True)
+        return
     ceiling = record["moves"] / max(1, sum(record[c] for c in COUPLED))
     print(
         f"{name}: {record['moves']} moves, ceiling {ceiling:.2f}, same as granjam: {record['same']}, "
@@ -263,6 +266,24 @@ def cmd_run(args: argparse.Namespace) -> None:
 
                 run_case(out, f"discharge_D{d:g}_{tag}", discharge_job)
 
+        def costs_job(packings=packings, gamma=gamma):
+            # Both kernels' cost per disk out on many discharges (Rust alone, no classifier):
+            # a discharge by the fast kernel is another avalanche than the plain one, so
+            # its cost is compared over many, per disk out.
+            sums = {}
+            for d in OPENINGS:
+                for kernel, m in (("plain", model), ("fast", fast_model)):
+                    moves = out_ = 0
+                    for p in range(min(args.cost_packings, len(packings))):
+                        r = granjam.discharge(packings[p], d, model=m, seed=1000 + p)
+                        moves, out_ = moves + int(r.moves), out_ + int(r.avalanche_size)
+                    sums[f"{kernel}_moves_D{d:g}"], sums[f"{kernel}_out_D{d:g}"] = moves, out_
+            return dict(
+                sums, case="costs", gamma=gamma, delta=args.delta, packings=min(args.cost_packings, len(packings))
+            )
+
+        run_case(out, f"costs_g{gamma:g}_d{args.delta:g}", costs_job)
+
 
 def cmd_report(args: argparse.Namespace) -> None:
     out = Path(args.out)
@@ -270,17 +291,33 @@ def cmd_report(args: argparse.Namespace) -> None:
     if not rows:
         raise SystemExit(f"no cases in {out}")
     frame = pd.DataFrame(rows)
-    if not frame["same"].all():
-        bad = frame.loc[~frame["same"], ["case", "gamma", "delta", "packing"]]
+    costs = frame[frame["case"] == "costs"]
+    frame = frame[frame["case"] != "costs"]
+    if not frame["same"].astype(bool).all():
+        bad = frame.loc[~frame["same"].astype(bool), ["case", "gamma", "delta", "packing"]]
         raise SystemExit(f"cases whose path differs from granjam's (the instruments changed it):\n{bad}")
     grouped = frame.groupby(["case", "gamma", "delta"], sort=True)
-    table = grouped[list(CLASSES) + ["moves", "fast_moves", "disks_out", "fast_disks_out", "cpu_s"]].sum()
+    table = grouped[list(CLASSES) + ["moves", "fast_moves", "disks_out", "cpu_s"]].sum()
     table["runs"] = grouped.size()
     table = table.reset_index()
     shares = table[list(CLASSES)].div(table["moves"], axis=0)
     coupled = table[list(COUPLED)].sum(axis=1)
     lines = []
     for k, row in table.iterrows():
+        ceiling = row["moves"] / coupled[k]
+        if row["case"] == "tap":
+            # The fast kernel deposited the same start: its moves against the plain kernel's.
+            ratio = row["fast_moves"] / row["moves"]
+        else:
+            # A discharge by the fast kernel is another avalanche: both kernels' moves per
+            # disk out over the many discharges of the costs case.
+            d = row["case"].split("D=")[1]
+            match = costs[(costs["gamma"] == row["gamma"]) & (costs["delta"] == row["delta"])]
+            if match.empty:
+                ratio = float("nan")
+            else:
+                c = match.iloc[0]
+                ratio = (c[f"fast_moves_D{d}"] / c[f"fast_out_D{d}"]) / (c[f"plain_moves_D{d}"] / c[f"plain_out_D{d}"])
         line = {
             "case": row["case"],
             "Γ": f"{row['gamma']:g}",
@@ -292,27 +329,23 @@ def cmd_report(args: argparse.Namespace) -> None:
         for c in CLASSES:
             line[c] = f"{shares.loc[k, c]:.3f}"
         line["coupled"] = f"{coupled[k] / row['moves']:.3f}"
-        line["ceiling (plain)"] = f"{row['moves'] / coupled[k]:.2f}"
-        line["fast moves"] = int(row["fast_moves"])
-        # A discharge by the fast kernel takes its own path: another avalanche. Its cost is
-        # compared per disk out (a tap's, per tap).
-        if row["disks_out"]:
-            fast_cost = row["fast_moves"] / row["fast_disks_out"] * row["disks_out"]
-        else:
-            fast_cost = row["fast_moves"]
-        line["ceiling (fast)"] = f"{fast_cost / coupled[k]:.2f}"
+        line["ceiling (plain)"] = f"{ceiling:.2f}"
+        line["fast / plain"] = "–" if ratio != ratio else f"{ratio:.3f}"
+        line["ceiling (fast)"] = "–" if ratio != ratio else f"{ceiling * ratio:.2f}"
         lines.append(line)
     data = Path(args.data)
     data.mkdir(parents=True, exist_ok=True)
     frame.to_csv(data / "cases.csv", index=False)
+    if not costs.empty:
+        costs.dropna(axis=1, how="all").to_csv(data / "costs.csv", index=False)
     text = (
         "Moves of the stepped (plain) kernel by class, as shares of all moves; 'coupled' is the\n"
         "share of coupled-fall + coupled-roll + pivot-roll; 'ceiling (plain)' all moves over the\n"
-        "coupled ones, the most an event kernel stepping the coupled motion at δ could save\n"
-        "against the plain kernel; 'fast moves' the fast kernel's moves on the same start (its\n"
-        "lazy falls not counted: they cost nothing a step; a discharge by it is another\n"
-        "avalanche, so its cost is taken per disk out), 'ceiling (fast)' that cost over the\n"
-        "coupled moves, the same bound against the fast kernel.\n\n" + markdown(pd.DataFrame(lines), index=False)
+        "coupled ones: the most an event kernel that steps the coupled motion at δ, and does\n"
+        "everything else for free, could save against the plain kernel. 'fast / plain' is the\n"
+        "fast kernel's cost against the plain kernel's (a tap: its moves on the same start, lazy\n"
+        "falls not counted; a discharge: moves per disk out over the costs case's discharges),\n"
+        "and 'ceiling (fast)' the same bound against the fast kernel.\n\n" + markdown(pd.DataFrame(lines), index=False)
     )
     (data / "report.txt").write_text(text)
     print(text)
@@ -325,6 +358,9 @@ def main() -> None:
     run.add_argument("out")
     run.add_argument("--delta", type=float, default=0.0062)
     run.add_argument("--packings", type=int, default=2, help="saved packings per Γ, each tapped and discharged")
+    run.add_argument(
+        "--cost-packings", type=int, default=20, help="saved packings per Γ whose discharges both kernels price"
+    )
     run.add_argument("--gammas", type=float, nargs="*", help="only these Γ (default: every study's)")
     run.add_argument("--study", nargs="*", metavar="G=FOLDER", help="the study holding the saved packings at Γ = G")
     report = sub.add_parser("report", help="the shares and the ceiling, from OUT's cases")
