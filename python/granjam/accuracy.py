@@ -38,8 +38,13 @@ def delta_for(accuracy: str) -> float:
           the same packings: ⟨s⟩ 0.7–1.2 (12–17 %) low on ordered packings (Γ ≤ 0.274),
           unchanged within its errors on disordered ones (Γ ≥ 0.447), paired over 500
           packings per point (``docs/notebook/rules-study.md``, "Table 1 in full").
-        - ``"paper"`` (δ = 0.0062, the default): the paper's step; φ low by 0.0015 at
-          Γ = 1.0; use it in the ordered regime.
+        - ``"paper"`` (δ = 0.0062, the default): the paper's step; use it in the
+          ordered regime. At Γ = 1.0 φ low by about 0.001 (−0.0014 in the step-length
+          scan, −0.0005 ± 0.0004 in the later δ → 0 gate) and arches per particle
+          0.7–1.4 % high. At Γ = 0.316 φ is unbiased (−0.0003 ± 0.0004) but arches per
+          particle are 4.5 % high (0.1853 against 0.1773 ± 0.0008 at δ → 0) and every
+          n(k) with them: measure arches there at ``"fine"`` (0.1794, 1.2 % high) or
+          check them against it (``docs/notebook/delta-limit.md``, "The box at Γ = 0.316").
         - ``"fine"`` (δ = 0.003): checking that a result does not depend on δ; φ within
           0.0005 of δ → 0 at Γ = 1.0. Tap 1.6×, discharge about 2×.
 
