@@ -42,9 +42,10 @@ def delta_for(accuracy: str) -> float:
           ordered regime. At Γ = 1.0 φ low by about 0.001 (−0.0014 in the step-length
           scan, −0.0005 ± 0.0004 in the later δ → 0 gate) and arches per particle
           0.7–1.4 % high. At Γ = 0.316 φ is unbiased (−0.0003 ± 0.0004) but arches per
-          particle are 4.5 % high (0.1853 against 0.1773 ± 0.0008 at δ → 0) and every
-          n(k) with them: measure arches there at ``"fine"`` (0.1794, 1.2 % high) or
-          check them against it (``docs/notebook/delta-limit.md``, "The box at Γ = 0.316").
+          particle are 3–4.5 % high (0.1853 against 0.1795 at δ = 0.0015 and
+          0.1773 ± 0.0008 on a straight line to δ → 0) and every n(k) with them: measure
+          arches there at ``"fine"`` (0.1794, the value at δ = 0.0015) or check them
+          against it (``docs/notebook/delta-limit.md``, "The box at Γ = 0.316").
         - ``"fine"`` (δ = 0.003): checking that a result does not depend on δ; φ within
           0.0005 of δ → 0 at Γ = 1.0. Tap 1.6×, discharge about 2×.
 
