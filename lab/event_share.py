@@ -304,7 +304,8 @@ def cmd_report(args: argparse.Namespace) -> None:
     coupled = table[list(COUPLED)].sum(axis=1)
     lines = []
     for k, row in table.iterrows():
-        ceiling = row["moves"] / coupled[k]
+        # A discharge that jams at once may have no coupled move: no ceiling to state.
+        ceiling = row["moves"] / coupled[k] if coupled[k] else float("nan")
         if row["case"] == "tap":
             # The fast kernel deposited the same start: its moves against the plain kernel's.
             ratio = row["fast_moves"] / row["moves"]
@@ -329,9 +330,9 @@ def cmd_report(args: argparse.Namespace) -> None:
         for c in CLASSES:
             line[c] = f"{shares.loc[k, c]:.3f}"
         line["coupled"] = f"{coupled[k] / row['moves']:.3f}"
-        line["ceiling (plain)"] = f"{ceiling:.2f}"
+        line["ceiling (plain)"] = "–" if ceiling != ceiling else f"{ceiling:.2f}"
         line["fast / plain"] = "–" if ratio != ratio else f"{ratio:.3f}"
-        line["ceiling (fast)"] = "–" if ratio != ratio else f"{ceiling * ratio:.2f}"
+        line["ceiling (fast)"] = "–" if ratio != ratio or ceiling != ceiling else f"{ceiling * ratio:.2f}"
         lines.append(line)
     data = Path(args.data)
     data.mkdir(parents=True, exist_ok=True)
