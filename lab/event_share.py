@@ -31,13 +31,19 @@ supports) with two instruments patched onto its deposition (in this process only
     of its own).
   The last three are the coupled moves; the ceiling is all moves over them.
 
-    python lab/event_share.py run OUT [--delta 0.0062] [--packings 2] [--gammas 1.0]
+    python lab/event_share.py run OUT --study 1.0=FOLDER 0.316=FOLDER [--delta 0.0062] [--packings 2] [--gammas 1.0]
     python lab/event_share.py report OUT --data docs/data/event_share
 
 The cases: a tap (the reference's expansion, disordering and deposition) and the discharges
-at D = 2 and 3 of saved steady-state packings of the paper's box (the gate's studies, at
-Γ = 1.0 and 0.316: ``--study G=FOLDER``). Each case writes ``OUT/<case>.json`` (its counts,
-the check, its CPU seconds) and is skipped when present (resumable).
+at D = 2 and 3 of saved steady-state packings of the paper's box, taken from study folders
+(``--study G=FOLDER``, the packings saved at Γ = G; the data in ``docs/data/event_share``
+took chain folders of ``lab/delta_gate.py run``: ``1.0=GATE/g1_d0.0062_c7`` and
+``0.316=GATE316/g0.316_d0.0062_c0``). Each case writes ``OUT/<case>.json`` (its counts, the
+check, its CPU seconds) and is skipped when present (resumable); the costs case prices both
+kernels' discharges of the first ``--cost-packings`` packings per Γ.
+
+The classifier's grid takes equal disks (cells of one diameter): a deposition of disks of
+other sizes is refused.
 """
 
 from __future__ import annotations
@@ -64,7 +70,6 @@ from granjam.reference import tapping as ref_tapping
 CLASSES = ("zero", "free-fall", "free-roll", "co-fall", "coupled-fall", "coupled-roll", "pivot-roll")
 COUPLED = ("coupled-fall", "coupled-roll", "pivot-roll")
 OPENINGS = (2.0, 3.0)
-STUDIES = {1.0: "/work/gate_out/g1_d0.0062_c7", 0.316: "/work/gate316/g0.316_d0.0062_c0"}
 REACH = 2.0  # a neighbour within a gap of REACH * δ is in contact for the classifier
 CELL = 1.0  # the grid's cell: one diameter (equal disks)
 
@@ -84,6 +89,7 @@ class Classifier:
         move_disk, _ = self._saved
 
         def others(state, *excluded):
+            # Every call of the reference names the moving disk first (others(i), others(i, on)).
             i = excluded[0]
             grid = classifier.grid(state)
             x, y = state.positions[i]
@@ -110,6 +116,8 @@ class Classifier:
     def grid(self, state) -> dict:
         """The cell grid of ``state``, rebuilt at each new sweep: a disk moves at most δ a
         sweep, so two cells either side cover every disk within reach of a contact."""
+        if not state.monodisperse:
+            raise ValueError("the classifier's grid takes equal disks (radius 0.5) only")
         sweep = state.stats["sweeps"]
         if getattr(state, "_share_grid_sweep", None) != sweep:
             grid: dict = {}
@@ -208,9 +216,11 @@ def cmd_run(args: argparse.Namespace) -> None:
     out.mkdir(parents=True, exist_ok=True)
     model = Model(kernel="plain", delta=args.delta)
     fast_model = Model(kernel="fast", delta=args.delta)
-    studies = dict(STUDIES)
-    for item in args.study or ():
-        g, folder = item.split("=", 1)
+    studies = {}
+    for item in args.study:
+        g, sep, folder = item.partition("=")
+        if not sep:
+            raise SystemExit(f"--study takes G=FOLDER, got {item!r}")
         studies[float(g)] = folder
     for gamma, folder in studies.items():
         if args.gammas and gamma not in args.gammas:
@@ -363,7 +373,9 @@ def main() -> None:
         "--cost-packings", type=int, default=20, help="saved packings per Γ whose discharges both kernels price"
     )
     run.add_argument("--gammas", type=float, nargs="*", help="only these Γ (default: every study's)")
-    run.add_argument("--study", nargs="*", metavar="G=FOLDER", help="the study holding the saved packings at Γ = G")
+    run.add_argument(
+        "--study", nargs="+", required=True, metavar="G=FOLDER", help="the study holding the saved packings at Γ = G"
+    )
     report = sub.add_parser("report", help="the shares and the ceiling, from OUT's cases")
     report.add_argument("out")
     report.add_argument("--data", required=True)

@@ -75,3 +75,9 @@ def test_the_report_refuses_a_case_whose_path_differed(tmp_path):
     (tmp_path / "tap.json").write_text(json.dumps(record))
     with pytest.raises(SystemExit, match="differs"):
         event_share.cmd_report(SimpleNamespace(out=str(tmp_path), data=str(tmp_path / "data")))
+
+
+def test_disks_of_other_sizes_are_refused_by_name():
+    start = granjam.random_initial(20, 6.0, seed=1, sizes=granjam.Bidisperse(1.4))
+    with Classifier(MODEL.delta), pytest.raises(ValueError, match="equal disks"):
+        ref_deposition.deposit(start, model=MODEL, seed=0)
