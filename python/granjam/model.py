@@ -68,7 +68,12 @@ class Model(FrozenValue):
     kernel : {"fast", "plain"}
         ``"fast"`` advances disks in free fall far from everything to where they may
         next meet something in one step; ``"plain"`` moves every unstable disk δ per
-        sweep and is bit-identical to :mod:`granjam.reference`. Same statistics.
+        sweep and is bit-identical to :mod:`granjam.reference`. Same statistics. There is
+        no δ → 0 (event-driven) kernel: no event rule measured gives these statistics,
+        and 55–60 % of a discharge's moves are coupled to moving contacts, which caps any
+        event kernel at 1.4–2.9× the fast one at the same δ
+        (``docs/notebook/delta-limit.md``); for speed, take a coarser ``discharge_delta``
+        where :func:`granjam.delta_for` says its bias is affordable.
     move_order : {"sweeps", "random"}
         Every unstable disk moves once per sweep in shuffled order, or one random
         unstable disk at a time (plain kernel only).
