@@ -39,7 +39,8 @@ at D = 2 and 3 of saved steady-state packings of the paper's box, taken from stu
 (``--study G=FOLDER``, the packings saved at Γ = G; the data in ``docs/data/event_share``
 took chain folders of ``lab/delta_gate.py run``: ``1.0=GATE/g1_d0.0062_c7`` and
 ``0.316=GATE316/g0.316_d0.0062_c0``). Each case writes ``OUT/<case>.json`` (its counts, the
-check, its CPU seconds) and is skipped when present (resumable); the costs case prices both
+check, its study folder, its CPU seconds) and is skipped when present (resumable; a case made
+from another study folder is refused by name); the costs case prices both
 kernels' discharges of the first ``--cost-packings`` packings per Γ.
 
 The classifier's grid takes equal disks (cells of one diameter): a deposition of disks of
@@ -90,17 +91,8 @@ class Classifier:
 
         def others(state, *excluded):
             # Every call of the reference names the moving disk first (others(i), others(i, on)).
-            i = excluded[0]
-            grid = classifier.grid(state)
-            x, y = state.positions[i]
-            cx, cy = int(math.floor(x / CELL)), int(math.floor(y / CELL))
-            near = []
-            for gx in range(cx - 2, cx + 3):
-                for gy in range(cy - 2, cy + 3):
-                    near.extend(grid.get((gx, gy), ()))
-            near.sort()
-            for k in near:
-                if state.in_box[k] and k not in excluded:
+            for k in sorted(classifier.near(state, excluded[0])):
+                if k not in excluded:
                     yield k, state.positions[k]
 
         def classified_move(state, i, rng):
@@ -138,8 +130,9 @@ class Classifier:
         ri = state.radii[i]
         pivot = state.supports[i][0]
         moving = []
-        for k, (qx, qy) in self.candidates(state, i):
-            if last[k] == t or (last[k] == t - 1 and not state.is_stable(k)):
+        for k in self.near(state, i):
+            if k != i and (last[k] == t or (last[k] == t - 1 and not state.is_stable(k))):
+                qx, qy = state.positions[k]
                 if math.hypot(qx - px, qy - py) < ri + state.radii[k] + REACH * self.delta:
                     moving.append(k)
         was_in = state.in_box[i]
@@ -157,15 +150,17 @@ class Classifier:
         else:
             self.counts["pivot-roll" if pivot in moving else "coupled-roll"] += 1
 
-    def candidates(self, state, i: int):
+    def near(self, state, i: int):
+        """The disks in the box in the 5 × 5 cells about disk ``i`` (``i`` among them): a
+        superset of those within reach of it."""
         grid = self.grid(state)
         x, y = state.positions[i]
         cx, cy = int(math.floor(x / CELL)), int(math.floor(y / CELL))
         for gx in range(cx - 2, cx + 3):
             for gy in range(cy - 2, cy + 3):
                 for k in grid.get((gx, gy), ()):
-                    if k != i and state.in_box[k]:
-                        yield k, state.positions[k]
+                    if state.in_box[k]:
+                        yield k
 
 
 class ShakenPositions:
@@ -192,12 +187,18 @@ def same_packing(a: granjam.Packing, b: granjam.Packing) -> bool:
     return bool((a.positions == b.positions).all() and (a.supports == b.supports).all())
 
 
-def run_case(out: Path, name: str, job) -> None:
+def run_case(out: Path, name: str, job, study: str) -> None:
+    """Run ``job`` into ``OUT/<name>.json`` unless done; a case done from another study
+    folder (the same name, other packings) is refused, not reused."""
     path = out / f"{name}.json"
     if path.exists():
+        made_from = json.loads(path.read_text()).get("study")
+        if made_from != study:
+            raise SystemExit(f"{path} was made from the study {made_from!r}, not {study!r}: another OUT, or remove it")
         return
     start = time.process_time()
     record = job()
+    record["study"] = study
     record["cpu_s"] = round(time.process_time() - start, 1)
     path.write_text(json.dumps(record, indent=1) + "\n")
     if record["case"] == "costs":
@@ -252,7 +253,7 @@ def cmd_run(args: argparse.Namespace) -> None:
                     fast_disks_out=0,
                 )
 
-            run_case(out, f"tap_{tag}", tap_job)
+            run_case(out, f"tap_{tag}", tap_job, folder)
             for d in OPENINGS:
 
                 def discharge_job(packing=packing, seed=seed, d=d, gamma=gamma, p=p):
@@ -274,7 +275,7 @@ def cmd_run(args: argparse.Namespace) -> None:
                         disks_out=int(mine.avalanche_size),
                     )
 
-                run_case(out, f"discharge_D{d:g}_{tag}", discharge_job)
+                run_case(out, f"discharge_D{d:g}_{tag}", discharge_job, folder)
 
         def costs_job(packings=packings, gamma=gamma):
             # Both kernels' cost per disk out on many discharges (Rust alone, no classifier):
@@ -292,7 +293,7 @@ def cmd_run(args: argparse.Namespace) -> None:
                 sums, case="costs", gamma=gamma, delta=args.delta, packings=min(args.cost_packings, len(packings))
             )
 
-        run_case(out, f"costs_g{gamma:g}_d{args.delta:g}", costs_job)
+        run_case(out, f"costs_g{gamma:g}_d{args.delta:g}", costs_job, folder)
 
 
 def cmd_report(args: argparse.Namespace) -> None:

@@ -81,3 +81,10 @@ def test_disks_of_other_sizes_are_refused_by_name():
     start = granjam.random_initial(20, 6.0, seed=1, sizes=granjam.Bidisperse(1.4))
     with Classifier(MODEL.delta), pytest.raises(ValueError, match="equal disks"):
         ref_deposition.deposit(start, model=MODEL, seed=0)
+
+
+def test_a_case_made_from_another_study_is_refused_not_reused(tmp_path):
+    (tmp_path / "tap.json").write_text(json.dumps({"study": "chains/a", "case": "tap"}))
+    event_share.run_case(tmp_path, "tap", lambda: pytest.fail("a done case is not run again"), "chains/a")
+    with pytest.raises(SystemExit, match="made from the study"):
+        event_share.run_case(tmp_path, "tap", lambda: pytest.fail("not run"), "chains/b")
